@@ -1,0 +1,124 @@
+#include "frontel/common/depth_image.h"
+
+#include <cmath>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "frontel/common/lcm_conversions.h"
+
+namespace frontel {
+namespace {
+
+// A sane upper bound on image size: rejects hostile dimensions before any allocation.
+constexpr int kMaxImageSide = 16384;
+
+[[noreturn]] void Fail(const std::string& what) { throw std::invalid_argument("depth image: " + what); }
+
+}  // namespace
+
+void ValidateDepthImage(const depth_image_t& image) {
+  const auto& k = image.intrinsics;
+  if (k.width <= 0 || k.height <= 0 || k.width > kMaxImageSide || k.height > kMaxImageSide) {
+    Fail("size " + std::to_string(k.width) + "x" + std::to_string(k.height) + " is not in 1.." +
+         std::to_string(kMaxImageSide));
+  }
+  try {
+    CameraFromLcm(k);
+  } catch (const std::invalid_argument& e) {
+    Fail(e.what());
+  }
+  if (!(std::isfinite(image.depth_unit_m) && image.depth_unit_m > 0)) {
+    Fail("depth_unit_m = " + std::to_string(image.depth_unit_m) + " must be finite and > 0");
+  }
+  if (image.data_size != static_cast<int32_t>(image.data.size())) Fail("data_size disagrees with the data");
+  switch (image.encoding) {
+    case depth_image_t::ENCODING_RAW_U16: {
+      const int64_t expected = int64_t{k.width} * k.height * 2;
+      if (image.data_size != expected) {
+        Fail("raw uint16 image of " + std::to_string(k.width) + "x" + std::to_string(k.height) + " needs " +
+             std::to_string(expected) + " bytes, got " + std::to_string(image.data_size));
+      }
+      break;
+    }
+    case depth_image_t::ENCODING_PNG16:
+      if (image.data_size < 8) Fail("PNG data of " + std::to_string(image.data_size) + " bytes is truncated");
+      break;
+    default:
+      Fail("unknown encoding " + std::to_string(image.encoding));
+  }
+}
+
+void ValidateDepthFrame(const depth_frame_t& frame) {
+  try {
+    PoseFromLcm(frame.X_WC);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("depth frame X_WC: ") + e.what());
+  }
+  if (frame.pose_source != depth_frame_t::POSE_SOURCE_ARM_FK &&
+      frame.pose_source != depth_frame_t::POSE_SOURCE_DATASET &&
+      frame.pose_source != depth_frame_t::POSE_SOURCE_GROUND_TRUTH) {
+    throw std::invalid_argument("depth frame: unknown pose_source " + std::to_string(frame.pose_source));
+  }
+  ValidateDepthImage(frame.image);
+}
+
+cv::Mat DecodeDepth(const depth_image_t& image) {
+  ValidateDepthImage(image);
+  const int w = image.intrinsics.width, h = image.intrinsics.height;
+  if (image.encoding == depth_image_t::ENCODING_RAW_U16) {
+    cv::Mat depth(h, w, CV_16UC1);
+    // Little-endian on the wire; every platform we build for is little-endian.
+    std::memcpy(depth.data, image.data.data(), image.data.size());
+    return depth;
+  }
+  cv::Mat decoded;
+  try {
+    decoded = cv::imdecode(cv::Mat(1, image.data_size, CV_8UC1, const_cast<uint8_t*>(image.data.data())),
+                           cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    Fail(std::string("PNG does not decode: ") + e.what());
+  }
+  if (decoded.empty()) Fail("PNG data does not decode");
+  if (decoded.type() != CV_16UC1) Fail("PNG is not 16-bit single-channel");
+  if (decoded.cols != w || decoded.rows != h) {
+    Fail("PNG is " + std::to_string(decoded.cols) + "x" + std::to_string(decoded.rows) + " but intrinsics say " +
+         std::to_string(w) + "x" + std::to_string(h));
+  }
+  return decoded;
+}
+
+depth_image_t EncodeDepth(const cv::Mat& depth_u16, const PinholeCamera& camera, int8_t encoding,
+                          float depth_unit_m) {
+  if (depth_u16.type() != CV_16UC1) throw std::invalid_argument("EncodeDepth needs a CV_16UC1 image");
+  if (depth_u16.cols != camera.width || depth_u16.rows != camera.height) {
+    throw std::invalid_argument("EncodeDepth: image size differs from the camera's");
+  }
+  depth_image_t image{};
+  image.intrinsics = CameraToLcm(camera);
+  image.depth_unit_m = depth_unit_m;
+  image.encoding = encoding;
+  if (encoding == depth_image_t::ENCODING_RAW_U16) {
+    const cv::Mat continuous = depth_u16.isContinuous() ? depth_u16 : depth_u16.clone();
+    image.data.assign(continuous.data, continuous.data + continuous.total() * continuous.elemSize());
+  } else if (encoding == depth_image_t::ENCODING_PNG16) {
+    // Level 1: most of the size gain of PNG at a fraction of the time of the default.
+    if (!cv::imencode(".png", depth_u16, image.data, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+      throw std::runtime_error("PNG encoding failed");
+    }
+  } else {
+    throw std::invalid_argument("EncodeDepth: unknown encoding " + std::to_string(encoding));
+  }
+  image.data_size = static_cast<int32_t>(image.data.size());
+  return image;
+}
+
+cv::Mat ReadDepthPng(const std::string& path) {
+  cv::Mat depth = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (depth.empty()) throw std::runtime_error("cannot read depth image " + path);
+  if (depth.type() != CV_16UC1) throw std::runtime_error(path + " is not a 16-bit single-channel image");
+  return depth;
+}
+
+}  // namespace frontel

@@ -1,0 +1,87 @@
+#include "frontel/common/log.h"
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <mutex>
+#include <stdexcept>
+
+namespace frontel::log {
+namespace {
+
+std::mutex& Mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+std::string& MutableProcessName() {
+  static std::string name = "frontel";
+  return name;
+}
+
+Level LevelFromEnvironment() {
+  const char* text = std::getenv("FRONTEL_LOG_LEVEL");
+  if (text == nullptr || *text == '\0') return Level::kInfo;
+  try {
+    return ParseLevel(text);
+  } catch (const std::invalid_argument&) {
+    std::fprintf(stderr, "FRONTEL_LOG_LEVEL=%s is not one of debug, info, warn, error; using info\n", text);
+    return Level::kInfo;
+  }
+}
+
+std::atomic<int>& CurrentLevel() {
+  static std::atomic<int> level{static_cast<int>(LevelFromEnvironment())};
+  return level;
+}
+
+char LevelLetter(Level level) {
+  switch (level) {
+    case Level::kDebug: return 'D';
+    case Level::kInfo: return 'I';
+    case Level::kWarn: return 'W';
+    case Level::kError: return 'E';
+  }
+  return '?';
+}
+
+}  // namespace
+
+void SetProcessName(std::string name) {
+  std::lock_guard<std::mutex> lock(Mutex());
+  MutableProcessName() = std::move(name);
+}
+
+const std::string& ProcessName() { return MutableProcessName(); }
+
+void SetLevel(Level level) { CurrentLevel() = static_cast<int>(level); }
+Level GetLevel() { return static_cast<Level>(CurrentLevel().load()); }
+bool Enabled(Level level) { return static_cast<int>(level) >= CurrentLevel().load(); }
+
+Level ParseLevel(std::string_view text) {
+  if (text == "debug") return Level::kDebug;
+  if (text == "info") return Level::kInfo;
+  if (text == "warn") return Level::kWarn;
+  if (text == "error") return Level::kError;
+  throw std::invalid_argument("log level '" + std::string(text) + "' is not one of debug, info, warn, error");
+}
+
+void Write(Level level, std::string_view message) {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const int millis = static_cast<int>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  std::tm local{};
+  localtime_r(&seconds, &local);
+  char stamp[16];
+  std::strftime(stamp, sizeof(stamp), "%H:%M:%S", &local);
+
+  std::lock_guard<std::mutex> lock(Mutex());
+  std::fprintf(stderr, "[%s %s.%03d %c] %.*s\n", MutableProcessName().c_str(), stamp, millis,
+               LevelLetter(level), static_cast<int>(message.size()), message.data());
+  std::fflush(stderr);
+}
+
+}  // namespace frontel::log

@@ -1,0 +1,42 @@
+# frontel system configuration: the bus, every channel, and one section per
+# process under `services:`. Every key is checked: an unknown key or a bad
+# value stops the process with the key's path in the message. Values left out
+# keep the defaults that each process prints at start-up.
+
+bus:
+  # ttl=0: host only (LCM has no authentication; raise ttl deliberately for a
+  # multi-host lab LAN). recv_buf_size: LCM 1.3.1 keeps the kernel's small
+  # default socket buffer otherwise and drops messages around 1 MB.
+  lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+  heartbeat_period_s: 1.0
+  chunk_size_bytes: 262144        # large payloads travel in pieces of at most this
+  chunk_timeout_s: 5.0
+  max_payload_bytes: 268435456
+  max_pending_chunk_bytes: 536870912
+
+channels:
+  heartbeat: HEARTBEAT
+  joint_state: JOINT_STATE
+  arm_trajectory: ARM_TRAJECTORY
+  arm_status: ARM_STATUS
+  depth_raw: DEPTH_RAW
+  depth_frame: DEPTH_FRAME
+  poi_init: POI_INIT
+  observe: OBSERVE
+  tsdf_ack: TSDF_ACK
+  map_delta: MAP_DELTA
+  map_status: MAP_STATUS
+  map_sync_request: MAP_SYNC_REQUEST
+  map_sync_reply: MAP_SYNC_REPLY
+  map_digest: MAP_DIGEST
+  score_request: SCORE_REQUEST
+  score_result: SCORE_RESULT
+  collision_map: COLLISION_MAP
+  task_command: TASK_COMMAND
+  task_status: TASK_STATUS
+  bus_probe: BUS_PROBE
+  bus_probe_large: BUS_PROBE_LARGE
+  bus_probe_reply: BUS_PROBE_REPLY
+
+# Per-process parameters (added as the services land).
+services: {}

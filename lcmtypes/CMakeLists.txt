@@ -1,0 +1,34 @@
+# Every message of DESIGN.md §1-2 (package frontel). A .lcm file in this
+# folder that is not listed here fails the build.
+frontel_lcm_types(
+  TARGET frontel_lcmtypes
+  PACKAGE frontel
+  DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+  TYPES
+    arm_status_t
+    bus_probe_t
+    camera_intrinsics_t
+    chunk_t
+    collision_map_t
+    depth_frame_t
+    depth_image_t
+    heartbeat_t
+    joint_state_t
+    joint_trajectory_point_t
+    joint_trajectory_t
+    map_block_t
+    map_delta_t
+    map_digest_t
+    map_region_t
+    map_status_t
+    map_sync_reply_t
+    map_sync_request_t
+    observe_t
+    poi_init_t
+    poi_t
+    pose_t
+    request_ack_t
+    score_request_t
+    score_result_t
+    task_command_t
+    task_status_t)

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs every Debian package frontel's build, tests, demo and benchmarks need.
+# Idempotent: packages already present are skipped, and apt-get runs only when
+# something is missing. Run as root (or with sudo available).
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  build-essential cmake pkg-config git clang-format
+  # LCM (1.3.1 on Debian 12: no CMake config, pkg-config needs glib's .pc)
+  liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
+  # lcm-spy and the Java type jar
+  default-jdk-headless libjchart2d-java
+  # maths, images, config
+  libeigen3-dev libopencv-dev libyaml-cpp-dev
+  # headless rendering (EGL; Mesa llvmpipe where there is no GPU)
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  # physics, collision, kinematics, planning, mapping, meshes, robot model
+  libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev libompl-dev
+  liboctomap-dev libassimp-dev liburdfdom-dev
+  # comparison benchmarks
+  libopen3d-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # isolated networks, fault injection, headless GUI checks
+  iproute2 nftables util-linux xvfb x11-apps imagemagick
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "frontel setup: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "frontel setup: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "frontel setup: done"

@@ -1,0 +1,2 @@
+# One folder per process: the algorithm library + a thin main (DESIGN.md §5).
+add_subdirectory(bustool)

@@ -1,0 +1,241 @@
+// frontel-bustool: checks an LCM bus the way frontel uses it.
+//
+//   frontel-bustool echo    [--for S]                 answer probes, publish a heartbeat
+//   frontel-bustool ping    [--count N] [--size B]    round trips with timeout and retry
+//                           [--large B]               one chunked payload of B bytes
+//   frontel-bustool monitor [--for S]                 print the heartbeats on the bus
+//
+// Common options: --config FILE (system.yaml), --timeout S, --attempts N.
+// Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
+// usage or configuration.
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <numeric>
+#include <random>
+
+#include "frontel/bus_probe_t.hpp"
+#include "frontel/common/bus.h"
+#include "frontel/common/chunking.h"
+#include "frontel/common/cli.h"
+#include "frontel/common/hash.h"
+#include "frontel/common/heartbeat.h"
+#include "frontel/common/log.h"
+#include "frontel/common/request.h"
+#include "frontel/common/system_config.h"
+#include "frontel/heartbeat_t.hpp"
+
+namespace frontel {
+namespace {
+
+constexpr char kProcess[] = "frontel-bustool";
+volatile std::sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+ReassemblerLimits LimitsFrom(const BusParams& bus) {
+  return {bus.chunk_timeout_s, bus.max_payload_bytes, bus.max_pending_chunk_bytes};
+}
+
+bus_probe_t MakeProbe(const std::string& sender, size_t size, std::mt19937& random) {
+  bus_probe_t probe{};
+  probe.utime = NowUtime();
+  probe.request_id = NewRequestId();
+  probe.sender = sender;
+  probe.kind = bus_probe_t::KIND_REQUEST;
+  probe.request_utime = probe.utime;
+  probe.data.resize(size);
+  for (auto& b : probe.data) b = static_cast<uint8_t>(random());
+  probe.data_size = static_cast<int32_t>(size);
+  probe.data_checksum = static_cast<int64_t>(Fnv1a64(probe.data.data(), probe.data.size()));
+  return probe;
+}
+
+int RunEcho(const SystemConfig& system, Bus& bus, double duration_s) {
+  Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
+  const std::string me = heartbeat.instance();
+  ReplyCache<bus_probe_t> replies;
+  int64_t answered = 0, repeated = 0;
+
+  auto answer = [&](const bus_probe_t& request) {
+    if (request.kind != bus_probe_t::KIND_REQUEST) return;
+    if (const bus_probe_t* cached = replies.Find(request.request_id)) {
+      ++repeated;  // a retry: same answer, no new work
+      bus.Publish(system.channels.bus_probe_reply, *cached);
+      return;
+    }
+    bus_probe_t reply{};
+    reply.utime = NowUtime();
+    reply.request_id = request.request_id;
+    reply.sender = me;
+    reply.kind = bus_probe_t::KIND_REPLY;
+    reply.request_utime = request.request_utime;
+    reply.data_checksum = static_cast<int64_t>(Fnv1a64(request.data.data(), request.data.size()));
+    reply.data_size = 0;
+    replies.Store(request.request_id, reply);
+    bus.Publish(system.channels.bus_probe_reply, reply);
+    ++answered;
+    heartbeat.SetCounter("probes_answered", answered);
+    heartbeat.SetCounter("probes_repeated", repeated);
+  };
+  bus.Subscribe<bus_probe_t>(system.channels.bus_probe,
+                             [&](const bus_probe_t& m, const MessageInfo&) { answer(m); });
+  ChunkedSubscriber<bus_probe_t> large(bus, system.channels.bus_probe_large, LimitsFrom(system.bus),
+                                       [&](const bus_probe_t& m, const std::string&) { answer(m); });
+
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  FRONTEL_LOG(Info) << "echo ready on " << bus.url() << " as " << me;
+  const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
+  while (!g_stop && MonotonicSeconds() < end) bus.SpinOnce(0.1);
+  heartbeat.SetState(heartbeat_t::STATE_STOPPING);
+  std::printf("echo: answered %lld probes, %lld repeated requests\n", static_cast<long long>(answered),
+              static_cast<long long>(repeated));
+  return 0;
+}
+
+int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long large, const RetryPolicy& retry) {
+  const std::string me = DefaultInstanceId(kProcess);
+  std::mt19937 random(12345);
+  std::vector<double> rtts_ms;
+  long lost = 0, retried = 0, corrupt = 0;
+
+  auto check = [&](const bus_probe_t& request, const CallResult<bus_probe_t>& result) {
+    if (result.attempts > 1) ++retried;
+    if (!result.reply) {
+      ++lost;
+      return;
+    }
+    if (result.reply->data_checksum != request.data_checksum) ++corrupt;
+    rtts_ms.push_back((NowUtime() - result.reply->request_utime) / 1000.0);
+  };
+
+  for (long i = 0; i < count && !g_stop; ++i) {
+    const bus_probe_t request = MakeProbe(me, static_cast<size_t>(size), random);
+    check(request, Call<bus_probe_t>(bus, system.channels.bus_probe, request, system.channels.bus_probe_reply, retry));
+  }
+  if (large > 0 && !g_stop) {
+    const bus_probe_t request = MakeProbe(me, static_cast<size_t>(large), random);
+    ChunkedPublisher publisher(bus, me, system.bus.chunk_size_bytes);
+    CallResult<bus_probe_t> result;
+    auto subscription = bus.Subscribe<bus_probe_t>(
+        system.channels.bus_probe_reply, [&](const bus_probe_t& reply, const MessageInfo&) {
+          if (reply.request_id == request.request_id && !result.reply) result.reply = reply;
+        });
+    int chunks = 0;
+    while (!result.reply && result.attempts < retry.max_attempts) {
+      ++result.attempts;
+      chunks = publisher.Publish(system.channels.bus_probe_large, request);
+      bus.SpinUntil([&] { return result.reply.has_value(); }, retry.timeout_s);
+    }
+    bus.Unsubscribe(subscription);
+    check(request, result);
+    std::printf("ping: large payload of %ld bytes in %d chunks: %s\n", large, chunks,
+                !result.reply ? "LOST"
+                : result.reply->data_checksum == request.data_checksum ? "checksum ok"
+                                                                       : "CHECKSUM MISMATCH");
+  }
+
+  const long sent = count + (large > 0 ? 1 : 0);
+  std::printf("ping: %ld sent, %ld answered, %ld lost, %ld needed a retry, %ld corrupt\n", sent,
+              sent - lost, lost, retried, corrupt);
+  if (!rtts_ms.empty()) {
+    std::sort(rtts_ms.begin(), rtts_ms.end());
+    const double mean = std::accumulate(rtts_ms.begin(), rtts_ms.end(), 0.0) / rtts_ms.size();
+    std::printf("ping: round trip ms min %.3f median %.3f mean %.3f max %.3f\n", rtts_ms.front(),
+                rtts_ms[rtts_ms.size() / 2], mean, rtts_ms.back());
+  }
+  const auto& c = bus.counters();
+  std::printf("ping: bus received %lld, published %lld, bad %lld, dropped %lld\n",
+              static_cast<long long>(c.received), static_cast<long long>(c.published),
+              static_cast<long long>(c.bad), static_cast<long long>(c.dropped));
+  return (lost == 0 && corrupt == 0) ? 0 : 1;
+}
+
+const char* StateName(int8_t state) {
+  switch (state) {
+    case heartbeat_t::STATE_STARTING: return "starting";
+    case heartbeat_t::STATE_READY: return "ready";
+    case heartbeat_t::STATE_BUSY: return "busy";
+    case heartbeat_t::STATE_DEGRADED: return "degraded";
+    case heartbeat_t::STATE_STOPPING: return "stopping";
+    default: return "invalid";
+  }
+}
+
+int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
+  std::map<std::string, heartbeat_t> latest;
+  bus.Subscribe<heartbeat_t>(system.channels.heartbeat,
+                             [&](const heartbeat_t& m, const MessageInfo&) { latest[m.instance] = m; });
+  bus.AddTimer(1.0, [&] {
+    std::printf("--- %zu processes on %s\n", latest.size(), bus.url().c_str());
+    for (const auto& [instance, m] : latest) {
+      const double age_s = (NowUtime() - m.utime) / 1e6;
+      std::printf("%-40s %-9s age %5.1fs rx %lld tx %lld bad %lld dropped %lld errors %lld%s%s\n",
+                  instance.c_str(), StateName(m.state), age_s, static_cast<long long>(m.msgs_received),
+                  static_cast<long long>(m.msgs_published), static_cast<long long>(m.msgs_bad),
+                  static_cast<long long>(m.msgs_dropped), static_cast<long long>(m.handler_errors),
+                  m.last_error.empty() ? "" : "  last error: ", m.last_error.c_str());
+    }
+    std::fflush(stdout);
+  }, 1.0);
+  const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
+  while (!g_stop && MonotonicSeconds() < end) bus.SpinOnce(0.1);
+  return 0;
+}
+
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
+  if (argc < 2 || std::string(argv[1]) == "--help") {
+    std::fprintf(stderr,
+                 "usage: frontel-bustool echo|ping|monitor [--config FILE] [--for S] [--count N] [--size B]\n"
+                 "                       [--large B] [--timeout S] [--attempts N]\n");
+    return 2;
+  }
+  const std::string mode = argv[1];
+  SystemConfig system;
+  RetryPolicy retry;
+  double duration_s = 0;
+  long count = 0, size = 0, large = 0;
+  try {
+    CommandLine args(argc, argv, 2, {});
+    system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+    duration_s = args.Double("for", 0);
+    count = args.Int("count", 10);
+    size = args.Int("size", 64);
+    large = args.Int("large", 0);
+    retry.timeout_s = args.Double("timeout", retry.timeout_s);
+    retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
+    args.Finish();
+    if (mode != "echo" && mode != "ping" && mode != "monitor") throw std::invalid_argument("unknown mode '" + mode + "'");
+    if (count < 0 || size < 0 || large < 0 || duration_s < 0) throw std::invalid_argument("counts, sizes and durations must be >= 0");
+    if (!(retry.timeout_s > 0) || retry.max_attempts < 1) throw std::invalid_argument("--timeout must be > 0 and --attempts >= 1");
+    if (size > system.bus.chunk_size_bytes) {
+      throw std::invalid_argument("--size over the chunk limit (" + std::to_string(system.bus.chunk_size_bytes) +
+                                  " bytes): use --large for chunked payloads");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "frontel-bustool: %s\n", e.what());
+    return 2;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  FRONTEL_LOG(Info) << "config " << system.source();
+  Bus bus(system.EffectiveLcmUrl());
+  if (mode == "echo") return RunEcho(system, bus, duration_s);
+  if (mode == "ping") return RunPing(system, bus, count, size, large, retry);
+  return RunMonitor(system, bus, duration_s);
+}
+
+}  // namespace
+}  // namespace frontel
+
+int main(int argc, char** argv) {
+  try {
+    return frontel::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "frontel-bustool: %s\n", e.what());
+    return 2;
+  }
+}

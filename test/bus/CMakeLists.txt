@@ -1,0 +1,9 @@
+# Multi-process tests on udpm://, each run inside `frontel isolated`.
+frontel_add_test(bus_multiprocess_test SOURCES bus_multiprocess_test.cc LABELS bus TIMEOUT 120)
+add_dependencies(bus_multiprocess_test frontel-bustool)
+# The guard itself: the same binary run directly on the host network must
+# refuse, with the reason, before it touches the bus.
+add_test(NAME bus_test_refuses_host_network COMMAND bus_multiprocess_test)
+set_tests_properties(bus_test_refuses_host_network PROPERTIES
+  LABELS unit WILL_FAIL FALSE
+  PASS_REGULAR_EXPRESSION "bus test refused to run: .*interfaces other than loopback|bus test refused to run: FRONTEL_ISOLATED is not set")

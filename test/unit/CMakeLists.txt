@@ -1,0 +1,7 @@
+frontel_add_test(lcmtypes_test SOURCES lcmtypes_test.cc LABELS unit)
+frontel_add_test(config_test SOURCES config_test.cc LABELS unit)
+frontel_add_test(geometry_test SOURCES geometry_test.cc LABELS unit)
+frontel_add_test(bus_test SOURCES bus_test.cc LABELS unit)
+frontel_add_test(chunking_test SOURCES chunking_test.cc LABELS unit)
+frontel_add_test(depth_image_test SOURCES depth_image_test.cc LIBS opencv_imgcodecs LABELS unit)
+frontel_add_test(cli_test SOURCES cli_test.cc LABELS unit)
