@@ -23,7 +23,7 @@ PACKAGES=(
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # isolated networks, fault injection, headless GUI checks
-  iproute2 nftables util-linux xvfb x11-apps imagemagick
+  iproute2 nftables util-linux xvfb x11-apps x11-utils imagemagick
 )
 
 missing=()

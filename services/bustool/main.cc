@@ -4,6 +4,7 @@
 //   frontel-bustool ping    [--count N] [--size B]    round trips with timeout and retry
 //                           [--large B]               one chunked payload of B bytes
 //   frontel-bustool monitor [--for S]                 print the heartbeats on the bus
+//   frontel-bustool url                               print the LCM URL in effect
 //
 // Common options: --config FILE (system.yaml), --timeout S, --attempts N.
 // Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
@@ -189,7 +190,7 @@ int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc < 2 || std::string(argv[1]) == "--help") {
     std::fprintf(stderr,
-                 "usage: frontel-bustool echo|ping|monitor [--config FILE] [--for S] [--count N] [--size B]\n"
+                 "usage: frontel-bustool echo|ping|monitor|url [--config FILE] [--for S] [--count N] [--size B]\n"
                  "                       [--large B] [--timeout S] [--attempts N]\n");
     return 2;
   }
@@ -208,7 +209,7 @@ int Main(int argc, char** argv) {
     retry.timeout_s = args.Double("timeout", retry.timeout_s);
     retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
     args.Finish();
-    if (mode != "echo" && mode != "ping" && mode != "monitor") throw std::invalid_argument("unknown mode '" + mode + "'");
+    if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url") throw std::invalid_argument("unknown mode '" + mode + "'");
     if (count < 0 || size < 0 || large < 0 || duration_s < 0) throw std::invalid_argument("counts, sizes and durations must be >= 0");
     if (!(retry.timeout_s > 0) || retry.max_attempts < 1) throw std::invalid_argument("--timeout must be > 0 and --attempts >= 1");
     if (size > system.bus.chunk_size_bytes) {
@@ -218,6 +219,10 @@ int Main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "frontel-bustool: %s\n", e.what());
     return 2;
+  }
+  if (mode == "url") {
+    std::printf("%s\n", system.EffectiveLcmUrl().c_str());
+    return 0;
   }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -7,3 +7,12 @@ add_test(NAME bus_test_refuses_host_network COMMAND bus_multiprocess_test)
 set_tests_properties(bus_test_refuses_host_network PROPERTIES
   LABELS unit WILL_FAIL FALSE
   PASS_REGULAR_EXPRESSION "bus test refused to run: .*interfaces other than loopback|bus test refused to run: FRONTEL_ISOLATED is not set")
+
+# `frontel spy` under Xvfb in the namespace (needs a JDK, lcm.jar, Xvfb).
+if(Java_JAVA_EXECUTABLE AND LCM_JAR)
+  add_test(NAME spy_headless_test
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/isolated.sh ${CMAKE_CURRENT_SOURCE_DIR}/spy_headless_test.sh
+                   ${CMAKE_CURRENT_BINARY_DIR}/spy)
+  set_tests_properties(spy_headless_test PROPERTIES LABELS "bus" TIMEOUT 90
+    ENVIRONMENT "FRONTEL_SOURCE_DIR=${PROJECT_SOURCE_DIR};FRONTEL_BINARY_DIR=${PROJECT_BINARY_DIR}")
+endif()
