@@ -1,0 +1,9 @@
+# The build refuses a .lcm file that lcmtypes/CMakeLists.txt does not list:
+# configure a small project over our own lcmtypes/ that lists only pose_t.
+add_test(NAME unlisted_lcm_type_fails_configure
+         COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/unlisted_lcm
+                 -B ${CMAKE_CURRENT_BINARY_DIR}/unlisted_lcm
+                 -DFRONTEL_CMAKE_DIR=${PROJECT_SOURCE_DIR}/cmake
+                 -DFRONTEL_LCMTYPES_DIR=${PROJECT_SOURCE_DIR}/lcmtypes)
+set_tests_properties(unlisted_lcm_type_fails_configure PROPERTIES LABELS unit TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "is not listed in t's TYPES")
