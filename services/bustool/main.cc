@@ -227,6 +227,7 @@ int Main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   FRONTEL_LOG(Info) << "config " << system.source();
+  if (mode == "echo" || mode == "monitor") FRONTEL_LOG(Info) << "in effect:\n" << system.ToString();
   Bus bus(system.EffectiveLcmUrl());
   if (mode == "echo") return RunEcho(system, bus, duration_s);
   if (mode == "ping") return RunPing(system, bus, count, size, large, retry);
