@@ -28,6 +28,7 @@ find_package(yaml-cpp REQUIRED)
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
 add_subdirectory(services)
+add_subdirectory(procman)
 
 if(FRONTEL_BUILD_TESTS)
   enable_testing()

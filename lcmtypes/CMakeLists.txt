@@ -32,3 +32,21 @@ frontel_lcm_types(
     score_result_t
     task_command_t
     task_status_t)
+
+# The procman protocol (package procman_lcm, wire-compatible with
+# ashuang/procman; the field layouts fix the fingerprints, see
+# test/procman/procman_fingerprint_test.cc) plus orders_sig_t, frontel's
+# signature extension on its own channel.
+frontel_lcm_types(
+  TARGET procman_lcmtypes
+  PACKAGE procman_lcm
+  DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/procman_lcm"
+  TYPES
+    cmd_desired_t
+    cmd_status_t
+    cmd_t
+    deputy_info_t
+    discovery_t
+    orders_sig_t
+    orders_t
+    output_t)

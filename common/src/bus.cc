@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <limits>
 
+#include <poll.h>
+
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 
@@ -113,9 +115,53 @@ void Bus::RunDueTimers() {
   }
 }
 
+Bus::FdWatchId Bus::WatchFd(int fd, std::function<void()> on_ready) {
+  if (fd < 0) throw std::invalid_argument("cannot watch a negative file descriptor");
+  const FdWatchId id = next_fd_watch_id_++;
+  fd_watches_.emplace(id, FdWatch{fd, std::move(on_ready)});
+  return id;
+}
+
+void Bus::UnwatchFd(FdWatchId id) { fd_watches_.erase(id); }
+
+// poll() over LCM's descriptor and the watched ones; handles at most one LCM
+// message and calls every ready fd's callback. Returns false when LCM has no
+// descriptor to poll (then SpinOnce falls back to lcm_handle_timeout).
+bool Bus::PollWithFds(double wait_s, int* status) {
+  const int lcm_fd = lcm_get_fileno(lcm_);
+  if (lcm_fd < 0) return false;
+  std::vector<pollfd> fds{{lcm_fd, POLLIN, 0}};
+  std::vector<FdWatchId> ids;
+  for (const auto& [id, watch] : fd_watches_) {
+    fds.push_back({watch.fd, POLLIN, 0});
+    ids.push_back(id);
+  }
+  const int ready = poll(fds.data(), fds.size(), static_cast<int>(std::ceil(wait_s * 1000.0)));
+  *status = 0;
+  if (ready < 0) return true;  // EINTR (a signal): the caller's loop goes on
+  if (fds[0].revents & POLLIN) *status = lcm_handle_timeout(lcm_, 0);
+  for (size_t i = 1; i < fds.size(); ++i) {
+    if ((fds[i].revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL)) == 0) continue;
+    auto it = fd_watches_.find(ids[i - 1]);
+    if (it == fd_watches_.end()) continue;  // unwatched by an earlier callback
+    auto fn = it->second.on_ready;
+    try {
+      fn();
+    } catch (const std::exception& e) {
+      CountHandlerError(std::string("fd watch failed: ") + e.what());
+    } catch (...) {
+      CountHandlerError("fd watch failed with a non-standard exception");
+    }
+  }
+  return true;
+}
+
 bool Bus::SpinOnce(double timeout_s) {
   const double wait_s = std::clamp(std::min(timeout_s, SecondsToNextTimer()), 0.0, 3600.0);
-  const int status = lcm_handle_timeout(lcm_, static_cast<int>(std::ceil(wait_s * 1000.0)));
+  int status = 0;
+  if (fd_watches_.empty() || !PollWithFds(wait_s, &status)) {
+    status = lcm_handle_timeout(lcm_, static_cast<int>(std::ceil(wait_s * 1000.0)));
+  }
   retired_.clear();
   if (status < 0) CountHandlerError("lcm_handle_timeout failed");
   RunDueTimers();

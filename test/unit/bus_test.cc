@@ -2,6 +2,7 @@
 // messages and failing handlers, timers, heartbeat, request/retry.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/heartbeat.h"
@@ -124,6 +125,46 @@ TEST(Bus, TimersFireAtTheirPeriodAndCanBeCancelled) {
   EXPECT_LE(fast, 12);
   EXPECT_EQ(cancelled, 0);
   EXPECT_GE(bus.counters().handler_errors, 5);
+}
+
+TEST(Bus, WatchedFdsAreServedBesideMessagesAndCanBeUnwatched) {
+  Bus bus("memq://");
+  int pipe_fds[2];
+  ASSERT_EQ(pipe(pipe_fds), 0);
+  std::string read_text;
+  int calls = 0;
+  const auto watch = bus.WatchFd(pipe_fds[0], [&] {
+    ++calls;
+    char buffer[64];
+    const ssize_t n = read(pipe_fds[0], buffer, sizeof buffer);
+    if (n > 0) read_text.append(buffer, static_cast<size_t>(n));
+  });
+  std::vector<int64_t> got;
+  bus.Subscribe<observe_t>("OBSERVE",
+                           [&](const observe_t& m, const MessageInfo&) { got.push_back(m.request_id); });
+
+  // Nothing ready: SpinOnce waits and calls nothing.
+  EXPECT_FALSE(bus.SpinOnce(0.02));
+  EXPECT_EQ(calls, 0);
+
+  ASSERT_EQ(write(pipe_fds[1], "abc", 3), 3);
+  observe_t m{};
+  m.request_id = 5;
+  bus.Publish("OBSERVE", m);
+  EXPECT_TRUE(bus.SpinUntil([&] { return read_text == "abc" && got.size() == 1; }, kSpin));
+  EXPECT_EQ(got, std::vector<int64_t>{5});
+
+  bus.UnwatchFd(watch);
+  ASSERT_EQ(write(pipe_fds[1], "d", 1), 1);
+  bus.SpinFor(0.05);
+  EXPECT_EQ(read_text, "abc");  // no longer watched
+
+  // A callback that throws is counted; the bus goes on.
+  bus.WatchFd(pipe_fds[0], [&] { throw std::runtime_error("fd boom"); });
+  bus.SpinOnce(kSpin);
+  EXPECT_GE(bus.counters().handler_errors, 1);
+  close(pipe_fds[0]);
+  close(pipe_fds[1]);
 }
 
 TEST(Heartbeat, PublishesStateAndCounters) {

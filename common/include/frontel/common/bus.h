@@ -45,6 +45,7 @@ class Bus {
   using RawHandler = std::function<void(const uint8_t* data, size_t size, const MessageInfo& info)>;
   using SubscriptionId = int64_t;
   using TimerId = int64_t;
+  using FdWatchId = int64_t;
 
   /// Connects to `url`; "" means LCM_DEFAULT_URL from the environment, else
   /// LCM's default. Throws std::runtime_error if LCM cannot start.
@@ -102,8 +103,14 @@ class Bus {
   TimerId AddTimer(double period_s, std::function<void()> fn, double first_delay_s = 0.0);
   void CancelTimer(TimerId id);
 
-  /// Waits up to timeout_s for one message and handles it, then runs the
-  /// timers that are due. Returns true if a message was handled.
+  /// Calls on_ready from SpinOnce whenever `fd` is readable or hung up, so a
+  /// process can serve pipes and ptys on the same thread as the bus. The
+  /// callback must read (or unwatch) the fd, or SpinOnce will not wait.
+  FdWatchId WatchFd(int fd, std::function<void()> on_ready);
+  void UnwatchFd(FdWatchId id);
+
+  /// Waits up to timeout_s for one message (or a watched fd) and handles it,
+  /// then runs the timers that are due. Returns true if a message was handled.
   bool SpinOnce(double timeout_s);
   /// Spins for duration_s.
   void SpinFor(double duration_s);
@@ -134,6 +141,13 @@ class Bus {
   std::vector<std::unique_ptr<Subscription>> retired_;  // freed after dispatch, so a handler may unsubscribe itself
   TimerId next_timer_id_ = 1;
   std::map<TimerId, Timer> timers_;
+  struct FdWatch {
+    int fd;
+    std::function<void()> on_ready;
+  };
+  FdWatchId next_fd_watch_id_ = 1;
+  std::map<FdWatchId, FdWatch> fd_watches_;
+  bool PollWithFds(double wait_s, int* status);
 };
 
 }  // namespace frontel

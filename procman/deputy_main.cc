@@ -1,0 +1,102 @@
+// frontel-deputy: runs the commands a procman sheriff orders on this host.
+//
+//   frontel-deputy [--id ID] [--allow PROCESS_SET.cfg] [--key KEY_FILE] [--config system.yaml]
+//
+// --id       deputy id (default: the hostname)
+// --allow    allow-list mode: run only exec strings that appear in this process-set file
+// --key      run only orders signed (HMAC-SHA256) with this shared key (procman/README.md)
+//
+// Exit status 0 after SIGINT/SIGTERM (its commands stopped first), 2 on bad
+// usage or configuration, 3 if another deputy already runs with the same id.
+
+#include <sys/prctl.h>
+
+#include <csignal>
+#include <cstdio>
+
+#include "frontel/common/bus.h"
+#include "frontel/common/cli.h"
+#include "frontel/common/heartbeat.h"
+#include "frontel/common/log.h"
+#include "frontel/common/system_config.h"
+#include "frontel/common/time.h"
+#include "frontel/procman/deputy.h"
+#include "frontel/procman/options.h"
+
+namespace frontel {
+namespace {
+
+constexpr char kProcess[] = "frontel-deputy";
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+void ReportCounters(Heartbeat& heartbeat, const procman::DeputyCounters& c) {
+  heartbeat.SetCounter("orders_accepted", c.orders_accepted);
+  heartbeat.SetCounter("orders_refused", c.orders_refused);
+  heartbeat.SetCounter("commands_refused", c.commands_refused);
+  heartbeat.SetCounter("starts", c.starts);
+  heartbeat.SetCounter("respawns", c.respawns);
+  heartbeat.SetCounter("kills", c.kills);
+}
+
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
+  SystemConfig system;
+  procman::DeputyParams params;
+  try {
+    CommandLine args(argc, argv, 1, {});
+    system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+    params.deputy_id = args.String("id", "");
+    params.reap_orphans = true;
+    const std::string allow = args.String("allow", "");
+    const std::string key = args.String("key", "");
+    args.Finish();
+    if (!args.positional().empty())
+      throw std::invalid_argument("unexpected argument '" + args.positional()[0] + "'");
+    if (!allow.empty()) params.allowed_exec = procman::LoadAllowList(allow);
+    if (!key.empty()) params.hmac_key = procman::LoadKeyFile(key);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr,
+                 "%s: %s\nusage: %s [--id ID] [--allow PROCESS_SET.cfg] [--key KEY_FILE] [--config FILE]\n",
+                 kProcess, e.what(), kProcess);
+    return 2;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  procman::PrependOwnDirectoryToPath();
+  // Descendants that outlive their command are re-parented to us, so we can reap them.
+  prctl(PR_SET_CHILD_SUBREAPER, 1);
+
+  Bus bus(system.EffectiveLcmUrl());
+  Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
+  procman::Deputy deputy(bus, params, procman::ProcmanChannels::From(system.channels));
+  if (!deputy.Discover()) {
+    std::fprintf(stderr, "%s: another deputy already runs with id '%s'; exiting\n", kProcess,
+                 deputy.id().c_str());
+    return 3;
+  }
+  deputy.Start();
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  bus.AddTimer(system.bus.heartbeat_period_s, [&] { ReportCounters(heartbeat, deputy.counters()); });
+  while (!g_stop) bus.SpinOnce(0.1);
+
+  heartbeat.SetState(heartbeat_t::STATE_STOPPING);
+  FRONTEL_LOG(Info) << "stopping every command";
+  deputy.StopAll();
+  // The deputy sends SIGKILL after each command's stop_time_allowed, so this ends.
+  bus.SpinUntil([&] { return deputy.AllStopped(); }, 300.0);
+  return 0;
+}
+
+}  // namespace
+}  // namespace frontel
+
+int main(int argc, char** argv) {
+  try {
+    return frontel::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "frontel-deputy: %s\n", e.what());
+    return 1;
+  }
+}
