@@ -1,0 +1,57 @@
+#pragma once
+// Collects the chunks of multi-chunk MAP_DELTA messages until a delta is
+// whole, so the map never applies part of one. Duplicates are ignored;
+// chunks that contradict their delta are rejected; incomplete deltas are
+// dropped after a timeout or when the memory they hold passes a cap (the
+// producer resends a delta until MAP_STATUS names it).
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "frontel/map_delta_t.hpp"
+
+namespace frontel::map {
+
+struct DeltaAssemblerLimits {
+  double timeout_s = 5.0;                     ///< incomplete deltas older than this are dropped
+  int64_t max_pending_bytes = 256 << 20;      ///< memory for incomplete deltas, oldest dropped first
+  int32_t max_chunks = 4096;                  ///< a chunk announcing more is rejected
+};
+
+class DeltaAssembler {
+ public:
+  explicit DeltaAssembler(DeltaAssemblerLimits limits = {}) : limits_(limits) {}
+
+  /// Adds a chunk at monotonic time now_s; returns all chunks of its delta
+  /// when this one completes it. Throws std::invalid_argument for a chunk
+  /// inconsistent with itself or with earlier chunks of its delta.
+  std::optional<std::vector<map_delta_t>> Add(map_delta_t chunk, double now_s);
+
+  /// Drops deltas incomplete for longer than the timeout; returns how many.
+  int64_t Expire(double now_s);
+
+  size_t pending_deltas() const { return pending_.size(); }
+  int64_t pending_bytes() const { return pending_bytes_; }
+  int64_t dropped() const { return dropped_; }
+
+ private:
+  using Key = std::pair<std::string, int64_t>;
+  struct Pending {
+    int32_t num_chunks = 0;
+    std::vector<std::optional<map_delta_t>> chunks;
+    int32_t have = 0;
+    int64_t bytes = 0;
+    double first_seen_s = 0;
+  };
+
+  DeltaAssemblerLimits limits_;
+  std::map<Key, Pending> pending_;
+  int64_t pending_bytes_ = 0;
+  int64_t dropped_ = 0;
+};
+
+}  // namespace frontel::map

@@ -1,0 +1,90 @@
+#pragma once
+// MAP_* on the bus: MapServerNode adapts MapService (frontel-map's main uses
+// it), SyncClientNode adapts SyncClient (the scorer and tools use it).
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <set>
+#include <string>
+#include <variant>
+
+#include "frontel/common/bus.h"
+#include "frontel/common/heartbeat.h"
+#include "frontel/common/system_config.h"
+#include "frontel/map/map_service.h"
+#include "frontel/map/sync_client.h"
+
+namespace frontel::map {
+
+class MapServerNode {
+ public:
+  /// Subscribes MAP_DELTA and MAP_SYNC_REQUEST; publishes MAP_STATUS every
+  /// status period and after each applied batch of deltas (after its snapshot),
+  /// and a heartbeat.
+  MapServerNode(Bus& bus, const SystemConfig& system, MapService& service, const std::string& process_name);
+  ~MapServerNode();
+  MapServerNode(const MapServerNode&) = delete;
+  MapServerNode& operator=(const MapServerNode&) = delete;
+
+  /// Snapshot and status after applied deltas; sends queued sync replies as
+  /// fast as the pacing allows. Call after every SpinOnce.
+  void Pump();
+  /// Spins and pumps until stop() returns true.
+  void Run(const std::function<bool()>& stop);
+  bool sending() const { return !queue_.empty(); }
+  const std::string& server_id() const { return heartbeat_.instance(); }
+  Heartbeat& heartbeat() { return heartbeat_; }
+
+ private:
+  using Outgoing = std::variant<map_sync_reply_t, map_digest_t>;
+  void OnSyncRequest(const map_sync_request_t& request);
+  void PublishStatus();
+  void UpdateCounters();
+
+  Bus& bus_;
+  ChannelNames channels_;
+  MapService& service_;
+  Heartbeat heartbeat_;
+  std::deque<std::pair<int64_t, Outgoing>> queue_;  // (request id, message)
+  std::multiset<int64_t> queued_requests_;
+  int64_t queued_bytes_ = 0;
+  double tokens_ = 0;
+  double last_refill_s_ = 0;
+  bool applied_since_status_ = false;
+  std::vector<Bus::SubscriptionId> subscriptions_;
+  Bus::TimerId status_timer_;
+  Bus::TimerId expire_timer_;
+};
+
+class SyncClientNode {
+ public:
+  /// Subscribes MAP_SYNC_REPLY, MAP_DIGEST and MAP_STATUS; a MAP_STATUS with
+  /// another version than the replica's starts a sync round.
+  SyncClientNode(Bus& bus, const ChannelNames& channels, SyncClientParams params, std::string client_id);
+  ~SyncClientNode();
+  SyncClientNode(const SyncClientNode&) = delete;
+  SyncClientNode& operator=(const SyncClientNode&) = delete;
+
+  /// Starts a round now (if none is running).
+  void RequestUpdate();
+  /// Spins the bus until the replica holds a version >= min_version exactly;
+  /// false on timeout.
+  bool SyncUntil(int64_t min_version, double timeout_s);
+  SyncClient& client() { return client_; }
+  /// The latest MAP_STATUS version seen (-1 if none).
+  int64_t server_version() const { return server_version_; }
+
+ private:
+  void Send(const std::optional<map_sync_request_t>& request);
+
+  Bus& bus_;
+  ChannelNames channels_;
+  SyncClient client_;
+  int64_t server_version_ = -1;
+  std::vector<Bus::SubscriptionId> subscriptions_;
+  Bus::TimerId poll_timer_;
+};
+
+}  // namespace frontel::map

@@ -1,0 +1,144 @@
+#pragma once
+// Σ (surfels) and Φ (frontels) in voxel-aligned blocks, each with the map
+// version of its last change and a checksum. No bus here: frontel-map and the
+// tests drive it directly.
+//
+// A delta clears its regions, then adds its elements. Apply() validates the
+// whole delta before it changes anything (atomic) and applies a (source,
+// delta_id) at most once (idempotent). The map version rises by one per
+// applied delta and every block whose contents it changes takes that version.
+// A block emptied by a delta stays as an empty block (a tombstone) so that a
+// replica syncing "since v" learns of the deletion.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "frontel/map/element_codec.h"
+#include "frontel/map_block_t.hpp"
+#include "frontel/map_delta_t.hpp"
+#include "frontel/map_region_t.hpp"
+
+namespace frontel::map {
+
+/// Block index (i, j, k): the block covers [i, i+1) x [j, j+1) x [k, k+1) times the block size.
+using BlockKey = std::array<int32_t, 3>;
+
+struct Block {
+  int64_t version = 0;    ///< map version of the last change
+  uint64_t checksum = 0;  ///< ElementsChecksum(surfels, frontels)
+  std::vector<Element> surfels;
+  std::vector<Element> frontels;
+
+  bool empty() const { return surfels.empty() && frontels.empty(); }
+  size_t size() const { return surfels.size() + frontels.size(); }
+};
+
+/// A region a delta clears: an axis-aligned box (min_W <= p < max_W) or a
+/// sphere (|p - center_W| <= radius_m).
+struct ClearRegion {
+  enum class Shape { kBox, kSphere };
+  Shape shape = Shape::kBox;
+  Eigen::Vector3d min_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+
+  static ClearRegion Box(const Eigen::Vector3d& min_W, const Eigen::Vector3d& max_W);
+  static ClearRegion Sphere(const Eigen::Vector3d& center_W, double radius_m);
+  bool Contains(const Eigen::Vector3f& p_W) const;
+  /// Lower and upper corner of a box holding the region.
+  Eigen::Vector3d BoundsMin() const;
+  Eigen::Vector3d BoundsMax() const;
+};
+
+/// A whole delta (all chunks), decoded.
+struct MapDelta {
+  std::string source;
+  int64_t delta_id = 0;
+  std::vector<ClearRegion> clear_regions;
+  std::vector<Element> surfels;
+  std::vector<Element> frontels;
+};
+
+/// Decodes the chunks of one delta (any order, all present) into a MapDelta;
+/// throws std::invalid_argument naming the problem (bad region, layout,
+/// sizes, NaN, chunks that disagree).
+MapDelta DecodeDelta(const std::vector<map_delta_t>& chunks);
+ClearRegion DecodeRegion(const map_region_t& region);
+map_region_t EncodeRegion(const ClearRegion& region);
+
+/// The wire form of a block. `layout` LAYOUT_COMPACT16 falls back to
+/// LAYOUT_FLOAT32 when the block's elements do not share one radius.
+map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout);
+/// Decodes a block's elements (version and checksum copied as they are);
+/// throws std::invalid_argument for bad sizes, layouts or elements.
+Block DecodeBlock(const map_block_t& message);
+
+/// Splits a delta's elements into map_delta_t chunks of at most
+/// max_message_bytes each (about), binned by block_size_m (the producer side;
+/// tests and tools use it).
+std::vector<map_delta_t> EncodeDelta(const MapDelta& delta, double block_size_m, int8_t layout,
+                                     size_t max_message_bytes, int64_t utime);
+
+struct AppliedDelta {
+  std::string source;
+  int64_t delta_id = 0;
+  int64_t version = 0;  ///< the map version it produced
+};
+
+struct MapCounts {
+  int64_t blocks = 0;  ///< non-empty blocks
+  int64_t surfels = 0;
+  int64_t frontels = 0;
+  int64_t bytes = 0;  ///< element memory, bytes
+};
+
+class MapStore {
+ public:
+  /// block_size_m > 0; applied_history: how many applied delta ids are
+  /// remembered for idempotence.
+  explicit MapStore(double block_size_m, size_t applied_history = 4096);
+
+  struct ApplyResult {
+    bool applied = false;  ///< false: this delta id was applied before
+    int64_t version = 0;   ///< the version the delta produced
+    std::vector<BlockKey> changed_blocks;
+  };
+  /// Applies a delta atomically and at most once; throws std::invalid_argument
+  /// (the map unchanged) for invalid content.
+  ApplyResult Apply(const MapDelta& delta);
+
+  /// The version a delta produced, if it is among the remembered ones.
+  std::optional<int64_t> AppliedVersion(const std::string& source, int64_t delta_id) const;
+  const std::deque<AppliedDelta>& applied() const { return applied_; }
+
+  BlockKey KeyOf(const Eigen::Vector3f& p_W) const;
+  double block_size_m() const { return block_size_m_; }
+  int64_t version() const { return version_; }
+  /// Every block, empty ones (deleted) included.
+  const std::map<BlockKey, Block>& blocks() const { return blocks_; }
+  const Block* Find(const BlockKey& key) const;
+  /// Keys of the blocks (empty ones included) changed after `version`.
+  std::vector<BlockKey> ChangedSince(int64_t version) const;
+  MapCounts Counts() const;
+
+  /// Replaces the whole state (snapshot reload); checks every block's
+  /// checksum and key and throws std::invalid_argument on a mismatch.
+  void Restore(int64_t version, std::map<BlockKey, Block> blocks, std::deque<AppliedDelta> applied);
+
+ private:
+  double block_size_m_;
+  size_t applied_history_;
+  int64_t version_ = 0;
+  std::map<BlockKey, Block> blocks_;
+  std::deque<AppliedDelta> applied_;
+  std::map<std::pair<std::string, int64_t>, int64_t> applied_index_;
+};
+
+}  // namespace frontel::map

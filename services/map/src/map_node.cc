@@ -1,0 +1,166 @@
+#include "frontel/map/map_node.h"
+
+#include <algorithm>
+
+#include "frontel/common/log.h"
+#include "frontel/common/time.h"
+#include "frontel/heartbeat_t.hpp"
+
+namespace frontel::map {
+
+MapServerNode::MapServerNode(Bus& bus, const SystemConfig& system, MapService& service, const std::string& process_name)
+    : bus_(bus),
+      channels_(system.channels),
+      service_(service),
+      heartbeat_(bus, system.channels.heartbeat, process_name, system.bus.heartbeat_period_s) {
+  subscriptions_.push_back(bus_.Subscribe<map_delta_t>(channels_.map_delta, [this](const map_delta_t& m, const MessageInfo&) {
+    std::string error;
+    const auto result = service_.OnDeltaChunk(m, MonotonicSeconds(), &error);
+    // A re-sent delta is answered too: the producer re-sends because it missed the status.
+    if (result == MapService::DeltaResult::kApplied ||
+        (result == MapService::DeltaResult::kDuplicate && m.chunk_index == 0)) {
+      applied_since_status_ = true;
+    }
+    if (result == MapService::DeltaResult::kRejected) bus_.CountBad(channels_.map_delta + ": " + error);
+  }));
+  subscriptions_.push_back(bus_.Subscribe<map_sync_request_t>(
+      channels_.map_sync_request, [this](const map_sync_request_t& m, const MessageInfo&) { OnSyncRequest(m); }));
+  status_timer_ = bus_.AddTimer(service_.params().status_period_s, [this] { PublishStatus(); });
+  expire_timer_ = bus_.AddTimer(std::max(0.1, service_.params().delta_timeout_s / 4),
+                                [this] { service_.Expire(MonotonicSeconds()); });
+  last_refill_s_ = MonotonicSeconds();
+  tokens_ = service_.params().send_burst_bytes;
+  heartbeat_.SetState(heartbeat_t::STATE_READY);
+}
+
+MapServerNode::~MapServerNode() {
+  for (auto id : subscriptions_) bus_.Unsubscribe(id);
+  bus_.CancelTimer(status_timer_);
+  bus_.CancelTimer(expire_timer_);
+}
+
+void MapServerNode::OnSyncRequest(const map_sync_request_t& request) {
+  // A client that re-sends while its answer is still queued gets it once.
+  if (queued_requests_.count(request.request_id)) return;
+  if (queued_bytes_ > service_.params().max_queued_bytes) {
+    bus_.CountDropped(1, channels_.map_sync_request + ": reply queue full, request " +
+                             std::to_string(request.request_id) + " left for its retry");
+    return;
+  }
+  SyncResponse response;
+  try {
+    response = service_.OnSyncRequest(request, NowUtime());
+  } catch (const std::invalid_argument& e) {
+    bus_.CountBad(channels_.map_sync_request + ": " + e.what());
+    return;
+  }
+  for (auto& r : response.replies) {
+    queued_requests_.insert(request.request_id);
+    queue_.emplace_back(request.request_id, std::move(r));
+  }
+  for (auto& d : response.digests) {
+    queued_requests_.insert(request.request_id);
+    queue_.emplace_back(request.request_id, std::move(d));
+  }
+  queued_bytes_ += response.bytes;
+}
+
+void MapServerNode::Pump() {
+  if (applied_since_status_) {
+    // The status announces delta ids only once the snapshot holds them.
+    service_.SaveSnapshotIfDirty();
+    PublishStatus();
+    applied_since_status_ = false;
+  }
+  const MapParams& p = service_.params();
+  const double now = MonotonicSeconds();
+  tokens_ = std::min<double>(p.send_burst_bytes, tokens_ + (now - last_refill_s_) * p.send_rate_mb_s * 1e6);
+  last_refill_s_ = now;
+  while (!queue_.empty() && tokens_ > 0) {
+    auto& [request_id, message] = queue_.front();
+    const int64_t size = std::visit([](const auto& m) { return static_cast<int64_t>(m.getEncodedSize()); }, message);
+    if (std::holds_alternative<map_sync_reply_t>(message)) {
+      bus_.Publish(channels_.map_sync_reply, std::get<map_sync_reply_t>(message));
+    } else {
+      auto& digest = std::get<map_digest_t>(message);
+      digest.utime = NowUtime();
+      bus_.Publish(channels_.map_digest, digest);
+    }
+    tokens_ -= static_cast<double>(size);
+    queued_bytes_ -= size;
+    queued_requests_.erase(queued_requests_.find(request_id));
+    queue_.pop_front();
+  }
+}
+
+void MapServerNode::Run(const std::function<bool()>& stop) {
+  while (!stop()) {
+    bus_.SpinOnce(queue_.empty() && !applied_since_status_ ? 0.05 : 0.001);
+    Pump();
+  }
+}
+
+void MapServerNode::UpdateCounters() {
+  const auto& c = service_.counters();
+  heartbeat_.SetCounter("map_version", service_.store().version());
+  heartbeat_.SetCounter("deltas_applied", c.deltas_applied);
+  heartbeat_.SetCounter("deltas_duplicate", c.deltas_duplicate);
+  heartbeat_.SetCounter("deltas_rejected", c.deltas_rejected);
+  heartbeat_.SetCounter("deltas_expired", c.deltas_expired);
+  heartbeat_.SetCounter("sync_requests", c.sync_requests);
+  heartbeat_.SetCounter("snapshots_written", c.snapshots_written);
+  heartbeat_.SetCounter("snapshot_errors", c.snapshot_errors);
+  heartbeat_.SetCounter("snapshots_rejected", c.snapshots_rejected);
+  heartbeat_.SetCounter("reply_queue_bytes", queued_bytes_);
+  heartbeat_.SetState(c.snapshot_errors > 0 || c.snapshots_rejected > 0 ? heartbeat_t::STATE_DEGRADED
+                                                                        : heartbeat_t::STATE_READY);
+}
+
+void MapServerNode::PublishStatus() {
+  UpdateCounters();
+  bus_.Publish(channels_.map_status, service_.MakeStatus(heartbeat_.instance(), NowUtime()));
+}
+
+SyncClientNode::SyncClientNode(Bus& bus, const ChannelNames& channels, SyncClientParams params, std::string client_id)
+    : bus_(bus), channels_(channels), client_(std::move(client_id), params) {
+  subscriptions_.push_back(bus_.Subscribe<map_sync_reply_t>(
+      channels_.map_sync_reply,
+      [this](const map_sync_reply_t& m, const MessageInfo&) { client_.OnReply(m, MonotonicSeconds()); }));
+  subscriptions_.push_back(bus_.Subscribe<map_digest_t>(
+      channels_.map_digest,
+      [this](const map_digest_t& m, const MessageInfo&) { Send(client_.OnDigest(m, MonotonicSeconds())); }));
+  subscriptions_.push_back(bus_.Subscribe<map_status_t>(channels_.map_status, [this](const map_status_t& m, const MessageInfo&) {
+    server_version_ = m.map_version;
+    if (m.map_version != client_.synced_version()) RequestUpdate();
+  }));
+  poll_timer_ = bus_.AddTimer(0.05, [this] { Send(client_.Poll(MonotonicSeconds())); });
+}
+
+SyncClientNode::~SyncClientNode() {
+  for (auto id : subscriptions_) bus_.Unsubscribe(id);
+  bus_.CancelTimer(poll_timer_);
+}
+
+void SyncClientNode::Send(const std::optional<map_sync_request_t>& request) {
+  if (request) bus_.Publish(channels_.map_sync_request, *request);
+}
+
+void SyncClientNode::RequestUpdate() { Send(client_.RequestUpdate(MonotonicSeconds())); }
+
+bool SyncClientNode::SyncUntil(int64_t min_version, double timeout_s) {
+  RequestUpdate();
+  double last_round_s = MonotonicSeconds();
+  return bus_.SpinUntil(
+      [&] {
+        if (client_.synced_version() >= min_version && !client_.syncing()) return true;
+        // Synced, but to an older version: go again, at a modest rate (MAP_STATUS also triggers rounds).
+        if (!client_.syncing() && MonotonicSeconds() - last_round_s > 0.1) {
+          last_round_s = MonotonicSeconds();
+          RequestUpdate();
+        }
+        return false;
+      },
+      timeout_s);
+}
+
+}  // namespace frontel::map

@@ -1,0 +1,114 @@
+#include "frontel/map/map_service.h"
+
+#include "frontel/common/log.h"
+#include "frontel/map/sync_client.h"
+
+namespace frontel::map {
+
+MapService::MapService(MapParams params)
+    : params_(std::move(params)),
+      assembler_(DeltaAssemblerLimits{params_.delta_timeout_s, params_.max_pending_delta_bytes, params_.max_delta_chunks}) {
+  serve_options_.max_message_bytes = static_cast<size_t>(params_.max_message_bytes);
+  serve_options_.layout = LayoutFromName(params_.wire_layout);
+  store_ = std::make_unique<MapStore>(params_.block_size_m, static_cast<size_t>(params_.applied_history));
+  if (params_.snapshot_dir.empty()) return;
+  snapshots_ = std::make_unique<SnapshotDirectory>(params_.snapshot_dir, params_.keep_snapshots);
+  auto loaded = snapshots_->LoadNewest(static_cast<size_t>(params_.applied_history));
+  for (const std::string& r : loaded.rejected) {
+    FRONTEL_LOG(Error) << "snapshot rejected: " << r;
+    ++counters_.snapshots_rejected;
+    counters_.last_error = "snapshot rejected: " + r;
+  }
+  rejected_snapshots_ = loaded.rejected;
+  if (!loaded.store) return;
+  if (loaded.store->block_size_m() != params_.block_size_m) {
+    FRONTEL_LOG(Warn) << loaded.path << " has blocks of " << loaded.store->block_size_m()
+                      << " m, not the configured " << params_.block_size_m << " m: keeping the snapshot's";
+  }
+  store_ = std::move(loaded.store);
+  loaded_snapshot_ = loaded.path;
+  const MapCounts c = store_->Counts();
+  FRONTEL_LOG(Info) << "loaded " << loaded.path << ": version " << store_->version() << ", " << c.surfels
+                    << " surfels, " << c.frontels << " frontels in " << c.blocks << " blocks";
+}
+
+MapService::DeltaResult MapService::OnDeltaChunk(const map_delta_t& chunk, double now_s, std::string* error) {
+  auto reject = [&](const std::string& why) {
+    ++counters_.deltas_rejected;
+    counters_.last_error = why;
+    if (error) *error = why;
+    return DeltaResult::kRejected;
+  };
+  // A re-sent delta that is already in the map costs nothing more.
+  if (store_->AppliedVersion(chunk.source, chunk.delta_id)) {
+    if (chunk.chunk_index == 0) ++counters_.deltas_duplicate;
+    return DeltaResult::kDuplicate;
+  }
+  try {
+    auto whole = assembler_.Add(chunk, now_s);
+    if (!whole) return DeltaResult::kIncomplete;
+    const MapDelta delta = DecodeDelta(*whole);
+    const auto result = store_->Apply(delta);
+    if (!result.applied) {
+      ++counters_.deltas_duplicate;
+      return DeltaResult::kDuplicate;
+    }
+    ++counters_.deltas_applied;
+    dirty_ = true;
+    return DeltaResult::kApplied;
+  } catch (const std::invalid_argument& e) {
+    return reject("delta " + std::to_string(chunk.delta_id) + " from '" + chunk.source + "' rejected: " + e.what());
+  } catch (const std::length_error& e) {
+    return reject("delta " + std::to_string(chunk.delta_id) + " rejected: impossible size");
+  }
+}
+
+void MapService::Expire(double now_s) { counters_.deltas_expired += assembler_.Expire(now_s); }
+
+bool MapService::SaveSnapshotIfDirty() {
+  if (!dirty_ || !snapshots_) return true;
+  try {
+    snapshots_->Save(*store_);
+    ++counters_.snapshots_written;
+    dirty_ = false;
+    return true;
+  } catch (const SnapshotError& e) {
+    ++counters_.snapshot_errors;
+    counters_.last_error = std::string("snapshot: ") + e.what();
+    FRONTEL_LOG(Error) << counters_.last_error;
+    return false;
+  }
+}
+
+SyncResponse MapService::OnSyncRequest(const map_sync_request_t& request, int64_t utime) {
+  ++counters_.sync_requests;
+  try {
+    return ServeSync(*store_, request, serve_options_, utime);
+  } catch (const std::invalid_argument& e) {
+    ++counters_.sync_rejected;
+    counters_.last_error = e.what();
+    throw;
+  }
+}
+
+map_status_t MapService::MakeStatus(const std::string& server_id, int64_t utime) const {
+  map_status_t s{};
+  s.utime = utime;
+  s.server_id = server_id;
+  s.map_version = store_->version();
+  const MapCounts c = store_->Counts();
+  s.num_blocks = c.blocks;
+  s.num_surfels = c.surfels;
+  s.num_frontels = c.frontels;
+  s.bytes = c.bytes;
+  const auto& applied = store_->applied();
+  const size_t n = std::min(applied.size(), static_cast<size_t>(params_.status_recent_deltas));
+  for (size_t i = applied.size() - n; i < applied.size(); ++i) {
+    s.applied_delta_ids.push_back(applied[i].delta_id);
+    s.applied_versions.push_back(applied[i].version);
+  }
+  s.num_applied = static_cast<int32_t>(n);
+  return s;
+}
+
+}  // namespace frontel::map

@@ -1,0 +1,251 @@
+#include "frontel/map/snapshot.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "frontel/common/hash.h"
+
+namespace frontel::map {
+namespace {
+
+constexpr char kMagic[8] = {'F', 'R', 'N', 'T', 'L', 'M', 'A', 'P'};
+constexpr uint32_t kFormat = 1;
+constexpr size_t kHeaderBytes = 8 + 4 + 8 + 8;
+constexpr char kPrefix[] = "snapshot-";
+constexpr char kSuffix[] = ".fmap";
+
+class Writer {
+ public:
+  template <class T>
+  void Put(T v) {
+    const size_t at = bytes.size();
+    bytes.resize(at + sizeof(T));
+    std::memcpy(bytes.data() + at, &v, sizeof(T));
+  }
+  std::vector<uint8_t> bytes;
+};
+
+class Reader {
+ public:
+  Reader(const uint8_t* data, size_t size) : data_(data), size_(size) {}
+  template <class T>
+  T Get() {
+    Need(sizeof(T));
+    T v;
+    std::memcpy(&v, data_ + at_, sizeof(T));
+    at_ += sizeof(T);
+    return v;
+  }
+  const uint8_t* Take(size_t n) {
+    Need(n);
+    const uint8_t* p = data_ + at_;
+    at_ += n;
+    return p;
+  }
+  size_t left() const { return size_ - at_; }
+
+ private:
+  void Need(size_t n) const {
+    if (n > size_ - at_) throw SnapshotError("truncated body");
+  }
+  const uint8_t* data_;
+  size_t size_;
+  size_t at_ = 0;
+};
+
+std::string Errno(const std::string& what, const std::string& path) {
+  return what + " " + path + ": " + std::strerror(errno);
+}
+
+void WriteAll(int fd, const uint8_t* data, size_t size, const std::string& path) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw SnapshotError(Errno("cannot write", path));
+    }
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+}  // namespace
+
+void WriteSnapshot(const MapStore& store, const std::string& path) {
+  Writer body;
+  body.Put(store.block_size_m());
+  body.Put(store.version());
+  body.Put(static_cast<uint32_t>(store.applied().size()));
+  for (const AppliedDelta& a : store.applied()) {
+    body.Put(static_cast<uint32_t>(a.source.size()));
+    body.bytes.insert(body.bytes.end(), a.source.begin(), a.source.end());
+    body.Put(a.delta_id);
+    body.Put(a.version);
+  }
+  body.Put(static_cast<uint64_t>(store.blocks().size()));
+  for (const auto& [key, block] : store.blocks()) {
+    for (int32_t k : key) body.Put(k);
+    body.Put(block.version);
+    body.Put(block.checksum);
+    body.Put(static_cast<uint32_t>(block.surfels.size()));
+    body.Put(static_cast<uint32_t>(block.frontels.size()));
+    AppendFloat32(block.surfels, body.bytes);
+    AppendFloat32(block.frontels, body.bytes);
+  }
+  Writer header;
+  header.bytes.insert(header.bytes.end(), std::begin(kMagic), std::end(kMagic));
+  header.Put(kFormat);
+  header.Put(static_cast<uint64_t>(body.bytes.size()));
+  header.Put(Fnv1a64(body.bytes.data(), body.bytes.size()));
+
+  const std::string temp = path + ".tmp";
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw SnapshotError(Errno("cannot create", temp));
+  try {
+    WriteAll(fd, header.bytes.data(), header.bytes.size(), temp);
+    WriteAll(fd, body.bytes.data(), body.bytes.size(), temp);
+    if (::fsync(fd) != 0) throw SnapshotError(Errno("cannot fsync", temp));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw;
+  }
+  ::close(fd);
+  if (::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string why = Errno("cannot rename onto", path);
+    ::unlink(temp.c_str());
+    throw SnapshotError(why);
+  }
+  // The rename itself must reach the disk too.
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  const int dir_fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SnapshotError("cannot open");
+  const std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (file.size() < kHeaderBytes) throw SnapshotError("truncated header (" + std::to_string(file.size()) + " bytes)");
+  if (!std::equal(std::begin(kMagic), std::end(kMagic), file.begin())) throw SnapshotError("not a frontel-map snapshot");
+  Reader header(file.data() + 8, kHeaderBytes - 8);
+  const auto format = header.Get<uint32_t>();
+  const auto body_bytes = header.Get<uint64_t>();
+  const auto body_checksum = header.Get<uint64_t>();
+  if (format != kFormat) throw SnapshotError("unknown format " + std::to_string(format));
+  if (body_bytes != file.size() - kHeaderBytes) {
+    throw SnapshotError("length " + std::to_string(file.size() - kHeaderBytes) + " bytes, header says " +
+                        std::to_string(body_bytes) + " (truncated?)");
+  }
+  const uint8_t* body = file.data() + kHeaderBytes;
+  if (Fnv1a64(body, body_bytes) != body_checksum) throw SnapshotError("checksum mismatch (corrupt)");
+
+  Reader r(body, body_bytes);
+  const auto block_size_m = r.Get<double>();
+  const auto version = r.Get<int64_t>();
+  if (!(block_size_m >= 1e-3) || !(block_size_m <= 1e3) || version < 0) throw SnapshotError("bad block size or version");
+  std::deque<AppliedDelta> applied;
+  const auto num_applied = r.Get<uint32_t>();
+  for (uint32_t i = 0; i < num_applied; ++i) {
+    AppliedDelta a;
+    const auto len = r.Get<uint32_t>();
+    const uint8_t* s = r.Take(len);
+    a.source.assign(reinterpret_cast<const char*>(s), len);
+    a.delta_id = r.Get<int64_t>();
+    a.version = r.Get<int64_t>();
+    applied.push_back(std::move(a));
+  }
+  std::map<BlockKey, Block> blocks;
+  const auto num_blocks = r.Get<uint64_t>();
+  for (uint64_t i = 0; i < num_blocks; ++i) {
+    BlockKey key;
+    for (auto& k : key) k = r.Get<int32_t>();
+    Block b;
+    b.version = r.Get<int64_t>();
+    b.checksum = r.Get<uint64_t>();
+    const auto ns = r.Get<uint32_t>();
+    const auto nf = r.Get<uint32_t>();
+    const size_t element_bytes = (static_cast<size_t>(ns) + nf) * kFloat32ElementBytes;
+    if (element_bytes > r.left()) throw SnapshotError("truncated block");
+    try {
+      auto all = DecodeElements(map_block_t::LAYOUT_FLOAT32, r.Take(element_bytes), element_bytes, ns + static_cast<size_t>(nf));
+      b.surfels.assign(all.begin(), all.begin() + ns);
+      b.frontels.assign(all.begin() + ns, all.end());
+    } catch (const std::invalid_argument& e) {
+      throw SnapshotError(std::string("bad element: ") + e.what());
+    }
+    blocks.emplace(key, std::move(b));
+  }
+  if (r.left() != 0) throw SnapshotError("trailing bytes");
+  MapStore store(block_size_m, applied_history);
+  try {
+    store.Restore(version, std::move(blocks), std::move(applied));
+  } catch (const std::invalid_argument& e) {
+    throw SnapshotError(e.what());
+  }
+  return store;
+}
+
+SnapshotDirectory::SnapshotDirectory(std::string dir, int keep) : dir_(std::move(dir)), keep_(std::max(keep, 1)) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  if (ec) throw SnapshotError("cannot create snapshot folder " + dir_ + ": " + ec.message());
+}
+
+std::vector<std::string> SnapshotDirectory::List() const {
+  std::vector<std::pair<int64_t, std::string>> found;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kPrefix, 0) != 0 || name.size() <= sizeof(kPrefix) - 1 + sizeof(kSuffix) - 1 ||
+        name.substr(name.size() - (sizeof(kSuffix) - 1)) != kSuffix) {
+      continue;
+    }
+    const std::string digits = name.substr(sizeof(kPrefix) - 1, name.size() - (sizeof(kPrefix) - 1) - (sizeof(kSuffix) - 1));
+    if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit) || digits.size() > 18) continue;
+    found.emplace_back(std::stoll(digits), entry.path().string());
+  }
+  std::sort(found.begin(), found.end(), std::greater<>());
+  std::vector<std::string> paths;
+  for (auto& [version, path] : found) paths.push_back(std::move(path));
+  return paths;
+}
+
+std::string SnapshotDirectory::Save(const MapStore& store) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "%s%012lld%s", kPrefix, static_cast<long long>(store.version()), kSuffix);
+  const std::string path = (std::filesystem::path(dir_) / name).string();
+  WriteSnapshot(store, path);
+  const auto all = List();
+  for (size_t i = static_cast<size_t>(keep_); i < all.size(); ++i) {
+    std::error_code ec;
+    std::filesystem::remove(all[i], ec);
+  }
+  return path;
+}
+
+SnapshotDirectory::LoadResult SnapshotDirectory::LoadNewest(size_t applied_history) const {
+  LoadResult result;
+  for (const std::string& path : List()) {
+    try {
+      result.store = std::make_unique<MapStore>(ReadSnapshot(path, applied_history));
+      result.path = path;
+      return result;
+    } catch (const SnapshotError& e) {
+      result.rejected.push_back(path + ": " + e.what());
+    }
+  }
+  return result;
+}
+
+}  // namespace frontel::map

@@ -1,0 +1,214 @@
+// Snapshots (restart, corrupt and truncated files) and the PLY export, in
+// the library and through the frontel-map command line.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "frontel/map/map_service.h"
+#include "frontel/map/ply.h"
+#include "frontel/map/snapshot.h"
+#include "map_test_util.h"
+#include "support/test_support.h"
+
+namespace frontel::map {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = (fs::temp_directory_path() / ("frontel-map-test-" + std::to_string(::getpid()) + "-" +
+                                          std::to_string(counter_++)))
+                .string();
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  std::string path_;
+};
+
+MapParams Params(const std::string& dir) {
+  MapParams p;
+  p.snapshot_dir = dir;
+  p.keep_snapshots = 3;
+  return p;
+}
+
+void Feed(MapService& service, const MapDelta& delta) {
+  for (const auto& chunk : EncodeDelta(delta, 0.25, map_block_t::LAYOUT_FLOAT32, 64 * 1024, 1)) {
+    ASSERT_NE(service.OnDeltaChunk(chunk, 0), MapService::DeltaResult::kRejected);
+  }
+}
+
+void ExpectSameStore(const MapStore& a, const MapStore& b) {
+  EXPECT_EQ(a.version(), b.version());
+  ASSERT_EQ(a.blocks().size(), b.blocks().size());
+  for (const auto& [key, block] : a.blocks()) {
+    const Block* other = b.Find(key);
+    ASSERT_NE(other, nullptr);
+    EXPECT_EQ(other->version, block.version);
+    EXPECT_EQ(other->checksum, block.checksum);
+    EXPECT_EQ(other->surfels, block.surfels);
+    EXPECT_EQ(other->frontels, block.frontels);
+  }
+}
+
+TEST(MapSnapshot, RestartedServiceReloadsItsSnapshot) {
+  TempDir dir;
+  std::mt19937 random(21);
+  std::unique_ptr<MapStore> before;
+  {
+    MapService service(Params(dir.path()));
+    EXPECT_EQ(service.loaded_snapshot(), "");
+    for (int i = 1; i <= 3; ++i) {
+      Feed(service, test::RandomDelta(random, "tsdf", i, 2000, -1, 1));
+      ASSERT_TRUE(service.SaveSnapshotIfDirty());
+    }
+    EXPECT_EQ(service.counters().snapshots_written, 3);
+    before = std::make_unique<MapStore>(service.store());
+  }
+  MapService restarted(Params(dir.path()));
+  EXPECT_NE(restarted.loaded_snapshot(), "");
+  ExpectSameStore(*before, restarted.store());
+  // The applied delta ids survive the restart: a re-sent delta changes nothing.
+  std::mt19937 again(21);
+  Feed(restarted, test::RandomDelta(again, "tsdf", 1, 2000, -1, 1));
+  EXPECT_EQ(restarted.store().version(), 3);
+  EXPECT_EQ(restarted.counters().deltas_duplicate, 1);
+  // No temporary files are left behind.
+  for (const auto& entry : fs::directory_iterator(dir.path())) EXPECT_EQ(entry.path().extension(), ".fmap");
+}
+
+TEST(MapSnapshot, CorruptOrTruncatedNewestFallsBackToPreviousGood) {
+  TempDir dir;
+  std::mt19937 random(22);
+  std::unique_ptr<MapStore> at_version_2;
+  {
+    MapService service(Params(dir.path()));
+    for (int i = 1; i <= 3; ++i) {
+      Feed(service, test::RandomDelta(random, "tsdf", i, 1000, -1, 1));
+      ASSERT_TRUE(service.SaveSnapshotIfDirty());
+      if (i == 2) at_version_2 = std::make_unique<MapStore>(service.store());
+    }
+  }
+  SnapshotDirectory snapshots(dir.path(), 3);
+  const auto files = snapshots.List();
+  ASSERT_EQ(files.size(), 3u);
+
+  // One flipped byte in the middle of the newest.
+  {
+    std::fstream f(files[0], std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(files[0]) / 2));
+    f.put('\x5a');
+  }
+  EXPECT_THROW(ReadSnapshot(files[0]), SnapshotError);
+  {
+    MapService service(Params(dir.path()));
+    EXPECT_EQ(service.loaded_snapshot(), files[1]);
+    ASSERT_EQ(service.rejected_snapshots().size(), 1u);
+    EXPECT_NE(service.rejected_snapshots()[0].find("checksum"), std::string::npos) << service.rejected_snapshots()[0];
+    EXPECT_EQ(service.counters().snapshots_rejected, 1);
+    ExpectSameStore(*at_version_2, service.store());
+  }
+
+  // Truncated (a write cut short): detected as well, next older one used.
+  fs::resize_file(files[1], fs::file_size(files[1]) - 100);
+  try {
+    ReadSnapshot(files[1]);
+    ADD_FAILURE() << "truncated snapshot read without error";
+  } catch (const SnapshotError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+  MapService service(Params(dir.path()));
+  EXPECT_EQ(service.loaded_snapshot(), files[2]);
+  EXPECT_EQ(service.store().version(), 1);
+  EXPECT_EQ(service.rejected_snapshots().size(), 2u);
+
+  // Not a snapshot at all, and an empty file.
+  std::ofstream(dir.path() + "/snapshot-000000000009.fmap") << "hello";
+  std::ofstream(dir.path() + "/snapshot-000000000010.fmap");
+  MapService again(Params(dir.path()));
+  EXPECT_EQ(again.store().version(), 1);
+  EXPECT_EQ(again.rejected_snapshots().size(), 4u);
+}
+
+TEST(MapSnapshot, KeepsOnlyTheNewestFew) {
+  TempDir dir;
+  std::mt19937 random(23);
+  MapParams p = Params(dir.path());
+  p.keep_snapshots = 2;
+  MapService service(p);
+  for (int i = 1; i <= 5; ++i) {
+    Feed(service, test::RandomDelta(random, "tsdf", i, 10, -1, 1));
+    service.SaveSnapshotIfDirty();
+  }
+  const auto files = SnapshotDirectory(dir.path(), 2).List();
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_NE(files[0].find("000000000005"), std::string::npos);
+}
+
+TEST(MapPly, ExportReadsBack) {
+  TempDir dir;
+  std::mt19937 random(24);
+  MapStore store(0.25);
+  store.Apply(test::RandomDelta(random, "tsdf", 1, 3000, -1, 1));
+  const std::string path = dir.path() + "/map.ply";
+  WritePly(store, path);
+  const auto back = ReadPly(path);
+  size_t i = 0, frontels = 0;
+  for (const auto& [key, block] : store.blocks()) {
+    for (const auto* part : {&block.surfels, &block.frontels}) {
+      for (const Element& e : *part) {
+        ASSERT_LT(i, back.size());
+        EXPECT_EQ(back[i].element, e);
+        EXPECT_EQ(back[i].frontel, part == &block.frontels);
+        frontels += back[i].frontel ? 1 : 0;
+        ++i;
+      }
+    }
+  }
+  EXPECT_EQ(i, back.size());
+  EXPECT_EQ(static_cast<int64_t>(frontels), store.Counts().frontels);
+  std::ifstream header(path);
+  std::string text((std::istreambuf_iterator<char>(header)), {});
+  for (const char* field : {"property float x", "property float normal_x", "property float radius", "property uchar frontel"}) {
+    EXPECT_NE(text.find(field), std::string::npos) << field;
+  }
+}
+
+TEST(MapCommandLine, InspectAndExport) {
+  TempDir dir;
+  std::mt19937 random(25);
+  {
+    MapService service(Params(dir.path()));
+    Feed(service, test::RandomDelta(random, "tsdf", 1, 400, -1, 1));
+    service.SaveSnapshotIfDirty();
+  }
+  const std::string binary = frontel::test::BinaryDir() + "/bin/frontel-map";
+  const std::string snapshot = SnapshotDirectory(dir.path(), 3).List().at(0);
+  {
+    frontel::test::ChildProcess inspect({binary, "inspect", snapshot});
+    EXPECT_EQ(inspect.Wait(30), 0);
+  }
+  const std::string ply = dir.path() + "/out.ply";
+  {
+    frontel::test::ChildProcess exporter({binary, "export", "--ply", ply, "--snapshot-dir", dir.path(), "--config",
+                                          frontel::test::SourceDir() + "/config/system.yaml"});
+    ASSERT_EQ(exporter.Wait(30), 0);
+  }
+  EXPECT_EQ(ReadPly(ply).size(), 400u);
+  std::ofstream(dir.path() + "/broken.fmap") << "FRNTLMAP but not really";
+  frontel::test::ChildProcess bad({binary, "inspect", dir.path() + "/broken.fmap"});
+  EXPECT_EQ(bad.Wait(30), 1);
+}
+
+}  // namespace
+}  // namespace frontel::map

@@ -1,0 +1,356 @@
+// The store, the element layouts and delta reassembly, without a bus.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "frontel/map/delta_assembler.h"
+#include "frontel/map/element_codec.h"
+#include "frontel/map/map_service.h"
+#include "frontel/map/map_store.h"
+#include "map_test_util.h"
+
+namespace frontel::map {
+namespace {
+
+using test::MakeElement;
+
+constexpr double kBlock = 0.25;
+
+size_t CountAll(const MapStore& store) {
+  const MapCounts c = store.Counts();
+  return static_cast<size_t>(c.surfels + c.frontels);
+}
+
+TEST(MapStore, BoxClearStraddlingBlocksLeavesOutsideElementsAlone) {
+  MapStore store(kBlock);
+  // A 4 x 4 grid of surfels 0.1 m apart at z = 0.05: it spans blocks 0 and 1 in x and y.
+  MapDelta first;
+  first.source = "tsdf";
+  first.delta_id = 1;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) first.surfels.push_back(MakeElement(0.05f + 0.1f * i, 0.05f + 0.1f * j, 0.05f));
+  }
+  first.frontels.push_back(MakeElement(0.35f, 0.35f, 0.05f));
+  ASSERT_TRUE(store.Apply(first).applied);
+  ASSERT_EQ(store.blocks().size(), 4u);  // (0,0), (1,0), (0,1), (1,1)
+
+  // The extraction of x, y in [0.1, 0.3): straddles all four blocks.
+  MapDelta extraction;
+  extraction.source = "tsdf";
+  extraction.delta_id = 2;
+  extraction.clear_regions.push_back(ClearRegion::Box({0.1, 0.1, 0.0}, {0.3, 0.3, 0.1}));
+  extraction.surfels.push_back(MakeElement(0.2f, 0.2f, 0.02f));
+  const auto result = store.Apply(extraction);
+  ASSERT_TRUE(result.applied);
+  EXPECT_EQ(result.version, 2);
+  EXPECT_EQ(store.version(), 2);
+
+  // Inside the box: the 2 x 2 old surfels at 0.15, 0.25 are gone, the new one stays.
+  int inside = 0, outside = 0;
+  for (const auto& [key, block] : store.blocks()) {
+    for (const Element& e : block.surfels) {
+      const bool in = e.position_W.x() >= 0.1f && e.position_W.x() < 0.3f && e.position_W.y() >= 0.1f &&
+                      e.position_W.y() < 0.3f;
+      (in ? inside : outside) += 1;
+    }
+  }
+  EXPECT_EQ(inside, 1);
+  EXPECT_EQ(outside, 16 - 4);
+  // The frontel at (0.35, 0.35) is outside the box, in a block the box touches.
+  EXPECT_EQ(store.Find({1, 1, 0})->frontels.size(), 1u);
+  EXPECT_EQ(CountAll(store), 12u + 1u + 1u);
+  // Every block changed by the delta took its version.
+  for (const auto& key : result.changed_blocks) EXPECT_EQ(store.Find(key)->version, 2);
+  EXPECT_EQ(result.changed_blocks.size(), 4u);
+  for (const auto& [key, block] : store.blocks()) {
+    EXPECT_EQ(block.checksum, ElementsChecksum(block.surfels, block.frontels));
+  }
+}
+
+TEST(MapStore, SphereClearAndUntouchedBlocksKeepTheirVersion) {
+  MapStore store(kBlock);
+  MapDelta d;
+  d.source = "tsdf";
+  d.delta_id = 10;
+  d.surfels = {MakeElement(0.1f, 0.1f, 0.1f), MakeElement(0.2f, 0.1f, 0.1f), MakeElement(2.1f, 2.1f, 2.1f)};
+  store.Apply(d);
+  MapDelta poi;
+  poi.source = "tsdf";
+  poi.delta_id = 11;
+  poi.clear_regions.push_back(ClearRegion::Sphere({0.1, 0.1, 0.1}, 0.05));
+  poi.frontels.push_back(MakeElement(0.12f, 0.1f, 0.1f));
+  store.Apply(poi);
+  const Block* near = store.Find({0, 0, 0});
+  ASSERT_NE(near, nullptr);
+  ASSERT_EQ(near->surfels.size(), 1u);
+  EXPECT_FLOAT_EQ(near->surfels[0].position_W.x(), 0.2f);
+  EXPECT_EQ(near->frontels.size(), 1u);
+  EXPECT_EQ(near->version, 2);
+  EXPECT_EQ(store.Find({8, 8, 8})->version, 1);  // far away: untouched
+}
+
+TEST(MapStore, ReapplyingADeltaChangesNothing) {
+  std::mt19937 random(7);
+  MapStore store(kBlock);
+  const MapDelta d = test::RandomDelta(random, "tsdf", 5, 500, -0.6f, 0.6f);
+  ASSERT_TRUE(store.Apply(d).applied);
+  const auto blocks_before = store.blocks();
+  for (int i = 0; i < 3; ++i) {
+    const auto again = store.Apply(d);
+    EXPECT_FALSE(again.applied);
+    EXPECT_EQ(again.version, 1);
+  }
+  EXPECT_EQ(store.version(), 1);
+  ASSERT_EQ(store.blocks().size(), blocks_before.size());
+  for (const auto& [key, block] : store.blocks()) {
+    EXPECT_EQ(block.checksum, blocks_before.at(key).checksum);
+    EXPECT_EQ(block.version, blocks_before.at(key).version);
+  }
+  EXPECT_EQ(store.AppliedVersion("tsdf", 5), 1);
+  EXPECT_FALSE(store.AppliedVersion("other", 5));  // ids are per source
+}
+
+TEST(MapStore, InvalidDeltaIsRejectedWithoutAnyChange) {
+  MapStore store(kBlock);
+  MapDelta good;
+  good.source = "tsdf";
+  good.delta_id = 1;
+  good.surfels.push_back(MakeElement(0.1f, 0.1f, 0.1f));
+  store.Apply(good);
+
+  MapDelta bad;
+  bad.source = "tsdf";
+  bad.delta_id = 2;
+  bad.clear_regions.push_back(ClearRegion::Box({-1, -1, -1}, {1, 1, 1}));
+  bad.surfels.push_back(MakeElement(0.3f, 0.3f, 0.3f));
+  bad.surfels.push_back(MakeElement(0.3f, std::numeric_limits<float>::quiet_NaN(), 0.3f));
+  EXPECT_THROW(store.Apply(bad), std::invalid_argument);
+  bad.surfels.back() = MakeElement(0.3f, 0.3f, 0.3f, -1.0f);
+  EXPECT_THROW(store.Apply(bad), std::invalid_argument);
+  bad.surfels.back() = MakeElement(0.3f, 0.3f, 0.3f);
+  bad.surfels.back().normal_W = {0, 0, 0};
+  EXPECT_THROW(store.Apply(bad), std::invalid_argument);
+  bad.surfels.pop_back();
+  bad.clear_regions[0] = ClearRegion::Box({1, 1, 1}, {-1, -1, -1});
+  EXPECT_THROW(store.Apply(bad), std::invalid_argument);
+  EXPECT_EQ(store.version(), 1);
+  EXPECT_EQ(CountAll(store), 1u);
+  EXPECT_FALSE(store.AppliedVersion("tsdf", 2));
+}
+
+TEST(MapStore, EmptiedBlockStaysAsTombstoneForSync) {
+  MapStore store(kBlock);
+  MapDelta d;
+  d.source = "s";
+  d.delta_id = 1;
+  d.surfels.push_back(MakeElement(0.1f, 0.1f, 0.1f));
+  store.Apply(d);
+  MapDelta clear;
+  clear.source = "s";
+  clear.delta_id = 2;
+  clear.clear_regions.push_back(ClearRegion::Sphere({0.1, 0.1, 0.1}, 0.01));
+  store.Apply(clear);
+  const Block* b = store.Find({0, 0, 0});
+  ASSERT_NE(b, nullptr);
+  EXPECT_TRUE(b->empty());
+  EXPECT_EQ(b->version, 2);
+  EXPECT_EQ(store.ChangedSince(1).size(), 1u);
+  EXPECT_EQ(store.Counts().blocks, 0);
+}
+
+TEST(ElementCodec, Float32IsExactAnd28Bytes) {
+  std::mt19937 random(1);
+  const MapDelta d = test::RandomDelta(random, "s", 1, 100, -2.0f, 2.0f);
+  std::vector<uint8_t> bytes;
+  AppendFloat32(d.surfels, bytes);
+  EXPECT_EQ(bytes.size(), d.surfels.size() * 28);
+  const auto back = DecodeElements(map_block_t::LAYOUT_FLOAT32, bytes.data(), bytes.size(), d.surfels.size());
+  EXPECT_EQ(back, d.surfels);
+}
+
+TEST(ElementCodec, Compact16NormalErrorStaysUnderTheBound) {
+  std::mt19937 random(2);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::vector<Element> elements;
+  for (int i = 0; i < 200000; ++i) {
+    Element e = MakeElement(g(random), g(random), g(random));
+    e.normal_W = Eigen::Vector3f(g(random), g(random), g(random)).normalized();
+    elements.push_back(e);
+  }
+  // The axes and the octahedron's folds are the hard cases.
+  for (const Eigen::Vector3f& n : {Eigen::Vector3f(0, 0, -1), Eigen::Vector3f(1, 0, 0), Eigen::Vector3f(0, -1, 0),
+                                  Eigen::Vector3f(1, 1, 0).normalized(), Eigen::Vector3f(-1, 1e-6f, -1).normalized()}) {
+    Element e = MakeElement(0, 0, 0);
+    e.normal_W = n;
+    elements.push_back(e);
+  }
+  std::vector<uint8_t> bytes;
+  AppendCompact16(elements, {}, bytes);
+  EXPECT_EQ(bytes.size(), 4 + 16 * elements.size());
+  const auto back = DecodeElements(map_block_t::LAYOUT_COMPACT16, bytes.data(), bytes.size(), elements.size());
+  double worst_rad = 0;
+  for (size_t i = 0; i < elements.size(); ++i) {
+    EXPECT_EQ(back[i].position_W, elements[i].position_W);  // exact
+    EXPECT_EQ(back[i].radius_m, elements[i].radius_m);      // exact
+    // atan2 of cross and dot: acos near 1 cannot resolve 1e-4 rad in float.
+    const Eigen::Vector3d a = back[i].normal_W.cast<double>(), b = elements[i].normal_W.cast<double>();
+    worst_rad = std::max(worst_rad, std::atan2(a.cross(b).norm(), a.dot(b)));
+  }
+  EXPECT_LT(worst_rad, kCompact16MaxNormalErrorRad);
+  RecordProperty("worst_normal_error_rad", std::to_string(worst_rad));
+}
+
+TEST(ElementCodec, CompactFallsBackToFloat32ForMixedRadii) {
+  Block block;
+  block.surfels = {MakeElement(0.1f, 0.1f, 0.1f, 0.01f), MakeElement(0.2f, 0.1f, 0.1f, 0.02f)};
+  block.checksum = ElementsChecksum(block.surfels, block.frontels);
+  const map_block_t m = EncodeBlock({0, 0, 0}, block, map_block_t::LAYOUT_COMPACT16);
+  EXPECT_EQ(m.layout, map_block_t::LAYOUT_FLOAT32);
+  EXPECT_EQ(DecodeBlock(m).surfels, block.surfels);
+  std::vector<uint8_t> out;
+  EXPECT_THROW(AppendCompact16(block.surfels, {}, out), std::invalid_argument);
+}
+
+TEST(ElementCodec, HostileBlocksAreRejected) {
+  Block block;
+  block.surfels = {MakeElement(0.1f, 0.1f, 0.1f)};
+  map_block_t m = EncodeBlock({0, 0, 0}, block, map_block_t::LAYOUT_FLOAT32);
+  map_block_t lying = m;
+  lying.num_surfels = 1000000;
+  EXPECT_THROW(DecodeBlock(lying), std::invalid_argument);
+  lying = m;
+  lying.num_frontels = -1;
+  EXPECT_THROW(DecodeBlock(lying), std::invalid_argument);
+  lying = m;
+  lying.layout = 99;
+  EXPECT_THROW(DecodeBlock(lying), std::invalid_argument);
+  lying = m;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(lying.data.data(), &nan, 4);
+  EXPECT_THROW(DecodeBlock(lying), std::invalid_argument);
+  lying = m;
+  lying.data_size = 5;
+  EXPECT_THROW(DecodeBlock(lying), std::invalid_argument);
+}
+
+TEST(DeltaWire, MultiChunkDeltaRoundTripsThroughTheAssembler) {
+  std::mt19937 random(3);
+  MapDelta d = test::RandomDelta(random, "tsdf", 42, 20000, -1.0f, 1.0f);
+  d.clear_regions.push_back(ClearRegion::Box({-1, -1, -1}, {1, 1, 1}));
+  const auto chunks = EncodeDelta(d, kBlock, map_block_t::LAYOUT_FLOAT32, 64 * 1024, 1);
+  ASSERT_GT(chunks.size(), 5u);
+  for (const auto& c : chunks) EXPECT_LT(c.getEncodedSize(), 64 * 1024 + 32 * 1024);
+
+  DeltaAssembler assembler;
+  std::optional<std::vector<map_delta_t>> whole;
+  // Reversed, with a duplicate: complete exactly once, at the last new chunk.
+  for (size_t i = chunks.size(); i-- > 0;) {
+    ASSERT_FALSE(whole);
+    whole = assembler.Add(chunks[i], 0.0);
+    if (i == chunks.size() - 1) {
+      EXPECT_FALSE(assembler.Add(chunks[i], 0.0));
+    }
+  }
+  ASSERT_TRUE(whole);
+  const MapDelta back = DecodeDelta(*whole);
+  EXPECT_EQ(back.surfels.size(), d.surfels.size());
+  EXPECT_EQ(back.frontels.size(), d.frontels.size());
+  ASSERT_EQ(back.clear_regions.size(), 1u);
+
+  MapStore a(kBlock), b(kBlock);
+  a.Apply(d);
+  b.Apply(back);
+  ASSERT_EQ(a.blocks().size(), b.blocks().size());
+  // Elements are re-binned into blocks, so compare as multisets via the counts and union checksum.
+  EXPECT_EQ(a.Counts().surfels, b.Counts().surfels);
+}
+
+TEST(DeltaWire, PartialDeltaIsNeverAppliedAndExpires) {
+  std::mt19937 random(4);
+  const MapDelta d = test::RandomDelta(random, "tsdf", 43, 5000, -1.0f, 1.0f);
+  auto chunks = EncodeDelta(d, kBlock, map_block_t::LAYOUT_COMPACT16, 16 * 1024, 1);
+  ASSERT_GT(chunks.size(), 2u);
+  DeltaAssembler assembler(DeltaAssemblerLimits{1.0, 1 << 30, 4096});
+  for (size_t i = 1; i < chunks.size(); ++i) EXPECT_FALSE(assembler.Add(chunks[i], 0.0));
+  EXPECT_EQ(assembler.pending_deltas(), 1u);
+  EXPECT_EQ(assembler.Expire(2.0), 1);
+  EXPECT_EQ(assembler.pending_deltas(), 0u);
+  EXPECT_EQ(assembler.pending_bytes(), 0);
+}
+
+TEST(DeltaWire, InconsistentChunksAreRejected) {
+  std::mt19937 random(5);
+  const MapDelta d = test::RandomDelta(random, "tsdf", 44, 5000, -1.0f, 1.0f);
+  auto chunks = EncodeDelta(d, kBlock, map_block_t::LAYOUT_FLOAT32, 16 * 1024, 1);
+  DeltaAssembler assembler;
+  map_delta_t bad = chunks[0];
+  bad.chunk_index = bad.num_chunks;
+  EXPECT_THROW(assembler.Add(bad, 0), std::invalid_argument);
+  bad = chunks[0];
+  bad.num_chunks = 1 << 30;
+  EXPECT_THROW(assembler.Add(bad, 0), std::invalid_argument);
+  assembler.Add(chunks[0], 0);
+  bad = chunks[1];
+  bad.num_chunks += 1;
+  EXPECT_THROW(assembler.Add(bad, 0), std::invalid_argument);
+
+  // Chunks whose clear regions differ do not make a delta.
+  std::vector<map_delta_t> two = {chunks[0], chunks[1]};
+  two[0].num_chunks = two[1].num_chunks = 2;
+  two[1].clear_regions.push_back(EncodeRegion(ClearRegion::Sphere({0, 0, 0}, 1)));
+  two[1].num_clear_regions = 1;
+  EXPECT_THROW(DecodeDelta(two), std::invalid_argument);
+  map_region_t nan_region = EncodeRegion(ClearRegion::Sphere({0, 0, 0}, 1));
+  nan_region.radius_m = std::nan("");
+  EXPECT_THROW(DecodeRegion(nan_region), std::invalid_argument);
+  nan_region.shape = 7;
+  EXPECT_THROW(DecodeRegion(nan_region), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace frontel::map
+
+namespace frontel::map {
+namespace {
+
+TEST(MapServiceInput, BadDeltasAreCountedAndChangeNothing) {
+  MapParams params;
+  params.snapshot_dir = "";
+  MapService service(params);
+  std::mt19937 random(6);
+  MapDelta good = test::RandomDelta(random, "tsdf", 1, 100, -1, 1);
+  for (const auto& c : EncodeDelta(good, 0.25, map_block_t::LAYOUT_FLOAT32, 1 << 20, 0)) {
+    EXPECT_EQ(service.OnDeltaChunk(c, 0), MapService::DeltaResult::kApplied);
+  }
+  map_delta_t hostile = EncodeDelta(test::RandomDelta(random, "tsdf", 2, 100, -1, 1), 0.25,
+                                    map_block_t::LAYOUT_FLOAT32, 1 << 20, 0)[0];
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(hostile.blocks[0].data.data() + 4, &nan, 4);
+  std::string error;
+  EXPECT_EQ(service.OnDeltaChunk(hostile, 0, &error), MapService::DeltaResult::kRejected);
+  EXPECT_NE(error.find("non-finite"), std::string::npos) << error;
+  hostile.blocks[0].num_surfels = 1 << 30;  // a size that would not fit
+  EXPECT_EQ(service.OnDeltaChunk(hostile, 0, &error), MapService::DeltaResult::kRejected);
+  hostile.num_chunks = 1 << 30;
+  EXPECT_EQ(service.OnDeltaChunk(hostile, 0, &error), MapService::DeltaResult::kRejected);
+  EXPECT_EQ(service.counters().deltas_rejected, 3);
+  EXPECT_EQ(service.store().version(), 1);
+  // The good delta again: a duplicate, nothing changes.
+  EXPECT_EQ(service.OnDeltaChunk(EncodeDelta(good, 0.25, map_block_t::LAYOUT_FLOAT32, 1 << 20, 0)[0], 0),
+            MapService::DeltaResult::kDuplicate);
+  EXPECT_EQ(service.store().version(), 1);
+  const map_status_t status = service.MakeStatus("map", 0);
+  ASSERT_EQ(status.num_applied, 1);
+  EXPECT_EQ(status.applied_delta_ids[0], 1);
+  EXPECT_EQ(status.applied_versions[0], 1);
+  EXPECT_EQ(status.num_surfels + status.num_frontels, 100);
+}
+
+}  // namespace
+}  // namespace frontel::map

@@ -1,0 +1,268 @@
+// MAP_SYNC between MapService and SyncClient through an in-process transport
+// that can drop messages at random: from empty, incremental, under 10% loss,
+// joining mid-stream, and after the server went back to an older snapshot.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <deque>
+#include <random>
+#include <variant>
+
+#include "frontel/map/map_service.h"
+#include "frontel/map/sync_client.h"
+#include "map_test_util.h"
+
+namespace frontel::map {
+namespace {
+
+constexpr double kLoss = 0.10;
+constexpr double kTickS = 0.01;  // simulated time per transport step
+
+MapParams ServerParams() {
+  MapParams p;
+  p.snapshot_dir = "";
+  p.max_message_bytes = 16 * 1024;  // many chunks even for small maps
+  return p;
+}
+
+// Every message of both directions goes through here; each may be dropped.
+class LossyLink {
+ public:
+  LossyLink(MapService& server, SyncClient& client, double loss, uint32_t seed)
+      : server_(server), client_(client), loss_(loss), random_(seed) {}
+
+  void ToServer(const std::optional<map_sync_request_t>& r) {
+    if (r) to_server_.push_back(*r);
+  }
+
+  /// Moves one simulated tick: delivers what is in flight (or drops it) and
+  /// lets the client time out.
+  void Step() {
+    now_s_ += kTickS;
+    std::deque<map_sync_request_t> requests;
+    requests.swap(to_server_);
+    for (const auto& r : requests) {
+      ++sent_;
+      if (Drop()) continue;
+      const SyncResponse response = server_.OnSyncRequest(r, 0);
+      for (const auto& m : response.replies) to_client_.emplace_back(m);
+      for (const auto& m : response.digests) to_client_.emplace_back(m);
+    }
+    std::deque<std::variant<map_sync_reply_t, map_digest_t>> messages;
+    messages.swap(to_client_);
+    for (const auto& m : messages) {
+      ++sent_;
+      if (Drop()) continue;
+      if (const auto* reply = std::get_if<map_sync_reply_t>(&m)) {
+        client_.OnReply(*reply, now_s_);
+      } else {
+        ToServer(client_.OnDigest(std::get<map_digest_t>(m), now_s_));
+      }
+    }
+    ToServer(client_.Poll(now_s_));
+  }
+
+  /// Runs until the client holds `version` exactly or max_steps pass.
+  bool SyncTo(int64_t version, int max_steps = 20000) {
+    ToServer(client_.RequestUpdate(now_s_));
+    for (int i = 0; i < max_steps; ++i) {
+      Step();
+      if (!client_.syncing() && client_.synced_version() >= version) return true;
+      if (!client_.syncing()) ToServer(client_.RequestUpdate(now_s_));
+    }
+    return false;
+  }
+
+  int64_t sent() const { return sent_; }
+  int64_t dropped() const { return dropped_; }
+  double now_s() const { return now_s_; }
+
+ private:
+  bool Drop() {
+    if (std::uniform_real_distribution<double>(0, 1)(random_) >= loss_) return false;
+    ++dropped_;
+    return true;
+  }
+
+  MapService& server_;
+  SyncClient& client_;
+  double loss_;
+  std::mt19937 random_;
+  double now_s_ = 0;
+  int64_t sent_ = 0, dropped_ = 0;
+  std::deque<map_sync_request_t> to_server_;
+  std::deque<std::variant<map_sync_reply_t, map_digest_t>> to_client_;
+};
+
+// The replica equals the server: same non-empty blocks, versions, checksums,
+// and (float32) the same elements.
+void ExpectReplicaEquals(const MapStore& server, const SyncClient& client, bool exact_elements) {
+  size_t non_empty = 0;
+  for (const auto& [key, block] : server.blocks()) {
+    if (block.empty()) {
+      EXPECT_FALSE(client.blocks().count(key)) << "deleted block still in the replica";
+      continue;
+    }
+    ++non_empty;
+    const auto it = client.blocks().find(key);
+    ASSERT_NE(it, client.blocks().end()) << "block missing from the replica";
+    EXPECT_EQ(it->second.version, block.version);
+    EXPECT_EQ(it->second.checksum, block.checksum);
+    ASSERT_EQ(it->second.surfels.size(), block.surfels.size());
+    ASSERT_EQ(it->second.frontels.size(), block.frontels.size());
+    if (exact_elements) {
+      EXPECT_EQ(ElementsChecksum(it->second.surfels, it->second.frontels), block.checksum);
+    } else {
+      for (size_t i = 0; i < block.surfels.size(); ++i) {
+        EXPECT_EQ(it->second.surfels[i].position_W, block.surfels[i].position_W);
+        const Eigen::Vector3d a = it->second.surfels[i].normal_W.cast<double>().normalized();
+        const Eigen::Vector3d b = block.surfels[i].normal_W.cast<double>().normalized();
+        EXPECT_LT(std::atan2(a.cross(b).norm(), a.dot(b)), kCompact16MaxNormalErrorRad);
+      }
+    }
+  }
+  EXPECT_EQ(client.blocks().size(), non_empty);
+}
+
+std::string Feed(MapService& server, const MapDelta& delta, double block_size_m) {
+  for (const auto& chunk : EncodeDelta(delta, block_size_m, map_block_t::LAYOUT_FLOAT32, 64 * 1024, 1)) {
+    std::string error;
+    if (server.OnDeltaChunk(chunk, 0, &error) == MapService::DeltaResult::kRejected) return error;
+  }
+  return "";
+}
+
+TEST(MapSync, FromEmptyThenIncremental) {
+  std::mt19937 random(11);
+  MapService server(ServerParams());
+  for (int i = 1; i <= 5; ++i) {
+    ASSERT_EQ(Feed(server, test::RandomDelta(random, "tsdf", i, 3000, -1.0f, 1.0f), 0.25), "");
+  }
+  ASSERT_EQ(server.store().version(), 5);
+  SyncClientParams params;
+  params.layout = "float32";
+  SyncClient client("scorer", params);
+  LossyLink link(server, client, 0.0, 1);
+  ASSERT_TRUE(link.SyncTo(5));
+  EXPECT_EQ(client.synced_version(), 5);
+  ExpectReplicaEquals(server.store(), client, true);
+  const int64_t full_bytes = client.stats().bytes_received;
+
+  // One local extraction: the next round carries only the blocks it changed.
+  MapDelta local = test::RandomDelta(random, "tsdf", 6, 50, 0.0f, 0.2f);
+  local.clear_regions.push_back(ClearRegion::Box({0, 0, 0}, {0.2, 0.2, 0.2}));
+  ASSERT_EQ(Feed(server, local, 0.25), "");
+  ASSERT_TRUE(link.SyncTo(6));
+  ExpectReplicaEquals(server.store(), client, true);
+  const int64_t incremental_bytes = client.stats().bytes_received - full_bytes;
+  EXPECT_GT(incremental_bytes, 0);
+  EXPECT_LT(incremental_bytes * 20, full_bytes) << "an incremental sync should not resend the map";
+
+  // A region emptied on the server disappears from the replica.
+  MapDelta wipe;
+  wipe.source = "tsdf";
+  wipe.delta_id = 7;
+  wipe.clear_regions.push_back(ClearRegion::Sphere({0.5, 0.5, 0.5}, 0.4));
+  ASSERT_EQ(Feed(server, wipe, 0.25), "");
+  ASSERT_TRUE(link.SyncTo(7));
+  ExpectReplicaEquals(server.store(), client, true);
+}
+
+TEST(MapSync, ConvergesWithTenPercentLossBothLayouts) {
+  for (const std::string layout : {"float32", "compact16"}) {
+    SCOPED_TRACE(layout);
+    std::mt19937 random(12);
+    MapService server(ServerParams());
+    SyncClientParams params;
+    params.layout = layout;
+    params.request_timeout_s = 0.2;
+    SyncClient client("scorer", params);
+    LossyLink link(server, client, kLoss, 99);
+    int64_t id = 1;
+    for (int round = 0; round < 4; ++round) {
+      for (int i = 0; i < 5; ++i, ++id) {
+        MapDelta d = test::RandomDelta(random, "tsdf", id, 4000, -1.5f, 1.5f);
+        d.clear_regions.push_back(ClearRegion::Sphere({0.3 * i - 0.6, 0, 0}, 0.3));
+        ASSERT_EQ(Feed(server, d, 0.25), "");
+      }
+      ASSERT_TRUE(link.SyncTo(server.store().version())) << "no convergence in round " << round;
+      ExpectReplicaEquals(server.store(), client, layout == "float32");
+    }
+    EXPECT_GT(link.dropped(), 0);
+    EXPECT_GT(client.stats().repairs + client.stats().resends, 0) << "the loss should have needed repairs";
+    RecordProperty(layout + "_dropped", std::to_string(link.dropped()) + " of " + std::to_string(link.sent()));
+  }
+}
+
+TEST(MapSync, ClientJoiningMidStreamConverges) {
+  std::mt19937 random(13);
+  MapService server(ServerParams());
+  SyncClientParams params;
+  params.request_timeout_s = 0.2;
+  params.layout = "float32";
+  SyncClient early("early", params), late("late", params);
+  LossyLink early_link(server, early, kLoss, 5), late_link(server, late, kLoss, 6);
+  int64_t id = 1;
+  for (int i = 0; i < 10; ++i) ASSERT_EQ(Feed(server, test::RandomDelta(random, "tsdf", id++, 2000, -1, 1), 0.25), "");
+  ASSERT_TRUE(early_link.SyncTo(server.store().version()));
+
+  // The late client starts while deltas keep arriving between its steps.
+  late_link.ToServer(late.RequestUpdate(late_link.now_s()));
+  for (int step = 0; step < 30; ++step) {
+    late_link.Step();
+    if (step % 3 == 0) {
+      MapDelta d = test::RandomDelta(random, "tsdf", id++, 500, -1, 1);
+      d.clear_regions.push_back(ClearRegion::Box({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}));
+      ASSERT_EQ(Feed(server, d, 0.25), "");
+    }
+  }
+  ASSERT_TRUE(late_link.SyncTo(server.store().version()));
+  ASSERT_TRUE(early_link.SyncTo(server.store().version()));
+  ExpectReplicaEquals(server.store(), late, true);
+  ExpectReplicaEquals(server.store(), early, true);
+}
+
+TEST(MapSync, ReplicaFollowsAServerThatWentBack) {
+  // A server restarted from an older snapshot has a lower version: the
+  // replica must follow it, not keep what the server no longer has.
+  std::mt19937 random(14);
+  MapService newer(ServerParams());
+  for (int i = 1; i <= 4; ++i) ASSERT_EQ(Feed(newer, test::RandomDelta(random, "tsdf", i, 1000, -1, 1), 0.25), "");
+  SyncClientParams params;
+  params.layout = "float32";
+  SyncClient client("scorer", params);
+  LossyLink link(newer, client, 0.0, 1);
+  ASSERT_TRUE(link.SyncTo(4));
+
+  std::mt19937 other(15);
+  MapService older(ServerParams());
+  for (int i = 1; i <= 2; ++i) ASSERT_EQ(Feed(older, test::RandomDelta(other, "tsdf", i, 1000, -1, 1), 0.25), "");
+  LossyLink back(older, client, 0.0, 2);
+  back.ToServer(client.RequestUpdate(0));
+  ASSERT_TRUE(back.SyncTo(2));
+  EXPECT_EQ(client.synced_version(), 2);
+  ExpectReplicaEquals(older.store(), client, true);
+}
+
+TEST(MapSync, MalformedRequestsAreRefused) {
+  MapService server(ServerParams());
+  map_sync_request_t r{};
+  r.request_id = 1;
+  r.client_id = "x";
+  EXPECT_THROW(server.OnSyncRequest(r, 0), std::invalid_argument);  // MODE_INVALID
+  r.mode = map_sync_request_t::MODE_KEYS;
+  r.num_keys = 5;  // but no keys
+  EXPECT_THROW(server.OnSyncRequest(r, 0), std::invalid_argument);
+  r.num_keys = 1;
+  r.keys = {{1, 2}};  // two indices
+  EXPECT_THROW(server.OnSyncRequest(r, 0), std::invalid_argument);
+  r.mode = map_sync_request_t::MODE_SINCE;
+  r.layout = 42;
+  EXPECT_THROW(server.OnSyncRequest(r, 0), std::invalid_argument);
+  EXPECT_EQ(server.counters().sync_rejected, 4);
+}
+
+}  // namespace
+}  // namespace frontel::map
