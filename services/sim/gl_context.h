@@ -1,0 +1,74 @@
+#pragma once
+// Headless OpenGL 4.5 core through EGL, and GLSL programs loaded at run time
+// from the shader folder (STYLE.md item 5). Internal to frontel_sim_world's
+// GL passes; every GL and EGL call is checked and a failure throws
+// std::runtime_error with the call, the error and, for shaders, the log.
+
+#include <string>
+
+namespace frontel::sim {
+
+/// An EGL display + OpenGL 4.5 core context with no surface (render into
+/// FBOs). Prefers a hardware device (EGL_EXT_platform_device, e.g. NVIDIA),
+/// else Mesa's surfaceless platform (llvmpipe). Use from one thread; call
+/// MakeCurrent() before GL work when several contexts share the thread.
+class EglContext {
+ public:
+  /// allow_software: accept a software device (llvmpipe); else throw when
+  /// no hardware device is found.
+  explicit EglContext(bool allow_software = true);
+  ~EglContext();
+  EglContext(const EglContext&) = delete;
+  EglContext& operator=(const EglContext&) = delete;
+
+  void MakeCurrent();
+  /// "GL_RENDERER (GL_VERSION) via <platform>".
+  const std::string& description() const { return description_; }
+  bool hardware() const { return hardware_; }
+
+ private:
+  void Release();
+
+  void* display_ = nullptr;
+  void* context_ = nullptr;
+  std::string description_;
+  bool hardware_ = false;
+};
+
+/// The shader folder: explicit if given, else $FRONTEL_SHADER_DIR, else
+/// ./shaders, else the nearest shaders/ above the executable.
+std::string FindShaderDir(const std::string& explicit_dir = "");
+
+/// A stage's source with every `#include "name.glsl"` line replaced by that
+/// file (from the same folder, recursively, each file once).
+std::string LoadShaderSource(const std::string& dir, const std::string& file);
+
+/// A linked vertex + fragment program.
+class GlProgram {
+ public:
+  GlProgram(const std::string& dir, const std::string& vertex_file, const std::string& fragment_file);
+  ~GlProgram();
+  GlProgram(const GlProgram&) = delete;
+  GlProgram& operator=(const GlProgram&) = delete;
+
+  unsigned id() const { return id_; }
+  void Use() const;
+  /// Location of an active uniform; throws naming it when the program has none.
+  int Uniform(const char* name) const;
+
+ private:
+  unsigned id_ = 0;
+  std::string name_;
+};
+
+/// Throws when glGetError reports an error after `call`.
+void CheckGl(const char* call, const char* file, int line);
+
+}  // namespace frontel::sim
+
+/// Runs one GL call and checks glGetError right after it.
+#define FRONTEL_GL(call)                                \
+  do {                                                  \
+    call;                                               \
+    ::frontel::sim::CheckGl(#call, __FILE__, __LINE__); \
+  } while (0)
