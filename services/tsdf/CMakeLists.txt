@@ -1,0 +1,25 @@
+# frontel-tsdf: libfrontel_tsdf (TSDF volume with unknown space, projective
+# integration, KinFu LS shifting with the point cloud and the octree Ω,
+# surfel/frontel extraction, POI clearing, the OctoMap collision map, RCV/RCP
+# ray casting,
+# dataset/PLY I/O; no LCM) and the
+# thin frontel-tsdf main.
+find_package(octomap REQUIRED)
+add_library(frontel_tsdf
+  src/collision_map.cc
+  src/dataset.cc
+  src/empty_octree.cc
+  src/extraction.cc
+  src/fusion.cc
+  src/ray_cast.cc
+  src/tsdf_volume.cc)
+add_library(frontel::tsdf ALIAS frontel_tsdf)
+frontel_target_defaults(frontel_tsdf)
+target_include_directories(frontel_tsdf PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
+                      PRIVATE Threads::Threads)
+
+add_executable(frontel-tsdf src/main.cc)
+frontel_target_defaults(frontel-tsdf)
+target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf frontel::common)

@@ -1,0 +1,59 @@
+#pragma once
+// Ω: the octree of empty voxels that left the TSDF volume (paper Sec. III-A,
+// after [3]): for each known-empty global voxel its weight w > 0; a voxel
+// absent from Ω is unknown. Eight children with one weight collapse into
+// their parent, so wide observed-empty regions cost a few nodes, not a dense
+// grid of the workspace.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+namespace frontel::tsdf {
+
+class EmptyOctree {
+ public:
+  /// Leaves at this edge hold a dense brick of weights when not uniform.
+  static constexpr int kBrickEdge = 8;
+  static constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
+  struct Node;
+
+  /// Global voxel indices in [-2^(depth-1), 2^(depth-1)) on each axis; depth in [4, 20]
+  /// (16: ±95 m at 2.9 mm).
+  explicit EmptyOctree(int depth = 16);
+  ~EmptyOctree();
+  EmptyOctree(EmptyOctree&&) noexcept;
+  EmptyOctree& operator=(EmptyOctree&&) noexcept;
+
+  /// Sets the weight of voxel k (w = 0 makes it unknown). Throws
+  /// std::out_of_range outside the tree's span.
+  void Set(const Eigen::Vector3i& k, uint16_t w);
+  /// Sets the kBrickEdge³ voxels from brick_origin (a multiple of kBrickEdge)
+  /// at once; w is x-fastest. Throws std::out_of_range when misaligned.
+  void SetBrick(const Eigen::Vector3i& brick_origin, const std::array<uint16_t, kBrickVoxels>& w);
+  /// The weight of voxel k, 0 when unknown.
+  uint16_t Get(const Eigen::Vector3i& k) const;
+  /// Calls fn(k, w) for every known voxel in the inclusive box [lo, hi].
+  void ForEachInBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                    const std::function<void(const Eigen::Vector3i&, uint16_t)>& fn) const;
+  /// Sets every voxel of the inclusive box [lo, hi] to weight w (one call for
+  /// a uniform block: far cheaper than per-voxel Set).
+  void FillBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, uint16_t w);
+  /// Makes every voxel of the inclusive box unknown.
+  void ClearBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi);
+
+  /// Known voxels, and nodes allocated (the memory the tree holds).
+  int64_t KnownVoxels() const;
+  int64_t NodeCount() const;
+  bool empty() const;
+
+ private:
+  bool InSpan(const Eigen::Vector3i& k) const;
+  std::unique_ptr<Node> root_;
+  int depth_;
+  int half_;
+};
+
+}  // namespace frontel::tsdf

@@ -1,0 +1,91 @@
+#pragma once
+// KinFu Large Scale around the TSDF volume (paper Sec. III-A, III-B): the
+// volume follows the sensor by shifting; what leaves it is kept (non-empty
+// voxels in the TSDF point cloud, empty voxels' weights in the octree Ω) and
+// comes back when the volume returns. Σ/Φ are extracted from the old volume
+// before each shift and from the current one on Observe(); each extraction
+// replaces what the store held in its region. POI initialisation clears
+// spheres consistently in the volume, Ω and Σ/Φ. No LCM in here.
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "frontel/tsdf/empty_octree.h"
+#include "frontel/tsdf/extraction.h"
+#include "frontel/tsdf/tsdf_volume.h"
+
+namespace frontel::tsdf {
+
+/// A change to Σ/Φ, as MAP_DELTA carries it: clear a box or a sphere, then add.
+struct ElementDelta {
+  enum class Kind { kBox, kSphere } kind = Kind::kBox;
+  VoxelBox box;                       ///< kBox: the region replaced
+  Eigen::Vector3d center_W{0, 0, 0};  ///< kSphere
+  double radius_m = 0;                ///< kSphere
+  std::vector<Element> surfels;
+  std::vector<Element> frontels;
+};
+
+struct Poi {
+  Eigen::Vector3d center_W;
+  double radius_m;
+};
+
+struct FusionStats {
+  int shifts = 0;
+  double last_shift_ms = 0;       ///< moving voxels out/in (excluding extraction)
+  double last_extraction_ms = 0;  ///< extraction before the last shift
+};
+
+class TsdfFusion {
+ public:
+  /// The volume starts centred on initial_center_W (snapped to the grid).
+  TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W);
+
+  /// Shifts first when the point E/2 ahead of the sensor is farther than E/3
+  /// from the volume centre (KinFu LS), then integrates. Deltas of the
+  /// extraction before a shift are appended to `deltas`.
+  IntegrationStats Integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Isometry3& X_WC,
+                             std::vector<ElementDelta>* deltas = nullptr);
+  /// Re-centres the volume on target_W: extracts Σ/Φ from the old volume
+  /// (the returned delta, also applied to the store), streams out what
+  /// leaves, streams in what Ω and the point cloud hold for the new region.
+  ElementDelta ShiftTo(const Eigen::Vector3d& target_W);
+  /// Extracts Σ/Φ of the current volume (OBSERVE), applied to the store.
+  ElementDelta Observe();
+  /// POI_INIT: w = 0 inside the spheres in the volume; Σ/Φ deleted in the
+  /// spheres (inside the volume the next Observe() re-extracts them); outside
+  /// the volume frontels made by eq. 6 from Ω (normals away from the POI) and
+  /// the spheres made unknown in Ω and the point cloud. One kSphere delta per POI.
+  std::vector<ElementDelta> InitPois(const std::vector<Poi>& pois);
+  /// Unknown voxels inside the POIs: in the volume, and outside it every
+  /// voxel not in Ω or the point cloud (the paper's Fig. 7 count).
+  int64_t UnknownInPois(const std::vector<Poi>& pois) const;
+
+  const TsdfVolume& volume() const { return volume_; }
+  const ElementStore& store() const { return store_; }
+  const EmptyOctree& omega() const { return omega_; }
+  size_t cloud_size() const { return cloud_.size(); }
+  const FusionStats& stats() const { return stats_; }
+  /// Calls fn(k, voxel) for every voxel of the TSDF point cloud.
+  template <class Fn>
+  void ForEachCloudVoxel(Fn&& fn) const {
+    for (const auto& [key, voxel] : cloud_) fn(KeyToIndex(key), voxel);
+  }
+  /// The voxel at global index k wherever it is kept (volume, cloud, Ω).
+  Voxel Lookup(const Eigen::Vector3i& k) const;
+
+ private:
+  static uint64_t Key(const Eigen::Vector3i& k);
+  static Eigen::Vector3i KeyToIndex(uint64_t key);
+  Eigen::Vector3i OriginFor(const Eigen::Vector3d& center_W) const;
+
+  TsdfVolume volume_;
+  EmptyOctree omega_;
+  std::unordered_map<uint64_t, Voxel> cloud_;  // the TSDF point cloud: w > 0, v < v_max
+  ElementStore store_;
+  FusionStats stats_;
+};
+
+}  // namespace frontel::tsdf

@@ -1,0 +1,155 @@
+#pragma once
+// The TSDF volume of frontel-tsdf (paper Sec. III-A, DESIGN.md §3): a cube of
+// c_max³ voxels of edge e holding a truncated signed distance v and a weight w
+// (number of observations, capped). w = 0 means unknown space; v = v_max with
+// w > 0 is observed empty space. Depth frames are fused projectively from
+// known poses (no tracking). No LCM in here.
+//
+// The volume sits on the global voxel grid: local voxel (0, 0, 0) is global
+// voxel origin_k, and global voxel k has its centre at (k + ½)e (DESIGN.md §6).
+// Only the active volume minus a one-voxel padding is updated (Fig. 2), so
+// the outer layer keeps what it held and frontels close the observed region.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "frontel/common/camera.h"
+#include "frontel/common/config.h"
+#include "frontel/common/geometry.h"
+
+namespace frontel::tsdf {
+
+/// Voxels per block edge: the unit of storage, frustum culling and threading.
+inline constexpr int kBlockEdge = 8;
+
+/// Parameters of the TSDF volume (services.frontel-tsdf.volume).
+struct VolumeParams {
+  int resolution = 512;        ///< c_max, voxels per edge (a multiple of kBlockEdge)
+  double voxel_m = 0.0029;     ///< e, voxel edge, m (paper: 1.5 m / 512)
+  double truncation_m = 0.03;  ///< v_max, truncation distance, m
+  int max_weight = 128;        ///< weights saturate here (KinFu)
+  int threads = 0;             ///< integration/extraction threads; 0: all cores
+
+  template <class V>
+  void Visit(V& v) {
+    v("resolution", resolution, "voxels per volume edge (c_max), a multiple of 8",
+      config::Check<int>([](const int& r) {
+        return (r >= 2 * kBlockEdge && r <= 2048 && r % kBlockEdge == 0)
+                   ? ""
+                   : "must be a multiple of 8 in [16, 2048]";
+      }));
+    v("voxel_m", voxel_m, "voxel edge e, m", config::Positive<double>());
+    v("truncation_m", truncation_m, "TSDF truncation distance v_max, m", config::Positive<double>());
+    v("max_weight", max_weight, "weight cap (observations)", config::InRange<int>(1, 65535));
+    v("threads", threads, "worker threads; 0 uses every core", config::InRange<int>(0, 256));
+  }
+
+  /// Throws std::invalid_argument naming the first bad field.
+  void Validate() const;
+};
+
+/// One voxel: v quantised to int16 (±kTsdfScale = ±v_max), w observations.
+struct Voxel {
+  int16_t v = 0;
+  uint16_t w = 0;
+};
+inline constexpr float kTsdfScale = 32767.0f;
+
+/// Timings and counts of one Integrate call.
+struct IntegrationStats {
+  int64_t blocks_total = 0;
+  int64_t blocks_updated = 0;  ///< blocks that survived frustum/range culling
+  int64_t voxels_updated = 0;
+};
+
+class TsdfVolume {
+ public:
+  /// An all-unknown volume whose local voxel 0 is global voxel origin_k.
+  /// Throws std::invalid_argument for bad params.
+  explicit TsdfVolume(const VolumeParams& params, const Eigen::Vector3i& origin_k = Eigen::Vector3i::Zero());
+
+  const VolumeParams& params() const { return params_; }
+  int resolution() const { return n_; }
+  double voxel_m() const { return params_.voxel_m; }
+  const Eigen::Vector3i& origin_k() const { return origin_k_; }
+  /// The volume's extent in the world frame.
+  Eigen::AlignedBox3d Bounds_W() const;
+  /// Centre of the volume in the world frame.
+  Eigen::Vector3d Center_W() const;
+
+  /// Fuses one depth image (CV_32FC1, metres along z_C; 0 or out of the
+  /// camera's [min_range_m, max_range_m] means no measurement) taken at X_WC.
+  /// The signed distance is measured along the pixel ray, as KinFu and Open3D
+  /// do. Throws std::invalid_argument on a wrong image type/size, a bad camera
+  /// or a non-finite pose.
+  IntegrationStats Integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Isometry3& X_WC);
+
+  /// Sets every voxel to unknown (w = 0).
+  void Reset();
+  /// Moves the volume so that local voxel 0 is global voxel origin_k; the
+  /// voxels in the overlap keep their values, the rest become unknown.
+  /// (Streaming of the voxels that leave is the caller's: see Extract*.)
+  void Move(const Eigen::Vector3i& origin_k);
+  /// Sets w = 0 for the voxels whose centre is within radius of centre_W
+  /// (POI initialisation, Sec. III-B). Returns how many voxels it touched.
+  int64_t ClearSphere(const Eigen::Vector3d& center_W, double radius_m);
+  /// Unknown voxels (w = 0) whose centre is within radius of center_W and
+  /// inside the volume (the paper's Fig. 7 count).
+  int64_t CountUnknownInSphere(const Eigen::Vector3d& center_W, double radius_m) const;
+
+  bool Contains(int x, int y, int z) const {
+    return x >= 0 && y >= 0 && z >= 0 && x < n_ && y < n_ && z < n_;
+  }
+  /// Storage index of local voxel (x, y, z): blocks of kBlockEdge³, each contiguous.
+  size_t Index(int x, int y, int z) const {
+    const size_t block = (static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3);
+    return block * kBlockVoxels + static_cast<size_t>(((z & 7) * 8 + (y & 7)) * 8 + (x & 7));
+  }
+  const Voxel& at(int x, int y, int z) const { return voxels_[Index(x, y, z)]; }
+  Voxel& at(int x, int y, int z) { return voxels_[Index(x, y, z)]; }
+  /// Writes a voxel (streamed in by a shift) and marks its block touched.
+  void Store(int x, int y, int z, const Voxel& voxel) {
+    voxels_[Index(x, y, z)] = voxel;
+    if (voxel.w > 0) touched_[(static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3)] = 1;
+  }
+  /// v in metres.
+  float TsdfM(const Voxel& voxel) const {
+    return voxel.v * static_cast<float>(params_.truncation_m) / kTsdfScale;
+  }
+  /// Centre of local voxel (x, y, z) in the world frame.
+  Eigen::Vector3d VoxelCenter_W(int x, int y, int z) const {
+    return (origin_k_.cast<double>() + Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) *
+           params_.voxel_m;
+  }
+
+  int blocks_per_edge() const { return nb_; }
+  /// True once any voxel of the block has been observed (w > 0): blocks that
+  /// never were are skipped by extraction.
+  bool BlockTouched(int bx, int by, int bz) const {
+    return touched_[(static_cast<size_t>(bz) * nb_ + by) * nb_ + bx] != 0;
+  }
+  int threads() const { return threads_; }
+
+  static constexpr int kBlockVoxels = kBlockEdge * kBlockEdge * kBlockEdge;
+
+ private:
+  void MarkAllTouched();
+
+  VolumeParams params_;
+  int n_;
+  int nb_;
+  int threads_;
+  Eigen::Vector3i origin_k_;
+  std::vector<Voxel> voxels_;
+  std::vector<uint8_t> touched_;
+  std::vector<uint16_t> depth_q_;  // per-frame scratch, kept to avoid reallocation
+};
+
+/// A CV_16UC1 depth image in units of depth_unit_m as CV_32FC1 metres.
+/// Throws std::invalid_argument for another type.
+cv::Mat DepthToMetres(const cv::Mat& depth_u16, double depth_unit_m = 0.001);
+
+}  // namespace frontel::tsdf

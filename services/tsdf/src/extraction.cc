@@ -1,0 +1,195 @@
+#include "frontel/tsdf/extraction.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "parallel.h"
+
+namespace frontel::tsdf {
+namespace {
+
+constexpr std::array<std::array<int, 3>, 6> kN6 = {
+    {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+
+// Runs fn(x, y, z, out) for the interior voxels of every touched block, over
+// chunks of blocks in parallel, and concatenates the per-chunk outputs in
+// block order (deterministic whatever the thread timing).
+template <class T, class Fn>
+std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, Fn&& fn) {
+  const int nb = volume.blocks_per_edge();
+  const int64_t blocks = static_cast<int64_t>(nb) * nb * nb;
+  constexpr int64_t kChunk = 64;
+  const int64_t chunks = (blocks + kChunk - 1) / kChunk;
+  std::vector<std::vector<T>> out(chunks);
+  const int n = volume.resolution();
+  internal::ParallelFor(chunks, 1, volume.threads(), [&](int64_t c0, int64_t c1, int) {
+    for (int64_t c = c0; c < c1; ++c) {
+      for (int64_t bi = c * kChunk; bi < std::min(blocks, (c + 1) * kChunk); ++bi) {
+        const int bx = static_cast<int>(bi % nb), by = static_cast<int>((bi / nb) % nb),
+                  bz = static_cast<int>(bi / (static_cast<int64_t>(nb) * nb));
+        if (!volume.BlockTouched(bx, by, bz)) continue;
+        for (int z = std::max(1, bz * kBlockEdge); z < std::min(n - 1, (bz + 1) * kBlockEdge); ++z)
+          for (int y = std::max(1, by * kBlockEdge); y < std::min(n - 1, (by + 1) * kBlockEdge); ++y)
+            for (int x = std::max(1, bx * kBlockEdge); x < std::min(n - 1, (bx + 1) * kBlockEdge); ++x)
+              fn(x, y, z, out[c]);
+      }
+    }
+  });
+  std::vector<T> all;
+  size_t total = 0;
+  for (const auto& part : out) total += part.size();
+  all.reserve(total);
+  for (auto& part : out) all.insert(all.end(), part.begin(), part.end());
+  return all;
+}
+
+}  // namespace
+
+VoxelBox InteriorBox(const TsdfVolume& volume) {
+  return {volume.origin_k() + Eigen::Vector3i::Ones(),
+          volume.origin_k() + Eigen::Vector3i::Constant(volume.resolution() - 2)};
+}
+
+Extraction Extract(const TsdfVolume& volume) {
+  struct Tagged {
+    Element element;
+    bool frontel;
+  };
+  const Eigen::Vector3i origin = volume.origin_k();
+  std::vector<Tagged> found =
+      ForTouchedBlocks<Tagged>(volume, [&](int x, int y, int z, std::vector<Tagged>& out) {
+        const Voxel& c = volume.at(x, y, z);
+        if (!(c.w > 0 && c.v >= 0)) return;  // only empty voxels carry elements
+        bool surfel = false, frontel = false;
+        Eigen::Vector3f gradient = Eigen::Vector3f::Zero();
+        for (const auto& d : kN6) {
+          const Voxel& nb = volume.at(x + d[0], y + d[1], z + d[2]);
+          if (nb.w > 0 && nb.v < 0) surfel = true;
+          if (nb.w == 0) frontel = true;
+          // eq. 3; an unknown neighbour holds v = 0 (as KinFu stores it).
+          const float v = nb.w > 0 ? static_cast<float>(nb.v) : 0.0f;
+          gradient += v * Eigen::Vector3f(d[0], d[1], d[2]);
+        }
+        const Eigen::Vector3i k = origin + Eigen::Vector3i(x, y, z);
+        if (surfel) {
+          const float norm = gradient.norm();
+          out.push_back({{k, norm > 0 ? Eigen::Vector3f(gradient / norm) : Eigen::Vector3f::UnitZ()}, false});
+        }
+        if (frontel) {
+          // eq. 4-5 over N26: points from unknown (-1) towards known (+1).
+          Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                if (!dx && !dy && !dz) continue;
+                const float sign = volume.at(x + dx, y + dy, z + dz).w > 0 ? 1.0f : -1.0f;
+                normal += sign * Eigen::Vector3f(dx, dy, dz).normalized();
+              }
+          if (normal.squaredNorm() < 1e-12f) {
+            // Symmetric neighbourhood: fall back to the away-from-unknown N6 sum.
+            for (const auto& d : kN6)
+              if (volume.at(x + d[0], y + d[1], z + d[2]).w == 0) normal -= Eigen::Vector3f(d[0], d[1], d[2]);
+          }
+          const float norm = normal.norm();
+          out.push_back({{k, norm > 0 ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ()}, true});
+        }
+      });
+  Extraction extraction;
+  extraction.region = InteriorBox(volume);
+  for (const Tagged& t : found) (t.frontel ? extraction.frontels : extraction.surfels).push_back(t.element);
+  return extraction;
+}
+
+std::vector<Eigen::Vector3d> ZeroCrossings_W(const TsdfVolume& volume) {
+  return ForTouchedBlocks<Eigen::Vector3d>(
+      volume, [&](int x, int y, int z, std::vector<Eigen::Vector3d>& out) {
+        const Voxel& c = volume.at(x, y, z);
+        if (c.w == 0) return;
+        for (int axis = 0; axis < 3; ++axis) {
+          Eigen::Vector3i k(x, y, z);
+          k[axis] += 1;
+          const Voxel& nb = volume.at(k.x(), k.y(), k.z());
+          if (nb.w == 0 || (c.v < 0) == (nb.v < 0) || c.v == nb.v) continue;
+          // Skip jumps between +v_max and -v_max: no surface between them (a
+          // truncation artefact at silhouettes).
+          if (std::abs(static_cast<int>(c.v) - nb.v) > kTsdfScale) continue;
+          const double t = static_cast<double>(c.v) / (static_cast<double>(c.v) - nb.v);
+          Eigen::Vector3d p = volume.VoxelCenter_W(x, y, z);
+          p[axis] += t * volume.voxel_m();
+          out.push_back(p);
+        }
+      });
+}
+
+uint64_t ElementStore::BucketKey(const Eigen::Vector3i& bucket) {
+  auto part = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>(v + (1 << 20)) & 0x1FFFFF); };
+  return (part(bucket.x()) << 42) | (part(bucket.y()) << 21) | part(bucket.z());
+}
+
+Eigen::Vector3i ElementStore::BucketOf(const Eigen::Vector3i& k) {
+  auto floor_div = [](int a) {
+    return a >= 0 ? a / kStoreBucket : -((-a + kStoreBucket - 1) / kStoreBucket);
+  };
+  return {floor_div(k.x()), floor_div(k.y()), floor_div(k.z())};
+}
+
+void ElementStore::EraseBox(Buckets& buckets, const VoxelBox& box) {
+  const Eigen::Vector3i b0 = BucketOf(box.lo), b1 = BucketOf(box.hi);
+  for (int bz = b0.z(); bz <= b1.z(); ++bz)
+    for (int by = b0.y(); by <= b1.y(); ++by)
+      for (int bx = b0.x(); bx <= b1.x(); ++bx) {
+        auto it = buckets.find(BucketKey({bx, by, bz}));
+        if (it == buckets.end()) continue;
+        auto& elements = it->second;
+        elements.erase(std::remove_if(elements.begin(), elements.end(),
+                                      [&](const Element& e) { return box.Contains(e.k); }),
+                       elements.end());
+        if (elements.empty()) buckets.erase(it);
+      }
+}
+
+void ElementStore::Add(Buckets& buckets, const std::vector<Element>& elements) {
+  for (const Element& e : elements) buckets[BucketKey(BucketOf(e.k))].push_back(e);
+}
+
+void ElementStore::Replace(const Extraction& extraction) {
+  EraseBox(surfels_, extraction.region);
+  EraseBox(frontels_, extraction.region);
+  // An element outside the region would survive the next Replace of it.
+  for (const auto* set : {&extraction.surfels, &extraction.frontels})
+    for (const Element& e : *set)
+      if (!extraction.region.Contains(e.k))
+        throw std::invalid_argument("ElementStore::Replace: element outside region");
+  Add(surfels_, extraction.surfels);
+  Add(frontels_, extraction.frontels);
+}
+
+void ElementStore::EraseSphere(const Eigen::Vector3d& center_W, double radius_m, double voxel_m) {
+  for (Buckets* buckets : {&surfels_, &frontels_}) {
+    for (auto it = buckets->begin(); it != buckets->end();) {
+      auto& elements = it->second;
+      elements.erase(std::remove_if(elements.begin(), elements.end(),
+                                    [&](const Element& e) {
+                                      const Eigen::Vector3d p = (e.k.cast<double>().array() + 0.5) * voxel_m;
+                                      return (p - center_W).norm() <= radius_m;
+                                    }),
+                     elements.end());
+      it = elements.empty() ? buckets->erase(it) : std::next(it);
+    }
+  }
+}
+
+size_t ElementStore::Count(const Buckets& buckets) {
+  size_t n = 0;
+  for (const auto& [key, elements] : buckets) n += elements.size();
+  return n;
+}
+
+std::vector<Element> ElementStore::Flatten(const Buckets& buckets) {
+  std::vector<Element> all;
+  for (const auto& [key, elements] : buckets) all.insert(all.end(), elements.begin(), elements.end());
+  return all;
+}
+
+}  // namespace frontel::tsdf

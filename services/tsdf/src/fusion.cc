@@ -1,0 +1,208 @@
+#include "frontel/tsdf/fusion.h"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace frontel::tsdf {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+static_assert(kBlockEdge == EmptyOctree::kBrickEdge, "volume blocks stream as Ω bricks");
+constexpr int16_t kEmptyV = static_cast<int16_t>(kTsdfScale);  // v = v_max
+
+bool InBox(const Eigen::Vector3i& k, const Eigen::Vector3i& lo, int n) {
+  return (k.array() >= lo.array()).all() && (k.array() < (lo.array() + n)).all();
+}
+
+ElementDelta BoxDelta(Extraction&& extraction) {
+  ElementDelta delta;
+  delta.kind = ElementDelta::Kind::kBox;
+  delta.box = extraction.region;
+  delta.surfels = std::move(extraction.surfels);
+  delta.frontels = std::move(extraction.frontels);
+  return delta;
+}
+
+}  // namespace
+
+TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W)
+    : volume_(params), omega_(16) {
+  if (!initial_center_W.allFinite()) throw std::invalid_argument("TsdfFusion: initial centre is not finite");
+  volume_.Move(OriginFor(initial_center_W));
+}
+
+uint64_t TsdfFusion::Key(const Eigen::Vector3i& k) {
+  auto part = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>(v + (1 << 20)) & 0x1FFFFF); };
+  return (part(k.x()) << 42) | (part(k.y()) << 21) | part(k.z());
+}
+
+Eigen::Vector3i TsdfFusion::KeyToIndex(uint64_t key) {
+  return {static_cast<int>((key >> 42) & 0x1FFFFF) - (1 << 20),
+          static_cast<int>((key >> 21) & 0x1FFFFF) - (1 << 20), static_cast<int>(key & 0x1FFFFF) - (1 << 20)};
+}
+
+Eigen::Vector3i TsdfFusion::OriginFor(const Eigen::Vector3d& center_W) const {
+  // Multiples of kBlockEdge: volume blocks then coincide with Ω's bricks.
+  const Eigen::Vector3d origin = (center_W / volume_.voxel_m()).array() - volume_.resolution() / 2.0;
+  return ((origin / kBlockEdge).array().round() * kBlockEdge).cast<int>();
+}
+
+IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
+                                       const Isometry3& X_WC, std::vector<ElementDelta>* deltas) {
+  if (!IsFinite(X_WC)) throw std::invalid_argument("TsdfFusion::Integrate: pose X_WC is not finite");
+  const double E = volume_.resolution() * volume_.voxel_m();
+  const Eigen::Vector3d ahead_W = X_WC * Eigen::Vector3d(0, 0, E / 2);
+  if ((ahead_W - volume_.Center_W()).norm() > E / 3) {
+    ElementDelta delta = ShiftTo(ahead_W);
+    if (deltas) deltas->push_back(std::move(delta));
+  }
+  return volume_.Integrate(depth_m, camera, X_WC);
+}
+
+ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
+  const auto t0 = Clock::now();
+  Extraction extraction = Extract(volume_);
+  store_.Replace(extraction);
+  const auto t1 = Clock::now();
+
+  const int n = volume_.resolution();
+  const Eigen::Vector3i old_origin = volume_.origin_k();
+  const Eigen::Vector3i new_origin = OriginFor(target_W);
+  // Out: what leaves the volume goes to the point cloud or to Ω, block by
+  // block; a block of one weight goes to Ω in a single call.
+  const int nb = volume_.blocks_per_edge();
+  for (int bz = 0; bz < nb; ++bz)
+    for (int by = 0; by < nb; ++by)
+      for (int bx = 0; bx < nb; ++bx) {
+        const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
+        const Eigen::Vector3i k0 = old_origin + b0, k1 = k0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
+        if (InBox(k0, new_origin, n) && InBox(k1, new_origin, n)) continue;  // stays
+        if (!volume_.BlockTouched(bx, by, bz)) continue;                     // all unknown
+        // Origins are multiples of kBlockEdge, so a block is wholly in or out.
+        std::array<uint16_t, EmptyOctree::kBrickVoxels> weights{};
+        for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+          const Eigen::Vector3i local = b0 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+          const Voxel& voxel = volume_.at(local.x(), local.y(), local.z());
+          if (voxel.w == 0) continue;
+          if (voxel.v < kEmptyV) {
+            cloud_[Key(old_origin + local)] = voxel;
+          } else {
+            weights[i] = voxel.w;
+          }
+        }
+        omega_.SetBrick(k0, weights);
+      }
+  volume_.Move(new_origin);
+  // In: the new region from the point cloud and Ω, which give it up.
+  const Eigen::Vector3i new_hi = new_origin + Eigen::Vector3i::Constant(n - 1);
+  omega_.ForEachInBox(new_origin, new_hi, [&](const Eigen::Vector3i& k, uint16_t w) {
+    const Eigen::Vector3i local = k - new_origin;
+    volume_.Store(local.x(), local.y(), local.z(), Voxel{kEmptyV, w});
+  });
+  omega_.ClearBox(new_origin, new_hi);
+  for (auto it = cloud_.begin(); it != cloud_.end();) {
+    const Eigen::Vector3i k = KeyToIndex(it->first);
+    if (InBox(k, new_origin, n)) {
+      const Eigen::Vector3i local = k - new_origin;
+      volume_.Store(local.x(), local.y(), local.z(), it->second);
+      it = cloud_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  const auto t2 = Clock::now();
+  ++stats_.shifts;
+  stats_.last_extraction_ms = Ms(t0, t1);
+  stats_.last_shift_ms = Ms(t1, t2);
+  return BoxDelta(std::move(extraction));
+}
+
+ElementDelta TsdfFusion::Observe() {
+  Extraction extraction = Extract(volume_);
+  store_.Replace(extraction);
+  return BoxDelta(std::move(extraction));
+}
+
+Voxel TsdfFusion::Lookup(const Eigen::Vector3i& k) const {
+  if (InBox(k, volume_.origin_k(), volume_.resolution())) {
+    const Eigen::Vector3i local = k - volume_.origin_k();
+    return volume_.at(local.x(), local.y(), local.z());
+  }
+  if (auto it = cloud_.find(Key(k)); it != cloud_.end()) return it->second;
+  const uint16_t w = omega_.Get(k);
+  return w ? Voxel{kEmptyV, w} : Voxel{};
+}
+
+std::vector<ElementDelta> TsdfFusion::InitPois(const std::vector<Poi>& pois) {
+  const double e = volume_.voxel_m();
+  const int n = volume_.resolution();
+  std::vector<ElementDelta> deltas;
+  for (const Poi& poi : pois) {
+    if (!poi.center_W.allFinite() || !(std::isfinite(poi.radius_m) && poi.radius_m > 0))
+      throw std::invalid_argument("TsdfFusion::InitPois: POI centre must be finite and radius > 0");
+    volume_.ClearSphere(poi.center_W, poi.radius_m);
+    auto inside = [&](const Eigen::Vector3i& k) {
+      return ((k.cast<double>().array() + 0.5) * e - poi.center_W.array()).matrix().norm() <= poi.radius_m;
+    };
+    const Eigen::Vector3i lo =
+        (poi.center_W / e).array().floor().cast<int>() - static_cast<int>(std::ceil(poi.radius_m / e)) - 1;
+    const Eigen::Vector3i hi =
+        (poi.center_W / e).array().floor().cast<int>() + static_cast<int>(std::ceil(poi.radius_m / e)) + 1;
+    // eq. 6: an Ω voxel outside the sphere with a known 6-neighbour inside it.
+    ElementDelta delta;
+    delta.kind = ElementDelta::Kind::kSphere;
+    delta.center_W = poi.center_W;
+    delta.radius_m = poi.radius_m;
+    const Eigen::Vector3i offsets[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    omega_.ForEachInBox(lo, hi, [&](const Eigen::Vector3i& k, uint16_t) {
+      if (inside(k) || InBox(k, volume_.origin_k(), n)) return;
+      for (const auto& d : offsets) {
+        const Eigen::Vector3i c = k + d;
+        if (inside(c) && !InBox(c, volume_.origin_k(), n) && omega_.Get(c) > 0) {
+          const Eigen::Vector3d p = (k.cast<double>().array() + 0.5) * e;
+          delta.frontels.push_back({k, (p - poi.center_W).normalized().cast<float>()});
+          return;
+        }
+      }
+    });
+    // The sphere becomes unknown outside the volume too.
+    for (int z = lo.z(); z <= hi.z(); ++z)
+      for (int y = lo.y(); y <= hi.y(); ++y)
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+          const Eigen::Vector3i k(x, y, z);
+          if (!inside(k) || InBox(k, volume_.origin_k(), n)) continue;
+          if (omega_.Get(k)) omega_.Set(k, 0);
+          cloud_.erase(Key(k));
+        }
+    store_.EraseSphere(poi.center_W, poi.radius_m, e);
+    store_.Add(delta.frontels);
+    deltas.push_back(std::move(delta));
+  }
+  return deltas;
+}
+
+int64_t TsdfFusion::UnknownInPois(const std::vector<Poi>& pois) const {
+  const double e = volume_.voxel_m();
+  int64_t unknown = 0;
+  for (const Poi& poi : pois) {
+    const int r = static_cast<int>(std::ceil(poi.radius_m / e)) + 1;
+    const Eigen::Vector3i c = (poi.center_W / e).array().floor().cast<int>();
+    for (int z = c.z() - r; z <= c.z() + r; ++z)
+      for (int y = c.y() - r; y <= c.y() + r; ++y)
+        for (int x = c.x() - r; x <= c.x() + r; ++x) {
+          const Eigen::Vector3i k(x, y, z);
+          if (((k.cast<double>().array() + 0.5) * e - poi.center_W.array()).matrix().norm() > poi.radius_m)
+            continue;
+          unknown += Lookup(k).w == 0;
+        }
+  }
+  return unknown;
+}
+
+}  // namespace frontel::tsdf

@@ -1,0 +1,123 @@
+// frontel-tsdf: the TSDF fusion process.
+//
+//   frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N]
+//                [--resolution N] [--voxel-m E] [--truncation-m T]
+//       fuses an Open3D-layout dataset folder (trajectory.log, depth/*.png,
+//       camera_intrinsics.json) with KinFu LS shifting and writes Σ/Φ as
+//       surfels.ply and frontels.ply (x y z nx ny nz radius, world frame).
+//
+// The LCM service mode is not written yet (issue 5).
+// Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "frontel/common/cli.h"
+#include "frontel/common/config.h"
+#include "frontel/common/depth_image.h"
+#include "frontel/common/log.h"
+#include "frontel/common/system_config.h"
+#include "frontel/tsdf/dataset.h"
+#include "frontel/tsdf/extraction.h"
+#include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/tsdf_params.h"
+#include "frontel/tsdf/tsdf_volume.h"
+
+namespace frontel::tsdf {
+namespace {
+
+constexpr char kProcess[] = "frontel-tsdf";
+
+void Usage() {
+  std::cerr << "usage: frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
+               "                    [--voxel-m E] [--truncation-m T]\n";
+}
+
+int Fuse(int argc, char** argv) {
+  CommandLine cli(argc, argv, 2, {});
+  if (cli.positional().size() != 1) {
+    Usage();
+    return 2;
+  }
+  const std::string dir = cli.positional()[0];
+  const std::string out = cli.String("out", "");
+  const std::string config_file = cli.String("config", "");
+  TsdfParams params;
+  if (!config_file.empty()) params = SystemConfig::LoadFile(config_file).ServiceParams<TsdfParams>(kProcess);
+  params.volume.resolution = static_cast<int>(cli.Int("resolution", params.volume.resolution));
+  params.volume.voxel_m = cli.Double("voxel-m", params.volume.voxel_m);
+  params.volume.truncation_m = cli.Double("truncation-m", params.volume.truncation_m);
+  const long max_frames = cli.Int("frames", -1);
+  cli.Finish();
+  if (out.empty()) {
+    Usage();
+    return 2;
+  }
+  params.volume.Validate();
+  std::cerr << config::ToString(params, std::string("services.") + kProcess);
+
+  Dataset dataset = LoadOpen3dDataset(dir);
+  dataset.camera.min_range_m = params.min_depth_m;
+  dataset.camera.max_range_m = params.max_depth_m;
+  if (dataset.frames.empty()) throw std::runtime_error(dir + ": no frames");
+  // KinFu LS: the volume starts centred E/2 ahead of the first camera and
+  // shifts as the camera moves; each shift extracts the old volume first.
+  const double e = params.volume.voxel_m;
+  const double E = params.volume.resolution * e;
+  TsdfFusion fusion(params.volume, dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, E / 2));
+  const size_t n = max_frames < 0 ? dataset.frames.size()
+                                  : std::min(dataset.frames.size(), static_cast<size_t>(max_frames));
+  double shift_ms = 0, shift_extraction_ms = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Mat depth = DepthToMetres(ReadDepthPng(dataset.frames[i].depth_path), dataset.depth_unit_m);
+    const int shifts = fusion.stats().shifts;
+    fusion.Integrate(depth, dataset.camera, dataset.frames[i].X_WC);
+    if (fusion.stats().shifts != shifts) {
+      shift_ms += fusion.stats().last_shift_ms;
+      shift_extraction_ms += fusion.stats().last_extraction_ms;
+    }
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  fusion.Observe();
+  const auto t2 = std::chrono::steady_clock::now();
+  const ElementStore& store = fusion.store();
+  std::filesystem::create_directories(out);
+  WritePly(out + "/surfels.ply", store.Surfels(), e);
+  WritePly(out + "/frontels.ply", store.Frontels(), e);
+  const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  FRONTEL_LOG(Info) << "fused " << n << " frames in " << ms(t0, t1) << " ms (" << ms(t0, t1) / n
+                    << " ms/frame), extracted " << store.surfel_count() << " surfels and "
+                    << store.frontel_count() << " frontels in " << ms(t1, t2) << " ms; "
+                    << fusion.stats().shifts << " shifts (" << shift_ms << " ms moving voxels, "
+                    << shift_extraction_ms << " ms extracting); wrote " << out << "/{surfels,frontels}.ply";
+  return 0;
+}
+
+}  // namespace
+}  // namespace frontel::tsdf
+
+int main(int argc, char** argv) {
+  frontel::log::SetProcessName("frontel-tsdf");
+  if (argc < 2) {
+    frontel::tsdf::Usage();
+    return 2;
+  }
+  const std::string command = argv[1];
+  try {
+    if (command == "fuse") return frontel::tsdf::Fuse(argc, argv);
+    std::cerr << "frontel-tsdf: the LCM service mode is not implemented yet; use 'fuse'\n";
+    frontel::tsdf::Usage();
+    return 2;
+  } catch (const frontel::config::ConfigError& error) {
+    FRONTEL_LOG(Error) << error.what();
+    return 2;
+  } catch (const std::invalid_argument& error) {
+    FRONTEL_LOG(Error) << error.what();
+    return 2;
+  } catch (const std::exception& error) {
+    FRONTEL_LOG(Error) << error.what();
+    return 1;
+  }
+}

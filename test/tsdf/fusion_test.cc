@@ -1,0 +1,186 @@
+// KinFu LS shifting with the TSDF point cloud and Ω, POI initialisation
+// (eq. 6) and Σ/Φ bookkeeping across shifts.
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <unordered_set>
+
+#include "frontel/tsdf/fusion.h"
+#include "tsdf_test_scenes.h"
+
+namespace frontel::tsdf {
+namespace {
+
+using test::CameraAt;
+using test::PlaneDepth;
+using test::SmallCamera;
+using test::SphereDepth;
+
+constexpr double kE = 0.01;
+constexpr int kN = 64;
+constexpr double kEdge = kN * kE;
+
+VolumeParams Params() {
+  VolumeParams p;
+  p.resolution = kN;
+  p.voxel_m = kE;
+  p.truncation_m = 4 * kE;
+  p.threads = 2;
+  return p;
+}
+
+struct Key {
+  size_t operator()(const Eigen::Vector3i& k) const {
+    return (static_cast<size_t>(k.x() + 4096) * 8192 + (k.y() + 4096)) * 8192 + (k.z() + 4096);
+  }
+};
+
+// A sphere before a wall seen from two poses; the volume centred at (0, 0, 0.3).
+TsdfFusion FusedSphere() {
+  TsdfFusion fusion(Params(), Eigen::Vector3d(0, 0, 0.3));
+  const PinholeCamera camera = SmallCamera();
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(0, 0, 0.0), Eigen::Vector3d(0.04, -0.03, 0.02)}) {
+    // A small sphere in front of a wall: both surfaces and much empty space.
+    const cv::Mat sphere = SphereDepth(camera, CameraAt(eye), Eigen::Vector3d(0, 0, 0.4), 0.06);
+    cv::Mat depth = PlaneDepth(camera, CameraAt(eye), Eigen::Vector3d::UnitZ(), 0.55);
+    sphere.copyTo(depth, sphere > 0);
+    fusion.Integrate(depth, camera, CameraAt(eye));
+  }
+  EXPECT_EQ(fusion.stats().shifts, 0);
+  return fusion;
+}
+
+void ExpectSameVoxels(const TsdfVolume& a, const TsdfFusion& b) {
+  int64_t known = 0;
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        const Voxel va = a.at(x, y, z);
+        const Voxel vb = b.Lookup(a.origin_k() + Eigen::Vector3i(x, y, z));
+        ASSERT_EQ(va.w, vb.w) << x << " " << y << " " << z;
+        if (va.w) {
+          ASSERT_EQ(va.v, vb.v) << x << " " << y << " " << z;
+          ++known;
+        }
+      }
+  EXPECT_GT(known, 10000);
+}
+
+TEST(TsdfFusion, ShiftAwayAndBackRestoresTheTsdf) {
+  TsdfFusion fusion = FusedSphere();
+  const TsdfVolume before = fusion.volume();
+  const Eigen::Vector3d home = before.Center_W();
+  // Partly overlapping, then disjoint, then home.
+  fusion.ShiftTo(home + Eigen::Vector3d(0.25, -0.1, 0.05));
+  ExpectSameVoxels(before, fusion);  // through the volume, the cloud and Ω
+  fusion.ShiftTo(home + Eigen::Vector3d(2.0, 0.0, 0.0));
+  EXPECT_GT(fusion.cloud_size(), 1000u);
+  EXPECT_GT(fusion.omega().KnownVoxels(), 10000);
+  ExpectSameVoxels(before, fusion);
+  fusion.ShiftTo(home);
+  EXPECT_EQ(fusion.volume().origin_k(), before.origin_k());
+  // Stored losslessly: "within quantisation" holds with equality.
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        ASSERT_EQ(fusion.volume().at(x, y, z).w, before.at(x, y, z).w);
+        if (before.at(x, y, z).w) {
+          ASSERT_EQ(fusion.volume().at(x, y, z).v, before.at(x, y, z).v);
+        }
+      }
+  EXPECT_EQ(fusion.cloud_size(), 0u);
+  EXPECT_TRUE(fusion.omega().empty());
+}
+
+TEST(TsdfFusion, OmegaIsSparse) {
+  // One view of a wall: empty space of one weight, which collapses into few
+  // nodes; the nodes follow the region's boundary, not its volume.
+  TsdfFusion fusion(Params(), Eigen::Vector3d(0, 0, 0.3));
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = CameraAt(Eigen::Vector3d(0, 0, -0.4));
+  fusion.Integrate(PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.55), camera, X_WC);
+  fusion.ShiftTo(fusion.volume().Center_W() + Eigen::Vector3d(2.0, 0, 0));
+  const int64_t known = fusion.omega().KnownVoxels();
+  EXPECT_GT(known, 50000);
+  EXPECT_LT(fusion.omega().NodeCount() * 2, known) << fusion.omega().NodeCount() << " nodes";
+}
+
+TEST(TsdfFusion, ShiftsWhenTheSensorLooksAway) {
+  TsdfFusion fusion(Params(), Eigen::Vector3d(0, 0, 0.3));
+  const PinholeCamera camera = SmallCamera();
+  // E/2 ahead of this camera is 0.5 m from the centre > E/3.
+  const Isometry3 X_WC = CameraAt(Eigen::Vector3d(0.5, 0, 0.0));
+  std::vector<ElementDelta> deltas;
+  fusion.Integrate(PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.4), camera, X_WC, &deltas);
+  EXPECT_EQ(fusion.stats().shifts, 1);
+  ASSERT_EQ(deltas.size(), 1u);
+  // Origins snap to whole blocks (Ω bricks): within half a block per axis.
+  EXPECT_LT((fusion.volume().Center_W() - X_WC * Eigen::Vector3d(0, 0, kEdge / 2)).norm(),
+            std::sqrt(3.0) * kBlockEdge / 2 * kE);
+  // A small move does not shift.
+  const Isometry3 near = CameraAt(Eigen::Vector3d(0.52, 0.01, 0.0));
+  fusion.Integrate(PlaneDepth(camera, near, Eigen::Vector3d::UnitZ(), 0.4), camera, near, &deltas);
+  EXPECT_EQ(fusion.stats().shifts, 1);
+}
+
+TEST(TsdfFusion, ExtractionsAcrossShiftsLeaveNoDuplicates) {
+  TsdfFusion fusion = FusedSphere();
+  fusion.Observe();
+  const Eigen::Vector3d home = fusion.volume().Center_W();
+  fusion.ShiftTo(home + Eigen::Vector3d(0.2, 0, 0));
+  fusion.Observe();
+  fusion.Observe();
+  fusion.ShiftTo(home);
+  fusion.Observe();
+  for (const auto& elements : {fusion.store().Surfels(), fusion.store().Frontels()}) {
+    std::unordered_set<Eigen::Vector3i, Key> keys;
+    for (const auto& e : elements) keys.insert(e.k);
+    EXPECT_EQ(keys.size(), elements.size());
+  }
+  EXPECT_GT(fusion.store().surfel_count(), 500u);
+}
+
+TEST(TsdfFusion, PoiOutsideTheVolumeIsClosedByEq6Frontels) {
+  // Observe empty space (a far plane), then shift away so it lives in Ω.
+  TsdfFusion fusion(Params(), Eigen::Vector3d(0, 0, 0.3));
+  const PinholeCamera camera = SmallCamera();
+  fusion.Integrate(PlaneDepth(camera, CameraAt({0, 0, 0}), Eigen::Vector3d::UnitZ(), 0.6), camera,
+                   CameraAt({0, 0, 0}));
+  const Poi poi{Eigen::Vector3d(0.01, 0.0, 0.3), 0.08};
+  const int64_t unknown_before = fusion.UnknownInPois({poi});
+  fusion.ShiftTo(Eigen::Vector3d(3.0, 0, 0.3));
+  const std::vector<ElementDelta> deltas = fusion.InitPois({poi});
+  ASSERT_EQ(deltas.size(), 1u);
+  const auto& frontels = deltas[0].frontels;
+  ASSERT_GT(frontels.size(), 300u);
+  const double sphere_voxels = 4.0 / 3.0 * M_PI * std::pow(poi.radius_m / kE, 3);
+  EXPECT_LT(unknown_before, sphere_voxels * 0.05);  // it was observed
+  EXPECT_NEAR(static_cast<double>(fusion.UnknownInPois({poi})), sphere_voxels, 0.03 * sphere_voxels);
+  const double r_f = ElementRadius(kE);
+  std::mt19937 random(3);
+  std::normal_distribution<double> gauss;
+  int escaped = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(gauss(random), gauss(random), gauss(random)).normalized();
+    bool hit = false;
+    for (const auto& f : frontels) {
+      const Eigen::Vector3d p = (f.k.cast<double>().array() + 0.5) * kE;
+      const Eigen::Vector3d n = f.n_W.cast<double>();
+      ASSERT_GT(n.dot(p - poi.center_W), 0);  // away from the POI
+      const double denom = n.dot(dir);
+      if (std::abs(denom) < 1e-6) continue;
+      const double t = n.dot(p - poi.center_W) / denom;
+      if (t > 0 && t < poi.radius_m + 3 * kE && (poi.center_W + t * dir - p).norm() <= r_f) {
+        hit = true;
+        break;
+      }
+    }
+    escaped += !hit;
+  }
+  EXPECT_EQ(escaped, 0);
+  EXPECT_EQ(fusion.store().frontel_count() >= frontels.size(), true);
+}
+
+}  // namespace
+}  // namespace frontel::tsdf

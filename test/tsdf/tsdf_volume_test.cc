@@ -1,0 +1,393 @@
+// Analytic checks of TSDF fusion and surfel/frontel extraction (paper
+// Sec. III-A): exact depth of a plane and a sphere, a brute-force integration
+// as the oracle of the culled, threaded one, frontels on the boundary of the
+// observed region, POI clearing closed by frontels, no duplicates.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+#include <tuple>
+#include <unordered_set>
+
+#include "frontel/tsdf/extraction.h"
+#include "frontel/tsdf/tsdf_volume.h"
+#include "tsdf_test_scenes.h"
+
+namespace frontel::tsdf {
+namespace {
+
+using test::CameraAt;
+using test::PlaneDepth;
+using test::SmallCamera;
+using test::SphereDepth;
+
+constexpr double kE = 0.01;  // voxel edge of the test volumes, m
+constexpr int kN = 96;       // voxels per edge
+// Zero crossings of exact depth must lie within half a voxel (issue 5).
+constexpr double kZeroCrossingTolerance = 0.5 * kE;
+// Surfel count of a frontal plane against area / e² (staircase-free case:
+// only the frustum edges, cut through voxels, make it differ).
+constexpr double kSurfelCountTolerance = 0.05;
+// A frontel sits at the centre of an observed voxel next to an unknown one:
+// within √3/2·e of the boundary, plus a pixel's footprint.
+constexpr double kFrontelBoundaryTolerance = 1.5 * kE;
+// Fused TSDF (fraction of v_max) against the double-precision oracle: the
+// 0.1 mm depth quantum over a 4 cm truncation, plus float rounding.
+constexpr double kFusedTsdfTolerance = 2e-3;
+// Share of frontel normals that must point into the observed region.
+constexpr double kFrontelNormalShare = 0.95;
+
+VolumeParams TestParams(int threads = 2) {
+  VolumeParams p;
+  p.resolution = kN;
+  p.voxel_m = kE;
+  p.truncation_m = 4 * kE;
+  p.threads = threads;
+  return p;
+}
+
+// Volume x, y in [-0.48, 0.48], z in [0, 0.96]; camera 0.3 m before it.
+const Eigen::Vector3i kOrigin(-kN / 2, -kN / 2, 0);
+const Eigen::Vector3d kEye(0, 0, -0.3);
+constexpr double kPlaneZ = 0.5037;  // off the voxel grid on purpose
+
+struct Key {
+  size_t operator()(const Eigen::Vector3i& k) const {
+    return (static_cast<size_t>(k.x() + 4096) * 8192 + (k.y() + 4096)) * 8192 + (k.z() + 4096);
+  }
+};
+
+TEST(TsdfVolume, RejectsBadInput) {
+  TsdfVolume volume(TestParams());
+  const PinholeCamera camera = SmallCamera();
+  cv::Mat depth(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  Isometry3 bad = CameraAt(kEye);
+  bad.translation().x() = std::nan("");
+  EXPECT_THROW(volume.Integrate(depth, camera, bad), std::invalid_argument);
+  cv::Mat small(camera.height - 1, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  EXPECT_THROW(volume.Integrate(small, camera, CameraAt(kEye)), std::invalid_argument);
+  cv::Mat u16(camera.height, camera.width, CV_16UC1, cv::Scalar(1000));
+  EXPECT_THROW(volume.Integrate(u16, camera, CameraAt(kEye)), std::invalid_argument);
+  VolumeParams odd = TestParams();
+  odd.resolution = 100;  // not a multiple of 8
+  EXPECT_THROW(TsdfVolume{odd}, std::invalid_argument);
+}
+
+TEST(TsdfVolume, StartsUnknownAndNeverUpdatesPadding) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  volume.Integrate(PlaneDepth(camera, CameraAt(kEye), Eigen::Vector3d::UnitZ(), kPlaneZ), camera,
+                   CameraAt(kEye));
+  int64_t observed = 0;
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        const bool padding = x == 0 || y == 0 || z == 0 || x == kN - 1 || y == kN - 1 || z == kN - 1;
+        if (padding) {
+          ASSERT_EQ(volume.at(x, y, z).w, 0) << x << " " << y << " " << z;
+        }
+        observed += volume.at(x, y, z).w > 0;
+      }
+  EXPECT_GT(observed, kN * kN * kN / 10);
+}
+
+TEST(TsdfVolume, PlaneZeroCrossingWithinHalfVoxel) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  volume.Integrate(PlaneDepth(camera, CameraAt(kEye), Eigen::Vector3d::UnitZ(), kPlaneZ), camera,
+                   CameraAt(kEye));
+  const auto crossings = ZeroCrossings_W(volume);
+  ASSERT_GT(crossings.size(), 5000u);
+  double worst = 0;
+  for (const auto& p : crossings) worst = std::max(worst, std::abs(p.z() - kPlaneZ));
+  EXPECT_LT(worst, kZeroCrossingTolerance);
+}
+
+TEST(TsdfVolume, TiltedPlaneZeroCrossingWithinHalfVoxel) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d n_W = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+  const double offset = n_W.dot(Eigen::Vector3d(0, 0, kPlaneZ));
+  volume.Integrate(PlaneDepth(camera, CameraAt(kEye), n_W, offset), camera, CameraAt(kEye));
+  const auto crossings = ZeroCrossings_W(volume);
+  ASSERT_GT(crossings.size(), 5000u);
+  double worst = 0;
+  for (const auto& p : crossings) worst = std::max(worst, std::abs(n_W.dot(p) - offset));
+  EXPECT_LT(worst, kZeroCrossingTolerance);
+}
+
+TEST(TsdfVolume, SphereZeroCrossingWithinHalfVoxel) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d c_W(0.02, -0.03, 0.45);
+  const double radius = 0.2;
+  // Four views around the sphere so most of it is seen.
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(0, 0, -0.3), Eigen::Vector3d(0.05, 0.05, -0.25)}) {
+    volume.Integrate(SphereDepth(camera, CameraAt(eye), c_W, radius), camera, CameraAt(eye));
+  }
+  const auto crossings = ZeroCrossings_W(volume);
+  ASSERT_GT(crossings.size(), 1000u);
+  int outside = 0;
+  double worst = 0;
+  for (const auto& p : crossings) {
+    const double error = std::abs((p - c_W).norm() - radius);
+    worst = std::max(worst, error);
+    outside += error >= kZeroCrossingTolerance;
+  }
+  EXPECT_EQ(outside, 0) << "worst " << worst << " m of " << crossings.size();
+}
+
+TEST(TsdfVolume, CulledThreadedIntegrationMatchesBruteForce) {
+  // The oracle: every interior voxel projected on its own, no culling.
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.35, -0.25, -0.2), Eigen::Vector3d(0.0, 0.05, 0.5), 0.3);
+  const cv::Mat depth = SphereDepth(camera, X_WC, Eigen::Vector3d(0, 0.05, 0.5), 0.25);
+  TsdfVolume fast(TestParams(2), kOrigin);
+  fast.Integrate(depth, camera, X_WC);
+  const VolumeParams p = TestParams();
+  const Isometry3 X_CW = X_WC.inverse();
+  int64_t differing_w = 0, updated = 0;
+  double worst_v = 0;
+  for (int z = 1; z < kN - 1; ++z)
+    for (int y = 1; y < kN - 1; ++y)
+      for (int x = 1; x < kN - 1; ++x) {
+        const Eigen::Vector3d p_C = X_CW * fast.VoxelCenter_W(x, y, z);
+        int w = 0;
+        double tsdf = 0;
+        if (p_C.z() > 0) {
+          const double u = camera.fx * p_C.x() / p_C.z() + camera.cx,
+                       v = camera.fy * p_C.y() / p_C.z() + camera.cy;
+          if (u >= -0.5 && v >= -0.5 && u < camera.width - 0.5 && v < camera.height - 0.5) {
+            const int ui = static_cast<int>(std::floor(u + 0.5)), vi = static_cast<int>(std::floor(v + 0.5));
+            const double d = depth.at<float>(vi, ui);
+            const double sdf = (d - p_C.z()) * p_C.norm() / p_C.z();  // along the voxel's ray
+            if (d > 0 && sdf > -p.truncation_m) {
+              w = 1;
+              tsdf = std::min(1.0, sdf / p.truncation_m);
+            }
+          }
+        }
+        const Voxel& got = fast.at(x, y, z);
+        updated += w;
+        if (got.w != w) {
+          ++differing_w;
+        } else if (w) {
+          worst_v = std::max(worst_v, std::abs(got.v / kTsdfScale - tsdf));
+        }
+      }
+  ASSERT_GT(updated, 20000);
+  // Float vs double rounding may flip a voxel on a pixel or truncation edge;
+  // a wrongly culled block would flip hundreds.
+  EXPECT_LT(differing_w, updated / 2000) << differing_w << " of " << updated;
+  EXPECT_LT(worst_v, kFusedTsdfTolerance);
+}
+
+TEST(TsdfVolume, ThreadCountDoesNotChangeTheResult) {
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.2, 0.1, -0.2), Eigen::Vector3d(0, 0, 0.5), -0.2);
+  const cv::Mat depth = SphereDepth(camera, X_WC, Eigen::Vector3d(0, 0, 0.5), 0.2);
+  TsdfVolume one(TestParams(1), kOrigin), three(TestParams(3), kOrigin);
+  one.Integrate(depth, camera, X_WC);
+  three.Integrate(depth, camera, X_WC);
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        ASSERT_EQ(one.at(x, y, z).w, three.at(x, y, z).w);
+        ASSERT_EQ(one.at(x, y, z).v, three.at(x, y, z).v);
+      }
+}
+
+TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
+  const PinholeCamera camera = SmallCamera();
+  TsdfVolume original(TestParams(), kOrigin);
+  original.Integrate(SphereDepth(camera, CameraAt(kEye), Eigen::Vector3d(0, 0, 0.4), 0.2), camera,
+                     CameraAt(kEye));
+  // Whole blocks (fast path) and an odd offset (per voxel).
+  for (const Eigen::Vector3i& d : {Eigen::Vector3i(16, -8, 24), Eigen::Vector3i(5, -3, 11)}) {
+    TsdfVolume moved = original;
+    moved.Move(kOrigin + d);
+    int64_t compared = 0;
+    for (int z = 0; z < kN; ++z)
+      for (int y = 0; y < kN; ++y)
+        for (int x = 0; x < kN; ++x) {
+          const Eigen::Vector3i o = Eigen::Vector3i(x, y, z) + d;  // same global voxel in the original
+          const bool inside = (o.array() >= 0).all() && (o.array() < kN).all();
+          const Voxel expected = inside ? original.at(o.x(), o.y(), o.z()) : Voxel{};
+          ASSERT_EQ(moved.at(x, y, z).w, expected.w) << d.transpose();
+          if (expected.w) {
+            ASSERT_EQ(moved.at(x, y, z).v, expected.v);
+            ++compared;
+          }
+        }
+    EXPECT_GT(compared, 2000);  // the sphere's front and the space before it
+  }
+}
+
+TEST(Extraction, FrontalPlaneSurfelCountNearAreaOverE2) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  volume.Integrate(PlaneDepth(camera, CameraAt(kEye), Eigen::Vector3d::UnitZ(), kPlaneZ), camera,
+                   CameraAt(kEye));
+  const Extraction extraction = Extract(volume);
+  // Plane seen within the interior: x limited by the volume (94 voxels), y by
+  // the frustum at depth d.
+  const double d = kPlaneZ - kEye.z();
+  const double width = std::min((kN - 2) * kE, 2 * d * (camera.width / 2.0) / camera.fx);
+  const double height = std::min((kN - 2) * kE, 2 * d * (camera.height / 2.0) / camera.fy);
+  const double expected = width * height / (kE * kE);
+  EXPECT_NEAR(static_cast<double>(extraction.surfels.size()), expected, kSurfelCountTolerance * expected);
+  double mean_nz = 0;
+  for (const auto& s : extraction.surfels) {
+    mean_nz += s.n_W.z();
+    // Surfels sit on the empty side, in the voxel layer just before the plane.
+    const double z = (s.k.z() + 0.5) * kE;
+    ASSERT_GT(z, kPlaneZ - kE);
+    ASSERT_LT(z, kPlaneZ);
+  }
+  EXPECT_LT(mean_nz / extraction.surfels.size(), -0.99);  // towards the camera
+}
+
+TEST(Extraction, FrontelsLieOnTheObservedBoundary) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = CameraAt(kEye);
+  volume.Integrate(PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), kPlaneZ), camera, X_WC);
+  const Extraction extraction = Extract(volume);
+  ASSERT_GT(extraction.frontels.size(), 1000u);
+
+  // The observed region: inside the frustum, inside the interior box, before
+  // the plane (frontels are empty voxels, so the far boundary is the plane).
+  const double u_lo = -0.5, u_hi = camera.width - 0.5, v_lo = -0.5, v_hi = camera.height - 0.5;
+  const Eigen::Vector3d corners[4] = {camera.Unproject(u_lo, v_lo, 1), camera.Unproject(u_hi, v_lo, 1),
+                                      camera.Unproject(u_hi, v_hi, 1), camera.Unproject(u_lo, v_hi, 1)};
+  const Eigen::AlignedBox3d interior((kOrigin.cast<double>() + Eigen::Vector3d::Ones()) * kE,
+                                     (kOrigin.cast<double>() + Eigen::Vector3d::Constant(kN - 1)) * kE);
+  auto boundary_distance = [&](const Eigen::Vector3d& p_W) {
+    double best = 1e9;
+    const Eigen::Vector3d p_C = X_WC.inverse() * p_W;
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d n = corners[i].cross(corners[(i + 1) % 4]).normalized();
+      best = std::min(best, std::abs(n.dot(p_C)));
+    }
+    for (int a = 0; a < 3; ++a)
+      best = std::min({best, std::abs(p_W[a] - interior.min()[a]), std::abs(p_W[a] - interior.max()[a])});
+    return best;
+  };
+  auto observed = [&](const Eigen::Vector3d& p_W) {
+    const Eigen::Vector3d p_C = X_WC.inverse() * p_W;
+    if (!interior.contains(p_W) || p_C.z() <= 0 || p_W.z() >= kPlaneZ) return false;
+    const auto uv = camera.Project(p_C);
+    return uv && uv->x() > u_lo && uv->x() < u_hi && uv->y() > v_lo && uv->y() < v_hi;
+  };
+  double worst = 0;
+  int normals_in = 0;
+  for (const auto& f : extraction.frontels) {
+    const Eigen::Vector3d p_W = (f.k.cast<double>().array() + 0.5) * kE;
+    worst = std::max(worst, boundary_distance(p_W));
+    normals_in += observed(p_W + 2 * kE * f.n_W.cast<double>());
+  }
+  EXPECT_LT(worst, kFrontelBoundaryTolerance);
+  EXPECT_GT(normals_in, kFrontelNormalShare * extraction.frontels.size());
+
+  // And the boundary is covered: sample the frustum's top face between the
+  // volume's near face and the plane; each sample needs a frontel within 2e.
+  std::unordered_set<Eigen::Vector3i, Key> keys;
+  for (const auto& f : extraction.frontels) keys.insert(f.k);
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> along(0.0, 1.0);
+  int covered = 0, samples = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3d ray = corners[0] + along(random) * (corners[1] - corners[0]);
+    const double z_W = 2 * kE + along(random) * (kPlaneZ - 4 * kE);
+    const Eigen::Vector3d p_W = X_WC * (ray * (z_W - kEye.z()));
+    if (p_W.x() < interior.min().x() + 2 * kE || p_W.x() > interior.max().x() - 2 * kE) continue;
+    ++samples;
+    const Eigen::Vector3i k = (p_W / kE).array().floor().cast<int>();
+    bool found = false;
+    for (int dz = -2; dz <= 2 && !found; ++dz)
+      for (int dy = -2; dy <= 2 && !found; ++dy)
+        for (int dx = -2; dx <= 2 && !found; ++dx) found = keys.count(k + Eigen::Vector3i(dx, dy, dz)) > 0;
+    covered += found;
+  }
+  ASSERT_GT(samples, 300);
+  EXPECT_EQ(covered, samples);
+}
+
+TEST(Extraction, RepeatedExtractionLeavesNoDuplicates) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  ElementStore store;
+  auto unique = [](const std::vector<Element>& elements) {
+    std::unordered_set<Eigen::Vector3i, Key> keys;
+    for (const auto& e : elements) keys.insert(e.k);
+    return keys.size();
+  };
+  const Eigen::Vector3d c_W(0, 0, 0.5);
+  for (int i = 0; i < 3; ++i) {
+    const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.1 * i, -0.45, 0.45 - 0.05 * i), c_W, 0.1 * i);
+    volume.Integrate(SphereDepth(camera, X_WC, c_W, 0.2), camera, X_WC);
+    const Extraction extraction = Extract(volume);
+    store.Replace(extraction);
+    store.Replace(extraction);  // a retried delta
+    EXPECT_EQ(store.surfel_count(), extraction.surfels.size());
+    EXPECT_EQ(store.frontel_count(), extraction.frontels.size());
+    EXPECT_EQ(unique(store.Surfels()), store.surfel_count());
+    EXPECT_EQ(unique(store.Frontels()), store.frontel_count());
+  }
+  EXPECT_GT(store.surfel_count(), 1000u);
+}
+
+TEST(Extraction, ClearedSphereIsClosedByFrontels) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  volume.Integrate(PlaneDepth(camera, CameraAt(kEye), Eigen::Vector3d::UnitZ(), kPlaneZ), camera,
+                   CameraAt(kEye));
+  // A POI in observed empty space, touching the plane's surfels.
+  const Eigen::Vector3d poi(0.03, -0.02, 0.33);
+  const double radius = 0.1;
+  const int64_t cleared = volume.ClearSphere(poi, radius);
+  const double sphere_voxels = 4.0 / 3.0 * M_PI * std::pow(radius / kE, 3);
+  EXPECT_NEAR(static_cast<double>(cleared), sphere_voxels, 0.03 * sphere_voxels);
+  EXPECT_EQ(volume.CountUnknownInSphere(poi, radius), cleared);
+
+  const Extraction extraction = Extract(volume);
+  std::vector<Element> near;
+  for (const auto& f : extraction.frontels) {
+    const Eigen::Vector3d p = (f.k.cast<double>().array() + 0.5) * kE;
+    if (std::abs((p - poi).norm() - radius) < 3 * kE) near.push_back(f);
+  }
+  ASSERT_GT(near.size(), 500u);
+  const double r_f = ElementRadius(kE);
+  std::mt19937 random(5);
+  std::normal_distribution<double> gauss;
+  int escaped = 0;
+  double outward = 0;
+  for (const auto& f : near) {
+    const Eigen::Vector3d p = (f.k.cast<double>().array() + 0.5) * kE;
+    outward += f.n_W.cast<double>().dot((p - poi).normalized());
+  }
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(gauss(random), gauss(random), gauss(random)).normalized();
+    bool hit = false;
+    for (const auto& f : near) {
+      const Eigen::Vector3d p = (f.k.cast<double>().array() + 0.5) * kE;
+      const Eigen::Vector3d n = f.n_W.cast<double>();
+      const double denom = n.dot(dir);
+      if (std::abs(denom) < 1e-6) continue;
+      const double t = n.dot(p - poi) / denom;
+      if (t < 0 || t > radius + 3 * kE) continue;
+      if ((poi + t * dir - p).norm() <= r_f) {
+        hit = true;
+        break;
+      }
+    }
+    escaped += !hit;
+  }
+  EXPECT_EQ(escaped, 0);
+  EXPECT_GT(outward / near.size(), 0.9);  // normals point from unknown to known
+}
+
+}  // namespace
+}  // namespace frontel::tsdf
