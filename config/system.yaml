@@ -37,6 +37,36 @@ channels:
   bus_probe: BUS_PROBE
   bus_probe_large: BUS_PROBE_LARGE
   bus_probe_reply: BUS_PROBE_REPLY
+  # procman protocol (keep procman's names to stay compatible with its tools)
+  pm_info: PM_INFO
+  pm_orders: PM_ORDERS
+  pm_orders_sig: PM_ORDERS_SIG    # frontel's signature extension (procman/README.md)
+  pm_discover: PM_DISCOVER
+  pm_output: PM_OUTPUT
 
 # Per-process parameters (added as the services land).
-services: {}
+services:
+  frontel-map:
+    block_size_m: 0.25              # edge of the voxel-aligned map blocks, m
+    snapshot_dir: /tmp/frontel-map  # "" = no persistence
+    keep_snapshots: 3               # older good snapshots are the fallback for a corrupt newest one
+    status_period_s: 1.0            # MAP_STATUS, also sent after each applied batch of deltas
+    wire_layout: compact16          # sync replies: compact16 (16 B/element) or float32 (28 B, exact)
+    max_message_bytes: 262144       # per sync reply / digest chunk (under 1 MB)
+    send_rate_mb_s: 60.0            # reply pacing: a replica decodes ~70-120 MB/s on a loaded 2-core VM; faster overflows its 4 MB socket buffer
+    send_burst_bytes: 1048576
+    max_queued_bytes: 268435456
+    delta_timeout_s: 5.0            # incomplete multi-chunk deltas are dropped after this
+    max_pending_delta_bytes: 268435456
+    max_delta_chunks: 4096
+    applied_history: 4096           # delta ids remembered for idempotence
+    status_recent_deltas: 32        # delta id -> version pairs in MAP_STATUS
+  frontel-tsdf:
+    volume:
+      resolution: 512               # c_max voxels per edge (paper: 512)
+      voxel_m: 0.0029               # e (paper: 1.5 m / 512); element radius is sqrt(3) e
+      truncation_m: 0.03            # v_max
+      max_weight: 128               # weights saturate here (KinFu)
+      threads: 0                    # 0: every core
+    max_depth_m: 3.0                # depth beyond this is ignored
+    min_depth_m: 0.0

@@ -13,6 +13,8 @@ PACKAGES=(
   default-jdk-headless libjchart2d-java
   # maths, images, config
   libeigen3-dev libopencv-dev libyaml-cpp-dev
+  # procman: HMAC-SHA256 over orders
+  libssl-dev
   # headless rendering (EGL; Mesa llvmpipe where there is no GPU)
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   # physics, collision, kinematics, planning, mapping, meshes, robot model

@@ -1,2 +1,5 @@
 # One folder per process: the algorithm library + a thin main (DESIGN.md §5).
 add_subdirectory(bustool)
+add_subdirectory(map)
+add_subdirectory(tsdf)
+add_subdirectory(sim)

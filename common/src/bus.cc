@@ -1,6 +1,8 @@
 #include "frontel/common/bus.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -163,7 +165,8 @@ bool Bus::SpinOnce(double timeout_s) {
     status = lcm_handle_timeout(lcm_, static_cast<int>(std::ceil(wait_s * 1000.0)));
   }
   retired_.clear();
-  if (status < 0) CountHandlerError("lcm_handle_timeout failed");
+  // A signal (SIGINT/SIGTERM asking the process to stop) interrupts the wait: not an error.
+  if (status < 0 && errno != EINTR) CountHandlerError(std::string("lcm_handle_timeout failed: ") + std::strerror(errno));
   RunDueTimers();
   return status > 0;
 }

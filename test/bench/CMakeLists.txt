@@ -3,3 +3,25 @@
 add_executable(bench_common bench_common.cc)
 frontel_target_defaults(bench_common)
 target_link_libraries(bench_common PRIVATE frontel::common benchmark::benchmark opencv_imgcodecs)
+
+# bench_tsdf: frontel's TSDF fusion against Open3D's UniformTSDFVolume; writes
+# its own JSON (keys in bench_tsdf.cc) to the --benchmark_out file.
+find_package(Open3D CONFIG REQUIRED)
+add_executable(bench_tsdf bench_tsdf.cc)
+frontel_target_defaults(bench_tsdf)
+target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel::common Open3D::Open3D opencv_imgcodecs)
+
+# bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
+# and without the noise model.
+if(FRONTEL_WITH_GL)
+  add_executable(bench_sim bench_sim.cc)
+  frontel_target_defaults(bench_sim)
+  target_link_libraries(bench_sim PRIVATE frontel_sim_world benchmark::benchmark)
+endif()
+
+# bench_map: frontel-map's store, layouts and a 1 M-element sync over udpm://;
+# a plain program that re-executes itself inside scripts/isolated.sh and
+# writes its own JSON (keys in bench_map.cc) to the --benchmark_out file.
+add_executable(bench_map bench_map.cc)
+frontel_target_defaults(bench_map)
+target_link_libraries(bench_map PRIVATE frontel::map_sync)

@@ -63,6 +63,11 @@ struct ChannelNames {
   std::string bus_probe = "BUS_PROBE";
   std::string bus_probe_large = "BUS_PROBE_LARGE";
   std::string bus_probe_reply = "BUS_PROBE_REPLY";
+  std::string pm_info = "PM_INFO";
+  std::string pm_orders = "PM_ORDERS";
+  std::string pm_orders_sig = "PM_ORDERS_SIG";
+  std::string pm_discover = "PM_DISCOVER";
+  std::string pm_output = "PM_OUTPUT";
 
   template <class V>
   void Visit(V& v) {
@@ -89,6 +94,11 @@ struct ChannelNames {
     v("bus_probe", bus_probe, "bus_probe_t requests, frontel-bustool ping -> echo", name);
     v("bus_probe_large", bus_probe_large, "chunk_t pieces of large bus_probe_t requests", name);
     v("bus_probe_reply", bus_probe_reply, "bus_probe_t replies, echo -> ping", name);
+    v("pm_info", pm_info, "procman deputy_info_t, deputy -> sheriff", name);
+    v("pm_orders", pm_orders, "procman orders_t, sheriff -> deputy", name);
+    v("pm_orders_sig", pm_orders_sig, "frontel orders_sig_t: HMAC of each orders_t, sheriff -> deputy", name);
+    v("pm_discover", pm_discover, "procman discovery_t, deputy and sheriff announcements", name);
+    v("pm_output", pm_output, "procman output_t, command output, deputy -> sheriff", name);
   }
 };
 
