@@ -22,3 +22,4 @@ target_include_directories(frontel_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(frontel_common
   PUBLIC frontel_lcmtypes Eigen3::Eigen yaml-cpp opencv_core LCM::lcm
   PRIVATE opencv_imgcodecs Threads::Threads)
+add_subdirectory(robot)

@@ -38,5 +38,15 @@ channels:
   bus_probe_large: BUS_PROBE_LARGE
   bus_probe_reply: BUS_PROBE_REPLY
 
+# The arm and its camera (frontel-sim, frontel-sensor, frontel-executive).
+robot:
+  urdf: robots/comau_smart_six.urdf      # relative to this file's folder
+  base_link: base_link                   # the world frame W
+  flange_link: link_6
+  # X_FC, the camera in the flange frame: optical axis along the flange x
+  # axis, image up along flange z, 5 cm ahead and 6 cm above the flange.
+  hand_eye_position_m: [0.05, 0.0, 0.06]
+  hand_eye_orientation_wxyz: [0.5, -0.5, 0.5, -0.5]
+
 # Per-process parameters (added as the services land).
 services: {}

@@ -7,5 +7,6 @@ frontel_target_defaults(frontel_test_main)
 
 add_subdirectory(unit)
 add_subdirectory(bus)
+add_subdirectory(robot)
 add_subdirectory(java)
 add_subdirectory(cmake)

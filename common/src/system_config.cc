@@ -25,12 +25,13 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
   if (!root.IsMap()) throw config::ConfigError(source, "expected a mapping at the top level");
   for (const auto& entry : root) {
     const std::string key = entry.first.as<std::string>();
-    if (key != "bus" && key != "channels" && key != "services") {
-      throw config::ConfigError(key, "unknown key (known here: bus, channels, services) in " + source);
+    if (key != "bus" && key != "channels" && key != "robot" && key != "services") {
+      throw config::ConfigError(key, "unknown key (known here: bus, channels, robot, services) in " + source);
     }
   }
   config.bus = config::Load<BusParams>(root["bus"], "bus");
   config.channels = config::Load<ChannelNames>(root["channels"], "channels");
+  config.robot_ = root["robot"];
   const YAML::Node services = root["services"];
   if (services.IsDefined() && !services.IsNull()) {
     if (!services.IsMap()) throw config::ConfigError("services", "expected a mapping of process names");
@@ -46,6 +47,12 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
     config.services_ = services;
   }
   return config;
+}
+
+std::string SystemConfig::ResolvePath(const std::string& path) const {
+  namespace fs = std::filesystem;
+  if (path.empty() || fs::path(path).is_absolute() || source_.empty()) return path;
+  return (fs::path(source_).parent_path() / path).string();
 }
 
 std::string SystemConfig::EffectiveLcmUrl() const {

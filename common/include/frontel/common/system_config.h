@@ -119,12 +119,23 @@ class SystemConfig {
     return config::Load<P>(services_[process], "services." + process);
   }
 
+  /// Loads the top-level `robot` section (the arm and its camera) into P.
+  template <class P>
+  P RobotParams() const {
+    return config::Load<P>(robot_, "robot");
+  }
+
+  /// A path from the config: absolute as is, relative to the folder of
+  /// system.yaml (or the working directory for defaults).
+  std::string ResolvePath(const std::string& path) const;
+
   /// "path = value  # doc" lines of the bus and channel settings.
   std::string ToString() const;
 
  private:
   std::string source_;
   YAML::Node services_ = YAML::Node(YAML::NodeType::Map);
+  YAML::Node robot_;
 };
 
 /// Finds system.yaml: an explicit path if given, else $FRONTEL_CONFIG, else
