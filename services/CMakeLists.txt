@@ -1,2 +1,3 @@
 # One folder per process: the algorithm library + a thin main (DESIGN.md §5).
 add_subdirectory(bustool)
+add_subdirectory(sim)

@@ -1,0 +1,178 @@
+// The simulated arm: trajectories over the limits are refused with the
+// reason, sound ones are followed, and the ground-truth contact check sees
+// the arm touch a table.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "frontel/arm_status_t.hpp"
+#include "frontel/common/system_config.h"
+#include "services/sim/arm_driver.h"
+#include "services/sim/contact_checker.h"
+#include "support/test_support.h"
+
+namespace frontel::sim {
+namespace {
+
+robot::RobotModel Comau() {
+  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
+  const auto params = system.RobotParams<robot::RobotParams>();
+  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+}
+
+/// A rest-to-rest move from `from` to `to` over `duration` s, as knots every
+/// 0.1 s on a smooth (cosine) profile.
+joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                        double duration, int64_t id = 1) {
+  joint_trajectory_t t{};
+  t.trajectory_id = id;
+  t.num_joints = robot.num_joints();
+  t.joint_names = robot.joint_names();
+  const int knots = std::max(2, static_cast<int>(std::ceil(duration / 0.1)) + 1);
+  for (int k = 0; k < knots; ++k) {
+    const double s = static_cast<double>(k) / (knots - 1);
+    const double shape = 0.5 - 0.5 * std::cos(M_PI * s);
+    const double shape_rate = 0.5 * M_PI * std::sin(M_PI * s) / duration;
+    joint_trajectory_point_t p{};
+    p.time_from_start_s = s * duration;
+    p.num_joints = robot.num_joints();
+    for (int i = 0; i < robot.num_joints(); ++i) {
+      p.positions.push_back(from[i] + (to[i] - from[i]) * shape);
+      p.velocities.push_back((to[i] - from[i]) * shape_rate);
+    }
+    t.points.push_back(p);
+  }
+  t.num_points = static_cast<int32_t>(t.points.size());
+  return t;
+}
+
+Eigen::VectorXd Start(const ArmDriverParams& params) {
+  return Eigen::Map<const Eigen::VectorXd>(params.initial_positions_rad.data(), params.initial_positions_rad.size());
+}
+
+TEST(ArmDriver, FollowsASoundTrajectory) {
+  const auto robot = Comau();
+  const ArmDriverParams params;
+  ArmDriver arm(robot, params);
+  EXPECT_EQ(arm.state(), arm_status_t::STATE_IDLE);
+  const Eigen::VectorXd from = Start(params);
+  Eigen::VectorXd to = from;
+  to[0] += 0.5;
+  to[2] += 0.3;
+  ASSERT_EQ(arm.Start(Move(robot, from, to, 1.0), 10.0), "");
+  EXPECT_EQ(arm.state(), arm_status_t::STATE_MOVING);
+  arm.Update(10.5);
+  EXPECT_NEAR(arm.position()[0], from[0] + 0.25, 1e-3);  // half way on a symmetric profile
+  EXPECT_GT(arm.velocity()[0], 0.5);
+  const auto passed = arm.Update(11.2);
+  EXPECT_EQ(arm.state(), arm_status_t::STATE_DONE);
+  EXPECT_LT((arm.position() - to).norm(), 1e-12);
+  EXPECT_EQ(arm.velocity().norm(), 0);
+  for (size_t i = 1; i < passed.size(); ++i) {
+    EXPECT_LE((passed[i] - passed[i - 1]).cwiseAbs().maxCoeff(), params.max_check_step_rad + 1e-9);
+  }
+}
+
+TEST(ArmDriver, RefusesTrajectoriesOverTheLimits) {
+  const auto robot = Comau();
+  const ArmDriverParams params;
+  ArmDriver arm(robot, params);
+  const Eigen::VectorXd from = Start(params);
+
+  Eigen::VectorXd fast = from;
+  fast[1] += 1.5;  // 1.5 rad in 0.5 s: peaks near 4.7 rad/s, over joint_2's 2.79 rad/s
+  std::string why = arm.Start(Move(robot, from, fast, 0.5), 0);
+  EXPECT_NE(why.find("joint_2 velocity"), std::string::npos) << why;
+  EXPECT_EQ(arm.state(), arm_status_t::STATE_REJECTED);
+
+  Eigen::VectorXd beyond = from;
+  beyond[2] = 0.2;  // joint_3 stops at 0
+  why = arm.Validate(Move(robot, from, beyond, 3.0));
+  EXPECT_NE(why.find("joint_3 position"), std::string::npos) << why;
+
+  Eigen::VectorXd elsewhere = from;
+  elsewhere[0] += 0.3;
+  why = arm.Validate(Move(robot, elsewhere, from, 3.0));
+  EXPECT_NE(why.find("first point"), std::string::npos) << why;
+
+  auto t = Move(robot, from, from, 1.0);
+  t.points[3].time_from_start_s = t.points[2].time_from_start_s;
+  EXPECT_NE(arm.Validate(t).find("increasing"), std::string::npos);
+
+  t = Move(robot, from, from, 1.0);
+  t.joint_names[4] = "elbow";
+  EXPECT_NE(arm.Validate(t).find("lacks joint joint_5"), std::string::npos);
+
+  t = Move(robot, from, from, 1.0);
+  t.points.back().velocities[0] = 0.5;
+  EXPECT_NE(arm.Validate(t).find("rest"), std::string::npos);
+
+  t = Move(robot, from, from, 1.0);
+  t.points[2].positions[1] = NAN;
+  EXPECT_NE(arm.Validate(t).find("not finite"), std::string::npos);
+
+  t = Move(robot, from, from, 1.0);
+  t.num_points = 40;  // disagrees with the points sent
+  EXPECT_FALSE(arm.Validate(t).empty());
+}
+
+TEST(ArmDriver, ReordersJointsByName) {
+  const auto robot = Comau();
+  const ArmDriverParams params;
+  ArmDriver arm(robot, params);
+  const Eigen::VectorXd from = Start(params);
+  Eigen::VectorXd to = from;
+  to[5] += 1.0;
+  auto t = Move(robot, from, to, 2.0);
+  std::reverse(t.joint_names.begin(), t.joint_names.end());
+  for (auto& p : t.points) {
+    std::reverse(p.positions.begin(), p.positions.end());
+    std::reverse(p.velocities.begin(), p.velocities.end());
+  }
+  ASSERT_EQ(arm.Start(t, 0), "");
+  arm.Update(5);
+  EXPECT_NEAR(arm.position()[5], to[5], 1e-12);
+}
+
+Mesh Box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  Mesh m;
+  for (int i = 0; i < 8; ++i) {
+    m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+  }
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    m.triangles.emplace_back(f[0], f[1], f[2]);
+    m.triangles.emplace_back(f[0], f[2], f[3]);
+  }
+  return m;
+}
+
+TEST(ContactChecker, SeesTheArmTouchATable) {
+  const auto robot = Comau();
+  Scene scene;
+  SceneObject table;
+  table.name = "table_1";
+  table.is_table = true;
+  table.mesh = Box({-0.4f, -0.5f, -0.04f}, {0.4f, 0.5f, 0.0f});
+  table.X_WO.translation() = Eigen::Vector3d(1.0, 0.0, 0.75);  // top at 0.75 m, 0.6-1.4 m ahead
+  scene.objects.push_back(table);
+  ContactChecker checker(robot, scene);
+
+  const ArmDriverParams params;
+  EXPECT_TRUE(checker.Contacts(Start(params)).empty()) << "the start position must be clear of the table";
+  // Wrist bent straight down with the upper arm leaned forward: the flange
+  // and camera bracket go through the table top.
+  Eigen::VectorXd down(6);
+  down << 0, 1.2, -0.6, 0, 1.2, 0;
+  const Eigen::Vector3d flange = robot.Flange(down).translation();
+  ASSERT_LT(flange.z(), 0.75) << "test pose should reach below the table top: " << flange.transpose();
+  const auto contacts = checker.Contacts(down);
+  ASSERT_FALSE(contacts.empty());
+  bool named = false;
+  for (const auto& c : contacts) named |= c.find("table_1") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+}  // namespace
+}  // namespace frontel::sim
