@@ -1,3 +1,4 @@
 # One folder per process: the algorithm library + a thin main (DESIGN.md §5).
 add_subdirectory(bustool)
 add_subdirectory(sim)
+add_subdirectory(sensor)

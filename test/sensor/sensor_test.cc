@@ -1,0 +1,180 @@
+// Sensor ingestion: joint-state interpolation, posing a frame by FK and
+// hand-eye, dropping frames that cannot be posed, filters, and the service
+// on memq://.
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "frontel/common/depth_image.h"
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/time.h"
+#include "services/sensor/sensor_service.h"
+#include "support/test_support.h"
+
+namespace frontel::sensor {
+namespace {
+
+constexpr double kPoseTolerance = 1e-9;
+
+robot::RobotModel Comau() {
+  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
+  const auto params = system.RobotParams<robot::RobotParams>();
+  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+}
+
+joint_state_t State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q, double speed = 0) {
+  joint_state_t s{};
+  s.utime = utime;
+  s.num_joints = robot.num_joints();
+  s.names = robot.joint_names();
+  for (int i = 0; i < robot.num_joints(); ++i) {
+    s.position.push_back(q[i]);
+    s.velocity.push_back(speed);
+  }
+  return s;
+}
+
+depth_image_t Image(int64_t sensor_utime, uint16_t mm = 1000) {
+  PinholeCamera camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.cx = 31.5;
+  camera.cy = 23.5;
+  depth_image_t image =
+      EncodeDepth(cv::Mat(48, 64, CV_16UC1, cv::Scalar(mm)), camera, depth_image_t::ENCODING_RAW_U16);
+  image.utime = image.sensor_utime = sensor_utime;
+  image.camera_id = "wrist";
+  return image;
+}
+
+Eigen::VectorXd Q(double a) {
+  Eigen::VectorXd q(6);
+  q << a, 0.2, -1.3, 0.1, 1.0, -0.5;
+  return q;
+}
+
+TEST(JointStateBuffer, InterpolatesBetweenBracketingSamples) {
+  const auto robot = Comau();
+  JointStateBuffer buffer(robot.joint_names(), 5.0);
+  buffer.Add(State(robot, 1'000'000, Q(0.0)));
+  buffer.Add(State(robot, 1'010'000, Q(0.1)));
+  const auto mid = buffer.At(1'002'500, 0.05);
+  ASSERT_TRUE(mid);
+  EXPECT_NEAR(mid->position[0], 0.025, 1e-12);
+  EXPECT_NEAR(mid->position[1], 0.2, 1e-12);
+  EXPECT_FALSE(buffer.At(1'020'000, 0.05));  // after the newest sample
+  EXPECT_FALSE(buffer.At(990'000, 0.05));    // before the oldest
+  buffer.Add(State(robot, 1'200'000, Q(0.2)));
+  EXPECT_FALSE(buffer.At(1'100'000, 0.05)) << "samples 190 ms apart must not bracket";
+  EXPECT_TRUE(buffer.At(1'100'000, 0.2));
+}
+
+TEST(JointStateBuffer, RejectsBadStates) {
+  const auto robot = Comau();
+  JointStateBuffer buffer(robot.joint_names(), 5.0);
+  auto s = State(robot, 1, Q(0));
+  s.names[2] = "elbow";
+  EXPECT_THROW(buffer.Add(s), std::invalid_argument);
+  s = State(robot, 1, Q(0));
+  s.position[3] = NAN;
+  EXPECT_THROW(buffer.Add(s), std::invalid_argument);
+  s = State(robot, 1, Q(0));
+  s.num_joints = 7;
+  EXPECT_THROW(buffer.Add(s), std::invalid_argument);
+}
+
+TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
+  const auto robot = Comau();
+  const robot::RobotParams robot_params;
+  SensorParams params;
+  FramePoser poser(robot, robot_params.HandEye(), params);
+  JointStateBuffer buffer(robot.joint_names(), 5.0);
+  buffer.Add(State(robot, 1'000'000, Q(0.3)));
+  buffer.Add(State(robot, 1'010'000, Q(0.3)));
+  const PoseResult result = poser.Pose(Image(1'005'000), buffer, 1'006'000);
+  ASSERT_TRUE(result.frame) << result.dropped;
+  const Eigen::Isometry3d expected = robot.Flange(Q(0.3)) * robot_params.HandEye();
+  EXPECT_TRUE(PoseFromLcm(result.frame->X_WC).isApprox(expected, kPoseTolerance));
+  EXPECT_TRUE(result.frame->arm_at_rest);
+  EXPECT_EQ(result.frame->pose_source, depth_frame_t::POSE_SOURCE_ARM_FK);
+  EXPECT_EQ(result.frame->image.sensor_utime, 1'005'000);
+}
+
+TEST(FramePoser, DropsFramesItCannotPose) {
+  const auto robot = Comau();
+  SensorParams params;
+  FramePoser poser(robot, Eigen::Isometry3d::Identity(), params);
+  JointStateBuffer buffer(robot.joint_names(), 5.0);
+  buffer.Add(State(robot, 1'000'000, Q(0), 2.0));
+  buffer.Add(State(robot, 1'010'000, Q(0.02), 2.0));
+  auto fast = poser.Pose(Image(1'005'000), buffer, 1'005'000);
+  EXPECT_FALSE(fast.frame);
+  EXPECT_NE(fast.dropped.find("arm moving at 2 rad/s"), std::string::npos) << fast.dropped;
+
+  // After the newest joint state: wait while it may still come, then drop.
+  auto waiting = poser.Pose(Image(1'020'000), buffer, 1'030'000);
+  EXPECT_FALSE(waiting.frame);
+  EXPECT_TRUE(waiting.dropped.empty());
+  auto ahead = poser.Pose(Image(1'020'000 + 5'000'000), buffer, 1'020'000);
+  EXPECT_NE(ahead.dropped.find("ahead of this host's clock"), std::string::npos) << ahead.dropped;
+  auto late = poser.Pose(Image(1'020'000), buffer, 1'020'000 + 1'000'000);
+  EXPECT_FALSE(late.frame);
+  EXPECT_NE(late.dropped.find("no joint states"), std::string::npos);
+
+  depth_image_t broken = Image(1'005'000);
+  broken.data.resize(10);
+  broken.data_size = 10;
+  EXPECT_THROW(poser.Pose(broken, buffer, 0), std::invalid_argument);
+}
+
+TEST(FramePoser, ClipsRangeAndKeepsHoles) {
+  const auto robot = Comau();
+  SensorParams params;
+  params.clip_max_m = 0.9;
+  params.bilateral = true;
+  FramePoser poser(robot, Eigen::Isometry3d::Identity(), params);
+  JointStateBuffer buffer(robot.joint_names(), 5.0);
+  buffer.Add(State(robot, 0, Q(0)));
+  buffer.Add(State(robot, 10'000, Q(0)));
+  depth_image_t image = Image(5'000, 800);
+  cv::Mat depth = DecodeDepth(image);
+  depth(cv::Rect(0, 0, 10, 48)).setTo(2000);  // beyond the clip
+  depth(cv::Rect(30, 20, 4, 4)).setTo(0);     // a hole
+  depth_image_t input = EncodeDepth(depth, CameraFromLcm(image.intrinsics), depth_image_t::ENCODING_RAW_U16);
+  input.sensor_utime = 5'000;
+  const auto result = poser.Pose(input, buffer, 5'000);
+  ASSERT_TRUE(result.frame);
+  const cv::Mat out = DecodeDepth(result.frame->image);
+  EXPECT_EQ(out.at<uint16_t>(10, 2), 0) << "beyond clip_max_m";
+  EXPECT_EQ(out.at<uint16_t>(21, 31), 0) << "holes stay holes";
+  EXPECT_NEAR(out.at<uint16_t>(40, 50), 800, 1);
+}
+
+TEST(SensorService, PublishesPosedFramesOnTheBus) {
+  const auto robot = Comau();
+  Bus bus("memq://");
+  const ChannelNames channels;
+  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0);
+  SensorParams params;
+  params.wait_for_joint_state_s = 0.05;
+  const robot::RobotParams robot_params;
+  SensorService service(bus, channels, robot, robot_params.HandEye(), params, heartbeat);
+  std::vector<depth_frame_t> frames;
+  bus.Subscribe<depth_frame_t>(channels.depth_frame, [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+
+  const int64_t t0 = NowUtime();
+  bus.Publish(channels.joint_state, State(robot, t0, Q(0.5)));
+  bus.Publish(channels.depth_raw, Image(t0 + 5'000));  // waits for the next joint state
+  bus.Publish(channels.joint_state, State(robot, t0 + 10'000, Q(0.5)));
+  bus.Publish(channels.depth_raw, Image(t0 - 1'000'000));  // older than every joint state: never posable
+  ASSERT_TRUE(bus.SpinUntil([&] { return !frames.empty(); }, 1.0));
+  EXPECT_TRUE(PoseFromLcm(frames[0].X_WC).isApprox(robot.Flange(Q(0.5)) * robot_params.HandEye(), kPoseTolerance));
+  // The unposable frame is dropped and counted.
+  EXPECT_TRUE(bus.SpinUntil([&] { return bus.counters().dropped == 1; }, 1.0));
+  EXPECT_EQ(frames.size(), 1u);
+  EXPECT_EQ(service.frames_published(), 1);
+}
+
+}  // namespace
+}  // namespace frontel::sensor
