@@ -16,3 +16,8 @@ if(Java_JAVA_EXECUTABLE AND LCM_JAR)
   set_tests_properties(spy_headless_test PROPERTIES LABELS "bus" TIMEOUT 90
     ENVIRONMENT "FRONTEL_SOURCE_DIR=${PROJECT_SOURCE_DIR};FRONTEL_BINARY_DIR=${PROJECT_BINARY_DIR}")
 endif()
+
+if(FRONTEL_WITH_GL)
+  frontel_add_test(sim_sensor_test SOURCES sim_sensor_test.cc LIBS frontel::robot yaml-cpp LABELS bus gl TIMEOUT 180)
+  add_dependencies(sim_sensor_test frontel-sim frontel-sensor)
+endif()

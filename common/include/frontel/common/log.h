@@ -46,7 +46,8 @@ class Line {
 }  // namespace frontel::log
 
 /// FRONTEL_LOG(Info) << "text " << value;  (the arguments are not evaluated below the level)
-#define FRONTEL_LOG(severity)                                                \
-  if (!::frontel::log::Enabled(::frontel::log::Level::k##severity)) {        \
-  } else                                                                     \
-    ::frontel::log::Line(::frontel::log::Level::k##severity)
+/// (A one-pass for loop, not if/else: safe inside an unbraced if.)
+#define FRONTEL_LOG(severity)                                                                    \
+  for (bool frontel_log_once_ = ::frontel::log::Enabled(::frontel::log::Level::k##severity);     \
+       frontel_log_once_; frontel_log_once_ = false)                                             \
+  ::frontel::log::Line(::frontel::log::Level::k##severity)

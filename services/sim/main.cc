@@ -1,0 +1,84 @@
+// frontel-sim: the simulated robot controller and wrist camera.
+//
+//   frontel-sim [--config FILE] [--scene FILE] [--no-camera]
+//   frontel-sim ground-truth [--scene FILE] --out FILE.ply [--spacing M]
+//       points on the true surfaces inside the scene's POIs (evaluation)
+
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "frontel/common/cli.h"
+#include "frontel/common/log.h"
+#include "frontel/common/system_config.h"
+#include "services/sim/ground_truth.h"
+#include "services/sim/scene_loader.h"
+#include "services/sim/sim_service.h"
+
+namespace frontel::sim {
+namespace {
+
+constexpr char kProcess[] = "frontel-sim";
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
+  const bool ground_truth = argc > 1 && std::string(argv[1]) == "ground-truth";
+  CommandLine args(argc, argv, ground_truth ? 2 : 1, {"no-camera"});
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  SimParams params = system.ServiceParams<SimParams>(kProcess);
+  const std::string scene_arg = args.String("scene", "");
+  const std::string scene_file = scene_arg.empty() ? system.ResolvePath(params.scene) : scene_arg;
+
+  if (ground_truth) {
+    const std::string out = args.String("out", "");
+    const double spacing = args.Double("spacing", 0.002);
+    args.Finish();
+    if (out.empty()) throw std::invalid_argument("ground-truth needs --out FILE.ply");
+    const Scene scene = LoadScene(scene_file);
+    const auto points = SampleGroundTruth(scene, spacing);
+    WritePointsPly(out, points);
+    std::printf("frontel-sim: %zu ground-truth points in %zu POIs -> %s\n", points.size(), scene.pois.size(),
+                out.c_str());
+    return 0;
+  }
+  if (args.Flag("no-camera")) params.camera_enabled = false;
+  args.Finish();
+
+  const auto robot_params = system.RobotParams<robot::RobotParams>();
+  const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf), robot_params.base_link,
+                                                     robot_params.flange_link);
+  const Scene scene = LoadScene(scene_file);
+  FRONTEL_LOG(Info) << "config " << system.source() << ", scene " << scene_file << " (" << scene.objects.size()
+                    << " objects, " << scene.pois.size() << " POIs)\n"
+                    << config::ToString(params, "services.frontel-sim") << config::ToString(robot_params, "robot");
+  std::unique_ptr<DepthRenderer> renderer;
+  if (params.camera_enabled) {
+    renderer = std::make_unique<DepthRenderer>(params.camera.ToCamera(), params.renderer);
+    renderer->SetScene(scene);
+    FRONTEL_LOG(Info) << "depth camera: " << renderer->device_description();
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  Bus bus(system.EffectiveLcmUrl());
+  Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
+  SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat, renderer.get());
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  while (!g_stop) bus.SpinOnce(0.1);
+  heartbeat.SetState(heartbeat_t::STATE_STOPPING);
+  std::printf("frontel-sim: %lld contacts with the true scene\n", static_cast<long long>(service.contacts()));
+  return 0;
+}
+
+}  // namespace
+}  // namespace frontel::sim
+
+int main(int argc, char** argv) {
+  try {
+    return frontel::sim::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "frontel-sim: %s\n", e.what());
+    return 2;
+  }
+}
