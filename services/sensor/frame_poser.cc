@@ -12,7 +12,8 @@ namespace frontel::sensor {
 FramePoser::FramePoser(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC, const SensorParams& params)
     : robot_(robot), X_FC_(X_FC), params_(params) {}
 
-PoseResult FramePoser::Pose(const depth_image_t& image, const JointStateBuffer& joints, int64_t now_utime) {
+PoseResult FramePoser::Pose(const depth_image_t& image, const JointStateBuffer& joints, double waited_s,
+                            int64_t now_utime) {
   ValidateDepthImage(image);
   PoseResult result;
   const int64_t wait_us = static_cast<int64_t>(params_.wait_for_joint_state_s * 1e6);
@@ -24,8 +25,8 @@ PoseResult FramePoser::Pose(const depth_image_t& image, const JointStateBuffer& 
   }
   const auto state = joints.At(image.sensor_utime, params_.max_joint_state_gap_s);
   if (!state) {
-    const bool may_still_come = joints.newest_utime() < image.sensor_utime &&
-                                now_utime - image.sensor_utime < wait_us;
+    const bool may_still_come =
+        joints.newest_utime() < image.sensor_utime && waited_s < params_.wait_for_joint_state_s;
     if (!may_still_come) {
       std::ostringstream why;
       why << "no joint states within " << params_.max_joint_state_gap_s << " s around frame time "

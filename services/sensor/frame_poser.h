@@ -62,10 +62,12 @@ class FramePoser {
  public:
   FramePoser(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC, const SensorParams& params);
 
-  /// Poses `image` from `joints`. `now_utime` decides whether a frame whose
-  /// later joint state has not come yet keeps waiting or is dropped. Throws
-  /// std::invalid_argument for a malformed image.
-  PoseResult Pose(const depth_image_t& image, const JointStateBuffer& joints, int64_t now_utime);
+  /// Poses `image` from `joints`. A frame whose later joint state has not
+  /// come yet keeps waiting until waited_s (since it arrived) passes
+  /// wait_for_joint_state_s; then it is dropped. Judging by arrival rather
+  /// than by stamps keeps replayed logs working. now_utime catches frames
+  /// stamped in the future. Throws std::invalid_argument for a malformed image.
+  PoseResult Pose(const depth_image_t& image, const JointStateBuffer& joints, double waited_s, int64_t now_utime);
 
  private:
   depth_image_t Filter(const depth_image_t& image) const;

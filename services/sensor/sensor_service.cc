@@ -30,7 +30,7 @@ void SensorService::OnDepth(const depth_image_t& msg) {
   ValidateDepthImage(msg);  // a bad image throws: counted by the bus guard
   ++received_;
   heartbeat_.SetCounter("frames_received", received_);
-  pending_.push_back(msg);
+  pending_.push_back({msg, MonotonicSeconds()});
   while (static_cast<int>(pending_.size()) > params_.max_pending_frames) {
     pending_.pop_front();
     ++dropped_overflow_;
@@ -48,8 +48,9 @@ void SensorService::Drop(const std::string& why) {
 
 void SensorService::Drain() {
   const int64_t now = NowUtime();
+  const double now_s = MonotonicSeconds();
   while (!pending_.empty()) {
-    PoseResult result = poser_.Pose(pending_.front(), joints_, now);
+    PoseResult result = poser_.Pose(pending_.front().image, joints_, now_s - pending_.front().arrived_s, now);
     if (!result.frame && result.dropped.empty()) return;  // still waiting for its joint state
     pending_.pop_front();
     if (result.frame) {

@@ -34,7 +34,11 @@ class SensorService {
   Heartbeat& heartbeat_;
   JointStateBuffer joints_;
   FramePoser poser_;
-  std::deque<depth_image_t> pending_;
+  struct Pending {
+    depth_image_t image;
+    double arrived_s;  ///< monotonic
+  };
+  std::deque<Pending> pending_;
   int64_t received_ = 0, published_ = 0, dropped_no_pose_ = 0, dropped_moving_ = 0, dropped_overflow_ = 0;
 };
 

@@ -92,7 +92,7 @@ TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   buffer.Add(State(robot, 1'000'000, Q(0.3)));
   buffer.Add(State(robot, 1'010'000, Q(0.3)));
-  const PoseResult result = poser.Pose(Image(1'005'000), buffer, 1'006'000);
+  const PoseResult result = poser.Pose(Image(1'005'000), buffer, 0.0, 1'006'000);
   ASSERT_TRUE(result.frame) << result.dropped;
   const Eigen::Isometry3d expected = robot.Flange(Q(0.3)) * robot_params.HandEye();
   EXPECT_TRUE(PoseFromLcm(result.frame->X_WC).isApprox(expected, kPoseTolerance));
@@ -108,24 +108,24 @@ TEST(FramePoser, DropsFramesItCannotPose) {
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   buffer.Add(State(robot, 1'000'000, Q(0), 2.0));
   buffer.Add(State(robot, 1'010'000, Q(0.02), 2.0));
-  auto fast = poser.Pose(Image(1'005'000), buffer, 1'005'000);
+  auto fast = poser.Pose(Image(1'005'000), buffer, 0.0, 1'005'000);
   EXPECT_FALSE(fast.frame);
   EXPECT_NE(fast.dropped.find("arm moving at 2 rad/s"), std::string::npos) << fast.dropped;
 
   // After the newest joint state: wait while it may still come, then drop.
-  auto waiting = poser.Pose(Image(1'020'000), buffer, 1'030'000);
+  auto waiting = poser.Pose(Image(1'020'000), buffer, 0.01, 1'030'000);
   EXPECT_FALSE(waiting.frame);
   EXPECT_TRUE(waiting.dropped.empty());
-  auto ahead = poser.Pose(Image(1'020'000 + 5'000'000), buffer, 1'020'000);
+  auto ahead = poser.Pose(Image(1'020'000 + 5'000'000), buffer, 0.0, 1'020'000);
   EXPECT_NE(ahead.dropped.find("ahead of this host's clock"), std::string::npos) << ahead.dropped;
-  auto late = poser.Pose(Image(1'020'000), buffer, 1'020'000 + 1'000'000);
+  auto late = poser.Pose(Image(1'020'000), buffer, 1.0, 1'030'000);
   EXPECT_FALSE(late.frame);
   EXPECT_NE(late.dropped.find("no joint states"), std::string::npos);
 
   depth_image_t broken = Image(1'005'000);
   broken.data.resize(10);
   broken.data_size = 10;
-  EXPECT_THROW(poser.Pose(broken, buffer, 0), std::invalid_argument);
+  EXPECT_THROW(poser.Pose(broken, buffer, 0.0, 0), std::invalid_argument);
 }
 
 TEST(FramePoser, ClipsRangeAndKeepsHoles) {
@@ -143,7 +143,7 @@ TEST(FramePoser, ClipsRangeAndKeepsHoles) {
   depth(cv::Rect(30, 20, 4, 4)).setTo(0);     // a hole
   depth_image_t input = EncodeDepth(depth, CameraFromLcm(image.intrinsics), depth_image_t::ENCODING_RAW_U16);
   input.sensor_utime = 5'000;
-  const auto result = poser.Pose(input, buffer, 5'000);
+  const auto result = poser.Pose(input, buffer, 0.0, 5'000);
   ASSERT_TRUE(result.frame);
   const cv::Mat out = DecodeDepth(result.frame->image);
   EXPECT_EQ(out.at<uint16_t>(10, 2), 0) << "beyond clip_max_m";
