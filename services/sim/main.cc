@@ -6,6 +6,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 
 #include "frontel/common/cli.h"
@@ -19,6 +20,16 @@ namespace frontel::sim {
 namespace {
 
 constexpr char kProcess[] = "frontel-sim";
+
+/// ASCII PLY with x y z.
+void WritePointsPly(const std::string& file, const std::vector<Eigen::Vector3d>& points) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("cannot write " + file);
+  out << "ply\nformat ascii 1.0\nelement vertex " << points.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  for (const auto& p : points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  if (!out) throw std::runtime_error("error writing " + file);
+}
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) { g_stop = 1; }
 
@@ -37,7 +48,12 @@ int Main(int argc, char** argv) {
     args.Finish();
     if (out.empty()) throw std::invalid_argument("ground-truth needs --out FILE.ply");
     const Scene scene = LoadScene(scene_file);
-    const auto points = SampleGroundTruth(scene, spacing);
+    const auto surface = SampleSceneSurface(scene, spacing, 1);
+    std::vector<Eigen::Vector3d> points;
+    for (const auto& poi : scene.pois) {
+      const auto inside = InsidePoi(surface, poi);
+      points.insert(points.end(), inside.begin(), inside.end());
+    }
     WritePointsPly(out, points);
     std::printf("frontel-sim: %zu ground-truth points in %zu POIs -> %s\n", points.size(), scene.pois.size(),
                 out.c_str());
