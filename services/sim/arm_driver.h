@@ -15,10 +15,10 @@
 namespace frontel::sim {
 
 struct ArmDriverParams {
-  /// Where the arm starts, rad, in URDF joint order: upper arm up, forearm
-  /// raised, wrist bent down, so the camera (about 1.35 m high) looks 70°
-  /// down at a table top 0.9 m ahead, clear of everything.
-  std::vector<double> initial_positions_rad = {0.0, 0.0, -0.5, 0.0, 1.72, 0.0};
+  /// Where the arm starts, rad, in URDF joint order: upper arm leaning back,
+  /// wrist bent down, so the camera (about 1.45 m high, 0.5 m ahead of the
+  /// base) looks 60° down at a table centre 0.85 m ahead, clear of everything.
+  std::vector<double> initial_positions_rad = {0.0, -0.3, -0.3, 0.0, 1.64, 0.0};
   double start_tolerance_rad = 0.02;  ///< first knot vs the arm's position
   double velocity_tolerance = 0.02;   ///< fraction over the URDF velocity limits still accepted (rounding)
   double end_velocity_tolerance_rad_s = 1e-3;  ///< the last knot must be at rest
