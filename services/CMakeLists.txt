@@ -2,3 +2,4 @@
 add_subdirectory(bustool)
 add_subdirectory(sim)
 add_subdirectory(sensor)
+add_subdirectory(scorer)

@@ -1,0 +1,41 @@
+#pragma once
+// The `cpu` renderer backend: a multithreaded native disk splatter with the
+// semantics of the GL path (paper Sec. III-C/D): each disk covers the pixels
+// whose ray meets it (exact ray-disk test, so oblique disks are ellipses),
+// inside a sprite of size l = 2 F r / z enlarged by 1 / cos(HFOV) (eq. 9-10);
+// the nearest disk wins; disks nearer than the minimum range, farther than the
+// maximum or outside the view's predicted volume occlude but write 0.
+// Gain (eq. 14-17): the sum over frontel pixels of min((z/F)^2, pi r^2).
+
+#include <vector>
+
+#include "frontel/common/camera.h"
+#include "services/scorer/splat_types.h"
+
+namespace frontel::scorer {
+
+class CpuSplatter {
+ public:
+  /// threads <= 0: one per hardware thread. Throws std::invalid_argument for a bad camera.
+  explicit CpuSplatter(const PinholeCamera& camera, int threads = 0);
+
+  /// o_ij of one view.
+  ViewImage Render(const std::vector<Disk>& disks, const View& view) const;
+
+  /// The gain of eq. 14 with the weights of eq. 15, m^2.
+  double Gain(const ViewImage& image) const;
+
+  /// Gains of many views, the views spread over the threads.
+  std::vector<float> Score(const std::vector<Disk>& disks, const std::vector<View>& views) const;
+
+  const PinholeCamera& camera() const { return camera_; }
+
+ private:
+  void RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image, std::vector<float>* depth) const;
+
+  PinholeCamera camera_;
+  int threads_;
+  double sprite_scale_;  ///< 1 / cos(HFOV), eq. 10
+};
+
+}  // namespace frontel::scorer

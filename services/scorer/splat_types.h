@@ -1,0 +1,37 @@
+#pragma once
+// What the view scorer renders: surfels (Σ) and frontels (Φ) as disks, and
+// the candidate views with their predicted TSDF volume (paper Sec. III-C).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+namespace frontel::scorer {
+
+/// One surfel or frontel: a disk in the world frame.
+struct Disk {
+  Eigen::Vector3f p_W = Eigen::Vector3f::Zero();  ///< centre, m
+  Eigen::Vector3f n_W = Eigen::Vector3f::UnitZ(); ///< unit normal
+  float radius_m = 0.0f;
+  bool frontel = false;                           ///< false: surfel
+};
+
+/// A candidate view: the camera pose and the TSDF volume the tsdf would hold
+/// there (elements outside it occlude but are not counted, as KinFu cannot
+/// see outside its volume).
+struct View {
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();
+  double volume_size_m = 1.5;  ///< cube edge E
+};
+
+/// The rendered virtual sensor image o_ij of eq. 7: +z for a surfel, -z for
+/// a frontel, 0 for nothing, out of range or outside the volume; radius of
+/// the frontel seen at each frontel pixel (for the gain of eq. 15).
+struct ViewImage {
+  int width = 0, height = 0;
+  std::vector<float> o;          ///< row-major, metres
+  std::vector<float> frontel_r;  ///< radius of the frontel at pixels with o < 0
+};
+
+}  // namespace frontel::scorer

@@ -1,0 +1,151 @@
+// The cpu splatter against analytic scenes: a frontel disk facing the camera
+// gives its area, tilted its foreshortened area; surfels in front give 0;
+// near-range and out-of-volume elements occlude but count nothing; a frontel
+// smaller than a pixel counts its true area (eq. 17).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "frontel/common/view_sampling.h"
+#include "services/scorer/cpu_splatter.h"
+
+namespace frontel::scorer {
+namespace {
+
+constexpr double kAreaTolerance = 0.01;  // relative: pixel discretisation of a 50 px disk
+
+PinholeCamera PaperCamera() {  // the virtual sensor of the paper: 560x540, F = 528
+  PinholeCamera c;
+  c.width = 560;
+  c.height = 540;
+  c.fx = c.fy = 528;
+  c.cx = 279.5;
+  c.cy = 269.5;
+  c.min_range_m = 0.5;
+  c.max_range_m = 4.0;
+  return c;
+}
+
+/// Camera at the origin looking along world +x (a simple, exact frame).
+View LookingAlongX(double volume_size = 10.0) {
+  View view;
+  view.X_WC = LookAt(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0));
+  view.volume_center_W = Eigen::Vector3d(1, 0, 0);
+  view.volume_size_m = volume_size;
+  return view;
+}
+
+Disk DiskAt(double x, double radius, bool frontel, Eigen::Vector3f normal = Eigen::Vector3f(-1, 0, 0)) {
+  Disk d;
+  d.p_W = Eigen::Vector3f(static_cast<float>(x), 0, 0);
+  d.n_W = normal.normalized();
+  d.radius_m = static_cast<float>(radius);
+  d.frontel = frontel;
+  return d;
+}
+
+TEST(CpuSplatter, FrontelFacingTheCameraGivesItsArea) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  const double R = 0.1;
+  const ViewImage image = splatter.Render({DiskAt(1.0, R, true)}, LookingAlongX());
+  EXPECT_NEAR(splatter.Gain(image), M_PI * R * R, kAreaTolerance * M_PI * R * R);
+  // o = -z on the frontel, at the centre pixel z = 1.
+  EXPECT_NEAR(image.o[269 * 560 + 279], -1.0f, 1e-5);
+}
+
+TEST(CpuSplatter, TiltedFrontelGivesItsForeshortenedArea) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  const double R = 0.1;
+  const Eigen::Vector3f tilted(-std::cos(M_PI / 3), std::sin(M_PI / 3), 0);  // 60 degrees off the axis
+  const double gain = splatter.Gain(splatter.Render({DiskAt(1.5, R, true, tilted)}, LookingAlongX()));
+  EXPECT_NEAR(gain, M_PI * R * R * 0.5, 2 * kAreaTolerance * M_PI * R * R * 0.5);
+}
+
+TEST(CpuSplatter, SurfelWallInFrontHidesTheFrontier) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  const std::vector<Disk> scene = {DiskAt(1.5, 0.1, true), DiskAt(1.0, 0.3, false)};
+  const ViewImage image = splatter.Render(scene, LookingAlongX());
+  EXPECT_EQ(splatter.Gain(image), 0.0);
+  EXPECT_NEAR(image.o[269 * 560 + 279], 1.0f, 1e-5) << "surfels write +z";
+}
+
+TEST(CpuSplatter, NearRangeElementsOccludeButCountNothing) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  // A surfel at 0.3 m (< min range 0.5 m) in front of a frontel at 1 m.
+  const ViewImage image = splatter.Render({DiskAt(1.0, 0.1, true), DiskAt(0.3, 0.1, false)}, LookingAlongX());
+  EXPECT_EQ(splatter.Gain(image), 0.0);
+  EXPECT_EQ(image.o[269 * 560 + 279], 0.0f);
+  // A frontel nearer than the minimum range is no gain either.
+  EXPECT_EQ(splatter.Gain(splatter.Render({DiskAt(0.3, 0.1, true)}, LookingAlongX())), 0.0);
+}
+
+TEST(CpuSplatter, ElementsOutsideThePredictedVolumeOccludeButCountNothing) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  View view = LookingAlongX(1.0);
+  view.volume_center_W = Eigen::Vector3d(2.0, 0, 0);  // volume spans x in [1.5, 2.5]
+  EXPECT_EQ(splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true)}, view)), 0.0);
+  const double R = 0.1;
+  EXPECT_NEAR(splatter.Gain(splatter.Render({DiskAt(2.0, R, true)}, view)), M_PI * R * R,
+              kAreaTolerance * M_PI * R * R);
+  // Outside the volume but in front: it still hides the frontel behind it.
+  EXPECT_EQ(splatter.Gain(splatter.Render({DiskAt(2.0, R, true), DiskAt(1.0, 0.3, true)}, view)), 0.0);
+}
+
+TEST(CpuSplatter, FrontelSmallerThanAPixelCountsItsTrueArea) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  const double r = 0.001;  // at 3 m: 0.35 px across
+  const double gain = splatter.Gain(splatter.Render({DiskAt(3.0, r, true)}, LookingAlongX()));
+  EXPECT_NEAR(gain, M_PI * r * r, 1e-12);
+}
+
+TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
+  const CpuSplatter splatter(PaperCamera(), 1);
+  // Seen edge-on the disk covers almost nothing, though its sprite is large.
+  const double gain = splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true, Eigen::Vector3f(0, 1, 0))}, LookingAlongX()));
+  EXPECT_LT(gain, 0.02 * M_PI * 0.01);
+}
+
+TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
+  PinholeCamera camera = PaperCamera();
+  camera.width = 140;
+  camera.height = 135;
+  camera.fx = camera.fy = 132;
+  camera.cx = 69.5;
+  camera.cy = 67;
+  const CpuSplatter threaded(camera, 4), single(camera, 1);
+  // A small frontel shell around a POI with a surfel floor.
+  std::vector<Disk> disks;
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  for (int i = 0; i < 400; ++i) {
+    const double a = 2 * M_PI * i / 40, b = M_PI * ((i / 40) + 0.5) / 10 - M_PI / 2;
+    Disk d;
+    d.n_W = Eigen::Vector3f(std::cos(b) * std::cos(a), std::cos(b) * std::sin(a), std::sin(b));
+    d.p_W = poi + 0.2f * d.n_W;
+    d.radius_m = 0.03f;
+    d.frontel = true;
+    disks.push_back(d);
+  }
+  for (int i = -10; i <= 10; ++i) {
+    for (int j = -10; j <= 10; ++j) {
+      Disk d;
+      d.p_W = Eigen::Vector3f(1 + 0.05f * i, 0.05f * j, 0.55f);
+      d.radius_m = 0.04f;
+      disks.push_back(d);
+    }
+  }
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
+  for (size_t c = 0; c < candidates.size(); c += 10) views.push_back({candidates[c].X_WC, poi.cast<double>(), 1.5});
+  const auto gains = threaded.Score(disks, views);
+  ASSERT_EQ(gains.size(), 96u);
+  double total = 0;
+  for (size_t v = 0; v < views.size(); v += 7) {
+    EXPECT_EQ(gains[v], static_cast<float>(single.Gain(single.Render(disks, views[v])))) << "view " << v;
+  }
+  for (float g : gains) total += g;
+  EXPECT_GT(total, 0.0);
+}
+
+}  // namespace
+}  // namespace frontel::scorer
