@@ -61,7 +61,7 @@ void SimService::OnTrajectory(const joint_trajectory_t& msg) {
   PublishStatus();
 }
 
-void SimService::StepArm() {
+int64_t SimService::StepArm() {
   const auto passed = arm_.Update(MonotonicSeconds());
   if (arm_.state() == arm_status_t::STATE_MOVING || passed.size() > 1) {
     std::set<std::string> touched;
@@ -90,6 +90,7 @@ void SimService::StepArm() {
   state.velocity.assign(arm_.velocity().data(), arm_.velocity().data() + arm_.velocity().size());
   bus_.Publish(channels_.joint_state, state);
   if (arm_.state() != last_state_ || arm_.trajectory_id() != last_trajectory_id_) PublishStatus();
+  return state.utime;
 }
 
 void SimService::PublishStatus() {
@@ -106,7 +107,9 @@ void SimService::PublishStatus() {
 }
 
 void SimService::CaptureDepth() {
-  const int64_t exposure = NowUtime();
+  // A joint state stamped at the exposure itself (a hardware-triggered
+  // camera): the sensor poses the frame exactly, however long rendering takes.
+  const int64_t exposure = StepArm();
   const Eigen::Isometry3d X_WC = arm_.robot().Flange(arm_.position()) * X_FC_;
   cv::Mat depth_m = renderer_->Render(X_WC);
   if (params_.noise.enabled) depth_m = noise_.Apply(depth_m, camera_);

@@ -86,7 +86,8 @@ class SimService {
 
  private:
   void OnTrajectory(const joint_trajectory_t& msg);
-  void StepArm();
+  /// Advances the arm and publishes JOINT_STATE; returns its stamp.
+  int64_t StepArm();
   void PublishStatus();
   void CaptureDepth();
 
