@@ -1,0 +1,1 @@
+frontel_add_test(motion_test SOURCES motion_test.cc LIBS frontel_executive_motion frontel_sim_arm LABELS unit)
