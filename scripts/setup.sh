@@ -16,7 +16,7 @@ PACKAGES=(
   # headless rendering (EGL; Mesa llvmpipe where there is no GPU)
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   # physics, collision, kinematics, planning, mapping, meshes, robot model
-  libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev libompl-dev
+  libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev libompl-dev libboost-serialization-dev
   liboctomap-dev libassimp-dev liburdfdom-dev
   # comparison benchmarks
   libopen3d-dev
