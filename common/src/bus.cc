@@ -101,7 +101,8 @@ void Bus::RunDueTimers() {
     auto it = timers_.find(id);
     if (it == timers_.end()) continue;  // cancelled by an earlier timer
     // Skip missed periods rather than firing a burst after a long handler.
-    it->second.next_s += it->second.period_s * std::max(1.0, std::ceil((now - it->second.next_s) / it->second.period_s));
+    it->second.next_s +=
+        it->second.period_s * std::max(1.0, std::ceil((now - it->second.next_s) / it->second.period_s));
     auto fn = it->second.fn;
     try {
       fn();

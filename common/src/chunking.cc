@@ -70,9 +70,13 @@ std::optional<Reassembler::Payload> Reassembler::Add(const chunk_t& chunk, doubl
       Forget(oldest);
       ++dropped_;
     }
-    Pending fresh{chunk.type_fingerprint, chunk.num_chunks, chunk.payload_size,
+    Pending fresh{chunk.type_fingerprint,
+                  chunk.num_chunks,
+                  chunk.payload_size,
                   std::vector<uint8_t>(static_cast<size_t>(chunk.payload_size)),
-                  std::vector<bool>(static_cast<size_t>(chunk.num_chunks), false), 0, now_s};
+                  std::vector<bool>(static_cast<size_t>(chunk.num_chunks), false),
+                  0,
+                  now_s};
     pending_bytes_ += chunk.payload_size;
     it = pending_.emplace(key, std::move(fresh)).first;
   }

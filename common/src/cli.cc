@@ -5,7 +5,8 @@
 
 namespace frontel {
 
-CommandLine::CommandLine(int argc, char** argv, int first, std::set<std::string> flags) : flags_(std::move(flags)) {
+CommandLine::CommandLine(int argc, char** argv, int first, std::set<std::string> flags)
+    : flags_(std::move(flags)) {
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg.rfind("--", 0) != 0) {
@@ -68,7 +69,8 @@ long CommandLine::Int(const std::string& name, long fallback) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text->size()) throw std::invalid_argument("option --" + name + ": '" + *text + "' is not an integer");
+  if (used != text->size())
+    throw std::invalid_argument("option --" + name + ": '" + *text + "' is not an integer");
   return value;
 }
 

@@ -83,8 +83,8 @@ cv::Mat DecodeDepth(const depth_image_t& image) {
   if (decoded.empty()) Fail("PNG data does not decode");
   if (decoded.type() != CV_16UC1) Fail("PNG is not 16-bit single-channel");
   if (decoded.cols != w || decoded.rows != h) {
-    Fail("PNG is " + std::to_string(decoded.cols) + "x" + std::to_string(decoded.rows) + " but intrinsics say " +
-         std::to_string(w) + "x" + std::to_string(h));
+    Fail("PNG is " + std::to_string(decoded.cols) + "x" + std::to_string(decoded.rows) +
+         " but intrinsics say " + std::to_string(w) + "x" + std::to_string(h));
   }
   return decoded;
 }

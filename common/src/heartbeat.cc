@@ -28,7 +28,8 @@ Heartbeat::Heartbeat(Bus& bus, std::string channel, std::string process, double 
       process_(std::move(process)),
       instance_(DefaultInstanceId(process_)),
       start_utime_(NowUtime()) {
-  timer_ = bus_.AddTimer(period_s, [this] { PublishNow(); }, 0.0);
+  timer_ = bus_.AddTimer(
+      period_s, [this] { PublishNow(); }, 0.0);
 }
 
 Heartbeat::~Heartbeat() { bus_.CancelTimer(timer_); }

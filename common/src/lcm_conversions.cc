@@ -3,9 +3,9 @@
 namespace frontel {
 
 Isometry3 PoseFromLcm(const pose_t& pose) {
-  return MakePose(Eigen::Vector3d(pose.position[0], pose.position[1], pose.position[2]),
-                  Eigen::Vector4d(pose.orientation[0], pose.orientation[1], pose.orientation[2],
-                                  pose.orientation[3]));
+  return MakePose(
+      Eigen::Vector3d(pose.position[0], pose.position[1], pose.position[2]),
+      Eigen::Vector4d(pose.orientation[0], pose.orientation[1], pose.orientation[2], pose.orientation[3]));
 }
 
 pose_t PoseToLcm(const Isometry3& X) {

@@ -39,10 +39,14 @@ std::atomic<int>& CurrentLevel() {
 
 char LevelLetter(Level level) {
   switch (level) {
-    case Level::kDebug: return 'D';
-    case Level::kInfo: return 'I';
-    case Level::kWarn: return 'W';
-    case Level::kError: return 'E';
+    case Level::kDebug:
+      return 'D';
+    case Level::kInfo:
+      return 'I';
+    case Level::kWarn:
+      return 'W';
+    case Level::kError:
+      return 'E';
   }
   return '?';
 }

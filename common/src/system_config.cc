@@ -8,9 +8,9 @@
 namespace frontel {
 
 const std::vector<std::string>& KnownServices() {
-  static const std::vector<std::string> names = {
-      "frontel-sim",      "frontel-sensor",   "frontel-tsdf",    "frontel-map",    "frontel-scorer",
-      "frontel-executive", "frontel-deputy", "frontel-sheriff", "frontel-bustool"};
+  static const std::vector<std::string> names = {"frontel-sim",    "frontel-sensor",  "frontel-tsdf",
+                                                 "frontel-map",    "frontel-scorer",  "frontel-executive",
+                                                 "frontel-deputy", "frontel-sheriff", "frontel-bustool"};
   return names;
 }
 
@@ -31,7 +31,7 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
   }
   config.bus = config::Load<BusParams>(root["bus"], "bus");
   config.channels = config::Load<ChannelNames>(root["channels"], "channels");
-  config.robot_ = root["robot"];
+  if (root["robot"]) config.robot_ = root["robot"];  // assigning a missing (invalid) node would throw
   const YAML::Node services = root["services"];
   if (services.IsDefined() && !services.IsNull()) {
     if (!services.IsMap()) throw config::ConfigError("services", "expected a mapping of process names");
@@ -90,7 +90,8 @@ std::string FindSystemConfig(const std::string& explicit_path) {
   }
   std::string list;
   for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t;
-  throw config::ConfigError("system.yaml", "not found; tried " + list + " (pass --config or set FRONTEL_CONFIG)");
+  throw config::ConfigError("system.yaml",
+                            "not found; tried " + list + " (pass --config or set FRONTEL_CONFIG)");
 }
 
 }  // namespace frontel

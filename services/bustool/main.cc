@@ -96,7 +96,8 @@ int RunEcho(const SystemConfig& system, Bus& bus, double duration_s) {
   return 0;
 }
 
-int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long large, const RetryPolicy& retry) {
+int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long large,
+            const RetryPolicy& retry) {
   const std::string me = DefaultInstanceId(kProcess);
   std::mt19937 random(12345);
   std::vector<double> rtts_ms;
@@ -114,7 +115,8 @@ int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long la
 
   for (long i = 0; i < count && !g_stop; ++i) {
     const bus_probe_t request = MakeProbe(me, static_cast<size_t>(size), random);
-    check(request, Call<bus_probe_t>(bus, system.channels.bus_probe, request, system.channels.bus_probe_reply, retry));
+    check(request,
+          Call<bus_probe_t>(bus, system.channels.bus_probe, request, system.channels.bus_probe_reply, retry));
   }
   if (large > 0 && !g_stop) {
     const bus_probe_t request = MakeProbe(me, static_cast<size_t>(large), random);
@@ -133,14 +135,14 @@ int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long la
     bus.Unsubscribe(subscription);
     check(request, result);
     std::printf("ping: large payload of %ld bytes in %d chunks: %s\n", large, chunks,
-                !result.reply ? "LOST"
+                !result.reply                                          ? "LOST"
                 : result.reply->data_checksum == request.data_checksum ? "checksum ok"
                                                                        : "CHECKSUM MISMATCH");
   }
 
   const long sent = count + (large > 0 ? 1 : 0);
-  std::printf("ping: %ld sent, %ld answered, %ld lost, %ld needed a retry, %ld corrupt\n", sent,
-              sent - lost, lost, retried, corrupt);
+  std::printf("ping: %ld sent, %ld answered, %ld lost, %ld needed a retry, %ld corrupt\n", sent, sent - lost,
+              lost, retried, corrupt);
   if (!rtts_ms.empty()) {
     std::sort(rtts_ms.begin(), rtts_ms.end());
     const double mean = std::accumulate(rtts_ms.begin(), rtts_ms.end(), 0.0) / rtts_ms.size();
@@ -156,12 +158,18 @@ int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long la
 
 const char* StateName(int8_t state) {
   switch (state) {
-    case heartbeat_t::STATE_STARTING: return "starting";
-    case heartbeat_t::STATE_READY: return "ready";
-    case heartbeat_t::STATE_BUSY: return "busy";
-    case heartbeat_t::STATE_DEGRADED: return "degraded";
-    case heartbeat_t::STATE_STOPPING: return "stopping";
-    default: return "invalid";
+    case heartbeat_t::STATE_STARTING:
+      return "starting";
+    case heartbeat_t::STATE_READY:
+      return "ready";
+    case heartbeat_t::STATE_BUSY:
+      return "busy";
+    case heartbeat_t::STATE_DEGRADED:
+      return "degraded";
+    case heartbeat_t::STATE_STOPPING:
+      return "stopping";
+    default:
+      return "invalid";
   }
 }
 
@@ -169,18 +177,21 @@ int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
   std::map<std::string, heartbeat_t> latest;
   bus.Subscribe<heartbeat_t>(system.channels.heartbeat,
                              [&](const heartbeat_t& m, const MessageInfo&) { latest[m.instance] = m; });
-  bus.AddTimer(1.0, [&] {
-    std::printf("--- %zu processes on %s\n", latest.size(), bus.url().c_str());
-    for (const auto& [instance, m] : latest) {
-      const double age_s = (NowUtime() - m.utime) / 1e6;
-      std::printf("%-40s %-9s age %5.1fs rx %lld tx %lld bad %lld dropped %lld errors %lld%s%s\n",
-                  instance.c_str(), StateName(m.state), age_s, static_cast<long long>(m.msgs_received),
-                  static_cast<long long>(m.msgs_published), static_cast<long long>(m.msgs_bad),
-                  static_cast<long long>(m.msgs_dropped), static_cast<long long>(m.handler_errors),
-                  m.last_error.empty() ? "" : "  last error: ", m.last_error.c_str());
-    }
-    std::fflush(stdout);
-  }, 1.0);
+  bus.AddTimer(
+      1.0,
+      [&] {
+        std::printf("--- %zu processes on %s\n", latest.size(), bus.url().c_str());
+        for (const auto& [instance, m] : latest) {
+          const double age_s = (NowUtime() - m.utime) / 1e6;
+          std::printf("%-40s %-9s age %5.1fs rx %lld tx %lld bad %lld dropped %lld errors %lld%s%s\n",
+                      instance.c_str(), StateName(m.state), age_s, static_cast<long long>(m.msgs_received),
+                      static_cast<long long>(m.msgs_published), static_cast<long long>(m.msgs_bad),
+                      static_cast<long long>(m.msgs_dropped), static_cast<long long>(m.handler_errors),
+                      m.last_error.empty() ? "" : "  last error: ", m.last_error.c_str());
+        }
+        std::fflush(stdout);
+      },
+      1.0);
   const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
   while (!g_stop && MonotonicSeconds() < end) bus.SpinOnce(0.1);
   return 0;
@@ -189,9 +200,10 @@ int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::fprintf(stderr,
-                 "usage: frontel-bustool echo|ping|monitor|url [--config FILE] [--for S] [--count N] [--size B]\n"
-                 "                       [--large B] [--timeout S] [--attempts N]\n");
+    std::fprintf(
+        stderr,
+        "usage: frontel-bustool echo|ping|monitor|url [--config FILE] [--for S] [--count N] [--size B]\n"
+        "                       [--large B] [--timeout S] [--attempts N]\n");
     return 2;
   }
   const std::string mode = argv[1];
@@ -209,11 +221,15 @@ int Main(int argc, char** argv) {
     retry.timeout_s = args.Double("timeout", retry.timeout_s);
     retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
     args.Finish();
-    if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url") throw std::invalid_argument("unknown mode '" + mode + "'");
-    if (count < 0 || size < 0 || large < 0 || duration_s < 0) throw std::invalid_argument("counts, sizes and durations must be >= 0");
-    if (!(retry.timeout_s > 0) || retry.max_attempts < 1) throw std::invalid_argument("--timeout must be > 0 and --attempts >= 1");
+    if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url")
+      throw std::invalid_argument("unknown mode '" + mode + "'");
+    if (count < 0 || size < 0 || large < 0 || duration_s < 0)
+      throw std::invalid_argument("counts, sizes and durations must be >= 0");
+    if (!(retry.timeout_s > 0) || retry.max_attempts < 1)
+      throw std::invalid_argument("--timeout must be > 0 and --attempts >= 1");
     if (size > system.bus.chunk_size_bytes) {
-      throw std::invalid_argument("--size over the chunk limit (" + std::to_string(system.bus.chunk_size_bytes) +
+      throw std::invalid_argument("--size over the chunk limit (" +
+                                  std::to_string(system.bus.chunk_size_bytes) +
                                   " bytes): use --large for chunked payloads");
     }
   } catch (const std::exception& e) {

@@ -11,7 +11,7 @@ namespace frontel::executive {
 namespace {
 
 struct LinkPart {
-  int link = 0;                       // index into robot.links()
+  int link = 0;  // index into robot.links()
   Eigen::Isometry3d X_LS;
   std::unique_ptr<fcl::CollisionObjectd> object;
 };
@@ -96,7 +96,8 @@ CollisionChecker::CollisionChecker(const robot::RobotModel& robot, const Collisi
   }
   for (const auto& pair : params.allowed_pairs) {
     const auto slash = pair.find('/');
-    if (slash == std::string::npos) throw std::invalid_argument("collision: allowed pair '" + pair + "' is not 'a/b'");
+    if (slash == std::string::npos)
+      throw std::invalid_argument("collision: allowed pair '" + pair + "' is not 'a/b'");
     const int a = index_of(pair.substr(0, slash)), b = index_of(pair.substr(slash + 1));
     m.skipped_pairs.insert({std::min(a, b), std::max(a, b)});
   }
@@ -107,12 +108,14 @@ CollisionChecker::~CollisionChecker() = default;
 void CollisionChecker::SetFixtures(const std::vector<FixtureBox>& boxes) {
   Impl& m = *impl_;
   m.environment_manager.clear();
-  m.environment.erase(std::remove_if(m.environment.begin(), m.environment.end(),
-                                     [](const auto& o) { return static_cast<Owner*>(o->getUserData())->link != -2; }),
-                      m.environment.end());
+  m.environment.erase(
+      std::remove_if(m.environment.begin(), m.environment.end(),
+                     [](const auto& o) { return static_cast<Owner*>(o->getUserData())->link != -2; }),
+      m.environment.end());
   for (const auto& box : boxes) {
     auto object = std::make_unique<fcl::CollisionObjectd>(
-        std::make_shared<fcl::Boxd>(box.size.x(), box.size.y(), box.size.z()), box.X_WB.linear(), box.X_WB.translation());
+        std::make_shared<fcl::Boxd>(box.size.x(), box.size.y(), box.size.z()), box.X_WB.linear(),
+        box.X_WB.translation());
     object->computeAABB();
     object->setUserData(m.NewOwner(false, -1, box.name));
     m.environment.push_back(std::move(object));
@@ -124,9 +127,10 @@ void CollisionChecker::SetFixtures(const std::vector<FixtureBox>& boxes) {
 void CollisionChecker::SetCollisionMap(std::shared_ptr<const octomap::OcTree> tree) {
   Impl& m = *impl_;
   m.environment_manager.clear();
-  m.environment.erase(std::remove_if(m.environment.begin(), m.environment.end(),
-                                     [](const auto& o) { return static_cast<Owner*>(o->getUserData())->link == -2; }),
-                      m.environment.end());
+  m.environment.erase(
+      std::remove_if(m.environment.begin(), m.environment.end(),
+                     [](const auto& o) { return static_cast<Owner*>(o->getUserData())->link == -2; }),
+      m.environment.end());
   if (tree) {
     auto object = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::OcTreed>(tree));
     object->computeAABB();
@@ -153,7 +157,8 @@ bool CollisionChecker::InCollision(const Eigen::VectorXd& q, std::string* what) 
     const auto* b = static_cast<Owner*>(o2->getUserData());
     if (a->robot && b->robot) {
       if (a->link == b->link) return false;
-      if (d->impl->skipped_pairs.count({std::min(a->link, b->link), std::max(a->link, b->link)})) return false;
+      if (d->impl->skipped_pairs.count({std::min(a->link, b->link), std::max(a->link, b->link)}))
+        return false;
     }
     fcl::CollisionRequestd request;
     fcl::CollisionResultd result;

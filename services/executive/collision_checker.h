@@ -55,7 +55,8 @@ class CollisionChecker {
 
   /// Checks the straight joint-space segment a -> b at steps of at most
   /// step_rad; returns false (and the pair) at the first collision.
-  bool SegmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step_rad, std::string* what = nullptr);
+  bool SegmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step_rad,
+                   std::string* what = nullptr);
 
  private:
   struct Impl;

@@ -50,7 +50,8 @@ InverseKinematics::InverseKinematics(const robot::RobotModel& robot, const Eigen
   const bool planar = std::abs(p2.y()) < 1e-9 && std::abs(p3.y()) < 1e-9 && std::abs(p5.y()) < 1e-9 &&
                       std::abs(flange.y()) < 1e-9 && std::abs(origins[0].x()) < 1e-9;
   const bool upright = std::abs(p3.x() - p2.x()) < 1e-9 && std::abs(flange.z() - p5.z()) < 1e-9;
-  const bool wrist_on_axis = std::abs(origins[3].z() - p5.z()) < 1e-9 && std::abs(origins[5].z() - p5.z()) < 1e-9;
+  const bool wrist_on_axis =
+      std::abs(origins[3].z() - p5.z()) < 1e-9 && std::abs(origins[5].z() - p5.z()) < 1e-9;
   if (!planar || !upright || !wrist_on_axis) return;
   shoulder_offset_ = p2.x();
   shoulder_height_ = p2.z();
@@ -70,7 +71,8 @@ std::vector<Eigen::VectorXd> InverseKinematics::AnalyticBranches(const Eigen::Is
   const double radial = std::hypot(wrist.x(), wrist.y());
   for (int shoulder = 0; shoulder < 2; ++shoulder) {
     // Facing the wrist, or turned away from it and reaching over backwards.
-    const double q1 = radial < 1e-12 ? q_current[0] : std::atan2(wrist.y(), wrist.x()) + (shoulder ? M_PI : 0.0);
+    const double q1 =
+        radial < 1e-12 ? q_current[0] : std::atan2(wrist.y(), wrist.x()) + (shoulder ? M_PI : 0.0);
     const double rho = (shoulder ? -radial : radial) - shoulder_offset_;
     const double h = wrist.z() - shoulder_height_;
     // Law of cosines: sin(q2 - psi) = (d^2 - a^2 - L^2) / (2 a L), psi the forearm's pitch.
@@ -150,7 +152,8 @@ std::vector<Eigen::VectorXd> InverseKinematics::SolveNumeric(const Eigen::Isomet
   return found;
 }
 
-std::vector<Eigen::VectorXd> InverseKinematics::Solve(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q_current) {
+std::vector<Eigen::VectorXd> InverseKinematics::Solve(const Eigen::Isometry3d& X_WC,
+                                                      const Eigen::VectorXd& q_current) {
   const Eigen::Isometry3d X_WF = FlangeFor(X_WC);
   const auto candidates = analytic_ ? AnalyticBranches(X_WF, q_current) : SolveNumeric(X_WF, q_current);
   std::vector<Eigen::VectorXd> solutions;

@@ -17,13 +17,13 @@
 namespace frontel::executive {
 
 struct IkParams {
-  double time_budget_s = 0.02;        ///< per pose
-  int max_restarts = 200;             ///< random seeds tried at most
-  double position_tolerance_m = 1e-4; ///< a solution's FK must be this close
+  double time_budget_s = 0.02;         ///< per pose
+  int max_restarts = 200;              ///< random seeds tried at most
+  double position_tolerance_m = 1e-4;  ///< a solution's FK must be this close
   double angle_tolerance_rad = 1e-3;
-  double distinct_rad = 1e-2;         ///< solutions closer than this (max joint difference) are one
+  double distinct_rad = 1e-2;  ///< solutions closer than this (max joint difference) are one
   unsigned seed = 1;
-  std::string method = "auto";        ///< auto: closed form where it applies; numeric: always KDL LMA
+  std::string method = "auto";  ///< auto: closed form where it applies; numeric: always KDL LMA
 
   template <class V>
   void Visit(V& v) {
@@ -31,7 +31,8 @@ struct IkParams {
       config::OneOf({"auto", "numeric"}));
     v("time_budget_s", time_budget_s, "IK time per pose, s", config::Positive<double>());
     v("max_restarts", max_restarts, "random restarts per pose at most", config::InRange<int>(1, 100000));
-    v("position_tolerance_m", position_tolerance_m, "FK of a solution must be this close, m", config::Positive<double>());
+    v("position_tolerance_m", position_tolerance_m, "FK of a solution must be this close, m",
+      config::Positive<double>());
     v("angle_tolerance_rad", angle_tolerance_rad, "and this close in angle, rad", config::Positive<double>());
     v("distinct_rad", distinct_rad, "solutions closer than this are the same", config::Positive<double>());
     v("seed", seed, "random seed");
@@ -51,7 +52,8 @@ class InverseKinematics {
 
   /// The closed-form branches for a flange pose (shoulder, elbow, wrist),
   /// before limits; empty where the pose is out of reach.
-  std::vector<Eigen::VectorXd> AnalyticBranches(const Eigen::Isometry3d& X_WF, const Eigen::VectorXd& q_current) const;
+  std::vector<Eigen::VectorXd> AnalyticBranches(const Eigen::Isometry3d& X_WF,
+                                                const Eigen::VectorXd& q_current) const;
 
   /// The flange pose for a camera pose.
   Eigen::Isometry3d FlangeFor(const Eigen::Isometry3d& X_WC) const { return X_WC * X_FC_.inverse(); }

@@ -73,7 +73,8 @@ PlanResult Planner::Plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   setup.setPlanner(std::make_shared<og::RRTConnect>(setup.getSpaceInformation()));
   const ob::PlannerStatus status = setup.solve(params_.time_limit_s);
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
-    result.failure = "no exact path within " + std::to_string(params_.time_limit_s) + " s (" + status.asString() + ")";
+    result.failure =
+        "no exact path within " + std::to_string(params_.time_limit_s) + " s (" + status.asString() + ")";
     result.planning_s = clock.ElapsedSeconds();
     return result;
   }

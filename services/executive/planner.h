@@ -15,9 +15,9 @@
 namespace frontel::executive {
 
 struct PlannerParams {
-  double time_limit_s = 2.0;     ///< per planning request
-  double check_step_rad = 0.01;  ///< dense re-check step (about 1 cm at the arm's reach)
-  double edge_resolution = 0.005;///< OMPL motion check step, fraction of the state space extent
+  double time_limit_s = 2.0;       ///< per planning request
+  double check_step_rad = 0.01;    ///< dense re-check step (about 1 cm at the arm's reach)
+  double edge_resolution = 0.005;  ///< OMPL motion check step, fraction of the state space extent
   bool simplify = true;
 
   template <class V>
@@ -34,7 +34,7 @@ struct PlanResult {
   std::vector<Eigen::VectorXd> path;  ///< waypoints, start first; empty if none
   int goal_index = -1;                ///< which goal it reaches
   double planning_s = 0;
-  std::string failure;                ///< why not, when empty
+  std::string failure;  ///< why not, when empty
 };
 
 class Planner {

@@ -7,8 +7,9 @@
 
 namespace frontel::executive {
 
-joint_trajectory_t TimeParametrize(const robot::RobotModel& robot, const std::vector<Eigen::VectorXd>& waypoints,
-                                   const TimingParams& params, int64_t trajectory_id) {
+joint_trajectory_t TimeParametrize(const robot::RobotModel& robot,
+                                   const std::vector<Eigen::VectorXd>& waypoints, const TimingParams& params,
+                                   int64_t trajectory_id) {
   const int n = robot.num_joints();
   if (waypoints.empty()) throw std::invalid_argument("time parametrisation needs at least one waypoint");
   for (size_t w = 0; w < waypoints.size(); ++w) {
@@ -34,12 +35,14 @@ joint_trajectory_t TimeParametrize(const robot::RobotModel& robot, const std::ve
     std::vector<KDL::VelocityProfile_Trap> profiles;
     double duration = 0;
     for (int i = 0; i < n; ++i) {
-      profiles.emplace_back(robot.joints()[i].max_velocity_rad_s * params.velocity_scale, params.acceleration_rad_s2);
+      profiles.emplace_back(robot.joints()[i].max_velocity_rad_s * params.velocity_scale,
+                            params.acceleration_rad_s2);
       profiles[i].SetProfile(waypoints[w - 1][i], waypoints[w][i]);
       duration = std::max(duration, profiles[i].Duration());
     }
     if (duration <= 0) continue;  // the same waypoint twice
-    for (int i = 0; i < n; ++i) profiles[i].SetProfileDuration(waypoints[w - 1][i], waypoints[w][i], duration);
+    for (int i = 0; i < n; ++i)
+      profiles[i].SetProfileDuration(waypoints[w - 1][i], waypoints[w][i], duration);
     const int steps = std::max(1, static_cast<int>(std::ceil(duration / params.knot_period_s)));
     for (int s = 1; s <= steps; ++s) {
       const double local = duration * s / steps;

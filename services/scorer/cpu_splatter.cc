@@ -39,7 +39,8 @@ void CpuSplatter::RenderInto(const std::vector<Disk>& disks, const View& view, V
   const float half_volume = static_cast<float>(view.volume_size_m / 2);
   const float fx = static_cast<float>(camera_.fx), fy = static_cast<float>(camera_.fy);
   const float cx = static_cast<float>(camera_.cx), cy = static_cast<float>(camera_.cy);
-  const float min_range = static_cast<float>(camera_.min_range_m), max_range = static_cast<float>(camera_.max_range_m);
+  const float min_range = static_cast<float>(camera_.min_range_m),
+              max_range = static_cast<float>(camera_.max_range_m);
   const float focal = std::max(fx, fy);
 
   for (const Disk& disk : disks) {

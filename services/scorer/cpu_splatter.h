@@ -31,7 +31,8 @@ class CpuSplatter {
   const PinholeCamera& camera() const { return camera_; }
 
  private:
-  void RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image, std::vector<float>* depth) const;
+  void RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image,
+                  std::vector<float>* depth) const;
 
   PinholeCamera camera_;
   int threads_;

@@ -10,10 +10,10 @@ namespace frontel::scorer {
 
 /// One surfel or frontel: a disk in the world frame.
 struct Disk {
-  Eigen::Vector3f p_W = Eigen::Vector3f::Zero();  ///< centre, m
-  Eigen::Vector3f n_W = Eigen::Vector3f::UnitZ(); ///< unit normal
+  Eigen::Vector3f p_W = Eigen::Vector3f::Zero();   ///< centre, m
+  Eigen::Vector3f n_W = Eigen::Vector3f::UnitZ();  ///< unit normal
   float radius_m = 0.0f;
-  bool frontel = false;                           ///< false: surfel
+  bool frontel = false;  ///< false: surfel
 };
 
 /// A candidate view: the camera pose and the TSDF volume the tsdf would hold

@@ -80,8 +80,8 @@ Dataset LoadOpen3dDataset(const std::string& folder) {
     dataset.frames.push_back(frame);
   }
   if (dataset.frames.size() != depth_files.size()) {
-    Fail(folder, std::to_string(depth_files.size()) + " depth images but " + std::to_string(dataset.frames.size()) +
-                     " poses in trajectory.log");
+    Fail(folder, std::to_string(depth_files.size()) + " depth images but " +
+                     std::to_string(dataset.frames.size()) + " poses in trajectory.log");
   }
   for (size_t i = 0; i < depth_files.size(); ++i) dataset.frames[i].depth_path = depth_files[i];
   return dataset;
@@ -110,9 +110,11 @@ Dataset LoadTumDataset(const std::string& folder, const PinholeCamera& camera) {
   for (const auto& [n, text] : read_lines(gt_path)) {
     std::istringstream in(text);
     double t, tx, ty, tz, qx, qy, qz, qw;
-    if (!(in >> t >> tx >> ty >> tz >> qx >> qy >> qz >> qw)) Fail(gt_path, "line " + std::to_string(n) + " is not 8 numbers");
+    if (!(in >> t >> tx >> ty >> tz >> qx >> qy >> qz >> qw))
+      Fail(gt_path, "line " + std::to_string(n) + " is not 8 numbers");
     const Eigen::Quaterniond q(qw, qx, qy, qz);
-    if (std::abs(q.norm() - 1.0) > 1e-3) Fail(gt_path, "line " + std::to_string(n) + ": quaternion is not unit length");
+    if (std::abs(q.norm() - 1.0) > 1e-3)
+      Fail(gt_path, "line " + std::to_string(n) + ": quaternion is not unit length");
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear() = q.normalized().toRotationMatrix();
     X.translation() = Eigen::Vector3d(tx, ty, tz);
@@ -126,7 +128,8 @@ Dataset LoadTumDataset(const std::string& folder, const PinholeCamera& camera) {
     std::string file;
     if (!(in >> t >> file)) Fail(depth_path, "line " + std::to_string(n) + " is not 'timestamp file'");
     auto best = poses.lower_bound(t);
-    if (best == poses.end() || (best != poses.begin() && t - std::prev(best)->first < best->first - t)) --best;
+    if (best == poses.end() || (best != poses.begin() && t - std::prev(best)->first < best->first - t))
+      --best;
     if (std::abs(best->first - t) > kTumMaxAssociationGapS) continue;  // no ground truth for this frame
     dataset.frames.push_back({folder + "/" + file, best->second, t});
   }
@@ -136,8 +139,10 @@ Dataset LoadTumDataset(const std::string& folder, const PinholeCamera& camera) {
 
 Dataset LoadDataset(const std::string& folder, const PinholeCamera& tum_camera) {
   if (fs::exists(folder + "/trajectory.log")) return LoadOpen3dDataset(folder);
-  if (fs::exists(folder + "/depth.txt") && fs::exists(folder + "/groundtruth.txt")) return LoadTumDataset(folder, tum_camera);
-  throw std::runtime_error(folder + ": neither an Open3D (trajectory.log) nor a TUM (depth.txt, groundtruth.txt) dataset");
+  if (fs::exists(folder + "/depth.txt") && fs::exists(folder + "/groundtruth.txt"))
+    return LoadTumDataset(folder, tum_camera);
+  throw std::runtime_error(
+      folder + ": neither an Open3D (trajectory.log) nor a TUM (depth.txt, groundtruth.txt) dataset");
 }
 
 }  // namespace frontel::sensor

@@ -9,7 +9,8 @@
 
 namespace frontel::sensor {
 
-FramePoser::FramePoser(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC, const SensorParams& params)
+FramePoser::FramePoser(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC,
+                       const SensorParams& params)
     : robot_(robot), X_FC_(X_FC), params_(params) {}
 
 PoseResult FramePoser::Pose(const depth_image_t& image, const JointStateBuffer& joints, double waited_s,
@@ -38,7 +39,8 @@ PoseResult FramePoser::Pose(const depth_image_t& image, const JointStateBuffer& 
   const double speed = state->velocity.cwiseAbs().maxCoeff();
   if (speed > params_.max_joint_speed_rad_s) {
     std::ostringstream why;
-    why << "arm moving at " << speed << " rad/s, over max_joint_speed_rad_s " << params_.max_joint_speed_rad_s;
+    why << "arm moving at " << speed << " rad/s, over max_joint_speed_rad_s "
+        << params_.max_joint_speed_rad_s;
     result.dropped = why.str();
     return result;
   }

@@ -16,14 +16,14 @@
 namespace frontel::sensor {
 
 struct SensorParams {
-  double max_joint_state_gap_s = 0.05;  ///< bracketing joint states must be this close to the exposure
-  double wait_for_joint_state_s = 0.25; ///< a frame waits this long for the joint state after it
-  double max_joint_speed_rad_s = 1.0;   ///< frames taken while a joint moves faster are dropped
-  double at_rest_speed_rad_s = 0.01;    ///< slower than this on every joint: arm_at_rest
+  double max_joint_state_gap_s = 0.05;   ///< bracketing joint states must be this close to the exposure
+  double wait_for_joint_state_s = 0.25;  ///< a frame waits this long for the joint state after it
+  double max_joint_speed_rad_s = 1.0;    ///< frames taken while a joint moves faster are dropped
+  double at_rest_speed_rad_s = 0.01;     ///< slower than this on every joint: arm_at_rest
   double joint_state_history_s = 5.0;
-  int max_pending_frames = 8;           ///< frames waiting for joint states; the oldest is dropped beyond
-  double clip_min_m = 0.0;              ///< depth nearer than this set to 0 (0: off)
-  double clip_max_m = 0.0;              ///< depth farther than this set to 0 (0: off)
+  int max_pending_frames = 8;  ///< frames waiting for joint states; the oldest is dropped beyond
+  double clip_min_m = 0.0;     ///< depth nearer than this set to 0 (0: off)
+  double clip_max_m = 0.0;     ///< depth farther than this set to 0 (0: off)
   bool bilateral = false;
   int bilateral_diameter_px = 5;
   double bilateral_sigma_depth_m = 0.03;
@@ -41,13 +41,17 @@ struct SensorParams {
     v("at_rest_speed_rad_s", at_rest_speed_rad_s, "every joint slower than this: at rest, rad/s",
       config::Positive<double>());
     v("joint_state_history_s", joint_state_history_s, "joint states kept, s", config::Positive<double>());
-    v("max_pending_frames", max_pending_frames, "frames waiting for joint states", config::InRange<int>(1, 1000));
+    v("max_pending_frames", max_pending_frames, "frames waiting for joint states",
+      config::InRange<int>(1, 1000));
     v("clip_min_m", clip_min_m, "range clip near, m (0: off)", config::NonNegative<double>());
     v("clip_max_m", clip_max_m, "range clip far, m (0: off)", config::NonNegative<double>());
     v("bilateral", bilateral, "OpenCV bilateral filter on the depth");
-    v("bilateral_diameter_px", bilateral_diameter_px, "bilateral filter window, px", config::InRange<int>(1, 31));
-    v("bilateral_sigma_depth_m", bilateral_sigma_depth_m, "bilateral range sigma, m", config::Positive<double>());
-    v("bilateral_sigma_space_px", bilateral_sigma_space_px, "bilateral space sigma, px", config::Positive<double>());
+    v("bilateral_diameter_px", bilateral_diameter_px, "bilateral filter window, px",
+      config::InRange<int>(1, 31));
+    v("bilateral_sigma_depth_m", bilateral_sigma_depth_m, "bilateral range sigma, m",
+      config::Positive<double>());
+    v("bilateral_sigma_space_px", bilateral_sigma_space_px, "bilateral space sigma, px",
+      config::Positive<double>());
     v("output_encoding", output_encoding, "DEPTH_FRAME image encoding", config::OneOf({"raw", "png"}));
   }
 };
@@ -67,7 +71,8 @@ class FramePoser {
   /// wait_for_joint_state_s; then it is dropped. Judging by arrival rather
   /// than by stamps keeps replayed logs working. now_utime catches frames
   /// stamped in the future. Throws std::invalid_argument for a malformed image.
-  PoseResult Pose(const depth_image_t& image, const JointStateBuffer& joints, double waited_s, int64_t now_utime);
+  PoseResult Pose(const depth_image_t& image, const JointStateBuffer& joints, double waited_s,
+                  int64_t now_utime);
 
  private:
   depth_image_t Filter(const depth_image_t& image) const;

@@ -27,11 +27,14 @@ void JointStateBuffer::Add(const joint_state_t& msg) {
   }
   if (!samples_.empty() && sample.utime <= samples_.back().utime) {
     // Out of order (or a restarted publisher with an older clock): keep time increasing.
-    if (sample.utime < samples_.back().utime - history_us_) samples_.clear();
-    else throw std::invalid_argument("joint state older than the newest one");
+    if (sample.utime < samples_.back().utime - history_us_)
+      samples_.clear();
+    else
+      throw std::invalid_argument("joint state older than the newest one");
   }
   samples_.push_back(std::move(sample));
-  while (samples_.size() > 2 && samples_.front().utime < samples_.back().utime - history_us_) samples_.pop_front();
+  while (samples_.size() > 2 && samples_.front().utime < samples_.back().utime - history_us_)
+    samples_.pop_front();
 }
 
 std::optional<JointSample> JointStateBuffer::At(int64_t utime, double max_gap_s) const {
@@ -45,7 +48,8 @@ std::optional<JointSample> JointStateBuffer::At(int64_t utime, double max_gap_s)
   const JointSample& b = *after;
   if (utime - a.utime > max_gap_us || b.utime - utime > max_gap_us) return std::nullopt;
   const double s = static_cast<double>(utime - a.utime) / static_cast<double>(b.utime - a.utime);
-  return JointSample{utime, a.position + s * (b.position - a.position), a.velocity + s * (b.velocity - a.velocity)};
+  return JointSample{utime, a.position + s * (b.position - a.position),
+                     a.velocity + s * (b.velocity - a.velocity)};
 }
 
 }  // namespace frontel::sensor

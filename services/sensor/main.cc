@@ -46,13 +46,14 @@ int Main(int argc, char** argv) {
     if (encoding != "raw" && encoding != "png") throw std::invalid_argument("--encoding must be raw or png");
     const Dataset dataset = LoadDataset(args.positional()[0], tum);
     Bus bus(system.EffectiveLcmUrl());
-    FRONTEL_LOG(Info) << "playing " << dataset.frames.size() << " frames (" << dataset.layout << ") at " << rate
-                      << " Hz on " << system.channels.depth_frame;
+    FRONTEL_LOG(Info) << "playing " << dataset.frames.size() << " frames (" << dataset.layout << ") at "
+                      << rate << " Hz on " << system.channels.depth_frame;
     int64_t total = 0;
     do {
-      total += PlayDataset(bus, system.channels.depth_frame, dataset, rate,
-                           encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
-                           [] { return g_stop != 0; });
+      total +=
+          PlayDataset(bus, system.channels.depth_frame, dataset, rate,
+                      encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
+                      [] { return g_stop != 0; });
     } while (loop && !g_stop);
     std::printf("frontel-sensor: published %lld frames\n", static_cast<long long>(total));
     return 0;
@@ -61,8 +62,8 @@ int Main(int argc, char** argv) {
   args.Finish();
   const auto params = system.ServiceParams<SensorParams>(kProcess);
   const auto robot_params = system.RobotParams<robot::RobotParams>();
-  const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf), robot_params.base_link,
-                                                     robot_params.flange_link);
+  const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf),
+                                                     robot_params.base_link, robot_params.flange_link);
   FRONTEL_LOG(Info) << "config " << system.source() << "\n"
                     << config::ToString(params, "services.frontel-sensor")
                     << config::ToString(robot_params, "robot");

@@ -15,8 +15,10 @@ SensorService::SensorService(Bus& bus, const ChannelNames& channels, const robot
       heartbeat_(heartbeat),
       joints_(robot.joint_names(), params.joint_state_history_s),
       poser_(robot, X_FC, params) {
-  bus_.Subscribe<joint_state_t>(channels_.joint_state, [this](const joint_state_t& m, const MessageInfo&) { OnJointState(m); });
-  bus_.Subscribe<depth_image_t>(channels_.depth_raw, [this](const depth_image_t& m, const MessageInfo&) { OnDepth(m); });
+  bus_.Subscribe<joint_state_t>(channels_.joint_state,
+                                [this](const joint_state_t& m, const MessageInfo&) { OnJointState(m); });
+  bus_.Subscribe<depth_image_t>(channels_.depth_raw,
+                                [this](const depth_image_t& m, const MessageInfo&) { OnDepth(m); });
   // Frames waiting for a joint state that never comes are dropped on time.
   bus_.AddTimer(0.05, [this] { Drain(); });
 }
@@ -63,8 +65,8 @@ void SensorService::Drain() {
   }
 }
 
-int64_t PlayDataset(Bus& bus, const std::string& channel, const Dataset& dataset, double rate_hz, int8_t encoding,
-                    const std::function<bool()>& stop) {
+int64_t PlayDataset(Bus& bus, const std::string& channel, const Dataset& dataset, double rate_hz,
+                    int8_t encoding, const std::function<bool()>& stop) {
   int64_t published = 0;
   const double start = MonotonicSeconds();
   for (size_t i = 0; i < dataset.frames.size(); ++i) {

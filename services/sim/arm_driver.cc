@@ -15,7 +15,9 @@ void Hermite(const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, const Eigen::
              const Eigen::VectorXd& v1, double h, double s, Eigen::VectorXd* q, Eigen::VectorXd* qd) {
   const double s2 = s * s, s3 = s2 * s;
   *q = (2 * s3 - 3 * s2 + 1) * q0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * q1 + (s3 - s2) * h * v1;
-  *qd = ((6 * s2 - 6 * s) * q0 + (3 * s2 - 4 * s + 1) * h * v0 + (-6 * s2 + 6 * s) * q1 + (3 * s2 - 2 * s) * h * v1) / h;
+  *qd = ((6 * s2 - 6 * s) * q0 + (3 * s2 - 4 * s + 1) * h * v0 + (-6 * s2 + 6 * s) * q1 +
+         (3 * s2 - 2 * s) * h * v1) /
+        h;
 }
 
 }  // namespace
@@ -23,8 +25,8 @@ void Hermite(const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, const Eigen::
 ArmDriver::ArmDriver(const robot::RobotModel& robot, const ArmDriverParams& params)
     : robot_(robot), params_(params), state_(arm_status_t::STATE_IDLE) {
   if (static_cast<int>(params.initial_positions_rad.size()) != robot.num_joints()) {
-    throw std::invalid_argument("arm driver: initial_positions_rad needs " + std::to_string(robot.num_joints()) +
-                                " values");
+    throw std::invalid_argument("arm driver: initial_positions_rad needs " +
+                                std::to_string(robot.num_joints()) + " values");
   }
   q_ = Eigen::Map<const Eigen::VectorXd>(params.initial_positions_rad.data(), robot.num_joints());
   qd_ = Eigen::VectorXd::Zero(robot.num_joints());
@@ -47,7 +49,8 @@ std::string ArmDriver::Parse(const joint_trajectory_t& t, std::vector<Knot>* kno
     }
     if (index[i] < 0) return "trajectory lacks joint " + robot_.joints()[i].name;
   }
-  if (t.num_points < 1 || static_cast<int>(t.points.size()) != t.num_points) return "trajectory has no points";
+  if (t.num_points < 1 || static_cast<int>(t.points.size()) != t.num_points)
+    return "trajectory has no points";
   knots->clear();
   for (int p = 0; p < t.num_points; ++p) {
     const auto& point = t.points[p];
@@ -82,8 +85,8 @@ std::string ArmDriver::Validate(const joint_trajectory_t& trajectory) const {
   std::ostringstream why;
   const double start_gap = (knots.front().q - q_).cwiseAbs().maxCoeff();
   if (!(start_gap <= params_.start_tolerance_rad)) {
-    why << "first point is " << start_gap << " rad from the arm's position (tolerance " << params_.start_tolerance_rad
-        << ")";
+    why << "first point is " << start_gap << " rad from the arm's position (tolerance "
+        << params_.start_tolerance_rad << ")";
     return why.str();
   }
   if (knots.back().qd.cwiseAbs().maxCoeff() > params_.end_velocity_tolerance_rad_s) {
@@ -156,7 +159,8 @@ void ArmDriver::Sample(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd) const 
     *qd = Eigen::VectorXd::Zero(q->size());
     return;
   }
-  const auto after = std::upper_bound(knots_.begin(), knots_.end(), t, [](double v, const Knot& k) { return v < k.t; });
+  const auto after =
+      std::upper_bound(knots_.begin(), knots_.end(), t, [](double v, const Knot& k) { return v < k.t; });
   const Knot& a = *(after - 1);
   const Knot& b = *after;
   const double h = b.t - a.t;
@@ -176,8 +180,8 @@ std::vector<Eigen::VectorXd> ArmDriver::Update(double now_s) {
   Sample(t1, &q_end, &qd_end);
   const double travel = (q_end - q_).cwiseAbs().maxCoeff();
   const double peak_speed = std::max(qd_.cwiseAbs().maxCoeff(), qd_end.cwiseAbs().maxCoeff());
-  const int steps = std::max(1, static_cast<int>(std::ceil(std::max(travel, peak_speed * (t1 - t0)) /
-                                                           params_.max_check_step_rad)));
+  const int steps = std::max(
+      1, static_cast<int>(std::ceil(std::max(travel, peak_speed * (t1 - t0)) / params_.max_check_step_rad)));
   for (int s = 1; s <= steps; ++s) {
     Eigen::VectorXd q, qd;
     Sample(t0 + (t1 - t0) * s / steps, &q, &qd);

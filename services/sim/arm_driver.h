@@ -22,8 +22,8 @@ struct ArmDriverParams {
   double start_tolerance_rad = 0.02;  ///< first knot vs the arm's position
   double velocity_tolerance = 0.02;   ///< fraction over the URDF velocity limits still accepted (rounding)
   double end_velocity_tolerance_rad_s = 1e-3;  ///< the last knot must be at rest
-  int samples_per_segment = 16;       ///< interpolant checked at this many points per segment
-  double max_check_step_rad = 0.01;   ///< motion is checked for contacts at least this densely
+  int samples_per_segment = 16;                ///< interpolant checked at this many points per segment
+  double max_check_step_rad = 0.01;            ///< motion is checked for contacts at least this densely
 
   template <class V>
   void Visit(V& v) {
@@ -32,8 +32,8 @@ struct ArmDriverParams {
       config::Positive<double>());
     v("velocity_tolerance", velocity_tolerance, "fraction over the velocity limits accepted",
       config::InRange<double>(0.0, 0.5));
-    v("end_velocity_tolerance_rad_s", end_velocity_tolerance_rad_s, "the last knot's speed must be below this",
-      config::Positive<double>());
+    v("end_velocity_tolerance_rad_s", end_velocity_tolerance_rad_s,
+      "the last knot's speed must be below this", config::Positive<double>());
     v("samples_per_segment", samples_per_segment, "interpolant samples checked per segment",
       config::InRange<int>(2, 1000));
     v("max_check_step_rad", max_check_step_rad, "joint step of the contact check along the motion, rad",
@@ -57,7 +57,7 @@ class ArmDriver {
 
   const Eigen::VectorXd& position() const { return q_; }
   const Eigen::VectorXd& velocity() const { return qd_; }
-  int8_t state() const { return state_; }          ///< arm_status_t::STATE_*
+  int8_t state() const { return state_; }  ///< arm_status_t::STATE_*
   int64_t trajectory_id() const { return trajectory_id_; }
   const std::string& reason() const { return reason_; }
   const robot::RobotModel& robot() const { return robot_; }

@@ -79,7 +79,8 @@ ContactChecker::ContactChecker(const robot::RobotModel& robot, const Scene& scen
     auto mesh = std::make_unique<btTriangleMesh>();
     const auto& v = scene_object.mesh.vertices;
     for (const auto& t : scene_object.mesh.triangles) {
-      mesh->addTriangle(btVector3(v[t[0]].x(), v[t[0]].y(), v[t[0]].z()), btVector3(v[t[1]].x(), v[t[1]].y(), v[t[1]].z()),
+      mesh->addTriangle(btVector3(v[t[0]].x(), v[t[0]].y(), v[t[0]].z()),
+                        btVector3(v[t[1]].x(), v[t[1]].y(), v[t[1]].z()),
                         btVector3(v[t[2]].x(), v[t[2]].y(), v[t[2]].z()));
     }
     auto shape = std::make_unique<btBvhTriangleMeshShape>(mesh.get(), true);

@@ -63,12 +63,13 @@ int Main(int argc, char** argv) {
   args.Finish();
 
   const auto robot_params = system.RobotParams<robot::RobotParams>();
-  const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf), robot_params.base_link,
-                                                     robot_params.flange_link);
+  const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf),
+                                                     robot_params.base_link, robot_params.flange_link);
   const Scene scene = LoadScene(scene_file);
-  FRONTEL_LOG(Info) << "config " << system.source() << ", scene " << scene_file << " (" << scene.objects.size()
-                    << " objects, " << scene.pois.size() << " POIs)\n"
-                    << config::ToString(params, "services.frontel-sim") << config::ToString(robot_params, "robot");
+  FRONTEL_LOG(Info) << "config " << system.source() << ", scene " << scene_file << " ("
+                    << scene.objects.size() << " objects, " << scene.pois.size() << " POIs)\n"
+                    << config::ToString(params, "services.frontel-sim")
+                    << config::ToString(robot_params, "robot");
   std::unique_ptr<DepthRenderer> renderer;
   if (params.camera_enabled) {
     renderer = std::make_unique<DepthRenderer>(params.camera.ToCamera(), params.renderer);
@@ -79,7 +80,8 @@ int Main(int argc, char** argv) {
   std::signal(SIGTERM, OnSignal);
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
-  SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat, renderer.get());
+  SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat,
+                     renderer.get());
   heartbeat.SetState(heartbeat_t::STATE_READY);
   while (!g_stop) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

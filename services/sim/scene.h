@@ -19,9 +19,9 @@ struct Mesh {
 /// One rigid body of the scene: its mesh in its own frame O and its pose X_WO.
 struct SceneObject {
   std::string name;
-  Mesh mesh;                    ///< in the object frame O, already scaled
+  Mesh mesh;  ///< in the object frame O, already scaled
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-  bool is_table = false;        ///< supports (tables, floor): scene generator drops objects onto these
+  bool is_table = false;  ///< supports (tables, floor): scene generator drops objects onto these
 };
 
 /// A point of interest of a scenario (sphere to reconstruct).

@@ -24,8 +24,8 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
       renderer_(renderer),
       noise_(params.noise) {
   camera_.Validate();
-  bus_.Subscribe<joint_trajectory_t>(channels_.arm_trajectory,
-                                     [this](const joint_trajectory_t& m, const MessageInfo&) { OnTrajectory(m); });
+  bus_.Subscribe<joint_trajectory_t>(
+      channels_.arm_trajectory, [this](const joint_trajectory_t& m, const MessageInfo&) { OnTrajectory(m); });
   bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
   bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
   if (renderer_ != nullptr) bus_.AddTimer(1.0 / params_.camera_rate_hz, [this] { CaptureDepth(); });
@@ -113,10 +113,10 @@ void SimService::CaptureDepth() {
   const Eigen::Isometry3d X_WC = arm_.robot().Flange(arm_.position()) * X_FC_;
   cv::Mat depth_m = renderer_->Render(X_WC);
   if (params_.noise.enabled) depth_m = noise_.Apply(depth_m, camera_);
-  depth_image_t image =
-      EncodeDepth(DepthToMillimetres(depth_m), camera_,
-                  params_.depth_encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
-                  0.001f);
+  depth_image_t image = EncodeDepth(
+      DepthToMillimetres(depth_m), camera_,
+      params_.depth_encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
+      0.001f);
   image.utime = NowUtime();
   image.sensor_utime = exposure;
   image.camera_id = params_.camera_id;

@@ -61,8 +61,10 @@ struct SimParams {
   template <class V>
   void Visit(V& v) {
     v("scene", scene, "scene file, relative to the config folder or absolute", config::NonEmpty());
-    v("joint_state_rate_hz", joint_state_rate_hz, "JOINT_STATE rate, Hz", config::InRange<double>(1.0, 1000.0));
-    v("status_rate_hz", status_rate_hz, "ARM_STATUS rate when nothing changes, Hz", config::InRange<double>(0.1, 100.0));
+    v("joint_state_rate_hz", joint_state_rate_hz, "JOINT_STATE rate, Hz",
+      config::InRange<double>(1.0, 1000.0));
+    v("status_rate_hz", status_rate_hz, "ARM_STATUS rate when nothing changes, Hz",
+      config::InRange<double>(0.1, 100.0));
     v("camera_rate_hz", camera_rate_hz, "DEPTH_RAW rate, Hz", config::InRange<double>(0.1, 120.0));
     v("camera_enabled", camera_enabled, "render and publish DEPTH_RAW");
     v("camera_id", camera_id, "camera_id in DEPTH_RAW", config::NonEmpty());

@@ -18,8 +18,9 @@ namespace {
 const cv::Mat& Frame() {
   static const cv::Mat frame = [] {
     const char* source = std::getenv("FRONTEL_SOURCE_DIR");
-    const std::string data = std::getenv("FRONTEL_DATA_DIR") ? std::getenv("FRONTEL_DATA_DIR")
-                                                             : std::string(source ? source : ".") + "/../shared/data";
+    const std::string data = std::getenv("FRONTEL_DATA_DIR")
+                                 ? std::getenv("FRONTEL_DATA_DIR")
+                                 : std::string(source ? source : ".") + "/../shared/data";
     return ReadDepthPng(data + "/livingroom1-clean-micro/depth/00100.png");
   }();
   return frame;
@@ -42,7 +43,10 @@ void BM_DepthEncode(benchmark::State& state) {
   state.counters["bytes"] = static_cast<double>(bytes);
   state.SetLabel(encoding == depth_image_t::ENCODING_PNG16 ? "png16" : "raw16");
 }
-BENCHMARK(BM_DepthEncode)->Arg(depth_image_t::ENCODING_RAW_U16)->Arg(depth_image_t::ENCODING_PNG16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthEncode)
+    ->Arg(depth_image_t::ENCODING_RAW_U16)
+    ->Arg(depth_image_t::ENCODING_PNG16)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_DepthDecode(benchmark::State& state) {
   const auto encoding = static_cast<int8_t>(state.range(0));
@@ -50,7 +54,10 @@ void BM_DepthDecode(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(DecodeDepth(msg).data);
   state.SetLabel(encoding == depth_image_t::ENCODING_PNG16 ? "png16" : "raw16");
 }
-BENCHMARK(BM_DepthDecode)->Arg(depth_image_t::ENCODING_RAW_U16)->Arg(depth_image_t::ENCODING_PNG16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthDecode)
+    ->Arg(depth_image_t::ENCODING_RAW_U16)
+    ->Arg(depth_image_t::ENCODING_PNG16)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_DepthFrameLcmRoundTrip(benchmark::State& state) {
   depth_frame_t frame{};

@@ -51,15 +51,17 @@ TEST(BusMultiProcess, EchoProcessAnswersProbesAndChunkedPayloads) {
                              [&](const heartbeat_t& m, const MessageInfo&) { beats[m.process] = m; });
   test::ChildProcess echo({Bustool(), "echo", "--for", "60"});
   ASSERT_TRUE(bus.SpinUntil(
-      [&] { return beats.count("frontel-bustool") && beats["frontel-bustool"].state == heartbeat_t::STATE_READY; },
+      [&] {
+        return beats.count("frontel-bustool") && beats["frontel-bustool"].state == heartbeat_t::STATE_READY;
+      },
       10.0))
       << "no READY heartbeat from frontel-bustool echo";
   EXPECT_EQ(beats["frontel-bustool"].pid, echo.pid());
 
   for (int i = 0; i < 20; ++i) {
     const bus_probe_t request = Probe(1000, static_cast<uint8_t>(i));
-    const auto result = Call<bus_probe_t>(bus, system.channels.bus_probe, request, system.channels.bus_probe_reply,
-                                          RetryPolicy{1.0, 3});
+    const auto result = Call<bus_probe_t>(bus, system.channels.bus_probe, request,
+                                          system.channels.bus_probe_reply, RetryPolicy{1.0, 3});
     ASSERT_TRUE(result.reply) << "probe " << i << " unanswered after " << result.attempts << " attempts";
     EXPECT_EQ(result.reply->data_checksum, request.data_checksum);
     EXPECT_EQ(result.reply->kind, bus_probe_t::KIND_REPLY);

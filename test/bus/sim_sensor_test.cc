@@ -36,11 +36,12 @@ constexpr double kAngleTolerance = 0.1 * M_PI / 180;  // rad
 std::string WriteConfig() {
   const std::string dir = testing::TempDir() + "/sim_sensor_test";
   std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/scene.yaml") << "name: sim_sensor_test\n"
-                                        "tables:\n"
-                                        "  - {name: table_1, size: [0.8, 1.0, 0.75], pose: {xyz: [1.0, 0.0, 0.0]}}\n"
-                                        "pois:\n"
-                                        "  - {name: table, center: [1.0, 0.0, 0.8], radius_m: 0.2}\n";
+  std::ofstream(dir + "/scene.yaml")
+      << "name: sim_sensor_test\n"
+         "tables:\n"
+         "  - {name: table_1, size: [0.8, 1.0, 0.75], pose: {xyz: [1.0, 0.0, 0.0]}}\n"
+         "pois:\n"
+         "  - {name: table, center: [1.0, 0.0, 0.8], radius_m: 0.2}\n";
   YAML::Node root = YAML::LoadFile(test::SourceDir() + "/config/system.yaml");
   root["robot"]["urdf"] = test::SourceDir() + "/config/robots/comau_smart_six.urdf";
   YAML::Node sim;
@@ -53,8 +54,8 @@ std::string WriteConfig() {
   return dir + "/system.yaml";
 }
 
-joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
-                        double duration, int64_t id) {
+joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from,
+                        const Eigen::VectorXd& to, double duration, int64_t id) {
   joint_trajectory_t t{};
   t.utime = NowUtime();
   t.trajectory_id = id;
@@ -81,7 +82,8 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   const std::string config = WriteConfig();
   const SystemConfig system = SystemConfig::LoadFile(config);
   const auto robot_params = system.RobotParams<robot::RobotParams>();
-  const auto robot = robot::RobotModel::FromUrdfFile(robot_params.urdf, robot_params.base_link, robot_params.flange_link);
+  const auto robot =
+      robot::RobotModel::FromUrdfFile(robot_params.urdf, robot_params.base_link, robot_params.flange_link);
   const auto& ch = system.channels;
   Bus bus(system.EffectiveLcmUrl());
 
@@ -89,18 +91,25 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   std::optional<joint_state_t> joints;
   std::map<int64_t, arm_status_t> status;
   std::vector<depth_frame_t> frames;
-  bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& m, const MessageInfo&) { states[m.process] = m.state; });
-  bus.Subscribe<joint_state_t>(ch.joint_state, [&](const joint_state_t& m, const MessageInfo&) { joints = m; });
-  bus.Subscribe<arm_status_t>(ch.arm_status, [&](const arm_status_t& m, const MessageInfo&) { status[m.trajectory_id] = m; });
-  bus.Subscribe<depth_frame_t>(ch.depth_frame, [&](const depth_frame_t& m, const MessageInfo&) { frames.push_back(m); });
+  bus.Subscribe<heartbeat_t>(ch.heartbeat,
+                             [&](const heartbeat_t& m, const MessageInfo&) { states[m.process] = m.state; });
+  bus.Subscribe<joint_state_t>(ch.joint_state,
+                               [&](const joint_state_t& m, const MessageInfo&) { joints = m; });
+  bus.Subscribe<arm_status_t>(
+      ch.arm_status, [&](const arm_status_t& m, const MessageInfo&) { status[m.trajectory_id] = m; });
+  bus.Subscribe<depth_frame_t>(ch.depth_frame,
+                               [&](const depth_frame_t& m, const MessageInfo&) { frames.push_back(m); });
 
   const std::string bin = test::BinaryDir() + "/bin/";
   test::ChildProcess sim({bin + "frontel-sim", "--config", config});
   test::ChildProcess sensor({bin + "frontel-sensor", "--config", config});
-  ASSERT_TRUE(bus.SpinUntil([&] {
-    return states["frontel-sim"] == heartbeat_t::STATE_READY && states["frontel-sensor"] == heartbeat_t::STATE_READY &&
-           joints.has_value();
-  }, 30.0)) << "frontel-sim and frontel-sensor did not come up";
+  ASSERT_TRUE(bus.SpinUntil(
+      [&] {
+        return states["frontel-sim"] == heartbeat_t::STATE_READY &&
+               states["frontel-sensor"] == heartbeat_t::STATE_READY && joints.has_value();
+      },
+      30.0))
+      << "frontel-sim and frontel-sensor did not come up";
 
   Eigen::VectorXd start(6);
   for (int i = 0; i < 6; ++i) start[i] = joints->position[i];
@@ -108,17 +117,21 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   goal[0] += 0.3;
   goal[4] -= 0.2;
   bus.Publish(ch.arm_trajectory, Move(robot, start, goal, 1.5, 101));
-  ASSERT_TRUE(bus.SpinUntil([&] { return status.count(101) && status[101].state == arm_status_t::STATE_DONE; }, 15.0))
+  ASSERT_TRUE(
+      bus.SpinUntil([&] { return status.count(101) && status[101].state == arm_status_t::STATE_DONE; }, 15.0))
       << "trajectory 101 did not finish";
   EXPECT_FALSE(status[101].contact) << status[101].contact_description;
   const int64_t done_utime = NowUtime();
 
   // Frames exposed after the arm came to rest carry the FK pose of the goal.
-  ASSERT_TRUE(bus.SpinUntil([&] {
-    return std::count_if(frames.begin(), frames.end(), [&](const depth_frame_t& f) {
-             return f.arm_at_rest && f.image.sensor_utime > done_utime;
-           }) >= 2;
-  }, 20.0)) << "no posed frames at rest";
+  ASSERT_TRUE(bus.SpinUntil(
+      [&] {
+        return std::count_if(frames.begin(), frames.end(), [&](const depth_frame_t& f) {
+                 return f.arm_at_rest && f.image.sensor_utime > done_utime;
+               }) >= 2;
+      },
+      20.0))
+      << "no posed frames at rest";
   const Eigen::Isometry3d expected = robot.Flange(goal) * robot_params.HandEye();
   for (const auto& f : frames) {
     if (!f.arm_at_rest || f.image.sensor_utime <= done_utime) continue;
@@ -140,9 +153,11 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   Eigen::VectorXd into_table(6);
   into_table << 0, 1.2, -0.6, 0, 1.2, 0;
   bus.Publish(ch.arm_trajectory, Move(robot, goal, into_table, 3.0, 103));
-  ASSERT_TRUE(bus.SpinUntil([&] { return status.count(103) && status[103].state == arm_status_t::STATE_DONE; }, 20.0));
+  ASSERT_TRUE(bus.SpinUntil(
+      [&] { return status.count(103) && status[103].state == arm_status_t::STATE_DONE; }, 20.0));
   EXPECT_TRUE(status[103].contact);
-  EXPECT_NE(status[103].contact_description.find("table_1"), std::string::npos) << status[103].contact_description;
+  EXPECT_NE(status[103].contact_description.find("table_1"), std::string::npos)
+      << status[103].contact_description;
 
   sim.Signal(SIGTERM);
   sensor.Signal(SIGTERM);

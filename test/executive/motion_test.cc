@@ -25,12 +25,13 @@ struct Arm {
 Arm Comau() {
   const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
   const auto params = system.RobotParams<robot::RobotParams>();
-  return {robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link),
-          params.HandEye()};
+  return {
+      robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link),
+      params.HandEye()};
 }
 
-/// Random joint positions within the limits (joint 1 stops at ±170°), in the part of the range where views are taken,
-/// away from the wrist singularity.
+/// Random joint positions within the limits (joint 1 stops at ±170°), in the part of the range where views
+/// are taken, away from the wrist singularity.
 Eigen::VectorXd RandomQ(std::mt19937& random) {
   auto u = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(random); };
   Eigen::VectorXd q(6);
@@ -133,7 +134,8 @@ TEST(TimeParametrization, RefusesWaypointsOutsideTheLimits) {
   const Arm arm = Comau();
   Eigen::VectorXd bad = Eigen::VectorXd::Zero(6);
   bad[2] = 0.5;  // joint_3 stops at 0
-  EXPECT_THROW(TimeParametrize(arm.robot, {Eigen::VectorXd::Zero(6), bad}, TimingParams(), 1), std::invalid_argument);
+  EXPECT_THROW(TimeParametrize(arm.robot, {Eigen::VectorXd::Zero(6), bad}, TimingParams(), 1),
+               std::invalid_argument);
   EXPECT_THROW(TimeParametrize(arm.robot, {}, TimingParams(), 1), std::invalid_argument);
 }
 

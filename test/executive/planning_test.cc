@@ -21,7 +21,8 @@ namespace {
 robot::RobotModel Comau() {
   const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
   const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
+                                         params.flange_link);
 }
 
 /// Scenario 1's two tables (0.75 m high) and the floor as boxes.
@@ -33,17 +34,20 @@ std::vector<FixtureBox> Tables() {
     b.size = size;
     return b;
   };
-  return {box("table_front", {0.85, 0, 0.375}, {0.5, 1.0, 0.75}), box("table_left", {0.1, 0.85, 0.375}, {1.0, 0.5, 0.75}),
-          box("floor", {0, 0, -0.05}, {4, 4, 0.1})};
+  return {box("table_front", {0.85, 0, 0.375}, {0.5, 1.0, 0.75}),
+          box("table_left", {0.1, 0.85, 0.375}, {1.0, 0.5, 0.75}), box("floor", {0, 0, -0.05}, {4, 4, 0.1})};
 }
 
 sim::Mesh BoxMesh(const FixtureBox& b) {
   sim::Mesh m;
   const Eigen::Vector3d h = b.size / 2;
   for (int i = 0; i < 8; ++i) {
-    m.vertices.emplace_back((b.X_WB * Eigen::Vector3d(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(), i & 4 ? h.z() : -h.z())).cast<float>());
+    m.vertices.emplace_back(
+        (b.X_WB * Eigen::Vector3d(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(), i & 4 ? h.z() : -h.z()))
+            .cast<float>());
   }
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     m.triangles.emplace_back(f[0], f[1], f[2]);
     m.triangles.emplace_back(f[0], f[2], f[3]);
@@ -81,7 +85,8 @@ TEST(CollisionChecker, UnknownSpaceInTheCollisionMapBlocks) {
   const Eigen::Vector3d camera = (robot.Flange(Start()) * robot_params.HandEye()).translation();
   for (double x = -0.1; x <= 0.1; x += 0.05) {
     for (double y = -0.1; y <= 0.1; y += 0.05) {
-      for (double z = -0.1; z <= 0.1; z += 0.05) tree->updateNode(camera.x() + x, camera.y() + y, camera.z() + z, true);
+      for (double z = -0.1; z <= 0.1; z += 0.05)
+        tree->updateNode(camera.x() + x, camera.y() + y, camera.z() + z, true);
     }
   }
   checker.SetCollisionMap(tree);

@@ -44,8 +44,8 @@ TEST(RobotModel, JointsAndLimitsFromTheUrdf) {
 
 struct FkCase {
   Eigen::VectorXd q;
-  Eigen::Vector3d p_WF;       // flange position, by hand
-  Eigen::Vector3d x_axis_W;   // flange x axis (the camera's optical axis), by hand
+  Eigen::Vector3d p_WF;      // flange position, by hand
+  Eigen::Vector3d x_axis_W;  // flange x axis (the camera's optical axis), by hand
 };
 
 TEST(RobotModel, ForwardKinematicsMatchesHandComputedPoses) {
@@ -95,8 +95,8 @@ TEST(RobotModel, LinkPosesFollowTheChain) {
     }
     if (link.link == "link_2") {
       // The shoulder turns with joint 1 only; its origin is the joint-2 axis.
-      const Eigen::Vector3d expected(kShoulderOffset * std::cos(30 * kDeg), kShoulderOffset * std::sin(30 * kDeg),
-                                     kShoulderHeight);
+      const Eigen::Vector3d expected(kShoulderOffset * std::cos(30 * kDeg),
+                                     kShoulderOffset * std::sin(30 * kDeg), kShoulderHeight);
       EXPECT_LT((poses[i].translation() - expected).norm(), kPositionTolerance);
       saw_link2 = true;
     }
@@ -106,7 +106,8 @@ TEST(RobotModel, LinkPosesFollowTheChain) {
   }
   EXPECT_TRUE(saw_bracket);
   EXPECT_TRUE(saw_link2);
-  for (const auto& link : robot.links()) EXPECT_FALSE(link.shapes.empty()) << link.link << " has no collision shape";
+  for (const auto& link : robot.links())
+    EXPECT_FALSE(link.shapes.empty()) << link.link << " has no collision shape";
 }
 
 TEST(RobotModel, CheckPositionNamesTheJoint) {
@@ -128,7 +129,8 @@ TEST(RobotModel, HandEyeLooksAlongTheFlange) {
 
 TEST(RobotModel, BadUrdfIsAClearError) {
   EXPECT_THROW(RobotModel::FromUrdfFile("/nonexistent.urdf", "base_link", "link_6"), std::runtime_error);
-  EXPECT_THROW(RobotModel::FromUrdfString("<robot name='x'><link name='a'/></robot>", "a", "b"), std::runtime_error);
+  EXPECT_THROW(RobotModel::FromUrdfString("<robot name='x'><link name='a'/></robot>", "a", "b"),
+               std::runtime_error);
   try {
     RobotModel::FromUrdfString("not xml", "a", "b", "test.urdf");
     FAIL();

@@ -102,7 +102,8 @@ TEST(CpuSplatter, FrontelSmallerThanAPixelCountsItsTrueArea) {
 TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
   const CpuSplatter splatter(PaperCamera(), 1);
   // Seen edge-on the disk covers almost nothing, though its sprite is large.
-  const double gain = splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true, Eigen::Vector3f(0, 1, 0))}, LookingAlongX()));
+  const double gain =
+      splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true, Eigen::Vector3f(0, 1, 0))}, LookingAlongX()));
   EXPECT_LT(gain, 0.02 * M_PI * 0.01);
 }
 
@@ -136,7 +137,8 @@ TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
   }
   std::vector<View> views;
   const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
-  for (size_t c = 0; c < candidates.size(); c += 10) views.push_back({candidates[c].X_WC, poi.cast<double>(), 1.5});
+  for (size_t c = 0; c < candidates.size(); c += 10)
+    views.push_back({candidates[c].X_WC, poi.cast<double>(), 1.5});
   const auto gains = threaded.Score(disks, views);
   ASSERT_EQ(gains.size(), 96u);
   double total = 0;

@@ -61,8 +61,10 @@ TEST(Dataset, ReadsTheTumLayout) {
   std::filesystem::create_directories(dir + "/depth");
   cv::imwrite(dir + "/depth/1.png", cv::Mat(480, 640, CV_16UC1, cv::Scalar(5000)));
   cv::imwrite(dir + "/depth/2.png", cv::Mat(480, 640, CV_16UC1, cv::Scalar(10000)));
-  std::ofstream(dir + "/depth.txt") << "# depth maps\n100.000 depth/1.png\n100.500 depth/2.png\n101.000 depth/2.png\n";
-  std::ofstream(dir + "/groundtruth.txt") << "# ground truth\n99.995 1 2 3 0 0 0 1\n100.49 4 5 6 0 0 0.7071068 0.7071068\n";
+  std::ofstream(dir + "/depth.txt")
+      << "# depth maps\n100.000 depth/1.png\n100.500 depth/2.png\n101.000 depth/2.png\n";
+  std::ofstream(dir + "/groundtruth.txt")
+      << "# ground truth\n99.995 1 2 3 0 0 0 1\n100.49 4 5 6 0 0 0.7071068 0.7071068\n";
   const Dataset dataset = LoadDataset(dir);
   EXPECT_EQ(dataset.layout, "tum");
   ASSERT_EQ(dataset.frames.size(), 2u) << "the frame at 101.0 s has no pose within 20 ms";

@@ -20,10 +20,12 @@ constexpr double kPoseTolerance = 1e-9;
 robot::RobotModel Comau() {
   const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
   const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
+                                         params.flange_link);
 }
 
-joint_state_t State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q, double speed = 0) {
+joint_state_t State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q,
+                    double speed = 0) {
   joint_state_t s{};
   s.utime = utime;
   s.num_joints = robot.num_joints();
@@ -161,7 +163,8 @@ TEST(SensorService, PublishesPosedFramesOnTheBus) {
   const robot::RobotParams robot_params;
   SensorService service(bus, channels, robot, robot_params.HandEye(), params, heartbeat);
   std::vector<depth_frame_t> frames;
-  bus.Subscribe<depth_frame_t>(channels.depth_frame, [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+  bus.Subscribe<depth_frame_t>(channels.depth_frame,
+                               [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
 
   const int64_t t0 = NowUtime();
   bus.Publish(channels.joint_state, State(robot, t0, Q(0.5)));
@@ -169,7 +172,8 @@ TEST(SensorService, PublishesPosedFramesOnTheBus) {
   bus.Publish(channels.joint_state, State(robot, t0 + 10'000, Q(0.5)));
   bus.Publish(channels.depth_raw, Image(t0 - 1'000'000));  // older than every joint state: never posable
   ASSERT_TRUE(bus.SpinUntil([&] { return !frames.empty(); }, 1.0));
-  EXPECT_TRUE(PoseFromLcm(frames[0].X_WC).isApprox(robot.Flange(Q(0.5)) * robot_params.HandEye(), kPoseTolerance));
+  EXPECT_TRUE(
+      PoseFromLcm(frames[0].X_WC).isApprox(robot.Flange(Q(0.5)) * robot_params.HandEye(), kPoseTolerance));
   // The unposable frame is dropped and counted.
   EXPECT_TRUE(bus.SpinUntil([&] { return bus.counters().dropped == 1; }, 1.0));
   EXPECT_EQ(frames.size(), 1u);

@@ -18,13 +18,14 @@ namespace {
 robot::RobotModel Comau() {
   const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
   const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
+                                         params.flange_link);
 }
 
 /// A rest-to-rest move from `from` to `to` over `duration` s, as knots every
 /// 0.1 s on a smooth (cosine) profile.
-joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
-                        double duration, int64_t id = 1) {
+joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from,
+                        const Eigen::VectorXd& to, double duration, int64_t id = 1) {
   joint_trajectory_t t{};
   t.trajectory_id = id;
   t.num_joints = robot.num_joints();
@@ -48,7 +49,8 @@ joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& f
 }
 
 Eigen::VectorXd Start(const ArmDriverParams& params) {
-  return Eigen::Map<const Eigen::VectorXd>(params.initial_positions_rad.data(), params.initial_positions_rad.size());
+  return Eigen::Map<const Eigen::VectorXd>(params.initial_positions_rad.data(),
+                                           params.initial_positions_rad.size());
 }
 
 TEST(ArmDriver, FollowsASoundTrajectory) {
@@ -140,7 +142,8 @@ Mesh Box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
   for (int i = 0; i < 8; ++i) {
     m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
   }
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     m.triangles.emplace_back(f[0], f[1], f[2]);
     m.triangles.emplace_back(f[0], f[2], f[3]);

@@ -25,13 +25,13 @@ std::string WhyNotIsolated();
 
 /// First statement of every bus test: fails it, with the reason, outside a
 /// private network namespace. Never falls back to the host network.
-#define FRONTEL_REQUIRE_ISOLATED_NETWORK()                                                 \
-  do {                                                                                     \
-    const std::string why = ::frontel::test::WhyNotIsolated();                             \
-    if (!why.empty()) {                                                                    \
-      FAIL() << "bus test refused to run: " << why                                         \
-             << " (run it through `frontel isolated` or `frontel test bus`)";            \
-    }                                                                                      \
+#define FRONTEL_REQUIRE_ISOLATED_NETWORK()                                    \
+  do {                                                                        \
+    const std::string why = ::frontel::test::WhyNotIsolated();                \
+    if (!why.empty()) {                                                       \
+      FAIL() << "bus test refused to run: " << why                            \
+             << " (run it through `frontel isolated` or `frontel test bus`)"; \
+    }                                                                         \
   } while (0)
 
 namespace frontel::test {

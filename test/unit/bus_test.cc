@@ -44,13 +44,13 @@ TEST(Bus, BadMessagesAreCountedAndDropped) {
   m.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
 
   bus.PublishRaw("OBSERVE", bytes.data(), bytes.size() - 3);  // truncated
-  bus.Publish("OBSERVE", pose_t());                          // wrong fingerprint
+  bus.Publish("OBSERVE", pose_t());                           // wrong fingerprint
   const uint8_t garbage[] = {0xde, 0xad};
   bus.PublishRaw("OBSERVE", garbage, sizeof(garbage));
   std::vector<uint8_t> trailing = bytes;
   trailing.push_back(0);
   bus.PublishRaw("OBSERVE", trailing.data(), trailing.size());  // trailing bytes
-  bus.Publish("OBSERVE", m);                                   // and a good one still gets through
+  bus.Publish("OBSERVE", m);                                    // and a good one still gets through
   EXPECT_TRUE(bus.SpinUntil([&] { return good == 1; }, kSpin));
   bus.SpinFor(0.02);
   EXPECT_EQ(bus.counters().bad, 4);
@@ -116,7 +116,8 @@ TEST(Bus, TimersFireAtTheirPeriodAndCanBeCancelled) {
   Bus bus("memq://");
   int fast = 0, cancelled = 0;
   bus.AddTimer(0.01, [&] { ++fast; });
-  const auto id = bus.AddTimer(0.01, [&] { ++cancelled; }, 0.05);
+  const auto id = bus.AddTimer(
+      0.01, [&] { ++cancelled; }, 0.05);
   bus.CancelTimer(id);
   bus.AddTimer(0.01, [&] { throw std::runtime_error("timer boom"); });
   bus.SpinFor(0.1);
@@ -129,7 +130,8 @@ TEST(Bus, TimersFireAtTheirPeriodAndCanBeCancelled) {
 TEST(Heartbeat, PublishesStateAndCounters) {
   Bus bus("memq://");
   std::vector<heartbeat_t> beats;
-  bus.Subscribe<heartbeat_t>("HEARTBEAT", [&](const heartbeat_t& m, const MessageInfo&) { beats.push_back(m); });
+  bus.Subscribe<heartbeat_t>("HEARTBEAT",
+                             [&](const heartbeat_t& m, const MessageInfo&) { beats.push_back(m); });
   Heartbeat heartbeat(bus, "HEARTBEAT", "frontel-test", 0.05);
   heartbeat.SetCounter("frames", 12);
   bus.CountBad("a bad one");

@@ -172,12 +172,14 @@ TEST(SystemConfig, YamlSyntaxErrorNamesFileAndLine) {
 }
 
 TEST(SystemConfig, FindsTheFile) {
-  EXPECT_EQ(FindSystemConfig(test::SourceDir() + "/config/system.yaml"), test::SourceDir() + "/config/system.yaml");
+  EXPECT_EQ(FindSystemConfig(test::SourceDir() + "/config/system.yaml"),
+            test::SourceDir() + "/config/system.yaml");
   EXPECT_THROW(FindSystemConfig("/nonexistent/system.yaml"), config::ConfigError);
 }
 
 TEST(ViewSphereParams, ChecksLatitudeBand) {
-  EXPECT_THROW(config::Load<ViewSphereParams>(YAML::Load("min_latitude_rad: -2"), "views"), config::ConfigError);
+  EXPECT_THROW(config::Load<ViewSphereParams>(YAML::Load("min_latitude_rad: -2"), "views"),
+               config::ConfigError);
   EXPECT_EQ(config::Load<ViewSphereParams>(YAML::Load("num_rolls: 4"), "views").views_per_poi(), 480);
 }
 

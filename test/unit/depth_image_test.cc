@@ -50,8 +50,8 @@ TEST(DepthImage, DatasetFrameRoundTripsExactly) {
 }
 
 TEST(DepthImage, ValidationSaysWhatIsWrong) {
-  const depth_image_t good = EncodeDepth(cv::Mat(480, 640, CV_16UC1, cv::Scalar(1000)), Icl(),
-                                         depth_image_t::ENCODING_RAW_U16);
+  const depth_image_t good =
+      EncodeDepth(cv::Mat(480, 640, CV_16UC1, cv::Scalar(1000)), Icl(), depth_image_t::ENCODING_RAW_U16);
   EXPECT_EQ(Problem(good), "");
 
   depth_image_t bad = good;
@@ -105,7 +105,8 @@ TEST(DepthImage, BadPngIsRejected) {
 
 TEST(DepthFrame, PoseAndSourceAreChecked) {
   depth_frame_t frame{};
-  frame.image = EncodeDepth(cv::Mat(480, 640, CV_16UC1, cv::Scalar(1)), Icl(), depth_image_t::ENCODING_RAW_U16);
+  frame.image =
+      EncodeDepth(cv::Mat(480, 640, CV_16UC1, cv::Scalar(1)), Icl(), depth_image_t::ENCODING_RAW_U16);
   frame.X_WC.orientation[0] = 1;
   frame.pose_source = depth_frame_t::POSE_SOURCE_DATASET;
   EXPECT_NO_THROW(ValidateDepthFrame(frame));

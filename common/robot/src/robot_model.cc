@@ -1,12 +1,12 @@
 #include "frontel/robot/robot_model.h"
 
+#include <urdf_parser/urdf_parser.h>
+#include <fstream>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/frames.hpp>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <stdexcept>
-#include <urdf_parser/urdf_parser.h>
 
 #include "frontel/common/geometry.h"
 
@@ -14,8 +14,9 @@ namespace frontel::robot {
 namespace {
 
 KDL::Frame ToKdl(const urdf::Pose& pose) {
-  return KDL::Frame(KDL::Rotation::Quaternion(pose.rotation.x, pose.rotation.y, pose.rotation.z, pose.rotation.w),
-                    KDL::Vector(pose.position.x, pose.position.y, pose.position.z));
+  return KDL::Frame(
+      KDL::Rotation::Quaternion(pose.rotation.x, pose.rotation.y, pose.rotation.z, pose.rotation.w),
+      KDL::Vector(pose.position.x, pose.position.y, pose.position.z));
 }
 
 Eigen::Isometry3d ToEigen(const KDL::Frame& f) {
@@ -55,7 +56,8 @@ std::vector<CollisionShape> ShapesOf(const urdf::Link& link) {
         break;
       }
       default:
-        throw std::runtime_error("link " + link.name + ": only box, cylinder and sphere collision shapes are supported");
+        throw std::runtime_error("link " + link.name +
+                                 ": only box, cylinder and sphere collision shapes are supported");
     }
     shapes.push_back(shape);
   }
@@ -109,7 +111,8 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
       if (joint->type == urdf::Joint::REVOLUTE && !joint->limits) {
         throw std::runtime_error(where + ": joint " + joint->name + " has no <limit>");
       }
-      robot.chain_.addSegment(KDL::Segment(path[i]->name, KDL::Joint(joint->name, X_PJ.p, X_PJ.M * axis, KDL::Joint::RotAxis), X_PJ));
+      robot.chain_.addSegment(KDL::Segment(
+          path[i]->name, KDL::Joint(joint->name, X_PJ.p, X_PJ.M * axis, KDL::Joint::RotAxis), X_PJ));
       JointInfo info;
       info.name = joint->name;
       if (joint->type == urdf::Joint::REVOLUTE) {
@@ -121,7 +124,8 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
         info.upper_rad = 1e9;
         info.max_velocity_rad_s = joint->limits ? joint->limits->velocity : 0;
       }
-      if (!(info.max_velocity_rad_s > 0)) throw std::runtime_error(where + ": joint " + joint->name + " has no velocity limit");
+      if (!(info.max_velocity_rad_s > 0))
+        throw std::runtime_error(where + ": joint " + joint->name + " has no velocity limit");
       robot.joints_.push_back(info);
     } else if (joint->type == urdf::Joint::FIXED) {
       robot.chain_.addSegment(KDL::Segment(path[i]->name, KDL::Joint(joint->name, KDL::Joint::None), X_PJ));
@@ -142,8 +146,9 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
       if (placed.count(link->name) || !link->parent_joint) continue;
       const auto parent = placed.find(link->parent_joint->parent_link_name);
       if (parent == placed.end() || link->parent_joint->type != urdf::Joint::FIXED) continue;
-      placed[link->name] = {parent->second.first,
-                            parent->second.second * ToKdl(link->parent_joint->parent_to_joint_origin_transform)};
+      placed[link->name] = {
+          parent->second.first,
+          parent->second.second * ToKdl(link->parent_joint->parent_to_joint_origin_transform)};
       grew = true;
     }
   }
@@ -165,7 +170,8 @@ std::vector<std::string> RobotModel::joint_names() const {
 }
 
 Eigen::Isometry3d RobotModel::Flange(const Eigen::VectorXd& q) const {
-  if (q.size() != num_joints()) throw std::invalid_argument("forward kinematics needs " + std::to_string(num_joints()) + " joint values");
+  if (q.size() != num_joints())
+    throw std::invalid_argument("forward kinematics needs " + std::to_string(num_joints()) + " joint values");
   KDL::JntArray joints(num_joints());
   for (int i = 0; i < num_joints(); ++i) joints(i) = q[i];
   KDL::ChainFkSolverPos_recursive solver(chain_);
@@ -175,7 +181,8 @@ Eigen::Isometry3d RobotModel::Flange(const Eigen::VectorXd& q) const {
 }
 
 std::vector<Eigen::Isometry3d> RobotModel::LinkPoses(const Eigen::VectorXd& q) const {
-  if (q.size() != num_joints()) throw std::invalid_argument("link poses need " + std::to_string(num_joints()) + " joint values");
+  if (q.size() != num_joints())
+    throw std::invalid_argument("link poses need " + std::to_string(num_joints()) + " joint values");
   // Pose of the chain after k joints (k = 0..n), then each link relative to it.
   KDL::JntArray joints(num_joints());
   for (int i = 0; i < num_joints(); ++i) joints(i) = q[i];

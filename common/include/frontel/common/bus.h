@@ -69,7 +69,8 @@ class Bus {
 
   /// Subscribes to a channel (an LCM regex) with a decoded-message handler.
   template <class Msg>
-  SubscriptionId Subscribe(const std::string& channel, std::function<void(const Msg&, const MessageInfo&)> handler) {
+  SubscriptionId Subscribe(const std::string& channel,
+                           std::function<void(const Msg&, const MessageInfo&)> handler) {
     return SubscribeRaw(channel, [this, handler = std::move(handler)](const uint8_t* data, size_t size,
                                                                       const MessageInfo& info) {
       Msg msg{};
@@ -131,7 +132,8 @@ class Bus {
   BusCounters counters_;
   SubscriptionId next_subscription_id_ = 1;
   std::map<SubscriptionId, std::unique_ptr<Subscription>> subscriptions_;
-  std::vector<std::unique_ptr<Subscription>> retired_;  // freed after dispatch, so a handler may unsubscribe itself
+  std::vector<std::unique_ptr<Subscription>>
+      retired_;  // freed after dispatch, so a handler may unsubscribe itself
   TimerId next_timer_id_ = 1;
   std::map<TimerId, Timer> timers_;
 };

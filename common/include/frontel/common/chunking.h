@@ -32,9 +32,9 @@ std::vector<chunk_t> SplitPayload(const std::vector<uint8_t>& payload, int64_t t
                                   int64_t utime);
 
 struct ReassemblerLimits {
-  double timeout_s = 5.0;                        ///< incomplete payloads older than this are dropped
-  int64_t max_payload_bytes = 256 << 20;         ///< a chunk announcing more is rejected
-  int64_t max_pending_bytes = int64_t{512} << 20;///< memory for incomplete payloads, oldest dropped first
+  double timeout_s = 5.0;                          ///< incomplete payloads older than this are dropped
+  int64_t max_payload_bytes = 256 << 20;           ///< a chunk announcing more is rejected
+  int64_t max_pending_bytes = int64_t{512} << 20;  ///< memory for incomplete payloads, oldest dropped first
 };
 
 class Reassembler {
@@ -95,7 +95,8 @@ class ChunkedPublisher {
   int Publish(const std::string& channel, const Msg& msg) {
     std::vector<uint8_t> payload(static_cast<size_t>(msg.getEncodedSize()));
     msg.encode(payload.data(), 0, static_cast<int>(payload.size()));
-    const auto chunks = SplitPayload(payload, Msg::getHash(), sender_, next_payload_id_++, chunk_size_, NowUtime());
+    const auto chunks =
+        SplitPayload(payload, Msg::getHash(), sender_, next_payload_id_++, chunk_size_, NowUtime());
     for (const auto& chunk : chunks) bus_.Publish(channel, chunk);
     return static_cast<int>(chunks.size());
   }
@@ -117,7 +118,8 @@ class ChunkedSubscriber {
 
   ChunkedSubscriber(Bus& bus, const std::string& channel, ReassemblerLimits limits, Handler handler)
       : bus_(bus), channel_(channel), reassembler_(limits), handler_(std::move(handler)) {
-    subscription_ = bus_.Subscribe<chunk_t>(channel, [this](const chunk_t& chunk, const MessageInfo&) { OnChunk(chunk); });
+    subscription_ = bus_.Subscribe<chunk_t>(
+        channel, [this](const chunk_t& chunk, const MessageInfo&) { OnChunk(chunk); });
     timer_ = bus_.AddTimer(std::max(0.1, limits.timeout_s / 4), [this] { Expire(); });
   }
   ~ChunkedSubscriber() {
@@ -140,11 +142,13 @@ class ChunkedSubscriber {
       return;
     }
     if (reassembler_.dropped() > dropped_before) {
-      bus_.CountDropped(reassembler_.dropped() - dropped_before, channel_ + ": incomplete payloads over the memory cap");
+      bus_.CountDropped(reassembler_.dropped() - dropped_before,
+                        channel_ + ": incomplete payloads over the memory cap");
     }
     if (!payload) return;
     if (payload->type_fingerprint != Msg::getHash()) {
-      bus_.CountBad(channel_ + ": chunked payload from " + payload->sender + " is not a " + Msg::getTypeName());
+      bus_.CountBad(channel_ + ": chunked payload from " + payload->sender + " is not a " +
+                    Msg::getTypeName());
       return;
     }
     Msg msg{};

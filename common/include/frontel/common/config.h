@@ -57,7 +57,9 @@ struct AnyVisitor {
 
 /// A Params type: a struct with a template <class V> void Visit(V&) member.
 template <class T>
-concept ParamsType = requires(T& params, internal::AnyVisitor& visitor) { params.Visit(visitor); };
+concept ParamsType = requires(T& params, internal::AnyVisitor& visitor) {
+  params.Visit(visitor);
+};
 template <class T>
 struct IsParams : std::bool_constant<ParamsType<T>> {};
 
@@ -80,10 +82,10 @@ T ParseScalar(const YAML::Node& node, const std::string& path) {
   try {
     value = node.as<T>();
   } catch (const YAML::Exception&) {
-    const char* kind = std::is_same_v<T, bool>             ? "true or false"
-                       : std::is_integral_v<T>             ? "an integer"
-                       : std::is_floating_point_v<T>       ? "a number"
-                                                           : "a string";
+    const char* kind = std::is_same_v<T, bool>       ? "true or false"
+                       : std::is_integral_v<T>       ? "an integer"
+                       : std::is_floating_point_v<T> ? "a number"
+                                                     : "a string";
     throw ConfigError(path, std::string("expected ") + kind + ", got '" + node.Scalar() + "'");
   }
   if constexpr (std::is_floating_point_v<T>) {

@@ -47,7 +47,7 @@ class Line {
 
 /// FRONTEL_LOG(Info) << "text " << value;  (the arguments are not evaluated below the level)
 /// (A one-pass for loop, not if/else: safe inside an unbraced if.)
-#define FRONTEL_LOG(severity)                                                                    \
-  for (bool frontel_log_once_ = ::frontel::log::Enabled(::frontel::log::Level::k##severity);     \
-       frontel_log_once_; frontel_log_once_ = false)                                             \
+#define FRONTEL_LOG(severity)                                                                \
+  for (bool frontel_log_once_ = ::frontel::log::Enabled(::frontel::log::Level::k##severity); \
+       frontel_log_once_; frontel_log_once_ = false)                                         \
   ::frontel::log::Line(::frontel::log::Level::k##severity)

@@ -26,7 +26,8 @@ struct JointInfo {
 struct CollisionShape {
   enum class Type { kBox, kCylinder, kSphere };
   Type type = Type::kBox;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box: x y z edges; cylinder: radius, length (along z); sphere: radius
+  Eigen::Vector3d size =
+      Eigen::Vector3d::Zero();  ///< box: x y z edges; cylinder: radius, length (along z); sphere: radius
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();
 };
 
