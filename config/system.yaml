@@ -53,12 +53,11 @@ services:
   frontel-sim:
     scene: scenes/scenario1.yaml   # relative to this file's folder
     joint_state_rate_hz: 100.0
-    camera_rate_hz: 30.0
     camera_enabled: true
     depth_encoding: raw            # raw (614 KB a frame, no CPU) or png (about 60 KB, about 7 ms)
     camera: {width: 640, height: 480, fx: 528.0, fy: 528.0, cx: 319.5, cy: 239.5,
-             min_range_m: 0.5, max_range_m: 4.0}
-    noise: {enabled: true, seed: 1}
+             min_range_m: 0.5, max_range_m: 4.0, rate_hz: 30.0,
+             noise: {enabled: true, seed: 1}}
   frontel-sensor:
     max_joint_state_gap_s: 0.05    # joint states around a frame must be this close to its exposure
     max_joint_speed_rad_s: 1.0     # frames taken while the arm moves faster are dropped

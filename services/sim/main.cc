@@ -70,18 +70,18 @@ int Main(int argc, char** argv) {
                     << scene.objects.size() << " objects, " << scene.pois.size() << " POIs)\n"
                     << config::ToString(params, "services.frontel-sim")
                     << config::ToString(robot_params, "robot");
-  std::unique_ptr<DepthRenderer> renderer;
+  std::unique_ptr<SimDepthCamera> camera;
   if (params.camera_enabled) {
-    renderer = std::make_unique<DepthRenderer>(params.camera.ToCamera(), params.renderer);
-    renderer->SetScene(scene);
-    FRONTEL_LOG(Info) << "depth camera: " << renderer->device_description();
+    camera = std::make_unique<SimDepthCamera>(params.camera);
+    camera->SetScene(scene);
+    FRONTEL_LOG(Info) << "depth camera: " << camera->renderer().device_description();
   }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat,
-                     renderer.get());
+                     camera.get());
   heartbeat.SetState(heartbeat_t::STATE_READY);
   while (!g_stop) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

@@ -12,7 +12,7 @@ namespace frontel::sim {
 
 SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::RobotModel& robot,
                        const Eigen::Isometry3d& X_FC, const Scene& scene, const SimParams& params,
-                       Heartbeat& heartbeat, DepthRenderer* renderer)
+                       Heartbeat& heartbeat, SimDepthCamera* camera)
     : bus_(bus),
       channels_(channels),
       params_(params),
@@ -20,15 +20,12 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
       arm_(robot, params.arm),
       contact_checker_(robot, scene),
       X_FC_(X_FC),
-      camera_(params.camera.ToCamera()),
-      renderer_(renderer),
-      noise_(params.noise) {
-  camera_.Validate();
+      camera_(camera) {
   bus_.Subscribe<joint_trajectory_t>(
       channels_.arm_trajectory, [this](const joint_trajectory_t& m, const MessageInfo&) { OnTrajectory(m); });
   bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
   bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
-  if (renderer_ != nullptr) bus_.AddTimer(1.0 / params_.camera_rate_hz, [this] { CaptureDepth(); });
+  if (camera_ != nullptr) bus_.AddTimer(1.0 / params_.camera.rate_hz, [this] { CaptureDepth(); });
   const auto start = contact_checker_.Contacts(arm_.position());
   if (!start.empty()) FRONTEL_LOG(Warn) << "the arm starts in contact with the scene: " << start.front();
 }
@@ -111,10 +108,8 @@ void SimService::CaptureDepth() {
   // camera): the sensor poses the frame exactly, however long rendering takes.
   const int64_t exposure = StepArm();
   const Eigen::Isometry3d X_WC = arm_.robot().Flange(arm_.position()) * X_FC_;
-  cv::Mat depth_m = renderer_->Render(X_WC);
-  if (params_.noise.enabled) depth_m = noise_.Apply(depth_m, camera_);
   depth_image_t image = EncodeDepth(
-      DepthToMillimetres(depth_m), camera_,
+      camera_->CaptureMillimetres(X_WC), camera_->camera(),
       params_.depth_encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
       0.001f);
   image.utime = NowUtime();

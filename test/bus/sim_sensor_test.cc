@@ -46,9 +46,9 @@ std::string WriteConfig() {
   root["robot"]["urdf"] = test::SourceDir() + "/config/robots/comau_smart_six.urdf";
   YAML::Node sim;
   sim["scene"] = dir + "/scene.yaml";
-  sim["camera_rate_hz"] = 5.0;
-  sim["noise"]["enabled"] = false;
-  sim["renderer"]["shader_dir"] = test::SourceDir() + "/shaders";
+  sim["camera"]["rate_hz"] = 5.0;
+  sim["camera"]["noise"]["enabled"] = false;
+  sim["camera"]["renderer"]["shader_dir"] = test::SourceDir() + "/shaders";
   root["services"]["frontel-sim"] = sim;
   std::ofstream(dir + "/system.yaml") << root;
   return dir + "/system.yaml";

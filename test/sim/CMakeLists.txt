@@ -1,1 +1,12 @@
+# frontel_sim_world: meshes, scene files, scene generator, noise (unit) and
+# the EGL depth camera (gl).
+frontel_add_test(sim_meshes_test SOURCES sim_meshes_test.cc LIBS frontel_sim_world LABELS unit)
+frontel_add_test(sim_scene_loader_test SOURCES sim_scene_loader_test.cc LIBS frontel_sim_world LABELS unit)
+frontel_add_test(sim_scene_generator_test SOURCES sim_scene_generator_test.cc LIBS frontel_sim_world LABELS unit)
+frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS frontel_sim_world LABELS unit)
+if(FRONTEL_WITH_GL)
+  frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_world LABELS gl)
+endif()
+
+# The simulated arm (trajectory checks, following, ground-truth contacts).
 frontel_add_test(arm_driver_test SOURCES arm_driver_test.cc LIBS frontel_sim_arm LABELS unit)
