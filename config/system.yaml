@@ -44,8 +44,31 @@ channels:
   pm_discover: PM_DISCOVER
   pm_output: PM_OUTPUT
 
-# Per-process parameters (added as the services land).
+# The arm and its camera (frontel-sim, frontel-sensor, frontel-executive).
+robot:
+  urdf: robots/comau_smart_six.urdf      # relative to this file's folder
+  base_link: base_link                   # the world frame W
+  flange_link: link_6
+  # X_FC, the camera in the flange frame: optical axis along the flange x
+  # axis, image up along flange z, 5 cm ahead and 6 cm above the flange.
+  hand_eye_position_m: [0.05, 0.0, 0.06]
+  hand_eye_orientation_wxyz: [0.5, -0.5, 0.5, -0.5]
+
+# Per-process parameters. Each process prints every value in effect at start-up.
 services:
+  frontel-sim:
+    scene: scenes/scenario1.yaml   # relative to this file's folder
+    joint_state_rate_hz: 100.0
+    camera_enabled: true
+    depth_encoding: raw            # raw (614 KB a frame, no CPU) or png (about 60 KB, about 7 ms)
+    camera: {width: 640, height: 480, fx: 528.0, fy: 528.0, cx: 319.5, cy: 239.5,
+             min_range_m: 0.5, max_range_m: 4.0, rate_hz: 30.0,
+             noise: {enabled: true, seed: 1}}
+  frontel-sensor:
+    max_joint_state_gap_s: 0.05    # joint states around a frame must be this close to its exposure
+    max_joint_speed_rad_s: 1.0     # frames taken while the arm moves faster are dropped
+    bilateral: false
+    output_encoding: raw
   frontel-map:
     block_size_m: 0.25              # edge of the voxel-aligned map blocks, m
     snapshot_dir: /tmp/frontel-map  # "" = no persistence

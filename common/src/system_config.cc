@@ -8,9 +8,9 @@
 namespace frontel {
 
 const std::vector<std::string>& KnownServices() {
-  static const std::vector<std::string> names = {
-      "frontel-sim",      "frontel-sensor",   "frontel-tsdf",    "frontel-map",    "frontel-scorer",
-      "frontel-executive", "frontel-deputy", "frontel-sheriff", "frontel-bustool"};
+  static const std::vector<std::string> names = {"frontel-sim",    "frontel-sensor",  "frontel-tsdf",
+                                                 "frontel-map",    "frontel-scorer",  "frontel-executive",
+                                                 "frontel-deputy", "frontel-sheriff", "frontel-bustool"};
   return names;
 }
 
@@ -25,12 +25,13 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
   if (!root.IsMap()) throw config::ConfigError(source, "expected a mapping at the top level");
   for (const auto& entry : root) {
     const std::string key = entry.first.as<std::string>();
-    if (key != "bus" && key != "channels" && key != "services") {
-      throw config::ConfigError(key, "unknown key (known here: bus, channels, services) in " + source);
+    if (key != "bus" && key != "channels" && key != "robot" && key != "services") {
+      throw config::ConfigError(key, "unknown key (known here: bus, channels, robot, services) in " + source);
     }
   }
   config.bus = config::Load<BusParams>(root["bus"], "bus");
   config.channels = config::Load<ChannelNames>(root["channels"], "channels");
+  if (root["robot"]) config.robot_ = root["robot"];  // assigning a missing (invalid) node would throw
   const YAML::Node services = root["services"];
   if (services.IsDefined() && !services.IsNull()) {
     if (!services.IsMap()) throw config::ConfigError("services", "expected a mapping of process names");
@@ -46,6 +47,12 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
     config.services_ = services;
   }
   return config;
+}
+
+std::string SystemConfig::ResolvePath(const std::string& path) const {
+  namespace fs = std::filesystem;
+  if (path.empty() || fs::path(path).is_absolute() || source_.empty()) return path;
+  return (fs::path(source_).parent_path() / path).string();
 }
 
 std::string SystemConfig::EffectiveLcmUrl() const {
@@ -83,7 +90,8 @@ std::string FindSystemConfig(const std::string& explicit_path) {
   }
   std::string list;
   for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t;
-  throw config::ConfigError("system.yaml", "not found; tried " + list + " (pass --config or set FRONTEL_CONFIG)");
+  throw config::ConfigError("system.yaml",
+                            "not found; tried " + list + " (pass --config or set FRONTEL_CONFIG)");
 }
 
 }  // namespace frontel

@@ -38,3 +38,21 @@ add_executable(frontel-scene-gen scene_gen_main.cc)
 frontel_target_defaults(frontel-scene-gen)
 target_link_libraries(frontel-scene-gen PRIVATE frontel_sim_world)
 # ---- end of simulated world and depth camera ----
+
+# ---- the arm: trajectory validation and following, ground-truth contact check ----
+add_library(frontel_sim_arm arm_driver.cc contact_checker.cc)
+frontel_target_defaults(frontel_sim_arm)
+target_include_directories(frontel_sim_arm PUBLIC "${PROJECT_SOURCE_DIR}")
+target_include_directories(frontel_sim_arm SYSTEM PRIVATE "${FRONTEL_BULLET_INCLUDE_DIR}")
+target_link_libraries(frontel_sim_arm PUBLIC frontel::robot
+  PRIVATE ${FRONTEL_BulletCollision_LIBRARY} ${FRONTEL_LinearMath_LIBRARY})
+
+# ---- frontel-sim: the service (arm + camera on the bus) ----
+if(FRONTEL_WITH_GL)
+  add_library(frontel_sim_service sim_service.cc)
+  frontel_target_defaults(frontel_sim_service)
+  target_link_libraries(frontel_sim_service PUBLIC frontel_sim_arm frontel_sim_world)
+  add_executable(frontel-sim main.cc)
+  frontel_target_defaults(frontel-sim)
+  target_link_libraries(frontel-sim PRIVATE frontel_sim_service)
+endif()

@@ -7,3 +7,6 @@ frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS front
 if(FRONTEL_WITH_GL)
   frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_world LABELS gl)
 endif()
+
+# The simulated arm (trajectory checks, following, ground-truth contacts).
+frontel_add_test(arm_driver_test SOURCES arm_driver_test.cc LIBS frontel_sim_arm LABELS unit)
