@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The demo, run by `./frontel demo` inside a private network namespace.
 #
-# The simulated NBV task needs frontel-sim, -sensor, -tsdf, -map, -scorer and
-# -executive (issues #4-#8). Until they exist, this runs what does: the bus
-# foundation as a user would see it: a process publishing heartbeats and
-# answering probes, a monitor, round trips with retry, a 3 MB chunked payload,
-# and lcm-logger recording it all.
+# The simulated NBV task needs frontel-executive's task loop, the scorer
+# service and the tsdf service (issues #5, #7, #8). Until they exist, this
+# runs what does, launched and supervised through frontel-sheriff (with an
+# embedded deputy) from config/procman/demo.cfg: the simulated arm and camera,
+# sensor ingestion, the map server, a heartbeat monitor and lcm-logger.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
@@ -13,42 +13,26 @@ BIN=$BUILD/bin
 [ "${FRONTEL_ISOLATED:-}" = 1 ] || { echo "demo: run it as ./frontel demo (inside a private network namespace)" >&2; exit 1; }
 
 missing=()
-for service in frontel-sim frontel-sensor frontel-tsdf frontel-map frontel-scorer frontel-executive; do
+for service in frontel-tsdf frontel-scorer frontel-executive; do
   [ -x "$BIN/$service" ] || missing+=("$service")
 done
 echo "=== frontel demo"
 if [ ${#missing[@]} -gt 0 ]; then
   echo "The simulated NBV task is not built yet (missing: ${missing[*]})."
-  echo "Running what exists: the LCM bus foundation."
+  echo "Running what exists through the sheriff: frontel-sim, frontel-sensor, frontel-map,"
+  echo "a heartbeat monitor and lcm-logger (config/procman/demo.cfg)."
 fi
 
-url=$("$BIN/frontel-bustool" url)
-out=$BUILD/demo
-mkdir -p "$out"
-log=$out/demo.lcmlog
-pids=()
-cleanup() { kill "${pids[@]}" 2>/dev/null || true; wait 2>/dev/null || true; }
-trap cleanup EXIT
-
-echo "--- bus: $url"
-lcm-logger --quiet --force --lcm-url="$url" "$log" &
-pids+=($!)
-"$BIN/frontel-bustool" echo --for 30 2>"$out/echo.log" &
-pids+=($!)
-sleep 0.5
-"$BIN/frontel-bustool" monitor --for 2.5 2>/dev/null &
-monitor=$!
-sleep 3
-wait $monitor || true
-
-echo "--- 50 round trips and one 3 MB payload in chunks"
+export FRONTEL_LCM_URL
+FRONTEL_LCM_URL=$("$BIN/frontel-bustool" url)
+export FRONTEL_DEMO_DIR=$BUILD/demo
+rm -rf "$FRONTEL_DEMO_DIR"
+mkdir -p "$FRONTEL_DEMO_DIR/map"
+export FRONTEL_CONFIG=$ROOT/config/system.yaml
 status=0
-"$BIN/frontel-bustool" ping --count 50 --size 1000 --large 3000000 2>/dev/null || status=$?
-sleep 0.3
-kill -INT "${pids[0]}" 2>/dev/null || true
-wait "${pids[0]}" 2>/dev/null || true
-
-echo "--- recorded $(stat -c %s "$log") bytes to $log"
-echo "    replay it: ./frontel isolated lcm-logplayer --lcm-url='$url' $log"
-if [ $status -eq 0 ]; then echo "=== demo done: every probe answered"; else echo "=== demo: probes were lost (status $status)"; fi
+"$BIN/frontel-sheriff" "$ROOT/config/procman/demo.cfg" --lone --script demo --exit-when-done --output monitor || status=$?
+log=$FRONTEL_DEMO_DIR/demo.lcmlog
+echo "--- recorded $(stat -c %s "$log" 2>/dev/null || echo 0) bytes to $log"
+echo "    replay it: ./frontel isolated lcm-logplayer --lcm-url='$FRONTEL_LCM_URL' $log"
+if [ $status -eq 0 ]; then echo "=== demo done"; else echo "=== demo: the sheriff reported a failure (status $status)"; fi
 exit $status

@@ -6,7 +6,7 @@ set -euo pipefail
 
 PACKAGES=(
   # toolchain
-  build-essential cmake pkg-config git clang-format
+  build-essential cmake pkg-config git clang-format ccache
   # LCM (1.3.1 on Debian 12: no CMake config, pkg-config needs glib's .pc)
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
   # lcm-spy and the Java type jar

@@ -25,3 +25,11 @@ endif()
 add_executable(bench_map bench_map.cc)
 frontel_target_defaults(bench_map)
 target_link_libraries(bench_map PRIVATE frontel::map_sync)
+
+# Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
+# `./frontel test` and CI do not pay for them.
+foreach(bench bench_common bench_tsdf bench_sim bench_map)
+  if(TARGET ${bench})
+    set_target_properties(${bench} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+  endif()
+endforeach()

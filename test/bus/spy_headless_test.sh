@@ -25,7 +25,7 @@ echo_pid=$!
 FRONTEL_BUILD_DIR=$BUILD "$ROOT/frontel" spy >"$OUT/spy.log" 2>&1 &
 spy=$!
 
-expected=$(ls "$ROOT"/lcmtypes/*.lcm | wc -l)
+expected=$(find "$ROOT/lcmtypes" -name '*.lcm' | wc -l)  # every package's types
 ok=""
 for _ in $(seq 150); do
   if xwininfo -root -tree 2>/dev/null | grep -q '"LCM Spy"' && grep -q "Found $expected LCM types" "$OUT/spy.log"; then

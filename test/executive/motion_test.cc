@@ -9,6 +9,7 @@
 #include "services/executive/ik.h"
 #include "services/executive/time_parametrization.h"
 #include "services/sim/arm_driver.h"
+#include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::executive {
@@ -22,13 +23,7 @@ struct Arm {
   Eigen::Isometry3d X_FC;
 };
 
-Arm Comau() {
-  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
-  const auto params = system.RobotParams<robot::RobotParams>();
-  return {
-      robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link),
-      params.HandEye()};
-}
+Arm Comau() { return {test::RepositoryRobot(), test::RepositoryRobotParams().HandEye()}; }
 
 /// Random joint positions within the limits (joint 1 stops at ±170°), in the part of the range where views
 /// are taken, away from the wrist singularity.

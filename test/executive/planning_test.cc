@@ -13,17 +13,12 @@
 #include "services/executive/time_parametrization.h"
 #include "services/sim/arm_driver.h"
 #include "services/sim/contact_checker.h"
+#include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::executive {
 namespace {
 
-robot::RobotModel Comau() {
-  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
-  const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
-                                         params.flange_link);
-}
 
 /// Scenario 1's two tables (0.75 m high) and the floor as boxes.
 std::vector<FixtureBox> Tables() {
@@ -61,7 +56,7 @@ Eigen::VectorXd Start() {
 }
 
 TEST(CollisionChecker, FixturesAndSelfCollisionBlock) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   CollisionChecker checker(robot, CollisionParams());
   checker.SetFixtures(Tables());
   std::string what;
@@ -77,7 +72,7 @@ TEST(CollisionChecker, FixturesAndSelfCollisionBlock) {
 }
 
 TEST(CollisionChecker, UnknownSpaceInTheCollisionMapBlocks) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const robot::RobotParams robot_params;
   CollisionChecker checker(robot, CollisionParams());
   // The tsdf stores unknown cells as occupied; a 20 cm block of them where the camera is.
@@ -104,7 +99,7 @@ TEST(CollisionChecker, UnknownSpaceInTheCollisionMapBlocks) {
 }
 
 TEST(Planner, PathsPassTheDenseCheckTheDriverAndTheGroundTruth) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const robot::RobotParams robot_params;
   CollisionChecker checker(robot, CollisionParams());
   checker.SetFixtures(Tables());

@@ -11,9 +11,14 @@ add_custom_command(
           "${CMAKE_CURRENT_SOURCE_DIR}/SpyTypesCheck.java"
   DEPENDS SpyTypesCheck.java
   VERBATIM)
-add_custom_target(spy_types_check ALL DEPENDS "${classes}/SpyTypesCheck.class" frontel_lcmtypes_jar)
+add_custom_target(spy_types_check ALL DEPENDS "${classes}/SpyTypesCheck.class" frontel_lcmtypes_jar procman_lcmtypes_jar)
 set(jar "${CMAKE_BINARY_DIR}/java/frontel_lcmtypes.jar")
 add_test(NAME lcm_spy_type_discovery
          COMMAND ${Java_JAVA_EXECUTABLE} -cp "${LCM_JAR}:${jar}:${classes}" SpyTypesCheck "${jar}"
                  "${PROJECT_SOURCE_DIR}/lcmtypes")
 set_tests_properties(lcm_spy_type_discovery PROPERTIES LABELS unit TIMEOUT 60)
+set(procman_jar "${CMAKE_BINARY_DIR}/java/procman_lcmtypes.jar")
+add_test(NAME lcm_spy_type_discovery_procman
+         COMMAND ${Java_JAVA_EXECUTABLE} -cp "${LCM_JAR}:${procman_jar}:${classes}" SpyTypesCheck "${procman_jar}"
+                 "${PROJECT_SOURCE_DIR}/lcmtypes/procman_lcm")
+set_tests_properties(lcm_spy_type_discovery_procman PROPERTIES LABELS unit TIMEOUT 60)

@@ -7,6 +7,7 @@
 
 #include "frontel/common/system_config.h"
 #include "frontel/robot/robot_model.h"
+#include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::robot {
@@ -19,11 +20,6 @@ constexpr double kDeg = M_PI / 180;
 constexpr double kShoulderHeight = 0.450, kShoulderOffset = 0.150, kUpperArm = 0.590, kElbowOffset = 0.130,
                  kForearm = 0.647, kFlange = 0.095;
 
-RobotModel Comau() {
-  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
-  const auto params = system.RobotParams<RobotParams>();
-  return RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
-}
 
 Eigen::VectorXd Q(double q1, double q2, double q3, double q4, double q5, double q6) {
   Eigen::VectorXd q(6);
@@ -32,7 +28,7 @@ Eigen::VectorXd Q(double q1, double q2, double q3, double q4, double q5, double 
 }
 
 TEST(RobotModel, JointsAndLimitsFromTheUrdf) {
-  const RobotModel robot = Comau();
+  const RobotModel robot = test::RepositoryRobot();
   ASSERT_EQ(robot.num_joints(), 6);
   EXPECT_EQ(robot.joints()[0].name, "joint_1");
   EXPECT_NEAR(robot.joints()[1].lower_rad, -85 * kDeg, 1e-6);
@@ -49,7 +45,7 @@ struct FkCase {
 };
 
 TEST(RobotModel, ForwardKinematicsMatchesHandComputedPoses) {
-  const RobotModel robot = Comau();
+  const RobotModel robot = test::RepositoryRobot();
   const double reach_x = kShoulderOffset + kForearm + kFlange;
   const double top_z = kShoulderHeight + kUpperArm + kElbowOffset;
   const std::vector<FkCase> cases = {
@@ -81,7 +77,7 @@ TEST(RobotModel, ForwardKinematicsMatchesHandComputedPoses) {
 }
 
 TEST(RobotModel, LinkPosesFollowTheChain) {
-  const RobotModel robot = Comau();
+  const RobotModel robot = test::RepositoryRobot();
   const Eigen::VectorXd q = Q(30, 40, -60, 20, 50, 70);
   const auto poses = robot.LinkPoses(q);
   ASSERT_EQ(poses.size(), robot.links().size());
@@ -111,7 +107,7 @@ TEST(RobotModel, LinkPosesFollowTheChain) {
 }
 
 TEST(RobotModel, CheckPositionNamesTheJoint) {
-  const RobotModel robot = Comau();
+  const RobotModel robot = test::RepositoryRobot();
   EXPECT_EQ(robot.CheckPosition(Q(0, 0, -90, 0, 0, 0)), "");
   EXPECT_NE(robot.CheckPosition(Q(0, 0, 10, 0, 0, 0)).find("joint_3"), std::string::npos);
   Eigen::VectorXd q = Q(0, 0, -90, 0, 0, 0);

@@ -10,6 +10,7 @@
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/time.h"
 #include "services/sensor/sensor_service.h"
+#include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::sensor {
@@ -17,12 +18,6 @@ namespace {
 
 constexpr double kPoseTolerance = 1e-9;
 
-robot::RobotModel Comau() {
-  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
-  const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
-                                         params.flange_link);
-}
 
 joint_state_t State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q,
                     double speed = 0) {
@@ -57,7 +52,7 @@ Eigen::VectorXd Q(double a) {
 }
 
 TEST(JointStateBuffer, InterpolatesBetweenBracketingSamples) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   buffer.Add(State(robot, 1'000'000, Q(0.0)));
   buffer.Add(State(robot, 1'010'000, Q(0.1)));
@@ -73,7 +68,7 @@ TEST(JointStateBuffer, InterpolatesBetweenBracketingSamples) {
 }
 
 TEST(JointStateBuffer, RejectsBadStates) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   auto s = State(robot, 1, Q(0));
   s.names[2] = "elbow";
@@ -87,7 +82,7 @@ TEST(JointStateBuffer, RejectsBadStates) {
 }
 
 TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const robot::RobotParams robot_params;
   SensorParams params;
   FramePoser poser(robot, robot_params.HandEye(), params);
@@ -104,7 +99,7 @@ TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
 }
 
 TEST(FramePoser, DropsFramesItCannotPose) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   SensorParams params;
   FramePoser poser(robot, Eigen::Isometry3d::Identity(), params);
   JointStateBuffer buffer(robot.joint_names(), 5.0);
@@ -131,7 +126,7 @@ TEST(FramePoser, DropsFramesItCannotPose) {
 }
 
 TEST(FramePoser, ClipsRangeAndKeepsHoles) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   SensorParams params;
   params.clip_max_m = 0.9;
   params.bilateral = true;
@@ -154,7 +149,7 @@ TEST(FramePoser, ClipsRangeAndKeepsHoles) {
 }
 
 TEST(SensorService, PublishesPosedFramesOnTheBus) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   Bus bus("memq://");
   const ChannelNames channels;
   Heartbeat heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0);

@@ -10,17 +10,12 @@
 #include "frontel/common/system_config.h"
 #include "services/sim/arm_driver.h"
 #include "services/sim/contact_checker.h"
+#include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::sim {
 namespace {
 
-robot::RobotModel Comau() {
-  const auto system = SystemConfig::LoadFile(test::SourceDir() + "/config/system.yaml");
-  const auto params = system.RobotParams<robot::RobotParams>();
-  return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link,
-                                         params.flange_link);
-}
 
 /// A rest-to-rest move from `from` to `to` over `duration` s, as knots every
 /// 0.1 s on a smooth (cosine) profile.
@@ -54,7 +49,7 @@ Eigen::VectorXd Start(const ArmDriverParams& params) {
 }
 
 TEST(ArmDriver, FollowsASoundTrajectory) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const ArmDriverParams params;
   ArmDriver arm(robot, params);
   EXPECT_EQ(arm.state(), arm_status_t::STATE_IDLE);
@@ -77,7 +72,7 @@ TEST(ArmDriver, FollowsASoundTrajectory) {
 }
 
 TEST(ArmDriver, RefusesTrajectoriesOverTheLimits) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const ArmDriverParams params;
   ArmDriver arm(robot, params);
   const Eigen::VectorXd from = Start(params);
@@ -120,7 +115,7 @@ TEST(ArmDriver, RefusesTrajectoriesOverTheLimits) {
 }
 
 TEST(ArmDriver, ReordersJointsByName) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   const ArmDriverParams params;
   ArmDriver arm(robot, params);
   const Eigen::VectorXd from = Start(params);
@@ -152,7 +147,7 @@ Mesh Box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
 }
 
 TEST(ContactChecker, SeesTheArmTouchATable) {
-  const auto robot = Comau();
+  const auto robot = test::RepositoryRobot();
   Scene scene;
   SceneObject table;
   table.name = "table_1";
