@@ -13,6 +13,7 @@ add_library(frontel_common
   src/lcm_conversions.cc
   src/log.cc
   src/request.cc
+  src/resources.cc
   src/system_config.cc
   src/time.cc
   src/view_sampling.cc)
@@ -23,3 +24,4 @@ target_link_libraries(frontel_common
   PUBLIC frontel_lcmtypes Eigen3::Eigen yaml-cpp opencv_core LCM::lcm
   PRIVATE opencv_imgcodecs Threads::Threads)
 add_subdirectory(robot)
+add_subdirectory(gl)

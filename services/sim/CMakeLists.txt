@@ -13,12 +13,11 @@ set(FRONTEL_SIM_WORLD_SOURCES
   ground_truth.cc
   mesh_tools.cc
   procedural_meshes.cc
-  resources.cc
   scene_generator.cc
   scene_loader.cc)
 if(FRONTEL_WITH_GL)
   find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-  list(APPEND FRONTEL_SIM_WORLD_SOURCES depth_camera.cc depth_renderer.cc gl_context.cc)
+  list(APPEND FRONTEL_SIM_WORLD_SOURCES depth_camera.cc depth_renderer.cc)
 endif()
 add_library(frontel_sim_world ${FRONTEL_SIM_WORLD_SOURCES})
 add_library(frontel::sim_world ALIAS frontel_sim_world)
@@ -30,7 +29,7 @@ target_link_libraries(frontel_sim_world
   PRIVATE assimp::assimp ${FRONTEL_BulletDynamics_LIBRARY} ${FRONTEL_BulletCollision_LIBRARY}
           ${FRONTEL_LinearMath_LIBRARY})
 if(FRONTEL_WITH_GL)
-  target_link_libraries(frontel_sim_world PRIVATE OpenGL::EGL OpenGL::OpenGL)
+  target_link_libraries(frontel_sim_world PRIVATE frontel::gl)
   target_compile_definitions(frontel_sim_world PUBLIC FRONTEL_SIM_WITH_GL=1)
 endif()
 

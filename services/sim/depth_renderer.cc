@@ -2,8 +2,8 @@
 
 #include <stdexcept>
 
-#include "gl_context.h"
-#include "gl_headers.h"
+#include "frontel/gl/gl_context.h"
+#include "frontel/gl/gl_headers.h"
 
 namespace frontel::sim {
 
@@ -31,9 +31,9 @@ DepthRenderer::DepthRenderer(const PinholeCamera& camera, const DepthRendererPar
   if (params.near_plane_m > camera.min_range_m || params.far_plane_m < camera.max_range_m) {
     throw std::invalid_argument("DepthRenderer: the clip planes must enclose the camera's range");
   }
-  context_ = std::make_unique<EglContext>(params.allow_software);
+  context_ = std::make_unique<gl::EglContext>(params.allow_software);
   program_ =
-      std::make_unique<GlProgram>(FindShaderDir(params.shader_dir), "sim_depth.vert", "sim_depth.frag");
+      std::make_unique<gl::GlProgram>(gl::FindShaderDir(params.shader_dir), "sim_depth.vert", "sim_depth.frag");
   uniform_X_CO_ = program_->Uniform("X_CO");
   uniform_clip_from_C_ = program_->Uniform("clip_from_C");
   uniform_min_range_ = program_->Uniform("min_range_m");
@@ -49,7 +49,7 @@ DepthRenderer::DepthRenderer(const PinholeCamera& camera, const DepthRendererPar
   FRONTEL_GL(
       glNamedFramebufferRenderbuffer(framebuffer_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_target_));
   const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
-  CheckGl("glCheckNamedFramebufferStatus", __FILE__, __LINE__);
+  gl::CheckGl("glCheckNamedFramebufferStatus", __FILE__, __LINE__);
   if (status != GL_FRAMEBUFFER_COMPLETE) {
     throw std::runtime_error("GL: depth framebuffer incomplete (status " + std::to_string(status) + ")");
   }

@@ -15,6 +15,11 @@
 #include "frontel/common/config.h"
 #include "scene.h"
 
+namespace frontel::gl {
+class EglContext;
+class GlProgram;
+}  // namespace frontel::gl
+
 namespace frontel::sim {
 
 struct DepthRendererParams {
@@ -33,8 +38,6 @@ struct DepthRendererParams {
   }
 };
 
-class EglContext;
-class GlProgram;
 
 /// One GL pass: owns its context, program, FBO (R32F colour = z, 32-bit float
 /// depth buffer) and the scene's vertex buffers. Use from one thread.
@@ -75,8 +78,8 @@ class DepthRenderer {
 
   PinholeCamera camera_;
   DepthRendererParams params_;
-  std::unique_ptr<EglContext> context_;
-  std::unique_ptr<GlProgram> program_;
+  std::unique_ptr<gl::EglContext> context_;
+  std::unique_ptr<gl::GlProgram> program_;
   unsigned framebuffer_ = 0, color_target_ = 0, depth_target_ = 0;
   int uniform_X_CO_ = -1, uniform_clip_from_C_ = -1, uniform_min_range_ = -1, uniform_max_range_ = -1;
   std::vector<GpuMesh> meshes_;

@@ -14,7 +14,7 @@
 #include "frontel/common/geometry.h"
 #include "mesh_tools.h"
 #include "procedural_meshes.h"
-#include "resources.h"
+#include "frontel/common/resources.h"
 
 namespace frontel::sim {
 namespace {

@@ -5,7 +5,7 @@ frontel_add_test(sim_scene_loader_test SOURCES sim_scene_loader_test.cc LIBS fro
 frontel_add_test(sim_scene_generator_test SOURCES sim_scene_generator_test.cc LIBS frontel_sim_world LABELS unit)
 frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS frontel_sim_world LABELS unit)
 if(FRONTEL_WITH_GL)
-  frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_world LABELS gl)
+  frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_world frontel::gl LABELS gl)
 endif()
 
 # The simulated arm (trajectory checks, following, ground-truth contacts).

@@ -14,7 +14,7 @@
 #include "depth_noise.h"
 #include "depth_renderer.h"
 #include "frontel/common/geometry.h"
-#include "gl_context.h"
+#include "frontel/gl/gl_context.h"
 #include "mesh_tools.h"
 #include "procedural_meshes.h"
 #include "scene_loader.h"
@@ -283,9 +283,9 @@ TEST(DepthRendererTest, ShaderIncludes) {
   std::ofstream(dir / "a.frag")
       << "#version 450 core\n#include \"b.glsl\"\n#include \"b.glsl\"\nvoid main() {}\n";
   std::ofstream(dir / "b.glsl") << "float Twice(float x) { return 2.0 * x; }\n";
-  const std::string source = LoadShaderSource(dir.string(), "a.frag");
+  const std::string source = gl::LoadShaderSource(dir.string(), "a.frag");
   EXPECT_EQ(source, "#version 450 core\nfloat Twice(float x) { return 2.0 * x; }\nvoid main() {}\n");
-  EXPECT_THROW(LoadShaderSource(dir.string(), "missing.frag"), std::runtime_error);
+  EXPECT_THROW(gl::LoadShaderSource(dir.string(), "missing.frag"), std::runtime_error);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,12 +1,12 @@
 #pragma once
 // Headless OpenGL 4.5 core through EGL, and GLSL programs loaded at run time
-// from the shader folder (STYLE.md item 5). Internal to frontel_sim_world's
-// GL passes; every GL and EGL call is checked and a failure throws
+// from the shader folder (STYLE.md item 5). Shared by every GL pass (the
+// simulator's depth camera, the scorer's gl backend); every GL and EGL call is checked and a failure throws
 // std::runtime_error with the call, the error and, for shaders, the log.
 
 #include <string>
 
-namespace frontel::sim {
+namespace frontel::gl {
 
 /// An EGL display + OpenGL 4.5 core context with no surface (render into
 /// FBOs). Prefers a hardware device (EGL_EXT_platform_device, e.g. NVIDIA),
@@ -64,11 +64,11 @@ class GlProgram {
 /// Throws when glGetError reports an error after `call`.
 void CheckGl(const char* call, const char* file, int line);
 
-}  // namespace frontel::sim
+}  // namespace frontel::gl
 
 /// Runs one GL call and checks glGetError right after it.
 #define FRONTEL_GL(call)                                \
   do {                                                  \
     call;                                               \
-    ::frontel::sim::CheckGl(#call, __FILE__, __LINE__); \
+    ::frontel::gl::CheckGl(#call, __FILE__, __LINE__); \
   } while (0)

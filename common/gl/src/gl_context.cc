@@ -1,4 +1,4 @@
-#include "gl_context.h"
+#include "frontel/gl/gl_context.h"
 
 #include <filesystem>
 #include <fstream>
@@ -10,10 +10,10 @@
 #include <stdexcept>
 #include <vector>
 
-#include "gl_headers.h"
-#include "resources.h"
+#include "frontel/gl/gl_headers.h"
+#include "frontel/common/resources.h"
 
-namespace frontel::sim {
+namespace frontel::gl {
 namespace {
 
 std::string EglErrorName(EGLint error) {
@@ -291,4 +291,4 @@ int GlProgram::Uniform(const char* name) const {
   return location;
 }
 
-}  // namespace frontel::sim
+}  // namespace frontel::gl

@@ -1,4 +1,4 @@
-#include "resources.h"
+#include "frontel/common/resources.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -6,7 +6,7 @@
 
 #include "frontel/common/config.h"
 
-namespace frontel::sim {
+namespace frontel {
 
 std::string FindResourceDir(const std::string& explicit_dir, const char* env_var,
                             const std::string& relative) {
@@ -36,4 +36,4 @@ std::string FindResourceDir(const std::string& explicit_dir, const char* env_var
                             std::string("folder not found; tried ") + list + " (set " + env_var + ")");
 }
 
-}  // namespace frontel::sim
+}  // namespace frontel

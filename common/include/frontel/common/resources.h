@@ -4,7 +4,7 @@
 
 #include <string>
 
-namespace frontel::sim {
+namespace frontel {
 
 /// An explicit folder if given (must exist), else $env_var if set (must
 /// exist), else ./relative, else `relative` in the nearest folder above the
@@ -13,4 +13,4 @@ namespace frontel::sim {
 std::string FindResourceDir(const std::string& explicit_dir, const char* env_var,
                             const std::string& relative);
 
-}  // namespace frontel::sim
+}  // namespace frontel
