@@ -19,5 +19,5 @@ endif()
 
 if(FRONTEL_WITH_GL)
   frontel_add_test(sim_sensor_test SOURCES sim_sensor_test.cc LIBS frontel::robot yaml-cpp LABELS bus gl TIMEOUT 180)
-  add_dependencies(sim_sensor_test frontel-sim frontel-sensor)
+  add_dependencies(sim_sensor_test frontel-sim frontel-sensor frontel-sheriff)
 endif()

@@ -1,5 +1,5 @@
 // frontel-sim and frontel-sensor as processes on the UDP bus (inside
-// `frontel isolated`): a scripted trajectory moves the arm; at rest, the
+// `frontel isolated`), launched through frontel-sheriff: a scripted trajectory moves the arm; at rest, the
 // DEPTH_FRAME poses match FK of the commanded joints; a trajectory over the
 // limits is rejected with its reason; an arm driven into the table is
 // reported as a contact.
@@ -100,9 +100,14 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   bus.Subscribe<depth_frame_t>(ch.depth_frame,
                                [&](const depth_frame_t& m, const MessageInfo&) { frames.push_back(m); });
 
-  const std::string bin = test::BinaryDir() + "/bin/";
-  test::ChildProcess sim({bin + "frontel-sim", "--config", config});
-  test::ChildProcess sensor({bin + "frontel-sensor", "--config", config});
+  // Launched as users do: a process set run by the sheriff with an embedded deputy.
+  const std::string set = testing::TempDir() + "/sim_sensor_test/sim_sensor.cfg";
+  std::ofstream(set) << "cmd \"sim\" { exec = \"frontel-sim --config " << config
+                     << "\"; deputy = \"localhost\"; stop_signal = 15; }\n"
+                     << "cmd \"sensor\" { exec = \"frontel-sensor --config " << config
+                     << "\"; deputy = \"localhost\"; stop_signal = 15; }\n";
+  test::ChildProcess sheriff(
+      {test::BinaryDir() + "/bin/frontel-sheriff", set, "--lone", "--start", "all", "--no-table"});
   ASSERT_TRUE(bus.SpinUntil(
       [&] {
         return states["frontel-sim"] == heartbeat_t::STATE_READY &&
@@ -159,10 +164,16 @@ TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {
   EXPECT_NE(status[103].contact_description.find("table_1"), std::string::npos)
       << status[103].contact_description;
 
-  sim.Signal(SIGTERM);
-  sensor.Signal(SIGTERM);
-  EXPECT_EQ(sim.Wait(10), 0);
-  EXPECT_EQ(sensor.Wait(10), 0);
+  // The sheriff stops its commands (SIGTERM each) before it exits.
+  sheriff.Signal(SIGTERM);
+  EXPECT_EQ(sheriff.Wait(20), 0);
+  const int64_t stopped_utime = NowUtime();
+  int64_t newest_sim_beat = 0;
+  bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& m, const MessageInfo&) {
+    if (m.process == "frontel-sim") newest_sim_beat = std::max(newest_sim_beat, m.utime);
+  });
+  bus.SpinFor(1.5);  // frontel-sim beats at 1 Hz while it runs
+  EXPECT_LT(newest_sim_beat, stopped_utime) << "frontel-sim still runs after the sheriff stopped";
 }
 
 }  // namespace
