@@ -2,8 +2,8 @@
 # integration, KinFu LS shifting with the point cloud and the octree Ω,
 # surfel/frontel extraction, POI clearing, the OctoMap collision map, RCV/RCP
 # ray casting,
-# dataset/PLY I/O; no LCM) and the
-# thin frontel-tsdf main.
+# dataset/PLY I/O; no LCM), frontel_tsdf_service (TsdfService: the library
+# on the bus) and the thin frontel-tsdf main.
 find_package(octomap REQUIRED)
 add_library(frontel_tsdf
   src/collision_map.cc
@@ -20,6 +20,12 @@ target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
                       PRIVATE Threads::Threads)
 
+add_library(frontel_tsdf_service service/tsdf_service.cc)
+add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
+frontel_target_defaults(frontel_tsdf_service)
+target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map frontel::common frontel_lcmtypes)
+
 add_executable(frontel-tsdf src/main.cc)
 frontel_target_defaults(frontel-tsdf)
-target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf frontel::common)
+target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service frontel::tsdf frontel::common)

@@ -13,3 +13,10 @@ frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsd
 frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
 frontel_add_test(tsdf_ray_cast_test SOURCES ray_cast_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
+# TsdfService on memq:// with a 64³ volume: POI_INIT, OBSERVE, acks, deltas,
+# collision map, bad and stale frames, RCP scoring.
+frontel_add_test(tsdf_service_test SOURCES tsdf_service_test.cc LIBS frontel::tsdf_service LABELS unit TIMEOUT 60)
+# frontel-map + frontel-tsdf processes in the private namespace: POI_INIT and
+# OBSERVE deltas applied by the map (MAP_STATUS lists their ids).
+frontel_add_test(tsdf_bus_test SOURCES tsdf_bus_test.cc LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 60)
+add_dependencies(tsdf_bus_test frontel-tsdf frontel-map)

@@ -52,6 +52,10 @@ TEST(FuseCli, BadUsageExitsTwo) {
   EXPECT_EQ(RunTsdf("fuse"), 2);
   EXPECT_EQ(RunTsdf("fuse /nonexistent --out /tmp/x --resolution 100"), 2);  // not a multiple of 8
   EXPECT_EQ(RunTsdf("fuse /nonexistent --out /tmp/x"), 1);                   // no dataset there
+  // The service mode fails before it touches a bus.
+  EXPECT_EQ(RunTsdf("bogus"), 2);
+  EXPECT_EQ(RunTsdf("run --config /nonexistent/system.yaml"), 2);
+  EXPECT_EQ(RunTsdf("run --bogus 1 --config /nonexistent/system.yaml"), 2);
 }
 
 }  // namespace

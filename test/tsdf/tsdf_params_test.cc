@@ -16,6 +16,13 @@ TEST(TsdfParams, SystemYamlSectionLoads) {
   EXPECT_EQ(params.volume.resolution, 512);
   EXPECT_DOUBLE_EQ(params.volume.voxel_m, 0.0029);
   EXPECT_NO_THROW(params.volume.Validate());
+  // Every service key is in system.yaml with the struct's default.
+  const TsdfParams defaults;
+  EXPECT_EQ(params.max_pending_frames, defaults.max_pending_frames);
+  EXPECT_EQ(params.delta_layout, defaults.delta_layout);
+  EXPECT_EQ(params.initial_center_W, defaults.initial_center_W);
+  EXPECT_DOUBLE_EQ(params.collision.cell_m, 0.05);
+  EXPECT_EQ(params.collision.workspace_max_W, defaults.collision.workspace_max_W);
 }
 
 TEST(TsdfParams, BadValuesNameTheirKey) {
@@ -28,6 +35,8 @@ TEST(TsdfParams, BadValuesNameTheirKey) {
   }
   EXPECT_THROW(config::Load<TsdfParams>(YAML::Load("volume: {voxel_m: -1}"), "s"), config::ConfigError);
   EXPECT_THROW(config::Load<TsdfParams>(YAML::Load("volum: {}"), "s"), config::ConfigError);
+  EXPECT_THROW(config::Load<TsdfParams>(YAML::Load("delta_layout: f16"), "s"), config::ConfigError);
+  EXPECT_THROW(config::Load<TsdfParams>(YAML::Load("max_pending_frames: 0"), "s"), config::ConfigError);
 }
 
 }  // namespace

@@ -5,33 +5,42 @@
 //       fuses an Open3D-layout dataset folder (trajectory.log, depth/*.png,
 //       camera_intrinsics.json) with KinFu LS shifting and writes Σ/Φ as
 //       surfels.ply and frontels.ply (x y z nx ny nz radius, world frame).
-//
-// The LCM service mode is not written yet (issue 5).
+//   frontel-tsdf [run] [--config FILE]
+//       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
+//       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, HEARTBEAT out.
 // Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
 
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 
+#include "frontel/common/bus.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/config.h"
 #include "frontel/common/depth_image.h"
+#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/system_config.h"
+#include "frontel/map/map_service.h"
 #include "frontel/tsdf/dataset.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_params.h"
 #include "frontel/tsdf/tsdf_volume.h"
+#include "services/tsdf/service/tsdf_service.h"
 
 namespace frontel::tsdf {
 namespace {
 
 constexpr char kProcess[] = "frontel-tsdf";
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
 
 void Usage() {
-  std::cerr << "usage: frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
-               "                    [--voxel-m E] [--truncation-m T]\n";
+  std::cerr << "usage: frontel-tsdf [run] [--config FILE]\n"
+               "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
+               "                         [--voxel-m E] [--truncation-m T]\n";
 }
 
 int Fuse(int argc, char** argv) {
@@ -95,19 +104,44 @@ int Fuse(int argc, char** argv) {
   return 0;
 }
 
+int Run(int argc, char** argv, int first) {
+  CommandLine cli(argc, argv, first, {});
+  const std::string config_file = cli.String("config", "");
+  cli.Finish();
+  if (!cli.positional().empty()) {
+    Usage();
+    return 2;
+  }
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
+  const auto params = system.ServiceParams<TsdfParams>(kProcess);
+  params.volume.Validate();
+  // MAP_DELTA keys are in the map server's blocks.
+  const auto map_params = system.ServiceParams<map::MapParams>("frontel-map");
+  FRONTEL_LOG(Info) << "config " << system.source() << "\n"
+                    << config::ToString(params, std::string("services.") + kProcess)
+                    << "services.frontel-map.block_size_m = " << map_params.block_size_m;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  Bus bus(system.EffectiveLcmUrl());
+  Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
+  TsdfService service(bus, system.channels, params, map_params.block_size_m, heartbeat);
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  service.Run([] { return g_stop != 0; });
+  heartbeat.SetState(heartbeat_t::STATE_STOPPING);
+  return 0;
+}
+
 }  // namespace
 }  // namespace frontel::tsdf
 
 int main(int argc, char** argv) {
   frontel::log::SetProcessName("frontel-tsdf");
-  if (argc < 2) {
-    frontel::tsdf::Usage();
-    return 2;
-  }
-  const std::string command = argv[1];
+  const std::string command = argc < 2 ? "" : argv[1];
   try {
     if (command == "fuse") return frontel::tsdf::Fuse(argc, argv);
-    std::cerr << "frontel-tsdf: the LCM service mode is not implemented yet; use 'fuse'\n";
+    if (command == "run") return frontel::tsdf::Run(argc, argv, 2);
+    if (command.empty() || command.rfind("--", 0) == 0) return frontel::tsdf::Run(argc, argv, 1);
+    std::cerr << "frontel-tsdf: unknown command '" << command << "'\n";
     frontel::tsdf::Usage();
     return 2;
   } catch (const frontel::config::ConfigError& error) {

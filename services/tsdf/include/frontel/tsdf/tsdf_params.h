@@ -1,7 +1,10 @@
 #pragma once
 // Parameters of frontel-tsdf (config/system.yaml, services.frontel-tsdf).
 
+#include <Eigen/Core>
+
 #include "frontel/common/config.h"
+#include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
 namespace frontel::tsdf {
@@ -12,12 +15,45 @@ struct TsdfParams {
   double max_depth_m = 3.0;
   /// Depth nearer than this is no measurement, m.
   double min_depth_m = 0.0;
+  /// Where the volume is centred before the first shift, m.
+  Eigen::Vector3d initial_center_W{0.0, 0.0, 0.7};
+  /// DEPTH_FRAMEs waiting for fusion; older ones are dropped (fusion at 512³
+  /// takes longer than the 33 ms between frames).
+  int max_pending_frames = 2;
+  /// An OBSERVE that has not seen its frames after this fails, s.
+  double observe_timeout_s = 10.0;
+  /// MAP_DELTA element layout: compact16 or float32.
+  std::string delta_layout = "compact16";
+  /// Largest MAP_DELTA chunk, bytes (under 1 MB).
+  int max_delta_message_bytes = 262144;
+  /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s.
+  double delta_resend_period_s = 1.0;
+  /// Re-sends of one MAP_DELTA before giving up.
+  int delta_max_resends = 5;
+  /// Deltas kept for re-sending; the oldest are forgotten past this.
+  int max_unconfirmed_deltas = 16;
+  CollisionMapParams collision;
 
   template <class V>
   void Visit(V& v) {
     v("volume", volume, "TSDF volume (paper: 512 voxels of 2.9 mm, v_max 3 cm)");
     v("max_depth_m", max_depth_m, "depth beyond this is ignored, m", config::Positive<double>());
     v("min_depth_m", min_depth_m, "depth nearer than this is ignored, m", config::NonNegative<double>());
+    v("initial_center_W", initial_center_W, "volume centre before the first shift, world frame, m");
+    v("max_pending_frames", max_pending_frames, "depth frames waiting for fusion; older ones are dropped",
+      config::InRange<int>(1, 64));
+    v("observe_timeout_s", observe_timeout_s, "an OBSERVE still short of frames after this fails, s",
+      config::Positive<double>());
+    v("delta_layout", delta_layout, "MAP_DELTA element layout", config::OneOf({"float32", "compact16"}));
+    v("max_delta_message_bytes", max_delta_message_bytes, "largest MAP_DELTA chunk, bytes (under 1 MB)",
+      config::InRange<int>(4096, 1000000));
+    v("delta_resend_period_s", delta_resend_period_s,
+      "a MAP_DELTA not in MAP_STATUS is re-sent after this, s", config::Positive<double>());
+    v("delta_max_resends", delta_max_resends, "re-sends of one MAP_DELTA before giving up",
+      config::InRange<int>(0, 1000));
+    v("max_unconfirmed_deltas", max_unconfirmed_deltas, "deltas kept for re-sending",
+      config::InRange<int>(0, 1024));
+    v("collision", collision, "COLLISION_MAP (occupied and unknown cells are obstacles)");
   }
 };
 

@@ -1,0 +1,458 @@
+#include "services/tsdf/service/tsdf_service.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "frontel/common/depth_image.h"
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/log.h"
+#include "frontel/common/time.h"
+#include "frontel/map/map_store.h"
+#include "frontel/tsdf/collision_map.h"
+#include "frontel/tsdf/ray_cast.h"
+
+namespace frontel::tsdf {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+map::Element ToMapElement(const Element& e, double voxel_m) {
+  map::Element out;
+  out.position_W = ((e.k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * voxel_m).cast<float>();
+  out.normal_W = e.n_W;
+  out.radius_m = static_cast<float>(ElementRadius(voxel_m));
+  return out;
+}
+
+map::ClearRegion ToRegion(const ElementDelta& d, double voxel_m) {
+  if (d.kind == ElementDelta::Kind::kSphere) return map::ClearRegion::Sphere(d.center_W, d.radius_m);
+  // Voxel centres of [lo, hi] lie in [lo e, (hi + 1) e).
+  return map::ClearRegion::Box(d.box.lo.cast<double>() * voxel_m,
+                               (d.box.hi.cast<double>() + Eigen::Vector3d::Ones()) * voxel_m);
+}
+
+std::string CheckPoi(const poi_t& poi, size_t i) {
+  const std::string where = "poi " + std::to_string(i) + " (" + poi.name + ")";
+  for (double c : poi.center_W) {
+    if (!std::isfinite(c) || std::abs(c) > 1e4) return where + ": centre is not finite or beyond 1e4 m";
+  }
+  if (!std::isfinite(poi.radius_m) || poi.radius_m <= 0 || poi.radius_m > 100) {
+    return where + ": radius must be in (0, 100] m";
+  }
+  return "";
+}
+
+}  // namespace
+
+TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params,
+                         double block_size_m, Heartbeat& heartbeat)
+    : bus_(bus),
+      channels_(channels),
+      params_(params),
+      block_size_m_(block_size_m),
+      layout_(params.delta_layout == "float32" ? map_block_t::LAYOUT_FLOAT32 : map_block_t::LAYOUT_COMPACT16),
+      heartbeat_(heartbeat),
+      fusion_(params.volume, params.initial_center_W),
+      next_delta_id_(std::max<int64_t>(NowUtime(), 1)) {
+  if (!(block_size_m > 0) || !std::isfinite(block_size_m)) {
+    throw std::invalid_argument("TsdfService: block_size_m must be positive");
+  }
+  subscriptions_.push_back(bus_.Subscribe<depth_frame_t>(
+      channels_.depth_frame, [this](const depth_frame_t& m, const MessageInfo&) { OnDepthFrame(m); }));
+  subscriptions_.push_back(bus_.Subscribe<poi_init_t>(
+      channels_.poi_init, [this](const poi_init_t& m, const MessageInfo&) { OnPoiInit(m); }));
+  subscriptions_.push_back(bus_.Subscribe<observe_t>(
+      channels_.observe, [this](const observe_t& m, const MessageInfo&) { OnObserve(m); }));
+  subscriptions_.push_back(bus_.Subscribe<score_request_t>(
+      channels_.score_request, [this](const score_request_t& m, const MessageInfo&) { OnScoreRequest(m); }));
+  subscriptions_.push_back(bus_.Subscribe<map_status_t>(
+      channels_.map_status, [this](const map_status_t& m, const MessageInfo&) { OnMapStatus(m); }));
+  resend_timer_ = bus_.AddTimer(std::min(0.25, params_.delta_resend_period_s), [this] { Resend(); });
+  UpdateCounters();
+}
+
+TsdfService::~TsdfService() {
+  for (auto id : subscriptions_) bus_.Unsubscribe(id);
+  bus_.CancelTimer(resend_timer_);
+}
+
+void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
+  ++received_;
+  try {
+    ValidateDepthFrame(frame);
+  } catch (const std::invalid_argument& e) {
+    ++bad_frames_;
+    UpdateCounters();
+    bus_.CountBad(channels_.depth_frame + ": frame " + std::to_string(frame.frame_id) + ": " + e.what());
+    return;
+  }
+  frames_.push_back(frame);
+  while (static_cast<int>(frames_.size()) > params_.max_pending_frames) {
+    frames_.pop_front();
+    ++dropped_stale_;
+    bus_.CountDropped(1, channels_.depth_frame + ": stale frame dropped (fusion is behind)");
+  }
+  UpdateCounters();
+}
+
+void TsdfService::Fuse(const depth_frame_t& frame) {
+  PinholeCamera camera = CameraFromLcm(frame.image.intrinsics);
+  camera.min_range_m = std::max(camera.min_range_m, params_.min_depth_m);
+  camera.max_range_m = std::min(camera.max_range_m, params_.max_depth_m);
+  if (!(camera.max_range_m > camera.min_range_m)) {
+    throw std::invalid_argument("frame " + std::to_string(frame.frame_id) +
+                                ": no depth range left between the camera's and the params'");
+  }
+  const cv::Mat depth = DepthToMetres(DecodeDepth(frame.image), frame.image.depth_unit_m);
+  std::vector<ElementDelta> shift_deltas;
+  fusion_.Integrate(depth, camera, PoseFromLcm(frame.X_WC), &shift_deltas);
+  ++fused_;
+  // KinFu LS: the extraction before a shift goes out at once.
+  if (!shift_deltas.empty()) {
+    shifts_reported_ += static_cast<int64_t>(shift_deltas.size());
+    PublishDelta(shift_deltas);
+  }
+  if (!observes_.empty()) {
+    ActiveObserve& active = observes_.front();
+    const bool counts = frame.arm_at_rest && (active.request.after_utime == 0 ||
+                                              frame.image.sensor_utime > active.request.after_utime);
+    if (counts) ++active.frames;
+  }
+}
+
+bool TsdfService::Pump() {
+  bool worked = false;
+  if (!frames_.empty()) {
+    const depth_frame_t frame = std::move(frames_.front());
+    frames_.pop_front();
+    worked = true;
+    try {
+      Fuse(frame);
+    } catch (const std::exception& e) {
+      ++fuse_errors_;
+      bus_.CountBad(channels_.depth_frame + ": " + e.what());
+    }
+  }
+  if (!observes_.empty()) {
+    const ActiveObserve& active = observes_.front();
+    if (active.frames >= active.request.num_frames) {
+      FinishObserve(false);
+      worked = true;
+    } else if (MonotonicSeconds() - active.started_s > params_.observe_timeout_s) {
+      FinishObserve(true);
+      worked = true;
+    }
+  }
+  UpdateCounters();
+  return worked;
+}
+
+void TsdfService::Run(const std::function<bool()>& stop) {
+  while (!stop()) {
+    bus_.SpinOnce(frames_.empty() && observes_.empty() ? 0.1 : 0.0);
+    // Take everything that waits (stale frames fall out of the bounded queue), then fuse one.
+    for (int i = 0; i < 10000 && bus_.SpinOnce(0.0); ++i) {
+    }
+    // BUSY while an OBSERVE runs (not per frame: a state change publishes a heartbeat).
+    heartbeat_.SetState(observes_.empty() ? heartbeat_t::STATE_READY : heartbeat_t::STATE_BUSY);
+    Pump();
+  }
+}
+
+request_ack_t TsdfService::MakeAck(int64_t request_id, int8_t type) const {
+  request_ack_t ack{};
+  ack.utime = NowUtime();
+  ack.request_id = request_id;
+  ack.request_type = type;
+  ack.responder = heartbeat_.instance();
+  ack.status = request_ack_t::STATUS_OK;
+  return ack;
+}
+
+void TsdfService::Ack(const request_ack_t& ack) {
+  acks_.Store(ack.request_id, ack);
+  bus_.Publish(channels_.tsdf_ack, ack);
+  ++acks_sent_;
+  if (ack.status == request_ack_t::STATUS_REJECTED) ++requests_rejected_;
+  UpdateCounters();
+}
+
+void TsdfService::OnPoiInit(const poi_init_t& request) {
+  if (const request_ack_t* cached = acks_.Find(request.request_id)) {
+    request_ack_t again = *cached;
+    again.utime = NowUtime();
+    bus_.Publish(channels_.tsdf_ack, again);
+    ++acks_repeated_;
+    UpdateCounters();
+    return;
+  }
+  request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_POI_INIT);
+  std::string error = request.num_pois < 1 ? "no POIs" : "";
+  for (size_t i = 0; error.empty() && i < request.pois.size(); ++i) error = CheckPoi(request.pois[i], i);
+  if (!error.empty()) {
+    ack.status = request_ack_t::STATUS_REJECTED;
+    ack.error = "POI_INIT " + std::to_string(request.request_id) + ": " + error;
+    FRONTEL_LOG(Warn) << ack.error;
+    Ack(ack);
+    return;
+  }
+  std::vector<Poi> pois;
+  for (const poi_t& p : request.pois) {
+    pois.push_back({Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
+  }
+  const std::vector<ElementDelta> deltas = fusion_.InitPois(pois);
+  pois_ = pois;
+  ack.delta_id = PublishDelta(deltas);
+  ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
+  FRONTEL_LOG(Info) << "POI_INIT " << request.request_id << ": " << pois.size() << " POIs cleared, delta "
+                    << ack.delta_id << ", " << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
+  Ack(ack);
+}
+
+void TsdfService::OnObserve(const observe_t& request) {
+  if (const request_ack_t* cached = acks_.Find(request.request_id)) {
+    request_ack_t again = *cached;
+    again.utime = NowUtime();
+    bus_.Publish(channels_.tsdf_ack, again);
+    ++acks_repeated_;
+    UpdateCounters();
+    return;
+  }
+  for (const ActiveObserve& a : observes_) {
+    if (a.request.request_id == request.request_id) return;  // a retry of one in progress: its ack will come
+  }
+  if (request.num_frames < 0 || request.num_frames > 100000) {
+    request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_OBSERVE);
+    ack.status = request_ack_t::STATUS_REJECTED;
+    ack.error = "OBSERVE " + std::to_string(request.request_id) + ": num_frames " +
+                std::to_string(request.num_frames) + " not in [0, 100000]";
+    FRONTEL_LOG(Warn) << ack.error;
+    Ack(ack);
+    return;
+  }
+  if (observes_.size() >= 16) {
+    bus_.CountDropped(1, channels_.observe + ": more than 16 OBSERVE requests waiting");
+    return;
+  }
+  observes_.push_back({request, 0, MonotonicSeconds()});
+}
+
+void TsdfService::FinishObserve(bool timed_out) {
+  const ActiveObserve active = observes_.front();
+  observes_.pop_front();
+  request_ack_t ack = MakeAck(active.request.request_id, request_ack_t::REQUEST_OBSERVE);
+  ack.frames_integrated = active.frames;
+  if (timed_out) {
+    ack.status = request_ack_t::STATUS_FAILED;
+    ack.error = "OBSERVE " + std::to_string(active.request.request_id) + ": only " +
+                std::to_string(active.frames) + " of " + std::to_string(active.request.num_frames) +
+                " frames at rest after " + std::to_string(params_.observe_timeout_s) + " s";
+    ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
+    FRONTEL_LOG(Warn) << ack.error;
+    Ack(ack);
+    // Only the next OBSERVE's clock starts now.
+    if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const ElementDelta delta = fusion_.Observe();
+  const auto t1 = std::chrono::steady_clock::now();
+  ack.delta_id = PublishDelta({delta});
+  ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
+  try {
+    CollisionMapStats stats;
+    const auto tree = BuildCollisionMap(fusion_, params_.collision, &stats);
+    const std::string data = SerializeCollisionMap(*tree);
+    collision_map_t map{};
+    map.utime = NowUtime();
+    map.observe_request_id = active.request.request_id;
+    map.resolution_m = params_.collision.cell_m;
+    for (int i = 0; i < 3; ++i) {
+      map.bounds_min_W[i] = params_.collision.workspace_min_W[i];
+      map.bounds_max_W[i] = params_.collision.workspace_max_W[i];
+    }
+    map.data.assign(data.begin(), data.end());
+    map.data_size = static_cast<int32_t>(map.data.size());
+    bus_.Publish(channels_.collision_map, map);
+  } catch (const std::exception& e) {
+    ack.status = request_ack_t::STATUS_FAILED;
+    ack.error = std::string("collision map: ") + e.what();
+    FRONTEL_LOG(Error) << "OBSERVE " << active.request.request_id << ": " << ack.error;
+  }
+  FRONTEL_LOG(Info) << "OBSERVE " << active.request.request_id << ": " << active.frames << " frames, "
+                    << delta.surfels.size() << " surfels and " << delta.frontels.size() << " frontels in "
+                    << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << ", "
+                    << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
+  Ack(ack);
+  if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
+}
+
+int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
+  const double e = fusion_.volume().voxel_m();
+  map::MapDelta out;
+  out.source = heartbeat_.instance();
+  out.delta_id = next_delta_id_++;
+  for (const ElementDelta& d : deltas) out.clear_regions.push_back(ToRegion(d, e));
+  // Regions clear before elements are added: an element that a later delta of
+  // this batch would have cleared is left out, as applying them in turn would.
+  for (size_t i = 0; i < deltas.size(); ++i) {
+    for (const auto* part : {&deltas[i].surfels, &deltas[i].frontels}) {
+      auto& dest = part == &deltas[i].surfels ? out.surfels : out.frontels;
+      for (const Element& element : *part) {
+        const map::Element m = ToMapElement(element, e);
+        bool cleared_later = false;
+        for (size_t j = i + 1; j < deltas.size() && !cleared_later; ++j) {
+          cleared_later = out.clear_regions[j].Contains(m.position_W);
+        }
+        if (!cleared_later) dest.push_back(m);
+      }
+    }
+  }
+  std::vector<map_delta_t> chunks = map::EncodeDelta(
+      out, block_size_m_, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
+  for (const auto& chunk : chunks) bus_.Publish(channels_.map_delta, chunk);
+  ++deltas_published_;
+  if (params_.max_unconfirmed_deltas > 0 && params_.delta_max_resends > 0) {
+    unconfirmed_.push_back(
+        {out.delta_id, std::move(chunks), 0, MonotonicSeconds() + params_.delta_resend_period_s});
+    while (static_cast<int>(unconfirmed_.size()) > params_.max_unconfirmed_deltas) {
+      unconfirmed_.pop_front();
+      ++deltas_abandoned_;
+    }
+  }
+  UpdateCounters();
+  return out.delta_id;
+}
+
+void TsdfService::OnMapStatus(const map_status_t& status) {
+  for (int64_t id : status.applied_delta_ids) {
+    const auto it = std::find_if(unconfirmed_.begin(), unconfirmed_.end(),
+                                 [id](const Unconfirmed& u) { return u.delta_id == id; });
+    if (it != unconfirmed_.end()) {
+      unconfirmed_.erase(it);
+      ++deltas_confirmed_;
+    }
+  }
+  UpdateCounters();
+}
+
+void TsdfService::Resend() {
+  const double now = MonotonicSeconds();
+  for (auto it = unconfirmed_.begin(); it != unconfirmed_.end();) {
+    if (it->next_s > now) {
+      ++it;
+      continue;
+    }
+    if (it->resends >= params_.delta_max_resends) {
+      FRONTEL_LOG(Warn) << "MAP_DELTA " << it->delta_id << ": no MAP_STATUS lists it after " << it->resends
+                        << " re-sends; giving up";
+      ++deltas_abandoned_;
+      it = unconfirmed_.erase(it);
+      continue;
+    }
+    for (auto& chunk : it->chunks) {
+      chunk.utime = NowUtime();
+      bus_.Publish(channels_.map_delta, chunk);
+    }
+    ++it->resends;
+    ++deltas_resent_;
+    it->next_s = now + params_.delta_resend_period_s;
+    ++it;
+  }
+  UpdateCounters();
+}
+
+void TsdfService::OnScoreRequest(const score_request_t& request) {
+  if (request.method != score_request_t::METHOD_RCP && request.method != score_request_t::METHOD_RCV) return;
+  if (const score_result_t* cached = scores_.Find(request.request_id)) {
+    bus_.Publish(channels_.score_result, *cached);
+    return;
+  }
+  score_result_t result{};
+  result.request_id = request.request_id;
+  result.scorer_id = heartbeat_.instance();
+  result.method = request.method;
+  result.backend = "raycast";
+  result.shard_index = 0;
+  result.num_shards = 1;
+  result.map_version = 0;
+  result.status = score_result_t::STATUS_OK;
+  double shift_s = 0, raycast_s = 0, score_s = 0;
+  try {
+    const auto ts = std::chrono::steady_clock::now();
+    if (request.num_views < 0 || request.num_views > 100000) {
+      throw std::invalid_argument("num_views " + std::to_string(request.num_views) + " not in [0, 100000]");
+    }
+    const PinholeCamera camera = CameraFromLcm(request.intrinsics);
+    std::vector<Isometry3> poses;
+    for (int i = 0; i < request.num_views; ++i) {
+      try {
+        poses.push_back(PoseFromLcm(request.X_WC[i]));
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("view " + std::to_string(i) + ": " + e.what());
+      }
+    }
+    // The simulated shift (a volume centred on each view's POI) is not in the
+    // library yet (ray_cast.h): views are scored on the current volume.
+    RayCaster caster(fusion_.volume());
+    const auto tr = std::chrono::steady_clock::now();
+    shift_s = Seconds(ts, tr);
+    std::vector<RayCastScore> scores;
+    scores.reserve(poses.size());
+    for (const Isometry3& X_WC : poses) scores.push_back(caster.Score(camera, X_WC));
+    const auto tg = std::chrono::steady_clock::now();
+    raycast_s = Seconds(tr, tg);
+    for (int i = 0; i < request.num_views; ++i) {
+      result.view_indices.push_back(i);
+      result.gains.push_back(request.method == score_request_t::METHOD_RCP
+                                 ? static_cast<float>(scores[i].rcp_gain_m2)
+                                 : static_cast<float>(scores[i].rcv_unknown_voxels));
+    }
+    score_s = Seconds(tg, std::chrono::steady_clock::now());
+  } catch (const std::invalid_argument& e) {
+    result.status = score_result_t::STATUS_REJECTED;
+    result.error = "SCORE_REQUEST " + std::to_string(request.request_id) + ": " + e.what();
+    result.view_indices.clear();
+    result.gains.clear();
+    ++requests_rejected_;
+    FRONTEL_LOG(Warn) << result.error;
+  }
+  result.num_views = static_cast<int32_t>(result.gains.size());
+  result.phase_names = {"shift", "raycast", "score"};
+  result.phase_seconds = {static_cast<float>(shift_s), static_cast<float>(raycast_s),
+                          static_cast<float>(score_s)};
+  result.num_phases = 3;
+  result.utime = NowUtime();
+  scores_.Store(request.request_id, result);
+  bus_.Publish(channels_.score_result, result);
+  ++scores_answered_;
+  UpdateCounters();
+}
+
+void TsdfService::UpdateCounters() {
+  heartbeat_.SetCounter("frames_received", received_);
+  heartbeat_.SetCounter("frames_fused", fused_);
+  heartbeat_.SetCounter("frames_dropped_stale", dropped_stale_);
+  heartbeat_.SetCounter("frames_bad", bad_frames_);
+  heartbeat_.SetCounter("frames_fuse_errors", fuse_errors_);
+  heartbeat_.SetCounter("frames_pending", static_cast<int64_t>(frames_.size()));
+  heartbeat_.SetCounter("observes_pending", static_cast<int64_t>(observes_.size()));
+  heartbeat_.SetCounter("shifts", fusion_.stats().shifts);
+  heartbeat_.SetCounter("shift_extractions", shifts_reported_);
+  heartbeat_.SetCounter("deltas_published", deltas_published_);
+  heartbeat_.SetCounter("deltas_resent", deltas_resent_);
+  heartbeat_.SetCounter("deltas_confirmed", deltas_confirmed_);
+  heartbeat_.SetCounter("deltas_abandoned", deltas_abandoned_);
+  heartbeat_.SetCounter("acks_sent", acks_sent_);
+  heartbeat_.SetCounter("acks_repeated", acks_repeated_);
+  heartbeat_.SetCounter("requests_rejected", requests_rejected_);
+  heartbeat_.SetCounter("scores_answered", scores_answered_);
+  heartbeat_.SetCounter("surfels", static_cast<int64_t>(fusion_.store().surfel_count()));
+  heartbeat_.SetCounter("frontels", static_cast<int64_t>(fusion_.store().frontel_count()));
+}
+
+}  // namespace frontel::tsdf

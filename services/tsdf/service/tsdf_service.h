@@ -1,0 +1,111 @@
+#pragma once
+// frontel-tsdf on the bus (DESIGN.md §1-2): DEPTH_FRAME, POI_INIT, OBSERVE and
+// SCORE_REQUEST (RCP/RCV) in; MAP_DELTA, COLLISION_MAP, TSDF_ACK and
+// SCORE_RESULT out. Adapts TsdfFusion (no LCM in the library).
+//
+// Single-threaded like the bus: handlers only queue depth frames (a bounded
+// queue, the oldest dropped and counted) and Pump() fuses one frame at a time,
+// so a slow fusion never builds an unbounded backlog. POI_INIT, OBSERVE and
+// SCORE_REQUEST are idempotent per request id (ReplyCache). MAP_DELTAs are
+// re-sent until MAP_STATUS lists their id (bounded).
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "frontel/collision_map_t.hpp"
+#include "frontel/common/bus.h"
+#include "frontel/common/heartbeat.h"
+#include "frontel/common/request.h"
+#include "frontel/common/system_config.h"
+#include "frontel/depth_frame_t.hpp"
+#include "frontel/map_delta_t.hpp"
+#include "frontel/map_status_t.hpp"
+#include "frontel/observe_t.hpp"
+#include "frontel/poi_init_t.hpp"
+#include "frontel/request_ack_t.hpp"
+#include "frontel/score_request_t.hpp"
+#include "frontel/score_result_t.hpp"
+#include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/tsdf_params.h"
+
+namespace frontel::tsdf {
+
+class TsdfService {
+ public:
+  /// block_size_m: services.frontel-map.block_size_m (MAP_DELTA keys).
+  /// Throws std::invalid_argument for bad params.
+  TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params, double block_size_m,
+              Heartbeat& heartbeat);
+  ~TsdfService();
+  TsdfService(const TsdfService&) = delete;
+  TsdfService& operator=(const TsdfService&) = delete;
+
+  /// Fuses the oldest waiting frame and finishes an OBSERVE that has its
+  /// frames (or timed out). Returns true if it did any work.
+  bool Pump();
+  /// Drains the bus, pumps, until stop() returns true.
+  void Run(const std::function<bool()>& stop);
+
+  const TsdfFusion& fusion() const { return fusion_; }
+  int64_t frames_fused() const { return fused_; }
+  int64_t frames_dropped() const { return dropped_stale_; }
+  int64_t frames_bad() const { return bad_frames_; }
+  size_t pending_frames() const { return frames_.size(); }
+  bool observing() const { return !observes_.empty(); }
+
+ private:
+  struct ActiveObserve {
+    observe_t request;
+    int32_t frames = 0;
+    double started_s = 0;
+  };
+  struct Unconfirmed {
+    int64_t delta_id;
+    std::vector<map_delta_t> chunks;
+    int resends = 0;
+    double next_s = 0;
+  };
+
+  void OnDepthFrame(const depth_frame_t& frame);
+  void OnPoiInit(const poi_init_t& request);
+  void OnObserve(const observe_t& request);
+  void OnScoreRequest(const score_request_t& request);
+  void OnMapStatus(const map_status_t& status);
+  void Fuse(const depth_frame_t& frame);
+  void FinishObserve(bool timed_out);
+  void Ack(const request_ack_t& ack);
+  /// Encodes, publishes and keeps for re-sending; returns the delta id.
+  int64_t PublishDelta(const std::vector<ElementDelta>& deltas);
+  void Resend();
+  void UpdateCounters();
+  request_ack_t MakeAck(int64_t request_id, int8_t type) const;
+
+  Bus& bus_;
+  ChannelNames channels_;
+  TsdfParams params_;
+  double block_size_m_;
+  int8_t layout_;
+  Heartbeat& heartbeat_;
+  TsdfFusion fusion_;
+  std::vector<Poi> pois_;
+  std::deque<depth_frame_t> frames_;
+  std::deque<ActiveObserve> observes_;
+  ReplyCache<request_ack_t> acks_;
+  ReplyCache<score_result_t> scores_;
+  std::deque<Unconfirmed> unconfirmed_;
+  int64_t next_delta_id_;
+  int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
+  int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
+  int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;
+  int64_t shifts_reported_ = 0;
+  std::vector<Bus::SubscriptionId> subscriptions_;
+  Bus::TimerId resend_timer_;
+};
+
+}  // namespace frontel::tsdf

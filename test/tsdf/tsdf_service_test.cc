@@ -1,0 +1,385 @@
+// TsdfService on memq://: POI_INIT, DEPTH_FRAME + OBSERVE, idempotent
+// requests, bad frames, stale-frame dropping and RCP scoring, with a 64³
+// volume and a synthetic plane.
+
+#include "services/tsdf/service/tsdf_service.h"
+
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include "frontel/common/depth_image.h"
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/time.h"
+#include "frontel/map/map_store.h"
+
+namespace frontel::tsdf {
+namespace {
+
+constexpr double kPlaneZ = 0.3;
+constexpr double kCameraZ = 0.8;
+
+TsdfParams SmallParams() {
+  TsdfParams p;
+  p.volume.resolution = 64;
+  p.volume.voxel_m = 0.01;
+  p.volume.truncation_m = 0.03;
+  p.volume.threads = 2;
+  p.initial_center_W = Eigen::Vector3d(0, 0, kCameraZ - 0.32);  // E/2 ahead of the camera: no shift
+  p.max_pending_frames = 2;
+  p.observe_timeout_s = 5.0;
+  p.collision.workspace_min_W = Eigen::Vector3d(-0.5, -0.5, 0.0);
+  p.collision.workspace_max_W = Eigen::Vector3d(0.5, 0.5, 1.0);
+  return p;
+}
+
+PinholeCamera SmallCamera(int w = 80, int h = 60) {
+  PinholeCamera c;
+  c.width = w;
+  c.height = h;
+  c.fx = c.fy = 0.75 * w;
+  c.cx = (w - 1) / 2.0;
+  c.cy = (h - 1) / 2.0;
+  c.min_range_m = 0.1;
+  c.max_range_m = 3.0;
+  return c;
+}
+
+// Camera at (0, 0, kCameraZ) looking straight down (z_C = -z_W).
+Isometry3 DownPose() { return MakePose(Eigen::Vector3d(0, 0, kCameraZ), Eigen::Vector4d(0, 1, 0, 0)); }
+
+depth_frame_t PlaneFrame(int64_t id, double camera_x = 0.0) {
+  const PinholeCamera camera = SmallCamera();
+  cv::Mat depth(camera.height, camera.width, CV_16UC1,
+                cv::Scalar(static_cast<int>(std::lround((kCameraZ - kPlaneZ) * 1000))));
+  depth_frame_t f{};
+  f.image = EncodeDepth(depth, camera, depth_image_t::ENCODING_RAW_U16, 0.001f);
+  f.utime = f.image.utime = f.image.sensor_utime = NowUtime();
+  f.image.camera_id = "test";
+  f.image.sequence = id;
+  f.frame_id = id;
+  Isometry3 X_WC = DownPose();
+  X_WC.translation().x() = camera_x;
+  f.X_WC = PoseToLcm(X_WC);
+  f.pose_source = depth_frame_t::POSE_SOURCE_GROUND_TRUTH;
+  f.arm_at_rest = true;
+  return f;
+}
+
+class TsdfServiceTest : public ::testing::Test {
+ protected:
+  TsdfServiceTest()
+      : bus_("memq://"),
+        heartbeat_(bus_, channels_.heartbeat, "frontel-tsdf", 1.0),
+        service_(bus_, channels_, SmallParams(), 0.25, heartbeat_) {
+    bus_.Subscribe<request_ack_t>(channels_.tsdf_ack,
+                                  [this](const request_ack_t& m, const MessageInfo&) { acks_.push_back(m); });
+    bus_.Subscribe<map_delta_t>(channels_.map_delta, [this](const map_delta_t& m, const MessageInfo&) {
+      deltas_[m.delta_id].push_back(m);
+    });
+    bus_.Subscribe<collision_map_t>(
+        channels_.collision_map,
+        [this](const collision_map_t& m, const MessageInfo&) { collision_.push_back(m); });
+    bus_.Subscribe<score_result_t>(
+        channels_.score_result,
+        [this](const score_result_t& m, const MessageInfo&) { scores_.push_back(m); });
+  }
+
+  // Handles what waits on the bus and pumps the service until done().
+  bool SpinUntil(const std::function<bool()>& done, double timeout_s = 10.0) {
+    const double end = MonotonicSeconds() + timeout_s;
+    while (MonotonicSeconds() < end) {
+      while (bus_.SpinOnce(0.0)) {
+      }
+      service_.Pump();
+      while (bus_.SpinOnce(0.0)) {  // what the pump published
+      }
+      if (done()) return true;
+    }
+    return false;
+  }
+  void Settle() {
+    SpinUntil([this] { return service_.pending_frames() == 0; }, 10.0);
+  }
+
+  map::MapDelta DeltaOf(int64_t id) {
+    // Re-sends repeat the chunks: keep one of each index.
+    std::map<int32_t, map_delta_t> unique;
+    for (const auto& c : deltas_[id]) unique.emplace(c.chunk_index, c);
+    std::vector<map_delta_t> chunks;
+    for (auto& [i, c] : unique) chunks.push_back(c);
+    return map::DecodeDelta(chunks);
+  }
+
+  const request_ack_t* AckFor(int64_t request_id) const {
+    for (auto it = acks_.rbegin(); it != acks_.rend(); ++it) {
+      if (it->request_id == request_id) return &*it;
+    }
+    return nullptr;
+  }
+
+  int64_t Counter(const std::string& name) const {
+    const heartbeat_t hb = heartbeat_.Make();
+    for (int i = 0; i < hb.num_counters; ++i) {
+      if (hb.counter_names[i] == name) return hb.counter_values[i];
+    }
+    ADD_FAILURE() << "no counter " << name;
+    return -1;
+  }
+
+  poi_init_t PoiInit(int64_t id) {
+    poi_init_t m{};
+    m.utime = NowUtime();
+    m.request_id = id;
+    poi_t poi{};
+    poi.name = "box";
+    poi.center_W[0] = 0;
+    poi.center_W[1] = 0;
+    poi.center_W[2] = kPlaneZ;
+    poi.radius_m = 0.1;
+    m.pois.push_back(poi);
+    m.num_pois = 1;
+    return m;
+  }
+
+  observe_t Observe(int64_t id, int frames) {
+    observe_t m{};
+    m.utime = NowUtime();
+    m.request_id = id;
+    m.num_frames = frames;
+    m.after_utime = 0;
+    return m;
+  }
+
+  ChannelNames channels_;
+  Bus bus_;
+  Heartbeat heartbeat_;
+  TsdfService service_;
+  std::vector<request_ack_t> acks_;
+  std::map<int64_t, std::vector<map_delta_t>> deltas_;
+  std::vector<collision_map_t> collision_;
+  std::vector<score_result_t> scores_;
+};
+
+TEST_F(TsdfServiceTest, PoiInitAcksWithItsDelta) {
+  bus_.Publish(channels_.poi_init, PoiInit(11));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(11) != nullptr; }));
+  const request_ack_t ack = *AckFor(11);
+  EXPECT_EQ(ack.status, request_ack_t::STATUS_OK) << ack.error;
+  EXPECT_EQ(ack.request_type, request_ack_t::REQUEST_POI_INIT);
+  EXPECT_NE(ack.delta_id, 0);
+  EXPECT_GT(ack.unknown_voxels_in_pois, 0);
+  ASSERT_TRUE(deltas_.count(ack.delta_id));
+  const map::MapDelta delta = DeltaOf(ack.delta_id);
+  ASSERT_EQ(delta.clear_regions.size(), 1u);
+  EXPECT_EQ(delta.clear_regions[0].shape, map::ClearRegion::Shape::kSphere);
+  EXPECT_NEAR(delta.clear_regions[0].radius_m, 0.1, 1e-9);
+  for (const auto& chunk : deltas_[ack.delta_id]) {
+    EXPECT_FLOAT_EQ(chunk.block_size_m, 0.25f);
+    EXPECT_LT(chunk.getEncodedSize(), 1000000);
+  }
+
+  // The same request again: the cached ack, no second clearing.
+  const size_t deltas_before = deltas_.size();
+  bus_.Publish(channels_.poi_init, PoiInit(11));
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == 2; }));
+  EXPECT_EQ(acks_[1].delta_id, ack.delta_id);
+  EXPECT_EQ(deltas_.size(), deltas_before);
+
+  // A POI with a negative radius is rejected with a reason.
+  poi_init_t bad = PoiInit(12);
+  bad.pois[0].radius_m = -1;
+  bus_.Publish(channels_.poi_init, bad);
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(12) != nullptr; }));
+  EXPECT_EQ(AckFor(12)->status, request_ack_t::STATUS_REJECTED);
+  EXPECT_NE(AckFor(12)->error.find("radius"), std::string::npos);
+}
+
+TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
+  bus_.Publish(channels_.poi_init, PoiInit(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));
+  const int64_t unknown_before = AckFor(1)->unknown_voxels_in_pois;
+
+  bus_.Publish(channels_.observe, Observe(2, 3));
+  for (int i = 0; i < 3; ++i) {
+    bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
+    Settle();
+    if (i < 2) {
+      EXPECT_EQ(AckFor(2), nullptr) << "acked before its frames";
+    }
+  }
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(2) != nullptr; }));
+  const request_ack_t ack = *AckFor(2);
+  EXPECT_EQ(ack.status, request_ack_t::STATUS_OK) << ack.error;
+  EXPECT_EQ(ack.request_type, request_ack_t::REQUEST_OBSERVE);
+  EXPECT_EQ(ack.frames_integrated, 3);
+  EXPECT_LT(ack.unknown_voxels_in_pois, unknown_before);
+  EXPECT_GT(ack.unknown_voxels_in_pois, 0);  // below the plane stays unknown
+  ASSERT_TRUE(deltas_.count(ack.delta_id));
+  const map::MapDelta delta = DeltaOf(ack.delta_id);
+  ASSERT_EQ(delta.clear_regions.size(), 1u);
+  EXPECT_EQ(delta.clear_regions[0].shape, map::ClearRegion::Shape::kBox);
+  // The plane seen by 80x60 pixels at 0.5 m: about 0.53 x 0.4 m of surfels at 1 cm.
+  EXPECT_GT(delta.surfels.size(), 500u);
+  EXPECT_GT(delta.frontels.size(), 0u);
+  for (const auto& s : delta.surfels) EXPECT_NEAR(s.position_W.z(), kPlaneZ, 0.03);
+
+  ASSERT_EQ(collision_.size(), 1u);
+  EXPECT_EQ(collision_[0].observe_request_id, 2);
+  EXPECT_DOUBLE_EQ(collision_[0].resolution_m, 0.05);
+  std::istringstream in(std::string(collision_[0].data.begin(), collision_[0].data.end()));
+  octomap::OcTree tree(0.1);
+  ASSERT_TRUE(tree.readBinary(in));
+  EXPECT_DOUBLE_EQ(tree.getResolution(), 0.05);
+  EXPECT_GT(tree.getNumLeafNodes(), 0u);
+  EXPECT_EQ(service_.frames_fused(), 3);
+
+  // Repeated OBSERVE id: the same ack, nothing integrated or extracted again.
+  const size_t deltas_before = deltas_.size();
+  bus_.Publish(channels_.observe, Observe(2, 3));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(10));
+  Settle();
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == 3; }));
+  EXPECT_EQ(acks_.back().request_id, 2);
+  EXPECT_EQ(acks_.back().delta_id, ack.delta_id);
+  EXPECT_EQ(acks_.back().frames_integrated, 3);
+  EXPECT_EQ(acks_.back().unknown_voxels_in_pois, ack.unknown_voxels_in_pois);
+  EXPECT_EQ(deltas_.size(), deltas_before);
+  EXPECT_EQ(collision_.size(), 1u);
+  EXPECT_EQ(Counter("acks_repeated"), 1);
+
+  // OBSERVE of 0 frames extracts at once.
+  bus_.Publish(channels_.observe, Observe(3, 0));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(3) != nullptr; }));
+  EXPECT_EQ(AckFor(3)->frames_integrated, 0);
+  EXPECT_NE(AckFor(3)->delta_id, ack.delta_id);
+}
+
+TEST_F(TsdfServiceTest, MalformedFrameIsCountedNotFatal) {
+  depth_frame_t bad = PlaneFrame(1);
+  bad.image.data.resize(100);
+  bad.image.data_size = 100;
+  bus_.Publish(channels_.depth_frame, bad);
+  depth_frame_t bad_pose = PlaneFrame(2);
+  bad_pose.X_WC.orientation[0] = 3;
+  bus_.Publish(channels_.depth_frame, bad_pose);
+  Settle();
+  EXPECT_EQ(service_.frames_bad(), 2);
+  EXPECT_EQ(Counter("frames_bad"), 2);
+  EXPECT_GE(bus_.counters().bad, 2);
+  EXPECT_EQ(service_.frames_fused(), 0);
+  bus_.Publish(channels_.depth_frame, PlaneFrame(3));
+  Settle();
+  EXPECT_EQ(service_.frames_fused(), 1);
+}
+
+TEST_F(TsdfServiceTest, StaleFramesAreDroppedAndCounted) {
+  for (int i = 0; i < 6; ++i) bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
+  Settle();
+  EXPECT_EQ(service_.frames_fused(), 2);  // max_pending_frames
+  EXPECT_EQ(service_.frames_dropped(), 4);
+  EXPECT_EQ(Counter("frames_dropped_stale"), 4);
+  EXPECT_EQ(bus_.counters().dropped, 4);
+}
+
+TEST_F(TsdfServiceTest, ShiftPublishesThePreShiftExtraction) {
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  Settle();
+  EXPECT_TRUE(deltas_.empty());
+  // 0.3 m sideways: farther than E/3 = 0.21 m from the centre, so the volume shifts.
+  bus_.Publish(channels_.depth_frame, PlaneFrame(2, 0.3));
+  Settle();
+  EXPECT_EQ(service_.fusion().stats().shifts, 1);
+  EXPECT_EQ(Counter("shifts"), 1);
+  ASSERT_EQ(deltas_.size(), 1u);
+  const map::MapDelta delta = DeltaOf(deltas_.begin()->first);
+  ASSERT_EQ(delta.clear_regions.size(), 1u);
+  EXPECT_EQ(delta.clear_regions[0].shape, map::ClearRegion::Shape::kBox);
+  EXPECT_GT(delta.surfels.size(), 500u);  // the plane seen from the first pose
+}
+
+TEST_F(TsdfServiceTest, RcpScoreRequestAnswersWithGainsAndPhases) {
+  bus_.Publish(channels_.poi_init, PoiInit(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));
+  score_request_t request{};
+  request.utime = NowUtime();
+  request.request_id = 77;
+  request.method = score_request_t::METHOD_RCP;
+  request.intrinsics = CameraToLcm(SmallCamera(16, 12));
+  request.X_WC = {PoseToLcm(DownPose()),
+                  PoseToLcm(MakePose(Eigen::Vector3d(0, 0, kCameraZ - 0.1), Eigen::Vector4d(0, 1, 0, 0)))};
+  request.num_views = 2;
+  request.volume_center_W = {{0, 0, kPlaneZ}, {0, 0, kPlaneZ}};
+  request.volume_size_m = {0.64f, 0.64f};
+  bus_.Publish(channels_.score_request, request);
+  ASSERT_TRUE(SpinUntil([&] { return !scores_.empty(); }));
+  const score_result_t& r = scores_[0];
+  EXPECT_EQ(r.request_id, 77);
+  EXPECT_EQ(r.status, score_result_t::STATUS_OK) << r.error;
+  EXPECT_EQ(r.method, score_request_t::METHOD_RCP);
+  EXPECT_EQ(r.backend, "raycast");
+  ASSERT_EQ(r.num_views, 2);
+  EXPECT_EQ(r.view_indices, (std::vector<int32_t>{0, 1}));
+  // Nothing observed yet: every ray meets unknown space, the frontier.
+  for (float g : r.gains) EXPECT_GT(g, 0.0f);
+  ASSERT_EQ(r.num_phases, 3);
+  EXPECT_EQ(r.phase_names, (std::vector<std::string>{"shift", "raycast", "score"}));
+  for (float s : r.phase_seconds) EXPECT_GE(s, 0.0f);
+
+  // SRP is the scorer's: no answer from here.
+  request.request_id = 78;
+  request.method = score_request_t::METHOD_SRP;
+  bus_.Publish(channels_.score_request, request);
+  SpinUntil([] { return false; }, 0.2);
+  EXPECT_EQ(scores_.size(), 1u);
+
+  // A view with a bad pose: rejected with a reason.
+  request.request_id = 79;
+  request.method = score_request_t::METHOD_RCV;
+  request.X_WC[1].orientation[0] = 5;
+  bus_.Publish(channels_.score_request, request);
+  ASSERT_TRUE(SpinUntil([&] { return scores_.size() == 2; }));
+  EXPECT_EQ(scores_[1].status, score_result_t::STATUS_REJECTED);
+  EXPECT_NE(scores_[1].error.find("view 1"), std::string::npos);
+}
+
+TEST(TsdfServiceTimeout, ObserveShortOfFramesFails) {
+  ChannelNames channels;
+  Bus bus("memq://");
+  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-tsdf", 1.0);
+  TsdfParams params = SmallParams();
+  params.observe_timeout_s = 0.2;
+  TsdfService service(bus, channels, params, 0.25, heartbeat);
+  std::vector<request_ack_t> acks;
+  bus.Subscribe<request_ack_t>(channels.tsdf_ack,
+                               [&](const request_ack_t& m, const MessageInfo&) { acks.push_back(m); });
+  observe_t observe{};
+  observe.request_id = 5;
+  observe.num_frames = 2;
+  bus.Publish(channels.observe, observe);
+  const double end = MonotonicSeconds() + 3.0;
+  while (acks.empty() && MonotonicSeconds() < end) {
+    bus.SpinOnce(0.01);
+    service.Pump();
+  }
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].status, request_ack_t::STATUS_FAILED);
+  EXPECT_EQ(acks[0].frames_integrated, 0);
+  EXPECT_NE(acks[0].error.find("only 0 of 2"), std::string::npos) << acks[0].error;
+  EXPECT_FALSE(service.observing());
+
+  // A negative frame count is malformed.
+  observe.request_id = 6;
+  observe.num_frames = -1;
+  bus.Publish(channels.observe, observe);
+  while (acks.size() < 2 && bus.SpinOnce(0.1)) {
+  }
+  ASSERT_EQ(acks.size(), 2u);
+  EXPECT_EQ(acks[1].status, request_ack_t::STATUS_REJECTED);
+}
+
+}  // namespace
+}  // namespace frontel::tsdf
