@@ -7,6 +7,7 @@
 // maximum or outside the view's predicted volume occlude but write 0.
 // Gain (eq. 14-17): the sum over frontel pixels of min((z/F)^2, pi r^2).
 
+#include <cstdint>
 #include <vector>
 
 #include "frontel/common/camera.h"
@@ -21,6 +22,12 @@ class CpuSplatter {
 
   /// o_ij of one view.
   ViewImage Render(const std::vector<Disk>& disks, const View& view) const;
+  /// o_ij of one view over disks grouped by map block, drawn block after block
+  /// in order. With cull, blocks whose bounding sphere lies outside the view's
+  /// frustum or beyond its maximum range are skipped: their disks write
+  /// nothing the view counts, so o_ij is the same as without culling (nearer
+  /// than the minimum range is never culled: such disks occlude).
+  ViewImage Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull = true) const;
 
   /// The gain of eq. 14 with the weights of eq. 15, m^2.
   double Gain(const ViewImage& image) const;
@@ -28,13 +35,30 @@ class CpuSplatter {
   /// Gains of many views, the views spread over the threads.
   std::vector<float> Score(const std::vector<Disk>& disks, const std::vector<View>& views) const;
 
+  struct CullStats {
+    int64_t blocks_drawn = 0;
+    int64_t blocks_culled = 0;
+    double render_s = 0;  ///< thread time spent rendering, s
+    double reduce_s = 0;  ///< thread time spent summing the gains, s
+  };
+  /// Gains of many views over blocks (see Render); the same gains as Score
+  /// on the blocks' disks concatenated in order, with cull on or off.
+  std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                           bool cull = true, CullStats* stats = nullptr) const;
+
   const PinholeCamera& camera() const { return camera_; }
 
  private:
   void RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image,
                   std::vector<float>* depth) const;
+  /// Returns the blocks culled.
+  int64_t RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
+                           ViewImage* image, std::vector<float>* depth) const;
+  template <class RenderFn>
+  std::vector<float> ScoreWith(size_t num_views, const RenderFn& render, CullStats* stats) const;
 
   PinholeCamera camera_;
+  PinholeCamera cull_camera_;  ///< camera_ with min range 0
   int threads_;
   double sprite_scale_;  ///< 1 / cos(HFOV), eq. 10
 };

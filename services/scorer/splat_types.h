@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
 #include <vector>
 
 namespace frontel::scorer {
@@ -15,6 +17,18 @@ struct Disk {
   float radius_m = 0.0f;
   bool frontel = false;  ///< false: surfel
 };
+
+/// The disks of one map block with a sphere holding all of them (each disk
+/// whole, its radius included), so a view can skip blocks it cannot see.
+struct DiskBlock {
+  std::array<int32_t, 3> key{};  ///< map block index
+  Eigen::Vector3f center_W = Eigen::Vector3f::Zero();
+  float radius_m = 0.0f;  ///< bounding sphere radius, m
+  std::vector<Disk> disks;
+};
+
+/// Fills a block's bounding sphere from its disks (centre of their bounding box).
+void ComputeBounds(DiskBlock* block);
 
 /// A candidate view: the camera pose and the TSDF volume the tsdf would hold
 /// there (elements outside it occlude but are not counted, as KinFu cannot

@@ -26,9 +26,15 @@ add_executable(bench_map bench_map.cc)
 frontel_target_defaults(bench_map)
 target_link_libraries(bench_map PRIVATE frontel::map_sync)
 
+# bench_scorer: the scorer's cpu splatter, 960 views at 560x540 on ~50k
+# elements, block culling on and off.
+add_executable(bench_scorer bench_scorer.cc)
+frontel_target_defaults(bench_scorer)
+target_link_libraries(bench_scorer PRIVATE frontel_scorer benchmark::benchmark)
+
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
 # `./frontel test` and CI do not pay for them.
-foreach(bench bench_common bench_tsdf bench_sim bench_map)
+foreach(bench bench_common bench_tsdf bench_sim bench_map bench_scorer)
   if(TARGET ${bench})
     set_target_properties(${bench} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()

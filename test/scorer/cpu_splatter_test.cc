@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <random>
 
 #include "frontel/common/view_sampling.h"
 #include "services/scorer/cpu_splatter.h"
@@ -147,6 +149,91 @@ TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
   }
   for (float g : gains) total += g;
   EXPECT_GT(total, 0.0);
+}
+
+}  // namespace
+}  // namespace frontel::scorer
+
+namespace frontel::scorer {
+namespace {
+
+// A scene spread over many 0.25 m blocks around a POI: a frontel shell, a
+// surfel floor, and scattered disks everywhere (also behind the camera and beyond range).
+std::vector<DiskBlock> SpreadScene(const Eigen::Vector3f& poi) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+  std::vector<Disk> disks;
+  for (int i = 0; i < 1200; ++i) {
+    const double a = 2 * M_PI * i / 40, b = M_PI * ((i / 40) + 0.5) / 30 - M_PI / 2;
+    Disk d;
+    d.n_W = Eigen::Vector3f(std::cos(b) * std::cos(a), std::cos(b) * std::sin(a), std::sin(b));
+    d.p_W = poi + 0.3f * d.n_W;
+    d.radius_m = 0.02f;
+    d.frontel = true;
+    disks.push_back(d);
+  }
+  for (int i = 0; i < 4000; ++i) {
+    Disk d;
+    d.p_W = poi + Eigen::Vector3f(u(random), u(random), u(random));
+    d.n_W = Eigen::Vector3f(u(random), u(random), u(random) + 0.01f).normalized();
+    d.radius_m = 0.01f + 0.01f * (u(random) + 3.0f);
+    d.frontel = i % 3 == 0;
+    disks.push_back(d);
+  }
+  std::map<std::array<int32_t, 3>, DiskBlock> by_key;
+  for (const Disk& d : disks) {
+    std::array<int32_t, 3> key;
+    for (int k = 0; k < 3; ++k) key[k] = static_cast<int32_t>(std::floor(d.p_W[k] / 0.25f));
+    by_key[key].key = key;
+    by_key[key].disks.push_back(d);
+  }
+  std::vector<DiskBlock> blocks;
+  for (auto& [key, block] : by_key) {
+    ComputeBounds(&block);
+    blocks.push_back(std::move(block));
+  }
+  return blocks;
+}
+
+TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
+  PinholeCamera camera = PaperCamera();
+  camera.width = 140;
+  camera.height = 135;
+  camera.fx = camera.fy = 132;
+  camera.cx = 69.5;
+  camera.cy = 67;
+  camera.max_range_m = 1.5;  // so range culling happens too
+  const CpuSplatter splatter(camera, 4);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = SpreadScene(poi);
+  ASSERT_GT(blocks.size(), 500u);
+  std::vector<Disk> flat;
+  for (const auto& b : blocks) flat.insert(flat.end(), b.disks.begin(), b.disks.end());
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
+  for (size_t c = 0; c < candidates.size(); c += 20)
+    views.push_back({candidates[c].X_WC, poi.cast<double>(), 1.5});
+
+  CpuSplatter::CullStats culled, unculled;
+  const auto with = splatter.Score(blocks, views, true, &culled);
+  const auto without = splatter.Score(blocks, views, false, &unculled);
+  const auto direct = splatter.Score(flat, views);
+  ASSERT_EQ(with.size(), views.size());
+  double total = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    EXPECT_EQ(with[v], without[v]) << "view " << v;
+    EXPECT_EQ(with[v], direct[v]) << "view " << v;
+    total += with[v];
+  }
+  EXPECT_GT(total, 0.0);
+  EXPECT_EQ(unculled.blocks_culled, 0);
+  EXPECT_GT(culled.blocks_culled, culled.blocks_drawn) << "most blocks are outside a view";
+  EXPECT_EQ(culled.blocks_culled + culled.blocks_drawn, static_cast<int64_t>(blocks.size() * views.size()));
+  for (size_t v = 0; v < views.size(); v += 11) {
+    const ViewImage a = splatter.Render(blocks, views[v], true), b = splatter.Render(flat, views[v]);
+    EXPECT_EQ(a.o, b.o) << "view " << v;
+    EXPECT_EQ(a.frontel_r, b.frontel_r) << "view " << v;
+  }
 }
 
 }  // namespace

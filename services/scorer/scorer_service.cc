@@ -1,0 +1,289 @@
+#include "services/scorer/scorer_service.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/log.h"
+#include "frontel/common/time.h"
+
+namespace frontel::scorer {
+namespace {
+
+constexpr double kPollPeriodS = 0.01;
+constexpr double kResyncPeriodS = 0.1;  // a waiting request asks for a newer map this often
+constexpr int64_t kMaxPixels = 4096 * 4096;
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+void ScorerParams::Check() const {
+  if (shard_index >= num_shards) {
+    throw std::invalid_argument("services.frontel-scorer.shard_index " + std::to_string(shard_index) +
+                                " must be below num_shards " + std::to_string(num_shards));
+  }
+}
+
+ScorerService::ScorerService(Bus& bus, const ChannelNames& channels, const ScorerParams& params,
+                             std::string scorer_id, Heartbeat* heartbeat)
+    : bus_(bus),
+      channels_(channels),
+      params_(params),
+      scorer_id_(std::move(scorer_id)),
+      heartbeat_(heartbeat),
+      cache_(static_cast<size_t>(params.reply_cache_size)) {
+  params_.Check();
+  sync_ = std::make_unique<map::SyncClientNode>(bus_, channels_, params_.sync, scorer_id_);
+  sync_->client().on_block_changed = [this](const map::BlockKey& key) {
+    dirty_.insert(key);
+    blocks_stale_ = true;
+  };
+  subscription_ = bus_.Subscribe<score_request_t>(
+      channels_.score_request, [this](const score_request_t& m, const MessageInfo&) { OnRequest(m); });
+  poll_timer_ = bus_.AddTimer(kPollPeriodS, [this] { Poll(); });
+  sync_->RequestUpdate();
+  UpdateCounters();
+}
+
+ScorerService::~ScorerService() {
+  bus_.Unsubscribe(subscription_);
+  bus_.CancelTimer(poll_timer_);
+  sync_->client().on_block_changed = nullptr;
+}
+
+const std::vector<DiskBlock>& ScorerService::Blocks() {
+  if (!blocks_stale_) return blocks_;
+  const auto& replica = sync_->client().blocks();
+  for (const auto& key : dirty_) {
+    const auto it = replica.find(key);
+    if (it == replica.end() || it->second.empty()) {
+      replica_.erase(key);
+      continue;
+    }
+    DiskBlock block;
+    block.key = key;
+    block.disks.reserve(it->second.size());
+    for (int kind = 0; kind < 2; ++kind) {
+      for (const auto& e : kind == 0 ? it->second.surfels : it->second.frontels) {
+        Disk d;
+        d.p_W = e.position_W;
+        d.n_W = e.normal_W;
+        d.radius_m = e.radius_m;
+        d.frontel = kind == 1;
+        block.disks.push_back(d);
+      }
+    }
+    ComputeBounds(&block);
+    replica_[key] = std::move(block);
+  }
+  dirty_.clear();
+  blocks_.clear();
+  blocks_.reserve(replica_.size());
+  for (const auto& [key, block] : replica_) blocks_.push_back(block);
+  blocks_stale_ = false;
+  return blocks_;
+}
+
+std::string ScorerService::Validate(const score_request_t& r, int max_views) {
+  if (r.num_views < 0) return "num_views " + std::to_string(r.num_views) + " is negative";
+  if (r.num_views > max_views) {
+    return "num_views " + std::to_string(r.num_views) + " exceeds max_views " + std::to_string(max_views);
+  }
+  const auto n = static_cast<size_t>(r.num_views);
+  if (r.X_WC.size() != n || r.volume_center_W.size() != n || r.volume_size_m.size() != n) {
+    return "num_views " + std::to_string(r.num_views) + " disagrees with the arrays (X_WC " +
+           std::to_string(r.X_WC.size()) + ", volume_center_W " + std::to_string(r.volume_center_W.size()) +
+           ", volume_size_m " + std::to_string(r.volume_size_m.size()) + ")";
+  }
+  try {
+    CameraFromLcm(r.intrinsics);
+  } catch (const std::exception& e) {
+    return std::string("bad intrinsics: ") + e.what();
+  }
+  if (static_cast<int64_t>(r.intrinsics.width) * r.intrinsics.height > kMaxPixels) {
+    return "intrinsics " + std::to_string(r.intrinsics.width) + "x" + std::to_string(r.intrinsics.height) +
+           " exceed " + std::to_string(kMaxPixels) + " pixels";
+  }
+  for (size_t v = 0; v < n; ++v) {
+    try {
+      PoseFromLcm(r.X_WC[v]);
+    } catch (const std::exception& e) {
+      return "view " + std::to_string(v) + ": bad X_WC: " + e.what();
+    }
+    for (double c : r.volume_center_W[v]) {
+      if (!std::isfinite(c)) return "view " + std::to_string(v) + ": volume_center_W is not finite";
+    }
+    if (!std::isfinite(r.volume_size_m[v]) || r.volume_size_m[v] <= 0) {
+      return "view " + std::to_string(v) + ": volume_size_m must be finite and > 0";
+    }
+  }
+  return "";
+}
+
+score_result_t ScorerService::MakeResult(const score_request_t& request, int8_t status,
+                                         const std::string& error) const {
+  score_result_t result{};
+  result.request_id = request.request_id;
+  result.scorer_id = scorer_id_;
+  result.method = request.method;
+  result.backend = params_.backend;
+  result.shard_index = params_.shard_index;
+  result.num_shards = params_.num_shards;
+  result.map_version = sync_->client().synced_version();
+  result.status = status;
+  result.error = error;
+  result.num_views = 0;
+  result.num_phases = 0;
+  return result;
+}
+
+void ScorerService::Publish(const score_result_t& result) {
+  score_result_t out = result;
+  out.utime = NowUtime();
+  bus_.Publish(channels_.score_result, out);
+}
+
+void ScorerService::OnRequest(const score_request_t& request) {
+  if (request.method == score_request_t::METHOD_RCP || request.method == score_request_t::METHOD_RCV) {
+    ++counters_.ignored;  // frontel-tsdf answers these
+    return;
+  }
+  ++counters_.requests;
+  if (const score_result_t* cached = cache_.Find(request.request_id)) {
+    ++counters_.repeats;
+    Publish(*cached);
+    UpdateCounters();
+    return;
+  }
+  for (const auto& p : pending_) {
+    if (p.request.request_id == request.request_id) {
+      ++counters_.repeats;  // still waiting for its map version: answered once, when it comes
+      UpdateCounters();
+      return;
+    }
+  }
+  std::string why = request.method == score_request_t::METHOD_SRP
+                        ? Validate(request, params_.max_views)
+                        : "unknown method " + std::to_string(request.method);
+  if (!why.empty()) {
+    ++counters_.rejected;
+    bus_.CountBad(channels_.score_request + ": request " + std::to_string(request.request_id) + ": " + why);
+    score_result_t result = MakeResult(request, score_result_t::STATUS_REJECTED, why);
+    cache_.Store(request.request_id, result);
+    Publish(result);
+    UpdateCounters();
+    return;
+  }
+  pending_.push_back({request, MonotonicSeconds()});
+  Poll();
+}
+
+void ScorerService::Poll() {
+  if (pending_.empty()) return;
+  const map::SyncClient& client = sync_->client();
+  const double now = MonotonicSeconds();
+  std::vector<Pending> waiting;
+  for (auto& p : pending_) {
+    if (client.synced_version() >= p.request.min_map_version && !client.syncing()) {
+      Answer(p);
+    } else if (now - p.arrived_s > params_.max_wait_s) {
+      std::ostringstream why;
+      why << "map version " << p.request.min_map_version << " not reached within " << params_.max_wait_s
+          << " s (replica at " << client.synced_version() << ", server at " << sync_->server_version() << ")";
+      ++counters_.failed;
+      FRONTEL_LOG(Warn) << "request " << p.request.request_id << ": " << why.str();
+      Publish(MakeResult(p.request, score_result_t::STATUS_FAILED,
+                         why.str()));  // not cached: a retry may succeed
+    } else {
+      waiting.push_back(std::move(p));
+    }
+  }
+  pending_ = std::move(waiting);
+  if (!pending_.empty() && !client.syncing() && now - last_round_s_ > kResyncPeriodS) {
+    last_round_s_ = now;
+    sync_->RequestUpdate();
+  }
+  UpdateCounters();
+}
+
+void ScorerService::Answer(const Pending& pending) {
+  const score_request_t& request = pending.request;
+  score_result_t result;
+  try {
+    const double start_s = MonotonicSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<DiskBlock>& blocks = Blocks();
+    const PinholeCamera camera = CameraFromLcm(request.intrinsics);
+    std::vector<View> views;
+    std::vector<int32_t> indices;
+    for (int32_t v = params_.shard_index; v < request.num_views; v += params_.num_shards) {
+      View view;
+      view.X_WC = PoseFromLcm(request.X_WC[v]);
+      view.volume_center_W = Eigen::Vector3d(request.volume_center_W[v][0], request.volume_center_W[v][1],
+                                             request.volume_center_W[v][2]);
+      view.volume_size_m = request.volume_size_m[v];
+      views.push_back(view);
+      indices.push_back(v);
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const CpuSplatter splatter(camera, params_.threads);
+    CpuSplatter::CullStats stats;
+    const std::vector<float> gains = splatter.Score(blocks, views, params_.culling, &stats);
+    const auto t2 = std::chrono::steady_clock::now();
+    result = MakeResult(request, score_result_t::STATUS_OK, "");
+    result.num_views = static_cast<int32_t>(gains.size());
+    result.view_indices = std::move(indices);
+    result.gains = gains;
+    const auto t3 = std::chrono::steady_clock::now();
+    // Render and reduce run interleaved on the threads; their split is measured in thread time.
+    const double score_s = Seconds(t1, t2);
+    const double thread_s = stats.render_s + stats.reduce_s;
+    const double reduce_fraction = thread_s > 0 ? stats.reduce_s / thread_s : 0.0;
+    result.phase_names = {"sync", "render", "reduce", "download"};
+    result.phase_seconds = {static_cast<float>(start_s - pending.arrived_s + Seconds(t0, t1)),
+                            static_cast<float>(score_s * (1 - reduce_fraction)),
+                            static_cast<float>(score_s * reduce_fraction),
+                            static_cast<float>(Seconds(t2, t3))};
+    result.num_phases = static_cast<int32_t>(result.phase_names.size());
+    counters_.views_scored += result.num_views;
+    counters_.blocks_culled += stats.blocks_culled;
+    counters_.blocks_drawn += stats.blocks_drawn;
+    ++counters_.answered;
+  } catch (const std::exception& e) {
+    ++counters_.failed;
+    FRONTEL_LOG(Error) << "request " << request.request_id << ": scoring failed: " << e.what();
+    Publish(MakeResult(request, score_result_t::STATUS_FAILED, std::string("scoring failed: ") + e.what()));
+    return;
+  }
+  cache_.Store(request.request_id, result);
+  Publish(result);
+}
+
+void ScorerService::UpdateCounters() {
+  if (!heartbeat_) return;
+  const auto& c = counters_;
+  heartbeat_->SetCounter("requests", c.requests);
+  heartbeat_->SetCounter("answered", c.answered);
+  heartbeat_->SetCounter("failed", c.failed);
+  heartbeat_->SetCounter("rejected", c.rejected);
+  heartbeat_->SetCounter("repeats", c.repeats);
+  heartbeat_->SetCounter("ignored", c.ignored);
+  heartbeat_->SetCounter("pending", static_cast<int64_t>(pending_.size()));
+  heartbeat_->SetCounter("views_scored", c.views_scored);
+  heartbeat_->SetCounter("blocks_culled", c.blocks_culled);
+  heartbeat_->SetCounter("blocks_drawn", c.blocks_drawn);
+  const auto& client = sync_->client();
+  heartbeat_->SetCounter("map_version", client.synced_version());
+  const auto counts = client.Counts();
+  heartbeat_->SetCounter("surfels", counts.surfels);
+  heartbeat_->SetCounter("frontels", counts.frontels);
+  heartbeat_->SetCounter("sync_resends", client.stats().resends);
+  heartbeat_->SetCounter("sync_rejected", client.stats().rejected);
+}
+
+}  // namespace frontel::scorer
