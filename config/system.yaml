@@ -84,6 +84,16 @@ services:
     max_delta_chunks: 4096
     applied_history: 4096           # delta ids remembered for idempotence
     status_recent_deltas: 32        # delta id -> version pairs in MAP_STATUS
+  frontel-scorer:
+    shard_index: 0                  # answers the views with index mod num_shards == shard_index
+    num_shards: 1                   # scorers sharing each SCORE_REQUEST (one per host, say)
+    backend: cpu                    # renderer: cpu (multithreaded splatter)
+    threads: 0                      # 0: one per hardware thread
+    culling: true                   # skip map blocks outside a view's frustum and range (same gains)
+    max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
+    max_views: 100000
+    reply_cache_size: 64            # answers kept for repeated request ids
+    sync: {request_timeout_s: 1.0, max_keys_per_request: 20000, layout: server}
   frontel-tsdf:
     volume:
       resolution: 512               # c_max voxels per edge (paper: 512)
@@ -93,3 +103,15 @@ services:
       threads: 0                    # 0: every core
     max_depth_m: 3.0                # depth beyond this is ignored
     min_depth_m: 0.0
+    initial_center_W: [0.0, 0.0, 0.7]  # volume centre before the first shift, m
+    max_pending_frames: 2           # DEPTH_FRAMEs waiting for fusion (~130 ms at 512^3); older ones are dropped and counted
+    observe_timeout_s: 10.0         # an OBSERVE still short of frames at rest after this fails
+    delta_layout: compact16         # MAP_DELTA elements: compact16 (16 B) or float32 (28 B)
+    max_delta_message_bytes: 262144 # per MAP_DELTA chunk (under 1 MB)
+    delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this
+    delta_max_resends: 5
+    max_unconfirmed_deltas: 16
+    collision:                      # COLLISION_MAP: occupied and unknown cells are obstacles
+      cell_m: 0.05
+      workspace_min_W: [-1.25, -1.25, -0.1]
+      workspace_max_W: [1.25, 1.25, 1.5]
