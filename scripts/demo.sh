@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The demo, run by `./frontel demo` inside a private network namespace.
 #
-# The simulated NBV task needs frontel-executive's task loop, the scorer
-# service and the tsdf service (issues #5, #7, #8). Until they exist, this
-# runs what does, launched and supervised through frontel-sheriff (with an
-# embedded deputy) from config/procman/demo.cfg: the simulated arm and camera,
-# sensor ingestion, the map server, a heartbeat monitor and lcm-logger.
+# The simulated NBV task needs frontel-executive's task loop (issue #8).
+# Until it exists, this runs what does, launched and supervised through
+# frontel-sheriff (with an embedded deputy) from config/procman/demo.cfg: the
+# simulated arm and camera, sensor ingestion, TSDF fusion, the map server,
+# the view scorer, a heartbeat monitor and lcm-logger.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
@@ -19,8 +19,8 @@ done
 echo "=== frontel demo"
 if [ ${#missing[@]} -gt 0 ]; then
   echo "The simulated NBV task is not built yet (missing: ${missing[*]})."
-  echo "Running what exists through the sheriff: frontel-sim, frontel-sensor, frontel-map,"
-  echo "a heartbeat monitor and lcm-logger (config/procman/demo.cfg)."
+  echo "Running what exists through the sheriff: frontel-sim, frontel-sensor, frontel-tsdf,"
+  echo "frontel-map, frontel-scorer, a heartbeat monitor and lcm-logger (config/procman/demo.cfg)."
 fi
 
 export FRONTEL_LCM_URL
