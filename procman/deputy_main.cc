@@ -18,6 +18,7 @@
 #include "frontel/common/cli.h"
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/procman/deputy.h"
@@ -27,8 +28,6 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-deputy";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 void ReportCounters(Heartbeat& heartbeat, const procman::DeputyCounters& c) {
   heartbeat.SetCounter("orders_accepted", c.orders_accepted);
@@ -61,8 +60,7 @@ int Main(int argc, char** argv) {
                  kProcess, e.what(), kProcess);
     return 2;
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   std::signal(SIGPIPE, SIG_IGN);
   procman::PrependOwnDirectoryToPath();
   // Descendants that outlive their command are re-parented to us, so we can reap them.
@@ -79,7 +77,7 @@ int Main(int argc, char** argv) {
   deputy.Start();
   heartbeat.SetState(heartbeat_t::STATE_READY);
   bus.AddTimer(system.bus.heartbeat_period_s, [&] { ReportCounters(heartbeat, deputy.counters()); });
-  while (!g_stop) bus.SpinOnce(0.1);
+  while (!StopRequested()) bus.SpinOnce(0.1);
 
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   FRONTEL_LOG(Info) << "stopping every command";
@@ -93,10 +91,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-deputy: %s\n", e.what());
-    return 1;
-  }
+  return frontel::RunMain(
+      "frontel-deputy", [&] { return frontel::Main(argc, argv); }, 1);
 }

@@ -28,6 +28,7 @@
 #include "frontel/common/cli.h"
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/procman/deputy.h"
@@ -38,8 +39,6 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-sheriff";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 std::string LastExit(const procman::CommandView& view) {
   if (view.actual_runid == 0 || view.pid != 0) return "-";
@@ -131,8 +130,7 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "%s: %s\n", kProcess, e.what());
     return 2;
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   std::signal(SIGPIPE, SIG_IGN);
   procman::PrependOwnDirectoryToPath();
 
@@ -208,7 +206,7 @@ int Main(int argc, char** argv) {
 
   int status = 0;
   const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
-  while (!g_stop && MonotonicSeconds() < end) {
+  while (!StopRequested() && MonotonicSeconds() < end) {
     bus.SpinOnce(0.05);
     if (!warned_other && !sheriff.OtherSheriffs().empty()) {
       warned_other = true;
@@ -238,10 +236,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-sheriff: %s\n", e.what());
-    return 1;
-  }
+  return frontel::RunMain(
+      "frontel-sheriff", [&] { return frontel::Main(argc, argv); }, 1);
 }

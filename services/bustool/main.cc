@@ -10,7 +10,6 @@
 // Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
 // usage or configuration.
 
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -24,6 +23,7 @@
 #include "frontel/common/hash.h"
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
@@ -32,9 +32,6 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-bustool";
-volatile std::sig_atomic_t g_stop = 0;
-
-void OnSignal(int) { g_stop = 1; }
 
 ReassemblerLimits LimitsFrom(const BusParams& bus) {
   return {bus.chunk_timeout_s, bus.max_payload_bytes, bus.max_pending_chunk_bytes};
@@ -89,7 +86,7 @@ int RunEcho(const SystemConfig& system, Bus& bus, double duration_s) {
   heartbeat.SetState(heartbeat_t::STATE_READY);
   FRONTEL_LOG(Info) << "echo ready on " << bus.url() << " as " << me;
   const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
-  while (!g_stop && MonotonicSeconds() < end) bus.SpinOnce(0.1);
+  while (!StopRequested() && MonotonicSeconds() < end) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   std::printf("echo: answered %lld probes, %lld repeated requests\n", static_cast<long long>(answered),
               static_cast<long long>(repeated));
@@ -113,12 +110,12 @@ int RunPing(const SystemConfig& system, Bus& bus, long count, long size, long la
     rtts_ms.push_back((NowUtime() - result.reply->request_utime) / 1000.0);
   };
 
-  for (long i = 0; i < count && !g_stop; ++i) {
+  for (long i = 0; i < count && !StopRequested(); ++i) {
     const bus_probe_t request = MakeProbe(me, static_cast<size_t>(size), random);
     check(request,
           Call<bus_probe_t>(bus, system.channels.bus_probe, request, system.channels.bus_probe_reply, retry));
   }
-  if (large > 0 && !g_stop) {
+  if (large > 0 && !StopRequested()) {
     const bus_probe_t request = MakeProbe(me, static_cast<size_t>(large), random);
     ChunkedPublisher publisher(bus, me, system.bus.chunk_size_bytes);
     CallResult<bus_probe_t> result;
@@ -193,7 +190,7 @@ int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
       },
       1.0);
   const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
-  while (!g_stop && MonotonicSeconds() < end) bus.SpinOnce(0.1);
+  while (!StopRequested() && MonotonicSeconds() < end) bus.SpinOnce(0.1);
   return 0;
 }
 
@@ -240,8 +237,7 @@ int Main(int argc, char** argv) {
     std::printf("%s\n", system.EffectiveLcmUrl().c_str());
     return 0;
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   FRONTEL_LOG(Info) << "config " << system.source();
   if (mode == "echo" || mode == "monitor") FRONTEL_LOG(Info) << "in effect:\n" << system.ToString();
   Bus bus(system.EffectiveLcmUrl());
@@ -254,10 +250,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-bustool: %s\n", e.what());
-    return 2;
-  }
+  return frontel::RunMain(
+      "frontel-bustool", [&] { return frontel::Main(argc, argv); }, 2);
 }

@@ -10,7 +10,6 @@
 // Exit status 0 on success, 1 when a snapshot cannot be read, 2 on bad usage
 // or configuration.
 
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <limits>
@@ -18,6 +17,7 @@
 #include "frontel/common/bus.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/heartbeat_t.hpp"
@@ -30,8 +30,6 @@ namespace frontel::map {
 namespace {
 
 constexpr char kProcess[] = "frontel-map";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 int Usage() {
   std::fprintf(stderr,
@@ -59,10 +57,11 @@ int Inspect(const std::string& path) {
   std::printf("snapshot %s\n", path.c_str());
   std::printf("version %lld\nblock_size_m %g\nblocks %lld (and %lld emptied)\nsurfels %lld\nfrontels %lld\n",
               static_cast<long long>(store.version()), store.block_size_m(), static_cast<long long>(c.blocks),
-              static_cast<long long>(tombstones), static_cast<long long>(c.surfels), static_cast<long long>(c.frontels));
+              static_cast<long long>(tombstones), static_cast<long long>(c.surfels),
+              static_cast<long long>(c.frontels));
   if (c.surfels + c.frontels > 0) {
-    std::printf("bounds_min_W %.4f %.4f %.4f\nbounds_max_W %.4f %.4f %.4f\n", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
-                hi.z());
+    std::printf("bounds_min_W %.4f %.4f %.4f\nbounds_max_W %.4f %.4f %.4f\n", lo.x(), lo.y(), lo.z(), hi.x(),
+                hi.y(), hi.z());
   }
   std::printf("applied_deltas %zu", store.applied().size());
   if (!store.applied().empty()) {
@@ -142,16 +141,17 @@ int Main(int argc, char** argv) {
     return 0;
   }
 
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  FRONTEL_LOG(Info) << "config " << system.source() << "\n" << config::ToString(params, "services.frontel-map");
+  InstallStopSignals();
+  FRONTEL_LOG(Info) << "config " << system.source() << "\n"
+                    << config::ToString(params, "services.frontel-map");
   MapService service(params);
   Bus bus(system.EffectiveLcmUrl());
   MapServerNode node(bus, system, service, kProcess);
   FRONTEL_LOG(Info) << "serving on " << bus.url() << " as " << node.server_id() << ", map version "
                     << service.store().version();
-  const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : std::numeric_limits<double>::infinity();
-  node.Run([&] { return g_stop != 0 || MonotonicSeconds() > end; });
+  const double end =
+      duration_s > 0 ? MonotonicSeconds() + duration_s : std::numeric_limits<double>::infinity();
+  node.Run([&] { return StopRequested() || MonotonicSeconds() > end; });
   node.heartbeat().SetState(heartbeat_t::STATE_STOPPING);
   service.SaveSnapshotIfDirty();
   return 0;
@@ -161,10 +161,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::map
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::map::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-map: %s\n", e.what());
-    return 2;
-  }
+  return frontel::RunMain(
+      "frontel-map", [&] { return frontel::map::Main(argc, argv); }, 2);
 }

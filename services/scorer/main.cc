@@ -3,11 +3,11 @@
 //
 //   frontel-scorer [--config FILE]
 
-#include <csignal>
 #include <cstdio>
 
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "services/scorer/scorer_service.h"
 
@@ -15,16 +15,13 @@ namespace frontel::scorer {
 namespace {
 
 constexpr char kProcess[] = "frontel-scorer";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   CommandLine args(argc, argv, 1, {});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   args.Finish();
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   const auto params = system.ServiceParams<ScorerParams>(kProcess);
   params.Check();
   FRONTEL_LOG(Info) << "config " << system.source() << "\n"
@@ -35,7 +32,7 @@ int Main(int argc, char** argv) {
   FRONTEL_LOG(Info) << "backend " << params.backend << ", shard " << params.shard_index << " of "
                     << params.num_shards << ", culling " << (params.culling ? "on" : "off");
   heartbeat.SetState(heartbeat_t::STATE_READY);
-  while (!g_stop) bus.SpinOnce(0.1);
+  while (!StopRequested()) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   return 0;
 }
@@ -44,10 +41,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::scorer
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::scorer::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-scorer: %s\n", e.what());
-    return 2;
-  }
+  return frontel::RunMain(
+      "frontel-scorer", [&] { return frontel::scorer::Main(argc, argv); }, 2);
 }

@@ -6,11 +6,11 @@
 //       publish a dataset folder (Open3D or TUM layout) as DEPTH_FRAME
 //       TUM camera: --fx --fy --cx --cy (default 525, 525, 319.5, 239.5)
 
-#include <csignal>
 #include <cstdio>
 
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "services/sensor/sensor_service.h"
 
@@ -18,16 +18,13 @@ namespace frontel::sensor {
 namespace {
 
 constexpr char kProcess[] = "frontel-sensor";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   const bool play = argc > 1 && std::string(argv[1]) == "play";
   CommandLine args(argc, argv, play ? 2 : 1, {"loop"});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
 
   if (play) {
     if (args.positional().size() != 1) throw std::invalid_argument("play needs one dataset folder");
@@ -53,8 +50,8 @@ int Main(int argc, char** argv) {
       total +=
           PlayDataset(bus, system.channels.depth_frame, dataset, rate,
                       encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
-                      [] { return g_stop != 0; });
-    } while (loop && !g_stop);
+                      [] { return StopRequested(); });
+    } while (loop && !StopRequested());
     std::printf("frontel-sensor: published %lld frames\n", static_cast<long long>(total));
     return 0;
   }
@@ -71,7 +68,7 @@ int Main(int argc, char** argv) {
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   SensorService service(bus, system.channels, robot, robot_params.HandEye(), params, heartbeat);
   heartbeat.SetState(heartbeat_t::STATE_READY);
-  while (!g_stop) bus.SpinOnce(0.1);
+  while (!StopRequested()) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   return 0;
 }
@@ -80,10 +77,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::sensor
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::sensor::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-sensor: %s\n", e.what());
-    return 2;
-  }
+  return frontel::RunMain(
+      "frontel-sensor", [&] { return frontel::sensor::Main(argc, argv); }, 2);
 }

@@ -4,13 +4,13 @@
 //   frontel-sim ground-truth [--scene FILE] --out FILE.ply [--spacing M]
 //       points on the true surfaces inside the scene's POIs (evaluation)
 
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "services/sim/ground_truth.h"
 #include "services/sim/scene_loader.h"
@@ -30,8 +30,6 @@ void WritePointsPly(const std::string& file, const std::vector<Eigen::Vector3d>&
   for (const auto& p : points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
   if (!out) throw std::runtime_error("error writing " + file);
 }
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
@@ -76,14 +74,13 @@ int Main(int argc, char** argv) {
     camera->SetScene(scene);
     FRONTEL_LOG(Info) << "depth camera: " << camera->renderer().device_description();
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat,
                      camera.get());
   heartbeat.SetState(heartbeat_t::STATE_READY);
-  while (!g_stop) bus.SpinOnce(0.1);
+  while (!StopRequested()) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   std::printf("frontel-sim: %lld contacts with the true scene\n", static_cast<long long>(service.contacts()));
   return 0;
@@ -93,10 +90,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::sim
 
 int main(int argc, char** argv) {
-  try {
-    return frontel::sim::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-sim: %s\n", e.what());
-    return 2;
-  }
+  return frontel::RunMain(
+      "frontel-sim", [&] { return frontel::sim::Main(argc, argv); }, 2);
 }

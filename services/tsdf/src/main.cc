@@ -11,7 +11,6 @@
 // Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
 
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 
@@ -21,6 +20,7 @@
 #include "frontel/common/depth_image.h"
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
+#include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_service.h"
 #include "frontel/tsdf/dataset.h"
@@ -34,8 +34,6 @@ namespace frontel::tsdf {
 namespace {
 
 constexpr char kProcess[] = "frontel-tsdf";
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 void Usage() {
   std::cerr << "usage: frontel-tsdf [run] [--config FILE]\n"
@@ -120,13 +118,12 @@ int Run(int argc, char** argv, int first) {
   FRONTEL_LOG(Info) << "config " << system.source() << "\n"
                     << config::ToString(params, std::string("services.") + kProcess)
                     << "services.frontel-map.block_size_m = " << map_params.block_size_m;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  InstallStopSignals();
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   TsdfService service(bus, system.channels, params, map_params.block_size_m, heartbeat);
   heartbeat.SetState(heartbeat_t::STATE_READY);
-  service.Run([] { return g_stop != 0; });
+  service.Run([] { return StopRequested(); });
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);
   return 0;
 }
