@@ -15,6 +15,20 @@
 
 namespace frontel::scorer {
 
+/// The paper's virtual sensor for scoring (Sec. IV-A): 560x540 px, F = 528,
+/// Kinect range 0.5-4 m.
+inline PinholeCamera PaperVirtualCamera() {
+  PinholeCamera c;
+  c.width = 560;
+  c.height = 540;
+  c.fx = c.fy = 528;
+  c.cx = 279.5;
+  c.cy = 269.5;
+  c.min_range_m = 0.5;
+  c.max_range_m = 4.0;
+  return c;
+}
+
 class CpuSplatter {
  public:
   /// threads <= 0: one per hardware thread. Throws std::invalid_argument for a bad camera.

@@ -20,18 +20,6 @@ constexpr float kBlockM = 0.25f;
 constexpr float kRadius = 0.0050229f;  // sqrt(3) e, e = 2.9 mm
 const Eigen::Vector3d kPoi(1.0, 0.0, 0.9);
 
-PinholeCamera PaperCamera() {
-  PinholeCamera c;
-  c.width = 560;
-  c.height = 540;
-  c.fx = c.fy = 528;
-  c.cx = 279.5;
-  c.cy = 269.5;
-  c.min_range_m = 0.5;
-  c.max_range_m = 4.0;
-  return c;
-}
-
 const std::vector<DiskBlock>& Map() {
   static const std::vector<DiskBlock> blocks = [] {
     std::mt19937 random(5);
@@ -81,7 +69,7 @@ const std::vector<DiskBlock>& Map() {
 
 void BM_Score960Views(benchmark::State& state) {
   const bool cull = state.range(0) != 0;
-  const CpuSplatter splatter(PaperCamera());
+  const CpuSplatter splatter(PaperVirtualCamera());
   std::vector<View> views;
   for (const auto& c : SampleViewSphere(kPoi, 0, ViewSphereParams())) views.push_back({c.X_WC, kPoi, 1.5});
   size_t elements = 0;

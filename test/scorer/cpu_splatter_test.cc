@@ -17,18 +17,6 @@ namespace {
 
 constexpr double kAreaTolerance = 0.01;  // relative: pixel discretisation of a 50 px disk
 
-PinholeCamera PaperCamera() {  // the virtual sensor of the paper: 560x540, F = 528
-  PinholeCamera c;
-  c.width = 560;
-  c.height = 540;
-  c.fx = c.fy = 528;
-  c.cx = 279.5;
-  c.cy = 269.5;
-  c.min_range_m = 0.5;
-  c.max_range_m = 4.0;
-  return c;
-}
-
 /// Camera at the origin looking along world +x (a simple, exact frame).
 View LookingAlongX(double volume_size = 10.0) {
   View view;
@@ -48,7 +36,7 @@ Disk DiskAt(double x, double radius, bool frontel, Eigen::Vector3f normal = Eige
 }
 
 TEST(CpuSplatter, FrontelFacingTheCameraGivesItsArea) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   const double R = 0.1;
   const ViewImage image = splatter.Render({DiskAt(1.0, R, true)}, LookingAlongX());
   EXPECT_NEAR(splatter.Gain(image), M_PI * R * R, kAreaTolerance * M_PI * R * R);
@@ -57,7 +45,7 @@ TEST(CpuSplatter, FrontelFacingTheCameraGivesItsArea) {
 }
 
 TEST(CpuSplatter, TiltedFrontelGivesItsForeshortenedArea) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   const double R = 0.1;
   const Eigen::Vector3f tilted(-std::cos(M_PI / 3), std::sin(M_PI / 3), 0);  // 60 degrees off the axis
   const double gain = splatter.Gain(splatter.Render({DiskAt(1.5, R, true, tilted)}, LookingAlongX()));
@@ -65,7 +53,7 @@ TEST(CpuSplatter, TiltedFrontelGivesItsForeshortenedArea) {
 }
 
 TEST(CpuSplatter, SurfelWallInFrontHidesTheFrontier) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   const std::vector<Disk> scene = {DiskAt(1.5, 0.1, true), DiskAt(1.0, 0.3, false)};
   const ViewImage image = splatter.Render(scene, LookingAlongX());
   EXPECT_EQ(splatter.Gain(image), 0.0);
@@ -73,7 +61,7 @@ TEST(CpuSplatter, SurfelWallInFrontHidesTheFrontier) {
 }
 
 TEST(CpuSplatter, NearRangeElementsOccludeButCountNothing) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   // A surfel at 0.3 m (< min range 0.5 m) in front of a frontel at 1 m.
   const ViewImage image = splatter.Render({DiskAt(1.0, 0.1, true), DiskAt(0.3, 0.1, false)}, LookingAlongX());
   EXPECT_EQ(splatter.Gain(image), 0.0);
@@ -83,7 +71,7 @@ TEST(CpuSplatter, NearRangeElementsOccludeButCountNothing) {
 }
 
 TEST(CpuSplatter, ElementsOutsideThePredictedVolumeOccludeButCountNothing) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   View view = LookingAlongX(1.0);
   view.volume_center_W = Eigen::Vector3d(2.0, 0, 0);  // volume spans x in [1.5, 2.5]
   EXPECT_EQ(splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true)}, view)), 0.0);
@@ -95,14 +83,14 @@ TEST(CpuSplatter, ElementsOutsideThePredictedVolumeOccludeButCountNothing) {
 }
 
 TEST(CpuSplatter, FrontelSmallerThanAPixelCountsItsTrueArea) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   const double r = 0.001;  // at 3 m: 0.35 px across
   const double gain = splatter.Gain(splatter.Render({DiskAt(3.0, r, true)}, LookingAlongX()));
   EXPECT_NEAR(gain, M_PI * r * r, 1e-12);
 }
 
 TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
-  const CpuSplatter splatter(PaperCamera(), 1);
+  const CpuSplatter splatter(PaperVirtualCamera(), 1);
   // Seen edge-on the disk covers almost nothing, though its sprite is large.
   const double gain =
       splatter.Gain(splatter.Render({DiskAt(1.0, 0.1, true, Eigen::Vector3f(0, 1, 0))}, LookingAlongX()));
@@ -110,7 +98,7 @@ TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
 }
 
 TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
-  PinholeCamera camera = PaperCamera();
+  PinholeCamera camera = PaperVirtualCamera();
   camera.width = 140;
   camera.height = 135;
   camera.fx = camera.fy = 132;
@@ -196,7 +184,7 @@ std::vector<DiskBlock> SpreadScene(const Eigen::Vector3f& poi) {
 }
 
 TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
-  PinholeCamera camera = PaperCamera();
+  PinholeCamera camera = PaperVirtualCamera();
   camera.width = 140;
   camera.height = 135;
   camera.fx = camera.fy = 132;
