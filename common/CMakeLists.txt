@@ -12,6 +12,7 @@ add_library(frontel_common
   src/heartbeat.cc
   src/lcm_conversions.cc
   src/log.cc
+  src/machine.cc
   src/process.cc
   src/request.cc
   src/resources.cc

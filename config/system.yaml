@@ -115,3 +115,14 @@ services:
       cell_m: 0.05
       workspace_min_W: [-1.25, -1.25, -0.1]
       workspace_max_W: [1.25, 1.25, 1.5]
+  frontel-executive:
+    ik: {method: auto, time_budget_s: 0.02}
+    collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block
+    planner: {time_limit_s: 2.0, check_step_rad: 0.01}
+    timing: {velocity_scale: 0.5, acceleration_rad_s2: 2.0}
+    poi_init: {timeout_s: 30.0, max_attempts: 3}
+    observe: {timeout_s: 30.0, max_attempts: 3}
+    score: {timeout_s: 300.0, max_attempts: 3}   # 2880 views at 512^3 on a 2-core machine take minutes
+    score_shards: 1                 # = services.frontel-scorer.num_shards
+    state_dir: /tmp/frontel-executive   # progress per task, for resuming after a restart
+    report_dir: /tmp/frontel-reports    # one folder per run: report.json, report.md, PNGs

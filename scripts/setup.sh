@@ -12,7 +12,7 @@ PACKAGES=(
   # lcm-spy and the Java type jar
   default-jdk-headless libjchart2d-java
   # maths, images, config
-  libeigen3-dev libopencv-dev libyaml-cpp-dev
+  libeigen3-dev libopencv-dev libyaml-cpp-dev nlohmann-json3-dev
   # procman: HMAC-SHA256 over orders
   libssl-dev
   # headless rendering (EGL; Mesa llvmpipe where there is no GPU)

@@ -141,6 +141,83 @@ void CollisionChecker::SetCollisionMap(std::shared_ptr<const octomap::OcTree> tr
   m.environment_manager.setup();
 }
 
+namespace {
+
+/// Calls fn(centre) for every max-depth cell of an occupied leaf inside
+/// [lo, hi]: a pruned leaf stands for many cells, visited one by one.
+template <class Fn>
+void ForEachOccupiedCell(const octomap::OcTree& tree, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                         const Fn& fn) {
+  const double cell = tree.getResolution();
+  const octomap::point3d bmin(lo.x(), lo.y(), lo.z()), bmax(hi.x(), hi.y(), hi.z());
+  for (auto it = tree.begin_leafs_bbx(bmin, bmax), end = tree.end_leafs_bbx(); it != end; ++it) {
+    if (!tree.isNodeOccupied(*it)) continue;
+    const double half = it.getSize() / 2;
+    const octomap::point3d c = it.getCoordinate();
+    Eigen::Vector3d from, to;
+    for (int k = 0; k < 3; ++k) {
+      from[k] = std::max(c(k) - half + cell / 2, lo[k]);
+      to[k] = std::min(c(k) + half - cell / 2, hi[k]);
+    }
+    for (double x = from.x(); x <= to.x() + 1e-9; x += cell) {
+      for (double y = from.y(); y <= to.y() + 1e-9; y += cell) {
+        for (double z = from.z(); z <= to.z() + 1e-9; z += cell) {
+          fn(tree.keyToCoord(tree.coordToKey(x, y, z)));
+        }
+      }
+    }
+  }
+}
+
+/// Marks the cells free; returns how many were occupied.
+size_t MarkFree(octomap::OcTree& tree, const std::vector<octomap::point3d>& cells) {
+  size_t freed = 0;
+  for (const auto& p : cells) {
+    const octomap::OcTreeNode* node = tree.search(p);
+    if (node == nullptr || !tree.isNodeOccupied(node)) continue;
+    tree.setNodeValue(p, tree.getClampingThresMinLog());  // known free (expands a pruned leaf)
+    ++freed;
+  }
+  return freed;
+}
+
+}  // namespace
+
+size_t CollisionChecker::FreeCellsOccupiedByArm(octomap::OcTree& tree,
+                                                const std::vector<Eigen::VectorXd>& configurations) {
+  Impl& m = *impl_;
+  size_t freed = 0;
+  const double cell = tree.getResolution();
+  auto box = std::make_shared<fcl::Boxd>(cell, cell, cell);
+  std::vector<octomap::point3d> doomed;
+  for (const auto& q : configurations) {
+    m.Place(q);
+    doomed.clear();
+    for (const auto& part : m.parts) {
+      const fcl::AABBd& aabb = part.object->getAABB();
+      ForEachOccupiedCell(tree, aabb.min_, aabb.max_, [&](const octomap::point3d& center) {
+        fcl::CollisionObjectd cell_object(box, Eigen::Matrix3d::Identity(),
+                                          Eigen::Vector3d(center.x(), center.y(), center.z()));
+        fcl::CollisionRequestd request;
+        fcl::CollisionResultd result;
+        if (fcl::collide(part.object.get(), &cell_object, request, result) > 0) doomed.push_back(center);
+      });
+    }
+    freed += MarkFree(tree, doomed);
+  }
+  tree.prune();
+  return freed;
+}
+
+size_t CollisionChecker::FreeCellsInBox(octomap::OcTree& tree, const Eigen::Vector3d& min_W,
+                                        const Eigen::Vector3d& max_W) {
+  std::vector<octomap::point3d> cells;
+  ForEachOccupiedCell(tree, min_W, max_W, [&](const octomap::point3d& c) { cells.push_back(c); });
+  const size_t freed = MarkFree(tree, cells);
+  tree.prune();
+  return freed;
+}
+
 bool CollisionChecker::InCollision(const Eigen::VectorXd& q, std::string* what) {
   Impl& m = *impl_;
   m.Place(q);

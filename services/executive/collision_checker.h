@@ -50,6 +50,17 @@ class CollisionChecker {
   /// The octree of the latest COLLISION_MAP (nullptr: none).
   void SetCollisionMap(std::shared_ptr<const octomap::OcTree> tree);
 
+  /// Marks free the octree cells the arm's padded primitives
+  /// overlap at any of `configurations`: the arm has been there, so that
+  /// space is not an obstacle even where the camera never saw it (a self
+  /// filter; without it the unknown space around the arm would hold it in
+  /// place). Returns the cells freed. Call before SetCollisionMap.
+  size_t FreeCellsOccupiedByArm(octomap::OcTree& tree, const std::vector<Eigen::VectorXd>& configurations);
+
+  /// Marks free every octree cell inside the box [min, max] (space the lab
+  /// knows to be empty, such as the robot's own cell). Returns the cells freed.
+  static size_t FreeCellsInBox(octomap::OcTree& tree, const Eigen::Vector3d& min_W, const Eigen::Vector3d& max_W);
+
   /// True when q is in collision; `what` (if given) names the pair.
   bool InCollision(const Eigen::VectorXd& q, std::string* what = nullptr);
 

@@ -234,9 +234,30 @@ void TsdfService::OnObserve(const observe_t& request) {
     Ack(ack);
     return;
   }
+  const Eigen::Vector3d center(request.volume_center_W[0], request.volume_center_W[1], request.volume_center_W[2]);
+  if (request.recenter && !center.allFinite()) {
+    request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_OBSERVE);
+    ack.status = request_ack_t::STATUS_REJECTED;
+    ack.error = "OBSERVE " + std::to_string(request.request_id) + ": volume_center_W is not finite";
+    FRONTEL_LOG(Warn) << ack.error;
+    Ack(ack);
+    return;
+  }
   if (observes_.size() >= 16) {
     bus_.CountDropped(1, channels_.observe + ": more than 16 OBSERVE requests waiting");
     return;
+  }
+  if (request.recenter) {
+    // The volume the view was scored with (the executive's prediction), so
+    // what the view sees is what its gain counted.
+    const Eigen::Vector3d now = fusion_.volume().Center_W();
+    if ((now - center).norm() > 2 * fusion_.volume().voxel_m()) {  // the grid snaps the centre
+      const ElementDelta delta = fusion_.ShiftTo(center);
+      ++shifts_reported_;
+      PublishDelta({delta});
+      FRONTEL_LOG(Info) << "OBSERVE " << request.request_id << ": volume re-centred from [" << now.transpose()
+                        << "] to [" << fusion_.volume().Center_W().transpose() << "]";
+    }
   }
   observes_.push_back({request, 0, MonotonicSeconds()});
 }

@@ -95,8 +95,32 @@ T ParseScalar(const YAML::Node& node, const std::string& path) {
 }
 
 template <class T>
+void PrintValue(std::ostream& out, const T& value);
+
+/// Prints a Params struct on one line, "{key = value, ...}" (lists of them).
+class InlinePrinter {
+ public:
+  explicit InlinePrinter(std::ostream& out) : out_(out) {}
+  template <class T>
+  void operator()(const char* key, T& value, const char* /*doc*/, const Check<T>& = nullptr) {
+    out_ << (first_ ? "" : ", ") << key << " = ";
+    first_ = false;
+    PrintValue(out_, value);
+  }
+
+ private:
+  std::ostream& out_;
+  bool first_ = true;
+};
+
+template <class T>
 void PrintValue(std::ostream& out, const T& value) {
-  if constexpr (std::is_same_v<T, std::string>) {
+  if constexpr (IsParams<T>::value) {
+    InlinePrinter printer(out);
+    out << '{';
+    const_cast<T&>(value).Visit(printer);  // Visit only reads here
+    out << '}';
+  } else if constexpr (std::is_same_v<T, std::string>) {
     out << '"' << value << '"';
   } else if constexpr (std::is_same_v<T, bool>) {
     out << (value ? "true" : "false");

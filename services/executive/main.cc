@@ -1,0 +1,251 @@
+// frontel-executive: the NBV task (paper Sec. III; DESIGN §2).
+//
+//   frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv]
+//                     [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]
+//       runs the task; resumes an unfinished run of the same task and method
+//       from its saved progress unless --fresh; exit 0 when the task ended
+//       (stop rule or view limit), 1 when it failed, 3 when aborted
+//   frontel-executive serve [--config FILE]
+//       waits for TASK_COMMAND start (task_file) and runs each task it is sent
+//   frontel-executive camera-pose Q1 .. Q6 [--config FILE]
+//       where the camera is at a joint position (for writing scan paths)
+//   frontel-executive views TASK.yaml [--config FILE]
+//       the task's candidate views: IK solutions and which are free of the
+//       fixtures and the arm itself (what the collision map cannot change)
+//   frontel-executive slices FILE.bt [--step M]
+//       a collision map as text, one horizontal slice per step
+//   frontel-executive report PROGRESS.json TASK.yaml
+//       writes the report again from saved progress
+
+#include <cstdio>
+#include <filesystem>
+#include <octomap/OcTree.h>
+
+#include "frontel/common/cli.h"
+#include "frontel/common/heartbeat.h"
+#include "frontel/common/log.h"
+#include "frontel/common/process.h"
+#include "frontel/common/system_config.h"
+#include "services/executive/nbv_task.h"
+#include "services/executive/task_report.h"
+#include "services/sim/ground_truth.h"
+#include "services/sim/scene_loader.h"
+
+namespace frontel::executive {
+namespace {
+
+constexpr char kProcess[] = "frontel-executive";
+
+struct Setup {
+  SystemConfig system;
+  ExecutiveParams params;
+  robot::RobotParams robot_params;
+  std::unique_ptr<robot::RobotModel> robot;
+};
+
+Setup LoadSetup(const std::string& config_file) {
+  Setup s;
+  s.system = SystemConfig::LoadFile(FindSystemConfig(config_file));
+  s.params = s.system.ServiceParams<ExecutiveParams>(kProcess);
+  s.robot_params = s.system.RobotParams<robot::RobotParams>();
+  s.robot = std::make_unique<robot::RobotModel>(robot::RobotModel::FromUrdfFile(
+      s.system.ResolvePath(s.robot_params.urdf), s.robot_params.base_link, s.robot_params.flange_link));
+  FRONTEL_LOG(Info) << "config " << s.system.source() << "\n"
+                    << config::ToString(s.params, "services.frontel-executive");
+  return s;
+}
+
+/// Runs one task; returns the exit status.
+int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, bool resume) {
+  TaskWorld world;
+  world.robot = setup.robot.get();
+  world.X_FC = setup.robot_params.HandEye();
+  world.fixtures = SceneFixtures(task.scene_file, setup.params.floor_z_m);
+  const sim::Scene scene = sim::LoadScene(task.scene_file);
+  const auto surface = sim::SampleSceneSurface(scene, setup.params.ground_truth_spacing_m, 1);
+  for (const auto& poi : task.pois) {
+    sim::ScenePoi p{poi.name, poi.center_W, poi.radius_m};
+    for (const auto& t : sim::InsidePoi(surface, p)) world.ground_truth_W.push_back(t);
+  }
+  FRONTEL_LOG(Info) << "task " << task.task_id << ": scene " << task.scene_file << ", " << task.pois.size()
+                    << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures, "
+                    << world.ground_truth_W.size() << " ground-truth points\n"
+                    << config::ToString(task, "task");
+  NbvTask nbv(bus, setup.system.channels, task, setup.params, std::move(world), heartbeat.instance());
+  heartbeat.SetState(heartbeat_t::STATE_BUSY);
+  try {
+    const TaskProgress p = nbv.Run(resume);
+    const double completeness = p.iterations.empty() ? p.initial_completeness : p.iterations.back().completeness;
+    std::printf("frontel-executive: task %s done after %zu views (%s): completeness %.1f%%, %d contacts, %.1f s\n"
+                "frontel-executive: report %s/report.md\n",
+                task.task_id.c_str(), p.iterations.size(), p.stop_reason.c_str(), completeness * 100, p.contacts,
+                p.wall_s, p.run_folder.c_str());
+    std::fflush(stdout);
+    heartbeat.SetState(heartbeat_t::STATE_READY);
+    return 0;
+  } catch (const TaskAborted& e) {
+    std::printf("frontel-executive: task %s %s; progress kept in %s\n", task.task_id.c_str(), e.what(),
+                nbv.progress_file().c_str());
+    return 3;
+  } catch (const std::exception& e) {
+    FRONTEL_LOG(Error) << "task " << task.task_id << " failed: " << e.what() << " (progress in "
+                       << nbv.progress_file() << "; run again to resume)";
+    heartbeat.SetState(heartbeat_t::STATE_DEGRADED);
+    return 1;
+  }
+}
+
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
+  const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "report") {
+    CommandLine args(argc, argv, 2, {});
+    args.Finish();
+    if (args.positional().size() != 2) throw std::invalid_argument("usage: frontel-executive report PROGRESS.json TASK.yaml");
+    const TaskProgress p = LoadProgress(args.positional()[0]);
+    WriteReport(p, LoadTask(args.positional()[1]), p.run_folder);
+    std::printf("%s/report.md\n", p.run_folder.c_str());
+    return 0;
+  }
+  if (mode == "camera-pose") {
+    CommandLine args(argc, argv, 2, {});
+    const Setup setup = LoadSetup(args.String("config", ""));
+    args.Finish();
+    const auto& values = args.positional();
+    if (static_cast<int>(values.size()) != setup.robot->num_joints()) {
+      throw std::invalid_argument("camera-pose needs " + std::to_string(setup.robot->num_joints()) +
+                                  " joint positions, rad");
+    }
+    Eigen::VectorXd q(values.size());
+    for (size_t i = 0; i < values.size(); ++i) q[static_cast<Eigen::Index>(i)] = std::stod(values[i]);
+    const std::string problem = setup.robot->CheckPosition(q);
+    if (!problem.empty()) throw std::invalid_argument(problem);
+    const Eigen::Isometry3d X_WC = setup.robot->Flange(q) * setup.robot_params.HandEye();
+    const Eigen::Vector3d p = X_WC.translation(), z = X_WC.linear().col(2), y = X_WC.linear().col(1);
+    std::printf("camera at [%.3f, %.3f, %.3f] m, looking along [%.3f, %.3f, %.3f], image down [%.3f, %.3f, %.3f]\n",
+                p.x(), p.y(), p.z(), z.x(), z.y(), z.z(), y.x(), y.y(), y.z());
+    return 0;
+  }
+  if (mode == "slices") {
+    CommandLine args(argc, argv, 2, {});
+    const double step = args.Double("step", 0.1);
+    args.Finish();
+    if (args.positional().size() != 1) throw std::invalid_argument("slices needs one FILE.bt");
+    octomap::OcTree tree(0.05);
+    if (!tree.readBinary(args.positional()[0])) throw std::runtime_error("cannot read " + args.positional()[0]);
+    double x0, y0, z0, x1, y1, z1;
+    tree.getMetricMin(x0, y0, z0);
+    tree.getMetricMax(x1, y1, z1);
+    const double cell = tree.getResolution();
+    for (double z = z0 + cell / 2; z < z1; z += step) {
+      std::printf("z = %.2f m (x down from %.2f, y right from %.2f; # obstacle, . free or absent)\n", z, x0, y0);
+      for (double x = x0 + cell / 2; x < x1; x += cell) {
+        std::string row;
+        for (double y = y0 + cell / 2; y < y1; y += cell) {
+          const octomap::OcTreeNode* n = tree.search(x, y, z);
+          row += n != nullptr && tree.isNodeOccupied(n) ? '#' : '.';
+        }
+        std::printf("  %s\n", row.c_str());
+      }
+    }
+    return 0;
+  }
+  if (mode == "views") {
+    CommandLine args(argc, argv, 2, {});
+    const Setup setup = LoadSetup(args.String("config", ""));
+    args.Finish();
+    if (args.positional().size() != 1) throw std::invalid_argument("views needs one TASK.yaml");
+    const TaskSpec task = LoadTask(args.positional()[0]);
+    InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
+    CollisionChecker checker(*setup.robot, setup.params.collision);
+    checker.SetFixtures(SceneFixtures(task.scene_file, setup.params.floor_z_m));
+    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(setup.robot->num_joints());
+    if (!task.start_positions_rad.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(task.start_positions_rad.data(), q0.size());
+    int index = 0, reachable = 0, free = 0;
+    for (size_t p = 0; p < task.pois.size(); ++p) {
+      for (const auto& v : SampleViewSphere(task.pois[p].center_W, static_cast<int>(p), task.views)) {
+        const auto solutions = ik.Solve(v.X_WC, q0);
+        int free_solutions = 0;
+        std::string why;
+        for (const auto& q : solutions) {
+          std::string w;
+          if (!checker.InCollision(q, &w)) ++free_solutions; else why = w;
+        }
+        reachable += !solutions.empty();
+        free += free_solutions > 0;
+        const Eigen::Vector3d t = v.X_WC.translation();
+        std::printf("%5d %s lat %d lon %2d roll %d camera [%6.3f %6.3f %6.3f]  IK %zu, %d free of fixtures%s%s\n", index,
+                    task.pois[p].name.c_str(), v.latitude_index, v.longitude_index, v.roll_index, t.x(), t.y(), t.z(),
+                    solutions.size(), free_solutions, why.empty() ? "" : ": ", why.c_str());
+        ++index;
+      }
+    }
+    std::printf("%d views: %d with IK, %d with a solution free of the fixtures and the arm itself\n", index, reachable, free);
+    return 0;
+  }
+  if (mode != "run" && mode != "serve") {
+    throw std::invalid_argument("usage: frontel-executive run TASK.yaml [--method M] [--fresh] | serve | report");
+  }
+  CommandLine args(argc, argv, 2, {"fresh"});
+  const std::string config_file = args.String("config", "");
+  const std::string method = args.String("method", "");
+  const long max_iterations = args.Int("max-iterations", 0);
+  const bool fresh = args.Flag("fresh");
+  const std::string report_dir = args.String("report-dir", "");
+  const std::string state_dir = args.String("state-dir", "");
+  args.Finish();
+  Setup setup = LoadSetup(config_file);
+  if (!report_dir.empty()) setup.params.report_dir = report_dir;
+  if (!state_dir.empty()) setup.params.state_dir = state_dir;
+  auto load_task = [&](const std::string& file) {
+    TaskSpec task = LoadTask(file);
+    if (!method.empty()) {
+      if (method != "srp" && method != "rcp" && method != "rcv") {
+        throw std::invalid_argument("--method must be srp, rcp or rcv, got '" + method + "'");
+      }
+      task.method = method;
+    }
+    if (max_iterations > 0) task.max_iterations = static_cast<int>(max_iterations);
+    return task;
+  };
+  std::optional<TaskSpec> first;
+  if (mode == "run") {
+    if (args.positional().size() != 1) throw std::invalid_argument("run needs one TASK.yaml");
+    first = load_task(args.positional()[0]);  // bad task files fail before touching the bus
+  }
+  InstallStopSignals();
+  Bus bus(setup.system.EffectiveLcmUrl());
+  Heartbeat heartbeat(bus, setup.system.channels.heartbeat, kProcess, setup.system.bus.heartbeat_period_s);
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  if (first) return RunTask(bus, heartbeat, setup, *first, !fresh);
+
+  // serve: one task per TASK_COMMAND start.
+  std::optional<task_command_t> start;
+  int64_t last_command = 0;
+  const auto sub = bus.Subscribe<task_command_t>(
+      setup.system.channels.task_command, [&](const task_command_t& c, const MessageInfo&) {
+        if (c.command == task_command_t::COMMAND_START && c.command_id != last_command) start = c;
+      });
+  while (!StopRequested()) {
+    bus.SpinOnce(0.1);
+    if (!start) continue;
+    last_command = start->command_id;
+    const std::string file = start->task_file;
+    start.reset();
+    try {
+      RunTask(bus, heartbeat, setup, load_task(file), !fresh);
+    } catch (const std::exception& e) {
+      FRONTEL_LOG(Error) << "TASK_COMMAND start " << file << ": " << e.what();
+    }
+  }
+  bus.Unsubscribe(sub);
+  return 0;
+}
+
+}  // namespace
+}  // namespace frontel::executive
+
+int main(int argc, char** argv) {
+  return frontel::RunMain(
+      "frontel-executive", [&] { return frontel::executive::Main(argc, argv); }, 2);
+}

@@ -1,0 +1,185 @@
+#pragma once
+// What the executive is asked to do (a task file, config/tasks/*.yaml) and how
+// it does it (services.frontel-executive in system.yaml).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "frontel/common/camera.h"
+#include "frontel/common/config_checks.h"
+#include "frontel/common/request.h"
+#include "frontel/common/view_sampling.h"
+#include "frontel/poi_t.hpp"
+#include "frontel/score_request_t.hpp"
+#include "services/executive/collision_checker.h"
+#include "services/executive/ik.h"
+#include "services/executive/planner.h"
+#include "services/executive/time_parametrization.h"
+
+namespace frontel::executive {
+
+/// The virtual sensor the views are scored with (paper Sec. IV-A: 560x540, F = 528).
+struct VirtualCameraParams {
+  int width = 560;
+  int height = 540;
+  double f_px = 528.0;
+  double min_range_m = 0.5;
+  double max_range_m = 4.0;
+
+  template <class V>
+  void Visit(V& v) {
+    v("width", width, "pixels", config::InRange<int>(1, 8192));
+    v("height", height, "pixels", config::InRange<int>(1, 8192));
+    v("f_px", f_px, "focal length, pixels", config::Positive<double>());
+    v("min_range_m", min_range_m, "nearest depth that counts, m", config::NonNegative<double>());
+    v("max_range_m", max_range_m, "farthest depth that counts, m", config::Positive<double>());
+  }
+  PinholeCamera Camera() const;
+};
+
+struct TaskPoi {
+  std::string name;
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
+  double radius_m = 0.2;
+
+  template <class V>
+  void Visit(V& v) {
+    v("name", name, "label for the report", config::NonEmpty());
+    v("center", center_W, "sphere centre in W, m");
+    v("radius_m", radius_m, "sphere radius, m", config::Positive<double>());
+  }
+};
+
+/// A box of space known to be empty (e.g. the robot's own cell).
+struct FreeBox {
+  Eigen::Vector3d min_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max_W = Eigen::Vector3d::Zero();
+
+  template <class V>
+  void Visit(V& v) {
+    v("min", min_W, "lowest corner in W, m");
+    v("max", max_W, "highest corner in W, m");
+  }
+};
+
+/// A task file.
+struct TaskSpec {
+  std::string task_id;          ///< "" = the file's name without extension
+  std::string scene;            ///< scene name (config/scenes/NAME.yaml) or path: POIs, fixtures, ground truth
+  std::vector<TaskPoi> pois;    ///< empty = the scene's POIs
+  std::string method = "srp";  ///< srp | rcp | rcv
+  int max_iterations = 10;      ///< views taken at most (paper: 10)
+  double min_gain_m2 = 0.002;   ///< stop below this best gain, SRP and RCP (paper)
+  double min_gain_voxels = 237; ///< stop below this best gain, RCV (paper)
+  ViewSphereParams views;
+  VirtualCameraParams virtual_camera;
+  double predicted_volume_m = 1.4848;  ///< TSDF volume edge E the views are predicted with
+  int observe_frames = 3;              ///< frames at rest fused per view
+  /// Where the arm goes before the first view (empty: where it is).
+  std::vector<double> start_positions_rad;
+  /// The predefined scan of the environment before the POIs are cleared
+  /// (paper Sec. IV-A): joint positions visited in order by straight joint
+  /// moves (checked against the fixtures and the arm itself only: nothing
+  /// is observed yet), with an OBSERVE at each.
+  std::vector<std::vector<double>> initial_scan_rad;
+  /// Space the lab knows is empty although the camera may never see it
+  /// (around and below the arm): never an obstacle in the collision map.
+  std::vector<FreeBox> known_free;
+  bool prefilter_reachable = false;  ///< drop views without IK before scoring (paper: score all)
+  int max_candidates = 200;          ///< candidates tried per iteration before giving up
+
+  template <class V>
+  void Visit(V& v) {
+    v("task_id", task_id, "name of the task in TASK_STATUS and the report (\"\" = file name)");
+    v("scene", scene, "scene name under config/scenes or a path: POIs, known fixtures, ground truth",
+      config::NonEmpty());
+    v("pois", pois, "points of interest (empty: the scene's)");
+    v("method", method, "view scoring: srp (surfel rendering), rcp or rcv (ray casting)",
+      config::OneOf({"srp", "rcp", "rcv"}));
+    v("max_iterations", max_iterations, "views taken at most", config::InRange<int>(1, 1000));
+    v("min_gain_m2", min_gain_m2, "stop when the best SRP/RCP gain is below this, m^2",
+      config::NonNegative<double>());
+    v("min_gain_voxels", min_gain_voxels, "stop when the best RCV gain is below this, voxels",
+      config::NonNegative<double>());
+    v("views", views, "candidate views around each POI");
+    v("virtual_camera", virtual_camera, "the virtual sensor of the scoring");
+    v("predicted_volume_m", predicted_volume_m, "TSDF volume edge assumed at each view, m",
+      config::Positive<double>());
+    v("observe_frames", observe_frames, "depth frames at rest fused per view", config::InRange<int>(1, 1000));
+    v("start_positions_rad", start_positions_rad, "joint positions to move to before the first view");
+    v("initial_scan_rad", initial_scan_rad,
+      "joint positions of the initial scan, visited in order with an OBSERVE at each, before POI_INIT");
+    v("known_free", known_free, "boxes known to be empty: not obstacles even where unknown");
+    v("prefilter_reachable", prefilter_reachable, "score only views with an IK solution");
+    v("max_candidates", max_candidates, "candidates tried per iteration at most",
+      config::InRange<int>(1, 1000000));
+  }
+
+  std::string scene_file;  ///< `scene` resolved to a file (LoadTask)
+
+  int8_t Method() const;
+  double MinGain() const { return method == "rcv" ? min_gain_voxels : min_gain_m2; }
+};
+
+/// Loads a task file; `scene` resolves against config/scenes. Throws config::ConfigError.
+TaskSpec LoadTask(const std::string& file);
+
+/// services.frontel-executive.
+struct ExecutiveParams {
+  IkParams ik;
+  CollisionParams collision;
+  PlannerParams planner;
+  TimingParams timing;
+  RetryPolicy poi_init{30.0, 3};   ///< POI_INIT until TSDF_ACK
+  RetryPolicy observe{30.0, 3};    ///< OBSERVE until TSDF_ACK
+  RetryPolicy score{120.0, 3};     ///< SCORE_REQUEST until every shard answered
+  double map_version_timeout_s = 20.0;  ///< wait for MAP_STATUS to list a delta
+  double collision_map_timeout_s = 5.0; ///< wait for the COLLISION_MAP of an OBSERVE
+  double arm_timeout_margin_s = 10.0;   ///< beyond the trajectory's duration
+  double joint_state_timeout_s = 5.0;
+  int score_shards = 1;  ///< SRP answers expected per request (services.frontel-scorer.num_shards)
+  double floor_z_m = 0.0;  ///< the floor's top (a fixture)
+  std::string state_dir = "/tmp/frontel-executive";   ///< resume state per task
+  std::string report_dir = "/tmp/frontel-reports";    ///< a folder per run
+  double status_period_s = 1.0;
+  /// Report: the map renders' camera and the evaluation.
+  double ground_truth_spacing_m = 0.004;
+  double evaluation_distance_m = 0.02;  ///< paper: 2 cm
+  int render_width = 480;
+  int render_height = 360;
+
+  template <class V>
+  void Visit(V& v) {
+    v("ik", ik, "inverse kinematics");
+    v("collision", collision, "collision checking");
+    v("planner", planner, "RRT-Connect");
+    v("timing", timing, "trajectory time parametrisation");
+    v("poi_init", poi_init, "POI_INIT retries");
+    v("observe", observe, "OBSERVE retries");
+    v("score", score, "SCORE_REQUEST retries");
+    v("map_version_timeout_s", map_version_timeout_s, "wait for MAP_STATUS to list a delta id, s",
+      config::Positive<double>());
+    v("collision_map_timeout_s", collision_map_timeout_s,
+      "wait this long for an OBSERVE's COLLISION_MAP, then plan on the previous one, s",
+      config::Positive<double>());
+    v("arm_timeout_margin_s", arm_timeout_margin_s, "a trajectory may overrun its duration by this, s",
+      config::Positive<double>());
+    v("joint_state_timeout_s", joint_state_timeout_s, "wait for JOINT_STATE, s", config::Positive<double>());
+    v("score_shards", score_shards, "SRP scorer shards answering each request", config::InRange<int>(1, 1024));
+    v("floor_z_m", floor_z_m, "height of the floor's top, m");
+    v("state_dir", state_dir, "task progress for resuming after a restart", config::NonEmpty());
+    v("report_dir", report_dir, "task reports, one folder per run", config::NonEmpty());
+    v("status_period_s", status_period_s, "TASK_STATUS period, s", config::Positive<double>());
+    v("ground_truth_spacing_m", ground_truth_spacing_m, "ground-truth point spacing on the meshes, m",
+      config::Positive<double>());
+    v("evaluation_distance_m", evaluation_distance_m, "a true point counts as seen within this, m",
+      config::Positive<double>());
+    v("render_width", render_width, "map render width, pixels", config::InRange<int>(16, 4096));
+    v("render_height", render_height, "map render height, pixels", config::InRange<int>(16, 4096));
+  }
+};
+
+std::vector<poi_t> PoisToLcm(const std::vector<TaskPoi>& pois);
+
+}  // namespace frontel::executive

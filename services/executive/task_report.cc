@@ -1,0 +1,276 @@
+#include "services/executive/task_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unordered_map>
+
+#include "frontel/common/geometry.h"
+#include "frontel/common/machine.h"
+#include "services/scorer/cpu_splatter.h"
+
+namespace frontel::executive {
+namespace {
+
+struct CellHash {
+  size_t operator()(const Eigen::Vector3i& c) const {
+    return (static_cast<size_t>(c.x()) * 73856093u) ^ (static_cast<size_t>(c.y()) * 19349663u) ^
+           (static_cast<size_t>(c.z()) * 83492791u);
+  }
+};
+
+Eigen::Vector3i CellOf(const Eigen::Vector3d& p, double cell) {
+  return (p / cell).array().floor().cast<int>();
+}
+
+std::string Fixed(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+/// The unknown-voxel curve (paper Fig. 7): voxels left in the POIs per view.
+void PlotUnknownVoxels(const TaskProgress& p, const std::string& file) {
+  std::vector<double> values;
+  if (p.initial_unknown_voxels >= 0) values.push_back(static_cast<double>(p.initial_unknown_voxels));
+  for (const auto& r : p.iterations) values.push_back(static_cast<double>(std::max<int64_t>(r.unknown_voxels, 0)));
+  const int w = 640, h = 400, left = 90, right = 20, top = 30, bottom = 50;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double vmax = values.empty() ? 1.0 : std::max(1.0, *std::max_element(values.begin(), values.end()));
+  const int n = std::max<int>(1, static_cast<int>(values.size()) - 1);
+  auto to_px = [&](int i, double v) {
+    return cv::Point(left + (w - left - right) * i / n, h - bottom - static_cast<int>((h - top - bottom) * v / vmax));
+  };
+  cv::line(img, {left, h - bottom}, {w - right, h - bottom}, cv::Scalar(0, 0, 0));
+  cv::line(img, {left, top}, {left, h - bottom}, cv::Scalar(0, 0, 0));
+  for (int k = 0; k <= 4; ++k) {
+    const double v = vmax * k / 4;
+    const cv::Point a = to_px(0, v);
+    cv::putText(img, std::to_string(static_cast<long>(v)), {5, a.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0));
+    cv::line(img, {left - 4, a.y}, {left, a.y}, cv::Scalar(0, 0, 0));
+  }
+  for (int i = 0; i <= n; ++i) {
+    const cv::Point a = to_px(i, 0);
+    cv::putText(img, std::to_string(i), {a.x - 4, h - bottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0));
+  }
+  for (size_t i = 1; i < values.size(); ++i) {
+    cv::line(img, to_px(static_cast<int>(i) - 1, values[i - 1]), to_px(static_cast<int>(i), values[i]),
+             cv::Scalar(200, 80, 0), 2, cv::LINE_AA);
+  }
+  for (size_t i = 0; i < values.size(); ++i) {
+    cv::circle(img, to_px(static_cast<int>(i), values[i]), 3, cv::Scalar(200, 80, 0), -1, cv::LINE_AA);
+  }
+  cv::putText(img, "unknown voxels in the POIs (" + p.method + ")", {left, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0));
+  cv::putText(img, "views", {w / 2, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0));
+  if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write " + file);
+}
+
+bool NearPoi(const Eigen::Vector3d& p, const std::vector<TaskPoi>& pois, double margin_m) {
+  for (const auto& poi : pois) {
+    if ((p - poi.center_W).norm() <= poi.radius_m + margin_m) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
+                          const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
+  MapEvaluation e;
+  if (ground_truth_W.empty()) return e;
+  std::unordered_map<Eigen::Vector3i, std::vector<Eigen::Vector3d>, CellHash> grid;
+  for (const auto& [key, block] : blocks) {
+    for (const auto& s : block.surfels) {
+      const Eigen::Vector3d p = s.position_W.cast<double>();
+      grid[CellOf(p, distance_m)].push_back(p);
+    }
+  }
+  const double d2 = distance_m * distance_m;
+  int64_t seen = 0, quality = 0;
+  for (const auto& t : ground_truth_W) {
+    const Eigen::Vector3i c = CellOf(t, distance_m);
+    int64_t q = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(c + Eigen::Vector3i(dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (const auto& p : it->second) q += (p - t).squaredNorm() <= d2;
+        }
+    seen += q > 0;
+    quality += q;
+  }
+  e.completeness = static_cast<double>(seen) / static_cast<double>(ground_truth_W.size());
+  e.mean_quality = static_cast<double>(quality) / static_cast<double>(ground_truth_W.size());
+  return e;
+}
+
+void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vector<TaskPoi>& pois, int width,
+                  int height, const std::string& file) {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double spread = 0;
+  for (const auto& p : pois) centroid += p.center_W / static_cast<double>(pois.size());
+  for (const auto& p : pois) spread = std::max(spread, (p.center_W - centroid).norm() + p.radius_m);
+  // From behind the arm base side, above: the view of the paper's Fig. 6.
+  const Eigen::Vector3d eye = centroid + Eigen::Vector3d(-0.55, -0.45, 0.7).normalized() * (1.0 + 2.2 * spread);
+  PinholeCamera camera;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = camera.fy = width / (2 * std::tan(25.0 * M_PI / 180));
+  camera.cx = (width - 1) / 2.0;
+  camera.cy = (height - 1) / 2.0;
+  camera.min_range_m = 0.05;
+  camera.max_range_m = 20;
+  std::vector<scorer::DiskBlock> disk_blocks;
+  for (const auto& [key, block] : blocks) {
+    scorer::DiskBlock b;
+    b.key = key;
+    for (int kind = 0; kind < 2; ++kind) {
+      for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
+        // Frontels away from the POIs (the edges of what was ever seen) would hide the scene.
+        if (kind == 1 && !NearPoi(e.position_W.cast<double>(), pois, 0.05)) continue;
+        scorer::Disk d;
+        d.p_W = e.position_W;
+        d.n_W = e.normal_W;
+        d.radius_m = e.radius_m;
+        d.frontel = kind == 1;
+        b.disks.push_back(d);
+      }
+    }
+    if (b.disks.empty()) continue;
+    scorer::ComputeBounds(&b);
+    disk_blocks.push_back(std::move(b));
+  }
+  scorer::View view;
+  view.X_WC = LookAt(eye, centroid);
+  view.volume_center_W = centroid;
+  view.volume_size_m = 1000;  // nothing clipped
+  const scorer::CpuSplatter splatter(camera, 0);
+  const scorer::ViewImage image = splatter.Render(disk_blocks, view, true);
+  cv::Mat out(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto point = [&](int u, int v) {
+    return camera.Unproject(u, v, std::abs(image.o[static_cast<size_t>(v * width + u)]));
+  };
+  const Eigen::Vector3d light = Eigen::Vector3d(0.3, -0.5, -1).normalized();
+  for (int v = 0; v + 1 < height; ++v) {
+    for (int u = 0; u + 1 < width; ++u) {
+      const float o = image.o[static_cast<size_t>(v * width + u)];
+      if (o == 0) continue;
+      double shade = 0.7;
+      const float o_right = image.o[static_cast<size_t>(v * width + u + 1)];
+      const float o_down = image.o[static_cast<size_t>((v + 1) * width + u)];
+      if (o_right != 0 && o_down != 0) {
+        const Eigen::Vector3d p = point(u, v);
+        Eigen::Vector3d n = (point(u + 1, v) - p).cross(point(u, v + 1) - p);
+        if (n.norm() > 0) shade = 0.35 + 0.65 * std::abs(n.normalized().dot(light));
+      }
+      const cv::Vec3b colour = o > 0 ? cv::Vec3b(static_cast<uchar>(40 + 200 * shade), static_cast<uchar>(40 + 200 * shade),
+                                                 static_cast<uchar>(40 + 200 * shade))
+                                     : cv::Vec3b(static_cast<uchar>(20 * shade), static_cast<uchar>(130 * shade + 40),
+                                                 static_cast<uchar>(255 * shade));
+      out.at<cv::Vec3b>(v, u) = colour;
+    }
+  }
+  if (!cv::imwrite(file, out)) throw std::runtime_error("cannot write " + file);
+}
+
+void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string& folder) {
+  using nlohmann::json;
+  const IterationRecord* last = p.iterations.empty() ? nullptr : &p.iterations.back();
+  json iterations = json::array();
+  for (const auto& r : p.iterations) {
+    iterations.push_back({{"iteration", r.iteration},
+                          {"gain", r.chosen_gain},
+                          {"best_gain", r.best_gain},
+                          {"chosen_view", r.chosen_view},
+                          {"chosen_poi", r.chosen_poi},
+                          {"X_WC", r.X_WC},
+                          {"q", r.q},
+                          {"attempts", r.attempts},
+                          {"failures", r.failures},
+                          {"unknown_voxels", r.unknown_voxels},
+                          {"frames_integrated", r.frames_integrated},
+                          {"map_version", r.map_version},
+                          {"surfels", r.surfels},
+                          {"frontels", r.frontels},
+                          {"completeness", r.completeness},
+                          {"mean_quality", r.mean_quality},
+                          {"phase_s", r.phase_s}});
+  }
+  const json report{{"task_id", p.task_id},
+                    {"scenario", task.scene},
+                    {"method", p.method},
+                    {"iterations", static_cast<int>(p.iterations.size())},
+                    {"completeness", last ? last->completeness : p.initial_completeness},
+                    {"mean_quality", last ? last->mean_quality : p.initial_mean_quality},
+                    {"initial_mean_quality", p.initial_mean_quality},
+                    {"initial_completeness", p.initial_completeness},
+                    {"initial_unknown_voxels", p.initial_unknown_voxels},
+                    {"contacts", p.contacts},
+                    {"wall_s", p.wall_s},
+                    {"restarts", p.restarts},
+                    {"finished", p.finished},
+                    {"stop_reason", p.stop_reason},
+                    {"views_per_scoring", task.views.views_per_poi() * static_cast<int>(task.pois.size())},
+                    {"virtual_camera", {task.virtual_camera.width, task.virtual_camera.height, task.virtual_camera.f_px}},
+                    {"machine", MachineDescription()},
+                    {"per_iteration", iterations}};
+  {
+    std::ofstream out(folder + "/report.json");
+    out << report.dump(1) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + folder + "/report.json");
+  }
+  PlotUnknownVoxels(p, folder + "/unknown_voxels.png");
+
+  std::ofstream md(folder + "/report.md");
+  md << "# NBV task " << p.task_id << " (" << p.method << ", scene " << task.scene << ")\n\n"
+     << "- views taken: " << p.iterations.size() << " of at most " << task.max_iterations << "; stopped: "
+     << p.stop_reason << "\n"
+     << "- completeness: " << Fixed(100 * (last ? last->completeness : p.initial_completeness), 1)
+     << " % (after the first view: " << Fixed(100 * p.initial_completeness, 1) << " %); mean Q_t: "
+     << Fixed(last ? last->mean_quality : p.initial_mean_quality, 1) << "\n"
+     << "- contacts with the true scene (simulator): " << p.contacts << "\n"
+     << "- wall time: " << Fixed(p.wall_s, 1) << " s" << (p.restarts ? " (" + std::to_string(p.restarts) + " restarts)" : "")
+     << "\n- machine: " << MachineDescription() << "\n\n"
+     << "## Views (paper Table II phases, s)\n\n"
+     << "| view | gain | best gain | POI | candidate | attempts | score | ik | planning | execution | observe | map | "
+        "unknown voxels | completeness | surfels | frontels |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto phase = [](const IterationRecord& r, const char* name) {
+    const auto it = r.phase_s.find(name);
+    return it == r.phase_s.end() ? std::string("-") : Fixed(it->second, 2);
+  };
+  for (const auto& r : p.iterations) {
+    md << "| " << r.iteration << " | " << r.chosen_gain << " | " << r.best_gain << " | " << r.chosen_poi << " | "
+       << r.chosen_view << " | " << r.attempts << " | " << phase(r, "score") << " | " << phase(r, "ik") << " | "
+       << phase(r, "planning") << " | " << phase(r, "execution") << " | " << phase(r, "observe") << " | "
+       << phase(r, "map") << " | " << r.unknown_voxels << " | " << Fixed(100 * r.completeness, 1) << " % | "
+       << r.surfels << " | " << r.frontels << " |\n";
+  }
+  md << "\nScoring phases per view (the scorer's own timings):\n\n";
+  for (const auto& r : p.iterations) {
+    md << "- view " << r.iteration << ":";
+    for (const auto& [name, s] : r.phase_s) {
+      if (name.rfind("score.", 0) == 0) md << " " << name.substr(6) << " " << Fixed(s, 3) << " s;";
+    }
+    if (!r.failures.empty()) {
+      md << " refused candidates:";
+      for (const auto& [why, n] : r.failures) md << " " << why << " x" << n << ";";
+    }
+    md << "\n";
+  }
+  md << "\n## Unknown voxels in the POIs (paper Fig. 7)\n\n![unknown voxels](unknown_voxels.png)\n\n"
+     << "## Surfels (grey) and frontels (orange) after each view (paper Fig. 6, 8)\n\n";
+  md << "After the first view: ![map 0](map_0.png)\n\n";
+  for (const auto& r : p.iterations) md << "View " << r.iteration << ": ![map " << r.iteration << "](map_" << r.iteration << ".png)\n\n";
+  if (!md) throw std::runtime_error("cannot write " + folder + "/report.md");
+}
+
+}  // namespace frontel::executive

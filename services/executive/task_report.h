@@ -1,0 +1,37 @@
+#pragma once
+// The task report (paper Sec. IV): evaluation of the map against the
+// simulator's ground truth (completeness and Q_t, Table III), renders of the
+// surfel/frontel map after each view (Fig. 6, 8), the unknown-voxel curve
+// (Fig. 7) and the per-iteration phase table (Table II), written as
+// report.json and a readable report.md beside its PNGs.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "frontel/map/sync_client.h"
+#include "services/executive/task_config.h"
+#include "services/executive/task_progress.h"
+
+namespace frontel::executive {
+
+struct MapEvaluation {
+  double completeness = 0;  ///< fraction of true points with an acquired point within the distance
+  double mean_quality = 0;  ///< mean over true points of Q_t (acquired points within the distance)
+};
+
+/// Acquired points are the surfels of the map; true points the scene's
+/// surface samples inside the POIs.
+MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
+                          const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
+
+/// Renders Σ (grey, shaded) and the frontels around the POIs (orange) from
+/// a fixed camera above and in front of the POIs, the same for every view so
+/// the renders compare.
+void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vector<TaskPoi>& pois, int width,
+                  int height, const std::string& file);
+
+/// report.json, report.md and unknown_voxels.png in `folder`.
+void WriteReport(const TaskProgress& progress, const TaskSpec& task, const std::string& folder);
+
+}  // namespace frontel::executive

@@ -1,0 +1,331 @@
+// The NBV task's state machine on memq:// against in-process stand-ins for
+// the arm, the tsdf and the scorer, and a real map server: a lost
+// SCORE_RESULT is retried with the same request id, an infeasible best
+// candidate gives way to the next, progress is saved and a new executive
+// resumes from it, and a report is written.
+
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "frontel/common/bus.h"
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/system_config.h"
+#include "frontel/common/time.h"
+#include "frontel/map/map_node.h"
+#include "frontel/map/map_service.h"
+#include "frontel/observe_t.hpp"
+#include "frontel/poi_init_t.hpp"
+#include "frontel/score_request_t.hpp"
+#include "services/executive/nbv_task.h"
+#include "support/robot_fixture.h"
+#include "support/test_support.h"
+
+namespace frontel::executive {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kBlockSizeM = 0.25;
+
+/// The arm, the tsdf and the scorer as the executive sees them on the bus.
+class FakeSystem {
+ public:
+  FakeSystem(Bus& bus, const SystemConfig& system, const robot::RobotModel& robot)
+      : bus_(bus), ch_(system.channels), robot_(robot), q_(Eigen::VectorXd::Zero(robot.num_joints())) {
+    q_ << 0.0, -0.3, -0.3, 0.0, 1.64, 0.0;
+    bus_.AddTimer(0.02, [this] { PublishJoints(); });
+    bus_.Subscribe<joint_trajectory_t>(ch_.arm_trajectory, [this](const joint_trajectory_t& t, const MessageInfo&) {
+      ++trajectories;
+      const auto& last = t.points.back();
+      q_ = Eigen::Map<const Eigen::VectorXd>(last.positions.data(), last.num_joints);
+      arm_status_t s{};
+      s.utime = NowUtime();
+      s.trajectory_id = t.trajectory_id;
+      s.state = arm_status_t::STATE_DONE;
+      bus_.Publish(ch_.arm_status, s);
+    });
+    bus_.Subscribe<poi_init_t>(ch_.poi_init, [this](const poi_init_t& r, const MessageInfo&) {
+      ++poi_inits;
+      Ack(r.request_id, request_ack_t::REQUEST_POI_INIT, PublishDelta(), 1000);
+    });
+    bus_.Subscribe<observe_t>(ch_.observe, [this](const observe_t& r, const MessageInfo&) {
+      ++observes;
+      unknown_ -= 100;
+      const int64_t delta = PublishDelta();
+      PublishCollisionMap(r.request_id);
+      Ack(r.request_id, request_ack_t::REQUEST_OBSERVE, delta, unknown_);
+    });
+    bus_.Subscribe<score_request_t>(ch_.score_request, [this](const score_request_t& r, const MessageInfo&) {
+      ++score_requests_seen[r.request_id];
+      if (drop_first_score_request && score_requests_seen[r.request_id] == 1) return;  // lost on the way
+      score_result_t out{};
+      out.utime = NowUtime();
+      out.request_id = r.request_id;
+      out.scorer_id = "fake-scorer";
+      out.method = r.method;
+      out.backend = "cpu";
+      out.shard_index = 0;
+      out.num_shards = 1;
+      out.status = score_result_t::STATUS_OK;
+      out.num_views = r.num_views;
+      for (int i = 0; i < r.num_views; ++i) {
+        out.view_indices.push_back(i);
+        out.gains.push_back(i == best_view ? 1.0f : i == second_view ? 0.5f : 0.001f);
+      }
+      out.num_phases = 1;
+      out.phase_names = {"render"};
+      out.phase_seconds = {0.01f};
+      bus_.Publish(ch_.score_result, out);
+    });
+  }
+
+  int best_view = -1, second_view = -1;
+  bool drop_first_score_request = true;
+  std::map<int64_t, int> score_requests_seen;
+  int trajectories = 0, poi_inits = 0, observes = 0;
+
+ private:
+  void PublishJoints() {
+    joint_state_t s{};
+    s.utime = NowUtime();
+    s.num_joints = robot_.num_joints();
+    s.names = robot_.joint_names();
+    s.position.assign(q_.data(), q_.data() + q_.size());
+    s.velocity.assign(q_.size(), 0.0);
+    bus_.Publish(ch_.joint_state, s);
+  }
+
+  /// A few elements, so the map version moves and the replica has something.
+  int64_t PublishDelta() {
+    map::MapDelta d;
+    d.source = "fake-tsdf";
+    d.delta_id = ++delta_id_;
+    for (int i = 0; i < 20; ++i) {
+      map::Element e;
+      e.position_W = Eigen::Vector3f(0.8f + 0.01f * i, 0.0f, 0.78f);
+      e.radius_m = 0.005f;
+      d.surfels.push_back(e);
+    }
+    for (const auto& c : map::EncodeDelta(d, kBlockSizeM, map_block_t::LAYOUT_FLOAT32, 64 * 1024, NowUtime())) {
+      bus_.Publish(ch_.map_delta, c);
+    }
+    return d.delta_id;
+  }
+
+  void PublishCollisionMap(int64_t observe_id) {
+    octomap::OcTree tree(0.05);  // nothing occupied: only the fixtures block
+    std::ostringstream out;
+    tree.writeBinaryConst(out);
+    const std::string data = out.str();
+    collision_map_t m{};
+    m.utime = NowUtime();
+    m.observe_request_id = observe_id;
+    m.resolution_m = 0.05;
+    m.data.assign(data.begin(), data.end());
+    m.data_size = static_cast<int32_t>(m.data.size());
+    bus_.Publish(ch_.collision_map, m);
+  }
+
+  void Ack(int64_t id, int8_t type, int64_t delta, int64_t unknown) {
+    request_ack_t a{};
+    a.utime = NowUtime();
+    a.request_id = id;
+    a.request_type = type;
+    a.responder = "fake-tsdf";
+    a.status = request_ack_t::STATUS_OK;
+    a.delta_id = delta;
+    a.frames_integrated = 2;
+    a.unknown_voxels_in_pois = unknown;
+    bus_.Publish(ch_.tsdf_ack, a);
+  }
+
+  Bus& bus_;
+  ChannelNames ch_;
+  const robot::RobotModel& robot_;
+  Eigen::VectorXd q_;
+  int64_t delta_id_ = 100;
+  int64_t unknown_ = 5000;
+};
+
+class NbvTaskTest : public ::testing::Test {
+ protected:
+  NbvTaskTest()
+      : robot_(test::RepositoryRobot()),
+        bus_("memq://"),
+        map_service_(MapParams()),
+        server_(bus_, system_, map_service_, "map"),
+        fakes_(bus_, system_, robot_) {
+    bus_.AddTimer(0.005, [this] { server_.Pump(); });
+    dir_ = testing::TempDir() + "/nbv_task_test/" + testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    task_ = LoadTask(test::SourceDir() + "/test/executive/e2e/task_small.yaml");
+    task_.initial_scan_rad.clear();
+    task_.max_iterations = 2;
+    params_.score = RetryPolicy{0.5, 3};
+    params_.observe = RetryPolicy{2.0, 2};
+    params_.poi_init = RetryPolicy{2.0, 2};
+    params_.map_version_timeout_s = 5;
+    params_.state_dir = dir_ + "/state";
+    params_.report_dir = dir_ + "/reports";
+    params_.render_width = 64;
+    params_.render_height = 48;
+  }
+
+  static map::MapParams MapParams() {
+    map::MapParams p;
+    p.block_size_m = kBlockSizeM;
+    p.snapshot_dir = "";
+    p.status_period_s = 0.2;
+    return p;
+  }
+
+  TaskWorld World() const {
+    TaskWorld w;
+    w.robot = &robot_;
+    w.X_FC = test::RepositoryRobotParams().HandEye();
+    w.fixtures = SceneFixtures(task_.scene_file, 0.0);
+    w.ground_truth_W = {Eigen::Vector3d(0.85, 0.0, 0.78)};
+    return w;
+  }
+
+  /// The candidates in request order (the task's own sampling), with which
+  /// of them the arm can reach at all.
+  void PickViews() {
+    InverseKinematics ik(robot_, test::RepositoryRobotParams().HandEye(), IkParams());
+    CollisionChecker checker(robot_, CollisionParams());
+    checker.SetFixtures(World().fixtures);
+    Eigen::VectorXd q0(6);
+    q0 << 0.0, -0.3, -0.3, 0.0, 1.64, 0.0;
+    const auto views = SampleViewSphere(task_.pois[0].center_W, 0, task_.views);
+    for (size_t i = 0; i < views.size(); ++i) {
+      const auto solutions = ik.Solve(views[i].X_WC, q0);
+      if (solutions.empty() && fakes_.best_view < 0) fakes_.best_view = static_cast<int>(i);
+      bool free_goal = false;
+      for (const auto& q : solutions) free_goal |= !checker.InCollision(q);
+      if (free_goal && fakes_.second_view < 0 && views[i].X_WC.translation().z() > 1.0) {
+        fakes_.second_view = static_cast<int>(i);
+      }
+    }
+    ASSERT_GE(fakes_.best_view, 0) << "every view reachable: the test needs an unreachable one";
+    ASSERT_GE(fakes_.second_view, 0) << "no reachable view above the table";
+  }
+
+  robot::RobotModel robot_;
+  SystemConfig system_;
+  Bus bus_;
+  map::MapService map_service_;
+  map::MapServerNode server_;
+  FakeSystem fakes_;
+  std::string dir_;
+  TaskSpec task_;
+  ExecutiveParams params_;
+};
+
+TEST_F(NbvTaskTest, RetriesALostScoreResultAndTakesTheNextCandidateWhenTheBestIsInfeasible) {
+  PickViews();
+  std::vector<task_status_t> statuses;
+  bus_.Subscribe<task_status_t>(system_.channels.task_status,
+                                [&](const task_status_t& s, const MessageInfo&) { statuses.push_back(s); });
+  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  const TaskProgress p = task.Run(false);
+
+  EXPECT_TRUE(p.finished);
+  ASSERT_EQ(p.iterations.size(), 2u) << p.stop_reason;
+  for (const auto& r : p.iterations) {
+    EXPECT_EQ(r.chosen_view, fakes_.second_view);
+    EXPECT_EQ(r.attempts, 2) << "the unreachable best view first, then the next";
+    EXPECT_EQ(r.failures.at("no IK solution"), 1);
+    EXPECT_FLOAT_EQ(static_cast<float>(r.best_gain), 1.0f);
+    EXPECT_EQ(r.q.size(), 6u);
+    EXPECT_GT(r.map_version, 0);
+  }
+  EXPECT_EQ(p.iterations[0].unknown_voxels, 4800);
+  EXPECT_EQ(p.iterations[1].unknown_voxels, 4700);
+  // Every request was lost once and answered on the retry, under the same id.
+  ASSERT_EQ(fakes_.score_requests_seen.size(), 2u);
+  for (const auto& [id, n] : fakes_.score_requests_seen) EXPECT_EQ(n, 2) << "request " << id;
+  EXPECT_EQ(fakes_.poi_inits, 1);
+  EXPECT_EQ(fakes_.observes, 3);  // the first view and two more
+  EXPECT_EQ(fakes_.trajectories, 2);
+
+  bus_.SpinFor(0.05);
+  ASSERT_FALSE(statuses.empty());
+  EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE);
+  EXPECT_EQ(statuses.back().iteration, 2);
+
+  std::ifstream in(p.run_folder + "/report.json");
+  ASSERT_TRUE(in) << p.run_folder;
+  const auto report = nlohmann::json::parse(in);
+  EXPECT_EQ(report.at("method"), "srp");
+  EXPECT_EQ(report.at("scenario"), "test_small");
+  EXPECT_EQ(report.at("iterations"), 2);
+  EXPECT_EQ(report.at("contacts"), 0);
+  ASSERT_EQ(report.at("per_iteration").size(), 2u);
+  for (const auto& key : {"gain", "unknown_voxels", "attempts", "phase_s"}) {
+    EXPECT_TRUE(report.at("per_iteration")[0].contains(key)) << key;
+  }
+  for (const char* f : {"report.md", "unknown_voxels.png", "map_0.png", "map_1.png", "map_2.png"}) {
+    EXPECT_TRUE(fs::exists(p.run_folder + "/" + f)) << f;
+  }
+}
+
+TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
+  PickViews();
+  fakes_.drop_first_score_request = false;
+  int views_before_crash = 0;
+  {
+    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-1");
+    // The executive "crashes" right after its first view.
+    task.on_iteration = [&](const IterationRecord& r) {
+      views_before_crash = r.iteration;
+      throw std::runtime_error("simulated crash");
+    };
+    EXPECT_THROW(task.Run(true), std::runtime_error);
+  }
+  EXPECT_EQ(views_before_crash, 1);
+  const int poi_inits = fakes_.poi_inits;
+  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-2");
+  const TaskProgress p = task.Run(true);
+  EXPECT_TRUE(p.finished);
+  EXPECT_EQ(p.restarts, 1);
+  ASSERT_EQ(p.iterations.size(), 2u);
+  EXPECT_EQ(p.iterations[0].iteration, 1);
+  EXPECT_EQ(p.iterations[1].iteration, 2);
+  EXPECT_EQ(fakes_.poi_inits, poi_inits) << "POIs are not cleared again on resuming";
+  EXPECT_EQ(fakes_.trajectories, 2);
+}
+
+TEST(TaskConfig, BadTaskFilesNameTheKey) {
+  const std::string dir = testing::TempDir() + "/task_config_test";
+  fs::create_directories(dir);
+  auto expect_error = [&](const std::string& text, const std::string& needle) {
+    std::ofstream(dir + "/t.yaml") << text;
+    try {
+      LoadTask(dir + "/t.yaml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expect_error("scene: test_small\nmethod: magic\n", "method");
+  expect_error("scene: test_small\nmax_iterations: 0\n", "max_iterations");
+  expect_error("scene: no_such_scene\n", "no_such_scene");
+  expect_error("scene: test_small\nviews: {radius_m: .nan}\n", "radius_m");
+  expect_error("scene: test_small\nbogus: 1\n", "bogus");
+  expect_error("scene: test_small\nvirtual_camera: {width: 0}\n", "width");
+  const TaskSpec ok = [&] {
+    std::ofstream(dir + "/ok.yaml") << "scene: test_small\n";
+    return LoadTask(dir + "/ok.yaml");
+  }();
+  EXPECT_EQ(ok.task_id, "ok");
+  ASSERT_EQ(ok.pois.size(), 1u);
+  EXPECT_EQ(ok.pois[0].name, "objects");
+  EXPECT_EQ(ok.Method(), score_request_t::METHOD_SRP);
+}
+
+}  // namespace
+}  // namespace frontel::executive
