@@ -115,3 +115,6 @@ services:
       cell_m: 0.05
       workspace_min_W: [-1.25, -1.25, -0.1]
       workspace_max_W: [1.25, 1.25, 1.5]
+    ray_cast:                       # RCV/RCP SCORE_REQUESTs: simulated shift to each view's centre, then ray casting
+      ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
+      threads: 0                    # threads over views; 0: every core

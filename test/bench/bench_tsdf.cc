@@ -2,9 +2,12 @@
 // unknown space, culling, threads) against Open3D's UniformTSDFVolume on the
 // same frames of livingroom1-clean-micro in the same run, at 256³ and 512³,
 // plus surfel/frontel extraction time per volume, a KinFu LS shift at the
-// paper's 512³ / 2.9 mm (moving vs. extraction) and RCV/RCP ray casting.
+// paper's 512³ / 2.9 mm (moving vs. extraction) and RCV/RCP scoring of 960
+// views of a POI at the paper's 560x540, F = 528 (simulated shift to the POI,
+// ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
 //   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--repeat R] [--open3d 0] [--shift 0]
+//                        [--stride K] [--views N]
 //
 // A plain program (not Google Benchmark) because the record is ours: it takes
 // --benchmark_out=FILE as the frontel script passes it and writes
@@ -15,6 +18,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -40,7 +44,56 @@ constexpr double kVolumeEdgeM = 4.0;
 constexpr double kTruncationM = 0.04;
 const Eigen::Vector3d kOrigin_W(-1.5, -2.0, -0.5);
 constexpr double kMaxDepthM = 3.0;  // Open3D's default depth_trunc
-constexpr int kRayCastViews = 4;    // timed, then extrapolated to 960
+// RCV/RCP: the executive's candidates (DESIGN.md §2): 10 latitudes x 12
+// longitudes x 8 rolls at 0.8 m around the POI, the POI of scenario 1's size.
+constexpr int kLatitudes = 10, kLongitudes = 12, kRolls = 8;
+constexpr double kViewRadiusM = 0.8;
+constexpr double kPoiRadiusM = 0.2;
+constexpr double kMaxPolarRad = 67.5 * M_PI / 180;  // the cap of the sphere facing the first camera
+
+// The paper's virtual sensor (Sec. IV-A; the scorer's PaperVirtualCamera()).
+PinholeCamera PaperCamera() {
+  PinholeCamera c;
+  c.width = 560;
+  c.height = 540;
+  c.fx = c.fy = 528;
+  c.cx = 279.5;
+  c.cy = 269.5;
+  c.min_range_m = 0.5;
+  c.max_range_m = 4.0;
+  return c;
+}
+
+// Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
+std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W, int count) {
+  const Eigen::Vector3d pole = (eye_W - poi_W).normalized();
+  const Eigen::Vector3d a = pole.unitOrthogonal(), b = pole.cross(a);
+  std::vector<RayCastView> views;
+  for (int i = 0; i < kLatitudes; ++i)
+    for (int j = 0; j < kLongitudes; ++j)
+      for (int k = 0; k < kRolls; ++k) {
+        const double polar = kMaxPolarRad * (i + 0.5) / kLatitudes, azimuth = 2 * M_PI * j / kLongitudes;
+        const Eigen::Vector3d dir =
+            std::cos(polar) * pole + std::sin(polar) * (std::cos(azimuth) * a + std::sin(azimuth) * b);
+        views.push_back({LookAt(poi_W + kViewRadiusM * dir, poi_W, 2 * M_PI * k / kRolls), poi_W});
+      }
+  views.resize(std::min<size_t>(views.size(), count));
+  return views;
+}
+
+// CPU seconds of the whole process: on the shared VM the wall time depends
+// on the others' builds, the CPU time much less.
+double ProcessCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+struct RayCastRecord {
+  int stride = 1;
+  double shift_s = 0, raycast_s = 0, cpu_s = 0;
+  std::vector<RayCastScore> scores;
+};
 
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
@@ -87,6 +140,8 @@ int Run(int argc, char** argv) {
   bool with_open3d = true;  // --open3d 0 times ours alone (profiling)
   bool with_shift = true;   // --shift 0 skips the shift record
   std::vector<int> sizes = {256, 512};
+  int stride = RayCastParams{}.ray_stride;  // the config default unless --stride
+  int views = kLatitudes * kLongitudes * kRolls;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const std::string& key) -> std::optional<std::string> {
@@ -106,6 +161,10 @@ int Run(int argc, char** argv) {
       with_shift = *sh != "0";
     } else if (auto o = value("--open3d")) {
       with_open3d = *o != "0";
+    } else if (auto k = value("--stride")) {
+      stride = std::stoi(*k);
+    } else if (auto nv = value("--views")) {
+      views = std::stoi(*nv);
     } else if (auto d = value("--data")) {
       data_dir = *d;
     } else if (auto s = value("--sizes")) {
@@ -198,7 +257,11 @@ int Run(int argc, char** argv) {
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
   // frames, then shift by E/3 sideways; time the extraction of the old volume
   // against moving the voxels out (point cloud, Ω) and in.
-  double shift_ms = 0, shift_extraction_ms = 0, ray_cast_ms_per_view = 0;
+  double shift_ms = 0, shift_extraction_ms = 0;
+  const PinholeCamera camera = PaperCamera();
+  std::vector<RayCastRecord> ray_casts;
+  Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
+  int view_count = 0;
   size_t shift_cloud = 0;
   int64_t shift_omega_nodes = 0, shift_omega_voxels = 0;
   if (with_shift) {
@@ -210,12 +273,6 @@ int Run(int argc, char** argv) {
     TsdfFusion fusion(params, poses[0] * Eigen::Vector3d(0, 0, E / 2));
     for (int i = 0; i < std::min(frames, 5); ++i) fusion.Integrate(depth_m[i], dataset.camera, poses[i]);
     fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
-    // RCV/RCP: ray cast kRayCastViews dataset poses through the shifted
-    // volume, extrapolated to the paper's 960 views.
-    RayCaster caster(fusion.volume());
-    const auto r0 = Clock::now();
-    for (int i = 0; i < kRayCastViews; ++i) caster.Score(dataset.camera, poses[i % frames]);
-    ray_cast_ms_per_view = Ms(r0, Clock::now()) / kRayCastViews;
     shift_ms = fusion.stats().last_shift_ms;
     shift_extraction_ms = fusion.stats().last_extraction_ms;
     shift_cloud = fusion.cloud_size();
@@ -224,6 +281,55 @@ int Run(int argc, char** argv) {
     std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms, extraction "
               << shift_extraction_ms << " ms; point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
+
+    // RCV/RCP: a POI on the surface at the centre of the first frame, made
+    // unknown (POI_INIT); its candidate views scored on the volume shifted
+    // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
+    // both RCP and RCV.
+    // The surface pixel nearest the image centre whose depth lies inside
+    // the volume the first frame was fused into; else that volume's centre.
+    const cv::Mat& d0 = depth_m[0];
+    poi_W = poses[0] * Eigen::Vector3d(0, 0, E / 2);
+    double best = 1e30;
+    for (int v = 0; v < d0.rows; ++v)
+      for (int u = 0; u < d0.cols; ++u) {
+        const float z = d0.at<float>(v, u);
+        const double r2 = (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
+        if (z > 0.7 && z < E - 0.25 && r2 < best) {
+          best = r2;
+          poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
+        }
+      }
+    fusion.InitPois({{poi_W, kPoiRadiusM}});
+    const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
+    view_count = static_cast<int>(candidates.size());
+    for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
+      RayCastParams rc;
+      rc.ray_stride = k;
+      RayCastTimings timings;
+      RayCastRecord record;
+      record.stride = k;
+      const double cpu0 = ProcessCpuS();
+      record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
+      record.cpu_s = ProcessCpuS() - cpu0;
+      record.shift_s = timings.shift_s;
+      record.raycast_s = timings.raycast_s;
+      std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x" << camera.height
+                << " stride " << k << ": shift " << record.shift_s << " s, ray cast " << record.raycast_s
+                << " s (" << 1000 * record.raycast_s / candidates.size() << " ms/view), CPU " << record.cpu_s
+                << " s\n";
+      int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
+      for (const RayCastScore& score : record.scores) {
+        steps += score.voxel_steps;
+        leaps += score.leaps;
+        rays += score.rays;
+        frontier += score.frontier_pixels;
+      }
+      std::cerr << "  per ray: " << static_cast<double>(steps) / rays << " voxel steps, "
+                << static_cast<double>(leaps) / rays << " leaps; frontier pixels "
+                << static_cast<double>(frontier) / record.scores.size() << " per view\n";
+      ray_casts.push_back(std::move(record));
+    }
   }
 
   std::ostringstream json;
@@ -250,11 +356,55 @@ int Run(int argc, char** argv) {
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
-    json << ",\n  \"ray_cast\": {\"views_timed\": " << kRayCastViews
-         << ", \"ms_per_view\": " << ray_cast_ms_per_view
-         << ", \"ms_for_960_views\": " << ray_cast_ms_per_view * 960 << ", \"image\": ["
-         << dataset.camera.width << ", " << dataset.camera.height
-         << "], \"note\": \"RCV and RCP share one ray cast; no simulated shift\"}";
+    // Gains at the stride against stride 1: the ratio of the summed gains,
+    // the median per-view ratio, and how good the stride's best view is at
+    // stride 1 (1: it picks a view as good as stride 1's best).
+    const RayCastRecord& full = ray_casts.front();
+    const RayCastRecord& used = ray_casts.back();
+    auto accuracy = [&](auto gain) {
+      double sum_full = 0, sum_used = 0;
+      std::vector<double> ratios;
+      size_t best_full = 0, best_used = 0;
+      for (size_t i = 0; i < full.scores.size(); ++i) {
+        const double g1 = gain(full.scores[i]), gk = gain(used.scores[i]);
+        sum_full += g1;
+        sum_used += gk;
+        if (g1 > 0) ratios.push_back(gk / g1);
+        if (g1 > gain(full.scores[best_full])) best_full = i;
+        if (gk > gain(used.scores[best_used])) best_used = i;
+      }
+      std::sort(ratios.begin(), ratios.end());
+      std::ostringstream out;
+      out << "{\"sum_ratio\": " << (sum_full > 0 ? sum_used / sum_full : 0)
+          << ", \"median_view_ratio\": " << (ratios.empty() ? 0 : ratios[ratios.size() / 2])
+          << ", \"min_view_ratio\": " << (ratios.empty() ? 0 : ratios.front())
+          << ", \"max_view_ratio\": " << (ratios.empty() ? 0 : ratios.back())
+          << ", \"best_view_same\": " << (best_full == best_used ? "true" : "false")
+          << ", \"best_view_gain_at_stride_1_vs_best\": "
+          << (gain(full.scores[best_full]) > 0 ? gain(full.scores[best_used]) / gain(full.scores[best_full]) : 0)
+          << "}";
+      return out.str();
+    };
+    const double per960 = 960.0 / std::max(1, view_count);
+    json << ",\n  \"ray_cast\": {\"views\": " << view_count << ", \"image\": [" << camera.width << ", "
+         << camera.height << "], \"focal_px\": " << camera.fx << ", \"poi_W\": [" << poi_W.x() << ", "
+         << poi_W.y() << ", " << poi_W.z() << "], \"poi_radius_m\": " << kPoiRadiusM
+         << ", \"note\": \"one cast gives RCP and RCV; times are shift (simulated, to the POI) + ray cast, per 960 views\", \"runs\": [";
+    for (size_t i = 0; i < ray_casts.size(); ++i) {
+      const RayCastRecord& r = ray_casts[i];
+      json << (i ? ", " : "") << "{\"stride\": " << r.stride << ", \"shift_s\": " << r.shift_s
+           << ", \"raycast_s\": " << r.raycast_s << ", \"cpu_s\": " << r.cpu_s << ", \"ms_per_view\": " << 1000 * r.raycast_s / view_count
+           << ", \"rcv_960_views_s\": " << (r.shift_s + r.raycast_s * per960)
+           << ", \"rcp_960_views_s\": " << (r.shift_s + r.raycast_s * per960) << "}";
+    }
+    json << "], \"stride\": " << used.stride
+         << ", \"rcv_960_views_s\": " << used.shift_s + used.raycast_s * per960
+         << ", \"rcp_960_views_s\": " << used.shift_s + used.raycast_s * per960
+         << ", \"rcp_accuracy_vs_stride_1\": "
+         << accuracy([](const RayCastScore& s) { return s.rcp_gain_m2; })
+         << ", \"rcv_accuracy_vs_stride_1\": "
+         << accuracy([](const RayCastScore& s) { return s.rcv_gain_voxels; }) << ", \"paper_rcv_960_views_s\": 9.14"
+         << ", \"paper_rcp_960_views_s\": 4.83}";
   }
   json << "\n}\n";
   std::cout << json.str();

@@ -61,6 +61,7 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
   if (!(block_size_m > 0) || !std::isfinite(block_size_m)) {
     throw std::invalid_argument("TsdfService: block_size_m must be positive");
   }
+  params_.ray_cast.Validate();
   subscriptions_.push_back(bus_.Subscribe<depth_frame_t>(
       channels_.depth_frame, [this](const depth_frame_t& m, const MessageInfo&) { OnDepthFrame(m); }));
   subscriptions_.push_back(bus_.Subscribe<poi_init_t>(
@@ -388,29 +389,41 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
       throw std::invalid_argument("num_views " + std::to_string(request.num_views) + " not in [0, 100000]");
     }
     const PinholeCamera camera = CameraFromLcm(request.intrinsics);
-    std::vector<Isometry3> poses;
+    const double volume_edge_m = fusion_.volume().resolution() * fusion_.volume().voxel_m();
+    // The executive may round the edge (the paper's 1.5 m for 512 x 2.9 mm):
+    // a size within 2 % (or a voxel) is this volume; another is an error.
+    const double size_tolerance_m = std::max(fusion_.volume().voxel_m(), 0.02 * volume_edge_m);
+    std::vector<RayCastView> views;
+    views.reserve(request.num_views);
     for (int i = 0; i < request.num_views; ++i) {
       try {
-        poses.push_back(PoseFromLcm(request.X_WC[i]));
+        RayCastView view;
+        view.X_WC = PoseFromLcm(request.X_WC[i]);
+        view.volume_center_W = Eigen::Vector3d(request.volume_center_W[i][0], request.volume_center_W[i][1],
+                                               request.volume_center_W[i][2]);
+        if (!view.volume_center_W.allFinite() || view.volume_center_W.cwiseAbs().maxCoeff() > 1e4)
+          throw std::invalid_argument("volume centre is not finite or beyond 1e4 m");
+        const double size = request.volume_size_m[i];
+        if (!(std::abs(size - volume_edge_m) <= size_tolerance_m))
+          throw std::invalid_argument("volume size " + std::to_string(size) + " m is not this volume's " +
+                                      std::to_string(volume_edge_m) + " m");
+        views.push_back(view);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("view " + std::to_string(i) + ": " + e.what());
       }
     }
-    // The simulated shift (a volume centred on each view's POI) is not in the
-    // library yet (ray_cast.h): views are scored on the current volume.
-    RayCaster caster(fusion_.volume());
-    const auto tr = std::chrono::steady_clock::now();
-    shift_s = Seconds(ts, tr);
-    std::vector<RayCastScore> scores;
-    scores.reserve(poses.size());
-    for (const Isometry3& X_WC : poses) scores.push_back(caster.Score(camera, X_WC));
+    // Per distinct centre, the volume as a shift there would leave it
+    // (simulated: the live volume does not move), then the rays.
+    RayCastTimings timings;
+    const std::vector<RayCastScore> scores = ScoreViews(fusion_, camera, views, params_.ray_cast, &timings);
+    shift_s = Seconds(ts, std::chrono::steady_clock::now()) - timings.raycast_s;
+    raycast_s = timings.raycast_s;
     const auto tg = std::chrono::steady_clock::now();
-    raycast_s = Seconds(tr, tg);
     for (int i = 0; i < request.num_views; ++i) {
       result.view_indices.push_back(i);
       result.gains.push_back(request.method == score_request_t::METHOD_RCP
                                  ? static_cast<float>(scores[i].rcp_gain_m2)
-                                 : static_cast<float>(scores[i].rcv_unknown_voxels));
+                                 : static_cast<float>(scores[i].rcv_gain_voxels));
     }
     score_s = Seconds(tg, std::chrono::steady_clock::now());
   } catch (const std::invalid_argument& e) {

@@ -125,6 +125,20 @@ void Visit(const Node& node, const Eigen::Vector3i& origin, int size, const Eige
       }
 }
 
+template <class Fn>
+void VisitLeaves(const Node& node, const Eigen::Vector3i& origin, int size, const Eigen::Vector3i& lo,
+                 const Eigen::Vector3i& hi, const Fn& fn) {
+  if (Disjoint(origin, size, lo, hi)) return;
+  if (node.children) {
+    const int half = size / 2;
+    for (int i = 0; i < 8; ++i)
+      VisitLeaves((*node.children)[i], ChildOrigin(origin, half, i), half, lo, hi, fn);
+    return;
+  }
+  if (node.brick) return fn(origin, size, uint16_t{0}, node.brick->data());
+  if (node.w) fn(origin, size, node.w, static_cast<const uint16_t*>(nullptr));
+}
+
 void Count(const Node& node, int64_t volume, int64_t& known, int64_t& nodes) {
   ++nodes;
   if (node.brick) {
@@ -188,6 +202,12 @@ uint16_t EmptyOctree::Get(const Eigen::Vector3i& k) const {
 void EmptyOctree::ForEachInBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
                                const std::function<void(const Eigen::Vector3i&, uint16_t)>& fn) const {
   internal_octree::Visit(*root_, Eigen::Vector3i::Constant(-half_), 2 * half_, lo, hi, fn);
+}
+
+void EmptyOctree::ForEachLeafInBox(
+    const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+    const std::function<void(const Eigen::Vector3i&, int, uint16_t, const uint16_t*)>& fn) const {
+  internal_octree::VisitLeaves(*root_, Eigen::Vector3i::Constant(-half_), 2 * half_, lo, hi, fn);
 }
 
 void EmptyOctree::FillBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, uint16_t w) {

@@ -116,6 +116,7 @@ ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
       ++it;
     }
   }
+  volume_.UpdateBlockKinds();
   const auto t2 = Clock::now();
   ++stats_.shifts;
   stats_.last_extraction_ms = Ms(t0, t1);

@@ -1,103 +1,530 @@
 #include "frontel/tsdf/ray_cast.h"
 
 #include <algorithm>
-#include <atomic>
+#include <array>
+#include <chrono>
 #include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
 #include <stdexcept>
+#include <string>
+#include <thread>
+#include <tuple>
 
 #include "parallel.h"
 
 namespace frontel::tsdf {
 namespace {
 
-// March step along the ray, in voxels: half a voxel rarely skips one.
-constexpr double kStepVoxels = 0.5;
+constexpr int kB = kBlockEdge;
+constexpr int kBV = TsdfVolume::kBlockVoxels;
+constexpr int16_t kEmptyV = static_cast<int16_t>(kTsdfScale);  // v = v_max
+constexpr uint8_t kFar = 255;                                  // leap distance cap, blocks
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+int LocalIndex(int x, int y, int z) { return ((z & 7) * kB + (y & 7)) * kB + (x & 7); }
+
+int ResolveThreads(int threads) {
+  return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 }  // namespace
 
-RayCaster::RayCaster(const TsdfVolume& volume, bool skip_empty_blocks)
-    : volume_(volume),
-      skip_empty_blocks_(skip_empty_blocks),
-      visited_(static_cast<size_t>(volume.resolution()) * volume.resolution() * volume.resolution()) {}
+void RayCastParams::Validate() const {
+  if (ray_stride < 1 || ray_stride > 16)
+    throw std::invalid_argument("RayCastParams: ray_stride must be in [1, 16], got " + std::to_string(ray_stride));
+  if (threads < 0 || threads > 256)
+    throw std::invalid_argument("RayCastParams: threads must be in [0, 256], got " + std::to_string(threads));
+}
 
-RayCastScore RayCaster::Score(const PinholeCamera& camera, const Isometry3& X_WC) {
-  camera.Validate();
-  if (!IsFinite(X_WC)) throw std::invalid_argument("RayCaster::Score: pose X_WC is not finite");
-  std::fill(visited_.begin(), visited_.end(), 0);
-  // Blocks whose voxels are all known empty: a ray crosses them in one step.
-  const int nb = volume_.blocks_per_edge();
-  std::vector<uint8_t> empty_block(static_cast<size_t>(nb) * nb * nb, 0);
-  if (skip_empty_blocks_) {
-    internal::ParallelFor(
-        static_cast<int64_t>(empty_block.size()), 64, volume_.threads(), [&](int64_t b0, int64_t b1, int) {
-          for (int64_t b = b0; b < b1; ++b) {
-            const Voxel* block = &volume_.at(0, 0, 0) + b * TsdfVolume::kBlockVoxels;
-            empty_block[b] = std::all_of(block, block + TsdfVolume::kBlockVoxels,
-                                         [](const Voxel& v) { return v.w > 0 && v.v >= 0; });
-          }
-        });
-  }
-  const double e = volume_.voxel_m();
-  const int n = volume_.resolution();
-  const Eigen::Vector3d origin_W = volume_.origin_k().cast<double>() * e;
-  const Eigen::Vector3d eye_V = (X_WC.translation() - origin_W) / e;  // in voxel units, volume frame
-  const double F = camera.fx;
-  std::atomic<int64_t> voxels{0}, pixels{0};
-  std::atomic<double> gain{0};
-  internal::ParallelFor(camera.height, 4, volume_.threads(), [&](int64_t v0, int64_t v1, int) {
-    double my_gain = 0;
-    int64_t my_voxels = 0, my_pixels = 0;
-    for (int v = static_cast<int>(v0); v < v1; ++v)
-      for (int u = 0; u < camera.width; ++u) {
-        // Ray in voxel units per metre of depth z_C.
-        const Eigen::Vector3d ray_V = X_WC.linear() * camera.Unproject(u, v, 1.0) / e;
-        const double dz = kStepVoxels / ray_V.norm();  // depth step for half a voxel of ray
-        // Slab test against the interior [1, n - 1)³: march only inside it.
-        double z_in = camera.min_range_m, z_out = camera.max_range_m;
-        for (int a = 0; a < 3 && z_in <= z_out; ++a) {
-          if (std::abs(ray_V[a]) < 1e-12) {
-            if (eye_V[a] < 1 || eye_V[a] >= n - 1) z_out = -1;
-            continue;
-          }
-          double t0 = (1 - eye_V[a]) / ray_V[a], t1 = (n - 1 - eye_V[a]) / ray_V[a];
-          if (t0 > t1) std::swap(t0, t1);
-          z_in = std::max(z_in, t0);
-          z_out = std::min(z_out, t1);
+// ---------------------------------------------------------------------------
+// RayCastVolume
+
+void RayCastVolume::Init(const TsdfVolume& live, const Eigen::Vector3i& origin_k) {
+  n_ = live.resolution();
+  nb_ = live.blocks_per_edge();
+  e_ = live.voxel_m();
+  threads_ = live.threads();
+  origin_k_ = origin_k;
+  const size_t blocks = static_cast<size_t>(nb_) * nb_ * nb_;
+  kind_.assign(blocks, static_cast<uint8_t>(BlockKind::kUnknown));
+  data_.assign(blocks, nullptr);
+  uniform_w_.assign(blocks, 0);
+  // Blocks the live volume overlaps (origins are multiples of kBlockEdge, so
+  // blocks coincide): borrowed as they are.
+  const Eigen::Vector3i db = (origin_k - live.origin_k()) / kB;
+  internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
+    for (int bz = static_cast<int>(z0); bz < z1; ++bz)
+      for (int by = 0; by < nb_; ++by)
+        for (int bx = 0; bx < nb_; ++bx) {
+          const Eigen::Vector3i l(bx + db.x(), by + db.y(), bz + db.z());
+          if ((l.array() < 0).any() || (l.array() >= nb_).any()) continue;
+          const size_t b = Block(bx, by, bz);
+          kind_[b] = static_cast<uint8_t>(live.block_kind(l.x(), l.y(), l.z()));
+          data_[b] = live.block_data(l.x(), l.y(), l.z());
         }
-        for (double z = z_in; z < z_out; z += dz) {
-          const Eigen::Vector3d p = eye_V + z * ray_V;
-          const int x = std::clamp(static_cast<int>(std::floor(p.x())), 1, n - 2);
-          const int y = std::clamp(static_cast<int>(std::floor(p.y())), 1, n - 2);
-          const int k = std::clamp(static_cast<int>(std::floor(p.z())), 1, n - 2);
-          if (skip_empty_blocks_ &&
-              empty_block[(static_cast<size_t>(k >> 3) * nb + (y >> 3)) * nb + (x >> 3)]) {
-            // Jump to where the ray leaves this block, less a step.
-            double exit = z_out;
-            const Eigen::Vector3i b = Eigen::Vector3i(x >> 3, y >> 3, k >> 3) * kBlockEdge;
-            for (int a = 0; a < 3; ++a) {
-              if (std::abs(ray_V[a]) < 1e-12) continue;
-              const double bound = ray_V[a] > 0 ? b[a] + kBlockEdge : b[a];
-              exit = std::min(exit, (bound - eye_V[a]) / ray_V[a]);
-            }
-            z = std::max(z, exit - dz);
-            continue;
-          }
-          const Voxel& voxel = volume_.at(x, y, k);
-          if (voxel.w > 0 && voxel.v >= 0) continue;  // empty: go on
-          if (voxel.w == 0) {
-            my_gain += (z / F) * (z / F);
-            ++my_pixels;
-            std::atomic_ref<uint8_t> bit(visited_[volume_.Index(x, y, k)]);
-            if (bit.exchange(1) == 0) ++my_voxels;
-          }
-          break;  // first non-empty voxel
+  });
+}
+
+RayCastVolume::RayCastVolume(const TsdfVolume& volume) {
+  Init(volume, volume.origin_k());
+  Finish();
+}
+
+RayCastVolume::RayCastVolume(const TsdfFusion& fusion, const Eigen::Vector3d& center_W) {
+  if (!center_W.allFinite()) throw std::invalid_argument("RayCastVolume: volume centre is not finite");
+  const TsdfVolume& live = fusion.volume();
+  const Eigen::Vector3i origin = fusion.OriginFor(center_W);
+  Init(live, origin);
+  const Eigen::Vector3i d = origin - live.origin_k();
+  if (!d.isZero()) {
+    // Outside the live volume, what ShiftTo would stream in: Ω's empty voxels
+    // and the point cloud (neither holds a voxel inside the live volume).
+    const Eigen::Vector3i hi = origin + Eigen::Vector3i::Constant(n_ - 1);
+    const Eigen::Vector3i live_lo = live.origin_k(), live_hi = live_lo + Eigen::Vector3i::Constant(n_ - 1);
+    auto in_live = [&](const Eigen::Vector3i& k) {
+      return (k.array() >= live_lo.array()).all() && (k.array() <= live_hi.array()).all();
+    };
+    std::vector<const uint16_t*> brick(kind_.size(), nullptr);
+    fusion.omega().ForEachLeafInBox(
+        origin, hi, [&](const Eigen::Vector3i& leaf, int edge, uint16_t w, const uint16_t* weights) {
+          const Eigen::Vector3i a = leaf.cwiseMax(origin) - origin;
+          const Eigen::Vector3i c = (leaf + Eigen::Vector3i::Constant(edge - 1)).cwiseMin(hi) - origin;
+          for (int bz = a.z() / kB; bz <= c.z() / kB; ++bz)
+            for (int by = a.y() / kB; by <= c.y() / kB; ++by)
+              for (int bx = a.x() / kB; bx <= c.x() / kB; ++bx) {
+                if (in_live(origin + Eigen::Vector3i(bx, by, bz) * kB)) continue;
+                const size_t b = Block(bx, by, bz);
+                if (weights) {
+                  brick[b] = weights;
+                } else {
+                  kind_[b] = static_cast<uint8_t>(BlockKind::kEmpty);
+                  uniform_w_[b] = w;
+                }
+              }
+        });
+    struct CloudVoxel {
+      uint32_t block;
+      uint16_t local;
+      Voxel voxel;
+    };
+    std::vector<CloudVoxel> cloud;
+    fusion.ForEachCloudVoxel([&](const Eigen::Vector3i& k, const Voxel& voxel) {
+      const Eigen::Vector3i l = k - origin;
+      if ((l.array() < 0).any() || (l.array() >= n_).any() || in_live(k)) return;
+      cloud.push_back({static_cast<uint32_t>(Block(l.x() / kB, l.y() / kB, l.z() / kB)),
+                       static_cast<uint16_t>(LocalIndex(l.x(), l.y(), l.z())), voxel});
+    });
+    std::sort(cloud.begin(), cloud.end(), [](const CloudVoxel& p, const CloudVoxel& q) {
+      return p.block != q.block ? p.block < q.block : p.local < q.local;
+    });
+    // Blocks with a brick or cloud voxels get voxels of their own.
+    std::vector<uint8_t> build(kind_.size(), 0);
+    for (size_t b = 0; b < brick.size(); ++b) build[b] = brick[b] != nullptr;
+    for (const CloudVoxel& c : cloud) build[c.block] = 1;
+    std::vector<uint32_t> built;
+    for (size_t b = 0; b < build.size(); ++b)
+      if (build[b]) built.push_back(static_cast<uint32_t>(b));
+    pool_.assign(built.size() * kBV, Voxel{});
+    internal::ParallelFor(static_cast<int64_t>(built.size()), 64, threads_, [&](int64_t i0, int64_t i1, int) {
+      for (int64_t i = i0; i < i1; ++i) {
+        const uint32_t b = built[i];
+        Voxel* out = &pool_[static_cast<size_t>(i) * kBV];
+        if (brick[b]) {
+          for (int j = 0; j < kBV; ++j) out[j] = brick[b][j] ? Voxel{kEmptyV, brick[b][j]} : Voxel{};
+        } else if (uniform_w_[b]) {
+          std::fill(out, out + kBV, Voxel{kEmptyV, uniform_w_[b]});
+        }
+        auto it = std::lower_bound(cloud.begin(), cloud.end(), b,
+                                   [](const CloudVoxel& c, uint32_t block) { return c.block < block; });
+        for (; it != cloud.end() && it->block == b; ++it) out[it->local] = it->voxel;
+        kind_[b] = static_cast<uint8_t>(ClassifyBlock(out));
+        data_[b] = out;
+      }
+    });
+  }
+  Finish();
+}
+
+void RayCastVolume::Finish() {
+  slot_.assign(kind_.size(), -1);
+  std::vector<size_t> mixed;
+  for (size_t b = 0; b < kind_.size(); ++b)
+    if (kind_[b] == static_cast<uint8_t>(BlockKind::kMixed)) {
+      slot_[b] = static_cast<int32_t>(mixed.size());
+      mixed.push_back(b);
+    }
+  mixed_.assign(mixed.size(), MixedBits{});
+  internal::ParallelFor(static_cast<int64_t>(mixed.size()), 256, threads_, [&](int64_t i0, int64_t i1, int) {
+    for (int64_t i = i0; i < i1; ++i) {
+      const Voxel* voxels = data_[mixed[i]];
+      MixedBits& bits = mixed_[i];
+      for (int j = 0; j < kBV; ++j) {
+        const uint64_t mask = uint64_t{1} << (j & 63);
+        if (voxels[j].w == 0) {
+          bits.unknown[j >> 6] |= mask;
+        } else if (voxels[j].v >= 0) {
+          bits.empty[j >> 6] |= mask;
         }
       }
-    gain.fetch_add(my_gain);
-    voxels += my_voxels;
-    pixels += my_pixels;
+    }
   });
-  return {gain.load(), voxels.load(), pixels.load()};
+
+  // Chessboard distance transform over the blocks (two raster passes of the
+  // 26-neighbourhood with unit weights are exact for it): a ray in an empty
+  // block at distance D crosses the (2D - 1)³ cube of empty blocks around it
+  // in one step. Outside the volume counts as empty (rays are clipped).
+  leap_.assign(kind_.size(), 0);
+  for (size_t b = 0; b < kind_.size(); ++b)
+    leap_[b] = kind_[b] == static_cast<uint8_t>(BlockKind::kEmpty) ? kFar : 0;
+  auto pass = [&](int sign) {
+    const int begin = sign > 0 ? 0 : nb_ - 1, end = sign > 0 ? nb_ : -1;
+    for (int bz = begin; bz != end; bz += sign)
+      for (int by = begin; by != end; by += sign)
+        for (int bx = begin; bx != end; bx += sign) {
+          uint8_t& d = leap_[Block(bx, by, bz)];
+          if (d == 0) continue;
+          int best = d;
+          // The 13 neighbours already visited in this raster order.
+          for (int dz = -1; dz <= 0; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+                const int x = bx + sign * dx, y = by + sign * dy, z = bz + sign * dz;
+                if (x < 0 || y < 0 || z < 0 || x >= nb_ || y >= nb_ || z >= nb_) continue;
+                best = std::min(best, leap_[Block(x, y, z)] + 1);
+              }
+          d = static_cast<uint8_t>(std::min<int>(best, kFar));
+        }
+  };
+  pass(+1);
+  pass(-1);
+}
+
+Voxel RayCastVolume::At(int x, int y, int z) const {
+  if (x < 0 || y < 0 || z < 0 || x >= n_ || y >= n_ || z >= n_)
+    throw std::out_of_range("RayCastVolume::At: voxel outside the volume");
+  const size_t b = Block(x / kB, y / kB, z / kB);
+  if (data_[b]) return data_[b][LocalIndex(x, y, z)];
+  return uniform_w_[b] ? Voxel{kEmptyV, uniform_w_[b]} : Voxel{};
+}
+
+// ---------------------------------------------------------------------------
+// RayCaster
+
+namespace {
+
+struct WalkVolume {
+  int n, nb;
+  const uint8_t* leap;
+  const uint8_t* kind;
+  const int32_t* slot;
+  const RayCastVolume::MixedBits* mixed;
+};
+
+// A ray in local voxel units: p(t) = p0 + t d, t the depth z_C in metres,
+// clipped to [t_in, t_out); inv = 1/d (0 where d = 0), td = |inv|.
+struct Ray {
+  double p0[3], d[3], inv[3], td[3];
+  int step[3];
+  double t_in, t_out;
+};
+
+struct Hit {
+  double t;      // depth where the ray enters the voxel
+  size_t block;  // block index of the voxel
+  int local;     // index in the block
+};
+
+// Walks the ray voxel by voxel (Amanatides-Woo) from t_in; with kSkip it
+// leaps over the all-empty cube of blocks around each empty block. Returns
+// true when the first non-empty voxel is unknown (filling hit), false when it
+// is occupied or the ray leaves first.
+template <bool kSkip>
+inline bool Walk(const WalkVolume& w, const Ray& r, Hit* hit, RayCastScore* cost) {
+  const int n = w.n, nb = w.nb;
+  const int sx = r.step[0], sy = r.step[1], sz = r.step[2];
+  const double tdx = r.td[0], tdy = r.td[1], tdz = r.td[2];
+  const double t_out = r.t_out;
+  auto floor_at = [&](int a, double t) { return static_cast<int>(std::floor(r.p0[a] + t * r.d[a])); };
+  auto next_t = [&](int a, int c) {
+    return r.step[a] == 0 ? kInf : (c + (r.step[a] > 0 ? 1 : 0) - r.p0[a]) * r.inv[a];
+  };
+  double t = r.t_in;
+  int cx = std::clamp(floor_at(0, t), 1, n - 2);
+  int cy = std::clamp(floor_at(1, t), 1, n - 2);
+  int cz = std::clamp(floor_at(2, t), 1, n - 2);
+  double tx = next_t(0, cx), ty = next_t(1, cy), tz = next_t(2, cz);
+  int64_t steps = 0, leaps = 0;
+  bool unknown = false;
+  for (;;) {
+    const int bx = cx >> 3, by = cy >> 3, bz = cz >> 3;
+    const size_t b = (static_cast<size_t>(bz) * nb + by) * nb + bx;
+    if (kSkip && w.leap[b]) {
+      // Leave the cube of blocks around b that is all known empty: on the
+      // exit axis into the next voxel, on the others where the ray is.
+      ++leaps;
+      const int D = w.leap[b] - 1;
+      const int lo[3] = {(bx - D) * kB, (by - D) * kB, (bz - D) * kB};
+      const int hi[3] = {(bx + D + 1) * kB, (by + D + 1) * kB, (bz + D + 1) * kB};
+      double t_exit = kInf;
+      int axis = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (r.step[a] == 0) continue;
+        const double ta = ((r.step[a] > 0 ? hi[a] : lo[a]) - r.p0[a]) * r.inv[a];
+        if (ta < t_exit) t_exit = ta, axis = a;
+      }
+      t = std::max(t, t_exit);
+      if (t >= t_out) break;
+      int c[3];
+      for (int a = 0; a < 3; ++a)
+        c[a] = a == axis ? (r.step[a] > 0 ? hi[a] : lo[a] - 1) : std::clamp(floor_at(a, t), lo[a], hi[a] - 1);
+      if (c[axis] < 1 || c[axis] > n - 2) break;
+      cx = std::clamp(c[0], 1, n - 2);
+      cy = std::clamp(c[1], 1, n - 2);
+      cz = std::clamp(c[2], 1, n - 2);
+      tx = next_t(0, cx), ty = next_t(1, cy), tz = next_t(2, cz);
+      continue;
+    }
+    const uint8_t kind = w.kind[b];
+    if (kind == static_cast<uint8_t>(BlockKind::kUnknown)) {
+      unknown = true;
+      hit->t = t, hit->block = b, hit->local = LocalIndex(cx, cy, cz);
+      break;
+    }
+    const RayCastVolume::MixedBits* m = kind == static_cast<uint8_t>(BlockKind::kMixed) ? &w.mixed[w.slot[b]] : nullptr;
+    bool stop = false, left = false;
+    // Within the block, register-resident.
+    for (;;) {
+      if (m) {
+        const int li = LocalIndex(cx, cy, cz);
+        if (!((m->empty[li >> 6] >> (li & 63)) & 1)) {
+          unknown = (m->unknown[li >> 6] >> (li & 63)) & 1;
+          if (unknown) hit->t = t, hit->block = b, hit->local = li;
+          stop = true;
+          break;
+        }
+      }
+      ++steps;
+      if (tx < ty && tx < tz) {
+        t = tx;
+        cx += sx;
+        tx += tdx;
+        if (t >= t_out || cx < 1 || cx > n - 2) {
+          left = true;
+          break;
+        }
+        if ((cx >> 3) != bx) break;
+      } else if (ty < tz) {
+        t = ty;
+        cy += sy;
+        ty += tdy;
+        if (t >= t_out || cy < 1 || cy > n - 2) {
+          left = true;
+          break;
+        }
+        if ((cy >> 3) != by) break;
+      } else {
+        t = tz;
+        cz += sz;
+        tz += tdz;
+        if (t >= t_out || cz < 1 || cz > n - 2) {
+          left = true;
+          break;
+        }
+        if ((cz >> 3) != bz) break;
+      }
+    }
+    if (stop || left) break;
+  }
+  cost->voxel_steps += steps;
+  cost->leaps += leaps;
+  return unknown;
+}
+
+}  // namespace
+
+
+// RCV's visited bits: 512 bits per block a ray ended in, found through a
+// per-block slot table; cleared per view by the list of blocks used, so a
+// view costs what its rays touched, not the volume.
+class RayCaster::Visited {
+ public:
+  explicit Visited(size_t blocks) : slot_(blocks, -1) {}
+  bool TestAndSet(size_t block, int local) {
+    int32_t& s = slot_[block];
+    if (s < 0) {
+      s = static_cast<int32_t>(used_.size());
+      used_.push_back(block);
+      if (bits_.size() < used_.size()) bits_.emplace_back();
+      bits_[s].fill(0);
+    }
+    uint64_t& word = bits_[s][local >> 6];
+    const uint64_t mask = uint64_t{1} << (local & 63);
+    const bool fresh = (word & mask) == 0;
+    word |= mask;
+    return fresh;
+  }
+  void Clear() {
+    for (size_t b : used_) slot_[b] = -1;
+    used_.clear();
+  }
+
+ private:
+  std::vector<int32_t> slot_;
+  std::vector<std::array<uint64_t, kBV / 64>> bits_;
+  std::vector<size_t> used_;
+};
+
+RayCaster::RayCaster(const RayCastVolume& volume, const RayCastParams& params, bool skip_empty_blocks)
+    : volume_(volume), params_(params), skip_empty_blocks_(skip_empty_blocks) {
+  params_.Validate();
+  threads_ = ResolveThreads(params_.threads);
+}
+
+RayCastScore RayCaster::Score(const PinholeCamera& camera, const Isometry3& X_WC) const {
+  Visited visited(volume_.kind_.size());
+  return ScoreOne(camera, X_WC, visited);
+}
+
+std::vector<RayCastScore> RayCaster::ScoreViews(const PinholeCamera& camera,
+                                                const std::vector<Isometry3>& X_WC) const {
+  camera.Validate();
+  for (size_t i = 0; i < X_WC.size(); ++i)
+    if (!IsFinite(X_WC[i]))
+      throw std::invalid_argument("RayCaster::ScoreViews: pose " + std::to_string(i) + " is not finite");
+  std::vector<RayCastScore> scores(X_WC.size());
+  const int threads = static_cast<int>(std::min<size_t>(threads_, std::max<size_t>(1, X_WC.size())));
+  std::vector<std::unique_ptr<Visited>> visited(threads);
+  internal::ParallelFor(static_cast<int64_t>(X_WC.size()), 1, threads, [&](int64_t i0, int64_t i1, int worker) {
+    if (!visited[worker]) visited[worker] = std::make_unique<Visited>(volume_.kind_.size());
+    for (int64_t i = i0; i < i1; ++i) scores[i] = ScoreOne(camera, X_WC[i], *visited[worker]);
+  });
+  return scores;
+}
+
+RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited) const {
+  camera.Validate();
+  if (!IsFinite(X_WC)) throw std::invalid_argument("RayCaster::Score: pose X_WC is not finite");
+  const RayCastVolume& vol = volume_;
+  const int n = vol.n_, nb = vol.nb_;
+  const double e = vol.e_;
+  const WalkVolume walk{n, nb, vol.leap_.data(), vol.kind_.data(), vol.slot_.data(), vol.mixed_.data()};
+  const bool skip = skip_empty_blocks_;
+  const Eigen::Vector3d p0 = X_WC.translation() / e - vol.origin_k_.cast<double>();  // eye, local voxels
+  const Eigen::Matrix3d R_V = X_WC.linear() / e;
+  const double pixel_area = 1.0 / (camera.fx * camera.fy);  // (z/F)² per z², F² = fx fy
+  const double r = ElementRadius(e);
+  const double gamma_cap = M_PI * r * r;
+  const double voxels_per_m2 = 1.0 / (e * e);
+  const int k = params_.ray_stride;
+  const double z_min = camera.min_range_m, z_max = camera.max_range_m;
+
+  RayCastScore score;
+  visited.Clear();
+  for (int v0 = 0; v0 < camera.height; v0 += k) {
+    const int tile_h = std::min(k, camera.height - v0);
+    const double vc = v0 + (tile_h - 1) / 2.0;
+    for (int u0 = 0; u0 < camera.width; u0 += k) {
+      const int tile_w = std::min(k, camera.width - u0);
+      const double uc = u0 + (tile_w - 1) / 2.0;
+      const int tile_pixels = tile_w * tile_h;
+      ++score.rays;
+      // The ray in local voxels per metre of depth z_C.
+      const Eigen::Vector3d d = R_V * Eigen::Vector3d((uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, 1.0);
+      // Clip to the interior [1, n - 1)³ and the range.
+      double t_in = z_min, t_out = z_max;
+      std::array<int, 3> step{};
+      std::array<double, 3> t_delta{}, inv{};
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-12) {
+          if (p0[a] < 1 || p0[a] >= n - 1) t_out = -1;
+          step[a] = 0;
+          t_delta[a] = kInf;
+          inv[a] = 0;
+          continue;
+        }
+        inv[a] = 1.0 / d[a];
+        double t0 = (1 - p0[a]) * inv[a], t1 = (n - 1 - p0[a]) * inv[a];
+        if (t0 > t1) std::swap(t0, t1);
+        t_in = std::max(t_in, t0);
+        t_out = std::min(t_out, t1);
+        step[a] = d[a] > 0 ? 1 : -1;
+        t_delta[a] = std::abs(inv[a]);
+      }
+      if (!(t_in < t_out)) continue;
+      Ray ray;
+      for (int a = 0; a < 3; ++a) {
+        ray.p0[a] = p0[a];
+        ray.d[a] = d[a];
+        ray.inv[a] = inv[a];
+        ray.td[a] = t_delta[a];
+        ray.step[a] = step[a];
+      }
+      ray.t_in = t_in;
+      ray.t_out = t_out;
+      Hit hit;
+      const bool unknown = skip ? Walk<true>(walk, ray, &hit, &score) : Walk<false>(walk, ray, &hit, &score);
+      if (unknown) {
+        const double t = hit.t;
+        score.frontier_pixels += tile_pixels;
+        score.rcp_gain_m2 += tile_pixels * std::min(t * t * pixel_area, gamma_cap);
+        if (visited.TestAndSet(hit.block, hit.local)) {
+          ++score.rcv_unknown_voxels;
+          score.rcv_gain_voxels +=
+              std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0, static_cast<double>(tile_pixels));
+        }
+      }
+    }
+  }
+  return score;
+}
+
+// ---------------------------------------------------------------------------
+
+std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
+                                     const std::vector<RayCastView>& views, const RayCastParams& params,
+                                     RayCastTimings* timings) {
+  params.Validate();
+  camera.Validate();
+  // Group by snapped origin, in order of first appearance.
+  std::map<std::tuple<int, int, int>, size_t> group_of;
+  std::vector<std::vector<size_t>> groups;
+  std::vector<Eigen::Vector3d> centers;
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (!views[i].volume_center_W.allFinite())
+      throw std::invalid_argument("view " + std::to_string(i) + ": volume centre is not finite");
+    if (!IsFinite(views[i].X_WC)) throw std::invalid_argument("view " + std::to_string(i) + ": pose is not finite");
+    const Eigen::Vector3i o = fusion.OriginFor(views[i].volume_center_W);
+    const auto [it, fresh] = group_of.emplace(std::make_tuple(o.x(), o.y(), o.z()), groups.size());
+    if (fresh) {
+      groups.emplace_back();
+      centers.push_back(views[i].volume_center_W);
+    }
+    groups[it->second].push_back(i);
+  }
+  std::vector<RayCastScore> scores(views.size());
+  RayCastTimings t;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const auto t0 = Clock::now();
+    const RayCastVolume volume(fusion, centers[g]);
+    const auto t1 = Clock::now();
+    std::vector<Isometry3> poses;
+    poses.reserve(groups[g].size());
+    for (size_t i : groups[g]) poses.push_back(views[i].X_WC);
+    const std::vector<RayCastScore> part = RayCaster(volume, params).ScoreViews(camera, poses);
+    for (size_t j = 0; j < part.size(); ++j) scores[groups[g][j]] = part[j];
+    const auto t2 = Clock::now();
+    t.shift_s += Seconds(t0, t1);
+    t.raycast_s += Seconds(t1, t2);
+    ++t.volumes;
+  }
+  if (timings) *timings = t;
+  return scores;
 }
 
 }  // namespace frontel::tsdf

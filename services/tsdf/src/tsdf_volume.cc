@@ -47,6 +47,22 @@ struct DepthTiles {
 
 }  // namespace
 
+BlockKind ClassifyBlock(const Voxel* block) {
+  bool unknown = false, empty = false;
+  for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+    const Voxel& v = block[i];
+    if (v.w == 0) {
+      unknown = true;
+    } else if (v.v >= 0) {
+      empty = true;
+    } else {
+      return BlockKind::kMixed;  // occupied
+    }
+    if (unknown && empty) return BlockKind::kMixed;
+  }
+  return unknown ? BlockKind::kUnknown : BlockKind::kEmpty;
+}
+
 void VolumeParams::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("tsdf VolumeParams: " + what); };
   if (resolution < 2 * kBlockEdge || resolution > 2048 || resolution % kBlockEdge != 0)
@@ -72,6 +88,7 @@ TsdfVolume::TsdfVolume(const VolumeParams& params, const Eigen::Vector3i& origin
   threads_ = params_.threads > 0 ? params_.threads : std::max(1u, std::thread::hardware_concurrency());
   voxels_.assign(static_cast<size_t>(n_) * n_ * n_, Voxel{});
   touched_.assign(static_cast<size_t>(nb_) * nb_ * nb_, 0);
+  kinds_.assign(touched_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
 }
 
 Eigen::AlignedBox3d TsdfVolume::Bounds_W() const {
@@ -84,15 +101,23 @@ Eigen::Vector3d TsdfVolume::Center_W() const { return Bounds_W().center(); }
 void TsdfVolume::Reset() {
   std::fill(voxels_.begin(), voxels_.end(), Voxel{});
   std::fill(touched_.begin(), touched_.end(), 0);
+  std::fill(kinds_.begin(), kinds_.end(), static_cast<uint8_t>(BlockKind::kUnknown));
 }
 
-void TsdfVolume::MarkAllTouched() { std::fill(touched_.begin(), touched_.end(), 1); }
+void TsdfVolume::UpdateBlockKinds() {
+  internal::ParallelFor(static_cast<int64_t>(kinds_.size()), 4096, threads_, [&](int64_t b0, int64_t b1, int) {
+    for (int64_t b = b0; b < b1; ++b)
+      if (kinds_[b] == kStaleKind)
+        kinds_[b] = static_cast<uint8_t>(ClassifyBlock(&voxels_[static_cast<size_t>(b) * kBlockVoxels]));
+  });
+}
 
 void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
   const Eigen::Vector3i d = origin_k - origin_k_;
   if (d.isZero()) return;
   std::vector<Voxel> moved(voxels_.size());
   std::vector<uint8_t> touched(touched_.size(), 0);
+  std::vector<uint8_t> kinds(kinds_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
   const bool block_aligned = (d.array().unaryExpr([](int v) { return v % kBlockEdge; }) == 0).all();
   if ((d.array().abs() < n_).all() && block_aligned) {
     // Whole blocks move: one contiguous copy each, touched flags with them.
@@ -107,6 +132,7 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
             const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
             std::copy_n(&voxels_[from * kBlockVoxels], kBlockVoxels, &moved[to * kBlockVoxels]);
             touched[to] = touched_[from];
+            kinds[to] = kinds_[from];
           }
     });
   } else if ((d.array().abs() < n_).all()) {
@@ -132,11 +158,14 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
           const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
           const Voxel* block = &moved[b * kBlockVoxels];
           touched[b] = std::any_of(block, block + kBlockVoxels, [](const Voxel& v) { return v.w > 0; });
+          kinds[b] = kStaleKind;
         }
   }
   voxels_.swap(moved);
   touched_.swap(touched);
+  kinds_.swap(kinds);
   origin_k_ = origin_k;
+  UpdateBlockKinds();
 }
 
 int64_t TsdfVolume::ClearSphere(const Eigen::Vector3d& center_W, double radius_m) {
@@ -154,10 +183,11 @@ int64_t TsdfVolume::ClearSphere(const Eigen::Vector3d& center_W, double radius_m
       for (int x = std::max(0, static_cast<int>(std::floor(c.x() - r)));
            x <= std::min(n_ - 1, static_cast<int>(std::ceil(c.x() + r))); ++x) {
         if ((Eigen::Vector3d(x, y, z) - c).squaredNorm() > r * r) continue;
-        Voxel& voxel = at(x, y, z);
-        voxel = Voxel{};
+        voxels_[Index(x, y, z)] = Voxel{};
+        kinds_[(static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3)] = kStaleKind;
         ++cleared;
       }
+  UpdateBlockKinds();
   return cleared;
 }
 
@@ -335,9 +365,14 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
       const float block_max = tiles.Max(u0, u1, v0, v1);
       if (block_max == 0.0f || z_min >= block_max + trunc) continue;
       ++my_blocks;
-      const int64_t n = IntegrateBlock(f, bx, by, bz, lo, hi, block_max + f.trunc,
-                                       &voxels_[static_cast<size_t>(bi) * kBlockVoxels]);
-      if (n > 0) touched_[bi] = 1;
+      Voxel* block = &voxels_[static_cast<size_t>(bi) * kBlockVoxels];
+      const int64_t n = IntegrateBlock(f, bx, by, bz, lo, hi, block_max + f.trunc, block);
+      if (n > 0) {
+        touched_[bi] = 1;
+        // The block is in cache: its kind costs little here (the ray caster's
+        // skipping needs it).
+        kinds_[bi] = static_cast<uint8_t>(ClassifyBlock(block));
+      }
       my_voxels += n;
     }
     blocks_updated += my_blocks;

@@ -75,11 +75,13 @@ class TsdfFusion {
   }
   /// The voxel at global index k wherever it is kept (volume, cloud, Ω).
   Voxel Lookup(const Eigen::Vector3i& k) const;
+  /// Local voxel 0 of a volume centred on center_W, as ShiftTo places it
+  /// (a multiple of kBlockEdge on each axis).
+  Eigen::Vector3i OriginFor(const Eigen::Vector3d& center_W) const;
 
  private:
   static uint64_t Key(const Eigen::Vector3i& k);
   static Eigen::Vector3i KeyToIndex(uint64_t key);
-  Eigen::Vector3i OriginFor(const Eigen::Vector3d& center_W) const;
 
   TsdfVolume volume_;
   EmptyOctree omega_;

@@ -1,41 +1,165 @@
 #pragma once
-// The ray-casting baselines of Sec. IV-A, on the TSDF volume: per view, every
-// pixel ray is marched until its first non-empty voxel. RCP: the gain of
-// eq. 14, Σ (|o_ij| / F)² over pixels whose first non-empty voxel is unknown
-// (frontier). RCV: the number of unique unknown voxels hit (a visited-bit
-// volume, cleared per view). Rays leaving the volume's interior score 0.
+// The ray-casting baselines of Sec. IV-A. Per view, the volume is first
+// shifted (simulated) to the view's predicted centre: the ray caster sees
+// what TsdfFusion::ShiftTo(centre) would leave in the volume (the TSDF where
+// the live volume overlaps, Ω and the TSDF point cloud elsewhere, unknown
+// beyond), without moving the live volume. Every pixel ray is then traversed
+// voxel by voxel (an exact grid walk, so no thin unknown layer is stepped
+// over) until its first non-empty voxel:
+//   RCP: the gain of eq. 14, Σ min((z/F)², π r²), r = √3 e, over the pixels
+//        whose first non-empty voxel is unknown (the frontier), z its depth;
+//   RCV: the number of unique unknown voxels so hit (per-block visited bits).
+// Rays are clipped to the shifted volume's interior (the padding is never
+// fused) and to the camera's [min_range_m, max_range_m]; a ray that leaves
+// scores 0.
 //
-// Missing (issue 5): the simulated shift (a volume centred on each view's POI
-// built from the point cloud and Ω) — views are scored on the current volume.
+// Speed: blocks of kBlockEdge³ voxels carry their kind (TsdfVolume keeps it
+// up to date on every write); a ray in known-empty space leaps over the cube
+// of blocks around it that a chessboard distance transform over the block
+// kinds proves empty, and stops at once in an all-unknown block. The TSDF
+// value is not used as a step: it bounds the distance to a surface, not to
+// unknown space, so stepping by it would skip frontiers.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
 #include "frontel/common/camera.h"
+#include "frontel/common/config.h"
 #include "frontel/common/geometry.h"
+#include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
 namespace frontel::tsdf {
 
+/// RCV/RCP scoring (services.frontel-tsdf.ray_cast).
+struct RayCastParams {
+  /// One ray per ray_stride × ray_stride pixel tile, through the tile's centre;
+  /// 1 casts every pixel. A tile's ray stands for its pixels: RCP counts its
+  /// γ once per pixel; RCV counts each unique voxel it hits as
+  /// clamp(p z² / (fx fy e²), 1, p) voxels for a tile of p pixels at depth z
+  /// (the voxels the tile's footprint covers, at most one per pixel).
+  /// Default 2: a quarter of the rays, so 2880 views at 560x540 take well
+  /// under a minute on two cores (bench_tsdf records the time and the gain
+  /// ratio against stride 1).
+  int ray_stride = 2;
+  /// Threads over views; 0: every core.
+  int threads = 0;
+
+  template <class V>
+  void Visit(V& v) {
+    v("ray_stride", ray_stride, "one ray per stride x stride pixels (1: every pixel); gains scaled by the tile",
+      config::InRange<int>(1, 16));
+    v("threads", threads, "ray casting threads over views; 0 uses every core", config::InRange<int>(0, 256));
+  }
+  /// Throws std::invalid_argument naming the first bad field.
+  void Validate() const;
+};
+
 struct RayCastScore {
   double rcp_gain_m2 = 0;          ///< eq. 14 on the ray-cast image
-  int64_t rcv_unknown_voxels = 0;  ///< unique unknown voxels hit
-  int64_t frontier_pixels = 0;
+  double rcv_gain_voxels = 0;      ///< RCV gain: unique unknown voxels (estimated from the tiles when stride > 1)
+  int64_t rcv_unknown_voxels = 0;  ///< unique unknown voxels the cast rays hit
+  int64_t frontier_pixels = 0;     ///< pixels whose ray meets unknown first (a ray counts its tile)
+  int64_t rays = 0;                ///< rays cast
+  int64_t voxel_steps = 0;         ///< voxels walked one by one (cost)
+  int64_t leaps = 0;               ///< leaps over known-empty blocks (cost)
+};
+
+/// The volume as the ray caster sees it: per block its kind, its voxels
+/// (borrowed from the live volume, or built from Ω and the point cloud) and
+/// how far known-empty space extends around it. Borrows from the volume or
+/// fusion it was built from: valid until that changes.
+class RayCastVolume {
+ public:
+  /// A mixed block for the walk: one bit per voxel (x-fastest) for known
+  /// empty and for unknown; two cache lines where the voxels take sixteen.
+  struct alignas(64) MixedBits {
+    uint64_t empty[kBlockEdge * kBlockEdge * kBlockEdge / 64];
+    uint64_t unknown[kBlockEdge * kBlockEdge * kBlockEdge / 64];
+  };
+
+  /// The live volume as it is (no shift).
+  explicit RayCastVolume(const TsdfVolume& volume);
+  /// The volume TsdfFusion::ShiftTo(center_W) would leave: same resolution
+  /// and voxel, origin fusion.OriginFor(center_W). Throws
+  /// std::invalid_argument for a non-finite centre.
+  RayCastVolume(const TsdfFusion& fusion, const Eigen::Vector3d& center_W);
+
+  int resolution() const { return n_; }
+  double voxel_m() const { return e_; }
+  const Eigen::Vector3i& origin_k() const { return origin_k_; }
+  /// Local voxel (x, y, z) (each in [0, n)); Ω's empty voxels read {v_max, w}.
+  Voxel At(int x, int y, int z) const;
+  BlockKind block_kind(int bx, int by, int bz) const { return static_cast<BlockKind>(kind_[Block(bx, by, bz)]); }
+  /// Blocks built from Ω and the point cloud (outside the live volume, not uniform).
+  int64_t built_blocks() const { return static_cast<int64_t>(pool_.size() / TsdfVolume::kBlockVoxels); }
+
+ private:
+  friend class RayCaster;
+  size_t Block(int bx, int by, int bz) const { return (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx; }
+  void Init(const TsdfVolume& live, const Eigen::Vector3i& origin_k);
+  /// The leap distances and the mixed blocks' bits, once kind_ and data_ are set.
+  void Finish();
+
+  int n_ = 0, nb_ = 0;
+  double e_ = 0;
+  int threads_ = 1;
+  Eigen::Vector3i origin_k_;
+  std::vector<uint8_t> kind_;         // BlockKind
+  std::vector<uint8_t> leap_;         // chessboard distance (blocks) to the nearest non-empty block; 0: not empty
+  std::vector<const Voxel*> data_;    // the block's voxels, or null (all unknown, or Ω-uniform empty)
+  std::vector<uint16_t> uniform_w_;   // weight of a data-less empty block
+  std::vector<Voxel> pool_;           // blocks built from Ω and the point cloud
+  std::vector<int32_t> slot_;         // index into mixed_ of a mixed block, else -1
+  std::vector<MixedBits> mixed_;
 };
 
 class RayCaster {
  public:
-  /// skip_empty_blocks: cross blocks of known-empty voxels in one step (the
-  /// result is the same; false is the brute-force oracle of the tests).
-  explicit RayCaster(const TsdfVolume& volume, bool skip_empty_blocks = true);
-  /// Scores one view X_WC; rays run from the camera's min to max range.
-  /// Throws std::invalid_argument for a bad camera or pose.
-  RayCastScore Score(const PinholeCamera& camera, const Isometry3& X_WC);
+  /// skip_empty_blocks: leap over known-empty blocks (the result is the same
+  /// up to rounding at block faces; false is the brute-force walk of the
+  /// tests). Throws std::invalid_argument for bad params.
+  explicit RayCaster(const RayCastVolume& volume, const RayCastParams& params = {},
+                     bool skip_empty_blocks = true);
+  /// Scores one view X_WC on the calling thread. Throws
+  /// std::invalid_argument for a bad camera or pose.
+  RayCastScore Score(const PinholeCamera& camera, const Isometry3& X_WC) const;
+  /// Scores every view, params.threads views at a time; the result of each
+  /// view does not depend on the thread count.
+  std::vector<RayCastScore> ScoreViews(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC) const;
 
  private:
-  const TsdfVolume& volume_;
+  class Visited;
+  RayCastScore ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited) const;
+
+  const RayCastVolume& volume_;
+  RayCastParams params_;
+  int threads_;
   bool skip_empty_blocks_;
-  std::vector<uint8_t> visited_;  // per voxel, for RCV
 };
+
+/// A candidate view of a SCORE_REQUEST and the centre of the volume it is
+/// predicted to be seen in (the view's POI).
+struct RayCastView {
+  Isometry3 X_WC = Isometry3::Identity();
+  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();
+};
+
+/// Phase timings of ScoreViews (the paper's Table II rows).
+struct RayCastTimings {
+  double shift_s = 0;    ///< building the shifted volumes
+  double raycast_s = 0;  ///< casting and scoring the rays
+  int volumes = 0;       ///< distinct shifted volumes (one per distinct snapped centre)
+};
+
+/// Scores each view on the volume shifted to its centre: the views are
+/// grouped by the origin their centre snaps to, one RayCastVolume is built
+/// per group (the 960 views of a POI share one) and dropped before the next.
+/// Results are in the order of `views`. Throws std::invalid_argument for a
+/// bad camera, pose or centre.
+std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
+                                     const std::vector<RayCastView>& views, const RayCastParams& params,
+                                     RayCastTimings* timings = nullptr);
 
 }  // namespace frontel::tsdf

@@ -5,6 +5,7 @@
 
 #include "frontel/common/config.h"
 #include "frontel/tsdf/collision_map.h"
+#include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
 namespace frontel::tsdf {
@@ -33,6 +34,8 @@ struct TsdfParams {
   /// Deltas kept for re-sending; the oldest are forgotten past this.
   int max_unconfirmed_deltas = 16;
   CollisionMapParams collision;
+  /// RCV/RCP scoring of SCORE_REQUESTs.
+  RayCastParams ray_cast;
 
   template <class V>
   void Visit(V& v) {
@@ -54,6 +57,7 @@ struct TsdfParams {
     v("max_unconfirmed_deltas", max_unconfirmed_deltas, "deltas kept for re-sending",
       config::InRange<int>(0, 1024));
     v("collision", collision, "COLLISION_MAP (occupied and unknown cells are obstacles)");
+    v("ray_cast", ray_cast, "RCV/RCP scoring (simulated shift, ray casting)");
   }
 };
 

@@ -58,6 +58,14 @@ struct Voxel {
 };
 inline constexpr float kTsdfScale = 32767.0f;
 
+/// What a block's voxels hold, kept up to date by every write so the ray
+/// caster skips whole blocks: all unknown (w = 0), all known empty (w > 0,
+/// v >= 0), or anything else (a surface, a frontier).
+enum class BlockKind : uint8_t { kUnknown = 0, kEmpty = 1, kMixed = 2 };
+
+/// The kind of kBlockEdge³ voxels (x-fastest, as a block is stored).
+BlockKind ClassifyBlock(const Voxel* block);
+
 /// Timings and counts of one Integrate call.
 struct IntegrationStats {
   int64_t blocks_total = 0;
@@ -109,11 +117,14 @@ class TsdfVolume {
     return block * kBlockVoxels + static_cast<size_t>(((z & 7) * 8 + (y & 7)) * 8 + (x & 7));
   }
   const Voxel& at(int x, int y, int z) const { return voxels_[Index(x, y, z)]; }
-  Voxel& at(int x, int y, int z) { return voxels_[Index(x, y, z)]; }
-  /// Writes a voxel (streamed in by a shift) and marks its block touched.
+  /// Writes a voxel (streamed in by a shift), marks its block touched and its
+  /// kind stale (block_kind() then classifies it on demand until
+  /// UpdateBlockKinds()). Writes go through here so the kinds stay true.
   void Store(int x, int y, int z, const Voxel& voxel) {
     voxels_[Index(x, y, z)] = voxel;
-    if (voxel.w > 0) touched_[(static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3)] = 1;
+    const size_t b = (static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3);
+    if (voxel.w > 0) touched_[b] = 1;
+    kinds_[b] = kStaleKind;
   }
   /// v in metres.
   float TsdfM(const Voxel& voxel) const {
@@ -131,12 +142,25 @@ class TsdfVolume {
   bool BlockTouched(int bx, int by, int bz) const {
     return touched_[(static_cast<size_t>(bz) * nb_ + by) * nb_ + bx] != 0;
   }
+  /// The kind of block (bx, by, bz): kept by Integrate, ClearSphere, Move and
+  /// Reset; a block written by Store since the last UpdateBlockKinds() is
+  /// classified on the spot.
+  BlockKind block_kind(int bx, int by, int bz) const {
+    const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+    return kinds_[b] == kStaleKind ? ClassifyBlock(&voxels_[b * kBlockVoxels]) : static_cast<BlockKind>(kinds_[b]);
+  }
+  /// The voxels of block (bx, by, bz), x-fastest (kBlockVoxels of them).
+  const Voxel* block_data(int bx, int by, int bz) const {
+    return &voxels_[((static_cast<size_t>(bz) * nb_ + by) * nb_ + bx) * kBlockVoxels];
+  }
+  /// Classifies the blocks Store() has written since the last call (threaded).
+  void UpdateBlockKinds();
   int threads() const { return threads_; }
 
   static constexpr int kBlockVoxels = kBlockEdge * kBlockEdge * kBlockEdge;
 
  private:
-  void MarkAllTouched();
+  static constexpr uint8_t kStaleKind = 0xFF;
 
   VolumeParams params_;
   int n_;
@@ -145,6 +169,7 @@ class TsdfVolume {
   Eigen::Vector3i origin_k_;
   std::vector<Voxel> voxels_;
   std::vector<uint8_t> touched_;
+  std::vector<uint8_t> kinds_;  // BlockKind per block, or kStaleKind
   std::vector<uint16_t> depth_q_;  // per-frame scratch, kept to avoid reallocation
 };
 
