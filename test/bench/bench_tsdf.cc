@@ -65,7 +65,8 @@ PinholeCamera PaperCamera() {
 }
 
 // Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
-std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W, int count) {
+std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
+                                        int count) {
   const Eigen::Vector3d pole = (eye_W - poi_W).normalized();
   const Eigen::Vector3d a = pole.unitOrthogonal(), b = pole.cross(a);
   std::vector<RayCastView> views;
@@ -294,7 +295,8 @@ int Run(int argc, char** argv) {
     for (int v = 0; v < d0.rows; ++v)
       for (int u = 0; u < d0.cols; ++u) {
         const float z = d0.at<float>(v, u);
-        const double r2 = (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
+        const double r2 =
+            (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
         if (z > 0.7 && z < E - 0.25 && r2 < best) {
           best = r2;
           poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
@@ -314,10 +316,10 @@ int Run(int argc, char** argv) {
       record.cpu_s = ProcessCpuS() - cpu0;
       record.shift_s = timings.shift_s;
       record.raycast_s = timings.raycast_s;
-      std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x" << camera.height
-                << " stride " << k << ": shift " << record.shift_s << " s, ray cast " << record.raycast_s
-                << " s (" << 1000 * record.raycast_s / candidates.size() << " ms/view), CPU " << record.cpu_s
-                << " s\n";
+      std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"
+                << camera.height << " stride " << k << ": shift " << record.shift_s << " s, ray cast "
+                << record.raycast_s << " s (" << 1000 * record.raycast_s / candidates.size()
+                << " ms/view), CPU " << record.cpu_s << " s\n";
       int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
       for (const RayCastScore& score : record.scores) {
         steps += score.voxel_steps;
@@ -381,7 +383,8 @@ int Run(int argc, char** argv) {
           << ", \"max_view_ratio\": " << (ratios.empty() ? 0 : ratios.back())
           << ", \"best_view_same\": " << (best_full == best_used ? "true" : "false")
           << ", \"best_view_gain_at_stride_1_vs_best\": "
-          << (gain(full.scores[best_full]) > 0 ? gain(full.scores[best_used]) / gain(full.scores[best_full]) : 0)
+          << (gain(full.scores[best_full]) > 0 ? gain(full.scores[best_used]) / gain(full.scores[best_full])
+                                               : 0)
           << "}";
       return out.str();
     };
@@ -389,11 +392,13 @@ int Run(int argc, char** argv) {
     json << ",\n  \"ray_cast\": {\"views\": " << view_count << ", \"image\": [" << camera.width << ", "
          << camera.height << "], \"focal_px\": " << camera.fx << ", \"poi_W\": [" << poi_W.x() << ", "
          << poi_W.y() << ", " << poi_W.z() << "], \"poi_radius_m\": " << kPoiRadiusM
-         << ", \"note\": \"one cast gives RCP and RCV; times are shift (simulated, to the POI) + ray cast, per 960 views\", \"runs\": [";
+         << ", \"note\": \"one cast gives RCP and RCV; times are shift (simulated, to the POI) + ray cast, "
+            "per 960 views\", \"runs\": [";
     for (size_t i = 0; i < ray_casts.size(); ++i) {
       const RayCastRecord& r = ray_casts[i];
       json << (i ? ", " : "") << "{\"stride\": " << r.stride << ", \"shift_s\": " << r.shift_s
-           << ", \"raycast_s\": " << r.raycast_s << ", \"cpu_s\": " << r.cpu_s << ", \"ms_per_view\": " << 1000 * r.raycast_s / view_count
+           << ", \"raycast_s\": " << r.raycast_s << ", \"cpu_s\": " << r.cpu_s
+           << ", \"ms_per_view\": " << 1000 * r.raycast_s / view_count
            << ", \"rcv_960_views_s\": " << (r.shift_s + r.raycast_s * per960)
            << ", \"rcp_960_views_s\": " << (r.shift_s + r.raycast_s * per960) << "}";
     }
@@ -403,7 +408,8 @@ int Run(int argc, char** argv) {
          << ", \"rcp_accuracy_vs_stride_1\": "
          << accuracy([](const RayCastScore& s) { return s.rcp_gain_m2; })
          << ", \"rcv_accuracy_vs_stride_1\": "
-         << accuracy([](const RayCastScore& s) { return s.rcv_gain_voxels; }) << ", \"paper_rcv_960_views_s\": 9.14"
+         << accuracy([](const RayCastScore& s) { return s.rcv_gain_voxels; })
+         << ", \"paper_rcv_960_views_s\": 9.14"
          << ", \"paper_rcp_960_views_s\": 4.83}";
   }
   json << "\n}\n";

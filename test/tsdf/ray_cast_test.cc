@@ -100,7 +100,8 @@ TEST(RayCaster, GammaIsCappedByTheElementDisk) {
   const TsdfVolume volume = FaceVolume();
   PinholeCamera camera = SmallCamera();
   camera.fx = camera.fy = 10;  // a pixel is 0.1 z wide: far more than the disk at 0.7 m
-  const RayCastScore score = RayCaster(RayCastVolume(volume), EveryPixel()).Score(camera, CameraAt({0, 0, -0.3}));
+  const RayCastScore score =
+      RayCaster(RayCastVolume(volume), EveryPixel()).Score(camera, CameraAt({0, 0, -0.3}));
   ASSERT_GT(score.frontier_pixels, 0);
   const double r = std::sqrt(3.0) * kE;
   EXPECT_NEAR(score.rcp_gain_m2, score.frontier_pixels * M_PI * r * r, 1e-9);
@@ -157,8 +158,9 @@ TEST(RayCaster, SkippingEmptyBlocksMatchesTheBruteForceWalk) {
   const TsdfVolume volume = PoiVolume();
   const RayCastVolume view_volume(volume);
   const PinholeCamera camera = SmallCamera();
-  for (const Isometry3& view : {LookAt({0.2, -0.3, 0.05}, {0.05, 0.0, 0.4}, 0.4),
-                                LookAt({-0.1, 0.05, 0.0}, {0.05, 0.0, 0.4}, 1.1), CameraAt({0.0, 0.0, -0.2})}) {
+  for (const Isometry3& view :
+       {LookAt({0.2, -0.3, 0.05}, {0.05, 0.0, 0.4}, 0.4), LookAt({-0.1, 0.05, 0.0}, {0.05, 0.0, 0.4}, 1.1),
+        CameraAt({0.0, 0.0, -0.2})}) {
     const RayCastScore fast = RayCaster(view_volume, EveryPixel(), true).Score(camera, view);
     const RayCastScore brute = RayCaster(view_volume, EveryPixel(), false).Score(camera, view);
     ASSERT_GT(brute.frontier_pixels, 1000);
@@ -175,8 +177,8 @@ TEST(RayCaster, ThreadsOverViewsGiveTheSingleThreadedScores) {
   std::vector<Isometry3> views;
   for (int i = 0; i < 24; ++i) {
     const double a = 0.26 * i;
-    views.push_back(LookAt(Eigen::Vector3d(0.05 + 0.3 * std::cos(a), 0.3 * std::sin(a), 0.1),
-                           {0.05, 0.0, 0.4}, 0.1 * i));
+    views.push_back(
+        LookAt(Eigen::Vector3d(0.05 + 0.3 * std::cos(a), 0.3 * std::sin(a), 0.1), {0.05, 0.0, 0.4}, 0.1 * i));
   }
   RayCastParams one = EveryPixel(), three = EveryPixel();
   one.threads = 1;
@@ -188,7 +190,8 @@ TEST(RayCaster, ThreadsOverViewsGiveTheSingleThreadedScores) {
   int64_t frontier = 0;
   for (size_t i = 0; i < views.size(); ++i) {
     ExpectSameScore(threaded[i], serial[i], "view " + std::to_string(i));
-    ExpectSameScore(RayCaster(view_volume, one).Score(camera, views[i]), serial[i], "alone " + std::to_string(i));
+    ExpectSameScore(RayCaster(view_volume, one).Score(camera, views[i]), serial[i],
+                    "alone " + std::to_string(i));
     frontier += serial[i].frontier_pixels;
   }
   EXPECT_GT(frontier, 10000);
@@ -320,11 +323,13 @@ TEST(RayCaster, ScoreViewsShiftsPerCentreWithoutMovingTheVolume) {
   // The live volume as it is scores the views centred on it.
   const RayCastVolume live(simulated.volume());
   for (size_t i = 1; i < views.size(); i += 2)
-    ExpectSameScore(scores[i], RayCaster(live, EveryPixel()).Score(camera, views[i].X_WC), "away " + std::to_string(i));
+    ExpectSameScore(scores[i], RayCaster(live, EveryPixel()).Score(camera, views[i].X_WC),
+                    "away " + std::to_string(i));
   real.ShiftTo(kHome_W);
   const RayCastVolume home(real.volume());
   for (size_t i = 0; i < views.size(); i += 2)
-    ExpectSameScore(scores[i], RayCaster(home, EveryPixel()).Score(camera, views[i].X_WC), "home " + std::to_string(i));
+    ExpectSameScore(scores[i], RayCaster(home, EveryPixel()).Score(camera, views[i].X_WC),
+                    "home " + std::to_string(i));
   std::vector<RayCastView> bad = views;
   bad[3].volume_center_W.x() = NAN;
   EXPECT_THROW(ScoreViews(simulated, camera, bad, RayCastParams{}), std::invalid_argument);

@@ -30,13 +30,16 @@ int ResolveThreads(int threads) {
 }
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 }  // namespace
 
 void RayCastParams::Validate() const {
   if (ray_stride < 1 || ray_stride > 16)
-    throw std::invalid_argument("RayCastParams: ray_stride must be in [1, 16], got " + std::to_string(ray_stride));
+    throw std::invalid_argument("RayCastParams: ray_stride must be in [1, 16], got " +
+                                std::to_string(ray_stride));
   if (threads < 0 || threads > 256)
     throw std::invalid_argument("RayCastParams: threads must be in [0, 256], got " + std::to_string(threads));
 }
@@ -296,7 +299,8 @@ inline bool Walk(const WalkVolume& w, const Ray& r, Hit* hit, RayCastScore* cost
       hit->t = t, hit->block = b, hit->local = LocalIndex(cx, cy, cz);
       break;
     }
-    const RayCastVolume::MixedBits* m = kind == static_cast<uint8_t>(BlockKind::kMixed) ? &w.mixed[w.slot[b]] : nullptr;
+    const RayCastVolume::MixedBits* m =
+        kind == static_cast<uint8_t>(BlockKind::kMixed) ? &w.mixed[w.slot[b]] : nullptr;
     bool stop = false, left = false;
     // Within the block, register-resident.
     for (;;) {
@@ -347,7 +351,6 @@ inline bool Walk(const WalkVolume& w, const Ray& r, Hit* hit, RayCastScore* cost
 }
 
 }  // namespace
-
 
 // RCV's visited bits: 512 bits per block a ray ended in, found through a
 // per-block slot table; cleared per view by the list of blocks used, so a
@@ -400,10 +403,13 @@ std::vector<RayCastScore> RayCaster::ScoreViews(const PinholeCamera& camera,
   std::vector<RayCastScore> scores(X_WC.size());
   const int threads = static_cast<int>(std::min<size_t>(threads_, std::max<size_t>(1, X_WC.size())));
   std::vector<std::unique_ptr<Visited>> visited(threads);
-  internal::ParallelFor(static_cast<int64_t>(X_WC.size()), 1, threads, [&](int64_t i0, int64_t i1, int worker) {
-    if (!visited[worker]) visited[worker] = std::make_unique<Visited>(volume_.kind_.size());
-    for (int64_t i = i0; i < i1; ++i) scores[i] = ScoreOne(camera, X_WC[i], *visited[worker]);
-  });
+  internal::ParallelFor(static_cast<int64_t>(X_WC.size()), 1, threads,
+                        [&](int64_t i0, int64_t i1, int worker) {
+                          if (!visited[worker])
+                            visited[worker] = std::make_unique<Visited>(volume_.kind_.size());
+                          for (int64_t i = i0; i < i1; ++i)
+                            scores[i] = ScoreOne(camera, X_WC[i], *visited[worker]);
+                        });
   return scores;
 }
 
@@ -435,7 +441,8 @@ RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X
       const int tile_pixels = tile_w * tile_h;
       ++score.rays;
       // The ray in local voxels per metre of depth z_C.
-      const Eigen::Vector3d d = R_V * Eigen::Vector3d((uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, 1.0);
+      const Eigen::Vector3d d =
+          R_V * Eigen::Vector3d((uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, 1.0);
       // Clip to the interior [1, n - 1)³ and the range.
       double t_in = z_min, t_out = z_max;
       std::array<int, 3> step{};
@@ -475,8 +482,8 @@ RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X
         score.rcp_gain_m2 += tile_pixels * std::min(t * t * pixel_area, gamma_cap);
         if (visited.TestAndSet(hit.block, hit.local)) {
           ++score.rcv_unknown_voxels;
-          score.rcv_gain_voxels +=
-              std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0, static_cast<double>(tile_pixels));
+          score.rcv_gain_voxels += std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0,
+                                              static_cast<double>(tile_pixels));
         }
       }
     }
@@ -498,7 +505,8 @@ std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCame
   for (size_t i = 0; i < views.size(); ++i) {
     if (!views[i].volume_center_W.allFinite())
       throw std::invalid_argument("view " + std::to_string(i) + ": volume centre is not finite");
-    if (!IsFinite(views[i].X_WC)) throw std::invalid_argument("view " + std::to_string(i) + ": pose is not finite");
+    if (!IsFinite(views[i].X_WC))
+      throw std::invalid_argument("view " + std::to_string(i) + ": pose is not finite");
     const Eigen::Vector3i o = fusion.OriginFor(views[i].volume_center_W);
     const auto [it, fresh] = group_of.emplace(std::make_tuple(o.x(), o.y(), o.z()), groups.size());
     if (fresh) {

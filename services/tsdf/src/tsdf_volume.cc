@@ -105,11 +105,12 @@ void TsdfVolume::Reset() {
 }
 
 void TsdfVolume::UpdateBlockKinds() {
-  internal::ParallelFor(static_cast<int64_t>(kinds_.size()), 4096, threads_, [&](int64_t b0, int64_t b1, int) {
-    for (int64_t b = b0; b < b1; ++b)
-      if (kinds_[b] == kStaleKind)
-        kinds_[b] = static_cast<uint8_t>(ClassifyBlock(&voxels_[static_cast<size_t>(b) * kBlockVoxels]));
-  });
+  internal::ParallelFor(
+      static_cast<int64_t>(kinds_.size()), 4096, threads_, [&](int64_t b0, int64_t b1, int) {
+        for (int64_t b = b0; b < b1; ++b)
+          if (kinds_[b] == kStaleKind)
+            kinds_[b] = static_cast<uint8_t>(ClassifyBlock(&voxels_[static_cast<size_t>(b) * kBlockVoxels]));
+      });
 }
 
 void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {

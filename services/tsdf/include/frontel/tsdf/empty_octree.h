@@ -44,10 +44,9 @@ class EmptyOctree {
   /// weight w > 0 and brick == nullptr, or a kBrickEdge³ brick whose weights
   /// (x-fastest, 0: unknown) `brick` points to. Whole bricks at a time, so a
   /// caller streams blocks without a call per voxel.
-  void ForEachLeafInBox(
-      const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
-      const std::function<void(const Eigen::Vector3i& origin, int edge, uint16_t w, const uint16_t* brick)>& fn)
-      const;
+  void ForEachLeafInBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                        const std::function<void(const Eigen::Vector3i& origin, int edge, uint16_t w,
+                                                 const uint16_t* brick)>& fn) const;
   /// Sets every voxel of the inclusive box [lo, hi] to weight w (one call for
   /// a uniform block: far cheaper than per-voxel Set).
   void FillBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, uint16_t w);

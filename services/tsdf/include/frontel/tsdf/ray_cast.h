@@ -48,7 +48,8 @@ struct RayCastParams {
 
   template <class V>
   void Visit(V& v) {
-    v("ray_stride", ray_stride, "one ray per stride x stride pixels (1: every pixel); gains scaled by the tile",
+    v("ray_stride", ray_stride,
+      "one ray per stride x stride pixels (1: every pixel); gains scaled by the tile",
       config::InRange<int>(1, 16));
     v("threads", threads, "ray casting threads over views; 0 uses every core", config::InRange<int>(0, 256));
   }
@@ -57,8 +58,8 @@ struct RayCastParams {
 };
 
 struct RayCastScore {
-  double rcp_gain_m2 = 0;          ///< eq. 14 on the ray-cast image
-  double rcv_gain_voxels = 0;      ///< RCV gain: unique unknown voxels (estimated from the tiles when stride > 1)
+  double rcp_gain_m2 = 0;      ///< eq. 14 on the ray-cast image
+  double rcv_gain_voxels = 0;  ///< RCV gain: unique unknown voxels (estimated from the tiles when stride > 1)
   int64_t rcv_unknown_voxels = 0;  ///< unique unknown voxels the cast rays hit
   int64_t frontier_pixels = 0;     ///< pixels whose ray meets unknown first (a ray counts its tile)
   int64_t rays = 0;                ///< rays cast
@@ -91,7 +92,9 @@ class RayCastVolume {
   const Eigen::Vector3i& origin_k() const { return origin_k_; }
   /// Local voxel (x, y, z) (each in [0, n)); Ω's empty voxels read {v_max, w}.
   Voxel At(int x, int y, int z) const;
-  BlockKind block_kind(int bx, int by, int bz) const { return static_cast<BlockKind>(kind_[Block(bx, by, bz)]); }
+  BlockKind block_kind(int bx, int by, int bz) const {
+    return static_cast<BlockKind>(kind_[Block(bx, by, bz)]);
+  }
   /// Blocks built from Ω and the point cloud (outside the live volume, not uniform).
   int64_t built_blocks() const { return static_cast<int64_t>(pool_.size() / TsdfVolume::kBlockVoxels); }
 
@@ -106,12 +109,12 @@ class RayCastVolume {
   double e_ = 0;
   int threads_ = 1;
   Eigen::Vector3i origin_k_;
-  std::vector<uint8_t> kind_;         // BlockKind
-  std::vector<uint8_t> leap_;         // chessboard distance (blocks) to the nearest non-empty block; 0: not empty
-  std::vector<const Voxel*> data_;    // the block's voxels, or null (all unknown, or Ω-uniform empty)
-  std::vector<uint16_t> uniform_w_;   // weight of a data-less empty block
-  std::vector<Voxel> pool_;           // blocks built from Ω and the point cloud
-  std::vector<int32_t> slot_;         // index into mixed_ of a mixed block, else -1
+  std::vector<uint8_t> kind_;  // BlockKind
+  std::vector<uint8_t> leap_;  // chessboard distance (blocks) to the nearest non-empty block; 0: not empty
+  std::vector<const Voxel*> data_;   // the block's voxels, or null (all unknown, or Ω-uniform empty)
+  std::vector<uint16_t> uniform_w_;  // weight of a data-less empty block
+  std::vector<Voxel> pool_;          // blocks built from Ω and the point cloud
+  std::vector<int32_t> slot_;        // index into mixed_ of a mixed block, else -1
   std::vector<MixedBits> mixed_;
 };
 

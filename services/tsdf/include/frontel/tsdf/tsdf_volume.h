@@ -147,7 +147,8 @@ class TsdfVolume {
   /// classified on the spot.
   BlockKind block_kind(int bx, int by, int bz) const {
     const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-    return kinds_[b] == kStaleKind ? ClassifyBlock(&voxels_[b * kBlockVoxels]) : static_cast<BlockKind>(kinds_[b]);
+    return kinds_[b] == kStaleKind ? ClassifyBlock(&voxels_[b * kBlockVoxels])
+                                   : static_cast<BlockKind>(kinds_[b]);
   }
   /// The voxels of block (bx, by, bz), x-fastest (kBlockVoxels of them).
   const Voxel* block_data(int bx, int by, int bz) const {
@@ -169,7 +170,7 @@ class TsdfVolume {
   Eigen::Vector3i origin_k_;
   std::vector<Voxel> voxels_;
   std::vector<uint8_t> touched_;
-  std::vector<uint8_t> kinds_;  // BlockKind per block, or kStaleKind
+  std::vector<uint8_t> kinds_;     // BlockKind per block, or kStaleKind
   std::vector<uint16_t> depth_q_;  // per-frame scratch, kept to avoid reallocation
 };
 
