@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <thread>
 
@@ -16,6 +17,229 @@ constexpr double kNearClipM = 1e-3;
 // Bounding spheres are enlarged by this (plus this fraction of their distance) before culling.
 constexpr double kCullMarginM = 1e-3;
 constexpr double kCullMarginRelative = 1e-4;
+// The per-row span of a disk's projection is computed for a disk this much
+// larger (relative) and widened by this many pixels, so that it holds every
+// pixel the float ray-disk test accepts; the exact test still decides.
+constexpr double kSpanRadiusMargin = 1e-3;
+constexpr int kSpanPixelMargin = 1;
+// Views whose centres, optical axes and volumes agree this closely share a render.
+constexpr double kSameCentreM = 1e-6;
+constexpr double kSameAxis = 1e-6;
+// Roll angles are keyed to this, rad, to reuse lookup tables across viewpoints.
+constexpr double kRollKeyRad = 1e-9;
+// Pixel tags: 0 nothing counted, kSurfelTag a counted surfel, > 0 a counted frontel's radius.
+constexpr float kSurfelTag = -1.0f;
+
+}  // namespace
+
+/// The pixel grid of one render: the view's camera, or the big image of a roll group.
+struct CpuSplatter::Raster {
+  int w = 0, h = 0;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  std::vector<float> dx, dy;        ///< normalised ray of each column / row
+  std::vector<int> row_lo, row_hi;  ///< pixels a row needs (roll groups); empty: all
+};
+
+/// Per-thread buffers, reused from view to view.
+struct CpuSplatter::Target {
+  std::vector<float> depth;  ///< nearest t so far (inf: none)
+  std::vector<float> tag;    ///< see kSurfelTag
+  std::vector<float> gain;   ///< roll groups: gamma_ij of each big pixel
+};
+
+/// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
+struct CpuSplatter::RollTables {
+  Raster raster;
+  PinholeCamera cull_camera;
+  std::vector<std::vector<int32_t>> lookup;
+};
+
+namespace {
+
+using Raster = CpuSplatter::Raster;
+using Target = CpuSplatter::Target;
+
+void FillRays(Raster* raster) {
+  raster->dx.resize(static_cast<size_t>(raster->w));
+  raster->dy.resize(static_cast<size_t>(raster->h));
+  for (int i = 0; i < raster->w; ++i) raster->dx[i] = (static_cast<float>(i) - raster->cx) / raster->fx;
+  for (int j = 0; j < raster->h; ++j) raster->dy[j] = (static_cast<float>(j) - raster->cy) / raster->fy;
+}
+
+// A view's transform and camera constants, shared by every disk it draws.
+struct Frame {
+  Eigen::Matrix3f R_CW;
+  Eigen::Vector3f p_CW;
+  Eigen::Vector3f center_W;
+  float half_volume, min_range, max_range, focal, sprite_scale;
+  const Raster* raster;
+};
+
+Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
+  Frame f;
+  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
+  f.R_CW = X_CW.linear().cast<float>();
+  f.p_CW = X_CW.translation().cast<float>();
+  f.center_W = view.volume_center_W.cast<float>();
+  f.half_volume = static_cast<float>(view.volume_size_m / 2);
+  f.min_range = static_cast<float>(camera.min_range_m);
+  f.max_range = static_cast<float>(camera.max_range_m);
+  f.focal = static_cast<float>(std::max(camera.fx, camera.fy));
+  f.sprite_scale = static_cast<float>(sprite_scale);
+  f.raster = &raster;
+  return f;
+}
+
+void ResetTarget(const Raster& raster, Target* target) {
+  const size_t n = static_cast<size_t>(raster.w) * raster.h;
+  target->depth.assign(n, std::numeric_limits<float>::infinity());
+  target->tag.assign(n, 0.0f);
+}
+
+// The x-span of row y (normalised coordinates) of the disk's projection: the
+// rays d = (x, y, 1) meeting the disk satisfy d^T Q d <= 0 with
+// Q = M^T M - r^2 n n^T, M = (n.p) I - p n^T (from |t d - p|^2 <= r^2,
+// t = n.p / n.d, multiplied by (n.d)^2).
+struct Conic {
+  double a = 0, b0 = 0, b1 = 0, c0 = 0, c1 = 0, c2 = 0;  // a x^2 + (b0 y + b1) x + c0 y^2 + c1 y + c2
+  bool bounded = false;                                  // a > 0: each row is one interval
+};
+
+Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float radius) {
+  const Eigen::Vector3d p = p_f.cast<double>(), n = n_f.cast<double>();
+  const double r = radius * (1 + kSpanRadiusMargin);
+  const Eigen::Matrix3d M = n.dot(p) * Eigen::Matrix3d::Identity() - p * n.transpose();
+  const Eigen::Matrix3d Q = M.transpose() * M - r * r * n * n.transpose();
+  Conic c;
+  c.a = Q(0, 0);
+  c.b0 = 2 * Q(0, 1);
+  c.b1 = 2 * Q(0, 2);
+  c.c0 = Q(1, 1);
+  c.c1 = 2 * Q(1, 2);
+  c.c2 = Q(2, 2);
+  // Relative to the scale of Q, so a near-degenerate conic falls back to the sprite.
+  c.bounded = c.a > 1e-9 * Q.cwiseAbs().maxCoeff();
+  return c;
+}
+
+inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+  const Raster& ra = *f.raster;
+  const int w = ra.w, h = ra.h;
+  const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
+  if (p.z() < kNearClipM) return;
+  const float r = disk.radius_m;
+  // Sprite: eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10); the
+  // disk may reach nearer than its centre, so size it by its nearest point.
+  const float z_near = std::max(static_cast<float>(kNearClipM), p.z() - r);
+  const float half = f.sprite_scale * f.focal * r / z_near;
+  const float u = ra.fx * p.x() / p.z() + ra.cx, v = ra.fy * p.y() / p.z() + ra.cy;
+  const int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
+  const int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
+  const int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
+  const int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
+  if (i0 > i1 || j0 > j1) return;
+
+  const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
+  const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
+  float* const depth = target->depth.data();
+  float* const tag = target->tag.data();
+  if (2 * f.focal * r / p.z() < 1.0f) {
+    // Smaller than a pixel: the ray test could miss every pixel centre, so
+    // the disk takes the pixel of its centre (a 1-px point sprite), and
+    // eq. 17 then counts its true area.
+    const int i = static_cast<int>(std::floor(u + 0.5f)), j = static_cast<int>(std::floor(v + 0.5f));
+    if (i >= 0 && i < w && j >= 0 && j < h) {
+      const size_t k = static_cast<size_t>(j) * w + i;
+      const float t = p.z();
+      if (t < depth[k]) {
+        depth[k] = t;
+        tag[k] = t >= f.min_range && t <= f.max_range ? counted_tag : 0.0f;
+      }
+    }
+    return;
+  }
+
+  const Eigen::Vector3f n = f.R_CW * disk.n_W;
+  const float n_dot_p = n.dot(p);
+  const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
+  const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
+  const Conic conic = DiskConic(p, n, r);
+  const bool rows_limited = !ra.row_lo.empty();
+  for (int j = j0; j <= j1; ++j) {
+    int a = i0, b = i1;
+    if (rows_limited) {
+      a = std::max(a, ra.row_lo[j]);
+      b = std::min(b, ra.row_hi[j]);
+    }
+    const float dy = ra.dy[j];
+    if (conic.bounded) {
+      // Only the pixels of the disk's ellipse on this row (with a margin).
+      const double y = dy;
+      const double qb = conic.b0 * y + conic.b1, qc = (conic.c0 * y + conic.c1) * y + conic.c2;
+      const double disc = qb * qb - 4 * conic.a * qc;
+      if (disc < 0) continue;
+      const double root = std::sqrt(disc), inv = 1 / (2 * conic.a);
+      const double x_lo = (-qb - root) * inv, x_hi = (-qb + root) * inv;
+      const double u_lo = ra.fx * x_lo + ra.cx, u_hi = ra.fx * x_hi + ra.cx;
+      if (u_lo > b + 1.0 || u_hi < a - 1.0) continue;
+      a = std::max(a, static_cast<int>(std::ceil(u_lo)) - kSpanPixelMargin);
+      b = std::min(b, static_cast<int>(std::floor(u_hi)) + kSpanPixelMargin);
+    }
+    if (a > b) continue;
+    const float ny_dy = ny * dy, dy_ = dy;
+    float* const depth_row = depth + static_cast<size_t>(j) * w;
+    float* const tag_row = tag + static_cast<size_t>(j) * w;
+    const float* const dx_row = ra.dx.data();
+    // Branch-free so the compiler can vectorise: ray t (dx, dy, 1) meets the
+    // disk's plane at t = (n.p) / (n.d); t is the depth z. A zero n.d gives
+    // an infinite or NaN t, which every comparison below rejects.
+    for (int i = a; i <= b; ++i) {
+      const float dx = dx_row[i];
+      const float denom = nx * dx + ny_dy + nz;
+      const float t = n_dot_p / denom;
+      const float qx = t * dx - px, qy = t * dy_ - py, qz = t - pz;
+      const float old = depth_row[i];
+      const bool hit = (t > 0) & (qx * qx + qy * qy + qz * qz <= rr) & (t < old);
+      const bool counted = (t >= min_range) & (t <= max_range);
+      depth_row[i] = hit ? t : old;
+      tag_row[i] = hit ? (counted ? counted_tag : 0.0f) : tag_row[i];
+    }
+  }
+}
+
+// gamma_ij = A_v / max(A_p, 1) = min((z / F)^2, pi r^2) (eq. 15-17); with
+// fx != fy the pixel footprint is z^2 / (fx fy).
+inline double PixelGain(float depth, float tag, double pixel_scale) {
+  const double z = depth, r = tag;
+  return std::min(z * z * pixel_scale, M_PI * r * r);
+}
+
+double TargetGain(const Target& target, double pixel_scale) {
+  double gain = 0;
+  const size_t n = target.tag.size();
+  for (size_t k = 0; k < n; ++k) {
+    if (target.tag[k] > 0) gain += PixelGain(target.depth[k], target.tag[k], pixel_scale);
+  }
+  return gain;
+}
+
+ViewImage ToImage(const Raster& raster, const Target& target) {
+  ViewImage image;
+  image.width = raster.w;
+  image.height = raster.h;
+  const size_t n = target.tag.size();
+  image.o.assign(n, 0.0f);
+  image.frontel_r.assign(n, 0.0f);
+  for (size_t k = 0; k < n; ++k) {
+    const float tag = target.tag[k];
+    if (tag == 0) continue;
+    image.o[k] = tag < 0 ? target.depth[k] : -target.depth[k];
+    if (tag > 0) image.frontel_r[k] = tag;
+  }
+  return image;
+}
+
+double Seconds(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 }  // namespace
 
@@ -28,99 +252,16 @@ CpuSplatter::CpuSplatter(const PinholeCamera& camera, int threads) : camera_(cam
   // Culling keeps everything nearer than the minimum range: it occludes.
   cull_camera_ = camera_;
   cull_camera_.min_range_m = 0;
+  auto raster = std::make_shared<Raster>();
+  raster->w = camera_.width;
+  raster->h = camera_.height;
+  raster->fx = static_cast<float>(camera_.fx);
+  raster->fy = static_cast<float>(camera_.fy);
+  raster->cx = static_cast<float>(camera_.cx);
+  raster->cy = static_cast<float>(camera_.cy);
+  FillRays(raster.get());
+  raster_ = std::move(raster);
 }
-
-namespace {
-
-// A view's transform and camera constants, shared by every disk it draws.
-struct Frame {
-  Eigen::Matrix3f R_CW;
-  Eigen::Vector3f p_CW;
-  Eigen::Vector3f center_W;
-  float half_volume, fx, fy, cx, cy, min_range, max_range, focal, sprite_scale;
-  int w, h;
-};
-
-Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view) {
-  Frame f;
-  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
-  f.R_CW = X_CW.linear().cast<float>();
-  f.p_CW = X_CW.translation().cast<float>();
-  f.center_W = view.volume_center_W.cast<float>();
-  f.half_volume = static_cast<float>(view.volume_size_m / 2);
-  f.fx = static_cast<float>(camera.fx);
-  f.fy = static_cast<float>(camera.fy);
-  f.cx = static_cast<float>(camera.cx);
-  f.cy = static_cast<float>(camera.cy);
-  f.min_range = static_cast<float>(camera.min_range_m);
-  f.max_range = static_cast<float>(camera.max_range_m);
-  f.focal = std::max(f.fx, f.fy);
-  f.sprite_scale = static_cast<float>(sprite_scale);
-  f.w = camera.width;
-  f.h = camera.height;
-  return f;
-}
-
-void ResetImage(const PinholeCamera& camera, ViewImage* image, std::vector<float>* depth) {
-  const size_t n = static_cast<size_t>(camera.width) * camera.height;
-  image->width = camera.width;
-  image->height = camera.height;
-  image->o.assign(n, 0.0f);
-  image->frontel_r.assign(n, 0.0f);
-  depth->assign(n, std::numeric_limits<float>::infinity());
-}
-
-inline void SplatDisk(const Disk& disk, const Frame& f, ViewImage* image, std::vector<float>* depth) {
-  const int w = f.w, h = f.h;
-  const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
-  if (p.z() < kNearClipM) return;
-  const float r = disk.radius_m;
-  // Sprite: eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10); the
-  // disk may reach nearer than its centre, so size it by its nearest point.
-  const float z_near = std::max(static_cast<float>(kNearClipM), p.z() - r);
-  const float half = f.sprite_scale * f.focal * r / z_near;
-  const float u = f.fx * p.x() / p.z() + f.cx, v = f.fy * p.y() / p.z() + f.cy;
-  const int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
-  const int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
-  const int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
-  const int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
-  if (i0 > i1 || j0 > j1) return;
-
-  const Eigen::Vector3f n = f.R_CW * disk.n_W;
-  const float n_dot_p = n.dot(p);
-  const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
-  auto write = [&](size_t k, float t) {
-    if (t >= (*depth)[k]) return;
-    (*depth)[k] = t;
-    const bool counted = inside_volume && t >= f.min_range && t <= f.max_range;
-    image->o[k] = !counted ? 0.0f : disk.frontel ? -t : t;
-    image->frontel_r[k] = counted && disk.frontel ? r : 0.0f;
-  };
-  if (2 * f.focal * r / p.z() < 1.0f) {
-    // Smaller than a pixel: the ray test could miss every pixel centre, so
-    // the disk takes the pixel of its centre (a 1-px point sprite), and
-    // eq. 17 then counts its true area.
-    const int i = static_cast<int>(std::floor(u + 0.5f)), j = static_cast<int>(std::floor(v + 0.5f));
-    if (i >= 0 && i < w && j >= 0 && j < h) write(static_cast<size_t>(j) * w + i, p.z());
-    return;
-  }
-  for (int j = j0; j <= j1; ++j) {
-    const float dy = (static_cast<float>(j) - f.cy) / f.fy;
-    for (int i = i0; i <= i1; ++i) {
-      const float dx = (static_cast<float>(i) - f.cx) / f.fx;
-      // Ray t (dx, dy, 1) meets the disk's plane at t = (n.p) / (n.d); t is the depth z.
-      const float denom = n.x() * dx + n.y() * dy + n.z();
-      if (std::abs(denom) < 1e-12f) continue;
-      const float t = n_dot_p / denom;
-      if (!(t > 0)) continue;
-      const Eigen::Vector3f q(t * dx - p.x(), t * dy - p.y(), t - p.z());
-      if (q.squaredNorm() > r * r) continue;
-      write(static_cast<size_t>(j) * w + i, t);
-    }
-  }
-}
-
-}  // namespace
 
 void ComputeBounds(DiskBlock* block) {
   if (block->disks.empty()) {
@@ -138,17 +279,11 @@ void ComputeBounds(DiskBlock* block) {
   block->radius_m = radius;
 }
 
-void CpuSplatter::RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image,
-                             std::vector<float>* depth) const {
-  ResetImage(camera_, image, depth);
-  const Frame frame = MakeFrame(camera_, sprite_scale_, view);
-  for (const Disk& disk : disks) SplatDisk(disk, frame, image, depth);
-}
-
 int64_t CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
-                                      ViewImage* image, std::vector<float>* depth) const {
-  ResetImage(camera_, image, depth);
-  const Frame frame = MakeFrame(camera_, sprite_scale_, view);
+                                      const Raster& raster, const PinholeCamera& cull_camera,
+                                      Target* target) const {
+  ResetTarget(raster, target);
+  const Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
   const Eigen::Isometry3d X_CW = view.X_WC.inverse();
   int64_t culled = 0;
   for (const DiskBlock& block : blocks) {
@@ -156,98 +291,217 @@ int64_t CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, cons
       const Eigen::Vector3d c_C = X_CW * block.center_W.cast<double>();
       // Margin for the float arithmetic of the splat (a hit a hair outside the sphere).
       const double margin = kCullMarginM + kCullMarginRelative * c_C.norm();
-      if (!cull_camera_.SphereMayBeVisible(c_C, block.radius_m + margin)) {
+      if (!cull_camera.SphereMayBeVisible(c_C, block.radius_m + margin)) {
         ++culled;
         continue;
       }
     }
-    for (const Disk& disk : block.disks) SplatDisk(disk, frame, image, depth);
+    for (const Disk& disk : block.disks) SplatDisk(disk, frame, target);
   }
   return culled;
 }
 
 ViewImage CpuSplatter::Render(const std::vector<Disk>& disks, const View& view) const {
-  ViewImage image;
-  std::vector<float> depth;
-  RenderInto(disks, view, &image, &depth);
-  return image;
+  Target target;
+  ResetTarget(*raster_, &target);
+  const Frame frame = MakeFrame(camera_, sprite_scale_, view, *raster_);
+  for (const Disk& disk : disks) SplatDisk(disk, frame, &target);
+  return ToImage(*raster_, target);
 }
 
 ViewImage CpuSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull) const {
-  ViewImage image;
-  std::vector<float> depth;
-  RenderBlocksInto(blocks, view, cull, &image, &depth);
-  return image;
+  Target target;
+  RenderBlocksInto(blocks, view, cull, *raster_, cull_camera_, &target);
+  return ToImage(*raster_, target);
 }
 
 double CpuSplatter::Gain(const ViewImage& image) const {
-  // gamma_ij = A_v / max(A_p, 1) = min((z / F)^2, pi r^2) (eq. 15-17); with
-  // fx != fy the pixel footprint is z^2 / (fx fy).
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
   double gain = 0;
   for (size_t k = 0; k < image.o.size(); ++k) {
     if (image.o[k] >= 0) continue;
-    const double z = -image.o[k];
-    const double r = image.frontel_r[k];
-    gain += std::min(z * z * pixel_scale, M_PI * r * r);
+    gain += PixelGain(-image.o[k], image.frontel_r[k], pixel_scale);
   }
   return gain;
 }
 
-template <class RenderFn>
-std::vector<float> CpuSplatter::ScoreWith(size_t num_views, const RenderFn& render, CullStats* stats) const {
-  std::vector<float> gains(num_views, 0.0f);
+std::vector<std::vector<size_t>> CpuSplatter::GroupRolls(const std::vector<View>& views) {
+  std::vector<std::vector<size_t>> groups;
+  for (size_t v = 0; v < views.size(); ++v) {
+    const View& a = views[v];
+    bool placed = false;
+    for (auto& group : groups) {
+      const View& b = views[group.front()];
+      if ((a.X_WC.translation() - b.X_WC.translation()).norm() <= kSameCentreM &&
+          (a.X_WC.linear().col(2) - b.X_WC.linear().col(2)).norm() <= kSameAxis &&
+          (a.volume_center_W - b.volume_center_W).norm() <= kSameCentreM &&
+          std::abs(a.volume_size_m - b.volume_size_m) <= kSameCentreM) {
+        group.push_back(v);
+        placed = true;
+        break;
+      }
+    }
+    if (!placed) groups.push_back({v});
+  }
+  return groups;
+}
+
+std::shared_ptr<const CpuSplatter::RollTables> CpuSplatter::MakeRollTables(
+    const std::vector<Eigen::Matrix3d>& R_C0Ck) const {
+  auto tables = std::make_shared<RollTables>();
+  const PinholeCamera& c = camera_;
+  // Normalised base-frame coordinates of a roll pixel (u, v).
+  auto base_xy = [&](const Eigen::Matrix3d& R, double u, double v) {
+    const Eigen::Vector3d d = R * Eigen::Vector3d((u - c.cx) / c.fx, (v - c.cy) / c.fy, 1);
+    return Eigen::Vector2d(d.x() / d.z(), d.y() / d.z());
+  };
+  Eigen::AlignedBox2d box;
+  for (const auto& R : R_C0Ck) {
+    for (double u : {-0.5, c.width - 0.5}) {
+      for (double v : {-0.5, c.height - 0.5}) box.extend(base_xy(R, u, v));
+    }
+  }
+  // Same focal length on both axes (the finer of the roll's), so no roll loses resolution.
+  Raster& ra = tables->raster;
+  const double focal = std::max(c.fx, c.fy);
+  ra.fx = ra.fy = static_cast<float>(focal);
+  // Principal point an integer number of pixels from the roll's, so the
+  // first roll (and with fx = fy those by multiples of 90 degrees) maps pixel
+  // centre to pixel centre exactly.
+  ra.cx = static_cast<float>(c.cx + std::ceil(-focal * box.min().x() - c.cx) + 1);
+  ra.cy = static_cast<float>(c.cy + std::ceil(-focal * box.min().y() - c.cy) + 1);
+  ra.w = static_cast<int>(std::ceil(ra.cx + focal * box.max().x())) + 2;
+  ra.h = static_cast<int>(std::ceil(ra.cy + focal * box.max().y())) + 2;
+  FillRays(&ra);
+  ra.row_lo.assign(static_cast<size_t>(ra.h), ra.w);
+  ra.row_hi.assign(static_cast<size_t>(ra.h), -1);
+  for (const auto& R : R_C0Ck) {
+    std::vector<int32_t> lookup(static_cast<size_t>(c.width) * c.height);
+    for (int v = 0; v < c.height; ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const Eigen::Vector2d xy = base_xy(R, u, v);
+        const int i = std::clamp(static_cast<int>(std::lround(focal * xy.x() + ra.cx)), 0, ra.w - 1);
+        const int j = std::clamp(static_cast<int>(std::lround(focal * xy.y() + ra.cy)), 0, ra.h - 1);
+        lookup[static_cast<size_t>(v) * c.width + u] = j * ra.w + i;
+        ra.row_lo[j] = std::min(ra.row_lo[j], i);
+        ra.row_hi[j] = std::max(ra.row_hi[j], i);
+      }
+    }
+    tables->lookup.push_back(std::move(lookup));
+  }
+  PinholeCamera& cull = tables->cull_camera;
+  cull = camera_;
+  cull.width = ra.w;
+  cull.height = ra.h;
+  cull.fx = cull.fy = focal;
+  cull.cx = ra.cx;
+  cull.cy = ra.cy;
+  cull.min_range_m = 0;
+  return tables;
+}
+
+std::vector<float> CpuSplatter::Score(const std::vector<Disk>& disks, const std::vector<View>& views) const {
+  std::vector<DiskBlock> one(1);
+  one[0].disks = disks;
+  return Score(one, views, ScoreOptions{false, false}, nullptr);
+}
+
+std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                                      bool cull, CullStats* stats) const {
+  return Score(blocks, views, ScoreOptions{cull, false}, stats);
+}
+
+std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                                      const ScoreOptions& options, CullStats* stats) const {
+  // Work items: one view, or a group of rolls with its lookup tables.
+  struct Item {
+    std::vector<size_t> views;
+    std::shared_ptr<const RollTables> tables;
+  };
+  std::vector<Item> items;
+  if (options.roll_sharing) {
+    std::map<std::vector<int64_t>, std::shared_ptr<const RollTables>> by_rolls;
+    for (auto& group : GroupRolls(views)) {
+      Item item;
+      item.views = std::move(group);
+      if (item.views.size() > 1) {
+        const Eigen::Matrix3d R_WC0 = views[item.views.front()].X_WC.linear();
+        std::vector<Eigen::Matrix3d> R_C0Ck;
+        std::vector<int64_t> key;
+        for (size_t v : item.views) {
+          R_C0Ck.push_back(R_WC0.transpose() * views[v].X_WC.linear());
+          const double angle = std::atan2(R_C0Ck.back()(1, 0), R_C0Ck.back()(0, 0));
+          key.push_back(std::llround(angle / kRollKeyRad));
+        }
+        auto& tables = by_rolls[key];
+        if (!tables) tables = MakeRollTables(R_C0Ck);
+        item.tables = tables;
+      }
+      items.push_back(std::move(item));
+    }
+  } else {
+    for (size_t v = 0; v < views.size(); ++v) items.push_back({{v}, nullptr});
+  }
+
+  const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
+  std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
-  std::atomic<int64_t> render_ns{0}, reduce_ns{0};
+  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, renders{0}, groups{0};
   auto worker = [&] {
-    ViewImage image;
-    std::vector<float> depth;
-    int64_t my_render_ns = 0, my_reduce_ns = 0;
-    for (size_t v = next++; v < num_views; v = next++) {
+    Target target;
+    int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_renders = 0, my_groups = 0;
+    for (size_t it = next++; it < items.size(); it = next++) {
+      const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
-      render(v, &image, &depth);
+      const View& base = views[item.views.front()];
+      if (!item.tables) {
+        my_culled += RenderBlocksInto(blocks, base, options.cull, *raster_, cull_camera_, &target);
+      } else {
+        my_culled +=
+            RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->cull_camera, &target);
+        ++my_groups;
+      }
+      ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
-      gains[v] = static_cast<float>(Gain(image));
+      if (!item.tables) {
+        gains[item.views.front()] = static_cast<float>(TargetGain(target, pixel_scale));
+      } else {
+        // gamma of every big pixel once, then each roll sums its own pixels.
+        const size_t n = target.tag.size();
+        target.gain.resize(n);
+        for (size_t k = 0; k < n; ++k) {
+          target.gain[k] =
+              target.tag[k] > 0 ? static_cast<float>(PixelGain(target.depth[k], target.tag[k], pixel_scale)) : 0;
+        }
+        for (size_t r = 0; r < item.views.size(); ++r) {
+          const std::vector<int32_t>& lookup = item.tables->lookup[r];
+          double gain = 0;
+          for (const int32_t k : lookup) gain += target.gain[static_cast<size_t>(k)];
+          gains[item.views[r]] = static_cast<float>(gain);
+        }
+      }
       const auto t2 = std::chrono::steady_clock::now();
       my_render_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
       my_reduce_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t2 - t1).count();
     }
     render_ns += my_render_ns;
     reduce_ns += my_reduce_ns;
+    culled += my_culled;
+    renders += my_renders;
+    groups += my_groups;
   };
   std::vector<std::thread> pool;
-  const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, num_views)));
+  const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
   for (int t = 1; t < n; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
   if (stats) {
-    stats->render_s = static_cast<double>(render_ns.load()) * 1e-9;
-    stats->reduce_s = static_cast<double>(reduce_ns.load()) * 1e-9;
-  }
-  return gains;
-}
-
-std::vector<float> CpuSplatter::Score(const std::vector<Disk>& disks, const std::vector<View>& views) const {
-  return ScoreWith(
-      views.size(),
-      [&](size_t v, ViewImage* image, std::vector<float>* depth) {
-        RenderInto(disks, views[v], image, depth);
-      },
-      nullptr);
-}
-
-std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
-                                      bool cull, CullStats* stats) const {
-  std::atomic<int64_t> culled{0};
-  auto gains = ScoreWith(
-      views.size(),
-      [&](size_t v, ViewImage* image, std::vector<float>* depth) {
-        culled += RenderBlocksInto(blocks, views[v], cull, image, depth);
-      },
-      stats);
-  if (stats) {
+    stats->render_s = Seconds(render_ns.load());
+    stats->reduce_s = Seconds(reduce_ns.load());
+    stats->renders = renders;
+    stats->roll_groups = groups;
     stats->blocks_culled = culled;
-    stats->blocks_drawn = static_cast<int64_t>(blocks.size() * views.size()) - culled;
+    stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled;
   }
   return gains;
 }

@@ -6,8 +6,17 @@
 // the nearest disk wins; disks nearer than the minimum range, farther than the
 // maximum or outside the view's predicted volume occlude but write 0.
 // Gain (eq. 14-17): the sum over frontel pixels of min((z/F)^2, pi r^2).
+//
+// Roll sharing (DESIGN.md §4): views with the same camera centre, optical
+// axis and predicted volume (the rolls of one viewpoint) are rendered once,
+// into one image of the same focal length covering every rolled frustum; each
+// roll's gain is then summed over its own rotated pixel grid, each roll pixel
+// taking the big image's pixel nearest to its centre (same depth z, so the
+// same weight min((z/F)^2, pi r^2)). The nearest-pixel lookup moves each ray
+// by at most half a pixel: gains agree with per-roll rendering to ~1% (tested).
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "frontel/common/camera.h"
@@ -49,32 +58,49 @@ class CpuSplatter {
   /// Gains of many views, the views spread over the threads.
   std::vector<float> Score(const std::vector<Disk>& disks, const std::vector<View>& views) const;
 
+  struct ScoreOptions {
+    bool cull = true;           ///< skip blocks outside the frustum and range (same gains)
+    bool roll_sharing = false;  ///< one render per group of rolls (see the file comment)
+  };
   struct CullStats {
     int64_t blocks_drawn = 0;
     int64_t blocks_culled = 0;
-    double render_s = 0;  ///< thread time spent rendering, s
-    double reduce_s = 0;  ///< thread time spent summing the gains, s
+    int64_t renders = 0;      ///< images rendered (a roll group counts once)
+    int64_t roll_groups = 0;  ///< groups of >= 2 views rendered once
+    double render_s = 0;      ///< thread time spent rendering, s
+    double reduce_s = 0;      ///< thread time spent summing the gains, s
   };
   /// Gains of many views over blocks (see Render); the same gains as Score
   /// on the blocks' disks concatenated in order, with cull on or off.
   std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
                            bool cull = true, CullStats* stats = nullptr) const;
+  /// As above; with options.roll_sharing the views are grouped by
+  /// GroupRolls and each group of two or more is rendered once.
+  std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                           const ScoreOptions& options, CullStats* stats = nullptr) const;
+
+  /// Indices of the views grouped by equal camera centre, optical axis and
+  /// predicted volume (within 1e-6 m / 1e-6 rad), whatever their order in
+  /// `views`; groups in order of their first view, indices ascending.
+  static std::vector<std::vector<size_t>> GroupRolls(const std::vector<View>& views);
 
   const PinholeCamera& camera() const { return camera_; }
 
+  struct Target;  ///< a per-thread depth buffer and pixel tags (internal)
+  struct Raster;  ///< pixel grid of one render (internal)
+  struct RollTables;
+
  private:
-  void RenderInto(const std::vector<Disk>& disks, const View& view, ViewImage* image,
-                  std::vector<float>* depth) const;
   /// Returns the blocks culled.
   int64_t RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
-                           ViewImage* image, std::vector<float>* depth) const;
-  template <class RenderFn>
-  std::vector<float> ScoreWith(size_t num_views, const RenderFn& render, CullStats* stats) const;
+                           const Raster& raster, const PinholeCamera& cull_camera, Target* target) const;
+  std::shared_ptr<const RollTables> MakeRollTables(const std::vector<Eigen::Matrix3d>& R_C0Ck) const;
 
   PinholeCamera camera_;
   PinholeCamera cull_camera_;  ///< camera_ with min range 0
   int threads_;
   double sprite_scale_;  ///< 1 / cos(HFOV), eq. 10
+  std::shared_ptr<const Raster> raster_;  ///< camera_'s pixel grid
 };
 
 }  // namespace frontel::scorer
