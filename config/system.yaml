@@ -90,6 +90,7 @@ services:
     backend: cpu                    # renderer: cpu (multithreaded splatter)
     threads: 0                      # 0: one per hardware thread
     culling: true                   # skip map blocks outside a view's frustum and range (same gains)
+    roll_sharing: true              # cpu: render the 8 rolls of a viewpoint once (gains within ~1% of per roll, ~6x faster)
     max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
     max_views: 100000
     reply_cache_size: 64            # answers kept for repeated request ids

@@ -233,7 +233,8 @@ void ScorerService::Answer(const Pending& pending) {
     const auto t1 = std::chrono::steady_clock::now();
     const CpuSplatter splatter(camera, params_.threads);
     CpuSplatter::CullStats stats;
-    const std::vector<float> gains = splatter.Score(blocks, views, params_.culling, &stats);
+    const std::vector<float> gains =
+        splatter.Score(blocks, views, CpuSplatter::ScoreOptions{params_.culling, params_.roll_sharing}, &stats);
     const auto t2 = std::chrono::steady_clock::now();
     result = MakeResult(request, score_result_t::STATUS_OK, "");
     result.num_views = static_cast<int32_t>(gains.size());

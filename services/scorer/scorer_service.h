@@ -36,6 +36,7 @@ struct ScorerParams {
   std::string backend = "cpu";  ///< renderer: only "cpu" so far
   int threads = 0;              ///< cpu splatter threads, 0: one per hardware thread
   bool culling = true;          ///< skip map blocks outside a view's frustum and range
+  bool roll_sharing = true;     ///< cpu: render the rolls of one viewpoint once (README: ~1% of per roll)
   double max_wait_s = 5.0;      ///< wait this long for min_map_version before STATUS_FAILED, s
   int max_views = 100000;       ///< larger requests are rejected
   int reply_cache_size = 64;    ///< answers kept for repeated request ids
@@ -49,6 +50,8 @@ struct ScorerParams {
     v("backend", backend, "renderer backend (cpu)", config::OneOf({"cpu"}));
     v("threads", threads, "cpu splatter threads, 0: one per hardware thread", config::InRange<int>(0, 1024));
     v("culling", culling, "skip map blocks outside a view's frustum and range");
+    v("roll_sharing", roll_sharing,
+      "cpu: render views sharing centre and optical axis (the rolls of a viewpoint) once");
     v("max_wait_s", max_wait_s, "wait this long for the request's map version, s",
       config::Positive<double>());
     v("max_views", max_views, "most views a request may carry", config::InRange<int>(1, 10000000));
