@@ -26,11 +26,16 @@ add_executable(bench_map bench_map.cc)
 frontel_target_defaults(bench_map)
 target_link_libraries(bench_map PRIVATE frontel::map_sync)
 
-# bench_scorer: the scorer's cpu splatter, 960 views at 560x540 on ~50k
-# elements, block culling on and off.
+# bench_scorer: SRP (cpu splatter, per roll and roll sharing) against RCP/RCV
+# and an OctoMap unknown-cell count, 960 views at 560x540 on scenario 1 fused
+# by frontel-tsdf; a plain program writing its own JSON (keys in bench_scorer.cc).
 add_executable(bench_scorer bench_scorer.cc)
 frontel_target_defaults(bench_scorer)
-target_link_libraries(bench_scorer PRIVATE frontel_scorer benchmark::benchmark)
+target_include_directories(bench_scorer PRIVATE "${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_scorer PRIVATE frontel_scorer frontel::tsdf)
+if(FRONTEL_WITH_GL)
+  target_link_libraries(bench_scorer PRIVATE frontel_sim_world)
+endif()
 
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
 # `./frontel test` and CI do not pay for them.

@@ -1,97 +1,332 @@
-// The cpu splatter of frontel-scorer: 960 views of one POI (the paper's
-// sampling) at 560x540, F = 528, on a synthetic map of about 50k elements
-// (a frontel shell around the POI, a surfel table, floor and wall) in 0.25 m
-// blocks, with block culling on and off (same gains).
-//   ./frontel bench scorer --out build/bench/scorer.json
+// SRP against the ray-casting and OctoMap baselines on one map: scenario 1
+// (config/scenes/scenario1.yaml) seen by the simulated depth camera (EGL),
+// fused by frontel-tsdf at the paper's 512³ / 2.9 mm around the first POI
+// after POI_INIT of the three POIs; Σ/Φ as the scorer's 0.25 m disk blocks.
+// 960 views of the first POI (the paper's sampling) at 560x540, F = 528
+// (scorer::PaperVirtualCamera()).
+//
+//   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N] [--octomap-views N]
+//
+// A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
+// frontel script passes it and writes one JSON object with the keys views,
+// surfels, frontels, width, height, srp_cpu_s, srp_cpu_roll_sharing_s, srp_gl_s,
+// rcp_s, rcv_s, octomap_s, speedup_srp_vs_rcv, speedup_srp_vs_rcp,
+// speedup_srp_vs_octomap, gl_renderer, machine, notes (and a few more).
 
-#include <benchmark/benchmark.h>
+#include <octomap/octomap.h>
 
-#include <cmath>
-#include <map>
-#include <random>
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <unordered_set>
+#include <vector>
 
+#include "../scorer/tsdf_map.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/ray_cast.h"
 #include "services/scorer/cpu_splatter.h"
+#ifdef FRONTEL_SIM_WITH_GL
+#include "depth_renderer.h"
+#include "scene_loader.h"
+#endif
 
 namespace frontel::scorer {
 namespace {
 
-constexpr float kBlockM = 0.25f;
-constexpr float kRadius = 0.0050229f;  // sqrt(3) e, e = 2.9 mm
-const Eigen::Vector3d kPoi(1.0, 0.0, 0.9);
+constexpr double kBlockM = 0.25;     // the map's block_size_m (config/system.yaml)
+constexpr int kOctomapSubsample = 4;  // OctoMap rays: every 4th pixel of every 4th row
+constexpr int kOctomapCellVoxels = 4;  // OctoMap cell edge, TSDF voxels
 
-const std::vector<DiskBlock>& Map() {
-  static const std::vector<DiskBlock> blocks = [] {
-    std::mt19937 random(5);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
-    std::vector<Disk> disks;
-    const Eigen::Vector3f poi = kPoi.cast<float>();
-    for (int i = 0; i < 10000; ++i) {  // frontel shell, r = 0.15 m
-      const float z = 2 * u(random) - 1, a = static_cast<float>(2 * M_PI) * u(random);
-      const float s = std::sqrt(1 - z * z);
-      Disk d;
-      d.n_W = Eigen::Vector3f(s * std::cos(a), s * std::sin(a), z);
-      d.p_W = poi + 0.15f * d.n_W;
-      d.radius_m = kRadius;
-      d.frontel = true;
-      disks.push_back(d);
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+std::string Machine() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line, model = "unknown CPU";
+  while (std::getline(cpuinfo, line))
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
     }
-    auto plane = [&](int n, const Eigen::Vector3f& origin, const Eigen::Vector3f& e1,
-                     const Eigen::Vector3f& e2) {
-      const Eigen::Vector3f normal = e1.cross(e2).normalized();
-      for (int i = 0; i < n; ++i) {
-        Disk d;
-        d.p_W = origin + u(random) * e1 + u(random) * e2;
-        d.n_W = normal;
-        d.radius_m = 2.5f * kRadius;
-        disks.push_back(d);
+  std::ifstream loadavg("/proc/loadavg");
+  std::string load = "?";
+  loadavg >> load;
+  std::ostringstream out;
+  out << model << ", " << std::thread::hardware_concurrency() << " hardware threads, load average " << load
+      << " at start";
+  return out.str();
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+  return out;
+}
+
+// The Kinect-like simulated sensor that builds the map.
+PinholeCamera SensorCamera() {
+  PinholeCamera c;
+  c.width = 640;
+  c.height = 480;
+  c.fx = c.fy = 525;
+  c.cx = 319.5;
+  c.cy = 239.5;
+  c.min_range_m = 0.3;
+  c.max_range_m = 3.0;
+  return c;
+}
+
+// An OctoMap of the fused volume the way ig_active_reconstruction-style
+// planners hold it: cells of kOctomapCellVoxels³ voxels, absent when all
+// their voxels are unknown, occupied when any voxel is behind the surface
+// (w > 0, v < 0), else free.
+std::unique_ptr<octomap::OcTree> OctreeOf(const tsdf::TsdfVolume& volume) {
+  const double cell = kOctomapCellVoxels * volume.voxel_m();
+  auto tree = std::make_unique<octomap::OcTree>(cell);
+  const int n = volume.resolution(), m = n / kOctomapCellVoxels;
+  for (int z = 0; z < m; ++z)
+    for (int y = 0; y < m; ++y)
+      for (int x = 0; x < m; ++x) {
+        bool known = false, occupied = false;
+        for (int c = 0; c < kOctomapCellVoxels * kOctomapCellVoxels * kOctomapCellVoxels; ++c) {
+          const tsdf::Voxel& v = volume.at(x * kOctomapCellVoxels + c % kOctomapCellVoxels,
+                                           y * kOctomapCellVoxels + (c / kOctomapCellVoxels) % kOctomapCellVoxels,
+                                           z * kOctomapCellVoxels + c / (kOctomapCellVoxels * kOctomapCellVoxels));
+          if (v.w == 0) continue;
+          known = true;
+          occupied |= v.v < 0;
+        }
+        if (!known) continue;
+        const Eigen::Vector3d p = volume.VoxelCenter_W(x * kOctomapCellVoxels, y * kOctomapCellVoxels,
+                                                       z * kOctomapCellVoxels) +
+                                  Eigen::Vector3d::Constant((kOctomapCellVoxels - 1) * volume.voxel_m() / 2);
+        tree->updateNode(octomap::point3d(p.x(), p.y(), p.z()), occupied, true);
       }
-    };
-    plane(10000, {0.5f, -0.5f, 0.7f}, {1, 0, 0}, {0, 1, 0});     // table top
-    plane(15000, {-1.0f, -2.0f, 0.0f}, {4, 0, 0}, {0, 4, 0});    // floor
-    plane(15000, {3.0f, -2.0f, 0.0f}, {0, 4, 0}, {0, 0, 2.5f});  // wall
-    std::map<std::array<int32_t, 3>, DiskBlock> by_key;
-    for (const Disk& d : disks) {
-      std::array<int32_t, 3> key;
-      for (int k = 0; k < 3; ++k) key[k] = static_cast<int32_t>(std::floor(d.p_W[k] / kBlockM));
-      by_key[key].key = key;
-      by_key[key].disks.push_back(d);
-    }
-    std::vector<DiskBlock> out;
-    for (auto& [key, block] : by_key) {
-      ComputeBounds(&block);
-      out.push_back(std::move(block));
-    }
-    return out;
-  }();
-  return blocks;
+  tree->updateInnerOccupancy();
+  return tree;
 }
 
-void BM_Score960Views(benchmark::State& state) {
-  const bool cull = state.range(0) != 0;
-  const CpuSplatter splatter(PaperVirtualCamera());
-  std::vector<View> views;
-  for (const auto& c : SampleViewSphere(kPoi, 0, ViewSphereParams())) views.push_back({c.X_WC, kPoi, 1.5});
-  size_t elements = 0;
-  for (const auto& b : Map()) elements += b.disks.size();
-  CpuSplatter::CullStats stats;
-  double total = 0;
-  for (auto _ : state) {
-    const auto gains = splatter.Score(Map(), views, cull, &stats);
-    total = 0;
-    for (float g : gains) total += g;
-    benchmark::DoNotOptimize(total);
-  }
-  state.counters["views"] = static_cast<double>(views.size());
-  state.counters["elements"] = static_cast<double>(elements);
-  state.counters["blocks"] = static_cast<double>(Map().size());
-  state.counters["blocks_culled_per_view"] = static_cast<double>(stats.blocks_culled) / views.size();
-  state.counters["total_gain_m2"] = total;
-  state.SetLabel(cull ? "culling on" : "culling off");
+struct OctomapKeyHash {
+  size_t operator()(const octomap::OcTreeKey& k) const { return octomap::OcTreeKey::KeyHash()(k); }
+};
+
+// Unknown cells a view would observe: rays (every kOctomapSubsample-th pixel)
+// from the camera through the volume box, counting the absent cells they
+// cross until their first occupied cell, each cell once per view.
+int64_t OctomapUnknownCells(const octomap::OcTree& tree, const Eigen::AlignedBox3d& box,
+                            const PinholeCamera& camera, const Isometry3& X_WC) {
+  std::unordered_set<octomap::OcTreeKey, OctomapKeyHash> unknown;
+  octomap::KeyRay ray;
+  const Eigen::Vector3d eye = X_WC.translation();
+  for (int v = 0; v < camera.height; v += kOctomapSubsample)
+    for (int u = 0; u < camera.width; u += kOctomapSubsample) {
+      const Eigen::Vector3d d = X_WC.linear() * camera.Unproject(u, v, 1.0);  // per metre of depth
+      double z_in = camera.min_range_m, z_out = camera.max_range_m;
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-12) continue;
+        double t0 = (box.min()[a] - eye[a]) / d[a], t1 = (box.max()[a] - eye[a]) / d[a];
+        if (t0 > t1) std::swap(t0, t1);
+        z_in = std::max(z_in, t0);
+        z_out = std::min(z_out, t1);
+      }
+      if (z_in >= z_out) continue;
+      const Eigen::Vector3d a = eye + z_in * d, b = eye + z_out * d;
+      if (!tree.computeRayKeys(octomap::point3d(a.x(), a.y(), a.z()), octomap::point3d(b.x(), b.y(), b.z()),
+                               ray))
+        continue;
+      for (const octomap::OcTreeKey& key : ray) {
+        const octomap::OcTreeNode* node = tree.search(key);
+        if (!node) {
+          unknown.insert(key);
+        } else if (tree.isNodeOccupied(node)) {
+          break;
+        }
+      }
+    }
+  return static_cast<int64_t>(unknown.size());
 }
-BENCHMARK(BM_Score960Views)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+int Run(int argc, char** argv) {
+  std::string out_path;
+  int frames = 16, raycast_views = 4, octomap_views = 8;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&](const std::string& key) -> std::optional<std::string> {
+      if (arg.rfind(key + "=", 0) == 0) return arg.substr(key.size() + 1);
+      if (arg == key && i + 1 < argc) return std::string(argv[++i]);
+      return std::nullopt;
+    };
+    if (auto v = value("--benchmark_out")) {
+      out_path = *v;
+    } else if (auto f = value("--benchmark_out_format")) {
+      if (*f != "json") throw std::invalid_argument("bench_scorer writes json only");
+    } else if (auto n = value("--frames")) {
+      frames = std::stoi(*n);
+    } else if (auto r = value("--raycast-views")) {
+      raycast_views = std::stoi(*r);
+    } else if (auto o = value("--octomap-views")) {
+      octomap_views = std::stoi(*o);
+    } else {
+      throw std::invalid_argument("unknown argument " + arg);
+    }
+  }
+  const std::string machine = Machine();
+#ifndef FRONTEL_SIM_WITH_GL
+  (void)frames;
+  throw std::runtime_error("bench_scorer simulates its map with the EGL depth camera: build with FRONTEL_WITH_GL");
+#else
+  // ---- the map: simulate, fuse, extract ----
+  const auto t_map0 = Clock::now();
+  const sim::Scene scene = sim::LoadScene(sim::FindSceneDir() + "/scenario1.yaml");
+  const Eigen::Vector3d poi = scene.pois.at(0).center_W;
+  tsdf::VolumeParams volume_params;  // the paper's 512³, 2.9 mm
+  tsdf::TsdfFusion fusion(volume_params, poi);
+  std::vector<tsdf::Poi> pois;
+  for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
+  fusion.InitPois(pois);
+  const PinholeCamera sensor = SensorCamera();
+  sim::DepthRenderer renderer(sensor);
+  renderer.SetScene(scene);
+  // Frames from the upper half of the first POI's view sphere, as an arm would take them.
+  ViewSphereParams sphere;
+  sphere.num_rolls = 1;
+  sphere.min_latitude_rad = 0.15;
+  sphere.max_latitude_rad = 1.2;
+  sphere.num_latitudes = 2;
+  sphere.num_longitudes = std::max(1, frames / 2);
+  for (const auto& c : SampleViewSphere(poi, 0, sphere)) fusion.Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
+  fusion.Observe();
+  const auto t_map1 = Clock::now();
+  const auto surfels = fusion.store().Surfels();
+  const auto frontels = fusion.store().Frontels();
+  const auto blocks = test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM);
+  std::cerr << "map: " << surfels.size() << " surfels, " << frontels.size() << " frontels, " << blocks.size()
+            << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";
+
+  // ---- SRP, per roll and roll sharing ----
+  const PinholeCamera camera = PaperVirtualCamera();
+  std::vector<View> views;
+  std::vector<Isometry3> poses;
+  for (const auto& c : SampleViewSphere(poi, 0, ViewSphereParams())) {
+    views.push_back({c.X_WC, poi, volume_params.resolution * volume_params.voxel_m});
+    poses.push_back(c.X_WC);
+  }
+  const CpuSplatter splatter(camera);
+  CpuSplatter::CullStats per_roll_stats, shared_stats;
+  auto t0 = Clock::now();
+  const auto per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
+  auto t1 = Clock::now();
+  const auto shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats);
+  auto t2 = Clock::now();
+  const double srp_cpu_s = Seconds(t0, t1), srp_shared_s = Seconds(t1, t2);
+  double total = 0, total_shared = 0, worst_relative = 0, max_gain = 0;
+  for (float g : per_roll) max_gain = std::max<double>(max_gain, g);
+  for (size_t v = 0; v < views.size(); ++v) {
+    total += per_roll[v];
+    total_shared += shared[v];
+    if (per_roll[v] > 0.05 * max_gain)
+      worst_relative = std::max<double>(worst_relative, std::abs(shared[v] - per_roll[v]) / per_roll[v]);
+  }
+  std::cerr << "srp: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s\n";
+
+  // ---- RCP / RCV on the fused volume (one pass gives both) ----
+  tsdf::RayCaster caster(fusion.volume());
+  raycast_views = std::clamp(raycast_views, 1, static_cast<int>(views.size()));
+  t0 = Clock::now();
+  for (int i = 0; i < raycast_views; ++i) caster.Score(camera, poses[i * views.size() / raycast_views]);
+  t1 = Clock::now();
+  const double raycast_s = Seconds(t0, t1) * static_cast<double>(views.size()) / raycast_views;
+  std::cerr << "rcp/rcv: " << raycast_s << " s (extrapolated from " << raycast_views << " views)\n";
+
+  // ---- OctoMap ----
+  t0 = Clock::now();
+  const auto tree = OctreeOf(fusion.volume());
+  t1 = Clock::now();
+  const double octomap_build_s = Seconds(t0, t1);
+  octomap_views = std::clamp(octomap_views, 1, static_cast<int>(views.size()));
+  int64_t unknown_cells = 0;
+  t0 = Clock::now();
+  for (int i = 0; i < octomap_views; ++i)
+    unknown_cells +=
+        OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, poses[i * views.size() / octomap_views]);
+  t1 = Clock::now();
+  const double octomap_measured_s = Seconds(t0, t1);
+  const double octomap_s = octomap_measured_s * static_cast<double>(views.size()) / octomap_views *
+                           kOctomapSubsample * kOctomapSubsample;
+  std::cerr << "octomap: " << octomap_s << " s (extrapolated), tree of " << tree->size() << " nodes built in "
+            << octomap_build_s << " s\n";
+
+  const double srp_best = std::min(srp_cpu_s, srp_shared_s);
+  std::ostringstream notes;
+  notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
+        << sphere.num_latitudes * sphere.num_longitudes
+        << " 640x480 frames from the upper view sphere of POI 0, fused at 512^3 x 2.9 mm after POI_INIT of the "
+           "3 POIs, then OBSERVE (one volume, no shifts): fewer surfels and more frontels than the paper's Table I "
+           "(0.5 M / 0.3 M), the frontier of 16 frames being large. "
+        << "SRP: cpu splatter, block culling, " << std::thread::hardware_concurrency()
+        << " threads; roll sharing rendered " << shared_stats.renders << " images for " << views.size()
+        << " views, worst relative gain difference vs per roll " << worst_relative
+        << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2. "
+        << "RCP and RCV are one ray-casting pass of tsdf::RayCaster (rcp_s = rcv_s), timed on " << raycast_views
+        << " views and extrapolated to " << views.size() << ". "
+        << "OctoMap: an OcTree of " << kOctomapCellVoxels << "^3-voxel cells (" << tree->getResolution()
+        << " m, unknown = absent, occupied = any voxel with w > 0 and v < 0) built in " << octomap_build_s
+        << " s (not in octomap_s); per view castRay-style computeRayKeys through the volume box counting unique "
+           "absent cells until the first occupied one, on every "
+        << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, timed on " << octomap_views
+        << " views (" << octomap_measured_s << " s, mean " << unknown_cells / octomap_views
+        << " unknown cells per view) and extrapolated to full resolution and " << views.size()
+        << " views. srp_gl_s: the GL backend is on another branch.";
+  std::ostringstream json;
+  json.precision(6);
+  json << "{\n"
+       << "  \"views\": " << views.size() << ",\n"
+       << "  \"surfels\": " << surfels.size() << ",\n"
+       << "  \"frontels\": " << frontels.size() << ",\n"
+       << "  \"width\": " << camera.width << ",\n"
+       << "  \"height\": " << camera.height << ",\n"
+       << "  \"srp_cpu_s\": " << srp_cpu_s << ",\n"
+       << "  \"srp_cpu_roll_sharing_s\": " << srp_shared_s << ",\n"
+       << "  \"srp_gl_s\": null,\n"
+       << "  \"rcp_s\": " << raycast_s << ",\n"
+       << "  \"rcv_s\": " << raycast_s << ",\n"
+       << "  \"octomap_s\": " << octomap_s << ",\n"
+       << "  \"speedup_srp_vs_rcv\": " << raycast_s / srp_best << ",\n"
+       << "  \"speedup_srp_vs_rcp\": " << raycast_s / srp_best << ",\n"
+       << "  \"speedup_srp_vs_octomap\": " << octomap_s / srp_best << ",\n"
+       << "  \"roll_sharing_speedup\": " << srp_cpu_s / srp_shared_s << ",\n"
+       << "  \"roll_sharing_worst_relative_difference\": " << worst_relative << ",\n"
+       << "  \"total_gain_m2\": " << total << ",\n"
+       << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
+       << "  \"octomap_build_s\": " << octomap_build_s << ",\n"
+       << "  \"gl_renderer\": null,\n"
+       << "  \"machine\": \"" << Escape(machine) << "\",\n"
+       << "  \"notes\": \"" << Escape(notes.str()) << "\"\n"
+       << "}\n";
+  std::cout << json.str();
+  if (!out_path.empty()) {
+    std::ofstream out(out_path);
+    out << json.str();
+    if (!out) throw std::runtime_error("cannot write " + out_path);
+  }
+  return 0;
+#endif
+}
 
 }  // namespace
 }  // namespace frontel::scorer
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  try {
+    return frontel::scorer::Run(argc, argv);
+  } catch (const std::exception& error) {
+    std::cerr << "bench_scorer: " << error.what() << "\n";
+    return 2;
+  }
+}
