@@ -187,9 +187,9 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
     }
     if (a > b) continue;
     const float ny_dy = ny * dy, dy_ = dy;
-    float* const depth_row = depth + static_cast<size_t>(j) * w;
-    float* const tag_row = tag + static_cast<size_t>(j) * w;
-    const float* const dx_row = ra.dx.data();
+    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w;
+    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w;
+    const float* __restrict const dx_row = ra.dx.data();
     // Branch-free so the compiler can vectorise: ray t (dx, dy, 1) meets the
     // disk's plane at t = (n.p) / (n.d); t is the depth z. A zero n.d gives
     // an infinite or NaN t, which every comparison below rejects.
@@ -198,11 +198,12 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
       const float denom = nx * dx + ny_dy + nz;
       const float t = n_dot_p / denom;
       const float qx = t * dx - px, qy = t * dy_ - py, qz = t - pz;
-      const float old = depth_row[i];
-      const bool hit = (t > 0) & (qx * qx + qy * qy + qz * qz <= rr) & (t < old);
-      const bool counted = (t >= min_range) & (t <= max_range);
+      const float old = depth_row[i], old_tag = tag_row[i];
+      const float q2 = qx * qx + qy * qy + qz * qz;
+      const bool hit = (t > 0) & (q2 <= rr) & (t < old);
+      const float new_tag = (t >= min_range) & (t <= max_range) ? counted_tag : 0.0f;
       depth_row[i] = hit ? t : old;
-      tag_row[i] = hit ? (counted ? counted_tag : 0.0f) : tag_row[i];
+      tag_row[i] = hit ? new_tag : old_tag;
     }
   }
 }
