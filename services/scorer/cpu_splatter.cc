@@ -22,6 +22,7 @@ constexpr double kCullMarginRelative = 1e-4;
 // pixel the float ray-disk test accepts; the exact test still decides.
 constexpr double kSpanRadiusMargin = 1e-3;
 constexpr int kSpanPixelMargin = 1;
+constexpr int kSpanMinSpritePixels = 8;
 // Views whose centres, optical axes and volumes agree this closely share a render.
 constexpr double kSameCentreM = 1e-6;
 constexpr double kSameAxis = 1e-6;
@@ -163,7 +164,8 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
   const float n_dot_p = n.dot(p);
   const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
   const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
-  const Conic conic = DiskConic(p, n, r);
+  // Small sprites: the span computation costs more than the pixels it saves.
+  const Conic conic = i1 - i0 >= kSpanMinSpritePixels ? DiskConic(p, n, r) : Conic{};
   const bool rows_limited = !ra.row_lo.empty();
   for (int j = j0; j <= j1; ++j) {
     int a = i0, b = i1;
