@@ -1,5 +1,6 @@
 #include "frontel/gl/gl_context.h"
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -202,7 +203,20 @@ EglContext::EglContext(bool allow_software) {
     const auto* s = glGetString(name);
     return std::string(s ? reinterpret_cast<const char*>(s) : "?");
   };
-  description_ = str(GL_RENDERER) + " (" + str(GL_VERSION) + ") via " + platform;
+  renderer_ = str(GL_RENDERER);
+  description_ = renderer_ + " (" + str(GL_VERSION) + ") via " + platform;
+  // A device without EGL_MESA_device_software can still be served by a
+  // software rasterizer (e.g. Mesa's swrast device): trust the renderer too.
+  hardware_ = hardware_ && !IsSoftwareRenderer(renderer_);
+}
+
+bool IsSoftwareRenderer(const std::string& renderer) {
+  std::string lower = renderer;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* name : {"llvmpipe", "softpipe", "swiftshader", "swrast"}) {
+    if (lower.find(name) != std::string::npos) return true;
+  }
+  return false;
 }
 
 EglContext::~EglContext() { Release(); }
@@ -249,6 +263,30 @@ void CheckGl(const char* call, const char* file, int line) {
                            std::filesystem::path(file).filename().string() + ":" + std::to_string(line));
 }
 
+namespace {
+
+// Links the compiled stages (deleting them) into a program; throws with the log.
+GLuint LinkProgram(const std::vector<GLuint>& stages, const std::string& name) {
+  const GLuint id = glCreateProgram();
+  CheckGl("glCreateProgram", __FILE__, __LINE__);
+  for (GLuint stage : stages) FRONTEL_GL(glAttachShader(id, stage));
+  FRONTEL_GL(glLinkProgram(id));
+  for (GLuint stage : stages) glDeleteShader(stage);
+  GLint ok = GL_FALSE;
+  FRONTEL_GL(glGetProgramiv(id, GL_LINK_STATUS, &ok));
+  if (ok != GL_TRUE) {
+    GLint length = 0;
+    glGetProgramiv(id, GL_INFO_LOG_LENGTH, &length);
+    std::string log(std::max(length, 1), '\0');
+    glGetProgramInfoLog(id, length, nullptr, log.data());
+    glDeleteProgram(id);
+    throw std::runtime_error("GLSL link error in " + name + ":\n" + log);
+  }
+  return id;
+}
+
+}  // namespace
+
 GlProgram::GlProgram(const std::string& dir, const std::string& vertex_file, const std::string& fragment_file)
     : name_(vertex_file + " + " + fragment_file) {
   const GLuint vertex = CompileStage(GL_VERTEX_SHADER, LoadShaderSource(dir, vertex_file), vertex_file);
@@ -259,23 +297,12 @@ GlProgram::GlProgram(const std::string& dir, const std::string& vertex_file, con
     glDeleteShader(vertex);
     throw;
   }
-  id_ = glCreateProgram();
-  CheckGl("glCreateProgram", __FILE__, __LINE__);
-  FRONTEL_GL(glAttachShader(id_, vertex));
-  FRONTEL_GL(glAttachShader(id_, fragment));
-  FRONTEL_GL(glLinkProgram(id_));
-  glDeleteShader(vertex);
-  glDeleteShader(fragment);
-  GLint ok = GL_FALSE;
-  FRONTEL_GL(glGetProgramiv(id_, GL_LINK_STATUS, &ok));
-  if (ok != GL_TRUE) {
-    GLint length = 0;
-    glGetProgramiv(id_, GL_INFO_LOG_LENGTH, &length);
-    std::string log(std::max(length, 1), '\0');
-    glGetProgramInfoLog(id_, length, nullptr, log.data());
-    glDeleteProgram(id_);
-    throw std::runtime_error("GLSL link error in " + name_ + ":\n" + log);
-  }
+  id_ = LinkProgram({vertex, fragment}, name_);
+}
+
+GlProgram::GlProgram(const std::string& dir, const std::string& compute_file) : name_(compute_file) {
+  id_ = LinkProgram({CompileStage(GL_COMPUTE_SHADER, LoadShaderSource(dir, compute_file), compute_file)},
+                    name_);
 }
 
 GlProgram::~GlProgram() {

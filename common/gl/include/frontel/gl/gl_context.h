@@ -24,6 +24,10 @@ class EglContext {
   void MakeCurrent();
   /// "GL_RENDERER (GL_VERSION) via <platform>".
   const std::string& description() const { return description_; }
+  /// GL_RENDERER alone (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
+  const std::string& renderer() const { return renderer_; }
+  /// True for a hardware EGL device whose GL_RENDERER is no software
+  /// rasterizer (llvmpipe, softpipe, SwiftShader), e.g. an NVIDIA GPU.
   bool hardware() const { return hardware_; }
 
  private:
@@ -32,6 +36,7 @@ class EglContext {
   void* display_ = nullptr;
   void* context_ = nullptr;
   std::string description_;
+  std::string renderer_;
   bool hardware_ = false;
 };
 
@@ -43,10 +48,15 @@ std::string FindShaderDir(const std::string& explicit_dir = "");
 /// file (from the same folder, recursively, each file once).
 std::string LoadShaderSource(const std::string& dir, const std::string& file);
 
-/// A linked vertex + fragment program.
+/// True when a GL_RENDERER string names a software rasterizer.
+bool IsSoftwareRenderer(const std::string& renderer);
+
+/// A linked vertex + fragment program, or a compute program.
 class GlProgram {
  public:
   GlProgram(const std::string& dir, const std::string& vertex_file, const std::string& fragment_file);
+  /// A compute program from one `.comp` file.
+  GlProgram(const std::string& dir, const std::string& compute_file);
   ~GlProgram();
   GlProgram(const GlProgram&) = delete;
   GlProgram& operator=(const GlProgram&) = delete;
