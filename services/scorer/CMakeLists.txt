@@ -1,14 +1,23 @@
 # frontel-scorer: renders candidate views against Σ/Φ and scores them (SRP).
-#   frontel_scorer          the cpu splatter (no bus)
+#   frontel_scorer          the cpu splatter and o_ij images (no bus, no GL)
+#   frontel_scorer_gl       the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
 #   frontel_scorer_service  ScorerService: the replica and SCORE_REQUEST on the bus
-add_library(frontel_scorer cpu_splatter.cc)
+add_library(frontel_scorer cpu_splatter.cc view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads)
+target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_imgcodecs)
 
 add_library(frontel_scorer_service scorer_service.cc)
 frontel_target_defaults(frontel_scorer_service)
 target_link_libraries(frontel_scorer_service PUBLIC frontel_scorer frontel::map_sync frontel::common)
+
+if(FRONTEL_WITH_GL)
+  add_library(frontel_scorer_gl gl_splatter.cc)
+  frontel_target_defaults(frontel_scorer_gl)
+  target_link_libraries(frontel_scorer_gl PUBLIC frontel_scorer frontel::common PRIVATE frontel::gl)
+  target_link_libraries(frontel_scorer_service PRIVATE frontel_scorer_gl)
+  target_compile_definitions(frontel_scorer_service PRIVATE FRONTEL_SCORER_WITH_GL=1)
+endif()
 
 add_executable(frontel-scorer main.cc)
 frontel_target_defaults(frontel-scorer)

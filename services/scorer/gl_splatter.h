@@ -1,0 +1,136 @@
+#pragma once
+// The `gl` renderer backend of frontel-scorer (paper Sec. III-C/D, DESIGN.md
+// §3-4): the semantics of CpuSplatter on OpenGL 4.5 through headless EGL
+// (an NVIDIA GPU through EGL_EXT_platform_device when present, Mesa llvmpipe
+// otherwise). Each disk is a point sprite of size l = 2 F r / z enlarged by
+// 1 / cos(HFOV) (eq. 9-10); sprites above the largest point size the driver
+// draws (GL_POINT_SIZE_RANGE, and the guard band) are drawn as instanced
+// quads instead. The fragment shader does the exact ray-disk test and writes
+// the hit depth, so oblique disks are ellipses and depth-test right.
+// The gain (eq. 14-17) is reduced on the GPU: a request of n views reads
+// back n floats, never an image (shaders/scorer_*).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "frontel/common/camera.h"
+#include "frontel/common/config.h"
+#include "services/scorer/splat_types.h"
+
+namespace frontel::gl {
+class EglContext;
+class GlProgram;
+}  // namespace frontel::gl
+
+namespace frontel::scorer {
+
+/// services.frontel-scorer.gl in config/system.yaml.
+struct GlSplatterParams {
+  std::string shader_dir;      ///< "" = FindShaderDir()
+  int views_per_batch = 16;    ///< views rendered into layers of one target before each reduction
+  bool allow_software = true;  ///< accept llvmpipe when no hardware device is found
+  template <class V>
+  void Visit(V& v) {
+    v("shader_dir", shader_dir,
+      "GLSL folder (empty: $FRONTEL_SHADER_DIR, ./shaders, or shaders/ above the program)");
+    v("views_per_batch", views_per_batch, "views rendered into one layered target per reduction",
+      config::InRange<int>(1, 256));
+    v("allow_software", allow_software, "accept a software renderer (llvmpipe) for backend gl");
+  }
+};
+
+/// One GL pass: owns its EGL context, programs, layered targets and the map's
+/// vertex buffer. Use from one thread (the one that built it).
+class GlSplatter {
+ public:
+  /// Throws std::invalid_argument for a bad camera or params, std::runtime_error
+  /// for EGL/GL/shader failures (with the driver's log).
+  explicit GlSplatter(const PinholeCamera& camera, const GlSplatterParams& params = {});
+  ~GlSplatter();
+  GlSplatter(const GlSplatter&) = delete;
+  GlSplatter& operator=(const GlSplatter&) = delete;
+
+  /// Switches to another camera (reallocates the targets when the size changes;
+  /// the uploaded map stays).
+  void SetCamera(const PinholeCamera& camera);
+
+  /// Uploads the blocks' disks into one vertex buffer (block after block,
+  /// in order) unless map_version >= 0 equals the version uploaded last.
+  /// Returns true when it uploaded.
+  bool Upload(const std::vector<DiskBlock>& blocks, int64_t map_version = -1);
+
+  /// o_ij of one view (read back; for tests and images). Uploads as Upload(blocks, map_version).
+  ViewImage Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull = true,
+                   int64_t map_version = -1);
+  ViewImage Render(const std::vector<Disk>& disks, const View& view);
+
+  /// The gain of eq. 14 with the weights of eq. 15 summed on the CPU, m^2
+  /// (the formula of CpuSplatter::Gain; checks the GPU reduction).
+  double Gain(const ViewImage& image) const;
+
+  struct Stats {
+    int64_t blocks_drawn = 0;
+    int64_t blocks_culled = 0;
+    int64_t quad_blocks = 0;  ///< blocks that also ran the quad pass (some sprite too big for a point)
+    bool uploaded = false;    ///< the map was uploaded for this call
+    double upload_s = 0;      ///< building and uploading the vertex buffer (wall), s
+    double render_s = 0;      ///< GPU time drawing (timer queries), s
+    double reduce_s = 0;      ///< GPU time of the gain reduction (timer queries), s
+    double download_s = 0;    ///< waiting for the GPU and reading the n gains back (wall), s
+    double total_s = 0;       ///< the whole call (wall), s
+  };
+  /// Gains of many views (m^2): rendered views_per_batch at a time into
+  /// layers, each batch reduced by compute shaders into a gain buffer, read
+  /// back once at the end. With cull, blocks outside a view's frustum or
+  /// range are skipped (the same gains: see CpuSplatter::Render).
+  std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                           bool cull = true, Stats* stats = nullptr, int64_t map_version = -1);
+
+  const PinholeCamera& camera() const { return camera_; }
+  /// GL renderer, version and EGL platform, for start-up logs.
+  std::string device_description() const;
+  /// GL_RENDERER.
+  std::string renderer() const;
+  /// A hardware (non-software) renderer.
+  bool hardware() const;
+  /// The largest sprite drawn as a point, px; larger ones are drawn as quads.
+  float max_point_px() const { return max_point_px_; }
+
+ private:
+  struct BlockRange {
+    Eigen::Vector3f center_W;
+    float radius_m = 0;
+    float max_disk_radius_m = 0;
+    int32_t first = 0, count = 0;
+  };
+  void AllocateTargets();
+  void ReleaseTargets();
+  void ReleaseMap();
+  /// Draws one view into layer `layer` (its framebuffer bound); returns the blocks culled.
+  int64_t DrawView(const View& view, int layer, bool cull, int64_t* quad_blocks);
+
+  PinholeCamera camera_;
+  PinholeCamera cull_camera_;  ///< camera_ with min range 0
+  GlSplatterParams params_;
+  double sprite_scale_ = 1;
+  std::unique_ptr<gl::EglContext> context_;
+  std::unique_ptr<gl::GlProgram> points_, quads_, reduce_, sum_;
+  float max_point_px_ = 1;
+  int guard_px_ = 0;
+  // Targets: views_per_batch RG32F layers (o_ij, frontel radius), one shared depth buffer.
+  unsigned layers_ = 0, depth_ = 0;
+  std::vector<unsigned> framebuffers_;
+  int tiles_x_ = 0, tiles_y_ = 0;
+  unsigned partials_ = 0, gains_ = 0;
+  size_t gains_capacity_ = 0;
+  // The map.
+  unsigned disk_buffer_ = 0, point_array_ = 0, quad_array_ = 0;
+  std::vector<BlockRange> blocks_;
+  int64_t uploaded_version_ = -1;
+  bool uploaded_ = false;
+  std::vector<int> draw_first_, draw_count_;
+};
+
+}  // namespace frontel::scorer

@@ -1,0 +1,63 @@
+// frontel-scorer gl backend: what both disk passes (point sprites and
+// instanced quads) compute per disk, the same as CpuSplatter's SplatDisk.
+// Camera frame C: x right, y down, z forward; pixel (u, v) = (fx x/z + cx,
+// fy y/z + cy), centre of pixel (0, 0) at (0, 0).
+
+layout(location = 0) in vec3 p_W;     // disk centre, m
+layout(location = 1) in float r_m;    // disk radius, m
+layout(location = 2) in vec3 n_W;     // unit normal
+layout(location = 3) in float kind;   // 1: frontel, 0: surfel
+
+uniform mat3 R_CW;                // world -> camera rotation
+uniform vec3 p_CW;                // world origin in C, m
+uniform vec3 volume_center_W;     // the view's predicted TSDF volume, m
+uniform float half_volume_m;      // half its edge, m
+uniform vec4 intrinsics;          // fx, fy, cx, cy (px)
+uniform float sprite_scale;       // 1 / cos(half FOV), eq. 10
+uniform vec4 pixel_to_ndc;        // ndc = pixel * xy + zw (guard-band viewport)
+uniform float max_point_px;       // the largest sprite drawn as a point
+
+flat out vec3 disk_p_C;
+flat out vec3 disk_n_C;
+flat out float disk_r_m;
+flat out int disk_flags;  // FLAG_* below
+
+const int FLAG_FRONTEL = 1;
+const int FLAG_INSIDE_VOLUME = 2;
+const int FLAG_SUBPIXEL = 4;  // smaller than a pixel: takes the pixel of its centre
+const float kNearClipM = 1e-3;  // disks this close to the camera plane are not drawn (CpuSplatter too)
+
+struct Sprite {
+  bool drawn;     // in front of the camera
+  vec2 uv;        // centre pixel
+  float size_px;  // side of the square holding every pixel the disk can cover
+};
+
+// Projects the disk, fills the flat outputs and returns its sprite.
+Sprite ProjectDisk() {
+  Sprite s;
+  const vec3 p_C = R_CW * p_W + p_CW;
+  s.drawn = p_C.z >= kNearClipM;
+  const float fx = intrinsics.x, fy = intrinsics.y;
+  const float focal = max(fx, fy);
+  s.uv = vec2(fx * p_C.x / p_C.z + intrinsics.z, fy * p_C.y / p_C.z + intrinsics.w);
+  // Eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10), sized by the
+  // disk's nearest point; +2 px so the square holds every pixel centre
+  // CpuSplatter tests (it rounds the bounds outwards).
+  const float z_near = max(kNearClipM, p_C.z - r_m);
+  const bool subpixel = 2.0 * focal * r_m / p_C.z < 1.0;
+  s.size_px = subpixel ? 1.0 : 2.0 * sprite_scale * focal * r_m / z_near + 2.0;
+  const vec3 d_W = p_W - volume_center_W;
+  const bool inside = max(max(abs(d_W.x), abs(d_W.y)), abs(d_W.z)) <= half_volume_m;
+  disk_p_C = p_C;
+  disk_n_C = R_CW * n_W;
+  disk_r_m = r_m;
+  disk_flags = (kind > 0.5 ? FLAG_FRONTEL : 0) | (inside ? FLAG_INSIDE_VOLUME : 0) | (subpixel ? FLAG_SUBPIXEL : 0);
+  return s;
+}
+
+// Clip position of a pixel-centre coordinate (any depth: the fragment
+// shader writes gl_FragDepth).
+vec4 ClipOfPixel(vec2 pixel) { return vec4(pixel * pixel_to_ndc.xy + pixel_to_ndc.zw, 0.0, 1.0); }
+
+const vec4 kOutsideClip = vec4(2.0, 2.0, 0.0, 1.0);  // culled by the clipper
