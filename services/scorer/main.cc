@@ -29,8 +29,9 @@ int Main(int argc, char** argv) {
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   ScorerService service(bus, system.channels, params, heartbeat.instance(), &heartbeat);
-  FRONTEL_LOG(Info) << "backend " << params.backend << ", shard " << params.shard_index << " of "
-                    << params.num_shards << ", culling " << (params.culling ? "on" : "off");
+  FRONTEL_LOG(Info) << "backend " << service.backend() << " (" << service.backend_description() << "), shard "
+                    << params.shard_index << " of " << params.num_shards << ", culling "
+                    << (params.culling ? "on" : "off");
   heartbeat.SetState(heartbeat_t::STATE_READY);
   while (!StopRequested()) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
@@ -18,6 +19,11 @@ constexpr int64_t kMaxPixels = 4096 * 4096;
 
 double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
+}
+
+[[maybe_unused]] bool SameCamera(const PinholeCamera& a, const PinholeCamera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.min_range_m == b.min_range_m && a.max_range_m == b.max_range_m;
 }
 
 }  // namespace
@@ -38,6 +44,7 @@ ScorerService::ScorerService(Bus& bus, const ChannelNames& channels, const Score
       heartbeat_(heartbeat),
       cache_(static_cast<size_t>(params.reply_cache_size)) {
   params_.Check();
+  ChooseBackend();
   sync_ = std::make_unique<map::SyncClientNode>(bus_, channels_, params_.sync, scorer_id_);
   sync_->client().on_block_changed = [this](const map::BlockKey& key) {
     dirty_.insert(key);
@@ -48,6 +55,48 @@ ScorerService::ScorerService(Bus& bus, const ChannelNames& channels, const Score
   poll_timer_ = bus_.AddTimer(kPollPeriodS, [this] { Poll(); });
   sync_->RequestUpdate();
   UpdateCounters();
+}
+
+void ScorerService::ChooseBackend() {
+  backend_ = "cpu";
+  if (params_.backend != "cpu") {
+#ifdef FRONTEL_SCORER_WITH_GL
+    GlSplatterParams gl_params = params_.gl;
+    // auto takes a hardware GPU only; backend gl may run on llvmpipe if allowed.
+    if (params_.backend == "auto") gl_params.allow_software = false;
+    try {
+      auto gl = std::make_shared<GlSplatter>(PaperVirtualCamera(), gl_params);
+      if (params_.backend == "gl" || gl->hardware()) {
+        gl_ = std::move(gl);
+      } else {
+        FRONTEL_LOG(Info) << "backend auto: " << gl->device_description()
+                          << " is a software renderer, using cpu";
+      }
+    } catch (const std::exception& e) {
+      if (params_.backend == "gl") throw;
+      FRONTEL_LOG(Info) << "backend auto: no hardware GL (" << e.what() << "), using cpu";
+    }
+#else
+    if (params_.backend == "gl") {
+      throw std::invalid_argument(
+          "services.frontel-scorer.backend gl: this build has no GL (FRONTEL_WITH_GL off)");
+    }
+    FRONTEL_LOG(Info) << "backend auto: built without GL, using cpu";
+#endif
+  }
+#ifdef FRONTEL_SCORER_WITH_GL
+  if (gl_) {
+    backend_ = "gl";
+    backend_description_ = gl_->device_description();
+  } else
+#endif
+  {
+    const int threads =
+        params_.threads > 0 ? params_.threads : static_cast<int>(std::thread::hardware_concurrency());
+    backend_description_ = "cpu splatter, " + std::to_string(std::max(1, threads)) + " threads";
+  }
+  FRONTEL_LOG(Info) << "backend " << backend_ << " (configured " << params_.backend
+                    << "): " << backend_description_;
 }
 
 ScorerService::~ScorerService() {
@@ -86,6 +135,7 @@ const std::vector<DiskBlock>& ScorerService::Blocks() {
   blocks_.reserve(replica_.size());
   for (const auto& [key, block] : replica_) blocks_.push_back(block);
   blocks_stale_ = false;
+  ++blocks_generation_;
   return blocks_;
 }
 
@@ -131,7 +181,7 @@ score_result_t ScorerService::MakeResult(const score_request_t& request, int8_t 
   result.request_id = request.request_id;
   result.scorer_id = scorer_id_;
   result.method = request.method;
-  result.backend = params_.backend;
+  result.backend = backend_;
   result.shard_index = params_.shard_index;
   result.num_shards = params_.num_shards;
   result.map_version = sync_->client().synced_version();
@@ -231,28 +281,40 @@ void ScorerService::Answer(const Pending& pending) {
       indices.push_back(v);
     }
     const auto t1 = std::chrono::steady_clock::now();
-    const CpuSplatter splatter(camera, params_.threads);
-    CpuSplatter::CullStats stats;
-    const std::vector<float> gains = splatter.Score(blocks, views, params_.culling, &stats);
-    const auto t2 = std::chrono::steady_clock::now();
+    const float sync_s = static_cast<float>(start_s - pending.arrived_s + Seconds(t0, t1));
     result = MakeResult(request, score_result_t::STATUS_OK, "");
-    result.num_views = static_cast<int32_t>(gains.size());
+#ifdef FRONTEL_SCORER_WITH_GL
+    if (gl_) {
+      if (!SameCamera(gl_->camera(), camera)) gl_->SetCamera(camera);
+      GlSplatter::Stats stats;
+      result.gains = gl_->Score(blocks, views, params_.culling, &stats, blocks_generation_);
+      result.phase_names = {"sync", "upload", "render", "reduce", "download"};
+      result.phase_seconds = {sync_s, static_cast<float>(stats.upload_s), static_cast<float>(stats.render_s),
+                              static_cast<float>(stats.reduce_s), static_cast<float>(stats.download_s)};
+      counters_.blocks_culled += stats.blocks_culled;
+      counters_.blocks_drawn += stats.blocks_drawn;
+    } else
+#endif
+    {
+      const CpuSplatter splatter(camera, params_.threads);
+      CpuSplatter::CullStats stats;
+      result.gains = splatter.Score(blocks, views, params_.culling, &stats);
+      const auto t2 = std::chrono::steady_clock::now();
+      // Render and reduce run interleaved on the threads; their split is measured in thread time.
+      const double score_s = Seconds(t1, t2);
+      const double thread_s = stats.render_s + stats.reduce_s;
+      const double reduce_fraction = thread_s > 0 ? stats.reduce_s / thread_s : 0.0;
+      result.phase_names = {"sync", "render", "reduce", "download"};
+      result.phase_seconds = {sync_s, static_cast<float>(score_s * (1 - reduce_fraction)),
+                              static_cast<float>(score_s * reduce_fraction),
+                              static_cast<float>(Seconds(t2, std::chrono::steady_clock::now()))};
+      counters_.blocks_culled += stats.blocks_culled;
+      counters_.blocks_drawn += stats.blocks_drawn;
+    }
+    result.num_views = static_cast<int32_t>(result.gains.size());
     result.view_indices = std::move(indices);
-    result.gains = gains;
-    const auto t3 = std::chrono::steady_clock::now();
-    // Render and reduce run interleaved on the threads; their split is measured in thread time.
-    const double score_s = Seconds(t1, t2);
-    const double thread_s = stats.render_s + stats.reduce_s;
-    const double reduce_fraction = thread_s > 0 ? stats.reduce_s / thread_s : 0.0;
-    result.phase_names = {"sync", "render", "reduce", "download"};
-    result.phase_seconds = {static_cast<float>(start_s - pending.arrived_s + Seconds(t0, t1)),
-                            static_cast<float>(score_s * (1 - reduce_fraction)),
-                            static_cast<float>(score_s * reduce_fraction),
-                            static_cast<float>(Seconds(t2, t3))};
     result.num_phases = static_cast<int32_t>(result.phase_names.size());
     counters_.views_scored += result.num_views;
-    counters_.blocks_culled += stats.blocks_culled;
-    counters_.blocks_drawn += stats.blocks_drawn;
     ++counters_.answered;
   } catch (const std::exception& e) {
     ++counters_.failed;

@@ -25,6 +25,7 @@
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
 #include "services/scorer/cpu_splatter.h"
+#include "services/scorer/gl_splatter.h"
 #include "services/scorer/splat_types.h"
 
 namespace frontel::scorer {
@@ -33,8 +34,9 @@ namespace frontel::scorer {
 struct ScorerParams {
   int shard_index = 0;  ///< this scorer answers views with index mod num_shards == shard_index
   int num_shards = 1;
-  std::string backend = "cpu";  ///< renderer: only "cpu" so far
+  std::string backend = "cpu";  ///< renderer: cpu, gl, or auto (gl on a hardware GPU, else cpu)
   int threads = 0;              ///< cpu splatter threads, 0: one per hardware thread
+  GlSplatterParams gl;          ///< the gl backend
   bool culling = true;          ///< skip map blocks outside a view's frustum and range
   double max_wait_s = 5.0;      ///< wait this long for min_map_version before STATUS_FAILED, s
   int max_views = 100000;       ///< larger requests are rejected
@@ -46,8 +48,10 @@ struct ScorerParams {
     v("shard_index", shard_index, "this scorer answers the views with index mod num_shards == shard_index",
       config::InRange<int>(0, 1023));
     v("num_shards", num_shards, "scorers sharing each request", config::InRange<int>(1, 1024));
-    v("backend", backend, "renderer backend (cpu)", config::OneOf({"cpu"}));
+    v("backend", backend, "renderer backend: cpu, gl, or auto (gl when EGL gives a hardware GPU, else cpu)",
+      config::OneOf({"cpu", "gl", "auto"}));
     v("threads", threads, "cpu splatter threads, 0: one per hardware thread", config::InRange<int>(0, 1024));
+    v("gl", gl, "gl backend (backend gl or auto)");
     v("culling", culling, "skip map blocks outside a view's frustum and range");
     v("max_wait_s", max_wait_s, "wait this long for the request's map version, s",
       config::Positive<double>());
@@ -86,6 +90,10 @@ class ScorerService {
   map::SyncClientNode& sync() { return *sync_; }
   size_t pending() const { return pending_.size(); }
   const std::string& scorer_id() const { return scorer_id_; }
+  /// The backend in use, "gl" or "cpu" (auto resolved at construction), as in SCORE_RESULT.backend.
+  const std::string& backend() const { return backend_; }
+  /// The renderer behind it: the GL device description, or "cpu splatter, N threads".
+  const std::string& backend_description() const { return backend_description_; }
 
   /// The replica as disk blocks (refreshed from the changed blocks), in block key order.
   const std::vector<DiskBlock>& Blocks();
@@ -104,6 +112,7 @@ class ScorerService {
   score_result_t MakeResult(const score_request_t& request, int8_t status, const std::string& error) const;
   void Publish(const score_result_t& result);
   void UpdateCounters();
+  void ChooseBackend();
 
   Bus& bus_;
   ChannelNames channels_;
@@ -115,6 +124,11 @@ class ScorerService {
   std::set<map::BlockKey> dirty_;
   std::vector<DiskBlock> blocks_;
   bool blocks_stale_ = true;
+  int64_t blocks_generation_ = 0;  ///< bumped whenever blocks_ is rebuilt (the gl backend's upload key)
+  std::string backend_, backend_description_;
+  // shared_ptr: its deleter is bound where it is made, so a build without GL
+  // (no GlSplatter symbols) never references one.
+  std::shared_ptr<GlSplatter> gl_;
   std::vector<Pending> pending_;
   double last_round_s_ = 0;
   ReplyCache<score_result_t> cache_;

@@ -3,3 +3,9 @@ frontel_add_test(scorer_service_test SOURCES scorer_service_test.cc LIBS frontel
 if(FRONTEL_WITH_GL)
   frontel_add_test(scorer_gl_splatter_test SOURCES gl_splatter_test.cc LIBS frontel_scorer_gl LABELS gl TIMEOUT 60)
 endif()
+if(FRONTEL_WITH_GL)
+  # The service tests' fixture with the gl backend tests switched on.
+  frontel_add_test(scorer_service_gl_test SOURCES scorer_service_test.cc LIBS frontel_scorer_service LABELS gl
+                   ARGS --gtest_filter=*Gl*:*Auto* TIMEOUT 60)
+  target_compile_definitions(scorer_service_gl_test PRIVATE FRONTEL_SCORER_TEST_GL=1)
+endif()

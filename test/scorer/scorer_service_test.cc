@@ -246,6 +246,57 @@ TEST_F(ScorerServiceTest, TwoShardsMergeToTheSingleScorersAnswerExactly) {
   for (size_t v = 0; v < views.size(); ++v) EXPECT_EQ(merged[v], s.gains[v]) << "view " << v;
 }
 
+#ifdef FRONTEL_SCORER_TEST_GL
+// Built into scorer_service_gl_test (label gl) only: needs EGL.
+constexpr double kGlGainTolerance =
+    0.01;  // relative, gl vs cpu per view (GlSplatter tests hold it per pixel)
+
+TEST_F(ScorerServiceTest, GlBackendAgreesWithTheCpuAndUploadsOncePerMapVersion) {
+  ScorerParams params = Params(0, 1);
+  params.backend = "gl";
+  ScorerService scorer(bus_, system_.channels, params, "scorer-gl");
+  EXPECT_EQ(scorer.backend(), "gl");
+  const map::MapStore reference = PublishScene();
+  const std::vector<View> views = TestViews();
+  bus_.Publish(system_.channels.score_request, MakeRequest(31, views, 1));
+  bus_.Publish(system_.channels.score_request, MakeRequest(32, views, 1));
+  ASSERT_TRUE(SpinUntil([&] { return !ResultsFor(31).empty() && !ResultsFor(32).empty(); }));
+  const score_result_t r = ResultsFor(31).front(), again = ResultsFor(32).front();
+  ASSERT_EQ(r.status, score_result_t::STATUS_OK) << r.error;
+  EXPECT_EQ(r.backend, "gl");
+  ASSERT_EQ(r.num_views, static_cast<int32_t>(views.size()));
+  const CpuSplatter splatter(SmallCamera(), 2);
+  const std::vector<float> expected = splatter.Score(DisksOf(reference), views);
+  for (int i = 0; i < r.num_views; ++i) {
+    EXPECT_NEAR(r.gains[i], expected[i], kGlGainTolerance * expected[i] + 1e-7) << "view " << i;
+    EXPECT_EQ(again.gains[i], r.gains[i]) << "view " << i;
+  }
+  const auto phases = [](const score_result_t& x) {
+    std::map<std::string, float> p;
+    for (int i = 0; i < x.num_phases; ++i) p[x.phase_names[i]] = x.phase_seconds[i];
+    return p;
+  };
+  for (const char* name : {"sync", "upload", "render", "reduce", "download"}) {
+    EXPECT_TRUE(phases(r).count(name)) << name;
+  }
+  EXPECT_GT(phases(r)["upload"], 0.0f);
+  EXPECT_EQ(phases(again)["upload"], 0.0f) << "same map: no second upload";
+  EXPECT_GT(scorer.counters().blocks_culled, 0);
+}
+
+TEST_F(ScorerServiceTest, AutoBackendTakesTheCpuOnASoftwareRenderer) {
+  ScorerParams params = Params(0, 1);
+  params.backend = "auto";
+  ScorerService scorer(bus_, system_.channels, params, "scorer-auto");
+  // On llvmpipe (CI, development machines) auto is cpu; on a GPU machine gl.
+  EXPECT_TRUE(scorer.backend() == "cpu" || scorer.backend() == "gl") << scorer.backend();
+  if (scorer.backend() == "cpu") {
+    EXPECT_NE(scorer.backend_description().find("cpu"), std::string::npos);
+  }
+  std::printf("backend auto -> %s (%s)\n", scorer.backend().c_str(), scorer.backend_description().c_str());
+}
+#endif
+
 TEST_F(ScorerServiceTest, AMapVersionThatNeverComesFails) {
   ScorerService scorer(bus_, system_.channels, Params(0, 1), "scorer");
   PublishScene();
