@@ -26,11 +26,15 @@ add_executable(bench_map bench_map.cc)
 frontel_target_defaults(bench_map)
 target_link_libraries(bench_map PRIVATE frontel::map_sync)
 
-# bench_scorer: the scorer's cpu splatter, 960 views at 560x540 on ~50k
-# elements, block culling on and off.
+# bench_scorer: the scorer's cpu splatter (and gl backend), 960 views at
+# 560x540 on ~50k elements, block culling on and off.
 add_executable(bench_scorer bench_scorer.cc)
 frontel_target_defaults(bench_scorer)
 target_link_libraries(bench_scorer PRIVATE frontel_scorer benchmark::benchmark)
+if(FRONTEL_WITH_GL)  # BM_Score960ViewsGl: the gl backend beside the cpu one
+  target_link_libraries(bench_scorer PRIVATE frontel_scorer_gl)
+  target_compile_definitions(bench_scorer PRIVATE FRONTEL_BENCH_SCORER_GL=1)
+endif()
 
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
 # `./frontel test` and CI do not pay for them.

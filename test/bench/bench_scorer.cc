@@ -12,6 +12,9 @@
 
 #include "frontel/common/view_sampling.h"
 #include "services/scorer/cpu_splatter.h"
+#ifdef FRONTEL_BENCH_SCORER_GL
+#include "services/scorer/gl_splatter.h"
+#endif
 
 namespace frontel::scorer {
 namespace {
@@ -90,6 +93,36 @@ void BM_Score960Views(benchmark::State& state) {
   state.SetLabel(cull ? "culling on" : "culling off");
 }
 BENCHMARK(BM_Score960Views)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+#ifdef FRONTEL_BENCH_SCORER_GL
+// The gl backend on the same map and views: the map is uploaded in the first
+// iteration only (one map version), phases from GlSplatter::Stats of the last.
+void BM_Score960ViewsGl(benchmark::State& state) {
+  const bool cull = state.range(0) != 0;
+  GlSplatter splatter(PaperVirtualCamera());
+  std::vector<View> views;
+  for (const auto& c : SampleViewSphere(kPoi, 0, ViewSphereParams())) views.push_back({c.X_WC, kPoi, 1.5});
+  GlSplatter::Stats stats;
+  double total = 0, upload_s = 0;
+  for (auto _ : state) {
+    const auto gains = splatter.Score(Map(), views, cull, &stats, /*map_version=*/1);
+    upload_s += stats.upload_s;
+    total = 0;
+    for (float g : gains) total += g;
+    benchmark::DoNotOptimize(total);
+  }
+  state.counters["views"] = static_cast<double>(views.size());
+  state.counters["upload_s"] = upload_s;
+  state.counters["render_s"] = stats.render_s;
+  state.counters["reduce_s"] = stats.reduce_s;
+  state.counters["download_s"] = stats.download_s;
+  state.counters["quad_blocks_per_view"] = static_cast<double>(stats.quad_blocks) / views.size();
+  state.counters["blocks_culled_per_view"] = static_cast<double>(stats.blocks_culled) / views.size();
+  state.counters["total_gain_m2"] = total;
+  state.SetLabel(std::string(cull ? "culling on, " : "culling off, ") + splatter.renderer());
+}
+BENCHMARK(BM_Score960ViewsGl)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+#endif
 
 }  // namespace
 }  // namespace frontel::scorer
