@@ -89,7 +89,7 @@ services:
     num_shards: 1                   # scorers sharing each SCORE_REQUEST (one per host, say)
     backend: cpu                    # renderer: cpu (multithreaded splatter), gl (EGL/OpenGL, llvmpipe allowed), auto (gl on a hardware GPU, else cpu)
     threads: 0                      # cpu: 0 = one per hardware thread
-    gl: {shader_dir: "", views_per_batch: 16, allow_software: true}  # gl: views per layered target and GPU reduction; allow_software: backend gl may run on llvmpipe
+    gl: {shader_dir: "", views_per_batch: 16, allow_software: true, max_point_px: 0}  # gl: views per layered target and GPU reduction; allow_software: backend gl may run on llvmpipe; max_point_px: larger sprites as quads (0: driver limit)
     culling: true                   # skip map blocks outside a view's frustum and range (same gains)
     max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
     max_views: 100000

@@ -58,6 +58,7 @@ GlSplatter::GlSplatter(const PinholeCamera& camera, const GlSplatterParams& para
   if (params_.views_per_batch < 1 || params_.views_per_batch > 256) {
     throw std::invalid_argument("GlSplatter: views_per_batch must be in [1, 256]");
   }
+  if (!(params_.max_point_px >= 0)) throw std::invalid_argument("GlSplatter: max_point_px must be >= 0");
   context_ = std::make_unique<gl::EglContext>(params_.allow_software);
   const std::string dir = gl::FindShaderDir(params_.shader_dir);
   points_ = std::make_unique<gl::GlProgram>(dir, "scorer_points.vert", "scorer_disk.frag");
@@ -133,6 +134,8 @@ void GlSplatter::SetCamera(const PinholeCamera& camera) {
                              static_cast<int>(-bounds[0])});
   guard_px_ = std::max(0, std::min(room, static_cast<int>(std::ceil(point_range[1] / 2)) + 2));
   max_point_px_ = std::min(point_range[1], 2.0f * static_cast<float>(guard_px_ - 2));
+  if (params_.max_point_px > 0)
+    max_point_px_ = std::min(max_point_px_, static_cast<float>(params_.max_point_px));
   if (max_point_px_ < 1) max_point_px_ = 0;  // every disk takes the quad pass
 
   const float vw = static_cast<float>(camera_.width + 2 * guard_px_);

@@ -31,6 +31,7 @@ struct GlSplatterParams {
   std::string shader_dir;      ///< "" = FindShaderDir()
   int views_per_batch = 16;    ///< views rendered into layers of one target before each reduction
   bool allow_software = true;  ///< accept llvmpipe when no hardware device is found
+  double max_point_px = 0;     ///< largest sprite drawn as a point (else a quad), px; 0: the driver's limit
   template <class V>
   void Visit(V& v) {
     v("shader_dir", shader_dir,
@@ -38,6 +39,9 @@ struct GlSplatterParams {
     v("views_per_batch", views_per_batch, "views rendered into one layered target per reduction",
       config::InRange<int>(1, 256));
     v("allow_software", allow_software, "accept a software renderer (llvmpipe) for backend gl");
+    v("max_point_px", max_point_px,
+      "largest sprite drawn as a point, larger ones as quads, px (0: GL_POINT_SIZE_RANGE)",
+      config::InRange<double>(0, 65536));
   }
 };
 

@@ -252,6 +252,29 @@ TEST(GlSplatter, MatchesTheCpuSplatterPerPixelAndPerView) {
   }
 }
 
+TEST(GlSplatter, QuadPassMatchesTheCpuWhenMostSpritesExceedThePointLimit) {
+  GlSplatterParams params;
+  params.max_point_px = 6;  // nearly every disk of the scene goes through the quad pass
+  GlSplatter gl(SmallCamera(), params);
+  EXPECT_EQ(gl.max_point_px(), 6.0f);
+  const CpuSplatter cpu(gl.camera(), 2);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = MixedScene(poi);
+  const std::vector<View> views = SomeViews(poi, 193);
+  GlSplatter::Stats stats;
+  const auto gains = gl.Score(blocks, views, true, &stats);
+  const auto expected = cpu.Score(blocks, views, true);
+  EXPECT_GT(stats.quad_blocks, stats.blocks_drawn / 2);
+  for (size_t v = 0; v < views.size(); ++v) {
+    EXPECT_NEAR(gains[v], expected[v], kGainTolerance * expected[v] + 1e-7) << "view " << v;
+    const ViewImage a = gl.Render(blocks, views[v]), b = cpu.Render(blocks, views[v]);
+    size_t same_sign = 0;
+    for (size_t k = 0; k < a.o.size(); ++k)
+      same_sign += (a.o[k] > 0) == (b.o[k] > 0) && (a.o[k] < 0) == (b.o[k] < 0);
+    EXPECT_GE(same_sign, kSameSignFraction * a.o.size()) << "view " << v;
+  }
+}
+
 TEST(GlSplatter, GpuReductionEqualsTheSumOfItsImages) {
   GlSplatter& gl = Gl();
   const Eigen::Vector3f poi(1, 0, 0.8);
