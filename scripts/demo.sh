@@ -1,38 +1,70 @@
 #!/usr/bin/env bash
-# The demo, run by `./frontel demo` inside a private network namespace.
+# The demo, run by `./frontel demo [--scenario S] [--method M] [--fast]`
+# inside a private network namespace: the simulated NBV task (paper Sec. IV)
+# launched and supervised through frontel-sheriff with an embedded deputy
+# from config/procman/nbv.cfg (frontel-sim, -sensor, -tsdf, -map, -scorer,
+# lcm-logger and frontel-executive), then the report's location.
 #
-# The simulated NBV task needs frontel-executive's task loop (issue #8).
-# Until it exists, this runs what does, launched and supervised through
-# frontel-sheriff (with an embedded deputy) from config/procman/demo.cfg: the
-# simulated arm and camera, sensor ingestion, TSDF fusion, the map server,
-# the view scorer, a heartbeat monitor and lcm-logger.
+#   --scenario S   config/tasks/S.yaml (scenario1, scenario2; default scenario1)
+#   --method M     srp, rcp or rcv (default: the task's, srp)
+#   --fast         a 256^3 TSDF volume (5.8 mm voxels) instead of the paper's
+#                  512^3 (2.9 mm): about 4x less work per view
+#   --max-iterations N
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
 BIN=$BUILD/bin
 [ "${FRONTEL_ISOLATED:-}" = 1 ] || { echo "demo: run it as ./frontel demo (inside a private network namespace)" >&2; exit 1; }
 
-missing=()
-for service in frontel-tsdf frontel-scorer frontel-executive; do
-  [ -x "$BIN/$service" ] || missing+=("$service")
+scenario=scenario1
+method=
+fast=0
+max_iterations=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --scenario) scenario=$2; shift 2 ;;
+    --method) method=$2; shift 2 ;;
+    --fast) fast=1; shift ;;
+    --max-iterations) max_iterations=$2; shift 2 ;;
+    *) echo "demo: unknown option $1 (--scenario S, --method srp|rcp|rcv, --fast, --max-iterations N)" >&2; exit 2 ;;
+  esac
 done
-echo "=== frontel demo"
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "The simulated NBV task is not built yet (missing: ${missing[*]})."
-  echo "Running what exists through the sheriff: frontel-sim, frontel-sensor, frontel-tsdf,"
-  echo "frontel-map, frontel-scorer, a heartbeat monitor and lcm-logger (config/procman/demo.cfg)."
-fi
+task=$ROOT/config/tasks/$scenario.yaml
+[ -f "$task" ] || { echo "demo: no task $task (scenarios: $(cd "$ROOT/config/tasks" && ls *.yaml | sed 's/.yaml//' | tr '\n' ' '))" >&2; exit 2; }
+if [ -z "$method" ]; then method=$(sed -n 's/^method: *\([a-z]*\).*/\1/p' "$task"); method=${method:-srp}; fi
+case $method in srp|rcp|rcv) ;; *) echo "demo: --method must be srp, rcp or rcv" >&2; exit 2 ;; esac
+scene=$(sed -n 's/^scene: *\([A-Za-z0-9_.\/-]*\).*/\1/p' "$task")
 
+export FRONTEL_RUN_DIR=$BUILD/demo/$scenario-$method
+rm -rf "$FRONTEL_RUN_DIR"
+mkdir -p "$FRONTEL_RUN_DIR/map"
 export FRONTEL_LCM_URL
 FRONTEL_LCM_URL=$("$BIN/frontel-bustool" url)
-export FRONTEL_DEMO_DIR=$BUILD/demo
-rm -rf "$FRONTEL_DEMO_DIR"
-mkdir -p "$FRONTEL_DEMO_DIR/map"
+export FRONTEL_TASK=$task FRONTEL_METHOD=$method FRONTEL_SCENE=$ROOT/config/scenes/$scene.yaml
 export FRONTEL_CONFIG=$ROOT/config/system.yaml
+# The task as run: a copy in the run folder, so options never touch the repository's.
+task_copy=$FRONTEL_RUN_DIR/$scenario.yaml
+cp "$task" "$task_copy"
+export FRONTEL_TASK=$task_copy
+if [ $fast = 1 ]; then
+  # The same system with a coarser TSDF volume.
+  FRONTEL_CONFIG=$FRONTEL_RUN_DIR/system.yaml
+  sed -e 's/^\(      resolution: \)512/\1256/' -e 's/^\(      voxel_m: \)0.0029/\10.0058/' \
+      -e "s|^\(  urdf: \)robots/|\1$ROOT/config/robots/|" "$ROOT/config/system.yaml" > "$FRONTEL_CONFIG"
+fi
+[ -z "$max_iterations" ] || sed -i "s/^max_iterations: .*/max_iterations: $max_iterations/" "$task_copy"
+
+echo "=== frontel demo: $scenario with ${method^^} (task $FRONTEL_TASK, scene $FRONTEL_SCENE$([ $fast = 1 ] && echo ', 256^3 volume'))"
+echo "    processes: config/procman/nbv.cfg through frontel-sheriff; run folder $FRONTEL_RUN_DIR"
+start=$(date +%s)
 status=0
-"$BIN/frontel-sheriff" "$ROOT/config/procman/demo.cfg" --lone --script demo --exit-when-done --output monitor || status=$?
-log=$FRONTEL_DEMO_DIR/demo.lcmlog
-echo "--- recorded $(stat -c %s "$log" 2>/dev/null || echo 0) bytes to $log"
-echo "    replay it: ./frontel isolated lcm-logplayer --lcm-url='$FRONTEL_LCM_URL' $log"
+"$BIN/frontel-sheriff" "$ROOT/config/procman/nbv.cfg" --lone --script task --exit-when-done --script-timeout 14400 \
+  --output executive --no-table || status=$?
+end=$(date +%s)
+report=$(ls -d "$FRONTEL_RUN_DIR"/reports/*/ 2>/dev/null | tail -1)
+echo "--- demo wall time $((end - start)) s; bus log (no depth images) $FRONTEL_RUN_DIR/task.lcmlog"
+if [ -n "$report" ]; then
+  echo "--- report: ${report}report.md (report.json, unknown_voxels.png, map_*.png, view_*_oij.png)"
+fi
 if [ $status -eq 0 ]; then echo "=== demo done"; else echo "=== demo: the sheriff reported a failure (status $status)"; fi
 exit $status

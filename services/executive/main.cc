@@ -26,6 +26,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
+#include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
 #include "services/sim/ground_truth.h"
@@ -61,6 +62,7 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   world.robot = setup.robot.get();
   world.X_FC = setup.robot_params.HandEye();
   world.fixtures = SceneFixtures(task.scene_file, setup.params.floor_z_m);
+  world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
   const sim::Scene scene = sim::LoadScene(task.scene_file);
   const auto surface = sim::SampleSceneSurface(scene, setup.params.ground_truth_spacing_m, 1);
   for (const auto& poi : task.pois) {

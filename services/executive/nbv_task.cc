@@ -18,6 +18,7 @@
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
+#include "frontel/tsdf/fusion.h"
 #include "services/executive/task_report.h"
 #include "services/sim/scene_loader.h"
 
@@ -284,12 +285,22 @@ void NbvTask::UseCollisionMap(int64_t observe_request_id) {
 
 void NbvTask::BuildCandidates() {
   candidates_.clear();
+  predicted_volume_m_ = task_.predicted_volume_m;
+  if (predicted_volume_m_ <= 0) {
+    if (!world_.tsdf_volume) throw std::runtime_error("task predicted_volume_m is 0 and frontel-tsdf's volume is unknown");
+    const auto& v = *world_.tsdf_volume;
+    predicted_volume_m_ = (v.resolution - 4) * v.voxel_m;  // 2 voxels off each face
+  }
   for (size_t p = 0; p < task_.pois.size(); ++p) {
+    // Where frontel-tsdf will centre its volume on this POI (its grid snaps the centre).
+    const Eigen::Vector3d center = world_.tsdf_volume
+                                       ? tsdf::TsdfFusion::SnappedCenter(*world_.tsdf_volume, task_.pois[p].center_W)
+                                       : task_.pois[p].center_W;
     for (const auto& v : SampleViewSphere(task_.pois[p].center_W, static_cast<int>(p), task_.views)) {
       Candidate c;
       c.view = v;
       c.poi_name = task_.pois[p].name;
-      c.volume_center_W = task_.pois[p].center_W;
+      c.volume_center_W = center;
       candidates_.push_back(c);
     }
   }
@@ -315,7 +326,7 @@ std::map<std::string, double> NbvTask::Score(int64_t min_map_version) {
   for (const auto& c : candidates_) {
     request.X_WC.push_back(PoseToLcm(c.view.X_WC));
     request.volume_center_W.push_back({c.volume_center_W.x(), c.volume_center_W.y(), c.volume_center_W.z()});
-    request.volume_size_m.push_back(static_cast<float>(task_.predicted_volume_m));
+    request.volume_size_m.push_back(static_cast<float>(predicted_volume_m_));
   }
   const int shards = request.method == score_request_t::METHOD_SRP ? params_.score_shards : 1;
   auto complete = [&] {
@@ -666,6 +677,13 @@ TaskProgress NbvTask::Run(bool resume) {
         for (const auto& [why, n] : record.failures) progress_.stop_reason += why + " x" + std::to_string(n) + "; ";
         progress_.stop_reason += ")";
         break;
+      }
+      {
+        // What the chosen view was predicted to see (o_ij on the map it was scored on).
+        const Candidate& c = candidates_[static_cast<size_t>(record.chosen_view)];
+        RenderViewPng(m.replica->client().blocks(), task_.virtual_camera.Camera(), c.view.X_WC, c.volume_center_W,
+                      predicted_volume_m_,
+                      (fs::path(progress_.run_folder) / ("view_" + std::to_string(record.iteration) + "_oij.png")).string());
       }
       PublishStatus(task_status_t::STATE_OBSERVING, "view " + std::to_string(record.iteration));
       const Stopwatch observe_clock;

@@ -32,6 +32,7 @@
 #include "frontel/score_result_t.hpp"
 #include "frontel/task_command_t.hpp"
 #include "frontel/task_status_t.hpp"
+#include "frontel/tsdf/tsdf_volume.h"
 #include "services/executive/task_config.h"
 #include "services/executive/task_progress.h"
 
@@ -43,6 +44,10 @@ struct TaskWorld {
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();  ///< hand-eye
   std::vector<FixtureBox> fixtures;                        ///< tables and floor
   std::vector<Eigen::Vector3d> ground_truth_W;             ///< empty: no evaluation (a real robot)
+  /// frontel-tsdf's volume (services.frontel-tsdf.volume): the views are
+  /// predicted in the volume it will hold there. Empty: only the task's
+  /// predicted_volume_m, centred on the POI.
+  std::optional<tsdf::VolumeParams> tsdf_volume;
 };
 
 /// A candidate view with where it came from.
@@ -113,6 +118,7 @@ class NbvTask {
   std::string progress_file_;
   TaskProgress progress_;
   std::vector<Candidate> candidates_;
+  double predicted_volume_m_ = 0;  ///< edge of the volume each view is scored in
   std::unique_ptr<Impl> impl_;
 };
 

@@ -74,7 +74,12 @@ struct TaskSpec {
   double min_gain_voxels = 237; ///< stop below this best gain, RCV (paper)
   ViewSphereParams views;
   VirtualCameraParams virtual_camera;
-  double predicted_volume_m = 1.4848;  ///< TSDF volume edge E the views are predicted with
+  /// The TSDF volume each view is predicted with (paper Sec. III-C): centred
+  /// on the view's POI as frontel-tsdf will centre it (snapped to its grid),
+  /// trimmed by 2 voxels a face, since the frontels on the volume's faces
+  /// bound what lies outside it, which no view can observe. 0: from
+  /// services.frontel-tsdf.volume; else this edge, m, centred on the POI.
+  double predicted_volume_m = 0;
   int observe_frames = 3;              ///< frames at rest fused per view
   /// Where the arm goes before the first view (empty: where it is).
   std::vector<double> start_positions_rad;
@@ -87,7 +92,7 @@ struct TaskSpec {
   /// (around and below the arm): never an obstacle in the collision map.
   std::vector<FreeBox> known_free;
   bool prefilter_reachable = false;  ///< drop views without IK before scoring (paper: score all)
-  int max_candidates = 200;          ///< candidates tried per iteration before giving up
+  int max_candidates = 100000;       ///< candidates tried per iteration before giving up (IK is cheap; most fail there)
 
   template <class V>
   void Visit(V& v) {
@@ -104,8 +109,9 @@ struct TaskSpec {
       config::NonNegative<double>());
     v("views", views, "candidate views around each POI");
     v("virtual_camera", virtual_camera, "the virtual sensor of the scoring");
-    v("predicted_volume_m", predicted_volume_m, "TSDF volume edge assumed at each view, m",
-      config::Positive<double>());
+    v("predicted_volume_m", predicted_volume_m,
+      "TSDF volume edge assumed at each view, m (0: frontel-tsdf's, less 2 voxels a face)",
+      config::NonNegative<double>());
     v("observe_frames", observe_frames, "depth frames at rest fused per view", config::InRange<int>(1, 1000));
     v("start_positions_rad", start_positions_rad, "joint positions to move to before the first view");
     v("initial_scan_rad", initial_scan_rad,

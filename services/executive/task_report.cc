@@ -12,6 +12,7 @@
 #include "frontel/common/geometry.h"
 #include "frontel/common/machine.h"
 #include "services/scorer/cpu_splatter.h"
+#include "services/scorer/view_image_png.h"
 
 namespace frontel::executive {
 namespace {
@@ -79,7 +80,44 @@ bool NearPoi(const Eigen::Vector3d& p, const std::vector<TaskPoi>& pois, double 
   return false;
 }
 
+/// The map's elements as the scorer's disks; frontels only where keep_frontel says.
+template <class Keep>
+std::vector<scorer::DiskBlock> DiskBlocksOf(const map::SyncClient::ReplicaBlocks& blocks, const Keep& keep_frontel) {
+  std::vector<scorer::DiskBlock> out;
+  for (const auto& [key, block] : blocks) {
+    scorer::DiskBlock b;
+    b.key = key;
+    for (int kind = 0; kind < 2; ++kind) {
+      for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
+        if (kind == 1 && !keep_frontel(e)) continue;
+        scorer::Disk d;
+        d.p_W = e.position_W;
+        d.n_W = e.normal_W;
+        d.radius_m = e.radius_m;
+        d.frontel = kind == 1;
+        b.disks.push_back(d);
+      }
+    }
+    if (b.disks.empty()) continue;
+    scorer::ComputeBounds(&b);
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
 }  // namespace
+
+void RenderViewPng(const map::SyncClient::ReplicaBlocks& blocks, const PinholeCamera& camera,
+                   const Eigen::Isometry3d& X_WC, const Eigen::Vector3d& volume_center_W, double volume_size_m,
+                   const std::string& file) {
+  scorer::View view;
+  view.X_WC = X_WC;
+  view.volume_center_W = volume_center_W;
+  view.volume_size_m = volume_size_m;
+  const scorer::CpuSplatter splatter(camera, 0);
+  const auto disk_blocks = DiskBlocksOf(blocks, [](const map::Element&) { return true; });
+  scorer::WriteViewImagePng(splatter.Render(disk_blocks, view, true), file, camera.min_range_m, camera.max_range_m);
+}
 
 MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
                           const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
@@ -128,26 +166,9 @@ void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vecto
   camera.cy = (height - 1) / 2.0;
   camera.min_range_m = 0.05;
   camera.max_range_m = 20;
-  std::vector<scorer::DiskBlock> disk_blocks;
-  for (const auto& [key, block] : blocks) {
-    scorer::DiskBlock b;
-    b.key = key;
-    for (int kind = 0; kind < 2; ++kind) {
-      for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
-        // Frontels away from the POIs (the edges of what was ever seen) would hide the scene.
-        if (kind == 1 && !NearPoi(e.position_W.cast<double>(), pois, 0.05)) continue;
-        scorer::Disk d;
-        d.p_W = e.position_W;
-        d.n_W = e.normal_W;
-        d.radius_m = e.radius_m;
-        d.frontel = kind == 1;
-        b.disks.push_back(d);
-      }
-    }
-    if (b.disks.empty()) continue;
-    scorer::ComputeBounds(&b);
-    disk_blocks.push_back(std::move(b));
-  }
+  // Frontels away from the POIs (the edges of what was ever seen) would hide the scene.
+  const std::vector<scorer::DiskBlock> disk_blocks = DiskBlocksOf(
+      blocks, [&](const map::Element& e) { return NearPoi(e.position_W.cast<double>(), pois, 0.05); });
   scorer::View view;
   view.X_WC = LookAt(eye, centroid);
   view.volume_center_W = centroid;
@@ -269,7 +290,10 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
   md << "\n## Unknown voxels in the POIs (paper Fig. 7)\n\n![unknown voxels](unknown_voxels.png)\n\n"
      << "## Surfels (grey) and frontels (orange) after each view (paper Fig. 6, 8)\n\n";
   md << "After the first view: ![map 0](map_0.png)\n\n";
-  for (const auto& r : p.iterations) md << "View " << r.iteration << ": ![map " << r.iteration << "](map_" << r.iteration << ".png)\n\n";
+  for (const auto& r : p.iterations) {
+    md << "View " << r.iteration << ": predicted o_ij ![o_ij " << r.iteration << "](view_" << r.iteration
+       << "_oij.png) and the map after it ![map " << r.iteration << "](map_" << r.iteration << ".png)\n\n";
+  }
   if (!md) throw std::runtime_error("cannot write " + folder + "/report.md");
 }
 

@@ -31,6 +31,12 @@ MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
 void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vector<TaskPoi>& pois, int width,
                   int height, const std::string& file);
 
+/// The o_ij image (eq. 7) of a view as the scorer renders it, as a colour PNG
+/// (surfels blue, frontels red to yellow, like the paper's Fig. 10).
+void RenderViewPng(const map::SyncClient::ReplicaBlocks& blocks, const PinholeCamera& camera,
+                   const Eigen::Isometry3d& X_WC, const Eigen::Vector3d& volume_center_W, double volume_size_m,
+                   const std::string& file);
+
 /// report.json, report.md and unknown_voxels.png in `folder`.
 void WriteReport(const TaskProgress& progress, const TaskSpec& task, const std::string& folder);
 

@@ -189,6 +189,10 @@ class NbvTaskTest : public ::testing::Test {
     w.X_FC = test::RepositoryRobotParams().HandEye();
     w.fixtures = SceneFixtures(task_.scene_file, 0.0);
     w.ground_truth_W = {Eigen::Vector3d(0.85, 0.0, 0.78)};
+    tsdf::VolumeParams volume;
+    volume.resolution = 128;
+    volume.voxel_m = 0.0117;
+    w.tsdf_volume = volume;
     return w;
   }
 

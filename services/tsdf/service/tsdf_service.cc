@@ -411,8 +411,10 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
     }
     const PinholeCamera camera = CameraFromLcm(request.intrinsics);
     const double volume_edge_m = fusion_.volume().resolution() * fusion_.volume().voxel_m();
-    // The executive may round the edge (the paper's 1.5 m for 512 x 2.9 mm):
-    // a size within 2 % (or a voxel) is this volume; another is an error.
+    // The executive may round the edge (the paper's 1.5 m for 512 x 2.9 mm)
+    // or trim a few voxels off each face (SRP must not count the frontels on
+    // the volume's faces; the ray caster never enters the padding anyway):
+    // 90 % to 102 % of the edge is this volume, another size is an error.
     const double size_tolerance_m = std::max(fusion_.volume().voxel_m(), 0.02 * volume_edge_m);
     std::vector<RayCastView> views;
     views.reserve(request.num_views);
@@ -425,7 +427,7 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
         if (!view.volume_center_W.allFinite() || view.volume_center_W.cwiseAbs().maxCoeff() > 1e4)
           throw std::invalid_argument("volume centre is not finite or beyond 1e4 m");
         const double size = request.volume_size_m[i];
-        if (!(std::abs(size - volume_edge_m) <= size_tolerance_m))
+        if (!(size >= 0.9 * volume_edge_m && size <= volume_edge_m + size_tolerance_m))
           throw std::invalid_argument("volume size " + std::to_string(size) + " m is not this volume's " +
                                       std::to_string(volume_edge_m) + " m");
         views.push_back(view);

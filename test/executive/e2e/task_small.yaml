@@ -6,7 +6,6 @@ method: srp
 max_iterations: 3
 views: {radius_m: 0.6, num_latitudes: 4, num_longitudes: 8, num_rolls: 4, min_latitude_rad: 0.0}
 virtual_camera: {width: 160, height: 120, f_px: 132.0}
-predicted_volume_m: 1.5
 observe_frames: 2
 # The predefined scan before the POI is cleared (paper Sec. IV-A): across
 # the cell at the walls (carving the space the arm moves through), over the

@@ -78,6 +78,12 @@ class TsdfFusion {
   /// Local voxel 0 of a volume centred on center_W, as ShiftTo places it
   /// (a multiple of kBlockEdge on each axis).
   Eigen::Vector3i OriginFor(const Eigen::Vector3d& center_W) const;
+  /// The origin and centre a volume of `params` takes when centred on
+  /// center_W: the grid snaps it to whole 8^3 blocks (so volume blocks
+  /// coincide with Ω's bricks). A predictor of what the volume will hold
+  /// (the executive's SRP volume) must use the same centre.
+  static Eigen::Vector3i OriginFor(const VolumeParams& params, const Eigen::Vector3d& center_W);
+  static Eigen::Vector3d SnappedCenter(const VolumeParams& params, const Eigen::Vector3d& center_W);
 
  private:
   static uint64_t Key(const Eigen::Vector3i& k);

@@ -1,0 +1,163 @@
+// The NBV task end to end on a real bus (inside the private network
+// namespace): every frontel process, launched as users launch them, through
+// frontel-sheriff and config/procman/nbv.cfg, on the small scene with a
+// 128^3 volume and few views. The task completes, the simulator reports no
+// contact with the true scene, completeness rises over the views; and a
+// task whose executive is killed (and whose scorer dies) carries on from its
+// last completed view.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "frontel/common/bus.h"
+#include "frontel/common/system_config.h"
+#include "frontel/common/time.h"
+#include "frontel/heartbeat_t.hpp"
+#include "frontel/task_status_t.hpp"
+#include "procman_lcm/deputy_info_t.hpp"
+#include "support/test_support.h"
+
+namespace frontel::executive {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A run folder with a system.yaml for it: the repository's, with the small
+/// scene, a 128^3 volume and absolute paths; the environment nbv.cfg reads.
+std::string PrepareRun(const std::string& name) {
+  const std::string dir = testing::TempDir() + "/nbv_bus_test/" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/map");
+  const std::string src = test::SourceDir();
+  YAML::Node root = YAML::LoadFile(src + "/config/system.yaml");
+  root["robot"]["urdf"] = src + "/config/robots/comau_smart_six.urdf";
+  root["services"]["frontel-sim"]["scene"] = src + "/config/scenes/test_small.yaml";
+  root["services"]["frontel-sim"]["camera"]["rate_hz"] = 15.0;
+  root["services"]["frontel-sim"]["camera"]["renderer"]["shader_dir"] = src + "/shaders";
+  root["services"]["frontel-tsdf"]["volume"]["resolution"] = 128;
+  root["services"]["frontel-tsdf"]["volume"]["voxel_m"] = 0.0117;
+  root["services"]["frontel-executive"]["score"]["timeout_s"] = 20.0;
+  std::ofstream(dir + "/system.yaml") << root;
+  setenv("FRONTEL_CONFIG", (dir + "/system.yaml").c_str(), 1);
+  setenv("FRONTEL_SCENE", (src + "/config/scenes/test_small.yaml").c_str(), 1);
+  setenv("FRONTEL_TASK", (src + "/test/executive/e2e/task_small.yaml").c_str(), 1);
+  setenv("FRONTEL_METHOD", "srp", 1);
+  setenv("FRONTEL_RUN_DIR", dir.c_str(), 1);
+  setenv("FRONTEL_LCM_URL", SystemConfig::LoadFile(dir + "/system.yaml").EffectiveLcmUrl().c_str(), 1);
+  return dir;
+}
+
+nlohmann::json ReadReport(const std::string& run_dir) {
+  for (const auto& entry : fs::directory_iterator(run_dir + "/reports")) {
+    std::ifstream in(entry.path() / "report.json");
+    if (in) return nlohmann::json::parse(in);
+  }
+  ADD_FAILURE() << "no report.json under " << run_dir << "/reports";
+  return {};
+}
+
+void ExpectCompletedWithoutContact(const nlohmann::json& report) {
+  ASSERT_FALSE(report.is_null());
+  EXPECT_TRUE(report.at("finished").get<bool>()) << report.at("stop_reason");
+  EXPECT_EQ(report.at("contacts"), 0) << "the simulator saw the arm touch the true scene";
+  const auto& views = report.at("per_iteration");
+  ASSERT_GE(views.size(), 2u) << report.at("stop_reason");
+  const double initial = report.at("initial_completeness");
+  const double final_completeness = report.at("completeness");
+  EXPECT_GT(final_completeness, initial + 0.01) << "completeness did not rise over the views";
+  EXPECT_LT(views.back().at("unknown_voxels").get<int64_t>(), report.at("initial_unknown_voxels").get<int64_t>());
+  for (size_t i = 1; i < views.size(); ++i) {
+    EXPECT_GE(views[i].at("completeness").get<double>(), views[i - 1].at("completeness").get<double>() - 0.01)
+        << "view " << i + 1;
+  }
+}
+
+TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises) {
+  FRONTEL_REQUIRE_ISOLATED_NETWORK();
+  const std::string dir = PrepareRun("sheriff");
+  const SystemConfig system = SystemConfig::LoadFile(dir + "/system.yaml");
+  Bus bus(system.EffectiveLcmUrl());
+  std::vector<task_status_t> statuses;
+  bus.Subscribe<task_status_t>(system.channels.task_status,
+                               [&](const task_status_t& s, const MessageInfo&) { statuses.push_back(s); });
+  test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
+                              "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240",
+                              "--no-table"});
+  int status = -1;
+  bus.SpinUntil(
+      [&] {
+        status = sheriff.Wait(0.0);
+        return status >= 0;
+      },
+      280.0);
+  ASSERT_EQ(status, 0) << "the sheriff's script failed or timed out";
+  ExpectCompletedWithoutContact(ReadReport(dir));
+  ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
+  EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
+  EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";
+}
+
+TEST(NbvBus, AKilledExecutiveResumesAfterItsLastViewAndTheScorerComesBack) {
+  FRONTEL_REQUIRE_ISOLATED_NETWORK();
+  const std::string dir = PrepareRun("resume");
+  const SystemConfig system = SystemConfig::LoadFile(dir + "/system.yaml");
+  Bus bus(system.EffectiveLcmUrl());
+  std::optional<task_status_t> status;
+  std::map<std::string, int> pids;  // command id -> pid, from the deputy
+  bus.Subscribe<task_status_t>(system.channels.task_status,
+                               [&](const task_status_t& s, const MessageInfo&) { status = s; });
+  bus.Subscribe<procman_lcm::deputy_info_t>(
+      system.channels.pm_info, [&](const procman_lcm::deputy_info_t& info, const MessageInfo&) {
+        for (const auto& c : info.cmds) pids[c.cmd.command_id] = c.pid;
+      });
+  // The services through the sheriff (auto_respawn brings a dead scorer back);
+  // the executive by hand so the test can kill it.
+  test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
+                              "--lone", "--start", "services", "--no-table"});
+  ASSERT_TRUE(bus.SpinUntil([&] { return pids["scorer"] > 0 && pids["tsdf"] > 0 && pids["map"] > 0; }, 30.0));
+  bus.SpinFor(2.0);
+  const std::vector<std::string> executive = {test::BinaryDir() + "/bin/frontel-executive", "run",
+                                              test::SourceDir() + "/test/executive/e2e/task_small.yaml",
+                                              "--state-dir", dir + "/state", "--report-dir", dir + "/reports"};
+  {
+    test::ChildProcess first(executive);
+    ASSERT_TRUE(bus.SpinUntil([&] { return status && status->iteration >= 1; }, 120.0)) << "no first view";
+    first.Signal(SIGKILL);
+    first.Wait(5.0);
+  }
+  const int views_before = status->iteration;
+  // The scorer dies too; the deputy restarts it and its replica syncs again.
+  const int scorer_pid = pids["scorer"];
+  ASSERT_GT(scorer_pid, 0);
+  kill(scorer_pid, SIGKILL);
+  ASSERT_TRUE(bus.SpinUntil([&] { return pids["scorer"] > 0 && pids["scorer"] != scorer_pid; }, 20.0))
+      << "the deputy did not respawn the scorer";
+  test::ChildProcess second(executive);
+  int code = -1;
+  bus.SpinUntil(
+      [&] {
+        code = second.Wait(0.0);
+        return code >= 0;
+      },
+      180.0);
+  EXPECT_EQ(code, 0) << "the resumed executive failed";
+  sheriff.Signal(SIGTERM);
+  sheriff.Wait(30.0);
+
+  const auto report = ReadReport(dir);
+  ExpectCompletedWithoutContact(report);
+  EXPECT_EQ(report.at("restarts"), 1);
+  ASSERT_GE(report.at("per_iteration").size(), static_cast<size_t>(views_before));
+  for (size_t i = 0; i < report.at("per_iteration").size(); ++i) {
+    EXPECT_EQ(report.at("per_iteration")[i].at("iteration"), static_cast<int>(i) + 1) << "views renumbered";
+  }
+}
+
+}  // namespace
+}  // namespace frontel::executive
