@@ -4,17 +4,14 @@
 # Format: services/sim/scene_loader.h.
 name: scenario2
 floor: {size: [3.4, 3.4]}
+# The lab's walls, 1.7 m from the base: the camera sees them across the cell,
+# so the initial scan carves the free space the arm moves through (depth
+# pixels with no return carve nothing, as on a real sensor).
+walls: {half_extent_m: [1.7, 1.7], height_m: 2.2}
 tables:
   - {name: table_front, size: [0.5, 1.0, 0.75], pose: {xyz: [0.85, 0.0, 0.0]}}
   - {name: table_left, size: [1.0, 0.5, 0.75], pose: {xyz: [0.1, 0.85, 0.0]}}
 objects:
-  # The lab's walls, 1.7 m from the base: the camera sees them across the
-  # cell, so the initial scan carves the free space a robot moves through
-  # (depth pixels with no return carve nothing, as on a real sensor).
-  - {name: wall_front, mesh: {box: {size: [0.05, 3.4, 2.2]}}, pose: {xyz: [1.7, 0.0, 0.0]}}
-  - {name: wall_back, mesh: {box: {size: [0.05, 3.4, 2.2]}}, pose: {xyz: [-1.7, 0.0, 0.0]}}
-  - {name: wall_left, mesh: {box: {size: [3.4, 0.05, 2.2]}}, pose: {xyz: [0.0, 1.7, 0.0]}}
-  - {name: wall_right, mesh: {box: {size: [3.4, 0.05, 2.2]}}, pose: {xyz: [0.0, -1.7, 0.0]}}
   # group 1: stacked boxes and a mug
   - name: boxes
     mesh: {stacked_boxes: {base_size: [0.14, 0.10, 0.05], count: 3}}

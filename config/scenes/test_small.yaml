@@ -1,16 +1,13 @@
 # A tiny scene for CI: one table with a box and a mug, one POI.
 name: test_small
 floor: {size: [3.4, 3.4]}
+# The lab's walls, 1.7 m from the base: the camera sees them across the cell,
+# so the initial scan carves the free space the arm moves through (depth
+# pixels with no return carve nothing, as on a real sensor).
+walls: {half_extent_m: [1.7, 1.7], height_m: 2.2}
 tables:
   - {name: table, size: [0.5, 0.8, 0.75], pose: {xyz: [0.85, 0.0, 0.0]}}
 objects:
-  # The lab's walls, 1.7 m from the base: the camera sees them across the
-  # cell, so the initial scan carves the free space a robot moves through
-  # (depth pixels with no return carve nothing, as on a real sensor).
-  - {name: wall_front, mesh: {box: {size: [0.05, 3.4, 2.2]}}, pose: {xyz: [1.7, 0.0, 0.0]}}
-  - {name: wall_back, mesh: {box: {size: [0.05, 3.4, 2.2]}}, pose: {xyz: [-1.7, 0.0, 0.0]}}
-  - {name: wall_left, mesh: {box: {size: [3.4, 0.05, 2.2]}}, pose: {xyz: [0.0, 1.7, 0.0]}}
-  - {name: wall_right, mesh: {box: {size: [3.4, 0.05, 2.2]}}, pose: {xyz: [0.0, -1.7, 0.0]}}
   - name: box
     mesh: {box: {size: [0.08, 0.12, 0.06]}}
     pose: {xyz: [0.85, -0.15, 0.75], rpy_deg: [0, 0, 20]}

@@ -27,7 +27,8 @@ json ToJson(const IterationRecord& r) {
               {"surfels", r.surfels},
               {"frontels", r.frontels},
               {"completeness", r.completeness},
-              {"mean_quality", r.mean_quality}};
+              {"mean_quality", r.mean_quality},
+              {"completeness_scan", r.completeness_scan}};
 }
 
 IterationRecord RecordFromJson(const json& j) {
@@ -49,6 +50,7 @@ IterationRecord RecordFromJson(const json& j) {
   j.at("frontels").get_to(r.frontels);
   j.at("completeness").get_to(r.completeness);
   j.at("mean_quality").get_to(r.mean_quality);
+  j.at("completeness_scan").get_to(r.completeness_scan);
   return r;
 }
 
@@ -67,6 +69,8 @@ void SaveProgress(const TaskProgress& p, const std::string& file) {
                {"map_version", p.map_version},
                {"initial_completeness", p.initial_completeness},
                {"initial_mean_quality", p.initial_mean_quality},
+               {"initial_completeness_scan", p.initial_completeness_scan},
+               {"scan_truth", p.scan_truth},
                {"iterations", iterations},
                {"contacts", p.contacts},
                {"wall_s", p.wall_s},
@@ -101,6 +105,8 @@ TaskProgress LoadProgress(const std::string& file) {
     j.at("map_version").get_to(p.map_version);
     j.at("initial_completeness").get_to(p.initial_completeness);
     j.at("initial_mean_quality").get_to(p.initial_mean_quality);
+    j.at("initial_completeness_scan").get_to(p.initial_completeness_scan);
+    j.at("scan_truth").get_to(p.scan_truth);
     for (const auto& r : j.at("iterations")) p.iterations.push_back(RecordFromJson(r));
     j.at("contacts").get_to(p.contacts);
     j.at("wall_s").get_to(p.wall_s);

@@ -30,6 +30,7 @@ struct IterationRecord {
   int64_t surfels = -1, frontels = -1;  ///< map size after the view
   double completeness = -1;             ///< against the ground truth (-1: none)
   double mean_quality = -1;
+  double completeness_scan = -1;  ///< against the true points the initial scan saw (the paper's T)
 };
 
 struct TaskProgress {
@@ -43,6 +44,10 @@ struct TaskProgress {
   int64_t map_version = -1;  ///< latest map version the task waited for
   double initial_completeness = -1;
   double initial_mean_quality = -1;
+  double initial_completeness_scan = -1;
+  /// The paper's ground truth T (Sec. IV-B): indices of the true points the
+  /// initial scan saw (a surfel within the distance before POI_INIT).
+  std::vector<int> scan_truth;
   std::vector<IterationRecord> iterations;
   int contacts = 0;            ///< ARM_STATUS contacts reported by the simulator
   double wall_s = 0;           ///< task time across restarts, s

@@ -25,6 +25,10 @@ struct MapEvaluation {
 MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
                           const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
 
+/// Indices of the true points with an acquired point (surfel) within the distance.
+std::vector<int> SeenPoints(const map::SyncClient::ReplicaBlocks& blocks,
+                            const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
+
 /// Renders Σ (grey, shaded) and the frontels around the POIs (orange) from
 /// a fixed camera above and in front of the POIs, the same for every view so
 /// the renders compare.

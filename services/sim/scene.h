@@ -22,6 +22,7 @@ struct SceneObject {
   Mesh mesh;  ///< in the object frame O, already scaled
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
   bool is_table = false;  ///< supports (tables, floor): scene generator drops objects onto these
+  bool is_wall = false;   ///< the room's walls: static background, neither a support nor a scanned object
 };
 
 /// A point of interest of a scenario (sphere to reconstruct).

@@ -97,7 +97,7 @@ SettleResult SettleScene(Scene& scene, const SceneGeneratorParams& params) {
       throw std::invalid_argument("scene generator: object '" + object.name + "' has no triangles");
     const Eigen::AlignedBox3d box = Bounds(object.mesh);
     const Eigen::Isometry3d X_OB = Translation(box.center());
-    if (object.is_table) {
+    if (object.is_table || object.is_wall) {
       const Eigen::Vector3d half = box.sizes() / 2;
       w.shapes.push_back(std::make_unique<btBoxShape>(btVector3(half.x(), half.y(), half.z())));
       w.Add(w.shapes.back().get(), 0.0, ToBullet(object.X_WO * X_OB), params.friction);
@@ -160,7 +160,7 @@ YAML::Node WithSettledPoses(const YAML::Node& root, const Scene& scene, const st
   YAML::Node objects = out["objects"];
   size_t i = 0;
   for (const auto& object : scene.objects) {
-    if (object.is_table) continue;
+    if (object.is_table || object.is_wall) continue;
     if (!objects || i >= objects.size())
       throw std::invalid_argument("WithSettledPoses: scene and file disagree");
     YAML::Node pose(YAML::NodeType::Map);

@@ -39,6 +39,21 @@ void CheckKeys(const YAML::Node& node, const std::string& path, const std::set<s
   }
 }
 
+struct WallParams {
+  Eigen::Vector2d half_extent_m{1.7, 1.7};
+  double height_m = 2.2;
+  double thickness_m = 0.05;
+  template <class V>
+  void Visit(V& v) {
+    v("half_extent_m", half_extent_m, "inner faces at x = ±a, y = ±b, m",
+      config::Check<Eigen::Vector2d>([](const Eigen::Vector2d& s) {
+        return (s.array() > 0).all() ? "" : std::string("every entry must be > 0");
+      }));
+    v("height_m", height_m, "wall height above the floor, m", config::Positive<double>());
+    v("thickness_m", thickness_m, "m", config::Positive<double>());
+  }
+};
+
 struct FloorParams {
   Eigen::Vector2d size{3.0, 3.0};
   double thickness_m = 0.02;
@@ -231,7 +246,7 @@ Mesh MeshFromYaml(const YAML::Node& node, const std::string& path, const std::st
 }
 
 Scene SceneFromYaml(const YAML::Node& root, const std::string& base_dir, const std::string& path) {
-  CheckKeys(root, path, {"name", "floor", "tables", "objects", "pois"}, {"name"});
+  CheckKeys(root, path, {"name", "floor", "walls", "tables", "objects", "pois"}, {"name"});
   Scene scene;
   scene.name = config::internal::ParseScalar<std::string>(root["name"], JoinPath(path, "name"));
   std::set<std::string> names;
@@ -267,6 +282,26 @@ Scene SceneFromYaml(const YAML::Node& root, const std::string& base_dir, const s
                           Eigen::Vector3d(params.size.x() / 2, params.size.y() / 2, 0));
     object.is_table = true;
     scene.objects.push_back(std::move(object));
+  }
+  if (const YAML::Node walls = root["walls"]; walls) {
+    // Four walls around the origin: what a camera sees across the room, so
+    // free space gets carved (depth pixels with no return carve nothing).
+    const auto params = config::Load<WallParams>(walls, JoinPath(path, "walls"));
+    const double x = params.half_extent_m.x(), y = params.half_extent_m.y(), t = params.thickness_m,
+                 h = params.height_m;
+    const std::pair<const char*, std::pair<Eigen::Vector3d, Eigen::Vector3d>> sides[] = {
+        {"wall_x+", {{x, -y - t, 0}, {x + t, y + t, h}}},
+        {"wall_x-", {{-x - t, -y - t, 0}, {-x, y + t, h}}},
+        {"wall_y+", {{-x, y, 0}, {x, y + t, h}}},
+        {"wall_y-", {{-x, -y - t, 0}, {x, -y, h}}}};
+    for (const auto& [name, corners] : sides) {
+      unique(name, JoinPath(path, "walls"));
+      SceneObject object;
+      object.name = name;
+      object.mesh = MakeBox(corners.first, corners.second);
+      object.is_wall = true;
+      scene.objects.push_back(std::move(object));
+    }
   }
   const YAML::Node objects = list("objects");
   for (size_t i = 0; objects && i < objects.size(); ++i) {

@@ -3,6 +3,7 @@
 //
 //   name: scenario1
 //   floor: {size: [3.0, 3.0]}          # optional: a support at z = 0
+//   walls: {half_extent_m: [1.7, 1.7], height_m: 2.2}  # optional: the room
 //   tables:                            # boxes from the floor up
 //     - {name: table_front, size: [0.6, 1.2, 0.75], pose: {xyz: [0.85, 0, 0]}}
 //   objects:
@@ -20,8 +21,8 @@
 // Rx(roll) (URDF). A table's pose is its bottom centre (it stands on the
 // floor); a procedural object's frame is the centre of its footprint, so an
 // object resting on a table has pose z = table top. Scene.objects holds the
-// tables first (file order), then the floor if any, then the objects (file
-// order). Unknown keys, missing required keys and bad values throw
+// tables first (file order), then the floor if any, then the four walls if
+// any (is_wall), then the objects (file order). Unknown keys, missing required keys and bad values throw
 // config::ConfigError naming the key path (e.g. "objects[1].mesh.mug.wall_m").
 
 #include <yaml-cpp/yaml.h>

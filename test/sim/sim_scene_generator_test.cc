@@ -65,6 +65,7 @@ TEST_F(SceneGeneratorTest, ObjectsRestOnTheTableAndTheFileReloads) {
   const Scene original = LoadScene(Input());
   for (size_t i = 1; i < settled.objects.size(); ++i) {
     const auto& object = settled.objects[i];
+    if (object.is_table || object.is_wall) continue;  // the floor and the room stay where they are
     const Eigen::AlignedBox3d box = Bounds(Transformed(object.mesh, object.X_WO));
     EXPECT_NEAR(box.min().z(), table.max().z(), kRestHeightTolerance) << object.name;
     EXPECT_TRUE(table.min().x() < box.center().x() && box.center().x() < table.max().x()) << object.name;

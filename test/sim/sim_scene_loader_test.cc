@@ -36,6 +36,7 @@ TEST(SceneLoaderTest, ShippedScenariosMatchThePapersCell) {
     int tables = 0, objects = 0;
     for (const auto& o : scene.objects) {
       EXPECT_EQ(CountNonManifoldEdges(o.mesh), 0) << o.name;
+      if (o.is_wall) continue;
       if (o.is_table) {
         if (o.name == "floor") continue;
         ++tables;
