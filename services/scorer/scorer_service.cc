@@ -1,5 +1,7 @@
 #include "services/scorer/scorer_service.h"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -269,17 +271,27 @@ void ScorerService::Answer(const Pending& pending) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<DiskBlock>& blocks = Blocks();
     const PinholeCamera camera = CameraFromLcm(request.intrinsics);
-    std::vector<View> views;
-    std::vector<int32_t> indices;
-    for (int32_t v = params_.shard_index; v < request.num_views; v += params_.num_shards) {
-      View view;
+    std::vector<View> all(static_cast<size_t>(request.num_views));
+    for (int32_t v = 0; v < request.num_views; ++v) {
+      View& view = all[static_cast<size_t>(v)];
       view.X_WC = PoseFromLcm(request.X_WC[v]);
       view.volume_center_W = Eigen::Vector3d(request.volume_center_W[v][0], request.volume_center_W[v][1],
                                              request.volume_center_W[v][2]);
       view.volume_size_m = request.volume_size_m[v];
-      views.push_back(view);
-      indices.push_back(v);
     }
+    // Shard k takes the viewpoints (the groups of rolls sharing a camera
+    // centre and axis) with group index mod n = k: a group never splits, so
+    // the shards' gains are exactly a single scorer's, roll sharing or not.
+    std::vector<int32_t> indices;
+    const auto groups = CpuSplatter::GroupRolls(all);
+    for (size_t g = static_cast<size_t>(params_.shard_index); g < groups.size();
+         g += static_cast<size_t>(params_.num_shards)) {
+      for (const size_t v : groups[g]) indices.push_back(static_cast<int32_t>(v));
+    }
+    std::sort(indices.begin(), indices.end());
+    std::vector<View> views;
+    views.reserve(indices.size());
+    for (const int32_t v : indices) views.push_back(all[static_cast<size_t>(v)]);
     const auto t1 = std::chrono::steady_clock::now();
     const float sync_s = static_cast<float>(start_s - pending.arrived_s + Seconds(t0, t1));
     result = MakeResult(request, score_result_t::STATUS_OK, "");

@@ -1,13 +1,13 @@
 # frontel-tsdf: libfrontel_tsdf (TSDF volume with unknown space, projective
 # integration, KinFu LS shifting with the point cloud and the octree Ω,
 # surfel/frontel extraction, POI clearing, the OctoMap collision map, RCV/RCP
-# ray casting,
-# dataset/PLY I/O; no LCM), frontel_tsdf_service (TsdfService: the library
-# on the bus) and the thin frontel-tsdf main.
+# ray casting, PLY output; no LCM), frontel_tsdf_service (TsdfService: the
+# library on the bus; extractions as map deltas) and the thin frontel-tsdf
+# main (its offline `fuse` reads datasets with frontel-sensor's reader).
 find_package(octomap REQUIRED)
 add_library(frontel_tsdf
   src/collision_map.cc
-  src/dataset.cc
+  src/ply.cc
   src/empty_octree.cc
   src/extraction.cc
   src/fusion.cc
@@ -20,7 +20,7 @@ target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
                       PRIVATE Threads::Threads)
 
-add_library(frontel_tsdf_service service/tsdf_service.cc)
+add_library(frontel_tsdf_service service/tsdf_service.cc service/map_delta.cc)
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
 frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")
@@ -28,4 +28,4 @@ target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map fron
 
 add_executable(frontel-tsdf src/main.cc)
 frontel_target_defaults(frontel-tsdf)
-target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service frontel::tsdf frontel::common)
+target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service frontel::tsdf frontel::common frontel_sensor)

@@ -9,7 +9,7 @@ target_link_libraries(bench_common PRIVATE frontel::common benchmark::benchmark 
 find_package(Open3D CONFIG REQUIRED)
 add_executable(bench_tsdf bench_tsdf.cc)
 frontel_target_defaults(bench_tsdf)
-target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel::common Open3D::Open3D opencv_imgcodecs)
+target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel::common Open3D::Open3D opencv_imgcodecs)
 
 # bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
 # and without the noise model.
@@ -33,8 +33,9 @@ add_executable(bench_scorer bench_scorer.cc)
 frontel_target_defaults(bench_scorer)
 target_include_directories(bench_scorer PRIVATE "${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_scorer PRIVATE frontel_scorer frontel::tsdf)
-if(FRONTEL_WITH_GL)
-  target_link_libraries(bench_scorer PRIVATE frontel_sim_world)
+if(FRONTEL_WITH_GL)  # the map is simulated with the EGL depth camera; SRP gl beside the cpu
+  target_link_libraries(bench_scorer PRIVATE frontel_sim_world frontel_scorer_gl)
+  target_compile_definitions(bench_scorer PRIVATE FRONTEL_BENCH_SCORER_GL=1)
 endif()
 
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so

@@ -16,6 +16,7 @@
 #include <octomap/octomap.h>
 
 #include <algorithm>
+#include <initializer_list>
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -31,6 +32,9 @@
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "services/scorer/cpu_splatter.h"
+#ifdef FRONTEL_BENCH_SCORER_GL
+#include "services/scorer/gl_splatter.h"
+#endif
 #ifdef FRONTEL_SIM_WITH_GL
 #include "depth_renderer.h"
 #include "scene_loader.h"
@@ -235,14 +239,48 @@ int Run(int argc, char** argv) {
   }
   std::cerr << "srp: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s\n";
 
-  // ---- RCP / RCV on the fused volume (one pass gives both) ----
-  tsdf::RayCaster caster(fusion.volume());
+  // ---- RCP / RCV: frontel-tsdf's ray casting on the volume shifted to the
+  // POI (one pass gives both), every pixel (stride 1, on a subset of the
+  // views, extrapolated) and at the service's default stride 2 (all views) ----
+  std::vector<tsdf::RayCastView> cast_views;
+  for (const auto& pose : poses) cast_views.push_back({pose, poi});
   raycast_views = std::clamp(raycast_views, 1, static_cast<int>(views.size()));
+  std::vector<tsdf::RayCastView> subset;
+  for (int i = 0; i < raycast_views; ++i) subset.push_back(cast_views[i * views.size() / raycast_views]);
+  tsdf::RayCastParams stride1;
+  stride1.ray_stride = 1;
+  tsdf::RayCastTimings timings1, timings2;
+  tsdf::ScoreViews(fusion, camera, subset, stride1, &timings1);
+  const double raycast_s = (timings1.raycast_s * static_cast<double>(views.size()) / raycast_views) + timings1.shift_s;
+  tsdf::RayCastParams stride2;
+  stride2.ray_stride = 2;
   t0 = Clock::now();
-  for (int i = 0; i < raycast_views; ++i) caster.Score(camera, poses[i * views.size() / raycast_views]);
+  tsdf::ScoreViews(fusion, camera, cast_views, stride2, &timings2);
   t1 = Clock::now();
-  const double raycast_s = Seconds(t0, t1) * static_cast<double>(views.size()) / raycast_views;
-  std::cerr << "rcp/rcv: " << raycast_s << " s (extrapolated from " << raycast_views << " views)\n";
+  const double raycast_stride2_s = Seconds(t0, t1);
+  std::cerr << "rcp/rcv: stride 1 " << raycast_s << " s (extrapolated from " << raycast_views
+            << " views), stride 2 " << raycast_stride2_s << " s (all views)\n";
+
+  // ---- SRP on the gl backend (llvmpipe here; a GPU where EGL finds one) ----
+  double srp_gl_s = -1;
+  std::string gl_renderer;
+#ifdef FRONTEL_BENCH_SCORER_GL
+  try {
+    GlSplatter gl(camera);
+    gl_renderer = gl.renderer();
+    GlSplatter::Stats stats;
+    gl.Score(blocks, views, true, &stats, 1);  // uploads the map
+    t0 = Clock::now();
+    const auto gl_gains = gl.Score(blocks, views, true, &stats, 1);
+    t1 = Clock::now();
+    srp_gl_s = Seconds(t0, t1);
+    double gl_total = 0;
+    for (float g : gl_gains) gl_total += g;
+    std::cerr << "srp gl (" << gl_renderer << "): " << srp_gl_s << " s, total gain " << gl_total << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "srp gl: " << e.what() << "\n";
+  }
+#endif
 
   // ---- OctoMap ----
   t0 = Clock::now();
@@ -262,7 +300,7 @@ int Run(int argc, char** argv) {
   std::cerr << "octomap: " << octomap_s << " s (extrapolated), tree of " << tree->size() << " nodes built in "
             << octomap_build_s << " s\n";
 
-  const double srp_best = std::min(srp_cpu_s, srp_shared_s);
+  const double srp_best = srp_gl_s > 0 ? std::min({srp_cpu_s, srp_shared_s, srp_gl_s}) : std::min(srp_cpu_s, srp_shared_s);
   std::ostringstream notes;
   notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
         << sphere.num_latitudes * sphere.num_longitudes
@@ -273,8 +311,11 @@ int Run(int argc, char** argv) {
         << " threads; roll sharing rendered " << shared_stats.renders << " images for " << views.size()
         << " views, worst relative gain difference vs per roll " << worst_relative
         << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2. "
-        << "RCP and RCV are one ray-casting pass of tsdf::RayCaster (rcp_s = rcv_s), timed on " << raycast_views
-        << " views and extrapolated to " << views.size() << ". "
+        << "RCP and RCV are one ray-casting pass of frontel-tsdf's ScoreViews (rcp_s = rcv_s) on the volume "
+           "shifted to the POI: every pixel, timed on "
+        << raycast_views << " views and extrapolated to " << views.size()
+        << " (rcp_s, rcv_s); at the service's default ray_stride 2 on all views "
+        << raycast_stride2_s << " s (rcp_stride2_s). "
         << "OctoMap: an OcTree of " << kOctomapCellVoxels << "^3-voxel cells (" << tree->getResolution()
         << " m, unknown = absent, occupied = any voxel with w > 0 and v < 0) built in " << octomap_build_s
         << " s (not in octomap_s); per view castRay-style computeRayKeys through the volume box counting unique "
@@ -282,7 +323,8 @@ int Run(int argc, char** argv) {
         << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, timed on " << octomap_views
         << " views (" << octomap_measured_s << " s, mean " << unknown_cells / octomap_views
         << " unknown cells per view) and extrapolated to full resolution and " << views.size()
-        << " views. srp_gl_s: the GL backend is on another branch.";
+        << " views. srp_gl_s: the gl backend (second call, map uploaded by the first)"
+        << (gl_renderer.empty() ? " not available in this build" : " on " + gl_renderer) << ".";
   std::ostringstream json;
   json.precision(6);
   json << "{\n"
@@ -293,9 +335,10 @@ int Run(int argc, char** argv) {
        << "  \"height\": " << camera.height << ",\n"
        << "  \"srp_cpu_s\": " << srp_cpu_s << ",\n"
        << "  \"srp_cpu_roll_sharing_s\": " << srp_shared_s << ",\n"
-       << "  \"srp_gl_s\": null,\n"
+       << "  \"srp_gl_s\": " << (srp_gl_s > 0 ? std::to_string(srp_gl_s) : std::string("null")) << ",\n"
        << "  \"rcp_s\": " << raycast_s << ",\n"
        << "  \"rcv_s\": " << raycast_s << ",\n"
+       << "  \"rcp_stride2_s\": " << raycast_stride2_s << ",\n"
        << "  \"octomap_s\": " << octomap_s << ",\n"
        << "  \"speedup_srp_vs_rcv\": " << raycast_s / srp_best << ",\n"
        << "  \"speedup_srp_vs_rcp\": " << raycast_s / srp_best << ",\n"
@@ -305,7 +348,7 @@ int Run(int argc, char** argv) {
        << "  \"total_gain_m2\": " << total << ",\n"
        << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
        << "  \"octomap_build_s\": " << octomap_build_s << ",\n"
-       << "  \"gl_renderer\": null,\n"
+       << "  \"gl_renderer\": " << (gl_renderer.empty() ? std::string("null") : "\"" + Escape(gl_renderer) + "\"") << ",\n"
        << "  \"machine\": \"" << Escape(machine) << "\",\n"
        << "  \"notes\": \"" << Escape(notes.str()) << "\"\n"
        << "}\n";
@@ -319,35 +362,6 @@ int Run(int argc, char** argv) {
 #endif
 }
 
-#ifdef FRONTEL_BENCH_SCORER_GL
-// The gl backend on the same map and views: the map is uploaded in the first
-// iteration only (one map version), phases from GlSplatter::Stats of the last.
-void BM_Score960ViewsGl(benchmark::State& state) {
-  const bool cull = state.range(0) != 0;
-  GlSplatter splatter(PaperVirtualCamera());
-  std::vector<View> views;
-  for (const auto& c : SampleViewSphere(kPoi, 0, ViewSphereParams())) views.push_back({c.X_WC, kPoi, 1.5});
-  GlSplatter::Stats stats;
-  double total = 0, upload_s = 0;
-  for (auto _ : state) {
-    const auto gains = splatter.Score(Map(), views, cull, &stats, /*map_version=*/1);
-    upload_s += stats.upload_s;
-    total = 0;
-    for (float g : gains) total += g;
-    benchmark::DoNotOptimize(total);
-  }
-  state.counters["views"] = static_cast<double>(views.size());
-  state.counters["upload_s"] = upload_s;
-  state.counters["render_s"] = stats.render_s;
-  state.counters["reduce_s"] = stats.reduce_s;
-  state.counters["download_s"] = stats.download_s;
-  state.counters["quad_blocks_per_view"] = static_cast<double>(stats.quad_blocks) / views.size();
-  state.counters["blocks_culled_per_view"] = static_cast<double>(stats.blocks_culled) / views.size();
-  state.counters["total_gain_m2"] = total;
-  state.SetLabel(std::string(cull ? "culling on, " : "culling off, ") + splatter.renderer());
-}
-BENCHMARK(BM_Score960ViewsGl)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
-#endif
 
 }  // namespace
 }  // namespace frontel::scorer

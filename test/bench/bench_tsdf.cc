@@ -29,7 +29,7 @@
 
 #include "../tsdf/open3d_reference.h"
 #include "frontel/common/depth_image.h"
-#include "frontel/tsdf/dataset.h"
+#include "services/sensor/dataset.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
@@ -182,7 +182,7 @@ int Run(int argc, char** argv) {
     data_dir = (env ? std::string(env) : std::string(source ? source : ".") + "/../shared/data") +
                "/livingroom1-clean-micro";
   }
-  Dataset dataset = LoadOpen3dDataset(data_dir);
+  sensor::Dataset dataset = sensor::LoadOpen3dDataset(data_dir);
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;
   frames = std::min<int>(frames, static_cast<int>(dataset.frames.size()));

@@ -246,6 +246,35 @@ TEST_F(ScorerServiceTest, TwoShardsMergeToTheSingleScorersAnswerExactly) {
   for (size_t v = 0; v < views.size(); ++v) EXPECT_EQ(merged[v], s.gains[v]) << "view " << v;
 }
 
+TEST_F(ScorerServiceTest, ShardsKeepEachViewpointsRollsTogetherSoRollSharingMergesExactly) {
+  ScorerService single(bus_, system_.channels, Params(0, 1), "single");
+  ScorerService shard0(bus_, system_.channels, Params(0, 3), "shard0");
+  ScorerService shard1(bus_, system_.channels, Params(1, 3), "shard1");
+  ScorerService shard2(bus_, system_.channels, Params(2, 3), "shard2");
+  PublishScene();
+  // Eight viewpoints with all eight rolls each: roll groups of eight.
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(kPoi, 0, ViewSphereParams());
+  for (size_t c = 8 * 40; c < 8 * 48; ++c) views.push_back({candidates[c].X_WC, kPoi, 1.5});
+  bus_.Publish(system_.channels.score_request, MakeRequest(31, views, 1));
+  ASSERT_TRUE(SpinUntil([&] { return ResultsFor(31).size() == 4; }));
+  std::map<std::string, score_result_t> by_scorer;
+  for (const auto& r : ResultsFor(31)) by_scorer[r.scorer_id] = r;
+  const auto& s = by_scorer["single"];
+  ASSERT_EQ(s.status, score_result_t::STATUS_OK) << s.error;
+  std::vector<float> merged(views.size(), std::numeric_limits<float>::quiet_NaN());
+  int answered = 0;
+  for (const char* id : {"shard0", "shard1", "shard2"}) {
+    const auto& r = by_scorer[id];
+    ASSERT_EQ(r.status, score_result_t::STATUS_OK) << id << ": " << r.error;
+    EXPECT_EQ(r.num_views % 8, 0) << id << ": a viewpoint's rolls were split";
+    for (int i = 0; i < r.num_views; ++i) merged[r.view_indices[i]] = r.gains[i];
+    answered += r.num_views;
+  }
+  EXPECT_EQ(answered, s.num_views);
+  for (size_t v = 0; v < views.size(); ++v) EXPECT_EQ(merged[v], s.gains[v]) << "view " << v;
+}
+
 #ifdef FRONTEL_SCORER_TEST_GL
 // Built into scorer_service_gl_test (label gl) only: needs EGL.
 constexpr double kGlGainTolerance =

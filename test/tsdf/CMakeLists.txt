@@ -5,12 +5,12 @@ frontel_add_test(tsdf_volume_test SOURCES tsdf_volume_test.cc LIBS frontel::tsdf
 # parameters): surfaces agree within a voxel. 256³ and 8 frames: ~10 s on the
 # shared 2-core VM, hence slow.
 find_package(Open3D CONFIG REQUIRED)
-frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf Open3D::Open3D opencv_imgcodecs
+frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf frontel_sensor Open3D::Open3D opencv_imgcodecs
                  LABELS slow TIMEOUT 120)
 frontel_add_test(tsdf_fusion_test SOURCES fusion_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_params_test SOURCES tsdf_params_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
-frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LABELS unit TIMEOUT 60)
+frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
 frontel_add_test(tsdf_ray_cast_test SOURCES ray_cast_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 # TsdfService on memq:// with a 64³ volume: POI_INIT, OBSERVE, acks, deltas,

@@ -1,5 +1,6 @@
 // `frontel-tsdf fuse DIR --out DIR` on a few living-room frames writes Σ/Φ as
-// PLY files whose headers match their sizes; bad usage exits 2.
+// PLY files whose headers match their sizes and, with --snapshot, a map
+// snapshot holding the same elements; bad usage exits 2.
 
 #include <gtest/gtest.h>
 
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "frontel/map/snapshot.h"
 #include "support/test_support.h"
 
 namespace frontel::tsdf {
@@ -38,13 +40,21 @@ TEST(FuseCli, WritesSurfelsAndFrontelsAsPly) {
   const std::string out = std::filesystem::temp_directory_path() / "frontel_fuse_cli_test";
   std::filesystem::remove_all(out);
   ASSERT_EQ(RunTsdf("fuse " + frontel::test::DataDir() + "/livingroom1-clean-micro --out " + out +
-                    " --frames 3 --resolution 128 --voxel-m 0.02 --truncation-m 0.06"),
+                    " --frames 3 --resolution 128 --voxel-m 0.02 --truncation-m 0.06 --snapshot " + out +
+                    "/map.fmap"),
             0);
+  size_t counts[2] = {0, 0};
+  int i = 0;
   for (const char* name : {"surfels.ply", "frontels.ply"}) {
     const auto [vertices, bytes] = ReadPly(out + "/" + name);
     EXPECT_GT(vertices, 1000u) << name;
     EXPECT_EQ(bytes, vertices * kPlyRecordBytes) << name;
+    counts[i++] = vertices;
   }
+  const map::MapStore snapshot = map::ReadSnapshot(out + "/map.fmap");
+  const auto map_counts = snapshot.Counts();
+  EXPECT_EQ(static_cast<size_t>(map_counts.surfels), counts[0]);
+  EXPECT_EQ(static_cast<size_t>(map_counts.frontels), counts[1]);
   std::filesystem::remove_all(out);
 }
 

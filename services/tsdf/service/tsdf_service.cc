@@ -10,6 +10,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_store.h"
+#include "services/tsdf/service/map_delta.h"
 #include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/ray_cast.h"
 
@@ -18,21 +19,6 @@ namespace {
 
 double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-map::Element ToMapElement(const Element& e, double voxel_m) {
-  map::Element out;
-  out.position_W = ((e.k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * voxel_m).cast<float>();
-  out.normal_W = e.n_W;
-  out.radius_m = static_cast<float>(ElementRadius(voxel_m));
-  return out;
-}
-
-map::ClearRegion ToRegion(const ElementDelta& d, double voxel_m) {
-  if (d.kind == ElementDelta::Kind::kSphere) return map::ClearRegion::Sphere(d.center_W, d.radius_m);
-  // Voxel centres of [lo, hi] lie in [lo e, (hi + 1) e).
-  return map::ClearRegion::Box(d.box.lo.cast<double>() * voxel_m,
-                               (d.box.hi.cast<double>() + Eigen::Vector3d::Ones()) * voxel_m);
 }
 
 std::string CheckPoi(const poi_t& poi, size_t i) {
@@ -314,26 +300,7 @@ void TsdfService::FinishObserve(bool timed_out) {
 }
 
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
-  const double e = fusion_.volume().voxel_m();
-  map::MapDelta out;
-  out.source = heartbeat_.instance();
-  out.delta_id = next_delta_id_++;
-  for (const ElementDelta& d : deltas) out.clear_regions.push_back(ToRegion(d, e));
-  // Regions clear before elements are added: an element that a later delta of
-  // this batch would have cleared is left out, as applying them in turn would.
-  for (size_t i = 0; i < deltas.size(); ++i) {
-    for (const auto* part : {&deltas[i].surfels, &deltas[i].frontels}) {
-      auto& dest = part == &deltas[i].surfels ? out.surfels : out.frontels;
-      for (const Element& element : *part) {
-        const map::Element m = ToMapElement(element, e);
-        bool cleared_later = false;
-        for (size_t j = i + 1; j < deltas.size() && !cleared_later; ++j) {
-          cleared_later = out.clear_regions[j].Contains(m.position_W);
-        }
-        if (!cleared_later) dest.push_back(m);
-      }
-    }
-  }
+  map::MapDelta out = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
   std::vector<map_delta_t> chunks = map::EncodeDelta(
       out, block_size_m_, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
   for (const auto& chunk : chunks) bus_.Publish(channels_.map_delta, chunk);

@@ -2,9 +2,13 @@
 //
 //   frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N]
 //                [--resolution N] [--voxel-m E] [--truncation-m T]
-//       fuses an Open3D-layout dataset folder (trajectory.log, depth/*.png,
-//       camera_intrinsics.json) with KinFu LS shifting and writes Σ/Φ as
-//       surfels.ply and frontels.ply (x y z nx ny nz radius, world frame).
+//                [--snapshot FILE [--block-size-m B]] [--fx --fy --cx --cy]
+//       fuses a dataset folder (Open3D layout: trajectory.log, depth/*.png,
+//       camera_intrinsics.json; or TUM RGB-D: depth.txt, groundtruth.txt,
+//       camera from --fx.. defaulting to 525, 525, 319.5, 239.5) with KinFu
+//       LS shifting and writes Σ/Φ as surfels.ply and frontels.ply (x y z nx
+//       ny nz radius, world frame) and, with --snapshot, a frontel-map
+//       snapshot of them.
 //   frontel-tsdf [run] [--config FILE]
 //       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
 //       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, HEARTBEAT out.
@@ -12,6 +16,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 
 #include "frontel/common/bus.h"
@@ -23,7 +28,10 @@
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_service.h"
-#include "frontel/tsdf/dataset.h"
+#include "frontel/map/snapshot.h"
+#include "frontel/tsdf/ply.h"
+#include "services/sensor/dataset.h"
+#include "services/tsdf/service/map_delta.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_params.h"
@@ -38,6 +46,7 @@ constexpr char kProcess[] = "frontel-tsdf";
 void Usage() {
   std::cerr << "usage: frontel-tsdf [run] [--config FILE]\n"
                "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
+               "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
                "                         [--voxel-m E] [--truncation-m T]\n";
 }
 
@@ -56,6 +65,13 @@ int Fuse(int argc, char** argv) {
   params.volume.voxel_m = cli.Double("voxel-m", params.volume.voxel_m);
   params.volume.truncation_m = cli.Double("truncation-m", params.volume.truncation_m);
   const long max_frames = cli.Int("frames", -1);
+  const std::string snapshot = cli.String("snapshot", "");
+  PinholeCamera tum;  // TUM RGB-D ships no intrinsics in the folder
+  tum.fx = cli.Double("fx", 525.0);
+  tum.fy = cli.Double("fy", 525.0);
+  tum.cx = cli.Double("cx", 319.5);
+  tum.cy = cli.Double("cy", 239.5);
+  const double block_size_m = cli.Double("block-size-m", 0.25);
   cli.Finish();
   if (out.empty()) {
     Usage();
@@ -64,7 +80,7 @@ int Fuse(int argc, char** argv) {
   params.volume.Validate();
   std::cerr << config::ToString(params, std::string("services.") + kProcess);
 
-  Dataset dataset = LoadOpen3dDataset(dir);
+  sensor::Dataset dataset = sensor::LoadDataset(dir, tum);
   dataset.camera.min_range_m = params.min_depth_m;
   dataset.camera.max_range_m = params.max_depth_m;
   if (dataset.frames.empty()) throw std::runtime_error(dir + ": no frames");
@@ -93,6 +109,26 @@ int Fuse(int argc, char** argv) {
   std::filesystem::create_directories(out);
   WritePly(out + "/surfels.ply", store.Surfels(), e);
   WritePly(out + "/frontels.ply", store.Frontels(), e);
+  if (!snapshot.empty()) {
+    // A map snapshot frontel-map can start from (and `frontel-map inspect` reads).
+    map::MapStore map_store(block_size_m);
+    ElementDelta all;
+    all.kind = ElementDelta::Kind::kBox;
+    all.surfels = store.Surfels();
+    all.frontels = store.Frontels();
+    // Everything the elements span (the store covers what every shift extracted).
+    all.box.lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max());
+    all.box.hi = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+    for (const auto* part : {&all.surfels, &all.frontels}) {
+      for (const Element& el : *part) {
+        all.box.lo = all.box.lo.cwiseMin(el.k);
+        all.box.hi = all.box.hi.cwiseMax(el.k);
+      }
+    }
+    map_store.Apply(ToMapDelta({all}, e, "frontel-tsdf fuse", 1));
+    map::WriteSnapshot(map_store, snapshot);
+    FRONTEL_LOG(Info) << "wrote map snapshot " << snapshot << " (version " << map_store.version() << ")";
+  }
   const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   FRONTEL_LOG(Info) << "fused " << n << " frames in " << ms(t0, t1) << " ms (" << ms(t0, t1) / n
                     << " ms/frame), extracted " << store.surfel_count() << " surfels and "
