@@ -442,7 +442,8 @@ std::string NbvTask::Execute(const std::vector<Eigen::VectorXd>& path, double* s
   return "";
 }
 
-bool NbvTask::MoveToBest(IterationRecord* record) {
+bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
+  *below_threshold = false;
   Impl& m = *impl_;
   std::vector<size_t> order(candidates_.size());
   std::iota(order.begin(), order.end(), 0);
@@ -452,7 +453,10 @@ bool NbvTask::MoveToBest(IterationRecord* record) {
   m.candidates_tried = 0;
   for (const size_t index : order) {
     const Candidate& c = candidates_[index];
-    if (c.gain < task_.MinGain() || c.gain <= 0) break;  // the rest gain too little to be worth a view
+    if (c.gain < task_.MinGain() || c.gain <= 0) {  // the rest gain too little to be worth a view
+      *below_threshold = true;
+      break;
+    }
     if (record->attempts >= task_.max_candidates) break;
     ++record->attempts;
     m.candidates_tried = record->attempts;
@@ -681,7 +685,11 @@ TaskProgress NbvTask::Run(bool resume) {
       for (auto& c : candidates_) c.gain = 0;
       for (const auto& [name, s] : Score(progress_.map_version)) record.phase_s[name] = s;
       record.best_gain = 0;
-      for (const auto& c : candidates_) record.best_gain = std::max<double>(record.best_gain, c.gain);
+      for (const auto& c : candidates_) {
+        record.best_gain = std::max<double>(record.best_gain, c.gain);
+        auto& poi_best = record.best_gain_by_poi[c.poi_name];
+        poi_best = std::max<double>(poi_best, c.gain);
+      }
       m.best_gain = static_cast<float>(record.best_gain);
       if (record.best_gain < task_.MinGain()) {
         progress_.stop_reason = "best gain " + std::to_string(record.best_gain) + " below " +
@@ -689,8 +697,13 @@ TaskProgress NbvTask::Run(bool resume) {
         break;
       }
       PublishStatus(task_status_t::STATE_MOVING, "trying candidates");
-      if (!MoveToBest(&record)) {
-        progress_.stop_reason = "no feasible view among " + std::to_string(record.attempts) + " candidates tried (";
+      bool below_threshold = false;
+      if (!MoveToBest(&record, &below_threshold)) {
+        // The NBV is the best feasible view (the paper plans in decreasing gain).
+        progress_.stop_reason = below_threshold ? "the best feasible view gains less than " +
+                                                      std::to_string(task_.MinGain()) + " ("
+                                                : "no feasible view among the candidates (";
+        progress_.stop_reason += std::to_string(record.attempts) + " tried: ";
         for (const auto& [why, n] : record.failures) progress_.stop_reason += why + " x" + std::to_string(n) + "; ";
         progress_.stop_reason += ")";
         break;

@@ -91,8 +91,10 @@ class NbvTask {
   void Initialise();
   /// Scores every candidate; fills candidates_[i].gain. Returns phase times.
   std::map<std::string, double> Score(int64_t min_map_version);
-  /// Tries candidates in decreasing gain until one is executed.
-  bool MoveToBest(IterationRecord* record);
+  /// Tries candidates in decreasing gain until one is executed. Returns
+  /// false when none is; *below_threshold then tells whether the rest gain
+  /// less than the stop threshold (rather than running out of candidates).
+  bool MoveToBest(IterationRecord* record, bool* below_threshold);
   /// Executes a trajectory to its end; "" on success, else why not.
   std::string Execute(const std::vector<Eigen::VectorXd>& path, double* seconds);
   /// OBSERVE after the arm came to rest (the volume first re-centred on

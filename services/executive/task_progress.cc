@@ -13,6 +13,7 @@ using nlohmann::json;
 json ToJson(const IterationRecord& r) {
   return json{{"iteration", r.iteration},
               {"best_gain", r.best_gain},
+              {"best_gain_by_poi", r.best_gain_by_poi},
               {"chosen_gain", r.chosen_gain},
               {"chosen_view", r.chosen_view},
               {"chosen_poi", r.chosen_poi},
@@ -35,6 +36,7 @@ IterationRecord RecordFromJson(const json& j) {
   IterationRecord r;
   j.at("iteration").get_to(r.iteration);
   j.at("best_gain").get_to(r.best_gain);
+  j.at("best_gain_by_poi").get_to(r.best_gain_by_poi);
   j.at("chosen_gain").get_to(r.chosen_gain);
   j.at("chosen_view").get_to(r.chosen_view);
   j.at("chosen_poi").get_to(r.chosen_poi);

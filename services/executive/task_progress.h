@@ -14,6 +14,7 @@ namespace frontel::executive {
 struct IterationRecord {
   int iteration = 0;         ///< 1-based view number
   double best_gain = 0;      ///< best predicted gain of the scoring, m^2 or voxels
+  std::map<std::string, double> best_gain_by_poi;  ///< the same per POI
   double chosen_gain = 0;    ///< gain of the view taken
   int chosen_view = -1;      ///< index in the scored candidates
   std::string chosen_poi;    ///< POI the view looks at

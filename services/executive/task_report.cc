@@ -233,6 +233,7 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
     iterations.push_back({{"iteration", r.iteration},
                           {"gain", r.chosen_gain},
                           {"best_gain", r.best_gain},
+                          {"best_gain_by_poi", r.best_gain_by_poi},
                           {"chosen_view", r.chosen_view},
                           {"chosen_poi", r.chosen_poi},
                           {"X_WC", r.X_WC},

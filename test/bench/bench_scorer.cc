@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "../scorer/tsdf_map.h"
+#include "frontel/common/machine.h"
 #include "frontel/common/view_sampling.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
@@ -50,22 +51,7 @@ constexpr int kOctomapCellVoxels = 4;  // OctoMap cell edge, TSDF voxels
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-std::string Machine() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(cpuinfo, line))
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  std::ifstream loadavg("/proc/loadavg");
-  std::string load = "?";
-  loadavg >> load;
-  std::ostringstream out;
-  out << model << ", " << std::thread::hardware_concurrency() << " hardware threads, load average " << load
-      << " at start";
-  return out.str();
-}
+std::string Machine() { return MachineDescription() + " at start"; }
 
 std::string Escape(const std::string& s) {
   std::string out;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "../tsdf/open3d_reference.h"
+#include "frontel/common/machine.h"
 #include "frontel/common/depth_image.h"
 #include "services/sensor/dataset.h"
 #include "frontel/tsdf/extraction.h"
@@ -101,23 +102,7 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-std::string Machine() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(cpuinfo, line))
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  std::ostringstream out;
-  std::ifstream loadavg("/proc/loadavg");
-  std::string load = "?";
-  loadavg >> load;
-  // The load says how much the shared machine was busy with other work.
-  out << model << ", " << std::thread::hardware_concurrency()
-      << " hardware threads, no GPU used, load average " << load << " at start";
-  return out.str();
-}
+std::string Machine() { return MachineDescription() + " at start"; }
 
 std::string Escape(const std::string& s) {
   std::string out;
