@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 namespace frontel::executive {
-namespace {
 
 using nlohmann::json;
 
@@ -31,6 +30,8 @@ json ToJson(const IterationRecord& r) {
               {"mean_quality", r.mean_quality},
               {"completeness_scan", r.completeness_scan}};
 }
+
+namespace {
 
 IterationRecord RecordFromJson(const json& j) {
   IterationRecord r;

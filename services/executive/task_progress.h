@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,9 @@ struct TaskProgress {
   bool finished = false;
   std::string stop_reason;     ///< why it stopped, "" while running
 };
+
+/// One record as JSON (the progress file's and the report's form).
+nlohmann::json ToJson(const IterationRecord& record);
 
 /// Writes atomically (temp file + rename). Throws std::runtime_error.
 void SaveProgress(const TaskProgress& progress, const std::string& file);

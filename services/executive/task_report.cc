@@ -230,25 +230,10 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
   const IterationRecord* last = p.iterations.empty() ? nullptr : &p.iterations.back();
   json iterations = json::array();
   for (const auto& r : p.iterations) {
-    iterations.push_back({{"iteration", r.iteration},
-                          {"gain", r.chosen_gain},
-                          {"best_gain", r.best_gain},
-                          {"best_gain_by_poi", r.best_gain_by_poi},
-                          {"chosen_view", r.chosen_view},
-                          {"chosen_poi", r.chosen_poi},
-                          {"X_WC", r.X_WC},
-                          {"q", r.q},
-                          {"attempts", r.attempts},
-                          {"failures", r.failures},
-                          {"unknown_voxels", r.unknown_voxels},
-                          {"frames_integrated", r.frames_integrated},
-                          {"map_version", r.map_version},
-                          {"surfels", r.surfels},
-                          {"frontels", r.frontels},
-                          {"completeness", r.completeness},
-                          {"mean_quality", r.mean_quality},
-                          {"completeness_vs_initial_scan", r.completeness_scan},
-                          {"phase_s", r.phase_s}});
+    json view = ToJson(r);
+    view["gain"] = r.chosen_gain;  // the gain of the view taken
+    view["completeness_vs_initial_scan"] = r.completeness_scan;
+    iterations.push_back(std::move(view));
   }
   const json report{{"task_id", p.task_id},
                     {"scenario", task.scene},

@@ -9,7 +9,7 @@ target_link_libraries(bench_common PRIVATE frontel::common benchmark::benchmark 
 find_package(Open3D CONFIG REQUIRED)
 add_executable(bench_tsdf bench_tsdf.cc)
 frontel_target_defaults(bench_tsdf)
-target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel::common Open3D::Open3D opencv_imgcodecs)
+target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_scorer frontel::common Open3D::Open3D opencv_imgcodecs)
 
 # bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
 # and without the noise model.

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "../tsdf/open3d_reference.h"
+#include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
 #include "frontel/common/machine.h"
 #include "frontel/common/depth_image.h"
 #include "services/sensor/dataset.h"
@@ -52,18 +53,6 @@ constexpr double kViewRadiusM = 0.8;
 constexpr double kPoiRadiusM = 0.2;
 constexpr double kMaxPolarRad = 67.5 * M_PI / 180;  // the cap of the sphere facing the first camera
 
-// The paper's virtual sensor (Sec. IV-A; the scorer's PaperVirtualCamera()).
-PinholeCamera PaperCamera() {
-  PinholeCamera c;
-  c.width = 560;
-  c.height = 540;
-  c.fx = c.fy = 528;
-  c.cx = 279.5;
-  c.cy = 269.5;
-  c.min_range_m = 0.5;
-  c.max_range_m = 4.0;
-  return c;
-}
 
 // Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
 std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
@@ -244,7 +233,7 @@ int Run(int argc, char** argv) {
   // frames, then shift by E/3 sideways; time the extraction of the old volume
   // against moving the voxels out (point cloud, Ω) and in.
   double shift_ms = 0, shift_extraction_ms = 0;
-  const PinholeCamera camera = PaperCamera();
+  const PinholeCamera camera = scorer::PaperVirtualCamera();
   std::vector<RayCastRecord> ray_casts;
   Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
   int view_count = 0;
