@@ -61,9 +61,9 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   TaskWorld world;
   world.robot = setup.robot.get();
   world.X_FC = setup.robot_params.HandEye();
-  world.fixtures = SceneFixtures(task.scene_file, setup.params.floor_z_m);
-  world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
   const sim::Scene scene = sim::LoadScene(task.scene_file);
+  world.fixtures = SceneFixtures(scene, setup.params.floor_z_m);
+  world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
   const auto surface = sim::SampleSceneSurface(scene, setup.params.ground_truth_spacing_m, 1);
   for (const auto& poi : task.pois) {
     sim::ScenePoi p{poi.name, poi.center_W, poi.radius_m};
@@ -160,7 +160,7 @@ int Main(int argc, char** argv) {
     const TaskSpec task = LoadTask(args.positional()[0]);
     InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
     CollisionChecker checker(*setup.robot, setup.params.collision);
-    checker.SetFixtures(SceneFixtures(task.scene_file, setup.params.floor_z_m));
+    checker.SetFixtures(SceneFixtures(sim::LoadScene(task.scene_file), setup.params.floor_z_m));
     Eigen::VectorXd q0 = Eigen::VectorXd::Zero(setup.robot->num_joints());
     if (!task.start_positions_rad.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(task.start_positions_rad.data(), q0.size());
     int index = 0, reachable = 0, free = 0;

@@ -20,7 +20,6 @@
 #include "frontel/score_request_t.hpp"
 #include "frontel/tsdf/fusion.h"
 #include "services/executive/task_report.h"
-#include "services/sim/scene_loader.h"
 
 namespace frontel::executive {
 namespace {
@@ -451,6 +450,9 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
                    [&](size_t a, size_t b) { return candidates_[a].gain > candidates_[b].gain; });
   double ik_s = 0, planning_s = 0;
   m.candidates_tried = 0;
+  // The arm moves only while a trajectory runs: one fresh reading serves
+  // every candidate refused before that (thousands per view, most without IK).
+  Eigen::VectorXd q0 = CurrentJoints();
   for (const size_t index : order) {
     const Candidate& c = candidates_[index];
     if (c.gain < task_.MinGain() || c.gain <= 0) {  // the rest gain too little to be worth a view
@@ -460,7 +462,6 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
     if (record->attempts >= task_.max_candidates) break;
     ++record->attempts;
     m.candidates_tried = record->attempts;
-    const Eigen::VectorXd q0 = CurrentJoints();
     const Stopwatch ik_clock;
     const auto solutions = m.ik->Solve(c.view.X_WC, q0);
     ik_s += ik_clock.ElapsedSeconds();
@@ -483,6 +484,7 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
     if (!failure.empty()) {
       FRONTEL_LOG(Warn) << "view " << index << ": " << failure;
       ++record->failures[FailureKind(failure)];
+      q0 = CurrentJoints();  // a fault may have left the arm part way
       continue;
     }
     record->chosen_view = static_cast<int>(index);
@@ -525,16 +527,13 @@ void NbvTask::Evaluate(IterationRecord* record, int64_t map_version) {
   record->surfels = counts.surfels;
   record->frontels = counts.frontels;
   if (!world_.ground_truth_W.empty()) {
-    const MapEvaluation e = EvaluateMap(m.replica->client().blocks(), world_.ground_truth_W,
-                                        params_.evaluation_distance_m);
+    // One Q_t per true point serves both figures.
+    const auto qualities =
+        PointQualities(m.replica->client().blocks(), world_.ground_truth_W, params_.evaluation_distance_m);
+    const MapEvaluation e = Summarise(qualities);
     record->completeness = e.completeness;
     record->mean_quality = e.mean_quality;
-    if (!progress_.scan_truth.empty()) {
-      std::vector<Eigen::Vector3d> truth;
-      for (const int i : progress_.scan_truth) truth.push_back(world_.ground_truth_W[static_cast<size_t>(i)]);
-      record->completeness_scan =
-          EvaluateMap(m.replica->client().blocks(), truth, params_.evaluation_distance_m).completeness;
-    }
+    if (!progress_.scan_truth.empty()) record->completeness_scan = Summarise(qualities, &progress_.scan_truth).completeness;
   }
   if (!progress_.run_folder.empty()) {
     RenderMapPng(m.replica->client().blocks(), task_.pois, params_.render_width, params_.render_height,
@@ -764,8 +763,7 @@ TaskProgress NbvTask::Run(bool resume) {
   return progress_;
 }
 
-std::vector<FixtureBox> SceneFixtures(const std::string& scene_file, double floor_z_m) {
-  const sim::Scene scene = sim::LoadScene(scene_file);
+std::vector<FixtureBox> SceneFixtures(const sim::Scene& scene, double floor_z_m) {
   std::vector<FixtureBox> boxes;
   for (const auto& object : scene.objects) {
     if (!object.is_table || object.mesh.vertices.empty()) continue;

@@ -35,6 +35,7 @@
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/executive/task_config.h"
 #include "services/executive/task_progress.h"
+#include "services/sim/scene.h"
 
 namespace frontel::executive {
 
@@ -125,6 +126,6 @@ class NbvTask {
 };
 
 /// Fixture boxes for a scene's tables (their bounding boxes in W) and the floor.
-std::vector<FixtureBox> SceneFixtures(const std::string& scene_file, double floor_z_m);
+std::vector<FixtureBox> SceneFixtures(const sim::Scene& scene, double floor_z_m);
 
 }  // namespace frontel::executive

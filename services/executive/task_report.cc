@@ -119,11 +119,8 @@ void RenderViewPng(const map::SyncClient::ReplicaBlocks& blocks, const PinholeCa
   scorer::WriteViewImagePng(splatter.Render(disk_blocks, view, true), file, camera.min_range_m, camera.max_range_m);
 }
 
-namespace {
-
-/// Q_t for every true point: acquired points (surfels) within the distance.
-std::vector<int64_t> Qualities(const map::SyncClient::ReplicaBlocks& blocks,
-                               const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
+std::vector<int64_t> PointQualities(const map::SyncClient::ReplicaBlocks& blocks,
+                                    const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
   std::unordered_map<Eigen::Vector3i, std::vector<Eigen::Vector3d>, CellHash> grid;
   for (const auto& [key, block] : blocks) {
     for (const auto& s : block.surfels) {
@@ -147,26 +144,25 @@ std::vector<int64_t> Qualities(const map::SyncClient::ReplicaBlocks& blocks,
   return q;
 }
 
-}  // namespace
-
-MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
-                          const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
+MapEvaluation Summarise(const std::vector<int64_t>& qualities, const std::vector<int>* only) {
   MapEvaluation e;
-  if (ground_truth_W.empty()) return e;
+  const size_t n = only != nullptr ? only->size() : qualities.size();
+  if (n == 0) return e;
   int64_t seen = 0, quality = 0;
-  for (const int64_t q : Qualities(blocks, ground_truth_W, distance_m)) {
+  for (size_t k = 0; k < n; ++k) {
+    const int64_t q = qualities[only != nullptr ? static_cast<size_t>((*only)[k]) : k];
     seen += q > 0;
     quality += q;
   }
-  e.completeness = static_cast<double>(seen) / static_cast<double>(ground_truth_W.size());
-  e.mean_quality = static_cast<double>(quality) / static_cast<double>(ground_truth_W.size());
+  e.completeness = static_cast<double>(seen) / static_cast<double>(n);
+  e.mean_quality = static_cast<double>(quality) / static_cast<double>(n);
   return e;
 }
 
 std::vector<int> SeenPoints(const map::SyncClient::ReplicaBlocks& blocks,
                             const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
   std::vector<int> seen;
-  const auto q = Qualities(blocks, ground_truth_W, distance_m);
+  const auto q = PointQualities(blocks, ground_truth_W, distance_m);
   for (size_t i = 0; i < q.size(); ++i) {
     if (q[i] > 0) seen.push_back(static_cast<int>(i));
   }

@@ -20,10 +20,14 @@ struct MapEvaluation {
   double mean_quality = 0;  ///< mean over true points of Q_t (acquired points within the distance)
 };
 
-/// Acquired points are the surfels of the map; true points the scene's
-/// surface samples inside the POIs.
-MapEvaluation EvaluateMap(const map::SyncClient::ReplicaBlocks& blocks,
-                          const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
+/// Q_t of every true point (the scene's surface samples inside the POIs):
+/// the acquired points (the map's surfels) within the distance.
+std::vector<int64_t> PointQualities(const map::SyncClient::ReplicaBlocks& blocks,
+                                    const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
+
+/// Completeness (the fraction with Q_t > 0) and mean Q_t, over all the points
+/// or only those indexed by `only`.
+MapEvaluation Summarise(const std::vector<int64_t>& qualities, const std::vector<int>* only = nullptr);
 
 /// Indices of the true points with an acquired point (surfel) within the distance.
 std::vector<int> SeenPoints(const map::SyncClient::ReplicaBlocks& blocks,

@@ -22,6 +22,7 @@
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "services/executive/nbv_task.h"
+#include "services/sim/scene_loader.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
@@ -187,7 +188,7 @@ class NbvTaskTest : public ::testing::Test {
     TaskWorld w;
     w.robot = &robot_;
     w.X_FC = test::RepositoryRobotParams().HandEye();
-    w.fixtures = SceneFixtures(task_.scene_file, 0.0);
+    w.fixtures = SceneFixtures(sim::LoadScene(task_.scene_file), 0.0);
     w.ground_truth_W = {Eigen::Vector3d(0.85, 0.0, 0.78)};
     tsdf::VolumeParams volume;
     volume.resolution = 128;

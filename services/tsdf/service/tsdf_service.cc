@@ -238,7 +238,7 @@ void TsdfService::OnObserve(const observe_t& request) {
     // The volume the view was scored with (the executive's prediction), so
     // what the view sees is what its gain counted.
     const Eigen::Vector3d now = fusion_.volume().Center_W();
-    if ((now - center).norm() > 2 * fusion_.volume().voxel_m()) {  // the grid snaps the centre
+    if (fusion_.OriginFor(center) != fusion_.volume().origin_k()) {  // compared as the grid snaps them
       const ElementDelta delta = fusion_.ShiftTo(center);
       ++shifts_reported_;
       PublishDelta({delta});
