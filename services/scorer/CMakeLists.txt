@@ -2,7 +2,7 @@
 #   frontel_scorer          the cpu splatter and o_ij images (no bus, no GL)
 #   frontel_scorer_gl       the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
 #   frontel_scorer_service  ScorerService: the replica and SCORE_REQUEST on the bus
-add_library(frontel_scorer cpu_splatter.cc view_image_png.cc)
+add_library(frontel_scorer block_cull.cc cpu_splatter.cc view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_imgcodecs)

@@ -1,5 +1,7 @@
 #include "services/scorer/cpu_splatter.h"
 
+#include "services/scorer/block_cull.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -14,9 +16,9 @@ namespace {
 
 // Disks this close to the camera plane are not projected (the GL path's near clip).
 constexpr double kNearClipM = 1e-3;
-// Bounding spheres are enlarged by this (plus this fraction of their distance) before culling.
-constexpr double kCullMarginM = 1e-3;
-constexpr double kCullMarginRelative = 1e-4;
+// Occlusion culling: tiles of kTilePx x kTilePx pixels keep the farthest
+// depth of their pixels, brought up to date when a test needs it.
+constexpr int kTilePx = 16;
 // The per-row span of a disk's projection is computed for a disk this much
 // larger (relative) and widened by this many pixels, so that it holds every
 // pixel the float ray-disk test accepts; the exact test still decides.
@@ -46,6 +48,16 @@ struct CpuSplatter::Target {
   std::vector<float> depth;  ///< nearest t so far (inf: none)
   std::vector<float> tag;    ///< see kSurfelTag
   std::vector<float> gain;   ///< roll groups: gamma_ij of each big pixel
+  // Occlusion culling (see RenderBlocksInto).
+  int tiles_x = 0, tiles_y = 0;
+  std::vector<float> tile_far;      ///< farthest depth of a tile's pixels (>= the true one while stale)
+  std::vector<uint8_t> tile_stale;  ///< drawn into since tile_far was computed
+  struct Entry {
+    double near_z;  ///< nearest depth any of the block's disks can have
+    Eigen::Vector3d c_C;
+    const DiskBlock* block;
+  };
+  std::vector<Entry> order;  ///< the blocks to draw, nearest first
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -123,22 +135,26 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   return c;
 }
 
-inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+// Splats one disk; returns the pixels it tested. A pixel keeps the least
+// (depth, tag) of the disks that cover it, so the image does not depend on
+// the order the disks are drawn in (a tie in depth goes to the lesser tag:
+// a counted surfel before an uncounted element before a counted frontel).
+[[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
   const Raster& ra = *f.raster;
   const int w = ra.w, h = ra.h;
   const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
-  if (p.z() < kNearClipM) return;
+  if (p.z() < kNearClipM) return 0;
   const float r = disk.radius_m;
   // Sprite: eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10); the
   // disk may reach nearer than its centre, so size it by its nearest point.
   const float z_near = std::max(static_cast<float>(kNearClipM), p.z() - r);
   const float half = f.sprite_scale * f.focal * r / z_near;
   const float u = ra.fx * p.x() / p.z() + ra.cx, v = ra.fy * p.y() / p.z() + ra.cy;
-  const int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
-  const int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
-  const int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
-  const int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
-  if (i0 > i1 || j0 > j1) return;
+  int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
+  int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
+  int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
+  int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
+  if (i0 > i1 || j0 > j1) return 0;
 
   const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
   const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
@@ -152,21 +168,41 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
     if (i >= 0 && i < w && j >= 0 && j < h) {
       const size_t k = static_cast<size_t>(j) * w + i;
       const float t = p.z();
-      if (t < depth[k]) {
+      const float new_tag = t >= f.min_range && t <= f.max_range ? counted_tag : 0.0f;
+      if (t < depth[k] || (t == depth[k] && new_tag < tag[k])) {
         depth[k] = t;
-        tag[k] = t >= f.min_range && t <= f.max_range ? counted_tag : 0.0f;
+        tag[k] = new_tag;
       }
     }
-    return;
+    return 1;
   }
 
   const Eigen::Vector3f n = f.R_CW * disk.n_W;
+  // Only the sprite's pixels inside the projection of the disk's bounding
+  // box (half extents r sqrt(1 - n_a^2), a little enlarged): a facing disk
+  // fills its box's projection, and the sprite is up to 1.6 times larger.
+  {
+    const float rm = r * static_cast<float>(1 + kSpanRadiusMargin);
+    const float ex = rm * std::sqrt(std::max(0.0f, 1 - n.x() * n.x()));
+    const float ey = rm * std::sqrt(std::max(0.0f, 1 - n.y() * n.y()));
+    const float ez = rm * std::sqrt(std::max(0.0f, 1 - n.z() * n.z()));
+    const float z0 = p.z() - ez, z1 = p.z() + ez;
+    if (z0 > kNearClipM) {
+      const float xl = p.x() - ex, xh = p.x() + ex, yl = p.y() - ey, yh = p.y() + ey;
+      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx)));
+      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx)));
+      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy)));
+      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy)));
+      if (i0 > i1 || j0 > j1) return 0;
+    }
+  }
   const float n_dot_p = n.dot(p);
   const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
   const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
   // Small sprites: the span computation costs more than the pixels it saves.
   const Conic conic = i1 - i0 >= kSpanMinSpritePixels ? DiskConic(p, n, r) : Conic{};
   const bool rows_limited = !ra.row_lo.empty();
+  int64_t tested = 0;
   for (int j = j0; j <= j1; ++j) {
     int a = i0, b = i1;
     if (rows_limited) {
@@ -188,6 +224,7 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
       b = std::min(b, static_cast<int>(std::floor(u_hi)) + kSpanPixelMargin);
     }
     if (a > b) continue;
+    tested += b - a + 1;
     const float ny_dy = ny * dy, dy_ = dy;
     float* __restrict const depth_row = depth + static_cast<size_t>(j) * w;
     float* __restrict const tag_row = tag + static_cast<size_t>(j) * w;
@@ -202,12 +239,40 @@ inline void SplatDisk(const Disk& disk, const Frame& f, Target* target) {
       const float qx = t * dx - px, qy = t * dy_ - py, qz = t - pz;
       const float old = depth_row[i], old_tag = tag_row[i];
       const float q2 = qx * qx + qy * qy + qz * qz;
-      const bool hit = (t > 0) & (q2 <= rr) & (t < old);
       const float new_tag = (t >= min_range) & (t <= max_range) ? counted_tag : 0.0f;
+      const bool hit = (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
       depth_row[i] = hit ? t : old;
       tag_row[i] = hit ? new_tag : old_tag;
     }
   }
+  return tested;
+}
+
+// Splats disks [first, last) in order; returns the pixels tested. Built
+// twice: for AVX2 + FMA (8 pixels per instruction in the inner loop), used
+// where the CPU has them, and for baseline x86-64 (or any other target).
+int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+  int64_t tested = 0;
+  for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
+  return tested;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FRONTEL_SPLAT_AVX2 1
+__attribute__((target("avx2,fma"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
+                                                            Target* target) {
+  int64_t tested = 0;
+  for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
+  return tested;
+}
+#endif
+
+int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+#ifdef FRONTEL_SPLAT_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2) return SplatDisksAvx2(first, last, f, target);
+#endif
+  return SplatDisksBaseline(first, last, f, target);
 }
 
 // gamma_ij = A_v / max(A_p, 1) = min((z / F)^2, pi r^2) (eq. 15-17); with
@@ -252,9 +317,6 @@ CpuSplatter::CpuSplatter(const PinholeCamera& camera, int threads) : camera_(cam
   // The paper's bound uses the horizontal half field of view; the image
   // corner is the worst case, so we use the diagonal one (never smaller).
   sprite_scale_ = 1.0 / std::cos(camera_.HalfFovDiagonal());
-  // Culling keeps everything nearer than the minimum range: it occludes.
-  cull_camera_ = camera_;
-  cull_camera_.min_range_m = 0;
   auto raster = std::make_shared<Raster>();
   raster->w = camera_.width;
   raster->h = camera_.height;
@@ -267,6 +329,7 @@ CpuSplatter::CpuSplatter(const PinholeCamera& camera, int threads) : camera_(cam
 }
 
 void ComputeBounds(DiskBlock* block) {
+  block->max_disk_radius_m = 0;
   if (block->disks.empty()) {
     block->radius_m = 0;
     return;
@@ -278,43 +341,134 @@ void ComputeBounds(DiskBlock* block) {
   }
   block->center_W = (lo + hi) / 2;
   float radius = 0;
-  for (const Disk& d : block->disks) radius = std::max(radius, (d.p_W - block->center_W).norm() + d.radius_m);
+  for (const Disk& d : block->disks) {
+    radius = std::max(radius, (d.p_W - block->center_W).norm() + d.radius_m);
+    block->max_disk_radius_m = std::max(block->max_disk_radius_m, d.radius_m);
+  }
   block->radius_m = radius;
 }
 
-int64_t CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
-                                      const Raster& raster, const PinholeCamera& cull_camera,
-                                      Target* target) const {
+namespace {
+
+// The pixels a sphere (camera frame) may cover: the projection of its
+// bounding box, one pixel wider each side (a sub-pixel disk takes the pixel
+// nearest its centre). False when the sphere reaches the camera plane.
+bool SphereRect(const Raster& ra, const Eigen::Vector3d& c, double radius, int rect[4]) {
+  const double z0 = c.z() - radius, z1 = c.z() + radius;
+  if (z0 <= kNearClipM) return false;
+  const double xl = c.x() - radius, xh = c.x() + radius, yl = c.y() - radius, yh = c.y() + radius;
+  rect[0] = std::max(0, static_cast<int>(std::floor(ra.fx * std::min(xl / z0, xl / z1) + ra.cx)) - 1);
+  rect[1] = std::min(ra.w - 1, static_cast<int>(std::ceil(ra.fx * std::max(xh / z0, xh / z1) + ra.cx)) + 1);
+  rect[2] = std::max(0, static_cast<int>(std::floor(ra.fy * std::min(yl / z0, yl / z1) + ra.cy)) - 1);
+  rect[3] = std::min(ra.h - 1, static_cast<int>(std::ceil(ra.fy * std::max(yh / z0, yh / z1) + ra.cy)) + 1);
+  return true;
+}
+
+void ResetTiles(const Raster& ra, Target* t) {
+  t->tiles_x = (ra.w + kTilePx - 1) / kTilePx;
+  t->tiles_y = (ra.h + kTilePx - 1) / kTilePx;
+  const size_t n = static_cast<size_t>(t->tiles_x) * t->tiles_y;
+  t->tile_far.assign(n, std::numeric_limits<float>::infinity());
+  t->tile_stale.assign(n, 1);
+}
+
+// The farthest depth of tile (tx, ty) over the pixels a view reads (-inf
+// for none: nothing drawn there matters).
+float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
+  const bool rows_limited = !ra.row_lo.empty();
+  float far = -std::numeric_limits<float>::infinity();
+  for (int j = ty * kTilePx; j < std::min(ra.h, (ty + 1) * kTilePx); ++j) {
+    int a = tx * kTilePx, b = std::min(ra.w, (tx + 1) * kTilePx) - 1;
+    if (rows_limited) {
+      a = std::max(a, ra.row_lo[j]);
+      b = std::min(b, ra.row_hi[j]);
+    }
+    const float* row = t.depth.data() + static_cast<size_t>(j) * ra.w;
+    for (int i = a; i <= b; ++i) far = std::max(far, row[i]);
+  }
+  return far;
+}
+
+// Whether every pixel of rect already holds something nearer than near_z.
+// A stale tile that does not decide it is brought up to date first.
+bool Hidden(const Raster& ra, Target* t, const int rect[4], double near_z) {
+  for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
+    for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
+      const size_t k = static_cast<size_t>(ty) * t->tiles_x + tx;
+      if (t->tile_far[k] < near_z) continue;  // depths only decrease: a stale far is an upper bound
+      if (!t->tile_stale[k]) return false;
+      t->tile_far[k] = TileFar(ra, *t, tx, ty);
+      t->tile_stale[k] = 0;
+      if (t->tile_far[k] >= near_z) return false;
+    }
+  }
+  return true;
+}
+
+void MarkStale(Target* t, const int rect[4]) {
+  for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
+    for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
+      t->tile_stale[static_cast<size_t>(ty) * t->tiles_x + tx] = 1;
+    }
+  }
+}
+
+}  // namespace
+
+CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view,
+                                                       bool cull, const Raster& raster,
+                                                       const PinholeCamera& frustum, Target* target) const {
   ResetTarget(raster, target);
   const Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
-  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
-  int64_t culled = 0;
-  for (const DiskBlock& block : blocks) {
-    if (cull) {
-      const Eigen::Vector3d c_C = X_CW * block.center_W.cast<double>();
-      // Margin for the float arithmetic of the splat (a hit a hair outside the sphere).
-      const double margin = kCullMarginM + kCullMarginRelative * c_C.norm();
-      if (!cull_camera.SphereMayBeVisible(c_C, block.radius_m + margin)) {
-        ++culled;
-        continue;
-      }
+  BlockCounts counts;
+  if (!cull) {
+    for (const DiskBlock& block : blocks) {
+      counts.pixels_tested += SplatDisks(block.disks.data(), block.disks.data() + block.disks.size(), frame, target);
     }
-    for (const Disk& disk : block.disks) SplatDisk(disk, frame, target);
+    return counts;
   }
-  return culled;
+  // Blocks that may matter (BlockCuller), nearest first, so that what is
+  // drawn early hides what lies behind: a block whose bounding sphere is
+  // farther than every pixel its rectangle covers cannot change a pixel.
+  const BlockCuller culler(frustum, view, MaxDiskRadius(blocks));
+  target->order.clear();
+  for (const DiskBlock& block : blocks) {
+    Eigen::Vector3d c_C;
+    if (block.disks.empty() || !culler.MayMatter(block, &c_C)) {
+      ++counts.culled;
+      continue;
+    }
+    target->order.push_back({c_C.z() - block.radius_m - BlockCuller::Margin(c_C), c_C, &block});
+  }
+  std::sort(target->order.begin(), target->order.end(),
+            [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
+  ResetTiles(raster, target);
+  const int whole[4] = {0, raster.w - 1, 0, raster.h - 1};
+  for (const Target::Entry& e : target->order) {
+    int rect[4];
+    const bool bounded = SphereRect(raster, e.c_C, e.block->radius_m + BlockCuller::Margin(e.c_C), rect);
+    if (bounded && Hidden(raster, target, rect, e.near_z)) {
+      ++counts.occluded;
+      continue;
+    }
+    const std::vector<Disk>& disks = e.block->disks;
+    counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
+    MarkStale(target, bounded ? rect : whole);
+  }
+  return counts;
 }
 
 ViewImage CpuSplatter::Render(const std::vector<Disk>& disks, const View& view) const {
   Target target;
   ResetTarget(*raster_, &target);
   const Frame frame = MakeFrame(camera_, sprite_scale_, view, *raster_);
-  for (const Disk& disk : disks) SplatDisk(disk, frame, &target);
+  SplatDisks(disks.data(), disks.data() + disks.size(), frame, &target);
   return ToImage(*raster_, target);
 }
 
 ViewImage CpuSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull) const {
   Target target;
-  RenderBlocksInto(blocks, view, cull, *raster_, cull_camera_, &target);
+  RenderBlocksInto(blocks, view, cull, *raster_, camera_, &target);
   return ToImage(*raster_, target);
 }
 
@@ -449,21 +603,23 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
-  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, renders{0}, groups{0};
+  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0};
   auto worker = [&] {
     Target target;
-    int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_renders = 0, my_groups = 0;
+    int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
+            my_groups = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
       const View& base = views[item.views.front()];
-      if (!item.tables) {
-        my_culled += RenderBlocksInto(blocks, base, options.cull, *raster_, cull_camera_, &target);
-      } else {
-        my_culled +=
-            RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->cull_camera, &target);
-        ++my_groups;
-      }
+      const BlockCounts counts =
+          item.tables ? RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->cull_camera,
+                                         &target)
+                      : RenderBlocksInto(blocks, base, options.cull, *raster_, camera_, &target);
+      my_culled += counts.culled;
+      my_occluded += counts.occluded;
+      my_tested += counts.pixels_tested;
+      if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
       if (!item.tables) {
@@ -490,6 +646,8 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     render_ns += my_render_ns;
     reduce_ns += my_reduce_ns;
     culled += my_culled;
+    occluded += my_occluded;
+    tested += my_tested;
     renders += my_renders;
     groups += my_groups;
   };
@@ -504,7 +662,9 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->renders = renders;
     stats->roll_groups = groups;
     stats->blocks_culled = culled;
-    stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled;
+    stats->blocks_occluded = occluded;
+    stats->pixels_tested = tested;
+    stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;
 }

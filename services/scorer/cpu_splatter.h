@@ -3,8 +3,9 @@
 // semantics of the GL path (paper Sec. III-C/D): each disk covers the pixels
 // whose ray meets it (exact ray-disk test, so oblique disks are ellipses),
 // inside a sprite of size l = 2 F r / z enlarged by 1 / cos(HFOV) (eq. 9-10);
-// the nearest disk wins; disks nearer than the minimum range, farther than the
-// maximum or outside the view's predicted volume occlude but write 0.
+// the nearest disk wins (a tie in depth: the lesser tag, see SplatDisk);
+// disks nearer than the minimum range, farther than the maximum or outside
+// the view's predicted volume occlude but write 0.
 // Gain (eq. 14-17): the sum over frontel pixels of min((z/F)^2, pi r^2).
 //
 // Roll sharing (DESIGN.md §4): views with the same camera centre, optical
@@ -45,11 +46,12 @@ class CpuSplatter {
 
   /// o_ij of one view.
   ViewImage Render(const std::vector<Disk>& disks, const View& view) const;
-  /// o_ij of one view over disks grouped by map block, drawn block after block
-  /// in order. With cull, blocks whose bounding sphere lies outside the view's
-  /// frustum or beyond its maximum range are skipped: their disks write
-  /// nothing the view counts, so o_ij is the same as without culling (nearer
-  /// than the minimum range is never culled: such disks occlude).
+  /// o_ij of one view over disks grouped by map block. With cull, the blocks
+  /// BlockCuller rejects are skipped and the rest drawn nearest first, a
+  /// block skipped when everything under its screen rectangle is already
+  /// nearer than it (occlusion culling over 16x16-pixel tiles): o_ij is the
+  /// same as without culling, as each pixel keeps the least (depth, tag)
+  /// whatever the drawing order.
   ViewImage Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull = true) const;
 
   /// The gain of eq. 14 with the weights of eq. 15, m^2.
@@ -64,7 +66,9 @@ class CpuSplatter {
   };
   struct CullStats {
     int64_t blocks_drawn = 0;
-    int64_t blocks_culled = 0;
+    int64_t blocks_culled = 0;    ///< outside the frustum, range or counted region (BlockCuller)
+    int64_t blocks_occluded = 0;  ///< hidden behind what was drawn before them
+    int64_t pixels_tested = 0;    ///< ray-disk tests
     int64_t renders = 0;      ///< images rendered (a roll group counts once)
     int64_t roll_groups = 0;  ///< groups of >= 2 views rendered once
     double render_s = 0;      ///< thread time spent rendering, s
@@ -91,13 +95,15 @@ class CpuSplatter {
   struct RollTables;
 
  private:
-  /// Returns the blocks culled.
-  int64_t RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
-                           const Raster& raster, const PinholeCamera& cull_camera, Target* target) const;
+  struct BlockCounts {
+    int64_t culled = 0, occluded = 0, pixels_tested = 0;
+  };
+  /// frustum: the camera of raster (for culling).
+  BlockCounts RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
+                               const Raster& raster, const PinholeCamera& frustum, Target* target) const;
   std::shared_ptr<const RollTables> MakeRollTables(const std::vector<Eigen::Matrix3d>& R_C0Ck) const;
 
   PinholeCamera camera_;
-  PinholeCamera cull_camera_;  ///< camera_ with min range 0
   int threads_;
   double sprite_scale_;  ///< 1 / cos(HFOV), eq. 10
   std::shared_ptr<const Raster> raster_;  ///< camera_'s pixel grid

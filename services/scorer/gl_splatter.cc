@@ -7,14 +7,13 @@
 
 #include "frontel/gl/gl_context.h"
 #include "frontel/gl/gl_headers.h"
+#include "services/scorer/block_cull.h"
 
 namespace frontel::scorer {
 namespace {
 
-// The same constants as CpuSplatter, so both backends draw and cull alike.
+// The same near clip as CpuSplatter; both cull with BlockCuller.
 constexpr double kNearClipM = 1e-3;
-constexpr double kCullMarginM = 1e-3;
-constexpr double kCullMarginRelative = 1e-4;
 // gl_FragDepth = z * kDepthScale: linear, exact in float (a power of two);
 // hits beyond 1/kDepthScale m are beyond any sensor's range and only occlude each other.
 constexpr float kDepthScale = 1.0f / 1024.0f;
@@ -115,8 +114,6 @@ void GlSplatter::SetCamera(const PinholeCamera& camera) {
   context_->MakeCurrent();
   const bool resize = !layers_ || camera.width != camera_.width || camera.height != camera_.height;
   camera_ = camera;
-  cull_camera_ = camera_;
-  cull_camera_.min_range_m = 0;  // nearer than the minimum range occludes: never culled
   // As CpuSplatter: the image corner is the worst case of eq. 10.
   sprite_scale_ = 1.0 / std::cos(camera_.HalfFovDiagonal());
   if (resize) AllocateTargets();
@@ -217,6 +214,8 @@ bool GlSplatter::Upload(const std::vector<DiskBlock>& blocks, int64_t map_versio
     }
     if (range.count > 0) blocks_.push_back(range);
   }
+  max_disk_radius_m_ = 0;
+  for (const BlockRange& b : blocks_) max_disk_radius_m_ = std::max<double>(max_disk_radius_m_, b.max_disk_radius_m);
   // Mutable storage: the vertex arrays keep pointing at the buffer across re-uploads.
   FRONTEL_GL(glNamedBufferData(disk_buffer_,
                                static_cast<GLsizeiptr>(std::max<size_t>(1, disks.size()) * sizeof(GpuDisk)),
@@ -254,14 +253,12 @@ int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* qu
   draw_count_.clear();
   std::vector<const BlockRange*> quad_ranges;
   int64_t culled = 0;
+  const BlockCuller culler(camera_, view, max_disk_radius_m_);
   for (const BlockRange& b : blocks_) {
-    const Eigen::Vector3d c_C = X_CW * b.center_W.cast<double>();
-    if (cull) {
-      const double margin = kCullMarginM + kCullMarginRelative * c_C.norm();
-      if (!cull_camera_.SphereMayBeVisible(c_C, b.radius_m + margin)) {
-        ++culled;
-        continue;
-      }
+    Eigen::Vector3d c_C = X_CW * b.center_W.cast<double>();
+    if (cull && !culler.MayMatter(b.center_W, b.radius_m, &c_C)) {
+      ++culled;
+      continue;
     }
     if (!draw_count_.empty() && draw_first_.back() + draw_count_.back() == b.first) {
       draw_count_.back() += b.count;

@@ -116,7 +116,7 @@ class GlSplatter {
   int64_t DrawView(const View& view, int layer, bool cull, int64_t* quad_blocks);
 
   PinholeCamera camera_;
-  PinholeCamera cull_camera_;  ///< camera_ with min range 0
+  double max_disk_radius_m_ = 0;  ///< of the uploaded map (BlockCuller)
   GlSplatterParams params_;
   double sprite_scale_ = 1;
   std::unique_ptr<gl::EglContext> context_;

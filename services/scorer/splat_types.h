@@ -25,9 +25,11 @@ struct DiskBlock {
   Eigen::Vector3f center_W = Eigen::Vector3f::Zero();
   float radius_m = 0.0f;  ///< bounding sphere radius, m
   std::vector<Disk> disks;
+  float max_disk_radius_m = 0.0f;  ///< largest disk radius, m
 };
 
-/// Fills a block's bounding sphere from its disks (centre of their bounding box).
+/// Fills a block's bounding sphere (centre of the disks' bounding box) and
+/// largest disk radius from its disks.
 void ComputeBounds(DiskBlock* block);
 
 /// A candidate view: the camera pose and the TSDF volume the tsdf would hold

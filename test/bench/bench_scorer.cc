@@ -1,17 +1,22 @@
 // SRP against the ray-casting and OctoMap baselines on one map: scenario 1
-// (config/scenes/scenario1.yaml) seen by the simulated depth camera (EGL),
-// fused by frontel-tsdf at the paper's 512³ / 2.9 mm around the first POI
-// after POI_INIT of the three POIs; Σ/Φ as the scorer's 0.25 m disk blocks.
-// 960 views of the first POI (the paper's sampling) at 560x540, F = 528
-// (scorer::PaperVirtualCamera()).
+// (config/scenes/scenario1.yaml) seen by the simulated depth camera (EGL)
+// and fused by frontel-tsdf at the paper's 512³ / 2.9 mm: an initial scan
+// (frames from the upper view sphere of each POI, the volume centred on
+// that POI), POI_INIT of the three POIs, the volume back on the first POI;
+// Σ/Φ as the scorer's 0.25 m disk blocks. 960 views of the first POI (the
+// paper's sampling) at 560x540, F = 528 (scorer::PaperVirtualCamera()).
 //
-//   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N] [--octomap-views N]
+//   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N]
+//       [--gl-views N] [--octomap-views N] [--repeat N] [--skip per_roll,raycast,gl,octomap]
 //
 // A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
 // frontel script passes it and writes one JSON object with the keys views,
 // surfels, frontels, width, height, srp_cpu_s, srp_cpu_roll_sharing_s, srp_gl_s,
 // rcp_s, rcv_s, octomap_s, speedup_srp_vs_rcv, speedup_srp_vs_rcp,
 // speedup_srp_vs_octomap, gl_renderer, machine, notes (and a few more).
+// Baselines too slow to run on every view here are timed on an even subset
+// of the views and extrapolated (named in notes); --skip leaves parts out
+// while developing (their keys are then null).
 
 #include <octomap/octomap.h>
 
@@ -142,9 +147,47 @@ int64_t OctomapUnknownCells(const octomap::OcTree& tree, const Eigen::AlignedBox
   return static_cast<int64_t>(unknown.size());
 }
 
+// Where the frontels lie (for the notes): on a POI sphere (within 1 cm),
+// near a face of the final volume (4 voxels), elsewhere inside it, outside it.
+std::string FrontelCensus(const std::vector<tsdf::Element>& frontels, const std::vector<tsdf::Poi>& pois,
+                          const Eigen::AlignedBox3d& volume, double voxel_m) {
+  int64_t sphere = 0, face = 0, inside = 0, outside = 0;
+  for (const auto& e : frontels) {
+    const Eigen::Vector3d p = (e.k.cast<double>().array() + 0.5).matrix() * voxel_m;
+    bool on_sphere = false;
+    for (const auto& q : pois) on_sphere |= std::abs((p - q.center_W).norm() - q.radius_m) < 0.01;
+    const bool in = volume.contains(p);
+    if (on_sphere) {
+      ++sphere;
+    } else if (!in) {
+      ++outside;
+    } else if (std::min((p - volume.min()).minCoeff(), (volume.max() - p).minCoeff()) < 4 * voxel_m) {
+      ++face;
+    } else {
+      ++inside;
+    }
+  }
+  std::ostringstream out;
+  out << sphere << " on the POI spheres, " << face << " on the final volume's faces, " << inside
+      << " elsewhere inside it, " << outside << " outside it (left by the scan's other volumes)";
+  return out.str();
+}
+
+// n of the views, evenly spread (all when n >= their number).
+template <class T>
+std::vector<T> EvenSubset(const std::vector<T>& all, int n) {
+  n = std::clamp(n, 1, static_cast<int>(all.size()));
+  std::vector<T> subset;
+  for (int i = 0; i < n; ++i) subset.push_back(all[i * all.size() / n]);
+  return subset;
+}
+
+std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("null"); }
+
 int Run(int argc, char** argv) {
   std::string out_path;
-  int frames = 16, raycast_views = 4, octomap_views = 8;
+  int frames = 16, raycast_views = 16, gl_views = 16, octomap_views = 8, repeat = 3;
+  std::string skip;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const std::string& key) -> std::optional<std::string> {
@@ -160,18 +203,26 @@ int Run(int argc, char** argv) {
       frames = std::stoi(*n);
     } else if (auto r = value("--raycast-views")) {
       raycast_views = std::stoi(*r);
+    } else if (auto g = value("--gl-views")) {
+      gl_views = std::stoi(*g);
     } else if (auto o = value("--octomap-views")) {
       octomap_views = std::stoi(*o);
+    } else if (auto n = value("--repeat")) {
+      repeat = std::max(1, std::stoi(*n));
+    } else if (auto k = value("--skip")) {
+      skip = *k;
     } else {
       throw std::invalid_argument("unknown argument " + arg);
     }
   }
   const std::string machine = Machine();
+  auto skipped = [&](const std::string& part) { return ("," + skip + ",").find("," + part + ",") != std::string::npos; };
 #ifndef FRONTEL_SIM_WITH_GL
   (void)frames;
+  (void)skipped;
   throw std::runtime_error("bench_scorer simulates its map with the EGL depth camera: build with FRONTEL_WITH_GL");
 #else
-  // ---- the map: simulate, fuse, extract ----
+  // ---- the map: the initial scan, POI_INIT, extraction ----
   const auto t_map0 = Clock::now();
   const sim::Scene scene = sim::LoadScene(sim::FindSceneDir() + "/scenario1.yaml");
   const Eigen::Vector3d poi = scene.pois.at(0).center_W;
@@ -179,138 +230,190 @@ int Run(int argc, char** argv) {
   tsdf::TsdfFusion fusion(volume_params, poi);
   std::vector<tsdf::Poi> pois;
   for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
-  fusion.InitPois(pois);
   const PinholeCamera sensor = SensorCamera();
   sim::DepthRenderer renderer(sensor);
   renderer.SetScene(scene);
-  // Frames from the upper half of the first POI's view sphere, as an arm would take them.
+  // Frames from the upper half of each POI's view sphere, as an arm would take them.
   ViewSphereParams sphere;
   sphere.num_rolls = 1;
   sphere.min_latitude_rad = 0.15;
   sphere.max_latitude_rad = 1.2;
   sphere.num_latitudes = 2;
   sphere.num_longitudes = std::max(1, frames / 2);
-  for (const auto& c : SampleViewSphere(poi, 0, sphere)) fusion.Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
+  for (const auto& p : pois) {
+    fusion.ShiftTo(p.center_W);
+    for (const auto& c : SampleViewSphere(p.center_W, 0, sphere))
+      fusion.Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
+  }
+  fusion.ShiftTo(poi);
+  fusion.InitPois(pois);
   fusion.Observe();
   const auto t_map1 = Clock::now();
   const auto surfels = fusion.store().Surfels();
   const auto frontels = fusion.store().Frontels();
   const auto blocks = test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM);
-  std::cerr << "map: " << surfels.size() << " surfels, " << frontels.size() << " frontels, " << blocks.size()
-            << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";
+  const std::string census = FrontelCensus(frontels, pois, fusion.volume().Bounds_W(), volume_params.voxel_m);
+  std::cerr << "map: " << surfels.size() << " surfels, " << frontels.size() << " frontels (" << census << "), "
+            << blocks.size() << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";
 
-  // ---- SRP, per roll and roll sharing ----
   const PinholeCamera camera = PaperVirtualCamera();
   std::vector<View> views;
-  std::vector<Isometry3> poses;
+  std::vector<tsdf::RayCastView> cast_views;
   for (const auto& c : SampleViewSphere(poi, 0, ViewSphereParams())) {
     views.push_back({c.X_WC, poi, volume_params.resolution * volume_params.voxel_m});
-    poses.push_back(c.X_WC);
+    cast_views.push_back({c.X_WC, poi});
   }
+
+  // ---- SRP cpu: per roll, and with roll sharing ----
   const CpuSplatter splatter(camera);
   CpuSplatter::CullStats per_roll_stats, shared_stats;
+  std::vector<float> per_roll;
+  double srp_cpu_s = -1;
   auto t0 = Clock::now();
-  const auto per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
-  auto t1 = Clock::now();
-  const auto shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats);
-  auto t2 = Clock::now();
-  const double srp_cpu_s = Seconds(t0, t1), srp_shared_s = Seconds(t1, t2);
-  double total = 0, total_shared = 0, worst_relative = 0, max_gain = 0;
-  for (float g : per_roll) max_gain = std::max<double>(max_gain, g);
-  for (size_t v = 0; v < views.size(); ++v) {
-    total += per_roll[v];
-    total_shared += shared[v];
-    if (per_roll[v] > 0.05 * max_gain)
-      worst_relative = std::max<double>(worst_relative, std::abs(shared[v] - per_roll[v]) / per_roll[v]);
+  if (!skipped("per_roll")) {
+    per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
+    srp_cpu_s = Seconds(t0, Clock::now());
   }
-  std::cerr << "srp: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s\n";
+  // The machine is shared: the fastest of `repeat` runs (as for the ray caster below).
+  std::vector<float> shared;
+  double srp_shared_s = 1e300;
+  for (int r = 0; r < repeat; ++r) {
+    t0 = Clock::now();
+    shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats);
+    srp_shared_s = std::min(srp_shared_s, Seconds(t0, Clock::now()));
+  }
+  double total = 0, total_shared = 0, worst_relative = -1, max_gain = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    total_shared += shared[v];
+    max_gain = std::max<double>(max_gain, shared[v]);
+  }
+  if (!per_roll.empty()) {
+    worst_relative = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      total += per_roll[v];
+      if (per_roll[v] > 0.05 * max_gain)
+        worst_relative = std::max<double>(worst_relative, std::abs(shared[v] - per_roll[v]) / per_roll[v]);
+    }
+  }
+  std::cerr << "srp cpu: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s ("
+            << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
+            << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
+            << shared_stats.pixels_tested << " ray-disk tests)\n";
 
   // ---- RCP / RCV: frontel-tsdf's ray casting on the volume shifted to the
-  // POI (one pass gives both), every pixel (stride 1, on a subset of the
-  // views, extrapolated) and at the service's default stride 2 (all views) ----
-  std::vector<tsdf::RayCastView> cast_views;
-  for (const auto& pose : poses) cast_views.push_back({pose, poi});
-  raycast_views = std::clamp(raycast_views, 1, static_cast<int>(views.size()));
-  std::vector<tsdf::RayCastView> subset;
-  for (int i = 0; i < raycast_views; ++i) subset.push_back(cast_views[i * views.size() / raycast_views]);
-  tsdf::RayCastParams stride1;
-  stride1.ray_stride = 1;
-  tsdf::RayCastTimings timings1, timings2;
-  tsdf::ScoreViews(fusion, camera, subset, stride1, &timings1);
-  const double raycast_s = (timings1.raycast_s * static_cast<double>(views.size()) / raycast_views) + timings1.shift_s;
-  tsdf::RayCastParams stride2;
-  stride2.ray_stride = 2;
-  t0 = Clock::now();
-  tsdf::ScoreViews(fusion, camera, cast_views, stride2, &timings2);
-  t1 = Clock::now();
-  const double raycast_stride2_s = Seconds(t0, t1);
-  std::cerr << "rcp/rcv: stride 1 " << raycast_s << " s (extrapolated from " << raycast_views
-            << " views), stride 2 " << raycast_stride2_s << " s (all views)\n";
+  // POI (one pass gives both): every pixel (stride 1) on a subset of the
+  // views, extrapolated, and at the service's default stride 2 on all ----
+  double raycast_s = -1, raycast_stride2_s = -1;
+  const std::vector<tsdf::RayCastView> cast_subset = EvenSubset(cast_views, raycast_views);
+  if (!skipped("raycast")) {
+    tsdf::RayCastParams stride1;
+    stride1.ray_stride = 1;
+    tsdf::RayCastTimings timings1, timings2;
+    raycast_s = 1e300;
+    for (int r = 0; r < repeat; ++r) {
+      tsdf::ScoreViews(fusion, camera, cast_subset, stride1, &timings1);
+      raycast_s = std::min(raycast_s, timings1.raycast_s * static_cast<double>(views.size()) / cast_subset.size() +
+                                          timings1.shift_s);
+    }
+    tsdf::RayCastParams stride2;
+    stride2.ray_stride = 2;
+    t0 = Clock::now();
+    tsdf::ScoreViews(fusion, camera, cast_views, stride2, &timings2);
+    raycast_stride2_s = Seconds(t0, Clock::now());
+    std::cerr << "rcp/rcv: stride 1 " << raycast_s << " s (extrapolated from " << cast_subset.size()
+              << " views), stride 2 " << raycast_stride2_s << " s (all views)\n";
+  }
 
-  // ---- SRP on the gl backend (llvmpipe here; a GPU where EGL finds one) ----
-  double srp_gl_s = -1;
+  // ---- SRP gl (llvmpipe here; a GPU where EGL finds one): all views on a
+  // hardware renderer, else a subset extrapolated; gains against the cpu ----
+  double srp_gl_s = -1, gl_worst_relative = -1;
+  size_t gl_timed = 0;
   std::string gl_renderer;
 #ifdef FRONTEL_BENCH_SCORER_GL
-  try {
-    GlSplatter gl(camera);
-    gl_renderer = gl.renderer();
-    GlSplatter::Stats stats;
-    gl.Score(blocks, views, true, &stats, 1);  // uploads the map
-    t0 = Clock::now();
-    const auto gl_gains = gl.Score(blocks, views, true, &stats, 1);
-    t1 = Clock::now();
-    srp_gl_s = Seconds(t0, t1);
-    double gl_total = 0;
-    for (float g : gl_gains) gl_total += g;
-    std::cerr << "srp gl (" << gl_renderer << "): " << srp_gl_s << " s, total gain " << gl_total << "\n";
-  } catch (const std::exception& e) {
-    std::cerr << "srp gl: " << e.what() << "\n";
+  if (!skipped("gl")) {
+    try {
+      GlSplatter gl(camera);
+      gl_renderer = gl.renderer();
+      GlSplatter::Stats stats;
+      gl.Score(blocks, {views.front()}, true, &stats, 1);  // uploads the map
+      std::vector<View> timed = gl.hardware() ? views : EvenSubset(views, gl_views);
+      gl_timed = timed.size();
+      t0 = Clock::now();
+      const auto gl_gains = gl.Score(blocks, timed, true, &stats, 1);
+      srp_gl_s = Seconds(t0, Clock::now()) * static_cast<double>(views.size()) / timed.size();
+      const std::vector<float> cpu_gains = splatter.Score(blocks, timed, CpuSplatter::ScoreOptions{true, false});
+      gl_worst_relative = 0;
+      for (size_t v = 0; v < timed.size(); ++v) {
+        if (cpu_gains[v] > 0.05 * max_gain)
+          gl_worst_relative = std::max<double>(gl_worst_relative, std::abs(gl_gains[v] - cpu_gains[v]) / cpu_gains[v]);
+      }
+      std::cerr << "srp gl (" << gl_renderer << "): " << srp_gl_s << " s for " << views.size() << " views (timed "
+                << timed.size() << "), worst relative difference to cpu " << gl_worst_relative << "\n";
+    } catch (const std::exception& e) {
+      std::cerr << "srp gl: " << e.what() << "\n";
+    }
   }
 #endif
 
   // ---- OctoMap ----
-  t0 = Clock::now();
-  const auto tree = OctreeOf(fusion.volume());
-  t1 = Clock::now();
-  const double octomap_build_s = Seconds(t0, t1);
-  octomap_views = std::clamp(octomap_views, 1, static_cast<int>(views.size()));
-  int64_t unknown_cells = 0;
-  t0 = Clock::now();
-  for (int i = 0; i < octomap_views; ++i)
-    unknown_cells +=
-        OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, poses[i * views.size() / octomap_views]);
-  t1 = Clock::now();
-  const double octomap_measured_s = Seconds(t0, t1);
-  const double octomap_s = octomap_measured_s * static_cast<double>(views.size()) / octomap_views *
-                           kOctomapSubsample * kOctomapSubsample;
-  std::cerr << "octomap: " << octomap_s << " s (extrapolated), tree of " << tree->size() << " nodes built in "
-            << octomap_build_s << " s\n";
+  double octomap_s = -1, octomap_build_s = -1, octomap_measured_s = -1;
+  int64_t unknown_cells = 0, octomap_nodes = 0;
+  double octomap_resolution = 0;
+  const std::vector<tsdf::RayCastView> octomap_subset = EvenSubset(cast_views, octomap_views);
+  if (!skipped("octomap")) {
+    t0 = Clock::now();
+    const auto tree = OctreeOf(fusion.volume());
+    octomap_build_s = Seconds(t0, Clock::now());
+    octomap_nodes = static_cast<int64_t>(tree->size());
+    octomap_resolution = tree->getResolution();
+    t0 = Clock::now();
+    for (const auto& v : octomap_subset)
+      unknown_cells += OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, v.X_WC);
+    octomap_measured_s = Seconds(t0, Clock::now());
+    octomap_s = octomap_measured_s * static_cast<double>(views.size()) / octomap_subset.size() * kOctomapSubsample *
+                kOctomapSubsample;
+    std::cerr << "octomap: " << octomap_s << " s (extrapolated), tree of " << octomap_nodes << " nodes built in "
+              << octomap_build_s << " s\n";
+  }
 
-  const double srp_best = srp_gl_s > 0 ? std::min({srp_cpu_s, srp_shared_s, srp_gl_s}) : std::min(srp_cpu_s, srp_shared_s);
+  double srp_best = srp_shared_s;
+  for (double t : {srp_cpu_s, srp_gl_s})
+    if (t > 0) srp_best = std::min(srp_best, t);
+  auto speedup = [&](double baseline) { return baseline > 0 ? baseline / srp_best : -1.0; };
   std::ostringstream notes;
   notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
         << sphere.num_latitudes * sphere.num_longitudes
-        << " 640x480 frames from the upper view sphere of POI 0, fused at 512^3 x 2.9 mm after POI_INIT of the "
-           "3 POIs, then OBSERVE (one volume, no shifts): fewer surfels and more frontels than the paper's Table I "
-           "(0.5 M / 0.3 M), the frontier of 16 frames being large. "
-        << "SRP: cpu splatter, block culling, " << std::thread::hardware_concurrency()
-        << " threads; roll sharing rendered " << shared_stats.renders << " images for " << views.size()
-        << " views, worst relative gain difference vs per roll " << worst_relative
-        << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2. "
-        << "RCP and RCV are one ray-casting pass of frontel-tsdf's ScoreViews (rcp_s = rcv_s) on the volume "
+        << " 640x480 frames from the upper view sphere of each of the 3 POIs with the volume centred on it, "
+           "fused at 512^3 x 2.9 mm, POI_INIT of the 3 POIs with the volume back on POI 0, OBSERVE. Frontels: "
+        << census
+        << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "
+        << "srp_cpu_s and rcp_s/rcv_s: the fastest of " << repeat << " runs each. "
+        << "SRP cpu: block culling (frustum, range, beyond the counted region) and occlusion culling, "
+        << std::thread::hardware_concurrency() << " threads; roll sharing rendered " << shared_stats.renders
+        << " images for " << views.size() << " views (blocks drawn " << shared_stats.blocks_drawn << ", culled "
+        << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
+        << shared_stats.pixels_tested << " ray-disk tests)";
+  if (!per_roll.empty())
+    notes << ", worst relative gain difference vs per roll " << worst_relative
+          << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2";
+  notes << ". RCP and RCV are one ray-casting pass of frontel-tsdf's ScoreViews (rcp_s = rcv_s) on the volume "
            "shifted to the POI: every pixel, timed on "
-        << raycast_views << " views and extrapolated to " << views.size()
-        << " (rcp_s, rcv_s); at the service's default ray_stride 2 on all views "
-        << raycast_stride2_s << " s (rcp_stride2_s). "
-        << "OctoMap: an OcTree of " << kOctomapCellVoxels << "^3-voxel cells (" << tree->getResolution()
+        << cast_subset.size() << " views and extrapolated to " << views.size()
+        << " (rcp_s, rcv_s); at the service's default ray_stride 2 on all views (rcp_stride2_s). "
+        << "OctoMap: an OcTree of " << kOctomapCellVoxels << "^3-voxel cells (" << octomap_resolution
         << " m, unknown = absent, occupied = any voxel with w > 0 and v < 0) built in " << octomap_build_s
         << " s (not in octomap_s); per view castRay-style computeRayKeys through the volume box counting unique "
            "absent cells until the first occupied one, on every "
-        << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, timed on " << octomap_views
-        << " views (" << octomap_measured_s << " s, mean " << unknown_cells / octomap_views
-        << " unknown cells per view) and extrapolated to full resolution and " << views.size()
-        << " views. srp_gl_s: the gl backend (second call, map uploaded by the first)"
-        << (gl_renderer.empty() ? " not available in this build" : " on " + gl_renderer) << ".";
+        << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, timed on "
+        << octomap_subset.size() << " views (" << octomap_measured_s << " s, mean "
+        << unknown_cells / static_cast<int64_t>(octomap_subset.size())
+        << " unknown cells per view) and extrapolated to full resolution and " << views.size() << " views. srp_gl_s: "
+        << (gl_renderer.empty() ? std::string("the gl backend is not available in this build or machine")
+                                : "the gl backend on " + gl_renderer + ", map uploaded before timing, " +
+                                      std::to_string(gl_timed) + " views timed and extrapolated to " +
+                                      std::to_string(views.size()) + ", worst relative gain difference vs cpu " +
+                                      std::to_string(gl_worst_relative))
+        << ". Keys of parts left out with --skip are null.";
   std::ostringstream json;
   json.precision(6);
   json << "{\n"
@@ -319,21 +422,23 @@ int Run(int argc, char** argv) {
        << "  \"frontels\": " << frontels.size() << ",\n"
        << "  \"width\": " << camera.width << ",\n"
        << "  \"height\": " << camera.height << ",\n"
-       << "  \"srp_cpu_s\": " << srp_cpu_s << ",\n"
-       << "  \"srp_cpu_roll_sharing_s\": " << srp_shared_s << ",\n"
-       << "  \"srp_gl_s\": " << (srp_gl_s > 0 ? std::to_string(srp_gl_s) : std::string("null")) << ",\n"
-       << "  \"rcp_s\": " << raycast_s << ",\n"
-       << "  \"rcv_s\": " << raycast_s << ",\n"
-       << "  \"rcp_stride2_s\": " << raycast_stride2_s << ",\n"
-       << "  \"octomap_s\": " << octomap_s << ",\n"
-       << "  \"speedup_srp_vs_rcv\": " << raycast_s / srp_best << ",\n"
-       << "  \"speedup_srp_vs_rcp\": " << raycast_s / srp_best << ",\n"
-       << "  \"speedup_srp_vs_octomap\": " << octomap_s / srp_best << ",\n"
-       << "  \"roll_sharing_speedup\": " << srp_cpu_s / srp_shared_s << ",\n"
-       << "  \"roll_sharing_worst_relative_difference\": " << worst_relative << ",\n"
-       << "  \"total_gain_m2\": " << total << ",\n"
+       << "  \"srp_cpu_s\": " << Json(srp_shared_s) << ",\n"
+       << "  \"srp_cpu_per_roll_s\": " << Json(srp_cpu_s) << ",\n"
+       << "  \"srp_cpu_roll_sharing_s\": " << Json(srp_shared_s) << ",\n"
+       << "  \"srp_gl_s\": " << Json(srp_gl_s) << ",\n"
+       << "  \"rcp_s\": " << Json(raycast_s) << ",\n"
+       << "  \"rcv_s\": " << Json(raycast_s) << ",\n"
+       << "  \"rcp_stride2_s\": " << Json(raycast_stride2_s) << ",\n"
+       << "  \"octomap_s\": " << Json(octomap_s) << ",\n"
+       << "  \"speedup_srp_vs_rcv\": " << Json(speedup(raycast_s)) << ",\n"
+       << "  \"speedup_srp_vs_rcp\": " << Json(speedup(raycast_s)) << ",\n"
+       << "  \"speedup_srp_vs_octomap\": " << Json(speedup(octomap_s)) << ",\n"
+       << "  \"roll_sharing_speedup\": " << Json(srp_cpu_s > 0 ? srp_cpu_s / srp_shared_s : -1) << ",\n"
+       << "  \"roll_sharing_worst_relative_difference\": " << Json(worst_relative) << ",\n"
+       << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
+       << "  \"total_gain_m2\": " << total_shared << ",\n"
        << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
-       << "  \"octomap_build_s\": " << octomap_build_s << ",\n"
+       << "  \"octomap_build_s\": " << Json(octomap_build_s) << ",\n"
        << "  \"gl_renderer\": " << (gl_renderer.empty() ? std::string("null") : "\"" + Escape(gl_renderer) + "\"") << ",\n"
        << "  \"machine\": \"" << Escape(machine) << "\",\n"
        << "  \"notes\": \"" << Escape(notes.str()) << "\"\n"
@@ -347,7 +452,6 @@ int Run(int argc, char** argv) {
   return 0;
 #endif
 }
-
 
 }  // namespace
 }  // namespace frontel::scorer

@@ -216,12 +216,70 @@ TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
   EXPECT_GT(total, 0.0);
   EXPECT_EQ(unculled.blocks_culled, 0);
   EXPECT_GT(culled.blocks_culled, culled.blocks_drawn) << "most blocks are outside a view";
-  EXPECT_EQ(culled.blocks_culled + culled.blocks_drawn, static_cast<int64_t>(blocks.size() * views.size()));
+  EXPECT_EQ(culled.blocks_culled + culled.blocks_occluded + culled.blocks_drawn,
+            static_cast<int64_t>(blocks.size() * views.size()));
   for (size_t v = 0; v < views.size(); v += 11) {
     const ViewImage a = splatter.Render(blocks, views[v], true), b = splatter.Render(flat, views[v]);
     EXPECT_EQ(a.o, b.o) << "view " << v;
     EXPECT_EQ(a.frontel_r, b.frontel_r) << "view " << v;
   }
+}
+
+// A wall of surfels filling the view, with blocks of frontels behind it
+// (hidden) and in front of it (drawn), all inside the predicted volume, and
+// blocks beyond the counted region: the hidden and the far blocks are
+// skipped, the image is the one drawn without culling.
+TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
+  PinholeCamera camera = PaperVirtualCamera();
+  camera.width = 140;
+  camera.height = 135;
+  camera.fx = camera.fy = 132;
+  camera.cx = 69.5;
+  camera.cy = 67;
+  const CpuSplatter splatter(camera, 2);
+  std::vector<DiskBlock> blocks;
+  auto add_block = [&](std::vector<Disk> disks) {
+    DiskBlock b;
+    b.disks = std::move(disks);
+    ComputeBounds(&b);
+    blocks.push_back(std::move(b));
+  };
+  // The wall at x = 1.2 m: 25 blocks of 0.4 m with surfels every 2 cm.
+  for (int by = -2; by <= 2; ++by)
+    for (int bz = -2; bz <= 2; ++bz) {
+      std::vector<Disk> disks;
+      for (int y = 0; y < 20; ++y)
+        for (int z = 0; z < 20; ++z) {
+          Disk d = DiskAt(1.2, 0.02, false);
+          d.p_W.y() = 0.4f * by - 0.19f + 0.02f * y;
+          d.p_W.z() = 0.4f * bz - 0.19f + 0.02f * z;
+          disks.push_back(d);
+        }
+      add_block(std::move(disks));
+    }
+  // Frontels behind the wall (hidden), in front of it (seen) and far behind
+  // it, beyond the counted region (volume of 2 m around x = 1: up to x = 2).
+  for (double x : {1.6, 1.8, 0.8, 3.5}) {
+    std::vector<Disk> disks;
+    for (int k = 0; k < 25; ++k) {
+      Disk d = DiskAt(x, 0.03, true);
+      d.p_W.y() = 0.05f * (k % 5) - 0.1f;
+      d.p_W.z() = 0.05f * (k / 5) - 0.1f;
+      disks.push_back(d);
+    }
+    add_block(std::move(disks));
+  }
+  const View view = LookingAlongX(2.0);
+  CpuSplatter::CullStats culled, unculled;
+  const auto with = splatter.Score(blocks, {view}, true, &culled);
+  const auto without = splatter.Score(blocks, {view}, false, &unculled);
+  EXPECT_EQ(with, without);
+  EXPECT_GT(with[0], 0.0f) << "the frontels in front of the wall are seen";
+  EXPECT_EQ(culled.blocks_occluded, 2) << "the two frontel blocks just behind the wall";
+  EXPECT_GE(culled.blocks_culled, 1) << "the block beyond the counted region";
+  const ViewImage a = splatter.Render(blocks, view, true), b = splatter.Render(blocks, view, false);
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.frontel_r, b.frontel_r);
 }
 
 }  // namespace

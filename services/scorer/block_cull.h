@@ -1,0 +1,51 @@
+#pragma once
+// Which map blocks a view has to draw, for both renderer backends: a block
+// is skipped when its bounding sphere lies outside the view's frustum, beyond
+// its maximum range, or wholly farther from the camera than every point the
+// view can count. The last is exact: only disks centred inside the predicted
+// volume are counted, so every counted hit lies within the volume grown by
+// the largest disk radius; a block wholly farther than that region meets each
+// ray behind every counted hit, where it can neither win nor occlude a
+// counted pixel (o_ij there is 0 with or without it). Nearer than the
+// minimum range is never culled: such disks occlude.
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "frontel/common/camera.h"
+#include "services/scorer/splat_types.h"
+
+namespace frontel::scorer {
+
+// Bounding spheres are enlarged by this (plus this fraction of their
+// distance) before culling: a float hit a hair outside the sphere.
+inline constexpr double kCullMarginM = 1e-3;
+inline constexpr double kCullMarginRelative = 1e-4;
+
+/// The largest disk radius of the map, m (0 for none).
+double MaxDiskRadius(const std::vector<DiskBlock>& blocks);
+
+class BlockCuller {
+ public:
+  /// frustum: the render's camera (a roll group's big image for roll sharing);
+  /// its minimum range is ignored.
+  BlockCuller(const PinholeCamera& frustum, const View& view, double max_disk_radius_m);
+
+  /// Whether the block may write a pixel the view counts or one in front of
+  /// such a pixel; center_C: the block's centre in the camera frame.
+  bool MayMatter(const Eigen::Vector3f& center_W, double radius_m, Eigen::Vector3d* center_C) const;
+  bool MayMatter(const DiskBlock& block, Eigen::Vector3d* center_C) const {
+    return MayMatter(block.center_W, block.radius_m, center_C);
+  }
+  /// Margin added to a bounding sphere at camera-frame centre c_C, m.
+  static double Margin(const Eigen::Vector3d& c_C) { return kCullMarginM + kCullMarginRelative * c_C.norm(); }
+
+  const Eigen::Isometry3d& X_CW() const { return X_CW_; }
+
+ private:
+  PinholeCamera frustum_;
+  Eigen::Isometry3d X_CW_;
+  double counted_far_m_;  ///< farthest distance from the camera of a counted hit
+};
+
+}  // namespace frontel::scorer
