@@ -90,7 +90,8 @@ services:
     backend: cpu                    # renderer: cpu (multithreaded splatter), gl (EGL/OpenGL, llvmpipe allowed), auto (gl on a hardware GPU, else cpu)
     threads: 0                      # cpu: 0 = one per hardware thread
     gl: {shader_dir: "", views_per_batch: 16, allow_software: true, max_point_px: 0}  # gl: views per layered target and GPU reduction; allow_software: backend gl may run on llvmpipe; max_point_px: larger sprites as quads (0: driver limit)
-    culling: true                   # skip map blocks outside a view's frustum and range (same gains)
+    culling: true                   # skip blocks outside a view's frustum, range and counted region, and (cpu) hidden ones (same gains)
+    cull_cell_m: 0.125              # map blocks split into cells this size for culling, m (0: whole blocks)
     roll_sharing: true              # cpu: render the 8 rolls of a viewpoint once (gains within ~1% of per roll, ~6x faster)
     max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
     max_views: 100000

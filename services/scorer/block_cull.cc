@@ -1,8 +1,32 @@
 #include "services/scorer/block_cull.h"
 
 #include <algorithm>
+#include <cmath>
+#include <map>
 
 namespace frontel::scorer {
+
+std::vector<DiskBlock> SplitIntoCells(DiskBlock block, double cell_m) {
+  std::vector<DiskBlock> cells;
+  if (!(cell_m > 0) || !std::isfinite(cell_m)) {
+    ComputeBounds(&block);
+    cells.push_back(std::move(block));
+    return cells;
+  }
+  std::map<std::array<int32_t, 3>, DiskBlock> by_key;
+  for (const Disk& d : block.disks) {
+    std::array<int32_t, 3> key;
+    for (int a = 0; a < 3; ++a) key[a] = static_cast<int32_t>(std::floor(d.p_W[a] / cell_m));
+    DiskBlock& cell = by_key[key];
+    cell.key = key;
+    cell.disks.push_back(d);
+  }
+  for (auto& [key, cell] : by_key) {
+    ComputeBounds(&cell);
+    cells.push_back(std::move(cell));
+  }
+  return cells;
+}
 
 double MaxDiskRadius(const std::vector<DiskBlock>& blocks) {
   double r = 0;

@@ -22,6 +22,14 @@ namespace frontel::scorer {
 inline constexpr double kCullMarginM = 1e-3;
 inline constexpr double kCullMarginRelative = 1e-4;
 
+/// The block's disks split into cells of edge cell_m (cell index
+/// floor(p / cell_m) as key), in order of their keys, each with its bounds
+/// (ComputeBounds), disks in their order within a cell; cell_m <= 0 or not
+/// finite: the block whole. Smaller cells cull more finely (the benchmark
+/// map: 0.125 m cells about 1.4x faster than 0.25 m blocks, 0.0625 m slower
+/// again by the per-cell cost).
+std::vector<DiskBlock> SplitIntoCells(DiskBlock block, double cell_m);
+
 /// The largest disk radius of the map, m (0 for none).
 double MaxDiskRadius(const std::vector<DiskBlock>& blocks);
 

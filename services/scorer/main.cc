@@ -2,22 +2,99 @@
 // SCORE_REQUEST, on a replica of Σ/Φ kept through the map sync client.
 //
 //   frontel-scorer [--config FILE]
+//   frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png
+//       [--roll DEG] [--volume-center X,Y,Z] [--volume-size M] [--config FILE]
+//       [--width PX --height PX --f PX --min-range M --max-range M]
+//     o_ij of one view of a frontel-map snapshot as a colour PNG (Fig. 10:
+//     surfels blue, frontels red to yellow by depth) and its gain; the
+//     camera defaults to the paper's virtual sensor, the predicted volume to
+//     a 1.5 m cube on the point looked at.
 
 #include <cstdio>
+#include <sstream>
 
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
+#include "frontel/common/geometry.h"
+#include "frontel/map/snapshot.h"
 #include "services/scorer/scorer_service.h"
+#include "services/scorer/view_image_png.h"
 
 namespace frontel::scorer {
 namespace {
 
 constexpr char kProcess[] = "frontel-scorer";
 
+// --name X,Y,Z as a point; throws std::invalid_argument naming the option.
+Eigen::Vector3d Point(CommandLine& args, const std::string& name, const std::optional<Eigen::Vector3d>& fallback) {
+  const std::string text = args.String(name, "");
+  if (text.empty()) {
+    if (fallback) return *fallback;
+    throw std::invalid_argument("--" + name + " X,Y,Z is required");
+  }
+  std::istringstream in(text);
+  Eigen::Vector3d p;
+  char comma1 = 0, comma2 = 0;
+  in >> p.x() >> comma1 >> p.y() >> comma2 >> p.z();
+  if (!in || comma1 != ',' || comma2 != ',' || !in.eof() || !p.allFinite())
+    throw std::invalid_argument("--" + name + " must be three finite numbers X,Y,Z, not '" + text + "'");
+  return p;
+}
+
+int Image(int argc, char** argv) {
+  CommandLine args(argc, argv, 2, {});
+  if (args.positional().size() != 1) throw std::invalid_argument("usage: frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png");
+  const std::string snapshot = args.positional()[0];
+  const Eigen::Vector3d eye = Point(args, "eye", std::nullopt), target = Point(args, "look-at", std::nullopt);
+  const double roll_rad = args.Double("roll", 0) * M_PI / 180;
+  const std::string out = args.String("out", "");
+  if (out.empty()) throw std::invalid_argument("--out FILE.png is required");
+  View view;
+  view.volume_center_W = Point(args, "volume-center", target);
+  view.volume_size_m = args.Double("volume-size", 1.5);
+  if (!(view.volume_size_m > 0)) throw std::invalid_argument("--volume-size must be > 0");
+  PinholeCamera camera = PaperVirtualCamera();
+  camera.width = static_cast<int>(args.Int("width", camera.width));
+  camera.height = static_cast<int>(args.Int("height", camera.height));
+  camera.fx = camera.fy = args.Double("f", camera.fx);
+  camera.cx = (camera.width - 1) / 2.0;
+  camera.cy = (camera.height - 1) / 2.0;
+  camera.min_range_m = args.Double("min-range", camera.min_range_m);
+  camera.max_range_m = args.Double("max-range", camera.max_range_m);
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  args.Finish();
+  const auto params = system.ServiceParams<ScorerParams>(kProcess);
+  view.X_WC = LookAt(eye, target, roll_rad);
+  const CpuSplatter splatter(camera, params.threads);  // throws for a bad camera
+  const map::MapStore store = [&] {
+    try {
+      return map::ReadSnapshot(snapshot);
+    } catch (const map::SnapshotError& e) {
+      throw map::SnapshotError(snapshot + ": " + e.what());
+    }
+  }();
+  const ViewImage image = splatter.Render(DiskBlocksOf(store.blocks(), params.cull_cell_m), view, true);
+  WriteViewImagePng(image, out, camera.min_range_m, camera.max_range_m);
+  int64_t surfel_px = 0, frontel_px = 0;
+  for (float o : image.o) {
+    surfel_px += o > 0;
+    frontel_px += o < 0;
+  }
+  const auto counts = store.Counts();
+  std::printf("%s: %lld surfels, %lld frontels; view from [%.3f, %.3f, %.3f] at [%.3f, %.3f, %.3f], roll %.1f deg: "
+              "gain %.6f m^2, %lld frontel and %lld surfel pixels counted; wrote %s\n",
+              snapshot.c_str(), static_cast<long long>(counts.surfels), static_cast<long long>(counts.frontels),
+              eye.x(), eye.y(), eye.z(), target.x(), target.y(), target.z(), roll_rad * 180 / M_PI,
+              splatter.Gain(image), static_cast<long long>(frontel_px), static_cast<long long>(surfel_px),
+              out.c_str());
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
+  if (argc > 1 && std::string(argv[1]) == "image") return Image(argc, argv);
   CommandLine args(argc, argv, 1, {});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   args.Finish();

@@ -107,6 +107,33 @@ ScorerService::~ScorerService() {
   sync_->client().on_block_changed = nullptr;
 }
 
+DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block) {
+  DiskBlock out;
+  out.key = key;
+  out.disks.reserve(block.size());
+  for (int kind = 0; kind < 2; ++kind) {
+    for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
+      Disk d;
+      d.p_W = e.position_W;
+      d.n_W = e.normal_W;
+      d.radius_m = e.radius_m;
+      d.frontel = kind == 1;
+      out.disks.push_back(d);
+    }
+  }
+  ComputeBounds(&out);
+  return out;
+}
+
+std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m) {
+  std::vector<DiskBlock> out;
+  for (const auto& [key, block] : blocks) {
+    if (block.empty()) continue;
+    for (auto& cell : SplitIntoCells(DiskBlockOf(key, block), cull_cell_m)) out.push_back(std::move(cell));
+  }
+  return out;
+}
+
 const std::vector<DiskBlock>& ScorerService::Blocks() {
   if (!blocks_stale_) return blocks_;
   const auto& replica = sync_->client().blocks();
@@ -116,26 +143,11 @@ const std::vector<DiskBlock>& ScorerService::Blocks() {
       replica_.erase(key);
       continue;
     }
-    DiskBlock block;
-    block.key = key;
-    block.disks.reserve(it->second.size());
-    for (int kind = 0; kind < 2; ++kind) {
-      for (const auto& e : kind == 0 ? it->second.surfels : it->second.frontels) {
-        Disk d;
-        d.p_W = e.position_W;
-        d.n_W = e.normal_W;
-        d.radius_m = e.radius_m;
-        d.frontel = kind == 1;
-        block.disks.push_back(d);
-      }
-    }
-    ComputeBounds(&block);
-    replica_[key] = std::move(block);
+    replica_[key] = SplitIntoCells(DiskBlockOf(key, it->second), params_.cull_cell_m);
   }
   dirty_.clear();
   blocks_.clear();
-  blocks_.reserve(replica_.size());
-  for (const auto& [key, block] : replica_) blocks_.push_back(block);
+  for (const auto& [key, cells] : replica_) blocks_.insert(blocks_.end(), cells.begin(), cells.end());
   blocks_stale_ = false;
   ++blocks_generation_;
   return blocks_;

@@ -24,11 +24,18 @@
 #include "frontel/map/map_node.h"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
+#include "services/scorer/block_cull.h"
 #include "services/scorer/cpu_splatter.h"
 #include "services/scorer/gl_splatter.h"
 #include "services/scorer/splat_types.h"
 
 namespace frontel::scorer {
+
+/// A map block as disks (surfels, then frontels), with its bounds.
+DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block);
+/// A whole map (a replica or a snapshot's blocks) as the scorer draws it:
+/// blocks split into culling cells of cull_cell_m (SplitIntoCells).
+std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m);
 
 /// services.frontel-scorer in config/system.yaml.
 struct ScorerParams {
@@ -37,7 +44,8 @@ struct ScorerParams {
   std::string backend = "cpu";  ///< renderer: cpu, gl, or auto (gl on a hardware GPU, else cpu)
   int threads = 0;              ///< cpu splatter threads, 0: one per hardware thread
   GlSplatterParams gl;          ///< the gl backend
-  bool culling = true;          ///< skip map blocks outside a view's frustum and range
+  bool culling = true;          ///< skip blocks a view cannot see or count (BlockCuller), occlusion culling
+  double cull_cell_m = 0.125;   ///< map blocks split into cells this size for culling, m (0: whole blocks)
   bool roll_sharing = true;     ///< cpu: render the rolls of one viewpoint once (README: ~1% of per roll)
   double max_wait_s = 5.0;      ///< wait this long for min_map_version before STATUS_FAILED, s
   int max_views = 100000;       ///< larger requests are rejected
@@ -53,7 +61,10 @@ struct ScorerParams {
       config::OneOf({"cpu", "gl", "auto"}));
     v("threads", threads, "cpu splatter threads, 0: one per hardware thread", config::InRange<int>(0, 1024));
     v("gl", gl, "gl backend (backend gl or auto)");
-    v("culling", culling, "skip map blocks outside a view's frustum and range");
+    v("culling", culling,
+      "skip map blocks outside a view's frustum, range and counted region, and (cpu) hidden ones");
+    v("cull_cell_m", cull_cell_m, "map blocks are split into cells of this edge for culling, m (0: whole blocks)",
+      config::InRange<double>(0, 100));
     v("roll_sharing", roll_sharing,
       "cpu: render views sharing centre and optical axis (the rolls of a viewpoint) once");
     v("max_wait_s", max_wait_s, "wait this long for the request's map version, s",
@@ -123,7 +134,7 @@ class ScorerService {
   std::string scorer_id_;
   Heartbeat* heartbeat_;
   std::unique_ptr<map::SyncClientNode> sync_;
-  std::map<map::BlockKey, DiskBlock> replica_;
+  std::map<map::BlockKey, std::vector<DiskBlock>> replica_;  ///< per map block, its culling cells
   std::set<map::BlockKey> dirty_;
   std::vector<DiskBlock> blocks_;
   bool blocks_stale_ = true;

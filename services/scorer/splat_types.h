@@ -21,7 +21,7 @@ struct Disk {
 /// The disks of one map block with a sphere holding all of them (each disk
 /// whole, its radius included), so a view can skip blocks it cannot see.
 struct DiskBlock {
-  std::array<int32_t, 3> key{};  ///< map block index
+  std::array<int32_t, 3> key{};  ///< index of the block (or culling cell) at its size
   Eigen::Vector3f center_W = Eigen::Vector3f::Zero();
   float radius_m = 0.0f;  ///< bounding sphere radius, m
   std::vector<Disk> disks;

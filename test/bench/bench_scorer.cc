@@ -3,7 +3,8 @@
 // and fused by frontel-tsdf at the paper's 512³ / 2.9 mm: an initial scan
 // (frames from the upper view sphere of each POI, the volume centred on
 // that POI), POI_INIT of the three POIs, the volume back on the first POI;
-// Σ/Φ as the scorer's 0.25 m disk blocks. 960 views of the first POI (the
+// Σ/Φ as the scorer's replica holds them (0.25 m map blocks split into
+// 0.125 m culling cells). 960 views of the first POI (the
 // paper's sampling) at 560x540, F = 528 (scorer::PaperVirtualCamera()).
 //
 //   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N]
@@ -37,6 +38,7 @@
 #include "frontel/common/view_sampling.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
+#include "services/scorer/block_cull.h"
 #include "services/scorer/cpu_splatter.h"
 #ifdef FRONTEL_BENCH_SCORER_GL
 #include "services/scorer/gl_splatter.h"
@@ -49,7 +51,8 @@
 namespace frontel::scorer {
 namespace {
 
-constexpr double kBlockM = 0.25;     // the map's block_size_m (config/system.yaml)
+constexpr double kBlockM = 0.25;      // the map's block_size_m (config/system.yaml)
+constexpr double kCullCellM = 0.125;  // the scorer's cull_cell_m (config/system.yaml)
 constexpr int kOctomapSubsample = 4;  // OctoMap rays: every 4th pixel of every 4th row
 constexpr int kOctomapCellVoxels = 4;  // OctoMap cell edge, TSDF voxels
 
@@ -251,7 +254,11 @@ int Run(int argc, char** argv) {
   const auto t_map1 = Clock::now();
   const auto surfels = fusion.store().Surfels();
   const auto frontels = fusion.store().Frontels();
-  const auto blocks = test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM);
+  // As the scorer's replica holds them: map blocks split into culling cells.
+  std::vector<DiskBlock> blocks;
+  for (auto& block : test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM)) {
+    for (auto& cell : SplitIntoCells(std::move(block), kCullCellM)) blocks.push_back(std::move(cell));
+  }
   const std::string census = FrontelCensus(frontels, pois, fusion.volume().Bounds_W(), volume_params.voxel_m);
   std::cerr << "map: " << surfels.size() << " surfels, " << frontels.size() << " frontels (" << census << "), "
             << blocks.size() << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";

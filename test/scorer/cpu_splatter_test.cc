@@ -10,6 +10,7 @@
 #include <random>
 
 #include "frontel/common/view_sampling.h"
+#include "services/scorer/block_cull.h"
 #include "services/scorer/cpu_splatter.h"
 
 namespace frontel::scorer {
@@ -218,6 +219,24 @@ TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
   EXPECT_GT(culled.blocks_culled, culled.blocks_drawn) << "most blocks are outside a view";
   EXPECT_EQ(culled.blocks_culled + culled.blocks_occluded + culled.blocks_drawn,
             static_cast<int64_t>(blocks.size() * views.size()));
+  // Split into culling cells of 0.1 m (as the scorer's replica does): the
+  // same disks, each cell inside its key's cube, the same gains.
+  std::vector<DiskBlock> cells;
+  for (const auto& b : blocks) {
+    for (auto& cell : SplitIntoCells(b, 0.1)) {
+      for (const Disk& d : cell.disks) {
+        for (int a = 0; a < 3; ++a) EXPECT_EQ(cell.key[a], static_cast<int32_t>(std::floor(d.p_W[a] / 0.1)));
+        EXPECT_LE((d.p_W - cell.center_W).norm() + d.radius_m, cell.radius_m + 1e-6f);
+      }
+      cells.push_back(std::move(cell));
+    }
+  }
+  size_t disks_in_cells = 0;
+  for (const auto& c : cells) disks_in_cells += c.disks.size();
+  EXPECT_EQ(disks_in_cells, flat.size());
+  EXPECT_GT(cells.size(), blocks.size());
+  EXPECT_EQ(splatter.Score(cells, views, true), with);
+  EXPECT_EQ(SplitIntoCells(blocks.front(), 0).size(), 1u) << "0: the block whole";
   for (size_t v = 0; v < views.size(); v += 11) {
     const ViewImage a = splatter.Render(blocks, views[v], true), b = splatter.Render(flat, views[v]);
     EXPECT_EQ(a.o, b.o) << "view " << v;
