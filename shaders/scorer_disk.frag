@@ -15,6 +15,9 @@ uniform float max_range_m;
 uniform float depth_scale;  // gl_FragDepth = z * depth_scale, in [0, 1]
 
 layout(location = 0) out vec2 o_r;  // o_ij, m; frontel radius, m
+// Never nearer than the vertex's depth (Sprite.depth_floor): the GPU may
+// test depth before running this shader.
+layout(depth_greater) out float gl_FragDepth;
 
 const int FLAG_FRONTEL = 1;
 const int FLAG_INSIDE_VOLUME = 2;

@@ -16,6 +16,7 @@ uniform vec4 intrinsics;          // fx, fy, cx, cy (px)
 uniform float sprite_scale;       // 1 / cos(half FOV), eq. 10
 uniform vec4 pixel_to_ndc;        // ndc = pixel * xy + zw (guard-band viewport)
 uniform float max_point_px;       // the largest sprite drawn as a point
+uniform float depth_scale;        // gl_FragDepth = z * depth_scale (scorer_disk.frag)
 
 flat out vec3 disk_p_C;
 flat out vec3 disk_n_C;
@@ -28,9 +29,10 @@ const int FLAG_SUBPIXEL = 4;  // smaller than a pixel: takes the pixel of its ce
 const float kNearClipM = 1e-3;  // disks this close to the camera plane are not drawn (CpuSplatter too)
 
 struct Sprite {
-  bool drawn;     // in front of the camera
-  vec2 uv;        // centre pixel
-  float size_px;  // side of the square holding every pixel the disk can cover
+  bool drawn;         // in front of the camera
+  vec2 uv;            // centre pixel
+  float size_px;      // side of the square holding every pixel the disk can cover
+  float depth_floor;  // window depth no fragment of the disk is nearer than
 };
 
 // Projects the disk, fills the flat outputs and returns its sprite.
@@ -47,6 +49,11 @@ Sprite ProjectDisk() {
   const float z_near = max(kNearClipM, p_C.z - r_m);
   const bool subpixel = 2.0 * focal * r_m / p_C.z < 1.0;
   s.size_px = subpixel ? 1.0 : 2.0 * sprite_scale * focal * r_m / z_near + 2.0;
+  // Every hit lies at depth >= z_near, so the fragment shader's depth is
+  // never nearer than this (its layout(depth_greater) promise, which lets a
+  // GPU reject hidden fragments before shading them); 0.1% nearer covers the
+  // rounding of the clip-to-window depth transform.
+  s.depth_floor = 0.999 * z_near * depth_scale;
   const vec3 d_W = p_W - volume_center_W;
   const bool inside = max(max(abs(d_W.x), abs(d_W.y)), abs(d_W.z)) <= half_volume_m;
   disk_p_C = p_C;
@@ -56,8 +63,10 @@ Sprite ProjectDisk() {
   return s;
 }
 
-// Clip position of a pixel-centre coordinate (any depth: the fragment
-// shader writes gl_FragDepth).
-vec4 ClipOfPixel(vec2 pixel) { return vec4(pixel * pixel_to_ndc.xy + pixel_to_ndc.zw, 0.0, 1.0); }
+// Clip position of a pixel-centre coordinate at a window depth in [0, 1]
+// (the default depth range; the fragment shader writes the true depth).
+vec4 ClipOfPixel(vec2 pixel, float window_depth) {
+  return vec4(pixel * pixel_to_ndc.xy + pixel_to_ndc.zw, 2.0 * window_depth - 1.0, 1.0);
+}
 
 const vec4 kOutsideClip = vec4(2.0, 2.0, 0.0, 1.0);  // culled by the clipper

@@ -11,6 +11,6 @@ void main() {
     gl_PointSize = 1.0;
     return;
   }
-  gl_Position = ClipOfPixel(s.uv);
+  gl_Position = ClipOfPixel(s.uv, s.depth_floor);
   gl_PointSize = s.size_px;
 }

@@ -17,5 +17,5 @@ void main() {
   const vec2 corner = vec2(gl_VertexID & 1, gl_VertexID >> 1);
   const float half_size = 0.5 * s.size_px;
   const vec2 pixel = clamp(s.uv + (2.0 * corner - 1.0) * half_size, vec2(-2.0), image_size + 1.0);
-  gl_Position = ClipOfPixel(pixel);
+  gl_Position = ClipOfPixel(pixel, s.depth_floor);
 }

@@ -509,12 +509,20 @@ request_ack_t NbvTask::Observe(int64_t request_id, int64_t after_utime, const Ei
     observe.recenter = true;
     for (int i = 0; i < 3; ++i) observe.volume_center_W[i] = (*volume_center_W)[i];
   }
-  return RequestWithAck(channels_.observe, request_id, params_.observe,
-                        [&] {
-                          observe.utime = NowUtime();
-                          bus_.Publish(channels_.observe, observe);
-                        },
-                        "OBSERVE");
+  for (int failed = 0;; ++failed) {
+    const request_ack_t ack = RequestWithAck(channels_.observe, observe.request_id, params_.observe,
+                                             [&] {
+                                               observe.utime = NowUtime();
+                                               bus_.Publish(channels_.observe, observe);
+                                             },
+                                             "OBSERVE");
+    if (ack.status != request_ack_t::STATUS_FAILED || failed >= params_.observe_failed_retries) return ack;
+    // The arm still stands where it was: later frames can make it up. A new
+    // id, as the tsdf answers a repeated one from its cache.
+    FRONTEL_LOG(Warn) << ack.error << "; OBSERVE again (" << failed + 1 << " of " << params_.observe_failed_retries
+                      << ")";
+    observe.request_id = NewRequestId();
+  }
 }
 
 void NbvTask::Evaluate(IterationRecord* record, int64_t map_version) {

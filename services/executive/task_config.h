@@ -139,6 +139,7 @@ struct ExecutiveParams {
   TimingParams timing;
   RetryPolicy poi_init{30.0, 3};   ///< POI_INIT until TSDF_ACK
   RetryPolicy observe{30.0, 3};    ///< OBSERVE until TSDF_ACK
+  int observe_failed_retries = 2;  ///< a failed OBSERVE (too few frames at rest) sent again, new ids
   RetryPolicy score{120.0, 3};     ///< SCORE_REQUEST until every shard answered
   double map_version_timeout_s = 20.0;  ///< wait for MAP_STATUS to list a delta
   double collision_map_timeout_s = 5.0; ///< wait for the COLLISION_MAP of an OBSERVE
@@ -163,6 +164,10 @@ struct ExecutiveParams {
     v("timing", timing, "trajectory time parametrisation");
     v("poi_init", poi_init, "POI_INIT retries");
     v("observe", observe, "OBSERVE retries");
+    v("observe_failed_retries", observe_failed_retries,
+      "an OBSERVE frontel-tsdf answers failed (too few frames at rest in time, e.g. a loaded machine) is sent "
+      "again this many times under new request ids before the task fails",
+      config::InRange<int>(0, 100));
     v("score", score, "SCORE_REQUEST retries");
     v("map_version_timeout_s", map_version_timeout_s, "wait for MAP_STATUS to list a delta id, s",
       config::Positive<double>());

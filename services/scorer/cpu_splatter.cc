@@ -63,7 +63,7 @@ struct CpuSplatter::Target {
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
 struct CpuSplatter::RollTables {
   Raster raster;
-  PinholeCamera cull_camera;
+  PinholeCamera frustum;  ///< the big image's camera, for culling
   std::vector<std::vector<int32_t>> lookup;
 };
 
@@ -546,7 +546,7 @@ std::shared_ptr<const CpuSplatter::RollTables> CpuSplatter::MakeRollTables(
     }
     tables->lookup.push_back(std::move(lookup));
   }
-  PinholeCamera& cull = tables->cull_camera;
+  PinholeCamera& cull = tables->frustum;
   cull = camera_;
   cull.width = ra.w;
   cull.height = ra.h;
@@ -613,7 +613,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       const auto t0 = std::chrono::steady_clock::now();
       const View& base = views[item.views.front()];
       const BlockCounts counts =
-          item.tables ? RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->cull_camera,
+          item.tables ? RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->frustum,
                                          &target)
                       : RenderBlocksInto(blocks, base, options.cull, *raster_, camera_, &target);
       my_culled += counts.culled;

@@ -246,11 +246,14 @@ int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* qu
     FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("half_volume_m"), half_volume));
   }
 
-  // Visible blocks, adjacent ones merged into one draw range; blocks that may
-  // hold a sprite too big for a point also go to the quad pass.
+  // Visible blocks nearest first (so a GPU's early depth test rejects what
+  // they hide: the fragment shader declares depth_greater), ranges adjacent
+  // in the buffer merged into one; blocks that may hold a sprite too big for
+  // a point also go to the quad pass.
   const double focal = std::max(camera_.fx, camera_.fy);
   draw_first_.clear();
   draw_count_.clear();
+  draw_order_.clear();
   std::vector<const BlockRange*> quad_ranges;
   int64_t culled = 0;
   const BlockCuller culler(camera_, view, max_disk_radius_m_);
@@ -260,14 +263,20 @@ int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* qu
       ++culled;
       continue;
     }
+    // Every disk's nearest point is at depth >= c_C.z - radius (the sphere holds it whole).
+    draw_order_.push_back({c_C.z() - b.radius_m, &b});
+  }
+  std::sort(draw_order_.begin(), draw_order_.end(),
+            [](const DrawItem& a, const DrawItem& b) { return a.near_z < b.near_z; });
+  for (const DrawItem& item : draw_order_) {
+    const BlockRange& b = *item.block;
     if (!draw_count_.empty() && draw_first_.back() + draw_count_.back() == b.first) {
       draw_count_.back() += b.count;
     } else {
       draw_first_.push_back(b.first);
       draw_count_.push_back(b.count);
     }
-    // Every disk's nearest point is at depth >= c_C.z - radius (the sphere holds it whole).
-    const double z_near = std::max(kNearClipM, c_C.z() - b.radius_m);
+    const double z_near = std::max(kNearClipM, item.near_z);
     const double largest = 2 * sprite_scale_ * focal * b.max_disk_radius_m / z_near + 2 + 1e-3;
     if (largest > max_point_px_) quad_ranges.push_back(&b);
   }
@@ -294,7 +303,7 @@ namespace {
 // Fixed state of every disk draw.
 void SetDrawState() {
   FRONTEL_GL(glEnable(GL_DEPTH_TEST));
-  FRONTEL_GL(glDepthFunc(GL_LESS));  // ties: the disk drawn first wins, as in CpuSplatter
+  FRONTEL_GL(glDepthFunc(GL_LESS));  // ties: the disk drawn first wins (CpuSplatter: the lesser tag)
   FRONTEL_GL(glDepthMask(GL_TRUE));
   FRONTEL_GL(glDisable(GL_CULL_FACE));
   FRONTEL_GL(glDisable(GL_BLEND));

@@ -116,6 +116,11 @@ class GlSplatter {
   int64_t DrawView(const View& view, int layer, bool cull, int64_t* quad_blocks);
 
   PinholeCamera camera_;
+  struct DrawItem {
+    double near_z;  ///< nearest depth of the block's bounding sphere, m
+    const BlockRange* block;
+  };
+  std::vector<DrawItem> draw_order_;  ///< per view, reused
   double max_disk_radius_m_ = 0;  ///< of the uploaded map (BlockCuller)
   GlSplatterParams params_;
   double sprite_scale_ = 1;

@@ -8,7 +8,8 @@
 // paper's sampling) at 560x540, F = 528 (scorer::PaperVirtualCamera()).
 //
 //   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N]
-//       [--gl-views N] [--octomap-views N] [--repeat N] [--skip per_roll,raycast,gl,octomap]
+//       [--gl-views N] [--octomap-views N] [--cull-check-views N] [--repeat N]
+//       [--skip per_roll,cull_check,raycast,gl,octomap]
 //
 // A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
 // frontel script passes it and writes one JSON object with the keys views,
@@ -189,7 +190,7 @@ std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("nu
 
 int Run(int argc, char** argv) {
   std::string out_path;
-  int frames = 16, raycast_views = 16, gl_views = 16, octomap_views = 8, repeat = 3;
+  int frames = 16, raycast_views = 16, gl_views = 16, octomap_views = 8, cull_check_views = 8, repeat = 3;
   std::string skip;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -210,6 +211,8 @@ int Run(int argc, char** argv) {
       gl_views = std::stoi(*g);
     } else if (auto o = value("--octomap-views")) {
       octomap_views = std::stoi(*o);
+    } else if (auto c = value("--cull-check-views")) {
+      cull_check_views = std::stoi(*c);
     } else if (auto n = value("--repeat")) {
       repeat = std::max(1, std::stoi(*n));
     } else if (auto k = value("--skip")) {
@@ -301,6 +304,21 @@ int Run(int argc, char** argv) {
       if (per_roll[v] > 0.05 * max_gain)
         worst_relative = std::max<double>(worst_relative, std::abs(shared[v] - per_roll[v]) / per_roll[v]);
     }
+  }
+  // Culling must not change a gain: a subset of the views drawn per roll
+  // with and without it (every cell, in map order), compared bit for bit.
+  double cull_max_difference = -1;
+  size_t cull_checked = 0;
+  if (!skipped("cull_check")) {
+    const std::vector<View> subset = EvenSubset(views, cull_check_views);
+    const auto culled = splatter.Score(blocks, subset, CpuSplatter::ScoreOptions{true, false});
+    const auto unculled = splatter.Score(blocks, subset, CpuSplatter::ScoreOptions{false, false});
+    cull_max_difference = 0;
+    for (size_t v = 0; v < subset.size(); ++v)
+      cull_max_difference = std::max<double>(cull_max_difference, std::abs(culled[v] - unculled[v]));
+    cull_checked = subset.size();
+    std::cerr << "culling check: " << subset.size() << " views, largest gain difference culled vs not "
+              << cull_max_difference << " m^2\n";
   }
   std::cerr << "srp cpu: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s ("
             << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
@@ -403,6 +421,9 @@ int Run(int argc, char** argv) {
   if (!per_roll.empty())
     notes << ", worst relative gain difference vs per roll " << worst_relative
           << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2";
+  if (cull_checked > 0)
+    notes << ". Culling check: " << cull_checked << " views per roll with and without culling, largest gain "
+          << "difference " << cull_max_difference << " m^2 (cull_max_difference)";
   notes << ". RCP and RCV are one ray-casting pass of frontel-tsdf's ScoreViews (rcp_s = rcv_s) on the volume "
            "shifted to the POI: every pixel, timed on "
         << cast_subset.size() << " views and extrapolated to " << views.size()
@@ -443,6 +464,7 @@ int Run(int argc, char** argv) {
        << "  \"roll_sharing_speedup\": " << Json(srp_cpu_s > 0 ? srp_cpu_s / srp_shared_s : -1) << ",\n"
        << "  \"roll_sharing_worst_relative_difference\": " << Json(worst_relative) << ",\n"
        << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
+       << "  \"cull_max_difference\": " << Json(cull_max_difference) << ",\n"
        << "  \"total_gain_m2\": " << total_shared << ",\n"
        << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
        << "  \"octomap_build_s\": " << Json(octomap_build_s) << ",\n"

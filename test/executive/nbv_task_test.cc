@@ -55,6 +55,19 @@ class FakeSystem {
     });
     bus_.Subscribe<observe_t>(ch_.observe, [this](const observe_t& r, const MessageInfo&) {
       ++observes;
+      if (failed_observes < fail_observes) {
+        // Short of frames at rest, as frontel-tsdf on a loaded machine.
+        ++failed_observes;
+        request_ack_t a{};
+        a.utime = NowUtime();
+        a.request_id = r.request_id;
+        a.request_type = request_ack_t::REQUEST_OBSERVE;
+        a.responder = "fake-tsdf";
+        a.status = request_ack_t::STATUS_FAILED;
+        a.error = "OBSERVE " + std::to_string(r.request_id) + ": only 0 of 3 frames at rest after 10 s";
+        bus_.Publish(ch_.tsdf_ack, a);
+        return;
+      }
       unknown_ -= 100;
       const int64_t delta = PublishDelta();
       PublishCollisionMap(r.request_id);
@@ -88,6 +101,7 @@ class FakeSystem {
   bool drop_first_score_request = true;
   std::map<int64_t, int> score_requests_seen;
   int trajectories = 0, poi_inits = 0, observes = 0;
+  int fail_observes = 0, failed_observes = 0;  ///< answer the first fail_observes OBSERVEs failed
 
  private:
   void PublishJoints() {
@@ -302,6 +316,29 @@ TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
   EXPECT_EQ(p.iterations[1].iteration, 2);
   EXPECT_EQ(fakes_.poi_inits, poi_inits) << "POIs are not cleared again on resuming";
   EXPECT_EQ(fakes_.trajectories, 2);
+}
+
+TEST_F(NbvTaskTest, AFailedObserveIsSentAgainAndTooManyFailTheTask) {
+  PickViews();
+  fakes_.drop_first_score_request = false;
+  fakes_.fail_observes = 2;  // the first view's OBSERVE fails twice: the third try succeeds
+  {
+    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+    const TaskProgress p = task.Run(false);
+    EXPECT_TRUE(p.finished) << p.stop_reason;
+    EXPECT_EQ(p.iterations.size(), 2u);
+    EXPECT_EQ(fakes_.observes, 5);  // 2 failed + the first view + two more
+  }
+  // More failures in a row than observe_failed_retries: the task fails, saying why.
+  fs::remove_all(dir_);
+  fakes_.fail_observes = fakes_.failed_observes + params_.observe_failed_retries + 1;
+  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  try {
+    task.Run(false);
+    ADD_FAILURE() << "the task went on without an OBSERVE";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("frames at rest"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TaskConfig, BadTaskFilesNameTheKey) {

@@ -27,6 +27,17 @@ View LookingAlongX(double volume_size = 10.0) {
   return view;
 }
 
+/// The paper's virtual sensor at a quarter of its resolution (fast tests).
+PinholeCamera QuarterCamera() {
+  PinholeCamera camera = PaperVirtualCamera();
+  camera.width = 140;
+  camera.height = 135;
+  camera.fx = camera.fy = 132;
+  camera.cx = 69.5;
+  camera.cy = 67;
+  return camera;
+}
+
 Disk DiskAt(double x, double radius, bool frontel, Eigen::Vector3f normal = Eigen::Vector3f(-1, 0, 0)) {
   Disk d;
   d.p_W = Eigen::Vector3f(static_cast<float>(x), 0, 0);
@@ -99,12 +110,7 @@ TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
 }
 
 TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
-  PinholeCamera camera = PaperVirtualCamera();
-  camera.width = 140;
-  camera.height = 135;
-  camera.fx = camera.fy = 132;
-  camera.cx = 69.5;
-  camera.cy = 67;
+  const PinholeCamera camera = QuarterCamera();
   const CpuSplatter threaded(camera, 4), single(camera, 1);
   // A small frontel shell around a POI with a surfel floor.
   std::vector<Disk> disks;
@@ -185,12 +191,7 @@ std::vector<DiskBlock> SpreadScene(const Eigen::Vector3f& poi) {
 }
 
 TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
-  PinholeCamera camera = PaperVirtualCamera();
-  camera.width = 140;
-  camera.height = 135;
-  camera.fx = camera.fy = 132;
-  camera.cx = 69.5;
-  camera.cy = 67;
+  PinholeCamera camera = QuarterCamera();
   camera.max_range_m = 1.5;  // so range culling happens too
   const CpuSplatter splatter(camera, 4);
   const Eigen::Vector3f poi(1, 0, 0.8);
@@ -249,13 +250,7 @@ TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
 // blocks beyond the counted region: the hidden and the far blocks are
 // skipped, the image is the one drawn without culling.
 TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
-  PinholeCamera camera = PaperVirtualCamera();
-  camera.width = 140;
-  camera.height = 135;
-  camera.fx = camera.fy = 132;
-  camera.cx = 69.5;
-  camera.cy = 67;
-  const CpuSplatter splatter(camera, 2);
+  const CpuSplatter splatter(QuarterCamera(), 2);
   std::vector<DiskBlock> blocks;
   auto add_block = [&](std::vector<Disk> disks) {
     DiskBlock b;
