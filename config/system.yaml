@@ -128,6 +128,7 @@ services:
     timing: {velocity_scale: 0.5, acceleration_rad_s2: 2.0}
     poi_init: {timeout_s: 30.0, max_attempts: 3}
     observe: {timeout_s: 30.0, max_attempts: 3}
+    observe_failed_retries: 2       # an OBSERVE the tsdf fails (too few frames at rest in time) is sent again this many times
     score: {timeout_s: 300.0, max_attempts: 3}   # 2880 views at 512^3 on a 2-core machine take minutes
     score_shards: 1                 # = services.frontel-scorer.num_shards
     state_dir: /tmp/frontel-executive   # progress per task, for resuming after a restart
