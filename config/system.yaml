@@ -109,6 +109,7 @@ services:
     initial_center_W: [0.0, 0.0, 0.7]  # volume centre before the first shift, m
     max_pending_frames: 2           # DEPTH_FRAMEs waiting for fusion (~130 ms at 512^3); older ones are dropped and counted
     observe_timeout_s: 10.0         # an OBSERVE still short of frames at rest after this fails
+    fuse_idle_frames: false         # frames at rest with no OBSERVE waiting are skipped (the same view again: nothing new, CPU to scoring)
     delta_layout: compact16         # MAP_DELTA elements: compact16 (16 B) or float32 (28 B)
     max_delta_message_bytes: 262144 # per MAP_DELTA chunk (under 1 MB)
     delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this

@@ -49,11 +49,29 @@ class SimDepthCamera {
  public:
   explicit SimDepthCamera(const DepthCameraParams& params);
 
-  void SetScene(const Scene& scene) { renderer_.SetScene(scene); }
-  void SetObjectPose(size_t index, const Eigen::Isometry3d& X_WO) { renderer_.SetObjectPose(index, X_WO); }
+  void SetScene(const Scene& scene) {
+    renderer_.SetScene(scene);
+    last_render_ = cv::Mat();
+  }
+  void SetObjectPose(size_t index, const Eigen::Isometry3d& X_WO) {
+    renderer_.SetObjectPose(index, X_WO);
+    last_render_ = cv::Mat();
+  }
 
   /// Depth z in metres (CV_32FC1, 0 = no return) seen from X_WC, noise applied.
-  cv::Mat Capture(const Eigen::Isometry3d& X_WC) { return noise_.Apply(renderer_.Render(X_WC), camera_); }
+  /// The true image of an unchanged pose and scene is reused (the arm at
+  /// rest: no render, which on llvmpipe costs most of a core at 30 Hz); the
+  /// noise is drawn afresh for every frame either way.
+  cv::Mat Capture(const Eigen::Isometry3d& X_WC) {
+    if (last_render_.empty() || X_WC.matrix() != last_X_WC_.matrix()) {
+      last_render_ = renderer_.Render(X_WC);
+      last_X_WC_ = X_WC;
+      ++renders_;
+    }
+    return noise_.Apply(last_render_.clone(), camera_);
+  }
+  /// Images rendered (captures from a new pose or scene).
+  int64_t renders() const { return renders_; }
   /// The same as CV_16UC1 millimetres (what DEPTH_RAW carries).
   cv::Mat CaptureMillimetres(const Eigen::Isometry3d& X_WC) { return DepthToMillimetres(Capture(X_WC)); }
 
@@ -64,6 +82,9 @@ class SimDepthCamera {
   PinholeCamera camera_;
   DepthRenderer renderer_;
   DepthNoise noise_;
+  cv::Mat last_render_;  ///< the true image of last_X_WC_ (empty: none or stale)
+  Eigen::Isometry3d last_X_WC_ = Eigen::Isometry3d::Identity();
+  int64_t renders_ = 0;
 };
 
 }  // namespace frontel::sim

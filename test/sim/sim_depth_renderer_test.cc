@@ -240,6 +240,23 @@ TEST(DepthRendererTest, CameraFromParamsBesideAnotherContext) {
   const cv::Mat mm = camera.CaptureMillimetres(X_WC);
   EXPECT_EQ(cv::countNonZero(mm != 1500), 0);
   EXPECT_GT(cv::countNonZero(Renderer().Render(X_WC) > 0), 0);  // the other context still works
+  // The arm at rest: the true image is reused, not rendered again; a moved
+  // object or pose renders anew.
+  EXPECT_EQ(camera.renders(), 1);
+  X_CO.translation().z() = 2.0;
+  camera.SetObjectPose(0, X_WC * X_CO);
+  EXPECT_EQ(cv::countNonZero(camera.Capture(X_WC) != 2.0f), 0);
+  EXPECT_EQ(camera.renders(), 2);
+  Eigen::Isometry3d X_WC2 = X_WC;
+  X_WC2.translation().z() += 0.5;  // another pose
+  camera.Capture(X_WC2);
+  EXPECT_EQ(camera.renders(), 3);
+  // With noise: fresh noise every frame, on the one render.
+  SimDepthCamera noisy(config::Load<DepthCameraParams>(YAML::Load("{noise: {enabled: true}}"), "camera"));
+  noisy.SetScene(OneObject(Square(4.0), X_WC * X_CO));
+  const cv::Mat a = noisy.Capture(X_WC), b = noisy.Capture(X_WC);
+  EXPECT_EQ(noisy.renders(), 1);
+  EXPECT_GT(cv::countNonZero(a != b), 0) << "the noise is drawn per frame";
   EXPECT_THROW(config::Load<DepthCameraParams>(YAML::Load("{noise: {seed: -3}}"), "camera"),
                config::ConfigError);
   try {

@@ -71,10 +71,10 @@ depth_frame_t PlaneFrame(int64_t id, double camera_x = 0.0) {
 
 class TsdfServiceTest : public ::testing::Test {
  protected:
-  TsdfServiceTest()
+  explicit TsdfServiceTest(const TsdfParams& params = SmallParams())
       : bus_("memq://"),
         heartbeat_(bus_, channels_.heartbeat, "frontel-tsdf", 1.0),
-        service_(bus_, channels_, SmallParams(), 0.25, heartbeat_) {
+        service_(bus_, channels_, params, 0.25, heartbeat_) {
     bus_.Subscribe<request_ack_t>(channels_.tsdf_ack,
                                   [this](const request_ack_t& m, const MessageInfo&) { acks_.push_back(m); });
     bus_.Subscribe<map_delta_t>(channels_.map_delta, [this](const map_delta_t& m, const MessageInfo&) {
@@ -256,6 +256,45 @@ TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
   ASSERT_TRUE(SpinUntil([&] { return AckFor(3) != nullptr; }));
   EXPECT_EQ(AckFor(3)->frames_integrated, 0);
   EXPECT_NE(AckFor(3)->delta_id, ack.delta_id);
+}
+
+// fuse_idle_frames false: frames at rest are fused only while an OBSERVE
+// waits for them; frames in motion always.
+class TsdfServiceIdleTest : public TsdfServiceTest {
+ protected:
+  TsdfServiceIdleTest() : TsdfServiceTest(IdleSkipping()) {}
+  static TsdfParams IdleSkipping() {
+    TsdfParams p = SmallParams();
+    p.fuse_idle_frames = false;
+    return p;
+  }
+};
+
+TEST_F(TsdfServiceIdleTest, FramesAtRestWaitForAnObserve) {
+  for (int i = 0; i < 3; ++i) bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
+  Settle();
+  EXPECT_EQ(service_.frames_fused(), 0);
+  EXPECT_EQ(service_.frames_idle_skipped(), 3);
+  EXPECT_EQ(Counter("frames_idle_skipped"), 3);
+  EXPECT_EQ(service_.frames_dropped(), 0) << "skipped, not dropped";
+
+  bus_.Publish(channels_.observe, Observe(5, 2));
+  for (int i = 0; i < 2; ++i) {
+    bus_.Publish(channels_.depth_frame, PlaneFrame(10 + i));
+    Settle();
+  }
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(5) != nullptr; }));
+  EXPECT_EQ(AckFor(5)->status, request_ack_t::STATUS_OK) << AckFor(5)->error;
+  EXPECT_EQ(AckFor(5)->frames_integrated, 2);
+  EXPECT_EQ(service_.frames_fused(), 2);
+
+  depth_frame_t moving = PlaneFrame(20);
+  moving.arm_at_rest = false;
+  bus_.Publish(channels_.depth_frame, moving);
+  bus_.Publish(channels_.depth_frame, PlaneFrame(21));  // at rest again, no OBSERVE
+  Settle();
+  EXPECT_EQ(service_.frames_fused(), 3);
+  EXPECT_EQ(service_.frames_idle_skipped(), 4);
 }
 
 TEST_F(TsdfServiceTest, MalformedFrameIsCountedNotFatal) {

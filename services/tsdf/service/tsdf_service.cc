@@ -77,6 +77,11 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
     bus_.CountBad(channels_.depth_frame + ": frame " + std::to_string(frame.frame_id) + ": " + e.what());
     return;
   }
+  if (!params_.fuse_idle_frames && frame.arm_at_rest && observes_.empty()) {
+    ++idle_skipped_;
+    UpdateCounters();
+    return;
+  }
   frames_.push_back(frame);
   while (static_cast<int>(frames_.size()) > params_.max_pending_frames) {
     frames_.pop_front();
@@ -440,6 +445,7 @@ void TsdfService::UpdateCounters() {
   heartbeat_.SetCounter("frames_received", received_);
   heartbeat_.SetCounter("frames_fused", fused_);
   heartbeat_.SetCounter("frames_dropped_stale", dropped_stale_);
+  heartbeat_.SetCounter("frames_idle_skipped", idle_skipped_);
   heartbeat_.SetCounter("frames_bad", bad_frames_);
   heartbeat_.SetCounter("frames_fuse_errors", fuse_errors_);
   heartbeat_.SetCounter("frames_pending", static_cast<int64_t>(frames_.size()));

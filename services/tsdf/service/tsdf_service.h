@@ -55,6 +55,7 @@ class TsdfService {
   const TsdfFusion& fusion() const { return fusion_; }
   int64_t frames_fused() const { return fused_; }
   int64_t frames_dropped() const { return dropped_stale_; }
+  int64_t frames_idle_skipped() const { return idle_skipped_; }
   int64_t frames_bad() const { return bad_frames_; }
   size_t pending_frames() const { return frames_.size(); }
   bool observing() const { return !observes_.empty(); }
@@ -100,7 +101,7 @@ class TsdfService {
   ReplyCache<score_result_t> scores_;
   std::deque<Unconfirmed> unconfirmed_;
   int64_t next_delta_id_;
-  int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
+  int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, idle_skipped_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
   int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;
   int64_t shifts_reported_ = 0;

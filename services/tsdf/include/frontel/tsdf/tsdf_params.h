@@ -23,6 +23,12 @@ struct TsdfParams {
   int max_pending_frames = 2;
   /// An OBSERVE that has not seen its frames after this fails, s.
   double observe_timeout_s = 10.0;
+  /// Fuse frames taken with the arm at rest while no OBSERVE waits (KinFu
+  /// fuses every frame). false skips them: one static view fused again and
+  /// again adds nothing in simulation and ripples with a real Kinect (paper
+  /// Sec. IV-A), and the CPU goes to scoring; OBSERVE and motion frames are
+  /// fused either way.
+  bool fuse_idle_frames = true;
   /// MAP_DELTA element layout: compact16 or float32.
   std::string delta_layout = "compact16";
   /// Largest MAP_DELTA chunk, bytes (under 1 MB).
@@ -47,6 +53,8 @@ struct TsdfParams {
       config::InRange<int>(1, 64));
     v("observe_timeout_s", observe_timeout_s, "an OBSERVE still short of frames after this fails, s",
       config::Positive<double>());
+    v("fuse_idle_frames", fuse_idle_frames,
+      "fuse frames taken at rest while no OBSERVE waits (false: skip them, counted as frames_idle_skipped)");
     v("delta_layout", delta_layout, "MAP_DELTA element layout", config::OneOf({"float32", "compact16"}));
     v("max_delta_message_bytes", max_delta_message_bytes, "largest MAP_DELTA chunk, bytes (under 1 MB)",
       config::InRange<int>(4096, 1000000));
