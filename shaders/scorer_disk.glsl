@@ -49,11 +49,11 @@ Sprite ProjectDisk() {
   const float z_near = max(kNearClipM, p_C.z - r_m);
   const bool subpixel = 2.0 * focal * r_m / p_C.z < 1.0;
   s.size_px = subpixel ? 1.0 : 2.0 * sprite_scale * focal * r_m / z_near + 2.0;
-  // Every hit lies at depth >= z_near, so the fragment shader's depth is
-  // never nearer than this (its layout(depth_greater) promise, which lets a
-  // GPU reject hidden fragments before shading them); 0.1% nearer covers the
-  // rounding of the clip-to-window depth transform.
-  s.depth_floor = 0.999 * z_near * depth_scale;
+  // Every hit lies at depth >= p_C.z - r_m (unclamped), so the fragment
+  // shader's depth is never nearer than this (its layout(depth_greater)
+  // promise, which lets a GPU reject hidden fragments before shading them);
+  // 0.1% and 2^-22 nearer cover the rounding of the clip-to-window transform.
+  s.depth_floor = max(0.0, 0.999 * (p_C.z - r_m) * depth_scale - 2.4e-7);
   const vec3 d_W = p_W - volume_center_W;
   const bool inside = max(max(abs(d_W.x), abs(d_W.y)), abs(d_W.z)) <= half_volume_m;
   disk_p_C = p_C;

@@ -516,7 +516,11 @@ request_ack_t NbvTask::Observe(int64_t request_id, int64_t after_utime, const Ei
                                                bus_.Publish(channels_.observe, observe);
                                              },
                                              "OBSERVE");
-    if (ack.status != request_ack_t::STATUS_FAILED || failed >= params_.observe_failed_retries) return ack;
+    // Only a shortage of frames is worth another try (a failure after the
+    // frames, such as the collision map's, would come again).
+    const bool short_of_frames =
+        ack.status == request_ack_t::STATUS_FAILED && ack.frames_integrated < observe.num_frames;
+    if (!short_of_frames || failed >= params_.observe_failed_retries) return ack;
     // The arm still stands where it was: later frames can make it up. A new
     // id, as the tsdf answers a repeated one from its cache.
     FRONTEL_LOG(Warn) << ack.error << "; OBSERVE again (" << failed + 1 << " of " << params_.observe_failed_retries

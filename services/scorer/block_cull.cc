@@ -45,6 +45,10 @@ BlockCuller::BlockCuller(const PinholeCamera& frustum, const View& view, double 
     const Eigen::Vector3d s((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 4) ? 1 : -1);
     counted_far_m_ = std::max(counted_far_m_, (view.volume_center_W + half * s - eye_W).norm());
   }
+  // A sub-pixel disk writes its centre's depth at the pixel nearest its
+  // centre, whose ray is up to half a pixel off: depth along one ray and
+  // distance along another differ by up to that angle.
+  counted_far_m_ *= 1 + 1 / std::min(frustum.fx, frustum.fy);
 }
 
 bool BlockCuller::MayMatter(const Eigen::Vector3f& center_W, double radius_m, Eigen::Vector3d* center_C) const {

@@ -25,6 +25,9 @@ constexpr int kTilePx = 16;
 constexpr double kSpanRadiusMargin = 1e-3;
 constexpr int kSpanPixelMargin = 1;
 constexpr int kSpanMinSpritePixels = 8;
+// The projected bounding box of a disk is widened by this (pixels) for the
+// float rounding of the projection.
+constexpr float kBoxSlackPx = 0.01f;
 // Views whose centres, optical axes and volumes agree this closely share a render.
 constexpr double kSameCentreM = 1e-6;
 constexpr double kSameAxis = 1e-6;
@@ -182,17 +185,21 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   // box (half extents r sqrt(1 - n_a^2), a little enlarged): a facing disk
   // fills its box's projection, and the sprite is up to 1.6 times larger.
   {
-    const float rm = r * static_cast<float>(1 + kSpanRadiusMargin);
-    const float ex = rm * std::sqrt(std::max(0.0f, 1 - n.x() * n.x()));
-    const float ey = rm * std::sqrt(std::max(0.0f, 1 - n.y() * n.y()));
-    const float ez = rm * std::sqrt(std::max(0.0f, 1 - n.z() * n.z()));
+    // sqrt(n_b^2 + n_c^2) rather than sqrt(1 - n_a^2): no cancellation when
+    // n is near an axis (a float n may even have n_a = 1 while the disk
+    // still has a width).
+    const float rm = r * static_cast<float>(1 + kSpanRadiusMargin) / n.norm();
+    const float ex = rm * std::sqrt(n.y() * n.y() + n.z() * n.z());
+    const float ey = rm * std::sqrt(n.x() * n.x() + n.z() * n.z());
+    const float ez = rm * std::sqrt(n.x() * n.x() + n.y() * n.y());
     const float z0 = p.z() - ez, z1 = p.z() + ez;
     if (z0 > kNearClipM) {
       const float xl = p.x() - ex, xh = p.x() + ex, yl = p.y() - ey, yh = p.y() + ey;
-      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx)));
-      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx)));
-      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy)));
-      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy)));
+      const float slack = kBoxSlackPx;
+      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx - slack)));
+      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx + slack)));
+      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - slack)));
+      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + slack)));
       if (i0 > i1 || j0 > j1) return 0;
     }
   }
@@ -249,8 +256,10 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
 }
 
 // Splats disks [first, last) in order; returns the pixels tested. Built
-// twice: for AVX2 + FMA (8 pixels per instruction in the inner loop), used
-// where the CPU has them, and for baseline x86-64 (or any other target).
+// twice: for AVX2 (8 pixels per instruction in the inner loop), used where
+// the CPU has it, and for baseline x86-64 (or any other target). No FMA:
+// contracted multiply-adds round differently, and the image must not depend
+// on the CPU it was rendered on.
 int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, Target* target) {
   int64_t tested = 0;
   for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
@@ -259,7 +268,7 @@ int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, 
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FRONTEL_SPLAT_AVX2 1
-__attribute__((target("avx2,fma"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
+__attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
                                                             Target* target) {
   int64_t tested = 0;
   for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
@@ -269,7 +278,7 @@ __attribute__((target("avx2,fma"))) int64_t SplatDisksAvx2(const Disk* first, co
 
 int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
 #ifdef FRONTEL_SPLAT_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
   if (avx2) return SplatDisksAvx2(first, last, f, target);
 #endif
   return SplatDisksBaseline(first, last, f, target);

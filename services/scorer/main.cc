@@ -10,6 +10,7 @@
 //     camera defaults to the paper's virtual sensor, the predicted volume to
 //     a 1.5 m cube on the point looked at.
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -54,7 +55,8 @@ int Image(int argc, char** argv) {
   View view;
   view.volume_center_W = Point(args, "volume-center", target);
   view.volume_size_m = args.Double("volume-size", 1.5);
-  if (!(view.volume_size_m > 0)) throw std::invalid_argument("--volume-size must be > 0");
+  if (!(view.volume_size_m > 0) || !std::isfinite(view.volume_size_m))
+    throw std::invalid_argument("--volume-size must be a finite number > 0");
   PinholeCamera camera = PaperVirtualCamera();
   camera.width = static_cast<int>(args.Int("width", camera.width));
   camera.height = static_cast<int>(args.Int("height", camera.height));
@@ -66,6 +68,7 @@ int Image(int argc, char** argv) {
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   args.Finish();
   const auto params = system.ServiceParams<ScorerParams>(kProcess);
+  params.Check();
   view.X_WC = LookAt(eye, target, roll_rad);
   const CpuSplatter splatter(camera, params.threads);  // throws for a bad camera
   const map::MapStore store = [&] {

@@ -76,7 +76,7 @@ class SimDepthCamera {
   cv::Mat CaptureMillimetres(const Eigen::Isometry3d& X_WC) { return DepthToMillimetres(Capture(X_WC)); }
 
   const PinholeCamera& camera() const { return camera_; }
-  DepthRenderer& renderer() { return renderer_; }
+  const DepthRenderer& renderer() const { return renderer_; }
 
  private:
   PinholeCamera camera_;

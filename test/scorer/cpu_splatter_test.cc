@@ -109,6 +109,53 @@ TEST(CpuSplatter, ObliqueDisksAreEllipsesNotSquares) {
   EXPECT_LT(gain, 0.02 * M_PI * 0.01);
 }
 
+// A disk whose normal is within a hair of a camera axis, so that in float
+// one component is exactly 1: the extent of its bounding box along that
+// axis must not vanish. Every pixel whose ray meets it well inside (double
+// precision) and that the float ray test accepts is drawn.
+TEST(CpuSplatter, NearlyEdgeOnDiskKeepsEveryPixelItCovers) {
+  PinholeCamera camera = PaperVirtualCamera();
+  camera.min_range_m = 0.05;  // the disks are nearer than the sensor's 0.5 m
+  const CpuSplatter splatter(camera, 1);
+  View view;  // the camera frame is the world frame
+  view.volume_center_W = Eigen::Vector3d(0, 0, 0.5);
+  view.volume_size_m = 2;
+  // Disks (camera frame: centre, normal, radius) a random search found the
+  // sqrt(1 - n_a^2) extent lost.
+  const float cases[][7] = {{-0.163232f, 0.00559259f, 0.329579f, 3.4003e-05f, 1.0f, 0.000259998f, 0.0185304f},
+                            {0.199526f, -0.00584537f, 0.904093f, 0.000172485f, 1.0f, -0.000269281f, 0.0215938f},
+                            {-0.00634506f, -0.256294f, 0.496286f, 1.0f, 5.74547e-05f, -7.39125e-05f, 0.0190505f},
+                            {-0.00214797f, 0.0149158f, 0.502933f, 1.0f, 9.73215e-05f, -0.000217592f, 0.0472466f}};
+  int checked = 0;
+  for (const auto& c : cases) {
+    Disk d;
+    d.p_W = Eigen::Vector3f(c[0], c[1], c[2]);
+    d.n_W = Eigen::Vector3f(c[3], c[4], c[5]);  // unit to float precision, one component exactly 1
+    d.radius_m = c[6];
+    d.frontel = true;
+    const ViewImage image = splatter.Render(std::vector<Disk>{d}, view);
+    const Eigen::Vector3d p = d.p_W.cast<double>(), n = d.n_W.cast<double>().normalized();
+    for (int v = 0; v < camera.height; ++v)
+      for (int u = 0; u < camera.width; ++u) {
+        const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1);
+        const double t = n.dot(p) / n.dot(ray);
+        if (!(t > 0) || (t * ray - p).norm() > d.radius_m) continue;
+        // Edge-on, the float ray test itself misses some of those: only
+        // pixels it accepts (the same arithmetic as the splatter's) count.
+        const float dx = (static_cast<float>(u) - static_cast<float>(camera.cx)) / static_cast<float>(camera.fx);
+        const float dy = (static_cast<float>(v) - static_cast<float>(camera.cy)) / static_cast<float>(camera.fy);
+        const Eigen::Vector3f pf = d.p_W, nf = d.n_W;
+        const float tf = nf.dot(pf) / (nf.x() * dx + nf.y() * dy + nf.z());
+        const float qx = tf * dx - pf.x(), qy = tf * dy - pf.y(), qz = tf - pf.z();
+        if (!(qx * qx + qy * qy + qz * qz <= d.radius_m * d.radius_m)) continue;
+        ++checked;
+        EXPECT_LT(image.o[static_cast<size_t>(v) * camera.width + u], 0.0f)
+            << "pixel (" << u << ", " << v << ") of the disk at " << p.transpose();
+      }
+  }
+  EXPECT_GT(checked, 0);
+}
+
 TEST(CpuSplatter, ThreadedScoringMatchesOneViewAtATime) {
   const PinholeCamera camera = QuarterCamera();
   const CpuSplatter threaded(camera, 4), single(camera, 1);
