@@ -48,8 +48,6 @@ class BlockCuller {
   /// Margin added to a bounding sphere at camera-frame centre c_C, m.
   static double Margin(const Eigen::Vector3d& c_C) { return kCullMarginM + kCullMarginRelative * c_C.norm(); }
 
-  const Eigen::Isometry3d& X_CW() const { return X_CW_; }
-
  private:
   PinholeCamera frustum_;
   Eigen::Isometry3d X_CW_;

@@ -182,12 +182,11 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
 
   const Eigen::Vector3f n = f.R_CW * disk.n_W;
   // Only the sprite's pixels inside the projection of the disk's bounding
-  // box (half extents r sqrt(1 - n_a^2), a little enlarged): a facing disk
-  // fills its box's projection, and the sprite is up to 1.6 times larger.
+  // box (half extents r sqrt(n_b^2 + n_c^2) / |n|, a little enlarged): a
+  // facing disk fills its box's projection, and the sprite is up to 1.6
+  // times larger. Not r sqrt(1 - n_a^2): that cancels when n is near an axis
+  // (a float n may even have n_a = 1 while the disk still has a width).
   {
-    // sqrt(n_b^2 + n_c^2) rather than sqrt(1 - n_a^2): no cancellation when
-    // n is near an axis (a float n may even have n_a = 1 while the disk
-    // still has a width).
     const float rm = r * static_cast<float>(1 + kSpanRadiusMargin) / n.norm();
     const float ex = rm * std::sqrt(n.y() * n.y() + n.z() * n.z());
     const float ey = rm * std::sqrt(n.x() * n.x() + n.z() * n.z());
@@ -195,11 +194,10 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
     const float z0 = p.z() - ez, z1 = p.z() + ez;
     if (z0 > kNearClipM) {
       const float xl = p.x() - ex, xh = p.x() + ex, yl = p.y() - ey, yh = p.y() + ey;
-      const float slack = kBoxSlackPx;
-      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx - slack)));
-      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx + slack)));
-      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - slack)));
-      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + slack)));
+      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx - kBoxSlackPx)));
+      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx + kBoxSlackPx)));
+      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - kBoxSlackPx)));
+      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + kBoxSlackPx)));
       if (i0 > i1 || j0 > j1) return 0;
     }
   }
@@ -260,19 +258,22 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
 // the CPU has it, and for baseline x86-64 (or any other target). No FMA:
 // contracted multiply-adds round differently, and the image must not depend
 // on the CPU it was rendered on.
-int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+[[gnu::always_inline]] inline int64_t SplatRange(const Disk* first, const Disk* last, const Frame& f,
+                                                 Target* target) {
   int64_t tested = 0;
   for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
   return tested;
+}
+
+int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+  return SplatRange(first, last, f, target);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FRONTEL_SPLAT_AVX2 1
 __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
                                                             Target* target) {
-  int64_t tested = 0;
-  for (const Disk* d = first; d != last; ++d) tested += SplatDisk(*d, f, target);
-  return tested;
+  return SplatRange(first, last, f, target);
 }
 #endif
 

@@ -258,8 +258,10 @@ int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* qu
   int64_t culled = 0;
   const BlockCuller culler(camera_, view, max_disk_radius_m_);
   for (const BlockRange& b : blocks_) {
-    Eigen::Vector3d c_C = X_CW * b.center_W.cast<double>();
-    if (cull && !culler.MayMatter(b.center_W, b.radius_m, &c_C)) {
+    Eigen::Vector3d c_C;
+    if (!cull) {
+      c_C = X_CW * b.center_W.cast<double>();
+    } else if (!culler.MayMatter(b.center_W, b.radius_m, &c_C)) {
       ++culled;
       continue;
     }

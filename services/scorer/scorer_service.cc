@@ -107,6 +107,9 @@ ScorerService::~ScorerService() {
   sync_->client().on_block_changed = nullptr;
 }
 
+namespace {
+
+// A map block as disks (surfels, then frontels); bounds left to SplitIntoCells.
 DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block) {
   DiskBlock out;
   out.key = key;
@@ -121,9 +124,10 @@ DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block) {
       out.disks.push_back(d);
     }
   }
-  ComputeBounds(&out);
   return out;
 }
+
+}  // namespace
 
 std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m) {
   std::vector<DiskBlock> out;

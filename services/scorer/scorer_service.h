@@ -31,8 +31,6 @@
 
 namespace frontel::scorer {
 
-/// A map block as disks (surfels, then frontels), with its bounds.
-DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block);
 /// A whole map (a replica or a snapshot's blocks) as the scorer draws it:
 /// blocks split into culling cells of cull_cell_m (SplitIntoCells).
 std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m);
