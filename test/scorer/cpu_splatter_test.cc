@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
 #include <random>
 
 #include "frontel/common/view_sampling.h"
@@ -222,19 +221,9 @@ std::vector<DiskBlock> SpreadScene(const Eigen::Vector3f& poi) {
     d.frontel = i % 3 == 0;
     disks.push_back(d);
   }
-  std::map<std::array<int32_t, 3>, DiskBlock> by_key;
-  for (const Disk& d : disks) {
-    std::array<int32_t, 3> key;
-    for (int k = 0; k < 3; ++k) key[k] = static_cast<int32_t>(std::floor(d.p_W[k] / 0.25f));
-    by_key[key].key = key;
-    by_key[key].disks.push_back(d);
-  }
-  std::vector<DiskBlock> blocks;
-  for (auto& [key, block] : by_key) {
-    ComputeBounds(&block);
-    blocks.push_back(std::move(block));
-  }
-  return blocks;
+  DiskBlock all;
+  all.disks = std::move(disks);
+  return SplitIntoCells(std::move(all), 0.25);  // as the map's 0.25 m blocks
 }
 
 TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {

@@ -10,11 +10,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <map>
 #include <random>
 
 #include "frontel/common/view_sampling.h"
 #include "services/scorer/cpu_splatter.h"
+#include "services/scorer/block_cull.h"
 #include "services/scorer/gl_splatter.h"
 #include "services/scorer/view_image_png.h"
 
@@ -188,19 +188,9 @@ std::vector<DiskBlock> MixedScene(const Eigen::Vector3f& poi) {
     d.frontel = i % 2 == 0;
     disks.push_back(d);
   }
-  std::map<std::array<int32_t, 3>, DiskBlock> by_key;
-  for (const Disk& d : disks) {
-    std::array<int32_t, 3> key;
-    for (int k = 0; k < 3; ++k) key[k] = static_cast<int32_t>(std::floor(d.p_W[k] / 0.25f));
-    by_key[key].key = key;
-    by_key[key].disks.push_back(d);
-  }
-  std::vector<DiskBlock> blocks;
-  for (auto& [key, block] : by_key) {
-    ComputeBounds(&block);
-    blocks.push_back(std::move(block));
-  }
-  return blocks;
+  DiskBlock all;
+  all.disks = std::move(disks);
+  return SplitIntoCells(std::move(all), 0.25);  // as the map's 0.25 m blocks
 }
 
 std::vector<View> SomeViews(const Eigen::Vector3f& poi, size_t step) {
