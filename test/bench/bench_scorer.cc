@@ -27,7 +27,6 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
-#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -35,6 +34,7 @@
 #include <vector>
 
 #include "../scorer/tsdf_map.h"
+#include "frontel/common/cli.h"
 #include "frontel/common/machine.h"
 #include "frontel/common/view_sampling.h"
 #include "frontel/tsdf/fusion.h"
@@ -189,38 +189,18 @@ std::vector<T> EvenSubset(const std::vector<T>& all, int n) {
 std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("null"); }
 
 int Run(int argc, char** argv) {
-  std::string out_path;
-  int frames = 16, raycast_views = 16, gl_views = 16, octomap_views = 8, cull_check_views = 8, repeat = 3;
-  std::string skip;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&](const std::string& key) -> std::optional<std::string> {
-      if (arg.rfind(key + "=", 0) == 0) return arg.substr(key.size() + 1);
-      if (arg == key && i + 1 < argc) return std::string(argv[++i]);
-      return std::nullopt;
-    };
-    if (auto v = value("--benchmark_out")) {
-      out_path = *v;
-    } else if (auto f = value("--benchmark_out_format")) {
-      if (*f != "json") throw std::invalid_argument("bench_scorer writes json only");
-    } else if (auto n = value("--frames")) {
-      frames = std::stoi(*n);
-    } else if (auto r = value("--raycast-views")) {
-      raycast_views = std::stoi(*r);
-    } else if (auto g = value("--gl-views")) {
-      gl_views = std::stoi(*g);
-    } else if (auto o = value("--octomap-views")) {
-      octomap_views = std::stoi(*o);
-    } else if (auto c = value("--cull-check-views")) {
-      cull_check_views = std::stoi(*c);
-    } else if (auto n = value("--repeat")) {
-      repeat = std::max(1, std::stoi(*n));
-    } else if (auto k = value("--skip")) {
-      skip = *k;
-    } else {
-      throw std::invalid_argument("unknown argument " + arg);
-    }
-  }
+  CommandLine args(argc, argv, 1, {});
+  const std::string out_path = args.String("benchmark_out", "");
+  if (args.String("benchmark_out_format", "json") != "json") throw std::invalid_argument("bench_scorer writes json only");
+  const int frames = static_cast<int>(args.Int("frames", 16));
+  const int raycast_views = static_cast<int>(args.Int("raycast-views", 16));
+  const int gl_views = static_cast<int>(args.Int("gl-views", 16));
+  const int octomap_views = static_cast<int>(args.Int("octomap-views", 8));
+  const int cull_check_views = static_cast<int>(args.Int("cull-check-views", 8));
+  const int repeat = std::max(1, static_cast<int>(args.Int("repeat", 3)));
+  const std::string skip = args.String("skip", "");
+  args.Finish();
+  if (!args.positional().empty()) throw std::invalid_argument("unknown argument " + args.positional().front());
   const std::string machine = Machine();
   auto skipped = [&](const std::string& part) { return ("," + skip + ",").find("," + part + ",") != std::string::npos; };
 #ifndef FRONTEL_SIM_WITH_GL

@@ -21,7 +21,6 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
-#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -29,6 +28,7 @@
 
 #include "../tsdf/open3d_reference.h"
 #include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
+#include "frontel/common/cli.h"
 #include "frontel/common/machine.h"
 #include "frontel/common/depth_image.h"
 #include "services/sensor/dataset.h"
@@ -110,46 +110,24 @@ struct Record {
 };
 
 int Run(int argc, char** argv) {
-  std::string out_path, data_dir;
-  int frames = 40, repeat = 1;
-  bool with_open3d = true;  // --open3d 0 times ours alone (profiling)
-  bool with_shift = true;   // --shift 0 skips the shift record
+  CommandLine args(argc, argv, 1, {});
+  const std::string out_path = args.String("benchmark_out", "");
+  if (args.String("benchmark_out_format", "json") != "json") throw std::invalid_argument("bench_tsdf writes json only");
+  int frames = static_cast<int>(args.Int("frames", 40));
+  const int repeat = static_cast<int>(args.Int("repeat", 1));
+  const bool with_shift = args.Int("shift", 1) != 0;    // --shift 0 skips the shift record
+  const bool with_open3d = args.Int("open3d", 1) != 0;  // --open3d 0 times ours alone (profiling)
+  const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
+  const int views = static_cast<int>(args.Int("views", kLatitudes * kLongitudes * kRolls));
+  std::string data_dir = args.String("data", "");
   std::vector<int> sizes = {256, 512};
-  int stride = RayCastParams{}.ray_stride;  // the config default unless --stride
-  int views = kLatitudes * kLongitudes * kRolls;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&](const std::string& key) -> std::optional<std::string> {
-      if (arg.rfind(key + "=", 0) == 0) return arg.substr(key.size() + 1);
-      if (arg == key && i + 1 < argc) return std::string(argv[++i]);
-      return std::nullopt;
-    };
-    if (auto v = value("--benchmark_out")) {
-      out_path = *v;
-    } else if (auto f = value("--benchmark_out_format")) {
-      if (*f != "json") throw std::invalid_argument("bench_tsdf writes json only");
-    } else if (auto n = value("--frames")) {
-      frames = std::stoi(*n);
-    } else if (auto r = value("--repeat")) {
-      repeat = std::stoi(*r);
-    } else if (auto sh = value("--shift")) {
-      with_shift = *sh != "0";
-    } else if (auto o = value("--open3d")) {
-      with_open3d = *o != "0";
-    } else if (auto k = value("--stride")) {
-      stride = std::stoi(*k);
-    } else if (auto nv = value("--views")) {
-      views = std::stoi(*nv);
-    } else if (auto d = value("--data")) {
-      data_dir = *d;
-    } else if (auto s = value("--sizes")) {
-      sizes.clear();
-      std::stringstream list(*s);
-      for (std::string item; std::getline(list, item, ',');) sizes.push_back(std::stoi(item));
-    } else {
-      throw std::invalid_argument("bench_tsdf: unknown argument " + arg);
-    }
+  if (const std::string list = args.String("sizes", ""); !list.empty()) {
+    sizes.clear();
+    std::stringstream items(list);
+    for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
   }
+  args.Finish();
+  if (!args.positional().empty()) throw std::invalid_argument("bench_tsdf: unknown argument " + args.positional().front());
   if (data_dir.empty()) {
     const char* env = std::getenv("FRONTEL_DATA_DIR");
     const char* source = std::getenv("FRONTEL_SOURCE_DIR");
