@@ -11,6 +11,7 @@
 #include "frontel/common/view_sampling.h"
 #include "services/scorer/block_cull.h"
 #include "services/scorer/cpu_splatter.h"
+#include "quarter_camera.h"
 
 namespace frontel::scorer {
 namespace {
@@ -26,16 +27,7 @@ View LookingAlongX(double volume_size = 10.0) {
   return view;
 }
 
-/// The paper's virtual sensor at a quarter of its resolution (fast tests).
-PinholeCamera QuarterCamera() {
-  PinholeCamera camera = PaperVirtualCamera();
-  camera.width = 140;
-  camera.height = 135;
-  camera.fx = camera.fy = 132;
-  camera.cx = 69.5;
-  camera.cy = 67;
-  return camera;
-}
+using test::QuarterCamera;
 
 Disk DiskAt(double x, double radius, bool frontel, Eigen::Vector3f normal = Eigen::Vector3f(-1, 0, 0)) {
   Disk d;

@@ -19,6 +19,7 @@
 #include "frontel/common/view_sampling.h"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
+#include "quarter_camera.h"
 #include "services/scorer/scorer_service.h"
 #include "support/test_support.h"
 
@@ -27,18 +28,6 @@ namespace {
 
 constexpr double kTimeoutS = 10.0;
 constexpr double kBlockSizeM = 0.25;
-
-PinholeCamera SmallCamera() {
-  PinholeCamera c;
-  c.width = 140;
-  c.height = 135;
-  c.fx = c.fy = 132;
-  c.cx = 69.5;
-  c.cy = 67;
-  c.min_range_m = 0.5;
-  c.max_range_m = 4.0;
-  return c;
-}
 
 const Eigen::Vector3d kPoi(1, 0, 0.8);
 
@@ -102,7 +91,7 @@ score_request_t MakeRequest(int64_t id, const std::vector<View>& views, int64_t 
   r.request_id = id;
   r.method = score_request_t::METHOD_SRP;
   r.min_map_version = min_map_version;
-  r.intrinsics = CameraToLcm(SmallCamera());
+  r.intrinsics = CameraToLcm(test::QuarterCamera());
   r.num_views = static_cast<int32_t>(views.size());
   for (const auto& v : views) {
     r.X_WC.push_back(PoseToLcm(v.X_WC));
@@ -191,7 +180,7 @@ TEST_F(ScorerServiceTest, GainsEqualTheSplatterOnTheSameDisksAndRepeatsAreNotRes
   EXPECT_EQ(r.map_version, 1);
   ASSERT_EQ(r.num_views, static_cast<int32_t>(views.size()));
 
-  const CpuSplatter splatter(SmallCamera(), 2);
+  const CpuSplatter splatter(test::QuarterCamera(), 2);
   const std::vector<float> expected = splatter.Score(DisksOf(reference), views);
   double total = 0;
   for (int i = 0; i < r.num_views; ++i) {
@@ -294,7 +283,7 @@ TEST_F(ScorerServiceTest, GlBackendAgreesWithTheCpuAndUploadsOncePerMapVersion) 
   ASSERT_EQ(r.status, score_result_t::STATUS_OK) << r.error;
   EXPECT_EQ(r.backend, "gl");
   ASSERT_EQ(r.num_views, static_cast<int32_t>(views.size()));
-  const CpuSplatter splatter(SmallCamera(), 2);
+  const CpuSplatter splatter(test::QuarterCamera(), 2);
   const std::vector<float> expected = splatter.Score(DisksOf(reference), views);
   for (int i = 0; i < r.num_views; ++i) {
     EXPECT_NEAR(r.gains[i], expected[i], kGlGainTolerance * expected[i] + 1e-7) << "view " << i;
