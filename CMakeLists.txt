@@ -36,6 +36,9 @@ add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(procman)
 
+if(FRONTEL_BUILD_TESTS OR FRONTEL_BUILD_BENCHMARKS)
+  add_subdirectory(test/support)  # frontel_test_paths: where tests and benchmarks find their data
+endif()
 if(FRONTEL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -28,6 +28,12 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-deputy";
+constexpr char kUsage[] =
+    "usage: frontel-deputy [--id ID] [--allow PROCESS_SET.cfg] [--key KEY_FILE] [--config FILE]\n"
+    "           run the commands a procman sheriff orders on this host\n"
+    "  --id     deputy id (default: the hostname)\n"
+    "  --allow  run only exec strings that appear in this process-set file\n"
+    "  --key    run only orders signed (HMAC-SHA256) with this shared key\n";
 
 void ReportCounters(Heartbeat& heartbeat, const procman::DeputyCounters& c) {
   heartbeat.SetCounter("orders_accepted", c.orders_accepted);
@@ -50,15 +56,10 @@ int Main(int argc, char** argv) {
     const std::string allow = args.String("allow", "");
     const std::string key = args.String("key", "");
     args.Finish();
-    if (!args.positional().empty())
-      throw std::invalid_argument("unexpected argument '" + args.positional()[0] + "'");
     if (!allow.empty()) params.allowed_exec = procman::LoadAllowList(allow);
     if (!key.empty()) params.hmac_key = procman::LoadKeyFile(key);
   } catch (const std::exception& e) {
-    std::fprintf(stderr,
-                 "%s: %s\nusage: %s [--id ID] [--allow PROCESS_SET.cfg] [--key KEY_FILE] [--config FILE]\n",
-                 kProcess, e.what(), kProcess);
-    return 2;
+    throw UsageError(e.what());  // a bad config, allow list or key file is bad usage too
   }
   InstallStopSignals();
   std::signal(SIGPIPE, SIG_IGN);
@@ -92,5 +93,5 @@ int Main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   return frontel::RunMain(
-      "frontel-deputy", [&] { return frontel::Main(argc, argv); }, 1);
+      frontel::kProcess, frontel::kUsage, argc, argv, [&] { return frontel::Main(argc, argv); }, 1);
 }

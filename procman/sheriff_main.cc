@@ -39,6 +39,20 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-sheriff";
+constexpr char kUsage[] =
+    "usage: frontel-sheriff PROCESS_SET.cfg [--script NAME [--exit-when-done] [--script-timeout S]]\n"
+    "                       [--lone [--deputy-id ID]] [--observer] [--start all|ID,GROUP...]\n"
+    "                       [--output all|ID,ID...] [--table-period S] [--no-table] [--for S]\n"
+    "                       [--id ID] [--key KEY_FILE] [--config FILE]\n"
+    "           load a process set, drive the deputies, show a status table\n"
+    "  --script          run this script of the process set\n"
+    "  --exit-when-done  exit when the script ends: 0 if it completed and no command failed, else 1\n"
+    "  --lone            embed a deputy and run every command on it (single machine)\n"
+    "  --observer        only watch: send no orders\n"
+    "  --start           start these commands or groups (or all) once their deputies are heard\n"
+    "  --output          stream these commands' output (prefixed with the command id)\n"
+    "  --for             exit after S seconds (0: run until SIGINT/SIGTERM)\n"
+    "  --key             sign orders with this shared key\n";
 
 std::string LastExit(const procman::CommandView& view) {
   if (view.actual_runid == 0 || view.pid != 0) return "-";
@@ -106,9 +120,9 @@ int Main(int argc, char** argv) {
     no_table = args.Flag("no-table");
     duration_s = args.Double("for", 0);
     const std::string key = args.String("key", "");
+    const std::string process_set = args.Positional(1, 1, "one process-set file")[0];
     args.Finish();
-    if (args.positional().size() != 1) throw std::invalid_argument("expected one process-set file");
-    config = procman::SheriffConfig::LoadFile(args.positional()[0]);
+    config = procman::SheriffConfig::LoadFile(process_set);
     if (!script_name.empty() && !config.scripts.count(script_name)) {
       throw std::invalid_argument("no script '" + script_name + "' in " + config.source);
     }
@@ -126,6 +140,8 @@ int Main(int argc, char** argv) {
       throw std::invalid_argument("--table-period and --script-timeout must be > 0, --for >= 0");
     }
     if (!key.empty()) params.hmac_key = procman::LoadKeyFile(key);
+  } catch (const UsageError&) {
+    throw;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", kProcess, e.what());
     return 2;
@@ -237,5 +253,5 @@ int Main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   return frontel::RunMain(
-      "frontel-sheriff", [&] { return frontel::Main(argc, argv); }, 1);
+      frontel::kProcess, frontel::kUsage, argc, argv, [&] { return frontel::Main(argc, argv); }, 1);
 }

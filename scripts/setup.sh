@@ -2,6 +2,9 @@
 # Installs every Debian package frontel's build, tests, demo and benchmarks need.
 # Idempotent: packages already present are skipped, and apt-get runs only when
 # something is missing. Run as root (or with sudo available).
+#   scripts/setup.sh          install what is missing
+#   scripts/setup.sh --list   print the package list, one a line (the
+#                             setup-closure test checks the build against it)
 set -euo pipefail
 
 PACKAGES=(
@@ -18,8 +21,9 @@ PACKAGES=(
   # headless rendering (EGL; Mesa llvmpipe where there is no GPU)
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   # physics, collision, kinematics, planning, mapping, meshes, robot model
-  libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev libompl-dev libboost-serialization-dev
-  liboctomap-dev libassimp-dev liburdfdom-dev
+  libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev liboctomap-dev libassimp-dev liburdfdom-dev
+  # OMPL: its CMake config links boost serialization, filesystem and system and ODE by path
+  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   # comparison benchmarks
   libopen3d-dev
   # tests and benchmarks
@@ -27,6 +31,12 @@ PACKAGES=(
   # isolated networks, fault injection, headless GUI checks
   iproute2 nftables util-linux xvfb x11-apps x11-utils imagemagick
 )
+
+case "${1:-}" in
+  "") ;;
+  --list) printf '%s\n' "${PACKAGES[@]}"; exit 0 ;;
+  *) echo "usage: scripts/setup.sh [--list]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -9,6 +9,7 @@ CommandLine::CommandLine(int argc, char** argv, int first, std::set<std::string>
     : flags_(std::move(flags)) {
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (arg.size() > 1 && arg[0] == '-' && arg[1] != '-') throw UsageError("unknown option " + arg);
     if (arg.rfind("--", 0) != 0) {
       positional_.push_back(arg);
       continue;
@@ -20,12 +21,12 @@ CommandLine::CommandLine(int argc, char** argv, int first, std::set<std::string>
       name = name.substr(0, eq);
     }
     if (flags_.count(name)) {
-      if (value) throw std::invalid_argument("option --" + name + " takes no value");
+      if (value) throw UsageError("option --" + name + " takes no value");
       flags_given_.insert(name);
       continue;
     }
     if (!value) {
-      if (i + 1 >= argc) throw std::invalid_argument("option --" + name + " needs a value");
+      if (i + 1 >= argc) throw UsageError("option --" + name + " needs a value");
       value = argv[++i];
     }
     values_[name] = *value;
@@ -54,7 +55,7 @@ double CommandLine::Double(const std::string& name, double fallback) {
     used = 0;
   }
   if (used != text->size() || !std::isfinite(value)) {
-    throw std::invalid_argument("option --" + name + ": '" + *text + "' is not a finite number");
+    throw UsageError("option --" + name + ": '" + *text + "' is not a finite number");
   }
   return value;
 }
@@ -69,8 +70,7 @@ long CommandLine::Int(const std::string& name, long fallback) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text->size())
-    throw std::invalid_argument("option --" + name + ": '" + *text + "' is not an integer");
+  if (used != text->size()) throw UsageError("option --" + name + ": '" + *text + "' is not an integer");
   return value;
 }
 
@@ -79,12 +79,24 @@ bool CommandLine::Flag(const std::string& name) {
   return flags_given_.count(name) > 0;
 }
 
+const std::vector<std::string>& CommandLine::Positional(size_t min, size_t max, const std::string& what) {
+  positional_asked_ = true;
+  if (positional_.size() < min || positional_.size() > max) {
+    throw UsageError("expected " + what + ", got " + std::to_string(positional_.size()) + " argument" +
+                     (positional_.size() == 1 ? "" : "s"));
+  }
+  return positional_;
+}
+
 void CommandLine::Finish() const {
+  if (!positional_asked_ && !positional_.empty()) {
+    throw UsageError("unexpected argument '" + positional_.front() + "'");
+  }
   for (const auto& [name, value] : values_) {
-    if (!asked_.count(name)) throw std::invalid_argument("unknown option --" + name);
+    if (!asked_.count(name)) throw UsageError("unknown option --" + name);
   }
   for (const auto& name : flags_given_) {
-    if (!asked_.count(name)) throw std::invalid_argument("unknown option --" + name);
+    if (!asked_.count(name)) throw UsageError("unknown option --" + name);
   }
 }
 

@@ -2,7 +2,10 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+
+#include "frontel/common/cli.h"
 
 namespace frontel {
 namespace {
@@ -20,9 +23,20 @@ void InstallStopSignals() {
 
 bool StopRequested() { return g_stop_requested != 0; }
 
-int RunMain(const char* process, const std::function<int()>& main_fn, int failure_status) {
+int RunMain(const char* process, const char* usage, int argc, char** argv,
+            const std::function<int()>& main_fn, int failure_status) {
+  bool help = argc > 1 && std::strcmp(argv[1], "help") == 0;
+  for (int i = 1; i < argc; ++i)
+    help = help || !std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h");
+  if (help) {
+    std::fputs(usage, stdout);
+    return 0;
+  }
   try {
     return main_fn();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: %s\n%s", process, e.what(), usage);
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", process, e.what());
   } catch (...) {

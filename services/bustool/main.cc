@@ -32,6 +32,13 @@ namespace frontel {
 namespace {
 
 constexpr char kProcess[] = "frontel-bustool";
+constexpr char kUsage[] =
+    "usage: frontel-bustool echo    [--for S]               answer probes, publish a heartbeat\n"
+    "       frontel-bustool ping    [--count N] [--size B]  round trips with timeout and retry\n"
+    "                               [--large B]             one chunked payload of B bytes\n"
+    "       frontel-bustool monitor [--for S]               print the heartbeats on the bus\n"
+    "       frontel-bustool url                             print the LCM URL in effect\n"
+    "common options: --config FILE (system.yaml), --timeout S, --attempts N\n";
 
 ReassemblerLimits LimitsFrom(const BusParams& bus) {
   return {bus.chunk_timeout_s, bus.max_payload_bytes, bus.max_pending_chunk_bytes};
@@ -196,42 +203,27 @@ int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
-  if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::fprintf(
-        stderr,
-        "usage: frontel-bustool echo|ping|monitor|url [--config FILE] [--for S] [--count N] [--size B]\n"
-        "                       [--large B] [--timeout S] [--attempts N]\n");
-    return 2;
-  }
+  if (argc < 2) throw UsageError("no command given");
   const std::string mode = argv[1];
-  SystemConfig system;
+  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url")
+    throw UsageError("unknown command '" + mode + "'");
+  CommandLine args(argc, argv, 2, {});
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  const double duration_s = args.Double("for", 0);
+  const long count = args.Int("count", 10);
+  const long size = args.Int("size", 64);
+  const long large = args.Int("large", 0);
   RetryPolicy retry;
-  double duration_s = 0;
-  long count = 0, size = 0, large = 0;
-  try {
-    CommandLine args(argc, argv, 2, {});
-    system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
-    duration_s = args.Double("for", 0);
-    count = args.Int("count", 10);
-    size = args.Int("size", 64);
-    large = args.Int("large", 0);
-    retry.timeout_s = args.Double("timeout", retry.timeout_s);
-    retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
-    args.Finish();
-    if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url")
-      throw std::invalid_argument("unknown mode '" + mode + "'");
-    if (count < 0 || size < 0 || large < 0 || duration_s < 0)
-      throw std::invalid_argument("counts, sizes and durations must be >= 0");
-    if (!(retry.timeout_s > 0) || retry.max_attempts < 1)
-      throw std::invalid_argument("--timeout must be > 0 and --attempts >= 1");
-    if (size > system.bus.chunk_size_bytes) {
-      throw std::invalid_argument("--size over the chunk limit (" +
-                                  std::to_string(system.bus.chunk_size_bytes) +
-                                  " bytes): use --large for chunked payloads");
-    }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "frontel-bustool: %s\n", e.what());
-    return 2;
+  retry.timeout_s = args.Double("timeout", retry.timeout_s);
+  retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
+  args.Finish();
+  if (count < 0 || size < 0 || large < 0 || duration_s < 0)
+    throw UsageError("counts, sizes and durations must be >= 0");
+  if (!(retry.timeout_s > 0) || retry.max_attempts < 1)
+    throw UsageError("--timeout must be > 0 and --attempts >= 1");
+  if (size > system.bus.chunk_size_bytes) {
+    throw UsageError("--size over the chunk limit (" + std::to_string(system.bus.chunk_size_bytes) +
+                     " bytes): use --large for chunked payloads");
   }
   if (mode == "url") {
     std::printf("%s\n", system.EffectiveLcmUrl().c_str());
@@ -250,6 +242,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-bustool", [&] { return frontel::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::kProcess, frontel::kUsage, argc, argv,
+                          [&] { return frontel::Main(argc, argv); });
 }

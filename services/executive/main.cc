@@ -17,6 +17,7 @@
 //   frontel-executive report PROGRESS.json TASK.yaml
 //       writes the report again from saved progress
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <octomap/OcTree.h>
@@ -36,6 +37,21 @@ namespace frontel::executive {
 namespace {
 
 constexpr char kProcess[] = "frontel-executive";
+constexpr char kUsage[] =
+    "usage: frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv]\n"
+    "                         [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]\n"
+    "           run the task (resuming its saved progress unless --fresh); exit 0 when it\n"
+    "           ended, 1 when it failed, 3 when aborted\n"
+    "       frontel-executive serve [--config FILE] [--method M] [--max-iterations N] [--fresh]\n"
+    "           run each task a TASK_COMMAND start names\n"
+    "       frontel-executive camera-pose Q1 .. Q6 [--config FILE]\n"
+    "           where the camera is at a joint position\n"
+    "       frontel-executive views TASK.yaml [--config FILE]\n"
+    "           the task's candidate views, their IK solutions and which are free of the fixtures\n"
+    "       frontel-executive slices FILE.bt [--step M]\n"
+    "           a collision map as text, one horizontal slice per step\n"
+    "       frontel-executive report PROGRESS.json TASK.yaml\n"
+    "           write the report again from saved progress\n";
 
 struct Setup {
   SystemConfig system;
@@ -102,24 +118,30 @@ int Main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "report") {
     CommandLine args(argc, argv, 2, {});
+    const auto files = args.Positional(2, 2, "PROGRESS.json and TASK.yaml");
     args.Finish();
-    if (args.positional().size() != 2) throw std::invalid_argument("usage: frontel-executive report PROGRESS.json TASK.yaml");
-    const TaskProgress p = LoadProgress(args.positional()[0]);
-    WriteReport(p, LoadTask(args.positional()[1]), p.run_folder);
+    const TaskProgress p = LoadProgress(files[0]);
+    WriteReport(p, LoadTask(files[1]), p.run_folder);
     std::printf("%s/report.md\n", p.run_folder.c_str());
     return 0;
   }
   if (mode == "camera-pose") {
     CommandLine args(argc, argv, 2, {});
     const Setup setup = LoadSetup(args.String("config", ""));
+    const auto joints = static_cast<size_t>(setup.robot->num_joints());
+    const auto& values = args.Positional(joints, joints, std::to_string(joints) + " joint positions (rad)");
     args.Finish();
-    const auto& values = args.positional();
-    if (static_cast<int>(values.size()) != setup.robot->num_joints()) {
-      throw std::invalid_argument("camera-pose needs " + std::to_string(setup.robot->num_joints()) +
-                                  " joint positions, rad");
-    }
     Eigen::VectorXd q(values.size());
-    for (size_t i = 0; i < values.size(); ++i) q[static_cast<Eigen::Index>(i)] = std::stod(values[i]);
+    for (size_t i = 0; i < values.size(); ++i) {
+      size_t used = 0;
+      try {
+        q[static_cast<Eigen::Index>(i)] = std::stod(values[i], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != values[i].size() || !std::isfinite(q[static_cast<Eigen::Index>(i)]))
+        throw UsageError("joint position '" + values[i] + "' is not a finite number");
+    }
     const std::string problem = setup.robot->CheckPosition(q);
     if (!problem.empty()) throw std::invalid_argument(problem);
     const Eigen::Isometry3d X_WC = setup.robot->Flange(q) * setup.robot_params.HandEye();
@@ -131,10 +153,11 @@ int Main(int argc, char** argv) {
   if (mode == "slices") {
     CommandLine args(argc, argv, 2, {});
     const double step = args.Double("step", 0.1);
+    const std::string file = args.Positional(1, 1, "one FILE.bt")[0];
     args.Finish();
-    if (args.positional().size() != 1) throw std::invalid_argument("slices needs one FILE.bt");
+    if (!(step > 0)) throw UsageError("--step must be > 0");
     octomap::OcTree tree(0.05);
-    if (!tree.readBinary(args.positional()[0])) throw std::runtime_error("cannot read " + args.positional()[0]);
+    if (!tree.readBinary(file)) throw std::runtime_error("cannot read " + file);
     double x0, y0, z0, x1, y1, z1;
     tree.getMetricMin(x0, y0, z0);
     tree.getMetricMax(x1, y1, z1);
@@ -155,9 +178,9 @@ int Main(int argc, char** argv) {
   if (mode == "views") {
     CommandLine args(argc, argv, 2, {});
     const Setup setup = LoadSetup(args.String("config", ""));
+    const std::string task_file = args.Positional(1, 1, "one TASK.yaml")[0];
     args.Finish();
-    if (args.positional().size() != 1) throw std::invalid_argument("views needs one TASK.yaml");
-    const TaskSpec task = LoadTask(args.positional()[0]);
+    const TaskSpec task = LoadTask(task_file);
     InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
     CollisionChecker checker(*setup.robot, setup.params.collision);
     checker.SetFixtures(SceneFixtures(sim::LoadScene(task.scene_file), setup.params.floor_z_m));
@@ -186,7 +209,7 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (mode != "run" && mode != "serve") {
-    throw std::invalid_argument("usage: frontel-executive run TASK.yaml [--method M] [--fresh] | serve | report");
+    throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
   }
   CommandLine args(argc, argv, 2, {"fresh"});
   const std::string config_file = args.String("config", "");
@@ -195,6 +218,7 @@ int Main(int argc, char** argv) {
   const bool fresh = args.Flag("fresh");
   const std::string report_dir = args.String("report-dir", "");
   const std::string state_dir = args.String("state-dir", "");
+  const std::string task_file = mode == "run" ? args.Positional(1, 1, "one TASK.yaml")[0] : "";
   args.Finish();
   Setup setup = LoadSetup(config_file);
   if (!report_dir.empty()) setup.params.report_dir = report_dir;
@@ -203,7 +227,7 @@ int Main(int argc, char** argv) {
     TaskSpec task = LoadTask(file);
     if (!method.empty()) {
       if (method != "srp" && method != "rcp" && method != "rcv") {
-        throw std::invalid_argument("--method must be srp, rcp or rcv, got '" + method + "'");
+        throw UsageError("--method must be srp, rcp or rcv, got '" + method + "'");
       }
       task.method = method;
     }
@@ -211,10 +235,7 @@ int Main(int argc, char** argv) {
     return task;
   };
   std::optional<TaskSpec> first;
-  if (mode == "run") {
-    if (args.positional().size() != 1) throw std::invalid_argument("run needs one TASK.yaml");
-    first = load_task(args.positional()[0]);  // bad task files fail before touching the bus
-  }
+  if (mode == "run") first = load_task(task_file);  // bad task files fail before touching the bus
   InstallStopSignals();
   Bus bus(setup.system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, setup.system.channels.heartbeat, kProcess, setup.system.bus.heartbeat_period_s);
@@ -248,6 +269,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::executive
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-executive", [&] { return frontel::executive::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::executive::kProcess, frontel::executive::kUsage, argc, argv,
+                          [&] { return frontel::executive::Main(argc, argv); });
 }

@@ -31,13 +31,13 @@ namespace {
 
 constexpr char kProcess[] = "frontel-map";
 
-int Usage() {
-  std::fprintf(stderr,
-               "usage: frontel-map [run] [--config FILE] [--snapshot-dir DIR] [--for S]\n"
-               "       frontel-map export --ply OUT [--snapshot FILE | --snapshot-dir DIR] [--config FILE]\n"
-               "       frontel-map inspect SNAPSHOT\n");
-  return 2;
-}
+constexpr char kUsage[] =
+    "usage: frontel-map [run] [--config FILE] [--snapshot-dir DIR] [--for S]\n"
+    "           serve MAP_DELTA and MAP_SYNC_REQUEST; MAP_STATUS, HEARTBEAT out\n"
+    "       frontel-map export --ply OUT [--snapshot FILE | --snapshot-dir DIR] [--config FILE]\n"
+    "           the newest good snapshot (or FILE) as PLY\n"
+    "       frontel-map inspect SNAPSHOT\n"
+    "           counts, bounds and version of a snapshot file\n";
 
 int Inspect(const std::string& path) {
   MapStore store = ReadSnapshot(path);
@@ -80,17 +80,17 @@ int Main(int argc, char** argv) {
     mode = argv[1];
     first = 2;
   }
-  if (mode == "help" || (argc > 1 && std::string(argv[1]) == "--help")) return Usage();
-  if (mode != "run" && mode != "export" && mode != "inspect") return Usage();
+  if (mode != "run" && mode != "export" && mode != "inspect")
+    throw UsageError("unknown command '" + mode + "'");
 
   CommandLine args(argc, argv, first, {});
   if (mode == "inspect") {
+    const std::string file = args.Positional(1, 1, "one SNAPSHOT file")[0];
     args.Finish();
-    if (args.positional().size() != 1) return Usage();
     try {
-      return Inspect(args.positional()[0]);
+      return Inspect(file);
     } catch (const SnapshotError& e) {
-      std::fprintf(stderr, "frontel-map: %s: %s\n", args.positional()[0].c_str(), e.what());
+      std::fprintf(stderr, "frontel-map: %s: %s\n", file.c_str(), e.what());
       return 1;
     }
   }
@@ -108,13 +108,12 @@ int Main(int argc, char** argv) {
     duration_s = args.Double("for", 0);
   }
   args.Finish();
-  if (!args.positional().empty()) return Usage();
   system = SystemConfig::LoadFile(FindSystemConfig(config_file));
   params = system.ServiceParams<MapParams>(kProcess);
   if (!snapshot_dir.empty()) params.snapshot_dir = snapshot_dir;
 
   if (mode == "export") {
-    if (ply.empty()) return Usage();
+    if (ply.empty()) throw UsageError("export needs --ply OUT");
     std::unique_ptr<MapStore> store;
     if (!snapshot.empty()) {
       try {
@@ -161,6 +160,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::map
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-map", [&] { return frontel::map::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::map::kProcess, frontel::map::kUsage, argc, argv,
+                          [&] { return frontel::map::Main(argc, argv); });
 }

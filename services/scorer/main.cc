@@ -27,31 +27,37 @@ namespace frontel::scorer {
 namespace {
 
 constexpr char kProcess[] = "frontel-scorer";
+constexpr char kUsage[] =
+    "usage: frontel-scorer [--config FILE]\n"
+    "           the SRP scoring service (SCORE_REQUEST in, SCORE_RESULT out)\n"
+    "       frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png\n"
+    "                      [--roll DEG] [--volume-center X,Y,Z] [--volume-size M] [--config FILE]\n"
+    "                      [--width PX --height PX --f PX --min-range M --max-range M]\n"
+    "           o_ij of one view of a map snapshot as a PNG, and its gain\n";
 
-// --name X,Y,Z as a point; throws std::invalid_argument naming the option.
+// --name X,Y,Z as a point; throws UsageError naming the option.
 Eigen::Vector3d Point(CommandLine& args, const std::string& name, const std::optional<Eigen::Vector3d>& fallback) {
   const std::string text = args.String(name, "");
   if (text.empty()) {
     if (fallback) return *fallback;
-    throw std::invalid_argument("--" + name + " X,Y,Z is required");
+    throw UsageError("--" + name + " X,Y,Z is required");
   }
   std::istringstream in(text);
   Eigen::Vector3d p;
   char comma1 = 0, comma2 = 0;
   in >> p.x() >> comma1 >> p.y() >> comma2 >> p.z();
   if (!in || comma1 != ',' || comma2 != ',' || !in.eof() || !p.allFinite())
-    throw std::invalid_argument("--" + name + " must be three finite numbers X,Y,Z, not '" + text + "'");
+    throw UsageError("--" + name + " must be three finite numbers X,Y,Z, not '" + text + "'");
   return p;
 }
 
 int Image(int argc, char** argv) {
   CommandLine args(argc, argv, 2, {});
-  if (args.positional().size() != 1) throw std::invalid_argument("usage: frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png");
-  const std::string snapshot = args.positional()[0];
+  const std::string snapshot = args.Positional(1, 1, "one SNAPSHOT.fmap")[0];
   const Eigen::Vector3d eye = Point(args, "eye", std::nullopt), target = Point(args, "look-at", std::nullopt);
   const double roll_rad = args.Double("roll", 0) * M_PI / 180;
   const std::string out = args.String("out", "");
-  if (out.empty()) throw std::invalid_argument("--out FILE.png is required");
+  if (out.empty()) throw UsageError("--out FILE.png is required");
   View view;
   view.volume_center_W = Point(args, "volume-center", target);
   view.volume_size_m = args.Double("volume-size", 1.5);
@@ -122,6 +128,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::scorer
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-scorer", [&] { return frontel::scorer::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::scorer::kProcess, frontel::scorer::kUsage, argc, argv,
+                          [&] { return frontel::scorer::Main(argc, argv); });
 }

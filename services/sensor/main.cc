@@ -18,6 +18,13 @@ namespace frontel::sensor {
 namespace {
 
 constexpr char kProcess[] = "frontel-sensor";
+constexpr char kUsage[] =
+    "usage: frontel-sensor [--config FILE]\n"
+    "           DEPTH_RAW + JOINT_STATE -> DEPTH_FRAME (X_WC from FK and hand-eye)\n"
+    "       frontel-sensor play DIR [--rate HZ] [--encoding raw|png] [--loop] [--config FILE]\n"
+    "                      [--fx F --fy F --cx C --cy C]\n"
+    "           publish a dataset folder (Open3D or TUM layout) as DEPTH_FRAME;\n"
+    "           the TUM camera defaults to 525, 525, 319.5, 239.5\n";
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
@@ -27,7 +34,7 @@ int Main(int argc, char** argv) {
   InstallStopSignals();
 
   if (play) {
-    if (args.positional().size() != 1) throw std::invalid_argument("play needs one dataset folder");
+    const std::string folder = args.Positional(1, 1, "one dataset folder")[0];
     const double rate = args.Double("rate", 30.0);
     const std::string encoding = args.String("encoding", "raw");
     const bool loop = args.Flag("loop");
@@ -41,7 +48,7 @@ int Main(int argc, char** argv) {
     args.Finish();
     if (rate < 0) throw std::invalid_argument("--rate must be >= 0");
     if (encoding != "raw" && encoding != "png") throw std::invalid_argument("--encoding must be raw or png");
-    const Dataset dataset = LoadDataset(args.positional()[0], tum);
+    const Dataset dataset = LoadDataset(folder, tum);
     Bus bus(system.EffectiveLcmUrl());
     FRONTEL_LOG(Info) << "playing " << dataset.frames.size() << " frames (" << dataset.layout << ") at "
                       << rate << " Hz on " << system.channels.depth_frame;
@@ -77,6 +84,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::sensor
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-sensor", [&] { return frontel::sensor::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::sensor::kProcess, frontel::sensor::kUsage, argc, argv,
+                          [&] { return frontel::sensor::Main(argc, argv); });
 }

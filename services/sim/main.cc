@@ -20,6 +20,12 @@ namespace frontel::sim {
 namespace {
 
 constexpr char kProcess[] = "frontel-sim";
+constexpr char kUsage[] =
+    "usage: frontel-sim [--config FILE] [--scene FILE] [--no-camera]\n"
+    "           the simulated arm controller and wrist camera (ARM_TRAJECTORY in;\n"
+    "           JOINT_STATE, ARM_STATUS, DEPTH_RAW out)\n"
+    "       frontel-sim ground-truth --out FILE.ply [--scene FILE] [--spacing M] [--config FILE]\n"
+    "           points on the true surfaces inside the scene's POIs (evaluation)\n";
 
 /// ASCII PLY with x y z.
 void WritePointsPly(const std::string& file, const std::vector<Eigen::Vector3d>& points) {
@@ -44,7 +50,8 @@ int Main(int argc, char** argv) {
     const std::string out = args.String("out", "");
     const double spacing = args.Double("spacing", 0.002);
     args.Finish();
-    if (out.empty()) throw std::invalid_argument("ground-truth needs --out FILE.ply");
+    if (out.empty()) throw UsageError("ground-truth needs --out FILE.ply");
+    if (!(spacing > 0)) throw UsageError("--spacing must be > 0");
     const Scene scene = LoadScene(scene_file);
     const auto surface = SampleSceneSurface(scene, spacing, 1);
     std::vector<Eigen::Vector3d> points;
@@ -90,6 +97,6 @@ int Main(int argc, char** argv) {
 }  // namespace frontel::sim
 
 int main(int argc, char** argv) {
-  return frontel::RunMain(
-      "frontel-sim", [&] { return frontel::sim::Main(argc, argv); }, 2);
+  return frontel::RunMain(frontel::sim::kProcess, frontel::sim::kUsage, argc, argv,
+                          [&] { return frontel::sim::Main(argc, argv); });
 }

@@ -5,24 +5,18 @@
 
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <random>
 
 #include "frontel/common/chunking.h"
 #include "frontel/common/depth_image.h"
 #include "frontel/common/view_sampling.h"
+#include "support/paths.h"
 
 namespace frontel {
 namespace {
 
 const cv::Mat& Frame() {
-  static const cv::Mat frame = [] {
-    const char* source = std::getenv("FRONTEL_SOURCE_DIR");
-    const std::string data = std::getenv("FRONTEL_DATA_DIR")
-                                 ? std::getenv("FRONTEL_DATA_DIR")
-                                 : std::string(source ? source : ".") + "/../shared/data";
-    return ReadDepthPng(data + "/livingroom1-clean-micro/depth/00100.png");
-  }();
+  static const cv::Mat frame = ReadDepthPng(test::DataDir() + "/livingroom1-clean-micro/depth/00100.png");
   return frame;
 }
 

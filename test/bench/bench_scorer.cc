@@ -200,7 +200,6 @@ int Run(int argc, char** argv) {
   const int repeat = std::max(1, static_cast<int>(args.Int("repeat", 3)));
   const std::string skip = args.String("skip", "");
   args.Finish();
-  if (!args.positional().empty()) throw std::invalid_argument("unknown argument " + args.positional().front());
   const std::string machine = Machine();
   auto skipped = [&](const std::string& part) { return ("," + skip + ",").find("," + part + ",") != std::string::npos; };
 #ifndef FRONTEL_SIM_WITH_GL

@@ -27,15 +27,16 @@
 #include <vector>
 
 #include "../tsdf/open3d_reference.h"
-#include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
 #include "frontel/common/cli.h"
-#include "frontel/common/machine.h"
 #include "frontel/common/depth_image.h"
-#include "services/sensor/dataset.h"
+#include "frontel/common/machine.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
+#include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
+#include "services/sensor/dataset.h"
+#include "support/paths.h"
 
 namespace frontel::tsdf {
 namespace {
@@ -127,13 +128,7 @@ int Run(int argc, char** argv) {
     for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
   }
   args.Finish();
-  if (!args.positional().empty()) throw std::invalid_argument("bench_tsdf: unknown argument " + args.positional().front());
-  if (data_dir.empty()) {
-    const char* env = std::getenv("FRONTEL_DATA_DIR");
-    const char* source = std::getenv("FRONTEL_SOURCE_DIR");
-    data_dir = (env ? std::string(env) : std::string(source ? source : ".") + "/../shared/data") +
-               "/livingroom1-clean-micro";
-  }
+  if (data_dir.empty()) data_dir = test::DataDir() + "/livingroom1-clean-micro";
   sensor::Dataset dataset = sensor::LoadOpen3dDataset(data_dir);
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;

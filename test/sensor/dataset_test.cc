@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -30,14 +31,28 @@ std::vector<Eigen::Matrix4d> TrajectoryLog(const std::string& path) {
   return poses;
 }
 
-TEST(Dataset, PlaysAll211LivingRoomFramesWithTheirPoses) {
+// The depth images of the folder, in name order.
+std::vector<std::string> DepthFiles(const std::string& folder) {
+  std::vector<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(folder + "/depth"))
+    files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// Checked against the folder itself, so it holds for the repository's subset
+// (test/data: 43 frames) and for the full sequence (FRONTEL_DATA_DIR: 211).
+TEST(Dataset, PlaysEveryLivingRoomFrameWithItsPose) {
   const Dataset dataset = LoadDataset(LivingRoom());
   EXPECT_EQ(dataset.layout, "open3d");
   EXPECT_EQ(dataset.camera.fx, 525.0);
   EXPECT_EQ(dataset.camera.cx, 319.5);
   const auto expected = TrajectoryLog(LivingRoom() + "/trajectory.log");
-  ASSERT_EQ(expected.size(), 211u);
-  ASSERT_EQ(dataset.frames.size(), 211u);
+  const auto files = DepthFiles(LivingRoom());
+  ASSERT_GE(files.size(), 2u);
+  ASSERT_EQ(expected.size(), files.size());
+  ASSERT_EQ(dataset.frames.size(), files.size());
+  const size_t n = files.size();
 
   Bus bus("memq://");
   std::vector<depth_frame_t> received;
@@ -45,15 +60,18 @@ TEST(Dataset, PlaysAll211LivingRoomFramesWithTheirPoses) {
     ValidateDepthFrame(f);
     received.push_back(f);
   });
-  EXPECT_EQ(PlayDataset(bus, "DEPTH_FRAME", dataset, 0.0, depth_image_t::ENCODING_RAW_U16), 211);
-  bus.SpinUntil([&] { return received.size() == 211; }, 10.0);
-  ASSERT_EQ(received.size(), 211u);
+  EXPECT_EQ(PlayDataset(bus, "DEPTH_FRAME", dataset, 0.0, depth_image_t::ENCODING_RAW_U16),
+            static_cast<int64_t>(n));
+  bus.SpinUntil([&] { return received.size() == n; }, 10.0);
+  ASSERT_EQ(received.size(), n);
   for (size_t i = 0; i < received.size(); ++i) {
     EXPECT_EQ(received[i].frame_id, static_cast<int64_t>(i) + 1);
     EXPECT_TRUE(PoseFromLcm(received[i].X_WC).matrix().isApprox(expected[i], 1e-6)) << "frame " << i;
   }
-  const cv::Mat file = cv::imread(LivingRoom() + "/depth/00100.png", cv::IMREAD_UNCHANGED);
-  EXPECT_EQ(cv::norm(DecodeDepth(received[100].image), file, cv::NORM_INF), 0);
+  for (size_t i : {size_t{0}, n / 2, n - 1}) {
+    const cv::Mat file = cv::imread(files[i], cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(cv::norm(DecodeDepth(received[i].image), file, cv::NORM_INF), 0) << files[i];
+  }
 }
 
 TEST(Dataset, ReadsTheTumLayout) {

@@ -14,10 +14,6 @@ std::string Env(const char* name, const std::string& fallback) {
 
 }  // namespace
 
-std::string SourceDir() { return Env("FRONTEL_SOURCE_DIR", "."); }
-std::string BinaryDir() { return Env("FRONTEL_BINARY_DIR", "build"); }
-std::string DataDir() { return Env("FRONTEL_DATA_DIR", SourceDir() + "/../shared/data"); }
-
 std::vector<std::string> NetworkInterfaces() {
   std::ifstream dev("/proc/self/net/dev");
   std::vector<std::string> names;

@@ -1,18 +1,14 @@
 #pragma once
-// Helpers shared by the tests: where the sources, build and data are, and
-// the guard that keeps bus tests inside a private network namespace.
+// Helpers shared by the tests: where the sources, build and data are
+// (paths.h), and the guard that keeps bus tests inside a private network
+// namespace.
 
 #include <string>
 #include <vector>
 
-namespace frontel::test {
+#include "support/paths.h"
 
-/// The repository (FRONTEL_SOURCE_DIR, set by frontel_add_test).
-std::string SourceDir();
-/// The build tree (FRONTEL_BINARY_DIR).
-std::string BinaryDir();
-/// ../shared/data beside the repository, or FRONTEL_DATA_DIR.
-std::string DataDir();
+namespace frontel::test {
 
 /// Network interfaces of this process's network namespace.
 std::vector<std::string> NetworkInterfaces();

@@ -43,20 +43,19 @@ namespace {
 
 constexpr char kProcess[] = "frontel-tsdf";
 
-void Usage() {
-  std::cerr << "usage: frontel-tsdf [run] [--config FILE]\n"
-               "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
-               "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
-               "                         [--voxel-m E] [--truncation-m T]\n";
-}
+constexpr char kUsage[] =
+    "usage: frontel-tsdf [run] [--config FILE]\n"
+    "           the fusion service (DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST RCP/RCV in;\n"
+    "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT out)\n"
+    "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
+    "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
+    "                         [--voxel-m E] [--truncation-m T]\n"
+    "           fuse a dataset folder (Open3D or TUM layout), write surfels.ply and\n"
+    "           frontels.ply to --out and, with --snapshot, a map snapshot\n";
 
 int Fuse(int argc, char** argv) {
   CommandLine cli(argc, argv, 2, {});
-  if (cli.positional().size() != 1) {
-    Usage();
-    return 2;
-  }
-  const std::string dir = cli.positional()[0];
+  const std::string dir = cli.Positional(1, 1, "one dataset folder")[0];
   const std::string out = cli.String("out", "");
   const std::string config_file = cli.String("config", "");
   TsdfParams params;
@@ -73,10 +72,7 @@ int Fuse(int argc, char** argv) {
   tum.cy = cli.Double("cy", 239.5);
   const double block_size_m = cli.Double("block-size-m", 0.25);
   cli.Finish();
-  if (out.empty()) {
-    Usage();
-    return 2;
-  }
+  if (out.empty()) throw UsageError("fuse needs --out DIR");
   params.volume.Validate();
   std::cerr << config::ToString(params, std::string("services.") + kProcess);
 
@@ -142,10 +138,6 @@ int Run(int argc, char** argv, int first) {
   CommandLine cli(argc, argv, first, {});
   const std::string config_file = cli.String("config", "");
   cli.Finish();
-  if (!cli.positional().empty()) {
-    Usage();
-    return 2;
-  }
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
   const auto params = system.ServiceParams<TsdfParams>(kProcess);
   params.volume.Validate();
@@ -164,27 +156,30 @@ int Run(int argc, char** argv, int first) {
   return 0;
 }
 
-}  // namespace
-}  // namespace frontel::tsdf
-
-int main(int argc, char** argv) {
-  frontel::log::SetProcessName("frontel-tsdf");
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
   const std::string command = argc < 2 ? "" : argv[1];
   try {
-    if (command == "fuse") return frontel::tsdf::Fuse(argc, argv);
-    if (command == "run") return frontel::tsdf::Run(argc, argv, 2);
-    if (command.empty() || command.rfind("--", 0) == 0) return frontel::tsdf::Run(argc, argv, 1);
-    std::cerr << "frontel-tsdf: unknown command '" << command << "'\n";
-    frontel::tsdf::Usage();
-    return 2;
-  } catch (const frontel::config::ConfigError& error) {
+    if (command == "fuse") return Fuse(argc, argv);
+    if (command == "run") return Run(argc, argv, 2);
+    if (command.empty() || command.rfind("--", 0) == 0) return Run(argc, argv, 1);
+    throw UsageError("unknown command '" + command + "'");
+  } catch (const UsageError&) {
+    throw;
+  } catch (const config::ConfigError& error) {
     FRONTEL_LOG(Error) << error.what();
     return 2;
   } catch (const std::invalid_argument& error) {
     FRONTEL_LOG(Error) << error.what();
     return 2;
-  } catch (const std::exception& error) {
-    FRONTEL_LOG(Error) << error.what();
-    return 1;
   }
+}
+
+}  // namespace
+}  // namespace frontel::tsdf
+
+int main(int argc, char** argv) {
+  return frontel::RunMain(
+      frontel::tsdf::kProcess, frontel::tsdf::kUsage, argc, argv,
+      [&] { return frontel::tsdf::Main(argc, argv); }, 1);
 }

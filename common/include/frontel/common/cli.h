@@ -1,15 +1,25 @@
 #pragma once
 // Command-line options for the frontel programs: "--name value" and "--flag".
-// Unknown options, missing values and bad numbers throw std::invalid_argument
-// naming the option; nothing is silently ignored.
+// Unknown options, stray arguments, missing values and bad numbers throw
+// UsageError naming what was wrong; nothing is silently ignored. RunMain
+// (process.h) answers --help/-h and turns a UsageError into the usage and
+// exit status 2.
 
 #include <map>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace frontel {
+
+/// A command line the program cannot run: an unknown command, option or
+/// argument, a missing value, a bad number.
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
 
 class CommandLine {
  public:
@@ -22,7 +32,13 @@ class CommandLine {
   double Double(const std::string& name, double fallback);
   long Int(const std::string& name, long fallback);
   bool Flag(const std::string& name);
-  const std::vector<std::string>& positional() const { return positional_; }
+
+  /// The positional arguments, which must number from `min` to `max`;
+  /// `what` names them in the error ("one dataset folder"). Without this
+  /// call Finish() rejects every positional argument.
+  const std::vector<std::string>& Positional(size_t min, size_t max, const std::string& what);
+
+  /// Throws UsageError for anything given that the program did not ask for.
   void Finish() const;
 
  private:
@@ -33,6 +49,7 @@ class CommandLine {
   std::set<std::string> flags_;
   std::set<std::string> asked_;
   std::vector<std::string> positional_;
+  bool positional_asked_ = false;
 };
 
 }  // namespace frontel

@@ -1,0 +1,4 @@
+# Every program's --help, -h and refusal of bad arguments, off the bus.
+add_test(NAME programs_help_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/programs_help_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(programs_help_test PROPERTIES LABELS unit TIMEOUT 300)
