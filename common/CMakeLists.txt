@@ -27,3 +27,4 @@ target_link_libraries(frontel_common
   PRIVATE opencv_imgcodecs Threads::Threads)
 add_subdirectory(robot)
 add_subdirectory(gl)
+add_subdirectory(sim_world)

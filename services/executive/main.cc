@@ -30,8 +30,8 @@
 #include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
-#include "services/sim/ground_truth.h"
-#include "services/sim/scene_loader.h"
+#include "frontel/sim_world/ground_truth.h"
+#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::executive {
 namespace {

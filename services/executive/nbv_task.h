@@ -35,7 +35,7 @@
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/executive/task_config.h"
 #include "services/executive/task_progress.h"
-#include "services/sim/scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::executive {
 

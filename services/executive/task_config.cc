@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "frontel/common/config.h"
-#include "services/sim/scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::executive {
 

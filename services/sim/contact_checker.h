@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "frontel/robot/robot_model.h"
-#include "services/sim/scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

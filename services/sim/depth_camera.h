@@ -6,10 +6,10 @@
 #include <opencv2/core.hpp>
 
 #include "depth_noise.h"
-#include "depth_renderer.h"
+#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

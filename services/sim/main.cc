@@ -12,8 +12,8 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "services/sim/ground_truth.h"
-#include "services/sim/scene_loader.h"
+#include "frontel/sim_world/ground_truth.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "services/sim/sim_service.h"
 
 namespace frontel::sim {

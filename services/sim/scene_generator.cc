@@ -11,8 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "mesh_tools.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/mesh_tools.h"
+#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::sim {
 namespace {

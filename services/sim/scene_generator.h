@@ -14,7 +14,7 @@
 #include <string>
 
 #include "frontel/common/config.h"
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

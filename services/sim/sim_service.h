@@ -14,7 +14,7 @@
 #include "services/sim/arm_driver.h"
 #include "services/sim/contact_checker.h"
 #include "services/sim/depth_camera.h"
-#include "services/sim/scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

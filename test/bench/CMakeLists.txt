@@ -17,7 +17,7 @@ target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_sc
 if(FRONTEL_WITH_GL)
   add_executable(bench_sim bench_sim.cc)
   frontel_target_defaults(bench_sim)
-  target_link_libraries(bench_sim PRIVATE frontel_sim_world benchmark::benchmark)
+  target_link_libraries(bench_sim PRIVATE frontel_sim_camera benchmark::benchmark)
 endif()
 
 # bench_map: frontel-map's store, layouts and a 1 M-element sync over udpm://;

@@ -45,8 +45,8 @@
 #include "services/scorer/gl_splatter.h"
 #endif
 #ifdef FRONTEL_SIM_WITH_GL
-#include "depth_renderer.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/depth_renderer.h"
+#include "frontel/sim_world/scene_loader.h"
 #endif
 
 namespace frontel::scorer {

@@ -9,9 +9,9 @@
 #include <numbers>
 
 #include "depth_noise.h"
-#include "depth_renderer.h"
+#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/common/geometry.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::sim {
 namespace {

@@ -6,5 +6,5 @@ frontel_add_test(nbv_bus_test SOURCES nbv_bus_test.cc LIBS frontel_executive_tas
   LABELS bus slow TIMEOUT 600)
 if(FRONTEL_WITH_GL)
   frontel_add_test(prediction_test SOURCES prediction_test.cc
-    LIBS frontel_executive_task frontel::tsdf frontel_scorer frontel_sim_world LABELS gl TIMEOUT 120)
+    LIBS frontel_executive_task frontel::tsdf frontel_scorer frontel_sim_camera LABELS gl TIMEOUT 120)
 endif()

@@ -22,7 +22,7 @@
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "services/executive/nbv_task.h"
-#include "services/sim/scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 

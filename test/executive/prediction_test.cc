@@ -14,7 +14,7 @@
 #include "services/scorer/cpu_splatter.h"
 #include "services/scorer/view_image_png.h"
 #include "services/sim/depth_camera.h"
-#include "services/sim/scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 #include "../scorer/tsdf_map.h"

@@ -1,11 +1,11 @@
-# frontel_sim_world: meshes, scene files, scene generator, noise (unit) and
-# the EGL depth camera (gl).
+# common/sim_world (meshes, scene files, ground-truth sampling, the EGL depth
+# renderer) and frontel-sim's camera, noise and scene generator.
 frontel_add_test(sim_meshes_test SOURCES sim_meshes_test.cc LIBS frontel_sim_world LABELS unit)
 frontel_add_test(sim_scene_loader_test SOURCES sim_scene_loader_test.cc LIBS frontel_sim_world LABELS unit)
-frontel_add_test(sim_scene_generator_test SOURCES sim_scene_generator_test.cc LIBS frontel_sim_world LABELS unit)
-frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS frontel_sim_world LABELS unit)
+frontel_add_test(sim_scene_generator_test SOURCES sim_scene_generator_test.cc LIBS frontel_sim_camera LABELS unit)
+frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS frontel_sim_camera LABELS unit)
 if(FRONTEL_WITH_GL)
-  frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_world frontel::gl LABELS gl)
+  frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_camera frontel::gl LABELS gl)
 endif()
 
 # The simulated arm (trajectory checks, following, ground-truth contacts).

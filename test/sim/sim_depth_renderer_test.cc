@@ -12,12 +12,12 @@
 
 #include "depth_camera.h"
 #include "depth_noise.h"
-#include "depth_renderer.h"
+#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/common/geometry.h"
 #include "frontel/gl/gl_context.h"
-#include "mesh_tools.h"
-#include "procedural_meshes.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/mesh_tools.h"
+#include "frontel/sim_world/procedural_meshes.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "support/test_support.h"
 
 namespace frontel::sim {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "ground_truth.h"
-#include "mesh_tools.h"
-#include "procedural_meshes.h"
+#include "frontel/sim_world/ground_truth.h"
+#include "frontel/sim_world/mesh_tools.h"
+#include "frontel/sim_world/procedural_meshes.h"
 
 namespace frontel::sim {
 namespace {

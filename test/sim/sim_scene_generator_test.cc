@@ -7,9 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "mesh_tools.h"
+#include "frontel/sim_world/mesh_tools.h"
 #include "scene_generator.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "support/test_support.h"
 
 namespace frontel::sim {

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "mesh_tools.h"
-#include "scene_loader.h"
+#include "frontel/sim_world/mesh_tools.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "support/test_support.h"
 
 namespace frontel::sim {

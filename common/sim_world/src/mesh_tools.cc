@@ -1,4 +1,4 @@
-#include "mesh_tools.h"
+#include "frontel/sim_world/mesh_tools.h"
 
 #include <map>
 #include <numeric>

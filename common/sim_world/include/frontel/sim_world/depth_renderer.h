@@ -13,7 +13,7 @@
 
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::gl {
 class EglContext;

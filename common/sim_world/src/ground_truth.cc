@@ -1,4 +1,4 @@
-#include "ground_truth.h"
+#include "frontel/sim_world/ground_truth.h"
 
 #include <cmath>
 #include <random>

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 
 #include "frontel/common/config.h"
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

@@ -1,4 +1,4 @@
-#include "scene_loader.h"
+#include "frontel/sim_world/scene_loader.h"
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -12,8 +12,8 @@
 #include <set>
 
 #include "frontel/common/geometry.h"
-#include "mesh_tools.h"
-#include "procedural_meshes.h"
+#include "frontel/sim_world/mesh_tools.h"
+#include "frontel/sim_world/procedural_meshes.h"
 #include "frontel/common/resources.h"
 
 namespace frontel::sim {

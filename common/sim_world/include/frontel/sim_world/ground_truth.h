@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

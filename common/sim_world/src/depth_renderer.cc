@@ -1,4 +1,4 @@
-#include "depth_renderer.h"
+#include "frontel/sim_world/depth_renderer.h"
 
 #include <stdexcept>
 

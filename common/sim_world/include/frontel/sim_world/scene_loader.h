@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "frontel/common/config.h"
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "scene.h"
+#include "frontel/sim_world/scene.h"
 
 namespace frontel::sim {
 

@@ -1,11 +1,11 @@
-#include "procedural_meshes.h"
+#include "frontel/sim_world/procedural_meshes.h"
 
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
-#include "mesh_tools.h"
+#include "frontel/sim_world/mesh_tools.h"
 
 namespace frontel::sim {
 namespace {
