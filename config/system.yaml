@@ -122,6 +122,12 @@ services:
     ray_cast:                       # RCV/RCP SCORE_REQUESTs: simulated shift to each view's centre, then ray casting
       ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
       threads: 0                    # threads over views; 0: every core
+  frontel-eval:                     # the figures of a run (services/eval/README.md)
+    quality_radius_m: 0.02          # Q_t: points of G within this of t (paper: 2 cm)
+    t_cell_m: 0.0029                # one T point per cube of this edge (the paper's voxel)
+    truth_spacing_m: 0.002          # ground-truth points on the true meshes inside the POIs
+    pixel_stride: 1                 # back-project every pixel of the frames used
+    observability: true             # only true points some candidate view shows count (renders them with EGL)
   frontel-executive:
     ik: {method: auto, time_budget_s: 0.02}
     collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block

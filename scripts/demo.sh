@@ -66,5 +66,8 @@ echo "--- demo wall time $((end - start)) s; bus log (no depth images) $FRONTEL_
 if [ -n "$report" ]; then
   echo "--- report: ${report}report.md (report.json, unknown_voxels.png, map_*.png, view_*_oij.png)"
 fi
+if [ -f "$FRONTEL_RUN_DIR/eval/eval.md" ]; then
+  echo "--- reconstruction figures: $FRONTEL_RUN_DIR/eval/eval.md (eval.json; offline: frontel-eval offline $FRONTEL_RUN_DIR/eval/eval_input.lcmlog)"
+fi
 if [ $status -eq 0 ]; then echo "=== demo done"; else echo "=== demo: the sheriff reported a failure (status $status)"; fi
 exit $status

@@ -78,6 +78,47 @@ void ExpectCompletedWithoutContact(const nlohmann::json& report) {
   }
 }
 
+nlohmann::json ReadJson(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) {
+    ADD_FAILURE() << "no " << file;
+    return {};
+  }
+  return nlohmann::json::parse(in);
+}
+
+/// frontel-eval's figures: one record per view, completeness rising (G only
+/// grows, so it never falls), and the same figures again offline from the
+/// messages the live evaluation used.
+void ExpectEvaluation(const std::string& dir) {
+  const nlohmann::json live = ReadJson(dir + "/eval/eval.json");
+  ASSERT_FALSE(live.is_null());
+  const auto& views = live.at("per_view");
+  ASSERT_GE(views.size(), 2u) << "frontel-eval recorded fewer than two views";
+  EXPECT_TRUE(views.back().at("observability_known").get<bool>()) << "the candidate views were never rendered";
+  EXPECT_GT(views.back().at("observable_points").get<int64_t>(), 0);
+  EXPECT_LT(views.back().at("observable_points").get<int64_t>(), views.back().at("truth_points").get<int64_t>())
+      << "some true points (the mug's bottom on the table) no candidate view shows";
+  // The loose figures saturate on this small task (the paper's is near 100 % after the first view).
+  EXPECT_GT(views.back().at("completeness_gt_5mm").get<double>(),
+            views.front().at("completeness_gt_5mm").get<double>() + 0.01)
+      << "the ground-truth completeness at 5 mm did not rise over the views";
+  for (const char* key : {"completeness_paper", "completeness_gt_5mm", "completeness_gt_20mm"}) {
+    for (size_t i = 1; i < views.size(); ++i) {
+      EXPECT_GE(views[i].at(key).get<double>(), views[i - 1].at(key).get<double>()) << key << ", view " << i;
+    }
+  }
+  EXPECT_GT(views.back().at("accuracy_5mm").get<double>(), 0.5) << "most acquired points lie on the true surface";
+
+  const std::string offline_dir = dir + "/eval_offline";
+  const std::string command = test::BinaryDir() + "/bin/frontel-eval offline " + dir + "/eval/eval_input.lcmlog --scene " +
+                              test::SourceDir() + "/config/scenes/test_small.yaml --out " + offline_dir +
+                              " --config " + dir + "/system.yaml";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const nlohmann::json offline = ReadJson(offline_dir + "/eval.json");
+  EXPECT_EQ(offline.at("per_view"), live.at("per_view")) << "offline figures differ from the live ones";
+}
+
 TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises) {
   FRONTEL_REQUIRE_ISOLATED_NETWORK();
   const std::string dir = PrepareRun("sheriff");
@@ -98,6 +139,7 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
       280.0);
   ASSERT_EQ(status, 0) << "the sheriff's script failed or timed out";
   ExpectCompletedWithoutContact(ReadReport(dir));
+  ExpectEvaluation(dir);
   ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
   EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
   EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";

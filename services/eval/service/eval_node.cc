@@ -1,0 +1,198 @@
+#include "services/eval/service/eval_node.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include "frontel/common/depth_image.h"
+#include "frontel/common/lcm_conversions.h"
+#include "frontel/common/log.h"
+#include "frontel/common/time.h"
+#include "frontel/observe_t.hpp"
+#include "frontel/request_ack_t.hpp"
+#include "frontel/depth_frame_t.hpp"
+#include "frontel/poi_init_t.hpp"
+#include "frontel/score_request_t.hpp"
+#include "frontel/task_status_t.hpp"
+
+namespace frontel::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+void WriteFileAtomically(const std::string& file, const std::string& text) {
+  const std::string tmp = file + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+  }
+  fs::rename(tmp, file);
+}
+
+std::string Percent(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f %%", x * 100);
+  return b;
+}
+
+std::string Markdown(const std::vector<ViewRecord>& records) {
+  std::string md =
+      "# Reconstruction figures (frontel-eval)\n\n"
+      "Paper metric (Sec. IV-B): T = initial-scan points in the POIs, G = points of the frames taken at rest\n"
+      "while observing after POI_INIT, Q_t = points of G within 2 cm of t. Ground truth: true surface points in\n"
+      "the POIs that some candidate view shows; completeness at 5 mm and 2 cm from G; accuracy = share of G in\n"
+      "the POIs within 5 mm of the truth (services/eval/README.md).\n\n"
+      "| view | |T| | |G| | completeness (paper) | Q_t mean | Q_t std | observable | GT 5 mm | GT 2 cm | accuracy 5 mm "
+      "| mean distance |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : records) {
+    char row[512];
+    std::snprintf(row, sizeof row, "| %d | %lld | %lld | %s | %.1f | %.1f | %lld%s | %s | %s | %s | %.2f mm |\n",
+                  r.iteration, static_cast<long long>(r.paper.t_points), static_cast<long long>(r.paper.g_points),
+                  Percent(r.paper.completeness).c_str(), r.paper.mean_quality, r.paper.std_quality,
+                  static_cast<long long>(r.truth.observable_points), r.observability_known ? "" : " (all)",
+                  Percent(r.truth.completeness_near).c_str(), Percent(r.truth.completeness_far).c_str(),
+                  Percent(r.truth.accuracy).c_str(), r.truth.mean_distance_m * 1000);
+    md += row;
+  }
+  return md;
+}
+
+}  // namespace
+
+EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator, std::string out_dir,
+                   std::function<DepthRender(const PinholeCamera&)> make_renderer, const std::string& record_log)
+    : bus_(bus), evaluator_(evaluator), out_dir_(std::move(out_dir)), make_renderer_(std::move(make_renderer)) {
+  fs::create_directories(out_dir_);
+  if (!record_log.empty()) {
+    log_ = std::make_unique<lcm::LogFile>(record_log, "w");
+    if (!log_->good()) throw std::runtime_error("cannot write " + record_log);
+  }
+  // Each handler: decode (the bus guard counts what does not), feed the
+  // evaluator, record what was used, write when a view was computed.
+  auto handle = [this](const std::string& channel, auto decoded) {
+    subscriptions_.push_back(bus_.SubscribeRaw(channel, [this, decoded](const uint8_t* data, size_t size,
+                                                                        const MessageInfo& info) {
+      const size_t before = evaluator_.records().size();
+      if (!decoded(data, size, info)) return;
+      Record(info.channel, data, size);
+      if (evaluator_.records().size() != before) WriteOutputs();
+    }));
+  };
+  handle(channels.depth_frame, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    depth_frame_t frame{};
+    if (!bus_.Decode(data, size, info.channel, frame)) return false;
+    if (!evaluator_.WantsFrame(frame.arm_at_rest, frame.image.sensor_utime)) return false;
+    cv::Mat depth_m;
+    DecodeDepth(frame.image).convertTo(depth_m, CV_32F, frame.image.depth_unit_m);
+    evaluator_.OnDepthFrame(depth_m, CameraFromLcm(frame.image.intrinsics), PoseFromLcm(frame.X_WC),
+                            frame.arm_at_rest, frame.image.sensor_utime);
+    ++frames_used_;
+    return true;
+  });
+  handle(channels.observe, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    observe_t observe{};
+    if (!bus_.Decode(data, size, info.channel, observe)) return false;
+    evaluator_.OnObserve(observe.request_id, observe.num_frames, observe.after_utime);
+    return true;
+  });
+  handle(channels.tsdf_ack, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    request_ack_t ack{};
+    if (!bus_.Decode(data, size, info.channel, ack) || ack.request_type != request_ack_t::REQUEST_OBSERVE) {
+      return false;
+    }
+    evaluator_.OnObserveAck(ack.request_id, ack.status == request_ack_t::STATUS_OK);
+    return true;
+  });
+  handle(channels.poi_init, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    poi_init_t init{};
+    if (!bus_.Decode(data, size, info.channel, init)) return false;
+    std::vector<sim::ScenePoi> pois;
+    for (const auto& p : init.pois) {
+      pois.push_back(sim::ScenePoi{p.name, Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
+    }
+    evaluator_.OnPoiInit(pois);
+    return true;
+  });
+  handle(channels.score_request, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    if (have_views_ || !evaluator_.poi_init() || !evaluator_.camera()) return false;
+    score_request_t request{};
+    if (!bus_.Decode(data, size, info.channel, request)) return false;
+    have_views_ = true;
+    if (!evaluator_.params().observability) return true;
+    std::vector<Eigen::Isometry3d> views;
+    for (const auto& pose : request.X_WC) views.push_back(PoseFromLcm(pose));
+    // Copies: the thread owns what it reads.
+    observability_ = std::async(std::launch::async, [views = std::move(views), truth = evaluator_.truth(),
+                                                     camera = *evaluator_.camera(), make = make_renderer_,
+                                                     tolerance = evaluator_.params().visibility_tolerance_m] {
+      return Observable(truth, views, camera, make(camera), tolerance);
+    });
+    return true;
+  });
+  handle(channels.task_status, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    task_status_t status{};
+    if (!bus_.Decode(data, size, info.channel, status)) return false;
+    const bool was_done = evaluator_.done();
+    if (status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED) Poll(true);
+    evaluator_.OnTaskState(status.state);
+    if (evaluator_.done() && !was_done) WriteOutputs();
+    return status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED;
+  });
+}
+
+EvalNode::~EvalNode() {
+  for (auto id : subscriptions_) bus_.Unsubscribe(id);
+}
+
+void EvalNode::Poll(bool wait) {
+  if (!observability_.valid()) return;
+  if (!wait && observability_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  const size_t before = evaluator_.records().size();
+  evaluator_.SetObservable(observability_.get());  // rethrows what the thread threw
+  if (evaluator_.records().size() != before) WriteOutputs();
+}
+
+void EvalNode::Finish() {
+  Poll(true);
+  evaluator_.Finish();
+  WriteOutputs();
+}
+
+void EvalNode::Record(const std::string& channel, const uint8_t* data, size_t size) {
+  if (!log_) return;
+  lcm::LogEvent event{};
+  event.timestamp = NowUtime();
+  event.channel = channel;
+  event.datalen = static_cast<int32_t>(size);
+  event.data = const_cast<uint8_t*>(data);
+  if (log_->writeEvent(&event) != 0) throw std::runtime_error("cannot write to the input log");
+}
+
+void EvalNode::WriteOutputs() {
+  const auto& records = evaluator_.records();
+  WriteFileAtomically(out_dir_ + "/eval.json", RecordsToJson(records, evaluator_.params()) + "\n");
+  WriteFileAtomically(out_dir_ + "/eval.md", Markdown(records));
+  for (; records_written_ < records.size(); ++records_written_) {
+    const ViewRecord& r = records[records_written_];
+    FRONTEL_LOG(Info) << "view " << r.iteration << ": completeness paper " << Percent(r.paper.completeness)
+                      << " (Q_t " << r.paper.mean_quality << "), ground truth " << Percent(r.truth.completeness_near)
+                      << " at 5 mm, " << Percent(r.truth.completeness_far) << " at 2 cm, accuracy "
+                      << Percent(r.truth.accuracy);
+  }
+}
+
+int64_t PlayLog(Bus& bus, const std::string& log_file, const std::function<void()>& on_event) {
+  lcm::LogFile log(log_file, "r");
+  if (!log.good()) throw std::runtime_error("cannot read the log " + log_file);
+  int64_t n = 0;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
+    bus.PublishRaw(e->channel, e->data, static_cast<size_t>(e->datalen));
+    while (bus.SpinOnce(0.0)) {
+    }
+    if (on_event) on_event();
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace frontel::eval

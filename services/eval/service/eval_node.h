@@ -1,0 +1,60 @@
+#pragma once
+// frontel-eval on the bus: DEPTH_FRAME, OBSERVE, TSDF_ACK, POI_INIT,
+// TASK_STATUS and the first SCORE_REQUEST into an Evaluator; eval.json (and
+// eval.md) rewritten in the output folder after every view. The candidate
+// views are rendered for observability on a thread of their own, so the bus
+// is served meanwhile. Live it also records every message it used to
+// eval_input.lcmlog, from which `frontel-eval offline` computes the same
+// figures; offline feeds a log's events through the same subscriptions on
+// a memq:// bus.
+
+#include <future>
+#include <lcm/lcm-cpp.hpp>
+#include <memory>
+#include <string>
+
+#include "frontel/common/bus.h"
+#include "frontel/common/system_config.h"
+#include "frontel/eval/evaluator.h"
+
+namespace frontel::eval {
+
+class EvalNode {
+ public:
+  /// record_log: "" = record nothing.
+  EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator, std::string out_dir,
+           std::function<DepthRender(const PinholeCamera&)> make_renderer, const std::string& record_log);
+  ~EvalNode();
+  EvalNode(const EvalNode&) = delete;
+  EvalNode& operator=(const EvalNode&) = delete;
+
+  bool done() const { return evaluator_.done(); }
+  /// Takes the observability once its thread is done (wait: until it is);
+  /// writes the outputs when views were computed.
+  void Poll(bool wait);
+  /// Waits for the observability, computes what is pending, writes the outputs.
+  void Finish();
+  /// Writes eval.json and eval.md (again); called after each view and at the end.
+  void WriteOutputs();
+  int64_t frames_used() const { return frames_used_; }
+
+ private:
+  void Record(const std::string& channel, const uint8_t* data, size_t size);
+
+  Bus& bus_;
+  Evaluator& evaluator_;
+  std::string out_dir_;
+  std::function<DepthRender(const PinholeCamera&)> make_renderer_;
+  std::unique_ptr<lcm::LogFile> log_;
+  std::vector<Bus::SubscriptionId> subscriptions_;
+  size_t records_written_ = 0;
+  int64_t frames_used_ = 0;
+  bool have_views_ = false;
+  std::future<std::vector<bool>> observability_;
+};
+
+/// Plays an lcm log's events on `bus` (memq://) one by one, each handled
+/// (then on_event called) before the next; returns the events played.
+int64_t PlayLog(Bus& bus, const std::string& log_file, const std::function<void()>& on_event = {});
+
+}  // namespace frontel::eval

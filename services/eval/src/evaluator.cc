@@ -1,0 +1,262 @@
+#include "frontel/eval/evaluator.h"
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "frontel/sim_world/ground_truth.h"
+#include "frontel/task_status_t.hpp"
+
+namespace frontel::eval {
+namespace {
+
+constexpr int64_t kCellRange = int64_t{1} << 20;  // cell indices of the scan set: |k| < 2^20
+
+/// The scene's objects whose bounding box meets a POI's: the ground truth
+/// never needs the rest (walls, far tables), which would dominate sampling.
+sim::Scene NearPois(const sim::Scene& scene, const std::vector<sim::ScenePoi>& pois) {
+  sim::Scene near;
+  near.name = scene.name;
+  for (const auto& object : scene.objects) {
+    Eigen::AlignedBox3d box;
+    for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
+    for (const auto& poi : pois) {
+      const Eigen::Vector3d r = Eigen::Vector3d::Constant(poi.radius_m);
+      if (box.intersects(Eigen::AlignedBox3d(poi.center_W - r, poi.center_W + r))) {
+        near.objects.push_back(object);
+        break;
+      }
+    }
+  }
+  return near;
+}
+
+}  // namespace
+
+void EvalParams::Check() const {
+  if (far_m < near_m) throw std::invalid_argument("eval: far_m must be >= near_m");
+  if (accuracy_m > far_m) throw std::invalid_argument("eval: accuracy_m must be <= far_m");
+}
+
+Evaluator::Evaluator(sim::Scene scene, EvalParams params) : scene_(std::move(scene)), params_(params) {
+  params_.Check();
+}
+
+bool Evaluator::InPoi(const Eigen::Vector3f& p, double margin_m) const {
+  for (const auto& poi : pois_) {
+    if ((p.cast<double>() - poi.center_W).norm() <= poi.radius_m + margin_m) return true;
+  }
+  return false;
+}
+
+void Evaluator::OnPoiInit(const std::vector<sim::ScenePoi>& pois) {
+  if (poi_init_) return;  // a retried POI_INIT
+  if (pois.empty()) throw std::invalid_argument("eval: POI_INIT without POIs");
+  poi_init_ = true;
+  pois_ = pois;
+  observe_.reset();  // an OBSERVE of the scan still open counts no more
+  for (const auto& p : scan_points_) {
+    if (InPoi(p, 0)) T_.push_back(p);
+  }
+  scan_points_.clear();
+  scan_cells_.clear();
+  for (const auto& p : sim::SampleSceneSurface(NearPois(scene_, pois_), params_.truth_spacing_m, 1)) {
+    if (InPoi(p.cast<float>(), 0)) truth_.push_back(p.cast<float>());
+  }
+}
+
+void Evaluator::OnObserve(int64_t request_id, int num_frames, int64_t after_utime) {
+  if (done_ || !observes_seen_.insert(request_id).second) return;  // a retry of one already counted
+  observe_ = ActiveObserve{request_id, std::max(0, num_frames), after_utime};
+}
+
+void Evaluator::OnObserveAck(int64_t request_id, bool ok) {
+  if (done_ || !acks_seen_.insert(request_id).second) return;
+  if (observe_ && observe_->request_id == request_id) observe_.reset();
+  if (!ok || !poi_init_ || !observes_seen_.count(request_id)) return;
+  pending_.push_back({views_++, G_.size(), frames_nbv_});
+  ComputeReady(false);
+}
+
+void Evaluator::OnTaskState(int8_t state) {
+  if (done_) return;
+  if (state == task_status_t::STATE_DONE || state == task_status_t::STATE_FAILED) {
+    done_ = true;
+    Finish();
+  }
+}
+
+bool Evaluator::WantsFrame(bool at_rest, int64_t sensor_utime) const {
+  return at_rest && !done_ && observe_ && observe_->frames_left > 0 && sensor_utime > observe_->after_utime;
+}
+
+void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
+                             bool at_rest, int64_t sensor_utime) {
+  if (!WantsFrame(at_rest, sensor_utime)) return;
+  if (depth_m.type() != CV_32FC1 || depth_m.rows != camera.height || depth_m.cols != camera.width) {
+    throw std::invalid_argument("eval: depth frame size or type does not match its camera");
+  }
+  --observe_->frames_left;
+  if (!camera_) camera_ = camera;
+  const int stride = params_.pixel_stride;
+  const bool scan = !poi_init_;
+  for (int v = 0; v < depth_m.rows; v += stride) {
+    const float* row = depth_m.ptr<float>(v);
+    for (int u = 0; u < depth_m.cols; u += stride) {
+      const float z = row[u];
+      if (!(z >= camera.min_range_m && z <= camera.max_range_m)) continue;
+      const Eigen::Vector3f p = (X_WC * camera.Unproject(u, v, z)).cast<float>();
+      if (scan) {
+        const Eigen::Vector3d c = (p.cast<double>() / params_.t_cell_m).array().floor();
+        if ((c.array().abs() >= static_cast<double>(kCellRange)).any()) continue;
+        const auto k = (c.array() + static_cast<double>(kCellRange)).cast<uint64_t>();
+        if (scan_cells_.insert((k.x() << 42) | (k.y() << 21) | k.z()).second) scan_points_.push_back(p);
+      } else if (InPoi(p, params_.quality_radius_m)) {
+        G_.push_back(p);
+      }
+    }
+  }
+  ++(scan ? frames_scan_ : frames_nbv_);
+}
+
+void Evaluator::SetObservable(std::vector<bool> observable) {
+  if (observable.size() != truth_.size()) throw std::invalid_argument("eval: one observable flag per true point");
+  observable_ = std::move(observable);
+  ComputeReady(false);
+}
+
+void Evaluator::Finish() { ComputeReady(true); }
+
+void Evaluator::ComputeReady(bool force) {
+  if (!(observable_ || !params_.observability || force)) return;
+  for (const auto& view : pending_) records_.push_back(Compute(view));
+  pending_.clear();
+}
+
+ViewRecord Evaluator::Compute(const PendingView& view) const {
+  ViewRecord r;
+  r.iteration = view.iteration;
+  r.frames_scan = frames_scan_;
+  r.frames_nbv = view.frames_nbv;
+  r.observability_known = observable_.has_value();
+  const TruthRadii radii{params_.near_m, params_.far_m, params_.accuracy_m};
+  const double r_q = params_.quality_radius_m;
+  const size_t n = view.g_size;
+
+  // Q_t of each T point from the count grid of its (first) POI, which holds
+  // every G point within r_q of the POI.
+  std::vector<int> t_poi(T_.size(), -1);
+  std::vector<int64_t> q(T_.size(), 0);
+  std::vector<int64_t> g_near(pois_.size(), 0);
+  for (size_t p = 0; p < pois_.size(); ++p) {
+    const Eigen::Vector3d grow = Eigen::Vector3d::Constant(pois_[p].radius_m + r_q);
+    CountGrid grid(Eigen::AlignedBox3d(pois_[p].center_W - grow, pois_[p].center_W + grow), params_.qt_cell_m);
+    for (size_t i = 0; i < n; ++i) {
+      if ((G_[i].cast<double>() - pois_[p].center_W).norm() <= pois_[p].radius_m + r_q) {
+        grid.Add(G_[i]);
+        ++g_near[p];
+      }
+    }
+    grid.Finish();
+    for (size_t i = 0; i < T_.size(); ++i) {
+      if (t_poi[i] >= 0 || (T_[i].cast<double>() - pois_[p].center_W).norm() > pois_[p].radius_m) continue;
+      t_poi[i] = static_cast<int>(p);
+      q[i] = grid.CountWithin(T_[i], r_q);
+    }
+  }
+  // Ground truth: one grid of G (the near one), the true points in two.
+  PointGrid G(params_.far_m), truth_near(params_.accuracy_m), truth_far(params_.far_m);
+  for (size_t i = 0; i < n; ++i) G.Add(G_[i]);
+  for (const auto& t : truth_) {
+    truth_near.Add(t);
+    truth_far.Add(t);
+  }
+  auto figures = [&](int poi, PaperFigures* paper, TruthFigures* truth) {
+    auto inside = [&](const Eigen::Vector3f& x) {
+      if (poi < 0) return InPoi(x, 0);
+      return (x.cast<double>() - pois_[static_cast<size_t>(poi)].center_W).norm() <=
+             pois_[static_cast<size_t>(poi)].radius_m;
+    };
+    std::vector<int64_t> qualities;
+    for (size_t i = 0; i < T_.size(); ++i) {
+      if (poi < 0 ? t_poi[i] >= 0 : inside(T_[i])) qualities.push_back(q[i]);
+    }
+    // G holds only points within r_q of a POI.
+    *paper = SummariseQualities(qualities, poi < 0 ? static_cast<int64_t>(n) : g_near[static_cast<size_t>(poi)]);
+    std::vector<Eigen::Vector3f> points, acquired;
+    std::vector<bool> observable;
+    for (size_t i = 0; i < truth_.size(); ++i) {
+      if (!inside(truth_[i])) continue;
+      points.push_back(truth_[i]);
+      observable.push_back(!observable_ || (*observable_)[i]);
+    }
+    int64_t in_poi = 0;
+    for (size_t i = 0; i < n; ++i) in_poi += inside(G_[i]);
+    const int64_t every = std::max<int64_t>(1, (in_poi + params_.max_accuracy_points - 1) / params_.max_accuracy_points);
+    int64_t k = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (inside(G_[i]) && k++ % every == 0) acquired.push_back(G_[i]);
+    }
+    *truth = TruthMetric(points, observable, G, acquired, truth_near, truth_far, radii);
+    truth->acquired_points = in_poi;
+  };
+  figures(-1, &r.paper, &r.truth);
+  for (size_t p = 0; p < pois_.size(); ++p) {
+    PoiFigures f;
+    f.name = pois_[p].name;
+    figures(static_cast<int>(p), &f.paper, &f.truth);
+    r.pois.push_back(f);
+  }
+  return r;
+}
+
+std::string RecordsToJson(const std::vector<ViewRecord>& records, const EvalParams& params) {
+  auto paper = [](const PaperFigures& f) {
+    return nlohmann::json{{"t_points", f.t_points},           {"g_points", f.g_points},
+                          {"completeness_paper", f.completeness}, {"mean_qt", f.mean_quality},
+                          {"std_qt", f.std_quality}};
+  };
+  auto truth = [](const TruthFigures& f) {
+    return nlohmann::json{{"truth_points", f.truth_points},
+                          {"observable_points", f.observable_points},
+                          {"completeness_gt_5mm", f.completeness_near},
+                          {"completeness_gt_20mm", f.completeness_far},
+                          {"acquired_points", f.acquired_points},
+                          {"accuracy_5mm", f.accuracy},
+                          {"mean_distance_mm", f.mean_distance_m * 1000}};
+  };
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& r : records) {
+    nlohmann::json v = paper(r.paper);
+    v.update(truth(r.truth));
+    v["iteration"] = r.iteration;
+    v["frames_scan"] = r.frames_scan;
+    v["frames_nbv"] = r.frames_nbv;
+    v["observability_known"] = r.observability_known;
+    nlohmann::json pois = nlohmann::json::object();
+    for (const auto& p : r.pois) {
+      nlohmann::json j = paper(p.paper);
+      j.update(truth(p.truth));
+      pois[p.name] = j;
+    }
+    v["pois"] = pois;
+    views.push_back(v);
+  }
+  nlohmann::json root{{"params",
+                       {{"quality_radius_m", params.quality_radius_m},
+                        {"t_cell_m", params.t_cell_m},
+                        {"truth_spacing_m", params.truth_spacing_m},
+                        {"near_m", params.near_m},
+                        {"far_m", params.far_m},
+                        {"accuracy_m", params.accuracy_m},
+                        {"visibility_tolerance_m", params.visibility_tolerance_m},
+                        {"qt_cell_m", params.qt_cell_m},
+                        {"max_accuracy_points", params.max_accuracy_points},
+                        {"pixel_stride", params.pixel_stride}}},
+                      {"per_view", views}};
+  if (!records.empty()) root["final"] = views.back();
+  return root.dump(2);
+}
+
+}  // namespace frontel::eval

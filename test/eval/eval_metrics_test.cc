@@ -1,0 +1,171 @@
+// frontel-eval's figures on cases with known answers: a plane seen half, a
+// face no view shows, points acquired before POI_INIT, a point 6 mm off.
+
+#include <gtest/gtest.h>
+
+#include "frontel/eval/evaluator.h"
+#include "frontel/eval/metrics.h"
+
+namespace frontel::eval {
+namespace {
+
+// Points on the plane z = 0 every `step` over [0, 1) x [0, 1).
+std::vector<Eigen::Vector3f> PlaneGrid(double step, double x_max = 1.0) {
+  std::vector<Eigen::Vector3f> points;
+  for (double x = 0; x < x_max - 1e-9; x += step) {
+    for (double y = 0; y < 1.0 - 1e-9; y += step) points.emplace_back(x, y, 0);
+  }
+  return points;
+}
+
+CountGrid UnitBoxGrid(const std::vector<Eigen::Vector3f>& points) {
+  CountGrid grid(Eigen::AlignedBox3d(Eigen::Vector3d(-0.1, -0.1, -0.01), Eigen::Vector3d(1.1, 1.1, 0.01)), 0.002);
+  for (const auto& p : points) grid.Add(p);
+  grid.Finish();
+  return grid;
+}
+
+TEST(PaperMetric, APlaneHalfAcquiredIsHalfComplete) {
+  const auto T = PlaneGrid(0.1);  // 100 points
+  const CountGrid G = UnitBoxGrid(PlaneGrid(0.1, 0.5));  // the 50 with x < 0.5
+  const PaperFigures f = SummariseQualities(Qualities(T, G, 0.02), G.size());
+  EXPECT_EQ(f.t_points, 100);
+  EXPECT_EQ(f.g_points, 50);
+  EXPECT_DOUBLE_EQ(f.completeness, 0.5);
+  EXPECT_DOUBLE_EQ(f.mean_quality, 0.5);
+  EXPECT_DOUBLE_EQ(f.std_quality, 0.5);
+}
+
+TEST(PaperMetric, QtCountsThePointsCloserThanTheRadius) {
+  // Counted by their 2 mm cell centres: clear of the 2 cm boundary either way.
+  const CountGrid G = UnitBoxGrid({{0.515f, 0.5f, 0}, {0.5f, 0.482f, 0}, {0.5f, 0.5f, 0.0f}, {0.5f, 0.525f, 0},
+                                   {0.476f, 0.5f, 0}});
+  const auto q = Qualities({Eigen::Vector3f(0.5f, 0.5f, 0)}, G, 0.02);
+  EXPECT_EQ(q, (std::vector<int64_t>{3})) << "1.5 cm, 1.8 cm and 0 in; 2.5 cm and 2.4 cm out";
+  const PaperFigures f = SummariseQualities({0, 3, 3, 0}, 5);
+  EXPECT_DOUBLE_EQ(f.completeness, 0.5);
+  EXPECT_DOUBLE_EQ(f.mean_quality, 1.5);
+  EXPECT_DOUBLE_EQ(f.std_quality, 1.5);
+}
+
+TEST(CountGrid, CountsWhatABruteForceCountsAwayFromTheBoundary) {
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 2000; ++i) {  // a fixed pseudo-random cloud
+    const float a = static_cast<float>((i * 7919) % 1000) / 1000.0f, b = static_cast<float>((i * 104729) % 997) / 997.0f;
+    points.emplace_back(0.4f + 0.2f * a, 0.4f + 0.2f * b, 0.0f);
+  }
+  const CountGrid grid = UnitBoxGrid(points);
+  const Eigen::Vector3f t(0.5f, 0.5f, 0);
+  int64_t inner = 0, outer = 0;  // surely in (< r - cell) and possibly in (< r + cell)
+  for (const auto& p : points) {
+    const double d = (p - t).norm();
+    inner += d < 0.02 - 0.0018;
+    outer += d < 0.02 + 0.0018;
+  }
+  const int64_t n = grid.CountWithin(t, 0.02);
+  EXPECT_GE(n, inner);
+  EXPECT_LE(n, outer);
+  EXPECT_GT(inner, 20);
+}
+
+TEST(TruthMetric, APointSixMillimetresOffIsNotAccurate) {
+  const auto truth = PlaneGrid(0.002, 0.1);
+  PointGrid truth_near(0.005), truth_far(0.02);
+  for (const auto& t : truth) {
+    truth_near.Add(t);
+    truth_far.Add(t);
+  }
+  const std::vector<Eigen::Vector3f> acquired = {{0.05f, 0.05f, 0.006f}, {0.05f, 0.05f, 0.004f}};
+  PointGrid G(0.02);
+  for (const auto& g : acquired) G.Add(g);
+  const TruthFigures f = TruthMetric(truth, std::vector<bool>(truth.size(), true), G, acquired, truth_near,
+                                     truth_far, TruthRadii{});
+  EXPECT_EQ(f.acquired_points, 2);
+  EXPECT_DOUBLE_EQ(f.accuracy, 0.5) << "6 mm off is not within 5 mm; 4 mm is";
+  EXPECT_NEAR(f.mean_distance_m, 0.005, 1e-6);
+}
+
+TEST(Observable, AFaceHiddenFromEveryViewIsExcluded) {
+  PinholeCamera camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.fx = camera.fy = 50;
+  camera.cx = 31.5;
+  camera.cy = 23.5;
+  camera.min_range_m = 0.1;
+  camera.max_range_m = 5;
+  // A camera 1 m above the plane z = 0 looking down; the plane hides z = -0.05.
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  X_WC.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  X_WC.translation() = Eigen::Vector3d(0, 0, 1);
+  const DepthRender plane = [&](const Eigen::Isometry3d&) {
+    return cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  };
+  const std::vector<Eigen::Vector3f> truth = {{0, 0, 0}, {0.1f, 0.1f, 0}, {0, 0, -0.05f}, {5, 0, 0}};
+  const auto seen = Observable(truth, {X_WC}, camera, plane, 0.01);
+  EXPECT_EQ(seen, (std::vector<bool>{true, true, false, false})) << "under the plane, or outside the image";
+}
+
+sim::Scene PlaneScene() {
+  // The square z = 1, |x|, |y| <= 0.5, facing the camera at the origin.
+  sim::SceneObject plane;
+  plane.name = "plane";
+  plane.mesh.vertices = {{-0.5f, -0.5f, 1}, {0.5f, -0.5f, 1}, {0.5f, 0.5f, 1}, {-0.5f, 0.5f, 1}};
+  plane.mesh.triangles = {{0, 2, 1}, {0, 3, 2}};
+  sim::Scene scene;
+  scene.objects.push_back(plane);
+  return scene;
+}
+
+TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) {
+  PinholeCamera camera;
+  camera.width = 320;
+  camera.height = 240;
+  camera.fx = camera.fy = 262.5;
+  camera.cx = 159.5;
+  camera.cy = 119.5;
+  camera.min_range_m = 0.1;
+  camera.max_range_m = 4;
+  const Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // looking along +z at the plane
+  const cv::Mat full(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  cv::Mat half = full.clone();
+  half.colRange(0, camera.width / 2).setTo(0);  // x < 0 not seen
+
+  EvalParams params;
+  params.truth_spacing_m = 0.004;
+  Evaluator eval(PlaneScene(), params);
+  eval.OnDepthFrame(full, camera, X_WC, true, 10);  // no OBSERVE open: not counted
+  eval.OnObserve(1, 1, 100);                         // the scan: one frame after t = 100
+  eval.OnDepthFrame(full, camera, X_WC, true, 50);   // before after_utime
+  eval.OnDepthFrame(full, camera, X_WC, false, 150);  // not at rest
+  eval.OnDepthFrame(full, camera, X_WC, true, 200);  // T: the whole plane
+  eval.OnDepthFrame(half, camera, X_WC, true, 210);  // past num_frames
+  eval.OnObserveAck(1, true);
+  eval.OnPoiInit({sim::ScenePoi{"p", Eigen::Vector3d(0, 0, 1), 0.2}});
+  eval.OnObserve(2, 1, 300);  // the first view: G sees half of it
+  eval.OnObserve(2, 1, 300);  // a retry changes nothing
+  eval.OnDepthFrame(half, camera, X_WC, true, 400);
+  eval.OnDepthFrame(full, camera, X_WC, true, 410);  // past num_frames
+  eval.OnObserveAck(2, true);
+  eval.OnObserveAck(2, true);
+  EXPECT_TRUE(eval.records().empty()) << "waits for the observability";
+  const auto shown = Observable(eval.truth(), {X_WC}, camera, [&](const Eigen::Isometry3d&) { return full; }, 0.01);
+  eval.SetObservable(shown);
+  ASSERT_EQ(eval.records().size(), 1u);
+  const ViewRecord& r = eval.records()[0];
+  EXPECT_TRUE(r.observability_known);
+  EXPECT_EQ(r.frames_scan, 1);
+  EXPECT_EQ(r.frames_nbv, 1);
+  EXPECT_GT(r.truth.truth_points, 5000);
+  EXPECT_EQ(r.truth.observable_points, r.truth.truth_points);
+  // Half the disk, plus the band within the radius of the cut (5 mm: 1.6 %; 2 cm: 6.4 %).
+  EXPECT_NEAR(r.truth.completeness_near, 0.5 + 0.016, 0.02);
+  EXPECT_NEAR(r.truth.completeness_far, 0.5 + 0.064, 0.02);
+  EXPECT_NEAR(r.paper.completeness, 0.5 + 0.064, 0.02);
+  EXPECT_GT(r.truth.accuracy, 0.99) << "noise-free points on the true plane";
+  ASSERT_EQ(r.pois.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.pois[0].truth.completeness_near, r.truth.completeness_near);
+}
+
+}  // namespace
+}  // namespace frontel::eval
