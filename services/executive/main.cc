@@ -30,7 +30,6 @@
 #include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
-#include "frontel/sim_world/ground_truth.h"
 #include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::executive {
@@ -80,24 +79,17 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   const sim::Scene scene = sim::LoadScene(task.scene_file);
   world.fixtures = SceneFixtures(scene, setup.params.floor_z_m);
   world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
-  const auto surface = sim::SampleSceneSurface(scene, setup.params.ground_truth_spacing_m, 1);
-  for (const auto& poi : task.pois) {
-    sim::ScenePoi p{poi.name, poi.center_W, poi.radius_m};
-    for (const auto& t : sim::InsidePoi(surface, p)) world.ground_truth_W.push_back(t);
-  }
   FRONTEL_LOG(Info) << "task " << task.task_id << ": scene " << task.scene_file << ", " << task.pois.size()
-                    << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures, "
-                    << world.ground_truth_W.size() << " ground-truth points\n"
+                    << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures\n"
                     << config::ToString(task, "task");
   NbvTask nbv(bus, setup.system.channels, task, setup.params, std::move(world), heartbeat.instance());
   heartbeat.SetState(heartbeat_t::STATE_BUSY);
   try {
     const TaskProgress p = nbv.Run(resume);
-    const double completeness = p.iterations.empty() ? p.initial_completeness : p.iterations.back().completeness;
-    std::printf("frontel-executive: task %s done after %zu views (%s): completeness %.1f%%, %d contacts, %.1f s\n"
+    std::printf("frontel-executive: task %s done after %zu views (%s): %d contacts, %.1f s\n"
                 "frontel-executive: report %s/report.md\n",
-                task.task_id.c_str(), p.iterations.size(), p.stop_reason.c_str(), completeness * 100, p.contacts,
-                p.wall_s, p.run_folder.c_str());
+                task.task_id.c_str(), p.iterations.size(), p.stop_reason.c_str(), p.contacts, p.wall_s,
+                p.run_folder.c_str());
     std::fflush(stdout);
     heartbeat.SetState(heartbeat_t::STATE_READY);
     return 0;

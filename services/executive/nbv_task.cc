@@ -538,15 +538,6 @@ void NbvTask::Evaluate(IterationRecord* record, int64_t map_version) {
   const auto counts = m.replica->client().Counts();
   record->surfels = counts.surfels;
   record->frontels = counts.frontels;
-  if (!world_.ground_truth_W.empty()) {
-    // One Q_t per true point serves both figures.
-    const auto qualities =
-        PointQualities(m.replica->client().blocks(), world_.ground_truth_W, params_.evaluation_distance_m);
-    const MapEvaluation e = Summarise(qualities);
-    record->completeness = e.completeness;
-    record->mean_quality = e.mean_quality;
-    if (!progress_.scan_truth.empty()) record->completeness_scan = Summarise(qualities, &progress_.scan_truth).completeness;
-  }
   if (!progress_.run_folder.empty()) {
     RenderMapPng(m.replica->client().blocks(), task_.pois, params_.render_width, params_.render_height,
                  (fs::path(progress_.run_folder) / ("map_" + std::to_string(record->iteration) + ".png")).string());
@@ -591,16 +582,6 @@ void NbvTask::Initialise() {
     if (ack.status != request_ack_t::STATUS_OK) throw std::runtime_error(what + ": OBSERVE failed: " + ack.error);
     FRONTEL_LOG(Info) << "initial scan " << i + 1 << "/" << task_.initial_scan_rad.size() << ": "
                       << ack.frames_integrated << " frames";
-    if (i + 1 == task_.initial_scan_rad.size() && !world_.ground_truth_W.empty()) {
-      // The paper's ground truth T: the true points the initial scan saw.
-      const int64_t version = WaitMapVersion(ack.delta_id);
-      if (m.replica->SyncUntil(version, params_.map_version_timeout_s)) {
-        progress_.scan_truth = SeenPoints(m.replica->client().blocks(), world_.ground_truth_W,
-                                          params_.evaluation_distance_m);
-        FRONTEL_LOG(Info) << "the initial scan saw " << progress_.scan_truth.size() << " of "
-                          << world_.ground_truth_W.size() << " true points in the POIs";
-      }
-    }
   }
   PublishStatus(task_status_t::STATE_INITIALISING, "POI_INIT");
   if (progress_.poi_init_request_id == 0) progress_.poi_init_request_id = NewRequestId();
@@ -630,14 +611,11 @@ void NbvTask::Initialise() {
   IterationRecord first;
   first.iteration = 0;
   Evaluate(&first, progress_.map_version);
-  progress_.initial_completeness = first.completeness;
-  progress_.initial_mean_quality = first.mean_quality;
-  progress_.initial_completeness_scan = first.completeness_scan;
   progress_.initialised = true;
   Save();
-  std::printf("frontel-executive: task %s (%s): first view: %ld unknown voxels in %zu POIs, completeness %.1f%%\n",
+  std::printf("frontel-executive: task %s (%s): first view: %ld unknown voxels in %zu POIs\n",
               task_.task_id.c_str(), task_.method.c_str(), static_cast<long>(ack.unknown_voxels_in_pois),
-              task_.pois.size(), first.completeness * 100);
+              task_.pois.size());
   std::fflush(stdout);
 }
 
@@ -747,10 +725,9 @@ TaskProgress NbvTask::Run(bool resume) {
       Save();
       std::printf(
           "frontel-executive: view %d/%d  best gain %.5g  view %d (%s) gain %.5g  tried %d  planning %.2f s  "
-          "unknown voxels %ld  completeness %.1f%% (%.1f%% of what the scan saw)\n",
+          "unknown voxels %ld\n",
           record.iteration, task_.max_iterations, record.best_gain, record.chosen_view, record.chosen_poi.c_str(),
-          record.chosen_gain, record.attempts, record.phase_s["planning"], static_cast<long>(record.unknown_voxels),
-          record.completeness * 100, record.completeness_scan * 100);
+          record.chosen_gain, record.attempts, record.phase_s["planning"], static_cast<long>(record.unknown_voxels));
       std::fflush(stdout);
       if (on_iteration) on_iteration(record);
     }

@@ -44,7 +44,6 @@ struct TaskWorld {
   const robot::RobotModel* robot = nullptr;
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();  ///< hand-eye
   std::vector<FixtureBox> fixtures;                        ///< tables and floor
-  std::vector<Eigen::Vector3d> ground_truth_W;             ///< empty: no evaluation (a real robot)
   /// frontel-tsdf's volume (services.frontel-tsdf.volume): the views are
   /// predicted in the volume it will hold there. Empty: only the task's
   /// predicted_volume_m, centred on the POI.

@@ -150,9 +150,7 @@ struct ExecutiveParams {
   std::string state_dir = "/tmp/frontel-executive";   ///< resume state per task
   std::string report_dir = "/tmp/frontel-reports";    ///< a folder per run
   double status_period_s = 1.0;
-  /// Report: the map renders' camera and the evaluation.
-  double ground_truth_spacing_m = 0.004;
-  double evaluation_distance_m = 0.02;  ///< paper: 2 cm
+  /// Report: the map renders' camera.
   int render_width = 480;
   int render_height = 360;
 
@@ -182,10 +180,6 @@ struct ExecutiveParams {
     v("state_dir", state_dir, "task progress for resuming after a restart", config::NonEmpty());
     v("report_dir", report_dir, "task reports, one folder per run", config::NonEmpty());
     v("status_period_s", status_period_s, "TASK_STATUS period, s", config::Positive<double>());
-    v("ground_truth_spacing_m", ground_truth_spacing_m, "ground-truth point spacing on the meshes, m",
-      config::Positive<double>());
-    v("evaluation_distance_m", evaluation_distance_m, "a true point counts as seen within this, m",
-      config::Positive<double>());
     v("render_width", render_width, "map render width, pixels", config::InRange<int>(16, 4096));
     v("render_height", render_height, "map render height, pixels", config::InRange<int>(16, 4096));
   }

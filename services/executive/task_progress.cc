@@ -12,11 +12,9 @@ using nlohmann::json;
 // missing key on reading throws (a damaged file).
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(IterationRecord, iteration, best_gain, best_gain_by_poi, chosen_gain, chosen_view,
                                    chosen_poi, X_WC, q, attempts, failures, unknown_voxels, map_version,
-                                   frames_integrated, phase_s, surfels, frontels, completeness, mean_quality,
-                                   completeness_scan)
+                                   frames_integrated, phase_s, surfels, frontels)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TaskProgress, task_id, method, run_folder, poi_init_request_id,
                                    initial_observe_request_id, initialised, initial_unknown_voxels, map_version,
-                                   initial_completeness, initial_mean_quality, initial_completeness_scan, scan_truth,
                                    iterations, contacts, wall_s, restarts, finished, stop_reason)
 
 json ToJson(const IterationRecord& r) { return r; }

@@ -30,9 +30,6 @@ struct IterationRecord {
   /// ("score.render", ...), "ik", "planning", "execution", "observe", "map".
   std::map<std::string, double> phase_s;
   int64_t surfels = -1, frontels = -1;  ///< map size after the view
-  double completeness = -1;             ///< against the ground truth (-1: none)
-  double mean_quality = -1;
-  double completeness_scan = -1;  ///< against the true points the initial scan saw (the paper's T)
 };
 
 struct TaskProgress {
@@ -44,12 +41,6 @@ struct TaskProgress {
   bool initialised = false;  ///< POI_INIT and the first view done
   int64_t initial_unknown_voxels = -1;
   int64_t map_version = -1;  ///< latest map version the task waited for
-  double initial_completeness = -1;
-  double initial_mean_quality = -1;
-  double initial_completeness_scan = -1;
-  /// The paper's ground truth T (Sec. IV-B): indices of the true points the
-  /// initial scan saw (a surfel within the distance before POI_INIT).
-  std::vector<int> scan_truth;
   std::vector<IterationRecord> iterations;
   int contacts = 0;            ///< ARM_STATUS contacts reported by the simulator
   double wall_s = 0;           ///< task time across restarts, s

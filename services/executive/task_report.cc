@@ -17,17 +17,6 @@
 namespace frontel::executive {
 namespace {
 
-struct CellHash {
-  size_t operator()(const Eigen::Vector3i& c) const {
-    return (static_cast<size_t>(c.x()) * 73856093u) ^ (static_cast<size_t>(c.y()) * 19349663u) ^
-           (static_cast<size_t>(c.z()) * 83492791u);
-  }
-};
-
-Eigen::Vector3i CellOf(const Eigen::Vector3d& p, double cell) {
-  return (p / cell).array().floor().cast<int>();
-}
-
 std::string Fixed(double v, int digits) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
@@ -119,56 +108,6 @@ void RenderViewPng(const map::SyncClient::ReplicaBlocks& blocks, const PinholeCa
   scorer::WriteViewImagePng(splatter.Render(disk_blocks, view, true), file, camera.min_range_m, camera.max_range_m);
 }
 
-std::vector<int64_t> PointQualities(const map::SyncClient::ReplicaBlocks& blocks,
-                                    const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
-  std::unordered_map<Eigen::Vector3i, std::vector<Eigen::Vector3d>, CellHash> grid;
-  for (const auto& [key, block] : blocks) {
-    for (const auto& s : block.surfels) {
-      const Eigen::Vector3d p = s.position_W.cast<double>();
-      grid[CellOf(p, distance_m)].push_back(p);
-    }
-  }
-  const double d2 = distance_m * distance_m;
-  std::vector<int64_t> q(ground_truth_W.size(), 0);
-  for (size_t i = 0; i < ground_truth_W.size(); ++i) {
-    const Eigen::Vector3d& t = ground_truth_W[i];
-    const Eigen::Vector3i c = CellOf(t, distance_m);
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = grid.find(c + Eigen::Vector3i(dx, dy, dz));
-          if (it == grid.end()) continue;
-          for (const auto& p : it->second) q[i] += (p - t).squaredNorm() <= d2;
-        }
-  }
-  return q;
-}
-
-MapEvaluation Summarise(const std::vector<int64_t>& qualities, const std::vector<int>* only) {
-  MapEvaluation e;
-  const size_t n = only != nullptr ? only->size() : qualities.size();
-  if (n == 0) return e;
-  int64_t seen = 0, quality = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const int64_t q = qualities[only != nullptr ? static_cast<size_t>((*only)[k]) : k];
-    seen += q > 0;
-    quality += q;
-  }
-  e.completeness = static_cast<double>(seen) / static_cast<double>(n);
-  e.mean_quality = static_cast<double>(quality) / static_cast<double>(n);
-  return e;
-}
-
-std::vector<int> SeenPoints(const map::SyncClient::ReplicaBlocks& blocks,
-                            const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m) {
-  std::vector<int> seen;
-  const auto q = PointQualities(blocks, ground_truth_W, distance_m);
-  for (size_t i = 0; i < q.size(); ++i) {
-    if (q[i] > 0) seen.push_back(static_cast<int>(i));
-  }
-  return seen;
-}
-
 void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vector<TaskPoi>& pois, int width,
                   int height, const std::string& file) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -223,25 +162,16 @@ void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vecto
 
 void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string& folder) {
   using nlohmann::json;
-  const IterationRecord* last = p.iterations.empty() ? nullptr : &p.iterations.back();
   json iterations = json::array();
   for (const auto& r : p.iterations) {
     json view = ToJson(r);
     view["gain"] = r.chosen_gain;  // the gain of the view taken
-    view["completeness_vs_initial_scan"] = r.completeness_scan;
     iterations.push_back(std::move(view));
   }
   const json report{{"task_id", p.task_id},
                     {"scenario", task.scene},
                     {"method", p.method},
                     {"iterations", static_cast<int>(p.iterations.size())},
-                    {"completeness", last ? last->completeness : p.initial_completeness},
-                    {"mean_quality", last ? last->mean_quality : p.initial_mean_quality},
-                    {"initial_mean_quality", p.initial_mean_quality},
-                    {"completeness_vs_initial_scan", last ? last->completeness_scan : p.initial_completeness_scan},
-                    {"initial_completeness_vs_initial_scan", p.initial_completeness_scan},
-                    {"initial_scan_truth_points", static_cast<int64_t>(p.scan_truth.size())},
-                    {"initial_completeness", p.initial_completeness},
                     {"initial_unknown_voxels", p.initial_unknown_voxels},
                     {"contacts", p.contacts},
                     {"wall_s", p.wall_s},
@@ -263,20 +193,14 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
   md << "# NBV task " << p.task_id << " (" << p.method << ", scene " << task.scene << ")\n\n"
      << "- views taken: " << p.iterations.size() << " of at most " << task.max_iterations << "; stopped: "
      << p.stop_reason << "\n"
-     << "- completeness against the simulator's true surfaces in the POIs (every mesh face, hidden ones included): "
-     << Fixed(100 * (last ? last->completeness : p.initial_completeness), 1)
-     << " % (after the first view: " << Fixed(100 * p.initial_completeness, 1) << " %); mean Q_t: "
-     << Fixed(last ? last->mean_quality : p.initial_mean_quality, 1) << "\n"
-     << "- completeness against what the initial scan saw (the paper's T, " << p.scan_truth.size()
-     << " true points): " << Fixed(100 * (last ? last->completeness_scan : p.initial_completeness_scan), 1)
-     << " % (after the first view: " << Fixed(100 * p.initial_completeness_scan, 1) << " %)\n"
+     << "- reconstruction figures (completeness, Q_t, accuracy): frontel-eval's eval.md (services/eval/README.md)\n"
      << "- contacts with the true scene (simulator): " << p.contacts << "\n"
      << "- wall time: " << Fixed(p.wall_s, 1) << " s" << (p.restarts ? " (" + std::to_string(p.restarts) + " restarts)" : "")
      << "\n- machine: " << MachineDescription() << "\n\n"
      << "## Views (paper Table II phases, s)\n\n"
      << "| view | gain | best gain | POI | candidate | attempts | score | ik | planning | execution | observe | map | "
-        "unknown voxels | completeness | vs scan | surfels | frontels |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "unknown voxels | surfels | frontels |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto phase = [](const IterationRecord& r, const char* name) {
     const auto it = r.phase_s.find(name);
     return it == r.phase_s.end() ? std::string("-") : Fixed(it->second, 2);
@@ -285,9 +209,7 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
     md << "| " << r.iteration << " | " << r.chosen_gain << " | " << r.best_gain << " | " << r.chosen_poi << " | "
        << r.chosen_view << " | " << r.attempts << " | " << phase(r, "score") << " | " << phase(r, "ik") << " | "
        << phase(r, "planning") << " | " << phase(r, "execution") << " | " << phase(r, "observe") << " | "
-       << phase(r, "map") << " | " << r.unknown_voxels << " | " << Fixed(100 * r.completeness, 1) << " % | "
-       << Fixed(100 * r.completeness_scan, 1) << " % | "
-       << r.surfels << " | " << r.frontels << " |\n";
+       << phase(r, "map") << " | " << r.unknown_voxels << " | " << r.surfels << " | " << r.frontels << " |\n";
   }
   md << "\nScoring phases per view (the scorer's own timings):\n\n";
   for (const auto& r : p.iterations) {

@@ -1,9 +1,9 @@
 #pragma once
-// The task report (paper Sec. IV): evaluation of the map against the
-// simulator's ground truth (completeness and Q_t, Table III), renders of the
-// surfel/frontel map after each view (Fig. 6, 8), the unknown-voxel curve
-// (Fig. 7) and the per-iteration phase table (Table II), written as
-// report.json and a readable report.md beside its PNGs.
+// The task's own report (paper Sec. IV): renders of the surfel/frontel map
+// after each view (Fig. 6, 8) and of each view's predicted o_ij (Fig. 10),
+// the unknown-voxel curve (Fig. 7) and the per-iteration phase table
+// (Table II), written as report.json and a readable report.md beside its
+// PNGs. The reconstruction figures (Table III) are frontel-eval's.
 
 #include <Eigen/Core>
 #include <string>
@@ -14,24 +14,6 @@
 #include "services/executive/task_progress.h"
 
 namespace frontel::executive {
-
-struct MapEvaluation {
-  double completeness = 0;  ///< fraction of true points with an acquired point within the distance
-  double mean_quality = 0;  ///< mean over true points of Q_t (acquired points within the distance)
-};
-
-/// Q_t of every true point (the scene's surface samples inside the POIs):
-/// the acquired points (the map's surfels) within the distance.
-std::vector<int64_t> PointQualities(const map::SyncClient::ReplicaBlocks& blocks,
-                                    const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
-
-/// Completeness (the fraction with Q_t > 0) and mean Q_t, over all the points
-/// or only those indexed by `only`.
-MapEvaluation Summarise(const std::vector<int64_t>& qualities, const std::vector<int>* only = nullptr);
-
-/// Indices of the true points with an acquired point (surfel) within the distance.
-std::vector<int> SeenPoints(const map::SyncClient::ReplicaBlocks& blocks,
-                            const std::vector<Eigen::Vector3d>& ground_truth_W, double distance_m);
 
 /// Renders Σ (grey, shaded) and the frontels around the POIs (orange) from
 /// a fixed camera above and in front of the POIs, the same for every view so

@@ -203,7 +203,6 @@ class NbvTaskTest : public ::testing::Test {
     w.robot = &robot_;
     w.X_FC = test::RepositoryRobotParams().HandEye();
     w.fixtures = SceneFixtures(sim::LoadScene(task_.scene_file), 0.0);
-    w.ground_truth_W = {Eigen::Vector3d(0.85, 0.0, 0.78)};
     tsdf::VolumeParams volume;
     volume.resolution = 128;
     volume.voxel_m = 0.0117;
