@@ -85,15 +85,21 @@ TEST(TruthMetric, APointSixMillimetresOffIsNotAccurate) {
   EXPECT_NEAR(f.mean_distance_m, 0.005, 1e-6);
 }
 
-TEST(Observable, AFaceHiddenFromEveryViewIsExcluded) {
+// A centred pinhole camera of width x height pixels, focal length f, range 0.1-5 m.
+PinholeCamera Camera(int width, int height, double f) {
   PinholeCamera camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.fx = camera.fy = 50;
-  camera.cx = 31.5;
-  camera.cy = 23.5;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = camera.fy = f;
+  camera.cx = (width - 1) / 2.0;
+  camera.cy = (height - 1) / 2.0;
   camera.min_range_m = 0.1;
   camera.max_range_m = 5;
+  return camera;
+}
+
+TEST(Observable, AFaceHiddenFromEveryViewIsExcluded) {
+  const PinholeCamera camera = Camera(64, 48, 50);
   // A camera 1 m above the plane z = 0 looking down; the plane hides z = -0.05.
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
   X_WC.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
@@ -118,14 +124,7 @@ sim::Scene PlaneScene() {
 }
 
 TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) {
-  PinholeCamera camera;
-  camera.width = 320;
-  camera.height = 240;
-  camera.fx = camera.fy = 262.5;
-  camera.cx = 159.5;
-  camera.cy = 119.5;
-  camera.min_range_m = 0.1;
-  camera.max_range_m = 4;
+  const PinholeCamera camera = Camera(320, 240, 262.5);
   const Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // looking along +z at the plane
   const cv::Mat full(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
   cv::Mat half = full.clone();
