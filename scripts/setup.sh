@@ -16,6 +16,8 @@ PACKAGES=(
   default-jdk-headless libjchart2d-java
   # maths, images, config
   libeigen3-dev libopencv-dev libyaml-cpp-dev nlohmann-json3-dev
+  # frontel-tsdf's checkpoints
+  libzstd-dev
   # procman: HMAC-SHA256 over orders
   libssl-dev
   # headless rendering (EGL; Mesa llvmpipe where there is no GPU)

@@ -4,8 +4,11 @@
 # ray casting, PLY output; no LCM), frontel_tsdf_service (TsdfService: the
 # library on the bus; extractions as map deltas) and the thin frontel-tsdf
 # main (its offline `fuse` reads datasets with frontel-sensor's reader).
+# Checkpoints of the state (checkpoint.h) are zstd-compressed.
 find_package(octomap REQUIRED)
+find_package(zstd CONFIG REQUIRED)
 add_library(frontel_tsdf
+  src/checkpoint.cc
   src/collision_map.cc
   src/ply.cc
   src/empty_octree.cc
@@ -18,7 +21,7 @@ frontel_target_defaults(frontel_tsdf)
 target_include_directories(frontel_tsdf PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
-                      PRIVATE Threads::Threads)
+                      PRIVATE Threads::Threads zstd::libzstd_shared)
 
 add_library(frontel_tsdf_service service/tsdf_service.cc service/map_delta.cc)
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)

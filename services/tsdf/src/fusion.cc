@@ -75,6 +75,7 @@ IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCame
 
 ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   const auto t0 = Clock::now();
+  ++outside_revision_;
   Extraction extraction = Extract(volume_);
   store_.Replace(extraction);
   const auto t1 = Clock::now();
@@ -151,6 +152,7 @@ Voxel TsdfFusion::Lookup(const Eigen::Vector3i& k) const {
 std::vector<ElementDelta> TsdfFusion::InitPois(const std::vector<Poi>& pois) {
   const double e = volume_.voxel_m();
   const int n = volume_.resolution();
+  ++outside_revision_;
   std::vector<ElementDelta> deltas;
   for (const Poi& poi : pois) {
     if (!poi.center_W.allFinite() || !(std::isfinite(poi.radius_m) && poi.radius_m > 0))

@@ -65,6 +65,7 @@ class ElementStore {
   std::vector<Element> Frontels() const { return Flatten(frontels_); }
 
  private:
+  friend struct internal::CheckpointAccess;
   using Buckets = std::unordered_map<uint64_t, std::vector<Element>>;
   static uint64_t BucketKey(const Eigen::Vector3i& bucket);
   static Eigen::Vector3i BucketOf(const Eigen::Vector3i& k);

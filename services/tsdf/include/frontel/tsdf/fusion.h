@@ -68,6 +68,9 @@ class TsdfFusion {
   const EmptyOctree& omega() const { return omega_; }
   size_t cloud_size() const { return cloud_.size(); }
   const FusionStats& stats() const { return stats_; }
+  /// Bumped whenever Ω or the TSDF point cloud may have changed (a shift, a
+  /// POI_INIT): checkpoints rescan them only then.
+  int64_t outside_revision() const { return outside_revision_; }
   /// Calls fn(k, voxel) for every voxel of the TSDF point cloud.
   template <class Fn>
   void ForEachCloudVoxel(Fn&& fn) const {
@@ -86,6 +89,7 @@ class TsdfFusion {
   static Eigen::Vector3d SnappedCenter(const VolumeParams& params, const Eigen::Vector3d& center_W);
 
  private:
+  friend struct internal::CheckpointAccess;
   static uint64_t Key(const Eigen::Vector3i& k);
   static Eigen::Vector3i KeyToIndex(uint64_t key);
 
@@ -94,6 +98,7 @@ class TsdfFusion {
   std::unordered_map<uint64_t, Voxel> cloud_;  // the TSDF point cloud: w > 0, v < v_max
   ElementStore store_;
   FusionStats stats_;
+  int64_t outside_revision_ = 0;
 };
 
 }  // namespace frontel::tsdf

@@ -21,6 +21,9 @@
 #include "frontel/common/geometry.h"
 
 namespace frontel::tsdf {
+namespace internal {
+struct CheckpointAccess;  // checkpoint.cc: saves and restores the private state
+}
 
 /// Voxels per block edge: the unit of storage, frustum culling and threading.
 inline constexpr int kBlockEdge = 8;
@@ -161,6 +164,7 @@ class TsdfVolume {
   static constexpr int kBlockVoxels = kBlockEdge * kBlockEdge * kBlockEdge;
 
  private:
+  friend struct internal::CheckpointAccess;
   static constexpr uint8_t kStaleKind = 0xFF;
 
   VolumeParams params_;

@@ -1,0 +1,884 @@
+#include "frontel/tsdf/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <tuple>
+#include <type_traits>
+
+#include "parallel.h"
+
+namespace frontel::tsdf {
+
+namespace internal {
+
+// The private state the checkpoint saves and restores, in one place.
+struct CheckpointAccess {
+  static const std::vector<Voxel>& voxels(const TsdfVolume& v) { return v.voxels_; }
+  static const std::vector<uint8_t>& touched(const TsdfVolume& v) { return v.touched_; }
+  static void ResetAt(TsdfVolume& v, const Eigen::Vector3i& origin_k) {
+    v.Reset();
+    v.origin_k_ = origin_k;
+  }
+  static void PutBlock(TsdfVolume& v, size_t b, const void* raw, bool touched) {
+    std::memcpy(&v.voxels_[b * TsdfVolume::kBlockVoxels], raw, TsdfVolume::kBlockVoxels * sizeof(Voxel));
+    v.touched_[b] = touched ? 1 : 0;
+    v.kinds_[b] = TsdfVolume::kStaleKind;
+  }
+  static TsdfVolume& volume(TsdfFusion& f) { return f.volume_; }
+  static EmptyOctree& omega(TsdfFusion& f) { return f.omega_; }
+  static std::unordered_map<uint64_t, Voxel>& cloud(TsdfFusion& f) { return f.cloud_; }
+  static const std::unordered_map<uint64_t, Voxel>& cloud(const TsdfFusion& f) { return f.cloud_; }
+  static uint64_t CloudKey(const Eigen::Vector3i& k) { return TsdfFusion::Key(k); }
+  static Eigen::Vector3i CloudIndex(uint64_t key) { return TsdfFusion::KeyToIndex(key); }
+  using Buckets = std::unordered_map<uint64_t, std::vector<Element>>;
+  static const Buckets& buckets(const TsdfFusion& f, bool frontels) {
+    return frontels ? f.store_.frontels_ : f.store_.surfels_;
+  }
+  static Buckets& buckets(TsdfFusion& f, bool frontels) { return frontels ? f.store_.frontels_ : f.store_.surfels_; }
+};
+
+}  // namespace internal
+
+namespace {
+
+namespace fs = std::filesystem;
+using Access = internal::CheckpointAccess;
+using Key = TsdfCheckpointer::Key;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kMagic[8] = {'F', 'R', 'N', 'T', 'L', 'T', 'S', 'D'};
+constexpr uint32_t kFormat = 1;
+constexpr uint32_t kKindFull = 1, kKindIncremental = 2;
+constexpr size_t kHeaderBytes = 8 + 4 + 4 + 8 * 6;
+constexpr size_t kKeyBytes = 1 + 4 * 4;
+constexpr size_t kStageBytes = size_t{1} << 20;
+// Ω is EmptyOctree(16) in TsdfFusion: indices in [-2^15, 2^15).
+constexpr int kOmegaDepth = 16;
+constexpr int kOmegaHalf = 1 << (kOmegaDepth - 1);
+
+// Item kinds.
+constexpr uint8_t kVolumeBlock = 1;  // key: global block index; payload: 512 voxels
+constexpr uint8_t kOmegaLeaf = 2;    // key: origin, edge; payload: u16 w or 512 u16 (a brick)
+constexpr uint8_t kCloudBrick = 3;   // key: global 8^3 brick; payload: (u16 index, i16 v, u16 w)...
+constexpr uint8_t kSurfels = 4;      // key: store bucket key (low, high); payload: elements
+constexpr uint8_t kFrontels = 5;
+
+constexpr size_t kBlockBytes = TsdfVolume::kBlockVoxels * sizeof(Voxel);
+constexpr size_t kCloudEntryBytes = 6;
+static_assert(sizeof(Voxel) == 4 && std::is_trivially_copyable_v<Voxel>, "voxels are written raw");
+constexpr size_t kElementBytes = 24;  // i32 k[3], f32 n_W[3]
+
+void EncodeElements(const std::vector<Element>& elements, std::vector<uint8_t>* out) {
+  out->resize(elements.size() * kElementBytes);
+  uint8_t* p = out->data();
+  for (const Element& e : elements) {
+    const int32_t k[3] = {e.k.x(), e.k.y(), e.k.z()};
+    const float n[3] = {e.n_W.x(), e.n_W.y(), e.n_W.z()};
+    std::memcpy(p, k, 12);
+    std::memcpy(p + 12, n, 12);
+    p += kElementBytes;
+  }
+}
+
+std::vector<Element> DecodeElements(const std::vector<uint8_t>& bytes) {
+  std::vector<Element> elements(bytes.size() / kElementBytes);
+  const uint8_t* p = bytes.data();
+  for (Element& e : elements) {
+    int32_t k[3];
+    float n[3];
+    std::memcpy(k, p, 12);
+    std::memcpy(n, p + 12, 12);
+    e.k = Eigen::Vector3i(k[0], k[1], k[2]);
+    e.n_W = Eigen::Vector3f(n[0], n[1], n[2]);
+    p += kElementBytes;
+  }
+  return elements;
+}
+
+// A checkpoint file that is not used: the folder's state as of the one before it stands.
+class Refused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline uint64_t Rotl(uint64_t x, int r) { return (x << r) | (x >> (64 - r)); }
+constexpr uint64_t kM1 = 0x9E3779B97F4A7C15ull, kM2 = 0xBF58476D1CE4E5B9ull, kM3 = 0x94D049BB133111EBull;
+inline uint64_t Avalanche(uint64_t x) {
+  x ^= x >> 30;
+  x *= kM2;
+  x ^= x >> 27;
+  x *= kM3;
+  return x ^ (x >> 31);
+}
+// Bijective in both acc and w; the rotation carries high bits down.
+inline uint64_t Lane(uint64_t acc, uint64_t w) { return Rotl(acc + w * kM2, 31) * kM1; }
+
+int FloorDiv8(int v) { return v >= 0 ? v / 8 : -((-v + 7) / 8); }
+
+Key MakeKey(uint8_t kind, int32_t a, int32_t b, int32_t c, int32_t d) {
+  Key key;
+  key.kind = kind;
+  key.k[0] = a;
+  key.k[1] = b;
+  key.k[2] = c;
+  key.k[3] = d;
+  return key;
+}
+Key BucketItemKey(uint8_t kind, uint64_t bucket) {
+  return MakeKey(kind, static_cast<int32_t>(bucket & 0xFFFFFFFFu), static_cast<int32_t>(bucket >> 32), 0, 0);
+}
+uint64_t BucketOfKey(const Key& key) {
+  return static_cast<uint64_t>(static_cast<uint32_t>(key.k[0])) |
+         (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32);
+}
+bool KeyLess(const Key& a, const Key& b) {
+  if (a.kind != b.kind) return a.kind < b.kind;
+  return std::lexicographical_compare(a.k, a.k + 4, b.k, b.k + 4);
+}
+
+std::string Errno(const std::string& what, const std::string& path) {
+  return what + " " + path + ": " + std::strerror(errno);
+}
+
+template <class T>
+void Append(std::vector<uint8_t>& out, T v) {
+  const size_t at = out.size();
+  out.resize(at + sizeof(T));
+  std::memcpy(out.data() + at, &v, sizeof(T));
+}
+
+// Streams the body through zstd into memory.
+class Compressor {
+ public:
+  explicit Compressor(int level) : ctx_(ZSTD_createCCtx()) {
+    if (!ctx_) throw CheckpointError("zstd: cannot create a compression context");
+    ZSTD_CCtx_setParameter(ctx_, ZSTD_c_compressionLevel, level);
+    // Two workers where the library has them (Debian's does); one otherwise.
+    ZSTD_CCtx_setParameter(ctx_, ZSTD_c_nbWorkers, 2);
+    stage_.reserve(kStageBytes);
+  }
+  ~Compressor() { ZSTD_freeCCtx(ctx_); }
+  template <class T>
+  void Put(T v) {
+    Bytes(&v, sizeof(T));
+  }
+  void PutKey(const Key& key) {
+    Put(key.kind);
+    for (int32_t k : key.k) Put(k);
+  }
+  void Bytes(const void* data, size_t n) {
+    raw_ += n;
+    const auto* p = static_cast<const uint8_t*>(data);
+    while (n > 0) {
+      const size_t take = std::min(n, kStageBytes - stage_.size());
+      stage_.insert(stage_.end(), p, p + take);
+      p += take;
+      n -= take;
+      if (stage_.size() == kStageBytes) Flush(ZSTD_e_continue);
+    }
+  }
+  std::vector<uint8_t> Finish() {
+    Flush(ZSTD_e_end);
+    return std::move(out_);
+  }
+  uint64_t raw_bytes() const { return raw_; }
+
+ private:
+  void Flush(ZSTD_EndDirective mode) {
+    ZSTD_inBuffer in{stage_.data(), stage_.size(), 0};
+    for (;;) {
+      const size_t at = out_.size();
+      out_.resize(at + ZSTD_CStreamOutSize());
+      ZSTD_outBuffer out{out_.data() + at, out_.size() - at, 0};
+      const size_t left = ZSTD_compressStream2(ctx_, &out, &in, mode);
+      out_.resize(at + out.pos);
+      if (ZSTD_isError(left)) throw CheckpointError(std::string("zstd: ") + ZSTD_getErrorName(left));
+      if (mode == ZSTD_e_end ? left == 0 : in.pos == in.size) break;
+    }
+    stage_.clear();
+  }
+  ZSTD_CCtx* ctx_;
+  std::vector<uint8_t> stage_;
+  std::vector<uint8_t> out_;
+  uint64_t raw_ = 0;
+};
+
+// Reads the zstd body back, never past the raw size the header claims.
+class Decompressor {
+ public:
+  Decompressor(const uint8_t* data, size_t size, uint64_t raw_bytes)
+      : ctx_(ZSTD_createDCtx()), in_{data, size, 0}, left_(raw_bytes) {
+    if (!ctx_) throw CheckpointError("zstd: cannot create a decompression context");
+    stage_.resize(kStageBytes);
+  }
+  ~Decompressor() { ZSTD_freeDCtx(ctx_); }
+  template <class T>
+  T Get() {
+    T v;
+    Bytes(&v, sizeof(T));
+    return v;
+  }
+  Key GetKey() {
+    Key key;
+    key.kind = Get<uint8_t>();
+    for (int32_t& k : key.k) k = Get<int32_t>();
+    return key;
+  }
+  void Bytes(void* dst, size_t n) {
+    if (n > left_) throw Refused("body shorter than its counts claim");
+    left_ -= n;
+    auto* p = static_cast<uint8_t*>(dst);
+    while (n > 0) {
+      if (at_ == have_) Refill();
+      const size_t take = std::min(n, have_ - at_);
+      std::memcpy(p, stage_.data() + at_, take);
+      at_ += take;
+      p += take;
+      n -= take;
+    }
+  }
+  /// Raw bytes still to come.
+  uint64_t left() const { return left_; }
+  /// Throws unless the body ended exactly where its raw size says.
+  void ExpectEnd() {
+    if (left_ != 0 || at_ != have_) throw Refused("body longer than its counts");
+  }
+
+ private:
+  void Refill() {
+    ZSTD_outBuffer out{stage_.data(), stage_.size(), 0};
+    while (out.pos == 0) {
+      if (in_.pos == in_.size) throw Refused("compressed body ends early");
+      const size_t r = ZSTD_decompressStream(ctx_, &out, &in_);
+      if (ZSTD_isError(r)) throw Refused(std::string("zstd: ") + ZSTD_getErrorName(r));
+    }
+    at_ = 0;
+    have_ = out.pos;
+  }
+  ZSTD_DCtx* ctx_;
+  ZSTD_inBuffer in_;
+  std::vector<uint8_t> stage_;
+  size_t at_ = 0, have_ = 0;
+  uint64_t left_;
+};
+
+struct FileName {
+  uint64_t seq = 0;
+  bool full = false;
+  std::string path;
+};
+
+bool ParseName(const fs::path& p, FileName* out) {
+  const std::string name = p.filename().string();
+  unsigned long long seq = 0;
+  char kind[8] = {0};
+  int consumed = 0;
+  if (std::sscanf(name.c_str(), "tsdf-%12llu.%4[a-z].ckpt%n", &seq, kind, &consumed) != 2) return false;
+  if (consumed != static_cast<int>(name.size())) return false;
+  const std::string k = kind;
+  if (k != "full" && k != "incr") return false;
+  out->seq = seq;
+  out->full = k == "full";
+  out->path = p.string();
+  return true;
+}
+
+std::string NameFor(uint64_t seq, bool full) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "tsdf-%012llu.%s.ckpt", static_cast<unsigned long long>(seq),
+                full ? "full" : "incr");
+  return name;
+}
+
+void WriteAll(int fd, const uint8_t* data, size_t size, const std::string& path) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw CheckpointError(Errno("cannot write", path));
+    }
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+struct Header {
+  uint32_t kind = 0;
+  uint64_t seq = 0, base_seq = 0, raw_bytes = 0, body_bytes = 0, body_hash = 0;
+};
+
+std::vector<uint8_t> EncodeHeader(const Header& h) {
+  std::vector<uint8_t> out(std::begin(kMagic), std::end(kMagic));
+  Append(out, kFormat);
+  Append(out, h.kind);
+  Append(out, h.seq);
+  Append(out, h.base_seq);
+  Append(out, h.raw_bytes);
+  Append(out, h.body_bytes);
+  Append(out, h.body_hash);
+  Append(out, CheckpointHash(out.data(), out.size(), 1));
+  return out;
+}
+
+// Reads a file and checks its header and body hash; the body stays compressed.
+struct CheckedFile {
+  Header header;
+  std::vector<uint8_t> bytes;
+  const uint8_t* body() const { return bytes.data() + kHeaderBytes; }
+};
+
+CheckedFile ReadChecked(const std::string& path) {
+  CheckedFile f;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Refused("cannot open");
+  f.bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  if (f.bytes.size() < kHeaderBytes)
+    throw Refused("truncated header (" + std::to_string(f.bytes.size()) + " bytes)");
+  if (!std::equal(std::begin(kMagic), std::end(kMagic), f.bytes.begin())) throw Refused("not a frontel-tsdf checkpoint");
+  auto get = [&](size_t at, auto v) {
+    std::memcpy(&v, f.bytes.data() + at, sizeof(v));
+    return v;
+  };
+  const uint32_t format = get(8, uint32_t{});
+  if (format != kFormat) throw Refused("format " + std::to_string(format) + ", this build reads " + std::to_string(kFormat));
+  if (get(kHeaderBytes - 8, uint64_t{}) != CheckpointHash(f.bytes.data(), kHeaderBytes - 8, 1))
+    throw Refused("header checksum mismatch");
+  f.header.kind = get(12, uint32_t{});
+  f.header.seq = get(16, uint64_t{});
+  f.header.base_seq = get(24, uint64_t{});
+  f.header.raw_bytes = get(32, uint64_t{});
+  f.header.body_bytes = get(40, uint64_t{});
+  f.header.body_hash = get(48, uint64_t{});
+  if (f.header.kind != kKindFull && f.header.kind != kKindIncremental) throw Refused("unknown checkpoint kind");
+  if (f.header.body_bytes != f.bytes.size() - kHeaderBytes)
+    throw Refused("truncated: the header claims " + std::to_string(f.header.body_bytes) + " body bytes, the file has " +
+                  std::to_string(f.bytes.size() - kHeaderBytes));
+  if (CheckpointHash(f.body(), f.header.body_bytes, 2) != f.header.body_hash) throw Refused("body checksum mismatch");
+  return f;
+}
+
+void FsyncDir(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+// Applies one checked file to `fusion`. Throws Refused before touching it (bad
+// params), CheckpointError after (the caller starts from a new fusion).
+void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* service_state) {
+  Decompressor in(file.body(), file.header.body_bytes, file.header.raw_bytes);
+  TsdfVolume& volume = Access::volume(fusion);
+  const VolumeParams& p = volume.params();
+  const auto resolution = in.Get<uint32_t>();
+  const auto voxel_m = in.Get<double>();
+  const auto truncation_m = in.Get<double>();
+  const auto max_weight = in.Get<int32_t>();
+  if (static_cast<int>(resolution) != p.resolution || voxel_m != p.voxel_m || truncation_m != p.truncation_m ||
+      max_weight != p.max_weight) {
+    throw Refused("written for a volume of " + std::to_string(resolution) + " voxels of " + std::to_string(voxel_m) +
+                  " m (truncation " + std::to_string(truncation_m) + " m, max weight " + std::to_string(max_weight) +
+                  "); the config has " + std::to_string(p.resolution) + " of " + std::to_string(p.voxel_m) +
+                  " m (" + std::to_string(p.truncation_m) + " m, " + std::to_string(p.max_weight) + ")");
+  }
+  Eigen::Vector3i origin;
+  for (int i = 0; i < 3; ++i) origin[i] = in.Get<int32_t>();
+  const int n = volume.resolution();
+  if ((origin.array() < -kOmegaHalf).any() || (origin.array() + n > kOmegaHalf).any() ||
+      (origin.array().unaryExpr([](int v) { return v % kBlockEdge; }) != 0).any())
+    throw Refused("volume origin out of range or not block-aligned");
+  const uint64_t service_bytes = in.Get<uint64_t>();
+  if (service_bytes > in.left()) throw Refused("service state longer than the body");
+  std::vector<uint8_t> service(service_bytes);
+  in.Bytes(service.data(), service.size());
+
+  // From here on the fusion changes.
+  const bool full = file.header.kind == kKindFull;
+  EmptyOctree& omega = Access::omega(fusion);
+  auto& cloud = Access::cloud(fusion);
+  if (full) {
+    Access::ResetAt(volume, origin);
+    omega = EmptyOctree(kOmegaDepth);
+    cloud.clear();
+    Access::buckets(fusion, false).clear();
+    Access::buckets(fusion, true).clear();
+  } else if (origin != volume.origin_k()) {
+    volume.Move(origin);
+  }
+  const int nb = volume.blocks_per_edge();
+  const Eigen::Vector3i origin_b = origin / kBlockEdge;
+  auto block_index = [&](const Key& key) -> size_t {
+    const Eigen::Vector3i b = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) - origin_b;
+    if ((b.array() < 0).any() || (b.array() >= nb).any() || key.k[3] != 0)
+      throw CheckpointError("volume block outside the volume");
+    return (static_cast<size_t>(b.z()) * nb + b.y()) * nb + b.x();
+  };
+  auto leaf_box = [&](const Key& key, Eigen::Vector3i* lo, Eigen::Vector3i* hi) {
+    const int edge = key.k[3];
+    const Eigen::Vector3i o(key.k[0], key.k[1], key.k[2]);
+    if (edge < EmptyOctree::kBrickEdge || edge > 2 * kOmegaHalf || (edge & (edge - 1)) != 0 ||
+        (o.array() < -kOmegaHalf).any() || ((o.array() + edge) > kOmegaHalf).any() ||
+        ((o.array() + kOmegaHalf).unaryExpr([edge](int v) { return v % edge; }) != 0).any())
+      throw CheckpointError("Ω leaf with a bad origin or edge");
+    *lo = o;
+    *hi = o + Eigen::Vector3i::Constant(edge - 1);
+  };
+  auto erase_cloud_brick = [&](const Key& key) {
+    if (key.k[3] != 0 || std::abs(key.k[0]) > kOmegaHalf || std::abs(key.k[1]) > kOmegaHalf ||
+        std::abs(key.k[2]) > kOmegaHalf)
+      throw CheckpointError("point cloud brick out of range");
+    const Eigen::Vector3i base = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
+    for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i)
+      cloud.erase(Access::CloudKey(base + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)));
+  };
+  static const std::vector<Voxel> kZeroBlock(TsdfVolume::kBlockVoxels);
+
+  const uint64_t deletes = in.Get<uint64_t>();
+  if (deletes > in.left() / kKeyBytes) throw CheckpointError("more deletions than the body holds");
+  for (uint64_t i = 0; i < deletes; ++i) {
+    const Key key = in.GetKey();
+    switch (key.kind) {
+      case kVolumeBlock:
+        Access::PutBlock(volume, block_index(key), kZeroBlock.data(), false);
+        break;
+      case kOmegaLeaf: {
+        Eigen::Vector3i lo, hi;
+        leaf_box(key, &lo, &hi);
+        omega.ClearBox(lo, hi);
+        break;
+      }
+      case kCloudBrick:
+        erase_cloud_brick(key);
+        break;
+      case kSurfels:
+      case kFrontels:
+        Access::buckets(fusion, key.kind == kFrontels).erase(BucketOfKey(key));
+        break;
+      default:
+        throw CheckpointError("unknown item kind " + std::to_string(key.kind));
+    }
+  }
+  const uint64_t puts = in.Get<uint64_t>();
+  if (puts > in.left() / (kKeyBytes + 4)) throw CheckpointError("more items than the body holds");
+  std::vector<uint8_t> payload;
+  for (uint64_t i = 0; i < puts; ++i) {
+    const Key key = in.GetKey();
+    const uint32_t bytes = in.Get<uint32_t>();
+    if (bytes > in.left()) throw CheckpointError("item longer than the body");
+    payload.resize(bytes);
+    in.Bytes(payload.data(), bytes);
+    switch (key.kind) {
+      case kVolumeBlock:
+        if (bytes != kBlockBytes) throw CheckpointError("volume block of " + std::to_string(bytes) + " bytes");
+        Access::PutBlock(volume, block_index(key), payload.data(), true);
+        break;
+      case kOmegaLeaf: {
+        Eigen::Vector3i lo, hi;
+        leaf_box(key, &lo, &hi);
+        if (bytes == sizeof(uint16_t)) {
+          uint16_t w;
+          std::memcpy(&w, payload.data(), sizeof(w));
+          omega.FillBox(lo, hi, w);
+        } else if (bytes == EmptyOctree::kBrickVoxels * sizeof(uint16_t) && key.k[3] == EmptyOctree::kBrickEdge) {
+          std::array<uint16_t, EmptyOctree::kBrickVoxels> w;
+          std::memcpy(w.data(), payload.data(), bytes);
+          omega.SetBrick(lo, w);
+        } else {
+          throw CheckpointError("Ω leaf of " + std::to_string(bytes) + " bytes");
+        }
+        break;
+      }
+      case kCloudBrick: {
+        if (bytes % kCloudEntryBytes != 0 || bytes > TsdfVolume::kBlockVoxels * kCloudEntryBytes)
+          throw CheckpointError("point cloud brick of " + std::to_string(bytes) + " bytes");
+        if (!full) erase_cloud_brick(key);
+        const Eigen::Vector3i base = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
+        for (size_t at = 0; at < bytes; at += kCloudEntryBytes) {
+          uint16_t index;
+          Voxel voxel;
+          std::memcpy(&index, payload.data() + at, 2);
+          std::memcpy(&voxel, payload.data() + at + 2, 4);
+          if (index >= TsdfVolume::kBlockVoxels) throw CheckpointError("point cloud voxel index out of its brick");
+          cloud[Access::CloudKey(base + Eigen::Vector3i(index & 7, (index >> 3) & 7, index >> 6))] = voxel;
+        }
+        break;
+      }
+      case kSurfels:
+      case kFrontels: {
+        if (bytes % kElementBytes != 0 || bytes == 0) throw CheckpointError("bucket of " + std::to_string(bytes) + " bytes");
+        Access::buckets(fusion, key.kind == kFrontels)[BucketOfKey(key)] = DecodeElements(payload);
+        break;
+      }
+      default:
+        throw CheckpointError("unknown item kind " + std::to_string(key.kind));
+    }
+  }
+  try {
+    in.ExpectEnd();
+  } catch (const Refused& e) {
+    throw CheckpointError(e.what());
+  }
+  volume.UpdateBlockKinds();
+  *service_state = std::move(service);
+}
+
+}  // namespace
+
+uint64_t CheckpointHash(const void* data, size_t size, uint64_t seed) {
+  const auto* p = static_cast<const uint8_t*>(data);
+  uint64_t a = seed + kM1, b = seed ^ kM2, c = seed + kM3, d = ~seed;
+  size_t i = 0;
+  for (; i + 32 <= size; i += 32) {
+    uint64_t w[4];
+    std::memcpy(w, p + i, 32);
+    a = Lane(a, w[0]);
+    b = Lane(b, w[1]);
+    c = Lane(c, w[2]);
+    d = Lane(d, w[3]);
+  }
+  uint64_t h = Avalanche(a) ^ Rotl(Avalanche(b), 16) ^ Rotl(Avalanche(c), 32) ^ Rotl(Avalanche(d), 48) ^
+               (static_cast<uint64_t>(size) * kM3);
+  for (; i + 8 <= size; i += 8) {
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    h = Lane(h, w);
+  }
+  for (; i < size; ++i) h = Lane(h, p[i] | 0x100u);
+  return Avalanche(h);
+}
+
+size_t TsdfCheckpointer::KeyHash::operator()(const Key& key) const {
+  uint64_t h = Lane(key.kind, static_cast<uint32_t>(key.k[0]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32));
+  h = Lane(h, static_cast<uint32_t>(key.k[2]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[3])) << 32));
+  return static_cast<size_t>(Avalanche(h));
+}
+
+TsdfCheckpointer::TsdfCheckpointer(const CheckpointParams& params) : params_(params) {
+  const std::string where = "services.frontel-tsdf.checkpoint";
+  if (params_.dir.empty()) throw std::invalid_argument(where + ".dir: empty (no checkpoints: make no checkpointer)");
+  if (!(params_.period_s > 0)) throw std::invalid_argument(where + ".period_s: must be > 0");
+  if (!(params_.full_ratio >= 0.1 && params_.full_ratio <= 100)) throw std::invalid_argument(where + ".full_ratio: must be in [0.1, 100]");
+  if (params_.compression_level < 1 || params_.compression_level > 19)
+    throw std::invalid_argument(where + ".compression_level: must be in [1, 19]");
+  std::error_code ec;
+  fs::create_directories(params_.dir, ec);
+  if (!fs::is_directory(params_.dir))
+    throw std::invalid_argument(where + ".dir: cannot make folder '" + params_.dir + "'" +
+                                (ec ? ": " + ec.message() : std::string()));
+  if (::access(params_.dir.c_str(), W_OK) != 0)
+    throw std::invalid_argument(where + ".dir: folder '" + params_.dir + "' is not writable");
+  for (const std::string& path : List()) {
+    FileName name;
+    if (ParseName(path, &name)) next_seq_ = std::max(next_seq_, name.seq + 1);
+  }
+}
+
+TsdfCheckpointer::~TsdfCheckpointer() = default;
+
+std::vector<std::string> TsdfCheckpointer::List() const {
+  std::vector<FileName> names;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(params_.dir, ec)) {
+    FileName name;
+    if (entry.is_regular_file() && ParseName(entry.path(), &name)) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end(), [](const FileName& a, const FileName& b) { return a.seq < b.seq; });
+  std::vector<std::string> paths;
+  for (const auto& n : names) paths.push_back(n.path);
+  return paths;
+}
+
+struct TsdfCheckpointer::ScanResult {
+  HashMap hashes;
+  bool outside_scanned = false;
+  std::unordered_map<Key, std::vector<uint8_t>, KeyHash> payloads;  // Ω leaves and cloud bricks
+};
+
+TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, const HashMap* previous) const {
+  ScanResult out;
+  const TsdfVolume& volume = fusion.volume();
+  const int nb = volume.blocks_per_edge();
+  if ((volume.origin_k().array().unaryExpr([](int v) { return v % kBlockEdge; }) != 0).any())
+    throw CheckpointError("volume origin is not block-aligned");
+  const Eigen::Vector3i origin_b = volume.origin_k() / kBlockEdge;
+  const auto& voxels = Access::voxels(volume);
+  const auto& touched = Access::touched(volume);
+  const int64_t blocks = static_cast<int64_t>(nb) * nb * nb;
+  std::vector<uint64_t> hashes(static_cast<size_t>(blocks), 0);
+  internal::ParallelFor(blocks, 512, volume.threads(), [&](int64_t b0, int64_t b1, int) {
+    for (int64_t b = b0; b < b1; ++b)
+      if (touched[b]) hashes[b] = CheckpointHash(&voxels[static_cast<size_t>(b) * TsdfVolume::kBlockVoxels], kBlockBytes);
+  });
+  out.hashes.reserve(static_cast<size_t>(blocks) / 2 + 1024);
+  for (int64_t b = 0; b < blocks; ++b) {
+    if (!touched[b]) continue;
+    const int bx = static_cast<int>(b % nb), by = static_cast<int>((b / nb) % nb), bz = static_cast<int>(b / nb / nb);
+    out.hashes[MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0)] = hashes[b];
+  }
+
+  if (previous && fusion.outside_revision() == outside_revision_) {
+    for (const auto& [key, hash] : *previous)
+      if (key.kind == kOmegaLeaf || key.kind == kCloudBrick) out.hashes.emplace(key, hash);
+  } else {
+    out.outside_scanned = true;
+    const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf), hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
+    fusion.omega().ForEachLeafInBox(lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
+      const Key key = MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge);
+      std::vector<uint8_t> payload(brick ? EmptyOctree::kBrickVoxels * sizeof(uint16_t) : sizeof(uint16_t));
+      std::memcpy(payload.data(), brick ? brick : &w, payload.size());
+      out.hashes[key] = CheckpointHash(payload.data(), payload.size());
+      out.payloads[key] = std::move(payload);
+    });
+    // The cloud by 8^3 brick, each brick's voxels in index order.
+    std::map<std::tuple<int, int, int>, std::vector<std::pair<uint16_t, Voxel>>> bricks;
+    for (const auto& [cloud_key, voxel] : Access::cloud(fusion)) {
+      const Eigen::Vector3i k = Access::CloudIndex(cloud_key);
+      const Eigen::Vector3i b(FloorDiv8(k.x()), FloorDiv8(k.y()), FloorDiv8(k.z()));
+      const Eigen::Vector3i l = k - b * kBlockEdge;
+      bricks[{b.x(), b.y(), b.z()}].emplace_back(static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()), voxel);
+    }
+    for (auto& [b, entries] : bricks) {
+      std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& c) { return a.first < c.first; });
+      std::vector<uint8_t> payload(entries.size() * kCloudEntryBytes);
+      for (size_t i = 0; i < entries.size(); ++i) {
+        std::memcpy(&payload[i * kCloudEntryBytes], &entries[i].first, 2);
+        std::memcpy(&payload[i * kCloudEntryBytes + 2], &entries[i].second, 4);
+      }
+      const Key key = MakeKey(kCloudBrick, std::get<0>(b), std::get<1>(b), std::get<2>(b), 0);
+      out.hashes[key] = CheckpointHash(payload.data(), payload.size());
+      out.payloads[key] = std::move(payload);
+    }
+  }
+
+  std::vector<uint8_t> encoded;
+  for (const bool frontels : {false, true}) {
+    for (const auto& [bucket, elements] : Access::buckets(fusion, frontels)) {
+      if (elements.empty()) continue;
+      EncodeElements(elements, &encoded);
+      out.hashes[BucketItemKey(frontels ? kFrontels : kSurfels, bucket)] =
+          CheckpointHash(encoded.data(), encoded.size());
+    }
+  }
+  return out;
+}
+
+CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std::vector<uint8_t>& service_state) {
+  const auto t0 = Clock::now();
+  CheckpointWriteStats stats;
+  stats.full = !have_state_ || base_bytes_ == 0 ||
+               static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_);
+  ScanResult scan = Scan(fusion, stats.full ? nullptr : &hashes_);
+  std::vector<Key> puts, deletes;
+  for (const auto& [key, hash] : scan.hashes) {
+    if (stats.full) {
+      puts.push_back(key);
+      continue;
+    }
+    const auto it = hashes_.find(key);
+    if (it == hashes_.end() || it->second != hash) puts.push_back(key);
+  }
+  if (!stats.full) {
+    // Blocks that left the volume need no deletion: the new origin drops them.
+    const Eigen::Vector3i lo = fusion.volume().origin_k() / kBlockEdge;
+    const int nb = fusion.volume().blocks_per_edge();
+    auto in_volume = [&](const Key& key) {
+      for (int i = 0; i < 3; ++i)
+        if (key.k[i] < lo[i] || key.k[i] >= lo[i] + nb) return false;
+      return true;
+    };
+    for (const auto& [key, hash] : hashes_)
+      if (!scan.hashes.count(key) && (key.kind != kVolumeBlock || in_volume(key))) deletes.push_back(key);
+  }
+  std::sort(puts.begin(), puts.end(), KeyLess);
+  std::sort(deletes.begin(), deletes.end(), KeyLess);
+  const auto t1 = Clock::now();
+
+  const TsdfVolume& volume = fusion.volume();
+  const VolumeParams& p = volume.params();
+  const int nb = volume.blocks_per_edge();
+  const Eigen::Vector3i origin_b = volume.origin_k() / kBlockEdge;
+  Compressor body(params_.compression_level);
+  body.Put(static_cast<uint32_t>(p.resolution));
+  body.Put(p.voxel_m);
+  body.Put(p.truncation_m);
+  body.Put(static_cast<int32_t>(p.max_weight));
+  for (int i = 0; i < 3; ++i) body.Put(static_cast<int32_t>(volume.origin_k()[i]));
+  body.Put(static_cast<uint64_t>(service_state.size()));
+  body.Bytes(service_state.data(), service_state.size());
+  body.Put(static_cast<uint64_t>(deletes.size()));
+  for (const Key& key : deletes) body.PutKey(key);
+  body.Put(static_cast<uint64_t>(puts.size()));
+  const auto& voxels = Access::voxels(volume);
+  std::vector<uint8_t> encoded;
+  for (const Key& key : puts) {
+    body.PutKey(key);
+    switch (key.kind) {
+      case kVolumeBlock: {
+        const Eigen::Vector3i b = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) - origin_b;
+        const size_t index = (static_cast<size_t>(b.z()) * nb + b.y()) * nb + b.x();
+        body.Put(static_cast<uint32_t>(kBlockBytes));
+        body.Bytes(&voxels[index * TsdfVolume::kBlockVoxels], kBlockBytes);
+        break;
+      }
+      case kOmegaLeaf:
+      case kCloudBrick: {
+        const std::vector<uint8_t>& payload = scan.payloads.at(key);
+        body.Put(static_cast<uint32_t>(payload.size()));
+        body.Bytes(payload.data(), payload.size());
+        break;
+      }
+      default: {
+        EncodeElements(Access::buckets(fusion, key.kind == kFrontels).at(BucketOfKey(key)), &encoded);
+        body.Put(static_cast<uint32_t>(encoded.size()));
+        body.Bytes(encoded.data(), encoded.size());
+      }
+    }
+  }
+  stats.raw_bytes = body.raw_bytes();
+  const std::vector<uint8_t> compressed = body.Finish();
+
+  Header header;
+  header.kind = stats.full ? kKindFull : kKindIncremental;
+  header.seq = next_seq_;
+  header.base_seq = stats.full ? next_seq_ : base_seq_;
+  header.raw_bytes = stats.raw_bytes;
+  header.body_bytes = compressed.size();
+  header.body_hash = CheckpointHash(compressed.data(), compressed.size(), 2);
+  const std::vector<uint8_t> head = EncodeHeader(header);
+
+  const std::string path = (fs::path(params_.dir) / NameFor(header.seq, stats.full)).string();
+  const std::string temp = path + ".tmp";
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw CheckpointError(Errno("cannot create", temp));
+  try {
+    WriteAll(fd, head.data(), head.size(), temp);
+    WriteAll(fd, compressed.data(), compressed.size(), temp);
+    if (::fsync(fd) != 0) throw CheckpointError(Errno("cannot fsync", temp));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw;
+  }
+  ::close(fd);
+  if (::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string why = Errno("cannot rename onto", path);
+    ::unlink(temp.c_str());
+    throw CheckpointError(why);
+  }
+  FsyncDir(params_.dir);
+
+  stats.path = path;
+  stats.seq = header.seq;
+  stats.file_bytes = head.size() + compressed.size();
+  stats.items = static_cast<int64_t>(scan.hashes.size());
+  stats.puts = static_cast<int64_t>(puts.size());
+  stats.deletes = static_cast<int64_t>(deletes.size());
+  hashes_ = std::move(scan.hashes);
+  outside_revision_ = fusion.outside_revision();
+  have_state_ = true;
+  ++next_seq_;
+  if (stats.full) {
+    base_seq_ = header.seq;
+    base_bytes_ = stats.file_bytes;
+    incremental_bytes_ = 0;
+    // The new full replaces every older file (and what a kill left half-written).
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(params_.dir, ec)) {
+      FileName name;
+      const std::string file = entry.path().filename().string();
+      if ((ParseName(entry.path(), &name) && name.seq < header.seq) ||
+          (file.rfind("tsdf-", 0) == 0 && entry.path().extension() == ".tmp"))
+        fs::remove(entry.path(), ec);
+    }
+  } else {
+    incremental_bytes_ += stats.file_bytes;
+  }
+  stats.scan_s = std::chrono::duration<double>(t1 - t0).count();
+  stats.write_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  return stats;
+}
+
+CheckpointLoadResult TsdfCheckpointer::Load(TsdfFusion& fusion) {
+  CheckpointLoadResult result;
+  std::vector<FileName> names;
+  for (const std::string& path : List()) {
+    FileName name;
+    if (ParseName(path, &name)) names.push_back(name);
+  }
+  auto reject = [&](const FileName& name, const std::string& why) {
+    result.rejected.push_back(name.path + ": " + why);
+    std::error_code ec;
+    fs::rename(name.path, name.path + ".rejected", ec);
+  };
+  // The newest full checkpoint that reads back, then its increments in order.
+  for (auto full = names.rbegin(); full != names.rend() && !result.restored; ++full) {
+    if (!full->full) continue;
+    try {
+      const CheckedFile file = ReadChecked(full->path);
+      if (file.header.kind != kKindFull || file.header.seq != full->seq || file.header.base_seq != full->seq)
+        throw Refused("header does not match the file name");
+      Apply(file, fusion, &result.service_state);
+    } catch (const CheckpointError& e) {
+      reject(*full, e.what());
+      throw CheckpointError(full->path + ": " + e.what());
+    } catch (const Refused& e) {
+      reject(*full, e.what());
+      continue;
+    }
+    result.restored = true;
+    result.seq = full->seq;
+    result.files_applied = 1;
+    base_seq_ = full->seq;
+    base_bytes_ = fs::file_size(full->path);
+    incremental_bytes_ = 0;
+    bool chain_broken = false;
+    for (const FileName& next : names) {
+      if (next.seq <= full->seq || next.full) continue;
+      if (chain_broken) break;
+      if (next.seq != result.seq + 1) break;  // a gap: nothing after it applies
+      try {
+        const CheckedFile file = ReadChecked(next.path);
+        if (file.header.kind != kKindIncremental || file.header.seq != next.seq)
+          throw Refused("header does not match the file name");
+        if (file.header.base_seq != full->seq)
+          throw Refused("builds on checkpoint " + std::to_string(file.header.base_seq) + ", not " +
+                        std::to_string(full->seq));
+        Apply(file, fusion, &result.service_state);
+      } catch (const CheckpointError& e) {
+        reject(next, e.what());
+        throw CheckpointError(next.path + ": " + e.what());
+      } catch (const Refused& e) {
+        reject(next, e.what());
+        chain_broken = true;
+        continue;
+      }
+      result.seq = next.seq;
+      ++result.files_applied;
+      incremental_bytes_ += fs::file_size(next.path);
+    }
+  }
+  // What the folder now describes is what the fusion holds: the next Write
+  // is incremental to it (a full one when something was refused, so that the
+  // refused files stop mattering).
+  if (result.restored) {
+    ScanResult scan = Scan(fusion, nullptr);
+    hashes_ = std::move(scan.hashes);
+    outside_revision_ = fusion.outside_revision();
+    have_state_ = result.rejected.empty() && next_seq_ == result.seq + 1;
+  }
+  return result;
+}
+
+}  // namespace frontel::tsdf
