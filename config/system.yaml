@@ -122,6 +122,11 @@ services:
     ray_cast:                       # RCV/RCP SCORE_REQUESTs: simulated shift to each view's centre, then ray casting
       ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
       threads: 0                    # threads over views; 0: every core
+    checkpoint:                     # the state on disk after each POI_INIT/OBSERVE (before its ack) and while fusing; restored at start-up
+      dir: /tmp/frontel-tsdf        # "" = none; the procman sets pass their run folder (--checkpoint-dir)
+      period_s: 10.0                # while fusing between requests, at most one checkpoint per this
+      full_ratio: 1.0               # a full checkpoint once the incremental ones add up to its size
+      compression_level: 1          # zstd
   frontel-executive:
     ik: {method: auto, time_budget_s: 0.02}
     collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block

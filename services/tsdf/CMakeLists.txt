@@ -23,7 +23,7 @@ target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
                       PRIVATE Threads::Threads zstd::libzstd_shared)
 
-add_library(frontel_tsdf_service service/tsdf_service.cc service/map_delta.cc)
+add_library(frontel_tsdf_service service/tsdf_service.cc service/tsdf_checkpoint.cc service/map_delta.cc)
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
 frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")

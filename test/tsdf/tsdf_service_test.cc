@@ -7,7 +7,10 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <unistd.h>
+
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <sstream>
 
@@ -418,6 +421,103 @@ TEST(TsdfServiceTimeout, ObserveShortOfFramesFails) {
   }
   ASSERT_EQ(acks.size(), 2u);
   EXPECT_EQ(acks[1].status, request_ack_t::STATUS_REJECTED);
+}
+
+// A service restarted on its checkpoint folder (what a respawn after kill -9
+// sees: the destructor writes nothing) holds the same volume, answers retries
+// of requests it acked from the restored cache and re-sends the delta the map
+// never confirmed.
+TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("frontel_tsdf_service_ckpt_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  ChannelNames channels;
+  Bus bus("memq://");
+  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-tsdf", 1.0);
+  TsdfParams params = SmallParams();
+  params.checkpoint.dir = dir.string();
+  std::vector<request_ack_t> acks;
+  std::map<int64_t, int> delta_chunks;
+  bus.Subscribe<request_ack_t>(channels.tsdf_ack,
+                               [&](const request_ack_t& m, const MessageInfo&) { acks.push_back(m); });
+  bus.Subscribe<map_delta_t>(channels.map_delta,
+                             [&](const map_delta_t& m, const MessageInfo&) { ++delta_chunks[m.delta_id]; });
+  auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  EXPECT_EQ(service->checkpoint_files_restored(), 0);
+  auto spin_until = [&](const std::function<bool()>& done) {
+    const double end = MonotonicSeconds() + 10.0;
+    do {
+      while (bus.SpinOnce(0.0)) {
+      }
+      service->Pump();
+      while (bus.SpinOnce(0.0)) {
+      }
+    } while (MonotonicSeconds() < end && !done());
+    return done();
+  };
+  auto ack_for = [&](int64_t id) -> const request_ack_t* {
+    for (auto it = acks.rbegin(); it != acks.rend(); ++it)
+      if (it->request_id == id) return &*it;
+    return nullptr;
+  };
+  poi_init_t init{};
+  init.request_id = 21;
+  poi_t poi{};
+  poi.name = "box";
+  poi.center_W[2] = kPlaneZ;
+  poi.radius_m = 0.1;
+  init.pois = {poi};
+  init.num_pois = 1;
+  bus.Publish(channels.poi_init, init);
+  ASSERT_TRUE(spin_until([&] { return ack_for(21) != nullptr; }));
+  observe_t observe{};
+  observe.request_id = 22;
+  observe.num_frames = 3;
+  bus.Publish(channels.observe, observe);
+  for (int i = 0; i < 3; ++i) {
+    bus.Publish(channels.depth_frame, PlaneFrame(i + 1));
+    spin_until([&] { return service->pending_frames() == 0; });
+  }
+  ASSERT_TRUE(spin_until([&] { return ack_for(22) != nullptr; }));
+  const request_ack_t init_ack = *ack_for(21), observe_ack = *ack_for(22);
+  ASSERT_EQ(observe_ack.status, request_ack_t::STATUS_OK) << observe_ack.error;
+  EXPECT_EQ(service->checkpoints_written(), 2);
+  const int64_t unknown = service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}});
+  EXPECT_EQ(unknown, observe_ack.unknown_voxels_in_pois);
+  const size_t surfels = service->fusion().store().surfel_count();
+  std::vector<Voxel> voxels;
+  const TsdfVolume& v = service->fusion().volume();
+  for (int z = 0; z < v.resolution(); ++z)
+    for (int y = 0; y < v.resolution(); ++y)
+      for (int x = 0; x < v.resolution(); ++x) voxels.push_back(v.at(x, y, z));
+
+  service.reset();  // no MAP_STATUS confirmed the deltas
+  delta_chunks.clear();
+  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  EXPECT_EQ(service->checkpoint_files_restored(), 2);
+  EXPECT_EQ(service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
+  EXPECT_EQ(service->fusion().store().surfel_count(), surfels);
+  const TsdfVolume& w = service->fusion().volume();
+  int64_t differ = 0;
+  size_t i = 0;
+  for (int z = 0; z < w.resolution(); ++z)
+    for (int y = 0; y < w.resolution(); ++y)
+      for (int x = 0; x < w.resolution(); ++x, ++i) differ += w.at(x, y, z).v != voxels[i].v || w.at(x, y, z).w != voxels[i].w;
+  EXPECT_EQ(differ, 0);
+
+  // Retries of both requests: the cached acks, nothing applied again.
+  acks.clear();
+  bus.Publish(channels.poi_init, init);
+  bus.Publish(channels.observe, observe);
+  ASSERT_TRUE(spin_until([&] { return ack_for(21) && ack_for(22); }));
+  EXPECT_EQ(ack_for(21)->delta_id, init_ack.delta_id);
+  EXPECT_EQ(ack_for(22)->delta_id, observe_ack.delta_id);
+  EXPECT_EQ(ack_for(22)->unknown_voxels_in_pois, observe_ack.unknown_voxels_in_pois);
+  EXPECT_EQ(service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
+  // The unconfirmed deltas go out again, under their ids.
+  ASSERT_TRUE(spin_until([&] { return delta_chunks.count(init_ack.delta_id) && delta_chunks.count(observe_ack.delta_id); }));
+  service.reset();
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -59,6 +59,10 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
   subscriptions_.push_back(bus_.Subscribe<map_status_t>(
       channels_.map_status, [this](const map_status_t& m, const MessageInfo&) { OnMapStatus(m); }));
   resend_timer_ = bus_.AddTimer(std::min(0.25, params_.delta_resend_period_s), [this] { Resend(); });
+  if (!params_.checkpoint.dir.empty()) {
+    checkpointer_ = std::make_unique<TsdfCheckpointer>(params_.checkpoint);
+    RestoreCheckpoint();
+  }
   UpdateCounters();
 }
 
@@ -101,6 +105,7 @@ void TsdfService::Fuse(const depth_frame_t& frame) {
   }
   const cv::Mat depth = DepthToMetres(DecodeDepth(frame.image), frame.image.depth_unit_m);
   std::vector<ElementDelta> shift_deltas;
+  changed_since_checkpoint_ = true;
   fusion_.Integrate(depth, camera, PoseFromLcm(frame.X_WC), &shift_deltas);
   ++fused_;
   // KinFu LS: the extraction before a shift goes out at once.
@@ -139,6 +144,10 @@ bool TsdfService::Pump() {
       worked = true;
     }
   }
+  if (checkpointer_ && changed_since_checkpoint_ && observes_.empty() &&
+      MonotonicSeconds() - last_checkpoint_s_ >= params_.checkpoint.period_s) {
+    Checkpoint("periodic");
+  }
   UpdateCounters();
   return worked;
 }
@@ -153,6 +162,7 @@ void TsdfService::Run(const std::function<bool()>& stop) {
     heartbeat_.SetState(observes_.empty() ? heartbeat_t::STATE_READY : heartbeat_t::STATE_BUSY);
     Pump();
   }
+  if (checkpointer_ && changed_since_checkpoint_) Checkpoint("stop");
 }
 
 request_ack_t TsdfService::MakeAck(int64_t request_id, int8_t type) const {
@@ -165,8 +175,11 @@ request_ack_t TsdfService::MakeAck(int64_t request_id, int8_t type) const {
   return ack;
 }
 
-void TsdfService::Ack(const request_ack_t& ack) {
+void TsdfService::Ack(const request_ack_t& ack, bool durable) {
   acks_.Store(ack.request_id, ack);
+  // The state the ack reports, and the ack itself (a retry after a restart
+  // is answered from the cache), reach the disk before the ack goes out.
+  if (durable && checkpointer_) Checkpoint(ack.request_type == request_ack_t::REQUEST_POI_INIT ? "POI_INIT" : "OBSERVE");
   bus_.Publish(channels_.tsdf_ack, ack);
   ++acks_sent_;
   if (ack.status == request_ack_t::STATUS_REJECTED) ++requests_rejected_;
@@ -196,13 +209,14 @@ void TsdfService::OnPoiInit(const poi_init_t& request) {
   for (const poi_t& p : request.pois) {
     pois.push_back({Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
   }
+  changed_since_checkpoint_ = true;
   const std::vector<ElementDelta> deltas = fusion_.InitPois(pois);
   pois_ = pois;
   ack.delta_id = PublishDelta(deltas);
   ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
   FRONTEL_LOG(Info) << "POI_INIT " << request.request_id << ": " << pois.size() << " POIs cleared, delta "
                     << ack.delta_id << ", " << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
-  Ack(ack);
+  Ack(ack, /*durable=*/true);
 }
 
 void TsdfService::OnObserve(const observe_t& request) {
@@ -244,6 +258,7 @@ void TsdfService::OnObserve(const observe_t& request) {
     // what the view sees is what its gain counted.
     const Eigen::Vector3d now = fusion_.volume().Center_W();
     if (fusion_.OriginFor(center) != fusion_.volume().origin_k()) {  // compared as the grid snaps them
+      changed_since_checkpoint_ = true;
       const ElementDelta delta = fusion_.ShiftTo(center);
       ++shifts_reported_;
       PublishDelta({delta});
@@ -266,12 +281,13 @@ void TsdfService::FinishObserve(bool timed_out) {
                 " frames at rest after " + std::to_string(params_.observe_timeout_s) + " s";
     ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
     FRONTEL_LOG(Warn) << ack.error;
-    Ack(ack);
+    Ack(ack, /*durable=*/true);
     // Only the next OBSERVE's clock starts now.
     if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
+  changed_since_checkpoint_ = true;
   const ElementDelta delta = fusion_.Observe();
   const auto t1 = std::chrono::steady_clock::now();
   ack.delta_id = PublishDelta({delta});
@@ -300,7 +316,7 @@ void TsdfService::FinishObserve(bool timed_out) {
                     << delta.surfels.size() << " surfels and " << delta.frontels.size() << " frontels in "
                     << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << ", "
                     << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
-  Ack(ack);
+  Ack(ack, /*durable=*/true);
   if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
 }
 
@@ -462,6 +478,14 @@ void TsdfService::UpdateCounters() {
   heartbeat_.SetCounter("scores_answered", scores_answered_);
   heartbeat_.SetCounter("surfels", static_cast<int64_t>(fusion_.store().surfel_count()));
   heartbeat_.SetCounter("frontels", static_cast<int64_t>(fusion_.store().frontel_count()));
+  if (checkpointer_) {
+    heartbeat_.SetCounter("checkpoints_written", checkpoints_written_);
+    heartbeat_.SetCounter("checkpoint_errors", checkpoint_errors_);
+    heartbeat_.SetCounter("checkpoints_refused", checkpoints_refused_);
+    heartbeat_.SetCounter("checkpoint_files_restored", checkpoint_files_restored_);
+    heartbeat_.SetCounter("checkpoint_last_bytes", checkpoint_last_bytes_);
+    heartbeat_.SetCounter("checkpoint_last_ms", checkpoint_last_ms_);
+  }
 }
 
 }  // namespace frontel::tsdf

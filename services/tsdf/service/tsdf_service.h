@@ -8,6 +8,13 @@
 // so a slow fusion never builds an unbounded backlog. POI_INIT, OBSERVE and
 // SCORE_REQUEST are idempotent per request id (ReplyCache). MAP_DELTAs are
 // re-sent until MAP_STATUS lists their id (bounded).
+//
+// With params.checkpoint.dir set, the state (fusion, POIs, acks, delta ids,
+// unconfirmed deltas) is restored from the newest good checkpoint at
+// construction, and checkpointed after each POI_INIT / OBSERVE before its ack
+// goes out (an ack is never sent for a state not on disk), at most every
+// checkpoint.period_s while fusing between requests, and at a clean stop
+// (tsdf_checkpoint.cc).
 
 #include <cstdint>
 #include <deque>
@@ -31,6 +38,7 @@
 #include "frontel/request_ack_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
+#include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_params.h"
 
@@ -59,6 +67,9 @@ class TsdfService {
   int64_t frames_bad() const { return bad_frames_; }
   size_t pending_frames() const { return frames_.size(); }
   bool observing() const { return !observes_.empty(); }
+  /// Files applied from the checkpoint folder at start-up (0: started empty).
+  int checkpoint_files_restored() const { return checkpoint_files_restored_; }
+  int64_t checkpoints_written() const { return checkpoints_written_; }
 
  private:
   struct ActiveObserve {
@@ -80,7 +91,13 @@ class TsdfService {
   void OnMapStatus(const map_status_t& status);
   void Fuse(const depth_frame_t& frame);
   void FinishObserve(bool timed_out);
-  void Ack(const request_ack_t& ack);
+  /// durable: checkpoints between caching the ack and sending it.
+  void Ack(const request_ack_t& ack, bool durable = false);
+  // tsdf_checkpoint.cc
+  void RestoreCheckpoint();
+  void Checkpoint(const char* why);
+  std::vector<uint8_t> EncodeState() const;
+  void DecodeState(const std::vector<uint8_t>& bytes);
   /// Encodes, publishes and keeps for re-sending; returns the delta id.
   int64_t PublishDelta(const std::vector<ElementDelta>& deltas);
   void Resend();
@@ -105,6 +122,12 @@ class TsdfService {
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
   int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;
   int64_t shifts_reported_ = 0;
+  std::unique_ptr<TsdfCheckpointer> checkpointer_;
+  bool changed_since_checkpoint_ = false;
+  double last_checkpoint_s_ = 0;
+  int checkpoint_files_restored_ = 0;
+  int64_t checkpoints_written_ = 0, checkpoint_errors_ = 0, checkpoints_refused_ = 0;
+  int64_t checkpoint_last_bytes_ = 0, checkpoint_last_ms_ = 0;
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId resend_timer_;
 };

@@ -9,9 +9,11 @@
 //       LS shifting and writes Σ/Φ as surfels.ply and frontels.ply (x y z nx
 //       ny nz radius, world frame) and, with --snapshot, a frontel-map
 //       snapshot of them.
-//   frontel-tsdf [run] [--config FILE]
+//   frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]
 //       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
 //       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, HEARTBEAT out.
+//       Checkpoints its state to DIR (else services.frontel-tsdf.checkpoint.dir)
+//       and restores it at start-up.
 // Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
 
 #include <chrono>
@@ -44,9 +46,10 @@ namespace {
 constexpr char kProcess[] = "frontel-tsdf";
 
 constexpr char kUsage[] =
-    "usage: frontel-tsdf [run] [--config FILE]\n"
+    "usage: frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]\n"
     "           the fusion service (DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST RCP/RCV in;\n"
-    "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT out)\n"
+    "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT out); checkpoints its state\n"
+    "           to DIR (default services.frontel-tsdf.checkpoint.dir) and restores it at start\n"
     "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
     "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
     "                         [--voxel-m E] [--truncation-m T]\n"
@@ -137,9 +140,11 @@ int Fuse(int argc, char** argv) {
 int Run(int argc, char** argv, int first) {
   CommandLine cli(argc, argv, first, {});
   const std::string config_file = cli.String("config", "");
+  const std::string checkpoint_dir = cli.String("checkpoint-dir", "");
   cli.Finish();
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
-  const auto params = system.ServiceParams<TsdfParams>(kProcess);
+  auto params = system.ServiceParams<TsdfParams>(kProcess);
+  if (!checkpoint_dir.empty()) params.checkpoint.dir = checkpoint_dir;
   params.volume.Validate();
   // MAP_DELTA keys are in the map server's blocks.
   const auto map_params = system.ServiceParams<map::MapParams>("frontel-map");

@@ -91,6 +91,8 @@ class ReplyCache {
   }
 
   size_t size() const { return entries_.size(); }
+  /// Oldest first (what a checkpoint saves and Store()s back in order).
+  const std::deque<std::pair<int64_t, Reply>>& entries() const { return entries_; }
 
  private:
   size_t capacity_;

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 
 #include "frontel/common/config.h"
+#include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
@@ -42,6 +43,8 @@ struct TsdfParams {
   CollisionMapParams collision;
   /// RCV/RCP scoring of SCORE_REQUESTs.
   RayCastParams ray_cast;
+  /// Checkpoints of the state in the run folder (restored at start-up).
+  CheckpointParams checkpoint;
 
   template <class V>
   void Visit(V& v) {
@@ -66,6 +69,8 @@ struct TsdfParams {
       config::InRange<int>(0, 1024));
     v("collision", collision, "COLLISION_MAP (occupied and unknown cells are obstacles)");
     v("ray_cast", ray_cast, "RCV/RCP scoring (simulated shift, ray casting)");
+    v("checkpoint", checkpoint, "checkpoints of the volume, Ω, the point cloud, Σ/Φ and the request state, "
+      "restored at start-up");
   }
 };
 
