@@ -22,3 +22,8 @@ frontel_add_test(tsdf_service_test SOURCES tsdf_service_test.cc LIBS frontel::ts
 # OBSERVE deltas applied by the map (MAP_STATUS lists their ids).
 frontel_add_test(tsdf_bus_test SOURCES tsdf_bus_test.cc LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 60)
 add_dependencies(tsdf_bus_test frontel-tsdf frontel-map)
+# kill -9 of frontel-tsdf between two OBSERVEs (processes in the namespace):
+# the respawn restores its checkpoint, unknown-voxel counts unchanged.
+frontel_add_test(tsdf_checkpoint_bus_test SOURCES tsdf_checkpoint_bus_test.cc
+                 LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 90)
+add_dependencies(tsdf_checkpoint_bus_test frontel-tsdf frontel-map)
