@@ -12,6 +12,13 @@ frontel_target_defaults(bench_tsdf)
 target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_scorer frontel::common frontel_test_paths Open3D::Open3D
                       opencv_imgcodecs)
 
+# bench_checkpoint: frontel-tsdf's checkpoint (full, incremental, restore) at
+# 512³ on the living room; writes its own JSON (keys in bench_checkpoint.cc).
+add_executable(bench_checkpoint bench_checkpoint.cc)
+frontel_target_defaults(bench_checkpoint)
+target_include_directories(bench_checkpoint PRIVATE "${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_checkpoint PRIVATE frontel::tsdf frontel_sensor frontel::common frontel_test_paths)
+
 # bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
 # and without the noise model.
 if(FRONTEL_WITH_GL)
@@ -41,7 +48,7 @@ endif()
 
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
 # `./frontel test` and CI do not pay for them.
-foreach(bench bench_common bench_tsdf bench_sim bench_map bench_scorer)
+foreach(bench bench_common bench_tsdf bench_checkpoint bench_sim bench_map bench_scorer)
   if(TARGET ${bench})
     set_target_properties(${bench} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()

@@ -80,7 +80,8 @@ constexpr int kSteps = 6;
 using Elements = std::vector<std::tuple<int, int, int, float, float, float>>;
 Elements Sorted(const std::vector<Element>& elements) {
   Elements out;
-  for (const Element& e : elements) out.emplace_back(e.k.x(), e.k.y(), e.k.z(), e.n_W.x(), e.n_W.y(), e.n_W.z());
+  for (const Element& e : elements)
+    out.emplace_back(e.k.x(), e.k.y(), e.k.z(), e.n_W.x(), e.n_W.y(), e.n_W.z());
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -103,21 +104,28 @@ void ExpectSameState(const TsdfFusion& a, const TsdfFusion& b) {
   for (int bz = 0; bz < nb; ++bz)
     for (int by = 0; by < nb; ++by)
       for (int bx = 0; bx < nb; ++bx) {
-        ASSERT_EQ(a.volume().BlockTouched(bx, by, bz), b.volume().BlockTouched(bx, by, bz)) << bx << " " << by << " " << bz;
-        ASSERT_EQ(a.volume().block_kind(bx, by, bz), b.volume().block_kind(bx, by, bz)) << bx << " " << by << " " << bz;
+        ASSERT_EQ(a.volume().BlockTouched(bx, by, bz), b.volume().BlockTouched(bx, by, bz))
+            << bx << " " << by << " " << bz;
+        ASSERT_EQ(a.volume().block_kind(bx, by, bz), b.volume().block_kind(bx, by, bz))
+            << bx << " " << by << " " << bz;
       }
   // Ω voxel by voxel.
   std::vector<std::tuple<int, int, int, uint16_t>> omega_a, omega_b;
-  const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-(1 << 15)), hi = Eigen::Vector3i::Constant((1 << 15) - 1);
-  a.omega().ForEachInBox(lo, hi, [&](const Eigen::Vector3i& k, uint16_t w) { omega_a.emplace_back(k.x(), k.y(), k.z(), w); });
-  b.omega().ForEachInBox(lo, hi, [&](const Eigen::Vector3i& k, uint16_t w) { omega_b.emplace_back(k.x(), k.y(), k.z(), w); });
+  const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-(1 << 15)),
+                        hi = Eigen::Vector3i::Constant((1 << 15) - 1);
+  a.omega().ForEachInBox(
+      lo, hi, [&](const Eigen::Vector3i& k, uint16_t w) { omega_a.emplace_back(k.x(), k.y(), k.z(), w); });
+  b.omega().ForEachInBox(
+      lo, hi, [&](const Eigen::Vector3i& k, uint16_t w) { omega_b.emplace_back(k.x(), k.y(), k.z(), w); });
   std::sort(omega_a.begin(), omega_a.end());
   std::sort(omega_b.begin(), omega_b.end());
   EXPECT_EQ(omega_a, omega_b) << "Ω differs";
   // The point cloud.
   std::vector<std::tuple<int, int, int, int16_t, uint16_t>> cloud_a, cloud_b;
-  a.ForEachCloudVoxel([&](const Eigen::Vector3i& k, const Voxel& v) { cloud_a.emplace_back(k.x(), k.y(), k.z(), v.v, v.w); });
-  b.ForEachCloudVoxel([&](const Eigen::Vector3i& k, const Voxel& v) { cloud_b.emplace_back(k.x(), k.y(), k.z(), v.v, v.w); });
+  a.ForEachCloudVoxel(
+      [&](const Eigen::Vector3i& k, const Voxel& v) { cloud_a.emplace_back(k.x(), k.y(), k.z(), v.v, v.w); });
+  b.ForEachCloudVoxel(
+      [&](const Eigen::Vector3i& k, const Voxel& v) { cloud_b.emplace_back(k.x(), k.y(), k.z(), v.v, v.w); });
   std::sort(cloud_a.begin(), cloud_a.end());
   std::sort(cloud_b.begin(), cloud_b.end());
   EXPECT_EQ(cloud_a, cloud_b) << "point cloud differs";
@@ -131,7 +139,8 @@ class CheckpointTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("frontel_checkpoint_test_" + std::to_string(::getpid()) + "_" + info->name());
+    dir_ = fs::temp_directory_path() /
+           ("frontel_checkpoint_test_" + std::to_string(::getpid()) + "_" + info->name());
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }

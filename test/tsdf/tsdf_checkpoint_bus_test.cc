@@ -67,12 +67,15 @@ TEST(TsdfCheckpointBus, KillMinus9BetweenObservesLosesNothing) {
     out << "services:\n"
            "  frontel-map:\n"
            "    block_size_m: 0.25\n"
-           "    snapshot_dir: \"" << (dir / "map").string() << "\"\n"
+           "    snapshot_dir: \""
+        << (dir / "map").string()
+        << "\"\n"
            "  frontel-tsdf:\n"
            "    volume: {resolution: 64, voxel_m: 0.01, truncation_m: 0.03, threads: 2}\n"
            "    initial_center_W: [0.0, 0.0, 0.48]\n"
            "    collision: {workspace_min_W: [-0.5, -0.5, 0.0], workspace_max_W: [0.5, 0.5, 1.0]}\n"
-           "    checkpoint: {dir: \"" << (dir / "tsdf").string() << "\", period_s: 1.0}\n";
+           "    checkpoint: {dir: \""
+        << (dir / "tsdf").string() << "\", period_s: 1.0}\n";
   }
   const SystemConfig system = SystemConfig::LoadFile(config);
   const ChannelNames& ch = system.channels;
@@ -85,9 +88,10 @@ TEST(TsdfCheckpointBus, KillMinus9BetweenObservesLosesNothing) {
   bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& h, const MessageInfo&) {
     if (h.process == "frontel-tsdf" && h.state == heartbeat_t::STATE_READY) ready_pid = h.pid;
   });
-  const std::vector<std::string> tsdf_argv = {frontel::test::BinaryDir() + "/bin/frontel-tsdf", "run", "--config",
-                                              config};
-  frontel::test::ChildProcess map_process({frontel::test::BinaryDir() + "/bin/frontel-map", "--config", config});
+  const std::vector<std::string> tsdf_argv = {frontel::test::BinaryDir() + "/bin/frontel-tsdf", "run",
+                                              "--config", config};
+  frontel::test::ChildProcess map_process(
+      {frontel::test::BinaryDir() + "/bin/frontel-map", "--config", config});
   auto tsdf = std::make_unique<frontel::test::ChildProcess>(tsdf_argv);
   ASSERT_TRUE(bus.SpinUntil([&] { return ready_pid == tsdf->pid(); }, 20.0));
 
@@ -110,7 +114,8 @@ TEST(TsdfCheckpointBus, KillMinus9BetweenObservesLosesNothing) {
   // OBSERVE 1: frames from above the POI.
   int64_t frame_id = 0;
   double camera_x = 0.0;
-  const auto timer = bus.AddTimer(0.1, [&] { bus.Publish(ch.depth_frame, PlaneFrame(++frame_id, camera_x)); }, 0.2);
+  const auto timer = bus.AddTimer(
+      0.1, [&] { bus.Publish(ch.depth_frame, PlaneFrame(++frame_id, camera_x)); }, 0.2);
   auto observe = [&](int32_t frames) {
     observe_t m{};
     m.utime = NowUtime();
@@ -132,7 +137,8 @@ TEST(TsdfCheckpointBus, KillMinus9BetweenObservesLosesNothing) {
   tsdf->Signal(SIGKILL);
   EXPECT_EQ(tsdf->Wait(10.0), 128 + SIGKILL);
   tsdf = std::make_unique<frontel::test::ChildProcess>(tsdf_argv);
-  ASSERT_TRUE(bus.SpinUntil([&] { return ready_pid == tsdf->pid(); }, 20.0)) << "no READY from the respawned tsdf";
+  ASSERT_TRUE(bus.SpinUntil([&] { return ready_pid == tsdf->pid(); }, 20.0))
+      << "no READY from the respawned tsdf";
 
   // A retry of the acked OBSERVE: its cached ack, nothing re-applied.
   const auto retry = Call<request_ack_t>(bus, ch.observe, first, ch.tsdf_ack, policy);
@@ -143,8 +149,8 @@ TEST(TsdfCheckpointBus, KillMinus9BetweenObservesLosesNothing) {
   const auto recount = Call<request_ack_t>(bus, ch.observe, observe(0), ch.tsdf_ack, policy);
   ASSERT_TRUE(recount.reply.has_value());
   ASSERT_EQ(recount.reply->status, request_ack_t::STATUS_OK) << recount.reply->error;
-  EXPECT_NEAR(static_cast<double>(recount.reply->unknown_voxels_in_pois), static_cast<double>(unknown_before_kill),
-              0.001 * static_cast<double>(unknown_before_kill));
+  EXPECT_NEAR(static_cast<double>(recount.reply->unknown_voxels_in_pois),
+              static_cast<double>(unknown_before_kill), 0.001 * static_cast<double>(unknown_before_kill));
   EXPECT_EQ(recount.reply->unknown_voxels_in_pois, unknown_before_kill);
 
   // The task goes on: the next OBSERVE fuses new frames and completes.

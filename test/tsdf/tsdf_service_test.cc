@@ -429,7 +429,8 @@ TEST(TsdfServiceTimeout, ObserveShortOfFramesFails) {
 // never confirmed.
 TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("frontel_tsdf_service_ckpt_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("frontel_tsdf_service_ckpt_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ChannelNames channels;
   Bus bus("memq://");
@@ -502,7 +503,8 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   size_t i = 0;
   for (int z = 0; z < w.resolution(); ++z)
     for (int y = 0; y < w.resolution(); ++y)
-      for (int x = 0; x < w.resolution(); ++x, ++i) differ += w.at(x, y, z).v != voxels[i].v || w.at(x, y, z).w != voxels[i].w;
+      for (int x = 0; x < w.resolution(); ++x, ++i)
+        differ += w.at(x, y, z).v != voxels[i].v || w.at(x, y, z).w != voxels[i].w;
   EXPECT_EQ(differ, 0);
 
   // Retries of both requests: the cached acks, nothing applied again.
@@ -515,7 +517,8 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   EXPECT_EQ(ack_for(22)->unknown_voxels_in_pois, observe_ack.unknown_voxels_in_pois);
   EXPECT_EQ(service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
   // The unconfirmed deltas go out again, under their ids.
-  ASSERT_TRUE(spin_until([&] { return delta_chunks.count(init_ack.delta_id) && delta_chunks.count(observe_ack.delta_id); }));
+  ASSERT_TRUE(spin_until(
+      [&] { return delta_chunks.count(init_ack.delta_id) && delta_chunks.count(observe_ack.delta_id); }));
   service.reset();
   fs::remove_all(dir);
 }

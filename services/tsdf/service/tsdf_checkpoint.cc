@@ -33,7 +33,8 @@ class Out {
     Put(static_cast<uint32_t>(size));
     const size_t at = bytes.size();
     bytes.resize(at + static_cast<size_t>(size));
-    if (m.encode(bytes.data() + at, 0, size) != size) throw CheckpointError("cannot encode " + std::string(Msg::getTypeName()));
+    if (m.encode(bytes.data() + at, 0, size) != size)
+      throw CheckpointError("cannot encode " + std::string(Msg::getTypeName()));
   }
   std::vector<uint8_t> bytes;
 };
@@ -152,12 +153,12 @@ void TsdfService::RestoreCheckpoint() {
     }
     DecodeState(result.service_state);
     checkpoint_files_restored_ = result.files_applied;
-    FRONTEL_LOG(Info) << "checkpoint: restored " << dir << " up to " << result.seq << " (" << result.files_applied
-                      << " files): volume centre [" << fusion_.volume().Center_W().transpose() << "], "
-                      << fusion_.store().surfel_count() << " surfels, " << fusion_.store().frontel_count()
-                      << " frontels, " << pois_.size() << " POIs with " << fusion_.UnknownInPois(pois_)
-                      << " unknown voxels, " << acks_.size() << " acks, " << unconfirmed_.size()
-                      << " unconfirmed deltas";
+    FRONTEL_LOG(Info) << "checkpoint: restored " << dir << " up to " << result.seq << " ("
+                      << result.files_applied << " files): volume centre ["
+                      << fusion_.volume().Center_W().transpose() << "], " << fusion_.store().surfel_count()
+                      << " surfels, " << fusion_.store().frontel_count() << " frontels, " << pois_.size()
+                      << " POIs with " << fusion_.UnknownInPois(pois_) << " unknown voxels, " << acks_.size()
+                      << " acks, " << unconfirmed_.size() << " unconfirmed deltas";
   } catch (const CheckpointError& e) {
     // Partly applied: nothing of it can be trusted.
     ++checkpoints_refused_;
@@ -180,10 +181,10 @@ void TsdfService::Checkpoint(const char* why) {
     changed_since_checkpoint_ = false;
     checkpoint_last_bytes_ = static_cast<int64_t>(stats.file_bytes);
     checkpoint_last_ms_ = static_cast<int64_t>((stats.scan_s + stats.write_s) * 1e3);
-    FRONTEL_LOG(Info) << "checkpoint (" << why << "): " << (stats.full ? "full " : "incremental ") << stats.seq
-                      << ", " << stats.puts << " of " << stats.items << " items written, " << stats.deletes
-                      << " removed, " << stats.file_bytes << " bytes (" << stats.raw_bytes << " raw) in "
-                      << stats.scan_s * 1e3 << " + " << stats.write_s * 1e3 << " ms";
+    FRONTEL_LOG(Info) << "checkpoint (" << why << "): " << (stats.full ? "full " : "incremental ")
+                      << stats.seq << ", " << stats.puts << " of " << stats.items << " items written, "
+                      << stats.deletes << " removed, " << stats.file_bytes << " bytes (" << stats.raw_bytes
+                      << " raw) in " << stats.scan_s * 1e3 << " + " << stats.write_s * 1e3 << " ms";
   } catch (const std::exception& e) {
     ++checkpoint_errors_;
     FRONTEL_LOG(Error) << "checkpoint (" << why << ") failed: " << e.what();

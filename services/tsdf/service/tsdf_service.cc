@@ -179,7 +179,8 @@ void TsdfService::Ack(const request_ack_t& ack, bool durable) {
   acks_.Store(ack.request_id, ack);
   // The state the ack reports, and the ack itself (a retry after a restart
   // is answered from the cache), reach the disk before the ack goes out.
-  if (durable && checkpointer_) Checkpoint(ack.request_type == request_ack_t::REQUEST_POI_INIT ? "POI_INIT" : "OBSERVE");
+  if (durable && checkpointer_)
+    Checkpoint(ack.request_type == request_ack_t::REQUEST_POI_INIT ? "POI_INIT" : "OBSERVE");
   bus_.Publish(channels_.tsdf_ack, ack);
   ++acks_sent_;
   if (ack.status == request_ack_t::STATUS_REJECTED) ++requests_rejected_;

@@ -45,7 +45,9 @@ struct CheckpointAccess {
   static const Buckets& buckets(const TsdfFusion& f, bool frontels) {
     return frontels ? f.store_.frontels_ : f.store_.surfels_;
   }
-  static Buckets& buckets(TsdfFusion& f, bool frontels) { return frontels ? f.store_.frontels_ : f.store_.surfels_; }
+  static Buckets& buckets(TsdfFusion& f, bool frontels) {
+    return frontels ? f.store_.frontels_ : f.store_.surfels_;
+  }
 };
 
 }  // namespace internal
@@ -345,13 +347,15 @@ CheckedFile ReadChecked(const std::string& path) {
   f.bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (f.bytes.size() < kHeaderBytes)
     throw Refused("truncated header (" + std::to_string(f.bytes.size()) + " bytes)");
-  if (!std::equal(std::begin(kMagic), std::end(kMagic), f.bytes.begin())) throw Refused("not a frontel-tsdf checkpoint");
+  if (!std::equal(std::begin(kMagic), std::end(kMagic), f.bytes.begin()))
+    throw Refused("not a frontel-tsdf checkpoint");
   auto get = [&](size_t at, auto v) {
     std::memcpy(&v, f.bytes.data() + at, sizeof(v));
     return v;
   };
   const uint32_t format = get(8, uint32_t{});
-  if (format != kFormat) throw Refused("format " + std::to_string(format) + ", this build reads " + std::to_string(kFormat));
+  if (format != kFormat)
+    throw Refused("format " + std::to_string(format) + ", this build reads " + std::to_string(kFormat));
   if (get(kHeaderBytes - 8, uint64_t{}) != CheckpointHash(f.bytes.data(), kHeaderBytes - 8, 1))
     throw Refused("header checksum mismatch");
   f.header.kind = get(12, uint32_t{});
@@ -360,11 +364,13 @@ CheckedFile ReadChecked(const std::string& path) {
   f.header.raw_bytes = get(32, uint64_t{});
   f.header.body_bytes = get(40, uint64_t{});
   f.header.body_hash = get(48, uint64_t{});
-  if (f.header.kind != kKindFull && f.header.kind != kKindIncremental) throw Refused("unknown checkpoint kind");
+  if (f.header.kind != kKindFull && f.header.kind != kKindIncremental)
+    throw Refused("unknown checkpoint kind");
   if (f.header.body_bytes != f.bytes.size() - kHeaderBytes)
-    throw Refused("truncated: the header claims " + std::to_string(f.header.body_bytes) + " body bytes, the file has " +
-                  std::to_string(f.bytes.size() - kHeaderBytes));
-  if (CheckpointHash(f.body(), f.header.body_bytes, 2) != f.header.body_hash) throw Refused("body checksum mismatch");
+    throw Refused("truncated: the header claims " + std::to_string(f.header.body_bytes) +
+                  " body bytes, the file has " + std::to_string(f.bytes.size() - kHeaderBytes));
+  if (CheckpointHash(f.body(), f.header.body_bytes, 2) != f.header.body_hash)
+    throw Refused("body checksum mismatch");
   return f;
 }
 
@@ -386,12 +392,13 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
   const auto voxel_m = in.Get<double>();
   const auto truncation_m = in.Get<double>();
   const auto max_weight = in.Get<int32_t>();
-  if (static_cast<int>(resolution) != p.resolution || voxel_m != p.voxel_m || truncation_m != p.truncation_m ||
-      max_weight != p.max_weight) {
-    throw Refused("written for a volume of " + std::to_string(resolution) + " voxels of " + std::to_string(voxel_m) +
-                  " m (truncation " + std::to_string(truncation_m) + " m, max weight " + std::to_string(max_weight) +
-                  "); the config has " + std::to_string(p.resolution) + " of " + std::to_string(p.voxel_m) +
-                  " m (" + std::to_string(p.truncation_m) + " m, " + std::to_string(p.max_weight) + ")");
+  if (static_cast<int>(resolution) != p.resolution || voxel_m != p.voxel_m ||
+      truncation_m != p.truncation_m || max_weight != p.max_weight) {
+    throw Refused("written for a volume of " + std::to_string(resolution) + " voxels of " +
+                  std::to_string(voxel_m) + " m (truncation " + std::to_string(truncation_m) +
+                  " m, max weight " + std::to_string(max_weight) + "); the config has " +
+                  std::to_string(p.resolution) + " of " + std::to_string(p.voxel_m) + " m (" +
+                  std::to_string(p.truncation_m) + " m, " + std::to_string(p.max_weight) + ")");
   }
   Eigen::Vector3i origin;
   for (int i = 0; i < 3; ++i) origin[i] = in.Get<int32_t>();
@@ -481,7 +488,8 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
     in.Bytes(payload.data(), bytes);
     switch (key.kind) {
       case kVolumeBlock:
-        if (bytes != kBlockBytes) throw CheckpointError("volume block of " + std::to_string(bytes) + " bytes");
+        if (bytes != kBlockBytes)
+          throw CheckpointError("volume block of " + std::to_string(bytes) + " bytes");
         Access::PutBlock(volume, block_index(key), payload.data(), true);
         break;
       case kOmegaLeaf: {
@@ -491,7 +499,8 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
           uint16_t w;
           std::memcpy(&w, payload.data(), sizeof(w));
           omega.FillBox(lo, hi, w);
-        } else if (bytes == EmptyOctree::kBrickVoxels * sizeof(uint16_t) && key.k[3] == EmptyOctree::kBrickEdge) {
+        } else if (bytes == EmptyOctree::kBrickVoxels * sizeof(uint16_t) &&
+                   key.k[3] == EmptyOctree::kBrickEdge) {
           std::array<uint16_t, EmptyOctree::kBrickVoxels> w;
           std::memcpy(w.data(), payload.data(), bytes);
           omega.SetBrick(lo, w);
@@ -510,14 +519,16 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
           Voxel voxel;
           std::memcpy(&index, payload.data() + at, 2);
           std::memcpy(&voxel, payload.data() + at + 2, 4);
-          if (index >= TsdfVolume::kBlockVoxels) throw CheckpointError("point cloud voxel index out of its brick");
+          if (index >= TsdfVolume::kBlockVoxels)
+            throw CheckpointError("point cloud voxel index out of its brick");
           cloud[Access::CloudKey(base + Eigen::Vector3i(index & 7, (index >> 3) & 7, index >> 6))] = voxel;
         }
         break;
       }
       case kSurfels:
       case kFrontels: {
-        if (bytes % kElementBytes != 0 || bytes == 0) throw CheckpointError("bucket of " + std::to_string(bytes) + " bytes");
+        if (bytes % kElementBytes != 0 || bytes == 0)
+          throw CheckpointError("bucket of " + std::to_string(bytes) + " bytes");
         Access::buckets(fusion, key.kind == kFrontels)[BucketOfKey(key)] = DecodeElements(payload);
         break;
       }
@@ -560,16 +571,20 @@ uint64_t CheckpointHash(const void* data, size_t size, uint64_t seed) {
 }
 
 size_t TsdfCheckpointer::KeyHash::operator()(const Key& key) const {
-  uint64_t h = Lane(key.kind, static_cast<uint32_t>(key.k[0]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32));
-  h = Lane(h, static_cast<uint32_t>(key.k[2]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[3])) << 32));
+  uint64_t h = Lane(key.kind, static_cast<uint32_t>(key.k[0]) |
+                                  (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32));
+  h = Lane(h,
+           static_cast<uint32_t>(key.k[2]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[3])) << 32));
   return static_cast<size_t>(Avalanche(h));
 }
 
 TsdfCheckpointer::TsdfCheckpointer(const CheckpointParams& params) : params_(params) {
   const std::string where = "services.frontel-tsdf.checkpoint";
-  if (params_.dir.empty()) throw std::invalid_argument(where + ".dir: empty (no checkpoints: make no checkpointer)");
+  if (params_.dir.empty())
+    throw std::invalid_argument(where + ".dir: empty (no checkpoints: make no checkpointer)");
   if (!(params_.period_s > 0)) throw std::invalid_argument(where + ".period_s: must be > 0");
-  if (!(params_.full_ratio >= 0.1 && params_.full_ratio <= 100)) throw std::invalid_argument(where + ".full_ratio: must be in [0.1, 100]");
+  if (!(params_.full_ratio >= 0.1 && params_.full_ratio <= 100))
+    throw std::invalid_argument(where + ".full_ratio: must be in [0.1, 100]");
   if (params_.compression_level < 1 || params_.compression_level > 19)
     throw std::invalid_argument(where + ".compression_level: must be in [1, 19]");
   std::error_code ec;
@@ -619,12 +634,14 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
   std::vector<uint64_t> hashes(static_cast<size_t>(blocks), 0);
   internal::ParallelFor(blocks, 512, volume.threads(), [&](int64_t b0, int64_t b1, int) {
     for (int64_t b = b0; b < b1; ++b)
-      if (touched[b]) hashes[b] = CheckpointHash(&voxels[static_cast<size_t>(b) * TsdfVolume::kBlockVoxels], kBlockBytes);
+      if (touched[b])
+        hashes[b] = CheckpointHash(&voxels[static_cast<size_t>(b) * TsdfVolume::kBlockVoxels], kBlockBytes);
   });
   out.hashes.reserve(static_cast<size_t>(blocks) / 2 + 1024);
   for (int64_t b = 0; b < blocks; ++b) {
     if (!touched[b]) continue;
-    const int bx = static_cast<int>(b % nb), by = static_cast<int>((b / nb) % nb), bz = static_cast<int>(b / nb / nb);
+    const int bx = static_cast<int>(b % nb), by = static_cast<int>((b / nb) % nb),
+              bz = static_cast<int>(b / nb / nb);
     out.hashes[MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0)] = hashes[b];
   }
 
@@ -633,24 +650,29 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
       if (key.kind == kOmegaLeaf || key.kind == kCloudBrick) out.hashes.emplace(key, hash);
   } else {
     out.outside_scanned = true;
-    const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf), hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
-    fusion.omega().ForEachLeafInBox(lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
-      const Key key = MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge);
-      std::vector<uint8_t> payload(brick ? EmptyOctree::kBrickVoxels * sizeof(uint16_t) : sizeof(uint16_t));
-      std::memcpy(payload.data(), brick ? brick : &w, payload.size());
-      out.hashes[key] = CheckpointHash(payload.data(), payload.size());
-      out.payloads[key] = std::move(payload);
-    });
+    const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf),
+                          hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
+    fusion.omega().ForEachLeafInBox(
+        lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
+          const Key key = MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge);
+          std::vector<uint8_t> payload(brick ? EmptyOctree::kBrickVoxels * sizeof(uint16_t)
+                                             : sizeof(uint16_t));
+          std::memcpy(payload.data(), brick ? brick : &w, payload.size());
+          out.hashes[key] = CheckpointHash(payload.data(), payload.size());
+          out.payloads[key] = std::move(payload);
+        });
     // The cloud by 8^3 brick, each brick's voxels in index order.
     std::map<std::tuple<int, int, int>, std::vector<std::pair<uint16_t, Voxel>>> bricks;
     for (const auto& [cloud_key, voxel] : Access::cloud(fusion)) {
       const Eigen::Vector3i k = Access::CloudIndex(cloud_key);
       const Eigen::Vector3i b(FloorDiv8(k.x()), FloorDiv8(k.y()), FloorDiv8(k.z()));
       const Eigen::Vector3i l = k - b * kBlockEdge;
-      bricks[{b.x(), b.y(), b.z()}].emplace_back(static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()), voxel);
+      bricks[{b.x(), b.y(), b.z()}].emplace_back(static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()),
+                                                 voxel);
     }
     for (auto& [b, entries] : bricks) {
-      std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& c) { return a.first < c.first; });
+      std::sort(entries.begin(), entries.end(),
+                [](const auto& a, const auto& c) { return a.first < c.first; });
       std::vector<uint8_t> payload(entries.size() * kCloudEntryBytes);
       for (size_t i = 0; i < entries.size(); ++i) {
         std::memcpy(&payload[i * kCloudEntryBytes], &entries[i].first, 2);
@@ -674,11 +696,13 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
   return out;
 }
 
-CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std::vector<uint8_t>& service_state) {
+CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
+                                             const std::vector<uint8_t>& service_state) {
   const auto t0 = Clock::now();
   CheckpointWriteStats stats;
-  stats.full = !have_state_ || base_bytes_ == 0 ||
-               static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_);
+  stats.full =
+      !have_state_ || base_bytes_ == 0 ||
+      static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_);
   ScanResult scan = Scan(fusion, stats.full ? nullptr : &hashes_);
   std::vector<Key> puts, deletes;
   for (const auto& [key, hash] : scan.hashes) {

@@ -85,8 +85,8 @@ struct CheckpointWriteStats {
 };
 
 struct CheckpointLoadResult {
-  bool restored = false;    ///< a full checkpoint (and maybe increments) was applied
-  uint64_t seq = 0;         ///< the newest file applied
+  bool restored = false;  ///< a full checkpoint (and maybe increments) was applied
+  uint64_t seq = 0;       ///< the newest file applied
   int files_applied = 0;
   std::vector<uint8_t> service_state;  ///< what the service gave the newest applied Write
   std::vector<std::string> rejected;   ///< "file: reason" for each refused file
@@ -141,8 +141,8 @@ class TsdfCheckpointer {
   ScanResult Scan(const TsdfFusion& fusion, const HashMap* previous) const;
 
   CheckpointParams params_;
-  HashMap hashes_;             // items as of the last Write/Load
-  bool have_state_ = false;    // hashes_ describe what the folder holds
+  HashMap hashes_;           // items as of the last Write/Load
+  bool have_state_ = false;  // hashes_ describe what the folder holds
   int64_t outside_revision_ = -1;
   uint64_t next_seq_ = 1;
   uint64_t base_seq_ = 0;

@@ -69,7 +69,8 @@ struct TsdfParams {
       config::InRange<int>(0, 1024));
     v("collision", collision, "COLLISION_MAP (occupied and unknown cells are obstacles)");
     v("ray_cast", ray_cast, "RCV/RCP scoring (simulated shift, ray casting)");
-    v("checkpoint", checkpoint, "checkpoints of the volume, Ω, the point cloud, Σ/Φ and the request state, "
+    v("checkpoint", checkpoint,
+      "checkpoints of the volume, Ω, the point cloud, Σ/Φ and the request state, "
       "restored at start-up");
   }
 };
