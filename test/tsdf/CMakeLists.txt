@@ -12,6 +12,8 @@ frontel_add_test(tsdf_params_test SOURCES tsdf_params_test.cc LIBS frontel::tsdf
 frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
+# Checkpoints: bit-exact round trips, incremental = full, refused corrupt files.
+frontel_add_test(tsdf_checkpoint_test SOURCES checkpoint_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_ray_cast_test SOURCES ray_cast_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 # TsdfService on memq:// with a 64³ volume: POI_INIT, OBSERVE, acks, deltas,
 # collision map, bad and stale frames, RCP scoring.
@@ -20,3 +22,8 @@ frontel_add_test(tsdf_service_test SOURCES tsdf_service_test.cc LIBS frontel::ts
 # OBSERVE deltas applied by the map (MAP_STATUS lists their ids).
 frontel_add_test(tsdf_bus_test SOURCES tsdf_bus_test.cc LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 60)
 add_dependencies(tsdf_bus_test frontel-tsdf frontel-map)
+# kill -9 of frontel-tsdf between two OBSERVEs (processes in the namespace):
+# the respawn restores its checkpoint, unknown-voxel counts unchanged.
+frontel_add_test(tsdf_checkpoint_bus_test SOURCES tsdf_checkpoint_bus_test.cc
+                 LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 90)
+add_dependencies(tsdf_checkpoint_bus_test frontel-tsdf frontel-map)
