@@ -41,6 +41,7 @@ channels:
   pm_info: PM_INFO
   pm_orders: PM_ORDERS
   pm_orders_sig: PM_ORDERS_SIG    # frontel's signature extension (procman/README.md)
+  pm_info_sig: PM_INFO_SIG        # frontel's signature extension: keyed deputies sign PM_INFO
   pm_discover: PM_DISCOVER
   pm_output: PM_OUTPUT
 

@@ -35,8 +35,8 @@ frontel_lcm_types(
 
 # The procman protocol (package procman_lcm, wire-compatible with
 # ashuang/procman; the field layouts fix the fingerprints, see
-# test/procman/procman_fingerprint_test.cc) plus orders_sig_t, frontel's
-# signature extension on its own channel.
+# test/procman/procman_fingerprint_test.cc) plus info_sig_t and orders_sig_t,
+# frontel's signature extension on their own channels.
 frontel_lcm_types(
   TARGET procman_lcmtypes
   PACKAGE procman_lcm
@@ -47,6 +47,7 @@ frontel_lcm_types(
     cmd_t
     deputy_info_t
     discovery_t
+    info_sig_t
     orders_sig_t
     orders_t
     output_t)

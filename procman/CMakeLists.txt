@@ -10,6 +10,7 @@ add_library(frontel_procman
   src/programs.cc
   src/sheriff.cc
   src/sheriff_config.cc
+  src/shepherd.cc
   src/signing.cc)
 add_library(frontel::procman ALIAS frontel_procman)
 frontel_target_defaults(frontel_procman)

@@ -12,12 +12,16 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <limits>
+#include <random>
 
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "frontel/procman/exec_string.h"
-#include "proc_usage.h"
+#include "frontel/procman/proc_usage.h"
+#include "procman_lcm/info_sig_t.hpp"
 #include "procman_lcm/output_t.hpp"
+#include "shepherd.h"
 
 extern char** environ;
 
@@ -30,6 +34,7 @@ using procman_lcm::orders_t;
 namespace {
 
 constexpr double kHousekeepingPeriodS = 0.01;
+constexpr double kDiscoveryAnnounceS = 0.2;  // procman's deputy announces every 200 ms
 constexpr double kSignatureKeepS = 5.0;
 constexpr size_t kMaxPending = 32;  // bounds what an unsigned flood can make us hold
 
@@ -39,10 +44,24 @@ std::string Hostname() {
   return name;
 }
 
-void SignalTree(pid_t leader, int signal) {
-  kill(-leader, signal);  // the command's process group (forkpty made it a session leader)
-  for (pid_t descendant : internal::Descendants(leader))
-    kill(descendant, signal);  // those that left the group
+// Reads one int32 (host order) written by the shepherd; false at EOF.
+bool ReadInt32(int fd, int32_t& value) {
+  size_t got = 0;
+  auto* bytes = reinterpret_cast<char*>(&value);
+  while (got < sizeof value) {
+    const ssize_t n = read(fd, bytes + got, sizeof value - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    got += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// Random, so two deputies on different hosts with the same pid still differ.
+int64_t RandomNonZero() {
+  std::random_device device;
+  std::uniform_int_distribution<int64_t> any(1, std::numeric_limits<int64_t>::max());
+  return any(device);
 }
 
 }  // namespace
@@ -53,7 +72,9 @@ struct Deputy::Command {
   bool force_quit = true;
   bool in_orders = true;  // false: stop, then forget
   int32_t actual_runid = 0;
-  pid_t pid = 0;
+  pid_t pid = 0;       // the command's main process (what PM_INFO reports)
+  pid_t shepherd = 0;  // its parent, our child (shepherd.h)
+  int status_fd = -1;  // from the shepherd: the command's wait status when it ends
   int32_t exit_code = 0;
   int pty = -1;
   Bus::FdWatchId pty_watch = 0;
@@ -63,17 +84,30 @@ struct Deputy::Command {
   double started_s = 0;
   double respawn_at_s = -1;  // < 0: none scheduled
   double backoff_s = 0;
-  uint64_t last_ticks = 0;
-  double last_ticks_s = 0;
+  uint64_t last_ticks = 0;       // the process's CPU ticks at the last sample
+  uint64_t last_host_total = 0;  // the host's total ticks then (0: no sample yet)
   float cpu_usage = 0;
   int64_t vsize_bytes = 0;
   int64_t rss_bytes = 0;
 };
 
+// The command's process group (it is a session leader), then every process
+// below its shepherd that is not in that group: those that left it, with
+// setsid and a double fork too, since they are re-parented to the shepherd.
+// Each process is signalled once: many programs take a second SIGINT as
+// "quit now".
+void Deputy::SignalTree(const Command& command, int signal) {
+  kill(-command.pid, signal);
+  for (const auto& process : internal::Descendants(command.shepherd)) {
+    if (process.pgid != command.pid) kill(process.pid, signal);
+  }
+}
+
 Deputy::Deputy(Bus& bus, DeputyParams params, ProcmanChannels channels)
     : bus_(bus), params_(std::move(params)), channels_(std::move(channels)) {
   id_ = params_.deputy_id.empty() ? Hostname() : params_.deputy_id;
-  nonce_ = params_.nonce != 0 ? params_.nonce : static_cast<int64_t>(getpid());
+  nonce_ = params_.nonce != 0 ? params_.nonce : RandomNonZero();
+  session_ = RandomNonZero();
 }
 
 Deputy::~Deputy() {
@@ -81,8 +115,9 @@ Deputy::~Deputy() {
   for (auto id : timers_) bus_.CancelTimer(id);
   for (auto& [name, command] : commands_) {
     if (command->pid > 0) {
-      SignalTree(command->pid, SIGKILL);
-      waitpid(command->pid, nullptr, 0);
+      SignalTree(*command, SIGKILL);
+      waitpid(command->shepherd, nullptr, 0);  // it reaps and kills the rest, then ends
+      close(command->status_fd);
     }
     if (command->pty >= 0) {
       bus_.UnwatchFd(command->pty_watch);
@@ -92,28 +127,45 @@ Deputy::~Deputy() {
 }
 
 bool Deputy::Discover() {
-  bool conflict = false;
-  const auto subscription = bus_.Subscribe<deputy_info_t>(
-      channels_.info,
-      [&](const deputy_info_t& info, const MessageInfo&) { conflict |= info.deputy_id == id_; });
+  // As procman's deputy does during its discovery window: a PM_INFO from a
+  // deputy with our id means one already runs; a PM_DISCOVER with our id and
+  // another nonce means one is starting right now (then both give up).
+  std::string conflict;
+  const auto info_subscription =
+      bus_.Subscribe<deputy_info_t>(channels_.info, [&](const deputy_info_t& info, const MessageInfo&) {
+        if (info.deputy_id == id_ && conflict.empty()) conflict = "it answered on " + channels_.info;
+      });
+  const auto discover_subscription = bus_.Subscribe<procman_lcm::discovery_t>(
+      channels_.discover, [&](const procman_lcm::discovery_t& other, const MessageInfo&) {
+        if (other.transmitter_id == id_ && other.nonce != nonce_ && conflict.empty()) {
+          conflict =
+              "it is starting too (" + channels_.discover + " nonce " + std::to_string(other.nonce) + ")";
+        }
+      });
+  auto announce = [&] {
+    procman_lcm::discovery_t message{};
+    message.utime = NowUtime();
+    message.transmitter_id = id_;
+    message.nonce = nonce_;
+    bus_.Publish(channels_.discover, message);
+  };
   const double end = MonotonicSeconds() + params_.discovery_s;
   double next_announce = 0;
-  while (!conflict && MonotonicSeconds() < end) {
+  while (conflict.empty() && MonotonicSeconds() < end) {
     if (MonotonicSeconds() >= next_announce) {
-      procman_lcm::discovery_t announce{};
-      announce.utime = NowUtime();
-      announce.transmitter_id = id_;
-      announce.nonce = nonce_;
-      bus_.Publish(channels_.discover, announce);
-      next_announce = MonotonicSeconds() + params_.discovery_s / 4;
+      announce();
+      next_announce = MonotonicSeconds() + kDiscoveryAnnounceS;
     }
     bus_.SpinOnce(0.02);
   }
-  bus_.Unsubscribe(subscription);
-  if (conflict) {
-    FRONTEL_LOG(Error) << "another deputy already runs as '" << id_ << "'";
+  bus_.Unsubscribe(info_subscription);
+  bus_.Unsubscribe(discover_subscription);
+  // Once more, so that a twin that announced itself hears of us within its own window too.
+  if (!conflict.empty()) announce();
+  if (!conflict.empty()) {
+    FRONTEL_LOG(Error) << "another deputy runs as '" << id_ << "': " << conflict;
   }
-  return !conflict;
+  return conflict.empty();
 }
 
 void Deputy::Start() {
@@ -165,26 +217,42 @@ void Deputy::OnOrdersRaw(const uint8_t* data, size_t size, const MessageInfo& in
 
 void Deputy::OnSignature(const procman_lcm::orders_sig_t& sig) {
   if (sig.deputy_id != id_) return;
-  Hmac mac;
-  std::copy(std::begin(sig.hmac), std::end(sig.hmac), mac.begin());
+  Signature signature{};
+  std::copy(std::begin(sig.hmac), std::end(sig.hmac), signature.mac.begin());
+  signature.session = sig.deputy_session;
+  signature.received_s = MonotonicSeconds();
   if (recent_signatures_.size() >= kMaxPending) recent_signatures_.erase(recent_signatures_.begin());
-  recent_signatures_.emplace_back(mac, MonotonicSeconds());
+  recent_signatures_.push_back(signature);
   TryPendingOrders(false);
 }
 
 void Deputy::TryPendingOrders(bool give_up) {
   const double now = MonotonicSeconds();
-  std::erase_if(recent_signatures_, [&](const auto& s) { return now - s.second > kSignatureKeepS; });
+  std::erase_if(recent_signatures_, [&](const Signature& s) { return now - s.received_s > kSignatureKeepS; });
   for (auto it = pending_orders_.begin(); it != pending_orders_.end();) {
-    const Hmac mac = HmacSha256(*params_.hmac_key, it->bytes.data(), it->bytes.size());
-    auto sig = std::find_if(recent_signatures_.begin(), recent_signatures_.end(),
-                            [&](const auto& s) { return SameHmac(s.first.data(), mac.data()); });
+    const Hmac mac = SignOrders(*params_.hmac_key, session_, it->bytes.data(), it->bytes.size());
+    auto sig = std::find_if(recent_signatures_.begin(), recent_signatures_.end(), [&](const Signature& s) {
+      return s.session == session_ && SameHmac(s.mac.data(), mac.data());
+    });
     if (sig == recent_signatures_.end()) {
       if (give_up && now - it->received_s >= params_.signature_wait_s) {
         orders_t orders{};
         orders.decode(it->bytes.data(), 0, static_cast<int>(it->bytes.size()));
-        Refuse("refused orders from sheriff '" + orders.sheriff_id + "': no valid signature on " +
-                   channels_.orders_sig + " (unsigned or wrong key)",
+        // Signed with the key, but for another session: captured before this
+        // deputy started (a replay), or from a sheriff that has not heard
+        // this run's PM_INFO yet (it will, within a second).
+        const bool other_session =
+            std::any_of(recent_signatures_.begin(), recent_signatures_.end(), [&](const Signature& s) {
+              if (s.session == session_) return false;
+              const Hmac theirs =
+                  SignOrders(*params_.hmac_key, s.session, it->bytes.data(), it->bytes.size());
+              return SameHmac(s.mac.data(), theirs.data());
+            });
+        Refuse("refused orders from sheriff '" + orders.sheriff_id + "': " +
+                   (other_session
+                        ? "signed for an earlier run of this deputy (replayed, or the sheriff has "
+                          "not heard this run yet)"
+                        : "no valid signature on " + channels_.orders_sig + " (unsigned or wrong key)"),
                true);
         it = pending_orders_.erase(it);
       } else {
@@ -196,6 +264,14 @@ void Deputy::TryPendingOrders(bool give_up) {
     orders_t orders{};
     orders.decode(it->bytes.data(), 0, static_cast<int>(it->bytes.size()));
     it = pending_orders_.erase(it);
+    const double ahead_s = (orders.utime - NowUtime()) / 1e6;
+    if (ahead_s > params_.orders_max_future_s) {
+      Refuse("refused signed orders from sheriff '" + orders.sheriff_id + "': dated " +
+                 std::to_string(static_cast<int64_t>(std::ceil(ahead_s))) + " s in the future (more than " +
+                 std::to_string(static_cast<int>(params_.orders_max_future_s)) + " s: clock skew?)",
+             true);
+      continue;
+    }
     if (orders.utime <= last_signed_utime_) {
       Refuse("refused signed orders from sheriff '" + orders.sheriff_id +
                  "': replayed (not newer than the last)",
@@ -334,34 +410,51 @@ void Deputy::StartProcess(Command& command) {
   argv.push_back(nullptr);
   const std::string exec_failed = "frontel-deputy: cannot execute '" + exec.argv[0] + "': ";
 
-  int master = -1;
-  const pid_t pid = forkpty(&master, nullptr, nullptr, nullptr);
-  if (pid < 0) {
-    AppendOutput(id, std::string("frontel-deputy: forkpty failed: ") + std::strerror(errno) + "\n");
+  int master = -1, slave = -1;
+  if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) {
+    AppendOutput(id, std::string("frontel-deputy: openpty failed: ") + std::strerror(errno) + "\n");
     command.exit_code = W_EXITCODE(127, 0);
     return;
   }
-  if (pid == 0) {
-    // Child: a new session and process group on the pty's slave side.
-    termios tty;
-    if (tcgetattr(STDIN_FILENO, &tty) == 0) {
-      tty.c_lflag &= ~static_cast<tcflag_t>(ECHO);
-      tty.c_oflag &= ~static_cast<tcflag_t>(ONLCR);  // "\n", not "\r\n", in the output
-      tcsetattr(STDIN_FILENO, TCSANOW, &tty);
-    }
-    sigset_t all;
-    sigemptyset(&all);
-    sigprocmask(SIG_SETMASK, &all, nullptr);
-    for (int s = 1; s < NSIG; ++s) signal(s, SIG_DFL);
-    close_range(3, ~0U, 0);  // the LCM sockets and other ptys are not the child's
-    execvpe(argv[0], argv.data(), envp.data());
-    const int err = errno;
-    (void)!write(STDOUT_FILENO, exec_failed.data(), exec_failed.size());
-    const char* reason = strerror(err);
-    (void)!write(STDOUT_FILENO, reason, strlen(reason));
-    (void)!write(STDOUT_FILENO, "\n", 1);
-    _exit(127);
+  termios tty;
+  if (tcgetattr(slave, &tty) == 0) {
+    tty.c_lflag &= ~static_cast<tcflag_t>(ECHO);
+    tty.c_oflag &= ~static_cast<tcflag_t>(ONLCR);  // "\n", not "\r\n", in the output
+    tcsetattr(slave, TCSANOW, &tty);
   }
+  int status_pipe[2];
+  if (pipe2(status_pipe, O_CLOEXEC) != 0) {
+    AppendOutput(id, std::string("frontel-deputy: pipe failed: ") + std::strerror(errno) + "\n");
+    close(master);
+    close(slave);
+    command.exit_code = W_EXITCODE(127, 0);
+    return;
+  }
+  internal::ShepherdPlan plan;
+  plan.pty_slave = slave;
+  plan.status_fd = status_pipe[1];
+  plan.argv = argv.data();
+  plan.envp = envp.data();
+  plan.exec_failed = exec_failed.data();
+  plan.exec_failed_size = exec_failed.size();
+  const pid_t shepherd = fork();
+  if (shepherd == 0) internal::RunShepherd(plan);
+  const int fork_errno = errno;
+  close(slave);
+  close(status_pipe[1]);
+  int32_t pid = -1;
+  if (shepherd > 0 && !ReadInt32(status_pipe[0], pid)) pid = -EIO;
+  if (shepherd < 0 || pid <= 0) {
+    const int err = shepherd < 0 ? fork_errno : -pid;
+    AppendOutput(id, std::string("frontel-deputy: fork failed: ") + std::strerror(err) + "\n");
+    if (shepherd > 0) waitpid(shepherd, nullptr, 0);
+    close(status_pipe[0]);
+    close(master);
+    command.exit_code = W_EXITCODE(127, 0);
+    return;
+  }
+  command.shepherd = shepherd;
+  command.status_fd = status_pipe[0];
   fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
   fcntl(master, F_SETFD, FD_CLOEXEC);
   command.pid = pid;
@@ -374,12 +467,12 @@ void Deputy::StartProcess(Command& command) {
   command.killed = false;
   command.started_s = MonotonicSeconds();
   command.last_ticks = 0;
-  command.last_ticks_s = 0;
+  command.last_host_total = 0;
   command.cpu_usage = 0;
-  pid_to_command_[pid] = id;
+  pid_to_command_[shepherd] = id;
   ++counters_.starts;
   FRONTEL_LOG(Info) << "started '" << id << "' (runid " << command.actual_runid << ", pid " << pid
-                    << "): " << command.cmd.exec_str;
+                    << ", shepherd " << shepherd << "): " << command.cmd.exec_str;
 }
 
 void Deputy::StopProcess(Command& command) {
@@ -387,16 +480,27 @@ void Deputy::StopProcess(Command& command) {
   const double allowed_s = command.cmd.stop_time_allowed > 0 && std::isfinite(command.cmd.stop_time_allowed)
                                ? command.cmd.stop_time_allowed
                                : params_.default_stop_time_allowed_s;
-  SignalTree(command.pid, signal);
+  SignalTree(command, signal);
   command.stop_requested = true;
   command.kill_at_s = MonotonicSeconds() + allowed_s;
   info_dirty_ = true;
 }
 
-void Deputy::OnProcessExit(Command& command, int status) {
+void Deputy::OnProcessExit(Command& command, int shepherd_status) {
   const double ran_s = MonotonicSeconds() - command.started_s;
-  kill(-command.pid, SIGKILL);  // whatever the command left behind in its group
-  pid_to_command_.erase(command.pid);
+  // The shepherd reports the command's status once nothing of it is left.
+  // Without a report the shepherd itself was killed: what it leaves is
+  // re-parented above it, out of reach, so its process group at least goes.
+  int32_t status = 0;
+  if (!ReadInt32(command.status_fd, status)) {
+    status = shepherd_status;
+    kill(-command.pid, SIGKILL);
+    AppendOutput(command.cmd.command_id, "frontel-deputy: the command's shepherd ended unexpectedly\n");
+  }
+  close(command.status_fd);
+  command.status_fd = -1;
+  pid_to_command_.erase(command.shepherd);
+  command.shepherd = 0;
   command.pid = 0;
   command.exit_code = status;
   command.cpu_usage = 0;
@@ -467,7 +571,7 @@ void Deputy::Housekeeping() {
   const double now = MonotonicSeconds();
   for (auto& [name, command] : commands_) {
     if (command->pid != 0 && command->stop_requested && !command->killed && now >= command->kill_at_s) {
-      SignalTree(command->pid, SIGKILL);
+      SignalTree(*command, SIGKILL);
       command->killed = true;
       ++counters_.kills;
       AppendOutput(name, "frontel-deputy: killed (SIGKILL) after stop_time_allowed\n");
@@ -520,30 +624,29 @@ void Deputy::FlushOutput() {
 }
 
 void Deputy::UpdateUsage() {
-  const double now = MonotonicSeconds();
-  const double ticks_per_s = static_cast<double>(sysconf(_SC_CLK_TCK));
+  // procman's units: CPU time over the host's CPU time of all cores in the
+  // same interval (0..1), for the commands and for the host alike.
+  const auto host = internal::ReadHostCpu();
   for (auto& [name, command] : commands_) {
     if (command->pid == 0) continue;
     const auto usage = internal::ReadProcessUsage(command->pid);
-    if (!usage) continue;
-    if (command->last_ticks_s > 0 && now > command->last_ticks_s) {
-      command->cpu_usage = static_cast<float>((usage->cpu_ticks - command->last_ticks) / ticks_per_s /
-                                              (now - command->last_ticks_s));
+    if (!usage || !host) continue;
+    if (command->last_host_total > 0) {
+      command->cpu_usage =
+          internal::CpuFraction(command->last_ticks, usage->cpu_ticks, command->last_host_total, host->total);
     }
     command->last_ticks = usage->cpu_ticks;
-    command->last_ticks_s = now;
+    command->last_host_total = host->total;
     command->vsize_bytes = usage->vsize_bytes;
     command->rss_bytes = usage->rss_bytes;
   }
-  if (const auto host = internal::ReadHostCpu()) {
-    if (host->total > last_host_total_ && last_host_total_ > 0) {
-      cpu_load_ = static_cast<float>(static_cast<double>(host->busy - last_host_busy_) /
-                                     static_cast<double>(host->total - last_host_total_));
+  if (host) {
+    if (last_host_total_ > 0) {
+      cpu_load_ = internal::CpuFraction(last_host_busy_, host->busy, last_host_total_, host->total);
     }
     last_host_busy_ = host->busy;
     last_host_total_ = host->total;
   }
-  last_usage_s_ = now;
 }
 
 deputy_info_t Deputy::MakeInfo() {
@@ -573,7 +676,22 @@ deputy_info_t Deputy::MakeInfo() {
 
 void Deputy::PublishInfo() {
   info_dirty_ = false;
-  bus_.Publish(channels_.info, MakeInfo());
+  const deputy_info_t info = MakeInfo();
+  if (!params_.hmac_key) {
+    bus_.Publish(channels_.info, info);
+    return;
+  }
+  // Signature first, so a sheriff usually has it when the info arrives.
+  std::vector<uint8_t> bytes(static_cast<size_t>(info.getEncodedSize()));
+  info.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  procman_lcm::info_sig_t sig{};
+  sig.utime = info.utime;
+  sig.deputy_id = id_;
+  sig.session = session_;
+  const Hmac mac = SignInfo(*params_.hmac_key, session_, bytes.data(), bytes.size());
+  std::copy(mac.begin(), mac.end(), sig.hmac);
+  bus_.Publish(channels_.info_sig, sig);
+  bus_.PublishRaw(channels_.info, bytes.data(), bytes.size());
 }
 
 }  // namespace frontel::procman

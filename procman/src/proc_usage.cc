@@ -1,4 +1,4 @@
-#include "proc_usage.h"
+#include "frontel/procman/proc_usage.h"
 
 #include <unistd.h>
 
@@ -41,18 +41,33 @@ std::optional<ProcessUsage> ReadProcessUsage(pid_t pid) {
   }
 }
 
+std::optional<HostCpu> ParseHostCpu(const std::string& proc_stat) {
+  std::istringstream lines(proc_stat);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("cpu ", 0) != 0) continue;
+    std::istringstream fields(line.substr(4));
+    uint64_t user = 0, nice = 0, system = 0, idle = 0;
+    if (!(fields >> user >> nice >> system >> idle)) return std::nullopt;
+    HostCpu host;
+    host.busy = user + nice + system;
+    host.total = host.busy + idle;
+    return host;
+  }
+  return std::nullopt;
+}
+
 std::optional<HostCpu> ReadHostCpu() {
   std::ifstream in("/proc/stat");
-  std::string cpu;
-  in >> cpu;
-  if (cpu != "cpu") return std::nullopt;
-  HostCpu host;
-  uint64_t value = 0;
-  for (int i = 0; i < 8 && in >> value; ++i) {
-    host.total += value;
-    if (i != 3 && i != 4) host.busy += value;  // idle and iowait are not busy
-  }
-  return host;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseHostCpu(text.str());
+}
+
+float CpuFraction(uint64_t used_before, uint64_t used_after, uint64_t total_before, uint64_t total_after) {
+  if (used_after < used_before || total_after <= total_before) return 0;
+  const uint64_t used = used_after - used_before, total = total_after - total_before;
+  if (used > total) return 0;
+  return static_cast<float>(static_cast<double>(used) / static_cast<double>(total));
 }
 
 HostMemory ReadHostMemory() {
@@ -71,21 +86,23 @@ HostMemory ReadHostMemory() {
   return memory;
 }
 
-std::vector<pid_t> Descendants(pid_t root) {
-  std::multimap<pid_t, pid_t> children;
+std::vector<Process> Descendants(pid_t root) {
+  std::multimap<pid_t, Process> children;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
     const pid_t pid = static_cast<pid_t>(std::stol(name));
     const auto fields = StatFields(pid);
-    if (!fields || fields->size() < 2) continue;
+    if (!fields || fields->size() < 3) continue;
     try {
-      children.emplace(static_cast<pid_t>(std::stol((*fields)[1])), pid);  // field 4: ppid
+      // fields 4 and 5: ppid, pgrp
+      const Process process{pid, static_cast<pid_t>(std::stol((*fields)[2]))};
+      children.emplace(static_cast<pid_t>(std::stol((*fields)[1])), process);
     } catch (const std::exception&) {
     }
   }
-  std::vector<pid_t> found;
+  std::vector<Process> found;
   std::vector<pid_t> frontier{root};
   while (!frontier.empty()) {
     const pid_t parent = frontier.back();
@@ -93,7 +110,7 @@ std::vector<pid_t> Descendants(pid_t root) {
     auto [begin, end] = children.equal_range(parent);
     for (auto it = begin; it != end; ++it) {
       found.push_back(it->second);
-      frontier.push_back(it->second);
+      frontier.push_back(it->second.pid);
     }
   }
   return found;

@@ -1,14 +1,22 @@
 #include "frontel/procman/sheriff.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
+#include "procman_lcm/discovery_t.hpp"
 #include "procman_lcm/orders_sig_t.hpp"
 
 namespace frontel::procman {
+
+namespace {
+constexpr double kPendingCheckS = 0.05;  // how often PM_INFO waiting for a signature is looked at
+constexpr double kSignatureKeepS = 5.0;  // a PM_INFO_SIG waits this long for its PM_INFO
+constexpr size_t kMaxPendingInfos = 64;  // bounds what a flood can make us hold
+}  // namespace
 
 using procman_lcm::deputy_info_t;
 using procman_lcm::orders_t;
@@ -41,8 +49,19 @@ Sheriff::Sheriff(Bus& bus, const SheriffConfig& config, SheriffParams params, Pr
     entry.config = command;
     entries_.push_back(std::move(entry));
   }
-  subscriptions_.push_back(bus_.Subscribe<deputy_info_t>(
-      channels_.info, [this](const deputy_info_t& info, const MessageInfo&) { OnInfo(info); }));
+  if (params_.hmac_key) {
+    subscriptions_.push_back(bus_.SubscribeRaw(
+        channels_.info, [this](const uint8_t* data, size_t size, const MessageInfo& message) {
+          OnInfoRaw(data, size, message);
+        }));
+    subscriptions_.push_back(bus_.Subscribe<procman_lcm::info_sig_t>(
+        channels_.info_sig,
+        [this](const procman_lcm::info_sig_t& sig, const MessageInfo&) { OnInfoSignature(sig); }));
+    timers_.push_back(bus_.AddTimer(kPendingCheckS, [this] { TryPendingInfos(true); }));
+  } else {
+    subscriptions_.push_back(bus_.Subscribe<deputy_info_t>(
+        channels_.info, [this](const deputy_info_t& info, const MessageInfo&) { OnInfo(info, true); }));
+  }
   subscriptions_.push_back(
       bus_.Subscribe<orders_t>(channels_.orders, [this](const orders_t& orders, const MessageInfo&) {
         if (orders.sheriff_id == id_ || !other_sheriffs_.insert(orders.sheriff_id).second) return;
@@ -56,10 +75,17 @@ Sheriff::Sheriff(Bus& bus, const SheriffConfig& config, SheriffParams params, Pr
         for (size_t i = 0; i < n; ++i)
           output_handler_(output.deputy_id, output.command_ids[i], output.text[i]);
       }));
+  // As procman's sheriff does: deputies past their own discovery answer with PM_INFO at once.
+  procman_lcm::discovery_t discover{};
+  discover.utime = NowUtime();
+  discover.transmitter_id = id_;
+  discover.nonce = 0;
+  bus_.Publish(channels_.discover, discover);
 }
 
 Sheriff::~Sheriff() {
   for (auto id : subscriptions_) bus_.Unsubscribe(id);
+  for (auto id : timers_) bus_.CancelTimer(id);
 }
 
 Sheriff::Entry& Sheriff::Find(const std::string& id) {
@@ -79,6 +105,7 @@ std::vector<Sheriff::Entry*> Sheriff::InGroup(const std::string& path) {
 }
 
 void Sheriff::Start(Entry& entry) {
+  entry.adopted = true;  // what we order now beats what a later report would have us adopt
   const int32_t reported = entry.reported ? entry.reported->actual_runid : 0;
   entry.desired_runid = std::max(entry.desired_runid, reported) + 1;  // new, so the deputy (re)starts it
   entry.force_quit = false;
@@ -93,6 +120,7 @@ void Sheriff::StartCommand(const std::string& id) {
 void Sheriff::StopCommand(const std::string& id) {
   Entry& entry = Find(id);
   entry.force_quit = true;
+  entry.adopted = true;
   SendOrders(entry.config.deputy);
 }
 
@@ -110,7 +138,10 @@ void Sheriff::StartGroup(const std::string& path) {
 }
 
 void Sheriff::StopGroup(const std::string& path) {
-  for (Entry* entry : InGroup(path)) entry->force_quit = true;
+  for (Entry* entry : InGroup(path)) {
+    entry->force_quit = true;
+    entry->adopted = true;
+  }
   SendAllOrders();
 }
 
@@ -132,9 +163,98 @@ std::vector<std::string> Sheriff::Deputies() const {
   return ids;
 }
 
-void Sheriff::OnInfo(const deputy_info_t& info) {
-  const bool first = !deputies_.count(info.deputy_id);
-  deputies_[info.deputy_id] = DeputyEntry{info, MonotonicSeconds()};
+void Sheriff::OnInfoRaw(const uint8_t* data, size_t size, const MessageInfo& message) {
+  PendingInfo pending{std::vector<uint8_t>(data, data + size), {}, MonotonicSeconds()};
+  if (!bus_.Decode(data, size, message.channel, pending.info)) return;
+  if (pending_infos_.size() >= kMaxPendingInfos) pending_infos_.erase(pending_infos_.begin());
+  pending_infos_.push_back(std::move(pending));
+  TryPendingInfos(false);
+}
+
+void Sheriff::OnInfoSignature(const procman_lcm::info_sig_t& sig) {
+  InfoSignature signature{};
+  std::copy(std::begin(sig.hmac), std::end(sig.hmac), signature.mac.begin());
+  signature.deputy_id = sig.deputy_id;
+  signature.session = sig.session;
+  signature.received_s = MonotonicSeconds();
+  if (info_signatures_.size() >= kMaxPendingInfos) info_signatures_.erase(info_signatures_.begin());
+  info_signatures_.push_back(std::move(signature));
+  TryPendingInfos(false);
+}
+
+void Sheriff::TryPendingInfos(bool give_up) {
+  const double now = MonotonicSeconds();
+  std::erase_if(info_signatures_,
+                [&](const InfoSignature& s) { return now - s.received_s > kSignatureKeepS; });
+  // Taken out first: accepting an info sends orders, and nothing may change the list meanwhile.
+  std::vector<std::pair<deputy_info_t, int64_t>> signed_infos;
+  std::vector<deputy_info_t> unsigned_infos;
+  for (auto it = pending_infos_.begin(); it != pending_infos_.end();) {
+    auto sig = std::find_if(info_signatures_.begin(), info_signatures_.end(), [&](const InfoSignature& s) {
+      if (s.deputy_id != it->info.deputy_id) return false;
+      const Hmac mac = SignInfo(*params_.hmac_key, s.session, it->bytes.data(), it->bytes.size());
+      return SameHmac(s.mac.data(), mac.data());
+    });
+    if (sig != info_signatures_.end()) {
+      signed_infos.emplace_back(std::move(it->info), sig->session);
+      info_signatures_.erase(sig);
+      it = pending_infos_.erase(it);
+    } else if (give_up && now - it->received_s >= params_.signature_wait_s) {
+      unsigned_infos.push_back(std::move(it->info));
+      it = pending_infos_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (const auto& [info, session] : signed_infos) AcceptSignedInfo(info, session);
+  for (const auto& info : unsigned_infos) AcceptUnsignedInfo(info);
+}
+
+void Sheriff::RefuseInfo(const std::string& deputy_id, const std::string& kind, const std::string& why) {
+  ++infos_refused_;
+  if (deputies_[deputy_id].warned.insert(kind).second) FRONTEL_LOG(Warn) << why;
+}
+
+void Sheriff::AcceptSignedInfo(const deputy_info_t& info, int64_t session) {
+  const double age_s = (NowUtime() - info.utime) / 1e6;
+  if (std::abs(age_s) > params_.info_max_age_s) {
+    RefuseInfo(info.deputy_id, "age",
+               "ignored signed PM_INFO of deputy '" + info.deputy_id + "' dated " +
+                   std::to_string(static_cast<int64_t>(age_s)) + " s from now (replayed, or clock skew?)");
+    return;
+  }
+  DeputyEntry& deputy = deputies_[info.deputy_id];
+  if (info.utime <= deputy.last_signed_utime) {
+    RefuseInfo(
+        info.deputy_id, "replay",
+        "ignored signed PM_INFO of deputy '" + info.deputy_id + "': not newer than the last (replayed?)");
+    return;
+  }
+  if (deputy.session != 0 && deputy.session != session) {
+    FRONTEL_LOG(Info) << "deputy '" << info.deputy_id << "' restarted (new session)";
+  }
+  deputy.last_signed_utime = info.utime;
+  deputy.session = session;
+  OnInfo(info, true);
+}
+
+void Sheriff::AcceptUnsignedInfo(const deputy_info_t& info) {
+  auto it = deputies_.find(info.deputy_id);
+  if (it != deputies_.end() && it->second.session != 0) {
+    RefuseInfo(info.deputy_id, "unsigned",
+               "ignored unsigned PM_INFO for deputy '" + info.deputy_id +
+                   "', which signs its reports (forged, or its signature was lost)");
+    return;
+  }
+  OnInfo(info, false);
+}
+
+void Sheriff::OnInfo(const deputy_info_t& info, bool trusted) {
+  DeputyEntry& deputy = deputies_[info.deputy_id];
+  const bool first_trusted = trusted && !deputy.trusted_heard;
+  deputy.trusted_heard = deputy.trusted_heard || trusted;
+  deputy.info = info;
+  deputy.heard_s = MonotonicSeconds();
   for (auto& entry : entries_) {
     if (entry.config.deputy != info.deputy_id) continue;
     entry.reported.reset();
@@ -150,7 +270,11 @@ void Sheriff::OnInfo(const deputy_info_t& info) {
     entry.last_runid = r.actual_runid;
     // A deputy already running our command (from an earlier sheriff): keep it
     // running rather than stopping it because our fresh state says "stopped".
-    if ((first || params_.observer) && !entry.adopted && r.pid != 0 && r.cmd.exec_str == entry.config.exec) {
+    // Only on a report we can trust: with a key, a forged PM_INFO claiming a
+    // running pid would otherwise have us sign orders that start it.
+    if (!trusted) continue;
+    if ((first_trusted || params_.observer) && !entry.adopted && r.pid != 0 &&
+        r.cmd.exec_str == entry.config.exec) {
       entry.desired_runid = r.actual_runid;
       entry.force_quit = false;
     }
@@ -186,8 +310,11 @@ void Sheriff::SendOrders(const std::string& deputy_id) {
     desired.cmd.exec_str = entry.config.exec;
     desired.cmd.group = entry.config.group;
     desired.cmd.auto_respawn = entry.config.auto_respawn;
-    desired.cmd.stop_signal = static_cast<int8_t>(entry.config.stop_signal);
-    desired.cmd.stop_time_allowed = static_cast<float>(entry.config.stop_time_allowed_s);
+    // Never 0: procman's deputy would take it literally (kill -0, then SIGKILL at once).
+    desired.cmd.stop_signal =
+        static_cast<int8_t>(entry.config.stop_signal > 0 ? entry.config.stop_signal : kDefaultStopSignal);
+    desired.cmd.stop_time_allowed = static_cast<float>(
+        entry.config.stop_time_allowed_s > 0 ? entry.config.stop_time_allowed_s : kDefaultStopTimeAllowedS);
     desired.desired_runid = entry.desired_runid;
     desired.force_quit = entry.force_quit;
     orders.cmds.push_back(std::move(desired));
@@ -201,7 +328,9 @@ void Sheriff::SendOrders(const std::string& deputy_id) {
     sig.utime = orders.utime;
     sig.deputy_id = deputy_id;
     sig.orders_utime = orders.utime;
-    const Hmac mac = HmacSha256(*params_.hmac_key, bytes.data(), bytes.size());
+    auto deputy = deputies_.find(deputy_id);
+    sig.deputy_session = deputy != deputies_.end() ? deputy->second.session : 0;
+    const Hmac mac = SignOrders(*params_.hmac_key, sig.deputy_session, bytes.data(), bytes.size());
     std::copy(mac.begin(), mac.end(), sig.hmac);
     bus_.Publish(channels_.orders_sig, sig);
   }

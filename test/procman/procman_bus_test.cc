@@ -1,7 +1,8 @@
 // frontel-deputy and frontel-sheriff as separate processes on the UDP bus,
 // inside `frontel isolated`: a lone sheriff runs scripts to an exit status
 // (also the shipped bus_check process set), two deputy processes run their
-// own commands, a duplicate deputy id exits, SIGTERM stops a deputy's
+// own commands, a duplicate deputy id exits (also two started at once), a
+// key file others can read is refused, SIGTERM stops a deputy's
 // children, and a keyed, allow-listed deputy refuses what it must and counts
 // it in its heartbeat.
 
@@ -17,6 +18,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/heartbeat_t.hpp"
+#include "frontel/procman/deputy.h"
 #include "frontel/procman/sheriff.h"
 #include "support/test_support.h"
 
@@ -115,11 +117,39 @@ TEST_F(ProcmanBusTest, TwoDeputyProcessesRunTheirOwnCommandsAndADuplicateIdExits
   EXPECT_NE(kill(two, 0), 0);
 }
 
+TEST_F(ProcmanBusTest, TwoDeputiesStartingAtOnceWithOneIdBothGiveUp) {
+  FRONTEL_REQUIRE_ISOLATED_NETWORK();
+  // As procman's deputies do: each sees the other's PM_DISCOVER (same id,
+  // another nonce) during its discovery window, and neither runs. One of the
+  // two is in this process, with a window long enough for the other to start.
+  const SystemConfig system = System();
+  Bus bus(system.EffectiveLcmUrl());
+  test::ChildProcess process({Bin("frontel-deputy"), "--id", "twin"});
+  DeputyParams params;
+  params.deputy_id = "twin";
+  params.discovery_s = kTimeoutS;
+  Deputy here(bus, params, ProcmanChannels::From(system.channels));
+  EXPECT_FALSE(here.Discover()) << "the process announced itself with our id";
+  EXPECT_EQ(process.Wait(kTimeoutS), 3) << "and it heard of us in its own window";
+}
+
+TEST_F(ProcmanBusTest, AKeyFileOthersCanReadIsAUsageError) {
+  FRONTEL_REQUIRE_ISOLATED_NETWORK();  // were the key taken, the deputy would go on the bus
+  const std::string key_file = Write("open_key", "a shared secret of 32 bytes....\n");
+  std::filesystem::permissions(key_file, std::filesystem::perms::owner_read |
+                                             std::filesystem::perms::owner_write |
+                                             std::filesystem::perms::others_read);
+  test::ChildProcess deputy({Bin("frontel-deputy"), "--id", "k", "--key", key_file});
+  EXPECT_EQ(deputy.Wait(kTimeoutS), 2);
+}
+
 TEST_F(ProcmanBusTest, KeyedAllowListedDeputyRefusesAndCountsInItsHeartbeat) {
   FRONTEL_REQUIRE_ISOLATED_NETWORK();
   const SystemConfig system = System();
   Bus bus(system.EffectiveLcmUrl());
   const std::string key_file = Write("key", "a shared secret of 32 bytes....\n");
+  std::filesystem::permissions(key_file,
+                               std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   const std::string allowed = Write("allowed.cfg", R"(cmd "ok" { exec = "sleep 60"; deputy = "guarded"; })");
   test::ChildProcess deputy(
       {Bin("frontel-deputy"), "--id", "guarded", "--key", key_file, "--allow", allowed});

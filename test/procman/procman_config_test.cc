@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 
 #include "frontel/procman/exec_string.h"
@@ -213,6 +214,16 @@ TEST(SheriffConfig, ShippedProcessSetsParseAndRunOnlyKnownPrograms) {
   EXPECT_GE(files, 1);
 }
 
+// LoadKeyFile(path) must throw a runtime_error whose message holds `expected`.
+void ExpectKeyError(const std::function<std::vector<uint8_t>()>& load, const std::string& expected) {
+  try {
+    load();
+    ADD_FAILURE() << "no error, expected one with: " << expected;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+  }
+}
+
 TEST(Signing, HmacSha256MatchesRfc4231AndKeysAreChecked) {
   // RFC 4231 test case 2: key "Jefe", data "what do ya want for nothing?".
   const std::vector<uint8_t> key = {'J', 'e', 'f', 'e'};
@@ -232,9 +243,38 @@ TEST(Signing, HmacSha256MatchesRfc4231AndKeysAreChecked) {
   std::filesystem::create_directories(dir);
   std::ofstream(dir + "/short") << "tooshort\n";
   std::ofstream(dir + "/good") << "0123456789abcdef0123\n";
-  EXPECT_THROW(LoadKeyFile(dir + "/short"), std::runtime_error);
-  EXPECT_THROW(LoadKeyFile(dir + "/missing"), std::runtime_error);
+  std::filesystem::permissions(dir + "/short", std::filesystem::perms::owner_read);
+  std::filesystem::permissions(dir + "/good",
+                               std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  ExpectKeyError([&] { return LoadKeyFile(dir + "/short"); }, "need at least 16");
+  ExpectKeyError([&] { return LoadKeyFile(dir + "/missing"); }, "cannot open");
+  ExpectKeyError([&] { return LoadKeyFile(dir); }, "not a regular file");
   EXPECT_EQ(LoadKeyFile(dir + "/good").size(), 20u);  // the trailing newline is not part of the key
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Signing, AKeyFileThatGroupOrOthersCanReadOrChangeIsRefused) {
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("procman_key_mode_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/key";
+  std::ofstream(path) << "0123456789abcdef0123\n";
+  using std::filesystem::perms;
+  const std::vector<std::pair<perms, std::string>> refused = {
+      {perms::owner_read | perms::owner_write | perms::group_read | perms::others_read, "0644"},
+      {perms::owner_read | perms::group_read, "0440"},
+      {perms::owner_read | perms::owner_write | perms::others_write, "0602"},
+  };
+  for (const auto& [mode, octal] : refused) {
+    std::filesystem::permissions(path, mode);
+    ExpectKeyError([&] { return LoadKeyFile(path); },
+                   "key file " + path + ": mode " + octal +
+                       " lets group or others read or change it; chmod 600 " + path);
+  }
+  std::filesystem::permissions(path, perms::owner_read);
+  EXPECT_EQ(LoadKeyFile(path).size(), 20u);
+  std::filesystem::permissions(path, perms::owner_read | perms::owner_write);
+  EXPECT_EQ(LoadKeyFile(path).size(), 20u);
   std::filesystem::remove_all(dir);
 }
 

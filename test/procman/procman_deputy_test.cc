@@ -4,20 +4,28 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/time.h"
 #include "frontel/procman/deputy.h"
 #include "frontel/procman/sheriff.h"
+#include "procman_lcm/discovery_t.hpp"
+#include "procman_lcm/orders_sig_t.hpp"
 #include "procman_lcm/output_t.hpp"
 
 namespace frontel::procman {
 namespace {
 
 constexpr double kTimeoutS = 10.0;  // generous: a loaded 2-core machine
+// /proc ticks are 10 ms; a 1 s sample of one busy thread is 1/cores within a few ticks.
+constexpr double kCpuShareTolerance = 0.05;
 
 SheriffConfig Config(const std::string& text) { return SheriffConfig::Parse(text, "test.cfg"); }
 
@@ -83,12 +91,17 @@ TEST_F(ProcmanTest, StartsReportsAndStopsCommands) {
   EXPECT_GT(busy.pid, 0);
   EXPECT_EQ(kill(busy.pid, 0), 0) << "the reported pid is a live process";
   EXPECT_EQ(busy.actual_runid, busy.desired_runid);
-  // /proc usage comes with the 1 Hz reports.
+  // /proc usage comes with the 1 Hz reports, cpu_usage as procman reports it:
+  // a share of the whole machine, so one busy thread is at most 1/cores.
+  const double cores = static_cast<double>(sysconf(_SC_NPROCESSORS_ONLN));
   ASSERT_TRUE(Until([&] {
     const auto v = sheriff.Command("busy");
-    return v.cpu_usage > 0.05 && v.mem_rss_bytes > 0 && v.mem_vsize_bytes >= v.mem_rss_bytes;
+    return v.cpu_usage > 0.2 / cores && v.mem_rss_bytes > 0 && v.mem_vsize_bytes >= v.mem_rss_bytes;
   })) << "cpu "
       << sheriff.Command("busy").cpu_usage << " rss " << sheriff.Command("busy").mem_rss_bytes;
+  EXPECT_LE(sheriff.Command("busy").cpu_usage, 1.0 / cores + kCpuShareTolerance)
+      << "one thread of " << cores << " cores";
+  EXPECT_LE(deputy->MakeInfo().cpu_load, 1.0f);
 
   const double stop_start = MonotonicSeconds();
   sheriff.StopCommand("busy");
@@ -482,6 +495,304 @@ TEST_F(ProcmanTest, AnObserverSendsNoOrdersAndASecondSheriffIsNoticed) {
     EXPECT_EQ(second.Command("c").state, CommandState::kRunning) << "a new sheriff adopts what already runs";
   }
   sheriff.StopCommand("c");
+  ASSERT_TRUE(Until([&] { return deputy->AllStopped(); }));
+}
+
+TEST_F(ProcmanTest, OrdersCarryProcmansStopDefaultsExplicitly) {
+  // procman's deputy takes stop_signal 0 and stop_time_allowed 0 literally
+  // (an immediate SIGKILL), so the sheriff sends SIGINT and 7 s itself.
+  const SheriffConfig config = Config(R"(
+    cmd "plain" { exec = "sleep 60"; deputy = "procman-host"; }
+    cmd "custom" { exec = "sleep 61"; deputy = "procman-host"; stop_signal = 15; stop_time_allowed = 2.5; })");
+  std::optional<procman_lcm::orders_t> sent;
+  bus.Subscribe<procman_lcm::orders_t>(
+      "PM_ORDERS", [&](const procman_lcm::orders_t& orders, const MessageInfo&) { sent = orders; });
+  Sheriff sheriff(bus, config, Named("test-sheriff"));
+  procman_lcm::deputy_info_t info{};  // a deputy with nothing running, as procman's would report
+  info.utime = NowUtime();
+  info.deputy_id = "procman-host";
+  bus.Publish("PM_INFO", info);
+  ASSERT_TRUE(Until([&] { return sent.has_value(); }));
+  std::map<std::string, procman_lcm::cmd_t> cmds;
+  for (const auto& desired : sent->cmds) cmds[desired.cmd.command_id] = desired.cmd;
+  ASSERT_EQ(cmds.size(), 2u);
+  EXPECT_EQ(cmds["plain"].stop_signal, SIGINT);
+  EXPECT_FLOAT_EQ(cmds["plain"].stop_time_allowed, 7.0f);
+  EXPECT_EQ(cmds["custom"].stop_signal, SIGTERM);
+  EXPECT_FLOAT_EQ(cmds["custom"].stop_time_allowed, 2.5f);
+}
+
+TEST_F(ProcmanTest, ASheriffAsksForPmInfoOnPmDiscoverWhenItStarts) {
+  DeputyParams params = FastDeputy("alpha");
+  params.info_period_s = 600;  // its periodic report would come far too late
+  auto deputy = StartDeputy(params);
+  bus.SpinFor(0.3);  // the deputy's first report is gone before the sheriff exists
+  std::optional<procman_lcm::discovery_t> discover;
+  bus.Subscribe<procman_lcm::discovery_t>(
+      "PM_DISCOVER", [&](const procman_lcm::discovery_t& d, const MessageInfo&) { discover = d; });
+  Sheriff sheriff(bus, Config(R"(cmd "c" { exec = "sleep 60"; deputy = "alpha"; })"), Named("late-sheriff"));
+  ASSERT_TRUE(Until([&] { return sheriff.HeardDeputy("alpha"); }))
+      << "the sheriff's PM_DISCOVER makes the deputy report at once";
+  ASSERT_TRUE(discover);
+  EXPECT_EQ(discover->transmitter_id, "late-sheriff");
+  EXPECT_EQ(discover->nonce, 0) << "procman's sheriff sends nonce 0";
+}
+
+TEST_F(ProcmanTest, TwoDeputiesStartingAtOnceWithOneIdSeeEachOtherOnPmDiscover) {
+  // As procman's deputy: during its discovery window a PM_DISCOVER with its
+  // own id and another nonce is a second deputy starting now.
+  DeputyParams params = FastDeputy("alpha");
+  params.discovery_s = 0.5;
+  params.nonce = 7;
+  const auto other = bus.AddTimer(0.05, [&] {
+    procman_lcm::discovery_t announce{};
+    announce.utime = NowUtime();
+    announce.transmitter_id = "alpha";
+    announce.nonce = 8;
+    bus.Publish("PM_DISCOVER", announce);
+  });
+  Deputy starting(bus, params);
+  EXPECT_FALSE(starting.Discover()) << "another 'alpha' is announcing itself";
+  bus.CancelTimer(other);
+
+  // Its own announcements (same nonce) and a sheriff's (other id, nonce 0) are no conflict.
+  const auto sheriff_like = bus.AddTimer(0.05, [&] {
+    procman_lcm::discovery_t announce{};
+    announce.utime = NowUtime();
+    announce.transmitter_id = "some-sheriff";
+    announce.nonce = 0;
+    bus.Publish("PM_DISCOVER", announce);
+  });
+  Deputy alone(bus, params);
+  EXPECT_TRUE(alone.Discover());
+  bus.CancelTimer(sheriff_like);
+}
+
+// Signed orders and reports: a restart, future dates, forged reports.
+class SignedProcmanTest : public ProcmanTest {
+ protected:
+  const std::vector<uint8_t> key = std::vector<uint8_t>(32, 0x5a);
+  DeputyParams KeyedDeputy(const std::string& id) {
+    DeputyParams params = FastDeputy(id);
+    params.hmac_key = key;
+    return params;
+  }
+  SheriffParams KeyedSheriff(const std::string& id) {
+    SheriffParams params = Named(id);
+    params.hmac_key = key;
+    return params;
+  }
+  // Publishes orders signed for `session`, as a sheriff with the key would.
+  void PublishSigned(const procman_lcm::orders_t& orders, int64_t session) {
+    std::vector<uint8_t> bytes(static_cast<size_t>(orders.getEncodedSize()));
+    orders.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    procman_lcm::orders_sig_t sig{};
+    sig.utime = NowUtime();
+    sig.deputy_id = orders.deputy_id;
+    sig.orders_utime = orders.utime;
+    sig.deputy_session = session;
+    const Hmac mac = SignOrders(key, session, bytes.data(), bytes.size());
+    std::copy(mac.begin(), mac.end(), sig.hmac);
+    bus.Publish("PM_ORDERS_SIG", sig);
+    bus.PublishRaw("PM_ORDERS", bytes.data(), bytes.size());
+  }
+};
+
+TEST_F(SignedProcmanTest, OrdersCapturedBeforeADeputyRestartAreRefusedAfterIt) {
+  auto deputy = StartDeputy(KeyedDeputy("alpha"));
+  CollectOutput();
+  const SheriffConfig config = Config(R"(cmd "c" { exec = "sleep 60"; deputy = "alpha"; })");
+  std::vector<std::vector<uint8_t>> captured_orders, captured_sigs;
+  bus.SubscribeRaw("PM_ORDERS", [&](const uint8_t* d, size_t n, const MessageInfo&) {
+    captured_orders.emplace_back(d, d + n);
+  });
+  bus.SubscribeRaw("PM_ORDERS_SIG", [&](const uint8_t* d, size_t n, const MessageInfo&) {
+    captured_sigs.emplace_back(d, d + n);
+  });
+  {
+    Sheriff sheriff(bus, config, KeyedSheriff("right-key"));
+    ASSERT_TRUE(Until([&] { return sheriff.HeardDeputy("alpha"); }));
+    sheriff.StartCommand("c");
+    ASSERT_TRUE(Until([&] { return StateIs(sheriff, "c", CommandState::kRunning); }));
+    sheriff.StopCommand("c");
+    ASSERT_TRUE(Until([&] { return StateIs(sheriff, "c", CommandState::kStopped); }));
+  }
+  // The signed orders that started c, and their signature.
+  std::optional<std::pair<std::vector<uint8_t>, std::vector<uint8_t>>> start;
+  for (const auto& bytes : captured_orders) {
+    procman_lcm::orders_t orders{};
+    if (orders.decode(bytes.data(), 0, static_cast<int>(bytes.size())) < 0) continue;
+    if (orders.cmds.empty() || orders.cmds[0].force_quit) continue;
+    for (const auto& sig_bytes : captured_sigs) {
+      procman_lcm::orders_sig_t sig{};
+      if (sig.decode(sig_bytes.data(), 0, static_cast<int>(sig_bytes.size())) < 0) continue;
+      if (sig.orders_utime == orders.utime) start.emplace(bytes, sig_bytes);
+    }
+    if (start) break;
+  }
+  ASSERT_TRUE(start) << "captured the start orders";
+
+  const int64_t first_session = deputy->session();
+  deputy.reset();  // the deputy ends and starts again, with an empty memory of orders
+  deputy = StartDeputy(KeyedDeputy("alpha"));
+  EXPECT_NE(deputy->session(), first_session);
+  bus.PublishRaw("PM_ORDERS_SIG", start->second.data(), start->second.size());
+  bus.PublishRaw("PM_ORDERS", start->first.data(), start->first.size());
+  ASSERT_TRUE(Until([&] { return OutputHas("", "signed for an earlier run of this deputy"); })) << output[""];
+  bus.SpinFor(0.3);
+  EXPECT_TRUE(deputy->AllStopped()) << "replayed orders started nothing";
+  EXPECT_EQ(deputy->counters().orders_accepted, 0);
+  EXPECT_EQ(deputy->counters().orders_refused, 1);
+}
+
+TEST_F(SignedProcmanTest, SignedOrdersDatedInTheFutureAreRefused) {
+  auto deputy = StartDeputy(KeyedDeputy("alpha"));
+  CollectOutput();
+  procman_lcm::orders_t ahead = Orders("alpha", NowUtime() + 30'000'000);
+  AddCommand(ahead, "c", "sleep 60", 1);
+  PublishSigned(ahead, deputy->session());
+  ASSERT_TRUE(Until([&] { return OutputHas("", "s in the future (more than 5 s: clock skew?)"); }))
+      << output[""];
+  EXPECT_TRUE(deputy->AllStopped());
+  // It did not become "the last signed orders": orders dated now still run.
+  procman_lcm::orders_t now = Orders("alpha", NowUtime());
+  AddCommand(now, "c", "sleep 60", 1);
+  PublishSigned(now, deputy->session());
+  ASSERT_TRUE(Until([&] { return !deputy->AllStopped(); }));
+  EXPECT_EQ(deputy->counters().orders_accepted, 1);
+  deputy->StopAll();
+  ASSERT_TRUE(Until([&] { return deputy->AllStopped(); }));
+}
+
+TEST_F(SignedProcmanTest, AKeyedSheriffAdoptsOnlyFromSignedReports) {
+  auto deputy = StartDeputy(KeyedDeputy("alpha"));
+  const SheriffConfig config = Config(R"(cmd "c" { exec = "sleep 60"; deputy = "alpha"; })");
+  {
+    Sheriff sheriff(bus, config, KeyedSheriff("keyed"));
+    // Before the deputy's own report: a forged one claiming c runs (runid 3).
+    procman_lcm::deputy_info_t forged{};
+    forged.utime = NowUtime();
+    forged.deputy_id = "alpha";
+    procman_lcm::cmd_status_t status{};
+    status.cmd.command_id = "c";
+    status.cmd.exec_str = "sleep 60";
+    status.pid = 4242;
+    status.actual_runid = 3;
+    forged.cmds.push_back(status);
+    forged.ncmds = 1;
+    bus.Publish("PM_INFO", forged);
+    ASSERT_TRUE(Until([&] { return sheriff.HeardDeputy("alpha"); }));
+    bus.SpinFor(1.5);
+    EXPECT_TRUE(deputy->AllStopped()) << "nobody ordered c to start";
+    EXPECT_EQ(deputy->counters().starts, 0);
+    EXPECT_EQ(sheriff.Command("c").state, CommandState::kStopped);
+    EXPECT_GE(sheriff.infos_refused(), 1) << "once the deputy signs, unsigned reports for it are ignored";
+    sheriff.StartCommand("c");
+    ASSERT_TRUE(Until([&] { return StateIs(sheriff, "c", CommandState::kRunning); }));
+  }
+  // What really runs, reported in a signed PM_INFO, is adopted by the next sheriff.
+  const int32_t pid = deputy->MakeInfo().cmds.at(0).pid;
+  Sheriff next(bus, config, KeyedSheriff("next"));
+  ASSERT_TRUE(Until([&] { return StateIs(next, "c", CommandState::kRunning); }));
+  bus.SpinFor(0.5);
+  EXPECT_EQ(next.Command("c").pid, pid) << "adopted, not restarted";
+  EXPECT_EQ(deputy->counters().starts, 1);
+  next.StopCommand("c");
+  ASSERT_TRUE(Until([&] { return deputy->AllStopped(); }));
+}
+
+TEST_F(SignedProcmanTest, AKeyedSheriffDrivesADeputyThatDoesNotSignButAdoptsNothingOfIt) {
+  auto deputy = StartDeputy(FastDeputy("plain"));  // like procman's own deputy: no key
+  const SheriffConfig config = Config(R"(cmd "c" { exec = "sleep 60"; deputy = "plain"; })");
+  {
+    Sheriff sheriff(bus, config, KeyedSheriff("keyed"));
+    ASSERT_TRUE(Until([&] { return sheriff.HeardDeputy("plain"); }));
+    sheriff.StartCommand("c");
+    ASSERT_TRUE(Until([&] { return StateIs(sheriff, "c", CommandState::kRunning); }));
+  }
+  Sheriff next(bus, config, KeyedSheriff("next"));
+  ASSERT_TRUE(Until([&] { return deputy->AllStopped() && StateIs(next, "c", CommandState::kStopped); }))
+      << "an unsigned report of a running command is not adopted: the sheriff's state says stopped";
+}
+
+// The exec string of a command whose child leaves its session and process
+// group (setsid) and is orphaned, as a daemon would be; it writes the
+// daemon's pid to `pid_file`. `then` runs afterwards in the main process.
+std::string Daemonising(const std::string& pid_file, const std::string& then) {
+  return "sh -c 'setsid sh -c \"sleep 1000 & echo \\$! > " + pid_file + "\"; " + then + "'";
+}
+
+// Pids of the processes whose argv is exactly `argv`.
+std::vector<pid_t> ProcessesRunning(const std::vector<std::string>& argv) {
+  std::string wanted;
+  for (const auto& arg : argv) wanted += arg + '\0';
+  std::vector<pid_t> found;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(entry.path() / "cmdline", std::ios::binary);
+    const std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmdline == wanted) found.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return found;
+}
+
+pid_t ReadPid(const std::string& path) {
+  std::ifstream in(path);
+  pid_t pid = 0;
+  in >> pid;
+  return pid;
+}
+
+TEST_F(ProcmanTest, AStopReachesDescendantsThatDaemonised) {
+  auto deputy = StartDeputy(FastDeputy("alpha"));
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("procman_daemon_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::map<std::string, procman_lcm::cmd_status_t> reported;
+  bus.Subscribe<procman_lcm::deputy_info_t>("PM_INFO",
+                                            [&](const procman_lcm::deputy_info_t& info, const MessageInfo&) {
+                                              reported.clear();
+                                              for (const auto& c : info.cmds) reported[c.cmd.command_id] = c;
+                                            });
+  std::vector<pid_t> daemons;
+  auto gone = [](pid_t pid) { return kill(pid, 0) != 0; };
+
+  // 1. The command runs on; its daemon is stopped with it.
+  procman_lcm::orders_t orders = Orders("alpha", NowUtime());
+  AddCommand(orders, "runs_on", Daemonising(dir + "/a", "exec sleep 60"), 1);
+  bus.Publish("PM_ORDERS", orders);
+  ASSERT_TRUE(Until([&] { return ReadPid(dir + "/a") > 0; }));
+  daemons.push_back(ReadPid(dir + "/a"));
+  ASSERT_FALSE(gone(daemons[0]));
+  ASSERT_TRUE(Until([&] { return reported.count("runs_on") && reported["runs_on"].pid != 0; }));
+  EXPECT_NE(getpgid(daemons[0]), reported["runs_on"].pid) << "the daemon left the command's process group";
+  procman_lcm::orders_t stop = Orders("alpha", NowUtime());
+  AddCommand(stop, "runs_on", Daemonising(dir + "/a", "exec sleep 60"), 1, true);
+  bus.Publish("PM_ORDERS", stop);
+  ASSERT_TRUE(Until([&] { return reported.count("runs_on") && reported["runs_on"].pid == 0; }));
+  EXPECT_TRUE(Until([&] { return gone(daemons[0]); })) << "nothing of it survives a stop";
+  EXPECT_EQ(deputy->counters().kills, 0) << "the daemon obeyed the stop signal: no SIGKILL needed";
+
+  // 2. The command's main process ends at once (setsid forks, as the command
+  // leads its process group), leaving the daemon; a unique sleep time marks it.
+  const std::string marker = "1000." + std::to_string(getpid());
+  procman_lcm::orders_t once = Orders("alpha", NowUtime());
+  AddCommand(once, "leaves", "setsid sh -c 'sleep " + marker + " & sleep 0.2'", 1);
+  bus.Publish("PM_ORDERS", once);
+  ASSERT_TRUE(Until([&] {
+    return reported.count("leaves") && reported["leaves"].actual_runid == 1 && reported["leaves"].pid == 0;
+  }));
+  EXPECT_TRUE(Until([&] {
+    return ProcessesRunning({"sleep", marker}).empty();
+  })) << "when the main process ends, what it left below it goes too";
+  for (pid_t pid : ProcessesRunning({"sleep", marker})) daemons.push_back(pid);
+
+  for (pid_t pid : daemons) {
+    if (!gone(pid)) kill(pid, SIGKILL);  // do not leave them behind when the test fails
+  }
+  std::filesystem::remove_all(dir);
+  deputy->StopAll();
   ASSERT_TRUE(Until([&] { return deputy->AllStopped(); }));
 }
 

@@ -66,6 +66,7 @@ struct ChannelNames {
   std::string pm_info = "PM_INFO";
   std::string pm_orders = "PM_ORDERS";
   std::string pm_orders_sig = "PM_ORDERS_SIG";
+  std::string pm_info_sig = "PM_INFO_SIG";
   std::string pm_discover = "PM_DISCOVER";
   std::string pm_output = "PM_OUTPUT";
 
@@ -97,6 +98,8 @@ struct ChannelNames {
     v("pm_info", pm_info, "procman deputy_info_t, deputy -> sheriff", name);
     v("pm_orders", pm_orders, "procman orders_t, sheriff -> deputy", name);
     v("pm_orders_sig", pm_orders_sig, "frontel orders_sig_t: HMAC of each orders_t, sheriff -> deputy", name);
+    v("pm_info_sig", pm_info_sig, "frontel info_sig_t: HMAC of each deputy_info_t, keyed deputy -> sheriff",
+      name);
     v("pm_discover", pm_discover, "procman discovery_t, deputy and sheriff announcements", name);
     v("pm_output", pm_output, "procman output_t, command output, deputy -> sheriff", name);
   }

@@ -2,7 +2,9 @@
 // The procman deputy as a library: runs the commands a sheriff orders on this
 // host, each on its own pty and in its own process group, and reports them on
 // PM_INFO. Single-threaded: everything happens in Bus::SpinOnce (handlers,
-// timers and the ptys through Bus::WatchFd).
+// timers and the ptys through Bus::WatchFd). Each command runs below a
+// shepherd process of its own (src/shepherd.h), so that a stop reaches every
+// process it started, daemonised ones included.
 //
 // It reaps its own children by pid. With reap_orphans it also reaps any child
 // of the process (waitpid(-1)): frontel-deputy makes itself a child subreaper,
@@ -31,10 +33,13 @@ namespace frontel::procman {
 
 struct DeputyParams {
   std::string deputy_id;           ///< "" means the hostname
-  int64_t nonce = 0;               ///< PM_DISCOVER nonce; 0 means the pid
+  int64_t nonce = 0;               ///< PM_DISCOVER nonce; 0 means a random one
   double discovery_s = 0.5;        ///< how long Discover() listens for a deputy with our id
   double info_period_s = 1.0;      ///< PM_INFO period (and at once after any change)
   double orders_max_age_s = 60.0;  ///< older orders are ignored (and said so on PM_OUTPUT)
+  /// Signed orders dated further ahead are refused: with a key, a future
+  /// date would otherwise make every later order look like a replay.
+  double orders_max_future_s = 5.0;
   double default_stop_time_allowed_s = 7.0;
   double respawn_backoff_min_s = 0.01;  ///< first auto_respawn delay; doubles per crash
   double respawn_backoff_max_s = 1.0;
@@ -43,7 +48,8 @@ struct DeputyParams {
   double output_batch_s = 0.01;        ///< ...or the oldest pending output is this old
   /// Allow-list mode: when set, only these exec strings run.
   std::optional<std::set<std::string>> allowed_exec;
-  /// When set, orders need a valid HMAC-SHA256 on PM_ORDERS_SIG.
+  /// When set, orders need a valid HMAC-SHA256 on PM_ORDERS_SIG, made with
+  /// this deputy's session, and every PM_INFO is signed on PM_INFO_SIG.
   std::optional<std::vector<uint8_t>> hmac_key;
   /// How long orders wait for their signature (it may arrive after them).
   double signature_wait_s = 0.5;
@@ -71,9 +77,13 @@ class Deputy {
   Deputy& operator=(const Deputy&) = delete;
 
   const std::string& id() const { return id_; }
+  /// Random and non-zero, new at every construction (every deputy start):
+  /// signed orders name it, so orders signed for an earlier run are refused.
+  int64_t session() const { return session_; }
 
   /// Announces itself on PM_DISCOVER for discovery_s, spinning the bus; false
-  /// if another deputy with the same id answered (then the caller should exit).
+  /// if a deputy with the same id answered on PM_INFO or announced itself on
+  /// PM_DISCOVER with another nonce (then the caller should exit).
   bool Discover();
   /// Starts taking orders and publishing PM_INFO.
   void Start();
@@ -102,6 +112,7 @@ class Deputy {
   void Reconcile(Command& command);
   void StartProcess(Command& command);
   void StopProcess(Command& command);
+  void SignalTree(const Command& command, int signal);
   void OnProcessExit(Command& command, int status);
   void ReadPty(Command& command);
   void ClosePty(Command& command);
@@ -115,6 +126,7 @@ class Deputy {
   ProcmanChannels channels_;
   std::string id_;
   int64_t nonce_;
+  int64_t session_;
   bool started_ = false;
   bool stopping_all_ = false;
   bool info_dirty_ = false;
@@ -128,7 +140,12 @@ class Deputy {
     double received_s;
   };
   std::vector<PendingOrders> pending_orders_;
-  std::vector<std::pair<Hmac, double>> recent_signatures_;
+  struct Signature {
+    Hmac mac;
+    int64_t session;  // the deputy session the sheriff signed for
+    double received_s;
+  };
+  std::vector<Signature> recent_signatures_;
   int64_t last_signed_utime_ = 0;
   std::set<std::string> reported_refusals_;
 
@@ -138,7 +155,6 @@ class Deputy {
   double oldest_output_s_ = 0;
 
   // Host usage from /proc.
-  double last_usage_s_ = 0;
   uint64_t last_host_busy_ = 0, last_host_total_ = 0;
   float cpu_load_ = 0;
 

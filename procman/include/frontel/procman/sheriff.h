@@ -17,6 +17,7 @@
 #include "frontel/procman/sheriff_config.h"
 #include "frontel/procman/signing.h"
 #include "procman_lcm/deputy_info_t.hpp"
+#include "procman_lcm/info_sig_t.hpp"
 #include "procman_lcm/orders_t.hpp"
 #include "procman_lcm/output_t.hpp"
 
@@ -34,10 +35,18 @@ enum class CommandState {
 const char* StateName(CommandState state);
 
 struct SheriffParams {
-  std::string sheriff_id;                        ///< "" means "frontel-sheriff@host:pid"
-  bool observer = false;                         ///< only watch: never send orders
-  std::optional<std::vector<uint8_t>> hmac_key;  ///< sign orders on PM_ORDERS_SIG
-  double deputy_timeout_s = 5.0;                 ///< a deputy not heard for this long is "unknown"
+  std::string sheriff_id;  ///< "" means "frontel-sheriff@host:pid"
+  bool observer = false;   ///< only watch: never send orders
+  /// Sign orders on PM_ORDERS_SIG, and trust only signed PM_INFO of deputies
+  /// that sign theirs: a command is adopted (kept running when the sheriff
+  /// starts) only from a signed report; a deputy that never signs (a plain
+  /// procman deputy) is driven, but nothing of it is adopted.
+  std::optional<std::vector<uint8_t>> hmac_key;
+  double deputy_timeout_s = 5.0;  ///< a deputy not heard for this long is "unknown"
+  double signature_wait_s = 0.5;  ///< with a key: how long a PM_INFO waits for its signature
+  /// With a key: signed PM_INFO dated further from now (either way) is
+  /// ignored, so a captured report cannot be replayed later.
+  double info_max_age_s = 10.0;
 };
 
 /// One command as the sheriff sees it.
@@ -48,7 +57,7 @@ struct CommandView {
   int32_t desired_runid = 0;
   int32_t actual_runid = 0;
   int32_t exit_code = 0;  ///< raw wait status of the last exit
-  float cpu_usage = 0;
+  float cpu_usage = 0;    ///< share of the host's CPU time (all cores), 0..1, as procman reports it
   int64_t mem_rss_bytes = 0;
   int64_t mem_vsize_bytes = 0;
   int restarts = 0;  ///< new pids seen without a new runid (auto_respawn)
@@ -77,6 +86,8 @@ class Sheriff {
   /// Deputies heard recently.
   std::vector<std::string> Deputies() const;
   bool HeardDeputy(const std::string& deputy_id) const;
+  /// PM_INFO messages ignored: unsigned for a deputy that signs, too old, or replayed (with a key).
+  int64_t infos_refused() const { return infos_refused_; }
   /// Other sheriffs whose orders were seen on the bus.
   const std::set<std::string>& OtherSheriffs() const { return other_sheriffs_; }
 
@@ -102,12 +113,33 @@ class Sheriff {
   struct DeputyEntry {
     procman_lcm::deputy_info_t info{};
     double heard_s = 0;
+    bool trusted_heard = false;     // a report adoption may rely on (signed, or no key)
+    int64_t session = 0;            // from its last signed PM_INFO; 0: it never signed
+    int64_t last_signed_utime = 0;  // of that PM_INFO
+    std::set<std::string> warned;   // refusal kinds said once
+  };
+  struct PendingInfo {
+    std::vector<uint8_t> bytes;
+    procman_lcm::deputy_info_t info;
+    double received_s;
+  };
+  struct InfoSignature {
+    Hmac mac;
+    std::string deputy_id;
+    int64_t session;
+    double received_s;
   };
 
   Entry& Find(const std::string& id);
   std::vector<Entry*> InGroup(const std::string& path);
   void Start(Entry& entry);
-  void OnInfo(const procman_lcm::deputy_info_t& info);
+  void OnInfoRaw(const uint8_t* data, size_t size, const MessageInfo& message);
+  void OnInfoSignature(const procman_lcm::info_sig_t& sig);
+  void TryPendingInfos(bool give_up);
+  void AcceptSignedInfo(const procman_lcm::deputy_info_t& info, int64_t session);
+  void AcceptUnsignedInfo(const procman_lcm::deputy_info_t& info);
+  void RefuseInfo(const std::string& deputy_id, const std::string& kind, const std::string& why);
+  void OnInfo(const procman_lcm::deputy_info_t& info, bool trusted);
   void SendOrders(const std::string& deputy_id);
   CommandView View(const Entry& entry) const;
 
@@ -119,7 +151,11 @@ class Sheriff {
   std::map<std::string, DeputyEntry> deputies_;
   std::set<std::string> other_sheriffs_;
   OutputHandler output_handler_;
+  std::vector<PendingInfo> pending_infos_;
+  std::vector<InfoSignature> info_signatures_;
+  int64_t infos_refused_ = 0;
   std::vector<Bus::SubscriptionId> subscriptions_;
+  std::vector<Bus::TimerId> timers_;
 };
 
 /// Runs a script of the config, one action at a time, from Step() (call it

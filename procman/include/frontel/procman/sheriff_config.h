@@ -24,15 +24,21 @@ class ConfigSyntaxError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// procman's defaults (its sheriff's DEFAULT_STOP_SIGNAL and DEFAULT_STOP_TIME_ALLOWED).
+constexpr int kDefaultStopSignal = 2;  // SIGINT
+constexpr double kDefaultStopTimeAllowedS = 7.0;
+
 struct CommandConfig {
   std::string id;
   std::string exec;
   std::string deputy;
   std::string group;  ///< "a/b" for nested groups, "" for none
   bool auto_respawn = false;
-  int stop_signal = 0;             ///< 0: the deputy's default (SIGINT)
-  double stop_time_allowed_s = 0;  ///< 0: the deputy's default (7 s)
-  int line = 0;                    ///< where it was defined
+  // Sent explicitly in every order: procman's deputy takes 0 literally (an
+  // immediate SIGKILL), and procman's sheriff always sends SIGINT and 7 s.
+  int stop_signal = kDefaultStopSignal;
+  double stop_time_allowed_s = kDefaultStopTimeAllowedS;
+  int line = 0;  ///< where it was defined
 };
 
 struct ScriptAction {
