@@ -3,6 +3,13 @@
 # Generates C++ headers for the listed .lcm files at build time into the build
 # tree (an INTERFACE library <name> carries the include path) and, when a JDK
 # and lcm.jar are present, a jar <name>.jar of the Java classes for lcm-spy.
+#
+# The C++ headers come in two layers: lcm-gen writes its own into
+# lcmgen/<name>/raw, and lcm_check_gen (lcmtypes/wire, built first) writes
+# lcmgen/<name>/cpp/<pkg>/<type>.hpp, which includes lcm-gen's and adds the
+# type's bounded pre-decode check (frontel::wire::WireCheck<type>, used by the
+# bus guard), plus <pkg>/wire_types.hpp listing every type. So every listed
+# type has its check, with no hand work for a new one.
 # Every <dir>/*.lcm must be listed: an unlisted file fails the configure (and,
 # through CONFIGURE_DEPENDS, the next build), so a type cannot silently go
 # missing from the jar or the headers.
@@ -19,6 +26,7 @@ function(frontel_lcm_types)
   endforeach()
 
   set(lcm_files "")
+  set(raw_files "")
   set(hpp_files "")
   set(java_files "")
   foreach(t IN LISTS ARG_TYPES)
@@ -26,23 +34,34 @@ function(frontel_lcm_types)
       message(FATAL_ERROR "${ARG_TARGET} lists ${t} but ${ARG_DIRECTORY}/${t}.lcm does not exist")
     endif()
     list(APPEND lcm_files "${ARG_DIRECTORY}/${t}.lcm")
+    list(APPEND raw_files "${gen_dir}/raw/${ARG_PACKAGE}/${t}.hpp")
     list(APPEND hpp_files "${gen_dir}/cpp/${ARG_PACKAGE}/${t}.hpp")
     list(APPEND java_files "${gen_dir}/java/${ARG_PACKAGE}/${t}.java")
   endforeach()
 
   add_custom_command(
-    OUTPUT ${hpp_files}
-    COMMAND ${CMAKE_COMMAND} -E make_directory "${gen_dir}/cpp"
-    COMMAND ${LCM_GEN_EXECUTABLE} --cpp --cpp-std=c++11 --cpp-hpath "${gen_dir}/cpp" ${lcm_files}
+    OUTPUT ${raw_files}
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${gen_dir}/raw"
+    COMMAND ${LCM_GEN_EXECUTABLE} --cpp --cpp-std=c++11 --cpp-hpath "${gen_dir}/raw" ${lcm_files}
     DEPENDS ${lcm_files}
     COMMENT "lcm-gen --cpp ${ARG_PACKAGE} (${ARG_TARGET})"
     VERBATIM)
-  add_custom_target(${ARG_TARGET}_cpp DEPENDS ${hpp_files})
+  # The raw headers include their nested types as "<pkg>/<type>.hpp", which
+  # the include path resolves to the checked headers in cpp/ (raw/ is not on it).
+  add_custom_command(
+    OUTPUT ${hpp_files} "${gen_dir}/cpp/${ARG_PACKAGE}/wire_types.hpp"
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${gen_dir}/cpp/${ARG_PACKAGE}"
+    COMMAND frontel_lcm_check_gen --package ${ARG_PACKAGE} --out "${gen_dir}/cpp" --raw-include "../../raw/"
+            ${lcm_files}
+    DEPENDS ${lcm_files} frontel_lcm_check_gen
+    COMMENT "lcm_check_gen ${ARG_PACKAGE} (${ARG_TARGET})"
+    VERBATIM)
+  add_custom_target(${ARG_TARGET}_cpp DEPENDS ${raw_files} ${hpp_files} "${gen_dir}/cpp/${ARG_PACKAGE}/wire_types.hpp")
   add_library(${ARG_TARGET} INTERFACE)
   add_dependencies(${ARG_TARGET} ${ARG_TARGET}_cpp)
   # SYSTEM: generated code is not ours to keep -Wextra clean.
   target_include_directories(${ARG_TARGET} SYSTEM INTERFACE "${gen_dir}/cpp")
-  target_link_libraries(${ARG_TARGET} INTERFACE LCM::lcm)
+  target_link_libraries(${ARG_TARGET} INTERFACE frontel_wire LCM::lcm)
 
   if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE AND LCM_JAR)
     set(jar "${CMAKE_BINARY_DIR}/java/${ARG_TARGET}.jar")

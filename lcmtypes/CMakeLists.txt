@@ -1,3 +1,6 @@
+# The pre-decode check generator (wire/README.md) comes first: frontel_lcm_types runs it.
+add_subdirectory(wire)
+
 # Every message of DESIGN.md §1-2 (package frontel). A .lcm file in this
 # folder that is not listed here fails the build.
 frontel_lcm_types(

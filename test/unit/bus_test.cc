@@ -12,6 +12,7 @@
 #include "frontel/observe_t.hpp"
 #include "frontel/pose_t.hpp"
 #include "frontel/request_ack_t.hpp"
+#include "support/alloc_counter.h"
 
 namespace frontel {
 namespace {
@@ -77,10 +78,20 @@ TEST(Bus, HostileArraySizeIsBadNotFatal) {
   bytes[at + 3] = 0xff;
   bus.PublishRaw("HB", bytes.data(), bytes.size());
   bus.Publish("ACK", request_ack_t());
-  EXPECT_TRUE(bus.SpinUntil([&] { return good == 1; }, kSpin));
-  bus.SpinFor(0.02);
+  {
+    // LCM's decoder alone would resize counter_names to 2^31-1 strings (64
+    // GiB) before finding the bytes missing; the guard's pre-decode check
+    // refuses the count first, so delivering both messages asks for little.
+    test::CountAllocations count;
+    EXPECT_TRUE(bus.SpinUntil([&] { return good == 1; }, kSpin));
+    bus.SpinFor(0.02);
+    EXPECT_LT(count.requested(), uint64_t{1} << 20) << "largest request " << count.largest() << " bytes";
+  }
   EXPECT_EQ(hostile_seen, 0);
   EXPECT_EQ(bus.counters().bad, 1);
+  EXPECT_NE(bus.counters().last_error.find("heartbeat_t.counter_names[num_counters]: count 2147483647"),
+            std::string::npos)
+      << bus.counters().last_error;
 }
 
 TEST(Bus, HandlerExceptionsAreCountedAndTheBusGoesOn) {

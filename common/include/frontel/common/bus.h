@@ -7,7 +7,8 @@
 // be called from handlers and timers.
 //
 // The guard: a message that fails to decode (truncated, wrong fingerprint,
-// hostile sizes) is counted in msgs_bad and dropped; an exception from a
+// hostile sizes: checked against the bytes before anything is allocated, see
+// Decode) is counted in msgs_bad and dropped; an exception from a
 // handler is counted in handler_errors, logged, and the bus goes on. Nothing
 // a peer sends can end the process.
 
@@ -21,6 +22,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "frontel/wire/wire_check.h"
 
 namespace frontel {
 
@@ -83,9 +86,18 @@ class Bus {
   void Unsubscribe(SubscriptionId id);
 
   /// Decodes `msg` from a whole LCM message; on failure counts it in `bad`
-  /// with the reason and returns false.
+  /// with the reason and returns false. The bytes first pass Msg's generated
+  /// pre-decode check (frontel/wire/wire_check.h): every count and string
+  /// length is bounded by the bytes that remain, so a hostile count is
+  /// refused before LCM's decoder resizes anything to it.
   template <class Msg>
   bool Decode(const uint8_t* data, size_t size, const std::string& channel, Msg& msg) {
+    std::string why;
+    if (!wire::CheckEncoded<Msg>(data, size, &why)) {
+      CountBad(channel + ": " + std::to_string(size) + " bytes do not decode as " + Msg::getTypeName() + ": " +
+               why);
+      return false;
+    }
     int used = -1;
     try {
       used = msg.decode(data, 0, static_cast<int>(size));
