@@ -123,6 +123,15 @@ sim::Scene PlaneScene() {
   return scene;
 }
 
+TEST(Evaluator, ViewsFromInsideAnObjectAreNotPossible) {
+  Evaluator eval(PlaneScene(), EvalParams{});  // the plane's box: |x|, |y| <= 0.5 at z = 1
+  Eigen::Isometry3d outside = Eigen::Isometry3d::Identity(), inside = Eigen::Isometry3d::Identity();
+  inside.translation() = Eigen::Vector3d(0.1, 0.1, 1.0);
+  const auto possible = eval.PossibleViews({outside, inside});
+  ASSERT_EQ(possible.size(), 1u);
+  EXPECT_TRUE(possible[0].isApprox(outside));
+}
+
 TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) {
   const PinholeCamera camera = Camera(320, 240, 262.5);
   const Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // looking along +z at the plane

@@ -121,6 +121,9 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     if (!evaluator_.params().observability) return true;
     std::vector<Eigen::Isometry3d> views;
     for (const auto& pose : request.X_WC) views.push_back(PoseFromLcm(pose));
+    views = evaluator_.PossibleViews(views);
+    FRONTEL_LOG(Info) << "observability: " << views.size() << " of " << request.X_WC.size()
+                      << " candidate views (the rest start inside an object)";
     // Copies: the thread owns what it reads.
     observability_ = std::async(std::launch::async, [views = std::move(views), truth = evaluator_.truth(),
                                                      camera = *evaluator_.camera(), make = make_renderer_,

@@ -1,5 +1,6 @@
 #include "frontel/eval/evaluator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -118,6 +119,22 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
     }
   }
   ++(scan ? frames_scan_ : frames_nbv_);
+}
+
+std::vector<Eigen::Isometry3d> Evaluator::PossibleViews(const std::vector<Eigen::Isometry3d>& views) const {
+  std::vector<Eigen::AlignedBox3d> boxes;
+  for (const auto& object : scene_.objects) {
+    Eigen::AlignedBox3d box;
+    for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
+    boxes.push_back(box);
+  }
+  std::vector<Eigen::Isometry3d> possible;
+  for (const auto& X_WC : views) {
+    const bool inside = std::any_of(boxes.begin(), boxes.end(),
+                                    [&](const Eigen::AlignedBox3d& b) { return b.contains(X_WC.translation()); });
+    if (!inside) possible.push_back(X_WC);
+  }
+  return possible;
 }
 
 void Evaluator::SetObservable(std::vector<bool> observable) {

@@ -18,8 +18,8 @@
 //   (the points of G whose cell centre lies within 2 cm of t).
 // - The ground truth: the true surfaces inside the POIs sampled every
 //   truth_spacing_m, observable where a candidate view (the task's first
-//   SCORE_REQUEST) shows them with the sensor's camera (the frames'
-//   intrinsics and range).
+//   SCORE_REQUEST, less the views from inside an object's bounding box) shows
+//   them with the sensor's camera (the frames' intrinsics and range).
 // A record is made at each successful OBSERVE after POI_INIT: iteration 0
 // is the first view (right after POI_INIT), then one per view taken.
 
@@ -113,6 +113,11 @@ class Evaluator {
   /// Which true points (truth()) some candidate view shows; views waiting
   /// for it are computed now.
   void SetObservable(std::vector<bool> observable);
+
+  /// The candidate views a camera could take: those whose centre lies
+  /// inside a scene object's bounding box (inside a table, whose top face
+  /// would then look coplanar with what rests on it) are left out.
+  std::vector<Eigen::Isometry3d> PossibleViews(const std::vector<Eigen::Isometry3d>& views) const;
 
   /// The true points inside the POIs (known from POI_INIT on).
   const std::vector<Eigen::Vector3f>& truth() const { return truth_; }
