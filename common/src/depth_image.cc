@@ -5,16 +5,51 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "frontel/common/lcm_conversions.h"
 
 namespace frontel {
 namespace {
 
-// A sane upper bound on image size: rejects hostile dimensions before any allocation.
+// Sane upper bounds on image size: reject hostile dimensions before any
+// allocation (a 16384 x 16384 uint16 image alone would be 512 MiB).
 constexpr int kMaxImageSide = 16384;
+constexpr int64_t kMaxImagePixels = int64_t{4096} * 4096;  // 32 MiB of uint16
 
 [[noreturn]] void Fail(const std::string& what) { throw std::invalid_argument("depth image: " + what); }
+
+uint32_t BigEndian32(const uint8_t* p) {
+  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+
+// The PNG facts that bound its decoding, read from the header before the
+// decoder runs: the 8-byte signature, then the IHDR chunk (length 13, type
+// "IHDR", width and height big-endian, bit depth, colour type). A PNG whose
+// header disagrees with the intrinsics is refused here, so a small message
+// cannot make the decoder inflate a huge image.
+void CheckPngHeader(const std::vector<uint8_t>& data, int width, int height) {
+  static constexpr uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  constexpr size_t kHeaderBytes = 8 + 4 + 4 + 13;  // signature, IHDR length and type, IHDR data
+  if (data.size() < kHeaderBytes) {
+    Fail("PNG data of " + std::to_string(data.size()) + " bytes is shorter than its header (" +
+         std::to_string(kHeaderBytes) + ")");
+  }
+  if (std::memcmp(data.data(), kSignature, 8) != 0) Fail("PNG data does not start with the PNG signature");
+  if (BigEndian32(data.data() + 8) != 13 || std::memcmp(data.data() + 12, "IHDR", 4) != 0) {
+    Fail("PNG does not start with a 13-byte IHDR chunk");
+  }
+  const uint32_t png_width = BigEndian32(data.data() + 16), png_height = BigEndian32(data.data() + 20);
+  const int bit_depth = data[24], colour_type = data[25];
+  if (png_width != static_cast<uint32_t>(width) || png_height != static_cast<uint32_t>(height)) {
+    Fail("PNG header says " + std::to_string(png_width) + "x" + std::to_string(png_height) +
+         " but intrinsics say " + std::to_string(width) + "x" + std::to_string(height));
+  }
+  if (bit_depth != 16 || colour_type != 0) {
+    Fail("PNG header says bit depth " + std::to_string(bit_depth) + ", colour type " + std::to_string(colour_type) +
+         "; a depth image is 16-bit greyscale (16, 0)");
+  }
+}
 
 }  // namespace
 
@@ -23,6 +58,10 @@ void ValidateDepthImage(const depth_image_t& image) {
   if (k.width <= 0 || k.height <= 0 || k.width > kMaxImageSide || k.height > kMaxImageSide) {
     Fail("size " + std::to_string(k.width) + "x" + std::to_string(k.height) + " is not in 1.." +
          std::to_string(kMaxImageSide));
+  }
+  if (int64_t{k.width} * k.height > kMaxImagePixels) {
+    Fail("size " + std::to_string(k.width) + "x" + std::to_string(k.height) + " is over " +
+         std::to_string(kMaxImagePixels) + " pixels");
   }
   try {
     CameraFromLcm(k);
@@ -73,6 +112,7 @@ cv::Mat DecodeDepth(const depth_image_t& image) {
     std::memcpy(depth.data, image.data.data(), image.data.size());
     return depth;
   }
+  CheckPngHeader(image.data, w, h);
   cv::Mat decoded;
   try {
     decoded = cv::imdecode(cv::Mat(1, image.data_size, CV_8UC1, const_cast<uint8_t*>(image.data.data())),

@@ -103,6 +103,55 @@ TEST(DepthImage, BadPngIsRejected) {
   }
 }
 
+std::string DecodeProblem(const depth_image_t& image) {
+  try {
+    DecodeDepth(image);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A decompression bomb: a PNG whose header claims 60000 x 60000 (7.2 GB of
+// uint16 once inflated) in a message whose intrinsics say 640 x 480. The
+// header is read and refused before the decoder runs.
+TEST(DepthImage, PngHeaderIsCheckedBeforeDecoding) {
+  const cv::Mat depth(480, 640, CV_16UC1, cv::Scalar(1500));
+  const depth_image_t msg = EncodeDepth(depth, Icl(), depth_image_t::ENCODING_PNG16);
+  depth_image_t bomb = msg;
+  for (int at : {16, 20}) {  // IHDR width and height, big-endian
+    bomb.data[at] = 0x00;
+    bomb.data[at + 1] = 0x00;
+    bomb.data[at + 2] = 0xea;  // 60000 = 0xea60
+    bomb.data[at + 3] = 0x60;
+  }
+  EXPECT_EQ(DecodeProblem(bomb), "depth image: PNG header says 60000x60000 but intrinsics say 640x480");
+
+  // A well-formed PNG of another size is refused from its header too.
+  depth_image_t larger = msg;
+  cv::imencode(".png", cv::Mat(960, 1280, CV_16UC1, cv::Scalar(9)), larger.data);
+  larger.data_size = static_cast<int32_t>(larger.data.size());
+  EXPECT_EQ(DecodeProblem(larger), "depth image: PNG header says 1280x960 but intrinsics say 640x480");
+
+  depth_image_t not_png = msg;
+  not_png.data[1] = 'X';
+  EXPECT_EQ(DecodeProblem(not_png), "depth image: PNG data does not start with the PNG signature");
+  depth_image_t short_png = msg;
+  short_png.data.resize(20);
+  short_png.data_size = 20;
+  EXPECT_EQ(DecodeProblem(short_png), "depth image: PNG data of 20 bytes is shorter than its header (29)");
+  EXPECT_EQ(DecodeProblem(msg), "");
+}
+
+TEST(DepthImage, PixelCountIsCapped) {
+  depth_image_t image = EncodeDepth(cv::Mat(480, 640, CV_16UC1, cv::Scalar(1)), Icl(), depth_image_t::ENCODING_PNG16);
+  image.intrinsics.width = 5000;  // each side under 16384, 25 M pixels
+  image.intrinsics.height = 5000;
+  image.intrinsics.cx = 2499.5;
+  image.intrinsics.cy = 2499.5;
+  EXPECT_EQ(Problem(image), "depth image: size 5000x5000 is over 16777216 pixels");
+}
+
 TEST(DepthFrame, PoseAndSourceAreChecked) {
   depth_frame_t frame{};
   frame.image =

@@ -12,14 +12,16 @@
 
 namespace frontel {
 
-/// Checks sizes, encoding, depth unit and intrinsics (not the pixels; a PNG is
-/// checked when decoded).
+/// Checks sizes (each side 1..16384, at most 4096 x 4096 pixels), encoding,
+/// depth unit and intrinsics (not the pixels; a PNG is checked when decoded).
 void ValidateDepthImage(const depth_image_t& image);
 
 /// ValidateDepthImage plus a finite pose with a unit quaternion and a known pose source.
 void ValidateDepthFrame(const depth_frame_t& frame);
 
-/// The pixels as CV_16UC1 (height x width); validates first.
+/// The pixels as CV_16UC1 (height x width); validates first. A PNG's header
+/// (IHDR: width, height, bit depth 16, greyscale) must match the intrinsics
+/// before the decoder runs, so no PNG inflates to more than the declared size.
 cv::Mat DecodeDepth(const depth_image_t& image);
 
 /// Fills intrinsics, encoding, depth unit and data of a depth_image_t from a
