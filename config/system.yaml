@@ -122,6 +122,7 @@ services:
     ray_cast:                       # RCV/RCP SCORE_REQUESTs: simulated shift to each view's centre, then ray casting
       ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
       threads: 0                    # threads over views; 0: every core
+      max_image_pixels: 2073600     # larger RCP/RCV images (width x height) are rejected (1920x1080)
   frontel-executive:
     ik: {method: auto, time_budget_s: 0.02}
     collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block

@@ -385,6 +385,94 @@ TEST_F(TsdfServiceTest, RcpScoreRequestAnswersWithGainsAndPhases) {
   EXPECT_NE(scores_[1].error.find("view 1"), std::string::npos);
 }
 
+// Voxel keys hold ±2^20 voxels per axis (about ±3 km at 2.9 mm): positions
+// past the bound are refused with a reason before anything is cast to int.
+TEST(TsdfPositionBound, IsOneKilometreOrHalfTheKeyRange) {
+  VolumeParams paper;
+  paper.resolution = 512;
+  paper.voxel_m = 0.0029;
+  EXPECT_DOUBLE_EQ(TsdfFusion::MaxAbsCoordinateM(paper), 1000.0);
+  VolumeParams fine = paper;
+  fine.voxel_m = 0.0005;
+  EXPECT_DOUBLE_EQ(TsdfFusion::MaxAbsCoordinateM(fine), 0.5 * ((1 << 20) - 512) * 0.0005);
+  EXPECT_NO_THROW(TsdfFusion::CheckPosition(paper, Eigen::Vector3d(-1000, 999, 0), "p"));
+  try {
+    TsdfFusion::CheckPosition(paper, Eigen::Vector3d(0, 3100, 0), "p");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "p [   0 3100    0] is beyond ±1000 m on some axis (the voxel key range)");
+  }
+  EXPECT_THROW(TsdfFusion(SmallParams().volume, Eigen::Vector3d(5000, 0, 0)), std::invalid_argument);
+}
+
+TEST_F(TsdfServiceTest, PositionsBeyondTheBoundAreRefused) {
+  // OBSERVE re-centring 5 km away.
+  observe_t observe = Observe(21, 1);
+  observe.recenter = true;
+  observe.volume_center_W[0] = 5000;
+  bus_.Publish(channels_.observe, observe);
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(21) != nullptr; }, 2.0));
+  EXPECT_EQ(AckFor(21)->status, request_ack_t::STATUS_REJECTED);
+  EXPECT_NE(AckFor(21)->error.find("volume_center_W [5000    0    0] is beyond ±1000 m"), std::string::npos)
+      << AckFor(21)->error;
+  EXPECT_FALSE(service_.observing());
+
+  // A POI 2 km away.
+  poi_init_t far = PoiInit(22);
+  far.pois[0].center_W[2] = -2000;
+  bus_.Publish(channels_.poi_init, far);
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(22) != nullptr; }, 2.0));
+  EXPECT_EQ(AckFor(22)->status, request_ack_t::STATUS_REJECTED);
+  EXPECT_NE(AckFor(22)->error.find("poi 0 (box): centre"), std::string::npos) << AckFor(22)->error;
+
+  // A depth frame taken from 4 km away: a bad frame, not fused.
+  depth_frame_t frame = PlaneFrame(1, 4000.0);
+  bus_.Publish(channels_.depth_frame, frame);
+  Settle();
+  EXPECT_EQ(service_.frames_bad(), 1);
+  EXPECT_EQ(service_.frames_fused(), 0);
+  EXPECT_NE(bus_.counters().last_error.find("camera position X_WC"), std::string::npos)
+      << bus_.counters().last_error;
+  EXPECT_EQ(service_.fusion().stats().shifts, 0);
+}
+
+TEST_F(TsdfServiceTest, RayCastRequestsAreBoundedInImageSizeAndPositions) {
+  score_request_t request{};
+  request.utime = NowUtime();
+  request.request_id = 90;
+  request.method = score_request_t::METHOD_RCV;
+  request.intrinsics = CameraToLcm(SmallCamera(2000, 1100));  // 2.2 M pixels > 1920 x 1080
+  request.X_WC = {PoseToLcm(DownPose())};
+  request.num_views = 1;
+  request.volume_center_W = {{0, 0, kPlaneZ}};
+  request.volume_size_m = {0.64f};
+  bus_.Publish(channels_.score_request, request);
+  ASSERT_TRUE(SpinUntil([&] { return scores_.size() == 1; }, 2.0));
+  EXPECT_EQ(scores_[0].status, score_result_t::STATUS_REJECTED);
+  EXPECT_EQ(scores_[0].error,
+            "SCORE_REQUEST 90: image 2000x1100 is over ray_cast.max_image_pixels (2073600)");
+
+  request.request_id = 91;
+  request.intrinsics = CameraToLcm(SmallCamera(16, 12));
+  request.volume_center_W = {{0, 1500, kPlaneZ}};
+  bus_.Publish(channels_.score_request, request);
+  ASSERT_TRUE(SpinUntil([&] { return scores_.size() == 2; }, 2.0));
+  EXPECT_EQ(scores_[1].status, score_result_t::STATUS_REJECTED);
+  EXPECT_NE(scores_[1].error.find("view 0: volume centre"), std::string::npos) << scores_[1].error;
+
+  request.request_id = 92;
+  request.volume_center_W = {{0, 0, kPlaneZ}};
+  request.X_WC[0].position[0] = -1e6;  // the camera 1000 km away
+  bus_.Publish(channels_.score_request, request);
+  ASSERT_TRUE(SpinUntil([&] { return scores_.size() == 3; }, 2.0));
+  EXPECT_EQ(scores_[2].status, score_result_t::STATUS_REJECTED);
+  EXPECT_NE(scores_[2].error.find("view 0: camera position"), std::string::npos) << scores_[2].error;
+
+  TsdfParams params = SmallParams();
+  params.ray_cast.max_image_pixels = 0;
+  EXPECT_THROW(params.ray_cast.Validate(), std::invalid_argument);
+}
+
 TEST(TsdfServiceTimeout, ObserveShortOfFramesFails) {
   ChannelNames channels;
   Bus bus("memq://");

@@ -21,10 +21,12 @@ double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_cloc
   return std::chrono::duration<double>(b - a).count();
 }
 
-std::string CheckPoi(const poi_t& poi, size_t i) {
+std::string CheckPoi(const poi_t& poi, size_t i, const VolumeParams& volume) {
   const std::string where = "poi " + std::to_string(i) + " (" + poi.name + ")";
-  for (double c : poi.center_W) {
-    if (!std::isfinite(c) || std::abs(c) > 1e4) return where + ": centre is not finite or beyond 1e4 m";
+  try {
+    TsdfFusion::CheckPosition(volume, Eigen::Vector3d(poi.center_W[0], poi.center_W[1], poi.center_W[2]), "centre");
+  } catch (const std::invalid_argument& e) {
+    return where + ": " + e.what();
   }
   if (!std::isfinite(poi.radius_m) || poi.radius_m <= 0 || poi.radius_m > 100) {
     return where + ": radius must be in (0, 100] m";
@@ -71,6 +73,9 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
   ++received_;
   try {
     ValidateDepthFrame(frame);
+    TsdfFusion::CheckPosition(params_.volume,
+                              Eigen::Vector3d(frame.X_WC.position[0], frame.X_WC.position[1], frame.X_WC.position[2]),
+                              "camera position X_WC");
   } catch (const std::invalid_argument& e) {
     ++bad_frames_;
     UpdateCounters();
@@ -184,7 +189,9 @@ void TsdfService::OnPoiInit(const poi_init_t& request) {
   }
   request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_POI_INIT);
   std::string error = request.num_pois < 1 ? "no POIs" : "";
-  for (size_t i = 0; error.empty() && i < request.pois.size(); ++i) error = CheckPoi(request.pois[i], i);
+  for (size_t i = 0; error.empty() && i < request.pois.size(); ++i) {
+    error = CheckPoi(request.pois[i], i, params_.volume);
+  }
   if (!error.empty()) {
     ack.status = request_ack_t::STATUS_REJECTED;
     ack.error = "POI_INIT " + std::to_string(request.request_id) + ": " + error;
@@ -227,13 +234,17 @@ void TsdfService::OnObserve(const observe_t& request) {
     return;
   }
   const Eigen::Vector3d center(request.volume_center_W[0], request.volume_center_W[1], request.volume_center_W[2]);
-  if (request.recenter && !center.allFinite()) {
-    request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_OBSERVE);
-    ack.status = request_ack_t::STATUS_REJECTED;
-    ack.error = "OBSERVE " + std::to_string(request.request_id) + ": volume_center_W is not finite";
-    FRONTEL_LOG(Warn) << ack.error;
-    Ack(ack);
-    return;
+  if (request.recenter) {
+    try {
+      TsdfFusion::CheckPosition(params_.volume, center, "volume_center_W");
+    } catch (const std::invalid_argument& e) {
+      request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_OBSERVE);
+      ack.status = request_ack_t::STATUS_REJECTED;
+      ack.error = "OBSERVE " + std::to_string(request.request_id) + ": " + e.what();
+      FRONTEL_LOG(Warn) << ack.error;
+      Ack(ack);
+      return;
+    }
   }
   if (observes_.size() >= 16) {
     bus_.CountDropped(1, channels_.observe + ": more than 16 OBSERVE requests waiting");
@@ -382,6 +393,11 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
       throw std::invalid_argument("num_views " + std::to_string(request.num_views) + " not in [0, 100000]");
     }
     const PinholeCamera camera = CameraFromLcm(request.intrinsics);
+    if (int64_t{camera.width} * camera.height > params_.ray_cast.max_image_pixels) {
+      throw std::invalid_argument("image " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                                  " is over ray_cast.max_image_pixels (" +
+                                  std::to_string(params_.ray_cast.max_image_pixels) + ")");
+    }
     const double volume_edge_m = fusion_.volume().resolution() * fusion_.volume().voxel_m();
     // The executive may round the edge (the paper's 1.5 m for 512 x 2.9 mm)
     // or trim a few voxels off each face (SRP must not count the frontels on
@@ -394,10 +410,10 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
       try {
         RayCastView view;
         view.X_WC = PoseFromLcm(request.X_WC[i]);
+        TsdfFusion::CheckPosition(params_.volume, view.X_WC.translation(), "camera position");
         view.volume_center_W = Eigen::Vector3d(request.volume_center_W[i][0], request.volume_center_W[i][1],
                                                request.volume_center_W[i][2]);
-        if (!view.volume_center_W.allFinite() || view.volume_center_W.cwiseAbs().maxCoeff() > 1e4)
-          throw std::invalid_argument("volume centre is not finite or beyond 1e4 m");
+        TsdfFusion::CheckPosition(params_.volume, view.volume_center_W, "volume centre");
         const double size = request.volume_size_m[i];
         if (!(size >= 0.9 * volume_edge_m && size <= volume_edge_m + size_tolerance_m))
           throw std::invalid_argument("volume size " + std::to_string(size) + " m is not this volume's " +

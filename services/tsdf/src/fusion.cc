@@ -2,7 +2,9 @@
 
 #include <array>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace frontel::tsdf {
@@ -33,8 +35,23 @@ ElementDelta BoxDelta(Extraction&& extraction) {
 
 TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W)
     : volume_(params), omega_(16) {
-  if (!initial_center_W.allFinite()) throw std::invalid_argument("TsdfFusion: initial centre is not finite");
+  CheckPosition(params, initial_center_W, "TsdfFusion: initial centre");
   volume_.Move(OriginFor(initial_center_W));
+}
+
+double TsdfFusion::MaxAbsCoordinateM(const VolumeParams& params) {
+  constexpr double kWorldBoundM = 1000.0;
+  constexpr double kKeyVoxels = 1 << 20;  // Key(): 21 bits per axis, offset by 2^20
+  return std::min(kWorldBoundM, 0.5 * (kKeyVoxels - params.resolution) * params.voxel_m);
+}
+
+void TsdfFusion::CheckPosition(const VolumeParams& params, const Eigen::Vector3d& p_W, const std::string& what) {
+  const double bound = MaxAbsCoordinateM(params);
+  if (p_W.allFinite() && p_W.cwiseAbs().maxCoeff() <= bound) return;
+  std::ostringstream out;
+  out << what << " [" << p_W.transpose() << "] is " << (p_W.allFinite() ? "beyond" : "not finite within")
+      << " ±" << bound << " m on some axis (the voxel key range)";
+  throw std::invalid_argument(out.str());
 }
 
 uint64_t TsdfFusion::Key(const Eigen::Vector3i& k) {
@@ -64,6 +81,7 @@ Eigen::Vector3d TsdfFusion::SnappedCenter(const VolumeParams& params, const Eige
 IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
                                        const Isometry3& X_WC, std::vector<ElementDelta>* deltas) {
   if (!IsFinite(X_WC)) throw std::invalid_argument("TsdfFusion::Integrate: pose X_WC is not finite");
+  CheckPosition(volume_.params(), X_WC.translation(), "TsdfFusion::Integrate: camera position");
   const double E = volume_.resolution() * volume_.voxel_m();
   const Eigen::Vector3d ahead_W = X_WC * Eigen::Vector3d(0, 0, E / 2);
   if ((ahead_W - volume_.Center_W()).norm() > E / 3) {
@@ -74,6 +92,7 @@ IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCame
 }
 
 ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
+  CheckPosition(volume_.params(), target_W, "TsdfFusion::ShiftTo: target");
   const auto t0 = Clock::now();
   Extraction extraction = Extract(volume_);
   store_.Replace(extraction);
@@ -155,6 +174,7 @@ std::vector<ElementDelta> TsdfFusion::InitPois(const std::vector<Poi>& pois) {
   for (const Poi& poi : pois) {
     if (!poi.center_W.allFinite() || !(std::isfinite(poi.radius_m) && poi.radius_m > 0))
       throw std::invalid_argument("TsdfFusion::InitPois: POI centre must be finite and radius > 0");
+    CheckPosition(volume_.params(), poi.center_W, "TsdfFusion::InitPois: POI centre");
     volume_.ClearSphere(poi.center_W, poi.radius_m);
     auto inside = [&](const Eigen::Vector3i& k) {
       return ((k.cast<double>().array() + 0.5) * e - poi.center_W.array()).matrix().norm() <= poi.radius_m;

@@ -42,6 +42,9 @@ void RayCastParams::Validate() const {
                                 std::to_string(ray_stride));
   if (threads < 0 || threads > 256)
     throw std::invalid_argument("RayCastParams: threads must be in [0, 256], got " + std::to_string(threads));
+  if (max_image_pixels < 1 || max_image_pixels > int64_t{16384} * 16384)
+    throw std::invalid_argument("RayCastParams: max_image_pixels must be in [1, 16384^2], got " +
+                                std::to_string(max_image_pixels));
 }
 
 // ---------------------------------------------------------------------------

@@ -8,6 +8,7 @@
 // spheres consistently in the volume, Ω and Σ/Φ. No LCM in here.
 
 #include <cstdint>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -84,6 +85,15 @@ class TsdfFusion {
   /// (the executive's SRP volume) must use the same centre.
   static Eigen::Vector3i OriginFor(const VolumeParams& params, const Eigen::Vector3d& center_W);
   static Eigen::Vector3d SnappedCenter(const VolumeParams& params, const Eigen::Vector3d& center_W);
+
+  /// The largest |x|, |y|, |z| (m) of a position the fusion accepts (volume
+  /// centres, camera poses, POI centres): 1000 m, or less where the voxel is
+  /// so small that half the voxel-key range (±2^20 voxels, Key()) minus the
+  /// volume is less. Beyond it voxel indices would wrap (about ±3 km at 2.9 mm).
+  static double MaxAbsCoordinateM(const VolumeParams& params);
+  /// Throws std::invalid_argument "<what> [x y z] ..." when p_W is not
+  /// finite or beyond MaxAbsCoordinateM.
+  static void CheckPosition(const VolumeParams& params, const Eigen::Vector3d& p_W, const std::string& what);
 
  private:
   static uint64_t Key(const Eigen::Vector3i& k);

@@ -45,6 +45,10 @@ struct RayCastParams {
   int ray_stride = 2;
   /// Threads over views; 0: every core.
   int threads = 0;
+  /// A SCORE_REQUEST whose image has more pixels (width x height) is
+  /// rejected: the cast runs on the bus thread and its cost grows with the
+  /// pixels of every view. Default 1920 x 1080.
+  int64_t max_image_pixels = int64_t{1920} * 1080;
 
   template <class V>
   void Visit(V& v) {
@@ -52,6 +56,8 @@ struct RayCastParams {
       "one ray per stride x stride pixels (1: every pixel); gains scaled by the tile",
       config::InRange<int>(1, 16));
     v("threads", threads, "ray casting threads over views; 0 uses every core", config::InRange<int>(0, 256));
+    v("max_image_pixels", max_image_pixels, "RCP/RCV requests with a larger width x height are rejected",
+      config::InRange<int64_t>(1, int64_t{16384} * 16384));
   }
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
