@@ -149,9 +149,18 @@ class Cursor {
     for (int i = 0; i < depth_ && i < kMaxDepth; ++i) {
       if (i > 0) path += '.';
       path += frames_[i].name;
-      if (frames_[i].index >= 0) path += "[" + std::to_string(frames_[i].index) + "]";
+      // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive)
+      // on "[" + std::to_string(...) here.
+      if (frames_[i].index >= 0) {
+        path += '[';
+        path += std::to_string(frames_[i].index);
+        path += ']';
+      }
     }
-    if (field != nullptr && field[0] != '\0') path += std::string(".") + field;
+    if (field != nullptr && field[0] != '\0') {
+      path += '.';
+      path += field;
+    }
     return path;
   }
 
