@@ -123,6 +123,7 @@ services:
     ray_cast:                       # RCV/RCP SCORE_REQUESTs: simulated shift to each view's centre, then ray casting
       ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
       threads: 0                    # threads over views; 0: every core
+      max_image_pixels: 2073600     # larger RCP/RCV images (width x height) are rejected (1920x1080)
     checkpoint:                     # the state on disk after each POI_INIT/OBSERVE (before its ack) and while fusing; restored at start-up
       dir: /tmp/frontel-tsdf        # "" = none; the procman sets pass their run folder (--checkpoint-dir)
       period_s: 10.0                # while fusing between requests, at most one checkpoint per this
