@@ -20,37 +20,13 @@
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/request_ack_t.hpp"
+#include "plane_frame.h"
 #include "support/test_support.h"
 
 namespace frontel::tsdf {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kPlaneZ = 0.3;
-constexpr double kCameraZ = 0.8;
-
-depth_frame_t PlaneFrame(int64_t id) {
-  PinholeCamera camera;
-  camera.width = 80;
-  camera.height = 60;
-  camera.fx = camera.fy = 60;
-  camera.cx = 39.5;
-  camera.cy = 29.5;
-  camera.min_range_m = 0.1;
-  camera.max_range_m = 3.0;
-  const cv::Mat depth(camera.height, camera.width, CV_16UC1, cv::Scalar(500));
-  depth_frame_t f{};
-  f.image = EncodeDepth(depth, camera, depth_image_t::ENCODING_RAW_U16, 0.001f);
-  f.utime = f.image.utime = f.image.sensor_utime = NowUtime();
-  f.image.camera_id = "test";
-  f.image.sequence = id;
-  f.frame_id = id;
-  f.X_WC = PoseToLcm(MakePose(Eigen::Vector3d(0, 0, kCameraZ), Eigen::Vector4d(0, 1, 0, 0)));
-  f.pose_source = depth_frame_t::POSE_SOURCE_GROUND_TRUTH;
-  f.arm_at_rest = true;
-  return f;
-}
 
 TEST(TsdfBus, DeltasReachTheMap) {
   FRONTEL_REQUIRE_ISOLATED_NETWORK();
