@@ -70,13 +70,7 @@ std::optional<Reassembler::Payload> Reassembler::Add(const chunk_t& chunk, doubl
       Forget(oldest);
       ++dropped_;
     }
-    Pending fresh{chunk.type_fingerprint,
-                  chunk.num_chunks,
-                  chunk.payload_size,
-                  std::vector<uint8_t>(static_cast<size_t>(chunk.payload_size)),
-                  std::vector<bool>(static_cast<size_t>(chunk.num_chunks), false),
-                  0,
-                  now_s};
+    Pending fresh{chunk.type_fingerprint, chunk.num_chunks, chunk.payload_size, {}, now_s};
     pending_bytes_ += chunk.payload_size;
     it = pending_.emplace(key, std::move(fresh)).first;
   }
@@ -86,15 +80,43 @@ std::optional<Reassembler::Payload> Reassembler::Add(const chunk_t& chunk, doubl
     throw std::invalid_argument("chunk of payload " + std::to_string(chunk.payload_id) + " from " +
                                 chunk.sender + " disagrees with earlier chunks (type, count or size)");
   }
-  if (p.have[chunk.chunk_index]) return std::nullopt;  // duplicate
-  if (chunk.data_size > 0) std::memcpy(p.bytes.data() + chunk.offset, chunk.data.data(), chunk.data.size());
-  p.have[chunk.chunk_index] = true;
-  if (++p.have_count < p.num_chunks) return std::nullopt;
+  if (!p.chunks.emplace(chunk.chunk_index, chunk).second) return std::nullopt;  // duplicate
+  if (static_cast<int32_t>(p.chunks.size()) < p.num_chunks) return std::nullopt;
 
-  Payload done{chunk.sender, chunk.payload_id, p.type_fingerprint, std::move(p.bytes)};
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = Assemble(p);
+  } catch (const std::invalid_argument&) {
+    Forget(it);
+    throw;
+  }
+  Payload done{chunk.sender, chunk.payload_id, p.type_fingerprint, std::move(bytes)};
   Forget(it);
   RememberDelivered(key);
   return done;
+}
+
+std::vector<uint8_t> Reassembler::Assemble(const Pending& p) {
+  // In offset order the pieces must follow each other exactly from 0 to the end.
+  std::vector<const chunk_t*> pieces;
+  for (const auto& [index, c] : p.chunks) pieces.push_back(&c);
+  std::sort(pieces.begin(), pieces.end(), [](const chunk_t* a, const chunk_t* b) { return a->offset < b->offset; });
+  int64_t end = 0;
+  for (const chunk_t* c : pieces) {
+    if (c->offset != end) {
+      throw std::invalid_argument("chunks of a payload of " + std::to_string(p.payload_size) + " bytes leave a gap or overlap at byte " +
+                                  std::to_string(std::min<int64_t>(end, c->offset)));
+    }
+    end += c->data_size;
+  }
+  if (end != p.payload_size) {
+    throw std::invalid_argument("the chunks hold " + std::to_string(end) + " bytes of a payload claimed to be " +
+                                std::to_string(p.payload_size));
+  }
+  std::vector<uint8_t> bytes;
+  bytes.reserve(static_cast<size_t>(p.payload_size));
+  for (const chunk_t* c : pieces) bytes.insert(bytes.end(), c->data.begin(), c->data.end());
+  return bytes;
 }
 
 int64_t Reassembler::Expire(double now_s) {

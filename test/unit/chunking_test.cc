@@ -7,6 +7,7 @@
 #include <random>
 
 #include "frontel/common/chunking.h"
+#include "support/alloc_counter.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/pose_t.hpp"
 
@@ -99,6 +100,31 @@ TEST(Chunking, RejectsInconsistentChunks) {
   c.type_fingerprint = 2;  // disagrees with the first chunk
   EXPECT_THROW(reassembler.Add(c, 0), std::invalid_argument);
   EXPECT_EQ(reassembler.pending_payloads(), 1u);
+}
+
+TEST(Chunking, AClaimedSizeAllocatesNothingBeforeItsBytesArrive) {
+  const ReassemblerLimits limits{10.0, 256 << 20, 512 << 20};
+  Reassembler reassembler(limits);
+  chunk_t c = SplitPayload(RandomBytes(100, 6), 1, "me", 1, 100, 0)[0];
+  c.payload_size = limits.max_payload_bytes;  // a 100-byte chunk claiming 256 MiB in 2^20 chunks
+  c.num_chunks = 1 << 20;
+  uint64_t requested = 0;
+  {
+    test::CountAllocations count;
+    EXPECT_FALSE(reassembler.Add(c, 0).has_value());
+    requested = count.requested();
+  }
+  EXPECT_LT(requested, uint64_t{1} << 20) << "bytes requested for a 100-byte chunk";
+  EXPECT_EQ(reassembler.pending_bytes(), limits.max_payload_bytes) << "the cap still counts the claim";
+}
+
+TEST(Chunking, ChunksThatDoNotTileTheirPayloadAreRefused) {
+  Reassembler reassembler(ReassemblerLimits{1.0, 4096, 1 << 20});
+  auto chunks = SplitPayload(RandomBytes(1000, 7), 1, "me", 1, 100, 0);
+  chunks[3].offset = chunks[2].offset;  // two pieces at one place, a gap after them
+  for (size_t i = 0; i + 1 < chunks.size(); ++i) EXPECT_FALSE(reassembler.Add(chunks[i], 0).has_value());
+  EXPECT_THROW(reassembler.Add(chunks.back(), 0), std::invalid_argument);
+  EXPECT_EQ(reassembler.pending_payloads(), 0u) << "the broken payload is forgotten";
 }
 
 depth_frame_t BigFrame() {

@@ -58,21 +58,25 @@ class Reassembler {
   int64_t Expire(double now_s);
 
   size_t pending_payloads() const { return pending_.size(); }
+  /// The claimed sizes of the incomplete payloads (what the memory cap
+  /// counts); what is held is only the chunks' own bytes.
   int64_t pending_bytes() const { return pending_bytes_; }
   /// Incomplete payloads dropped so far (timeout or memory cap).
   int64_t dropped() const { return dropped_; }
 
  private:
   using Key = std::pair<std::string, int64_t>;
+  /// An incomplete payload: the chunks as they came (by index), so a
+  /// payload's claimed size is never allocated before its bytes arrive.
   struct Pending {
     int64_t type_fingerprint;
     int32_t num_chunks;
     int64_t payload_size;
-    std::vector<uint8_t> bytes;
-    std::vector<bool> have;
-    int32_t have_count = 0;
+    std::map<int32_t, chunk_t> chunks;
     double first_seen_s;
   };
+  /// The payload of complete chunks, which must tile [0, payload_size).
+  static std::vector<uint8_t> Assemble(const Pending& p);
   void Forget(std::map<Key, Pending>::iterator it);
   void RememberDelivered(const Key& key);
 
