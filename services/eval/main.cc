@@ -38,7 +38,8 @@ std::function<DepthRender(const PinholeCamera&)> RendererFactory(const sim::Scen
 #ifdef FRONTEL_SIM_WITH_GL
     auto renderer = std::make_shared<sim::DepthRenderer>(camera);
     renderer->SetScene(scene);
-    FRONTEL_LOG(Info) << "observability: rendering the candidate views with " << renderer->device_description();
+    FRONTEL_LOG(Info) << "observability: rendering the candidate views with "
+                      << renderer->device_description();
     return [renderer](const Eigen::Isometry3d& X_WC) { return renderer->Render(X_WC); };
 #else
     (void)scene;
@@ -51,7 +52,8 @@ std::function<DepthRender(const PinholeCamera&)> RendererFactory(const sim::Scen
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   const std::string mode = argc > 1 ? argv[1] : "";
-  if (mode != "run" && mode != "offline") throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
+  if (mode != "run" && mode != "offline")
+    throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
   CommandLine args(argc, argv, 2, {"no-record"});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   const std::string scene_file = args.String("scene", "");
@@ -62,7 +64,8 @@ int Main(int argc, char** argv) {
   if (scene_file.empty() || out.empty()) throw UsageError("--scene FILE and --out DIR are required");
   const auto params = system.ServiceParams<EvalParams>(kProcess);
   params.Check();
-  FRONTEL_LOG(Info) << "config " << system.source() << "\n" << config::ToString(params, "services.frontel-eval");
+  FRONTEL_LOG(Info) << "config " << system.source() << "\n"
+                    << config::ToString(params, "services.frontel-eval");
   const sim::Scene scene = sim::LoadScene(scene_file);
   Evaluator evaluator(scene, params);
 

@@ -19,14 +19,15 @@ std::vector<Eigen::Vector3f> PlaneGrid(double step, double x_max = 1.0) {
 }
 
 CountGrid UnitBoxGrid(const std::vector<Eigen::Vector3f>& points) {
-  CountGrid grid(Eigen::AlignedBox3d(Eigen::Vector3d(-0.1, -0.1, -0.01), Eigen::Vector3d(1.1, 1.1, 0.01)), 0.002);
+  CountGrid grid(Eigen::AlignedBox3d(Eigen::Vector3d(-0.1, -0.1, -0.01), Eigen::Vector3d(1.1, 1.1, 0.01)),
+                 0.002);
   for (const auto& p : points) grid.Add(p);
   grid.Finish();
   return grid;
 }
 
 TEST(PaperMetric, APlaneHalfAcquiredIsHalfComplete) {
-  const auto T = PlaneGrid(0.1);  // 100 points
+  const auto T = PlaneGrid(0.1);                         // 100 points
   const CountGrid G = UnitBoxGrid(PlaneGrid(0.1, 0.5));  // the 50 with x < 0.5
   const PaperFigures f = SummariseQualities(Qualities(T, G, 0.02), G.size());
   EXPECT_EQ(f.t_points, 100);
@@ -38,8 +39,8 @@ TEST(PaperMetric, APlaneHalfAcquiredIsHalfComplete) {
 
 TEST(PaperMetric, QtCountsThePointsCloserThanTheRadius) {
   // Counted by their 2 mm cell centres: clear of the 2 cm boundary either way.
-  const CountGrid G = UnitBoxGrid({{0.515f, 0.5f, 0}, {0.5f, 0.482f, 0}, {0.5f, 0.5f, 0.0f}, {0.5f, 0.525f, 0},
-                                   {0.476f, 0.5f, 0}});
+  const CountGrid G = UnitBoxGrid(
+      {{0.515f, 0.5f, 0}, {0.5f, 0.482f, 0}, {0.5f, 0.5f, 0.0f}, {0.5f, 0.525f, 0}, {0.476f, 0.5f, 0}});
   const auto q = Qualities({Eigen::Vector3f(0.5f, 0.5f, 0)}, G, 0.02);
   EXPECT_EQ(q, (std::vector<int64_t>{3})) << "1.5 cm, 1.8 cm and 0 in; 2.5 cm and 2.4 cm out";
   const PaperFigures f = SummariseQualities({0, 3, 3, 0}, 5);
@@ -51,7 +52,8 @@ TEST(PaperMetric, QtCountsThePointsCloserThanTheRadius) {
 TEST(CountGrid, CountsWhatABruteForceCountsAwayFromTheBoundary) {
   std::vector<Eigen::Vector3f> points;
   for (int i = 0; i < 2000; ++i) {  // a fixed pseudo-random cloud
-    const float a = static_cast<float>((i * 7919) % 1000) / 1000.0f, b = static_cast<float>((i * 104729) % 997) / 997.0f;
+    const float a = static_cast<float>((i * 7919) % 1000) / 1000.0f,
+                b = static_cast<float>((i * 104729) % 997) / 997.0f;
     points.emplace_back(0.4f + 0.2f * a, 0.4f + 0.2f * b, 0.0f);
   }
   const CountGrid grid = UnitBoxGrid(points);
@@ -142,12 +144,12 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   EvalParams params;
   params.truth_spacing_m = 0.004;
   Evaluator eval(PlaneScene(), params);
-  eval.OnDepthFrame(full, camera, X_WC, true, 10);  // no OBSERVE open: not counted
-  eval.OnObserve(1, 1, 100);                         // the scan: one frame after t = 100
-  eval.OnDepthFrame(full, camera, X_WC, true, 50);   // before after_utime
+  eval.OnDepthFrame(full, camera, X_WC, true, 10);    // no OBSERVE open: not counted
+  eval.OnObserve(1, 1, 100);                          // the scan: one frame after t = 100
+  eval.OnDepthFrame(full, camera, X_WC, true, 50);    // before after_utime
   eval.OnDepthFrame(full, camera, X_WC, false, 150);  // not at rest
-  eval.OnDepthFrame(full, camera, X_WC, true, 200);  // T: the whole plane
-  eval.OnDepthFrame(half, camera, X_WC, true, 210);  // past num_frames
+  eval.OnDepthFrame(full, camera, X_WC, true, 200);   // T: the whole plane
+  eval.OnDepthFrame(half, camera, X_WC, true, 210);   // past num_frames
   eval.OnObserveAck(1, true);
   eval.OnPoiInit({sim::ScenePoi{"p", Eigen::Vector3d(0, 0, 1), 0.2}});
   eval.OnObserve(2, 1, 300);  // the first view: G sees half of it
@@ -157,7 +159,8 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   eval.OnObserveAck(2, true);
   eval.OnObserveAck(2, true);
   EXPECT_TRUE(eval.records().empty()) << "waits for the observability";
-  const auto shown = Observable(eval.truth(), {X_WC}, camera, [&](const Eigen::Isometry3d&) { return full; }, 0.01);
+  const auto shown = Observable(
+      eval.truth(), {X_WC}, camera, [&](const Eigen::Isometry3d&) { return full; }, 0.01);
   eval.SetObservable(shown);
   ASSERT_EQ(eval.records().size(), 1u);
   const ViewRecord& r = eval.records()[0];

@@ -7,10 +7,10 @@
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
-#include "frontel/observe_t.hpp"
-#include "frontel/request_ack_t.hpp"
 #include "frontel/depth_frame_t.hpp"
+#include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
+#include "frontel/request_ack_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/task_status_t.hpp"
 
@@ -38,16 +38,21 @@ std::string Percent(double x) {
 std::string Markdown(const std::vector<ViewRecord>& records) {
   std::string md =
       "# Reconstruction figures (frontel-eval)\n\n"
-      "Paper metric (Sec. IV-B): T = initial-scan points in the POIs, G = points of the frames taken at rest\n"
-      "while observing after POI_INIT, Q_t = points of G within 2 cm of t. Ground truth: true surface points in\n"
-      "the POIs that some candidate view shows; completeness at 5 mm and 2 cm from G; accuracy = share of G in\n"
+      "Paper metric (Sec. IV-B): T = initial-scan points in the POIs, G = points of the frames taken at "
+      "rest\n"
+      "while observing after POI_INIT, Q_t = points of G within 2 cm of t. Ground truth: true surface points "
+      "in\n"
+      "the POIs that some candidate view shows; completeness at 5 mm and 2 cm from G; accuracy = share of G "
+      "in\n"
       "the POIs within 5 mm of the truth (services/eval/README.md).\n\n"
-      "| view | |T| | |G| | completeness (paper) | Q_t mean | Q_t std | observable | GT 5 mm | GT 2 cm | accuracy 5 mm "
+      "| view | |T| | |G| | completeness (paper) | Q_t mean | Q_t std | observable | GT 5 mm | GT 2 cm | "
+      "accuracy 5 mm "
       "| mean distance |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : records) {
     char row[512];
-    std::snprintf(row, sizeof row, "| %d | %lld | %lld | %s | %.1f | %.1f | %lld%s | %s | %s | %s | %.2f mm |\n",
-                  r.iteration, static_cast<long long>(r.paper.t_points), static_cast<long long>(r.paper.g_points),
+    std::snprintf(row, sizeof row,
+                  "| %d | %lld | %lld | %s | %.1f | %.1f | %lld%s | %s | %s | %s | %.2f mm |\n", r.iteration,
+                  static_cast<long long>(r.paper.t_points), static_cast<long long>(r.paper.g_points),
                   Percent(r.paper.completeness).c_str(), r.paper.mean_quality, r.paper.std_quality,
                   static_cast<long long>(r.truth.observable_points), r.observability_known ? "" : " (all)",
                   Percent(r.truth.completeness_near).c_str(), Percent(r.truth.completeness_far).c_str(),
@@ -60,8 +65,12 @@ std::string Markdown(const std::vector<ViewRecord>& records) {
 }  // namespace
 
 EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator, std::string out_dir,
-                   std::function<DepthRender(const PinholeCamera&)> make_renderer, const std::string& record_log)
-    : bus_(bus), evaluator_(evaluator), out_dir_(std::move(out_dir)), make_renderer_(std::move(make_renderer)) {
+                   std::function<DepthRender(const PinholeCamera&)> make_renderer,
+                   const std::string& record_log)
+    : bus_(bus),
+      evaluator_(evaluator),
+      out_dir_(std::move(out_dir)),
+      make_renderer_(std::move(make_renderer)) {
   fs::create_directories(out_dir_);
   if (!record_log.empty()) {
     log_ = std::make_unique<lcm::LogFile>(record_log, "w");
@@ -70,13 +79,13 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
   // Each handler: decode (the bus guard counts what does not), feed the
   // evaluator, record what was used, write when a view was computed.
   auto handle = [this](const std::string& channel, auto decoded) {
-    subscriptions_.push_back(bus_.SubscribeRaw(channel, [this, decoded](const uint8_t* data, size_t size,
-                                                                        const MessageInfo& info) {
-      const size_t before = evaluator_.records().size();
-      if (!decoded(data, size, info)) return;
-      Record(info.channel, data, size);
-      if (evaluator_.records().size() != before) WriteOutputs();
-    }));
+    subscriptions_.push_back(bus_.SubscribeRaw(
+        channel, [this, decoded](const uint8_t* data, size_t size, const MessageInfo& info) {
+          const size_t before = evaluator_.records().size();
+          if (!decoded(data, size, info)) return;
+          Record(info.channel, data, size);
+          if (evaluator_.records().size() != before) WriteOutputs();
+        }));
   };
   handle(channels.depth_frame, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     depth_frame_t frame{};
@@ -108,7 +117,8 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     if (!bus_.Decode(data, size, info.channel, init)) return false;
     std::vector<sim::ScenePoi> pois;
     for (const auto& p : init.pois) {
-      pois.push_back(sim::ScenePoi{p.name, Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
+      pois.push_back(
+          sim::ScenePoi{p.name, Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
     }
     evaluator_.OnPoiInit(pois);
     return true;
@@ -178,8 +188,9 @@ void EvalNode::WriteOutputs() {
   for (; records_written_ < records.size(); ++records_written_) {
     const ViewRecord& r = records[records_written_];
     FRONTEL_LOG(Info) << "view " << r.iteration << ": completeness paper " << Percent(r.paper.completeness)
-                      << " (Q_t " << r.paper.mean_quality << "), ground truth " << Percent(r.truth.completeness_near)
-                      << " at 5 mm, " << Percent(r.truth.completeness_far) << " at 2 cm, accuracy "
+                      << " (Q_t " << r.paper.mean_quality << "), ground truth "
+                      << Percent(r.truth.completeness_near) << " at 5 mm, "
+                      << Percent(r.truth.completeness_far) << " at 2 cm, accuracy "
                       << Percent(r.truth.accuracy);
   }
 }

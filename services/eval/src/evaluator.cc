@@ -92,8 +92,8 @@ bool Evaluator::WantsFrame(bool at_rest, int64_t sensor_utime) const {
   return at_rest && !done_ && observe_ && observe_->frames_left > 0 && sensor_utime > observe_->after_utime;
 }
 
-void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
-                             bool at_rest, int64_t sensor_utime) {
+void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera,
+                             const Eigen::Isometry3d& X_WC, bool at_rest, int64_t sensor_utime) {
   if (!WantsFrame(at_rest, sensor_utime)) return;
   if (depth_m.type() != CV_32FC1 || depth_m.rows != camera.height || depth_m.cols != camera.width) {
     throw std::invalid_argument("eval: depth frame size or type does not match its camera");
@@ -130,15 +130,17 @@ std::vector<Eigen::Isometry3d> Evaluator::PossibleViews(const std::vector<Eigen:
   }
   std::vector<Eigen::Isometry3d> possible;
   for (const auto& X_WC : views) {
-    const bool inside = std::any_of(boxes.begin(), boxes.end(),
-                                    [&](const Eigen::AlignedBox3d& b) { return b.contains(X_WC.translation()); });
+    const bool inside = std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& b) {
+      return b.contains(X_WC.translation());
+    });
     if (!inside) possible.push_back(X_WC);
   }
   return possible;
 }
 
 void Evaluator::SetObservable(std::vector<bool> observable) {
-  if (observable.size() != truth_.size()) throw std::invalid_argument("eval: one observable flag per true point");
+  if (observable.size() != truth_.size())
+    throw std::invalid_argument("eval: one observable flag per true point");
   observable_ = std::move(observable);
   ComputeReady(false);
 }
@@ -168,7 +170,8 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
   std::vector<int64_t> g_near(pois_.size(), 0);
   for (size_t p = 0; p < pois_.size(); ++p) {
     const Eigen::Vector3d grow = Eigen::Vector3d::Constant(pois_[p].radius_m + r_q);
-    CountGrid grid(Eigen::AlignedBox3d(pois_[p].center_W - grow, pois_[p].center_W + grow), params_.qt_cell_m);
+    CountGrid grid(Eigen::AlignedBox3d(pois_[p].center_W - grow, pois_[p].center_W + grow),
+                   params_.qt_cell_m);
     for (size_t i = 0; i < n; ++i) {
       if ((G_[i].cast<double>() - pois_[p].center_W).norm() <= pois_[p].radius_m + r_q) {
         grid.Add(G_[i]);
@@ -200,7 +203,8 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
       if (poi < 0 ? t_poi[i] >= 0 : inside(T_[i])) qualities.push_back(q[i]);
     }
     // G holds only points within r_q of a POI.
-    *paper = SummariseQualities(qualities, poi < 0 ? static_cast<int64_t>(n) : g_near[static_cast<size_t>(poi)]);
+    *paper =
+        SummariseQualities(qualities, poi < 0 ? static_cast<int64_t>(n) : g_near[static_cast<size_t>(poi)]);
     std::vector<Eigen::Vector3f> points, acquired;
     std::vector<bool> observable;
     for (size_t i = 0; i < truth_.size(); ++i) {
@@ -210,7 +214,8 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
     }
     int64_t in_poi = 0;
     for (size_t i = 0; i < n; ++i) in_poi += inside(G_[i]);
-    const int64_t every = std::max<int64_t>(1, (in_poi + params_.max_accuracy_points - 1) / params_.max_accuracy_points);
+    const int64_t every =
+        std::max<int64_t>(1, (in_poi + params_.max_accuracy_points - 1) / params_.max_accuracy_points);
     int64_t k = 0;
     for (size_t i = 0; i < n; ++i) {
       if (inside(G_[i]) && k++ % every == 0) acquired.push_back(G_[i]);
@@ -230,8 +235,10 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
 
 std::string RecordsToJson(const std::vector<ViewRecord>& records, const EvalParams& params) {
   auto paper = [](const PaperFigures& f) {
-    return nlohmann::json{{"t_points", f.t_points},           {"g_points", f.g_points},
-                          {"completeness_paper", f.completeness}, {"mean_qt", f.mean_quality},
+    return nlohmann::json{{"t_points", f.t_points},
+                          {"g_points", f.g_points},
+                          {"completeness_paper", f.completeness},
+                          {"mean_qt", f.mean_quality},
                           {"std_qt", f.std_quality}};
   };
   auto truth = [](const TruthFigures& f) {

@@ -35,7 +35,8 @@ PaperFigures SummariseQualities(const std::vector<int64_t>& qualities, int64_t g
 TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::vector<bool>& observable,
                          const PointGrid& G, const std::vector<Eigen::Vector3f>& acquired,
                          const PointGrid& truth_near, const PointGrid& truth_far, const TruthRadii& radii) {
-  if (observable.size() != truth.size()) throw std::invalid_argument("TruthMetric: one observable flag per point");
+  if (observable.size() != truth.size())
+    throw std::invalid_argument("TruthMetric: one observable flag per point");
   TruthFigures f;
   f.truth_points = static_cast<int64_t>(truth.size());
   int64_t near = 0, far = 0;
@@ -69,8 +70,9 @@ TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::v
   return f;
 }
 
-std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth, const std::vector<Eigen::Isometry3d>& views,
-                             const PinholeCamera& camera, const DepthRender& render, double tolerance_m) {
+std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
+                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                             const DepthRender& render, double tolerance_m) {
   std::vector<bool> seen(truth.size(), false);
   for (const Eigen::Isometry3d& X_WC : views) {
     const cv::Mat depth = render(X_WC);

@@ -104,11 +104,13 @@ int64_t CountGrid::CountWithin(const Eigen::Vector3f& p, double radius_m) const 
   const Eigen::Vector3d q = (p.cast<double>() - origin_) / cell_m_ - Eigen::Vector3d::Constant(0.5);
   const double r = radius_m / cell_m_;
   int64_t n = 0;
-  const int z0 = std::max(0, static_cast<int>(std::ceil(q.z() - r))), z1 = std::min(nz_ - 1, static_cast<int>(std::floor(q.z() + r)));
+  const int z0 = std::max(0, static_cast<int>(std::ceil(q.z() - r))),
+            z1 = std::min(nz_ - 1, static_cast<int>(std::floor(q.z() + r)));
   for (int iz = z0; iz <= z1; ++iz) {
     const double dz2 = (iz - q.z()) * (iz - q.z());
     const double ry = std::sqrt(std::max(0.0, r * r - dz2));
-    const int y0 = std::max(0, static_cast<int>(std::ceil(q.y() - ry))), y1 = std::min(ny_ - 1, static_cast<int>(std::floor(q.y() + ry)));
+    const int y0 = std::max(0, static_cast<int>(std::ceil(q.y() - ry))),
+              y1 = std::min(ny_ - 1, static_cast<int>(std::floor(q.y() + ry)));
     for (int iy = y0; iy <= y1; ++iy) {
       const double rem = r * r - dz2 - (iy - q.y()) * (iy - q.y());
       if (rem < 0) continue;

@@ -27,8 +27,8 @@
 #include <Eigen/Geometry>
 #include <functional>
 #include <optional>
-#include <unordered_set>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "frontel/common/camera.h"
@@ -39,22 +39,23 @@
 namespace frontel::eval {
 
 struct EvalParams {
-  double quality_radius_m = 0.02;    ///< the paper's 2 cm
-  double t_cell_m = 0.0029;          ///< one T point per cube of this edge
-  double truth_spacing_m = 0.002;    ///< ground-truth sampling
-  double near_m = 0.005;             ///< ground-truth completeness radii
+  double quality_radius_m = 0.02;  ///< the paper's 2 cm
+  double t_cell_m = 0.0029;        ///< one T point per cube of this edge
+  double truth_spacing_m = 0.002;  ///< ground-truth sampling
+  double near_m = 0.005;           ///< ground-truth completeness radii
   double far_m = 0.02;
-  double accuracy_m = 0.005;         ///< accuracy: G points this near a true point
+  double accuracy_m = 0.005;             ///< accuracy: G points this near a true point
   double visibility_tolerance_m = 0.01;  ///< a true point is shown when nothing is nearer by more than this
-  double qt_cell_m = 0.002;          ///< Q_t counting grid
-  int max_accuracy_points = 200000;  ///< accuracy over every n-th point of G, at most this many
-  int pixel_stride = 1;              ///< back-project every n-th pixel of each row and column
-  bool observability = true;         ///< render the candidate views (needs GL); false: every true point counts
+  double qt_cell_m = 0.002;              ///< Q_t counting grid
+  int max_accuracy_points = 200000;      ///< accuracy over every n-th point of G, at most this many
+  int pixel_stride = 1;                  ///< back-project every n-th pixel of each row and column
+  bool observability = true;  ///< render the candidate views (needs GL); false: every true point counts
 
   template <class V>
   void Visit(V& v) {
     v("quality_radius_m", quality_radius_m, "Q_t radius (paper: 2 cm), m", config::Positive<double>());
-    v("t_cell_m", t_cell_m, "one T point per cube of this edge (the TSDF voxel), m", config::Positive<double>());
+    v("t_cell_m", t_cell_m, "one T point per cube of this edge (the TSDF voxel), m",
+      config::Positive<double>());
     v("truth_spacing_m", truth_spacing_m, "ground-truth point spacing on the true meshes, m",
       config::InRange<double>(0.0005, 0.05));
     v("near_m", near_m, "ground-truth completeness radius, m", config::Positive<double>());
@@ -83,11 +84,11 @@ struct PoiFigures {
 };
 
 struct ViewRecord {
-  int iteration = 0;           ///< views taken after the first (0: the first view)
-  int64_t frames_scan = 0;     ///< depth frames that made T
-  int64_t frames_nbv = 0;      ///< depth frames that made G so far
+  int iteration = 0;                 ///< views taken after the first (0: the first view)
+  int64_t frames_scan = 0;           ///< depth frames that made T
+  int64_t frames_nbv = 0;            ///< depth frames that made G so far
   bool observability_known = false;  ///< false: every true point counted as observable
-  PaperFigures paper;          ///< over all POIs
+  PaperFigures paper;                ///< over all POIs
   TruthFigures truth;
   std::vector<PoiFigures> pois;
 };

@@ -24,11 +24,11 @@
 namespace frontel::eval {
 
 struct PaperFigures {
-  int64_t t_points = 0;      ///< |T|
-  int64_t g_points = 0;      ///< |G| (inside the POIs grown by r)
-  double completeness = 0;   ///< share of T with Q_t > 0
-  double mean_quality = 0;   ///< mean Q_t over T
-  double std_quality = 0;    ///< standard deviation of Q_t over T
+  int64_t t_points = 0;     ///< |T|
+  int64_t g_points = 0;     ///< |G| (inside the POIs grown by r)
+  double completeness = 0;  ///< share of T with Q_t > 0
+  double mean_quality = 0;  ///< mean Q_t over T
+  double std_quality = 0;   ///< standard deviation of Q_t over T
 };
 
 /// Completeness, mean and standard deviation of the Q_t of T's points.
@@ -68,7 +68,8 @@ using DepthRender = std::function<cv::Mat(const Eigen::Isometry3d& X_WC)>;
 /// its depth is within the camera's range, and the rendered depth at its
 /// pixel is no nearer than its own by more than tolerance_m (nothing
 /// occludes it).
-std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth, const std::vector<Eigen::Isometry3d>& views,
-                             const PinholeCamera& camera, const DepthRender& render, double tolerance_m);
+std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
+                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                             const DepthRender& render, double tolerance_m);
 
 }  // namespace frontel::eval
