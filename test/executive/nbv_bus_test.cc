@@ -103,6 +103,7 @@ void ExpectEvaluation(const std::string& dir) {
     }
   }
   EXPECT_GT(views.back().at("accuracy_5mm").get<double>(), 0.5) << "most acquired points lie on the true surface";
+  EXPECT_GT(fs::file_size(dir + "/eval/completeness.png"), 1000u) << "no completeness plot";
 
   const std::string offline_dir = dir + "/eval_offline";
   const std::string command = test::BinaryDir() + "/bin/frontel-eval offline " + dir + "/eval/eval_input.lcmlog --scene " +

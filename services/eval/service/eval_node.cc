@@ -8,6 +8,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "frontel/depth_frame_t.hpp"
+#include "frontel/eval/plot.h"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/request_ack_t.hpp"
@@ -185,6 +186,7 @@ void EvalNode::WriteOutputs() {
   const auto& records = evaluator_.records();
   WriteFileAtomically(out_dir_ + "/eval.json", RecordsToJson(records, evaluator_.params()) + "\n");
   WriteFileAtomically(out_dir_ + "/eval.md", Markdown(records));
+  if (!records.empty()) PlotCompleteness(records, out_dir_ + "/completeness.png");
   for (; records_written_ < records.size(); ++records_written_) {
     const ViewRecord& r = records[records_written_];
     FRONTEL_LOG(Info) << "view " << r.iteration << ": completeness paper " << Percent(r.paper.completeness)
