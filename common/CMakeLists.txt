@@ -8,6 +8,7 @@ add_library(frontel_common
   src/cli.cc
   src/config.cc
   src/depth_image.cc
+  src/durable_file.cc
   src/geometry.cc
   src/heartbeat.cc
   src/lcm_conversions.cc

@@ -1,9 +1,9 @@
 #include "services/eval/service/eval_node.h"
 
 #include <filesystem>
-#include <fstream>
 
 #include "frontel/common/depth_image.h"
+#include "frontel/common/durable_file.h"
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
@@ -20,14 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void WriteFileAtomically(const std::string& file, const std::string& text) {
-  const std::string tmp = file + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  fs::rename(tmp, file);
+void WriteText(const std::string& file, const std::string& text) {
+  WriteFileDurably(file, {{text.data(), text.size()}});
 }
 
 std::string Percent(double x) {
@@ -184,8 +178,8 @@ void EvalNode::Record(const std::string& channel, const uint8_t* data, size_t si
 
 void EvalNode::WriteOutputs() {
   const auto& records = evaluator_.records();
-  WriteFileAtomically(out_dir_ + "/eval.json", RecordsToJson(records, evaluator_.params()) + "\n");
-  WriteFileAtomically(out_dir_ + "/eval.md", Markdown(records));
+  WriteText(out_dir_ + "/eval.json", RecordsToJson(records, evaluator_.params()) + "\n");
+  WriteText(out_dir_ + "/eval.md", Markdown(records));
   if (!records.empty()) PlotCompleteness(records, out_dir_ + "/completeness.png");
   for (; records_written_ < records.size(); ++records_written_) {
     const ViewRecord& r = records[records_written_];

@@ -1,15 +1,12 @@
 #include "frontel/map/snapshot.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
+#include "frontel/common/durable_file.h"
 #include "frontel/common/hash.h"
 
 namespace frontel::map {
@@ -60,22 +57,6 @@ class Reader {
   size_t at_ = 0;
 };
 
-std::string Errno(const std::string& what, const std::string& path) {
-  return what + " " + path + ": " + std::strerror(errno);
-}
-
-void WriteAll(int fd, const uint8_t* data, size_t size, const std::string& path) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw SnapshotError(Errno("cannot write", path));
-    }
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-}
-
 }  // namespace
 
 void WriteSnapshot(const MapStore& store, const std::string& path) {
@@ -105,30 +86,10 @@ void WriteSnapshot(const MapStore& store, const std::string& path) {
   header.Put(static_cast<uint64_t>(body.bytes.size()));
   header.Put(Fnv1a64(body.bytes.data(), body.bytes.size()));
 
-  const std::string temp = path + ".tmp";
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw SnapshotError(Errno("cannot create", temp));
   try {
-    WriteAll(fd, header.bytes.data(), header.bytes.size(), temp);
-    WriteAll(fd, body.bytes.data(), body.bytes.size(), temp);
-    if (::fsync(fd) != 0) throw SnapshotError(Errno("cannot fsync", temp));
-  } catch (...) {
-    ::close(fd);
-    ::unlink(temp.c_str());
-    throw;
-  }
-  ::close(fd);
-  if (::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string why = Errno("cannot rename onto", path);
-    ::unlink(temp.c_str());
-    throw SnapshotError(why);
-  }
-  // The rename itself must reach the disk too.
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  const int dir_fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd >= 0) {
-    ::fsync(dir_fd);
-    ::close(dir_fd);
+    WriteFileDurably(path, {{header.bytes.data(), header.bytes.size()}, {body.bytes.data(), body.bytes.size()}});
+  } catch (const std::runtime_error& e) {
+    throw SnapshotError(e.what());
   }
 }
 

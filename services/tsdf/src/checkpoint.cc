@@ -1,11 +1,8 @@
 #include "frontel/tsdf/checkpoint.h"
 
-#include <fcntl.h>
-#include <unistd.h>
 #include <zstd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +13,7 @@
 #include <tuple>
 #include <type_traits>
 
+#include "frontel/common/durable_file.h"
 #include "parallel.h"
 
 namespace frontel::tsdf {
@@ -147,10 +145,6 @@ uint64_t BucketOfKey(const Key& key) {
 bool KeyLess(const Key& a, const Key& b) {
   if (a.kind != b.kind) return a.kind < b.kind;
   return std::lexicographical_compare(a.k, a.k + 4, b.k, b.k + 4);
-}
-
-std::string Errno(const std::string& what, const std::string& path) {
-  return what + " " + path + ": " + std::strerror(errno);
 }
 
 template <class T>
@@ -303,17 +297,6 @@ std::string NameFor(uint64_t seq, bool full) {
   return name;
 }
 
-void WriteAll(int fd, const uint8_t* data, size_t size, const std::string& path) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw CheckpointError(Errno("cannot write", path));
-    }
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-}
 
 struct Header {
   uint32_t kind = 0;
@@ -374,13 +357,6 @@ CheckedFile ReadChecked(const std::string& path) {
   return f;
 }
 
-void FsyncDir(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-}
 
 // Applies one checked file to `fusion`. Throws Refused before touching it (bad
 // params), CheckpointError after (the caller starts from a new fusion).
@@ -783,25 +759,11 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
   const std::vector<uint8_t> head = EncodeHeader(header);
 
   const std::string path = (fs::path(params_.dir) / NameFor(header.seq, stats.full)).string();
-  const std::string temp = path + ".tmp";
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw CheckpointError(Errno("cannot create", temp));
   try {
-    WriteAll(fd, head.data(), head.size(), temp);
-    WriteAll(fd, compressed.data(), compressed.size(), temp);
-    if (::fsync(fd) != 0) throw CheckpointError(Errno("cannot fsync", temp));
-  } catch (...) {
-    ::close(fd);
-    ::unlink(temp.c_str());
-    throw;
+    WriteFileDurably(path, {{head.data(), head.size()}, {compressed.data(), compressed.size()}});
+  } catch (const std::runtime_error& e) {
+    throw CheckpointError(e.what());
   }
-  ::close(fd);
-  if (::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string why = Errno("cannot rename onto", path);
-    ::unlink(temp.c_str());
-    throw CheckpointError(why);
-  }
-  FsyncDir(params_.dir);
 
   stats.path = path;
   stats.seq = header.seq;
