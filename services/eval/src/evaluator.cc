@@ -12,7 +12,14 @@
 namespace frontel::eval {
 namespace {
 
-constexpr int64_t kCellRange = int64_t{1} << 20;  // cell indices of the scan set: |k| < 2^20
+constexpr double kCellRange = 1 << 20;  // cell indices of the scan set: |k| < 2^20
+
+/// The object's axis-aligned bounding box in W.
+Eigen::AlignedBox3d WorldBox(const sim::SceneObject& object) {
+  Eigen::AlignedBox3d box;
+  for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
+  return box;
+}
 
 /// The scene's objects whose bounding box meets a POI's: the ground truth
 /// never needs the rest (walls, far tables), which would dominate sampling.
@@ -20,8 +27,7 @@ sim::Scene NearPois(const sim::Scene& scene, const std::vector<sim::ScenePoi>& p
   sim::Scene near;
   near.name = scene.name;
   for (const auto& object : scene.objects) {
-    Eigen::AlignedBox3d box;
-    for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
+    const Eigen::AlignedBox3d box = WorldBox(object);
     for (const auto& poi : pois) {
       const Eigen::Vector3d r = Eigen::Vector3d::Constant(poi.radius_m);
       if (box.intersects(Eigen::AlignedBox3d(poi.center_W - r, poi.center_W + r))) {
@@ -110,9 +116,8 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
       const Eigen::Vector3f p = (X_WC * camera.Unproject(u, v, z)).cast<float>();
       if (scan) {
         const Eigen::Vector3d c = (p.cast<double>() / params_.t_cell_m).array().floor();
-        if ((c.array().abs() >= static_cast<double>(kCellRange)).any()) continue;
-        const auto k = (c.array() + static_cast<double>(kCellRange)).cast<uint64_t>();
-        if (scan_cells_.insert((k.x() << 42) | (k.y() << 21) | k.z()).second) scan_points_.push_back(p);
+        if ((c.array().abs() >= kCellRange).any()) continue;
+        if (scan_cells_.insert(CellOf(p.cast<double>(), params_.t_cell_m)).second) scan_points_.push_back(p);
       } else if (InPoi(p, params_.quality_radius_m)) {
         G_.push_back(p);
       }
@@ -123,11 +128,7 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
 
 std::vector<Eigen::Isometry3d> Evaluator::PossibleViews(const std::vector<Eigen::Isometry3d>& views) const {
   std::vector<Eigen::AlignedBox3d> boxes;
-  for (const auto& object : scene_.objects) {
-    Eigen::AlignedBox3d box;
-    for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
-    boxes.push_back(box);
-  }
+  for (const auto& object : scene_.objects) boxes.push_back(WorldBox(object));
   std::vector<Eigen::Isometry3d> possible;
   for (const auto& X_WC : views) {
     const bool inside = std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& b) {

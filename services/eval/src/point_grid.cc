@@ -9,20 +9,20 @@ PointGrid::PointGrid(double cell_m) : cell_m_(cell_m) {
   if (!(cell_m > 0) || !std::isfinite(cell_m)) throw std::invalid_argument("PointGrid: cell_m must be > 0");
 }
 
-PointGrid::Key PointGrid::KeyOf(const Eigen::Vector3f& p) const {
-  const Eigen::Vector3d c = (p.cast<double>() / cell_m_).array().floor();
+CellKey CellOf(const Eigen::Vector3d& p, double cell_m) {
+  const Eigen::Vector3d c = (p / cell_m).array().floor();
   return {static_cast<int32_t>(c.x()), static_cast<int32_t>(c.y()), static_cast<int32_t>(c.z())};
 }
 
 void PointGrid::Add(const Eigen::Vector3f& p) {
-  cells_[KeyOf(p)].push_back(p);
+  cells_[CellOf(p.cast<double>(), cell_m_)].push_back(p);
   ++size_;
 }
 
 template <class Visit>
 void PointGrid::ForNeighbours(const Eigen::Vector3f& p, double radius_m, const Visit& visit) const {
   if (radius_m > cell_m_ * (1 + 1e-9)) throw std::invalid_argument("PointGrid: radius larger than the cell");
-  const Key k = KeyOf(p);
+  const CellKey k = CellOf(p.cast<double>(), cell_m_);
   for (int dx = -1; dx <= 1; ++dx) {
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dz = -1; dz <= 1; ++dz) {

@@ -158,7 +158,7 @@ class Evaluator {
   std::optional<PinholeCamera> camera_;
   // T before POI_INIT: one point per t_cell over the whole scene (cut to the POIs at POI_INIT).
   std::vector<Eigen::Vector3f> scan_points_;
-  std::unordered_set<uint64_t> scan_cells_;
+  std::unordered_set<CellKey, CellKeyHash> scan_cells_;
   std::vector<Eigen::Vector3f> T_;
   std::vector<Eigen::Vector3f> G_;  ///< append-only, so a view is a prefix
   std::vector<Eigen::Vector3f> truth_;

@@ -11,6 +11,16 @@
 
 namespace frontel::eval {
 
+/// The cube of a grid holding a point: floor(p / cell) on each axis.
+using CellKey = std::array<int32_t, 3>;
+struct CellKeyHash {
+  size_t operator()(const CellKey& k) const {
+    return (static_cast<size_t>(k[0]) * 73856093u) ^ (static_cast<size_t>(k[1]) * 19349663u) ^
+           (static_cast<size_t>(k[2]) * 83492791u);
+  }
+};
+CellKey CellOf(const Eigen::Vector3d& p, double cell_m);
+
 class PointGrid {
  public:
   /// Throws std::invalid_argument unless cell_m > 0.
@@ -28,21 +38,13 @@ class PointGrid {
   double NearestWithin(const Eigen::Vector3f& p, double radius_m) const;
 
  private:
-  using Key = std::array<int32_t, 3>;
-  struct KeyHash {
-    size_t operator()(const Key& k) const {
-      return (static_cast<size_t>(k[0]) * 73856093u) ^ (static_cast<size_t>(k[1]) * 19349663u) ^
-             (static_cast<size_t>(k[2]) * 83492791u);
-    }
-  };
-  Key KeyOf(const Eigen::Vector3f& p) const;
   /// Calls visit(q) for the points of the 27 cells around p until it returns false.
   template <class Visit>
   void ForNeighbours(const Eigen::Vector3f& p, double radius_m, const Visit& visit) const;
 
   double cell_m_;
   size_t size_ = 0;
-  std::unordered_map<Key, std::vector<Eigen::Vector3f>, KeyHash> cells_;
+  std::unordered_map<CellKey, std::vector<Eigen::Vector3f>, CellKeyHash> cells_;
 };
 
 /// Point counts on a dense grid over a box, with prefix sums along x: the
