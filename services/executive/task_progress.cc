@@ -1,8 +1,9 @@
 #include "services/executive/task_progress.h"
 
-#include <cstdio>
 #include <fstream>
 #include <stdexcept>
+
+#include "frontel/common/durable_file.h"
 
 namespace frontel::executive {
 
@@ -20,15 +21,11 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TaskProgress, task_id, method, run_folder, po
 json ToJson(const IterationRecord& r) { return r; }
 
 void SaveProgress(const TaskProgress& p, const std::string& file) {
-  const std::string temp = file + ".tmp";
-  {
-    std::ofstream out(temp, std::ios::trunc);
-    out << json(p).dump(1) << '\n';
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write task progress " + temp);
-  }
-  if (std::rename(temp.c_str(), file.c_str()) != 0) {
-    throw std::runtime_error("cannot rename " + temp + " to " + file);
+  const std::string text = json(p).dump(1) + '\n';
+  try {
+    WriteFileDurably(file, {{text.data(), text.size()}});
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("task progress: ") + e.what());
   }
 }
 
