@@ -29,6 +29,7 @@ channels:
   map_sync_request: MAP_SYNC_REQUEST
   map_sync_reply: MAP_SYNC_REPLY
   map_digest: MAP_DIGEST
+  candidate_views: CANDIDATE_VIEWS
   score_request: SCORE_REQUEST
   score_result: SCORE_RESULT
   collision_map: COLLISION_MAP

@@ -11,6 +11,7 @@ frontel_lcm_types(
     arm_status_t
     bus_probe_t
     camera_intrinsics_t
+    candidate_views_t
     chunk_t
     collision_map_t
     depth_frame_t

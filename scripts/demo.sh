@@ -6,10 +6,13 @@
 # lcm-logger and frontel-executive), then the report's location.
 #
 #   --scenario S   config/tasks/S.yaml (scenario1, scenario2; default scenario1)
-#   --method M     srp, rcp or rcv (default: the task's, srp)
+#   --method M     srp, rcp or rcv (default: the task's, srp); the baselines
+#                  random and oracle (frontel-eval scores from the ground truth)
+#   --seed N       the task's seed (the random baseline's order)
 #   --fast         a 256^3 TSDF volume (5.8 mm voxels) instead of the paper's
 #                  512^3 (2.9 mm): about 4x less work per view
 #   --max-iterations N
+#   --run-dir DIR  the run folder (default build/demo/SCENARIO-METHOD)
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
@@ -20,24 +23,34 @@ scenario=scenario1
 method=
 fast=0
 max_iterations=
+seed=
+run_dir=
 while [ $# -gt 0 ]; do
   case $1 in
     --scenario) scenario=$2; shift 2 ;;
     --method) method=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
     --fast) fast=1; shift ;;
     --max-iterations) max_iterations=$2; shift 2 ;;
-    *) echo "demo: unknown option $1 (--scenario S, --method srp|rcp|rcv, --fast, --max-iterations N)" >&2; exit 2 ;;
+    --run-dir) run_dir=$2; shift 2 ;;
+    *) echo "demo: unknown option $1 (--scenario S, --method srp|rcp|rcv|random|oracle, --seed N, --fast, --max-iterations N, --run-dir DIR)" >&2; exit 2 ;;
   esac
 done
 task=$ROOT/config/tasks/$scenario.yaml
 [ -f "$task" ] || { echo "demo: no task $task (scenarios: $(cd "$ROOT/config/tasks" && ls *.yaml | sed 's/.yaml//' | tr '\n' ' '))" >&2; exit 2; }
 if [ -z "$method" ]; then method=$(sed -n 's/^method: *\([a-z]*\).*/\1/p' "$task"); method=${method:-srp}; fi
-case $method in srp|rcp|rcv) ;; *) echo "demo: --method must be srp, rcp or rcv" >&2; exit 2 ;; esac
+case $method in srp|rcp|rcv|random|oracle) ;; *) echo "demo: --method must be srp, rcp, rcv, random or oracle" >&2; exit 2 ;; esac
+case $seed in ''|*[!0-9]*) [ -z "$seed" ] || { echo "demo: --seed must be a non-negative integer" >&2; exit 2; } ;; esac
 scene=$(sed -n 's/^scene: *\([A-Za-z0-9_.\/-]*\).*/\1/p' "$task")
 
-export FRONTEL_RUN_DIR=$BUILD/demo/$scenario-$method
+export FRONTEL_RUN_DIR=${run_dir:-$BUILD/demo/$scenario-$method}
+# A run folder is replaced only if a demo made it (its marker) or it is empty.
+if [ -d "$FRONTEL_RUN_DIR" ] && [ -n "$(ls -A "$FRONTEL_RUN_DIR")" ] && [ ! -f "$FRONTEL_RUN_DIR/.frontel-run" ]; then
+  echo "demo: $FRONTEL_RUN_DIR is not empty and not a run folder; refusing to replace it" >&2; exit 2
+fi
 rm -rf "$FRONTEL_RUN_DIR"
 mkdir -p "$FRONTEL_RUN_DIR/map"
+touch "$FRONTEL_RUN_DIR/.frontel-run"
 export FRONTEL_LCM_URL
 FRONTEL_LCM_URL=$("$BIN/frontel-bustool" url)
 export FRONTEL_TASK=$task FRONTEL_METHOD=$method FRONTEL_SCENE=$ROOT/config/scenes/$scene.yaml
@@ -53,6 +66,7 @@ if [ $fast = 1 ]; then
       -e "s|^\(  urdf: \)robots/|\1$ROOT/config/robots/|" "$ROOT/config/system.yaml" > "$FRONTEL_CONFIG"
 fi
 [ -z "$max_iterations" ] || sed -i "s/^max_iterations: .*/max_iterations: $max_iterations/" "$task_copy"
+if [ -n "$seed" ]; then sed -i '/^seed:/d' "$task_copy"; echo "seed: $seed" >> "$task_copy"; fi
 
 echo "=== frontel demo: $scenario with ${method^^} (task $FRONTEL_TASK, scene $FRONTEL_SCENE$([ $fast = 1 ] && echo ', 256^3 volume'))"
 echo "    processes: config/procman/nbv.cfg through frontel-sheriff; run folder $FRONTEL_RUN_DIR"

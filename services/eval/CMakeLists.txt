@@ -3,7 +3,7 @@
 #   frontel_eval_service  the bus adapter (subscriptions, input log, outputs)
 #   frontel-eval          the program (live on the bus, or offline from a log)
 find_package(nlohmann_json REQUIRED)
-add_library(frontel_eval src/point_grid.cc src/metrics.cc src/evaluator.cc src/plot.cc)
+add_library(frontel_eval src/point_grid.cc src/metrics.cc src/evaluator.cc src/plot.cc src/compare.cc)
 frontel_target_defaults(frontel_eval)
 target_include_directories(frontel_eval PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(frontel_eval PUBLIC frontel::sim_world PRIVATE nlohmann_json::nlohmann_json opencv_imgproc

@@ -5,17 +5,23 @@
 //       DIR after every view, and eval_input.lcmlog (what it used) unless --no-record
 //   frontel-eval offline LOG.lcmlog --scene FILE --out DIR [--config FILE]
 //       the same figures from a recorded run (its eval_input.lcmlog, or an
-//       lcm-logger log holding DEPTH_FRAME, TASK_STATUS, POI_INIT and SCORE_REQUEST)
+//       lcm-logger log holding DEPTH_FRAME, OBSERVE, TSDF_ACK, TASK_STATUS, POI_INIT and CANDIDATE_VIEWS)
+//   frontel-eval compare RUN_DIR... --out DIR
+//       the experiment's table from run folders (eval/eval.json and
+//       reports/*/report.json in each): nbv.json, nbv.md, nbv.png in DIR
 
 #include <cstdio>
+#include <filesystem>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/cli.h"
+#include "frontel/common/durable_file.h"
 #include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/sim_world/scene_loader.h"
+#include "frontel/eval/compare.h"
 #include "services/eval/service/eval_node.h"
 #ifdef FRONTEL_SIM_WITH_GL
 #include "frontel/sim_world/depth_renderer.h"
@@ -30,7 +36,9 @@ constexpr char kUsage[] =
     "           evaluate the task on the bus until it ends: eval.json and eval.md in DIR after\n"
     "           every view, and eval_input.lcmlog (the messages used) unless --no-record\n"
     "       frontel-eval offline LOG.lcmlog --scene FILE --out DIR [--config FILE]\n"
-    "           the same figures from a recorded run\n";
+    "           the same figures from a recorded run\n"
+    "       frontel-eval compare RUN_DIR... --out DIR\n"
+    "           the table of several runs (./frontel bench nbv): nbv.json, nbv.md, nbv.png\n";
 
 /// The true scene's depth from the candidate views, with the sensor's camera.
 std::function<DepthRender(const PinholeCamera&)> RendererFactory(const sim::Scene& scene) {
@@ -52,6 +60,25 @@ std::function<DepthRender(const PinholeCamera&)> RendererFactory(const sim::Scen
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "compare") {
+    CommandLine args(argc, argv, 2, {});
+    const std::string out = args.String("out", "");
+    const auto dirs = args.Positional(1, 100000, "RUN_DIR...");
+    args.Finish();
+    if (out.empty()) throw UsageError("--out DIR is required");
+    std::vector<RunResult> runs;
+    for (const auto& dir : dirs) runs.push_back(LoadRun(dir));
+    std::filesystem::create_directories(out);
+    auto write = [](const std::string& file, const std::string& text) {
+      WriteFileDurably(file, {{text.data(), text.size()}});
+    };
+    write(out + "/nbv.json", CompareJson(runs) + "\n");
+    write(out + "/nbv.md", CompareMarkdown(runs));
+    PlotMethods(runs, out + "/nbv.png");
+    std::printf("%s\nfrontel-eval: %zu runs -> %s/nbv.json, nbv.md, nbv.png\n", CompareMarkdown(runs).c_str(),
+                runs.size(), out.c_str());
+    return 0;
+  }
   if (mode != "run" && mode != "offline")
     throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
   CommandLine args(argc, argv, 2, {"no-record"});

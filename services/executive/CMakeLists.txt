@@ -13,7 +13,7 @@ target_include_directories(frontel_executive_motion PUBLIC "${PROJECT_SOURCE_DIR
   PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(frontel_executive_motion PUBLIC frontel::robot ${OCTOMAP_LIBRARIES} PRIVATE fcl ${OMPL_LIBRARIES})
 
-add_library(frontel_executive_task nbv_task.cc task_config.cc task_progress.cc task_report.cc)
+add_library(frontel_executive_task nbv_task.cc candidate_order.cc task_config.cc task_progress.cc task_report.cc)
 frontel_target_defaults(frontel_executive_task)
 target_link_libraries(frontel_executive_task
   PUBLIC frontel_executive_motion frontel::map_sync frontel::sim_world frontel::tsdf nlohmann_json::nlohmann_json

@@ -1,6 +1,6 @@
 // frontel-executive: the NBV task (paper Sec. III; DESIGN §2).
 //
-//   frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv]
+//   frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv|random|oracle] [--seed N]
 //                     [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]
 //       runs the task; resumes an unfinished run of the same task and method
 //       from its saved progress unless --fresh; exit 0 when the task ended
@@ -17,6 +17,7 @@
 //   frontel-executive report PROGRESS.json TASK.yaml
 //       writes the report again from saved progress
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -37,7 +38,7 @@ namespace {
 
 constexpr char kProcess[] = "frontel-executive";
 constexpr char kUsage[] =
-    "usage: frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv]\n"
+    "usage: frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv|random|oracle] [--seed N]\n"
     "                         [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]\n"
     "           run the task (resuming its saved progress unless --fresh); exit 0 when it\n"
     "           ended, 1 when it failed, 3 when aborted\n"
@@ -207,6 +208,7 @@ int Main(int argc, char** argv) {
   const std::string config_file = args.String("config", "");
   const std::string method = args.String("method", "");
   const long max_iterations = args.Int("max-iterations", 0);
+  const long seed = args.Int("seed", -1);
   const bool fresh = args.Flag("fresh");
   const std::string report_dir = args.String("report-dir", "");
   const std::string state_dir = args.String("state-dir", "");
@@ -218,11 +220,13 @@ int Main(int argc, char** argv) {
   auto load_task = [&](const std::string& file) {
     TaskSpec task = LoadTask(file);
     if (!method.empty()) {
-      if (method != "srp" && method != "rcp" && method != "rcv") {
-        throw UsageError("--method must be srp, rcp or rcv, got '" + method + "'");
+      const auto methods = TaskSpec::kMethods();
+      if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
+        throw UsageError("--method must be srp, rcp, rcv, random or oracle, got '" + method + "'");
       }
       task.method = method;
     }
+    if (seed >= 0) task.seed = seed;
     if (max_iterations > 0) task.max_iterations = static_cast<int>(max_iterations);
     return task;
   };

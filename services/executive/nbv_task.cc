@@ -15,10 +15,12 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/time.h"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/tsdf/fusion.h"
+#include "services/executive/candidate_order.h"
 #include "services/executive/task_report.h"
 
 namespace frontel::executive {
@@ -48,8 +50,12 @@ const char* MethodLabel(int8_t method) {
       return "SRP";
     case score_request_t::METHOD_RCP:
       return "RCP";
-    default:
+    case score_request_t::METHOD_RCV:
       return "RCV";
+    case score_request_t::METHOD_ORACLE:
+      return "oracle";
+    default:
+      return "random";
   }
 }
 
@@ -314,6 +320,19 @@ void NbvTask::BuildCandidates() {
   }
 }
 
+void NbvTask::AnnounceCandidates() {
+  candidate_views_t views{};
+  views.utime = NowUtime();
+  views.task_id = task_.task_id;
+  views.method = task_.method;
+  views.num_views = static_cast<int32_t>(candidates_.size());
+  for (const auto& c : candidates_) {
+    views.X_WC.push_back(PoseToLcm(c.view.X_WC));
+    views.poi_index.push_back(c.view.poi_index);
+  }
+  bus_.Publish(channels_.candidate_views, views);
+}
+
 std::map<std::string, double> NbvTask::Score(int64_t min_map_version) {
   Impl& m = *impl_;
   score_request_t request{};
@@ -441,13 +460,9 @@ std::string NbvTask::Execute(const std::vector<Eigen::VectorXd>& path, double* s
   return "";
 }
 
-bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
+bool NbvTask::MoveToBest(const std::vector<size_t>& order, IterationRecord* record, bool* below_threshold) {
   *below_threshold = false;
   Impl& m = *impl_;
-  std::vector<size_t> order(candidates_.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return candidates_[a].gain > candidates_[b].gain; });
   double ik_s = 0, planning_s = 0;
   m.candidates_tried = 0;
   // The arm moves only while a trajectory runs: one fresh reading serves
@@ -455,7 +470,7 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
   Eigen::VectorXd q0 = CurrentJoints();
   for (const size_t index : order) {
     const Candidate& c = candidates_[index];
-    if (c.gain < task_.MinGain() || c.gain <= 0) {  // the rest gain too little to be worth a view
+    if (task_.Scored() && (c.gain < task_.MinGain() || c.gain <= 0)) {  // the rest gain too little
       *below_threshold = true;
       break;
     }
@@ -671,23 +686,37 @@ TaskProgress NbvTask::Run(bool resume) {
       }
       PublishStatus(task_status_t::STATE_SCORING, std::string(MethodLabel(task_.Method())) + " on " +
                                                       std::to_string(candidates_.size()) + " views");
+      AnnounceCandidates();
       for (auto& c : candidates_) c.gain = 0;
-      for (const auto& [name, s] : Score(progress_.map_version)) record.phase_s[name] = s;
-      record.best_gain = 0;
-      for (const auto& c : candidates_) {
-        record.best_gain = std::max<double>(record.best_gain, c.gain);
-        auto& poi_best = record.best_gain_by_poi[c.poi_name];
-        poi_best = std::max<double>(poi_best, c.gain);
-      }
-      m.best_gain = static_cast<float>(record.best_gain);
-      if (record.best_gain < task_.MinGain()) {
-        progress_.stop_reason = "best gain " + std::to_string(record.best_gain) + " below " +
-                                std::to_string(task_.MinGain());
-        break;
+      std::vector<size_t> order;
+      if (task_.Scored()) {
+        for (const auto& [name, s] : Score(progress_.map_version)) record.phase_s[name] = s;
+        record.best_gain = 0;
+        std::vector<float> gains;
+        for (const auto& c : candidates_) {
+          gains.push_back(c.gain);
+          record.best_gain = std::max<double>(record.best_gain, c.gain);
+          auto& poi_best = record.best_gain_by_poi[c.poi_name];
+          poi_best = std::max<double>(poi_best, c.gain);
+        }
+        m.best_gain = static_cast<float>(record.best_gain);
+        if (record.best_gain < task_.MinGain()) {
+          progress_.stop_reason = "best gain " + std::to_string(record.best_gain) + " below " +
+                                  std::to_string(task_.MinGain());
+          break;
+        }
+        order = ByDecreasingGain(gains);
+      } else {
+        // The random baseline: no gains; the views not yet taken in a seeded order.
+        std::set<size_t> taken;
+        for (const auto& r : progress_.iterations) {
+          if (r.chosen_view >= 0) taken.insert(static_cast<size_t>(r.chosen_view));
+        }
+        order = RandomOrder(candidates_.size(), task_.seed, record.iteration, taken);
       }
       PublishStatus(task_status_t::STATE_MOVING, "trying candidates");
       bool below_threshold = false;
-      if (!MoveToBest(&record, &below_threshold)) {
+      if (!MoveToBest(order, &record, &below_threshold)) {
         // The NBV is the best feasible view (the paper plans in decreasing gain).
         progress_.stop_reason = below_threshold ? "the best feasible view gains less than " +
                                                       std::to_string(task_.MinGain()) + " ("

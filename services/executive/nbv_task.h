@@ -91,10 +91,13 @@ class NbvTask {
   void Initialise();
   /// Scores every candidate; fills candidates_[i].gain. Returns phase times.
   std::map<std::string, double> Score(int64_t min_map_version);
-  /// Tries candidates in decreasing gain until one is executed. Returns
-  /// false when none is; *below_threshold then tells whether the rest gain
-  /// less than the stop threshold (rather than running out of candidates).
-  bool MoveToBest(IterationRecord* record, bool* below_threshold);
+  /// Tries candidates in `order` (decreasing gain, or the random
+  /// baseline's) until one is executed. Returns false when none is;
+  /// *below_threshold then tells whether the rest gain less than the stop
+  /// threshold (rather than running out of candidates).
+  bool MoveToBest(const std::vector<size_t>& order, IterationRecord* record, bool* below_threshold);
+  /// CANDIDATE_VIEWS: the views every method chooses among (frontel-eval's observability).
+  void AnnounceCandidates();
   /// Executes a trajectory to its end; "" on success, else why not.
   std::string Execute(const std::vector<Eigen::VectorXd>& path, double* seconds);
   /// OBSERVE after the arm came to rest (the volume first re-centred on

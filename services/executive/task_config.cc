@@ -22,7 +22,16 @@ PinholeCamera VirtualCameraParams::Camera() const {
 int8_t TaskSpec::Method() const {
   if (method == "srp") return score_request_t::METHOD_SRP;
   if (method == "rcp") return score_request_t::METHOD_RCP;
-  return score_request_t::METHOD_RCV;
+  if (method == "rcv") return score_request_t::METHOD_RCV;
+  if (method == "oracle") return score_request_t::METHOD_ORACLE;
+  return score_request_t::METHOD_INVALID;
+}
+
+double TaskSpec::MinGain() const {
+  if (method == "rcv") return min_gain_voxels;
+  if (method == "oracle") return min_gain_points;
+  if (method == "random") return 0;
+  return min_gain_m2;
 }
 
 TaskSpec LoadTask(const std::string& file) {

@@ -68,10 +68,15 @@ struct TaskSpec {
   std::string task_id;          ///< "" = the file's name without extension
   std::string scene;            ///< scene name (config/scenes/NAME.yaml) or path: POIs, fixtures, ground truth
   std::vector<TaskPoi> pois;    ///< empty = the scene's POIs
-  std::string method = "srp";  ///< srp | rcp | rcv
+  /// srp | rcp | rcv: the paper's scorings; random | oracle: the baselines
+  /// of `./frontel bench nbv` (random: the candidates in a seeded random
+  /// order; oracle: frontel-eval's ground-truth gain, an upper bound).
+  std::string method = "srp";
+  int64_t seed = 1;             ///< random: the order's seed (with the view number)
   int max_iterations = 10;      ///< views taken at most (paper: 10)
   double min_gain_m2 = 0.002;   ///< stop below this best gain, SRP and RCP (paper)
   double min_gain_voxels = 237; ///< stop below this best gain, RCV (paper)
+  double min_gain_points = 1;   ///< stop below this best gain, oracle (true points)
   ViewSphereParams views;
   VirtualCameraParams virtual_camera;
   /// The TSDF volume each view is predicted with (paper Sec. III-C): centred
@@ -100,12 +105,17 @@ struct TaskSpec {
     v("scene", scene, "scene name under config/scenes or a path: POIs, known fixtures, ground truth",
       config::NonEmpty());
     v("pois", pois, "points of interest (empty: the scene's)");
-    v("method", method, "view scoring: srp (surfel rendering), rcp or rcv (ray casting)",
-      config::OneOf({"srp", "rcp", "rcv"}));
+    v("method", method,
+      "view scoring: srp (surfel rendering), rcp or rcv (ray casting); baselines: random, oracle "
+      "(frontel-eval's ground truth)",
+      config::OneOf(kMethods()));
+    v("seed", seed, "random: seed of the candidates' order", config::NonNegative<int64_t>());
     v("max_iterations", max_iterations, "views taken at most", config::InRange<int>(1, 1000));
     v("min_gain_m2", min_gain_m2, "stop when the best SRP/RCP gain is below this, m^2",
       config::NonNegative<double>());
     v("min_gain_voxels", min_gain_voxels, "stop when the best RCV gain is below this, voxels",
+      config::NonNegative<double>());
+    v("min_gain_points", min_gain_points, "stop when the best oracle gain is below this, true points",
       config::NonNegative<double>());
     v("views", views, "candidate views around each POI");
     v("virtual_camera", virtual_camera, "the virtual sensor of the scoring");
@@ -124,8 +134,12 @@ struct TaskSpec {
 
   std::string scene_file;  ///< `scene` resolved to a file (LoadTask)
 
+  static std::vector<std::string> kMethods() { return {"srp", "rcp", "rcv", "random", "oracle"}; }
+  /// score_request_t::METHOD_* of the scoring; METHOD_INVALID for random (nothing scores).
   int8_t Method() const;
-  double MinGain() const { return method == "rcv" ? min_gain_voxels : min_gain_m2; }
+  bool Scored() const { return method != "random"; }
+  /// The stop rule's threshold in the method's unit (random: none).
+  double MinGain() const;
 };
 
 /// Loads a task file; `scene` resolves against config/scenes. Throws config::ConfigError.

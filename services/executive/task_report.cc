@@ -171,6 +171,7 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
   const json report{{"task_id", p.task_id},
                     {"scenario", task.scene},
                     {"method", p.method},
+                    {"seed", task.seed},
                     {"iterations", static_cast<int>(p.iterations.size())},
                     {"initial_unknown_voxels", p.initial_unknown_voxels},
                     {"contacts", p.contacts},

@@ -217,8 +217,9 @@ void ScorerService::Publish(const score_result_t& result) {
 }
 
 void ScorerService::OnRequest(const score_request_t& request) {
-  if (request.method == score_request_t::METHOD_RCP || request.method == score_request_t::METHOD_RCV) {
-    ++counters_.ignored;  // frontel-tsdf answers these
+  if (request.method == score_request_t::METHOD_RCP || request.method == score_request_t::METHOD_RCV ||
+      request.method == score_request_t::METHOD_ORACLE) {
+    ++counters_.ignored;  // frontel-tsdf answers RCP/RCV, frontel-eval the oracle
     return;
   }
   ++counters_.requests;

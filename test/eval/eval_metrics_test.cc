@@ -1,7 +1,10 @@
 // frontel-eval's figures on cases with known answers: a plane seen half, a
-// face no view shows, points acquired before POI_INIT, a point 6 mm off.
+// face no view shows, points acquired before POI_INIT, a point 6 mm off, the
+// oracle's gain (true points a view shows that G has not acquired).
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include "frontel/eval/evaluator.h"
 #include "frontel/eval/metrics.h"
@@ -114,6 +117,33 @@ TEST(Observable, AFaceHiddenFromEveryViewIsExcluded) {
   EXPECT_EQ(seen, (std::vector<bool>{true, true, false, false})) << "under the plane, or outside the image";
 }
 
+TEST(Visibility, EachViewShowsItsOwnPointsAndTheOracleCountsTheOnesNotYetAcquired) {
+  const PinholeCamera camera = Camera(64, 48, 50);
+  // Two cameras 1 m above z = 0 looking down, one over x = 0 and one over x = 3:
+  // each sees the points below it only (the image spans about +-0.6 m).
+  Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
+  a.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  a.translation() = Eigen::Vector3d(0, 0, 1);
+  Eigen::Isometry3d b = a, inside = a;
+  b.translation() = Eigen::Vector3d(3, 0, 1);
+  const DepthRender plane = [&](const Eigen::Isometry3d&) {
+    return cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  };
+  const std::vector<Eigen::Vector3f> truth = {{0, 0, 0}, {0.1f, 0, 0}, {3, 0, 0}, {0, 0, -0.05f}};
+  const Visibility v = ComputeVisibility(truth, {a, b, inside}, camera, plane, 0.01, {false, false, true});
+  ASSERT_EQ(v.views(), 3u);
+  EXPECT_TRUE(v.Shows(0, 0) && v.Shows(0, 1) && !v.Shows(0, 2) && !v.Shows(0, 3));
+  EXPECT_TRUE(!v.Shows(1, 0) && !v.Shows(1, 1) && v.Shows(1, 2) && !v.Shows(1, 3));
+  EXPECT_FALSE(v.Shows(2, 0)) << "a skipped view shows nothing";
+  EXPECT_EQ(v.Union(), (std::vector<bool>{true, true, true, false}));
+  EXPECT_EQ(v.Union(), Observable(truth, {a, b}, camera, plane, 0.01));
+  const std::vector<bool> acquired = {true, false, false, false};
+  EXPECT_EQ(v.CountShownNotIn(0, acquired), 1);
+  EXPECT_EQ(v.CountShownNotIn(1, acquired), 1);
+  EXPECT_EQ(v.CountShownNotIn(0, {true, true, false, false}), 0);
+  EXPECT_THROW(v.CountShownNotIn(3, acquired), std::invalid_argument);
+}
+
 sim::Scene PlaneScene() {
   // The square z = 1, |x|, |y| <= 0.5, facing the camera at the origin.
   sim::SceneObject plane;
@@ -176,6 +206,24 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   EXPECT_GT(r.truth.accuracy, 0.99) << "noise-free points on the true plane";
   ASSERT_EQ(r.pois.size(), 1u);
   EXPECT_DOUBLE_EQ(r.pois[0].truth.completeness_near, r.truth.completeness_near);
+
+  // The oracle's "acquired": the true points with a G point within 5 mm, the
+  // same share as the 5 mm completeness; the scan's frames do not count.
+  const std::vector<bool>& acquired = eval.AcquiredTruth();
+  ASSERT_EQ(acquired.size(), eval.truth().size());
+  const double share = static_cast<double>(std::count(acquired.begin(), acquired.end(), true)) /
+                       static_cast<double>(acquired.size());
+  EXPECT_DOUBLE_EQ(share, r.truth.completeness_near);
+  Visibility full_view(eval.truth().size(), 1);
+  for (size_t i = 0; i < eval.truth().size(); ++i) full_view.Set(0, i);
+  const int64_t gain = full_view.CountShownNotIn(0, acquired);
+  EXPECT_EQ(gain, static_cast<int64_t>(std::count(acquired.begin(), acquired.end(), false)));
+  EXPECT_NEAR(static_cast<double>(gain) / static_cast<double>(acquired.size()), 0.5 - 0.016, 0.02);
+  // A second view that sees the rest: nothing is left to gain.
+  eval.OnObserve(3, 1, 500);
+  eval.OnDepthFrame(full, camera, X_WC, true, 600);
+  eval.OnObserveAck(3, true);
+  EXPECT_EQ(full_view.CountShownNotIn(0, eval.AcquiredTruth()), 0);
 }
 
 }  // namespace

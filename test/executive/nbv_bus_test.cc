@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -138,6 +139,30 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
   EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
   EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";
+}
+
+TEST(NbvBus, TheOracleBaselineIsScoredByFrontelEvalFromTheGroundTruth) {
+  FRONTEL_REQUIRE_ISOLATED_NETWORK();
+  const std::string dir = PrepareRun("oracle");
+  setenv("FRONTEL_METHOD", "oracle", 1);
+  test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
+                              "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240",
+                              "--no-table"});
+  const int status = sheriff.Wait(280.0);
+  ASSERT_EQ(status, 0) << "the sheriff's script failed or timed out";
+  const nlohmann::json report = ReadReport(dir);
+  ExpectCompletedWithoutContact(report);
+  EXPECT_EQ(report.at("method"), "oracle");
+  // The oracle's gain: true points the view shows that G has not acquired
+  // (counted at 2 mm): whole points, and fewer as the views add up.
+  const auto& views = report.at("per_iteration");
+  for (const auto& v : views) {
+    const double gain = v.at("gain").get<double>();
+    EXPECT_GT(gain, 0) << "view " << v.at("iteration");
+    EXPECT_EQ(gain, std::floor(gain)) << "a count of true points";
+  }
+  EXPECT_LT(views.back().at("best_gain").get<double>(), views.front().at("best_gain").get<double>());
+  ExpectEvaluation(dir);
 }
 
 TEST(NbvBus, AKilledExecutiveResumesAfterItsLastViewAndTheScorerComesBack) {

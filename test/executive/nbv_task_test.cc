@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -18,9 +19,11 @@
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
+#include "services/executive/candidate_order.h"
 #include "services/executive/nbv_task.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
@@ -340,6 +343,62 @@ TEST_F(NbvTaskTest, AFailedObserveIsSentAgainAndTooManyFailTheTask) {
   }
 }
 
+TEST_F(NbvTaskTest, TheRandomBaselineTriesTheViewsInItsSeededOrderWithoutScoring) {
+  std::vector<candidate_views_t> announced;
+  bus_.Subscribe<candidate_views_t>(system_.channels.candidate_views,
+                                    [&](const candidate_views_t& v, const MessageInfo&) { announced.push_back(v); });
+  task_.method = "random";
+  task_.seed = 7;
+  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  const TaskProgress p = task.Run(false);
+  EXPECT_TRUE(p.finished) << p.stop_reason;
+  ASSERT_EQ(p.iterations.size(), 2u) << p.stop_reason;
+  EXPECT_TRUE(fakes_.score_requests_seen.empty()) << "random asks no scorer";
+  std::set<size_t> taken;
+  for (const auto& r : p.iterations) {
+    // The chosen view is the first feasible one of the seeded order: every
+    // one before it was tried and refused.
+    const auto order = RandomOrder(task.candidates().size(), 7, r.iteration, taken);
+    const auto at = std::find(order.begin(), order.end(), static_cast<size_t>(r.chosen_view));
+    ASSERT_NE(at, order.end()) << "view " << r.chosen_view << " not in the order (taken before?)";
+    EXPECT_EQ(r.attempts, (at - order.begin()) + 1);
+    int refused = 0;
+    for (const auto& [why, n] : r.failures) refused += n;
+    EXPECT_EQ(refused, r.attempts - 1);
+    taken.insert(static_cast<size_t>(r.chosen_view));
+  }
+  EXPECT_NE(p.iterations[0].chosen_view, p.iterations[1].chosen_view) << "a view is not taken twice";
+  bus_.SpinFor(0.05);
+  ASSERT_EQ(announced.size(), 2u) << "CANDIDATE_VIEWS before each view's choice";
+  EXPECT_EQ(announced[0].method, "random");
+  ASSERT_EQ(announced[0].num_views, static_cast<int32_t>(task.candidates().size()));
+  for (size_t i = 0; i < task.candidates().size(); ++i) {
+    EXPECT_TRUE(PoseFromLcm(announced[0].X_WC[i]).isApprox(task.candidates()[i].view.X_WC, 1e-12));
+    EXPECT_EQ(announced[0].poi_index[i], task.candidates()[i].view.poi_index);
+  }
+}
+
+TEST(CandidateOrder, DecreasingGainKeepsTiesInIndexOrder) {
+  EXPECT_EQ(ByDecreasingGain({0.1f, 0.5f, 0.1f, 0.9f}), (std::vector<size_t>{3, 1, 0, 2}));
+}
+
+TEST(CandidateOrder, TheRandomOrderIsASeededPermutationOfTheViewsNotTaken) {
+  const std::set<size_t> taken{3, 17};
+  const auto a = RandomOrder(100, 1, 1, taken);
+  ASSERT_EQ(a.size(), 98u);
+  std::set<size_t> unique(a.begin(), a.end());
+  EXPECT_EQ(unique.size(), 98u);
+  EXPECT_EQ(unique.count(3), 0u);
+  EXPECT_EQ(unique.count(17), 0u);
+  EXPECT_EQ(a, RandomOrder(100, 1, 1, taken)) << "the same seed and view give the same order";
+  EXPECT_NE(a, RandomOrder(100, 2, 1, taken)) << "another seed, another order";
+  EXPECT_NE(a, RandomOrder(100, 1, 2, taken)) << "another view, another order";
+  std::vector<size_t> sorted = a;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_NE(a, sorted) << "shuffled";
+  EXPECT_TRUE(RandomOrder(0, 1, 1, {}).empty());
+}
+
 TEST(TaskConfig, BadTaskFilesNameTheKey) {
   const std::string dir = testing::TempDir() + "/task_config_test";
   fs::create_directories(dir);
@@ -366,6 +425,18 @@ TEST(TaskConfig, BadTaskFilesNameTheKey) {
   ASSERT_EQ(ok.pois.size(), 1u);
   EXPECT_EQ(ok.pois[0].name, "objects");
   EXPECT_EQ(ok.Method(), score_request_t::METHOD_SRP);
+  expect_error("scene: test_small\nseed: -1\n", "seed");
+  const TaskSpec random = [&] {
+    std::ofstream(dir + "/random.yaml") << "scene: test_small\nmethod: random\nseed: 3\n";
+    return LoadTask(dir + "/random.yaml");
+  }();
+  EXPECT_FALSE(random.Scored());
+  EXPECT_EQ(random.seed, 3);
+  EXPECT_EQ(random.MinGain(), 0);
+  std::ofstream(dir + "/oracle.yaml") << "scene: test_small\nmethod: oracle\nmin_gain_points: 5\n";
+  const TaskSpec oracle = LoadTask(dir + "/oracle.yaml");
+  EXPECT_EQ(oracle.Method(), score_request_t::METHOD_ORACLE);
+  EXPECT_EQ(oracle.MinGain(), 5);
 }
 
 }  // namespace

@@ -344,23 +344,29 @@ TEST_F(ScorerServiceTest, MalformedRequestsAreRejectedWithTheReason) {
   bad_volume.volume_size_m[0] = -1;
   score_request_t rcp = MakeRequest(45, views, 1);
   rcp.method = score_request_t::METHOD_RCP;
+  score_request_t oracle = MakeRequest(47, views, 1);
+  oracle.method = score_request_t::METHOD_ORACLE;
+  score_request_t unknown = MakeRequest(48, views, 1);
+  unknown.method = 99;
   // Through the scorer's handler directly for the one LCM cannot carry, on the bus for the rest.
   EXPECT_NE(ScorerService::Validate(short_arrays, 1000).find("disagrees"), std::string::npos);
-  for (const auto* r : {&nan_pose, &bad_camera, &bad_volume, &rcp})
+  for (const auto* r : {&nan_pose, &bad_camera, &bad_volume, &rcp, &oracle, &unknown})
     bus_.Publish(system_.channels.score_request, *r);
-  ASSERT_TRUE(
-      SpinUntil([&] { return ResultsFor(42).size() + ResultsFor(43).size() + ResultsFor(44).size() == 3; }));
+  ASSERT_TRUE(SpinUntil([&] {
+    return ResultsFor(42).size() + ResultsFor(43).size() + ResultsFor(44).size() + ResultsFor(48).size() == 4;
+  }));
   bus_.SpinFor(0.1);
   const std::map<int64_t, std::string> reasons = {
-      {42, "view 3: bad X_WC"}, {43, "bad intrinsics"}, {44, "view 0: volume_size_m"}};
+      {42, "view 3: bad X_WC"}, {43, "bad intrinsics"}, {44, "view 0: volume_size_m"}, {48, "unknown method 99"}};
   for (const auto& [id, reason] : reasons) {
     const auto r = ResultsFor(id).front();
     EXPECT_EQ(r.status, score_result_t::STATUS_REJECTED) << id;
     EXPECT_NE(r.error.find(reason), std::string::npos) << id << ": " << r.error;
   }
   EXPECT_TRUE(ResultsFor(45).empty()) << "RCP is frontel-tsdf's";
-  EXPECT_EQ(scorer.counters().rejected, 3);
-  EXPECT_EQ(scorer.counters().ignored, 1);
+  EXPECT_TRUE(ResultsFor(47).empty()) << "the oracle is frontel-eval's";
+  EXPECT_EQ(scorer.counters().rejected, 4);
+  EXPECT_EQ(scorer.counters().ignored, 2);
   EXPECT_EQ(scorer.counters().answered, 0);
 
   // A well-formed request still works after them.

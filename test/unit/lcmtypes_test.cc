@@ -31,6 +31,7 @@
 #include "frontel/poi_t.hpp"
 #include "frontel/pose_t.hpp"
 #include "frontel/request_ack_t.hpp"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
 #include "frontel/task_command_t.hpp"
@@ -293,6 +294,19 @@ TEST(LcmTypes, MapDeltaSyncDigestStatus) {
   s.applied_delta_ids = {5, 6};
   s.applied_versions = {19, 20};
   EXPECT_EQ(RoundTrip(s).applied_versions[1], 20);
+}
+
+TEST(LcmTypes, CandidateViews) {
+  candidate_views_t v{};
+  v.utime = 1;
+  v.task_id = "scenario1";
+  v.method = "random";
+  v.num_views = 2;
+  v.X_WC = {SamplePose(), SamplePose()};
+  v.poi_index = {0, 2};
+  const auto back = RoundTrip(v);
+  EXPECT_EQ(back.poi_index[1], 2);
+  EXPECT_EQ(back.method, "random");
 }
 
 TEST(LcmTypes, ScoreRequestAndResult) {

@@ -1,18 +1,23 @@
 #include "services/eval/service/eval_node.h"
 
+#include <algorithm>
+#include <cstring>
 #include <filesystem>
+#include <unordered_map>
 
 #include "frontel/common/depth_image.h"
 #include "frontel/common/durable_file.h"
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/eval/plot.h"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/request_ack_t.hpp"
 #include "frontel/score_request_t.hpp"
+#include "frontel/score_result_t.hpp"
 #include "frontel/task_status_t.hpp"
 
 namespace frontel::eval {
@@ -22,6 +27,14 @@ namespace fs = std::filesystem;
 
 void WriteText(const std::string& file, const std::string& text) {
   WriteFileDurably(file, {{text.data(), text.size()}});
+}
+
+/// A pose's encoded bytes: the oracle's requests repeat the announced views exactly.
+std::string PoseKey(const pose_t& pose) {
+  std::string key(sizeof pose.position + sizeof pose.orientation, '\0');
+  std::memcpy(key.data(), pose.position, sizeof pose.position);
+  std::memcpy(key.data() + sizeof pose.position, pose.orientation, sizeof pose.orientation);
+  return key;
 }
 
 std::string Percent(double x) {
@@ -65,7 +78,8 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     : bus_(bus),
       evaluator_(evaluator),
       out_dir_(std::move(out_dir)),
-      make_renderer_(std::move(make_renderer)) {
+      make_renderer_(std::move(make_renderer)),
+      score_result_channel_(channels.score_result) {
   fs::create_directories(out_dir_);
   if (!record_log.empty()) {
     log_ = std::make_unique<lcm::LogFile>(record_log, "w");
@@ -118,23 +132,40 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     evaluator_.OnPoiInit(pois);
     return true;
   });
-  handle(channels.score_request, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+  handle(channels.candidate_views, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     if (have_views_ || !evaluator_.poi_init() || !evaluator_.camera()) return false;
-    score_request_t request{};
-    if (!bus_.Decode(data, size, info.channel, request)) return false;
+    candidate_views_t announced{};
+    if (!bus_.Decode(data, size, info.channel, announced)) return false;
     have_views_ = true;
-    if (!evaluator_.params().observability) return true;
     std::vector<Eigen::Isometry3d> views;
-    for (const auto& pose : request.X_WC) views.push_back(PoseFromLcm(pose));
-    views = evaluator_.PossibleViews(views);
-    FRONTEL_LOG(Info) << "observability: " << views.size() << " of " << request.X_WC.size()
+    for (const auto& pose : announced.X_WC) {
+      views.push_back(PoseFromLcm(pose));
+      view_keys_.push_back(PoseKey(pose));
+    }
+    if (!evaluator_.params().observability) {
+      AnswerOracle();
+      return true;
+    }
+    std::vector<bool> skip = evaluator_.PossibleViewFlags(views);
+    const auto possible = std::count(skip.begin(), skip.end(), true);
+    skip.flip();
+    FRONTEL_LOG(Info) << "observability: " << possible << " of " << views.size()
                       << " candidate views (the rest start inside an object)";
     // Copies: the thread owns what it reads.
-    observability_ = std::async(std::launch::async, [views = std::move(views), truth = evaluator_.truth(),
-                                                     camera = *evaluator_.camera(), make = make_renderer_,
+    observability_ = std::async(std::launch::async, [views = std::move(views), skip = std::move(skip),
+                                                     truth = evaluator_.truth(), camera = *evaluator_.camera(),
+                                                     make = make_renderer_,
                                                      tolerance = evaluator_.params().visibility_tolerance_m] {
-      return Observable(truth, views, camera, make(camera), tolerance);
+      return ComputeVisibility(truth, views, camera, make(camera), tolerance, skip);
     });
+    return true;
+  });
+  handle(channels.score_request, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
+    score_request_t request{};
+    if (!bus_.Decode(data, size, info.channel, request)) return false;
+    if (request.method != score_request_t::METHOD_ORACLE) return false;
+    oracle_requests_.push_back(std::move(request));
+    AnswerOracle();
     return true;
   });
   handle(channels.task_status, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
@@ -156,8 +187,52 @@ void EvalNode::Poll(bool wait) {
   if (!observability_.valid()) return;
   if (!wait && observability_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
   const size_t before = evaluator_.records().size();
-  evaluator_.SetObservable(observability_.get());  // rethrows what the thread threw
+  visibility_ = observability_.get();  // rethrows what the thread threw
+  evaluator_.SetObservable(visibility_->Union());
   if (evaluator_.records().size() != before) WriteOutputs();
+  AnswerOracle();
+}
+
+void EvalNode::AnswerOracle() {
+  const bool known = visibility_.has_value() || (have_views_ && !evaluator_.params().observability);
+  if (oracle_requests_.empty() || !known) return;
+  const std::vector<bool>& acquired = evaluator_.AcquiredTruth();
+  std::unordered_map<std::string, size_t> index;
+  for (size_t i = 0; i < view_keys_.size(); ++i) index.emplace(view_keys_[i], i);
+  for (const score_request_t& request : oracle_requests_) {
+    score_result_t result{};
+    result.request_id = request.request_id;
+    result.scorer_id = "frontel-eval";
+    result.method = score_request_t::METHOD_ORACLE;
+    result.backend = "ground truth";
+    result.shard_index = 0;
+    result.num_shards = 1;
+    result.map_version = request.min_map_version;
+    result.status = score_result_t::STATUS_OK;
+    if (!visibility_) {
+      result.status = score_result_t::STATUS_REJECTED;
+      result.error = "the oracle needs the candidate views rendered (services.frontel-eval.observability: true)";
+    }
+    for (int32_t i = 0; i < request.num_views && result.status == score_result_t::STATUS_OK; ++i) {
+      const auto it = index.find(PoseKey(request.X_WC[static_cast<size_t>(i)]));
+      if (it == index.end()) {
+        result.status = score_result_t::STATUS_REJECTED;
+        result.error = "view " + std::to_string(i) + " is not one of the announced CANDIDATE_VIEWS";
+        break;
+      }
+      result.view_indices.push_back(i);
+      result.gains.push_back(static_cast<float>(visibility_->CountShownNotIn(it->second, acquired)));
+    }
+    if (result.status != score_result_t::STATUS_OK) {
+      result.view_indices.clear();
+      result.gains.clear();
+      FRONTEL_LOG(Warn) << "oracle SCORE_REQUEST " << request.request_id << ": " << result.error;
+    }
+    result.num_views = static_cast<int32_t>(result.gains.size());
+    result.utime = NowUtime();
+    bus_.Publish(score_result_channel_, result);
+  }
+  oracle_requests_.clear();
 }
 
 void EvalNode::Finish() {

@@ -1,9 +1,12 @@
 #pragma once
 // frontel-eval on the bus: DEPTH_FRAME, OBSERVE, TSDF_ACK, POI_INIT,
-// TASK_STATUS and the first SCORE_REQUEST into an Evaluator; eval.json (and
-// eval.md) rewritten in the output folder after every view. The candidate
-// views are rendered for observability on a thread of their own, so the bus
-// is served meanwhile. Live it also records every message it used to
+// TASK_STATUS and the first CANDIDATE_VIEWS into an Evaluator; eval.json
+// (and eval.md) rewritten in the output folder after every view. The
+// candidate views are rendered for observability on a thread of their own,
+// so the bus is served meanwhile. It also serves the oracle baseline:
+// SCORE_REQUESTs with METHOD_ORACLE are answered with each view's count of
+// the true points it shows that G has not acquired (once the views are
+// rendered). Live it also records every message it used to
 // eval_input.lcmlog, from which `frontel-eval offline` computes the same
 // figures; offline feeds a log's events through the same subscriptions on
 // a memq:// bus.
@@ -11,11 +14,14 @@
 #include <future>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/eval/evaluator.h"
+#include "frontel/score_request_t.hpp"
 
 namespace frontel::eval {
 
@@ -40,6 +46,8 @@ class EvalNode {
 
  private:
   void Record(const std::string& channel, const uint8_t* data, size_t size);
+  /// Answers the oracle requests waiting for the visibility (all of them once it is known).
+  void AnswerOracle();
 
   Bus& bus_;
   Evaluator& evaluator_;
@@ -49,8 +57,12 @@ class EvalNode {
   std::vector<Bus::SubscriptionId> subscriptions_;
   size_t records_written_ = 0;
   int64_t frames_used_ = 0;
+  std::string score_result_channel_;
   bool have_views_ = false;
-  std::future<std::vector<bool>> observability_;
+  std::vector<std::string> view_keys_;  ///< the candidate views' encoded poses, in announced order
+  std::future<Visibility> observability_;
+  std::optional<Visibility> visibility_;  ///< per candidate view, once rendered
+  std::vector<score_request_t> oracle_requests_;  ///< waiting for the visibility
 };
 
 /// Plays an lcm log's events on `bus` (memq://) one by one, each handled

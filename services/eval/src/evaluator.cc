@@ -126,17 +126,42 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
   ++(scan ? frames_scan_ : frames_nbv_);
 }
 
-std::vector<Eigen::Isometry3d> Evaluator::PossibleViews(const std::vector<Eigen::Isometry3d>& views) const {
+std::vector<bool> Evaluator::PossibleViewFlags(const std::vector<Eigen::Isometry3d>& views) const {
   std::vector<Eigen::AlignedBox3d> boxes;
   for (const auto& object : scene_.objects) boxes.push_back(WorldBox(object));
-  std::vector<Eigen::Isometry3d> possible;
+  std::vector<bool> possible;
   for (const auto& X_WC : views) {
-    const bool inside = std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& b) {
+    possible.push_back(std::none_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& b) {
       return b.contains(X_WC.translation());
-    });
-    if (!inside) possible.push_back(X_WC);
+    }));
   }
   return possible;
+}
+
+std::vector<Eigen::Isometry3d> Evaluator::PossibleViews(const std::vector<Eigen::Isometry3d>& views) const {
+  const std::vector<bool> flags = PossibleViewFlags(views);
+  std::vector<Eigen::Isometry3d> possible;
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (flags[i]) possible.push_back(views[i]);
+  }
+  return possible;
+}
+
+const std::vector<bool>& Evaluator::AcquiredTruth() {
+  if (acquired_truth_.size() != truth_.size()) {
+    acquired_truth_.assign(truth_.size(), false);
+    acquired_upto_ = 0;
+  }
+  if (acquired_upto_ < G_.size()) {
+    // Only the points added since: a true point once acquired stays so.
+    PointGrid fresh(params_.near_m);
+    for (size_t i = acquired_upto_; i < G_.size(); ++i) fresh.Add(G_[i]);
+    for (size_t i = 0; i < truth_.size(); ++i) {
+      if (!acquired_truth_[i] && fresh.AnyWithin(truth_[i], params_.near_m)) acquired_truth_[i] = true;
+    }
+    acquired_upto_ = G_.size();
+  }
+  return acquired_truth_;
 }
 
 void Evaluator::SetObservable(std::vector<bool> observable) {

@@ -70,29 +70,58 @@ TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::v
   return f;
 }
 
-std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
-                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
-                             const DepthRender& render, double tolerance_m) {
-  std::vector<bool> seen(truth.size(), false);
-  for (const Eigen::Isometry3d& X_WC : views) {
-    const cv::Mat depth = render(X_WC);
-    if (depth.type() != CV_32FC1 || depth.rows != camera.height || depth.cols != camera.width) {
-      throw std::invalid_argument("Observable: the renderer must return the camera's CV_32FC1 image");
+Visibility::Visibility(size_t points, size_t views)
+    : points_(points), views_(views), words_((points + 63) / 64), bits_(words_ * views, 0) {}
+
+std::vector<bool> Visibility::Union() const {
+  std::vector<bool> any(points_, false);
+  for (size_t v = 0; v < views_; ++v) {
+    for (size_t i = 0; i < points_; ++i) {
+      if (!any[i] && Shows(v, i)) any[i] = true;
     }
-    const Eigen::Isometry3d X_CW = X_WC.inverse();
+  }
+  return any;
+}
+
+int64_t Visibility::CountShownNotIn(size_t view, const std::vector<bool>& have) const {
+  if (view >= views_ || have.size() != points_) throw std::invalid_argument("Visibility: view or flags out of range");
+  int64_t n = 0;
+  for (size_t i = 0; i < points_; ++i) n += Shows(view, i) && !have[i];
+  return n;
+}
+
+Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
+                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                             const DepthRender& render, double tolerance_m, const std::vector<bool>& skip) {
+  if (!skip.empty() && skip.size() != views.size()) {
+    throw std::invalid_argument("ComputeVisibility: one skip flag per view");
+  }
+  Visibility visibility(truth.size(), views.size());
+  for (size_t v = 0; v < views.size(); ++v) {
+    if (!skip.empty() && skip[v]) continue;
+    const cv::Mat depth = render(views[v]);
+    if (depth.type() != CV_32FC1 || depth.rows != camera.height || depth.cols != camera.width) {
+      throw std::invalid_argument("ComputeVisibility: the renderer must return the camera's CV_32FC1 image");
+    }
+    const Eigen::Isometry3d X_CW = views[v].inverse();
     for (size_t i = 0; i < truth.size(); ++i) {
-      if (seen[i]) continue;
       const Eigen::Vector3d p_C = X_CW * truth[i].cast<double>();
       if (p_C.z() < camera.min_range_m || p_C.z() > camera.max_range_m) continue;
       const auto uv = camera.Project(p_C);
       if (!uv) continue;
-      const int u = static_cast<int>(std::lround((*uv)[0])), v = static_cast<int>(std::lround((*uv)[1]));
-      if (u < 0 || v < 0 || u >= camera.width || v >= camera.height) continue;
-      const float z = depth.at<float>(v, u);
-      seen[i] = z > 0 && z >= p_C.z() - tolerance_m;
+      const int u = static_cast<int>(std::lround((*uv)[0])), r = static_cast<int>(std::lround((*uv)[1]));
+      if (u < 0 || r < 0 || u >= camera.width || r >= camera.height) continue;
+      const float z = depth.at<float>(r, u);
+      if (z > 0 && z >= p_C.z() - tolerance_m) visibility.Set(v, i);
     }
   }
-  return seen;
+  return visibility;
+}
+
+std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
+                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                             const DepthRender& render, double tolerance_m) {
+  return ComputeVisibility(truth, views, camera, render, tolerance_m).Union();
 }
 
 }  // namespace frontel::eval

@@ -55,6 +55,7 @@ struct ChannelNames {
   std::string map_sync_request = "MAP_SYNC_REQUEST";
   std::string map_sync_reply = "MAP_SYNC_REPLY";
   std::string map_digest = "MAP_DIGEST";
+  std::string candidate_views = "CANDIDATE_VIEWS";
   std::string score_request = "SCORE_REQUEST";
   std::string score_result = "SCORE_RESULT";
   std::string collision_map = "COLLISION_MAP";
@@ -87,8 +88,9 @@ struct ChannelNames {
     v("map_sync_request", map_sync_request, "map_sync_request_t, replica -> map", name);
     v("map_sync_reply", map_sync_reply, "map_sync_reply_t, map -> replica", name);
     v("map_digest", map_digest, "map_digest_t, map -> replica", name);
-    v("score_request", score_request, "score_request_t, executive -> scorer, tsdf", name);
-    v("score_result", score_result, "score_result_t, scorer, tsdf -> executive", name);
+    v("candidate_views", candidate_views, "candidate_views_t, executive -> eval", name);
+    v("score_request", score_request, "score_request_t, executive -> scorer, tsdf, eval (oracle)", name);
+    v("score_result", score_result, "score_result_t, scorer, tsdf, eval -> executive", name);
     v("collision_map", collision_map, "collision_map_t, tsdf -> executive", name);
     v("task_command", task_command, "task_command_t, user -> executive", name);
     v("task_status", task_status, "task_status_t, executive", name);

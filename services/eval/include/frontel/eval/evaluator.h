@@ -18,7 +18,7 @@
 //   (the points of G whose cell centre lies within 2 cm of t).
 // - The ground truth: the true surfaces inside the POIs sampled every
 //   truth_spacing_m, observable where a candidate view (the task's first
-//   SCORE_REQUEST, less the views from inside an object's bounding box) shows
+//   CANDIDATE_VIEWS, less the views from inside an object's bounding box) shows
 //   them with the sensor's camera (the frames' intrinsics and range).
 // A record is made at each successful OBSERVE after POI_INIT: iteration 0
 // is the first view (right after POI_INIT), then one per view taken.
@@ -119,6 +119,13 @@ class Evaluator {
   /// inside a scene object's bounding box (inside a table, whose top face
   /// would then look coplanar with what rests on it) are left out.
   std::vector<Eigen::Isometry3d> PossibleViews(const std::vector<Eigen::Isometry3d>& views) const;
+  /// The same as flags, one per view: true = possible.
+  std::vector<bool> PossibleViewFlags(const std::vector<Eigen::Isometry3d>& views) const;
+
+  /// Which true points have a point of G (every frame used so far) within
+  /// near_m: what the oracle counts as acquired. Updated from the points
+  /// added since the last call.
+  const std::vector<bool>& AcquiredTruth();
 
   /// The true points inside the POIs (known from POI_INIT on).
   const std::vector<Eigen::Vector3f>& truth() const { return truth_; }
@@ -163,6 +170,8 @@ class Evaluator {
   std::vector<Eigen::Vector3f> G_;  ///< append-only, so a view is a prefix
   std::vector<Eigen::Vector3f> truth_;
   std::optional<std::vector<bool>> observable_;
+  std::vector<bool> acquired_truth_;  ///< AcquiredTruth() as of G_'s first acquired_upto_ points
+  size_t acquired_upto_ = 0;
   int64_t frames_scan_ = 0, frames_nbv_ = 0;
   int views_ = 0;
   std::vector<PendingView> pending_;

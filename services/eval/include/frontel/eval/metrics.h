@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -64,10 +65,37 @@ TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::v
 /// Renders the true scene's depth (CV_32FC1, metres, 0 = nothing) from X_WC.
 using DepthRender = std::function<cv::Mat(const Eigen::Isometry3d& X_WC)>;
 
-/// Which true points some view shows: the point projects inside the image,
-/// its depth is within the camera's range, and the rendered depth at its
-/// pixel is no nearer than its own by more than tolerance_m (nothing
-/// occludes it).
+/// Which true points each view shows, one bit per point and view.
+class Visibility {
+ public:
+  Visibility() = default;
+  Visibility(size_t points, size_t views);
+  size_t points() const { return points_; }
+  size_t views() const { return views_; }
+  void Set(size_t view, size_t point) { bits_[view * words_ + point / 64] |= uint64_t{1} << (point % 64); }
+  bool Shows(size_t view, size_t point) const {
+    return (bits_[view * words_ + point / 64] >> (point % 64)) & 1u;
+  }
+  /// The points some view shows.
+  std::vector<bool> Union() const;
+  /// The points the view shows that `have` does not flag (the oracle's gain).
+  int64_t CountShownNotIn(size_t view, const std::vector<bool>& have) const;
+
+ private:
+  size_t points_ = 0, views_ = 0, words_ = 0;
+  std::vector<uint64_t> bits_;
+};
+
+/// What each view shows of the true points: the point projects inside the
+/// image, its depth is within the camera's range, and the rendered depth at
+/// its pixel is no nearer than its own by more than tolerance_m (nothing
+/// occludes it). Views with skip[v] set are not rendered and show nothing
+/// (skip empty: none skipped).
+Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
+                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                             const DepthRender& render, double tolerance_m, const std::vector<bool>& skip = {});
+
+/// Which true points some view shows (ComputeVisibility's union).
 std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
                              const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
                              const DepthRender& render, double tolerance_m);
