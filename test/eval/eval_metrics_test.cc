@@ -129,18 +129,25 @@ TEST(Visibility, EachViewShowsItsOwnPointsAndTheOracleCountsTheOnesNotYetAcquire
   const DepthRender plane = [&](const Eigen::Isometry3d&) {
     return cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
   };
-  const std::vector<Eigen::Vector3f> truth = {{0, 0, 0}, {0.1f, 0, 0}, {3, 0, 0}, {0, 0, -0.05f}};
-  const Visibility v = ComputeVisibility(truth, {a, b, inside}, camera, plane, 0.01, {false, false, true});
+  // The last point lies 7 mm under the plane: shown within 1 cm, not within 5 mm.
+  const std::vector<Eigen::Vector3f> truth = {{0, 0, 0}, {0.1f, 0, 0}, {3, 0, 0}, {0, 0, -0.05f}, {0.2f, 0, -0.007f}};
+  const auto both = ComputeVisibility(truth, {a, b, inside}, camera, plane, {0.01, 0.005}, {false, false, true});
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_TRUE(both[0].Shows(0, 4));
+  EXPECT_FALSE(both[1].Shows(0, 4)) << "7 mm behind the surface: not within 5 mm";
+  EXPECT_TRUE(both[1].Shows(0, 0));
+  const Visibility& v = both[0];
   ASSERT_EQ(v.views(), 3u);
   EXPECT_TRUE(v.Shows(0, 0) && v.Shows(0, 1) && !v.Shows(0, 2) && !v.Shows(0, 3));
   EXPECT_TRUE(!v.Shows(1, 0) && !v.Shows(1, 1) && v.Shows(1, 2) && !v.Shows(1, 3));
   EXPECT_FALSE(v.Shows(2, 0)) << "a skipped view shows nothing";
-  EXPECT_EQ(v.Union(), (std::vector<bool>{true, true, true, false}));
+  EXPECT_EQ(v.Union(), (std::vector<bool>{true, true, true, false, true}));
   EXPECT_EQ(v.Union(), Observable(truth, {a, b}, camera, plane, 0.01));
-  const std::vector<bool> acquired = {true, false, false, false};
-  EXPECT_EQ(v.CountShownNotIn(0, acquired), 1);
+  const std::vector<bool> acquired = {true, false, false, false, false};
+  EXPECT_EQ(v.CountShownNotIn(0, acquired), 2);
+  EXPECT_EQ(both[1].CountShownNotIn(0, acquired), 1);
   EXPECT_EQ(v.CountShownNotIn(1, acquired), 1);
-  EXPECT_EQ(v.CountShownNotIn(0, {true, true, false, false}), 0);
+  EXPECT_EQ(v.CountShownNotIn(0, {true, true, false, false, true}), 0);
   EXPECT_THROW(v.CountShownNotIn(3, acquired), std::invalid_argument);
 }
 

@@ -155,8 +155,10 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     observability_ = std::async(std::launch::async, [views = std::move(views), skip = std::move(skip),
                                                      truth = evaluator_.truth(), camera = *evaluator_.camera(),
                                                      make = make_renderer_,
-                                                     tolerance = evaluator_.params().visibility_tolerance_m] {
-      return ComputeVisibility(truth, views, camera, make(camera), tolerance, skip);
+                                                     tolerances = std::vector<double>{
+                                                         evaluator_.params().visibility_tolerance_m,
+                                                         evaluator_.params().near_m}] {
+      return ComputeVisibility(truth, views, camera, make(camera), tolerances, skip);
     });
     return true;
   });
@@ -187,7 +189,9 @@ void EvalNode::Poll(bool wait) {
   if (!observability_.valid()) return;
   if (!wait && observability_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
   const size_t before = evaluator_.records().size();
-  visibility_ = observability_.get();  // rethrows what the thread threw
+  std::vector<Visibility> shown = observability_.get();  // rethrows what the thread threw
+  visibility_ = std::move(shown[0]);
+  acquirable_ = std::move(shown[1]);
   evaluator_.SetObservable(visibility_->Union());
   if (evaluator_.records().size() != before) WriteOutputs();
   AnswerOracle();
@@ -221,7 +225,7 @@ void EvalNode::AnswerOracle() {
         break;
       }
       result.view_indices.push_back(i);
-      result.gains.push_back(static_cast<float>(visibility_->CountShownNotIn(it->second, acquired)));
+      result.gains.push_back(static_cast<float>(acquirable_->CountShownNotIn(it->second, acquired)));
     }
     if (result.status != score_result_t::STATUS_OK) {
       result.view_indices.clear();

@@ -60,8 +60,12 @@ class EvalNode {
   std::string score_result_channel_;
   bool have_views_ = false;
   std::vector<std::string> view_keys_;  ///< the candidate views' encoded poses, in announced order
-  std::future<Visibility> observability_;
-  std::optional<Visibility> visibility_;  ///< per candidate view, once rendered
+  /// Per candidate view, once rendered: what it shows within the
+  /// observability's tolerance, and within near_m (what it would acquire:
+  /// the oracle's gain; a face behind a thin wall counts as shown, never as
+  /// acquired).
+  std::future<std::vector<Visibility>> observability_;
+  std::optional<Visibility> visibility_, acquirable_;
   std::vector<score_request_t> oracle_requests_;  ///< waiting for the visibility
 };
 

@@ -90,13 +90,14 @@ int64_t Visibility::CountShownNotIn(size_t view, const std::vector<bool>& have) 
   return n;
 }
 
-Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
-                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
-                             const DepthRender& render, double tolerance_m, const std::vector<bool>& skip) {
+std::vector<Visibility> ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
+                                          const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                                          const DepthRender& render, const std::vector<double>& tolerances_m,
+                                          const std::vector<bool>& skip) {
   if (!skip.empty() && skip.size() != views.size()) {
     throw std::invalid_argument("ComputeVisibility: one skip flag per view");
   }
-  Visibility visibility(truth.size(), views.size());
+  std::vector<Visibility> visibility(tolerances_m.size(), Visibility(truth.size(), views.size()));
   for (size_t v = 0; v < views.size(); ++v) {
     if (!skip.empty() && skip[v]) continue;
     const cv::Mat depth = render(views[v]);
@@ -112,7 +113,9 @@ Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
       const int u = static_cast<int>(std::lround((*uv)[0])), r = static_cast<int>(std::lround((*uv)[1]));
       if (u < 0 || r < 0 || u >= camera.width || r >= camera.height) continue;
       const float z = depth.at<float>(r, u);
-      if (z > 0 && z >= p_C.z() - tolerance_m) visibility.Set(v, i);
+      for (size_t k = 0; k < tolerances_m.size(); ++k) {
+        if (z > 0 && z >= p_C.z() - tolerances_m[k]) visibility[k].Set(v, i);
+      }
     }
   }
   return visibility;
@@ -121,7 +124,7 @@ Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
 std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
                              const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
                              const DepthRender& render, double tolerance_m) {
-  return ComputeVisibility(truth, views, camera, render, tolerance_m).Union();
+  return ComputeVisibility(truth, views, camera, render, {tolerance_m}).front().Union();
 }
 
 }  // namespace frontel::eval

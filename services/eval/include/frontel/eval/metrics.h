@@ -88,12 +88,14 @@ class Visibility {
 
 /// What each view shows of the true points: the point projects inside the
 /// image, its depth is within the camera's range, and the rendered depth at
-/// its pixel is no nearer than its own by more than tolerance_m (nothing
-/// occludes it). Views with skip[v] set are not rendered and show nothing
-/// (skip empty: none skipped).
-Visibility ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
-                             const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
-                             const DepthRender& render, double tolerance_m, const std::vector<bool>& skip = {});
+/// its pixel is no nearer than its own by more than the tolerance (nothing
+/// occludes it). One Visibility per tolerance, from one rendering of each
+/// view. Views with skip[v] set are not rendered and show nothing (skip
+/// empty: none skipped).
+std::vector<Visibility> ComputeVisibility(const std::vector<Eigen::Vector3f>& truth,
+                                          const std::vector<Eigen::Isometry3d>& views, const PinholeCamera& camera,
+                                          const DepthRender& render, const std::vector<double>& tolerances_m,
+                                          const std::vector<bool>& skip = {});
 
 /// Which true points some view shows (ComputeVisibility's union).
 std::vector<bool> Observable(const std::vector<Eigen::Vector3f>& truth,
