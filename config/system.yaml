@@ -98,6 +98,7 @@ services:
     max_views: 100000
     reply_cache_size: 64            # answers kept for repeated request ids
     sync: {request_timeout_s: 1.0, max_keys_per_request: 20000, layout: server}
+    report_renders: {map_width: 480, map_height: 360, threads: 1}  # frontel-scorer report-renders: map_<i>.png size; splatter threads (the scoring runs beside)
   frontel-tsdf:
     volume:
       resolution: 512               # c_max voxels per edge (paper: 512)

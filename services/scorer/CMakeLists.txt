@@ -1,13 +1,14 @@
 # frontel-scorer: renders candidate views against Σ/Φ and scores them (SRP).
-#   frontel_scorer          the cpu splatter and o_ij images (no bus, no GL)
+#   frontel_scorer          the cpu splatter, o_ij images and map pictures (no bus, no GL)
 #   frontel_scorer_gl       the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
-#   frontel_scorer_service  ScorerService: the replica and SCORE_REQUEST on the bus
-add_library(frontel_scorer block_cull.cc cpu_splatter.cc view_image_png.cc)
+#   frontel_scorer_service  ScorerService: the replica and SCORE_REQUEST on the bus;
+#                           RenderFollower: a task's pictures (report-renders)
+add_library(frontel_scorer block_cull.cc cpu_splatter.cc map_render.cc view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_imgcodecs)
+target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_core opencv_imgcodecs)
 
-add_library(frontel_scorer_service scorer_service.cc)
+add_library(frontel_scorer_service render_follower.cc scorer_service.cc)
 frontel_target_defaults(frontel_scorer_service)
 target_link_libraries(frontel_scorer_service PUBLIC frontel_scorer frontel::map_sync frontel::common)
 

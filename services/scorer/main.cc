@@ -9,6 +9,10 @@
 //     surfels blue, frontels red to yellow by depth) and its gain; the
 //     camera defaults to the paper's virtual sensor, the predicted volume to
 //     a 1.5 m cube on the point looked at.
+//   frontel-scorer report-renders --out DIR [--config FILE]
+//     follows the task on the bus (TASK_STATUS) with a map replica and writes
+//     its pictures into DIR: map_<i>.png (the map after view i), view_<i>_oij.png
+//     (the predicted o_ij of view i) and renders.md (render_follower.h)
 
 #include <cmath>
 #include <cstdio>
@@ -20,6 +24,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/common/geometry.h"
 #include "frontel/map/snapshot.h"
+#include "services/scorer/render_follower.h"
 #include "services/scorer/scorer_service.h"
 #include "services/scorer/view_image_png.h"
 
@@ -33,7 +38,9 @@ constexpr char kUsage[] =
     "       frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png\n"
     "                      [--roll DEG] [--volume-center X,Y,Z] [--volume-size M] [--config FILE]\n"
     "                      [--width PX --height PX --f PX --min-range M --max-range M]\n"
-    "           o_ij of one view of a map snapshot as a PNG, and its gain\n";
+    "           o_ij of one view of a map snapshot as a PNG, and its gain\n"
+    "       frontel-scorer report-renders --out DIR [--config FILE]\n"
+    "           follow the task on the bus and write its map and o_ij pictures into DIR\n";
 
 // --name X,Y,Z as a point; throws UsageError naming the option.
 Eigen::Vector3d Point(CommandLine& args, const std::string& name, const std::optional<Eigen::Vector3d>& fallback) {
@@ -101,9 +108,35 @@ int Image(int argc, char** argv) {
   return 0;
 }
 
+int ReportRenders(int argc, char** argv) {
+  constexpr char kRenders[] = "frontel-scorer-renders";
+  log::SetProcessName(kRenders);
+  CommandLine args(argc, argv, 2, {});
+  const std::string out = args.String("out", "");
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  args.Finish();
+  if (out.empty()) throw UsageError("--out DIR is required");
+  InstallStopSignals();
+  const auto params = system.ServiceParams<ScorerParams>(kProcess);
+  FRONTEL_LOG(Info) << "config " << system.source() << "\n"
+                    << config::ToString(params.report_renders, "services.frontel-scorer.report_renders");
+  Bus bus(system.EffectiveLcmUrl());
+  Heartbeat heartbeat(bus, system.channels.heartbeat, kRenders, system.bus.heartbeat_period_s);
+  RenderFollower follower(bus, system.channels, params, out, heartbeat.instance(), &heartbeat);
+  heartbeat.SetState(heartbeat_t::STATE_READY);
+  while (!StopRequested()) bus.SpinOnce(0.1);
+  heartbeat.SetState(heartbeat_t::STATE_STOPPING);
+  const auto& c = follower.counters();
+  std::printf("frontel-scorer report-renders: %lld map and %lld o_ij pictures in %s (%lld left out, %lld failed)\n",
+              static_cast<long long>(c.maps_written), static_cast<long long>(c.views_written), out.c_str(),
+              static_cast<long long>(c.missed), static_cast<long long>(c.failed));
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc > 1 && std::string(argv[1]) == "image") return Image(argc, argv);
+  if (argc > 1 && std::string(argv[1]) == "report-renders") return ReportRenders(argc, argv);
   CommandLine args(argc, argv, 1, {});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   args.Finish();

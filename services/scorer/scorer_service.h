@@ -35,6 +35,21 @@ namespace frontel::scorer {
 /// blocks split into culling cells of cull_cell_m (SplitIntoCells).
 std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m);
 
+/// services.frontel-scorer.report_renders: `frontel-scorer report-renders`
+/// (render_follower.h), not the scoring service.
+struct RenderFollowerParams {
+  int map_width = 480;  ///< map_<i>.png, pixels
+  int map_height = 360;
+  int threads = 1;      ///< cpu splatter threads (0: one per hardware thread); few, as the scoring runs beside
+
+  template <class V>
+  void Visit(V& v) {
+    v("map_width", map_width, "map picture width, pixels", config::InRange<int>(16, 4096));
+    v("map_height", map_height, "map picture height, pixels", config::InRange<int>(16, 4096));
+    v("threads", threads, "cpu splatter threads, 0: one per hardware thread", config::InRange<int>(0, 1024));
+  }
+};
+
 /// services.frontel-scorer in config/system.yaml.
 struct ScorerParams {
   int shard_index = 0;  ///< this scorer answers views with index mod num_shards == shard_index
@@ -49,6 +64,7 @@ struct ScorerParams {
   int max_views = 100000;       ///< larger requests are rejected
   int reply_cache_size = 64;    ///< answers kept for repeated request ids
   map::SyncClientParams sync;
+  RenderFollowerParams report_renders;  ///< frontel-scorer report-renders only
 
   template <class V>
   void Visit(V& v) {
@@ -71,6 +87,7 @@ struct ScorerParams {
     v("reply_cache_size", reply_cache_size, "answers kept for repeated request ids",
       config::InRange<int>(1, 100000));
     v("sync", sync, "map replica sync client");
+    v("report_renders", report_renders, "frontel-scorer report-renders: the map and o_ij pictures of a task");
   }
 
   /// Throws std::invalid_argument when shard_index >= num_shards.

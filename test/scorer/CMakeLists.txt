@@ -12,3 +12,5 @@ if(FRONTEL_WITH_GL)
 endif()
 frontel_add_test(scorer_image_cli_test SOURCES image_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
 add_dependencies(scorer_image_cli_test frontel-scorer)
+frontel_add_test(scorer_render_follower_test SOURCES render_follower_test.cc LIBS frontel_scorer_service frontel::map_sync
+                 opencv_imgcodecs LABELS unit TIMEOUT 60)
