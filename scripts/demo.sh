@@ -3,7 +3,8 @@
 # inside a private network namespace: the simulated NBV task (paper Sec. IV)
 # launched and supervised through frontel-sheriff with an embedded deputy
 # from config/procman/nbv.cfg (frontel-sim, -sensor, -tsdf, -map, -scorer,
-# lcm-logger and frontel-executive), then the report's location.
+# the scorer's render follower, lcm-logger, frontel-eval and
+# frontel-executive), then where the report, the renders and the figures are.
 #
 #   --scenario S   config/tasks/S.yaml (scenario1, scenario2; default scenario1)
 #   --method M     srp, rcp or rcv (default: the task's, srp)
@@ -64,7 +65,10 @@ end=$(date +%s)
 report=$(ls -d "$FRONTEL_RUN_DIR"/reports/*/ 2>/dev/null | tail -1)
 echo "--- demo wall time $((end - start)) s; bus log (no depth images) $FRONTEL_RUN_DIR/task.lcmlog"
 if [ -n "$report" ]; then
-  echo "--- report: ${report}report.md (report.json, unknown_voxels.png, map_*.png, view_*_oij.png)"
+  echo "--- report: ${report}report.md (report.json, unknown_voxels.png)"
+fi
+if [ -f "$FRONTEL_RUN_DIR/renders/renders.md" ]; then
+  echo "--- renders: $FRONTEL_RUN_DIR/renders/renders.md (map_<i>.png after each view, view_<i>_oij.png of each chosen view)"
 fi
 if [ -f "$FRONTEL_RUN_DIR/eval/eval.md" ]; then
   echo "--- reconstruction figures: $FRONTEL_RUN_DIR/eval/eval.md (eval.json; offline: frontel-eval offline $FRONTEL_RUN_DIR/eval/eval_input.lcmlog)"

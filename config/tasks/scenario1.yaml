@@ -1,8 +1,22 @@
-# NBV task on scenario 1 (paper Sec. IV-A): the POIs are the scene's
-# (config/scenes/scenario1.yaml, three POIs of radius 0.2 m), the paper's
+# NBV task on scenario 1 (paper Sec. IV-A): three POIs of radius 0.2 m on
+# the objects of config/scenes/scenario1.yaml, the paper's
 # 960 views per POI at 0.8 m, 560x540 at F = 528, stop below 0.002 m^2
 # (SRP/RCP) or 237 voxels (RCV), or after 10 views.
-scene: scenario1
+scene: scenario1              # the simulated world of `./frontel demo` (frontel-sim, frontel-eval)
+# The cell as the robot knows it, written out here because the executive
+# never reads the simulator's scene: the POIs and the fixed obstacles the
+# planner keeps the arm out of (boxes by centre and edges, the floor's top).
+# They are the numbers of config/scenes/scenario1.yaml, which frontel-sim and
+# frontel-eval load (test/sim/task_scene_test checks they agree within 1 mm).
+pois:
+  - {name: mug, center: [0.80, -0.25, 0.80], radius_m: 0.2}
+  - {name: l_block, center: [0.85, 0.25, 0.82], radius_m: 0.2}
+  - {name: bowl, center: [0.20, 0.85, 0.78], radius_m: 0.2}
+fixtures:
+  floor_z_m: 0.0
+  boxes:
+    - {name: table_front, size: [0.5, 1.0, 0.75], center: [0.85, 0.0, 0.375]}
+    - {name: table_left, size: [1.0, 0.5, 0.75], center: [0.1, 0.85, 0.375]}
 method: srp                  # srp | rcp | rcv (./frontel demo --method M)
 max_iterations: 10
 min_gain_m2: 0.002

@@ -1,7 +1,22 @@
-# NBV task on scenario 2 (paper Sec. IV-A): the POIs are the scene's
-# (config/scenes/scenario2.yaml, four POIs of different sizes); the paper's
+# NBV task on scenario 2 (paper Sec. IV-A): four POIs of different sizes on
+# the object groups of config/scenes/scenario2.yaml; the paper's
 # views, virtual sensor and stop rule as in scenario1.yaml.
-scene: scenario2
+scene: scenario2              # the simulated world of `./frontel demo` (frontel-sim, frontel-eval)
+# The cell as the robot knows it, written out here because the executive
+# never reads the simulator's scene: the POIs and the fixed obstacles the
+# planner keeps the arm out of (boxes by centre and edges, the floor's top).
+# They are the numbers of config/scenes/scenario2.yaml, which frontel-sim and
+# frontel-eval load (test/sim/task_scene_test checks they agree within 1 mm).
+pois:
+  - {name: boxes_and_mug, center: [0.82, -0.22, 0.82], radius_m: 0.25}
+  - {name: shelf, center: [0.92, 0.28, 0.91], radius_m: 0.30}
+  - {name: bowl_and_ball, center: [0.15, 0.84, 0.79], radius_m: 0.20}
+  - {name: l_block, center: [-0.20, 0.85, 0.79], radius_m: 0.12}
+fixtures:
+  floor_z_m: 0.0
+  boxes:
+    - {name: table_front, size: [0.5, 1.0, 0.75], center: [0.85, 0.0, 0.375]}
+    - {name: table_left, size: [1.0, 0.5, 0.75], center: [0.1, 0.85, 0.375]}
 method: srp                  # srp | rcp | rcv (./frontel demo --method M)
 max_iterations: 10
 min_gain_m2: 0.002

@@ -30,7 +30,6 @@
 #include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
-#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::executive {
 namespace {
@@ -76,10 +75,9 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   TaskWorld world;
   world.robot = setup.robot.get();
   world.X_FC = setup.robot_params.HandEye();
-  const sim::Scene scene = sim::LoadScene(task.scene_file);
-  world.fixtures = SceneFixtures(scene, setup.params.floor_z_m);
+  world.fixtures = FixtureBoxes(task.fixtures);
   world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
-  FRONTEL_LOG(Info) << "task " << task.task_id << ": scene " << task.scene_file << ", " << task.pois.size()
+  FRONTEL_LOG(Info) << "task " << task.task_id << ": " << task.pois.size()
                     << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures\n"
                     << config::ToString(task, "task");
   NbvTask nbv(bus, setup.system.channels, task, setup.params, std::move(world), heartbeat.instance());
@@ -175,7 +173,7 @@ int Main(int argc, char** argv) {
     const TaskSpec task = LoadTask(task_file);
     InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
     CollisionChecker checker(*setup.robot, setup.params.collision);
-    checker.SetFixtures(SceneFixtures(sim::LoadScene(task.scene_file), setup.params.floor_z_m));
+    checker.SetFixtures(FixtureBoxes(task.fixtures));
     Eigen::VectorXd q0 = Eigen::VectorXd::Zero(setup.robot->num_joints());
     if (!task.start_positions_rad.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(task.start_positions_rad.data(), q0.size());
     int index = 0, reachable = 0, free = 0;

@@ -65,6 +65,7 @@ struct NbvTask::Impl {
   std::map<int64_t, std::map<int32_t, score_result_t>> results;  // request id -> shard -> result
   std::map<int64_t, int64_t> delta_versions;                     // delta id -> map version
   int64_t map_version = -1;
+  int64_t map_size_version = -1, map_surfels = -1, map_frontels = -1;  // the latest MAP_STATUS's counts
   std::deque<collision_map_t> collision_maps;  // the latest few, oldest first
   int64_t collision_map_in_use = -1;
   // Task control.
@@ -77,13 +78,15 @@ struct NbvTask::Impl {
   int candidates_tried = 0;
   float planning_s = 0;
   int64_t unknown = -1;
+  int64_t shown_map_version = -1;  // the map version holding the last completed view
+  std::optional<size_t> target;     // the candidate being moved to or observed from
+  int64_t target_map_version = -1;  // the map version it was scored on
   // Motion.
   std::unique_ptr<InverseKinematics> ik;
   std::unique_ptr<CollisionChecker> checker;
   std::unique_ptr<Planner> planner;
   std::vector<Eigen::VectorXd> arm_configurations;  // where the arm has been (self filter)
   std::set<int64_t> contact_trajectories;
-  std::unique_ptr<map::SyncClientNode> replica;
   Stopwatch wall;
 };
 
@@ -121,6 +124,11 @@ NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, Executiv
   m.subscriptions.push_back(
       bus_.Subscribe<map_status_t>(channels_.map_status, [&m](const map_status_t& s, const MessageInfo&) {
         m.map_version = std::max(m.map_version, s.map_version);
+        if (s.map_version >= m.map_size_version) {
+          m.map_size_version = s.map_version;
+          m.map_surfels = s.num_surfels;
+          m.map_frontels = s.num_frontels;
+        }
         for (int i = 0; i < s.num_applied && i < static_cast<int>(s.applied_delta_ids.size()); ++i) {
           m.delta_versions[s.applied_delta_ids[i]] = s.applied_versions[i];
         }
@@ -151,7 +159,6 @@ NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, Executiv
         m.last_command_id = c.command_id;
       }));
   m.status_timer = bus_.AddTimer(params_.status_period_s, [this] { PublishStatus(impl_->state, impl_->message); });
-  m.replica = std::make_unique<map::SyncClientNode>(bus_, channels_, map::SyncClientParams{}, instance_id_ + "/replica");
 }
 
 NbvTask::~NbvTask() {
@@ -189,6 +196,23 @@ void NbvTask::PublishStatus(int8_t state, const std::string& message) {
   s.planning_time_s = m.planning_s;
   s.unknown_voxels_in_pois = m.unknown;
   s.message = message;
+  s.pois = PoisToLcm(task_.pois);
+  s.num_pois = static_cast<int32_t>(s.pois.size());
+  s.map_version = m.shown_map_version;
+  s.target_X_WC = PoseToLcm(Eigen::Isometry3d::Identity());
+  if (m.target && *m.target < candidates_.size()) {
+    // What a viewer (and frontel-scorer report-renders) shows of the view being taken.
+    const Candidate& c = candidates_[*m.target];
+    s.has_target = true;
+    s.target_view = static_cast<int32_t>(*m.target);
+    s.target_poi = c.poi_name;
+    s.target_gain = c.gain;
+    s.target_X_WC = PoseToLcm(c.view.X_WC);
+    s.target_intrinsics = CameraToLcm(task_.virtual_camera.Camera());
+    for (int i = 0; i < 3; ++i) s.target_volume_center_W[i] = c.volume_center_W[i];
+    s.target_volume_size_m = static_cast<float>(predicted_volume_m_);
+    s.target_map_version = m.target_map_version;
+  }
   bus_.Publish(channels_.task_status, s);
 }
 
@@ -477,6 +501,8 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
       ++record->failures[FailureKind(plan.failure)];
       continue;
     }
+    m.target = index;
+    m.target_map_version = progress_.map_version;  // what the candidates were scored on
     PublishStatus(task_status_t::STATE_MOVING, "view " + std::to_string(index) + " of " + c.poi_name);
     double execution_s = 0;
     const std::string failure = Execute(plan.path, &execution_s);
@@ -497,6 +523,7 @@ bool NbvTask::MoveToBest(IterationRecord* record, bool* below_threshold) {
   }
   record->phase_s["ik"] = ik_s;
   record->phase_s["planning"] = planning_s;
+  if (record->chosen_view < 0) m.target.reset();
   return record->chosen_view >= 0;
 }
 
@@ -529,19 +556,14 @@ request_ack_t NbvTask::Observe(int64_t request_id, int64_t after_utime, const Ei
   }
 }
 
-void NbvTask::Evaluate(IterationRecord* record, int64_t map_version) {
-  Impl& m = *impl_;
-  if (!m.replica->SyncUntil(map_version, params_.map_version_timeout_s)) {
-    FRONTEL_LOG(Warn) << "map replica did not reach version " << map_version << ": no evaluation this view";
-    return;
-  }
-  const auto counts = m.replica->client().Counts();
-  record->surfels = counts.surfels;
-  record->frontels = counts.frontels;
-  if (!progress_.run_folder.empty()) {
-    RenderMapPng(m.replica->client().blocks(), task_.pois, params_.render_width, params_.render_height,
-                 (fs::path(progress_.run_folder) / ("map_" + std::to_string(record->iteration) + ".png")).string());
-  }
+void NbvTask::RecordMapSize(IterationRecord* record, int64_t map_version) {
+  const Impl& m = *impl_;
+  // WaitMapVersion saw the MAP_STATUS listing the step's delta, so the
+  // latest counts are of that version or a later one (none comes before
+  // the next OBSERVE).
+  if (m.map_size_version < map_version) return;
+  record->surfels = m.map_surfels;
+  record->frontels = m.map_frontels;
 }
 
 void NbvTask::Save() {
@@ -608,9 +630,7 @@ void NbvTask::Initialise() {
   progress_.initial_unknown_voxels = ack.unknown_voxels_in_pois;
   m.unknown = ack.unknown_voxels_in_pois;
   UseCollisionMap(ack.request_id);
-  IterationRecord first;
-  first.iteration = 0;
-  Evaluate(&first, progress_.map_version);
+  m.shown_map_version = progress_.map_version;
   progress_.initialised = true;
   Save();
   std::printf("frontel-executive: task %s (%s): first view: %ld unknown voxels in %zu POIs\n",
@@ -652,6 +672,9 @@ TaskProgress NbvTask::Run(bool resume) {
   fs::create_directories(progress_.run_folder);
   try {
     if (!progress_.initialised) Initialise();
+    if (m.shown_map_version < 0) {
+      m.shown_map_version = progress_.iterations.empty() ? progress_.map_version : progress_.iterations.back().map_version;
+    }
     BuildCandidates();
     while (static_cast<int>(progress_.iterations.size()) < task_.max_iterations) {
       while (m.paused) SpinOrAbort([&] { return !m.paused; }, 1.0, "TASK_COMMAND resume");
@@ -697,13 +720,6 @@ TaskProgress NbvTask::Run(bool resume) {
         progress_.stop_reason += ")";
         break;
       }
-      {
-        // What the chosen view was predicted to see (o_ij on the map it was scored on).
-        const Candidate& c = candidates_[static_cast<size_t>(record.chosen_view)];
-        RenderViewPng(m.replica->client().blocks(), task_.virtual_camera.Camera(), c.view.X_WC, c.volume_center_W,
-                      predicted_volume_m_,
-                      (fs::path(progress_.run_folder) / ("view_" + std::to_string(record.iteration) + "_oij.png")).string());
-      }
       PublishStatus(task_status_t::STATE_OBSERVING, "view " + std::to_string(record.iteration));
       const Stopwatch observe_clock;
       int64_t rest_utime = 0;
@@ -720,8 +736,10 @@ TaskProgress NbvTask::Run(bool resume) {
       record.map_version = progress_.map_version = WaitMapVersion(ack.delta_id);
       UseCollisionMap(ack.request_id);
       record.phase_s["map"] = map_clock.ElapsedSeconds();
-      Evaluate(&record, record.map_version);
+      RecordMapSize(&record, record.map_version);
       progress_.iterations.push_back(record);
+      m.target.reset();
+      m.shown_map_version = record.map_version;
       Save();
       std::printf(
           "frontel-executive: view %d/%d  best gain %.5g  view %d (%s) gain %.5g  tried %d  planning %.2f s  "
@@ -750,27 +768,6 @@ TaskProgress NbvTask::Run(bool resume) {
     throw;
   }
   return progress_;
-}
-
-std::vector<FixtureBox> SceneFixtures(const sim::Scene& scene, double floor_z_m) {
-  std::vector<FixtureBox> boxes;
-  for (const auto& object : scene.objects) {
-    if (!object.is_table || object.mesh.vertices.empty()) continue;
-    Eigen::AlignedBox3d box;
-    for (const auto& v : object.mesh.vertices) box.extend(object.X_WO * v.cast<double>());
-    if (box.sizes().z() < 0.02) continue;  // the floor plane: added below as a slab
-    FixtureBox b;
-    b.name = object.name;
-    b.X_WB.translation() = box.center();
-    b.size = box.sizes();
-    boxes.push_back(b);
-  }
-  FixtureBox floor;
-  floor.name = "floor";
-  floor.X_WB.translation() = Eigen::Vector3d(0, 0, floor_z_m - 0.05);
-  floor.size = Eigen::Vector3d(10, 10, 0.1);
-  boxes.push_back(floor);
-  return boxes;
 }
 
 }  // namespace frontel::executive

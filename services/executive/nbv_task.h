@@ -6,7 +6,7 @@
 // (ARM_TRAJECTORY / ARM_STATUS), OBSERVE, and the stop rule.
 //
 // Written as straight-line steps that spin the bus while they wait, so
-// handlers (status, heartbeat, map replica) keep running and the code reads
+// handlers (status, heartbeat) keep running and the code reads
 // like the paper's loop. Every request has a timeout and retries with the
 // same id (responders are idempotent); progress is saved after every
 // completed step, so a restarted executive carries on from there.
@@ -26,7 +26,6 @@
 #include "frontel/common/system_config.h"
 #include "frontel/common/view_sampling.h"
 #include "frontel/joint_state_t.hpp"
-#include "frontel/map/map_node.h"
 #include "frontel/map_status_t.hpp"
 #include "frontel/request_ack_t.hpp"
 #include "frontel/score_result_t.hpp"
@@ -35,7 +34,6 @@
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/executive/task_config.h"
 #include "services/executive/task_progress.h"
-#include "frontel/sim_world/scene.h"
 
 namespace frontel::executive {
 
@@ -43,7 +41,7 @@ namespace frontel::executive {
 struct TaskWorld {
   const robot::RobotModel* robot = nullptr;
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();  ///< hand-eye
-  std::vector<FixtureBox> fixtures;                        ///< tables and floor
+  std::vector<FixtureBox> fixtures;                        ///< tables and floor (FixtureBoxes of the task)
   /// frontel-tsdf's volume (services.frontel-tsdf.volume): the views are
   /// predicted in the volume it will hold there. Empty: only the task's
   /// predicted_volume_m, centred on the POI.
@@ -104,7 +102,8 @@ class NbvTask {
                                const std::function<void()>& send, const char* what);
   int64_t WaitMapVersion(int64_t delta_id);
   void UseCollisionMap(int64_t observe_request_id);
-  void Evaluate(IterationRecord* record, int64_t map_version);
+  /// The map's size after a step, from the MAP_STATUS that listed its delta.
+  void RecordMapSize(IterationRecord* record, int64_t map_version);
   Eigen::VectorXd CurrentJoints(int64_t* utime = nullptr);
   void BuildCandidates();
   void Save();
@@ -123,8 +122,5 @@ class NbvTask {
   double predicted_volume_m_ = 0;  ///< edge of the volume each view is scored in
   std::unique_ptr<Impl> impl_;
 };
-
-/// Fixture boxes for a scene's tables (their bounding boxes in W) and the floor.
-std::vector<FixtureBox> SceneFixtures(const sim::Scene& scene, double floor_z_m);
 
 }  // namespace frontel::executive

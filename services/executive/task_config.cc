@@ -1,9 +1,11 @@
 #include "services/executive/task_config.h"
 
+#include <Eigen/Geometry>
+#include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "frontel/common/config.h"
-#include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::executive {
 
@@ -25,30 +27,59 @@ int8_t TaskSpec::Method() const {
   return score_request_t::METHOD_RCV;
 }
 
+namespace {
+
+/// Keys LoadTask needs from the file itself: defaults would be a cell that
+/// is not the user's (a missing table is a collision the planner never sees).
+void RequireKeys(const YAML::Node& root, const std::string& file) {
+  auto require = [&](const YAML::Node& node, const std::string& at, const char* key, const char* what) {
+    const YAML::Node child = node.IsMap() ? node[key] : YAML::Node();
+    if (!child.IsDefined() || child.IsNull()) {
+      throw config::ConfigError(file + ": " + config::internal::JoinPath(at, key), std::string("required: ") + what);
+    }
+  };
+  require(root, "", "pois", "the points of interest (name, center, radius_m), at least one");
+  if (!root["pois"].IsSequence() || root["pois"].size() == 0) {
+    throw config::ConfigError(file + ": pois", "expected a list of at least one POI");
+  }
+  for (size_t i = 0; i < root["pois"].size(); ++i) {
+    require(root["pois"][i], "pois[" + std::to_string(i) + "]", "center", "the sphere's centre in W, m");
+    require(root["pois"][i], "pois[" + std::to_string(i) + "]", "radius_m", "the sphere's radius, m");
+  }
+  require(root, "", "fixtures",
+          "the cell's fixed obstacles as the robot knows them: {floor_z_m: Z, boxes: [{name, size, center}, ..]}");
+  const YAML::Node fixtures = root["fixtures"];
+  require(fixtures, "fixtures", "floor_z_m", "the height of the floor's top in W, m");
+  require(fixtures, "fixtures", "boxes", "the cell's fixed boxes (tables); [] for none");
+  const YAML::Node boxes = fixtures["boxes"];
+  for (size_t i = 0; boxes.IsSequence() && i < boxes.size(); ++i) {
+    const std::string at = "fixtures.boxes[" + std::to_string(i) + "]";
+    require(boxes[i], at, "size", "the box's edges, m");
+    require(boxes[i], at, "center", "the box's centre in W, m");
+  }
+}
+
+}  // namespace
+
 TaskSpec LoadTask(const std::string& file) {
   namespace fs = std::filesystem;
   TaskSpec task;
   try {
-    task = config::Load<TaskSpec>(config::LoadYamlFile(file), "");
+    const YAML::Node root = config::LoadYamlFile(file);
+    task = config::Load<TaskSpec>(root, "");
+    RequireKeys(root, file);
   } catch (const config::ConfigError& e) {
+    if (e.key_path().rfind(file + ": ", 0) == 0) throw;
     throw config::ConfigError(file + ": " + e.key_path(), std::string(e.what()).substr(e.key_path().size() + 11));
   }
   if (task.task_id.empty()) task.task_id = fs::path(file).stem().string();
-  const bool is_path = task.scene.find('/') != std::string::npos || fs::path(task.scene).has_extension();
-  if (is_path) {
-    const fs::path p(task.scene);
-    task.scene_file = p.is_absolute() ? p.string() : (fs::path(file).parent_path() / p).string();
-  } else {
-    task.scene_file = (fs::path(sim::FindSceneDir()) / (task.scene + ".yaml")).string();
-  }
-  if (!fs::exists(task.scene_file)) {
-    throw config::ConfigError(file + ": scene", "no scene file " + task.scene_file);
-  }
-  if (task.pois.empty()) {
-    for (const auto& p : sim::LoadScene(task.scene_file).pois) {
-      task.pois.push_back(TaskPoi{p.name, p.center_W, p.radius_m});
+  std::set<std::string> names;
+  for (size_t i = 0; i < task.fixtures.boxes.size(); ++i) {
+    const std::string& name = task.fixtures.boxes[i].name;
+    if (!names.insert(name).second || name == "floor") {
+      throw config::ConfigError(file + ": fixtures.boxes[" + std::to_string(i) + "].name",
+                                "'" + name + "' is taken (names are unique; \"floor\" is the floor's)");
     }
-    if (task.pois.empty()) throw config::ConfigError(file + ": pois", "neither the task nor its scene has POIs");
   }
   try {
     task.virtual_camera.Camera().Validate();
@@ -65,6 +96,28 @@ TaskSpec LoadTask(const std::string& file) {
     throw config::ConfigError(file + ": views", "min_latitude_rad must be below max_latitude_rad");
   }
   return task;
+}
+
+std::vector<FixtureBox> FixtureBoxes(const TaskFixtures& fixtures) {
+  std::vector<FixtureBox> boxes;
+  for (const auto& b : fixtures.boxes) {
+    const Eigen::Vector3d rpy = b.rpy_deg * (M_PI / 180);
+    FixtureBox box;
+    box.name = b.name;
+    box.X_WB.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+    box.X_WB.translation() = b.center_W;
+    box.size = b.size;
+    boxes.push_back(box);
+  }
+  FixtureBox floor;
+  floor.name = "floor";
+  floor.X_WB.translation() = Eigen::Vector3d(0, 0, fixtures.floor_z_m - 0.05);
+  floor.size = Eigen::Vector3d(10, 10, 0.1);
+  boxes.push_back(floor);
+  return boxes;
 }
 
 std::vector<poi_t> PoisToLcm(const std::vector<TaskPoi>& pois) {

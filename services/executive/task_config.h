@@ -51,6 +51,40 @@ struct TaskPoi {
   }
 };
 
+/// A fixed obstacle of the cell as the robot knows it (a table): a box by
+/// its centre, orientation and edges.
+struct TaskBox {
+  std::string name;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();      ///< edges along the box's own x, y, z, m
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();  ///< centre in W, m
+  /// Roll, pitch, yaw about fixed x, y, z (R = Rz Ry Rx, as URDF), degrees.
+  Eigen::Vector3d rpy_deg = Eigen::Vector3d::Zero();
+
+  template <class V>
+  void Visit(V& v) {
+    v("name", name, "label in collision reports", config::NonEmpty());
+    v("size", size, "edges along the box's x, y, z, m", config::Check<Eigen::Vector3d>([](const Eigen::Vector3d& e) {
+        return (e.array() > 0).all() ? std::string() : std::string("every edge must be > 0");
+      }));
+    v("center", center_W, "box centre in W, m");
+    v("rpy_deg", rpy_deg, "orientation: roll, pitch, yaw about fixed x, y, z, degrees");
+  }
+};
+
+/// The cell's fixed obstacles, which the planner keeps the arm out of from
+/// the start (before anything is observed): the lab's description of its
+/// cell, not the simulator's scene.
+struct TaskFixtures {
+  double floor_z_m = 0.0;        ///< height of the floor's top in W, m (a 10 x 10 m slab below it)
+  std::vector<TaskBox> boxes;    ///< tables and other fixed boxes
+
+  template <class V>
+  void Visit(V& v) {
+    v("floor_z_m", floor_z_m, "height of the floor's top in W, m");
+    v("boxes", boxes, "fixed boxes of the cell (tables): name, size, center, rpy_deg");
+  }
+};
+
 /// A box of space known to be empty (e.g. the robot's own cell).
 struct FreeBox {
   Eigen::Vector3d min_W = Eigen::Vector3d::Zero();
@@ -66,8 +100,12 @@ struct FreeBox {
 /// A task file.
 struct TaskSpec {
   std::string task_id;          ///< "" = the file's name without extension
-  std::string scene;            ///< scene name (config/scenes/NAME.yaml) or path: POIs, fixtures, ground truth
-  std::vector<TaskPoi> pois;    ///< empty = the scene's POIs
+  /// The simulated world the demo runs this task in (config/scenes/NAME.yaml,
+  /// for frontel-sim and frontel-eval); a label only to the executive, which
+  /// never reads it ("" for a real cell).
+  std::string scene;
+  std::vector<TaskPoi> pois;    ///< at least one
+  TaskFixtures fixtures;        ///< required: the cell's tables and floor
   std::string method = "srp";  ///< srp | rcp | rcv
   int max_iterations = 10;      ///< views taken at most (paper: 10)
   double min_gain_m2 = 0.002;   ///< stop below this best gain, SRP and RCP (paper)
@@ -97,9 +135,9 @@ struct TaskSpec {
   template <class V>
   void Visit(V& v) {
     v("task_id", task_id, "name of the task in TASK_STATUS and the report (\"\" = file name)");
-    v("scene", scene, "scene name under config/scenes or a path: POIs, known fixtures, ground truth",
-      config::NonEmpty());
-    v("pois", pois, "points of interest (empty: the scene's)");
+    v("scene", scene, "the simulated world of the demo (config/scenes/NAME.yaml); not read by the executive");
+    v("pois", pois, "points of interest: name, center, radius_m (at least one)");
+    v("fixtures", fixtures, "the cell's fixed obstacles: floor_z_m and boxes (required)");
     v("method", method, "view scoring: srp (surfel rendering), rcp or rcv (ray casting)",
       config::OneOf({"srp", "rcp", "rcv"}));
     v("max_iterations", max_iterations, "views taken at most", config::InRange<int>(1, 1000));
@@ -122,14 +160,18 @@ struct TaskSpec {
       config::InRange<int>(1, 1000000));
   }
 
-  std::string scene_file;  ///< `scene` resolved to a file (LoadTask)
-
   int8_t Method() const;
   double MinGain() const { return method == "rcv" ? min_gain_voxels : min_gain_m2; }
 };
 
-/// Loads a task file; `scene` resolves against config/scenes. Throws config::ConfigError.
+/// Loads a task file. Throws config::ConfigError naming the file and key
+/// (also when `pois` or `fixtures` is missing: the executive has no other
+/// source for them).
 TaskSpec LoadTask(const std::string& file);
+
+/// The collision checker's boxes for the task's fixtures: its boxes, then
+/// the floor as a 10 x 10 x 0.1 m slab whose top is at floor_z_m.
+std::vector<FixtureBox> FixtureBoxes(const TaskFixtures& fixtures);
 
 /// services.frontel-executive.
 struct ExecutiveParams {
@@ -146,13 +188,9 @@ struct ExecutiveParams {
   double arm_timeout_margin_s = 10.0;   ///< beyond the trajectory's duration
   double joint_state_timeout_s = 5.0;
   int score_shards = 1;  ///< SRP answers expected per request (services.frontel-scorer.num_shards)
-  double floor_z_m = 0.0;  ///< the floor's top (a fixture)
   std::string state_dir = "/tmp/frontel-executive";   ///< resume state per task
   std::string report_dir = "/tmp/frontel-reports";    ///< a folder per run
   double status_period_s = 1.0;
-  /// Report: the map renders' camera.
-  int render_width = 480;
-  int render_height = 360;
 
   template <class V>
   void Visit(V& v) {
@@ -176,12 +214,9 @@ struct ExecutiveParams {
       config::Positive<double>());
     v("joint_state_timeout_s", joint_state_timeout_s, "wait for JOINT_STATE, s", config::Positive<double>());
     v("score_shards", score_shards, "SRP scorer shards answering each request", config::InRange<int>(1, 1024));
-    v("floor_z_m", floor_z_m, "height of the floor's top, m");
     v("state_dir", state_dir, "task progress for resuming after a restart", config::NonEmpty());
     v("report_dir", report_dir, "task reports, one folder per run", config::NonEmpty());
     v("status_period_s", status_period_s, "TASK_STATUS period, s", config::Positive<double>());
-    v("render_width", render_width, "map render width, pixels", config::InRange<int>(16, 4096));
-    v("render_height", render_height, "map render height, pixels", config::InRange<int>(16, 4096));
   }
 };
 

@@ -7,12 +7,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unordered_map>
 
-#include "frontel/common/geometry.h"
 #include "frontel/common/machine.h"
-#include "services/scorer/cpu_splatter.h"
-#include "services/scorer/view_image_png.h"
 
 namespace frontel::executive {
 namespace {
@@ -62,103 +58,7 @@ void PlotUnknownVoxels(const TaskProgress& p, const std::string& file) {
   if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write " + file);
 }
 
-bool NearPoi(const Eigen::Vector3d& p, const std::vector<TaskPoi>& pois, double margin_m) {
-  for (const auto& poi : pois) {
-    if ((p - poi.center_W).norm() <= poi.radius_m + margin_m) return true;
-  }
-  return false;
-}
-
-/// The map's elements as the scorer's disks; frontels only where keep_frontel says.
-template <class Keep>
-std::vector<scorer::DiskBlock> DiskBlocksOf(const map::SyncClient::ReplicaBlocks& blocks, const Keep& keep_frontel) {
-  std::vector<scorer::DiskBlock> out;
-  for (const auto& [key, block] : blocks) {
-    scorer::DiskBlock b;
-    b.key = key;
-    for (int kind = 0; kind < 2; ++kind) {
-      for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
-        if (kind == 1 && !keep_frontel(e)) continue;
-        scorer::Disk d;
-        d.p_W = e.position_W;
-        d.n_W = e.normal_W;
-        d.radius_m = e.radius_m;
-        d.frontel = kind == 1;
-        b.disks.push_back(d);
-      }
-    }
-    if (b.disks.empty()) continue;
-    scorer::ComputeBounds(&b);
-    out.push_back(std::move(b));
-  }
-  return out;
-}
-
 }  // namespace
-
-void RenderViewPng(const map::SyncClient::ReplicaBlocks& blocks, const PinholeCamera& camera,
-                   const Eigen::Isometry3d& X_WC, const Eigen::Vector3d& volume_center_W, double volume_size_m,
-                   const std::string& file) {
-  scorer::View view;
-  view.X_WC = X_WC;
-  view.volume_center_W = volume_center_W;
-  view.volume_size_m = volume_size_m;
-  const scorer::CpuSplatter splatter(camera, 0);
-  const auto disk_blocks = DiskBlocksOf(blocks, [](const map::Element&) { return true; });
-  scorer::WriteViewImagePng(splatter.Render(disk_blocks, view, true), file, camera.min_range_m, camera.max_range_m);
-}
-
-void RenderMapPng(const map::SyncClient::ReplicaBlocks& blocks, const std::vector<TaskPoi>& pois, int width,
-                  int height, const std::string& file) {
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  double spread = 0;
-  for (const auto& p : pois) centroid += p.center_W / static_cast<double>(pois.size());
-  for (const auto& p : pois) spread = std::max(spread, (p.center_W - centroid).norm() + p.radius_m);
-  // From behind the arm base side, above: the view of the paper's Fig. 6.
-  const Eigen::Vector3d eye = centroid + Eigen::Vector3d(-0.55, -0.45, 0.7).normalized() * (1.0 + 2.2 * spread);
-  PinholeCamera camera;
-  camera.width = width;
-  camera.height = height;
-  camera.fx = camera.fy = width / (2 * std::tan(25.0 * M_PI / 180));
-  camera.cx = (width - 1) / 2.0;
-  camera.cy = (height - 1) / 2.0;
-  camera.min_range_m = 0.05;
-  camera.max_range_m = 20;
-  // Frontels away from the POIs (the edges of what was ever seen) would hide the scene.
-  const std::vector<scorer::DiskBlock> disk_blocks = DiskBlocksOf(
-      blocks, [&](const map::Element& e) { return NearPoi(e.position_W.cast<double>(), pois, 0.05); });
-  scorer::View view;
-  view.X_WC = LookAt(eye, centroid);
-  view.volume_center_W = centroid;
-  view.volume_size_m = 1000;  // nothing clipped
-  const scorer::CpuSplatter splatter(camera, 0);
-  const scorer::ViewImage image = splatter.Render(disk_blocks, view, true);
-  cv::Mat out(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-  auto point = [&](int u, int v) {
-    return camera.Unproject(u, v, std::abs(image.o[static_cast<size_t>(v * width + u)]));
-  };
-  const Eigen::Vector3d light = Eigen::Vector3d(0.3, -0.5, -1).normalized();
-  for (int v = 0; v + 1 < height; ++v) {
-    for (int u = 0; u + 1 < width; ++u) {
-      const float o = image.o[static_cast<size_t>(v * width + u)];
-      if (o == 0) continue;
-      double shade = 0.7;
-      const float o_right = image.o[static_cast<size_t>(v * width + u + 1)];
-      const float o_down = image.o[static_cast<size_t>((v + 1) * width + u)];
-      if (o_right != 0 && o_down != 0) {
-        const Eigen::Vector3d p = point(u, v);
-        Eigen::Vector3d n = (point(u + 1, v) - p).cross(point(u, v + 1) - p);
-        if (n.norm() > 0) shade = 0.35 + 0.65 * std::abs(n.normalized().dot(light));
-      }
-      const cv::Vec3b colour = o > 0 ? cv::Vec3b(static_cast<uchar>(40 + 200 * shade), static_cast<uchar>(40 + 200 * shade),
-                                                 static_cast<uchar>(40 + 200 * shade))
-                                     : cv::Vec3b(static_cast<uchar>(20 * shade), static_cast<uchar>(130 * shade + 40),
-                                                 static_cast<uchar>(255 * shade));
-      out.at<cv::Vec3b>(v, u) = colour;
-    }
-  }
-  if (!cv::imwrite(file, out)) throw std::runtime_error("cannot write " + file);
-}
 
 void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string& folder) {
   using nlohmann::json;
@@ -224,12 +124,10 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
     md << "\n";
   }
   md << "\n## Unknown voxels in the POIs (paper Fig. 7)\n\n![unknown voxels](unknown_voxels.png)\n\n"
-     << "## Surfels (grey) and frontels (orange) after each view (paper Fig. 6, 8)\n\n";
-  md << "After the first view: ![map 0](map_0.png)\n\n";
-  for (const auto& r : p.iterations) {
-    md << "View " << r.iteration << ": predicted o_ij ![o_ij " << r.iteration << "](view_" << r.iteration
-       << "_oij.png) and the map after it ![map " << r.iteration << "](map_" << r.iteration << ".png)\n\n";
-  }
+     << "Renders of the surfels and frontels after each view (paper Fig. 6, 8: `map_<i>.png`) and of each "
+        "chosen view's predicted o_ij (Fig. 10: `view_<i>_oij.png`) are frontel-scorer report-renders' "
+        "(services/scorer/README.md), in its --out folder with its renders.md (the demo: "
+        "`$FRONTEL_RUN_DIR/renders/`).\n";
   if (!md) throw std::runtime_error("cannot write " + folder + "/report.md");
 }
 

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Services meet only on the bus (DESIGN.md §5): no service includes another
-# service's headers, and common/ and procman/ include none.
+# service's headers, and common/ and procman/ include none. The planner never
+# sees the simulator: the executive includes nothing of common/sim_world
+# (scenes, meshes, ground truth; its task file describes the cell).
 #
 #   test/architecture/service_edges_test.sh SOURCE_DIR
 #
@@ -18,13 +20,9 @@ ALLOWED=(
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
 )
 KNOWN=(
-  "executive -> frontel/map/map_node.h"          # a map replica for the report's renders
-  "executive -> frontel/map/sync_client.h"
   "executive -> frontel/tsdf/fusion.h"           # predicts the tsdf's volume with its code (SnappedCenter)
   "executive -> frontel/tsdf/tsdf_params.h"
   "executive -> frontel/tsdf/tsdf_volume.h"
-  "executive -> services/scorer/cpu_splatter.h"  # renders o_ij and the map for the report
-  "executive -> services/scorer/view_image_png.h"
   "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot
   "tsdf -> frontel/map/map_service.h"            # the map's wire codec and store for deltas
   "tsdf -> frontel/map/map_store.h"
@@ -70,6 +68,10 @@ for known in "${KNOWN[@]}"; do
     echo "GONE     $known: remove it from KNOWN in $0"
     failures=$((failures + 1))
   fi
+done
+for header in $(grep -rhoE '#include "frontel/sim_world/[A-Za-z0-9_/]+\.h"' services/executive | sed -E 's/#include "//; s/"$//' | sort -u); do
+  echo "FORBIDDEN executive -> $header: the planner never sees the simulator (the task file describes the cell)"
+  failures=$((failures + 1))
 done
 echo "service_edges_test: $(grep -c . <<<"$edges") cross-service includes, ${#KNOWN[@]} known (issue 16), $failures failures"
 [ "$failures" -eq 0 ]

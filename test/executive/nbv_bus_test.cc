@@ -3,7 +3,9 @@
 // frontel-sheriff and config/procman/nbv.cfg, on the small scene with a
 // 128^3 volume and few views. The task completes, the simulator reports no
 // contact with the true scene, frontel-eval's completeness rises over the
-// views (and comes out the same offline from what it recorded); and a
+// views (and comes out the same offline from what it recorded),
+// frontel-scorer report-renders writes the map after every view and each
+// chosen view's o_ij; and a
 // task whose executive is killed (and whose scorer dies) carries on from its
 // last completed view.
 
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/system_config.h"
@@ -114,6 +117,32 @@ void ExpectEvaluation(const std::string& dir) {
   EXPECT_EQ(offline.at("per_view"), live.at("per_view")) << "offline figures differ from the live ones";
 }
 
+/// frontel-scorer report-renders' pictures: the map after the first view and
+/// after each view taken, and the o_ij of each view taken.
+void ExpectRenders(const std::string& dir, const nlohmann::json& report) {
+  ASSERT_FALSE(report.is_null());
+  const size_t views = report.at("per_iteration").size();
+  for (size_t i = 0; i <= views; ++i) {
+    const std::string map = dir + "/renders/map_" + std::to_string(i) + ".png";
+    ASSERT_TRUE(fs::exists(map)) << map;
+    EXPECT_GT(fs::file_size(map), 1000u) << map;
+    if (i == 0) continue;
+    const std::string oij = dir + "/renders/view_" + std::to_string(i) + "_oij.png";
+    ASSERT_TRUE(fs::exists(oij)) << oij;
+    EXPECT_GT(fs::file_size(oij), 100u) << oij;
+  }
+  EXPECT_FALSE(fs::exists(dir + "/renders/map_" + std::to_string(views + 1) + ".png"));
+  std::ifstream in(dir + "/renders/renders.md");
+  std::stringstream md;
+  md << in.rdbuf();
+  EXPECT_NE(md.str().find("](view_" + std::to_string(views) + "_oij.png)"), std::string::npos) << md.str();
+  EXPECT_EQ(md.str().find("not drawn"), std::string::npos) << "a picture was left out:\n" << md.str();
+  // The executive's own report no longer draws them.
+  for (const auto& entry : fs::directory_iterator(dir + "/reports")) {
+    EXPECT_FALSE(fs::exists(entry.path() / "map_0.png")) << entry.path();
+  }
+}
+
 TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises) {
   FRONTEL_REQUIRE_ISOLATED_NETWORK();
   const std::string dir = PrepareRun("sheriff");
@@ -135,6 +164,7 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   ASSERT_EQ(status, 0) << "the sheriff's script failed or timed out";
   ExpectCompletedWithoutContact(ReadReport(dir));
   ExpectEvaluation(dir);
+  ExpectRenders(dir, ReadReport(dir));
   ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
   EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
   EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";

@@ -2,7 +2,8 @@
 // the arm, the tsdf and the scorer, and a real map server: a lost
 // SCORE_RESULT is retried with the same request id, an infeasible best
 // candidate gives way to the next, progress is saved and a new executive
-// resumes from it, and a report is written.
+// resumes from it, a report is written, and TASK_STATUS shows the view
+// being taken (what frontel-scorer report-renders renders).
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -22,7 +23,6 @@
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "services/executive/nbv_task.h"
-#include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
@@ -186,8 +186,6 @@ class NbvTaskTest : public ::testing::Test {
     params_.map_version_timeout_s = 5;
     params_.state_dir = dir_ + "/state";
     params_.report_dir = dir_ + "/reports";
-    params_.render_width = 64;
-    params_.render_height = 48;
   }
 
   static map::MapParams MapParams() {
@@ -202,7 +200,7 @@ class NbvTaskTest : public ::testing::Test {
     TaskWorld w;
     w.robot = &robot_;
     w.X_FC = test::RepositoryRobotParams().HandEye();
-    w.fixtures = SceneFixtures(sim::LoadScene(task_.scene_file), 0.0);
+    w.fixtures = FixtureBoxes(task_.fixtures);
     tsdf::VolumeParams volume;
     volume.resolution = 128;
     volume.voxel_m = 0.0117;
@@ -260,6 +258,8 @@ TEST_F(NbvTaskTest, RetriesALostScoreResultAndTakesTheNextCandidateWhenTheBestIs
     EXPECT_FLOAT_EQ(static_cast<float>(r.best_gain), 1.0f);
     EXPECT_EQ(r.q.size(), 6u);
     EXPECT_GT(r.map_version, 0);
+    EXPECT_GT(r.surfels, 0) << "the map size from MAP_STATUS";
+    EXPECT_EQ(r.frontels, 0);
   }
   EXPECT_EQ(p.iterations[0].unknown_voxels, 4800);
   EXPECT_EQ(p.iterations[1].unknown_voxels, 4700);
@@ -286,9 +286,47 @@ TEST_F(NbvTaskTest, RetriesALostScoreResultAndTakesTheNextCandidateWhenTheBestIs
   for (const auto& key : {"gain", "unknown_voxels", "attempts", "phase_s"}) {
     EXPECT_TRUE(report.at("per_iteration")[0].contains(key)) << key;
   }
-  for (const char* f : {"report.md", "unknown_voxels.png", "map_0.png", "map_1.png", "map_2.png"}) {
+  for (const char* f : {"report.md", "unknown_voxels.png"}) {
     EXPECT_TRUE(fs::exists(p.run_folder + "/" + f)) << f;
   }
+  EXPECT_FALSE(fs::exists(p.run_folder + "/map_0.png")) << "the map renders are frontel-scorer report-renders'";
+
+  // TASK_STATUS: the POIs always; the map version of the last completed
+  // view; while a view is taken, the view itself, scored on the map before it.
+  for (const auto& s : statuses) {
+    ASSERT_EQ(s.num_pois, 1);
+    EXPECT_EQ(s.pois[0].name, task_.pois[0].name);
+  }
+  std::map<int, task_status_t> targets;  // by the view taken: iteration + 1
+  std::map<int, int64_t> map_versions;   // by iteration
+  for (const auto& s : statuses) {
+    if (s.has_target) targets[s.iteration + 1] = s;
+    if (s.map_version >= 0) {
+      auto [it, fresh] = map_versions.emplace(s.iteration, s.map_version);
+      EXPECT_EQ(it->second, s.map_version) << "the map version of view " << s.iteration << " changed";
+    } else {
+      EXPECT_EQ(s.iteration, 0) << "no map version after a view";
+    }
+  }
+  ASSERT_EQ(map_versions.size(), 3u) << "the first view and two more";
+  EXPECT_EQ(map_versions.at(1), p.iterations[0].map_version);
+  EXPECT_EQ(map_versions.at(2), p.iterations[1].map_version);
+  ASSERT_EQ(targets.size(), 2u);
+  for (const auto& [view, s] : targets) {
+    EXPECT_EQ(s.target_view, fakes_.second_view) << "the executed view, not the unreachable best";
+    EXPECT_EQ(s.target_poi, task_.pois[0].name);
+    EXPECT_FLOAT_EQ(s.target_gain, 0.5f);
+    EXPECT_EQ(s.target_map_version, map_versions.at(view - 1)) << "scored on the map after the view before";
+    const Eigen::Isometry3d X_WC = PoseFromLcm(s.target_X_WC);
+    const Eigen::Isometry3d expected = SampleViewSphere(task_.pois[0].center_W, 0, task_.views)[fakes_.second_view].X_WC;
+    EXPECT_LT((X_WC.translation() - expected.translation()).norm(), 1e-9);
+    EXPECT_TRUE(X_WC.linear().isApprox(expected.linear(), 1e-9));
+    EXPECT_EQ(s.target_intrinsics.width, task_.virtual_camera.width);
+    EXPECT_EQ(s.target_intrinsics.fx, task_.virtual_camera.f_px);
+    EXPECT_GT(s.target_volume_size_m, 0.0f);
+    EXPECT_LT(std::abs(s.target_volume_center_W[2] - task_.pois[0].center_W.z()), 0.05);
+  }
+  EXPECT_FALSE(statuses.back().has_target) << "the last view was done";
 }
 
 TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
@@ -349,23 +387,66 @@ TEST(TaskConfig, BadTaskFilesNameTheKey) {
       LoadTask(dir + "/t.yaml");
       ADD_FAILURE() << "accepted: " << text;
     } catch (const std::exception& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what() << " (wanted " << needle << ")";
     }
   };
-  expect_error("scene: test_small\nmethod: magic\n", "method");
-  expect_error("scene: test_small\nmax_iterations: 0\n", "max_iterations");
-  expect_error("scene: no_such_scene\n", "no_such_scene");
-  expect_error("scene: test_small\nviews: {radius_m: .nan}\n", "radius_m");
-  expect_error("scene: test_small\nbogus: 1\n", "bogus");
-  expect_error("scene: test_small\nvirtual_camera: {width: 0}\n", "width");
+  // The POIs and the cell, as every task file must give them.
+  const std::string cell =
+      "pois: [{name: objects, center: [0.85, 0.0, 0.8], radius_m: 0.2}]\n"
+      "fixtures: {floor_z_m: -0.01, boxes: [{name: table, size: [0.5, 0.8, 0.75], center: [0.85, 0.0, 0.375]},\n"
+      "  {name: shelf, size: [0.2, 0.4, 1.0], center: [0.0, 0.9, 0.5], rpy_deg: [0, 0, 90]}]}\n";
+  expect_error(cell + "method: magic\n", "method");
+  expect_error(cell + "max_iterations: 0\n", "max_iterations");
+  expect_error(cell + "views: {radius_m: .nan}\n", "radius_m");
+  expect_error(cell + "bogus: 1\n", "bogus");
+  expect_error(cell + "virtual_camera: {width: 0}\n", "width");
+  // Without the simulator's scene the task must say where the POIs and fixtures are.
+  expect_error("scene: test_small\nfixtures: {floor_z_m: 0, boxes: []}\n", "/t.yaml: pois': required");
+  expect_error("pois: []\nfixtures: {floor_z_m: 0, boxes: []}\n", "pois");
+  expect_error("pois: [{name: a, radius_m: 0.2}]\nfixtures: {floor_z_m: 0, boxes: []}\n", "pois[0].center");
+  const std::string poi = "pois: [{name: a, center: [1, 0, 1], radius_m: 0.2}]\n";
+  expect_error(poi, "'" + dir + "/t.yaml: fixtures': required");
+  expect_error(poi + "fixtures: {boxes: []}\n", "fixtures.floor_z_m': required");
+  expect_error(poi + "fixtures: {floor_z_m: 0}\n", "fixtures.boxes': required");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, size: [1, 1, 1]}]}\n", "fixtures.boxes[0].center");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, center: [1, 1, 1]}]}\n", "fixtures.boxes[0].size");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, size: [1, 0, 1], center: [1, 1, 1]}]}\n",
+               "fixtures.boxes[0].size': every edge must be > 0");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{size: [1, 1, 1], center: [1, 1, 1]}]}\n",
+               "fixtures.boxes[0].name");
+  expect_error(poi + "fixtures: {floor_z_m: .nan, boxes: []}\n", "fixtures.floor_z_m");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, size: [1, 1], center: [1, 1, 1]}]}\n",
+               "fixtures.boxes[0].size");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, size: [1, 1, 1], center: [1, 1, 1], rpy: [0, 0, 1]}]}\n",
+               "fixtures.boxes[0].rpy");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: t, size: [1, 1, 1], center: [1, 1, 1]},"
+                     " {name: t, size: [1, 1, 1], center: [2, 1, 1]}]}\n",
+               "fixtures.boxes[1].name");
+  expect_error(poi + "fixtures: {floor_z_m: 0, boxes: [{name: floor, size: [1, 1, 1], center: [1, 1, 1]}]}\n",
+               "fixtures.boxes[0].name");
+  expect_error(poi + "fixtures: [1, 2]\n", "fixtures");
   const TaskSpec ok = [&] {
-    std::ofstream(dir + "/ok.yaml") << "scene: test_small\n";
+    std::ofstream(dir + "/ok.yaml") << cell;
     return LoadTask(dir + "/ok.yaml");
   }();
   EXPECT_EQ(ok.task_id, "ok");
+  EXPECT_EQ(ok.scene, "") << "a real cell has no simulated scene";
   ASSERT_EQ(ok.pois.size(), 1u);
   EXPECT_EQ(ok.pois[0].name, "objects");
   EXPECT_EQ(ok.Method(), score_request_t::METHOD_SRP);
+  // The collision checker's boxes: the task's, then the floor as a slab whose top is floor_z_m.
+  const auto boxes = FixtureBoxes(ok.fixtures);
+  ASSERT_EQ(boxes.size(), 3u);
+  EXPECT_EQ(boxes[0].name, "table");
+  EXPECT_TRUE(boxes[0].X_WB.translation().isApprox(Eigen::Vector3d(0.85, 0.0, 0.375)));
+  EXPECT_TRUE(boxes[0].size.isApprox(Eigen::Vector3d(0.5, 0.8, 0.75)));
+  EXPECT_TRUE(boxes[0].X_WB.linear().isIdentity(1e-12));
+  EXPECT_EQ(boxes[1].name, "shelf");
+  // Yaw 90 degrees: the shelf's x edge lies along W's y.
+  EXPECT_LT((boxes[1].X_WB.linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-12);
+  EXPECT_EQ(boxes[2].name, "floor");
+  EXPECT_NEAR(boxes[2].X_WB.translation().z() + boxes[2].size.z() / 2, -0.01, 1e-12);
+  EXPECT_GE(boxes[2].size.x(), 10.0);
 }
 
 }  // namespace

@@ -2,6 +2,14 @@
 # table, a box and a mug, one POI), few views, a small virtual sensor.
 task_id: e2e_small
 scene: test_small
+# The cell as the robot knows it: config/scenes/test_small.yaml's POI,
+# table and floor (test/sim/task_scene_test checks they agree within 1 mm).
+pois:
+  - {name: objects, center: [0.85, 0.0, 0.80], radius_m: 0.2}
+fixtures:
+  floor_z_m: 0.0
+  boxes:
+    - {name: table, size: [0.5, 0.8, 0.75], center: [0.85, 0.0, 0.375]}
 method: srp
 max_iterations: 3
 views: {radius_m: 0.6, num_latitudes: 4, num_longitudes: 8, num_rolls: 4, min_latitude_rad: 0.0}
