@@ -7,6 +7,7 @@
 #include "frontel/common/durable_file.h"
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
+#include "frontel/common/time.h"
 #include "services/scorer/cpu_splatter.h"
 #include "services/scorer/view_image_png.h"
 
@@ -149,6 +150,7 @@ void RenderFollower::Poll() {
 
 bool RenderFollower::DrawMap(int iteration, int64_t version) {
   Entry& entry = entries_[iteration];
+  const Stopwatch clock;
   try {
     if (spheres_.empty()) throw std::runtime_error("TASK_STATUS names no POIs to frame");
     WriteMapPng(DiskBlocksOf(sync_->client().blocks(), params_.cull_cell_m), spheres_,
@@ -161,12 +163,14 @@ bool RenderFollower::DrawMap(int iteration, int64_t version) {
   }
   entry.map_version = version;
   ++counters_.maps_written;
-  FRONTEL_LOG(Info) << "wrote " << MapFile(iteration) << " (map version " << version << ")";
+  FRONTEL_LOG(Info) << "wrote " << MapFile(iteration) << " (map version " << version << ", "
+                    << clock.ElapsedSeconds() << " s)";
   return true;
 }
 
 bool RenderFollower::DrawView(const DueView& due) {
   const task_status_t& s = due.status;
+  const Stopwatch clock;
   try {
     const std::string problem = CheckTarget(s);
     if (!problem.empty()) throw std::invalid_argument("TASK_STATUS: " + problem);
@@ -194,7 +198,8 @@ bool RenderFollower::DrawView(const DueView& due) {
   entry.scored_version = s.target_map_version;
   ++counters_.views_written;
   FRONTEL_LOG(Info) << "wrote " << ViewFile(due.iteration) << " (candidate " << s.target_view << " of "
-                    << s.target_poi << ", map version " << s.target_map_version << ")";
+                    << s.target_poi << ", map version " << s.target_map_version << ", "
+                    << clock.ElapsedSeconds() << " s)";
   return true;
 }
 
