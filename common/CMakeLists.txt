@@ -1,6 +1,7 @@
 # libfrontel_common: geometry, camera, view sampling, config, the bus
 # (pub/sub guard, heartbeat, request/retry, chunking), depth image codec,
-# logging and clocks.
+# logging, clocks, and the volume grid both frontel-tsdf and its predictors
+# use (volume_grid.h).
 add_library(frontel_common
   src/bus.cc
   src/camera.cc
@@ -19,7 +20,8 @@ add_library(frontel_common
   src/resources.cc
   src/system_config.cc
   src/time.cc
-  src/view_sampling.cc)
+  src/view_sampling.cc
+  src/volume_grid.cc)
 add_library(frontel::common ALIAS frontel_common)
 frontel_target_defaults(frontel_common)
 target_include_directories(frontel_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

@@ -6,3 +6,4 @@ frontel_add_test(chunking_test SOURCES chunking_test.cc ../support/alloc_counter
 frontel_add_test(depth_image_test SOURCES depth_image_test.cc LIBS opencv_imgcodecs LABELS unit)
 frontel_add_test(cli_test SOURCES cli_test.cc LABELS unit)
 frontel_add_test(wire_check_test SOURCES wire_check_test.cc ../support/alloc_counter.cc LIBS procman_lcmtypes LABELS unit)
+frontel_add_test(volume_grid_test SOURCES volume_grid_test.cc LABELS unit)
