@@ -24,6 +24,7 @@ channels:
   poi_init: POI_INIT
   observe: OBSERVE
   tsdf_ack: TSDF_ACK
+  tsdf_status: TSDF_STATUS
   map_delta: MAP_DELTA
   map_status: MAP_STATUS
   map_sync_request: MAP_SYNC_REQUEST
@@ -129,6 +130,7 @@ services:
       period_s: 10.0                # while fusing between requests, at most one checkpoint per this
       full_ratio: 1.0               # a full checkpoint once the incremental ones add up to its size
       compression_level: 1          # zstd
+    status_period_s: 1.0            # TSDF_STATUS (the volume and its grid, what the executive predicts with); also at start-up and on every move
   frontel-eval:                     # the figures of a run (services/eval/README.md)
     quality_radius_m: 0.02          # Q_t: points of G within this of t (paper: 2 cm)
     t_cell_m: 0.0029                # one T point per cube of this edge (the paper's voxel)

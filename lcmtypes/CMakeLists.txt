@@ -34,7 +34,8 @@ frontel_lcm_types(
     score_request_t
     score_result_t
     task_command_t
-    task_status_t)
+    task_status_t
+    tsdf_status_t)
 
 # The procman protocol (package procman_lcm, wire-compatible with
 # ashuang/procman; the field layouts fix the fingerprints, see

@@ -293,7 +293,7 @@ void NbvTask::BuildCandidates() {
   for (size_t p = 0; p < task_.pois.size(); ++p) {
     // Where frontel-tsdf will centre its volume on this POI (its grid snaps the centre).
     const Eigen::Vector3d center = world_.tsdf_volume
-                                       ? tsdf::TsdfFusion::SnappedCenter(*world_.tsdf_volume, task_.pois[p].center_W)
+                                       ? world_.tsdf_volume->Grid().SnappedCenter(task_.pois[p].center_W)
                                        : task_.pois[p].center_W;
     for (const auto& v : SampleViewSphere(task_.pois[p].center_W, static_cast<int>(p), task_.views)) {
       Candidate c;

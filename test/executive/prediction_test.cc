@@ -73,8 +73,8 @@ TEST(Prediction, TakingTheBestViewRemovesMostOfItsPredictedGain) {
     scorer::View view;
     view.X_WC = v.X_WC;
     // As the executive predicts it: where the tsdf's grid puts the volume, 2 voxels off each face.
-    view.volume_center_W = tsdf::TsdfFusion::SnappedCenter(w.fusion->volume().params(), task.pois[0].center_W);
-    view.volume_size_m = (w.fusion->volume().resolution() - 4) * w.voxel_m;
+    view.volume_center_W = w.fusion->grid().SnappedCenter(task.pois[0].center_W);
+    view.volume_size_m = w.fusion->grid().PredictedEdge();
     views.push_back(view);
   }
   const PinholeCamera camera = task.virtual_camera.Camera();

@@ -1,12 +1,15 @@
 // frontel-map and frontel-tsdf as processes on udpm:// inside the private
 // namespace: the deltas of POI_INIT and OBSERVE reach the map (MAP_STATUS
-// lists their ids) and the map holds the observed surfels.
+// lists their ids) and the map holds the observed surfels; frontel-tsdf
+// announces its volume grid in TSDF_STATUS, and an OBSERVE re-centred where
+// that grid predicts (as the executive does) puts the volume exactly there.
 
 #include <gtest/gtest.h>
 
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 
 #include "frontel/common/bus.h"
@@ -15,11 +18,13 @@
 #include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
+#include "frontel/common/volume_grid.h"
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/map_status_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/request_ack_t.hpp"
+#include "frontel/tsdf_status_t.hpp"
 #include "plane_frame.h"
 #include "support/test_support.h"
 
@@ -58,6 +63,8 @@ TEST(TsdfBus, DeltasReachTheMap) {
     surfels = s.num_surfels;
     applied.insert(s.applied_delta_ids.begin(), s.applied_delta_ids.end());
   });
+  std::optional<tsdf_status_t> status;
+  bus.Subscribe<tsdf_status_t>(ch.tsdf_status, [&](const tsdf_status_t& s, const MessageInfo&) { status = s; });
   bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& h, const MessageInfo&) {
     if (h.process == "frontel-tsdf" && h.state == heartbeat_t::STATE_READY) tsdf_ready = true;
   });
@@ -68,6 +75,14 @@ TEST(TsdfBus, DeltasReachTheMap) {
       {frontel::test::BinaryDir() + "/bin/frontel-tsdf", "run", "--config", config});
   ASSERT_TRUE(bus.SpinUntil([&] { return tsdf_ready && map_up; }, 20.0))
       << "tsdf " << tsdf_ready << " map " << map_up;
+  // The grid of services.frontel-tsdf.volume, centred on initial_center_W (at 1 Hz).
+  ASSERT_TRUE(bus.SpinUntil([&] { return status.has_value(); }, 5.0)) << "no TSDF_STATUS";
+  EXPECT_EQ(status->resolution, 64);
+  EXPECT_EQ(status->voxel_m, 0.01);
+  EXPECT_EQ(status->snap_voxels, 8);
+  EXPECT_EQ(Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]),
+            Eigen::Vector3i(-32, -32, 16));
+  const VolumeGrid grid{status->resolution, status->voxel_m, status->snap_voxels};
 
   RetryPolicy policy;
   policy.timeout_s = 3.0;
@@ -92,6 +107,10 @@ TEST(TsdfBus, DeltasReachTheMap) {
   observe.utime = NowUtime();
   observe.request_id = NewRequestId();
   observe.num_frames = 3;
+  // Where the announced grid centres the volume on the POI: (0, 0, 0.32).
+  const Eigen::Vector3d predicted = grid.SnappedCenter(Eigen::Vector3d(0, 0, kPlaneZ));
+  observe.recenter = true;
+  for (int i = 0; i < 3; ++i) observe.volume_center_W[i] = predicted[i];
   int64_t frame_id = 0;
   const auto timer = bus.AddTimer(
       0.1, [&] { bus.Publish(ch.depth_frame, PlaneFrame(++frame_id)); }, 0.2);
@@ -104,6 +123,13 @@ TEST(TsdfBus, DeltasReachTheMap) {
   EXPECT_TRUE(bus.SpinUntil([&] { return applied.count(observe_delta) > 0; }, 10.0))
       << "OBSERVE delta " << observe_delta;
   EXPECT_GT(surfels, 500);
+  // Announced on the move: the volume is where the prediction put it.
+  ASSERT_TRUE(bus.SpinUntil(
+      [&] { return Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]) != Eigen::Vector3i(-32, -32, 16); },
+      5.0));
+  EXPECT_EQ(Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]), grid.OriginFor(predicted));
+  EXPECT_EQ(Eigen::Vector3d(status->center_W[0], status->center_W[1], status->center_W[2]), predicted);
+  EXPECT_EQ(status->moves, 1);
 
   tsdf_process.Signal(SIGTERM);
   map_process.Signal(SIGTERM);

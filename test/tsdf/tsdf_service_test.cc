@@ -1,6 +1,6 @@
 // TsdfService on memq://: POI_INIT, DEPTH_FRAME + OBSERVE, idempotent
-// requests, bad frames, stale-frame dropping and RCP scoring, with a 64³
-// volume and a synthetic plane.
+// requests, bad frames, stale-frame dropping, RCP scoring and the volume
+// announced in TSDF_STATUS, with a 64³ volume and a synthetic plane.
 
 #include "services/tsdf/service/tsdf_service.h"
 
@@ -17,6 +17,7 @@
 #include "frontel/common/depth_image.h"
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/time.h"
+#include "frontel/common/volume_grid.h"
 #include "frontel/map/map_store.h"
 
 namespace frontel::tsdf {
@@ -386,6 +387,158 @@ TEST_F(TsdfServiceTest, RcpScoreRequestAnswersWithGainsAndPhases) {
   ASSERT_TRUE(SpinUntil([&] { return scores_.size() == 2; }));
   EXPECT_EQ(scores_[1].status, score_result_t::STATUS_REJECTED);
   EXPECT_NE(scores_[1].error.find("view 1"), std::string::npos);
+}
+
+// The grid SmallParams announce: 64 voxels of 1 cm, origins on whole blocks.
+const VolumeGrid kSmallGrid{64, 0.01, 8};
+
+TEST_F(TsdfServiceTest, AnObserveOffTheAnnouncedGridIsRefusedNamingBothCentres) {
+  observe_t observe = Observe(41, 1);
+  observe.recenter = true;
+  observe.volume_center_W[0] = 0.1;  // the grid's centres lie 8 cm apart: 0.08 is the one there
+  observe.volume_center_W[2] = 0.48;
+  bus_.Publish(channels_.observe, observe);
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(41) != nullptr; }, 2.0));
+  EXPECT_EQ(AckFor(41)->status, request_ack_t::STATUS_REJECTED);
+  EXPECT_EQ(AckFor(41)->error,
+            "OBSERVE 41: volume_center_W [0.1 0 0.48] is not a centre of this volume's grid (64 voxels of 0.01 m "
+            "(0.64 m), origin on multiples of 8 voxels, as TSDF_STATUS announces): centred there the volume is at "
+            "[0.08 0 0.48]");
+  EXPECT_EQ(service_.fusion().stats().shifts, 0);
+  EXPECT_FALSE(service_.observing());
+
+  // The centre the announced grid gives: the volume goes there.
+  const Eigen::Vector3d center = kSmallGrid.SnappedCenter(Eigen::Vector3d(0.1, 0, 0.48));
+  observe = Observe(42, 1);
+  observe.recenter = true;
+  for (int i = 0; i < 3; ++i) observe.volume_center_W[i] = center[i];
+  bus_.Publish(channels_.observe, observe);
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(42) != nullptr; }));
+  EXPECT_EQ(AckFor(42)->status, request_ack_t::STATUS_OK) << AckFor(42)->error;
+  EXPECT_EQ(service_.fusion().stats().shifts, 1);
+  EXPECT_EQ(service_.fusion().volume().origin_k(), Eigen::Vector3i(-24, -32, 16));
+}
+
+TEST_F(TsdfServiceTest, RayCastVolumeSizesAreTheGridsEdgeLessItsPredictionMargin) {
+  score_request_t request{};
+  request.utime = NowUtime();
+  request.method = score_request_t::METHOD_RCV;
+  request.intrinsics = CameraToLcm(SmallCamera(16, 12));
+  request.X_WC = {PoseToLcm(DownPose())};
+  request.num_views = 1;
+  request.volume_center_W = {{0, 0, 0.48}};
+  // The edge, the predicted edge (2 voxels off each face), and either side of them.
+  const std::vector<std::pair<float, bool>> sizes = {{0.64f, true}, {0.60f, true}, {0.62f, true},
+                                                     {0.59f, false}, {0.65f, false}, {0.0f, false}};
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    request.request_id = 100 + static_cast<int64_t>(i);
+    request.volume_size_m = {sizes[i].first};
+    bus_.Publish(channels_.score_request, request);
+    ASSERT_TRUE(SpinUntil([&] { return scores_.size() == i + 1; }, 5.0));
+    const score_result_t& r = scores_.back();
+    EXPECT_EQ(r.status == score_result_t::STATUS_OK, sizes[i].second) << sizes[i].first << ": " << r.error;
+    if (!sizes[i].second) {
+      EXPECT_NE(r.error.find("view 0: volume size " + std::string(sizes[i].first == 0.59f   ? "0.59"
+                                                                  : sizes[i].first == 0.65f ? "0.65"
+                                                                                            : "0") +
+                             " m is not this volume's: 0.6 m (2 voxels off each face) to 0.64 m (64 voxels of "
+                             "0.01 m (0.64 m), origin on multiples of 8 voxels)"),
+                std::string::npos)
+          << r.error;
+    }
+  }
+}
+
+// TSDF_STATUS: the grid and where the volume stands, at start-up (also from
+// a checkpoint), after each move, and every status_period_s.
+TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("frontel_tsdf_service_status_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  ChannelNames channels;
+  Bus bus("memq://");
+  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-tsdf", 1.0);
+  std::vector<tsdf_status_t> statuses;
+  std::vector<request_ack_t> acks;
+  bus.Subscribe<tsdf_status_t>(channels.tsdf_status,
+                               [&](const tsdf_status_t& m, const MessageInfo&) { statuses.push_back(m); });
+  bus.Subscribe<request_ack_t>(channels.tsdf_ack,
+                               [&](const request_ack_t& m, const MessageInfo&) { acks.push_back(m); });
+  TsdfParams params = SmallParams();  // centred on (0, 0, 0.48)
+  params.status_period_s = 1000;      // only the start and the moves
+  params.checkpoint.dir = dir.string();
+  auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  auto spin_until = [&](const std::function<bool()>& done) {
+    const double end = MonotonicSeconds() + 10.0;
+    do {
+      while (bus.SpinOnce(0.0)) {
+      }
+      service->Pump();
+      while (bus.SpinOnce(0.0)) {
+      }
+    } while (MonotonicSeconds() < end && !done());
+    return done();
+  };
+  auto expect_status = [&](const tsdf_status_t& s, const Eigen::Vector3i& origin, int64_t moves) {
+    EXPECT_EQ(s.tsdf_id, heartbeat.instance());
+    EXPECT_EQ(s.resolution, 64);
+    EXPECT_EQ(s.voxel_m, 0.01);
+    EXPECT_EQ(s.snap_voxels, 8);
+    EXPECT_EQ(Eigen::Vector3i(s.origin_k[0], s.origin_k[1], s.origin_k[2]), origin);
+    EXPECT_EQ(Eigen::Vector3d(s.center_W[0], s.center_W[1], s.center_W[2]), kSmallGrid.CenterOf(origin));
+    EXPECT_EQ(s.moves, moves);
+  };
+  ASSERT_TRUE(spin_until([&] { return !statuses.empty(); }));
+  ASSERT_EQ(statuses.size(), 1u);
+  expect_status(statuses[0], Eigen::Vector3i(-32, -32, 16), 0);
+  EXPECT_EQ(Eigen::Vector3d(statuses[0].center_W[0], statuses[0].center_W[1], statuses[0].center_W[2]),
+            kSmallGrid.SnappedCenter(params.initial_center_W));
+
+  // Re-centred by an OBSERVE on what the announced grid predicts.
+  const VolumeGrid announced{statuses[0].resolution, statuses[0].voxel_m, statuses[0].snap_voxels};
+  // Near enough to the point E/2 ahead of the camera that its frame does not shift the volume again.
+  const Eigen::Vector3d predicted = announced.SnappedCenter(Eigen::Vector3d(0.1, 0, 0.45));
+  observe_t observe{};
+  observe.request_id = 51;
+  observe.num_frames = 1;
+  observe.recenter = true;
+  for (int i = 0; i < 3; ++i) observe.volume_center_W[i] = predicted[i];
+  bus.Publish(channels.observe, observe);
+  bus.Publish(channels.depth_frame, PlaneFrame(1));
+  ASSERT_TRUE(spin_until([&] { return !acks.empty(); }));
+  ASSERT_EQ(acks[0].status, request_ack_t::STATUS_OK) << acks[0].error;
+  ASSERT_EQ(statuses.size(), 2u);
+  expect_status(statuses[1], Eigen::Vector3i(-24, -32, 16), 1);
+  EXPECT_EQ(Eigen::Vector3d(statuses[1].center_W[0], statuses[1].center_W[1], statuses[1].center_W[2]), predicted);
+  EXPECT_EQ(service->fusion().volume().origin_k(), Eigen::Vector3i(-24, -32, 16));
+
+  // A respawn restores the checkpoint of that OBSERVE and announces where the volume is.
+  service.reset();
+  statuses.clear();
+  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  ASSERT_TRUE(spin_until([&] { return !statuses.empty(); }));
+  ASSERT_EQ(statuses.size(), 1u);
+  EXPECT_EQ(Eigen::Vector3i(statuses[0].origin_k[0], statuses[0].origin_k[1], statuses[0].origin_k[2]),
+            Eigen::Vector3i(-24, -32, 16));
+
+  // A frame whose point E/2 ahead is farther than E/3 from the centre: KinFu's shift, announced.
+  bus.Publish(channels.depth_frame, PlaneFrame(2, -0.3));
+  ASSERT_TRUE(spin_until([&] { return statuses.size() == 2; }));
+  EXPECT_EQ(Eigen::Vector3i(statuses[1].origin_k[0], statuses[1].origin_k[1], statuses[1].origin_k[2]),
+            service->fusion().volume().origin_k());
+  EXPECT_NE(service->fusion().volume().origin_k(), Eigen::Vector3i(-24, -32, 16));
+  service.reset();
+  fs::remove_all(dir);
+
+  // Every status_period_s, the same volume again.
+  params = SmallParams();
+  params.status_period_s = 0.05;
+  statuses.clear();
+  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  spin_until([&] { return statuses.size() >= 4; });
+  ASSERT_GE(statuses.size(), 4u);
+  for (const auto& s : statuses) expect_status(s, Eigen::Vector3i(-32, -32, 16), 0);
 }
 
 // Voxel keys hold ±2^20 voxels per axis (about ±3 km at 2.9 mm): positions

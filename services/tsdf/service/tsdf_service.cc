@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "frontel/common/depth_image.h"
@@ -32,6 +33,14 @@ std::string CheckPoi(const poi_t& poi, size_t i, const VolumeParams& volume) {
     return where + ": radius must be in (0, 100] m";
   }
   return "";
+}
+
+/// "[x y z]" to 9 digits.
+std::string Point(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "[" << p.x() << " " << p.y() << " " << p.z() << "]";
+  return out.str();
 }
 
 }  // namespace
@@ -66,11 +75,36 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
     RestoreCheckpoint();
   }
   UpdateCounters();
+  // Where the volume stands (restored or initial) and the grid it moves on.
+  PublishStatus(false);
+  status_timer_ =
+      bus_.AddTimer(params_.status_period_s, [this] { PublishStatus(false); }, params_.status_period_s);
 }
 
 TsdfService::~TsdfService() {
   for (auto id : subscriptions_) bus_.Unsubscribe(id);
   bus_.CancelTimer(resend_timer_);
+  bus_.CancelTimer(status_timer_);
+}
+
+void TsdfService::PublishStatus(bool only_if_moved) {
+  const Eigen::Vector3i& origin = fusion_.volume().origin_k();
+  if (only_if_moved && origin == announced_origin_k_) return;
+  const VolumeGrid grid = fusion_.grid();
+  tsdf_status_t status{};
+  status.utime = NowUtime();
+  status.tsdf_id = heartbeat_.instance();
+  status.resolution = grid.voxels;
+  status.voxel_m = grid.voxel_m;
+  status.snap_voxels = grid.snap_voxels;
+  const Eigen::Vector3d center = grid.CenterOf(origin);
+  for (int i = 0; i < 3; ++i) {
+    status.origin_k[i] = origin[i];
+    status.center_W[i] = center[i];
+  }
+  status.moves = fusion_.stats().shifts;
+  bus_.Publish(channels_.tsdf_status, status);
+  announced_origin_k_ = origin;
 }
 
 void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
@@ -117,6 +151,7 @@ void TsdfService::Fuse(const depth_frame_t& frame) {
   if (!shift_deltas.empty()) {
     shifts_reported_ += static_cast<int64_t>(shift_deltas.size());
     PublishDelta(shift_deltas);
+    PublishStatus(true);
   }
   if (!observes_.empty()) {
     ActiveObserve& active = observes_.front();
@@ -252,6 +287,15 @@ void TsdfService::OnObserve(const observe_t& request) {
   if (request.recenter) {
     try {
       TsdfFusion::CheckPosition(params_.volume, center, "volume_center_W");
+      // The volume the view was scored in is the one this grid gives there
+      // (TSDF_STATUS announces it): another centre is a prediction gone wrong.
+      const VolumeGrid grid = fusion_.grid();
+      if (!grid.IsSnappedCenter(center)) {
+        throw std::invalid_argument("volume_center_W " + Point(center) + " is not a centre of this volume's grid (" +
+                                    grid.ToString() + ", as " + channels_.tsdf_status +
+                                    " announces): centred there the volume is at " +
+                                    Point(grid.SnappedCenter(center)));
+      }
     } catch (const std::invalid_argument& e) {
       request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_OBSERVE);
       ack.status = request_ack_t::STATUS_REJECTED;
@@ -276,6 +320,7 @@ void TsdfService::OnObserve(const observe_t& request) {
       PublishDelta({delta});
       FRONTEL_LOG(Info) << "OBSERVE " << request.request_id << ": volume re-centred from [" << now.transpose()
                         << "] to [" << fusion_.volume().Center_W().transpose() << "]";
+      PublishStatus(true);
     }
   }
   observes_.push_back({request, 0, MonotonicSeconds()});
@@ -415,12 +460,13 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
                                   " is over ray_cast.max_image_pixels (" +
                                   std::to_string(params_.ray_cast.max_image_pixels) + ")");
     }
-    const double volume_edge_m = fusion_.volume().resolution() * fusion_.volume().voxel_m();
-    // The executive may round the edge (the paper's 1.5 m for 512 x 2.9 mm)
-    // or trim a few voxels off each face (SRP must not count the frontels on
-    // the volume's faces; the ray caster never enters the padding anyway):
-    // 90 % to 102 % of the edge is this volume, another size is an error.
-    const double size_tolerance_m = std::max(fusion_.volume().voxel_m(), 0.02 * volume_edge_m);
+    // The predicted volume's edge is the grid's, less at most its prediction
+    // margin a face (VolumeGrid::PredictedEdge: the executive's SRP volume
+    // leaves out the frontels on the faces; the ray caster never enters the
+    // unfused padding anyway). Float rounding aside, another size is not
+    // this volume. Centres need no check: ScoreViews snaps them on the grid.
+    const VolumeGrid grid = fusion_.grid();
+    const double size_tolerance_m = 1e-3 * grid.voxel_m;
     std::vector<RayCastView> views;
     views.reserve(request.num_views);
     for (int i = 0; i < request.num_views; ++i) {
@@ -432,9 +478,13 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
                                                request.volume_center_W[i][2]);
         TsdfFusion::CheckPosition(params_.volume, view.volume_center_W, "volume centre");
         const double size = request.volume_size_m[i];
-        if (!(size >= 0.9 * volume_edge_m && size <= volume_edge_m + size_tolerance_m))
-          throw std::invalid_argument("volume size " + std::to_string(size) + " m is not this volume's " +
-                                      std::to_string(volume_edge_m) + " m");
+        if (!(size >= grid.PredictedEdge() - size_tolerance_m && size <= grid.Edge() + size_tolerance_m)) {
+          std::ostringstream out;
+          out << "volume size " << size << " m is not this volume's: " << grid.PredictedEdge() << " m ("
+              << VolumeGrid::kPredictionMarginVoxels << " voxels off each face) to " << grid.Edge() << " m ("
+              << grid.ToString() << ")";
+          throw std::invalid_argument(out.str());
+        }
         views.push_back(view);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("view " + std::to_string(i) + ": " + e.what());

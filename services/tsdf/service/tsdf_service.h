@@ -1,7 +1,12 @@
 #pragma once
 // frontel-tsdf on the bus (DESIGN.md §1-2): DEPTH_FRAME, POI_INIT, OBSERVE and
-// SCORE_REQUEST (RCP/RCV) in; MAP_DELTA, COLLISION_MAP, TSDF_ACK and
-// SCORE_RESULT out. Adapts TsdfFusion (no LCM in the library).
+// SCORE_REQUEST (RCP/RCV) in; MAP_DELTA, COLLISION_MAP, TSDF_ACK,
+// SCORE_RESULT and TSDF_STATUS out. Adapts TsdfFusion (no LCM in the library).
+//
+// TSDF_STATUS announces the volume's grid (common's VolumeGrid) and where the
+// volume stands: at construction, after every move, and every
+// status_period_s. An OBSERVE re-centring on a point that is not a centre of
+// that grid is refused, naming the centre the grid would give.
 //
 // Single-threaded like the bus: handlers only queue depth frames (a bounded
 // queue, the oldest dropped and counted) and Pump() fuses one frame at a time,
@@ -41,6 +46,7 @@
 #include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_params.h"
+#include "frontel/tsdf_status_t.hpp"
 
 namespace frontel::tsdf {
 
@@ -102,6 +108,8 @@ class TsdfService {
   int64_t PublishDelta(const std::vector<ElementDelta>& deltas);
   void Resend();
   void UpdateCounters();
+  /// TSDF_STATUS now; with only_if_moved, only when the volume moved since the last one.
+  void PublishStatus(bool only_if_moved);
   request_ack_t MakeAck(int64_t request_id, int8_t type) const;
 
   Bus& bus_;
@@ -130,6 +138,8 @@ class TsdfService {
   int64_t checkpoint_last_bytes_ = 0, checkpoint_last_ms_ = 0;
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId resend_timer_;
+  Bus::TimerId status_timer_;
+  Eigen::Vector3i announced_origin_k_;
 };
 
 }  // namespace frontel::tsdf

@@ -65,17 +65,7 @@ Eigen::Vector3i TsdfFusion::KeyToIndex(uint64_t key) {
 }
 
 Eigen::Vector3i TsdfFusion::OriginFor(const Eigen::Vector3d& center_W) const {
-  return OriginFor(volume_.params(), center_W);
-}
-
-Eigen::Vector3i TsdfFusion::OriginFor(const VolumeParams& params, const Eigen::Vector3d& center_W) {
-  // Multiples of kBlockEdge: volume blocks then coincide with Ω's bricks.
-  const Eigen::Vector3d origin = (center_W / params.voxel_m).array() - params.resolution / 2.0;
-  return ((origin / kBlockEdge).array().round() * kBlockEdge).cast<int>();
-}
-
-Eigen::Vector3d TsdfFusion::SnappedCenter(const VolumeParams& params, const Eigen::Vector3d& center_W) {
-  return (OriginFor(params, center_W).cast<double>().array() + params.resolution / 2.0) * params.voxel_m;
+  return grid().OriginFor(center_W);
 }
 
 IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCamera& camera,

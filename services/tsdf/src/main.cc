@@ -11,7 +11,8 @@
 //       snapshot of them.
 //   frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]
 //       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
-//       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, HEARTBEAT out.
+//       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, TSDF_STATUS, HEARTBEAT
+//       out.
 //       Checkpoints its state to DIR (else services.frontel-tsdf.checkpoint.dir)
 //       and restores it at start-up.
 // Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
@@ -48,8 +49,9 @@ constexpr char kProcess[] = "frontel-tsdf";
 constexpr char kUsage[] =
     "usage: frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]\n"
     "           the fusion service (DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST RCP/RCV in;\n"
-    "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT out); checkpoints its state\n"
-    "           to DIR (default services.frontel-tsdf.checkpoint.dir) and restores it at start\n"
+    "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, TSDF_STATUS out); checkpoints\n"
+    "           its state to DIR (default services.frontel-tsdf.checkpoint.dir) and restores it\n"
+    "           at start\n"
     "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
     "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
     "                         [--voxel-m E] [--truncation-m T]\n"

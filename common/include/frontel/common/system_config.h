@@ -50,6 +50,7 @@ struct ChannelNames {
   std::string poi_init = "POI_INIT";
   std::string observe = "OBSERVE";
   std::string tsdf_ack = "TSDF_ACK";
+  std::string tsdf_status = "TSDF_STATUS";
   std::string map_delta = "MAP_DELTA";
   std::string map_status = "MAP_STATUS";
   std::string map_sync_request = "MAP_SYNC_REQUEST";
@@ -82,6 +83,7 @@ struct ChannelNames {
     v("poi_init", poi_init, "poi_init_t, executive -> tsdf", name);
     v("observe", observe, "observe_t, executive -> tsdf", name);
     v("tsdf_ack", tsdf_ack, "request_ack_t, tsdf -> executive", name);
+    v("tsdf_status", tsdf_status, "tsdf_status_t, tsdf at 1 Hz and on a move: the volume and its grid", name);
     v("map_delta", map_delta, "map_delta_t, tsdf -> map", name);
     v("map_status", map_status, "map_status_t, map at 1 Hz", name);
     v("map_sync_request", map_sync_request, "map_sync_request_t, replica -> map", name);

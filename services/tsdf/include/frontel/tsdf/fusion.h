@@ -79,15 +79,13 @@ class TsdfFusion {
   }
   /// The voxel at global index k wherever it is kept (volume, cloud, Ω).
   Voxel Lookup(const Eigen::Vector3i& k) const;
+  /// The grid ShiftTo places the volume on (VolumeParams::Grid(), common's
+  /// VolumeGrid): what TSDF_STATUS announces, so a predictor of what the
+  /// volume will hold (the executive's SRP volume) takes the same centre.
+  VolumeGrid grid() const { return volume_.params().Grid(); }
   /// Local voxel 0 of a volume centred on center_W, as ShiftTo places it
-  /// (a multiple of kBlockEdge on each axis).
+  /// (a multiple of kBlockEdge on each axis): grid().OriginFor(center_W).
   Eigen::Vector3i OriginFor(const Eigen::Vector3d& center_W) const;
-  /// The origin and centre a volume of `params` takes when centred on
-  /// center_W: the grid snaps it to whole 8^3 blocks (so volume blocks
-  /// coincide with Ω's bricks). A predictor of what the volume will hold
-  /// (the executive's SRP volume) must use the same centre.
-  static Eigen::Vector3i OriginFor(const VolumeParams& params, const Eigen::Vector3d& center_W);
-  static Eigen::Vector3d SnappedCenter(const VolumeParams& params, const Eigen::Vector3d& center_W);
 
   /// The largest |x|, |y|, |z| (m) of a position the fusion accepts (volume
   /// centres, camera poses, POI centres): 1000 m, or less where the voxel is

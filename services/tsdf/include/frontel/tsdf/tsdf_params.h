@@ -45,6 +45,9 @@ struct TsdfParams {
   RayCastParams ray_cast;
   /// Checkpoints of the state in the run folder (restored at start-up).
   CheckpointParams checkpoint;
+  /// TSDF_STATUS period (the volume and its grid), s; also sent at start-up
+  /// and whenever the volume moves.
+  double status_period_s = 1.0;
 
   template <class V>
   void Visit(V& v) {
@@ -72,6 +75,9 @@ struct TsdfParams {
     v("checkpoint", checkpoint,
       "checkpoints of the volume, Ω, the point cloud, Σ/Φ and the request state, "
       "restored at start-up");
+    v("status_period_s", status_period_s,
+      "TSDF_STATUS period (volume and grid), s; also sent at start-up and when the volume moves",
+      config::Positive<double>());
   }
 };
 

@@ -19,6 +19,7 @@
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
 #include "frontel/common/geometry.h"
+#include "frontel/common/volume_grid.h"
 
 namespace frontel::tsdf {
 namespace internal {
@@ -52,6 +53,10 @@ struct VolumeParams {
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
+  /// The grid the volume is placed on (common's rule, announced in
+  /// TSDF_STATUS): origins on whole blocks, so volume blocks coincide with
+  /// Ω's bricks.
+  VolumeGrid Grid() const { return VolumeGrid{resolution, voxel_m, kBlockEdge}; }
 };
 
 /// One voxel: v quantised to int16 (±kTsdfScale = ±v_max), w observations.
