@@ -16,7 +16,7 @@ target_link_libraries(frontel_executive_motion PUBLIC frontel::robot ${OCTOMAP_L
 add_library(frontel_executive_task nbv_task.cc task_config.cc task_progress.cc task_report.cc)
 frontel_target_defaults(frontel_executive_task)
 target_link_libraries(frontel_executive_task
-  PUBLIC frontel_executive_motion frontel::map_sync frontel::sim_world frontel::tsdf nlohmann_json::nlohmann_json
+  PUBLIC frontel_executive_motion frontel::map_sync frontel::sim_world nlohmann_json::nlohmann_json
   PRIVATE frontel_scorer opencv_imgproc opencv_imgcodecs)
 
 add_executable(frontel-executive main.cc)

@@ -27,7 +27,6 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
 #include "frontel/sim_world/scene_loader.h"
@@ -78,7 +77,6 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   world.X_FC = setup.robot_params.HandEye();
   const sim::Scene scene = sim::LoadScene(task.scene_file);
   world.fixtures = SceneFixtures(scene, setup.params.floor_z_m);
-  world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
   FRONTEL_LOG(Info) << "task " << task.task_id << ": scene " << task.scene_file << ", " << task.pois.size()
                     << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures\n"
                     << config::ToString(task, "task");

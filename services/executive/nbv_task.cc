@@ -18,7 +18,7 @@
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
-#include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf_status_t.hpp"
 #include "services/executive/task_report.h"
 
 namespace frontel::executive {
@@ -67,6 +67,7 @@ struct NbvTask::Impl {
   int64_t map_version = -1;
   std::deque<collision_map_t> collision_maps;  // the latest few, oldest first
   int64_t collision_map_in_use = -1;
+  std::optional<tsdf_status_t> tsdf_status;  // the latest: the volume grid the views are predicted on
   // Task control.
   bool paused = false, abort = false;
   int64_t last_command_id = 0;
@@ -125,6 +126,8 @@ NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, Executiv
           m.delta_versions[s.applied_delta_ids[i]] = s.applied_versions[i];
         }
       }));
+  m.subscriptions.push_back(bus_.Subscribe<tsdf_status_t>(
+      channels_.tsdf_status, [&m](const tsdf_status_t& s, const MessageInfo&) { m.tsdf_status = s; }));
   m.subscriptions.push_back(bus_.Subscribe<collision_map_t>(
       channels_.collision_map, [&m](const collision_map_t& c, const MessageInfo&) {
         m.collision_maps.push_back(c);
@@ -282,19 +285,38 @@ void NbvTask::UseCollisionMap(int64_t observe_request_id) {
   m.collision_map_in_use = it->observe_request_id;
 }
 
+VolumeGrid NbvTask::AnnouncedVolumeGrid() {
+  Impl& m = *impl_;
+  SpinOrAbort([&] { return m.tsdf_status.has_value(); }, params_.tsdf_status_timeout_s, "TSDF_STATUS");
+  if (!m.tsdf_status) {
+    throw std::runtime_error("no TSDF_STATUS on " + channels_.tsdf_status + " for " +
+                             std::to_string(params_.tsdf_status_timeout_s) +
+                             " s: frontel-tsdf's volume grid is unknown (is frontel-tsdf running?)");
+  }
+  const tsdf_status_t& s = *m.tsdf_status;
+  const VolumeGrid grid{s.resolution, s.voxel_m, s.snap_voxels};
+  try {
+    grid.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("TSDF_STATUS from " + s.tsdf_id + ": " + e.what());
+  }
+  FRONTEL_LOG(Info) << "volume grid of " << s.tsdf_id << " (TSDF_STATUS): " << grid.ToString();
+  return grid;
+}
+
 void NbvTask::BuildCandidates() {
   candidates_.clear();
-  predicted_volume_m_ = task_.predicted_volume_m;
-  if (predicted_volume_m_ <= 0) {
-    if (!world_.tsdf_volume) throw std::runtime_error("task predicted_volume_m is 0 and frontel-tsdf's volume is unknown");
-    const auto& v = *world_.tsdf_volume;
-    predicted_volume_m_ = (v.resolution - 4) * v.voxel_m;  // 2 voxels off each face
+  // What frontel-tsdf announces, never its config or code (DESIGN.md §5).
+  const VolumeGrid grid = AnnouncedVolumeGrid();
+  predicted_volume_m_ = task_.predicted_volume_m > 0 ? task_.predicted_volume_m : grid.PredictedEdge();
+  if (!(predicted_volume_m_ > 0)) {
+    throw std::runtime_error("TSDF_STATUS announces " + grid.ToString() + ": nothing is left " +
+                             std::to_string(VolumeGrid::kPredictionMarginVoxels) +
+                             " voxels off each face (set the task's predicted_volume_m)");
   }
   for (size_t p = 0; p < task_.pois.size(); ++p) {
     // Where frontel-tsdf will centre its volume on this POI (its grid snaps the centre).
-    const Eigen::Vector3d center = world_.tsdf_volume
-                                       ? world_.tsdf_volume->Grid().SnappedCenter(task_.pois[p].center_W)
-                                       : task_.pois[p].center_W;
+    const Eigen::Vector3d center = grid.SnappedCenter(task_.pois[p].center_W);
     for (const auto& v : SampleViewSphere(task_.pois[p].center_W, static_cast<int>(p), task_.views)) {
       Candidate c;
       c.view = v;

@@ -25,6 +25,7 @@
 #include "frontel/common/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/common/volume_grid.h"
 #include "frontel/joint_state_t.hpp"
 #include "frontel/map/map_node.h"
 #include "frontel/map_status_t.hpp"
@@ -32,7 +33,6 @@
 #include "frontel/score_result_t.hpp"
 #include "frontel/task_command_t.hpp"
 #include "frontel/task_status_t.hpp"
-#include "frontel/tsdf/tsdf_volume.h"
 #include "services/executive/task_config.h"
 #include "services/executive/task_progress.h"
 #include "frontel/sim_world/scene.h"
@@ -44,17 +44,13 @@ struct TaskWorld {
   const robot::RobotModel* robot = nullptr;
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();  ///< hand-eye
   std::vector<FixtureBox> fixtures;                        ///< tables and floor
-  /// frontel-tsdf's volume (services.frontel-tsdf.volume): the views are
-  /// predicted in the volume it will hold there. Empty: only the task's
-  /// predicted_volume_m, centred on the POI.
-  std::optional<tsdf::VolumeParams> tsdf_volume;
 };
 
 /// A candidate view with where it came from.
 struct Candidate {
   CandidateView view;
   std::string poi_name;
-  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();  ///< as the announced grid snaps the POI
   float gain = 0;
 };
 
@@ -106,6 +102,8 @@ class NbvTask {
   void UseCollisionMap(int64_t observe_request_id);
   void Evaluate(IterationRecord* record, int64_t map_version);
   Eigen::VectorXd CurrentJoints(int64_t* utime = nullptr);
+  /// The grid frontel-tsdf announces in TSDF_STATUS (waits for it).
+  VolumeGrid AnnouncedVolumeGrid();
   void BuildCandidates();
   void Save();
   void PublishStatus(int8_t state, const std::string& message = "");

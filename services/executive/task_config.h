@@ -75,10 +75,11 @@ struct TaskSpec {
   ViewSphereParams views;
   VirtualCameraParams virtual_camera;
   /// The TSDF volume each view is predicted with (paper Sec. III-C): centred
-  /// on the view's POI as frontel-tsdf will centre it (snapped to its grid),
-  /// trimmed by 2 voxels a face, since the frontels on the volume's faces
-  /// bound what lies outside it, which no view can observe. 0: from
-  /// services.frontel-tsdf.volume; else this edge, m, centred on the POI.
+  /// on the view's POI as frontel-tsdf will centre it (snapped to the grid
+  /// it announces in TSDF_STATUS), trimmed by 2 voxels a face, since the
+  /// frontels on the volume's faces bound what lies outside it, which no
+  /// view can observe (VolumeGrid::PredictedEdge). 0: that edge; else this
+  /// edge, m, on the same centre.
   double predicted_volume_m = 0;
   int observe_frames = 3;              ///< frames at rest fused per view
   /// Where the arm goes before the first view (empty: where it is).
@@ -110,7 +111,7 @@ struct TaskSpec {
     v("views", views, "candidate views around each POI");
     v("virtual_camera", virtual_camera, "the virtual sensor of the scoring");
     v("predicted_volume_m", predicted_volume_m,
-      "TSDF volume edge assumed at each view, m (0: frontel-tsdf's, less 2 voxels a face)",
+      "TSDF volume edge assumed at each view, m (0: frontel-tsdf's announced edge, less 2 voxels a face)",
       config::NonNegative<double>());
     v("observe_frames", observe_frames, "depth frames at rest fused per view", config::InRange<int>(1, 1000));
     v("start_positions_rad", start_positions_rad, "joint positions to move to before the first view");
@@ -145,6 +146,7 @@ struct ExecutiveParams {
   double collision_map_timeout_s = 5.0; ///< wait for the COLLISION_MAP of an OBSERVE
   double arm_timeout_margin_s = 10.0;   ///< beyond the trajectory's duration
   double joint_state_timeout_s = 5.0;
+  double tsdf_status_timeout_s = 5.0;  ///< wait for TSDF_STATUS (the volume grid) before scoring
   int score_shards = 1;  ///< SRP answers expected per request (services.frontel-scorer.num_shards)
   double floor_z_m = 0.0;  ///< the floor's top (a fixture)
   std::string state_dir = "/tmp/frontel-executive";   ///< resume state per task
@@ -175,6 +177,9 @@ struct ExecutiveParams {
     v("arm_timeout_margin_s", arm_timeout_margin_s, "a trajectory may overrun its duration by this, s",
       config::Positive<double>());
     v("joint_state_timeout_s", joint_state_timeout_s, "wait for JOINT_STATE, s", config::Positive<double>());
+    v("tsdf_status_timeout_s", tsdf_status_timeout_s,
+      "wait for TSDF_STATUS (frontel-tsdf's volume grid, announced at 1 Hz) before scoring, s",
+      config::Positive<double>());
     v("score_shards", score_shards, "SRP scorer shards answering each request", config::InRange<int>(1, 1024));
     v("floor_z_m", floor_z_m, "height of the floor's top, m");
     v("state_dir", state_dir, "task progress for resuming after a restart", config::NonEmpty());

@@ -20,9 +20,6 @@ ALLOWED=(
 KNOWN=(
   "executive -> frontel/map/map_node.h"          # a map replica for the report's renders
   "executive -> frontel/map/sync_client.h"
-  "executive -> frontel/tsdf/fusion.h"           # predicts the tsdf's volume with its code (SnappedCenter)
-  "executive -> frontel/tsdf/tsdf_params.h"
-  "executive -> frontel/tsdf/tsdf_volume.h"
   "executive -> services/scorer/cpu_splatter.h"  # renders o_ij and the map for the report
   "executive -> services/scorer/view_image_png.h"
   "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot

@@ -5,22 +5,31 @@
 // contact with the true scene, frontel-eval's completeness rises over the
 // views (and comes out the same offline from what it recorded); and a
 // task whose executive is killed (and whose scorer dies) carries on from its
-// last completed view.
+// last completed view. The views are predicted in the volume frontel-tsdf
+// announces (TSDF_STATUS), and each view's OBSERVE puts the volume exactly
+// where its SCORE_REQUEST predicted it.
 
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "frontel/common/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
+#include "frontel/common/volume_grid.h"
 #include "frontel/heartbeat_t.hpp"
+#include "frontel/observe_t.hpp"
+#include "frontel/score_request_t.hpp"
 #include "frontel/task_status_t.hpp"
+#include "frontel/tsdf_status_t.hpp"
 #include "procman_lcm/deputy_info_t.hpp"
 #include "support/test_support.h"
 
@@ -122,6 +131,19 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   std::vector<task_status_t> statuses;
   bus.Subscribe<task_status_t>(system.channels.task_status,
                                [&](const task_status_t& s, const MessageInfo&) { statuses.push_back(s); });
+  // The volume contract: predicted centres (SCORE_REQUEST), re-centring
+  // OBSERVEs, and where frontel-tsdf says its volume went.
+  std::vector<tsdf_status_t> volumes;
+  std::set<std::array<double, 3>> predicted;
+  std::vector<std::array<double, 3>> recentred;
+  bus.Subscribe<tsdf_status_t>(system.channels.tsdf_status,
+                               [&](const tsdf_status_t& s, const MessageInfo&) { volumes.push_back(s); });
+  bus.Subscribe<score_request_t>(system.channels.score_request, [&](const score_request_t& r, const MessageInfo&) {
+    for (const auto& c : r.volume_center_W) predicted.insert({c[0], c[1], c[2]});
+  });
+  bus.Subscribe<observe_t>(system.channels.observe, [&](const observe_t& o, const MessageInfo&) {
+    if (o.recenter) recentred.push_back({o.volume_center_W[0], o.volume_center_W[1], o.volume_center_W[2]});
+  });
   test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
                               "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240",
                               "--no-table"});
@@ -138,6 +160,24 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
   EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
   EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";
+
+  ASSERT_FALSE(volumes.empty()) << "no TSDF_STATUS on the bus";
+  const VolumeGrid grid{volumes.back().resolution, volumes.back().voxel_m, volumes.back().snap_voxels};
+  EXPECT_EQ(grid.voxels, 128);  // services.frontel-tsdf.volume of PrepareRun
+  EXPECT_EQ(grid.voxel_m, 0.0117);
+  ASSERT_FALSE(predicted.empty()) << "no SCORE_REQUEST seen";
+  for (const auto& c : predicted) {
+    EXPECT_TRUE(grid.IsSnappedCenter(Eigen::Vector3d(c[0], c[1], c[2]))) << "predicted off the announced grid";
+  }
+  ASSERT_FALSE(recentred.empty()) << "no view's OBSERVE re-centred the volume";
+  for (const auto& c : recentred) {
+    EXPECT_EQ(predicted.count(c), 1u) << "an OBSERVE re-centred where no view was predicted";
+    const bool announced = std::any_of(volumes.begin(), volumes.end(), [&](const tsdf_status_t& s) {
+      return s.center_W[0] == c[0] && s.center_W[1] == c[1] && s.center_W[2] == c[2];
+    });
+    EXPECT_TRUE(announced) << "frontel-tsdf never announced its volume at the predicted centre [" << c[0] << " "
+                           << c[1] << " " << c[2] << "]";
+  }
 }
 
 TEST(NbvBus, AKilledExecutiveResumesAfterItsLastViewAndTheScorerComesBack) {

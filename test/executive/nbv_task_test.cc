@@ -2,7 +2,8 @@
 // the arm, the tsdf and the scorer, and a real map server: a lost
 // SCORE_RESULT is retried with the same request id, an infeasible best
 // candidate gives way to the next, progress is saved and a new executive
-// resumes from it, and a report is written.
+// resumes from it, and a report is written. The views are predicted in the
+// volume grid the fake tsdf announces in TSDF_STATUS.
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -21,6 +22,7 @@
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
+#include "frontel/tsdf_status_t.hpp"
 #include "services/executive/nbv_task.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
@@ -31,6 +33,8 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kBlockSizeM = 0.25;
+/// The grid the fake tsdf announces (nbv_bus_test's volume).
+const VolumeGrid kGrid{128, 0.0117, 8};
 
 /// The arm, the tsdf and the scorer as the executive sees them on the bus.
 class FakeSystem {
@@ -39,6 +43,9 @@ class FakeSystem {
       : bus_(bus), ch_(system.channels), robot_(robot), q_(Eigen::VectorXd::Zero(robot.num_joints())) {
     q_ << 0.0, -0.3, -0.3, 0.0, 1.64, 0.0;
     bus_.AddTimer(0.02, [this] { PublishJoints(); });
+    bus_.AddTimer(0.1, [this] {
+      if (announce_volume) PublishTsdfStatus();
+    });
     bus_.Subscribe<joint_trajectory_t>(ch_.arm_trajectory, [this](const joint_trajectory_t& t, const MessageInfo&) {
       ++trajectories;
       const auto& last = t.points.back();
@@ -55,6 +62,7 @@ class FakeSystem {
     });
     bus_.Subscribe<observe_t>(ch_.observe, [this](const observe_t& r, const MessageInfo&) {
       ++observes;
+      if (r.recenter) observe_centers.emplace_back(r.volume_center_W[0], r.volume_center_W[1], r.volume_center_W[2]);
       if (failed_observes < fail_observes) {
         // Short of frames at rest, as frontel-tsdf on a loaded machine.
         ++failed_observes;
@@ -75,6 +83,10 @@ class FakeSystem {
     });
     bus_.Subscribe<score_request_t>(ch_.score_request, [this](const score_request_t& r, const MessageInfo&) {
       ++score_requests_seen[r.request_id];
+      for (int i = 0; i < r.num_views; ++i) {
+        score_centers.emplace_back(r.volume_center_W[i][0], r.volume_center_W[i][1], r.volume_center_W[i][2]);
+        score_sizes.push_back(r.volume_size_m[i]);
+      }
       if (drop_first_score_request && score_requests_seen[r.request_id] == 1) return;  // lost on the way
       score_result_t out{};
       out.utime = NowUtime();
@@ -102,8 +114,21 @@ class FakeSystem {
   std::map<int64_t, int> score_requests_seen;
   int trajectories = 0, poi_inits = 0, observes = 0;
   int fail_observes = 0, failed_observes = 0;  ///< answer the first fail_observes OBSERVEs failed
+  bool announce_volume = true;                 ///< TSDF_STATUS of kGrid every 0.1 s
+  std::vector<Eigen::Vector3d> score_centers, observe_centers;  ///< volume centres asked for
+  std::vector<float> score_sizes;
 
  private:
+  void PublishTsdfStatus() {
+    tsdf_status_t s{};
+    s.utime = NowUtime();
+    s.tsdf_id = "fake-tsdf";
+    s.resolution = kGrid.voxels;
+    s.voxel_m = kGrid.voxel_m;
+    s.snap_voxels = kGrid.snap_voxels;
+    bus_.Publish(ch_.tsdf_status, s);
+  }
+
   void PublishJoints() {
     joint_state_t s{};
     s.utime = NowUtime();
@@ -203,10 +228,6 @@ class NbvTaskTest : public ::testing::Test {
     w.robot = &robot_;
     w.X_FC = test::RepositoryRobotParams().HandEye();
     w.fixtures = SceneFixtures(sim::LoadScene(task_.scene_file), 0.0);
-    tsdf::VolumeParams volume;
-    volume.resolution = 128;
-    volume.voxel_m = 0.0117;
-    w.tsdf_volume = volume;
     return w;
   }
 
@@ -269,6 +290,15 @@ TEST_F(NbvTaskTest, RetriesALostScoreResultAndTakesTheNextCandidateWhenTheBestIs
   EXPECT_EQ(fakes_.poi_inits, 1);
   EXPECT_EQ(fakes_.observes, 3);  // the first view and two more
   EXPECT_EQ(fakes_.trajectories, 2);
+  // Every view predicted in the volume the announced grid centres on the POI,
+  // 2 voxels off each face, and the views' OBSERVEs re-centre it there.
+  const Eigen::Vector3d center = kGrid.SnappedCenter(task_.pois[0].center_W);
+  ASSERT_NE(center, task_.pois[0].center_W) << "the test needs a POI off the grid";
+  ASSERT_FALSE(fakes_.score_centers.empty());
+  for (const auto& c : fakes_.score_centers) EXPECT_EQ(c, center);
+  for (float size : fakes_.score_sizes) EXPECT_EQ(size, static_cast<float>((128 - 4) * 0.0117));
+  ASSERT_EQ(fakes_.observe_centers.size(), 2u);
+  for (const auto& c : fakes_.observe_centers) EXPECT_EQ(c, center);
 
   bus_.SpinFor(0.05);
   ASSERT_FALSE(statuses.empty());
@@ -338,6 +368,33 @@ TEST_F(NbvTaskTest, AFailedObserveIsSentAgainAndTooManyFailTheTask) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("frames at rest"), std::string::npos) << e.what();
   }
+}
+
+TEST_F(NbvTaskTest, WithoutTsdfStatusTheTaskFailsNamingItAndPredictedVolumeMOverridesTheEdge) {
+  PickViews();
+  fakes_.drop_first_score_request = false;
+  fakes_.announce_volume = false;
+  params_.tsdf_status_timeout_s = 0.3;
+  {
+    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+    try {
+      task.Run(false);
+      ADD_FAILURE() << "the task scored without knowing the tsdf's volume";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("no TSDF_STATUS on TSDF_STATUS for 0.3"), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(fakes_.score_centers.empty());
+  }
+  // The task's edge, on the centre the announced grid gives.
+  fs::remove_all(dir_);
+  fakes_.announce_volume = true;
+  task_.predicted_volume_m = 1.5;
+  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  const TaskProgress p = task.Run(false);
+  EXPECT_TRUE(p.finished) << p.stop_reason;
+  ASSERT_FALSE(fakes_.score_centers.empty());
+  for (const auto& c : fakes_.score_centers) EXPECT_EQ(c, kGrid.SnappedCenter(task_.pois[0].center_W));
+  for (float size : fakes_.score_sizes) EXPECT_EQ(size, 1.5f);
 }
 
 TEST(TaskConfig, BadTaskFilesNameTheKey) {
