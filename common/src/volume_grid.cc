@@ -21,7 +21,8 @@ void VolumeGrid::Validate() const {
     throw std::invalid_argument(out.str());
   }
   if (snap_voxels < 1 || snap_voxels > (1 << 20))
-    throw std::invalid_argument("volume grid: snap_voxels " + std::to_string(snap_voxels) + " not in [1, 2^20]");
+    throw std::invalid_argument("volume grid: snap_voxels " + std::to_string(snap_voxels) +
+                                " not in [1, 2^20]");
 }
 
 Eigen::Vector3i VolumeGrid::OriginFor(const Eigen::Vector3d& center_W) const {
@@ -31,8 +32,9 @@ Eigen::Vector3i VolumeGrid::OriginFor(const Eigen::Vector3d& center_W) const {
     const double snapped = std::round(corner / snap_voxels) * snap_voxels;
     if (!(std::abs(snapped) <= kMaxOriginVoxels)) {
       std::ostringstream out;
-      out << "volume centre [" << center_W.transpose() << "] is " << (center_W.allFinite() ? "beyond" : "not finite in")
-          << " the reach of the grid (" << ToString() << ")";
+      out << "volume centre [" << center_W.transpose() << "] is "
+          << (center_W.allFinite() ? "beyond" : "not finite in") << " the reach of the grid (" << ToString()
+          << ")";
       throw std::invalid_argument(out.str());
     }
     origin[i] = static_cast<int>(snapped);
@@ -51,8 +53,8 @@ bool VolumeGrid::IsSnappedCenter(const Eigen::Vector3d& center_W) const {
 
 std::string VolumeGrid::ToString() const {
   std::ostringstream out;
-  out << voxels << " voxels of " << voxel_m << " m (" << Edge() << " m), origin on multiples of " << snap_voxels
-      << " voxels";
+  out << voxels << " voxels of " << voxel_m << " m (" << Edge() << " m), origin on multiples of "
+      << snap_voxels << " voxels";
   return out.str();
 }
 

@@ -138,9 +138,11 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   std::vector<std::array<double, 3>> recentred;
   bus.Subscribe<tsdf_status_t>(system.channels.tsdf_status,
                                [&](const tsdf_status_t& s, const MessageInfo&) { volumes.push_back(s); });
-  bus.Subscribe<score_request_t>(system.channels.score_request, [&](const score_request_t& r, const MessageInfo&) {
-    for (const auto& c : r.volume_center_W) predicted.insert({c[0], c[1], c[2]});
-  });
+  bus.Subscribe<score_request_t>(system.channels.score_request,
+                                 [&](const score_request_t& r, const MessageInfo&) {
+                                   for (const auto& c : r.volume_center_W)
+                                     predicted.insert({c[0], c[1], c[2]});
+                                 });
   bus.Subscribe<observe_t>(system.channels.observe, [&](const observe_t& o, const MessageInfo&) {
     if (o.recenter) recentred.push_back({o.volume_center_W[0], o.volume_center_W[1], o.volume_center_W[2]});
   });
@@ -167,7 +169,8 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   EXPECT_EQ(grid.voxel_m, 0.0117);
   ASSERT_FALSE(predicted.empty()) << "no SCORE_REQUEST seen";
   for (const auto& c : predicted) {
-    EXPECT_TRUE(grid.IsSnappedCenter(Eigen::Vector3d(c[0], c[1], c[2]))) << "predicted off the announced grid";
+    EXPECT_TRUE(grid.IsSnappedCenter(Eigen::Vector3d(c[0], c[1], c[2])))
+        << "predicted off the announced grid";
   }
   ASSERT_FALSE(recentred.empty()) << "no view's OBSERVE re-centred the volume";
   for (const auto& c : recentred) {
@@ -175,8 +178,8 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
     const bool announced = std::any_of(volumes.begin(), volumes.end(), [&](const tsdf_status_t& s) {
       return s.center_W[0] == c[0] && s.center_W[1] == c[1] && s.center_W[2] == c[2];
     });
-    EXPECT_TRUE(announced) << "frontel-tsdf never announced its volume at the predicted centre [" << c[0] << " "
-                           << c[1] << " " << c[2] << "]";
+    EXPECT_TRUE(announced) << "frontel-tsdf never announced its volume at the predicted centre [" << c[0]
+                           << " " << c[1] << " " << c[2] << "]";
   }
 }
 

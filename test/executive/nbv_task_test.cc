@@ -62,7 +62,8 @@ class FakeSystem {
     });
     bus_.Subscribe<observe_t>(ch_.observe, [this](const observe_t& r, const MessageInfo&) {
       ++observes;
-      if (r.recenter) observe_centers.emplace_back(r.volume_center_W[0], r.volume_center_W[1], r.volume_center_W[2]);
+      if (r.recenter)
+        observe_centers.emplace_back(r.volume_center_W[0], r.volume_center_W[1], r.volume_center_W[2]);
       if (failed_observes < fail_observes) {
         // Short of frames at rest, as frontel-tsdf on a loaded machine.
         ++failed_observes;
@@ -381,7 +382,8 @@ TEST_F(NbvTaskTest, WithoutTsdfStatusTheTaskFailsNamingItAndPredictedVolumeMOver
       task.Run(false);
       ADD_FAILURE() << "the task scored without knowing the tsdf's volume";
     } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("no TSDF_STATUS on TSDF_STATUS for 0.3"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("no TSDF_STATUS on TSDF_STATUS for 0.3"), std::string::npos)
+          << e.what();
     }
     EXPECT_TRUE(fakes_.score_centers.empty());
   }

@@ -64,7 +64,8 @@ TEST(TsdfBus, DeltasReachTheMap) {
     applied.insert(s.applied_delta_ids.begin(), s.applied_delta_ids.end());
   });
   std::optional<tsdf_status_t> status;
-  bus.Subscribe<tsdf_status_t>(ch.tsdf_status, [&](const tsdf_status_t& s, const MessageInfo&) { status = s; });
+  bus.Subscribe<tsdf_status_t>(ch.tsdf_status,
+                               [&](const tsdf_status_t& s, const MessageInfo&) { status = s; });
   bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& h, const MessageInfo&) {
     if (h.process == "frontel-tsdf" && h.state == heartbeat_t::STATE_READY) tsdf_ready = true;
   });
@@ -125,9 +126,13 @@ TEST(TsdfBus, DeltasReachTheMap) {
   EXPECT_GT(surfels, 500);
   // Announced on the move: the volume is where the prediction put it.
   ASSERT_TRUE(bus.SpinUntil(
-      [&] { return Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]) != Eigen::Vector3i(-32, -32, 16); },
+      [&] {
+        return Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]) !=
+               Eigen::Vector3i(-32, -32, 16);
+      },
       5.0));
-  EXPECT_EQ(Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]), grid.OriginFor(predicted));
+  EXPECT_EQ(Eigen::Vector3i(status->origin_k[0], status->origin_k[1], status->origin_k[2]),
+            grid.OriginFor(predicted));
   EXPECT_EQ(Eigen::Vector3d(status->center_W[0], status->center_W[1], status->center_W[2]), predicted);
   EXPECT_EQ(status->moves, 1);
 

@@ -400,10 +400,11 @@ TEST_F(TsdfServiceTest, AnObserveOffTheAnnouncedGridIsRefusedNamingBothCentres) 
   bus_.Publish(channels_.observe, observe);
   ASSERT_TRUE(SpinUntil([&] { return AckFor(41) != nullptr; }, 2.0));
   EXPECT_EQ(AckFor(41)->status, request_ack_t::STATUS_REJECTED);
-  EXPECT_EQ(AckFor(41)->error,
-            "OBSERVE 41: volume_center_W [0.1 0 0.48] is not a centre of this volume's grid (64 voxels of 0.01 m "
-            "(0.64 m), origin on multiples of 8 voxels, as TSDF_STATUS announces): centred there the volume is at "
-            "[0.08 0 0.48]");
+  EXPECT_EQ(
+      AckFor(41)->error,
+      "OBSERVE 41: volume_center_W [0.1 0 0.48] is not a centre of this volume's grid (64 voxels of 0.01 m "
+      "(0.64 m), origin on multiples of 8 voxels, as TSDF_STATUS announces): centred there the volume is at "
+      "[0.08 0 0.48]");
   EXPECT_EQ(service_.fusion().stats().shifts, 0);
   EXPECT_FALSE(service_.observing());
 
@@ -429,7 +430,7 @@ TEST_F(TsdfServiceTest, RayCastVolumeSizesAreTheGridsEdgeLessItsPredictionMargin
   request.num_views = 1;
   request.volume_center_W = {{0, 0, 0.48}};
   // The edge, the predicted edge (2 voxels off each face), and either side of them.
-  const std::vector<std::pair<float, bool>> sizes = {{0.64f, true}, {0.60f, true}, {0.62f, true},
+  const std::vector<std::pair<float, bool>> sizes = {{0.64f, true},  {0.60f, true},  {0.62f, true},
                                                      {0.59f, false}, {0.65f, false}, {0.0f, false}};
   for (size_t i = 0; i < sizes.size(); ++i) {
     request.request_id = 100 + static_cast<int64_t>(i);
@@ -439,12 +440,14 @@ TEST_F(TsdfServiceTest, RayCastVolumeSizesAreTheGridsEdgeLessItsPredictionMargin
     const score_result_t& r = scores_.back();
     EXPECT_EQ(r.status == score_result_t::STATUS_OK, sizes[i].second) << sizes[i].first << ": " << r.error;
     if (!sizes[i].second) {
-      EXPECT_NE(r.error.find("view 0: volume size " + std::string(sizes[i].first == 0.59f   ? "0.59"
-                                                                  : sizes[i].first == 0.65f ? "0.65"
-                                                                                            : "0") +
-                             " m is not this volume's: 0.6 m (2 voxels off each face) to 0.64 m (64 voxels of "
-                             "0.01 m (0.64 m), origin on multiples of 8 voxels)"),
-                std::string::npos)
+      EXPECT_NE(
+          r.error.find("view 0: volume size " +
+                       std::string(sizes[i].first == 0.59f   ? "0.59"
+                                   : sizes[i].first == 0.65f ? "0.65"
+                                                             : "0") +
+                       " m is not this volume's: 0.6 m (2 voxels off each face) to 0.64 m (64 voxels of "
+                       "0.01 m (0.64 m), origin on multiples of 8 voxels)"),
+          std::string::npos)
           << r.error;
     }
   }
@@ -454,7 +457,8 @@ TEST_F(TsdfServiceTest, RayCastVolumeSizesAreTheGridsEdgeLessItsPredictionMargin
 // a checkpoint), after each move, and every status_period_s.
 TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("frontel_tsdf_service_status_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("frontel_tsdf_service_status_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ChannelNames channels;
   Bus bus("memq://");
@@ -510,7 +514,8 @@ TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   ASSERT_EQ(acks[0].status, request_ack_t::STATUS_OK) << acks[0].error;
   ASSERT_EQ(statuses.size(), 2u);
   expect_status(statuses[1], Eigen::Vector3i(-24, -32, 16), 1);
-  EXPECT_EQ(Eigen::Vector3d(statuses[1].center_W[0], statuses[1].center_W[1], statuses[1].center_W[2]), predicted);
+  EXPECT_EQ(Eigen::Vector3d(statuses[1].center_W[0], statuses[1].center_W[1], statuses[1].center_W[2]),
+            predicted);
   EXPECT_EQ(service->fusion().volume().origin_k(), Eigen::Vector3i(-24, -32, 16));
 
   // A respawn restores the checkpoint of that OBSERVE and announces where the volume is.

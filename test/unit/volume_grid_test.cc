@@ -125,7 +125,8 @@ TEST(VolumeGrid, BadGridsAndCentresAreRefusedWithAReason) {
     kEven.OriginFor(Eigen::Vector3d(0, 0, 1e12));
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("is beyond the reach of the grid (4 voxels of 0.5 m"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("is beyond the reach of the grid (4 voxels of 0.5 m"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -134,7 +135,8 @@ TEST(VolumeGrid, BadGridsAndCentresAreRefusedWithAReason) {
 // round over the corner in blocks of 8): the same origins, so the tsdf's
 // behaviour did not change.
 TEST(VolumeGrid, MatchesTheTsdfsFormerPlacement) {
-  for (const auto& [voxels, voxel_m] : {std::pair{512, 0.0029}, std::pair{128, 0.0117}, std::pair{64, 0.01}}) {
+  for (const auto& [voxels, voxel_m] :
+       {std::pair{512, 0.0029}, std::pair{128, 0.0117}, std::pair{64, 0.01}}) {
     const VolumeGrid grid{voxels, voxel_m, 8};
     std::mt19937 random(11);
     std::uniform_real_distribution<double> position(-5.0, 5.0);

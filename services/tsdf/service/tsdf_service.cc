@@ -77,8 +77,8 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
   UpdateCounters();
   // Where the volume stands (restored or initial) and the grid it moves on.
   PublishStatus(false);
-  status_timer_ =
-      bus_.AddTimer(params_.status_period_s, [this] { PublishStatus(false); }, params_.status_period_s);
+  status_timer_ = bus_.AddTimer(
+      params_.status_period_s, [this] { PublishStatus(false); }, params_.status_period_s);
 }
 
 TsdfService::~TsdfService() {
@@ -291,9 +291,9 @@ void TsdfService::OnObserve(const observe_t& request) {
       // (TSDF_STATUS announces it): another centre is a prediction gone wrong.
       const VolumeGrid grid = fusion_.grid();
       if (!grid.IsSnappedCenter(center)) {
-        throw std::invalid_argument("volume_center_W " + Point(center) + " is not a centre of this volume's grid (" +
-                                    grid.ToString() + ", as " + channels_.tsdf_status +
-                                    " announces): centred there the volume is at " +
+        throw std::invalid_argument("volume_center_W " + Point(center) +
+                                    " is not a centre of this volume's grid (" + grid.ToString() + ", as " +
+                                    channels_.tsdf_status + " announces): centred there the volume is at " +
                                     Point(grid.SnappedCenter(center)));
       }
     } catch (const std::invalid_argument& e) {

@@ -44,7 +44,9 @@ struct VolumeGrid {
   /// The centre of the volume whose local voxel 0 is origin_k, m.
   Eigen::Vector3d CenterOf(const Eigen::Vector3i& origin_k) const;
   /// The centre the volume takes when centred on center_W, m.
-  Eigen::Vector3d SnappedCenter(const Eigen::Vector3d& center_W) const { return CenterOf(OriginFor(center_W)); }
+  Eigen::Vector3d SnappedCenter(const Eigen::Vector3d& center_W) const {
+    return CenterOf(OriginFor(center_W));
+  }
   /// Whether center_W is a centre the volume can take (SnappedCenter of
   /// itself within a thousandth of a voxel on each axis).
   bool IsSnappedCenter(const Eigen::Vector3d& center_W) const;
