@@ -35,6 +35,7 @@
 #include "frontel/score_result_t.hpp"
 #include "frontel/task_command_t.hpp"
 #include "frontel/task_status_t.hpp"
+#include "frontel/tsdf_status_t.hpp"
 #include "support/test_support.h"
 
 namespace frontel {
@@ -222,6 +223,25 @@ TEST(LcmTypes, PoiInitObserveAck) {
   ack.frames_integrated = 5;
   ack.unknown_voxels_in_pois = 123456;
   EXPECT_EQ(RoundTrip(ack).unknown_voxels_in_pois, 123456);
+}
+
+TEST(LcmTypes, TsdfStatus) {
+  tsdf_status_t s{};
+  s.utime = 4;
+  s.tsdf_id = "frontel-tsdf@h:1";
+  s.resolution = 512;
+  s.voxel_m = 0.0029;
+  s.snap_voxels = 8;
+  s.origin_k[0] = -256;
+  s.origin_k[1] = -256;
+  s.origin_k[2] = -16;
+  s.center_W[2] = 0.696;
+  s.moves = 3;
+  const tsdf_status_t back = RoundTrip(s);
+  EXPECT_EQ(back.origin_k[2], -16);
+  EXPECT_EQ(back.center_W[2], 0.696);
+  EXPECT_EQ(back.voxel_m, 0.0029);
+  EXPECT_EQ(back.snap_voxels, 8);
 }
 
 TEST(LcmTypes, MapDeltaSyncDigestStatus) {
