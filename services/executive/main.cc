@@ -28,7 +28,6 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/tsdf/tsdf_params.h"
 #include "services/executive/nbv_task.h"
 #include "services/executive/task_report.h"
 
@@ -77,7 +76,6 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   world.robot = setup.robot.get();
   world.X_FC = setup.robot_params.HandEye();
   world.fixtures = FixtureBoxes(task.fixtures);
-  world.tsdf_volume = setup.system.ServiceParams<tsdf::TsdfParams>("frontel-tsdf").volume;
   FRONTEL_LOG(Info) << "task " << task.task_id << ": " << task.pois.size()
                     << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures\n"
                     << config::ToString(task, "task");

@@ -20,9 +20,6 @@ ALLOWED=(
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
 )
 KNOWN=(
-  "executive -> frontel/tsdf/fusion.h"           # predicts the tsdf's volume with its code (SnappedCenter)
-  "executive -> frontel/tsdf/tsdf_params.h"
-  "executive -> frontel/tsdf/tsdf_volume.h"
   "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot
   "tsdf -> frontel/map/map_service.h"            # the map's wire codec and store for deltas
   "tsdf -> frontel/map/map_store.h"
