@@ -10,6 +10,8 @@ set -euo pipefail
 PACKAGES=(
   # toolchain
   build-essential cmake pkg-config git clang-format ccache
+  # fuzzing (./frontel bench fuzz): clang and libFuzzer with the sanitizer runtimes
+  clang libclang-rt-14-dev
   # LCM (1.3.1 on Debian 12: no CMake config, pkg-config needs glib's .pc)
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
   # lcm-spy and the Java type jar

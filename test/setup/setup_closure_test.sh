@@ -22,9 +22,11 @@ source_dir=${1:?usage: setup_closure_test.sh SOURCE_DIR BUILD_DIR}
 build_dir=${2:?usage: setup_closure_test.sh SOURCE_DIR BUILD_DIR}
 
 # What the tests, the demo, the benchmarks and scripts/ run besides the build
-# tools the cache names. Keep in step with the scripts.
+# tools the cache names (clang++: scripts/fuzz.sh's build). Keep in step with
+# the scripts.
 PROGRAMS=(
   bash c++ make cmake ctest pkg-config ccache git
+  clang++ clang
   lcm-logger lcm-logplayer java javac jar
   ip nft unshare setsid timeout
   Xvfb xvfb-run xwininfo xwd convert compare
