@@ -35,20 +35,26 @@ std::string SourcePath(const std::string& relative) {
   return std::string(env && *env ? env : FRONTEL_FUZZ_SOURCE_DIR) + "/" + relative;
 }
 
-const std::string& ScratchDir() {
-  static const std::string dir = [] {
+namespace {
+// Removed when the process ends normally (a crash leaves it for the post-mortem).
+struct Scratch {
+  std::string dir;
+  Scratch() {
     namespace fs = std::filesystem;
     const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
-    const fs::path d = base / ("frontel-fuzz-" + std::to_string(getpid()));
-    fs::create_directories(d);
-    // Gone when the process ends normally; a crash leaves it for the post-mortem.
-    std::atexit([] {
-      std::error_code ec;
-      fs::remove_all(ScratchDir(), ec);
-    });
-    return d.string();
-  }();
-  return dir;
+    dir = (base / ("frontel-fuzz-" + std::to_string(getpid()))).string();
+    fs::create_directories(dir);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+}  // namespace
+
+const std::string& ScratchDir() {
+  static const Scratch scratch;
+  return scratch.dir;
 }
 
 }  // namespace frontel::fuzz

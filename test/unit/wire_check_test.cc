@@ -208,6 +208,27 @@ TEST(WireCheck, StringsNeedTheirNul) {
   EXPECT_EQ(error, "task_command_t.task_file: string is not NUL-terminated (at byte 29 of 36)");
 }
 
+// Found by fuzz_bus_decode (a deputy_info_t): LCM's decoder keeps a NUL
+// inside a string, its encoder cuts the string there (strlen), so a
+// received string re-published (a delta's source in MAP_STATUS, a deputy id)
+// made a message shorter than its getEncodedSize, which Bus::Publish refuses
+// from then on. The guard refuses such strings.
+TEST(WireCheck, StringsWithANulInsideAreRefused) {
+  task_command_t command{};
+  command.task_file = "abcdef";
+  std::vector<uint8_t> bytes(static_cast<size_t>(command.getEncodedSize()));
+  command.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  bytes[bytes.size() - 5] = 0;  // 'c'
+  std::string error;
+  EXPECT_FALSE(wire::CheckEncoded<task_command_t>(bytes.data(), bytes.size(), &error));
+  EXPECT_EQ(error, "task_command_t.task_file: string has a NUL before its end (at byte 29 of 36)");
+  QuietLog quiet;
+  Bus bus("memq://");
+  task_command_t decoded{};
+  EXPECT_FALSE(bus.Decode(bytes.data(), bytes.size(), "TASK_COMMAND", decoded));
+  EXPECT_EQ(bus.counters().bad, 1);
+}
+
 // Deterministic fuzzing: random flips, stores, truncations and insertions in
 // valid messages of every type. Nothing crashes, nothing asks for more than
 // the bound, and whatever the check accepts LCM's decoder takes exactly.
@@ -246,6 +267,12 @@ void FuzzType(uint32_t seed, int* accepted_total) {
       EXPECT_EQ(msg.decode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()))
           << "mutation " << i << " passed the check but not LCM's decoder";
       EXPECT_TRUE(ok);
+      // What the guard lets in re-encodes to the same bytes (a receiver may
+      // publish what it got).
+      std::vector<uint8_t> again(static_cast<size_t>(msg.getEncodedSize()));
+      EXPECT_EQ(msg.encode(again.data(), 0, static_cast<int>(again.size())), static_cast<int>(again.size()))
+          << "mutation " << i;
+      EXPECT_EQ(again, bytes) << "mutation " << i << " does not re-encode to its bytes";
       ++*accepted_total;
     } else {
       EXPECT_FALSE(ok);

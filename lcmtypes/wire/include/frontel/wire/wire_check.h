@@ -16,11 +16,13 @@
 //   - every count is >= 0, and count x (minimum element size) <= bytes left;
 //   - of a multi-dimensional array each outer level counts as >= 1 byte per
 //     element (LCM allocates the inner vectors even when they are empty);
-//   - a string's length prefix is >= 1 and its last byte is the NUL;
+//   - a string's length prefix is >= 1, its last byte is the NUL and no
+//     byte before it is;
 //   - the message ends exactly where the walk does (no trailing bytes).
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -96,6 +98,13 @@ class Cursor {
                              " remain");
     }
     if (data_[pos_ + static_cast<size_t>(length) - 1] != 0) return Fail(field, "string is not NUL-terminated");
+    // LCM's decoder keeps a NUL inside the string, but its encoder measures
+    // with strlen: such a string would be re-published cut short, in a
+    // message shorter than its getEncodedSize (Bus::Publish refuses it), and
+    // C and Java peers would read a different string.
+    if (std::memchr(data_ + pos_, 0, static_cast<size_t>(length) - 1) != nullptr) {
+      return Fail(field, "string has a NUL before its end");
+    }
     pos_ += static_cast<size_t>(length);
     return true;
   }
