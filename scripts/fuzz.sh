@@ -44,7 +44,11 @@ for t in "${targets[@]}"; do
   name=${t#fuzz_}
   corpus="$DIR/fuzz/corpus/$name" artifacts="$DIR/fuzz/artifacts/$name" log="$DIR/fuzz/$name.log"
   mkdir -p "$corpus" "$artifacts"
-  FRONTEL_FUZZ_WRITE_SEEDS="$corpus" FRONTEL_SOURCE_DIR="$ROOT" "$bin" >/dev/null
+  if ! FRONTEL_FUZZ_WRITE_SEEDS="$corpus" FRONTEL_SOURCE_DIR="$ROOT" "$bin" >"$log" 2>&1; then
+    cat "$log" >&2
+    echo "fuzz: $t could not write its seeds (above)" >&2
+    exit 1
+  fi
   dirs=("$corpus")
   [ -d "$ROOT/test/fuzz/corpus/$name" ] && dirs+=("$ROOT/test/fuzz/corpus/$name")
   marker="$DIR/fuzz/.start-$name"

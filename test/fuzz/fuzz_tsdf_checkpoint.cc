@@ -1,5 +1,5 @@
 // frontel-tsdf's checkpoint reader (services/tsdf checkpoint.h), through
-// TsdfCheckpointer::Load into a new 32³ volume, as a restarted tsdf does.
+// TsdfCheckpointer::Load into a new 16³ volume (small: the fuzzer stays fast), as a restarted tsdf does.
 // The first byte picks how the rest becomes files in the folder:
 //   0  one file tsdf-1.full.ckpt as it is;
 //   1  [u8 kind][raw body]: the harness compresses the body (zstd) and
@@ -27,9 +27,9 @@ constexpr size_t kHeaderBytes = 64;
 
 tsdf::VolumeParams Params() {
   tsdf::VolumeParams p;
-  p.resolution = 32;
-  p.voxel_m = 0.02;
-  p.truncation_m = 0.08;
+  p.resolution = 16;
+  p.voxel_m = 0.04;
+  p.truncation_m = 0.12;
   p.threads = 1;
   return p;
 }

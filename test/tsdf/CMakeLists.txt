@@ -13,7 +13,8 @@ frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsd
 frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
 # Checkpoints: bit-exact round trips, incremental = full, refused corrupt files.
-frontel_add_test(tsdf_checkpoint_test SOURCES checkpoint_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
+find_package(zstd CONFIG REQUIRED)  # the test writes a hostile checkpoint body itself
+frontel_add_test(tsdf_checkpoint_test SOURCES checkpoint_test.cc LIBS frontel::tsdf zstd::libzstd_shared LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_ray_cast_test SOURCES ray_cast_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 # TsdfService on memq:// with a 64³ volume: POI_INIT, OBSERVE, acks, deltas,
 # collision map, bad and stale frames, RCP scoring.

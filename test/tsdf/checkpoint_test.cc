@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <zstd.h>
+
+#include <cstring>
 
 #include <algorithm>
 #include <filesystem>
@@ -375,6 +378,80 @@ TEST_F(CheckpointTest, OtherVolumeParamsAreRefused) {
   EXPECT_FALSE(load.restored);
   ASSERT_EQ(load.rejected.size(), 1u);
   EXPECT_NE(load.rejected[0].find("the config has"), std::string::npos) << load.rejected[0];
+}
+
+// A full checkpoint whose body the test writes itself (the layout of
+// checkpoint.h), with correct sizes and hashes: one point cloud brick at
+// brick index `brick_x`.
+std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int32_t brick_x) {
+  std::vector<uint8_t> raw;
+  auto put = [&](auto v) {
+    const size_t at = raw.size();
+    raw.resize(at + sizeof(v));
+    std::memcpy(raw.data() + at, &v, sizeof(v));
+  };
+  const VolumeParams p = Params();
+  put(static_cast<uint32_t>(p.resolution));
+  put(p.voxel_m);
+  put(p.truncation_m);
+  put(static_cast<int32_t>(p.max_weight));
+  for (int i = 0; i < 3; ++i) put(static_cast<int32_t>(fusion.volume().origin_k()[i]));
+  put(uint64_t{0});  // service state
+  put(uint64_t{0});  // deletes
+  put(uint64_t{1});  // puts
+  put(uint8_t{3});   // a cloud brick
+  for (int32_t k : {brick_x, 0, 0, 0}) put(k);
+  put(uint32_t{6});
+  put(uint16_t{0});  // voxel 0 of the brick
+  put(int16_t{100});
+  put(uint16_t{3});
+  std::vector<uint8_t> body(ZSTD_compressBound(raw.size()));
+  body.resize(ZSTD_compress(body.data(), body.size(), raw.data(), raw.size(), 1));
+  std::vector<uint8_t> file;
+  auto put_file = [&](auto v) {
+    const size_t at = file.size();
+    file.resize(at + sizeof(v));
+    std::memcpy(file.data() + at, &v, sizeof(v));
+  };
+  for (char c : std::string("FRNTLTSD")) file.push_back(static_cast<uint8_t>(c));
+  put_file(uint32_t{1});  // format
+  put_file(uint32_t{1});  // full
+  put_file(uint64_t{1});  // seq
+  put_file(uint64_t{1});  // base seq
+  put_file(static_cast<uint64_t>(raw.size()));
+  put_file(static_cast<uint64_t>(body.size()));
+  put_file(CheckpointHash(body.data(), body.size(), 2));
+  put_file(CheckpointHash(file.data(), file.size(), 1));
+  file.insert(file.end(), body.begin(), body.end());
+  return file;
+}
+
+// Found by fuzz_tsdf_checkpoint: a full checkpoint's cloud brick key was
+// multiplied by 8 unchecked (signed overflow for |k| >= 2^28, voxels at
+// wrapped places); only incremental ones were range-checked.
+TEST_F(CheckpointTest, CloudBricksOutsideOmegaAreRefused) {
+  for (const auto& [brick_x, ok] : {std::pair{5, true}, std::pair{1 << 28, false}, std::pair{1 << 12, false},
+                                    std::pair{-(1 << 12), true}}) {
+    SCOPED_TRACE(brick_x);
+    const CheckpointParams params = ParamsIn("b" + std::to_string(brick_x));
+    fs::create_directories(params.dir);
+    TsdfFusion restored = Fresh();
+    const std::vector<uint8_t> file = FullCheckpointWithCloudBrick(restored, brick_x);
+    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    if (ok) {
+      const CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
+      EXPECT_TRUE(load.restored);
+      EXPECT_EQ(restored.cloud_size(), 1u);
+    } else {
+      try {
+        TsdfCheckpointer(params).Load(restored);
+        ADD_FAILURE() << "a cloud brick at " << brick_x << " was accepted";
+      } catch (const CheckpointError& e) {
+        EXPECT_NE(std::string(e.what()).find("point cloud brick out of range"), std::string::npos) << e.what();
+      }
+    }
+  }
 }
 
 TEST_F(CheckpointTest, BadParamsAreRefused) {

@@ -418,11 +418,18 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
     *lo = o;
     *hi = o + Eigen::Vector3i::Constant(edge - 1);
   };
+  // The first voxel of a cloud brick. The cloud holds what left the volume,
+  // whose origin stays inside Ω's range, so its bricks do too (and a key's
+  // voxel index cannot overflow).
+  auto cloud_brick_base = [&](const Key& key) -> Eigen::Vector3i {
+    constexpr int kBricksHalf = kOmegaHalf / kBlockEdge;
+    for (int i = 0; i < 3; ++i)
+      if (key.k[i] < -kBricksHalf || key.k[i] >= kBricksHalf || key.k[3] != 0)
+        throw CheckpointError("point cloud brick out of range");
+    return Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
+  };
   auto erase_cloud_brick = [&](const Key& key) {
-    if (key.k[3] != 0 || std::abs(key.k[0]) > kOmegaHalf || std::abs(key.k[1]) > kOmegaHalf ||
-        std::abs(key.k[2]) > kOmegaHalf)
-      throw CheckpointError("point cloud brick out of range");
-    const Eigen::Vector3i base = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
+    const Eigen::Vector3i base = cloud_brick_base(key);
     for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i)
       cloud.erase(Access::CloudKey(base + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)));
   };
@@ -488,8 +495,8 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
       case kCloudBrick: {
         if (bytes % kCloudEntryBytes != 0 || bytes > TsdfVolume::kBlockVoxels * kCloudEntryBytes)
           throw CheckpointError("point cloud brick of " + std::to_string(bytes) + " bytes");
+        const Eigen::Vector3i base = cloud_brick_base(key);
         if (!full) erase_cloud_brick(key);
-        const Eigen::Vector3i base = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
         for (size_t at = 0; at < bytes; at += kCloudEntryBytes) {
           uint16_t index;
           Voxel voxel;
