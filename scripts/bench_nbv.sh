@@ -47,6 +47,9 @@ for s in "${scenario_list[@]}"; do
   [ -f "$ROOT/config/tasks/$s.yaml" ] || { echo "bench nbv: no task config/tasks/$s.yaml" >&2; exit 2; }
 done
 
+# A run counts once it has the executive's report and frontel-eval's figures.
+finished() { ls "$1"/reports/*/report.json > /dev/null 2>&1 && [ -f "$1/eval/eval.json" ]; }
+
 mkdir -p "$out/runs"
 runs=()
 failed=0
@@ -55,7 +58,7 @@ for s in "${scenario_list[@]}"; do
   for m in "${method_list[@]}"; do
     for seed in $(seq 1 "$seeds"); do
       run=$out/runs/$s-$m-s$seed
-      if [ $keep = 1 ] && ls "$run"/reports/*/report.json > /dev/null 2>&1 && [ -f "$run/eval/eval.json" ]; then
+      if [ $keep = 1 ] && finished "$run"; then
         echo "=== bench nbv: keeping $run"
       else
         echo "=== bench nbv: $s $m seed $seed -> $run"
@@ -66,7 +69,7 @@ for s in "${scenario_list[@]}"; do
         fi
         tail -n 4 "$out/runs/$s-$m-s$seed.log" | sed 's/^/    /'
       fi
-      if ls "$run"/reports/*/report.json > /dev/null 2>&1 && [ -f "$run/eval/eval.json" ]; then runs+=("$run"); fi
+      if finished "$run"; then runs+=("$run"); fi
     done
   done
 done

@@ -41,7 +41,7 @@ task=$ROOT/config/tasks/$scenario.yaml
 [ -f "$task" ] || { echo "demo: no task $task (scenarios: $(cd "$ROOT/config/tasks" && ls *.yaml | sed 's/.yaml//' | tr '\n' ' '))" >&2; exit 2; }
 if [ -z "$method" ]; then method=$(sed -n 's/^method: *\([a-z]*\).*/\1/p' "$task"); method=${method:-srp}; fi
 case $method in srp|rcp|rcv|random|oracle) ;; *) echo "demo: --method must be srp, rcp, rcv, random or oracle" >&2; exit 2 ;; esac
-case $seed in ''|*[!0-9]*) [ -z "$seed" ] || { echo "demo: --seed must be a non-negative integer" >&2; exit 2; } ;; esac
+if [ -n "$seed" ] && [[ ! $seed =~ ^[0-9]+$ ]]; then echo "demo: --seed must be a non-negative integer" >&2; exit 2; fi
 scene=$(sed -n 's/^scene: *\([A-Za-z0-9_.\/-]*\).*/\1/p' "$task")
 
 export FRONTEL_RUN_DIR=${run_dir:-$BUILD/demo/$scenario-$method}

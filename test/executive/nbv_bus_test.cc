@@ -67,6 +67,13 @@ std::string PrepareRun(const std::string& name) {
   return dir;
 }
 
+/// frontel-sheriff running nbv.cfg's script "task" (the services, the
+/// evaluation, the executive to its end) as the demo does, within 240 s.
+std::vector<std::string> TaskScript() {
+  return {test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
+          "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240", "--no-table"};
+}
+
 nlohmann::json ReadReport(const std::string& run_dir) {
   for (const auto& entry : fs::directory_iterator(run_dir + "/reports")) {
     std::ifstream in(entry.path() / "report.json");
@@ -176,9 +183,7 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   bus.Subscribe<observe_t>(system.channels.observe, [&](const observe_t& o, const MessageInfo&) {
     if (o.recenter) recentred.push_back({o.volume_center_W[0], o.volume_center_W[1], o.volume_center_W[2]});
   });
-  test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
-                              "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240",
-                              "--no-table"});
+  test::ChildProcess sheriff(TaskScript());
   int status = -1;
   bus.SpinUntil(
       [&] {
@@ -218,9 +223,7 @@ TEST(NbvBus, TheOracleBaselineIsScoredByFrontelEvalFromTheGroundTruth) {
   FRONTEL_REQUIRE_ISOLATED_NETWORK();
   const std::string dir = PrepareRun("oracle");
   setenv("FRONTEL_METHOD", "oracle", 1);
-  test::ChildProcess sheriff({test::BinaryDir() + "/bin/frontel-sheriff", test::SourceDir() + "/config/procman/nbv.cfg",
-                              "--lone", "--script", "task", "--exit-when-done", "--script-timeout", "240",
-                              "--no-table"});
+  test::ChildProcess sheriff(TaskScript());
   const int status = sheriff.Wait(280.0);
   ASSERT_EQ(status, 0) << "the sheriff's script failed or timed out";
   const nlohmann::json report = ReadReport(dir);

@@ -139,8 +139,8 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     have_views_ = true;
     std::vector<Eigen::Isometry3d> views;
     for (const auto& pose : announced.X_WC) {
+      view_index_.emplace(PoseKey(pose), views.size());
       views.push_back(PoseFromLcm(pose));
-      view_keys_.push_back(PoseKey(pose));
     }
     if (!evaluator_.params().observability) {
       AnswerOracle();
@@ -201,8 +201,6 @@ void EvalNode::AnswerOracle() {
   const bool known = visibility_.has_value() || (have_views_ && !evaluator_.params().observability);
   if (oracle_requests_.empty() || !known) return;
   const std::vector<bool>& acquired = evaluator_.AcquiredTruth();
-  std::unordered_map<std::string, size_t> index;
-  for (size_t i = 0; i < view_keys_.size(); ++i) index.emplace(view_keys_[i], i);
   for (const score_request_t& request : oracle_requests_) {
     score_result_t result{};
     result.request_id = request.request_id;
@@ -218,8 +216,8 @@ void EvalNode::AnswerOracle() {
       result.error = "the oracle needs the candidate views rendered (services.frontel-eval.observability: true)";
     }
     for (int32_t i = 0; i < request.num_views && result.status == score_result_t::STATUS_OK; ++i) {
-      const auto it = index.find(PoseKey(request.X_WC[static_cast<size_t>(i)]));
-      if (it == index.end()) {
+      const auto it = view_index_.find(PoseKey(request.X_WC[static_cast<size_t>(i)]));
+      if (it == view_index_.end()) {
         result.status = score_result_t::STATUS_REJECTED;
         result.error = "view " + std::to_string(i) + " is not one of the announced CANDIDATE_VIEWS";
         break;

@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "frontel/common/bus.h"
@@ -59,7 +60,7 @@ class EvalNode {
   int64_t frames_used_ = 0;
   std::string score_result_channel_;
   bool have_views_ = false;
-  std::vector<std::string> view_keys_;  ///< the candidate views' encoded poses, in announced order
+  std::unordered_map<std::string, size_t> view_index_;  ///< candidate view by its encoded pose
   /// Per candidate view, once rendered: what it shows within the
   /// observability's tolerance, and within near_m (what it would acquire:
   /// the oracle's gain; a face behind a thin wall counts as shown, never as

@@ -6,9 +6,10 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "frontel/eval/plot.h"
 
 namespace frontel::eval {
 namespace {
@@ -224,31 +225,12 @@ std::string CompareMarkdown(const std::vector<RunResult>& runs) {
 }
 
 void PlotMethods(const std::vector<RunResult>& runs, const std::string& file) {
-  const int w = 760, h = 460, left = 60, right = 230, top = 30, bottom = 50;
-  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
   int views = 1;
   for (const auto& r : runs) {
     if (!r.per_view.empty()) views = std::max(views, r.per_view.back().iteration);
   }
-  auto to_px = [&](double view, double share) {
-    return cv::Point(left + static_cast<int>((w - left - right) * view / views),
-                     h - bottom - static_cast<int>((h - top - bottom) * share));
-  };
-  const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
-  for (int k = 0; k <= 10; ++k) {
-    cv::line(img, to_px(0, k / 10.0), to_px(views, k / 10.0), k == 0 ? black : grey);
-    if (k % 2 == 0) {
-      cv::putText(img, std::to_string(k * 10) + "%", {8, to_px(0, k / 10.0).y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                  black);
-    }
-  }
-  cv::line(img, to_px(0, 0), to_px(0, 1), black);
-  for (int v = 0; v <= views; ++v) {
-    cv::putText(img, std::to_string(v), {to_px(v, 0).x - 4, h - bottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
-  }
-  cv::putText(img, "views after POI_INIT", {left + 150, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
-  cv::putText(img, "ground-truth completeness at 5 mm (mean over seeds)", {left, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              black);
+  ShareChart chart(760, 460, 230, views, "ground-truth completeness at 5 mm (mean over seeds)");
+  cv::Mat& img = chart.image();
   const std::map<std::string, cv::Scalar> method_colours = {
       {"srp", cv::Scalar(160, 60, 0)},  {"rcp", cv::Scalar(0, 140, 220)},   {"rcv", cv::Scalar(40, 160, 40)},
       {"random", cv::Scalar(90, 90, 90)}, {"oracle", cv::Scalar(40, 40, 220)}};
@@ -274,7 +256,7 @@ void PlotMethods(const std::vector<RunResult>& runs, const std::string& file) {
         }
         return at->completeness_gt_5mm;
       });
-      if (std::isfinite(mean)) points.push_back(to_px(v, mean));
+      if (std::isfinite(mean)) points.push_back(chart.At(v, mean));
     }
     for (size_t i = 0; i < points.size(); ++i) {
       if (i > 0 && (style == 0 || i % 2 == 1)) cv::line(img, points[i - 1], points[i], colour, 2, cv::LINE_AA);
@@ -284,12 +266,9 @@ void PlotMethods(const std::vector<RunResult>& runs, const std::string& file) {
         cv::rectangle(img, points[i] - cv::Point(3, 3), points[i] + cv::Point(3, 3), colour, 1, cv::LINE_AA);
       }
     }
-    const cv::Point key(w - right + 15, top + 20 + 20 * static_cast<int>(g));
-    cv::line(img, key, key + cv::Point(20, 0), colour, 2, cv::LINE_AA);
-    cv::putText(img, groups[g].first + " (" + std::to_string(group.size()) + ")", key + cv::Point(26, 4),
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+    chart.Key(static_cast<int>(g), groups[g].first + " (" + std::to_string(group.size()) + ")", colour, 2);
   }
-  if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write " + file);
+  chart.Write(file);
 }
 
 }  // namespace frontel::eval

@@ -8,28 +8,44 @@
 
 namespace frontel::eval {
 
-void PlotCompleteness(const std::vector<ViewRecord>& records, const std::string& file) {
-  const int w = 720, h = 440, left = 60, right = 190, top = 30, bottom = 50;
-  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
-  const int views = std::max(1, records.empty() ? 1 : records.back().iteration);
-  auto to_px = [&](int view, double share) {
-    return cv::Point(left + (w - left - right) * view / views,
-                     h - bottom - static_cast<int>((h - top - bottom) * share));
-  };
+ShareChart::ShareChart(int width, int height, int legend_width, int views, const std::string& title)
+    : image_(height, width, CV_8UC3, cv::Scalar(255, 255, 255)), legend_width_(legend_width), views_(std::max(1, views)) {
   const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
   for (int k = 0; k <= 10; ++k) {  // grid every 10 %
-    const cv::Point a = to_px(0, k / 10.0), b = to_px(views, k / 10.0);
-    cv::line(img, a, b, k == 0 ? black : grey);
+    const cv::Point a = At(0, k / 10.0), b = At(views_, k / 10.0);
+    cv::line(image_, a, b, k == 0 ? black : grey);
     if (k % 2 == 0)
-      cv::putText(img, std::to_string(k * 10) + "%", {8, a.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+      cv::putText(image_, std::to_string(k * 10) + "%", {8, a.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
   }
-  cv::line(img, to_px(0, 0), to_px(0, 1), black);
-  for (int v = 0; v <= views; ++v) {
-    const cv::Point a = to_px(v, 0);
-    cv::putText(img, std::to_string(v), {a.x - 4, h - bottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+  cv::line(image_, At(0, 0), At(0, 1), black);
+  for (int v = 0; v <= views_; ++v) {
+    const cv::Point a = At(v, 0);
+    cv::putText(image_, std::to_string(v), {a.x - 4, height - kBottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
   }
-  cv::putText(img, "views after POI_INIT", {left + 120, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
-  cv::putText(img, "completeness per view (frontel-eval)", {left, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+  cv::putText(image_, "views after POI_INIT", {kLeft + (width - kLeft - legend_width) / 2 - 95, height - 12},
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
+  cv::putText(image_, title, {kLeft, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+}
+
+cv::Point ShareChart::At(double view, double share) const {
+  return cv::Point(kLeft + static_cast<int>((image_.cols - kLeft - legend_width_) * view / views_),
+                   image_.rows - kBottom - static_cast<int>((image_.rows - kTop - kBottom) * share));
+}
+
+void ShareChart::Key(int index, const std::string& label, const cv::Scalar& colour, int thickness) {
+  const cv::Point key(image_.cols - legend_width_ + 15, kTop + 20 + 20 * index);
+  cv::line(image_, key, key + cv::Point(20, 0), colour, std::max(2, thickness), cv::LINE_AA);
+  cv::putText(image_, label, key + cv::Point(26, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+}
+
+void ShareChart::Write(const std::string& file) const {
+  if (!cv::imwrite(file, image_)) throw std::runtime_error("cannot write " + file);
+}
+
+void PlotCompleteness(const std::vector<ViewRecord>& records, const std::string& file) {
+  const int views = records.empty() ? 1 : records.back().iteration;
+  ShareChart chart(720, 440, 190, views, "completeness per view (frontel-eval)");
+  cv::Mat& img = chart.image();
 
   struct Curve {
     std::string label;
@@ -55,18 +71,16 @@ void PlotCompleteness(const std::vector<ViewRecord>& records, const std::string&
   for (size_t c = 0; c < curves.size(); ++c) {
     const Curve& curve = curves[c];
     for (size_t i = 0; i < records.size(); ++i) {
-      const cv::Point a = to_px(records[i].iteration, curve.value(records[i]));
+      const cv::Point a = chart.At(records[i].iteration, curve.value(records[i]));
       if (i > 0) {
-        cv::line(img, to_px(records[i - 1].iteration, curve.value(records[i - 1])), a, curve.colour,
+        cv::line(img, chart.At(records[i - 1].iteration, curve.value(records[i - 1])), a, curve.colour,
                  curve.thickness, cv::LINE_AA);
       }
       cv::circle(img, a, 2 + curve.thickness / 2, curve.colour, -1, cv::LINE_AA);
     }
-    const cv::Point key(w - right + 15, top + 20 + 20 * static_cast<int>(c));
-    cv::line(img, key, key + cv::Point(20, 0), curve.colour, std::max(2, curve.thickness), cv::LINE_AA);
-    cv::putText(img, curve.label, key + cv::Point(26, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+    chart.Key(static_cast<int>(c), curve.label, curve.colour, curve.thickness);
   }
-  if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write " + file);
+  chart.Write(file);
 }
 
 }  // namespace frontel::eval
