@@ -43,6 +43,7 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(FrontelTargets)
+include(FrontelArchitecture)
 include(FrontelLcmTypes)
 
 find_package(LCM 1.3 REQUIRED)
@@ -56,6 +57,7 @@ add_subdirectory(lcmtypes)
 add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(procman)
+frontel_check_algorithm_libraries()  # no algorithm library links LCM
 
 if(FRONTEL_BUILD_TESTS OR FRONTEL_BUILD_BENCHMARKS)
   add_subdirectory(test/support)  # frontel_test_paths: where tests and benchmarks find their data

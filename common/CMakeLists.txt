@@ -1,33 +1,50 @@
-# libfrontel_common: geometry, camera, view sampling, config, the bus
-# (pub/sub guard, heartbeat, request/retry, chunking), depth image codec,
-# logging, clocks, and the volume grid both frontel-tsdf and its predictors
-# use (volume_grid.h).
+# common/core (libfrontel_common, frontel::common): no LCM. Geometry, camera,
+#   view sampling, config, joint states and trajectories, the volume grid the
+#   tsdf and its predictors share, depth PNGs, logging, clocks, processes.
+# common/bus (libfrontel_bus, frontel::bus): the LCM side. The guarded
+#   pub/sub with bounded decoding, heartbeat, request/retry, chunking, the
+#   depth image message codec and the conversions between message structs
+#   and common's types.
+# Algorithm libraries link frontel::common only; the build refuses one that
+# reaches LCM (frontel_check_algorithm_libraries, cmake/FrontelArchitecture.cmake).
 add_library(frontel_common
-  src/bus.cc
-  src/camera.cc
-  src/chunking.cc
-  src/cli.cc
-  src/config.cc
-  src/depth_image.cc
-  src/durable_file.cc
-  src/geometry.cc
-  src/heartbeat.cc
-  src/lcm_conversions.cc
-  src/log.cc
-  src/machine.cc
-  src/process.cc
-  src/request.cc
-  src/resources.cc
-  src/system_config.cc
-  src/time.cc
-  src/view_sampling.cc
-  src/volume_grid.cc)
+  core/src/camera.cc
+  core/src/cli.cc
+  core/src/config.cc
+  core/src/dataset.cc
+  core/src/depth_png.cc
+  core/src/durable_file.cc
+  core/src/geometry.cc
+  core/src/log.cc
+  core/src/machine.cc
+  core/src/process.cc
+  core/src/resources.cc
+  core/src/system_config.cc
+  core/src/time.cc
+  core/src/view_sampling.cc
+  core/src/volume_grid.cc)
 add_library(frontel::common ALIAS frontel_common)
 frontel_target_defaults(frontel_common)
-target_include_directories(frontel_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_include_directories(frontel_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
 target_link_libraries(frontel_common
-  PUBLIC frontel_lcmtypes Eigen3::Eigen yaml-cpp opencv_core LCM::lcm
+  PUBLIC Eigen3::Eigen yaml-cpp opencv_core
   PRIVATE opencv_imgcodecs Threads::Threads)
+frontel_algorithm_library(frontel_common)
+
+add_library(frontel_bus
+  bus/src/bus.cc
+  bus/src/chunking.cc
+  bus/src/depth_image.cc
+  bus/src/heartbeat.cc
+  bus/src/lcm_conversions.cc
+  bus/src/request.cc)
+add_library(frontel::bus ALIAS frontel_bus)
+frontel_target_defaults(frontel_bus)
+target_include_directories(frontel_bus PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/bus/include")
+target_link_libraries(frontel_bus
+  PUBLIC frontel_common frontel_lcmtypes LCM::lcm
+  PRIVATE opencv_imgcodecs Threads::Threads)
+
 add_subdirectory(robot)
 add_subdirectory(gl)
 add_subdirectory(sim_world)

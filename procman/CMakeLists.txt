@@ -18,7 +18,7 @@ target_include_directories(frontel_procman
   PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(frontel_procman
-  PUBLIC frontel::common procman_lcmtypes
+  PUBLIC frontel::bus procman_lcmtypes
   PRIVATE OpenSSL::Crypto util)
 
 add_executable(frontel-deputy deputy_main.cc)

@@ -14,9 +14,9 @@
 #include <csignal>
 #include <cstdio>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/cli.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"

@@ -24,9 +24,9 @@
 #include <memory>
 #include <sstream>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/cli.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"

@@ -1,7 +1,7 @@
 # Test harness: one helper (frontel_add_test, cmake/FrontelTesting.cmake)
 # registers every test with its labels: unit, gl, bus, slow.
 add_library(frontel_test_main STATIC support/test_main.cc support/test_support.cc)
-target_link_libraries(frontel_test_main PUBLIC GTest::gtest frontel::common frontel_test_paths)
+target_link_libraries(frontel_test_main PUBLIC GTest::gtest frontel::bus frontel_test_paths)
 frontel_target_defaults(frontel_test_main)
 
 add_subdirectory(unit)

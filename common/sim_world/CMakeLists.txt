@@ -14,6 +14,7 @@ frontel_target_defaults(frontel_sim_world)
 target_include_directories(frontel_sim_world PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(frontel_sim_world PUBLIC frontel::common Eigen3::Eigen opencv_core yaml-cpp
   PRIVATE assimp::assimp)
+frontel_algorithm_library(frontel_sim_world)
 if(FRONTEL_WITH_GL)
   target_link_libraries(frontel_sim_world PRIVATE frontel::gl)
   target_compile_definitions(frontel_sim_world PUBLIC FRONTEL_SIM_WITH_GL=1)

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "frontel/common/heartbeat.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "procman_lcm/discovery_t.hpp"

@@ -16,15 +16,15 @@
 #include <numeric>
 #include <random>
 
+#include "frontel/bus/bus.h"
+#include "frontel/bus/chunking.h"
+#include "frontel/bus/heartbeat.h"
+#include "frontel/bus/request.h"
 #include "frontel/bus_probe_t.hpp"
-#include "frontel/common/bus.h"
-#include "frontel/common/chunking.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/hash.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
-#include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
 

@@ -8,11 +8,12 @@ frontel_target_defaults(frontel_eval)
 target_include_directories(frontel_eval PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(frontel_eval PUBLIC frontel::sim_world PRIVATE nlohmann_json::nlohmann_json opencv_imgproc
                                                                   opencv_imgcodecs)
+frontel_algorithm_library(frontel_eval)
 
 add_library(frontel_eval_service service/eval_node.cc)
 frontel_target_defaults(frontel_eval_service)
 target_include_directories(frontel_eval_service PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(frontel_eval_service PUBLIC frontel_eval frontel::common)
+target_link_libraries(frontel_eval_service PUBLIC frontel_eval frontel::bus)
 
 add_executable(frontel-eval main.cc)
 frontel_target_defaults(frontel-eval)

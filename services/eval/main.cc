@@ -13,15 +13,15 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/durable_file.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/sim_world/scene_loader.h"
 #include "frontel/eval/compare.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "services/eval/service/eval_node.h"
 #ifdef FRONTEL_SIM_WITH_GL
 #include "frontel/sim_world/depth_renderer.h"

@@ -1,24 +1,29 @@
 # frontel-executive: the NBV task.
-#   frontel_executive_motion  IK for camera poses, FCL collision checking,
-#                             OMPL RRT-Connect, time parametrisation (no bus)
-#   frontel_executive_task    the task loop on the bus, progress, report
-#   frontel-executive         the program
+#   frontel_executive          include/ + src/ (no bus): IK for camera poses, FCL collision
+#                              checking, OMPL RRT-Connect, time parametrisation, the order
+#                              candidates are tried in (random baseline), saved progress
+#   frontel_executive_service  service/: the task loop on the bus, the task file, the report
+#   frontel-executive          main.cc
 find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(ompl REQUIRED)
 find_package(nlohmann_json REQUIRED)
-add_library(frontel_executive_motion ik.cc time_parametrization.cc collision_checker.cc planner.cc)
-frontel_target_defaults(frontel_executive_motion)
-target_include_directories(frontel_executive_motion PUBLIC "${PROJECT_SOURCE_DIR}" ${OCTOMAP_INCLUDE_DIRS}
+add_library(frontel_executive src/ik.cc src/time_parametrization.cc src/collision_checker.cc src/planner.cc
+                              src/candidate_order.cc src/task_progress.cc)
+frontel_target_defaults(frontel_executive)
+target_include_directories(frontel_executive PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" ${OCTOMAP_INCLUDE_DIRS}
   PRIVATE ${OMPL_INCLUDE_DIRS})
-target_link_libraries(frontel_executive_motion PUBLIC frontel::robot ${OCTOMAP_LIBRARIES} PRIVATE fcl ${OMPL_LIBRARIES})
+target_link_libraries(frontel_executive PUBLIC frontel::robot ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json
+                                        PRIVATE fcl ${OMPL_LIBRARIES})
+frontel_algorithm_library(frontel_executive)
 
-add_library(frontel_executive_task nbv_task.cc candidate_order.cc task_config.cc task_progress.cc task_report.cc)
-frontel_target_defaults(frontel_executive_task)
-target_link_libraries(frontel_executive_task
-  PUBLIC frontel_executive_motion nlohmann_json::nlohmann_json
+add_library(frontel_executive_service service/nbv_task.cc service/task_config.cc service/task_report.cc)
+frontel_target_defaults(frontel_executive_service)
+target_include_directories(frontel_executive_service PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(frontel_executive_service
+  PUBLIC frontel_executive frontel::bus nlohmann_json::nlohmann_json
   PRIVATE opencv_imgproc opencv_imgcodecs)
 
 add_executable(frontel-executive main.cc)
 frontel_target_defaults(frontel-executive)
-target_link_libraries(frontel-executive PRIVATE frontel_executive_task)
+target_link_libraries(frontel-executive PRIVATE frontel_executive_service)

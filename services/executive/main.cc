@@ -23,13 +23,13 @@
 #include <filesystem>
 #include <octomap/OcTree.h>
 
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/cli.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "services/executive/nbv_task.h"
-#include "services/executive/task_report.h"
+#include "services/executive/service/nbv_task.h"
+#include "services/executive/service/task_report.h"
 
 namespace frontel::executive {
 namespace {

@@ -15,12 +15,13 @@ add_library(frontel_map
 add_library(frontel::map ALIAS frontel_map)
 frontel_target_defaults(frontel_map)
 target_include_directories(frontel_map PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(frontel_map PUBLIC frontel::common frontel_lcmtypes Eigen3::Eigen)
+target_link_libraries(frontel_map PUBLIC frontel::bus Eigen3::Eigen)
+frontel_algorithm_library(frontel_map KNOWN_LCM "its store and sync cores speak map_block_t/map_delta_t (issue 16 item 2)")
 
 add_library(frontel_map_sync src/map_node.cc)
 add_library(frontel::map_sync ALIAS frontel_map_sync)
 frontel_target_defaults(frontel_map_sync)
-target_link_libraries(frontel_map_sync PUBLIC frontel::map frontel::common)
+target_link_libraries(frontel_map_sync PUBLIC frontel::map frontel::bus)
 
 add_executable(frontel-map main.cc)
 frontel_target_defaults(frontel-map)

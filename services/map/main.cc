@@ -14,7 +14,7 @@
 #include <iostream>
 #include <limits>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"

@@ -7,15 +7,17 @@ add_library(frontel_scorer block_cull.cc cpu_splatter.cc map_render.cc view_imag
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_core opencv_imgcodecs)
+frontel_algorithm_library(frontel_scorer)
 
 add_library(frontel_scorer_service render_follower.cc scorer_service.cc)
 frontel_target_defaults(frontel_scorer_service)
-target_link_libraries(frontel_scorer_service PUBLIC frontel_scorer frontel::map_sync frontel::common)
+target_link_libraries(frontel_scorer_service PUBLIC frontel_scorer frontel::map_sync frontel::bus)
 
 if(FRONTEL_WITH_GL)
   add_library(frontel_scorer_gl gl_splatter.cc)
   frontel_target_defaults(frontel_scorer_gl)
   target_link_libraries(frontel_scorer_gl PUBLIC frontel_scorer frontel::common PRIVATE frontel::gl)
+  frontel_algorithm_library(frontel_scorer_gl)
   target_link_libraries(frontel_scorer_service PRIVATE frontel_scorer_gl)
   target_compile_definitions(frontel_scorer_service PRIVATE FRONTEL_SCORER_WITH_GL=1)
 endif()

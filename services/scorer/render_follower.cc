@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/durable_file.h"
-#include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "services/scorer/cpu_splatter.h"

@@ -24,9 +24,9 @@
 #include <string>
 #include <vector>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/config_checks.h"
-#include "frontel/common/heartbeat.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_node.h"
 #include "frontel/task_status_t.hpp"

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 

@@ -12,7 +12,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "services/sensor/sensor_service.h"
+#include "services/sensor/service/sensor_service.h"
 
 namespace frontel::sensor {
 namespace {

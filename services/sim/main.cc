@@ -14,7 +14,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/sim_world/ground_truth.h"
 #include "frontel/sim_world/scene_loader.h"
-#include "services/sim/sim_service.h"
+#include "services/sim/service/sim_service.h"
 
 namespace frontel::sim {
 namespace {

@@ -6,7 +6,7 @@
 
 #include "frontel/common/cli.h"
 #include "frontel/common/process.h"
-#include "scene_generator.h"
+#include "frontel/sim/scene_generator.h"
 
 namespace {
 

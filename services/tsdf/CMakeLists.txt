@@ -3,7 +3,7 @@
 # surfel/frontel extraction, POI clearing, the OctoMap collision map, RCV/RCP
 # ray casting, PLY output; no LCM), frontel_tsdf_service (TsdfService: the
 # library on the bus; extractions as map deltas) and the thin frontel-tsdf
-# main (its offline `fuse` reads datasets with frontel-sensor's reader).
+# main (its offline `fuse` reads datasets with common's reader).
 # Checkpoints of the state (checkpoint.h) are zstd-compressed.
 find_package(octomap REQUIRED)
 find_package(zstd CONFIG REQUIRED)
@@ -22,13 +22,14 @@ target_include_directories(frontel_tsdf PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
                       PRIVATE Threads::Threads zstd::libzstd_shared)
+frontel_algorithm_library(frontel_tsdf)
 
 add_library(frontel_tsdf_service service/tsdf_service.cc service/tsdf_checkpoint.cc service/map_delta.cc)
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
 frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map frontel::common frontel_lcmtypes)
+target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map frontel::bus)
 
 add_executable(frontel-tsdf src/main.cc)
 frontel_target_defaults(frontel-tsdf)
-target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service frontel::tsdf frontel::common frontel_sensor)
+target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service)

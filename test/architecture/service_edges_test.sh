@@ -24,7 +24,6 @@ KNOWN=(
   "tsdf -> frontel/map/map_service.h"            # the map's wire codec and store for deltas
   "tsdf -> frontel/map/map_store.h"
   "tsdf -> frontel/map/snapshot.h"               # frontel-tsdf fuse --snapshot
-  "tsdf -> services/sensor/dataset.h"            # frontel-tsdf fuse reads datasets
 )
 
 services=$(ls -d services/*/ | xargs -n1 basename)

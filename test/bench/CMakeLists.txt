@@ -2,14 +2,14 @@
 # Google Benchmark JSON to FILE.
 add_executable(bench_common bench_common.cc)
 frontel_target_defaults(bench_common)
-target_link_libraries(bench_common PRIVATE frontel::common frontel_test_paths benchmark::benchmark opencv_imgcodecs)
+target_link_libraries(bench_common PRIVATE frontel::bus frontel_test_paths benchmark::benchmark opencv_imgcodecs)
 
 # bench_tsdf: frontel's TSDF fusion against Open3D's UniformTSDFVolume; writes
 # its own JSON (keys in bench_tsdf.cc) to the --benchmark_out file.
 find_package(Open3D CONFIG REQUIRED)
 add_executable(bench_tsdf bench_tsdf.cc)
 frontel_target_defaults(bench_tsdf)
-target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_scorer frontel::common frontel_test_paths Open3D::Open3D
+target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_scorer frontel::common frontel_test_paths Open3D::Open3D
                       opencv_imgcodecs)
 
 # bench_checkpoint: frontel-tsdf's checkpoint (full, incremental, restore) at
@@ -17,7 +17,7 @@ target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_sc
 add_executable(bench_checkpoint bench_checkpoint.cc)
 frontel_target_defaults(bench_checkpoint)
 target_include_directories(bench_checkpoint PRIVATE "${PROJECT_SOURCE_DIR}")
-target_link_libraries(bench_checkpoint PRIVATE frontel::tsdf frontel_sensor frontel::common frontel_test_paths)
+target_link_libraries(bench_checkpoint PRIVATE frontel::tsdf frontel::common frontel_test_paths)
 
 # bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
 # and without the noise model.

@@ -14,11 +14,11 @@
 #include <sstream>
 
 #include "frontel/common/cli.h"
-#include "frontel/common/depth_image.h"
+#include "frontel/common/dataset.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/machine.h"
 #include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/fusion.h"
-#include "services/sensor/dataset.h"
 #include "support/paths.h"
 
 namespace frontel::tsdf {
@@ -49,7 +49,7 @@ int Run(int argc, char** argv) {
   args.Finish();
   if (dir.empty()) dir = (std::filesystem::temp_directory_path() / "frontel_bench_checkpoint").string();
   std::filesystem::remove_all(dir);
-  sensor::Dataset dataset = sensor::LoadOpen3dDataset(test::DataDir() + "/livingroom1-clean-micro");
+  Dataset dataset = LoadOpen3dDataset(test::DataDir() + "/livingroom1-clean-micro");
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = 3.0;
   if (dataset.frames.size() < static_cast<size_t>(frames + 2)) throw std::invalid_argument("too few frames");
@@ -62,7 +62,7 @@ int Run(int argc, char** argv) {
   TsdfFusion fusion(params, dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, E / 2));
   for (int i = 0; i < frames; ++i) fusion.Integrate(depth(i), dataset.camera, dataset.frames[i].X_WC);
   fusion.ShiftTo(fusion.volume().Center_W() + dataset.frames[0].X_WC.linear() * Eigen::Vector3d(E / 3, 0, 0));
-  const Poi poi{dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, 1.5), 0.2};
+  const Poi poi{"poi", dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, 1.5), 0.2};
   fusion.InitPois({poi});
   fusion.Observe();
   int64_t touched = 0;

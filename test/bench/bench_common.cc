@@ -7,8 +7,8 @@
 
 #include <random>
 
-#include "frontel/common/chunking.h"
-#include "frontel/common/depth_image.h"
+#include "frontel/bus/chunking.h"
+#include "frontel/bus/depth_image.h"
 #include "frontel/common/view_sampling.h"
 #include "support/paths.h"
 

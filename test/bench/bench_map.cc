@@ -26,7 +26,7 @@
 #include <string>
 #include <thread>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/log.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"

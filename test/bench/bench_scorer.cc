@@ -153,7 +153,7 @@ int64_t OctomapUnknownCells(const octomap::OcTree& tree, const Eigen::AlignedBox
 
 // Where the frontels lie (for the notes): on a POI sphere (within 1 cm),
 // near a face of the final volume (4 voxels), elsewhere inside it, outside it.
-std::string FrontelCensus(const std::vector<tsdf::Element>& frontels, const std::vector<tsdf::Poi>& pois,
+std::string FrontelCensus(const std::vector<tsdf::Element>& frontels, const std::vector<Poi>& pois,
                           const Eigen::AlignedBox3d& volume, double voxel_m) {
   int64_t sphere = 0, face = 0, inside = 0, outside = 0;
   for (const auto& e : frontels) {
@@ -213,7 +213,7 @@ int Run(int argc, char** argv) {
   const Eigen::Vector3d poi = scene.pois.at(0).center_W;
   tsdf::VolumeParams volume_params;  // the paper's 512³, 2.9 mm
   tsdf::TsdfFusion fusion(volume_params, poi);
-  std::vector<tsdf::Poi> pois;
+  std::vector<Poi> pois;
   for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
   const PinholeCamera sensor = SensorCamera();
   sim::DepthRenderer renderer(sensor);

@@ -8,9 +8,9 @@
 #include <cstdlib>
 #include <numbers>
 
-#include "depth_noise.h"
-#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/common/geometry.h"
+#include "frontel/sim/depth_noise.h"
+#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/sim_world/scene_loader.h"
 
 namespace frontel::sim {

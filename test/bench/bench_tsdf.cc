@@ -28,14 +28,14 @@
 
 #include "../tsdf/open3d_reference.h"
 #include "frontel/common/cli.h"
-#include "frontel/common/depth_image.h"
+#include "frontel/common/dataset.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/machine.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
-#include "services/sensor/dataset.h"
 #include "support/paths.h"
 
 namespace frontel::tsdf {
@@ -129,7 +129,7 @@ int Run(int argc, char** argv) {
   }
   args.Finish();
   if (data_dir.empty()) data_dir = test::DataDir() + "/livingroom1-clean-micro";
-  sensor::Dataset dataset = sensor::LoadOpen3dDataset(data_dir);
+  Dataset dataset = LoadOpen3dDataset(data_dir);
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;
   frames = std::min<int>(frames, static_cast<int>(dataset.frames.size()));
@@ -249,7 +249,7 @@ int Run(int argc, char** argv) {
           poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
         }
       }
-    fusion.InitPois({{poi_W, kPoiRadiusM}});
+    fusion.InitPois({{"poi", poi_W, kPoiRadiusM}});
     const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
     view_count = static_cast<int>(candidates.size());
     for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {

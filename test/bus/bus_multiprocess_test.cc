@@ -10,12 +10,12 @@
 #include <filesystem>
 #include <map>
 
+#include "frontel/bus/bus.h"
+#include "frontel/bus/chunking.h"
+#include "frontel/bus/heartbeat.h"
+#include "frontel/bus/request.h"
 #include "frontel/bus_probe_t.hpp"
-#include "frontel/common/bus.h"
-#include "frontel/common/chunking.h"
 #include "frontel/common/hash.h"
-#include "frontel/common/heartbeat.h"
-#include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
 #include "support/test_support.h"

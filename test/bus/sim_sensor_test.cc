@@ -12,9 +12,9 @@
 #include <fstream>
 
 #include "frontel/arm_status_t.hpp"
-#include "frontel/common/bus.h"
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/depth_frame_t.hpp"

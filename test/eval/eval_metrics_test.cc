@@ -188,7 +188,7 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   eval.OnDepthFrame(full, camera, X_WC, true, 200);   // T: the whole plane
   eval.OnDepthFrame(half, camera, X_WC, true, 210);   // past num_frames
   eval.OnObserveAck(1, true);
-  eval.OnPoiInit({sim::ScenePoi{"p", Eigen::Vector3d(0, 0, 1), 0.2}});
+  eval.OnPoiInit({Poi{"p", Eigen::Vector3d(0, 0, 1), 0.2}});
   eval.OnObserve(2, 1, 300);  // the first view: G sees half of it
   eval.OnObserve(2, 1, 300);  // a retry changes nothing
   eval.OnDepthFrame(half, camera, X_WC, true, 400);

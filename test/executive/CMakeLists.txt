@@ -1,10 +1,10 @@
-frontel_add_test(motion_test SOURCES motion_test.cc LIBS frontel_executive_motion frontel_sim_arm LABELS unit)
-frontel_add_test(planning_test SOURCES planning_test.cc LIBS frontel_executive_motion frontel_sim_arm LABELS unit TIMEOUT 120)
+frontel_add_test(motion_test SOURCES motion_test.cc LIBS frontel_executive frontel_sim_arm LABELS unit)
+frontel_add_test(planning_test SOURCES planning_test.cc LIBS frontel_executive frontel_sim_arm LABELS unit TIMEOUT 120)
 frontel_add_test(nbv_task_test SOURCES nbv_task_test.cc
-  LIBS frontel_executive_task frontel::map_sync LABELS unit TIMEOUT 120)
-frontel_add_test(nbv_bus_test SOURCES nbv_bus_test.cc LIBS frontel_executive_task procman_lcmtypes
+  LIBS frontel_executive_service frontel::map_sync LABELS unit TIMEOUT 120)
+frontel_add_test(nbv_bus_test SOURCES nbv_bus_test.cc LIBS frontel_executive_service procman_lcmtypes
   LABELS bus slow TIMEOUT 600)
 if(FRONTEL_WITH_GL)
   frontel_add_test(prediction_test SOURCES prediction_test.cc
-    LIBS frontel_executive_task frontel::tsdf frontel_scorer frontel_sim_camera LABELS gl TIMEOUT 120)
+    LIBS frontel_executive_service frontel::tsdf frontel_scorer frontel_sim_camera LABELS gl TIMEOUT 120)
 endif()

@@ -6,9 +6,9 @@
 #include <random>
 
 #include "frontel/common/system_config.h"
-#include "services/executive/ik.h"
-#include "services/executive/time_parametrization.h"
-#include "services/sim/arm_driver.h"
+#include "frontel/executive/ik.h"
+#include "frontel/executive/time_parametrization.h"
+#include "frontel/sim/arm_driver.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
@@ -111,17 +111,17 @@ TEST(TimeParametrization, TrajectoriesPassTheArmDriversChecks) {
   b[1] += 0.4;
   b[5] += 3.0;
   const TimingParams timing;
-  const joint_trajectory_t t = TimeParametrize(arm.robot, {start, a, b}, timing, 7);
+  const JointTrajectory t = TimeParametrize(arm.robot, {start, a, b}, timing, 7);
   EXPECT_EQ(driver.Validate(t), "");
   // Endpoints exact, at rest; the slowest joint sets each segment's time.
-  EXPECT_EQ(Eigen::Map<const Eigen::VectorXd>(t.points.back().positions.data(), 6), b);
-  for (double v : t.points.back().velocities) EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(t.points.back().positions, b);
+  EXPECT_TRUE(t.points.back().velocities.isZero(0.0));
   const double min_first = 2.0 / (arm.robot.joints()[3].max_velocity_rad_s * timing.velocity_scale);
   const double min_second = 3.0 / (arm.robot.joints()[5].max_velocity_rad_s * timing.velocity_scale);
-  EXPECT_GE(Duration(t), min_first + min_second);
-  EXPECT_LT(Duration(t), min_first + min_second + 4.0);
+  EXPECT_GE(t.Duration(), min_first + min_second);
+  EXPECT_LT(t.Duration(), min_first + min_second + 4.0);
   ASSERT_EQ(driver.Start(t, 0.0), "");
-  driver.Update(Duration(t) + 0.1);
+  driver.Update(t.Duration() + 0.1);
   EXPECT_LT((driver.position() - b).norm(), 1e-9);
 }
 

@@ -25,7 +25,7 @@
 #include <sstream>
 #include <set>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/common/volume_grid.h"

@@ -15,19 +15,19 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/lcm_conversions.h"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
+#include "frontel/executive/candidate_order.h"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
-#include "frontel/candidate_views_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/tsdf_status_t.hpp"
-#include "services/executive/candidate_order.h"
-#include "services/executive/nbv_task.h"
+#include "services/executive/service/nbv_task.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 

@@ -7,12 +7,12 @@
 
 #include "frontel/common/geometry.h"
 #include "frontel/common/system_config.h"
-#include "services/executive/collision_checker.h"
-#include "services/executive/ik.h"
-#include "services/executive/planner.h"
-#include "services/executive/time_parametrization.h"
-#include "services/sim/arm_driver.h"
-#include "services/sim/contact_checker.h"
+#include "frontel/executive/collision_checker.h"
+#include "frontel/executive/ik.h"
+#include "frontel/executive/planner.h"
+#include "frontel/executive/time_parametrization.h"
+#include "frontel/sim/arm_driver.h"
+#include "frontel/sim/contact_checker.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
@@ -117,7 +117,7 @@ TEST(Planner, PathsPassTheDenseCheckTheDriverAndTheGroundTruth) {
   EXPECT_EQ(result.path.front(), Start());
   EXPECT_EQ(result.path.back(), goals[result.goal_index]);
 
-  const joint_trajectory_t trajectory = TimeParametrize(robot, result.path, TimingParams(), 1);
+  const JointTrajectory trajectory = TimeParametrize(robot, result.path, TimingParams(), 1);
   sim::ArmDriver driver(robot, sim::ArmDriverParams());
   EXPECT_EQ(driver.Validate(trajectory), "");
 
@@ -131,7 +131,7 @@ TEST(Planner, PathsPassTheDenseCheckTheDriverAndTheGroundTruth) {
   }
   sim::ContactChecker ground_truth(robot, scene);
   ASSERT_EQ(driver.Start(trajectory, 0.0), "");
-  for (double t = 0; t <= Duration(trajectory) + 0.05; t += 0.05) {
+  for (double t = 0; t <= trajectory.Duration() + 0.05; t += 0.05) {
     for (const auto& q : driver.Update(t)) {
       const auto contacts = ground_truth.Contacts(q);
       ASSERT_TRUE(contacts.empty()) << "at t = " << t << ": " << contacts.front();

@@ -8,16 +8,16 @@
 
 #include <cstdio>
 
+#include "../scorer/tsdf_map.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/sim/depth_camera.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "frontel/tsdf/fusion.h"
-#include "services/executive/task_config.h"
+#include "services/executive/service/task_config.h"
 #include "services/scorer/cpu_splatter.h"
 #include "services/scorer/view_image_png.h"
-#include "services/sim/depth_camera.h"
-#include "frontel/sim_world/scene_loader.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
-#include "../scorer/tsdf_map.h"
 
 namespace frontel::executive {
 namespace {
@@ -65,7 +65,7 @@ TEST(Prediction, TakingTheBestViewRemovesMostOfItsPredictedGain) {
   for (const auto& q : task.initial_scan_rad) {
     Look(w, robot.Flange(Eigen::Map<const Eigen::VectorXd>(q.data(), 6)) * X_FC);
   }
-  w.fusion->InitPois({{task.pois[0].center_W, task.pois[0].radius_m}});
+  w.fusion->InitPois({task.pois[0]});
   Look(w, robot.Flange(Eigen::Map<const Eigen::VectorXd>(task.initial_scan_rad.back().data(), 6)) * X_FC);
 
   std::vector<scorer::View> views;

@@ -31,18 +31,19 @@ function(frontel_fuzz_target name)
   foreach(t IN LISTS targets)
     target_include_directories(${t} PRIVATE "${PROJECT_SOURCE_DIR}/test" "${PROJECT_SOURCE_DIR}")
     target_include_directories(${t} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+    target_include_directories(${t} PRIVATE "${PROJECT_SOURCE_DIR}/services/executive/include")
     target_compile_definitions(${t} PRIVATE FRONTEL_FUZZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             FRONTEL_FUZZ_TARGET="${name}")
   endforeach()
 endfunction()
 
-frontel_fuzz_target(bus_decode LIBS frontel::common frontel::map procman_lcmtypes)
-frontel_fuzz_target(depth_codec LIBS frontel::common)
-frontel_fuzz_target(chunk_assembler LIBS frontel::common frontel::map)
+frontel_fuzz_target(bus_decode LIBS frontel::bus frontel::map procman_lcmtypes)
+frontel_fuzz_target(depth_codec LIBS frontel::bus)
+frontel_fuzz_target(chunk_assembler LIBS frontel::bus frontel::map)
 frontel_fuzz_target(map_snapshot LIBS frontel::map)
 frontel_fuzz_target(tsdf_checkpoint LIBS frontel::tsdf zstd::libzstd_shared)
 # The task loader is one file of the executive's task library, compiled in
 # here so the target needs no planner, FCL or OMPL.
-frontel_fuzz_target(config_loaders SOURCES "${PROJECT_SOURCE_DIR}/services/executive/task_config.cc"
-                    LIBS frontel::common frontel::sim_world frontel::robot)
+frontel_fuzz_target(config_loaders SOURCES "${PROJECT_SOURCE_DIR}/services/executive/service/task_config.cc"
+                    LIBS frontel::bus frontel::sim_world frontel::robot)
 frontel_fuzz_target(procman LIBS frontel::procman)

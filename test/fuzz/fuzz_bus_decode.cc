@@ -12,10 +12,10 @@
 #include <tuple>
 #include <utility>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/chunking.h"
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/chunking.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/map/map_store.h"
 #include "frontel/wire_types.hpp"
 #include "fuzz/fuzz_support.h"

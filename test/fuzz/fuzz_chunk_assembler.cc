@@ -13,8 +13,8 @@
 
 #include <stdexcept>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/chunking.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/chunking.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map/map_store.h"
 #include "fuzz/fuzz_support.h"

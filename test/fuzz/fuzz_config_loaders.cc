@@ -16,7 +16,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "fuzz/fuzz_support.h"
-#include "services/executive/task_config.h"
+#include "services/executive/service/task_config.h"
 
 namespace frontel::fuzz {
 namespace {

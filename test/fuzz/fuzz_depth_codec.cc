@@ -6,8 +6,8 @@
 
 #include <stdexcept>
 
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "fuzz/fuzz_support.h"
 
 namespace frontel::fuzz {

@@ -95,7 +95,7 @@ std::vector<Seed> TargetSeeds() {
   std::vector<std::vector<uint8_t>> files;
   see({0, 0, 0});
   writer.Write(fusion, {1, 2, 3});
-  fusion.InitPois({tsdf::Poi{Eigen::Vector3d(0, 0, 0.45), 0.1}});
+  fusion.InitPois({Poi{"p", Eigen::Vector3d(0, 0, 0.45), 0.1}});
   see({0.05, -0.03, 0});
   fusion.Observe();
   writer.Write(fusion, {4, 5});

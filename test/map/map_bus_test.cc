@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <random>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"

@@ -14,7 +14,7 @@
 #include <fstream>
 #include <map>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/heartbeat_t.hpp"

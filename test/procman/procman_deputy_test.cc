@@ -12,7 +12,7 @@
 #include <iterator>
 #include <memory>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/time.h"
 #include "frontel/procman/deputy.h"
 #include "frontel/procman/sheriff.h"

@@ -12,8 +12,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"

@@ -10,9 +10,9 @@
 #include <iostream>
 #include <random>
 
-#include "frontel/common/depth_image.h"
+#include "frontel/common/dataset.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/view_sampling.h"
-#include "services/sensor/dataset.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/scorer/cpu_splatter.h"
@@ -163,7 +163,7 @@ TEST(RollSharing, SingletonsAreRenderedAsBefore) {
 // paper's sampling around a point the cameras saw, 8 rolls each.
 TEST(RollSharing, FusedLivingRoomMatchesPerRollRenderingAndIsFaster) {
   using namespace tsdf;
-  sensor::Dataset dataset = sensor::LoadOpen3dDataset(frontel::test::DataDir() + "/livingroom1-clean-micro");
+  Dataset dataset = LoadOpen3dDataset(frontel::test::DataDir() + "/livingroom1-clean-micro");
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = 3.0;
   VolumeParams params;
@@ -173,7 +173,7 @@ TEST(RollSharing, FusedLivingRoomMatchesPerRollRenderingAndIsFaster) {
   TsdfVolume volume(params, (Eigen::Vector3d(-1.5, -2.0, -0.5) / params.voxel_m).array().round().cast<int>());
   constexpr int kFrames = 6;
   for (int i = 0; i < kFrames; ++i) {
-    const sensor::DatasetFrame& frame = dataset.frames[static_cast<size_t>(i) * dataset.frames.size() / kFrames];
+    const DatasetFrame& frame = dataset.frames[static_cast<size_t>(i) * dataset.frames.size() / kFrames];
     volume.Integrate(DepthToMetres(ReadDepthPng(frame.depth_path)), dataset.camera, frame.X_WC);
   }
   const Extraction extraction = Extract(volume);

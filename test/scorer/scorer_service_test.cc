@@ -12,8 +12,8 @@
 #include <optional>
 #include <random>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/common/view_sampling.h"

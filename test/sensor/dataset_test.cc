@@ -8,9 +8,9 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
-#include "services/sensor/sensor_service.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
+#include "services/sensor/service/sensor_service.h"
 #include "support/test_support.h"
 
 namespace frontel::sensor {

@@ -6,10 +6,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/time.h"
-#include "services/sensor/sensor_service.h"
+#include "services/sensor/service/sensor_service.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
@@ -18,18 +18,8 @@ namespace {
 
 constexpr double kPoseTolerance = 1e-9;
 
-
-joint_state_t State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q,
-                    double speed = 0) {
-  joint_state_t s{};
-  s.utime = utime;
-  s.num_joints = robot.num_joints();
-  s.names = robot.joint_names();
-  for (int i = 0; i < robot.num_joints(); ++i) {
-    s.position.push_back(q[i]);
-    s.velocity.push_back(speed);
-  }
-  return s;
+JointStates State(const robot::RobotModel& robot, int64_t utime, const Eigen::VectorXd& q, double speed = 0) {
+  return JointStates{utime, robot.joint_names(), q, Eigen::VectorXd::Constant(robot.num_joints(), speed)};
 }
 
 depth_image_t Image(int64_t sensor_utime, uint16_t mm = 1000) {
@@ -77,7 +67,7 @@ TEST(JointStateBuffer, RejectsBadStates) {
   s.position[3] = NAN;
   EXPECT_THROW(buffer.Add(s), std::invalid_argument);
   s = State(robot, 1, Q(0));
-  s.num_joints = 7;
+  s.velocity.conservativeResize(5);
   EXPECT_THROW(buffer.Add(s), std::invalid_argument);
 }
 
@@ -89,13 +79,13 @@ TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   buffer.Add(State(robot, 1'000'000, Q(0.3)));
   buffer.Add(State(robot, 1'010'000, Q(0.3)));
-  const PoseResult result = poser.Pose(Image(1'005'000), buffer, 0.0, 1'006'000);
-  ASSERT_TRUE(result.frame) << result.dropped;
+  const PoseResult result = poser.Pose(1'005'000, buffer, 0.0, 1'006'000);
+  ASSERT_TRUE(result.pose) << result.dropped;
   const Eigen::Isometry3d expected = robot.Flange(Q(0.3)) * robot_params.HandEye();
-  EXPECT_TRUE(PoseFromLcm(result.frame->X_WC).isApprox(expected, kPoseTolerance));
-  EXPECT_TRUE(result.frame->arm_at_rest);
-  EXPECT_EQ(result.frame->pose_source, depth_frame_t::POSE_SOURCE_ARM_FK);
-  EXPECT_EQ(result.frame->image.sensor_utime, 1'005'000);
+  EXPECT_TRUE(result.pose->X_WC.isApprox(expected, kPoseTolerance));
+  EXPECT_TRUE(result.pose->arm_at_rest);
+  EXPECT_EQ(result.pose->frame_id, 1);
+  EXPECT_EQ(poser.Pose(1'005'000, buffer, 0.0, 1'006'000).pose->frame_id, 2);
 }
 
 TEST(FramePoser, DropsFramesItCannotPose) {
@@ -105,24 +95,19 @@ TEST(FramePoser, DropsFramesItCannotPose) {
   JointStateBuffer buffer(robot.joint_names(), 5.0);
   buffer.Add(State(robot, 1'000'000, Q(0), 2.0));
   buffer.Add(State(robot, 1'010'000, Q(0.02), 2.0));
-  auto fast = poser.Pose(Image(1'005'000), buffer, 0.0, 1'005'000);
-  EXPECT_FALSE(fast.frame);
+  auto fast = poser.Pose(1'005'000, buffer, 0.0, 1'005'000);
+  EXPECT_FALSE(fast.pose);
   EXPECT_NE(fast.dropped.find("arm moving at 2 rad/s"), std::string::npos) << fast.dropped;
 
   // After the newest joint state: wait while it may still come, then drop.
-  auto waiting = poser.Pose(Image(1'020'000), buffer, 0.01, 1'030'000);
-  EXPECT_FALSE(waiting.frame);
+  auto waiting = poser.Pose(1'020'000, buffer, 0.01, 1'030'000);
+  EXPECT_FALSE(waiting.pose);
   EXPECT_TRUE(waiting.dropped.empty());
-  auto ahead = poser.Pose(Image(1'020'000 + 5'000'000), buffer, 0.0, 1'020'000);
+  auto ahead = poser.Pose(1'020'000 + 5'000'000, buffer, 0.0, 1'020'000);
   EXPECT_NE(ahead.dropped.find("ahead of this host's clock"), std::string::npos) << ahead.dropped;
-  auto late = poser.Pose(Image(1'020'000), buffer, 1.0, 1'030'000);
-  EXPECT_FALSE(late.frame);
+  auto late = poser.Pose(1'020'000, buffer, 1.0, 1'030'000);
+  EXPECT_FALSE(late.pose);
   EXPECT_NE(late.dropped.find("no joint states"), std::string::npos);
-
-  depth_image_t broken = Image(1'005'000);
-  broken.data.resize(10);
-  broken.data_size = 10;
-  EXPECT_THROW(poser.Pose(broken, buffer, 0.0, 0), std::invalid_argument);
 }
 
 TEST(FramePoser, ClipsRangeAndKeepsHoles) {
@@ -131,18 +116,11 @@ TEST(FramePoser, ClipsRangeAndKeepsHoles) {
   params.clip_max_m = 0.9;
   params.bilateral = true;
   FramePoser poser(robot, Eigen::Isometry3d::Identity(), params);
-  JointStateBuffer buffer(robot.joint_names(), 5.0);
-  buffer.Add(State(robot, 0, Q(0)));
-  buffer.Add(State(robot, 10'000, Q(0)));
-  depth_image_t image = Image(5'000, 800);
-  cv::Mat depth = DecodeDepth(image);
+  ASSERT_TRUE(poser.filters());
+  cv::Mat depth(48, 64, CV_16UC1, cv::Scalar(800));
   depth(cv::Rect(0, 0, 10, 48)).setTo(2000);  // beyond the clip
   depth(cv::Rect(30, 20, 4, 4)).setTo(0);     // a hole
-  depth_image_t input = EncodeDepth(depth, CameraFromLcm(image.intrinsics), depth_image_t::ENCODING_RAW_U16);
-  input.sensor_utime = 5'000;
-  const auto result = poser.Pose(input, buffer, 0.0, 5'000);
-  ASSERT_TRUE(result.frame);
-  const cv::Mat out = DecodeDepth(result.frame->image);
+  const cv::Mat out = poser.Filter(depth, 0.001f);
   EXPECT_EQ(out.at<uint16_t>(10, 2), 0) << "beyond clip_max_m";
   EXPECT_EQ(out.at<uint16_t>(21, 31), 0) << "holes stay holes";
   EXPECT_NEAR(out.at<uint16_t>(40, 50), 800, 1);
@@ -162,17 +140,58 @@ TEST(SensorService, PublishesPosedFramesOnTheBus) {
                                [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
 
   const int64_t t0 = NowUtime();
-  bus.Publish(channels.joint_state, State(robot, t0, Q(0.5)));
+  bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0, Q(0.5))));
   bus.Publish(channels.depth_raw, Image(t0 + 5'000));  // waits for the next joint state
-  bus.Publish(channels.joint_state, State(robot, t0 + 10'000, Q(0.5)));
+  bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0 + 10'000, Q(0.5))));
   bus.Publish(channels.depth_raw, Image(t0 - 1'000'000));  // older than every joint state: never posable
   ASSERT_TRUE(bus.SpinUntil([&] { return !frames.empty(); }, 1.0));
   EXPECT_TRUE(
       PoseFromLcm(frames[0].X_WC).isApprox(robot.Flange(Q(0.5)) * robot_params.HandEye(), kPoseTolerance));
+  EXPECT_EQ(frames[0].pose_source, depth_frame_t::POSE_SOURCE_ARM_FK);
+  EXPECT_TRUE(frames[0].arm_at_rest);
+  EXPECT_EQ(frames[0].image.sensor_utime, t0 + 5'000);
+  EXPECT_EQ(frames[0].image.data, Image(t0 + 5'000).data) << "no filter, same encoding: the pixels as received";
   // The unposable frame is dropped and counted.
   EXPECT_TRUE(bus.SpinUntil([&] { return bus.counters().dropped == 1; }, 1.0));
   EXPECT_EQ(frames.size(), 1u);
   EXPECT_EQ(service.frames_published(), 1);
+  // A malformed image is refused by the guard, never queued.
+  depth_image_t broken = Image(t0 + 6'000);
+  broken.data.resize(10);
+  broken.data_size = 10;
+  bus.Publish(channels.depth_raw, broken);
+  EXPECT_TRUE(bus.SpinUntil([&] { return bus.counters().handler_errors >= 1; }, 1.0));
+}
+
+TEST(SensorService, FiltersReencodesAndDropsPixelsThatDoNotDecode) {
+  const auto robot = test::RepositoryRobot();
+  Bus bus("memq://");
+  const ChannelNames channels;
+  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0);
+  SensorParams params;
+  params.clip_max_m = 0.9;
+  params.output_encoding = "png";
+  SensorService service(bus, channels, robot, Eigen::Isometry3d::Identity(), params, heartbeat);
+  std::vector<depth_frame_t> frames;
+  bus.Subscribe<depth_frame_t>(channels.depth_frame,
+                               [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+  const int64_t t0 = NowUtime();
+  bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0, Q(0))));
+  // A PNG whose header is sound but whose pixels do not inflate: dropped when
+  // filtered, and the frame after it still goes out (it must not block the queue).
+  depth_image_t corrupt = EncodeDepth(cv::Mat(48, 64, CV_16UC1, cv::Scalar(800)), CameraFromLcm(Image(0).intrinsics),
+                                      depth_image_t::ENCODING_PNG16);
+  corrupt.sensor_utime = t0 + 2'000;
+  for (size_t i = 40; i < corrupt.data.size(); ++i) corrupt.data[i] = 0x5a;
+  bus.Publish(channels.depth_raw, corrupt);
+  bus.Publish(channels.depth_raw, Image(t0 + 4'000, 2000));  // beyond the clip
+  bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0 + 10'000, Q(0))));
+  ASSERT_TRUE(bus.SpinUntil([&] { return !frames.empty(); }, 1.0));
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].image.sensor_utime, t0 + 4'000);
+  EXPECT_EQ(frames[0].image.encoding, depth_image_t::ENCODING_PNG16);
+  EXPECT_EQ(cv::countNonZero(DecodeDepth(frames[0].image)), 0) << "all of it beyond clip_max_m";
+  EXPECT_EQ(bus.counters().dropped, 1);
 }
 
 }  // namespace

@@ -6,40 +6,27 @@
 
 #include <cmath>
 
-#include "frontel/arm_status_t.hpp"
 #include "frontel/common/system_config.h"
-#include "services/sim/arm_driver.h"
-#include "services/sim/contact_checker.h"
+#include "frontel/sim/arm_driver.h"
+#include "frontel/sim/contact_checker.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 
 namespace frontel::sim {
 namespace {
 
-
 /// A rest-to-rest move from `from` to `to` over `duration` s, as knots every
 /// 0.1 s on a smooth (cosine) profile.
-joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from,
-                        const Eigen::VectorXd& to, double duration, int64_t id = 1) {
-  joint_trajectory_t t{};
-  t.trajectory_id = id;
-  t.num_joints = robot.num_joints();
-  t.joint_names = robot.joint_names();
+JointTrajectory Move(const robot::RobotModel& robot, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                     double duration, int64_t id = 1) {
+  JointTrajectory t{id, robot.joint_names(), {}};
   const int knots = std::max(2, static_cast<int>(std::ceil(duration / 0.1)) + 1);
   for (int k = 0; k < knots; ++k) {
     const double s = static_cast<double>(k) / (knots - 1);
     const double shape = 0.5 - 0.5 * std::cos(M_PI * s);
     const double shape_rate = 0.5 * M_PI * std::sin(M_PI * s) / duration;
-    joint_trajectory_point_t p{};
-    p.time_from_start_s = s * duration;
-    p.num_joints = robot.num_joints();
-    for (int i = 0; i < robot.num_joints(); ++i) {
-      p.positions.push_back(from[i] + (to[i] - from[i]) * shape);
-      p.velocities.push_back((to[i] - from[i]) * shape_rate);
-    }
-    t.points.push_back(p);
+    t.points.push_back({s * duration, from + (to - from) * shape, (to - from) * shape_rate});
   }
-  t.num_points = static_cast<int32_t>(t.points.size());
   return t;
 }
 
@@ -52,18 +39,18 @@ TEST(ArmDriver, FollowsASoundTrajectory) {
   const auto robot = test::RepositoryRobot();
   const ArmDriverParams params;
   ArmDriver arm(robot, params);
-  EXPECT_EQ(arm.state(), arm_status_t::STATE_IDLE);
+  EXPECT_EQ(arm.state(), ArmState::kIdle);
   const Eigen::VectorXd from = Start(params);
   Eigen::VectorXd to = from;
   to[0] += 0.5;
   to[2] += 0.3;
   ASSERT_EQ(arm.Start(Move(robot, from, to, 1.0), 10.0), "");
-  EXPECT_EQ(arm.state(), arm_status_t::STATE_MOVING);
+  EXPECT_EQ(arm.state(), ArmState::kMoving);
   arm.Update(10.5);
   EXPECT_NEAR(arm.position()[0], from[0] + 0.25, 1e-3);  // half way on a symmetric profile
   EXPECT_GT(arm.velocity()[0], 0.5);
   const auto passed = arm.Update(11.2);
-  EXPECT_EQ(arm.state(), arm_status_t::STATE_DONE);
+  EXPECT_EQ(arm.state(), ArmState::kDone);
   EXPECT_LT((arm.position() - to).norm(), 1e-12);
   EXPECT_EQ(arm.velocity().norm(), 0);
   for (size_t i = 1; i < passed.size(); ++i) {
@@ -81,7 +68,7 @@ TEST(ArmDriver, RefusesTrajectoriesOverTheLimits) {
   fast[1] += 1.5;  // 1.5 rad in 0.5 s: peaks near 4.7 rad/s, over joint_2's 2.79 rad/s
   std::string why = arm.Start(Move(robot, from, fast, 0.5), 0);
   EXPECT_NE(why.find("joint_2 velocity"), std::string::npos) << why;
-  EXPECT_EQ(arm.state(), arm_status_t::STATE_REJECTED);
+  EXPECT_EQ(arm.state(), ArmState::kRejected);
 
   Eigen::VectorXd beyond = from;
   beyond[2] = 0.2;  // joint_3 stops at 0
@@ -110,8 +97,8 @@ TEST(ArmDriver, RefusesTrajectoriesOverTheLimits) {
   EXPECT_NE(arm.Validate(t).find("not finite"), std::string::npos);
 
   t = Move(robot, from, from, 1.0);
-  t.num_points = 40;  // disagrees with the points sent
-  EXPECT_FALSE(arm.Validate(t).empty());
+  t.points[1].positions.conservativeResize(5);
+  EXPECT_NE(arm.Validate(t).find("point 1 has 5 joints"), std::string::npos) << arm.Validate(t);
 }
 
 TEST(ArmDriver, ReordersJointsByName) {
@@ -124,8 +111,8 @@ TEST(ArmDriver, ReordersJointsByName) {
   auto t = Move(robot, from, to, 2.0);
   std::reverse(t.joint_names.begin(), t.joint_names.end());
   for (auto& p : t.points) {
-    std::reverse(p.positions.begin(), p.positions.end());
-    std::reverse(p.velocities.begin(), p.velocities.end());
+    p.positions.reverseInPlace();
+    p.velocities.reverseInPlace();
   }
   ASSERT_EQ(arm.Start(t, 0), "");
   arm.Update(5);

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "depth_noise.h"
+#include "frontel/sim/depth_noise.h"
 
 namespace frontel::sim {
 namespace {

@@ -10,11 +10,11 @@
 #include <fstream>
 #include <numbers>
 
-#include "depth_camera.h"
-#include "depth_noise.h"
-#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/common/geometry.h"
 #include "frontel/gl/gl_context.h"
+#include "frontel/sim/depth_camera.h"
+#include "frontel/sim/depth_noise.h"
+#include "frontel/sim_world/depth_renderer.h"
 #include "frontel/sim_world/mesh_tools.h"
 #include "frontel/sim_world/procedural_meshes.h"
 #include "frontel/sim_world/scene_loader.h"

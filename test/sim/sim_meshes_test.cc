@@ -132,7 +132,7 @@ TEST(GroundTruthTest, SamplesLieOnTheSurfaceWithTheRequestedDensity) {
   for (const auto& p : points) ASSERT_NEAR((p - centre).norm(), params.radius_m, 2e-5);
   EXPECT_EQ(points, SampleSceneSurface(scene, kSpacing, kSeed));
   // A POI through the centre holds about half of a hemisphere's cap.
-  const auto inside = InsidePoi(points, ScenePoi{"top", Eigen::Vector3d(1, 0, 0.7), 0.1});
+  const auto inside = InsidePoi(points, Poi{"top", Eigen::Vector3d(1, 0, 0.7), 0.1});
   for (const auto& p : inside) EXPECT_GE(p.z(), 0.65 - 1e-9);
   EXPECT_NEAR(static_cast<double>(inside.size()) / points.size(), 0.25,
               0.02);  // cap of height r/2: 1/4 of the area

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "frontel/sim/scene_generator.h"
 #include "frontel/sim_world/mesh_tools.h"
-#include "scene_generator.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "support/test_support.h"
 

@@ -11,7 +11,7 @@
 #include <fstream>
 
 #include "frontel/sim_world/scene_loader.h"
-#include "services/executive/task_config.h"
+#include "services/executive/service/task_config.h"
 #include "support/test_support.h"
 
 namespace frontel {
@@ -49,7 +49,7 @@ std::vector<std::string> Disagreements(const executive::TaskSpec& task, const si
   // POIs, by name.
   for (const auto& s : scene.pois) {
     const auto it = std::find_if(task.pois.begin(), task.pois.end(),
-                                 [&](const executive::TaskPoi& p) { return p.name == s.name; });
+                                 [&](const Poi& p) { return p.name == s.name; });
     if (it == task.pois.end()) {
       out.push_back("POI " + s.name + ": in the scene, not in the task");
     } else if ((it->center_W - s.center_W).norm() > kToleranceM ||
@@ -59,7 +59,7 @@ std::vector<std::string> Disagreements(const executive::TaskSpec& task, const si
   }
   for (const auto& p : task.pois) {
     if (std::none_of(scene.pois.begin(), scene.pois.end(),
-                     [&](const sim::ScenePoi& s) { return s.name == p.name; })) {
+                     [&](const Poi& s) { return s.name == p.name; })) {
       out.push_back("POI " + p.name + ": in the task, not in the scene");
     }
   }

@@ -5,7 +5,7 @@ frontel_add_test(tsdf_volume_test SOURCES tsdf_volume_test.cc LIBS frontel::tsdf
 # parameters): surfaces agree within a voxel. 256³ and 8 frames: ~10 s on the
 # shared 2-core VM, hence slow.
 find_package(Open3D CONFIG REQUIRED)
-frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf frontel_sensor Open3D::Open3D opencv_imgcodecs
+frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf Open3D::Open3D opencv_imgcodecs
                  LABELS slow TIMEOUT 120)
 frontel_add_test(tsdf_fusion_test SOURCES fusion_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_params_test SOURCES tsdf_params_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
@@ -21,10 +21,10 @@ frontel_add_test(tsdf_ray_cast_test SOURCES ray_cast_test.cc LIBS frontel::tsdf 
 frontel_add_test(tsdf_service_test SOURCES tsdf_service_test.cc LIBS frontel::tsdf_service LABELS unit TIMEOUT 60)
 # frontel-map + frontel-tsdf processes in the private namespace: POI_INIT and
 # OBSERVE deltas applied by the map (MAP_STATUS lists their ids).
-frontel_add_test(tsdf_bus_test SOURCES tsdf_bus_test.cc LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 60)
+frontel_add_test(tsdf_bus_test SOURCES tsdf_bus_test.cc LIBS frontel::bus opencv_core LABELS bus TIMEOUT 60)
 add_dependencies(tsdf_bus_test frontel-tsdf frontel-map)
 # kill -9 of frontel-tsdf between two OBSERVEs (processes in the namespace):
 # the respawn restores its checkpoint, unknown-voxel counts unchanged.
 frontel_add_test(tsdf_checkpoint_bus_test SOURCES tsdf_checkpoint_bus_test.cc
-                 LIBS frontel::common frontel_lcmtypes opencv_core LABELS bus TIMEOUT 90)
+                 LIBS frontel::bus opencv_core LABELS bus TIMEOUT 90)
 add_dependencies(tsdf_checkpoint_bus_test frontel-tsdf frontel-map)

@@ -49,7 +49,7 @@ void See(TsdfFusion& fusion, const Eigen::Vector3d& eye) {
   fusion.Integrate(depth, camera, CameraAt(eye));
 }
 
-const Poi kPoi{Eigen::Vector3d(0.0, 0.0, 0.4), 0.08};
+const Poi kPoi{"p", Eigen::Vector3d(0.0, 0.0, 0.4), 0.08};
 
 // The steps of a small task: each changes a different part of the state.
 void Step(TsdfFusion& fusion, int step) {
@@ -74,7 +74,7 @@ void Step(TsdfFusion& fusion, int step) {
       fusion.Observe();
       break;
     default:  // a second POI outside the volume (eq. 6 frontels from Ω)
-      fusion.InitPois({Poi{Eigen::Vector3d(0.3, -0.1, 0.45), 0.05}});
+      fusion.InitPois({Poi{"q", Eigen::Vector3d(0.3, -0.1, 0.45), 0.05}});
       break;
   }
 }

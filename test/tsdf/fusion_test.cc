@@ -147,7 +147,7 @@ TEST(TsdfFusion, PoiOutsideTheVolumeIsClosedByEq6Frontels) {
   const PinholeCamera camera = SmallCamera();
   fusion.Integrate(PlaneDepth(camera, CameraAt({0, 0, 0}), Eigen::Vector3d::UnitZ(), 0.6), camera,
                    CameraAt({0, 0, 0}));
-  const Poi poi{Eigen::Vector3d(0.01, 0.0, 0.3), 0.08};
+  const Poi poi{"p", Eigen::Vector3d(0.01, 0.0, 0.3), 0.08};
   const int64_t unknown_before = fusion.UnknownInPois({poi});
   fusion.ShiftTo(Eigen::Vector3d(3.0, 0, 0.3));
   const std::vector<ElementDelta> deltas = fusion.InitPois({poi});

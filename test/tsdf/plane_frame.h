@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "frontel/common/depth_image.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/geometry.h"
-#include "frontel/common/lcm_conversions.h"
 #include "frontel/common/time.h"
 #include "frontel/depth_frame_t.hpp"
 

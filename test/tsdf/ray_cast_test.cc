@@ -249,7 +249,7 @@ TsdfFusion MovedAway() {
     fusion.Integrate(depth, camera, CameraAt(eye));
   }
   fusion.ShiftTo(kHome_W + Eigen::Vector3d(0.45, 0.1, 0.0));
-  fusion.InitPois({{kPoi_W + Eigen::Vector3d(0.02, 0, -0.05), 0.05}});  // outside the volume: Ω and cloud
+  fusion.InitPois({{"p", kPoi_W + Eigen::Vector3d(0.02, 0, -0.05), 0.05}});  // outside the volume: Ω and cloud
   return fusion;
 }
 

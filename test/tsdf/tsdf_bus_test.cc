@@ -12,10 +12,10 @@
 #include <optional>
 #include <set>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
-#include "frontel/common/request.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
+#include "frontel/bus/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/common/volume_grid.h"

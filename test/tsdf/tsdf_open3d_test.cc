@@ -6,8 +6,8 @@
 
 #include <numeric>
 
-#include "frontel/common/depth_image.h"
-#include "services/sensor/dataset.h"
+#include "frontel/common/dataset.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "open3d_reference.h"
@@ -36,7 +36,7 @@ double MeanDistance(const std::vector<Eigen::Vector3d>& from, const open3d::geom
 }
 
 TEST(TsdfOpen3d, LivingRoomSurfaceWithinAVoxelOfOpen3d) {
-  sensor::Dataset dataset = sensor::LoadOpen3dDataset(frontel::test::DataDir() + "/livingroom1-clean-micro");
+  Dataset dataset = LoadOpen3dDataset(frontel::test::DataDir() + "/livingroom1-clean-micro");
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;
   VolumeParams params;
@@ -49,7 +49,7 @@ TEST(TsdfOpen3d, LivingRoomSurfaceWithinAVoxelOfOpen3d) {
       kEdgeM, kResolution, kTruncationM, open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
       kOrigin_W);
   for (int i = 0; i < kFrames; ++i) {
-    const sensor::DatasetFrame& frame = dataset.frames[static_cast<size_t>(i) * dataset.frames.size() / kFrames];
+    const DatasetFrame& frame = dataset.frames[static_cast<size_t>(i) * dataset.frames.size() / kFrames];
     const cv::Mat mm = ReadDepthPng(frame.depth_path);
     ours.Integrate(DepthToMetres(mm), dataset.camera, frame.X_WC);
     reference.Integrate(*test::Open3dRgbd(mm, kMaxDepthM), test::Open3dIntrinsic(dataset.camera),

@@ -14,8 +14,8 @@
 #include <map>
 #include <sstream>
 
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/time.h"
 #include "frontel/common/volume_grid.h"
 #include "frontel/map/map_store.h"
@@ -729,7 +729,7 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   const request_ack_t init_ack = *ack_for(21), observe_ack = *ack_for(22);
   ASSERT_EQ(observe_ack.status, request_ack_t::STATUS_OK) << observe_ack.error;
   EXPECT_EQ(service->checkpoints_written(), 2);
-  const int64_t unknown = service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}});
+  const int64_t unknown = service->fusion().UnknownInPois({{"p", Eigen::Vector3d(0, 0, kPlaneZ), 0.1}});
   EXPECT_EQ(unknown, observe_ack.unknown_voxels_in_pois);
   const size_t surfels = service->fusion().store().surfel_count();
   std::vector<Voxel> voxels;
@@ -742,7 +742,7 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   delta_chunks.clear();
   service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
   EXPECT_EQ(service->checkpoint_files_restored(), 2);
-  EXPECT_EQ(service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
+  EXPECT_EQ(service->fusion().UnknownInPois({{"p", Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
   EXPECT_EQ(service->fusion().store().surfel_count(), surfels);
   const TsdfVolume& w = service->fusion().volume();
   int64_t differ = 0;
@@ -761,7 +761,7 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
   EXPECT_EQ(ack_for(21)->delta_id, init_ack.delta_id);
   EXPECT_EQ(ack_for(22)->delta_id, observe_ack.delta_id);
   EXPECT_EQ(ack_for(22)->unknown_voxels_in_pois, observe_ack.unknown_voxels_in_pois);
-  EXPECT_EQ(service->fusion().UnknownInPois({{Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
+  EXPECT_EQ(service->fusion().UnknownInPois({{"p", Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
   // The unconfirmed deltas go out again, under their ids.
   ASSERT_TRUE(spin_until(
       [&] { return delta_chunks.count(init_ack.delta_id) && delta_chunks.count(observe_ack.delta_id); }));

@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/heartbeat.h"
-#include "frontel/common/request.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
+#include "frontel/bus/request.h"
 #include "frontel/common/time.h"
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/observe_t.hpp"

@@ -6,10 +6,10 @@
 #include <numeric>
 #include <random>
 
-#include "frontel/common/chunking.h"
-#include "support/alloc_counter.h"
+#include "frontel/bus/chunking.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/pose_t.hpp"
+#include "support/alloc_counter.h"
 
 namespace frontel {
 namespace {

@@ -5,8 +5,8 @@
 
 #include <fstream>
 
+#include "frontel/bus/request.h"
 #include "frontel/common/config.h"
-#include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/view_sampling.h"
 #include "support/test_support.h"

@@ -6,9 +6,9 @@
 #include <random>
 #include <set>
 
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/camera.h"
 #include "frontel/common/geometry.h"
-#include "frontel/common/lcm_conversions.h"
 #include "frontel/common/view_sampling.h"
 
 namespace frontel {
@@ -47,6 +47,39 @@ TEST(Pose, RejectsNonFiniteAndNonUnit) {
   }
   p.orientation[0] = 1.0005;  // within tolerance: renormalised
   EXPECT_NEAR(Eigen::Quaterniond(PoseFromLcm(p).rotation()).norm(), 1.0, kTight);
+}
+
+TEST(JointMotion, LcmRoundTripAndSizeChecks) {
+  JointTrajectory trajectory{42, {"a", "b"}, {}};
+  trajectory.points.push_back({0.0, Eigen::Vector2d(0.1, 0.2), Eigen::Vector2d::Zero()});
+  trajectory.points.push_back({0.5, Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(1.0, 0.0)});
+  joint_trajectory_t msg = TrajectoryToLcm(trajectory);
+  EXPECT_EQ(msg.num_joints, 2);
+  EXPECT_EQ(msg.num_points, 2);
+  const JointTrajectory back = TrajectoryFromLcm(msg);
+  EXPECT_EQ(back.id, 42);
+  EXPECT_EQ(back.joint_names, trajectory.joint_names);
+  ASSERT_EQ(back.points.size(), 2u);
+  EXPECT_EQ(back.points[1].positions, trajectory.points[1].positions);
+  EXPECT_EQ(back.points[1].velocities, trajectory.points[1].velocities);
+  EXPECT_EQ(back.Duration(), 0.5);
+
+  msg.num_points = 40;  // disagrees with the points sent
+  EXPECT_THROW(TrajectoryFromLcm(msg), std::invalid_argument);
+  msg = TrajectoryToLcm(trajectory);
+  msg.points[1].velocities.pop_back();
+  try {
+    TrajectoryFromLcm(msg);
+    ADD_FAILURE() << "a point with one velocity too few was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("point 1"), std::string::npos) << e.what();
+  }
+
+  const JointStates states{7, {"a", "b"}, Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4)};
+  joint_state_t state = JointStatesToLcm(states);
+  EXPECT_EQ(JointStatesFromLcm(state).position, states.position);
+  state.num_joints = 3;
+  EXPECT_THROW(JointStatesFromLcm(state), std::invalid_argument);
 }
 
 TEST(LookAt, OpticalAxisPointsAtTargetAndImageDownIsWorldDown) {

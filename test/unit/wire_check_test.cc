@@ -13,7 +13,7 @@
 #include <tuple>
 #include <vector>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/log.h"
 #include "frontel/wire_types.hpp"
 #include "procman_lcm/wire_types.hpp"

@@ -34,7 +34,7 @@ std::vector<Eigen::Vector3d> SampleSceneSurface(const Scene& scene, double spaci
   return points;
 }
 
-std::vector<Eigen::Vector3d> InsidePoi(const std::vector<Eigen::Vector3d>& points_W, const ScenePoi& poi) {
+std::vector<Eigen::Vector3d> InsidePoi(const std::vector<Eigen::Vector3d>& points_W, const Poi& poi) {
   std::vector<Eigen::Vector3d> inside;
   for (const auto& p : points_W) {
     if ((p - poi.center_W).squaredNorm() <= poi.radius_m * poi.radius_m) inside.push_back(p);

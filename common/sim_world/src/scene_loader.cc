@@ -79,18 +79,6 @@ struct TableParams {
   }
 };
 
-struct PoiParams {
-  std::string name;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  double radius_m = 0.2;
-  template <class V>
-  void Visit(V& v) {
-    v("name", name, "unique name", config::NonEmpty());
-    v("center", center, "centre in W, m");
-    v("radius_m", radius_m, "radius of the region of interest, m", config::Positive<double>());
-  }
-};
-
 template <class P>
 P LoadRequired(const YAML::Node& node, const std::string& path, const std::set<std::string>& required) {
   if (node.IsMap()) {
@@ -322,10 +310,10 @@ Scene SceneFromYaml(const YAML::Node& root, const std::string& base_dir, const s
   std::set<std::string> poi_names;
   for (size_t i = 0; pois && i < pois.size(); ++i) {
     const std::string at = JoinPath(path, "pois") + "[" + std::to_string(i) + "]";
-    const auto poi = LoadRequired<PoiParams>(pois[i], at, {"name", "center"});
+    const auto poi = LoadRequired<Poi>(pois[i], at, {"name", "center"});
     if (!poi_names.insert(poi.name).second)
       throw ConfigError(JoinPath(at, "name"), "duplicate POI name '" + poi.name + "'");
-    scene.pois.push_back(ScenePoi{poi.name, poi.center, poi.radius_m});
+    scene.pois.push_back(poi);
   }
   return scene;
 }

@@ -5,12 +5,12 @@
 #include <filesystem>
 #include <unordered_map>
 
-#include "frontel/common/depth_image.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
+#include "frontel/candidate_views_t.hpp"
 #include "frontel/common/durable_file.h"
-#include "frontel/common/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
-#include "frontel/candidate_views_t.hpp"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/eval/plot.h"
 #include "frontel/observe_t.hpp"
@@ -124,11 +124,8 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
   handle(channels.poi_init, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     poi_init_t init{};
     if (!bus_.Decode(data, size, info.channel, init)) return false;
-    std::vector<sim::ScenePoi> pois;
-    for (const auto& p : init.pois) {
-      pois.push_back(
-          sim::ScenePoi{p.name, Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
-    }
+    std::vector<Poi> pois;
+    for (const poi_t& p : init.pois) pois.push_back(PoiFromLcm(p));
     evaluator_.OnPoiInit(pois);
     return true;
   });
@@ -173,11 +170,13 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
   handle(channels.task_status, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     task_status_t status{};
     if (!bus_.Decode(data, size, info.channel, status)) return false;
+    const bool ended = status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED;
+    if (!ended) return false;
     const bool was_done = evaluator_.done();
-    if (status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED) Poll(true);
-    evaluator_.OnTaskState(status.state);
+    Poll(true);
+    evaluator_.OnTaskEnded();
     if (evaluator_.done() && !was_done) WriteOutputs();
-    return status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED;
+    return true;
   });
 }
 

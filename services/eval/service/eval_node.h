@@ -19,7 +19,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/common/system_config.h"
 #include "frontel/eval/evaluator.h"
 #include "frontel/score_request_t.hpp"

@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "frontel/sim_world/ground_truth.h"
-#include "frontel/task_status_t.hpp"
 
 namespace frontel::eval {
 namespace {
@@ -23,7 +22,7 @@ Eigen::AlignedBox3d WorldBox(const sim::SceneObject& object) {
 
 /// The scene's objects whose bounding box meets a POI's: the ground truth
 /// never needs the rest (walls, far tables), which would dominate sampling.
-sim::Scene NearPois(const sim::Scene& scene, const std::vector<sim::ScenePoi>& pois) {
+sim::Scene NearPois(const sim::Scene& scene, const std::vector<Poi>& pois) {
   sim::Scene near;
   near.name = scene.name;
   for (const auto& object : scene.objects) {
@@ -57,7 +56,7 @@ bool Evaluator::InPoi(const Eigen::Vector3f& p, double margin_m) const {
   return false;
 }
 
-void Evaluator::OnPoiInit(const std::vector<sim::ScenePoi>& pois) {
+void Evaluator::OnPoiInit(const std::vector<Poi>& pois) {
   if (poi_init_) return;  // a retried POI_INIT
   if (pois.empty()) throw std::invalid_argument("eval: POI_INIT without POIs");
   poi_init_ = true;
@@ -86,12 +85,10 @@ void Evaluator::OnObserveAck(int64_t request_id, bool ok) {
   ComputeReady(false);
 }
 
-void Evaluator::OnTaskState(int8_t state) {
+void Evaluator::OnTaskEnded() {
   if (done_) return;
-  if (state == task_status_t::STATE_DONE || state == task_status_t::STATE_FAILED) {
-    done_ = true;
-    Finish();
-  }
+  done_ = true;
+  Finish();
 }
 
 bool Evaluator::WantsFrame(bool at_rest, int64_t sensor_utime) const {

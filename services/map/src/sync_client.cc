@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "frontel/common/request.h"
+#include "frontel/bus/request.h"
 #include "frontel/common/time.h"
 
 namespace frontel::map {

@@ -6,14 +6,14 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "frontel/common/depth_image.h"
-#include "frontel/common/lcm_conversions.h"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_store.h"
-#include "services/tsdf/service/map_delta.h"
 #include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/ray_cast.h"
+#include "services/tsdf/service/map_delta.h"
 
 namespace frontel::tsdf {
 namespace {
@@ -249,9 +249,7 @@ void TsdfService::OnPoiInit(const poi_init_t& request) {
     return;
   }
   std::vector<Poi> pois;
-  for (const poi_t& p : request.pois) {
-    pois.push_back({Eigen::Vector3d(p.center_W[0], p.center_W[1], p.center_W[2]), p.radius_m});
-  }
+  for (const poi_t& p : request.pois) pois.push_back(PoiFromLcm(p));
   changed_since_checkpoint_ = true;
   const std::vector<ElementDelta> deltas = fusion_.InitPois(pois);
   pois_ = pois;

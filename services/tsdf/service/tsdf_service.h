@@ -30,10 +30,10 @@
 #include <string>
 #include <vector>
 
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
+#include "frontel/bus/request.h"
 #include "frontel/collision_map_t.hpp"
-#include "frontel/common/bus.h"
-#include "frontel/common/heartbeat.h"
-#include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/map_delta_t.hpp"

@@ -22,23 +22,23 @@
 #include <limits>
 #include <iostream>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/config.h"
-#include "frontel/common/depth_image.h"
-#include "frontel/common/heartbeat.h"
+#include "frontel/common/dataset.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map/snapshot.h"
-#include "frontel/tsdf/ply.h"
-#include "services/sensor/dataset.h"
-#include "services/tsdf/service/map_delta.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/ply.h"
 #include "frontel/tsdf/tsdf_params.h"
 #include "frontel/tsdf/tsdf_volume.h"
+#include "services/tsdf/service/map_delta.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 namespace frontel::tsdf {
@@ -81,7 +81,7 @@ int Fuse(int argc, char** argv) {
   params.volume.Validate();
   std::cerr << config::ToString(params, std::string("services.") + kProcess);
 
-  sensor::Dataset dataset = sensor::LoadDataset(dir, tum);
+  Dataset dataset = LoadDataset(dir, tum);
   dataset.camera.min_range_m = params.min_depth_m;
   dataset.camera.max_range_m = params.max_depth_m;
   if (dataset.frames.empty()) throw std::runtime_error(dir + ": no frames");

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/procman/channels.h"
 #include "frontel/procman/signing.h"
 #include "procman_lcm/deputy_info_t.hpp"

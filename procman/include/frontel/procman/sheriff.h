@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/common/bus.h"
+#include "frontel/bus/bus.h"
 #include "frontel/procman/channels.h"
 #include "frontel/procman/sheriff_config.h"
 #include "frontel/procman/signing.h"

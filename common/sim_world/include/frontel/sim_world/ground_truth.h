@@ -18,6 +18,6 @@ namespace frontel::sim {
 std::vector<Eigen::Vector3d> SampleSceneSurface(const Scene& scene, double spacing_m, uint64_t seed);
 
 /// The points inside the POI's sphere.
-std::vector<Eigen::Vector3d> InsidePoi(const std::vector<Eigen::Vector3d>& points_W, const ScenePoi& poi);
+std::vector<Eigen::Vector3d> InsidePoi(const std::vector<Eigen::Vector3d>& points_W, const Poi& poi);
 
 }  // namespace frontel::sim

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "frontel/common/poi.h"
+
 namespace frontel::sim {
 
 /// An indexed triangle mesh; vertices in metres.
@@ -25,17 +27,10 @@ struct SceneObject {
   bool is_wall = false;   ///< the room's walls: static background, neither a support nor a scanned object
 };
 
-/// A point of interest of a scenario (sphere to reconstruct).
-struct ScenePoi {
-  std::string name;
-  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
-  double radius_m = 0.2;
-};
-
 struct Scene {
   std::string name;
   std::vector<SceneObject> objects;
-  std::vector<ScenePoi> pois;
+  std::vector<Poi> pois;  ///< what the scenario reconstructs
 };
 
 }  // namespace frontel::sim

@@ -99,13 +99,13 @@ class Evaluator {
   Evaluator(sim::Scene scene, EvalParams params);
 
   /// The task's POIs (POI_INIT): the initial scan ends here.
-  void OnPoiInit(const std::vector<sim::ScenePoi>& pois);
+  void OnPoiInit(const std::vector<Poi>& pois);
   /// An OBSERVE request (a repeated id is ignored).
   void OnObserve(int64_t request_id, int num_frames, int64_t after_utime);
   /// Its ack: after POI_INIT a successful one ends a view.
   void OnObserveAck(int64_t request_id, bool ok);
-  /// A task state (task_status_t::STATE_*): DONE or FAILED ends the evaluation.
-  void OnTaskState(int8_t state);
+  /// The task is over (done or failed): ends the evaluation.
+  void OnTaskEnded();
   /// Whether a frame with these properties would be used (callers skip decoding the rest).
   bool WantsFrame(bool at_rest, int64_t sensor_utime) const;
   /// A posed depth frame (metres, CV_32FC1; 0 = no return).
@@ -138,7 +138,7 @@ class Evaluator {
   /// Computes the views still pending (observability unknown: every true
   /// point counts, said in the record).
   void Finish();
-  const std::vector<sim::ScenePoi>& pois() const { return pois_; }
+  const std::vector<Poi>& pois() const { return pois_; }
   const EvalParams& params() const { return params_; }
 
  private:
@@ -158,7 +158,7 @@ class Evaluator {
 
   sim::Scene scene_;
   EvalParams params_;
-  std::vector<sim::ScenePoi> pois_;
+  std::vector<Poi> pois_;
   bool poi_init_ = false, done_ = false;
   std::optional<ActiveObserve> observe_;
   std::unordered_set<int64_t> observes_seen_, acks_seen_;

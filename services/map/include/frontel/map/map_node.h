@@ -10,8 +10,8 @@
 #include <string>
 #include <variant>
 
-#include "frontel/common/bus.h"
-#include "frontel/common/heartbeat.h"
+#include "frontel/bus/bus.h"
+#include "frontel/bus/heartbeat.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map/sync_client.h"

@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "frontel/common/poi.h"
 #include "frontel/tsdf/empty_octree.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/tsdf_volume.h"
@@ -26,11 +27,6 @@ struct ElementDelta {
   double radius_m = 0;                ///< kSphere
   std::vector<Element> surfels;
   std::vector<Element> frontels;
-};
-
-struct Poi {
-  Eigen::Vector3d center_W;
-  double radius_m;
 };
 
 struct FusionStats {

@@ -1,6 +1,6 @@
 #pragma once
 // Σ and Φ as PLY files (frontel-tsdf fuse). Datasets are read with
-// frontel-sensor's reader (services/sensor/dataset.h: Open3D and TUM layouts).
+// common's reader (frontel/common/dataset.h: Open3D and TUM layouts).
 
 #include <string>
 #include <vector>

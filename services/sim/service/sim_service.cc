@@ -1,0 +1,140 @@
+#include "services/sim/service/sim_service.h"
+
+#include <set>
+
+#include "frontel/arm_status_t.hpp"
+#include "frontel/bus/depth_image.h"
+#include "frontel/bus/lcm_conversions.h"
+#include "frontel/common/log.h"
+#include "frontel/common/time.h"
+#include "frontel/joint_state_t.hpp"
+
+namespace frontel::sim {
+namespace {
+
+int8_t StateToLcm(ArmState state) {
+  switch (state) {
+    case ArmState::kIdle: return arm_status_t::STATE_IDLE;
+    case ArmState::kMoving: return arm_status_t::STATE_MOVING;
+    case ArmState::kDone: return arm_status_t::STATE_DONE;
+    case ArmState::kRejected: return arm_status_t::STATE_REJECTED;
+  }
+  return arm_status_t::STATE_FAULT;
+}
+
+}  // namespace
+
+SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::RobotModel& robot,
+                       const Eigen::Isometry3d& X_FC, const Scene& scene, const SimParams& params,
+                       Heartbeat& heartbeat, SimDepthCamera* camera)
+    : bus_(bus),
+      channels_(channels),
+      params_(params),
+      heartbeat_(heartbeat),
+      arm_(robot, params.arm),
+      contact_checker_(robot, scene),
+      X_FC_(X_FC),
+      camera_(camera) {
+  bus_.Subscribe<joint_trajectory_t>(
+      channels_.arm_trajectory, [this](const joint_trajectory_t& m, const MessageInfo&) { OnTrajectory(m); });
+  bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
+  bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
+  if (camera_ != nullptr) bus_.AddTimer(1.0 / params_.camera.rate_hz, [this] { CaptureDepth(); });
+  const auto start = contact_checker_.Contacts(arm_.position());
+  if (!start.empty()) FRONTEL_LOG(Warn) << "the arm starts in contact with the scene: " << start.front();
+}
+
+void SimService::OnTrajectory(const joint_trajectory_t& msg) {
+  StepArm();  // bring the arm to now before judging where the trajectory starts
+  const bool was_moving = arm_.state() == ArmState::kMoving;
+  std::string why;
+  bool malformed = false;
+  try {
+    why = arm_.Start(TrajectoryFromLcm(msg), MonotonicSeconds());
+  } catch (const std::invalid_argument& e) {
+    why = e.what();
+    malformed = true;
+  }
+  if (!why.empty()) {
+    ++rejected_;
+    heartbeat_.SetCounter("trajectories_rejected", rejected_);
+    FRONTEL_LOG(Warn) << "trajectory " << msg.trajectory_id << " rejected: " << why;
+    if (was_moving || malformed) {
+      // The running trajectory (if any) goes on; say why the new one was
+      // refused without changing the arm's state.
+      arm_status_t refused{};
+      refused.utime = NowUtime();
+      refused.trajectory_id = msg.trajectory_id;
+      refused.state = arm_status_t::STATE_REJECTED;
+      refused.reason = why;
+      bus_.Publish(channels_.arm_status, refused);
+      return;
+    }
+  } else {
+    ++trajectories_;
+    heartbeat_.SetCounter("trajectories", trajectories_);
+    contact_ = false;
+    contact_description_.clear();
+  }
+  PublishStatus();
+}
+
+int64_t SimService::StepArm() {
+  const auto passed = arm_.Update(MonotonicSeconds());
+  if (arm_.state() == ArmState::kMoving || passed.size() > 1) {
+    std::set<std::string> touched;
+    for (const auto& q : passed) {
+      for (const auto& c : contact_checker_.Contacts(q)) touched.insert(c);
+    }
+    if (!touched.empty()) {
+      if (!contact_) {
+        ++contacts_;
+        heartbeat_.SetCounter("contacts", contacts_);
+      }
+      for (const auto& c : touched) {
+        if (contact_description_.find(c) == std::string::npos) {
+          contact_description_ += (contact_description_.empty() ? "" : ", ") + c;
+        }
+      }
+      if (!contact_) FRONTEL_LOG(Warn) << "CONTACT with the true scene: " << contact_description_;
+      contact_ = true;
+    }
+  }
+  const joint_state_t state =
+      JointStatesToLcm(JointStates{NowUtime(), arm_.robot().joint_names(), arm_.position(), arm_.velocity()});
+  bus_.Publish(channels_.joint_state, state);
+  if (arm_.state() != last_state_ || arm_.trajectory_id() != last_trajectory_id_) PublishStatus();
+  return state.utime;
+}
+
+void SimService::PublishStatus() {
+  arm_status_t status{};
+  status.utime = NowUtime();
+  status.trajectory_id = arm_.trajectory_id();
+  status.state = StateToLcm(arm_.state());
+  status.reason = arm_.reason();
+  status.contact = contact_;
+  status.contact_description = contact_description_;
+  bus_.Publish(channels_.arm_status, status);
+  last_state_ = arm_.state();
+  last_trajectory_id_ = arm_.trajectory_id();
+}
+
+void SimService::CaptureDepth() {
+  // A joint state stamped at the exposure itself (a hardware-triggered
+  // camera): the sensor poses the frame exactly, however long rendering takes.
+  const int64_t exposure = StepArm();
+  const Eigen::Isometry3d X_WC = arm_.robot().Flange(arm_.position()) * X_FC_;
+  depth_image_t image = EncodeDepth(
+      camera_->CaptureMillimetres(X_WC), camera_->camera(),
+      params_.depth_encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,
+      0.001f);
+  image.utime = NowUtime();
+  image.sensor_utime = exposure;
+  image.camera_id = params_.camera_id;
+  image.sequence = ++frames_;
+  bus_.Publish(channels_.depth_raw, image);
+  heartbeat_.SetCounter("depth_frames", frames_);
+}
+
+}  // namespace frontel::sim
