@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <set>
 #include <tuple>
 
@@ -37,6 +38,13 @@ constexpr double kSkipTolerance = 0.002;
 // for the odd last row/column; RCV's tile estimate within a few percent.
 constexpr double kStrideRcpTolerance = 0.01;
 constexpr double kStrideRcvTolerance = 0.05;
+// Roll sharing against per-roll casting on PoiVolume (a sphere of unknown
+// in a plane's empty space, 160x120 px): each roll ray moves by up to half
+// a pixel (a tile at stride 2), per view within these (relative; measured
+// 0.6-0.7% RCP, 5.8-6.3% RCV: the rolls by 45 degrees read some big-image
+// rays twice and skip others, which RCV's unique-voxel count feels most).
+constexpr double kRollSharingRcpTolerance = 0.02;
+constexpr double kRollSharingRcvTolerance = 0.08;
 
 // Every pixel (the config default strides; the stride test checks that).
 RayCastParams EveryPixel() {
@@ -218,6 +226,150 @@ TEST(RayCaster, StrideCastsATileRayAndScalesTheGain) {
   RayCastParams bad;
   bad.ray_stride = 0;
   EXPECT_THROW(RayCaster(view_volume, bad), std::invalid_argument);
+}
+
+// Roll sharing: 8 rolls of 3 viewpoints around the POI of PoiVolume.
+const Eigen::Vector3d kRollPoi_W(0.05, 0.0, 0.4);
+
+std::vector<Isometry3> RolledViews() {
+  std::vector<Isometry3> views;
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(0.25, -0.2, 0.1), Eigen::Vector3d(-0.2, 0.1, 0.05),
+                                     Eigen::Vector3d(0.05, 0.02, 0.0)}) {
+    for (int r = 0; r < 8; ++r) views.push_back(LookAt(eye, kRollPoi_W, 2 * M_PI * r / 8));
+  }
+  return views;
+}
+
+RayCastParams Sharing(bool on, int stride) {
+  RayCastParams params;
+  params.ray_stride = stride;
+  params.roll_sharing = on;
+  return params;
+}
+
+TEST(RayCaster, RollGroupsAreTheViewsOfOneCentreAndAxis) {
+  std::vector<Isometry3> views = RolledViews();
+  views.push_back(LookAt({0.25, -0.2, 0.1}, {0.0, 0.0, 0.4}));  // same centre, another axis
+  const auto groups = RayCaster::GroupRolls(views);
+  ASSERT_EQ(groups.size(), 4u);
+  for (int g = 0; g < 3; ++g) {
+    ASSERT_EQ(groups[g].size(), 8u);
+    for (int r = 0; r < 8; ++r) EXPECT_EQ(groups[g][r], static_cast<size_t>(8 * g + r));
+  }
+  EXPECT_EQ(groups[3], std::vector<size_t>{24});
+}
+
+TEST(RayCaster, RollSharingMatchesPerRollCasting) {
+  const TsdfVolume volume = PoiVolume();
+  const RayCastVolume view_volume(volume);
+  const PinholeCamera camera = SmallCamera();
+  const std::vector<Isometry3> views = RolledViews();
+  for (int stride : {1, 2}) {
+    const auto per_roll = RayCaster(view_volume, Sharing(false, stride)).ScoreViews(camera, views);
+    const auto shared = RayCaster(view_volume, Sharing(true, stride)).ScoreViews(camera, views);
+    int64_t per_roll_rays = 0, shared_rays = 0;
+    double worst_rcp = 0, worst_rcv = 0;
+    for (size_t i = 0; i < views.size(); ++i) {
+      const std::string what = "stride " + std::to_string(stride) + " view " + std::to_string(i);
+      ASSERT_GT(per_roll[i].rcp_gain_m2, 0) << what;
+      per_roll_rays += per_roll[i].rays;
+      shared_rays += shared[i].rays;
+      if (i % 8 == 0) {
+        // The first roll of a viewpoint reads exactly its own rays.
+        EXPECT_EQ(shared[i].frontier_pixels, per_roll[i].frontier_pixels) << what;
+        EXPECT_NEAR(shared[i].rcp_gain_m2, per_roll[i].rcp_gain_m2, 1e-12 * per_roll[i].rcp_gain_m2) << what;
+        if (stride == 1) {
+          EXPECT_EQ(shared[i].rcv_unknown_voxels, per_roll[i].rcv_unknown_voxels) << what;
+        }
+      } else {
+        EXPECT_EQ(shared[i].rays, 0) << what;  // the viewpoint's cast is counted on its first roll
+      }
+      worst_rcp = std::max(worst_rcp, std::abs(shared[i].rcp_gain_m2 - per_roll[i].rcp_gain_m2) /
+                                          per_roll[i].rcp_gain_m2);
+      worst_rcv = std::max(worst_rcv, std::abs(shared[i].rcv_gain_voxels - per_roll[i].rcv_gain_voxels) /
+                                          per_roll[i].rcv_gain_voxels);
+    }
+    std::cerr << "stride " << stride << ": worst rcp " << worst_rcp << " rcv " << worst_rcv << ", rays "
+              << shared_rays << " vs " << per_roll_rays << "\n";
+    EXPECT_LT(worst_rcp, kRollSharingRcpTolerance) << stride;
+    EXPECT_LT(worst_rcv, kRollSharingRcvTolerance) << stride;
+    // One wider cast per viewpoint: fewer rays than 8 rolls cast one by one.
+    EXPECT_LT(shared_rays, per_roll_rays / 3) << stride;
+  }
+}
+
+TEST(RayCaster, RollSharingOnAFrontalFaceGivesItsAreaForEveryRoll) {
+  // Every roll of a camera facing the unknown face sees the same plane: the
+  // gain is the frontal footprint for each, the rays being shared or not.
+  const TsdfVolume volume = FaceVolume();
+  const RayCastVolume view_volume(volume);
+  const PinholeCamera camera = SmallCamera();
+  std::vector<Isometry3> views;
+  for (int r = 0; r < 8; ++r) {
+    Isometry3 X_WC = CameraAt({0.01, 0.02, 0.0});
+    X_WC.linear() = Eigen::AngleAxisd(2 * M_PI * r / 8, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    views.push_back(X_WC);
+  }
+  const auto scores = RayCaster(view_volume, Sharing(true, 1)).ScoreViews(camera, views);
+  const auto per_roll = RayCaster(view_volume, Sharing(false, 1)).ScoreViews(camera, views);
+  const double d = kFaceZ;
+  const double area = d * camera.width / camera.fx * d * camera.height / camera.fy;
+  for (size_t i = 0; i < views.size(); ++i) {
+    EXPECT_EQ(scores[i].frontier_pixels, camera.width * camera.height) << i;
+    EXPECT_NEAR(scores[i].rcp_gain_m2, area, kRcpTolerance * area) << i;
+    // RCV: the frustum's edges cut voxels (per roll too), so against the per-roll count.
+    EXPECT_NEAR(scores[i].rcv_gain_voxels, per_roll[i].rcv_gain_voxels,
+                kRollSharingRcvTolerance * per_roll[i].rcv_gain_voxels)
+        << i;
+  }
+}
+
+TEST(RayCaster, RollSharingDoesNotDependOnViewOrderOrThreads) {
+  const TsdfVolume volume = PoiVolume();
+  const RayCastVolume view_volume(volume);
+  const PinholeCamera camera = SmallCamera();
+  const std::vector<Isometry3> views = RolledViews();
+  RayCastParams one = Sharing(true, 1), three = Sharing(true, 1);
+  one.threads = 1;
+  three.threads = 3;
+  const auto scores = RayCaster(view_volume, one).ScoreViews(camera, views);
+  // Interleaved viewpoints, the first roll of each still first among its own.
+  std::vector<size_t> order;
+  for (int r = 0; r < 8; ++r)
+    for (int g = 0; g < 3; ++g) order.push_back(8 * g + r);
+  std::vector<Isometry3> shuffled;
+  for (size_t i : order) shuffled.push_back(views[i]);
+  const auto reordered = RayCaster(view_volume, three).ScoreViews(camera, shuffled);
+  for (size_t j = 0; j < order.size(); ++j) {
+    const RayCastScore& a = reordered[j];
+    const RayCastScore& b = scores[order[j]];
+    EXPECT_EQ(a.frontier_pixels, b.frontier_pixels) << j;
+    EXPECT_EQ(a.rcv_unknown_voxels, b.rcv_unknown_voxels) << j;
+    EXPECT_DOUBLE_EQ(a.rcp_gain_m2, b.rcp_gain_m2) << j;
+    EXPECT_DOUBLE_EQ(a.rcv_gain_voxels, b.rcv_gain_voxels) << j;
+  }
+}
+
+TEST(RayCaster, RcpAloneSkipsRcvAndGivesTheSameRcp) {
+  const TsdfVolume volume = PoiVolume();
+  const RayCastVolume view_volume(volume);
+  const PinholeCamera camera = SmallCamera();
+  const std::vector<Isometry3> views = RolledViews();
+  for (bool sharing : {false, true}) {
+    const RayCaster caster(view_volume, Sharing(sharing, 2));
+    const auto both = caster.ScoreViews(camera, views);
+    const auto rcp = caster.ScoreViews(camera, views, RayCastMeasure::kRcp);
+    const auto rcv = caster.ScoreViews(camera, views, RayCastMeasure::kRcv);
+    for (size_t i = 0; i < views.size(); ++i) {
+      EXPECT_DOUBLE_EQ(rcp[i].rcp_gain_m2, both[i].rcp_gain_m2) << i;
+      EXPECT_EQ(rcp[i].rcv_unknown_voxels, 0) << i;
+      EXPECT_EQ(rcp[i].rcv_gain_voxels, 0.0) << i;
+      EXPECT_DOUBLE_EQ(rcv[i].rcv_gain_voxels, both[i].rcv_gain_voxels) << i;
+      EXPECT_EQ(rcv[i].rcv_unknown_voxels, both[i].rcv_unknown_voxels) << i;
+      EXPECT_EQ(rcv[i].rcp_gain_m2, 0.0) << i;
+      EXPECT_EQ(rcv[i].frontier_pixels, both[i].frontier_pixels) << i;
+    }
+  }
 }
 
 // Shift simulation: a fusion that has moved away from the scene sees it

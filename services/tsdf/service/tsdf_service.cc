@@ -493,7 +493,9 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
     // Per distinct centre, the volume as a shift there would leave it
     // (simulated: the live volume does not move), then the rays.
     RayCastTimings timings;
-    const std::vector<RayCastScore> scores = ScoreViews(fusion_, camera, views, params_.ray_cast, &timings);
+    const std::vector<RayCastScore> scores =
+        ScoreViews(fusion_, camera, views, params_.ray_cast, &timings,
+                   request.method == score_request_t::METHOD_RCP ? RayCastMeasure::kRcp : RayCastMeasure::kRcv);
     shift_s = Seconds(ts, std::chrono::steady_clock::now()) - timings.raycast_s;
     raycast_s = timings.raycast_s;
     const auto tg = std::chrono::steady_clock::now();

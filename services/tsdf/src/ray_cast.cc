@@ -355,6 +355,60 @@ inline bool Walk(const WalkVolume& w, const Ray& r, Hit* hit, RayCastScore* cost
 
 }  // namespace
 
+namespace {
+
+// Views this close share a cast (roll sharing), as the scorer's GroupRolls.
+constexpr double kSameCentreM = 1e-6;
+constexpr double kSameAxis = 1e-6;
+// Roll angles are keyed to this, rad, to reuse lookup tables across viewpoints.
+constexpr double kRollKeyRad = 1e-9;
+
+// One view's camera in the volume's local voxel units, for casting rays.
+struct CastFrame {
+  WalkVolume walk;
+  bool skip;
+  int n;
+  Eigen::Vector3d p0;   // eye, local voxels
+  Eigen::Matrix3d R_V;  // camera rotation, voxels per metre
+  double z_min, z_max;
+};
+
+// Casts the ray through normalised image point (x, y) (z_C = 1). Returns
+// whether its first non-empty voxel is unknown (then *hit holds it).
+bool CastRay(const CastFrame& f, double x, double y, Hit* hit, RayCastScore* score) {
+  const int n = f.n;
+  ++score->rays;
+  // The ray in local voxels per metre of depth z_C.
+  const Eigen::Vector3d d = f.R_V * Eigen::Vector3d(x, y, 1.0);
+  // Clip to the interior [1, n - 1)³ and the range.
+  Ray ray;
+  double t_in = f.z_min, t_out = f.z_max;
+  for (int a = 0; a < 3; ++a) {
+    ray.p0[a] = f.p0[a];
+    ray.d[a] = d[a];
+    if (std::abs(d[a]) < 1e-12) {
+      if (f.p0[a] < 1 || f.p0[a] >= n - 1) t_out = -1;
+      ray.step[a] = 0;
+      ray.td[a] = kInf;
+      ray.inv[a] = 0;
+      continue;
+    }
+    ray.inv[a] = 1.0 / d[a];
+    double t0 = (1 - f.p0[a]) * ray.inv[a], t1 = (n - 1 - f.p0[a]) * ray.inv[a];
+    if (t0 > t1) std::swap(t0, t1);
+    t_in = std::max(t_in, t0);
+    t_out = std::min(t_out, t1);
+    ray.step[a] = d[a] > 0 ? 1 : -1;
+    ray.td[a] = std::abs(ray.inv[a]);
+  }
+  if (!(t_in < t_out)) return false;
+  ray.t_in = t_in;
+  ray.t_out = t_out;
+  return f.skip ? Walk<true>(f.walk, ray, hit, score) : Walk<false>(f.walk, ray, hit, score);
+}
+
+}  // namespace
+
 // RCV's visited bits: 512 bits per block a ray ended in, found through a
 // per-block slot table; cleared per view by the list of blocks used, so a
 // view costs what its rays touched, not the volume.
@@ -386,52 +440,196 @@ class RayCaster::Visited {
   std::vector<size_t> used_;
 };
 
+/// A roll group's wide image: a fine pixel grid of focal max(fx, fy) in the
+/// first roll's frame, cut into tiles of ray_stride² fine pixels (one ray
+/// each); per roll, the tile each of its pixels reads.
+struct RayCaster::RollTables {
+  int tiles_w = 0, tiles_h = 0;
+  std::vector<int32_t> cast;                 ///< tiles some roll reads, ascending
+  std::vector<double> ray_x, ray_y;          ///< normalised ray of each cast tile (index into cast)
+  std::vector<std::vector<int32_t>> lookup;  ///< per roll, per pixel (row-major): index into cast
+};
+
+/// A worker's per-group buffers, reused from group to group.
+struct RayCaster::Shared {
+  std::vector<double> gamma;  ///< per cast ray: γ of one pixel (0: not a frontier)
+  std::vector<float> depth;   ///< per cast ray: hit depth
+  std::vector<int32_t> block;  ///< per cast ray: hit block (-1: no frontier)
+  std::vector<int16_t> local;
+  std::vector<int32_t> count;  ///< per cast ray: pixels of the current roll reading it
+  std::vector<int32_t> touched;
+};
+
+namespace {
+
+std::shared_ptr<RayCaster::RollTables> MakeRollTables(const PinholeCamera& c, int stride,
+                                                     const std::vector<Eigen::Matrix3d>& R_C0Ck) {
+  auto tables = std::make_shared<RayCaster::RollTables>();
+  auto base_xy = [&](const Eigen::Matrix3d& R, double u, double v) {
+    const Eigen::Vector3d d = R * Eigen::Vector3d((u - c.cx) / c.fx, (v - c.cy) / c.fy, 1);
+    return Eigen::Vector2d(d.x() / d.z(), d.y() / d.z());
+  };
+  Eigen::AlignedBox2d box;
+  for (const auto& R : R_C0Ck)
+    for (double u : {-0.5, c.width - 0.5})
+      for (double v : {-0.5, c.height - 0.5}) box.extend(base_xy(R, u, v));
+  const double focal = std::max(c.fx, c.fy);
+  // The fine grid's principal point a multiple of the stride from the first
+  // roll's, so that roll's tiles (and rays) are the fine grid's exactly.
+  auto offset = [&](double lo, double cc) {
+    const double o = std::ceil(-focal * lo - cc) + 1;
+    return std::ceil(std::max(0.0, o) / stride) * stride;
+  };
+  const double cx = c.cx + offset(box.min().x(), c.cx), cy = c.cy + offset(box.min().y(), c.cy);
+  const int fine_w = static_cast<int>(std::ceil(cx + focal * box.max().x())) + 2;
+  const int fine_h = static_cast<int>(std::ceil(cy + focal * box.max().y())) + 2;
+  tables->tiles_w = (fine_w + stride - 1) / stride;
+  tables->tiles_h = (fine_h + stride - 1) / stride;
+  const size_t tiles = static_cast<size_t>(tables->tiles_w) * tables->tiles_h;
+  std::vector<int32_t> index(tiles, -1);
+  std::vector<std::vector<int32_t>> tile_of;
+  for (const auto& R : R_C0Ck) {
+    std::vector<int32_t> lookup(static_cast<size_t>(c.width) * c.height);
+    for (int v = 0; v < c.height; ++v)
+      for (int u = 0; u < c.width; ++u) {
+        const Eigen::Vector2d xy = base_xy(R, u, v);
+        // Fine pixel U covers [U - 0.5, U + 0.5), tile T fine pixels [T k, T k + k).
+        const int tu = std::clamp(static_cast<int>(std::floor((focal * xy.x() + cx + 0.5) / stride)), 0,
+                                  tables->tiles_w - 1);
+        const int tv = std::clamp(static_cast<int>(std::floor((focal * xy.y() + cy + 0.5) / stride)), 0,
+                                  tables->tiles_h - 1);
+        const int32_t t = tv * tables->tiles_w + tu;
+        lookup[static_cast<size_t>(v) * c.width + u] = t;
+        index[t] = 0;
+      }
+    tile_of.push_back(std::move(lookup));
+  }
+  for (size_t t = 0; t < tiles; ++t) {
+    if (index[t] < 0) continue;
+    index[t] = static_cast<int32_t>(tables->cast.size());
+    tables->cast.push_back(static_cast<int32_t>(t));
+    const double centre = (stride - 1) / 2.0;
+    const int tu = static_cast<int>(t % tables->tiles_w), tv = static_cast<int>(t / tables->tiles_w);
+    tables->ray_x.push_back((tu * stride + centre - cx) / focal);
+    tables->ray_y.push_back((tv * stride + centre - cy) / focal);
+  }
+  for (auto& lookup : tile_of) {
+    for (int32_t& t : lookup) t = index[t];
+    tables->lookup.push_back(std::move(lookup));
+  }
+  return tables;
+}
+
+}  // namespace
+
 RayCaster::RayCaster(const RayCastVolume& volume, const RayCastParams& params, bool skip_empty_blocks)
     : volume_(volume), params_(params), skip_empty_blocks_(skip_empty_blocks) {
   params_.Validate();
   threads_ = ResolveThreads(params_.threads);
 }
 
-RayCastScore RayCaster::Score(const PinholeCamera& camera, const Isometry3& X_WC) const {
+RayCastScore RayCaster::Score(const PinholeCamera& camera, const Isometry3& X_WC, RayCastMeasure measure) const {
   Visited visited(volume_.kind_.size());
-  return ScoreOne(camera, X_WC, visited);
+  return ScoreOne(camera, X_WC, visited, measure);
 }
 
-std::vector<RayCastScore> RayCaster::ScoreViews(const PinholeCamera& camera,
-                                                const std::vector<Isometry3>& X_WC) const {
+std::vector<std::vector<size_t>> RayCaster::GroupRolls(const std::vector<Isometry3>& X_WC) {
+  std::vector<std::vector<size_t>> groups;
+  for (size_t v = 0; v < X_WC.size(); ++v) {
+    bool placed = false;
+    for (auto& group : groups) {
+      const Isometry3& b = X_WC[group.front()];
+      if ((X_WC[v].translation() - b.translation()).norm() <= kSameCentreM &&
+          (X_WC[v].linear().col(2) - b.linear().col(2)).norm() <= kSameAxis) {
+        group.push_back(v);
+        placed = true;
+        break;
+      }
+    }
+    if (!placed) groups.push_back({v});
+  }
+  return groups;
+}
+
+std::vector<RayCastScore> RayCaster::ScoreViews(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC,
+                                                RayCastMeasure measure) const {
   camera.Validate();
   for (size_t i = 0; i < X_WC.size(); ++i)
     if (!IsFinite(X_WC[i]))
       throw std::invalid_argument("RayCaster::ScoreViews: pose " + std::to_string(i) + " is not finite");
+  // Work items: one view, or a roll group with its tables (shared by the
+  // groups with the same roll angles).
+  struct Item {
+    std::vector<size_t> views;
+    std::shared_ptr<const RollTables> tables;
+  };
+  std::vector<Item> items;
+  if (params_.roll_sharing) {
+    std::map<std::vector<int64_t>, std::shared_ptr<const RollTables>> by_rolls;
+    for (auto& group : GroupRolls(X_WC)) {
+      Item item;
+      item.views = std::move(group);
+      if (item.views.size() > 1) {
+        const Eigen::Matrix3d R_WC0 = X_WC[item.views.front()].linear();
+        std::vector<Eigen::Matrix3d> R_C0Ck;
+        std::vector<int64_t> key;
+        for (size_t v : item.views) {
+          R_C0Ck.push_back(R_WC0.transpose() * X_WC[v].linear());
+          key.push_back(std::llround(std::atan2(R_C0Ck.back()(1, 0), R_C0Ck.back()(0, 0)) / kRollKeyRad));
+        }
+        auto& tables = by_rolls[key];
+        if (!tables) tables = MakeRollTables(camera, params_.ray_stride, R_C0Ck);
+        item.tables = tables;
+      }
+      items.push_back(std::move(item));
+    }
+  } else {
+    for (size_t v = 0; v < X_WC.size(); ++v) items.push_back({{v}, nullptr});
+  }
   std::vector<RayCastScore> scores(X_WC.size());
-  const int threads = static_cast<int>(std::min<size_t>(threads_, std::max<size_t>(1, X_WC.size())));
+  const int threads = static_cast<int>(std::min<size_t>(threads_, std::max<size_t>(1, items.size())));
   std::vector<std::unique_ptr<Visited>> visited(threads);
-  internal::ParallelFor(static_cast<int64_t>(X_WC.size()), 1, threads,
-                        [&](int64_t i0, int64_t i1, int worker) {
-                          if (!visited[worker])
-                            visited[worker] = std::make_unique<Visited>(volume_.kind_.size());
-                          for (int64_t i = i0; i < i1; ++i)
-                            scores[i] = ScoreOne(camera, X_WC[i], *visited[worker]);
-                        });
+  std::vector<Shared> shared(threads);
+  internal::ParallelFor(static_cast<int64_t>(items.size()), 1, threads, [&](int64_t i0, int64_t i1, int worker) {
+    if (!visited[worker]) visited[worker] = std::make_unique<Visited>(volume_.kind_.size());
+    for (int64_t i = i0; i < i1; ++i) {
+      const Item& item = items[i];
+      if (item.tables) {
+        ScoreGroup(camera, X_WC, item.views, *item.tables, *visited[worker], shared[worker], measure, &scores);
+      } else {
+        scores[item.views.front()] = ScoreOne(camera, X_WC[item.views.front()], *visited[worker], measure);
+      }
+    }
+  });
   return scores;
 }
 
-RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited) const {
+namespace {
+
+CastFrame MakeCastFrame(const WalkVolume& walk, bool skip, int n, double e, const Eigen::Vector3i& origin_k,
+                        const PinholeCamera& camera, const Isometry3& X_WC) {
+  CastFrame f{walk, skip, n, X_WC.translation() / e - origin_k.cast<double>(), X_WC.linear() / e,
+              camera.min_range_m, camera.max_range_m};
+  return f;
+}
+
+}  // namespace
+
+RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited,
+                                 RayCastMeasure measure) const {
   camera.Validate();
   if (!IsFinite(X_WC)) throw std::invalid_argument("RayCaster::Score: pose X_WC is not finite");
   const RayCastVolume& vol = volume_;
-  const int n = vol.n_, nb = vol.nb_;
   const double e = vol.e_;
-  const WalkVolume walk{n, nb, vol.leap_.data(), vol.kind_.data(), vol.slot_.data(), vol.mixed_.data()};
-  const bool skip = skip_empty_blocks_;
-  const Eigen::Vector3d p0 = X_WC.translation() / e - vol.origin_k_.cast<double>();  // eye, local voxels
-  const Eigen::Matrix3d R_V = X_WC.linear() / e;
+  const CastFrame frame = MakeCastFrame(
+      WalkVolume{vol.n_, vol.nb_, vol.leap_.data(), vol.kind_.data(), vol.slot_.data(), vol.mixed_.data()},
+      skip_empty_blocks_, vol.n_, e, vol.origin_k_, camera, X_WC);
   const double pixel_area = 1.0 / (camera.fx * camera.fy);  // (z/F)² per z², F² = fx fy
   const double r = ElementRadius(e);
   const double gamma_cap = M_PI * r * r;
   const double voxels_per_m2 = 1.0 / (e * e);
   const int k = params_.ray_stride;
-  const double z_min = camera.min_range_m, z_max = camera.max_range_m;
+  const bool rcp = measure != RayCastMeasure::kRcv, rcv = measure != RayCastMeasure::kRcp;
 
   RayCastScore score;
   visited.Clear();
@@ -442,63 +640,86 @@ RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X
       const int tile_w = std::min(k, camera.width - u0);
       const double uc = u0 + (tile_w - 1) / 2.0;
       const int tile_pixels = tile_w * tile_h;
-      ++score.rays;
-      // The ray in local voxels per metre of depth z_C.
-      const Eigen::Vector3d d =
-          R_V * Eigen::Vector3d((uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, 1.0);
-      // Clip to the interior [1, n - 1)³ and the range.
-      double t_in = z_min, t_out = z_max;
-      std::array<int, 3> step{};
-      std::array<double, 3> t_delta{}, inv{};
-      for (int a = 0; a < 3; ++a) {
-        if (std::abs(d[a]) < 1e-12) {
-          if (p0[a] < 1 || p0[a] >= n - 1) t_out = -1;
-          step[a] = 0;
-          t_delta[a] = kInf;
-          inv[a] = 0;
-          continue;
-        }
-        inv[a] = 1.0 / d[a];
-        double t0 = (1 - p0[a]) * inv[a], t1 = (n - 1 - p0[a]) * inv[a];
-        if (t0 > t1) std::swap(t0, t1);
-        t_in = std::max(t_in, t0);
-        t_out = std::min(t_out, t1);
-        step[a] = d[a] > 0 ? 1 : -1;
-        t_delta[a] = std::abs(inv[a]);
-      }
-      if (!(t_in < t_out)) continue;
-      Ray ray;
-      for (int a = 0; a < 3; ++a) {
-        ray.p0[a] = p0[a];
-        ray.d[a] = d[a];
-        ray.inv[a] = inv[a];
-        ray.td[a] = t_delta[a];
-        ray.step[a] = step[a];
-      }
-      ray.t_in = t_in;
-      ray.t_out = t_out;
       Hit hit;
-      const bool unknown = skip ? Walk<true>(walk, ray, &hit, &score) : Walk<false>(walk, ray, &hit, &score);
-      if (unknown) {
-        const double t = hit.t;
-        score.frontier_pixels += tile_pixels;
-        score.rcp_gain_m2 += tile_pixels * std::min(t * t * pixel_area, gamma_cap);
-        if (visited.TestAndSet(hit.block, hit.local)) {
-          ++score.rcv_unknown_voxels;
-          score.rcv_gain_voxels += std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0,
-                                              static_cast<double>(tile_pixels));
-        }
+      if (!CastRay(frame, (uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, &hit, &score)) continue;
+      const double t = hit.t;
+      score.frontier_pixels += tile_pixels;
+      if (rcp) score.rcp_gain_m2 += tile_pixels * std::min(t * t * pixel_area, gamma_cap);
+      if (rcv && visited.TestAndSet(hit.block, hit.local)) {
+        ++score.rcv_unknown_voxels;
+        score.rcv_gain_voxels += std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0,
+                                            static_cast<double>(tile_pixels));
       }
     }
   }
   return score;
 }
 
+void RayCaster::ScoreGroup(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC,
+                           const std::vector<size_t>& group, const RollTables& tables, Visited& visited,
+                           Shared& shared, RayCastMeasure measure, std::vector<RayCastScore>* scores) const {
+  const RayCastVolume& vol = volume_;
+  const double e = vol.e_;
+  const CastFrame frame = MakeCastFrame(
+      WalkVolume{vol.n_, vol.nb_, vol.leap_.data(), vol.kind_.data(), vol.slot_.data(), vol.mixed_.data()},
+      skip_empty_blocks_, vol.n_, e, vol.origin_k_, camera, X_WC[group.front()]);
+  const double pixel_area = 1.0 / (camera.fx * camera.fy);
+  const double r = ElementRadius(e);
+  const double gamma_cap = M_PI * r * r;
+  const double voxels_per_m2 = 1.0 / (e * e);
+  const bool rcp = measure != RayCastMeasure::kRcv, rcv = measure != RayCastMeasure::kRcp;
+
+  // The wide image's rays, once.
+  const size_t rays = tables.cast.size();
+  shared.gamma.assign(rays, 0.0f);
+  shared.depth.resize(rays);
+  shared.block.assign(rays, -1);
+  shared.local.resize(rays);
+  RayCastScore cost;
+  for (size_t i = 0; i < rays; ++i) {
+    Hit hit;
+    if (!CastRay(frame, tables.ray_x[i], tables.ray_y[i], &hit, &cost)) continue;
+    shared.gamma[i] = std::min(hit.t * hit.t * pixel_area, gamma_cap);
+    shared.depth[i] = static_cast<float>(hit.t);
+    shared.block[i] = static_cast<int32_t>(hit.block);
+    shared.local[i] = static_cast<int16_t>(hit.local);
+  }
+  // Each roll reads its pixels' rays.
+  shared.count.assign(rays, 0);
+  for (size_t g = 0; g < group.size(); ++g) {
+    RayCastScore score;
+    if (g == 0) score.rays = cost.rays, score.voxel_steps = cost.voxel_steps, score.leaps = cost.leaps;
+    const std::vector<int32_t>& lookup = tables.lookup[g];
+    double gain = 0;
+    int64_t frontier = 0;
+    shared.touched.clear();
+    for (const int32_t i : lookup) {
+      if (shared.block[i] < 0) continue;
+      ++frontier;
+      gain += shared.gamma[i];
+      if (rcv && shared.count[i]++ == 0) shared.touched.push_back(i);
+    }
+    score.frontier_pixels = frontier;
+    if (rcp) score.rcp_gain_m2 = gain;
+    if (rcv) {
+      visited.Clear();
+      for (const int32_t i : shared.touched) {
+        const double p = shared.count[i], t = shared.depth[i];
+        shared.count[i] = 0;
+        if (!visited.TestAndSet(static_cast<size_t>(shared.block[i]), shared.local[i])) continue;
+        ++score.rcv_unknown_voxels;
+        score.rcv_gain_voxels += std::clamp(p * t * t * pixel_area * voxels_per_m2, 1.0, p);
+      }
+    }
+    (*scores)[group[g]] = score;
+  }
+}
+
 // ---------------------------------------------------------------------------
 
 std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
                                      const std::vector<RayCastView>& views, const RayCastParams& params,
-                                     RayCastTimings* timings) {
+                                     RayCastTimings* timings, RayCastMeasure measure) {
   params.Validate();
   camera.Validate();
   // Group by snapped origin, in order of first appearance.
@@ -527,7 +748,7 @@ std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCame
     std::vector<Isometry3> poses;
     poses.reserve(groups[g].size());
     for (size_t i : groups[g]) poses.push_back(views[i].X_WC);
-    const std::vector<RayCastScore> part = RayCaster(volume, params).ScoreViews(camera, poses);
+    const std::vector<RayCastScore> part = RayCaster(volume, params).ScoreViews(camera, poses, measure);
     for (size_t j = 0; j < part.size(); ++j) scores[groups[g][j]] = part[j];
     const auto t2 = Clock::now();
     t.shift_s += Seconds(t0, t1);

@@ -19,6 +19,18 @@
 // kinds proves empty, and stops at once in an all-unknown block. The TSDF
 // value is not used as a step: it bounds the distance to a surface, not to
 // unknown space, so stepping by it would skip frontiers.
+//
+// Roll sharing (RayCastParams::roll_sharing, as the scorer's SRP does it):
+// views with the same camera centre and optical axis (the rolls of one
+// viewpoint) are cast once, from the first of them, through a wider image of
+// focal max(fx, fy) whose pixel grid covers every roll's rotated rectangle
+// (only the rays some roll reads are cast; at ray_stride k one ray per k x k
+// pixels of that image). Each roll pixel then reads the ray of the big-image
+// tile nearest its own centre: RCP sums that ray's γ per pixel; RCV counts
+// the unique unknown voxels of the rays a roll reads, each voxel weighted as
+// a tile of the roll pixels that read its ray. The first roll (and with fx =
+// fy the rolls by multiples of 90 degrees) reads exactly its own rays; the
+// others move each ray by up to half a pixel (a tile at stride k).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -49,6 +61,11 @@ struct RayCastParams {
   /// rejected: the cast runs on the bus thread and its cost grows with the
   /// pixels of every view. Default 1920 x 1080.
   int64_t max_image_pixels = int64_t{1920} * 1080;
+  /// Cast the rolls of one viewpoint once (see the file comment). Default
+  /// on: on the benchmark map (bench_scorer, 960 views) it picks the same
+  /// best view as per-roll casting with gains within a fraction of a
+  /// percent, several times faster.
+  bool roll_sharing = true;
 
   template <class V>
   void Visit(V& v) {
@@ -58,19 +75,27 @@ struct RayCastParams {
     v("threads", threads, "ray casting threads over views; 0 uses every core", config::InRange<int>(0, 256));
     v("max_image_pixels", max_image_pixels, "RCP/RCV requests with a larger width x height are rejected",
       config::InRange<int64_t>(1, int64_t{16384} * 16384));
+    v("roll_sharing", roll_sharing,
+      "cast the rolls of one viewpoint once, through an image covering every roll; each roll reads its pixels");
   }
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
 };
+
+/// Which gains a cast computes: RCP alone skips RCV's unique-voxel bookkeeping.
+enum class RayCastMeasure { kBoth, kRcp, kRcv };
 
 struct RayCastScore {
   double rcp_gain_m2 = 0;      ///< eq. 14 on the ray-cast image
   double rcv_gain_voxels = 0;  ///< RCV gain: unique unknown voxels (estimated from the tiles when stride > 1)
   int64_t rcv_unknown_voxels = 0;  ///< unique unknown voxels the cast rays hit
   int64_t frontier_pixels = 0;     ///< pixels whose ray meets unknown first (a ray counts its tile)
-  int64_t rays = 0;                ///< rays cast
-  int64_t voxel_steps = 0;         ///< voxels walked one by one (cost)
-  int64_t leaps = 0;               ///< leaps over known-empty blocks (cost)
+  /// Cost: rays cast, voxels walked one by one, leaps over known-empty
+  /// blocks. With roll sharing a viewpoint's cast is counted on its first
+  /// view and the other rolls count 0, so sums over views stay the cost.
+  int64_t rays = 0;
+  int64_t voxel_steps = 0;
+  int64_t leaps = 0;
 };
 
 /// The volume as the ray caster sees it: per block its kind, its voxels
@@ -131,16 +156,33 @@ class RayCaster {
   /// tests). Throws std::invalid_argument for bad params.
   explicit RayCaster(const RayCastVolume& volume, const RayCastParams& params = {},
                      bool skip_empty_blocks = true);
-  /// Scores one view X_WC on the calling thread. Throws
+  /// Scores one view X_WC on the calling thread (no roll sharing). Throws
   /// std::invalid_argument for a bad camera or pose.
-  RayCastScore Score(const PinholeCamera& camera, const Isometry3& X_WC) const;
-  /// Scores every view, params.threads views at a time; the result of each
-  /// view does not depend on the thread count.
-  std::vector<RayCastScore> ScoreViews(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC) const;
+  RayCastScore Score(const PinholeCamera& camera, const Isometry3& X_WC,
+                     RayCastMeasure measure = RayCastMeasure::kBoth) const;
+  /// Scores every view, params.threads viewpoints (roll groups, with
+  /// params.roll_sharing) or views at a time; the result of each view does
+  /// not depend on the thread count or on the order of the views. With
+  /// kRcp only the RCP fields (and the costs) are filled, with kRcv only RCV's.
+  std::vector<RayCastScore> ScoreViews(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC,
+                                       RayCastMeasure measure = RayCastMeasure::kBoth) const;
+
+  /// Indices of the views grouped by equal camera centre and optical axis
+  /// (within 1e-6 m / 1e-6 rad), groups in order of their first view,
+  /// indices ascending: the rolls roll sharing casts once.
+  static std::vector<std::vector<size_t>> GroupRolls(const std::vector<Isometry3>& X_WC);
+
+  struct RollTables;  ///< a roll group's wide image and per-roll lookups (internal)
 
  private:
   class Visited;
-  RayCastScore ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited) const;
+  struct Shared;
+  RayCastScore ScoreOne(const PinholeCamera& camera, const Isometry3& X_WC, Visited& visited,
+                        RayCastMeasure measure) const;
+  /// The views `group` of X_WC (rolls of one viewpoint) cast once; scores into `scores`.
+  void ScoreGroup(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC, const std::vector<size_t>& group,
+                  const RollTables& tables, Visited& visited, Shared& shared, RayCastMeasure measure,
+                  std::vector<RayCastScore>* scores) const;
 
   const RayCastVolume& volume_;
   RayCastParams params_;
@@ -167,8 +209,10 @@ struct RayCastTimings {
 /// per group (the 960 views of a POI share one) and dropped before the next.
 /// Results are in the order of `views`. Throws std::invalid_argument for a
 /// bad camera, pose or centre.
+/// measure: as RayCaster::ScoreViews.
 std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
                                      const std::vector<RayCastView>& views, const RayCastParams& params,
-                                     RayCastTimings* timings = nullptr);
+                                     RayCastTimings* timings = nullptr,
+                                     RayCastMeasure measure = RayCastMeasure::kBoth);
 
 }  // namespace frontel::tsdf
