@@ -35,6 +35,11 @@ constexpr double kSameAxis = 1e-6;
 constexpr double kRollKeyRad = 1e-9;
 // Pixel tags: 0 nothing counted, kSurfelTag a counted surfel, > 0 a counted frontel's radius.
 constexpr float kSurfelTag = -1.0f;
+// Per-disk occlusion culling compares a tile's farthest depth with the
+// disk's nearest possible depth lowered by this (relative and absolute), so
+// the float rounding of a hit depth never makes a skipped disk a winner.
+constexpr float kDiskNearRelative = 1e-5f;
+constexpr float kDiskNearAbsoluteM = 1e-6f;
 
 }  // namespace
 
@@ -61,6 +66,7 @@ struct CpuSplatter::Target {
     const DiskBlock* block;
   };
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
+  int64_t disks_hidden = 0;  ///< disks skipped by the per-disk occlusion test
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -89,6 +95,10 @@ struct Frame {
   Eigen::Vector3f center_W;
   float half_volume, min_range, max_range, focal, sprite_scale;
   const Raster* raster;
+  // Per-disk occlusion culling (null: off): the tiles' farthest depths
+  // (upper bounds while stale, see RenderBlocksInto).
+  const float* tile_far = nullptr;
+  int tiles_x = 0;
 };
 
 Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
@@ -199,6 +209,26 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - kBoxSlackPx)));
       j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + kBoxSlackPx)));
       if (i0 > i1 || j0 > j1) return 0;
+    }
+  }
+  if (f.tile_far) {
+    // Hidden when every tile under the disk's pixels is already nearer than
+    // any point of the disk (depths only decrease, so a stale tile's far
+    // depth is an upper bound and still proves it).
+    const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
+    bool hidden = true;
+    for (int ty = j0 / kTilePx; hidden && ty <= j1 / kTilePx; ++ty) {
+      const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
+      for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
+        if (!(row[tx] < near)) {
+          hidden = false;
+          break;
+        }
+      }
+    }
+    if (hidden) {
+      ++target->disks_hidden;
+      return 0;
     }
   }
   const float n_dot_p = n.dot(p);
@@ -415,6 +445,18 @@ bool Hidden(const Raster& ra, Target* t, const int rect[4], double near_z) {
   return true;
 }
 
+// Brings the stale tiles of rect up to date (for the per-disk test of a block about to be drawn).
+void RefreshTiles(const Raster& ra, Target* t, const int rect[4]) {
+  for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
+    for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
+      const size_t k = static_cast<size_t>(ty) * t->tiles_x + tx;
+      if (!t->tile_stale[k]) continue;
+      t->tile_far[k] = TileFar(ra, *t, tx, ty);
+      t->tile_stale[k] = 0;
+    }
+  }
+}
+
 void MarkStale(Target* t, const int rect[4]) {
   for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
     for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
@@ -426,10 +468,11 @@ void MarkStale(Target* t, const int rect[4]) {
 }  // namespace
 
 CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view,
-                                                       bool cull, const Raster& raster,
+                                                       bool cull, bool disk_occlusion, const Raster& raster,
                                                        const PinholeCamera& frustum, Target* target) const {
   ResetTarget(raster, target);
-  const Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
+  Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
+  target->disks_hidden = 0;
   BlockCounts counts;
   if (!cull) {
     for (const DiskBlock& block : blocks) {
@@ -453,6 +496,10 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   std::sort(target->order.begin(), target->order.end(),
             [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
   ResetTiles(raster, target);
+  if (disk_occlusion) {
+    frame.tile_far = target->tile_far.data();
+    frame.tiles_x = target->tiles_x;
+  }
   const int whole[4] = {0, raster.w - 1, 0, raster.h - 1};
   for (const Target::Entry& e : target->order) {
     int rect[4];
@@ -461,10 +508,13 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
       ++counts.occluded;
       continue;
     }
+    // The per-disk test needs the tiles under the block as they are now.
+    if (disk_occlusion && bounded) RefreshTiles(raster, target, rect);
     const std::vector<Disk>& disks = e.block->disks;
     counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
     MarkStale(target, bounded ? rect : whole);
   }
+  counts.disks_hidden = target->disks_hidden;
   return counts;
 }
 
@@ -478,7 +528,7 @@ ViewImage CpuSplatter::Render(const std::vector<Disk>& disks, const View& view) 
 
 ViewImage CpuSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull) const {
   Target target;
-  RenderBlocksInto(blocks, view, cull, *raster_, camera_, &target);
+  RenderBlocksInto(blocks, view, cull, cull, *raster_, camera_, &target);
   return ToImage(*raster_, target);
 }
 
@@ -613,22 +663,25 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
-  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0};
+  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
+      disks_hidden{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0;
+            my_groups = 0, my_disks_hidden = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
       const View& base = views[item.views.front()];
+      const bool disk_occlusion = options.cull && options.disk_occlusion;
       const BlockCounts counts =
-          item.tables ? RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->frustum,
-                                         &target)
-                      : RenderBlocksInto(blocks, base, options.cull, *raster_, camera_, &target);
+          item.tables ? RenderBlocksInto(blocks, base, options.cull, disk_occlusion, item.tables->raster,
+                                         item.tables->frustum, &target)
+                      : RenderBlocksInto(blocks, base, options.cull, disk_occlusion, *raster_, camera_, &target);
       my_culled += counts.culled;
       my_occluded += counts.occluded;
       my_tested += counts.pixels_tested;
+      my_disks_hidden += counts.disks_hidden;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -660,6 +713,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     tested += my_tested;
     renders += my_renders;
     groups += my_groups;
+    disks_hidden += my_disks_hidden;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -674,6 +728,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->blocks_culled = culled;
     stats->blocks_occluded = occluded;
     stats->pixels_tested = tested;
+    stats->disks_hidden = disks_hidden;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;

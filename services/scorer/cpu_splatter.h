@@ -63,12 +63,16 @@ class CpuSplatter {
   struct ScoreOptions {
     bool cull = true;           ///< skip blocks outside the frustum and range (same gains)
     bool roll_sharing = false;  ///< one render per group of rolls (see the file comment)
+    /// With cull: skip each disk whose pixels' tiles are all nearer than the
+    /// disk (the per-disk level of the occlusion culling; same gains).
+    bool disk_occlusion = true;
   };
   struct CullStats {
     int64_t blocks_drawn = 0;
     int64_t blocks_culled = 0;    ///< outside the frustum, range or counted region (BlockCuller)
     int64_t blocks_occluded = 0;  ///< hidden behind what was drawn before them
     int64_t pixels_tested = 0;    ///< ray-disk tests
+    int64_t disks_hidden = 0;     ///< disks of drawn blocks skipped as hidden (disk_occlusion)
     int64_t renders = 0;      ///< images rendered (a roll group counts once)
     int64_t roll_groups = 0;  ///< groups of >= 2 views rendered once
     double render_s = 0;      ///< thread time spent rendering, s
@@ -96,11 +100,12 @@ class CpuSplatter {
 
  private:
   struct BlockCounts {
-    int64_t culled = 0, occluded = 0, pixels_tested = 0;
+    int64_t culled = 0, occluded = 0, pixels_tested = 0, disks_hidden = 0;
   };
   /// frustum: the camera of raster (for culling).
   BlockCounts RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
-                               const Raster& raster, const PinholeCamera& frustum, Target* target) const;
+                               bool disk_occlusion, const Raster& raster, const PinholeCamera& frustum,
+                               Target* target) const;
   std::shared_ptr<const RollTables> MakeRollTables(const std::vector<Eigen::Matrix3d>& R_C0Ck) const;
 
   PinholeCamera camera_;

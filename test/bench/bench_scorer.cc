@@ -7,22 +7,31 @@
 // 0.125 m culling cells). 960 views of the first POI (the
 // paper's sampling) at 560x540, F = 528 (scorer::PaperVirtualCamera()).
 //
-//   ./frontel bench scorer --out FILE [--frames N] [--raycast-views N]
+//   ./frontel bench scorer --out FILE [--frames N] [--raycast-viewpoints N]
 //       [--gl-views N] [--octomap-views N] [--cull-check-views N] [--repeat N]
-//       [--skip per_roll,cull_check,raycast,gl,octomap]
+//       [--skip per_roll,exact_paths,cull_check,raycast,stride2,gl,octomap]
 //
 // A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
-// frontel script passes it and writes one JSON object with the keys views,
-// surfels, frontels, width, height, srp_cpu_s, srp_cpu_roll_sharing_s, srp_gl_s,
-// rcp_s, rcv_s, octomap_s, speedup_srp_vs_rcv, speedup_srp_vs_rcp,
-// speedup_srp_vs_octomap, gl_renderer, machine, notes (and a few more).
-// Baselines too slow to run on every view here are timed on an even subset
-// of the views and extrapolated (named in notes); --skip leaves parts out
-// while developing (their keys are then null).
+// frontel script passes it and writes one JSON object with the keys of issue
+// 18: views, surfels, frontels, width, height, srp_cpu_per_roll_s,
+// srp_cpu_shared_s, srp_gl_s, srp_gl_shared_s, rcp_s, rcv_s, rcp_shared_s,
+// rcv_shared_s, octomap_s, octomap_threads, speedup_srp_vs_rcp,
+// speedup_srp_vs_rcv (SRP per roll against ray casting per view),
+// speedup_shared_srp_vs_rcp, speedup_shared_srp_vs_rcv (roll sharing on both
+// sides), speedup_srp_variant / speedup_shared_srp_variant (the SRP key each
+// ratio divides by), gl_renderer, machine; and per approximation its worst
+// relative gain difference and best-view agreement against the exact path,
+// and notes. Every variant runs on the same threads, the fastest of --repeat
+// runs (default 3). Ray casting runs on --raycast-viewpoints whole viewpoints
+// (all 120 by default, 8 rolls each) and is scaled to 960; gl on a software
+// renderer and OctoMap on subsets, scaled (named in notes); --skip leaves
+// parts out while developing (their keys are then null). The full run takes
+// about 6 minutes on the 2-core VM (most of it the per-view ray casting).
 
 #include <octomap/octomap.h>
 
 #include <algorithm>
+#include <atomic>
 #include <initializer_list>
 #include <chrono>
 #include <fstream>
@@ -188,12 +197,35 @@ std::vector<T> EvenSubset(const std::vector<T>& all, int n) {
 
 std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("null"); }
 
+// An approximation (or another path) against its exact path: the worst
+// relative gain difference over the views with more than 5% of the exact
+// top gain, and whether both pick the same best view.
+struct Agreement {
+  bool checked = false;
+  double worst_relative = -1;
+  bool best_view_agrees = false;
+};
+
+Agreement Compare(const std::vector<float>& exact, const std::vector<float>& other) {
+  Agreement a;
+  if (exact.empty() || exact.size() != other.size()) return a;
+  a.checked = true;
+  const float top = *std::max_element(exact.begin(), exact.end());
+  a.worst_relative = 0;
+  for (size_t v = 0; v < exact.size(); ++v)
+    if (exact[v] > 0.05 * top)
+      a.worst_relative = std::max<double>(a.worst_relative, std::abs(other[v] - exact[v]) / exact[v]);
+  a.best_view_agrees = std::max_element(exact.begin(), exact.end()) - exact.begin() ==
+                       std::max_element(other.begin(), other.end()) - other.begin();
+  return a;
+}
+
 int Run(int argc, char** argv) {
   CommandLine args(argc, argv, 1, {});
   const std::string out_path = args.String("benchmark_out", "");
   if (args.String("benchmark_out_format", "json") != "json") throw std::invalid_argument("bench_scorer writes json only");
   const int frames = static_cast<int>(args.Int("frames", 16));
-  const int raycast_views = static_cast<int>(args.Int("raycast-views", 16));
+  const int raycast_viewpoints = static_cast<int>(args.Int("raycast-viewpoints", 120));
   const int gl_views = static_cast<int>(args.Int("gl-views", 16));
   const int octomap_views = static_cast<int>(args.Int("octomap-views", 8));
   const int cull_check_views = static_cast<int>(args.Int("cull-check-views", 8));
@@ -253,37 +285,51 @@ int Run(int argc, char** argv) {
     cast_views.push_back({c.X_WC, poi});
   }
 
-  // ---- SRP cpu: per roll, and with roll sharing ----
-  const CpuSplatter splatter(camera);
-  CpuSplatter::CullStats per_roll_stats, shared_stats;
-  std::vector<float> per_roll;
-  double srp_cpu_s = -1;
-  auto t0 = Clock::now();
-  if (!skipped("per_roll")) {
-    per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
-    srp_cpu_s = Seconds(t0, Clock::now());
-  }
-  // The machine is shared: the fastest of `repeat` runs (as for the ray caster below).
-  std::vector<float> shared;
-  double srp_shared_s = 1e300;
-  for (int r = 0; r < repeat; ++r) {
-    t0 = Clock::now();
-    shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats);
-    srp_shared_s = std::min(srp_shared_s, Seconds(t0, Clock::now()));
-  }
-  double total = 0, total_shared = 0, worst_relative = -1, max_gain = 0;
-  for (size_t v = 0; v < views.size(); ++v) {
-    total_shared += shared[v];
-    max_gain = std::max<double>(max_gain, shared[v]);
-  }
-  if (!per_roll.empty()) {
-    worst_relative = 0;
-    for (size_t v = 0; v < views.size(); ++v) {
-      total += per_roll[v];
-      if (per_roll[v] > 0.05 * max_gain)
-        worst_relative = std::max<double>(worst_relative, std::abs(shared[v] - per_roll[v]) / per_roll[v]);
+  const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // The fastest of `repeat` runs, the same number for every variant (the
+  // machine is shared).
+  auto fastest = [&](auto&& run) {
+    double best = 1e300;
+    for (int r = 0; r < repeat; ++r) {
+      const auto t = Clock::now();
+      run();
+      best = std::min(best, Seconds(t, Clock::now()));
     }
+    return best;
+  };
+
+  // ---- SRP cpu: per roll (the paper's comparison), and with roll sharing ----
+  const CpuSplatter splatter(camera, threads);
+  CpuSplatter::CullStats per_roll_stats, shared_stats;
+  std::vector<float> per_roll, shared;
+  double srp_per_roll_s = -1;
+  if (!skipped("per_roll")) {
+    srp_per_roll_s = fastest([&] {
+      per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
+    });
   }
+  const double srp_shared_s =
+      fastest([&] { shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats); });
+  const Agreement srp_sharing = Compare(per_roll, shared);
+  // The exact speedups of issue 18 item 2 against the path before them
+  // (block-level culling only): same gains bit for bit, and the time.
+  std::vector<float> shared_block_only;
+  CpuSplatter::CullStats block_only_stats;
+  double srp_shared_block_only_s = -1, disk_occlusion_max_difference = -1;
+  if (!skipped("exact_paths")) {
+    CpuSplatter::ScoreOptions block_only{true, true, false};
+    srp_shared_block_only_s =
+        fastest([&] { shared_block_only = splatter.Score(blocks, views, block_only, &block_only_stats); });
+    disk_occlusion_max_difference = 0;
+    for (size_t v = 0; v < views.size(); ++v)
+      disk_occlusion_max_difference =
+          std::max<double>(disk_occlusion_max_difference, std::abs(shared[v] - shared_block_only[v]));
+    std::cerr << "srp cpu shared without per-disk occlusion " << srp_shared_block_only_s << " s ("
+              << block_only_stats.pixels_tested << " ray-disk tests), largest gain difference "
+              << disk_occlusion_max_difference << " m^2; with it " << shared_stats.disks_hidden << " disks hidden\n";
+  }
+  double total_shared = 0;
+  for (float g : shared) total_shared += g;
   // Culling must not change a gain: a subset of the views drawn per roll
   // with and without it (every cell, in map order), compared bit for bit.
   double cull_max_difference = -1;
@@ -299,33 +345,66 @@ int Run(int argc, char** argv) {
     std::cerr << "culling check: " << subset.size() << " views, largest gain difference culled vs not "
               << cull_max_difference << " m^2\n";
   }
-  std::cerr << "srp cpu: per roll " << srp_cpu_s << " s, roll sharing " << srp_shared_s << " s ("
+  std::cerr << "srp cpu: per roll " << srp_per_roll_s << " s, roll sharing " << srp_shared_s << " s ("
             << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
             << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
-            << shared_stats.pixels_tested << " ray-disk tests)\n";
+            << shared_stats.pixels_tested << " ray-disk tests); sharing vs per roll: worst "
+            << srp_sharing.worst_relative << ", best view " << (srp_sharing.best_view_agrees ? "same" : "DIFFERENT")
+            << "\n";
 
   // ---- RCP / RCV: frontel-tsdf's ray casting on the volume shifted to the
-  // POI (one pass gives both): every pixel (stride 1) on a subset of the
-  // views, extrapolated, and at the service's default stride 2 on all ----
-  double raycast_s = -1, raycast_stride2_s = -1;
-  const std::vector<tsdf::RayCastView> cast_subset = EvenSubset(cast_views, raycast_views);
+  // POI, every pixel (stride 1), each measure alone, per roll and with roll
+  // sharing, on whole viewpoints (all views by default); and the service's
+  // default stride 2 ----
+  std::vector<tsdf::RayCastView> cast_subset;
+  {
+    std::vector<Isometry3> poses;
+    for (const auto& v : cast_views) poses.push_back(v.X_WC);
+    const auto groups = tsdf::RayCaster::GroupRolls(poses);
+    for (const auto& g : EvenSubset(groups, raycast_viewpoints))
+      for (size_t i : g) cast_subset.push_back(cast_views[i]);
+  }
+  const double cast_scale = static_cast<double>(views.size()) / std::max<size_t>(1, cast_subset.size());
+  double rcp_s = -1, rcv_s = -1, rcp_shared_s = -1, rcv_shared_s = -1, rcp2_s = -1, rcp2_shared_s = -1;
+  Agreement rcp_sharing, rcv_sharing, rcp2_sharing;
+  double shift_s = 0;
   if (!skipped("raycast")) {
-    tsdf::RayCastParams stride1;
-    stride1.ray_stride = 1;
-    tsdf::RayCastTimings timings1, timings2;
-    raycast_s = 1e300;
-    for (int r = 0; r < repeat; ++r) {
-      tsdf::ScoreViews(fusion, camera, cast_subset, stride1, &timings1);
-      raycast_s = std::min(raycast_s, timings1.raycast_s * static_cast<double>(views.size()) / cast_subset.size() +
-                                          timings1.shift_s);
+    auto cast = [&](int stride, bool sharing, tsdf::RayCastMeasure measure, std::vector<float>* gains) {
+      tsdf::RayCastParams params;
+      params.ray_stride = stride;
+      params.roll_sharing_rcp = params.roll_sharing_rcv = sharing;
+      params.threads = threads;
+      double best = 1e300;
+      std::vector<tsdf::RayCastScore> scores;
+      for (int r = 0; r < repeat; ++r) {
+        tsdf::RayCastTimings timings;
+        scores = tsdf::ScoreViews(fusion, camera, cast_subset, params, &timings, measure);
+        // The shift is built once per request whatever the views: not extrapolated.
+        best = std::min(best, timings.raycast_s * cast_scale + timings.shift_s);
+        shift_s = timings.shift_s;
+      }
+      gains->clear();
+      for (const auto& s : scores)
+        gains->push_back(static_cast<float>(measure == tsdf::RayCastMeasure::kRcp ? s.rcp_gain_m2 : s.rcv_gain_voxels));
+      return best;
+    };
+    std::vector<float> a, b;
+    rcp_s = cast(1, false, tsdf::RayCastMeasure::kRcp, &a);
+    rcp_shared_s = cast(1, true, tsdf::RayCastMeasure::kRcp, &b);
+    rcp_sharing = Compare(a, b);
+    rcv_s = cast(1, false, tsdf::RayCastMeasure::kRcv, &a);
+    rcv_shared_s = cast(1, true, tsdf::RayCastMeasure::kRcv, &b);
+    rcv_sharing = Compare(a, b);
+    if (!skipped("stride2")) {
+      rcp2_s = cast(2, false, tsdf::RayCastMeasure::kRcp, &a);
+      rcp2_shared_s = cast(2, true, tsdf::RayCastMeasure::kRcp, &b);
+      rcp2_sharing = Compare(a, b);
     }
-    tsdf::RayCastParams stride2;
-    stride2.ray_stride = 2;
-    t0 = Clock::now();
-    tsdf::ScoreViews(fusion, camera, cast_views, stride2, &timings2);
-    raycast_stride2_s = Seconds(t0, Clock::now());
-    std::cerr << "rcp/rcv: stride 1 " << raycast_s << " s (extrapolated from " << cast_subset.size()
-              << " views), stride 2 " << raycast_stride2_s << " s (all views)\n";
+    std::cerr << "rcp " << rcp_s << " s, shared " << rcp_shared_s << " s (worst " << rcp_sharing.worst_relative
+              << ", best view " << (rcp_sharing.best_view_agrees ? "same" : "DIFFERENT") << "); rcv " << rcv_s
+              << " s, shared " << rcv_shared_s << " s (worst " << rcv_sharing.worst_relative << ", best view "
+              << (rcv_sharing.best_view_agrees ? "same" : "DIFFERENT") << "); stride 2 rcp " << rcp2_s
+              << " s, shared " << rcp2_shared_s << " s; " << cast_subset.size() << " views cast\n";
   }
 
   // ---- SRP gl (llvmpipe here; a GPU where EGL finds one): all views on a
@@ -342,15 +421,11 @@ int Run(int argc, char** argv) {
       gl.Score(blocks, {views.front()}, true, &stats, 1);  // uploads the map
       std::vector<View> timed = gl.hardware() ? views : EvenSubset(views, gl_views);
       gl_timed = timed.size();
-      t0 = Clock::now();
-      const auto gl_gains = gl.Score(blocks, timed, true, &stats, 1);
-      srp_gl_s = Seconds(t0, Clock::now()) * static_cast<double>(views.size()) / timed.size();
+      std::vector<float> gl_gains;
+      srp_gl_s = fastest([&] { gl_gains = gl.Score(blocks, timed, true, &stats, 1); }) *
+                 static_cast<double>(views.size()) / timed.size();
       const std::vector<float> cpu_gains = splatter.Score(blocks, timed, CpuSplatter::ScoreOptions{true, false});
-      gl_worst_relative = 0;
-      for (size_t v = 0; v < timed.size(); ++v) {
-        if (cpu_gains[v] > 0.05 * max_gain)
-          gl_worst_relative = std::max<double>(gl_worst_relative, std::abs(gl_gains[v] - cpu_gains[v]) / cpu_gains[v]);
-      }
+      gl_worst_relative = Compare(cpu_gains, gl_gains).worst_relative;
       std::cerr << "srp gl (" << gl_renderer << "): " << srp_gl_s << " s for " << views.size() << " views (timed "
                 << timed.size() << "), worst relative difference to cpu " << gl_worst_relative << "\n";
     } catch (const std::exception& e) {
@@ -359,91 +434,126 @@ int Run(int argc, char** argv) {
   }
 #endif
 
-  // ---- OctoMap ----
+  // ---- OctoMap: threaded over views like the others ----
   double octomap_s = -1, octomap_build_s = -1, octomap_measured_s = -1;
   int64_t unknown_cells = 0, octomap_nodes = 0;
   double octomap_resolution = 0;
   const std::vector<tsdf::RayCastView> octomap_subset = EvenSubset(cast_views, octomap_views);
   if (!skipped("octomap")) {
-    t0 = Clock::now();
+    auto t0 = Clock::now();
     const auto tree = OctreeOf(fusion.volume());
     octomap_build_s = Seconds(t0, Clock::now());
     octomap_nodes = static_cast<int64_t>(tree->size());
     octomap_resolution = tree->getResolution();
-    t0 = Clock::now();
-    for (const auto& v : octomap_subset)
-      unknown_cells += OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, v.X_WC);
-    octomap_measured_s = Seconds(t0, Clock::now());
+    octomap_measured_s = fastest([&] {
+      std::atomic<size_t> next{0};
+      std::atomic<int64_t> cells{0};
+      auto work = [&] {
+        for (size_t i = next++; i < octomap_subset.size(); i = next++)
+          cells += OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, octomap_subset[i].X_WC);
+      };
+      std::vector<std::thread> pool;
+      for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+      work();
+      for (auto& t : pool) t.join();
+      unknown_cells = cells;
+    });
     octomap_s = octomap_measured_s * static_cast<double>(views.size()) / octomap_subset.size() * kOctomapSubsample *
                 kOctomapSubsample;
-    std::cerr << "octomap: " << octomap_s << " s (extrapolated), tree of " << octomap_nodes << " nodes built in "
-              << octomap_build_s << " s\n";
+    std::cerr << "octomap: " << octomap_s << " s (extrapolated, " << threads << " threads), tree of "
+              << octomap_nodes << " nodes built in " << octomap_build_s << " s\n";
   }
 
-  double srp_best = srp_shared_s;
-  for (double t : {srp_cpu_s, srp_gl_s})
-    if (t > 0) srp_best = std::min(srp_best, t);
-  auto speedup = [&](double baseline) { return baseline > 0 ? baseline / srp_best : -1.0; };
+  auto ratio = [](double baseline, double srp) { return baseline > 0 && srp > 0 ? baseline / srp : -1.0; };
   std::ostringstream notes;
   notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
         << sphere.num_latitudes * sphere.num_longitudes
         << " 640x480 frames from the upper view sphere of each of the 3 POIs with the volume centred on it, "
            "fused at 512^3 x 2.9 mm, POI_INIT of the 3 POIs with the volume back on POI 0, OBSERVE. Frontels: "
-        << census
-        << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "
-        << "srp_cpu_s and rcp_s/rcv_s: the fastest of " << repeat << " runs each. "
-        << "SRP cpu: block culling (frustum, range, beyond the counted region) and occlusion culling, "
-        << std::thread::hardware_concurrency() << " threads; roll sharing rendered " << shared_stats.renders
-        << " images for " << views.size() << " views (blocks drawn " << shared_stats.blocks_drawn << ", culled "
-        << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
-        << shared_stats.pixels_tested << " ray-disk tests)";
-  if (!per_roll.empty())
-    notes << ", worst relative gain difference vs per roll " << worst_relative
-          << " (views with > 5% of the top gain), total gain " << total << " vs " << total_shared << " m^2";
+        << census << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "
+        << "Every variant: " << threads << " threads, the fastest of " << repeat
+        << " runs. Like for like: speedup_srp_vs_rcp/rcv divide the per-view ray casting (rcp_s, rcv_s) by SRP "
+           "cpu per roll (srp_cpu_per_roll_s, key speedup_srp_variant); speedup_shared_* divide ray casting with "
+           "roll sharing (rcp_shared_s, rcv_shared_s) by SRP cpu with roll sharing (srp_cpu_shared_s, key "
+           "speedup_shared_srp_variant); the gl times enter no ratio. "
+        << "SRP cpu: block culling (frustum, range, beyond the counted region) and occlusion culling; roll sharing "
+           "rendered "
+        << shared_stats.renders << " images for " << views.size() << " views (blocks drawn "
+        << shared_stats.blocks_drawn << ", culled " << shared_stats.blocks_culled << ", occluded "
+        << shared_stats.blocks_occluded << "; " << shared_stats.pixels_tested << " ray-disk tests), total gain "
+        << total_shared << " m^2";
   if (cull_checked > 0)
     notes << ". Culling check: " << cull_checked << " views per roll with and without culling, largest gain "
           << "difference " << cull_max_difference << " m^2 (cull_max_difference)";
-  notes << ". RCP and RCV are one ray-casting pass of frontel-tsdf's ScoreViews (rcp_s = rcv_s) on the volume "
-           "shifted to the POI: every pixel, timed on "
-        << cast_subset.size() << " views and extrapolated to " << views.size()
-        << " (rcp_s, rcv_s); at the service's default ray_stride 2 on all views (rcp_stride2_s). "
+  notes << ". Approximations against their exact path (*_worst_relative_difference over the views with > 5% of "
+           "the exact top gain, *_best_view_agrees: the same argmax): roll sharing for SRP (vs per roll), RCP and "
+           "RCV (vs per-roll casting). RCP and RCV: frontel-tsdf's ScoreViews (each measure alone: RCP without "
+           "RCV's unique-voxel bookkeeping) on the volume shifted to the POI, every pixel (stride 1), cast on "
+        << cast_subset.size() << " views (" << cast_subset.size() / 8
+        << " whole viewpoints of 8 rolls) and scaled to " << views.size()
+        << " (the shift, " << shift_s << " s, counted once); rcp_stride2_s / rcp_stride2_shared_s: RCP at the "
+           "service's default ray_stride 2. "
         << "OctoMap: an OcTree of " << kOctomapCellVoxels << "^3-voxel cells (" << octomap_resolution
         << " m, unknown = absent, occupied = any voxel with w > 0 and v < 0) built in " << octomap_build_s
         << " s (not in octomap_s); per view castRay-style computeRayKeys through the volume box counting unique "
            "absent cells until the first occupied one, on every "
-        << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, timed on "
-        << octomap_subset.size() << " views (" << octomap_measured_s << " s, mean "
-        << unknown_cells / static_cast<int64_t>(octomap_subset.size())
-        << " unknown cells per view) and extrapolated to full resolution and " << views.size() << " views. srp_gl_s: "
+        << kOctomapSubsample << "th pixel of every " << kOctomapSubsample << "th row, " << threads
+        << " threads over views, timed on " << octomap_subset.size() << " views (" << octomap_measured_s
+        << " s, mean " << unknown_cells / static_cast<int64_t>(std::max<size_t>(1, octomap_subset.size()))
+        << " unknown cells per view) and extrapolated to full resolution and " << views.size()
+        << " views. srp_gl_s: "
         << (gl_renderer.empty() ? std::string("the gl backend is not available in this build or machine")
-                                : "the gl backend on " + gl_renderer + ", map uploaded before timing, " +
-                                      std::to_string(gl_timed) + " views timed and extrapolated to " +
+                                : "the gl backend (per roll) on " + gl_renderer + ", map uploaded before timing, " +
+                                      std::to_string(gl_timed) + " views timed and scaled to " +
                                       std::to_string(views.size()) + ", worst relative gain difference vs cpu " +
                                       std::to_string(gl_worst_relative))
-        << ". Keys of parts left out with --skip are null.";
+        << "; srp_gl_shared_s: null, the gl backend has no roll sharing yet. Keys of parts left out with --skip "
+           "are null.";
   std::ostringstream json;
   json.precision(6);
+  auto agreement = [&](const std::string& key, const Agreement& a) {
+    json << "  \"" << key << "_worst_relative_difference\": " << Json(a.worst_relative) << ",\n"
+         << "  \"" << key << "_best_view_agrees\": " << (a.checked ? (a.best_view_agrees ? "true" : "false") : "null")
+         << ",\n";
+  };
   json << "{\n"
        << "  \"views\": " << views.size() << ",\n"
        << "  \"surfels\": " << surfels.size() << ",\n"
        << "  \"frontels\": " << frontels.size() << ",\n"
        << "  \"width\": " << camera.width << ",\n"
        << "  \"height\": " << camera.height << ",\n"
-       << "  \"srp_cpu_s\": " << Json(srp_shared_s) << ",\n"
-       << "  \"srp_cpu_per_roll_s\": " << Json(srp_cpu_s) << ",\n"
-       << "  \"srp_cpu_roll_sharing_s\": " << Json(srp_shared_s) << ",\n"
+       << "  \"threads\": " << threads << ",\n"
+       << "  \"repeat\": " << repeat << ",\n"
+       << "  \"srp_cpu_per_roll_s\": " << Json(srp_per_roll_s) << ",\n"
+       << "  \"srp_cpu_shared_s\": " << Json(srp_shared_s) << ",\n"
        << "  \"srp_gl_s\": " << Json(srp_gl_s) << ",\n"
-       << "  \"rcp_s\": " << Json(raycast_s) << ",\n"
-       << "  \"rcv_s\": " << Json(raycast_s) << ",\n"
-       << "  \"rcp_stride2_s\": " << Json(raycast_stride2_s) << ",\n"
+       << "  \"srp_gl_shared_s\": null,\n"
+       << "  \"rcp_s\": " << Json(rcp_s) << ",\n"
+       << "  \"rcv_s\": " << Json(rcv_s) << ",\n"
+       << "  \"rcp_shared_s\": " << Json(rcp_shared_s) << ",\n"
+       << "  \"rcv_shared_s\": " << Json(rcv_shared_s) << ",\n"
+       << "  \"rcp_stride2_s\": " << Json(rcp2_s) << ",\n"
+       << "  \"rcp_stride2_shared_s\": " << Json(rcp2_shared_s) << ",\n"
        << "  \"octomap_s\": " << Json(octomap_s) << ",\n"
-       << "  \"speedup_srp_vs_rcv\": " << Json(speedup(raycast_s)) << ",\n"
-       << "  \"speedup_srp_vs_rcp\": " << Json(speedup(raycast_s)) << ",\n"
-       << "  \"speedup_srp_vs_octomap\": " << Json(speedup(octomap_s)) << ",\n"
-       << "  \"roll_sharing_speedup\": " << Json(srp_cpu_s > 0 ? srp_cpu_s / srp_shared_s : -1) << ",\n"
-       << "  \"roll_sharing_worst_relative_difference\": " << Json(worst_relative) << ",\n"
-       << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
+       << "  \"octomap_threads\": " << threads << ",\n"
+       << "  \"speedup_srp_variant\": \"srp_cpu_per_roll_s\",\n"
+       << "  \"speedup_srp_vs_rcp\": " << Json(ratio(rcp_s, srp_per_roll_s)) << ",\n"
+       << "  \"speedup_srp_vs_rcv\": " << Json(ratio(rcv_s, srp_per_roll_s)) << ",\n"
+       << "  \"speedup_srp_vs_octomap\": " << Json(ratio(octomap_s, srp_per_roll_s)) << ",\n"
+       << "  \"speedup_shared_srp_variant\": \"srp_cpu_shared_s\",\n"
+       << "  \"speedup_shared_srp_vs_rcp\": " << Json(ratio(rcp_shared_s, srp_shared_s)) << ",\n"
+       << "  \"speedup_shared_srp_vs_rcv\": " << Json(ratio(rcv_shared_s, srp_shared_s)) << ",\n";
+  agreement("srp_shared", srp_sharing);
+  agreement("rcp_shared", rcp_sharing);
+  agreement("rcv_shared", rcv_sharing);
+  agreement("rcp_stride2_shared", rcp2_sharing);
+  json << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
        << "  \"cull_max_difference\": " << Json(cull_max_difference) << ",\n"
+       << "  \"srp_cpu_shared_block_cull_only_s\": " << Json(srp_shared_block_only_s) << ",\n"
+       << "  \"disk_occlusion_max_difference\": " << Json(disk_occlusion_max_difference) << ",\n"
+       << "  \"disks_hidden\": " << shared_stats.disks_hidden << ",\n"
+       << "  \"ray_disk_tests\": " << shared_stats.pixels_tested << ",\n"
+       << "  \"ray_disk_tests_block_cull_only\": " << block_only_stats.pixels_tested << ",\n"
        << "  \"total_gain_m2\": " << total_shared << ",\n"
        << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
        << "  \"octomap_build_s\": " << Json(octomap_build_s) << ",\n"

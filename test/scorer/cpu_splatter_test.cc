@@ -324,5 +324,53 @@ TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
   EXPECT_EQ(a.frontel_r, b.frontel_r);
 }
 
+// A wall hiding half of a frontel block: the block is drawn (part of it is
+// seen), the disks behind the wall are skipped one by one (the per-disk level
+// of the occlusion culling), and gains and image are the unculled ones.
+TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
+  const CpuSplatter splatter(QuarterCamera(), 2);
+  std::vector<DiskBlock> blocks;
+  auto add_block = [&](std::vector<Disk> disks) {
+    DiskBlock b;
+    b.disks = std::move(disks);
+    ComputeBounds(&b);
+    blocks.push_back(std::move(b));
+  };
+  std::vector<Disk> wall;  // x = 1.2 m, world y < 0 only
+  for (int y = 0; y < 40; ++y)
+    for (int z = 0; z < 80; ++z) {
+      Disk d = DiskAt(1.2, 0.02, false);
+      d.p_W.y() = -0.8f + 0.02f * y;
+      d.p_W.z() = -0.8f + 0.02f * z;
+      wall.push_back(d);
+    }
+  add_block(std::move(wall));
+  std::vector<Disk> frontels;  // x = 1.6 m, across y = 0
+  for (int k = 0; k < 400; ++k) {
+    Disk d = DiskAt(1.6, 0.015, true);
+    d.p_W.y() = 0.02f * (k % 20) - 0.2f;
+    d.p_W.z() = 0.02f * (k / 20) - 0.2f;
+    frontels.push_back(d);
+  }
+  add_block(std::move(frontels));
+  const View view = LookingAlongX(2.0);
+  CpuSplatter::CullStats on, off;
+  const auto with = splatter.Score(blocks, {view}, CpuSplatter::ScoreOptions{true, false, true}, &on);
+  const auto block_only = splatter.Score(blocks, {view}, CpuSplatter::ScoreOptions{true, false, false}, &off);
+  const auto unculled = splatter.Score(blocks, {view}, false);
+  EXPECT_EQ(with, unculled);
+  EXPECT_EQ(block_only, unculled);
+  EXPECT_GT(with[0], 0.0f) << "half the frontels are seen";
+  EXPECT_EQ(on.blocks_occluded, 0) << "the frontel block is partly visible";
+  EXPECT_EQ(off.disks_hidden, 0);
+  // Of the 200 frontels behind the wall, those whose 16x16-pixel tiles lie
+  // wholly behind it (80 here).
+  EXPECT_GE(on.disks_hidden, 50);
+  EXPECT_LT(on.pixels_tested, off.pixels_tested);
+  const ViewImage a = splatter.Render(blocks, view, true), b = splatter.Render(blocks, view, false);
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.frontel_r, b.frontel_r);
+}
+
 }  // namespace
 }  // namespace frontel::scorer

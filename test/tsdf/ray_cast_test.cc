@@ -243,7 +243,7 @@ std::vector<Isometry3> RolledViews() {
 RayCastParams Sharing(bool on, int stride) {
   RayCastParams params;
   params.ray_stride = stride;
-  params.roll_sharing = on;
+  params.roll_sharing_rcp = params.roll_sharing_rcv = on;
   return params;
 }
 

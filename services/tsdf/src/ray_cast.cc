@@ -564,7 +564,10 @@ std::vector<RayCastScore> RayCaster::ScoreViews(const PinholeCamera& camera, con
     std::shared_ptr<const RollTables> tables;
   };
   std::vector<Item> items;
-  if (params_.roll_sharing) {
+  const bool sharing = measure == RayCastMeasure::kRcp   ? params_.roll_sharing_rcp
+                       : measure == RayCastMeasure::kRcv ? params_.roll_sharing_rcv
+                                                         : params_.roll_sharing_rcp && params_.roll_sharing_rcv;
+  if (sharing) {
     std::map<std::vector<int64_t>, std::shared_ptr<const RollTables>> by_rolls;
     for (auto& group : GroupRolls(X_WC)) {
       Item item;

@@ -20,7 +20,7 @@
 // value is not used as a step: it bounds the distance to a surface, not to
 // unknown space, so stepping by it would skip frontiers.
 //
-// Roll sharing (RayCastParams::roll_sharing, as the scorer's SRP does it):
+// Roll sharing (RayCastParams::roll_sharing_rcp/_rcv, as the scorer's SRP does it):
 // views with the same camera centre and optical axis (the rolls of one
 // viewpoint) are cast once, from the first of them, through a wider image of
 // focal max(fx, fy) whose pixel grid covers every roll's rotated rectangle
@@ -61,11 +61,14 @@ struct RayCastParams {
   /// rejected: the cast runs on the bus thread and its cost grows with the
   /// pixels of every view. Default 1920 x 1080.
   int64_t max_image_pixels = int64_t{1920} * 1080;
-  /// Cast the rolls of one viewpoint once (see the file comment). Default
-  /// on: on the benchmark map (bench_scorer, 960 views) it picks the same
-  /// best view as per-roll casting with gains within a fraction of a
-  /// percent, several times faster.
-  bool roll_sharing = true;
+  /// Cast the rolls of one viewpoint once (see the file comment), for RCP
+  /// and for RCV. On the benchmark map (bench_scorer, 960 views, stride 1)
+  /// RCP with roll sharing picks the same best view as per-roll casting,
+  /// every view within 0.3%, about 6x faster: on by default. RCV's
+  /// unique-voxel count moves more (worst view 10%, best view the same):
+  /// off by default. A kBoth cast shares only when both are on.
+  bool roll_sharing_rcp = true;
+  bool roll_sharing_rcv = false;
 
   template <class V>
   void Visit(V& v) {
@@ -75,8 +78,9 @@ struct RayCastParams {
     v("threads", threads, "ray casting threads over views; 0 uses every core", config::InRange<int>(0, 256));
     v("max_image_pixels", max_image_pixels, "RCP/RCV requests with a larger width x height are rejected",
       config::InRange<int64_t>(1, int64_t{16384} * 16384));
-    v("roll_sharing", roll_sharing,
-      "cast the rolls of one viewpoint once, through an image covering every roll; each roll reads its pixels");
+    v("roll_sharing_rcp", roll_sharing_rcp,
+      "RCP: cast the rolls of one viewpoint once, through an image covering every roll; each roll reads its pixels");
+    v("roll_sharing_rcv", roll_sharing_rcv, "RCV: the same (its unique-voxel count moves more: off by default)");
   }
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -160,8 +164,8 @@ class RayCaster {
   /// std::invalid_argument for a bad camera or pose.
   RayCastScore Score(const PinholeCamera& camera, const Isometry3& X_WC,
                      RayCastMeasure measure = RayCastMeasure::kBoth) const;
-  /// Scores every view, params.threads viewpoints (roll groups, with
-  /// params.roll_sharing) or views at a time; the result of each view does
+  /// Scores every view, params.threads viewpoints (roll groups, with roll
+  /// sharing for the measure) or views at a time; the result of each view does
   /// not depend on the thread count or on the order of the views. With
   /// kRcp only the RCP fields (and the costs) are filled, with kRcv only RCV's.
   std::vector<RayCastScore> ScoreViews(const PinholeCamera& camera, const std::vector<Isometry3>& X_WC,
