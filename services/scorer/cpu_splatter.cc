@@ -40,6 +40,9 @@ constexpr float kSurfelTag = -1.0f;
 // the float rounding of a hit depth never makes a skipped disk a winner.
 constexpr float kDiskNearRelative = 1e-5f;
 constexpr float kDiskNearAbsoluteM = 1e-6f;
+// The row loop of a disk runs over whole vectors of this many pixels (AVX2:
+// 8 floats); the depth, tag and ray buffers are padded by as many.
+constexpr int kRowLanes = 8;
 
 }  // namespace
 
@@ -82,9 +85,9 @@ using Raster = CpuSplatter::Raster;
 using Target = CpuSplatter::Target;
 
 void FillRays(Raster* raster) {
-  raster->dx.resize(static_cast<size_t>(raster->w));
+  raster->dx.resize(static_cast<size_t>(raster->w) + kRowLanes);
   raster->dy.resize(static_cast<size_t>(raster->h));
-  for (int i = 0; i < raster->w; ++i) raster->dx[i] = (static_cast<float>(i) - raster->cx) / raster->fx;
+  for (int i = 0; i < raster->w + kRowLanes; ++i) raster->dx[i] = (static_cast<float>(i) - raster->cx) / raster->fx;
   for (int j = 0; j < raster->h; ++j) raster->dy[j] = (static_cast<float>(j) - raster->cy) / raster->fy;
 }
 
@@ -117,7 +120,8 @@ Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& vi
 }
 
 void ResetTarget(const Raster& raster, Target* target) {
-  const size_t n = static_cast<size_t>(raster.w) * raster.h;
+  // Padded for the row loop's masked lanes (they never change a value).
+  const size_t n = static_cast<size_t>(raster.w) * raster.h + kRowLanes;
   target->depth.assign(n, std::numeric_limits<float>::infinity());
   target->tag.assign(n, 0.0f);
 }
@@ -261,13 +265,19 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
     if (a > b) continue;
     tested += b - a + 1;
     const float ny_dy = ny * dy, dy_ = dy;
-    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w;
-    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w;
-    const float* __restrict const dx_row = ra.dx.data();
+    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w + a;
+    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w + a;
+    const float* __restrict const dx_row = ra.dx.data() + a;
     // Branch-free so the compiler can vectorise: ray t (dx, dy, 1) meets the
     // disk's plane at t = (n.p) / (n.d); t is the depth z. A zero n.d gives
-    // an infinite or NaN t, which every comparison below rejects.
-    for (int i = a; i <= b; ++i) {
+    // an infinite or NaN t, which every comparison below rejects. Whole
+    // vectors of kRowLanes pixels (rows are short: a sprite of a few
+    // pixels), the lanes past b masked off: they write back what they read
+    // (the buffers are padded by kRowLanes), so each pixel's arithmetic and
+    // result are what the plain loop gives.
+    const int count = b - a + 1;
+    const int lanes = (count + kRowLanes - 1) / kRowLanes * kRowLanes;
+    for (int i = 0; i < lanes; ++i) {
       const float dx = dx_row[i];
       const float denom = nx * dx + ny_dy + nz;
       const float t = n_dot_p / denom;
@@ -275,7 +285,8 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       const float old = depth_row[i], old_tag = tag_row[i];
       const float q2 = qx * qx + qy * qy + qz * qz;
       const float new_tag = (t >= min_range) & (t <= max_range) ? counted_tag : 0.0f;
-      const bool hit = (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
+      const bool hit =
+          (i < count) & (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
       depth_row[i] = hit ? t : old;
       tag_row[i] = hit ? new_tag : old_tag;
     }
@@ -335,7 +346,7 @@ ViewImage ToImage(const Raster& raster, const Target& target) {
   ViewImage image;
   image.width = raster.w;
   image.height = raster.h;
-  const size_t n = target.tag.size();
+  const size_t n = static_cast<size_t>(raster.w) * raster.h;  // the buffers are padded
   image.o.assign(n, 0.0f);
   image.frontel_r.assign(n, 0.0f);
   for (size_t k = 0; k < n; ++k) {
