@@ -34,6 +34,7 @@
 #include <atomic>
 #include <initializer_list>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -195,6 +196,19 @@ std::vector<T> EvenSubset(const std::vector<T>& all, int n) {
   return subset;
 }
 
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  return one + " " + five + " " + fifteen;
+}
+
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("null"); }
 
 // An approximation (or another path) against its exact path: the worst
@@ -288,15 +302,22 @@ int Run(int argc, char** argv) {
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // The fastest of `repeat` runs, the same number for every variant (the
   // machine is shared).
-  auto fastest = [&](auto&& run) {
-    double best = 1e300;
+  // Also the process CPU time of that run (all threads): on a loaded
+  // machine wall times stretch, CPU times much less.
+  std::vector<std::pair<std::string, double>> cpu_times;
+  auto fastest_cpu = [&](const std::string& name, auto&& run) {
+    double best = 1e300, best_cpu = 0;
     for (int r = 0; r < repeat; ++r) {
+      const double c = ProcessCpuSeconds();
       const auto t = Clock::now();
       run();
-      best = std::min(best, Seconds(t, Clock::now()));
+      const double wall = Seconds(t, Clock::now());
+      if (wall < best) best = wall, best_cpu = ProcessCpuSeconds() - c;
     }
+    cpu_times.emplace_back(name, best_cpu);
     return best;
   };
+  auto fastest = [&](auto&& run) { return fastest_cpu("", run); };
 
   // ---- SRP cpu: per roll (the paper's comparison), and with roll sharing ----
   const CpuSplatter splatter(camera, threads);
@@ -304,12 +325,12 @@ int Run(int argc, char** argv) {
   std::vector<float> per_roll, shared;
   double srp_per_roll_s = -1;
   if (!skipped("per_roll")) {
-    srp_per_roll_s = fastest([&] {
+    srp_per_roll_s = fastest_cpu("srp_cpu_per_roll", [&] {
       per_roll = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, false}, &per_roll_stats);
     });
   }
   const double srp_shared_s =
-      fastest([&] { shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats); });
+      fastest_cpu("srp_cpu_shared", [&] { shared = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true}, &shared_stats); });
   const Agreement srp_sharing = Compare(per_roll, shared);
   // The exact speedups of issue 18 item 2 against the path before them
   // (block-level culling only): same gains bit for bit, and the time.
@@ -319,7 +340,7 @@ int Run(int argc, char** argv) {
   if (!skipped("exact_paths")) {
     CpuSplatter::ScoreOptions block_only{true, true, false};
     srp_shared_block_only_s =
-        fastest([&] { shared_block_only = splatter.Score(blocks, views, block_only, &block_only_stats); });
+        fastest_cpu("srp_cpu_shared_block_cull_only", [&] { shared_block_only = splatter.Score(blocks, views, block_only, &block_only_stats); });
     disk_occlusion_max_difference = 0;
     for (size_t v = 0; v < views.size(); ++v)
       disk_occlusion_max_difference =
@@ -349,7 +370,8 @@ int Run(int argc, char** argv) {
             << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
             << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
             << shared_stats.pixels_tested << " ray-disk tests); sharing vs per roll: worst "
-            << srp_sharing.worst_relative << ", best view " << (srp_sharing.best_view_agrees ? "same" : "DIFFERENT")
+            << srp_sharing.worst_relative << ", best view "
+            << (!srp_sharing.checked ? "-" : srp_sharing.best_view_agrees ? "same" : "DIFFERENT")
             << "\n";
 
   // ---- RCP / RCV: frontel-tsdf's ray casting on the volume shifted to the
@@ -374,15 +396,21 @@ int Run(int argc, char** argv) {
       params.ray_stride = stride;
       params.roll_sharing_rcp = params.roll_sharing_rcv = sharing;
       params.threads = threads;
-      double best = 1e300;
+      double best = 1e300, best_cpu = 0;
       std::vector<tsdf::RayCastScore> scores;
       for (int r = 0; r < repeat; ++r) {
         tsdf::RayCastTimings timings;
+        const double c = ProcessCpuSeconds();
         scores = tsdf::ScoreViews(fusion, camera, cast_subset, params, &timings, measure);
+        const double cpu = ProcessCpuSeconds() - c;
         // The shift is built once per request whatever the views: not extrapolated.
-        best = std::min(best, timings.raycast_s * cast_scale + timings.shift_s);
+        const double wall = timings.raycast_s * cast_scale + timings.shift_s;
+        if (wall < best) best = wall, best_cpu = cpu * cast_scale;
         shift_s = timings.shift_s;
       }
+      cpu_times.emplace_back(std::string(measure == tsdf::RayCastMeasure::kRcp ? "rcp" : "rcv") +
+                                 (stride == 2 ? "_stride2" : "") + (sharing ? "_shared" : "") + "_scaled",
+                             best_cpu);
       gains->clear();
       for (const auto& s : scores)
         gains->push_back(static_cast<float>(measure == tsdf::RayCastMeasure::kRcp ? s.rcp_gain_m2 : s.rcv_gain_voxels));
@@ -422,7 +450,7 @@ int Run(int argc, char** argv) {
       std::vector<View> timed = gl.hardware() ? views : EvenSubset(views, gl_views);
       gl_timed = timed.size();
       std::vector<float> gl_gains;
-      srp_gl_s = fastest([&] { gl_gains = gl.Score(blocks, timed, true, &stats, 1); }) *
+      srp_gl_s = fastest_cpu("srp_gl_timed_views", [&] { gl_gains = gl.Score(blocks, timed, true, &stats, 1); }) *
                  static_cast<double>(views.size()) / timed.size();
       const std::vector<float> cpu_gains = splatter.Score(blocks, timed, CpuSplatter::ScoreOptions{true, false});
       gl_worst_relative = Compare(cpu_gains, gl_gains).worst_relative;
@@ -445,7 +473,7 @@ int Run(int argc, char** argv) {
     octomap_build_s = Seconds(t0, Clock::now());
     octomap_nodes = static_cast<int64_t>(tree->size());
     octomap_resolution = tree->getResolution();
-    octomap_measured_s = fastest([&] {
+    octomap_measured_s = fastest_cpu("octomap_timed_views", [&] {
       std::atomic<size_t> next{0};
       std::atomic<int64_t> cells{0};
       auto work = [&] {
@@ -507,7 +535,9 @@ int Run(int argc, char** argv) {
                                       std::to_string(gl_timed) + " views timed and scaled to " +
                                       std::to_string(views.size()) + ", worst relative gain difference vs cpu " +
                                       std::to_string(gl_worst_relative))
-        << "; srp_gl_shared_s: null, the gl backend has no roll sharing yet. Keys of parts left out with --skip "
+        << "; srp_gl_shared_s: null, the gl backend has no roll sharing yet. cpu_time_s: the process CPU time "
+           "(all threads) of each variant's fastest run (ray casting scaled as its wall time), less stretched "
+           "than wall time when the machine is shared. Keys of parts left out with --skip "
            "are null.";
   std::ostringstream json;
   json.precision(6);
@@ -547,6 +577,16 @@ int Run(int argc, char** argv) {
   agreement("rcp_shared", rcp_sharing);
   agreement("rcv_shared", rcv_sharing);
   agreement("rcp_stride2_shared", rcp2_sharing);
+  json << "  \"cpu_time_s\": {";
+  {
+    bool first = true;
+    for (const auto& [name, t] : cpu_times) {
+      if (name.empty()) continue;
+      json << (first ? "" : ", ") << "\"" << name << "\": " << t;
+      first = false;
+    }
+  }
+  json << "},\n";
   json << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
        << "  \"cull_max_difference\": " << Json(cull_max_difference) << ",\n"
        << "  \"srp_cpu_shared_block_cull_only_s\": " << Json(srp_shared_block_only_s) << ",\n"
@@ -559,6 +599,7 @@ int Run(int argc, char** argv) {
        << "  \"octomap_build_s\": " << Json(octomap_build_s) << ",\n"
        << "  \"gl_renderer\": " << (gl_renderer.empty() ? std::string("null") : "\"" + Escape(gl_renderer) + "\"") << ",\n"
        << "  \"machine\": \"" << Escape(machine) << "\",\n"
+       << "  \"load_average_at_end\": \"" << Escape(LoadAverage()) << "\",\n"
        << "  \"notes\": \"" << Escape(notes.str()) << "\"\n"
        << "}\n";
   std::cout << json.str();
