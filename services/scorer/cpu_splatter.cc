@@ -18,7 +18,7 @@ namespace {
 constexpr double kNearClipM = 1e-3;
 // Occlusion culling: tiles of kTilePx x kTilePx pixels keep the farthest
 // depth of their pixels, brought up to date when a test needs it.
-constexpr int kTilePx = 16;
+constexpr int kTilePx = 8;
 // The per-row span of a disk's projection is computed for a disk this much
 // larger (relative) and widened by this many pixels, so that it holds every
 // pixel the float ray-disk test accepts; the exact test still decides.

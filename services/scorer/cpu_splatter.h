@@ -49,7 +49,7 @@ class CpuSplatter {
   /// o_ij of one view over disks grouped by map block. With cull, the blocks
   /// BlockCuller rejects are skipped and the rest drawn nearest first, a
   /// block skipped when everything under its screen rectangle is already
-  /// nearer than it (occlusion culling over 16x16-pixel tiles): o_ij is the
+  /// nearer than it (occlusion culling over 8x8-pixel tiles): o_ij is the
   /// same as without culling, as each pixel keeps the least (depth, tag)
   /// whatever the drawing order.
   ViewImage Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull = true) const;

@@ -363,8 +363,8 @@ TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
   EXPECT_GT(with[0], 0.0f) << "half the frontels are seen";
   EXPECT_EQ(on.blocks_occluded, 0) << "the frontel block is partly visible";
   EXPECT_EQ(off.disks_hidden, 0);
-  // Of the 200 frontels behind the wall, those whose 16x16-pixel tiles lie
-  // wholly behind it (80 here).
+  // Of the 200 frontels behind the wall, those whose 8x8-pixel tiles lie
+  // wholly behind it.
   EXPECT_GE(on.disks_hidden, 50);
   EXPECT_LT(on.pixels_tested, off.pixels_tested);
   const ViewImage a = splatter.Render(blocks, view, true), b = splatter.Render(blocks, view, false);
