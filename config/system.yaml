@@ -127,8 +127,8 @@ services:
       ray_stride: 2                 # one ray per 2x2 pixels (1: every pixel, ~4x slower); gains scaled by the tile
       threads: 0                    # threads over views; 0: every core
       max_image_pixels: 2073600     # larger RCP/RCV images (width x height) are rejected (1920x1080)
-      roll_sharing_rcp: true        # RCP: cast the rolls of a viewpoint once (bench: every view within 0.3%, same best view, ~6x faster)
-      roll_sharing_rcv: false       # RCV: the same; off: its unique-voxel count moved up to 10% on the benchmark
+      roll_sharing_rcp: false       # RCP: cast the rolls of a viewpoint once (bench: every view within 0.33%, ~6.8x faster, but another best view)
+      roll_sharing_rcv: false       # RCV: the same (bench: up to 10% per view, another best view)
     checkpoint:                     # the state on disk after each POI_INIT/OBSERVE (before its ack) and while fusing; restored at start-up
       dir: /tmp/frontel-tsdf        # "" = none; the procman sets pass their run folder (--checkpoint-dir)
       period_s: 10.0                # while fusing between requests, at most one checkpoint per this

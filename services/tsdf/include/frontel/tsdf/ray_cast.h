@@ -62,12 +62,13 @@ struct RayCastParams {
   /// pixels of every view. Default 1920 x 1080.
   int64_t max_image_pixels = int64_t{1920} * 1080;
   /// Cast the rolls of one viewpoint once (see the file comment), for RCP
-  /// and for RCV. On the benchmark map (bench_scorer, 960 views, stride 1)
-  /// RCP with roll sharing picks the same best view as per-roll casting,
-  /// every view within 0.3%, about 6x faster: on by default. RCV's
-  /// unique-voxel count moves more (worst view 10%, best view the same):
-  /// off by default. A kBoth cast shares only when both are on.
-  bool roll_sharing_rcp = true;
+  /// and for RCV. Off by default: on the benchmark map (bench_scorer, 240
+  /// views of 30 viewpoints, stride 1) RCP with roll sharing kept every view
+  /// within 0.33% of per-roll casting, about 6.8x faster, but picked another
+  /// best view (the top gains are within that); RCV's unique-voxel count
+  /// moved up to 10% and its best view too. A kBoth cast shares only when
+  /// both are on.
+  bool roll_sharing_rcp = false;
   bool roll_sharing_rcv = false;
 
   template <class V>
