@@ -18,7 +18,7 @@ namespace {
 constexpr double kNearClipM = 1e-3;
 // Occlusion culling: tiles of kTilePx x kTilePx pixels keep the farthest
 // depth of their pixels, brought up to date when a test needs it.
-constexpr int kTilePx = 16;
+constexpr int kTilePx = 8;
 // The per-row span of a disk's projection is computed for a disk this much
 // larger (relative) and widened by this many pixels, so that it holds every
 // pixel the float ray-disk test accepts; the exact test still decides.
@@ -35,6 +35,14 @@ constexpr double kSameAxis = 1e-6;
 constexpr double kRollKeyRad = 1e-9;
 // Pixel tags: 0 nothing counted, kSurfelTag a counted surfel, > 0 a counted frontel's radius.
 constexpr float kSurfelTag = -1.0f;
+// Per-disk occlusion culling compares a tile's farthest depth with the
+// disk's nearest possible depth lowered by this (relative and absolute), so
+// the float rounding of a hit depth never makes a skipped disk a winner.
+constexpr float kDiskNearRelative = 1e-5f;
+constexpr float kDiskNearAbsoluteM = 1e-6f;
+// The row loop of a disk runs over whole vectors of this many pixels (AVX2:
+// 8 floats); the depth, tag and ray buffers are padded by as many.
+constexpr int kRowLanes = 8;
 
 }  // namespace
 
@@ -61,6 +69,7 @@ struct CpuSplatter::Target {
     const DiskBlock* block;
   };
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
+  int64_t disks_hidden = 0;  ///< disks skipped by the per-disk occlusion test
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -76,9 +85,9 @@ using Raster = CpuSplatter::Raster;
 using Target = CpuSplatter::Target;
 
 void FillRays(Raster* raster) {
-  raster->dx.resize(static_cast<size_t>(raster->w));
+  raster->dx.resize(static_cast<size_t>(raster->w) + kRowLanes);
   raster->dy.resize(static_cast<size_t>(raster->h));
-  for (int i = 0; i < raster->w; ++i) raster->dx[i] = (static_cast<float>(i) - raster->cx) / raster->fx;
+  for (int i = 0; i < raster->w + kRowLanes; ++i) raster->dx[i] = (static_cast<float>(i) - raster->cx) / raster->fx;
   for (int j = 0; j < raster->h; ++j) raster->dy[j] = (static_cast<float>(j) - raster->cy) / raster->fy;
 }
 
@@ -89,6 +98,10 @@ struct Frame {
   Eigen::Vector3f center_W;
   float half_volume, min_range, max_range, focal, sprite_scale;
   const Raster* raster;
+  // Per-disk occlusion culling (null: off): the tiles' farthest depths
+  // (upper bounds while stale, see RenderBlocksInto).
+  const float* tile_far = nullptr;
+  int tiles_x = 0;
 };
 
 Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
@@ -107,7 +120,8 @@ Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& vi
 }
 
 void ResetTarget(const Raster& raster, Target* target) {
-  const size_t n = static_cast<size_t>(raster.w) * raster.h;
+  // Padded for the row loop's masked lanes (they never change a value).
+  const size_t n = static_cast<size_t>(raster.w) * raster.h + kRowLanes;
   target->depth.assign(n, std::numeric_limits<float>::infinity());
   target->tag.assign(n, 0.0f);
 }
@@ -201,6 +215,26 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       if (i0 > i1 || j0 > j1) return 0;
     }
   }
+  if (f.tile_far) {
+    // Hidden when every tile under the disk's pixels is already nearer than
+    // any point of the disk (depths only decrease, so a stale tile's far
+    // depth is an upper bound and still proves it).
+    const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
+    bool hidden = true;
+    for (int ty = j0 / kTilePx; hidden && ty <= j1 / kTilePx; ++ty) {
+      const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
+      for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
+        if (!(row[tx] < near)) {
+          hidden = false;
+          break;
+        }
+      }
+    }
+    if (hidden) {
+      ++target->disks_hidden;
+      return 0;
+    }
+  }
   const float n_dot_p = n.dot(p);
   const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
   const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
@@ -231,13 +265,19 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
     if (a > b) continue;
     tested += b - a + 1;
     const float ny_dy = ny * dy, dy_ = dy;
-    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w;
-    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w;
-    const float* __restrict const dx_row = ra.dx.data();
+    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w + a;
+    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w + a;
+    const float* __restrict const dx_row = ra.dx.data() + a;
     // Branch-free so the compiler can vectorise: ray t (dx, dy, 1) meets the
     // disk's plane at t = (n.p) / (n.d); t is the depth z. A zero n.d gives
-    // an infinite or NaN t, which every comparison below rejects.
-    for (int i = a; i <= b; ++i) {
+    // an infinite or NaN t, which every comparison below rejects. Whole
+    // vectors of kRowLanes pixels (rows are short: a sprite of a few
+    // pixels), the lanes past b masked off: they write back what they read
+    // (the buffers are padded by kRowLanes), so each pixel's arithmetic and
+    // result are what the plain loop gives.
+    const int count = b - a + 1;
+    const int lanes = (count + kRowLanes - 1) / kRowLanes * kRowLanes;
+    for (int i = 0; i < lanes; ++i) {
       const float dx = dx_row[i];
       const float denom = nx * dx + ny_dy + nz;
       const float t = n_dot_p / denom;
@@ -245,7 +285,8 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       const float old = depth_row[i], old_tag = tag_row[i];
       const float q2 = qx * qx + qy * qy + qz * qz;
       const float new_tag = (t >= min_range) & (t <= max_range) ? counted_tag : 0.0f;
-      const bool hit = (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
+      const bool hit =
+          (i < count) & (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
       depth_row[i] = hit ? t : old;
       tag_row[i] = hit ? new_tag : old_tag;
     }
@@ -305,7 +346,7 @@ ViewImage ToImage(const Raster& raster, const Target& target) {
   ViewImage image;
   image.width = raster.w;
   image.height = raster.h;
-  const size_t n = target.tag.size();
+  const size_t n = static_cast<size_t>(raster.w) * raster.h;  // the buffers are padded
   image.o.assign(n, 0.0f);
   image.frontel_r.assign(n, 0.0f);
   for (size_t k = 0; k < n; ++k) {
@@ -415,6 +456,18 @@ bool Hidden(const Raster& ra, Target* t, const int rect[4], double near_z) {
   return true;
 }
 
+// Brings the stale tiles of rect up to date (for the per-disk test of a block about to be drawn).
+void RefreshTiles(const Raster& ra, Target* t, const int rect[4]) {
+  for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
+    for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
+      const size_t k = static_cast<size_t>(ty) * t->tiles_x + tx;
+      if (!t->tile_stale[k]) continue;
+      t->tile_far[k] = TileFar(ra, *t, tx, ty);
+      t->tile_stale[k] = 0;
+    }
+  }
+}
+
 void MarkStale(Target* t, const int rect[4]) {
   for (int ty = rect[2] / kTilePx; ty <= rect[3] / kTilePx; ++ty) {
     for (int tx = rect[0] / kTilePx; tx <= rect[1] / kTilePx; ++tx) {
@@ -426,10 +479,11 @@ void MarkStale(Target* t, const int rect[4]) {
 }  // namespace
 
 CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view,
-                                                       bool cull, const Raster& raster,
+                                                       bool cull, bool disk_occlusion, const Raster& raster,
                                                        const PinholeCamera& frustum, Target* target) const {
   ResetTarget(raster, target);
-  const Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
+  Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
+  target->disks_hidden = 0;
   BlockCounts counts;
   if (!cull) {
     for (const DiskBlock& block : blocks) {
@@ -453,6 +507,10 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   std::sort(target->order.begin(), target->order.end(),
             [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
   ResetTiles(raster, target);
+  if (disk_occlusion) {
+    frame.tile_far = target->tile_far.data();
+    frame.tiles_x = target->tiles_x;
+  }
   const int whole[4] = {0, raster.w - 1, 0, raster.h - 1};
   for (const Target::Entry& e : target->order) {
     int rect[4];
@@ -461,10 +519,13 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
       ++counts.occluded;
       continue;
     }
+    // The per-disk test needs the tiles under the block as they are now.
+    if (disk_occlusion && bounded) RefreshTiles(raster, target, rect);
     const std::vector<Disk>& disks = e.block->disks;
     counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
     MarkStale(target, bounded ? rect : whole);
   }
+  counts.disks_hidden = target->disks_hidden;
   return counts;
 }
 
@@ -478,7 +539,7 @@ ViewImage CpuSplatter::Render(const std::vector<Disk>& disks, const View& view) 
 
 ViewImage CpuSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull) const {
   Target target;
-  RenderBlocksInto(blocks, view, cull, *raster_, camera_, &target);
+  RenderBlocksInto(blocks, view, cull, cull, *raster_, camera_, &target);
   return ToImage(*raster_, target);
 }
 
@@ -613,22 +674,25 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
-  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0};
+  std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
+      disks_hidden{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0;
+            my_groups = 0, my_disks_hidden = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
       const View& base = views[item.views.front()];
+      const bool disk_occlusion = options.cull && options.disk_occlusion;
       const BlockCounts counts =
-          item.tables ? RenderBlocksInto(blocks, base, options.cull, item.tables->raster, item.tables->frustum,
-                                         &target)
-                      : RenderBlocksInto(blocks, base, options.cull, *raster_, camera_, &target);
+          item.tables ? RenderBlocksInto(blocks, base, options.cull, disk_occlusion, item.tables->raster,
+                                         item.tables->frustum, &target)
+                      : RenderBlocksInto(blocks, base, options.cull, disk_occlusion, *raster_, camera_, &target);
       my_culled += counts.culled;
       my_occluded += counts.occluded;
       my_tested += counts.pixels_tested;
+      my_disks_hidden += counts.disks_hidden;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -660,6 +724,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     tested += my_tested;
     renders += my_renders;
     groups += my_groups;
+    disks_hidden += my_disks_hidden;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -674,6 +739,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->blocks_culled = culled;
     stats->blocks_occluded = occluded;
     stats->pixels_tested = tested;
+    stats->disks_hidden = disks_hidden;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;
