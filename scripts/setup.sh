@@ -28,8 +28,8 @@ PACKAGES=(
   libbullet-dev libfcl-dev libccd-dev liborocos-kdl-dev liboctomap-dev libassimp-dev liburdfdom-dev
   # OMPL: its CMake config links boost serialization, filesystem and system and ODE by path
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
-  # comparison benchmarks
-  libopen3d-dev
+  # comparison benchmarks (TBB: bench_tsdf holds Open3D's TBB to its thread count)
+  libopen3d-dev libtbb-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # isolated networks, fault injection, headless GUI checks

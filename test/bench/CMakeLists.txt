@@ -4,13 +4,17 @@ add_executable(bench_common bench_common.cc)
 frontel_target_defaults(bench_common)
 target_link_libraries(bench_common PRIVATE frontel::common frontel_test_paths benchmark::benchmark opencv_imgcodecs)
 
-# bench_tsdf: frontel's TSDF fusion against Open3D's UniformTSDFVolume; writes
-# its own JSON (keys in bench_tsdf.cc) to the --benchmark_out file.
+# bench_tsdf: frontel's TSDF fusion against Open3D's VoxelBlockGrid,
+# ScalableTSDFVolume and UniformTSDFVolume; writes its own JSON (keys in
+# bench_tsdf.cc) to the --benchmark_out file. OpenMP and TBB: to hold Open3D's
+# CPU kernels to the bench's thread count.
 find_package(Open3D CONFIG REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(TBB CONFIG REQUIRED)
 add_executable(bench_tsdf bench_tsdf.cc)
 frontel_target_defaults(bench_tsdf)
 target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_sensor frontel_scorer frontel::common frontel_test_paths Open3D::Open3D
-                      opencv_imgcodecs)
+                      opencv_imgcodecs OpenMP::OpenMP_CXX TBB::tbb)
 
 # bench_checkpoint: frontel-tsdf's checkpoint (full, incremental, restore) at
 # 512³ on the living room; writes its own JSON (keys in bench_checkpoint.cc).

@@ -1,22 +1,41 @@
 // TSDF fusion speed: ms per 640x480 frame of frontel's TsdfVolume (with
-// unknown space, culling, threads) against Open3D's UniformTSDFVolume on the
-// same frames of livingroom1-clean-micro in the same run, at 256³ and 512³,
-// plus surfel/frontel extraction time per volume, a KinFu LS shift at the
+// unknown space and free-space carving, culling, threads) against Open3D's
+// three CPU integrators on the same frames of livingroom1-clean-micro, in the
+// same run, with the same parameters and thread count:
+//   - t::geometry::VoxelBlockGrid (8³ blocks, float tsdf + weight, CPU:0;
+//     GetUniqueBlockCoordinates + Integrate, as its examples run it),
+//   - pipelines::integration::ScalableTSDFVolume (its defaults: 16³ units,
+//     depth sampling stride 4),
+//   - pipelines::integration::UniformTSDFVolume (dense, the volume's cube).
+// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), and the paper's
+// 512³ x 2.9 mm placed on the data (centred on the mean of the points E/2
+// ahead of the frames' cameras). Open3D's sparse volumes are not bounded:
+// they get each depth image masked to the points within the volume (grown by
+// v_max), so all four fuse the same region; frontel and Uniform get it whole
+// (both are bounded by the volume; frontel also carves along the rays).
+// Then surfel/frontel extraction time per volume, a KinFu LS shift at the
 // paper's 512³ / 2.9 mm (moving vs. extraction) and RCV/RCP scoring of 960
 // views of a POI at the paper's 560x540, F = 528 (simulated shift to the POI,
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
-//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--repeat R] [--open3d 0] [--shift 0]
-//                        [--stride K] [--views N]
+//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
+//                        [--threads T] [--open3d 0] [--shift 0] [--raycast 0] [--stride K] [--views N]
 //
 // A plain program (not Google Benchmark) because the record is ours: it takes
 // --benchmark_out=FILE as the frontel script passes it and writes
-//   {"machine": ..., "records": [{"volume", "voxel_m", "frames",
-//     "frontel_ms_per_frame", "open3d_ms_per_frame", "speedup_vs_open3d", ...}]}
-// Frames are picked evenly over the sequence; all are decoded before timing.
+//   {"machine": ..., "threads": T, "records": [{"volume", "voxel_m", "frames",
+//     "frontel_ms_per_frame", "open3d_vbg_ms_per_frame", "open3d_scalable_ms_per_frame",
+//     "open3d_uniform_ms_per_frame", "speedup_vs_open3d_vbg", "speedup_vs_open3d_scalable",
+//     "speedup_vs_open3d_uniform", "voxels_updated_per_frame", "machine", "threads", ...}]}
+// Threads: frontel's VolumeParams::threads, Open3D's OpenMP (omp_set_num_threads)
+// and TBB (global_control) are all set to T (default: every core).
+// Frames are picked evenly over the sequence; all are decoded before timing;
+// per repeat each frame goes through the four integrators in turn, so they
+// see the same machine load; the best repeat of each counts.
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
@@ -25,6 +44,14 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <omp.h>
+#include <open3d/core/EigenConverter.h>
+#include <open3d/core/Tensor.h>
+#include <open3d/pipelines/integration/ScalableTSDFVolume.h>
+#include <open3d/t/geometry/Image.h>
+#include <open3d/t/geometry/VoxelBlockGrid.h>
+#include <oneapi/tbb/global_control.h>
 
 #include "../tsdf/open3d_reference.h"
 #include "frontel/common/cli.h"
@@ -101,14 +128,158 @@ std::string Escape(const std::string& s) {
 }
 
 struct Record {
+  std::string name;
   int volume = 0;
   double voxel_m = 0;
   int frames = 0;
-  double frontel_ms = 0, open3d_ms = 0, extract_ms = 0;
+  double frontel_ms = 0, vbg_ms = 0, scalable_ms = 0, uniform_ms = 0, extract_ms = 0;
   size_t surfels = 0, frontels = 0;
   int64_t voxels_updated_per_frame = 0;
   int64_t blocks_updated_per_frame = 0;
 };
+
+// One volume of the comparison: where it lies and what it fuses.
+struct VolumeSetup {
+  std::string name;
+  int resolution = 0;
+  double voxel_m = 0;
+  double truncation_m = 0;
+  Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  // a multiple of voxel_m
+};
+
+// The points of depth_mm (millimetres) that lie outside box (grown by
+// margin) set to 0: what Open3D's unbounded sparse volumes get, so that they
+// fuse the region the bounded volumes hold.
+cv::Mat MaskToBox(const cv::Mat& depth_mm, const PinholeCamera& camera, const Isometry3& X_WC,
+                  const Eigen::AlignedBox3d& box, double margin_m) {
+  cv::Mat masked = depth_mm.clone();
+  const Eigen::Vector3d lo = box.min().array() - margin_m, hi = box.max().array() + margin_m;
+  for (int v = 0; v < masked.rows; ++v)
+    for (int u = 0; u < masked.cols; ++u) {
+      uint16_t& d = masked.at<uint16_t>(v, u);
+      if (d == 0) continue;
+      const Eigen::Vector3d p_W = X_WC * camera.Unproject(u, v, d * 1e-3);
+      if ((p_W.array() < lo.array()).any() || (p_W.array() > hi.array()).any()) d = 0;
+    }
+  return masked;
+}
+
+open3d::t::geometry::Image Open3dTensorDepth(const cv::Mat& depth_mm) {
+  namespace core = open3d::core;
+  std::vector<uint16_t> data(static_cast<size_t>(depth_mm.rows) * depth_mm.cols);
+  for (int v = 0; v < depth_mm.rows; ++v)
+    std::memcpy(&data[static_cast<size_t>(v) * depth_mm.cols], depth_mm.ptr(v), depth_mm.cols * 2);
+  return open3d::t::geometry::Image(
+      core::Tensor(data, {depth_mm.rows, depth_mm.cols, 1}, core::UInt16, core::Device("CPU:0")));
+}
+
+struct Frames {
+  std::vector<cv::Mat> depth_m;   // frontel: CV_32FC1 metres
+  std::vector<cv::Mat> depth_mm;  // CV_16UC1 millimetres as read
+  std::vector<Isometry3> poses;
+};
+
+Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCamera& camera, int repeat,
+                 int threads, bool with_open3d) {
+  namespace core = open3d::core;
+  namespace integration = open3d::pipelines::integration;
+  Record record;
+  record.name = setup.name;
+  record.volume = setup.resolution;
+  record.voxel_m = setup.voxel_m;
+  const int n_frames = static_cast<int>(frames.poses.size());
+  record.frames = n_frames;
+  VolumeParams params;
+  params.resolution = setup.resolution;
+  params.voxel_m = setup.voxel_m;
+  params.truncation_m = setup.truncation_m;
+  params.max_weight = 65535;  // Open3D does not cap weights
+  params.threads = threads;
+  const Eigen::Vector3i origin_k = (setup.origin_W / setup.voxel_m).array().round().cast<int>();
+  const double edge_m = setup.resolution * setup.voxel_m;
+  const Eigen::AlignedBox3d box(setup.origin_W, setup.origin_W + Eigen::Vector3d::Constant(edge_m));
+
+  // Open3D's inputs, prepared before timing.
+  const auto intrinsic = test::Open3dIntrinsic(camera);
+  const core::Tensor intrinsic_t = core::Tensor::Init<double>(
+      {{camera.fx, 0, camera.cx}, {0, camera.fy, camera.cy}, {0, 0, 1}});
+  std::vector<std::shared_ptr<open3d::geometry::RGBDImage>> rgbd_full, rgbd_masked;
+  std::vector<open3d::t::geometry::Image> depth_t;
+  std::vector<core::Tensor> extrinsic_t;
+  if (with_open3d)
+    for (int i = 0; i < n_frames; ++i) {
+      const cv::Mat masked = MaskToBox(frames.depth_mm[i], camera, frames.poses[i], box, setup.truncation_m);
+      rgbd_full.push_back(test::Open3dRgbd(frames.depth_mm[i], kMaxDepthM));
+      rgbd_masked.push_back(test::Open3dRgbd(masked, kMaxDepthM));
+      depth_t.push_back(Open3dTensorDepth(masked));
+      extrinsic_t.push_back(core::eigen_converter::EigenMatrixToTensor(test::Open3dExtrinsic(frames.poses[i])));
+    }
+  // VoxelBlockGrid's truncation is in voxels.
+  const float trunc_voxels = static_cast<float>(setup.truncation_m / setup.voxel_m);
+
+  double best[4] = {1e30, 1e30, 1e30, 1e30};  // frontel, vbg, scalable, uniform
+  for (int r = 0; r < repeat; ++r) {
+    TsdfVolume volume(params, origin_k);
+    std::unique_ptr<open3d::t::geometry::VoxelBlockGrid> vbg;
+    std::unique_ptr<integration::ScalableTSDFVolume> scalable;
+    std::unique_ptr<integration::UniformTSDFVolume> uniform;
+    if (with_open3d) {
+      vbg = std::make_unique<open3d::t::geometry::VoxelBlockGrid>(
+          std::vector<std::string>{"tsdf", "weight"}, std::vector<core::Dtype>{core::Float32, core::Float32},
+          std::vector<core::SizeVector>{{1}, {1}}, static_cast<float>(setup.voxel_m), 8, 200000,
+          core::Device("CPU:0"));
+      scalable = std::make_unique<integration::ScalableTSDFVolume>(setup.voxel_m, setup.truncation_m,
+                                                                   integration::TSDFVolumeColorType::NoColor);
+      uniform = std::make_unique<integration::UniformTSDFVolume>(
+          edge_m, setup.resolution, setup.truncation_m, integration::TSDFVolumeColorType::NoColor, setup.origin_W);
+    }
+    int64_t updated = 0, blocks = 0;
+    double ms[4] = {0, 0, 0, 0};
+    for (int i = 0; i < n_frames; ++i) {
+      const auto t0 = Clock::now();
+      const IntegrationStats stats = volume.Integrate(frames.depth_m[i], camera, frames.poses[i]);
+      const auto t1 = Clock::now();
+      ms[0] += Ms(t0, t1);
+      updated += stats.voxels_updated;
+      blocks += stats.blocks_updated;
+      if (!with_open3d) continue;
+      const auto t2 = Clock::now();
+      const core::Tensor coords = vbg->GetUniqueBlockCoordinates(depth_t[i], intrinsic_t, extrinsic_t[i],
+                                                                  1000.0f, kMaxDepthM, trunc_voxels);
+      vbg->Integrate(coords, depth_t[i], intrinsic_t, extrinsic_t[i], 1000.0f, kMaxDepthM, trunc_voxels);
+      const auto t3 = Clock::now();
+      scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      const auto t4 = Clock::now();
+      uniform->Integrate(*rgbd_full[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      const auto t5 = Clock::now();
+      ms[1] += Ms(t2, t3);
+      ms[2] += Ms(t3, t4);
+      ms[3] += Ms(t4, t5);
+    }
+    for (int k = 0; k < 4; ++k) best[k] = std::min(best[k], ms[k] / n_frames);
+    record.voxels_updated_per_frame = updated / n_frames;
+    record.blocks_updated_per_frame = blocks / n_frames;
+    const auto t3 = Clock::now();
+    const Extraction extraction = Extract(volume);
+    const auto t4 = Clock::now();
+    record.extract_ms = Ms(t3, t4);
+    record.surfels = extraction.surfels.size();
+    record.frontels = extraction.frontels.size();
+  }
+  record.frontel_ms = best[0];
+  record.vbg_ms = best[1];
+  record.scalable_ms = best[2];
+  record.uniform_ms = best[3];
+  std::cerr << "bench_tsdf " << setup.name << " " << setup.resolution << "^3 x " << 1000 * setup.voxel_m
+            << " mm: frontel " << best[0] << " ms/frame";
+  if (with_open3d)
+    std::cerr << ", Open3D VoxelBlockGrid " << best[1] << " (" << best[1] / best[0] << "x), Scalable " << best[2]
+              << " (" << best[2] / best[0] << "x), Uniform " << best[3] << " (" << best[3] / best[0] << "x)";
+  std::cerr << "; " << record.voxels_updated_per_frame << " voxels, " << record.blocks_updated_per_frame
+            << " blocks per frame; extraction " << record.extract_ms << " ms (" << record.surfels << " surfels, "
+            << record.frontels << " frontels)\n";
+  return record;
+}
 
 int Run(int argc, char** argv) {
   CommandLine args(argc, argv, 1, {});
@@ -117,18 +288,26 @@ int Run(int argc, char** argv) {
   int frames = static_cast<int>(args.Int("frames", 40));
   const int repeat = static_cast<int>(args.Int("repeat", 1));
   const bool with_shift = args.Int("shift", 1) != 0;    // --shift 0 skips the shift record
+  const bool with_raycast = args.Int("raycast", 1) != 0;  // --raycast 0 skips RCV/RCP scoring
   const bool with_open3d = args.Int("open3d", 1) != 0;  // --open3d 0 times ours alone (profiling)
+  const bool with_paper = args.Int("paper", 1) != 0;    // --paper 0 skips the 512³ x 2.9 mm record
+  const int threads = static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
   const int views = static_cast<int>(args.Int("views", kLatitudes * kLongitudes * kRolls));
   std::string data_dir = args.String("data", "");
-  std::vector<int> sizes = {256, 512};
+  std::vector<int> sizes = {512, 256};
   if (const std::string list = args.String("sizes", ""); !list.empty()) {
     sizes.clear();
     std::stringstream items(list);
     for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
   }
   args.Finish();
-  if (data_dir.empty()) data_dir = test::DataDir() + "/livingroom1-clean-micro";
+  if (threads < 1 || threads > 256) throw std::invalid_argument("bench_tsdf: --threads must be in [1, 256]");
+  // Open3D's CPU kernels: OpenMP (legacy volumes, ParallelFor) and TBB (the
+  // VoxelBlockGrid's hash map), both held to the same count as frontel.
+  omp_set_num_threads(threads);
+  tbb::global_control tbb_threads(tbb::global_control::max_allowed_parallelism, threads);
+  if (data_dir.empty()) data_dir = frontel::test::DataDir() + "/livingroom1-clean-micro";
   sensor::Dataset dataset = sensor::LoadOpen3dDataset(data_dir);
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;
@@ -136,70 +315,44 @@ int Run(int argc, char** argv) {
   if (frames < 1 || repeat < 1) throw std::invalid_argument("bench_tsdf: --frames and --repeat must be >= 1");
 
   // Decode the frames once: the bench times fusion, not PNG decoding.
-  std::vector<cv::Mat> depth_m;
-  std::vector<std::shared_ptr<open3d::geometry::RGBDImage>> rgbd;
-  std::vector<Isometry3> poses;
+  Frames data;
   for (int i = 0; i < frames; ++i) {
     const size_t index = static_cast<size_t>(i) * dataset.frames.size() / frames;
     const cv::Mat mm = ReadDepthPng(dataset.frames[index].depth_path);
-    depth_m.push_back(DepthToMetres(mm, dataset.depth_unit_m));
-    rgbd.push_back(test::Open3dRgbd(mm, kMaxDepthM));
-    poses.push_back(dataset.frames[index].X_WC);
+    data.depth_m.push_back(DepthToMetres(mm, dataset.depth_unit_m));
+    data.depth_mm.push_back(mm);
+    data.poses.push_back(dataset.frames[index].X_WC);
   }
-  const auto intrinsic = test::Open3dIntrinsic(dataset.camera);
+  std::vector<cv::Mat>& depth_m = data.depth_m;
+  std::vector<Isometry3>& poses = data.poses;
 
+  const std::string machine = Machine();  // the load average before the runs
   std::vector<Record> records;
   for (int size : sizes) {
-    Record record;
-    record.volume = size;
-    record.voxel_m = kVolumeEdgeM / size;
-    record.frames = frames * repeat;
-    VolumeParams params;
-    params.resolution = size;
-    params.voxel_m = record.voxel_m;
-    params.truncation_m = kTruncationM;
-    params.max_weight = 65535;  // Open3D does not cap weights
-    const Eigen::Vector3i origin_k = (kOrigin_W / record.voxel_m).array().round().cast<int>();
-    // Frame by frame, ours then Open3D's, so both see the same machine load
-    // (the shared VM runs other builds); the best of the repeats counts.
-    double best_ours = 1e30, best_open3d = 1e30;
-    for (int r = 0; r < repeat; ++r) {
-      TsdfVolume volume(params, origin_k);
-      std::unique_ptr<open3d::pipelines::integration::UniformTSDFVolume> reference;
-      if (with_open3d)
-        reference = std::make_unique<open3d::pipelines::integration::UniformTSDFVolume>(
-            kVolumeEdgeM, size, kTruncationM, open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
-            kOrigin_W);
-      int64_t updated = 0, blocks = 0;
-      double ours_ms = 0, open3d_ms = 0;
-      for (int i = 0; i < frames; ++i) {
-        const auto t0 = Clock::now();
-        const IntegrationStats stats = volume.Integrate(depth_m[i], dataset.camera, poses[i]);
-        updated += stats.voxels_updated;
-        blocks += stats.blocks_updated;
-        const auto t1 = Clock::now();
-        if (reference) reference->Integrate(*rgbd[i], intrinsic, test::Open3dExtrinsic(poses[i]));
-        const auto t2 = Clock::now();
-        ours_ms += Ms(t0, t1);
-        open3d_ms += Ms(t1, t2);
-      }
-      best_ours = std::min(best_ours, ours_ms / frames);
-      best_open3d = std::min(best_open3d, open3d_ms / frames);
-      record.voxels_updated_per_frame = updated / frames;
-      record.blocks_updated_per_frame = blocks / frames;
-      const auto t3 = Clock::now();
-      const Extraction extraction = Extract(volume);
-      const auto t4 = Clock::now();
-      record.extract_ms = Ms(t3, t4);
-      record.surfels = extraction.surfels.size();
-      record.frontels = extraction.frontels.size();
-    }
-    record.frontel_ms = best_ours;
-    record.open3d_ms = best_open3d;
-    std::cerr << "bench_tsdf " << size << "^3: frontel " << best_ours << " ms/frame, Open3D " << best_open3d
-              << " ms/frame, speedup " << best_open3d / best_ours << "x; extraction " << record.extract_ms
-              << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
-    records.push_back(record);
+    VolumeSetup setup;
+    setup.name = "cube_4m";
+    setup.resolution = size;
+    setup.voxel_m = kVolumeEdgeM / size;
+    setup.truncation_m = kTruncationM;
+    setup.origin_W = (kOrigin_W / setup.voxel_m).array().round().matrix() * setup.voxel_m;
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d));
+  }
+  if (with_paper) {
+    // The paper's volume (512³ x 2.9 mm, v_max 3 cm) placed on the data: its
+    // centre is the mean of the points E/2 ahead of the frames' cameras
+    // (where KinFu LS would keep it), snapped to the 8-voxel grid.
+    VolumeParams paper;
+    const double E = paper.resolution * paper.voxel_m;
+    Eigen::Vector3d centre_W = Eigen::Vector3d::Zero();
+    for (const Isometry3& X_WC : poses) centre_W += X_WC * Eigen::Vector3d(0, 0, E / 2);
+    centre_W /= static_cast<double>(poses.size());
+    VolumeSetup setup;
+    setup.name = "paper_on_data";
+    setup.resolution = paper.resolution;
+    setup.voxel_m = paper.voxel_m;
+    setup.truncation_m = paper.truncation_m;
+    setup.origin_W = paper.Grid().OriginFor(centre_W).cast<double>() * paper.voxel_m;
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d));
   }
 
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
@@ -217,6 +370,7 @@ int Run(int argc, char** argv) {
     params.resolution = 512;
     params.voxel_m = 0.0029;
     params.truncation_m = 0.03;
+    params.threads = threads;
     const double E = params.resolution * params.voxel_m;
     TsdfFusion fusion(params, poses[0] * Eigen::Vector3d(0, 0, E / 2));
     for (int i = 0; i < std::min(frames, 5); ++i) fusion.Integrate(depth_m[i], dataset.camera, poses[i]);
@@ -230,6 +384,7 @@ int Run(int argc, char** argv) {
               << shift_extraction_ms << " ms; point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
+    if (with_raycast) {
     // RCV/RCP: a POI on the surface at the centre of the first frame, made
     // unknown (POI_INIT); its candidate views scored on the volume shifted
     // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
@@ -279,24 +434,31 @@ int Run(int argc, char** argv) {
                 << static_cast<double>(frontier) / record.scores.size() << " per view\n";
       ray_casts.push_back(std::move(record));
     }
+    }
   }
 
   std::ostringstream json;
-  json << "{\n  \"benchmark\": \"tsdf\",\n  \"machine\": \"" << Escape(Machine()) << "\",\n"
+  json << "{\n  \"benchmark\": \"tsdf\",\n  \"machine\": \"" << Escape(machine) << "\",\n"
        << "  \"dataset\": \"" << Escape(data_dir) << "\",\n  \"image\": [" << dataset.camera.width << ", "
        << dataset.camera.height << "],\n  \"volume_edge_m\": " << kVolumeEdgeM
        << ",\n  \"truncation_m\": " << kTruncationM
-       << ",\n  \"threads\": " << std::thread::hardware_concurrency() << ",\n  \"records\": [\n";
+       << ",\n  \"threads\": " << threads << ",\n  \"threads_note\": \"frontel VolumeParams::threads, Open3D "
+          "omp_set_num_threads and tbb::global_control all set to this\",\n  \"records\": [\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const Record& r = records[i];
-    json << "    {\"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m << ", \"frames\": " << r.frames
-         << ", \"frontel_ms_per_frame\": " << r.frontel_ms << ", \"open3d_ms_per_frame\": " << r.open3d_ms
-         << ", \"speedup_vs_open3d\": " << r.open3d_ms / r.frontel_ms
+    json << "    {\"name\": \"" << r.name << "\", \"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m
+         << ", \"frames\": " << r.frames << ", \"frontel_ms_per_frame\": " << r.frontel_ms
+         << ", \"open3d_vbg_ms_per_frame\": " << r.vbg_ms << ", \"open3d_scalable_ms_per_frame\": " << r.scalable_ms
+         << ", \"open3d_uniform_ms_per_frame\": " << r.uniform_ms
+         << ", \"speedup_vs_open3d_vbg\": " << r.vbg_ms / r.frontel_ms
+         << ", \"speedup_vs_open3d_scalable\": " << r.scalable_ms / r.frontel_ms
+         << ", \"speedup_vs_open3d_uniform\": " << r.uniform_ms / r.frontel_ms
          << ", \"voxels_updated_per_frame\": " << r.voxels_updated_per_frame
          << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
-         << ", \"frontels\": " << r.frontels << "}" << (i + 1 < records.size() ? "," : "") << "\n";
+         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine) << "\", \"threads\": "
+         << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";
   if (with_shift) {
@@ -305,6 +467,8 @@ int Run(int argc, char** argv) {
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
+  }
+  if (with_shift && with_raycast) {
     // Gains at the stride against stride 1: the ratio of the summed gains,
     // the median per-view ratio, and how good the stride's best view is at
     // stride 1 (1: it picks a view as good as stride 1's best).
