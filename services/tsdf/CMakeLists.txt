@@ -14,9 +14,13 @@ add_library(frontel_tsdf
   src/empty_octree.cc
   src/extraction.cc
   src/fusion.cc
+  src/integrate_kernels.cc
   src/ray_cast.cc
   src/tsdf_volume.cc)
 add_library(frontel::tsdf ALIAS frontel_tsdf)
+# The plain and the AVX2 voxel updates must give the same bits: no
+# contraction into FMA even where a build enables it (-march=native).
+set_source_files_properties(src/integrate_kernels.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 frontel_target_defaults(frontel_tsdf)
 target_include_directories(frontel_tsdf PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})

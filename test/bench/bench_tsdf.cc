@@ -19,7 +19,7 @@
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
 //   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
-//                        [--threads T] [--open3d 0] [--shift 0] [--raycast 0] [--stride K] [--views N]
+//                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0] [--stride K] [--views N]
 //
 // A plain program (not Google Benchmark) because the record is ours: it takes
 // --benchmark_out=FILE as the frontel script passes it and writes
@@ -100,14 +100,6 @@ std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eige
   return views;
 }
 
-// CPU seconds of the whole process: on the shared VM the wall time depends
-// on the others' builds, the CPU time much less.
-double ProcessCpuS() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 struct RayCastRecord {
   int stride = 1;
   double shift_s = 0, raycast_s = 0, cpu_s = 0;
@@ -127,6 +119,14 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
+// CPU seconds of the whole process: on the shared VM the wall time depends
+// on the others' builds, the CPU time much less.
+double ProcessCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 struct Record {
   std::string name;
   int volume = 0;
@@ -136,6 +136,11 @@ struct Record {
   size_t surfels = 0, frontels = 0;
   int64_t voxels_updated_per_frame = 0;
   int64_t blocks_updated_per_frame = 0;
+  int64_t blocks_carved_per_frame = 0;
+  int64_t blocks_visited_per_frame = 0;
+  double frontel_cpu_ms = 0;        // CPU time (all threads) per frame, timed passes
+  int64_t vbg_blocks = 0;          // blocks the VoxelBlockGrid holds at the end
+  double cold_ms[4] = {0, 0, 0, 0};  // pass 0 (fresh volumes): frontel, vbg, scalable, uniform
 };
 
 // One volume of the comparison: where it lies and what it fuses.
@@ -179,8 +184,13 @@ struct Frames {
   std::vector<Isometry3> poses;
 };
 
+// Which of Open3D's volumes run (--o3d: all three unless profiling).
+struct Open3dSet {
+  bool vbg = true, scalable = true, uniform = true;
+};
+
 Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCamera& camera, int repeat,
-                 int threads, bool with_open3d) {
+                 int threads, bool with_open3d, const Open3dSet& o3d) {
   namespace core = open3d::core;
   namespace integration = open3d::pipelines::integration;
   Record record;
@@ -218,65 +228,92 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
   const float trunc_voxels = static_cast<float>(setup.truncation_m / setup.voxel_m);
 
   double best[4] = {1e30, 1e30, 1e30, 1e30};  // frontel, vbg, scalable, uniform
-  for (int r = 0; r < repeat; ++r) {
-    TsdfVolume volume(params, origin_k);
-    std::unique_ptr<open3d::t::geometry::VoxelBlockGrid> vbg;
-    std::unique_ptr<integration::ScalableTSDFVolume> scalable;
-    std::unique_ptr<integration::UniformTSDFVolume> uniform;
-    if (with_open3d) {
+  // Pass 0 fuses the frames into fresh volumes ("cold": Open3D allocates
+  // its blocks, everyone faults its pages in); passes 1..repeat fuse them
+  // again into the same volumes, the steady state of a stream, and the best
+  // of those counts.
+  double cold[4] = {0, 0, 0, 0};
+  TsdfVolume volume(params, origin_k);
+  std::unique_ptr<open3d::t::geometry::VoxelBlockGrid> vbg;
+  std::unique_ptr<integration::ScalableTSDFVolume> scalable;
+  std::unique_ptr<integration::UniformTSDFVolume> uniform;
+  {
+    if (with_open3d && o3d.vbg)
       vbg = std::make_unique<open3d::t::geometry::VoxelBlockGrid>(
           std::vector<std::string>{"tsdf", "weight"}, std::vector<core::Dtype>{core::Float32, core::Float32},
-          std::vector<core::SizeVector>{{1}, {1}}, static_cast<float>(setup.voxel_m), 8, 200000,
+          std::vector<core::SizeVector>{{1}, {1}}, static_cast<float>(setup.voxel_m), 8, 20000,
           core::Device("CPU:0"));
+    if (with_open3d && o3d.scalable)
       scalable = std::make_unique<integration::ScalableTSDFVolume>(setup.voxel_m, setup.truncation_m,
                                                                    integration::TSDFVolumeColorType::NoColor);
+    if (with_open3d && o3d.uniform)
       uniform = std::make_unique<integration::UniformTSDFVolume>(
           edge_m, setup.resolution, setup.truncation_m, integration::TSDFVolumeColorType::NoColor, setup.origin_W);
-    }
-    int64_t updated = 0, blocks = 0;
+  }
+  for (int r = 0; r <= repeat; ++r) {
+    int64_t updated = 0, blocks = 0, carved = 0, visited = 0;
     double ms[4] = {0, 0, 0, 0};
     for (int i = 0; i < n_frames; ++i) {
       const auto t0 = Clock::now();
+      const double cpu0 = ProcessCpuS();
       const IntegrationStats stats = volume.Integrate(frames.depth_m[i], camera, frames.poses[i]);
+      if (r > 0) record.frontel_cpu_ms += 1000 * (ProcessCpuS() - cpu0) / (n_frames * repeat);
       const auto t1 = Clock::now();
       ms[0] += Ms(t0, t1);
       updated += stats.voxels_updated;
       blocks += stats.blocks_updated;
+      carved += stats.blocks_carved;
+      visited += stats.blocks_visited;
       if (!with_open3d) continue;
       const auto t2 = Clock::now();
-      const core::Tensor coords = vbg->GetUniqueBlockCoordinates(depth_t[i], intrinsic_t, extrinsic_t[i],
-                                                                  1000.0f, kMaxDepthM, trunc_voxels);
-      vbg->Integrate(coords, depth_t[i], intrinsic_t, extrinsic_t[i], 1000.0f, kMaxDepthM, trunc_voxels);
+      if (o3d.vbg) {
+        const core::Tensor coords = vbg->GetUniqueBlockCoordinates(depth_t[i], intrinsic_t, extrinsic_t[i],
+                                                                    1000.0f, kMaxDepthM, trunc_voxels);
+        vbg->Integrate(coords, depth_t[i], intrinsic_t, extrinsic_t[i], 1000.0f, kMaxDepthM, trunc_voxels);
+      }
       const auto t3 = Clock::now();
-      scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      if (o3d.scalable) scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
       const auto t4 = Clock::now();
-      uniform->Integrate(*rgbd_full[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      if (o3d.uniform) uniform->Integrate(*rgbd_full[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
       const auto t5 = Clock::now();
       ms[1] += Ms(t2, t3);
       ms[2] += Ms(t3, t4);
       ms[3] += Ms(t4, t5);
     }
-    for (int k = 0; k < 4; ++k) best[k] = std::min(best[k], ms[k] / n_frames);
+    for (int k = 0; k < 4; ++k) {
+      if (r == 0) {
+        cold[k] = ms[k] / n_frames;
+      } else {
+        best[k] = std::min(best[k], ms[k] / n_frames);
+      }
+    }
     record.voxels_updated_per_frame = updated / n_frames;
     record.blocks_updated_per_frame = blocks / n_frames;
-    const auto t3 = Clock::now();
-    const Extraction extraction = Extract(volume);
-    const auto t4 = Clock::now();
-    record.extract_ms = Ms(t3, t4);
-    record.surfels = extraction.surfels.size();
-    record.frontels = extraction.frontels.size();
+    record.blocks_carved_per_frame = carved / n_frames;
+    record.blocks_visited_per_frame = visited / n_frames;
   }
+  if (vbg) record.vbg_blocks = vbg->GetHashMap().Size();
+  for (int k = 0; k < 4; ++k) record.cold_ms[k] = cold[k];
+  const auto t3 = Clock::now();
+  const Extraction extraction = Extract(volume);
+  const auto t4 = Clock::now();
+  record.extract_ms = Ms(t3, t4);
+  record.surfels = extraction.surfels.size();
+  record.frontels = extraction.frontels.size();
   record.frontel_ms = best[0];
   record.vbg_ms = best[1];
   record.scalable_ms = best[2];
   record.uniform_ms = best[3];
   std::cerr << "bench_tsdf " << setup.name << " " << setup.resolution << "^3 x " << 1000 * setup.voxel_m
-            << " mm: frontel " << best[0] << " ms/frame";
+            << " mm: frontel " << best[0] << " ms/frame (CPU " << record.frontel_cpu_ms << " ms)";
   if (with_open3d)
     std::cerr << ", Open3D VoxelBlockGrid " << best[1] << " (" << best[1] / best[0] << "x), Scalable " << best[2]
               << " (" << best[2] / best[0] << "x), Uniform " << best[3] << " (" << best[3] / best[0] << "x)";
   std::cerr << "; " << record.voxels_updated_per_frame << " voxels, " << record.blocks_updated_per_frame
-            << " blocks per frame; extraction " << record.extract_ms << " ms (" << record.surfels << " surfels, "
+            << " blocks per frame (" << record.blocks_carved_per_frame << " carved whole, "
+            << record.blocks_visited_per_frame << " looked at); cold pass " << record.cold_ms[0] << " / "
+            << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3] << " ms; VBG holds "
+            << record.vbg_blocks << " blocks; extraction " << record.extract_ms << " ms (" << record.surfels << " surfels, "
             << record.frontels << " frontels)\n";
   return record;
 }
@@ -295,6 +332,12 @@ int Run(int argc, char** argv) {
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
   const int views = static_cast<int>(args.Int("views", kLatitudes * kLongitudes * kRolls));
   std::string data_dir = args.String("data", "");
+  Open3dSet o3d;
+  if (const std::string list = args.String("o3d", "vbg,scalable,uniform"); !list.empty()) {
+    o3d.vbg = list.find("vbg") != std::string::npos;
+    o3d.scalable = list.find("scalable") != std::string::npos;
+    o3d.uniform = list.find("uniform") != std::string::npos;
+  }
   std::vector<int> sizes = {512, 256};
   if (const std::string list = args.String("sizes", ""); !list.empty()) {
     sizes.clear();
@@ -335,7 +378,7 @@ int Run(int argc, char** argv) {
     setup.voxel_m = kVolumeEdgeM / size;
     setup.truncation_m = kTruncationM;
     setup.origin_W = (kOrigin_W / setup.voxel_m).array().round().matrix() * setup.voxel_m;
-    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d));
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
   }
   if (with_paper) {
     // The paper's volume (512³ x 2.9 mm, v_max 3 cm) placed on the data: its
@@ -352,7 +395,7 @@ int Run(int argc, char** argv) {
     setup.voxel_m = paper.voxel_m;
     setup.truncation_m = paper.truncation_m;
     setup.origin_W = paper.Grid().OriginFor(centre_W).cast<double>() * paper.voxel_m;
-    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d));
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
   }
 
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
@@ -454,7 +497,12 @@ int Run(int argc, char** argv) {
          << ", \"speedup_vs_open3d_scalable\": " << r.scalable_ms / r.frontel_ms
          << ", \"speedup_vs_open3d_uniform\": " << r.uniform_ms / r.frontel_ms
          << ", \"voxels_updated_per_frame\": " << r.voxels_updated_per_frame
-         << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame << ", \"blocks_total\": "
+         << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame
+         << ", \"blocks_carved_per_frame\": " << r.blocks_carved_per_frame
+         << ", \"blocks_visited_per_frame\": " << r.blocks_visited_per_frame
+         << ", \"frontel_cpu_ms_per_frame\": " << r.frontel_cpu_ms << ", \"cold_pass_ms_per_frame\": {\"frontel\": " << r.cold_ms[0] << ", \"open3d_vbg\": " << r.cold_ms[1]
+         << ", \"open3d_scalable\": " << r.cold_ms[2] << ", \"open3d_uniform\": " << r.cold_ms[3]
+         << "}, \"open3d_vbg_blocks\": " << r.vbg_blocks << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
          << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine) << "\", \"threads\": "

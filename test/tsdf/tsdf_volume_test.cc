@@ -36,6 +36,12 @@ constexpr double kFrontelBoundaryTolerance = 1.5 * kE;
 // Fused TSDF (fraction of v_max) against the double-precision oracle: the
 // 0.1 mm depth quantum over a 4 cm truncation, plus float rounding.
 constexpr double kFusedTsdfTolerance = 2e-3;
+// Projections this close to a pixel edge (px) are left out of the comparison
+// with the double-precision oracle: float rounding may pick either pixel.
+constexpr double kAmbiguousPx = 1e-4;
+// The optimised integration against the plain float reference: v may differ
+// by this many quanta (1/32767 of v_max) for float rounding; w not at all.
+constexpr int kReferenceVQuanta = 1;
 // Share of frontel normals that must point into the observed region.
 constexpr double kFrontelNormalShare = 0.95;
 
@@ -159,6 +165,13 @@ TEST(TsdfVolume, CulledThreadedIntegrationMatchesBruteForce) {
         if (p_C.z() > 0) {
           const double u = camera.fx * p_C.x() / p_C.z() + camera.cx,
                        v = camera.fy * p_C.y() / p_C.z() + camera.cy;
+          // A voxel whose centre projects within kAmbiguousPx of a pixel
+          // edge may fall on either pixel in float (the fast path) vs double
+          // (here): near a silhouette that changes its value, not a bug.
+          const auto ambiguous = [](double c) {
+            return std::abs(c + 0.5 - std::round(c + 0.5)) < kAmbiguousPx;
+          };
+          if (ambiguous(u) || ambiguous(v)) continue;
           if (u >= -0.5 && v >= -0.5 && u < camera.width - 0.5 && v < camera.height - 0.5) {
             const int ui = static_cast<int>(std::floor(u + 0.5)), vi = static_cast<int>(std::floor(v + 0.5));
             const double d = depth.at<float>(vi, ui);
@@ -182,6 +195,147 @@ TEST(TsdfVolume, CulledThreadedIntegrationMatchesBruteForce) {
   // a wrongly culled block would flip hundreds.
   EXPECT_LT(differing_w, updated / 2000) << differing_w << " of " << updated;
   EXPECT_LT(worst_v, kFusedTsdfTolerance);
+}
+
+// The plain reference integrator: every interior voxel projected on its own,
+// no culling, no carving, no SIMD, one thread. Its arithmetic is the
+// contract of TsdfVolume::Integrate (integrate_kernels.cc), in float: p_C of
+// voxel (x, y, z) is A (x0, y, z) + b + (x - x0) A.col(0) with x0 the first x
+// of its block (A = R_CW e, b = X_CW of voxel 0's centre); the pixel is the
+// nearest one to (fx x / z + cx, fy y / z + cy); the sdf is measured along
+// the voxel's ray on the depth quantised to 0.1 mm; tsdf = min(1, sdf / v_max)
+// where sdf > -v_max; fused v = (v w + tsdf) / (w + 1), w capped.
+void ReferenceIntegrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Isometry3& X_WC,
+                        const VolumeParams& p, const Eigen::Vector3i& origin, std::vector<Voxel>* voxels) {
+  const int n = p.resolution;
+  const float unit = static_cast<float>(std::max(1e-4, camera.max_range_m / 65535.0));
+  const Isometry3 X_CW = X_WC.inverse();
+  const Eigen::Matrix3d A = X_CW.linear() * p.voxel_m;
+  const Eigen::Vector3d b = X_CW * ((origin.cast<double>() + Eigen::Vector3d::Constant(0.5)) * p.voxel_m);
+  float Af[3][3], bf[3];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) Af[r][c] = static_cast<float>(A(r, c));
+    bf[r] = static_cast<float>(b(r));
+  }
+  const float trunc = static_cast<float>(p.truncation_m), inv_trunc = 1.0f / trunc;
+  for (int z = 1; z < n - 1; ++z)
+    for (int y = 1; y < n - 1; ++y)
+      for (int x = 1; x < n - 1; ++x) {
+        const float x0 = static_cast<float>(x / kBlockEdge * kBlockEdge), l = static_cast<float>(x % kBlockEdge);
+        float q[3];
+        for (int r = 0; r < 3; ++r)
+          q[r] = (Af[r][0] * x0 + Af[r][1] * static_cast<float>(y) + Af[r][2] * static_cast<float>(z) + bf[r]) +
+                 l * Af[r][0];
+        if (!(q[2] > 0.0f)) continue;
+        const float inv_z = 1.0f / q[2];
+        const float u = static_cast<float>(camera.fx) * q[0] * inv_z + static_cast<float>(camera.cx);
+        const float v = static_cast<float>(camera.fy) * q[1] * inv_z + static_cast<float>(camera.cy);
+        if (!(u >= -0.5f && u < camera.width - 0.5f && v >= -0.5f && v < camera.height - 0.5f)) continue;
+        const float d = depth_m.at<float>(static_cast<int>(v + 0.5f), static_cast<int>(u + 0.5f));
+        if (!(std::isfinite(d) && d > 0.0f && d >= camera.min_range_m && d <= camera.max_range_m)) continue;
+        const float dq = static_cast<float>(static_cast<uint16_t>(std::min(65535.0f, d * (1.0f / unit) + 0.5f)));
+        const float norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+        const float sdf = (dq * unit - q[2]) * (norm * inv_z);
+        if (sdf <= -trunc) continue;
+        const float tsdf = std::min(1.0f, sdf * inv_trunc);
+        Voxel& voxel = (*voxels)[(static_cast<size_t>(z) * n + y) * n + x];
+        const float w = voxel.w;
+        const float fused = (voxel.v * (1.0f / kTsdfScale) * w + tsdf) / (w + 1.0f);
+        voxel.v = static_cast<int16_t>(static_cast<int32_t>(fused * kTsdfScale + (fused >= 0.0f ? 0.5f : -0.5f)));
+        voxel.w = static_cast<uint16_t>(std::min<int>(voxel.w + 1, p.max_weight));
+      }
+}
+
+// A sphere before a back plane: every pixel sees something, so whole blocks
+// and sub-blocks before the sphere are carved.
+cv::Mat SphereOnPlaneDepth(const PinholeCamera& camera, const Isometry3& X_WC) {
+  const cv::Mat plane = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.9);
+  const cv::Mat sphere = SphereDepth(camera, X_WC, Eigen::Vector3d(0.02, 0.05, 0.5), 0.2);
+  cv::Mat depth = plane.clone();
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) {
+      const float s = sphere.at<float>(v, u);
+      if (s > 0 && (depth.at<float>(v, u) == 0 || s < depth.at<float>(v, u))) depth.at<float>(v, u) = s;
+    }
+  return depth;
+}
+
+TEST(TsdfVolume, OptimisedIntegrationEqualsPlainReference) {
+  // Five frames from around the sphere (one with a hole of no measurements,
+  // one from inside the volume so blocks straddle the camera), weights capped
+  // at 3 so the cap is exercised: every path (block carving on and off, the
+  // plain and the AVX2 kernels, 1 and 3 threads) must leave the reference's
+  // voxels, weights exactly and v to a quantum.
+  const PinholeCamera camera = SmallCamera();
+  VolumeParams p = TestParams();
+  p.max_weight = 3;
+  std::vector<Isometry3> poses = {
+      CameraAt(kEye),
+      LookAt(Eigen::Vector3d(0.35, -0.25, -0.2), Eigen::Vector3d(0.0, 0.05, 0.5), 0.3),
+      LookAt(Eigen::Vector3d(-0.3, 0.2, -0.25), Eigen::Vector3d(0.0, 0.0, 0.6), -0.5),
+      LookAt(Eigen::Vector3d(0.1, 0.05, 0.08), Eigen::Vector3d(0.0, 0.05, 0.5), 1.0),
+      CameraAt(Eigen::Vector3d(0.03, -0.02, -0.25)),
+  };
+  std::vector<cv::Mat> depths;
+  for (const Isometry3& X_WC : poses) depths.push_back(SphereOnPlaneDepth(camera, X_WC));
+  depths[2](cv::Rect(40, 30, 50, 40)).setTo(0.0f);  // no measurement there
+
+  std::vector<Voxel> reference(static_cast<size_t>(kN) * kN * kN);
+  for (size_t i = 0; i < poses.size(); ++i) ReferenceIntegrate(depths[i], camera, poses[i], p, kOrigin, &reference);
+
+  std::vector<IntegrationKernel> kernels = {IntegrationKernel::kScalar};
+  if (__builtin_cpu_supports("avx2")) kernels.push_back(IntegrationKernel::kAvx2);
+  for (IntegrationKernel kernel : kernels)
+    for (bool carving : {true, false})
+      for (int threads : {1, 3}) {
+        SCOPED_TRACE(testing::Message() << "kernel " << static_cast<int>(kernel) << ", carving " << carving
+                                        << ", threads " << threads);
+        VolumeParams q = p;
+        q.threads = threads;
+        TsdfVolume volume(q, kOrigin);
+        volume.set_kernel(kernel);
+        volume.set_block_carving(carving);
+        int64_t carved = 0;
+        for (size_t i = 0; i < poses.size(); ++i) carved += volume.Integrate(depths[i], camera, poses[i]).blocks_carved;
+        if (carving) {
+          EXPECT_GT(carved, 100);
+        } else {
+          EXPECT_EQ(carved, 0);
+        }
+        int64_t known = 0, differing_w = 0, differing_v = 0;
+        for (int z = 0; z < kN; ++z)
+          for (int y = 0; y < kN; ++y)
+            for (int x = 0; x < kN; ++x) {
+              const Voxel& want = reference[(static_cast<size_t>(z) * kN + y) * kN + x];
+              const Voxel& got = volume.at(x, y, z);
+              known += want.w > 0;
+              differing_w += got.w != want.w;
+              differing_v += std::abs(got.v - want.v) > kReferenceVQuanta;
+            }
+        EXPECT_GT(known, kN * kN * kN / 4);
+        EXPECT_EQ(differing_w, 0) << "of " << known << " observed voxels";
+        EXPECT_EQ(differing_v, 0) << "of " << known << " observed voxels";
+      }
+}
+
+TEST(TsdfVolume, Avx2AndPlainKernelsGiveTheSameBits) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2 on this CPU";
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.3, 0.2, -0.2), Eigen::Vector3d(0.0, 0.05, 0.5), 0.7);
+  const cv::Mat depth = SphereOnPlaneDepth(camera, X_WC);
+  TsdfVolume plain(TestParams(2), kOrigin), avx2(TestParams(2), kOrigin);
+  plain.set_kernel(IntegrationKernel::kScalar);
+  avx2.set_kernel(IntegrationKernel::kAvx2);
+  for (int i = 0; i < 3; ++i) {  // fused over earlier values too
+    plain.Integrate(depth, camera, X_WC);
+    avx2.Integrate(depth, camera, X_WC);
+  }
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        ASSERT_EQ(plain.at(x, y, z).w, avx2.at(x, y, z).w) << x << " " << y << " " << z;
+        ASSERT_EQ(plain.at(x, y, z).v, avx2.at(x, y, z).v) << x << " " << y << " " << z;
+      }
 }
 
 TEST(TsdfVolume, ThreadCountDoesNotChangeTheResult) {

@@ -1,47 +1,66 @@
 #include "frontel/tsdf/tsdf_volume.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
+#include "integrate_kernels.h"
 #include "parallel.h"
 
 namespace frontel::tsdf {
 namespace {
 
-// Pixels per tile of the depth max map used to cull blocks behind surfaces.
-constexpr int kTile = 16;
-// Blocks per work chunk: small enough to balance two cores, large enough that
-// the atomic counter costs nothing.
-constexpr int64_t kBlocksPerChunk = 64;
+// Pixels per tile edge of the depth min/max maps used to cull blocks behind
+// surfaces and to find blocks wholly in front of them.
+constexpr int kTile = 4;
+// Block rows per work chunk: rows differ a lot in work (culled vs. carved vs.
+// on the surface), so small chunks from an atomic counter balance the threads.
+constexpr int64_t kRowsPerChunk = 4;
 // Depth step of the integration's uint16 depth copy, m.
 constexpr double kDepthQuantumM = 1e-4;
+// A block is carved in one pass when its farthest point plus v_max is this
+// much nearer than the nearest depth under it: float (voxels) against double
+// (the block's bound) rounding is a few µm; this leaves 100 µm.
+constexpr double kCarveMarginM = 1e-4;
+constexpr double kCarveMarginRelative = 1e-4;  // of v_max, for the float sdf/v_max against 1
 
-// Max valid depth per kTile×kTile tile (0: no measurement in the tile).
+// Quantised depth per kTile×kTile tile: the largest, and the smallest when
+// every pixel of the tile has a measurement (0 otherwise).
 struct DepthTiles {
   int tiles_x = 0, tiles_y = 0;
-  std::vector<float> max_m;
+  std::vector<uint16_t> max_q, min_q;
 
-  DepthTiles(const cv::Mat& depth_m) {
-    tiles_x = (depth_m.cols + kTile - 1) / kTile;
-    tiles_y = (depth_m.rows + kTile - 1) / kTile;
-    max_m.assign(static_cast<size_t>(tiles_x) * tiles_y, 0.0f);
-    for (int v = 0; v < depth_m.rows; ++v) {
-      const float* row = depth_m.ptr<float>(v);
-      float* tile_row = &max_m[static_cast<size_t>(v / kTile) * tiles_x];
-      for (int u = 0; u < depth_m.cols; ++u) tile_row[u / kTile] = std::max(tile_row[u / kTile], row[u]);
+  DepthTiles(const uint16_t* depth_q, int width, int height) {
+    tiles_x = (width + kTile - 1) / kTile;
+    tiles_y = (height + kTile - 1) / kTile;
+    max_q.assign(static_cast<size_t>(tiles_x) * tiles_y, 0);
+    min_q.assign(max_q.size(), 0xFFFF);
+    for (int v = 0; v < height; ++v) {
+      const uint16_t* row = depth_q + static_cast<size_t>(v) * width;
+      uint16_t* max_row = &max_q[static_cast<size_t>(v / kTile) * tiles_x];
+      uint16_t* min_row = &min_q[static_cast<size_t>(v / kTile) * tiles_x];
+      for (int u = 0; u < width; ++u) {
+        max_row[u / kTile] = std::max(max_row[u / kTile], row[u]);
+        min_row[u / kTile] = std::min(min_row[u / kTile], row[u]);  // a 0 (no measurement) sticks
+      }
     }
   }
-  // Max depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive).
-  float Max(int u0, int u1, int v0, int v1) const {
-    float best = 0.0f;
+  // Largest and smallest (0: some pixel without a measurement) quantised
+  // depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive).
+  void Range(int u0, int u1, int v0, int v1, uint16_t* largest, uint16_t* smallest) const {
+    uint16_t hi = 0, lo = 0xFFFF;
     for (int ty = v0 / kTile; ty <= v1 / kTile; ++ty) {
-      const float* row = &max_m[static_cast<size_t>(ty) * tiles_x];
-      for (int tx = u0 / kTile; tx <= u1 / kTile; ++tx) best = std::max(best, row[tx]);
+      const size_t row = static_cast<size_t>(ty) * tiles_x;
+      for (int tx = u0 / kTile; tx <= u1 / kTile; ++tx) {
+        hi = std::max(hi, max_q[row + tx]);
+        lo = std::min(lo, min_q[row + tx]);
+      }
     }
-    return best;
+    *largest = hi;
+    *smallest = lo;
   }
 };
 
@@ -207,70 +226,11 @@ int64_t TsdfVolume::CountUnknownInSphere(const Eigen::Vector3d& center_W, double
   return unknown;
 }
 
-namespace {
-
-// What one frame's integration needs, by value so the hot loop keeps it in
-// registers (captures by reference get reloaded after every voxel store).
-struct Frame {
-  const uint16_t* depth_q;  // depth in units of depth_unit_m, 0: none
-  float depth_unit_m;
-  int width, height;
-  float fx, fy, cx, cy;
-  float trunc, inv_trunc;
-  int max_weight;
-  Eigen::Matrix3f A;  // p_C = A * (x, y, z) + b for local voxel indices
-  Eigen::Vector3f b;
-};
-
-// Fuses the voxels of one block with x in [x_begin, x_end) (local to the
-// block) and global y, z in [lo, hi]. Voxels at z_C >= z_cut (the deepest
-// depth under the block plus v_max) cannot change. Returns the number updated.
-int64_t IntegrateBlock(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut, Voxel* block) {
-  const int width = f.width;
-  const float fx = f.fx, fy = f.fy, cx = f.cx, cy = f.cy;
-  const float u_hi = f.width - 0.5f, v_hi = f.height - 0.5f;
-  const float trunc = f.trunc, inv_trunc = f.inv_trunc, unit = f.depth_unit_m;
-  const int max_weight = f.max_weight;
-  const uint16_t* depth_q = f.depth_q;
-  const Eigen::Vector3f step = f.A.col(0);
-  const int x_begin = std::max(lo, bx * kBlockEdge) - bx * kBlockEdge;
-  const int x_end = std::min(hi, bx * kBlockEdge + kBlockEdge - 1) - bx * kBlockEdge + 1;
-  int64_t updated = 0;
-  for (int lz = 0; lz < kBlockEdge; ++lz) {
-    const int z = bz * kBlockEdge + lz;
-    if (z < lo || z > hi) continue;
-    for (int ly = 0; ly < kBlockEdge; ++ly) {
-      const int y = by * kBlockEdge + ly;
-      if (y < lo || y > hi) continue;
-      Voxel* row = block + (lz * kBlockEdge + ly) * kBlockEdge;
-      Eigen::Vector3f p_C = f.A * Eigen::Vector3f(static_cast<float>(bx * kBlockEdge + x_begin),
-                                                  static_cast<float>(y), static_cast<float>(z)) +
-                            f.b;
-      for (int lx = x_begin; lx < x_end; ++lx, p_C += step) {
-        if (p_C.z() <= 0.0f || p_C.z() >= z_cut) continue;
-        const float inv_z = 1.0f / p_C.z();
-        const float u = fx * p_C.x() * inv_z + cx, v = fy * p_C.y() * inv_z + cy;
-        if (!(u >= -0.5f && u < u_hi && v >= -0.5f && v < v_hi)) continue;
-        const uint16_t dq = depth_q[static_cast<int>(v + 0.5f) * width + static_cast<int>(u + 0.5f)];
-        if (dq == 0) continue;
-        // Along the voxel's own ray: |p_C| / z per unit of depth.
-        const float sdf = (dq * unit - p_C.z()) * (p_C.norm() * inv_z);
-        if (sdf <= -trunc) continue;
-        const float tsdf = std::min(1.0f, sdf * inv_trunc);
-        Voxel& voxel = row[lx];
-        const float w = voxel.w;
-        const float fused = (voxel.v * (1.0f / kTsdfScale) * w + tsdf) / (w + 1.0f);
-        // Round half away from zero without a libm call in the hot loop.
-        voxel.v = static_cast<int16_t>(fused * kTsdfScale + (fused >= 0.0f ? 0.5f : -0.5f));
-        voxel.w = static_cast<uint16_t>(std::min<int>(voxel.w + 1, max_weight));
-        ++updated;
-      }
-    }
-  }
-  return updated;
+void TsdfVolume::set_kernel(IntegrationKernel kernel) {
+  if (kernel == IntegrationKernel::kAvx2 && !internal::CpuHasAvx2())
+    throw std::invalid_argument("TsdfVolume::set_kernel: this CPU has no AVX2");
+  kernel_ = kernel;
 }
-
-}  // namespace
 
 IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
                                        const Isometry3& X_WC) {
@@ -285,35 +245,34 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
 
   const int width = camera.width, height = camera.height;
   // Range-gated depth as uint16 (0.1 mm steps up to 6.5 m): half the bytes of
-  // float, so a 640x480 frame stays in L2 while blocks gather from it.
+  // float, so a 640x480 frame stays in L2 while blocks gather from it. One
+  // element of slack: the AVX2 kernel gathers 32 bits at 16-bit steps.
   const float unit = static_cast<float>(std::max(kDepthQuantumM, camera.max_range_m / 65535.0));
   const float inv_unit = 1.0f / unit;
   const float min_range = static_cast<float>(camera.min_range_m);
   const float max_range = static_cast<float>(camera.max_range_m);
-  depth_q_.resize(static_cast<size_t>(width) * height);
-  cv::Mat depth(height, width, CV_32FC1);
-  float frame_max = 0.0f;
+  depth_q_.resize(static_cast<size_t>(width) * height + 1);
+  depth_q_.back() = 0;
+  uint16_t frame_max_q = 0;
   for (int v = 0; v < height; ++v) {
     const float* in = depth_m.ptr<float>(v);
-    float* out = depth.ptr<float>(v);
     uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
     for (int u = 0; u < width; ++u) {
       const float d = in[u];
       const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
-      const uint16_t dq = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
-      q[u] = dq;
-      out[u] = dq ? dq * unit : 0.0f;
-      frame_max = std::max(frame_max, out[u]);
+      q[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
+      frame_max_q = std::max(frame_max_q, q[u]);
     }
   }
   IntegrationStats stats;
   stats.blocks_total = static_cast<int64_t>(nb_) * nb_ * nb_;
-  if (frame_max == 0.0f) return stats;
-  const DepthTiles tiles(depth);
+  if (frame_max_q == 0) return stats;
+  const float frame_max = frame_max_q * unit;
+  const DepthTiles tiles(depth_q_.data(), width, height);
 
   const double e = params_.voxel_m;
   const Isometry3 X_CW = X_WC.inverse();
-  Frame f;
+  internal::Frame f;
   f.depth_q = depth_q_.data();
   f.depth_unit_m = unit;
   f.width = width;
@@ -325,61 +284,146 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   f.max_weight = params_.max_weight;
   const Eigen::Matrix3d A = X_CW.linear() * e;
   const Eigen::Vector3d b = X_CW * ((origin_k_.cast<double>() + Eigen::Vector3d::Constant(0.5)) * e);
-  f.A = A.cast<float>();
-  f.b = b.cast<float>();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) f.A[r][c] = static_cast<float>(A(r, c));
+    f.b[r] = static_cast<float>(b(r));
+  }
+  const bool avx2 = kernel_ == IntegrationKernel::kAvx2 ||
+                    (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   const int lo = 1, hi = n_ - 2;  // one-voxel padding is never updated
   // A block as a sphere: centre of its voxel centres, radius to its corners
   // plus half a voxel so a centre's pixel footprint is inside.
   const double block_radius = (std::sqrt(3.0) * kBlockEdge / 2.0 + 0.5) * e;
   const double trunc = params_.truncation_m;
+  const double carve_gap = trunc * (1.0 + kCarveMarginRelative) + kCarveMarginM;
   const double fxd = camera.fx, fyd = camera.fy, cxd = camera.cx, cyd = camera.cy;
 
-  std::atomic<int64_t> blocks_updated{0}, voxels_updated{0};
-  internal::ParallelFor(stats.blocks_total, kBlocksPerChunk, threads_, [&](int64_t begin, int64_t end, int) {
-    int64_t my_blocks = 0, my_voxels = 0;
-    for (int64_t bi = begin; bi < end; ++bi) {
-      const int bx = static_cast<int>(bi % nb_), by = static_cast<int>((bi / nb_) % nb_),
-                bz = static_cast<int>(bi / (static_cast<int64_t>(nb_) * nb_));
-      const Eigen::Vector3d c_C =
-          A * Eigen::Vector3d((bx + 0.5) * kBlockEdge - 0.5, (by + 0.5) * kBlockEdge - 0.5,
-                              (bz + 0.5) * kBlockEdge - 0.5) +
-          b;
-      const double z_min = c_C.z() - block_radius;
-      if (c_C.z() + block_radius <= 0 || z_min >= frame_max + trunc) continue;
-      int u0 = 0, u1 = width - 1, v0 = 0, v1 = height - 1;
-      if (z_min > 1e-3) {
-        // Footprint of the sphere's bounding box: x/z and y/z over a box
-        // with z > 0 take their extremes at its corners.
-        const double z_hi = c_C.z() + block_radius;
-        const double x_lo = c_C.x() - block_radius, x_hi = c_C.x() + block_radius;
-        const double y_lo = c_C.y() - block_radius, y_hi = c_C.y() + block_radius;
-        const double u_lo = fxd * std::min(x_lo / z_min, x_lo / z_hi) + cxd;
-        const double u_up = fxd * std::max(x_hi / z_min, x_hi / z_hi) + cxd;
-        const double v_lo = fyd * std::min(y_lo / z_min, y_lo / z_hi) + cyd;
-        const double v_up = fyd * std::max(y_hi / z_min, y_hi / z_hi) + cyd;
-        if (u_up < -0.5 || v_up < -0.5 || u_lo >= width - 0.5 || v_lo >= height - 0.5) continue;
-        u0 = std::max(0, static_cast<int>(std::floor(u_lo)));
-        u1 = std::min(width - 1, static_cast<int>(std::ceil(u_up)));
-        v0 = std::max(0, static_cast<int>(std::floor(v_lo)));
-        v1 = std::min(height - 1, static_cast<int>(std::ceil(v_up)));
-      }
-      const float block_max = tiles.Max(u0, u1, v0, v1);
-      if (block_max == 0.0f || z_min >= block_max + trunc) continue;
-      ++my_blocks;
-      Voxel* block = &voxels_[static_cast<size_t>(bi) * kBlockVoxels];
-      const int64_t n = IntegrateBlock(f, bx, by, bz, lo, hi, block_max + f.trunc, block);
-      if (n > 0) {
-        touched_[bi] = 1;
-        // The block is in cache: its kind costs little here (the ray caster's
-        // skipping needs it).
-        kinds_[bi] = static_cast<uint8_t>(ClassifyBlock(block));
-      }
-      my_voxels += n;
+  // The frustum up to the deepest depth plus v_max as half-spaces
+  // n·p_C + d >= 0 (sides through the pixel edges, near, far): along a row of
+  // blocks (bx varies) a sphere meets each in an interval of bx, so only
+  // blocks in all of them are looked at.
+  struct HalfSpace {
+    Eigen::Vector3d n;
+    double d;
+  };
+  const HalfSpace frustum[6] = {
+      {{fxd, 0, cxd + 0.5}, 0},
+      {{-fxd, 0, width - 0.5 - cxd}, 0},
+      {{0, fyd, cyd + 0.5}, 0},
+      {{0, -fyd, height - 0.5 - cyd}, 0},
+      {{0, 0, 1}, 0},
+      {{0, 0, -1}, frame_max + trunc},
+  };
+  const Eigen::Vector3d row_step = A.col(0) * kBlockEdge;
+  const double sub_radius = (std::sqrt(3.0) * kBlockEdge / 4.0 + 0.5) * e;  // a 4³ sub-block
+
+  // Where a sphere (a block or sub-block) around c_C falls in the image, and
+  // whether its voxels can change (visible) or all get tsdf = 1 (carve).
+  struct Footprint {
+    bool visible = false, inside_image = false, carve = false;
+    uint16_t max_q = 0, min_q = 0;
+  };
+  const auto footprint = [&](const Eigen::Vector3d& c_C, double radius) {
+    Footprint fp;
+    const double z_min = c_C.z() - radius, z_max = c_C.z() + radius;
+    if (z_max <= 0 || z_min >= frame_max + trunc) return fp;
+    int u0 = 0, u1 = width - 1, v0 = 0, v1 = height - 1;
+    if (z_min > 1e-3) {
+      // Footprint of the sphere's bounding box: x/z and y/z over a box with
+      // z > 0 take their extremes at its corners; a pixel of slack each side
+      // for float (voxels) against double (here) rounding.
+      const double x_lo = c_C.x() - radius, x_hi = c_C.x() + radius;
+      const double y_lo = c_C.y() - radius, y_hi = c_C.y() + radius;
+      const double u_lo = fxd * std::min(x_lo / z_min, x_lo / z_max) + cxd - 1;
+      const double u_up = fxd * std::max(x_hi / z_min, x_hi / z_max) + cxd + 1;
+      const double v_lo = fyd * std::min(y_lo / z_min, y_lo / z_max) + cyd - 1;
+      const double v_up = fyd * std::max(y_hi / z_min, y_hi / z_max) + cyd + 1;
+      if (u_up < -0.5 || v_up < -0.5 || u_lo >= width - 0.5 || v_lo >= height - 0.5) return fp;
+      fp.inside_image = u_lo >= -0.5 && v_lo >= -0.5 && u_up < width - 0.5 && v_up < height - 0.5;
+      u0 = std::max(0, static_cast<int>(std::floor(u_lo)));
+      u1 = std::min(width - 1, static_cast<int>(std::ceil(u_up)));
+      v0 = std::max(0, static_cast<int>(std::floor(v_lo)));
+      v1 = std::min(height - 1, static_cast<int>(std::ceil(v_up)));
     }
+    tiles.Range(u0, u1, v0, v1, &fp.max_q, &fp.min_q);
+    fp.visible = fp.max_q > 0 && z_min < static_cast<double>(fp.max_q * unit) + trunc;
+    fp.carve = fp.visible && fp.inside_image && fp.min_q > 0 &&
+               z_max + carve_gap <= static_cast<double>(fp.min_q * unit);
+    return fp;
+  };
+
+  std::atomic<int64_t> blocks_visited{0}, blocks_updated{0}, blocks_carved{0}, voxels_updated{0};
+  const int64_t rows = static_cast<int64_t>(nb_) * nb_;
+  internal::ParallelFor(rows, kRowsPerChunk, threads_, [&](int64_t begin, int64_t end, int) {
+    int64_t my_visited = 0, my_blocks = 0, my_carved = 0, my_voxels = 0;
+    for (int64_t row = begin; row < end; ++row) {
+      const int by = static_cast<int>(row % nb_), bz = static_cast<int>(row / nb_);
+      const Eigen::Vector3d c0_C =
+          A * Eigen::Vector3d(0.5 * kBlockEdge - 0.5, (by + 0.5) * kBlockEdge - 0.5, (bz + 0.5) * kBlockEdge - 0.5) +
+          b;
+      double bx_lo = 0, bx_hi = nb_ - 1;
+      for (const HalfSpace& h : frustum) {
+        const double alpha = h.n.dot(c0_C) + h.d + block_radius * h.n.norm(), beta = h.n.dot(row_step);
+        if (std::abs(beta) < 1e-12) {
+          if (alpha < 0) bx_hi = -1;
+        } else if (beta > 0) {
+          bx_lo = std::max(bx_lo, std::ceil(-alpha / beta) - 1);  // one block of slack for rounding
+        } else {
+          bx_hi = std::min(bx_hi, std::floor(-alpha / beta) + 1);
+        }
+      }
+      for (int bx = static_cast<int>(bx_lo); bx <= static_cast<int>(bx_hi); ++bx) {
+        ++my_visited;
+        const Eigen::Vector3d c_C = c0_C + bx * row_step;
+        const Footprint block_fp = footprint(c_C, block_radius);
+        if (!block_fp.visible) continue;
+        const float block_max = block_fp.max_q * unit;
+        ++my_blocks;
+        const int64_t bi = row * nb_ + bx;
+        Voxel* block = &voxels_[static_cast<size_t>(bi) * kBlockVoxels];
+        // Wholly in front of the band: every voxel projects into the image
+        // onto a measured pixel and lies more than v_max before it (the sdf
+        // along its ray is at least the depth difference), so each gets
+        // tsdf = 1: one pass over the block, no projection. Else the same
+        // test on its eight 4³ sub-blocks. Blocks holding the padding go the
+        // general way.
+        const bool interior = block_carving_ && bx > 0 && by > 0 && bz > 0 && bx < nb_ - 1 &&
+                              by < nb_ - 1 && bz < nb_ - 1;
+        int64_t n;
+        if (interior && block_fp.carve) {
+          n = avx2 ? internal::CarveBlockAvx2(f.max_weight, block) : internal::CarveBlockScalar(f.max_weight, block);
+          ++my_carved;
+        } else {
+          uint8_t carved_sub = 0;
+          if (interior && block_fp.inside_image && block_fp.min_q > 0)
+            for (int s = 0; s < 8; ++s) {
+              const Eigen::Vector3d c_sub = c_C + A * Eigen::Vector3d((s & 1) ? 2 : -2, (s & 2) ? 2 : -2,
+                                                                        (s & 4) ? 2 : -2);
+              // Its nearest depth is at most the block's deepest one.
+              if (c_sub.z() + sub_radius + carve_gap > block_max) continue;
+              if (footprint(c_sub, sub_radius).carve) carved_sub |= static_cast<uint8_t>(1 << s);
+            }
+          const float z_cut = block_max + f.trunc;
+          n = avx2 ? internal::IntegrateBlockAvx2(f, bx, by, bz, lo, hi, z_cut, carved_sub, block)
+                   : internal::IntegrateBlockScalar(f, bx, by, bz, lo, hi, z_cut, carved_sub, block);
+        }
+        if (n > 0) {
+          touched_[bi] = 1;
+          // The block is in cache: its kind costs little here (the ray caster's
+          // skipping needs it).
+          kinds_[bi] = static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block) : ClassifyBlock(block));
+        }
+        my_voxels += n;
+      }
+    }
+    blocks_visited += my_visited;
     blocks_updated += my_blocks;
+    blocks_carved += my_carved;
     voxels_updated += my_voxels;
   });
+  stats.blocks_visited = blocks_visited;
   stats.blocks_updated = blocks_updated;
+  stats.blocks_carved = blocks_carved;
   stats.voxels_updated = voxels_updated;
   return stats;
 }

@@ -77,9 +77,15 @@ BlockKind ClassifyBlock(const Voxel* block);
 /// Timings and counts of one Integrate call.
 struct IntegrationStats {
   int64_t blocks_total = 0;
+  int64_t blocks_visited = 0;  ///< blocks in the frustum's rows whose footprint was tested
   int64_t blocks_updated = 0;  ///< blocks that survived frustum/range culling
+  int64_t blocks_carved = 0;   ///< of those, wholly in front of the band: carved without projecting a voxel
   int64_t voxels_updated = 0;
 };
+
+/// The voxel-update code Integrate runs: kAuto takes AVX2 where the CPU has
+/// it, else the plain C++ path; both give the same bits (no FMA in either).
+enum class IntegrationKernel : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2 };
 
 class TsdfVolume {
  public:
@@ -102,6 +108,15 @@ class TsdfVolume {
   /// do. Throws std::invalid_argument on a wrong image type/size, a bad camera
   /// or a non-finite pose.
   IntegrationStats Integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Isometry3& X_WC);
+
+  /// Which voxel-update code Integrate runs (tests and benchmarks compare
+  /// them). Throws std::invalid_argument for kAvx2 on a CPU without AVX2.
+  void set_kernel(IntegrationKernel kernel);
+  IntegrationKernel kernel() const { return kernel_; }
+  /// Whether Integrate carves blocks wholly in front of the band in one pass
+  /// (the same result as projecting their voxels; false projects every
+  /// voxel, for tests and benchmarks).
+  void set_block_carving(bool on) { block_carving_ = on; }
 
   /// Sets every voxel to unknown (w = 0).
   void Reset();
@@ -181,6 +196,8 @@ class TsdfVolume {
   std::vector<uint8_t> touched_;
   std::vector<uint8_t> kinds_;     // BlockKind per block, or kStaleKind
   std::vector<uint16_t> depth_q_;  // per-frame scratch, kept to avoid reallocation
+  IntegrationKernel kernel_ = IntegrationKernel::kAuto;
+  bool block_carving_ = true;
 };
 
 /// A CV_16UC1 depth image in units of depth_unit_m as CV_32FC1 metres.

@@ -1,0 +1,246 @@
+#include "integrate_kernels.h"
+
+#include <algorithm>
+#include <cmath>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define FRONTEL_TSDF_AVX2 1
+#endif
+
+namespace frontel::tsdf::internal {
+namespace {
+
+// x range of block bx inside [lo, hi], local to the block: [begin, end).
+inline void XRange(int bx, int lo, int hi, int* begin, int* end) {
+  *begin = std::max(lo, bx * kBlockEdge) - bx * kBlockEdge;
+  *end = std::min(hi, bx * kBlockEdge + kBlockEdge - 1) - bx * kBlockEdge + 1;
+}
+
+}  // namespace
+
+// The per-voxel arithmetic, written once here and mirrored lane by lane in
+// the AVX2 kernel: p_C of voxel lx of a row is row + lx * A.col(0) (not an
+// accumulated sum), u = fx * x * (1 / z) + cx, the sdf along the voxel's
+// ray (dq * unit - z) * (|p_C| * (1 / z)), |p_C| = sqrt((x² + y²) + z²).
+int64_t IntegrateBlockScalar(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut,
+                             uint8_t carved_sub, Voxel* block) {
+  const int width = f.width;
+  const float fx = f.fx, fy = f.fy, cx = f.cx, cy = f.cy;
+  const float u_hi = f.width - 0.5f, v_hi = f.height - 0.5f;
+  const float trunc = f.trunc, inv_trunc = f.inv_trunc, unit = f.depth_unit_m;
+  const int max_weight = f.max_weight;
+  const uint16_t* depth_q = f.depth_q;
+  const float sx = f.A[0][0], sy = f.A[1][0], sz = f.A[2][0];
+  int x_begin, x_end;
+  XRange(bx, lo, hi, &x_begin, &x_end);
+  const float x0 = static_cast<float>(bx * kBlockEdge);
+  int64_t updated = 0;
+  for (int lz = 0; lz < kBlockEdge; ++lz) {
+    const int z = bz * kBlockEdge + lz;
+    if (z < lo || z > hi) continue;
+    for (int ly = 0; ly < kBlockEdge; ++ly) {
+      const int y = by * kBlockEdge + ly;
+      if (y < lo || y > hi) continue;
+      Voxel* row = block + (lz * kBlockEdge + ly) * kBlockEdge;
+      const float yf = static_cast<float>(y), zf = static_cast<float>(z);
+      const float rx = f.A[0][0] * x0 + f.A[0][1] * yf + f.A[0][2] * zf + f.b[0];
+      const float ry = f.A[1][0] * x0 + f.A[1][1] * yf + f.A[1][2] * zf + f.b[1];
+      const float rz = f.A[2][0] * x0 + f.A[2][1] * yf + f.A[2][2] * zf + f.b[2];
+      const int carved = (carved_sub >> ((ly >= 4 ? 2 : 0) + (lz >= 4 ? 4 : 0))) & 3;  // bit 0: lx < 4, bit 1: lx >= 4
+      for (int lx = x_begin; lx < x_end; ++lx) {
+        if (carved & (lx >= 4 ? 2 : 1)) {
+          row[lx] = FuseVoxel(row[lx], 1.0f, max_weight);
+          ++updated;
+          continue;
+        }
+        const float l = static_cast<float>(lx);
+        const float px = rx + l * sx, py = ry + l * sy, pz = rz + l * sz;
+        if (!(pz > 0.0f && pz < z_cut)) continue;
+        const float inv_z = 1.0f / pz;
+        const float u = fx * px * inv_z + cx, v = fy * py * inv_z + cy;
+        if (!(u >= -0.5f && u < u_hi && v >= -0.5f && v < v_hi)) continue;
+        const uint16_t dq = depth_q[static_cast<int>(v + 0.5f) * width + static_cast<int>(u + 0.5f)];
+        if (dq == 0) continue;
+        const float norm = std::sqrt(px * px + py * py + pz * pz);
+        const float sdf = (static_cast<float>(dq) * unit - pz) * (norm * inv_z);
+        if (sdf <= -trunc) continue;
+        const float tsdf = std::min(1.0f, sdf * inv_trunc);  // (x < 1) ? x : 1, as _mm256_min_ps(x, 1)
+        row[lx] = FuseVoxel(row[lx], tsdf, max_weight);
+        ++updated;
+      }
+    }
+  }
+  return updated;
+}
+
+int64_t CarveBlockScalar(int max_weight, Voxel* block) {
+  for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) block[i] = FuseVoxel(block[i], 1.0f, max_weight);
+  return TsdfVolume::kBlockVoxels;
+}
+
+#ifdef FRONTEL_TSDF_AVX2
+
+bool CpuHasAvx2() {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2;
+}
+
+namespace {
+
+// FuseVoxel on 8 voxels (v in the low, w in the high 16 bits of each lane)
+// where mask is set; the others keep their bits.
+__attribute__((target("avx2"))) inline __m256i Fuse8(__m256i voxels, __m256 tsdf, __m256 mask,
+                                                    __m256i max_weight) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256i v = _mm256_srai_epi32(_mm256_slli_epi32(voxels, 16), 16);
+  const __m256i w = _mm256_srli_epi32(voxels, 16);
+  const __m256 vf = _mm256_cvtepi32_ps(v), wf = _mm256_cvtepi32_ps(w);
+  const __m256 fused = _mm256_div_ps(
+      _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(vf, _mm256_set1_ps(1.0f / kTsdfScale)), wf), tsdf),
+      _mm256_add_ps(wf, one));
+  const __m256 half = _mm256_blendv_ps(_mm256_set1_ps(-0.5f), _mm256_set1_ps(0.5f),
+                                       _mm256_cmp_ps(fused, _mm256_setzero_ps(), _CMP_GE_OQ));
+  const __m256i v_new = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(fused, _mm256_set1_ps(kTsdfScale)), half));
+  const __m256i w_new = _mm256_min_epi32(_mm256_add_epi32(w, _mm256_set1_epi32(1)), max_weight);
+  const __m256i fused_voxels =
+      _mm256_or_si256(_mm256_slli_epi32(w_new, 16), _mm256_and_si256(v_new, _mm256_set1_epi32(0xFFFF)));
+  return _mm256_blendv_epi8(voxels, fused_voxels, _mm256_castps_si256(mask));
+}
+
+}  // namespace
+
+static_assert(sizeof(Voxel) == 4 && kBlockEdge == 8, "a block row is one 256-bit vector");
+
+__attribute__((target("avx2"))) int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo,
+                                                           int hi, float z_cut, uint8_t carved_sub,
+                                                           Voxel* block) {
+  const __m256 fx = _mm256_set1_ps(f.fx), fy = _mm256_set1_ps(f.fy);
+  const __m256 cx = _mm256_set1_ps(f.cx), cy = _mm256_set1_ps(f.cy);
+  const __m256 u_lo = _mm256_set1_ps(-0.5f), u_hi = _mm256_set1_ps(f.width - 0.5f),
+               v_hi = _mm256_set1_ps(f.height - 0.5f), half = _mm256_set1_ps(0.5f);
+  const __m256 neg_trunc = _mm256_set1_ps(-f.trunc), inv_trunc = _mm256_set1_ps(f.inv_trunc);
+  const __m256 unit = _mm256_set1_ps(f.depth_unit_m), one = _mm256_set1_ps(1.0f);
+  const __m256 zero = _mm256_setzero_ps(), zcut = _mm256_set1_ps(z_cut);
+  const __m256i width = _mm256_set1_epi32(f.width);
+  const __m256i max_weight = _mm256_set1_epi32(f.max_weight);
+  const __m256 sx = _mm256_set1_ps(f.A[0][0]), sy = _mm256_set1_ps(f.A[1][0]), sz = _mm256_set1_ps(f.A[2][0]);
+  const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
+  int x_begin, x_end;
+  XRange(bx, lo, hi, &x_begin, &x_end);
+  const __m256i lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256 x_mask = _mm256_castsi256_ps(
+      _mm256_and_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x_end), lane_i),
+                       _mm256_cmpgt_epi32(lane_i, _mm256_set1_epi32(x_begin - 1))));
+  const float x0 = static_cast<float>(bx * kBlockEdge);
+  // Lanes of a row in carved sub-blocks, by the row's two carved bits.
+  const __m256 carved_lanes[4] = {
+      _mm256_setzero_ps(), _mm256_castsi256_ps(_mm256_setr_epi32(-1, -1, -1, -1, 0, 0, 0, 0)),
+      _mm256_castsi256_ps(_mm256_setr_epi32(0, 0, 0, 0, -1, -1, -1, -1)),
+      _mm256_castsi256_ps(_mm256_set1_epi32(-1))};
+  int64_t updated = 0;
+  for (int lz = 0; lz < kBlockEdge; ++lz) {
+    const int z = bz * kBlockEdge + lz;
+    if (z < lo || z > hi) continue;
+    for (int ly = 0; ly < kBlockEdge; ++ly) {
+      const int y = by * kBlockEdge + ly;
+      if (y < lo || y > hi) continue;
+      Voxel* row = block + (lz * kBlockEdge + ly) * kBlockEdge;
+      __m256i* row_vec = reinterpret_cast<__m256i*>(row);
+      const int carved_bits = (carved_sub >> ((ly >= 4 ? 2 : 0) + (lz >= 4 ? 4 : 0))) & 3;
+      const __m256 carved = _mm256_and_ps(carved_lanes[carved_bits], x_mask);
+      if (carved_bits == 3) {  // the whole row: no projection
+        _mm256_storeu_si256(row_vec, Fuse8(_mm256_loadu_si256(row_vec), one, carved, max_weight));
+        updated += __builtin_popcount(_mm256_movemask_ps(carved));
+        continue;
+      }
+      const float yf = static_cast<float>(y), zf = static_cast<float>(z);
+      const float rx = f.A[0][0] * x0 + f.A[0][1] * yf + f.A[0][2] * zf + f.b[0];
+      const float ry = f.A[1][0] * x0 + f.A[1][1] * yf + f.A[1][2] * zf + f.b[1];
+      const float rz = f.A[2][0] * x0 + f.A[2][1] * yf + f.A[2][2] * zf + f.b[2];
+      const __m256 px = _mm256_add_ps(_mm256_set1_ps(rx), _mm256_mul_ps(lanes, sx));
+      const __m256 py = _mm256_add_ps(_mm256_set1_ps(ry), _mm256_mul_ps(lanes, sy));
+      const __m256 pz = _mm256_add_ps(_mm256_set1_ps(rz), _mm256_mul_ps(lanes, sz));
+      __m256 mask = _mm256_andnot_ps(carved, _mm256_and_ps(x_mask, _mm256_and_ps(_mm256_cmp_ps(pz, zero, _CMP_GT_OQ),
+                                                                          _mm256_cmp_ps(pz, zcut, _CMP_LT_OQ))));
+      if (_mm256_testz_ps(mask, mask) && carved_bits == 0) continue;
+      const __m256 inv_z = _mm256_div_ps(one, pz);
+      const __m256 u = _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fx, px), inv_z), cx);
+      const __m256 v = _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fy, py), inv_z), cy);
+      mask = _mm256_and_ps(mask, _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(u, u_lo, _CMP_GE_OQ),
+                                                             _mm256_cmp_ps(u, u_hi, _CMP_LT_OQ)),
+                                               _mm256_and_ps(_mm256_cmp_ps(v, u_lo, _CMP_GE_OQ),
+                                                             _mm256_cmp_ps(v, v_hi, _CMP_LT_OQ))));
+      if (_mm256_testz_ps(mask, mask) && carved_bits == 0) continue;
+      const __m256i iu = _mm256_cvttps_epi32(_mm256_add_ps(u, half));
+      const __m256i iv = _mm256_cvttps_epi32(_mm256_add_ps(v, half));
+      const __m256i index = _mm256_add_epi32(_mm256_mullo_epi32(iv, width), iu);
+      // Eight scalar loads: on the AMD cores this runs on they beat
+      // vpgatherdd. Lanes outside the image read pixel 0 and stay masked.
+      alignas(32) int32_t at[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_and_si256(index, _mm256_castps_si256(mask)));
+      const uint16_t* dp = f.depth_q;
+      const __m256i dq = _mm256_setr_epi32(dp[at[0]], dp[at[1]], dp[at[2]], dp[at[3]], dp[at[4]], dp[at[5]],
+                                           dp[at[6]], dp[at[7]]);
+      mask = _mm256_and_ps(mask, _mm256_castsi256_ps(_mm256_xor_si256(
+                                     _mm256_cmpeq_epi32(dq, _mm256_setzero_si256()), _mm256_set1_epi32(-1))));
+      const __m256 norm = _mm256_sqrt_ps(
+          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(px, px), _mm256_mul_ps(py, py)), _mm256_mul_ps(pz, pz)));
+      const __m256 sdf = _mm256_mul_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(dq), unit), pz),
+                                       _mm256_mul_ps(norm, inv_z));
+      mask = _mm256_and_ps(mask, _mm256_cmp_ps(sdf, neg_trunc, _CMP_NLE_UQ));
+      // The carved lanes join with tsdf = 1.
+      const __m256 tsdf = _mm256_blendv_ps(_mm256_min_ps(_mm256_mul_ps(sdf, inv_trunc), one), one, carved);
+      mask = _mm256_or_ps(mask, carved);
+      const int bits = _mm256_movemask_ps(mask);
+      if (bits == 0) continue;
+      _mm256_storeu_si256(row_vec, Fuse8(_mm256_loadu_si256(row_vec), tsdf, mask, max_weight));
+      updated += __builtin_popcount(bits);
+    }
+  }
+  return updated;
+}
+
+__attribute__((target("avx2"))) int64_t CarveBlockAvx2(int max_weight, Voxel* block) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+  const __m256i cap = _mm256_set1_epi32(max_weight);
+  __m256i* rows = reinterpret_cast<__m256i*>(block);
+  for (int r = 0; r < kBlockEdge * kBlockEdge; ++r)
+    _mm256_storeu_si256(rows + r, Fuse8(_mm256_loadu_si256(rows + r), one, all, cap));
+  return TsdfVolume::kBlockVoxels;
+}
+
+__attribute__((target("avx2"))) BlockKind ClassifyBlockAvx2(const Voxel* block) {
+  // Per lane: unknown (w == 0), occupied (w > 0, v < 0), empty (w > 0, v >= 0).
+  const __m256i zero = _mm256_setzero_si256();
+  __m256i unknown = zero, occupied = zero, empty = zero;
+  const __m256i* rows = reinterpret_cast<const __m256i*>(block);
+  for (int r = 0; r < kBlockEdge * kBlockEdge; ++r) {
+    const __m256i voxels = _mm256_loadu_si256(rows + r);
+    const __m256i w0 = _mm256_cmpeq_epi32(_mm256_srli_epi32(voxels, 16), zero);
+    const __m256i neg = _mm256_srai_epi32(_mm256_slli_epi32(voxels, 16), 31);  // v < 0
+    unknown = _mm256_or_si256(unknown, w0);
+    occupied = _mm256_or_si256(occupied, _mm256_andnot_si256(w0, neg));
+    empty = _mm256_or_si256(empty, _mm256_andnot_si256(w0, _mm256_andnot_si256(neg, _mm256_set1_epi32(-1))));
+  }
+  const bool any_unknown = !_mm256_testz_si256(unknown, unknown);
+  const bool any_occupied = !_mm256_testz_si256(occupied, occupied);
+  const bool any_empty = !_mm256_testz_si256(empty, empty);
+  if (any_occupied || (any_unknown && any_empty)) return BlockKind::kMixed;
+  return any_unknown ? BlockKind::kUnknown : BlockKind::kEmpty;
+}
+
+#else  // no AVX2 on this target: the plain kernels run
+
+bool CpuHasAvx2() { return false; }
+int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut,
+                           uint8_t carved_sub, Voxel* block) {
+  return IntegrateBlockScalar(f, bx, by, bz, lo, hi, z_cut, carved_sub, block);
+}
+int64_t CarveBlockAvx2(int max_weight, Voxel* block) { return CarveBlockScalar(max_weight, block); }
+BlockKind ClassifyBlockAvx2(const Voxel* block) { return ClassifyBlock(block); }
+
+#endif
+
+}  // namespace frontel::tsdf::internal

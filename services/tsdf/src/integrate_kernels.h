@@ -1,0 +1,61 @@
+#pragma once
+// The voxel updates of TsdfVolume::Integrate, one block at a time, twice:
+// plain C++ (any CPU) and AVX2 (8 voxels, one block row, per instruction),
+// with the same IEEE operations in the same order, so both give the same
+// bits. No FMA in either: the AVX2 functions are compiled for "avx2" only,
+// and tsdf_volume.cc / integrate_kernels.cc with -ffp-contract=off.
+
+#include <cstdint>
+
+#include "frontel/tsdf/tsdf_volume.h"
+
+namespace frontel::tsdf::internal {
+
+/// What one frame's integration needs, by value so the hot loop keeps it in
+/// registers (captures by reference get reloaded after every voxel store).
+struct Frame {
+  const uint16_t* depth_q;  // depth in units of depth_unit_m, 0: none; one more element readable
+  float depth_unit_m;
+  int width, height;
+  float fx, fy, cx, cy;
+  float trunc, inv_trunc;
+  int max_weight;
+  // p_C = A (x, y, z) + b for local voxel indices (row-major A).
+  float A[3][3];
+  float b[3];
+};
+
+/// Fuses the voxels of block (bx, by, bz) whose global indices x, y, z lie
+/// in [lo, hi] (the one-voxel padding stays). Voxels at z_C >= z_cut (the
+/// deepest depth under the block plus v_max) cannot change. Bit
+/// (sx + 2 sy + 4 sz) of carved_sub marks the 4³ sub-block (sx, sy, sz) as
+/// wholly in front of the band: its voxels get tsdf = 1 without being
+/// projected (only for blocks clear of the padding). Returns the number updated.
+int64_t IntegrateBlockScalar(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut,
+                             uint8_t carved_sub, Voxel* block);
+int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut,
+                           uint8_t carved_sub, Voxel* block);
+
+/// The update of every voxel of a block wholly in front of the truncation
+/// band (each would get tsdf = 1 from its own ray): the same fused value as
+/// IntegrateBlock* without projecting a voxel. Returns kBlockVoxels.
+int64_t CarveBlockScalar(int max_weight, Voxel* block);
+int64_t CarveBlockAvx2(int max_weight, Voxel* block);
+
+/// ClassifyBlock, AVX2.
+BlockKind ClassifyBlockAvx2(const Voxel* block);
+
+/// True where the CPU runs the AVX2 kernels.
+bool CpuHasAvx2();
+
+/// The fused value of one voxel observed with tsdf (both kernels' formula).
+inline Voxel FuseVoxel(Voxel voxel, float tsdf, int max_weight) {
+  const float w = voxel.w;
+  const float fused = (voxel.v * (1.0f / kTsdfScale) * w + tsdf) / (w + 1.0f);
+  // Round half away from zero without a libm call in the hot loop.
+  voxel.v = static_cast<int16_t>(static_cast<int32_t>(fused * kTsdfScale + (fused >= 0.0f ? 0.5f : -0.5f)));
+  voxel.w = static_cast<uint16_t>(voxel.w + 1 < max_weight ? voxel.w + 1 : max_weight);
+  return voxel;
+}
+
+}  // namespace frontel::tsdf::internal
