@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -358,8 +359,11 @@ TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
   TsdfVolume original(TestParams(), kOrigin);
   original.Integrate(SphereDepth(camera, CameraAt(kEye), Eigen::Vector3d(0, 0, 0.4), 0.2), camera,
                      CameraAt(kEye));
-  // Whole blocks (fast path) and an odd offset (per voxel).
-  for (const Eigen::Vector3i& d : {Eigen::Vector3i(16, -8, 24), Eigen::Vector3i(5, -3, 11)}) {
+  // Whole blocks (in place: towards +z, towards -z, within z slabs) and an
+  // odd offset (per voxel).
+  for (const Eigen::Vector3i& d :
+       {Eigen::Vector3i(16, -8, 24), Eigen::Vector3i(-24, 8, -16), Eigen::Vector3i(8, -16, 0),
+        Eigen::Vector3i(0, 0, -8), Eigen::Vector3i(-8, 0, 0), Eigen::Vector3i(5, -3, 11)}) {
     TsdfVolume moved = original;
     moved.Move(kOrigin + d);
     int64_t compared = 0;
@@ -376,6 +380,16 @@ TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
           }
         }
     EXPECT_GT(compared, 2000);  // the sphere's front and the space before it
+    const int nb = moved.blocks_per_edge();
+    for (int bz = 0; bz < nb; ++bz)
+      for (int by = 0; by < nb; ++by)
+        for (int bx = 0; bx < nb; ++bx) {
+          const Voxel* block = moved.block_data(bx, by, bz);
+          ASSERT_EQ(moved.block_kind(bx, by, bz), ClassifyBlock(block)) << d.transpose();
+          const bool observed =
+              std::any_of(block, block + TsdfVolume::kBlockVoxels, [](const Voxel& v) { return v.w > 0; });
+          if (observed) ASSERT_TRUE(moved.BlockTouched(bx, by, bz)) << d.transpose();
+        }
   }
 }
 

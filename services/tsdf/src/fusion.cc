@@ -1,5 +1,7 @@
 #include "frontel/tsdf/fusion.h"
 
+#include "parallel.h"
+
 #include <array>
 #include <chrono>
 #include <algorithm>
@@ -93,29 +95,42 @@ ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   const Eigen::Vector3i old_origin = volume_.origin_k();
   const Eigen::Vector3i new_origin = OriginFor(target_W);
   // Out: what leaves the volume goes to the point cloud or to Ω, block by
-  // block; a block of one weight goes to Ω in a single call.
+  // block; a block of one weight goes to Ω in a single call. Threads scan
+  // z slabs of blocks into their own lists; the shared maps take them after.
   const int nb = volume_.blocks_per_edge();
-  for (int bz = 0; bz < nb; ++bz)
-    for (int by = 0; by < nb; ++by)
-      for (int bx = 0; bx < nb; ++bx) {
-        const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
-        const Eigen::Vector3i k0 = old_origin + b0, k1 = k0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
-        if (InBox(k0, new_origin, n) && InBox(k1, new_origin, n)) continue;  // stays
-        if (!volume_.BlockTouched(bx, by, bz)) continue;                     // all unknown
-        // Origins are multiples of kBlockEdge, so a block is wholly in or out.
-        std::array<uint16_t, EmptyOctree::kBrickVoxels> weights{};
-        for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
-          const Eigen::Vector3i local = b0 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
-          const Voxel& voxel = volume_.at(local.x(), local.y(), local.z());
-          if (voxel.w == 0) continue;
-          if (voxel.v < kEmptyV) {
-            cloud_[Key(old_origin + local)] = voxel;
-          } else {
-            weights[i] = voxel.w;
+  struct Leaving {
+    std::vector<std::pair<uint64_t, Voxel>> cloud;
+    std::vector<std::pair<Eigen::Vector3i, std::array<uint16_t, EmptyOctree::kBrickVoxels>>> bricks;
+  };
+  std::vector<Leaving> leaving(static_cast<size_t>(volume_.threads()));
+  internal::ParallelFor(nb, 1, volume_.threads(), [&](int64_t z0, int64_t z1, int worker) {
+    Leaving& out = leaving[worker];
+    for (int bz = static_cast<int>(z0); bz < z1; ++bz)
+      for (int by = 0; by < nb; ++by)
+        for (int bx = 0; bx < nb; ++bx) {
+          const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
+          const Eigen::Vector3i k0 = old_origin + b0, k1 = k0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
+          if (InBox(k0, new_origin, n) && InBox(k1, new_origin, n)) continue;  // stays
+          if (!volume_.BlockTouched(bx, by, bz)) continue;                     // all unknown
+          // Origins are multiples of kBlockEdge, so a block is wholly in or out.
+          std::array<uint16_t, EmptyOctree::kBrickVoxels> weights{};
+          const Voxel* block = volume_.block_data(bx, by, bz);
+          for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+            const Voxel& voxel = block[i];  // x-fastest, as Ω's bricks
+            if (voxel.w == 0) continue;
+            if (voxel.v < kEmptyV) {
+              out.cloud.emplace_back(Key(k0 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)), voxel);
+            } else {
+              weights[i] = voxel.w;
+            }
           }
+          out.bricks.emplace_back(k0, weights);
         }
-        omega_.SetBrick(k0, weights);
-      }
+  });
+  for (const Leaving& out : leaving) {
+    for (const auto& [key, voxel] : out.cloud) cloud_[key] = voxel;
+    for (const auto& [k0, weights] : out.bricks) omega_.SetBrick(k0, weights);
+  }
   volume_.Move(new_origin);
   // In: the new region from the point cloud and Ω, which give it up.
   const Eigen::Vector3i new_hi = new_origin + Eigen::Vector3i::Constant(n - 1);

@@ -135,27 +135,54 @@ void TsdfVolume::UpdateBlockKinds() {
 void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
   const Eigen::Vector3i d = origin_k - origin_k_;
   if (d.isZero()) return;
+  const bool block_aligned = (d.array().unaryExpr([](int v) { return v % kBlockEdge; }) == 0).all();
+  if ((d.array().abs() < n_).all() && block_aligned) {
+    // Whole blocks move in place, one contiguous copy each (no second
+    // volume): block b takes block b + db, so on every axis blocks are
+    // visited towards the shift and a source is read before it is
+    // overwritten. Threads take rows of a z slab when the slabs depend on
+    // each other (db.z != 0: a slab reads the next one, which is still
+    // intact), else whole slabs (each reads only itself).
+    const Eigen::Vector3i db = d / kBlockEdge;
+    auto order = [&](int i, int delta) { return delta > 0 ? i : nb_ - 1 - i; };
+    auto move_row = [&](int bz, int by) {
+      for (int i = 0; i < nb_; ++i) {
+        const int bx = order(i, db.x());
+        const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+        const Eigen::Vector3i o(bx + db.x(), by + db.y(), bz + db.z());
+        if ((o.array() < 0).any() || (o.array() >= nb_).any()) {
+          std::fill_n(&voxels_[to * kBlockVoxels], kBlockVoxels, Voxel{});
+          touched_[to] = 0;
+          kinds_[to] = static_cast<uint8_t>(BlockKind::kUnknown);
+          continue;
+        }
+        const size_t from = (static_cast<size_t>(o.z()) * nb_ + o.y()) * nb_ + o.x();
+        std::copy_n(&voxels_[from * kBlockVoxels], kBlockVoxels, &voxels_[to * kBlockVoxels]);
+        touched_[to] = touched_[from];
+        kinds_[to] = kinds_[from];
+      }
+    };
+    if (db.z() != 0) {
+      for (int i = 0; i < nb_; ++i) {
+        const int bz = order(i, db.z());
+        internal::ParallelFor(nb_, 4, threads_, [&](int64_t y0, int64_t y1, int) {
+          for (int64_t by = y0; by < y1; ++by) move_row(bz, static_cast<int>(by));
+        });
+      }
+    } else {
+      internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
+        for (int64_t bz = z0; bz < z1; ++bz)
+          for (int i = 0; i < nb_; ++i) move_row(static_cast<int>(bz), order(i, db.y()));
+      });
+    }
+    origin_k_ = origin_k;
+    UpdateBlockKinds();
+    return;
+  }
   std::vector<Voxel> moved(voxels_.size());
   std::vector<uint8_t> touched(touched_.size(), 0);
   std::vector<uint8_t> kinds(kinds_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
-  const bool block_aligned = (d.array().unaryExpr([](int v) { return v % kBlockEdge; }) == 0).all();
-  if ((d.array().abs() < n_).all() && block_aligned) {
-    // Whole blocks move: one contiguous copy each, touched flags with them.
-    const Eigen::Vector3i db = d / kBlockEdge;
-    internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
-      for (int bz = static_cast<int>(z0); bz < z1; ++bz)
-        for (int by = 0; by < nb_; ++by)
-          for (int bx = 0; bx < nb_; ++bx) {
-            const Eigen::Vector3i o(bx + db.x(), by + db.y(), bz + db.z());
-            if ((o.array() < 0).any() || (o.array() >= nb_).any()) continue;
-            const size_t from = (static_cast<size_t>(o.z()) * nb_ + o.y()) * nb_ + o.x();
-            const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-            std::copy_n(&voxels_[from * kBlockVoxels], kBlockVoxels, &moved[to * kBlockVoxels]);
-            touched[to] = touched_[from];
-            kinds[to] = kinds_[from];
-          }
-    });
-  } else if ((d.array().abs() < n_).all()) {
+  if ((d.array().abs() < n_).all()) {
     internal::ParallelFor(n_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
       for (int z = static_cast<int>(z0); z < z1; ++z) {
         const int oz = z + d.z();
