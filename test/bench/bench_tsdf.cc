@@ -38,6 +38,7 @@
 #include <cstring>
 #include <cstdlib>
 #include <ctime>
+#include <unistd.h>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -486,7 +487,9 @@ int Run(int argc, char** argv) {
        << dataset.camera.height << "],\n  \"volume_edge_m\": " << kVolumeEdgeM
        << ",\n  \"truncation_m\": " << kTruncationM
        << ",\n  \"threads\": " << threads << ",\n  \"threads_note\": \"frontel VolumeParams::threads, Open3D "
-          "omp_set_num_threads and tbb::global_control all set to this\",\n  \"records\": [\n";
+          "omp_set_num_threads and tbb::global_control all set to this\",\n  \"omp_wait_policy\": \""
+       << std::getenv("OMP_WAIT_POLICY") << "\",\n  \"passes\": \"pass 0 cold (fresh volumes), then " << repeat
+       << " timed pass(es) over the same frames into the same volumes; the best timed pass counts\",\n  \"records\": [\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const Record& r = records[i];
     json << "    {\"name\": \"" << r.name << "\", \"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m
@@ -514,6 +517,7 @@ int Run(int argc, char** argv) {
          << shift_ms << ", \"extraction_ms\": " << shift_extraction_ms
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
+         << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
   }
   if (with_shift && with_raycast) {
@@ -584,6 +588,16 @@ int Run(int argc, char** argv) {
 }  // namespace frontel::tsdf
 
 int main(int argc, char** argv) {
+  // Open3D's OpenMP threads spin while they wait; on a machine shared with
+  // other work that spinning starves them (measured: VoxelBlockGrid 3x
+  // slower at load 8). Passive waiting gives Open3D its best here: set it
+  // before libgomp starts, by running again with it.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);
+    std::cerr << "bench_tsdf: cannot re-execute itself with OMP_WAIT_POLICY=passive\n";
+    return 2;
+  }
   try {
     return frontel::tsdf::Run(argc, argv);
   } catch (const std::exception& error) {
