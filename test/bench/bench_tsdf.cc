@@ -19,7 +19,8 @@
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
 //   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
-//                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0] [--stride K] [--views N]
+//                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0]
+//                        [--stride K] [--views N]
 //
 // A plain program (not Google Benchmark) because the record is ours: it takes
 // --benchmark_out=FILE as the frontel script passes it and writes
@@ -33,12 +34,12 @@
 // per repeat each frame goes through the four integrators in turn, so they
 // see the same machine load; the best repeat of each counts.
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
-#include <unistd.h>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -47,12 +48,12 @@
 #include <vector>
 
 #include <omp.h>
+#include <oneapi/tbb/global_control.h>
 #include <open3d/core/EigenConverter.h>
 #include <open3d/core/Tensor.h>
 #include <open3d/pipelines/integration/ScalableTSDFVolume.h>
 #include <open3d/t/geometry/Image.h>
 #include <open3d/t/geometry/VoxelBlockGrid.h>
-#include <oneapi/tbb/global_control.h>
 
 #include "../tsdf/open3d_reference.h"
 #include "frontel/common/cli.h"
@@ -81,7 +82,6 @@ constexpr int kLatitudes = 10, kLongitudes = 12, kRolls = 8;
 constexpr double kViewRadiusM = 0.8;
 constexpr double kPoiRadiusM = 0.2;
 constexpr double kMaxPolarRad = 67.5 * M_PI / 180;  // the cap of the sphere facing the first camera
-
 
 // Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
 std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
@@ -139,8 +139,8 @@ struct Record {
   int64_t blocks_updated_per_frame = 0;
   int64_t blocks_carved_per_frame = 0;
   int64_t blocks_visited_per_frame = 0;
-  double frontel_cpu_ms = 0;        // CPU time (all threads) per frame, timed passes
-  int64_t vbg_blocks = 0;          // blocks the VoxelBlockGrid holds at the end
+  double frontel_cpu_ms = 0;         // CPU time (all threads) per frame, timed passes
+  int64_t vbg_blocks = 0;            // blocks the VoxelBlockGrid holds at the end
   double cold_ms[4] = {0, 0, 0, 0};  // pass 0 (fresh volumes): frontel, vbg, scalable, uniform
 };
 
@@ -212,8 +212,8 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
 
   // Open3D's inputs, prepared before timing.
   const auto intrinsic = test::Open3dIntrinsic(camera);
-  const core::Tensor intrinsic_t = core::Tensor::Init<double>(
-      {{camera.fx, 0, camera.cx}, {0, camera.fy, camera.cy}, {0, 0, 1}});
+  const core::Tensor intrinsic_t =
+      core::Tensor::Init<double>({{camera.fx, 0, camera.cx}, {0, camera.fy, camera.cy}, {0, 0, 1}});
   std::vector<std::shared_ptr<open3d::geometry::RGBDImage>> rgbd_full, rgbd_masked;
   std::vector<open3d::t::geometry::Image> depth_t;
   std::vector<core::Tensor> extrinsic_t;
@@ -223,7 +223,8 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
       rgbd_full.push_back(test::Open3dRgbd(frames.depth_mm[i], kMaxDepthM));
       rgbd_masked.push_back(test::Open3dRgbd(masked, kMaxDepthM));
       depth_t.push_back(Open3dTensorDepth(masked));
-      extrinsic_t.push_back(core::eigen_converter::EigenMatrixToTensor(test::Open3dExtrinsic(frames.poses[i])));
+      extrinsic_t.push_back(
+          core::eigen_converter::EigenMatrixToTensor(test::Open3dExtrinsic(frames.poses[i])));
     }
   // VoxelBlockGrid's truncation is in voxels.
   const float trunc_voxels = static_cast<float>(setup.truncation_m / setup.voxel_m);
@@ -248,8 +249,9 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
       scalable = std::make_unique<integration::ScalableTSDFVolume>(setup.voxel_m, setup.truncation_m,
                                                                    integration::TSDFVolumeColorType::NoColor);
     if (with_open3d && o3d.uniform)
-      uniform = std::make_unique<integration::UniformTSDFVolume>(
-          edge_m, setup.resolution, setup.truncation_m, integration::TSDFVolumeColorType::NoColor, setup.origin_W);
+      uniform = std::make_unique<integration::UniformTSDFVolume>(edge_m, setup.resolution, setup.truncation_m,
+                                                                 integration::TSDFVolumeColorType::NoColor,
+                                                                 setup.origin_W);
   }
   for (int r = 0; r <= repeat; ++r) {
     int64_t updated = 0, blocks = 0, carved = 0, visited = 0;
@@ -269,11 +271,12 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
       const auto t2 = Clock::now();
       if (o3d.vbg) {
         const core::Tensor coords = vbg->GetUniqueBlockCoordinates(depth_t[i], intrinsic_t, extrinsic_t[i],
-                                                                    1000.0f, kMaxDepthM, trunc_voxels);
+                                                                   1000.0f, kMaxDepthM, trunc_voxels);
         vbg->Integrate(coords, depth_t[i], intrinsic_t, extrinsic_t[i], 1000.0f, kMaxDepthM, trunc_voxels);
       }
       const auto t3 = Clock::now();
-      if (o3d.scalable) scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      if (o3d.scalable)
+        scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
       const auto t4 = Clock::now();
       if (o3d.uniform) uniform->Integrate(*rgbd_full[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
       const auto t5 = Clock::now();
@@ -308,28 +311,31 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
   std::cerr << "bench_tsdf " << setup.name << " " << setup.resolution << "^3 x " << 1000 * setup.voxel_m
             << " mm: frontel " << best[0] << " ms/frame (CPU " << record.frontel_cpu_ms << " ms)";
   if (with_open3d)
-    std::cerr << ", Open3D VoxelBlockGrid " << best[1] << " (" << best[1] / best[0] << "x), Scalable " << best[2]
-              << " (" << best[2] / best[0] << "x), Uniform " << best[3] << " (" << best[3] / best[0] << "x)";
+    std::cerr << ", Open3D VoxelBlockGrid " << best[1] << " (" << best[1] / best[0] << "x), Scalable "
+              << best[2] << " (" << best[2] / best[0] << "x), Uniform " << best[3] << " ("
+              << best[3] / best[0] << "x)";
   std::cerr << "; " << record.voxels_updated_per_frame << " voxels, " << record.blocks_updated_per_frame
             << " blocks per frame (" << record.blocks_carved_per_frame << " carved whole, "
             << record.blocks_visited_per_frame << " looked at); cold pass " << record.cold_ms[0] << " / "
-            << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3] << " ms; VBG holds "
-            << record.vbg_blocks << " blocks; extraction " << record.extract_ms << " ms (" << record.surfels << " surfels, "
-            << record.frontels << " frontels)\n";
+            << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3]
+            << " ms; VBG holds " << record.vbg_blocks << " blocks; extraction " << record.extract_ms
+            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
   return record;
 }
 
 int Run(int argc, char** argv) {
   CommandLine args(argc, argv, 1, {});
   const std::string out_path = args.String("benchmark_out", "");
-  if (args.String("benchmark_out_format", "json") != "json") throw std::invalid_argument("bench_tsdf writes json only");
+  if (args.String("benchmark_out_format", "json") != "json")
+    throw std::invalid_argument("bench_tsdf writes json only");
   int frames = static_cast<int>(args.Int("frames", 40));
   const int repeat = static_cast<int>(args.Int("repeat", 1));
-  const bool with_shift = args.Int("shift", 1) != 0;    // --shift 0 skips the shift record
+  const bool with_shift = args.Int("shift", 1) != 0;      // --shift 0 skips the shift record
   const bool with_raycast = args.Int("raycast", 1) != 0;  // --raycast 0 skips RCV/RCP scoring
-  const bool with_open3d = args.Int("open3d", 1) != 0;  // --open3d 0 times ours alone (profiling)
-  const bool with_paper = args.Int("paper", 1) != 0;    // --paper 0 skips the 512³ x 2.9 mm record
-  const int threads = static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
+  const bool with_open3d = args.Int("open3d", 1) != 0;    // --open3d 0 times ours alone (profiling)
+  const bool with_paper = args.Int("paper", 1) != 0;      // --paper 0 skips the 512³ x 2.9 mm record
+  const int threads =
+      static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
   const int views = static_cast<int>(args.Int("views", kLatitudes * kLongitudes * kRolls));
   std::string data_dir = args.String("data", "");
@@ -429,55 +435,55 @@ int Run(int argc, char** argv) {
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
     if (with_raycast) {
-    // RCV/RCP: a POI on the surface at the centre of the first frame, made
-    // unknown (POI_INIT); its candidate views scored on the volume shifted
-    // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
-    // both RCP and RCV.
-    // The surface pixel nearest the image centre whose depth lies inside
-    // the volume the first frame was fused into; else that volume's centre.
-    const cv::Mat& d0 = depth_m[0];
-    poi_W = poses[0] * Eigen::Vector3d(0, 0, E / 2);
-    double best = 1e30;
-    for (int v = 0; v < d0.rows; ++v)
-      for (int u = 0; u < d0.cols; ++u) {
-        const float z = d0.at<float>(v, u);
-        const double r2 =
-            (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
-        if (z > 0.7 && z < E - 0.25 && r2 < best) {
-          best = r2;
-          poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
+      // RCV/RCP: a POI on the surface at the centre of the first frame, made
+      // unknown (POI_INIT); its candidate views scored on the volume shifted
+      // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
+      // both RCP and RCV.
+      // The surface pixel nearest the image centre whose depth lies inside
+      // the volume the first frame was fused into; else that volume's centre.
+      const cv::Mat& d0 = depth_m[0];
+      poi_W = poses[0] * Eigen::Vector3d(0, 0, E / 2);
+      double best = 1e30;
+      for (int v = 0; v < d0.rows; ++v)
+        for (int u = 0; u < d0.cols; ++u) {
+          const float z = d0.at<float>(v, u);
+          const double r2 =
+              (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
+          if (z > 0.7 && z < E - 0.25 && r2 < best) {
+            best = r2;
+            poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
+          }
         }
+      fusion.InitPois({{poi_W, kPoiRadiusM}});
+      const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
+      view_count = static_cast<int>(candidates.size());
+      for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
+        RayCastParams rc;
+        rc.ray_stride = k;
+        RayCastTimings timings;
+        RayCastRecord record;
+        record.stride = k;
+        const double cpu0 = ProcessCpuS();
+        record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
+        record.cpu_s = ProcessCpuS() - cpu0;
+        record.shift_s = timings.shift_s;
+        record.raycast_s = timings.raycast_s;
+        std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"
+                  << camera.height << " stride " << k << ": shift " << record.shift_s << " s, ray cast "
+                  << record.raycast_s << " s (" << 1000 * record.raycast_s / candidates.size()
+                  << " ms/view), CPU " << record.cpu_s << " s\n";
+        int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
+        for (const RayCastScore& score : record.scores) {
+          steps += score.voxel_steps;
+          leaps += score.leaps;
+          rays += score.rays;
+          frontier += score.frontier_pixels;
+        }
+        std::cerr << "  per ray: " << static_cast<double>(steps) / rays << " voxel steps, "
+                  << static_cast<double>(leaps) / rays << " leaps; frontier pixels "
+                  << static_cast<double>(frontier) / record.scores.size() << " per view\n";
+        ray_casts.push_back(std::move(record));
       }
-    fusion.InitPois({{poi_W, kPoiRadiusM}});
-    const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
-    view_count = static_cast<int>(candidates.size());
-    for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
-      RayCastParams rc;
-      rc.ray_stride = k;
-      RayCastTimings timings;
-      RayCastRecord record;
-      record.stride = k;
-      const double cpu0 = ProcessCpuS();
-      record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
-      record.cpu_s = ProcessCpuS() - cpu0;
-      record.shift_s = timings.shift_s;
-      record.raycast_s = timings.raycast_s;
-      std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"
-                << camera.height << " stride " << k << ": shift " << record.shift_s << " s, ray cast "
-                << record.raycast_s << " s (" << 1000 * record.raycast_s / candidates.size()
-                << " ms/view), CPU " << record.cpu_s << " s\n";
-      int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
-      for (const RayCastScore& score : record.scores) {
-        steps += score.voxel_steps;
-        leaps += score.leaps;
-        rays += score.rays;
-        frontier += score.frontier_pixels;
-      }
-      std::cerr << "  per ray: " << static_cast<double>(steps) / rays << " voxel steps, "
-                << static_cast<double>(leaps) / rays << " leaps; frontier pixels "
-                << static_cast<double>(frontier) / record.scores.size() << " per view\n";
-      ray_casts.push_back(std::move(record));
-    }
     }
   }
 
@@ -485,16 +491,19 @@ int Run(int argc, char** argv) {
   json << "{\n  \"benchmark\": \"tsdf\",\n  \"machine\": \"" << Escape(machine) << "\",\n"
        << "  \"dataset\": \"" << Escape(data_dir) << "\",\n  \"image\": [" << dataset.camera.width << ", "
        << dataset.camera.height << "],\n  \"volume_edge_m\": " << kVolumeEdgeM
-       << ",\n  \"truncation_m\": " << kTruncationM
-       << ",\n  \"threads\": " << threads << ",\n  \"threads_note\": \"frontel VolumeParams::threads, Open3D "
+       << ",\n  \"truncation_m\": " << kTruncationM << ",\n  \"threads\": " << threads
+       << ",\n  \"threads_note\": \"frontel VolumeParams::threads, Open3D "
           "omp_set_num_threads and tbb::global_control all set to this\",\n  \"omp_wait_policy\": \""
-       << std::getenv("OMP_WAIT_POLICY") << "\",\n  \"passes\": \"pass 0 cold (fresh volumes), then " << repeat
-       << " timed pass(es) over the same frames into the same volumes; the best timed pass counts\",\n  \"records\": [\n";
+       << std::getenv("OMP_WAIT_POLICY") << "\",\n  \"passes\": \"pass 0 cold (fresh volumes), then "
+       << repeat
+       << " timed pass(es) over the same frames into the same volumes; the best timed pass counts\",\n  "
+          "\"records\": [\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const Record& r = records[i];
     json << "    {\"name\": \"" << r.name << "\", \"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m
          << ", \"frames\": " << r.frames << ", \"frontel_ms_per_frame\": " << r.frontel_ms
-         << ", \"open3d_vbg_ms_per_frame\": " << r.vbg_ms << ", \"open3d_scalable_ms_per_frame\": " << r.scalable_ms
+         << ", \"open3d_vbg_ms_per_frame\": " << r.vbg_ms
+         << ", \"open3d_scalable_ms_per_frame\": " << r.scalable_ms
          << ", \"open3d_uniform_ms_per_frame\": " << r.uniform_ms
          << ", \"speedup_vs_open3d_vbg\": " << r.vbg_ms / r.frontel_ms
          << ", \"speedup_vs_open3d_scalable\": " << r.scalable_ms / r.frontel_ms
@@ -503,13 +512,15 @@ int Run(int argc, char** argv) {
          << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame
          << ", \"blocks_carved_per_frame\": " << r.blocks_carved_per_frame
          << ", \"blocks_visited_per_frame\": " << r.blocks_visited_per_frame
-         << ", \"frontel_cpu_ms_per_frame\": " << r.frontel_cpu_ms << ", \"cold_pass_ms_per_frame\": {\"frontel\": " << r.cold_ms[0] << ", \"open3d_vbg\": " << r.cold_ms[1]
-         << ", \"open3d_scalable\": " << r.cold_ms[2] << ", \"open3d_uniform\": " << r.cold_ms[3]
-         << "}, \"open3d_vbg_blocks\": " << r.vbg_blocks << ", \"blocks_total\": "
+         << ", \"frontel_cpu_ms_per_frame\": " << r.frontel_cpu_ms
+         << ", \"cold_pass_ms_per_frame\": {\"frontel\": " << r.cold_ms[0]
+         << ", \"open3d_vbg\": " << r.cold_ms[1] << ", \"open3d_scalable\": " << r.cold_ms[2]
+         << ", \"open3d_uniform\": " << r.cold_ms[3] << "}, \"open3d_vbg_blocks\": " << r.vbg_blocks
+         << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
-         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine) << "\", \"threads\": "
-         << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
+         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine)
+         << "\", \"threads\": " << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";
   if (with_shift) {

@@ -222,11 +222,13 @@ void ReferenceIntegrate(const cv::Mat& depth_m, const PinholeCamera& camera, con
   for (int z = 1; z < n - 1; ++z)
     for (int y = 1; y < n - 1; ++y)
       for (int x = 1; x < n - 1; ++x) {
-        const float x0 = static_cast<float>(x / kBlockEdge * kBlockEdge), l = static_cast<float>(x % kBlockEdge);
+        const float x0 = static_cast<float>(x / kBlockEdge * kBlockEdge),
+                    l = static_cast<float>(x % kBlockEdge);
         float q[3];
         for (int r = 0; r < 3; ++r)
-          q[r] = (Af[r][0] * x0 + Af[r][1] * static_cast<float>(y) + Af[r][2] * static_cast<float>(z) + bf[r]) +
-                 l * Af[r][0];
+          q[r] =
+              (Af[r][0] * x0 + Af[r][1] * static_cast<float>(y) + Af[r][2] * static_cast<float>(z) + bf[r]) +
+              l * Af[r][0];
         if (!(q[2] > 0.0f)) continue;
         const float inv_z = 1.0f / q[2];
         const float u = static_cast<float>(camera.fx) * q[0] * inv_z + static_cast<float>(camera.cx);
@@ -234,7 +236,8 @@ void ReferenceIntegrate(const cv::Mat& depth_m, const PinholeCamera& camera, con
         if (!(u >= -0.5f && u < camera.width - 0.5f && v >= -0.5f && v < camera.height - 0.5f)) continue;
         const float d = depth_m.at<float>(static_cast<int>(v + 0.5f), static_cast<int>(u + 0.5f));
         if (!(std::isfinite(d) && d > 0.0f && d >= camera.min_range_m && d <= camera.max_range_m)) continue;
-        const float dq = static_cast<float>(static_cast<uint16_t>(std::min(65535.0f, d * (1.0f / unit) + 0.5f)));
+        const float dq =
+            static_cast<float>(static_cast<uint16_t>(std::min(65535.0f, d * (1.0f / unit) + 0.5f)));
         const float norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
         const float sdf = (dq * unit - q[2]) * (norm * inv_z);
         if (sdf <= -trunc) continue;
@@ -242,7 +245,8 @@ void ReferenceIntegrate(const cv::Mat& depth_m, const PinholeCamera& camera, con
         Voxel& voxel = (*voxels)[(static_cast<size_t>(z) * n + y) * n + x];
         const float w = voxel.w;
         const float fused = (voxel.v * (1.0f / kTsdfScale) * w + tsdf) / (w + 1.0f);
-        voxel.v = static_cast<int16_t>(static_cast<int32_t>(fused * kTsdfScale + (fused >= 0.0f ? 0.5f : -0.5f)));
+        voxel.v =
+            static_cast<int16_t>(static_cast<int32_t>(fused * kTsdfScale + (fused >= 0.0f ? 0.5f : -0.5f)));
         voxel.w = static_cast<uint16_t>(std::min<int>(voxel.w + 1, p.max_weight));
       }
 }
@@ -282,7 +286,8 @@ TEST(TsdfVolume, OptimisedIntegrationEqualsPlainReference) {
   depths[2](cv::Rect(40, 30, 50, 40)).setTo(0.0f);  // no measurement there
 
   std::vector<Voxel> reference(static_cast<size_t>(kN) * kN * kN);
-  for (size_t i = 0; i < poses.size(); ++i) ReferenceIntegrate(depths[i], camera, poses[i], p, kOrigin, &reference);
+  for (size_t i = 0; i < poses.size(); ++i)
+    ReferenceIntegrate(depths[i], camera, poses[i], p, kOrigin, &reference);
 
   std::vector<IntegrationKernel> kernels = {IntegrationKernel::kScalar};
   if (__builtin_cpu_supports("avx2")) kernels.push_back(IntegrationKernel::kAvx2);
@@ -297,7 +302,8 @@ TEST(TsdfVolume, OptimisedIntegrationEqualsPlainReference) {
         volume.set_kernel(kernel);
         volume.set_block_carving(carving);
         int64_t carved = 0;
-        for (size_t i = 0; i < poses.size(); ++i) carved += volume.Integrate(depths[i], camera, poses[i]).blocks_carved;
+        for (size_t i = 0; i < poses.size(); ++i)
+          carved += volume.Integrate(depths[i], camera, poses[i]).blocks_carved;
         if (carving) {
           EXPECT_GT(carved, 100);
         } else {
@@ -388,7 +394,9 @@ TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
           ASSERT_EQ(moved.block_kind(bx, by, bz), ClassifyBlock(block)) << d.transpose();
           const bool observed =
               std::any_of(block, block + TsdfVolume::kBlockVoxels, [](const Voxel& v) { return v.w > 0; });
-          if (observed) ASSERT_TRUE(moved.BlockTouched(bx, by, bz)) << d.transpose();
+          if (observed) {
+            ASSERT_TRUE(moved.BlockTouched(bx, by, bz)) << d.transpose();
+          }
         }
   }
 }

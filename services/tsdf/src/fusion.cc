@@ -2,9 +2,9 @@
 
 #include "parallel.h"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
-#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -47,7 +47,8 @@ double TsdfFusion::MaxAbsCoordinateM(const VolumeParams& params) {
   return std::min(kWorldBoundM, 0.5 * (kKeyVoxels - params.resolution) * params.voxel_m);
 }
 
-void TsdfFusion::CheckPosition(const VolumeParams& params, const Eigen::Vector3d& p_W, const std::string& what) {
+void TsdfFusion::CheckPosition(const VolumeParams& params, const Eigen::Vector3d& p_W,
+                               const std::string& what) {
   const double bound = MaxAbsCoordinateM(params);
   if (p_W.allFinite() && p_W.cwiseAbs().maxCoeff() <= bound) return;
   std::ostringstream out;

@@ -47,7 +47,8 @@ int64_t IntegrateBlockScalar(const Frame& f, int bx, int by, int bz, int lo, int
       const float rx = f.A[0][0] * x0 + f.A[0][1] * yf + f.A[0][2] * zf + f.b[0];
       const float ry = f.A[1][0] * x0 + f.A[1][1] * yf + f.A[1][2] * zf + f.b[1];
       const float rz = f.A[2][0] * x0 + f.A[2][1] * yf + f.A[2][2] * zf + f.b[2];
-      const int carved = (carved_sub >> ((ly >= 4 ? 2 : 0) + (lz >= 4 ? 4 : 0))) & 3;  // bit 0: lx < 4, bit 1: lx >= 4
+      const int carved =
+          (carved_sub >> ((ly >= 4 ? 2 : 0) + (lz >= 4 ? 4 : 0))) & 3;  // bit 0: lx < 4, bit 1: lx >= 4
       for (int lx = x_begin; lx < x_end; ++lx) {
         if (carved & (lx >= 4 ? 2 : 1)) {
           row[lx] = FuseVoxel(row[lx], 1.0f, max_weight);
@@ -91,7 +92,7 @@ namespace {
 // FuseVoxel on 8 voxels (v in the low, w in the high 16 bits of each lane)
 // where mask is set; the others keep their bits.
 __attribute__((target("avx2"))) inline __m256i Fuse8(__m256i voxels, __m256 tsdf, __m256 mask,
-                                                    __m256i max_weight) {
+                                                     __m256i max_weight) {
   const __m256 one = _mm256_set1_ps(1.0f);
   const __m256i v = _mm256_srai_epi32(_mm256_slli_epi32(voxels, 16), 16);
   const __m256i w = _mm256_srli_epi32(voxels, 16);
@@ -101,7 +102,8 @@ __attribute__((target("avx2"))) inline __m256i Fuse8(__m256i voxels, __m256 tsdf
       _mm256_add_ps(wf, one));
   const __m256 half = _mm256_blendv_ps(_mm256_set1_ps(-0.5f), _mm256_set1_ps(0.5f),
                                        _mm256_cmp_ps(fused, _mm256_setzero_ps(), _CMP_GE_OQ));
-  const __m256i v_new = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(fused, _mm256_set1_ps(kTsdfScale)), half));
+  const __m256i v_new =
+      _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(fused, _mm256_set1_ps(kTsdfScale)), half));
   const __m256i w_new = _mm256_min_epi32(_mm256_add_epi32(w, _mm256_set1_epi32(1)), max_weight);
   const __m256i fused_voxels =
       _mm256_or_si256(_mm256_slli_epi32(w_new, 16), _mm256_and_si256(v_new, _mm256_set1_epi32(0xFFFF)));
@@ -129,15 +131,15 @@ __attribute__((target("avx2"))) int64_t IntegrateBlockAvx2(const Frame& f, int b
   int x_begin, x_end;
   XRange(bx, lo, hi, &x_begin, &x_end);
   const __m256i lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256 x_mask = _mm256_castsi256_ps(
-      _mm256_and_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x_end), lane_i),
-                       _mm256_cmpgt_epi32(lane_i, _mm256_set1_epi32(x_begin - 1))));
+  const __m256 x_mask =
+      _mm256_castsi256_ps(_mm256_and_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x_end), lane_i),
+                                           _mm256_cmpgt_epi32(lane_i, _mm256_set1_epi32(x_begin - 1))));
   const float x0 = static_cast<float>(bx * kBlockEdge);
   // Lanes of a row in carved sub-blocks, by the row's two carved bits.
-  const __m256 carved_lanes[4] = {
-      _mm256_setzero_ps(), _mm256_castsi256_ps(_mm256_setr_epi32(-1, -1, -1, -1, 0, 0, 0, 0)),
-      _mm256_castsi256_ps(_mm256_setr_epi32(0, 0, 0, 0, -1, -1, -1, -1)),
-      _mm256_castsi256_ps(_mm256_set1_epi32(-1))};
+  const __m256 carved_lanes[4] = {_mm256_setzero_ps(),
+                                  _mm256_castsi256_ps(_mm256_setr_epi32(-1, -1, -1, -1, 0, 0, 0, 0)),
+                                  _mm256_castsi256_ps(_mm256_setr_epi32(0, 0, 0, 0, -1, -1, -1, -1)),
+                                  _mm256_castsi256_ps(_mm256_set1_epi32(-1))};
   int64_t updated = 0;
   for (int lz = 0; lz < kBlockEdge; ++lz) {
     const int z = bz * kBlockEdge + lz;
@@ -161,16 +163,17 @@ __attribute__((target("avx2"))) int64_t IntegrateBlockAvx2(const Frame& f, int b
       const __m256 px = _mm256_add_ps(_mm256_set1_ps(rx), _mm256_mul_ps(lanes, sx));
       const __m256 py = _mm256_add_ps(_mm256_set1_ps(ry), _mm256_mul_ps(lanes, sy));
       const __m256 pz = _mm256_add_ps(_mm256_set1_ps(rz), _mm256_mul_ps(lanes, sz));
-      __m256 mask = _mm256_andnot_ps(carved, _mm256_and_ps(x_mask, _mm256_and_ps(_mm256_cmp_ps(pz, zero, _CMP_GT_OQ),
-                                                                          _mm256_cmp_ps(pz, zcut, _CMP_LT_OQ))));
+      __m256 mask =
+          _mm256_andnot_ps(carved, _mm256_and_ps(x_mask, _mm256_and_ps(_mm256_cmp_ps(pz, zero, _CMP_GT_OQ),
+                                                                       _mm256_cmp_ps(pz, zcut, _CMP_LT_OQ))));
       if (_mm256_testz_ps(mask, mask) && carved_bits == 0) continue;
       const __m256 inv_z = _mm256_div_ps(one, pz);
       const __m256 u = _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fx, px), inv_z), cx);
       const __m256 v = _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fy, py), inv_z), cy);
-      mask = _mm256_and_ps(mask, _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(u, u_lo, _CMP_GE_OQ),
-                                                             _mm256_cmp_ps(u, u_hi, _CMP_LT_OQ)),
-                                               _mm256_and_ps(_mm256_cmp_ps(v, u_lo, _CMP_GE_OQ),
-                                                             _mm256_cmp_ps(v, v_hi, _CMP_LT_OQ))));
+      mask = _mm256_and_ps(
+          mask, _mm256_and_ps(
+                    _mm256_and_ps(_mm256_cmp_ps(u, u_lo, _CMP_GE_OQ), _mm256_cmp_ps(u, u_hi, _CMP_LT_OQ)),
+                    _mm256_and_ps(_mm256_cmp_ps(v, u_lo, _CMP_GE_OQ), _mm256_cmp_ps(v, v_hi, _CMP_LT_OQ))));
       if (_mm256_testz_ps(mask, mask) && carved_bits == 0) continue;
       const __m256i iu = _mm256_cvttps_epi32(_mm256_add_ps(u, half));
       const __m256i iv = _mm256_cvttps_epi32(_mm256_add_ps(v, half));

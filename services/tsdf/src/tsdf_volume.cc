@@ -315,8 +315,8 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
     for (int c = 0; c < 3; ++c) f.A[r][c] = static_cast<float>(A(r, c));
     f.b[r] = static_cast<float>(b(r));
   }
-  const bool avx2 = kernel_ == IntegrationKernel::kAvx2 ||
-                    (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
+  const bool avx2 =
+      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   const int lo = 1, hi = n_ - 2;  // one-voxel padding is never updated
   // A block as a sphere: centre of its voxel centres, radius to its corners
   // plus half a voxel so a centre's pixel footprint is inside.
@@ -334,12 +334,9 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
     double d;
   };
   const HalfSpace frustum[6] = {
-      {{fxd, 0, cxd + 0.5}, 0},
-      {{-fxd, 0, width - 0.5 - cxd}, 0},
-      {{0, fyd, cyd + 0.5}, 0},
-      {{0, -fyd, height - 0.5 - cyd}, 0},
-      {{0, 0, 1}, 0},
-      {{0, 0, -1}, frame_max + trunc},
+      {{fxd, 0, cxd + 0.5}, 0}, {{-fxd, 0, width - 0.5 - cxd}, 0},
+      {{0, fyd, cyd + 0.5}, 0}, {{0, -fyd, height - 0.5 - cyd}, 0},
+      {{0, 0, 1}, 0},           {{0, 0, -1}, frame_max + trunc},
   };
   const Eigen::Vector3d row_step = A.col(0) * kBlockEdge;
   const double sub_radius = (std::sqrt(3.0) * kBlockEdge / 4.0 + 0.5) * e;  // a 4³ sub-block
@@ -385,9 +382,9 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
     int64_t my_visited = 0, my_blocks = 0, my_carved = 0, my_voxels = 0;
     for (int64_t row = begin; row < end; ++row) {
       const int by = static_cast<int>(row % nb_), bz = static_cast<int>(row / nb_);
-      const Eigen::Vector3d c0_C =
-          A * Eigen::Vector3d(0.5 * kBlockEdge - 0.5, (by + 0.5) * kBlockEdge - 0.5, (bz + 0.5) * kBlockEdge - 0.5) +
-          b;
+      const Eigen::Vector3d c0_C = A * Eigen::Vector3d(0.5 * kBlockEdge - 0.5, (by + 0.5) * kBlockEdge - 0.5,
+                                                       (bz + 0.5) * kBlockEdge - 0.5) +
+                                   b;
       double bx_lo = 0, bx_hi = nb_ - 1;
       for (const HalfSpace& h : frustum) {
         const double alpha = h.n.dot(c0_C) + h.d + block_radius * h.n.norm(), beta = h.n.dot(row_step);
@@ -414,18 +411,19 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
         // tsdf = 1: one pass over the block, no projection. Else the same
         // test on its eight 4³ sub-blocks. Blocks holding the padding go the
         // general way.
-        const bool interior = block_carving_ && bx > 0 && by > 0 && bz > 0 && bx < nb_ - 1 &&
-                              by < nb_ - 1 && bz < nb_ - 1;
+        const bool interior =
+            block_carving_ && bx > 0 && by > 0 && bz > 0 && bx < nb_ - 1 && by < nb_ - 1 && bz < nb_ - 1;
         int64_t n;
         if (interior && block_fp.carve) {
-          n = avx2 ? internal::CarveBlockAvx2(f.max_weight, block) : internal::CarveBlockScalar(f.max_weight, block);
+          n = avx2 ? internal::CarveBlockAvx2(f.max_weight, block)
+                   : internal::CarveBlockScalar(f.max_weight, block);
           ++my_carved;
         } else {
           uint8_t carved_sub = 0;
           if (interior && block_fp.inside_image && block_fp.min_q > 0)
             for (int s = 0; s < 8; ++s) {
-              const Eigen::Vector3d c_sub = c_C + A * Eigen::Vector3d((s & 1) ? 2 : -2, (s & 2) ? 2 : -2,
-                                                                        (s & 4) ? 2 : -2);
+              const Eigen::Vector3d c_sub =
+                  c_C + A * Eigen::Vector3d((s & 1) ? 2 : -2, (s & 2) ? 2 : -2, (s & 4) ? 2 : -2);
               // Its nearest depth is at most the block's deepest one.
               if (c_sub.z() + sub_radius + carve_gap > block_max) continue;
               if (footprint(c_sub, sub_radius).carve) carved_sub |= static_cast<uint8_t>(1 << s);
