@@ -1,23 +1,44 @@
 // TSDF fusion speed: ms per 640x480 frame of frontel's TsdfVolume (with
-// unknown space, culling, threads) against Open3D's UniformTSDFVolume on the
-// same frames of livingroom1-clean-micro in the same run, at 256³ and 512³,
-// plus surfel/frontel extraction time per volume, a KinFu LS shift at the
+// unknown space and free-space carving, culling, threads) against Open3D's
+// three CPU integrators on the same frames of livingroom1-clean-micro, in the
+// same run, with the same parameters and thread count:
+//   - t::geometry::VoxelBlockGrid (8³ blocks, float tsdf + weight, CPU:0;
+//     GetUniqueBlockCoordinates + Integrate, as its examples run it),
+//   - pipelines::integration::ScalableTSDFVolume (its defaults: 16³ units,
+//     depth sampling stride 4),
+//   - pipelines::integration::UniformTSDFVolume (dense, the volume's cube).
+// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), and the paper's
+// 512³ x 2.9 mm placed on the data (centred on the mean of the points E/2
+// ahead of the frames' cameras). Open3D's sparse volumes are not bounded:
+// they get each depth image masked to the points within the volume (grown by
+// v_max), so all four fuse the same region; frontel and Uniform get it whole
+// (both are bounded by the volume; frontel also carves along the rays).
+// Then surfel/frontel extraction time per volume, a KinFu LS shift at the
 // paper's 512³ / 2.9 mm (moving vs. extraction) and RCV/RCP scoring of 960
 // views of a POI at the paper's 560x540, F = 528 (simulated shift to the POI,
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
-//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--repeat R] [--open3d 0] [--shift 0]
+//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
+//                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0]
 //                        [--stride K] [--views N]
 //
 // A plain program (not Google Benchmark) because the record is ours: it takes
 // --benchmark_out=FILE as the frontel script passes it and writes
-//   {"machine": ..., "records": [{"volume", "voxel_m", "frames",
-//     "frontel_ms_per_frame", "open3d_ms_per_frame", "speedup_vs_open3d", ...}]}
-// Frames are picked evenly over the sequence; all are decoded before timing.
+//   {"machine": ..., "threads": T, "records": [{"volume", "voxel_m", "frames",
+//     "frontel_ms_per_frame", "open3d_vbg_ms_per_frame", "open3d_scalable_ms_per_frame",
+//     "open3d_uniform_ms_per_frame", "speedup_vs_open3d_vbg", "speedup_vs_open3d_scalable",
+//     "speedup_vs_open3d_uniform", "voxels_updated_per_frame", "machine", "threads", ...}]}
+// Threads: frontel's VolumeParams::threads, Open3D's OpenMP (omp_set_num_threads)
+// and TBB (global_control) are all set to T (default: every core).
+// Frames are picked evenly over the sequence; all are decoded before timing;
+// per repeat each frame goes through the four integrators in turn, so they
+// see the same machine load; the best repeat of each counts.
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -25,6 +46,14 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <omp.h>
+#include <oneapi/tbb/global_control.h>
+#include <open3d/core/EigenConverter.h>
+#include <open3d/core/Tensor.h>
+#include <open3d/pipelines/integration/ScalableTSDFVolume.h>
+#include <open3d/t/geometry/Image.h>
+#include <open3d/t/geometry/VoxelBlockGrid.h>
 
 #include "../tsdf/open3d_reference.h"
 #include "frontel/common/cli.h"
@@ -54,7 +83,6 @@ constexpr double kViewRadiusM = 0.8;
 constexpr double kPoiRadiusM = 0.2;
 constexpr double kMaxPolarRad = 67.5 * M_PI / 180;  // the cap of the sphere facing the first camera
 
-
 // Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
 std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
                                         int count) {
@@ -71,14 +99,6 @@ std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eige
       }
   views.resize(std::min<size_t>(views.size(), count));
   return views;
-}
-
-// CPU seconds of the whole process: on the shared VM the wall time depends
-// on the others' builds, the CPU time much less.
-double ProcessCpuS() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 struct RayCastRecord {
@@ -100,35 +120,244 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
+// CPU seconds of the whole process: on the shared VM the wall time depends
+// on the others' builds, the CPU time much less.
+double ProcessCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 struct Record {
+  std::string name;
   int volume = 0;
   double voxel_m = 0;
   int frames = 0;
-  double frontel_ms = 0, open3d_ms = 0, extract_ms = 0;
+  double frontel_ms = 0, vbg_ms = 0, scalable_ms = 0, uniform_ms = 0, extract_ms = 0;
   size_t surfels = 0, frontels = 0;
   int64_t voxels_updated_per_frame = 0;
   int64_t blocks_updated_per_frame = 0;
+  int64_t blocks_carved_per_frame = 0;
+  int64_t blocks_visited_per_frame = 0;
+  double frontel_cpu_ms = 0;         // CPU time (all threads) per frame, timed passes
+  int64_t vbg_blocks = 0;            // blocks the VoxelBlockGrid holds at the end
+  double cold_ms[4] = {0, 0, 0, 0};  // pass 0 (fresh volumes): frontel, vbg, scalable, uniform
 };
+
+// One volume of the comparison: where it lies and what it fuses.
+struct VolumeSetup {
+  std::string name;
+  int resolution = 0;
+  double voxel_m = 0;
+  double truncation_m = 0;
+  Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  // a multiple of voxel_m
+};
+
+// The points of depth_mm (millimetres) that lie outside box (grown by
+// margin) set to 0: what Open3D's unbounded sparse volumes get, so that they
+// fuse the region the bounded volumes hold.
+cv::Mat MaskToBox(const cv::Mat& depth_mm, const PinholeCamera& camera, const Isometry3& X_WC,
+                  const Eigen::AlignedBox3d& box, double margin_m) {
+  cv::Mat masked = depth_mm.clone();
+  const Eigen::Vector3d lo = box.min().array() - margin_m, hi = box.max().array() + margin_m;
+  for (int v = 0; v < masked.rows; ++v)
+    for (int u = 0; u < masked.cols; ++u) {
+      uint16_t& d = masked.at<uint16_t>(v, u);
+      if (d == 0) continue;
+      const Eigen::Vector3d p_W = X_WC * camera.Unproject(u, v, d * 1e-3);
+      if ((p_W.array() < lo.array()).any() || (p_W.array() > hi.array()).any()) d = 0;
+    }
+  return masked;
+}
+
+open3d::t::geometry::Image Open3dTensorDepth(const cv::Mat& depth_mm) {
+  namespace core = open3d::core;
+  std::vector<uint16_t> data(static_cast<size_t>(depth_mm.rows) * depth_mm.cols);
+  for (int v = 0; v < depth_mm.rows; ++v)
+    std::memcpy(&data[static_cast<size_t>(v) * depth_mm.cols], depth_mm.ptr(v), depth_mm.cols * 2);
+  return open3d::t::geometry::Image(
+      core::Tensor(data, {depth_mm.rows, depth_mm.cols, 1}, core::UInt16, core::Device("CPU:0")));
+}
+
+struct Frames {
+  std::vector<cv::Mat> depth_m;   // frontel: CV_32FC1 metres
+  std::vector<cv::Mat> depth_mm;  // CV_16UC1 millimetres as read
+  std::vector<Isometry3> poses;
+};
+
+// Which of Open3D's volumes run (--o3d: all three unless profiling).
+struct Open3dSet {
+  bool vbg = true, scalable = true, uniform = true;
+};
+
+Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCamera& camera, int repeat,
+                 int threads, bool with_open3d, const Open3dSet& o3d) {
+  namespace core = open3d::core;
+  namespace integration = open3d::pipelines::integration;
+  Record record;
+  record.name = setup.name;
+  record.volume = setup.resolution;
+  record.voxel_m = setup.voxel_m;
+  const int n_frames = static_cast<int>(frames.poses.size());
+  record.frames = n_frames;
+  VolumeParams params;
+  params.resolution = setup.resolution;
+  params.voxel_m = setup.voxel_m;
+  params.truncation_m = setup.truncation_m;
+  params.max_weight = 65535;  // Open3D does not cap weights
+  params.threads = threads;
+  const Eigen::Vector3i origin_k = (setup.origin_W / setup.voxel_m).array().round().cast<int>();
+  const double edge_m = setup.resolution * setup.voxel_m;
+  const Eigen::AlignedBox3d box(setup.origin_W, setup.origin_W + Eigen::Vector3d::Constant(edge_m));
+
+  // Open3D's inputs, prepared before timing.
+  const auto intrinsic = test::Open3dIntrinsic(camera);
+  const core::Tensor intrinsic_t =
+      core::Tensor::Init<double>({{camera.fx, 0, camera.cx}, {0, camera.fy, camera.cy}, {0, 0, 1}});
+  std::vector<std::shared_ptr<open3d::geometry::RGBDImage>> rgbd_full, rgbd_masked;
+  std::vector<open3d::t::geometry::Image> depth_t;
+  std::vector<core::Tensor> extrinsic_t;
+  if (with_open3d)
+    for (int i = 0; i < n_frames; ++i) {
+      const cv::Mat masked = MaskToBox(frames.depth_mm[i], camera, frames.poses[i], box, setup.truncation_m);
+      rgbd_full.push_back(test::Open3dRgbd(frames.depth_mm[i], kMaxDepthM));
+      rgbd_masked.push_back(test::Open3dRgbd(masked, kMaxDepthM));
+      depth_t.push_back(Open3dTensorDepth(masked));
+      extrinsic_t.push_back(
+          core::eigen_converter::EigenMatrixToTensor(test::Open3dExtrinsic(frames.poses[i])));
+    }
+  // VoxelBlockGrid's truncation is in voxels.
+  const float trunc_voxels = static_cast<float>(setup.truncation_m / setup.voxel_m);
+
+  double best[4] = {1e30, 1e30, 1e30, 1e30};  // frontel, vbg, scalable, uniform
+  // Pass 0 fuses the frames into fresh volumes ("cold": Open3D allocates
+  // its blocks, everyone faults its pages in); passes 1..repeat fuse them
+  // again into the same volumes, the steady state of a stream, and the best
+  // of those counts.
+  double cold[4] = {0, 0, 0, 0};
+  TsdfVolume volume(params, origin_k);
+  std::unique_ptr<open3d::t::geometry::VoxelBlockGrid> vbg;
+  std::unique_ptr<integration::ScalableTSDFVolume> scalable;
+  std::unique_ptr<integration::UniformTSDFVolume> uniform;
+  {
+    if (with_open3d && o3d.vbg)
+      vbg = std::make_unique<open3d::t::geometry::VoxelBlockGrid>(
+          std::vector<std::string>{"tsdf", "weight"}, std::vector<core::Dtype>{core::Float32, core::Float32},
+          std::vector<core::SizeVector>{{1}, {1}}, static_cast<float>(setup.voxel_m), 8, 20000,
+          core::Device("CPU:0"));
+    if (with_open3d && o3d.scalable)
+      scalable = std::make_unique<integration::ScalableTSDFVolume>(setup.voxel_m, setup.truncation_m,
+                                                                   integration::TSDFVolumeColorType::NoColor);
+    if (with_open3d && o3d.uniform)
+      uniform = std::make_unique<integration::UniformTSDFVolume>(edge_m, setup.resolution, setup.truncation_m,
+                                                                 integration::TSDFVolumeColorType::NoColor,
+                                                                 setup.origin_W);
+  }
+  for (int r = 0; r <= repeat; ++r) {
+    int64_t updated = 0, blocks = 0, carved = 0, visited = 0;
+    double ms[4] = {0, 0, 0, 0};
+    for (int i = 0; i < n_frames; ++i) {
+      const auto t0 = Clock::now();
+      const double cpu0 = ProcessCpuS();
+      const IntegrationStats stats = volume.Integrate(frames.depth_m[i], camera, frames.poses[i]);
+      if (r > 0) record.frontel_cpu_ms += 1000 * (ProcessCpuS() - cpu0) / (n_frames * repeat);
+      const auto t1 = Clock::now();
+      ms[0] += Ms(t0, t1);
+      updated += stats.voxels_updated;
+      blocks += stats.blocks_updated;
+      carved += stats.blocks_carved;
+      visited += stats.blocks_visited;
+      if (!with_open3d) continue;
+      const auto t2 = Clock::now();
+      if (o3d.vbg) {
+        const core::Tensor coords = vbg->GetUniqueBlockCoordinates(depth_t[i], intrinsic_t, extrinsic_t[i],
+                                                                   1000.0f, kMaxDepthM, trunc_voxels);
+        vbg->Integrate(coords, depth_t[i], intrinsic_t, extrinsic_t[i], 1000.0f, kMaxDepthM, trunc_voxels);
+      }
+      const auto t3 = Clock::now();
+      if (o3d.scalable)
+        scalable->Integrate(*rgbd_masked[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      const auto t4 = Clock::now();
+      if (o3d.uniform) uniform->Integrate(*rgbd_full[i], intrinsic, test::Open3dExtrinsic(frames.poses[i]));
+      const auto t5 = Clock::now();
+      ms[1] += Ms(t2, t3);
+      ms[2] += Ms(t3, t4);
+      ms[3] += Ms(t4, t5);
+    }
+    for (int k = 0; k < 4; ++k) {
+      if (r == 0) {
+        cold[k] = ms[k] / n_frames;
+      } else {
+        best[k] = std::min(best[k], ms[k] / n_frames);
+      }
+    }
+    record.voxels_updated_per_frame = updated / n_frames;
+    record.blocks_updated_per_frame = blocks / n_frames;
+    record.blocks_carved_per_frame = carved / n_frames;
+    record.blocks_visited_per_frame = visited / n_frames;
+  }
+  if (vbg) record.vbg_blocks = vbg->GetHashMap().Size();
+  for (int k = 0; k < 4; ++k) record.cold_ms[k] = cold[k];
+  const auto t3 = Clock::now();
+  const Extraction extraction = Extract(volume);
+  const auto t4 = Clock::now();
+  record.extract_ms = Ms(t3, t4);
+  record.surfels = extraction.surfels.size();
+  record.frontels = extraction.frontels.size();
+  record.frontel_ms = best[0];
+  record.vbg_ms = best[1];
+  record.scalable_ms = best[2];
+  record.uniform_ms = best[3];
+  std::cerr << "bench_tsdf " << setup.name << " " << setup.resolution << "^3 x " << 1000 * setup.voxel_m
+            << " mm: frontel " << best[0] << " ms/frame (CPU " << record.frontel_cpu_ms << " ms)";
+  if (with_open3d)
+    std::cerr << ", Open3D VoxelBlockGrid " << best[1] << " (" << best[1] / best[0] << "x), Scalable "
+              << best[2] << " (" << best[2] / best[0] << "x), Uniform " << best[3] << " ("
+              << best[3] / best[0] << "x)";
+  std::cerr << "; " << record.voxels_updated_per_frame << " voxels, " << record.blocks_updated_per_frame
+            << " blocks per frame (" << record.blocks_carved_per_frame << " carved whole, "
+            << record.blocks_visited_per_frame << " looked at); cold pass " << record.cold_ms[0] << " / "
+            << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3]
+            << " ms; VBG holds " << record.vbg_blocks << " blocks; extraction " << record.extract_ms
+            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
+  return record;
+}
 
 int Run(int argc, char** argv) {
   CommandLine args(argc, argv, 1, {});
   const std::string out_path = args.String("benchmark_out", "");
-  if (args.String("benchmark_out_format", "json") != "json") throw std::invalid_argument("bench_tsdf writes json only");
+  if (args.String("benchmark_out_format", "json") != "json")
+    throw std::invalid_argument("bench_tsdf writes json only");
   int frames = static_cast<int>(args.Int("frames", 40));
   const int repeat = static_cast<int>(args.Int("repeat", 1));
-  const bool with_shift = args.Int("shift", 1) != 0;    // --shift 0 skips the shift record
-  const bool with_open3d = args.Int("open3d", 1) != 0;  // --open3d 0 times ours alone (profiling)
+  const bool with_shift = args.Int("shift", 1) != 0;      // --shift 0 skips the shift record
+  const bool with_raycast = args.Int("raycast", 1) != 0;  // --raycast 0 skips RCV/RCP scoring
+  const bool with_open3d = args.Int("open3d", 1) != 0;    // --open3d 0 times ours alone (profiling)
+  const bool with_paper = args.Int("paper", 1) != 0;      // --paper 0 skips the 512³ x 2.9 mm record
+  const int threads =
+      static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
   const int views = static_cast<int>(args.Int("views", kLatitudes * kLongitudes * kRolls));
   std::string data_dir = args.String("data", "");
-  std::vector<int> sizes = {256, 512};
+  Open3dSet o3d;
+  if (const std::string list = args.String("o3d", "vbg,scalable,uniform"); !list.empty()) {
+    o3d.vbg = list.find("vbg") != std::string::npos;
+    o3d.scalable = list.find("scalable") != std::string::npos;
+    o3d.uniform = list.find("uniform") != std::string::npos;
+  }
+  std::vector<int> sizes = {512, 256};
   if (const std::string list = args.String("sizes", ""); !list.empty()) {
     sizes.clear();
     std::stringstream items(list);
     for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
   }
   args.Finish();
-  if (data_dir.empty()) data_dir = test::DataDir() + "/livingroom1-clean-micro";
+  if (threads < 1 || threads > 256) throw std::invalid_argument("bench_tsdf: --threads must be in [1, 256]");
+  // Open3D's CPU kernels: OpenMP (legacy volumes, ParallelFor) and TBB (the
+  // VoxelBlockGrid's hash map), both held to the same count as frontel.
+  omp_set_num_threads(threads);
+  tbb::global_control tbb_threads(tbb::global_control::max_allowed_parallelism, threads);
+  if (data_dir.empty()) data_dir = frontel::test::DataDir() + "/livingroom1-clean-micro";
   Dataset dataset = LoadOpen3dDataset(data_dir);
   dataset.camera.min_range_m = 0.0;
   dataset.camera.max_range_m = kMaxDepthM;
@@ -136,70 +365,44 @@ int Run(int argc, char** argv) {
   if (frames < 1 || repeat < 1) throw std::invalid_argument("bench_tsdf: --frames and --repeat must be >= 1");
 
   // Decode the frames once: the bench times fusion, not PNG decoding.
-  std::vector<cv::Mat> depth_m;
-  std::vector<std::shared_ptr<open3d::geometry::RGBDImage>> rgbd;
-  std::vector<Isometry3> poses;
+  Frames data;
   for (int i = 0; i < frames; ++i) {
     const size_t index = static_cast<size_t>(i) * dataset.frames.size() / frames;
     const cv::Mat mm = ReadDepthPng(dataset.frames[index].depth_path);
-    depth_m.push_back(DepthToMetres(mm, dataset.depth_unit_m));
-    rgbd.push_back(test::Open3dRgbd(mm, kMaxDepthM));
-    poses.push_back(dataset.frames[index].X_WC);
+    data.depth_m.push_back(DepthToMetres(mm, dataset.depth_unit_m));
+    data.depth_mm.push_back(mm);
+    data.poses.push_back(dataset.frames[index].X_WC);
   }
-  const auto intrinsic = test::Open3dIntrinsic(dataset.camera);
+  std::vector<cv::Mat>& depth_m = data.depth_m;
+  std::vector<Isometry3>& poses = data.poses;
 
+  const std::string machine = Machine();  // the load average before the runs
   std::vector<Record> records;
   for (int size : sizes) {
-    Record record;
-    record.volume = size;
-    record.voxel_m = kVolumeEdgeM / size;
-    record.frames = frames * repeat;
-    VolumeParams params;
-    params.resolution = size;
-    params.voxel_m = record.voxel_m;
-    params.truncation_m = kTruncationM;
-    params.max_weight = 65535;  // Open3D does not cap weights
-    const Eigen::Vector3i origin_k = (kOrigin_W / record.voxel_m).array().round().cast<int>();
-    // Frame by frame, ours then Open3D's, so both see the same machine load
-    // (the shared VM runs other builds); the best of the repeats counts.
-    double best_ours = 1e30, best_open3d = 1e30;
-    for (int r = 0; r < repeat; ++r) {
-      TsdfVolume volume(params, origin_k);
-      std::unique_ptr<open3d::pipelines::integration::UniformTSDFVolume> reference;
-      if (with_open3d)
-        reference = std::make_unique<open3d::pipelines::integration::UniformTSDFVolume>(
-            kVolumeEdgeM, size, kTruncationM, open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
-            kOrigin_W);
-      int64_t updated = 0, blocks = 0;
-      double ours_ms = 0, open3d_ms = 0;
-      for (int i = 0; i < frames; ++i) {
-        const auto t0 = Clock::now();
-        const IntegrationStats stats = volume.Integrate(depth_m[i], dataset.camera, poses[i]);
-        updated += stats.voxels_updated;
-        blocks += stats.blocks_updated;
-        const auto t1 = Clock::now();
-        if (reference) reference->Integrate(*rgbd[i], intrinsic, test::Open3dExtrinsic(poses[i]));
-        const auto t2 = Clock::now();
-        ours_ms += Ms(t0, t1);
-        open3d_ms += Ms(t1, t2);
-      }
-      best_ours = std::min(best_ours, ours_ms / frames);
-      best_open3d = std::min(best_open3d, open3d_ms / frames);
-      record.voxels_updated_per_frame = updated / frames;
-      record.blocks_updated_per_frame = blocks / frames;
-      const auto t3 = Clock::now();
-      const Extraction extraction = Extract(volume);
-      const auto t4 = Clock::now();
-      record.extract_ms = Ms(t3, t4);
-      record.surfels = extraction.surfels.size();
-      record.frontels = extraction.frontels.size();
-    }
-    record.frontel_ms = best_ours;
-    record.open3d_ms = best_open3d;
-    std::cerr << "bench_tsdf " << size << "^3: frontel " << best_ours << " ms/frame, Open3D " << best_open3d
-              << " ms/frame, speedup " << best_open3d / best_ours << "x; extraction " << record.extract_ms
-              << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
-    records.push_back(record);
+    VolumeSetup setup;
+    setup.name = "cube_4m";
+    setup.resolution = size;
+    setup.voxel_m = kVolumeEdgeM / size;
+    setup.truncation_m = kTruncationM;
+    setup.origin_W = (kOrigin_W / setup.voxel_m).array().round().matrix() * setup.voxel_m;
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
+  }
+  if (with_paper) {
+    // The paper's volume (512³ x 2.9 mm, v_max 3 cm) placed on the data: its
+    // centre is the mean of the points E/2 ahead of the frames' cameras
+    // (where KinFu LS would keep it), snapped to the 8-voxel grid.
+    VolumeParams paper;
+    const double E = paper.resolution * paper.voxel_m;
+    Eigen::Vector3d centre_W = Eigen::Vector3d::Zero();
+    for (const Isometry3& X_WC : poses) centre_W += X_WC * Eigen::Vector3d(0, 0, E / 2);
+    centre_W /= static_cast<double>(poses.size());
+    VolumeSetup setup;
+    setup.name = "paper_on_data";
+    setup.resolution = paper.resolution;
+    setup.voxel_m = paper.voxel_m;
+    setup.truncation_m = paper.truncation_m;
+    setup.origin_W = paper.Grid().OriginFor(centre_W).cast<double>() * paper.voxel_m;
+    records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
   }
 
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
@@ -217,6 +420,7 @@ int Run(int argc, char** argv) {
     params.resolution = 512;
     params.voxel_m = 0.0029;
     params.truncation_m = 0.03;
+    params.threads = threads;
     const double E = params.resolution * params.voxel_m;
     TsdfFusion fusion(params, poses[0] * Eigen::Vector3d(0, 0, E / 2));
     for (int i = 0; i < std::min(frames, 5); ++i) fusion.Integrate(depth_m[i], dataset.camera, poses[i]);
@@ -230,73 +434,93 @@ int Run(int argc, char** argv) {
               << shift_extraction_ms << " ms; point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
-    // RCV/RCP: a POI on the surface at the centre of the first frame, made
-    // unknown (POI_INIT); its candidate views scored on the volume shifted
-    // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
-    // both RCP and RCV.
-    // The surface pixel nearest the image centre whose depth lies inside
-    // the volume the first frame was fused into; else that volume's centre.
-    const cv::Mat& d0 = depth_m[0];
-    poi_W = poses[0] * Eigen::Vector3d(0, 0, E / 2);
-    double best = 1e30;
-    for (int v = 0; v < d0.rows; ++v)
-      for (int u = 0; u < d0.cols; ++u) {
-        const float z = d0.at<float>(v, u);
-        const double r2 =
-            (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
-        if (z > 0.7 && z < E - 0.25 && r2 < best) {
-          best = r2;
-          poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
+    if (with_raycast) {
+      // RCV/RCP: a POI on the surface at the centre of the first frame, made
+      // unknown (POI_INIT); its candidate views scored on the volume shifted
+      // (simulated) to the POI, at stride 1 and at `stride`. One cast gives
+      // both RCP and RCV.
+      // The surface pixel nearest the image centre whose depth lies inside
+      // the volume the first frame was fused into; else that volume's centre.
+      const cv::Mat& d0 = depth_m[0];
+      poi_W = poses[0] * Eigen::Vector3d(0, 0, E / 2);
+      double best = 1e30;
+      for (int v = 0; v < d0.rows; ++v)
+        for (int u = 0; u < d0.cols; ++u) {
+          const float z = d0.at<float>(v, u);
+          const double r2 =
+              (u - d0.cols / 2.0) * (u - d0.cols / 2.0) + (v - d0.rows / 2.0) * (v - d0.rows / 2.0);
+          if (z > 0.7 && z < E - 0.25 && r2 < best) {
+            best = r2;
+            poi_W = poses[0] * dataset.camera.Unproject(u, v, z);
+          }
         }
+      fusion.InitPois({{"poi", poi_W, kPoiRadiusM}});
+      const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
+      view_count = static_cast<int>(candidates.size());
+      for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
+        RayCastParams rc;
+        rc.ray_stride = k;
+        RayCastTimings timings;
+        RayCastRecord record;
+        record.stride = k;
+        const double cpu0 = ProcessCpuS();
+        record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
+        record.cpu_s = ProcessCpuS() - cpu0;
+        record.shift_s = timings.shift_s;
+        record.raycast_s = timings.raycast_s;
+        std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"
+                  << camera.height << " stride " << k << ": shift " << record.shift_s << " s, ray cast "
+                  << record.raycast_s << " s (" << 1000 * record.raycast_s / candidates.size()
+                  << " ms/view), CPU " << record.cpu_s << " s\n";
+        int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
+        for (const RayCastScore& score : record.scores) {
+          steps += score.voxel_steps;
+          leaps += score.leaps;
+          rays += score.rays;
+          frontier += score.frontier_pixels;
+        }
+        std::cerr << "  per ray: " << static_cast<double>(steps) / rays << " voxel steps, "
+                  << static_cast<double>(leaps) / rays << " leaps; frontier pixels "
+                  << static_cast<double>(frontier) / record.scores.size() << " per view\n";
+        ray_casts.push_back(std::move(record));
       }
-    fusion.InitPois({{"poi", poi_W, kPoiRadiusM}});
-    const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
-    view_count = static_cast<int>(candidates.size());
-    for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
-      RayCastParams rc;
-      rc.ray_stride = k;
-      RayCastTimings timings;
-      RayCastRecord record;
-      record.stride = k;
-      const double cpu0 = ProcessCpuS();
-      record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
-      record.cpu_s = ProcessCpuS() - cpu0;
-      record.shift_s = timings.shift_s;
-      record.raycast_s = timings.raycast_s;
-      std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"
-                << camera.height << " stride " << k << ": shift " << record.shift_s << " s, ray cast "
-                << record.raycast_s << " s (" << 1000 * record.raycast_s / candidates.size()
-                << " ms/view), CPU " << record.cpu_s << " s\n";
-      int64_t steps = 0, leaps = 0, rays = 0, frontier = 0;
-      for (const RayCastScore& score : record.scores) {
-        steps += score.voxel_steps;
-        leaps += score.leaps;
-        rays += score.rays;
-        frontier += score.frontier_pixels;
-      }
-      std::cerr << "  per ray: " << static_cast<double>(steps) / rays << " voxel steps, "
-                << static_cast<double>(leaps) / rays << " leaps; frontier pixels "
-                << static_cast<double>(frontier) / record.scores.size() << " per view\n";
-      ray_casts.push_back(std::move(record));
     }
   }
 
   std::ostringstream json;
-  json << "{\n  \"benchmark\": \"tsdf\",\n  \"machine\": \"" << Escape(Machine()) << "\",\n"
+  json << "{\n  \"benchmark\": \"tsdf\",\n  \"machine\": \"" << Escape(machine) << "\",\n"
        << "  \"dataset\": \"" << Escape(data_dir) << "\",\n  \"image\": [" << dataset.camera.width << ", "
        << dataset.camera.height << "],\n  \"volume_edge_m\": " << kVolumeEdgeM
-       << ",\n  \"truncation_m\": " << kTruncationM
-       << ",\n  \"threads\": " << std::thread::hardware_concurrency() << ",\n  \"records\": [\n";
+       << ",\n  \"truncation_m\": " << kTruncationM << ",\n  \"threads\": " << threads
+       << ",\n  \"threads_note\": \"frontel VolumeParams::threads, Open3D "
+          "omp_set_num_threads and tbb::global_control all set to this\",\n  \"omp_wait_policy\": \""
+       << std::getenv("OMP_WAIT_POLICY") << "\",\n  \"passes\": \"pass 0 cold (fresh volumes), then "
+       << repeat
+       << " timed pass(es) over the same frames into the same volumes; the best timed pass counts\",\n  "
+          "\"records\": [\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const Record& r = records[i];
-    json << "    {\"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m << ", \"frames\": " << r.frames
-         << ", \"frontel_ms_per_frame\": " << r.frontel_ms << ", \"open3d_ms_per_frame\": " << r.open3d_ms
-         << ", \"speedup_vs_open3d\": " << r.open3d_ms / r.frontel_ms
+    json << "    {\"name\": \"" << r.name << "\", \"volume\": " << r.volume << ", \"voxel_m\": " << r.voxel_m
+         << ", \"frames\": " << r.frames << ", \"frontel_ms_per_frame\": " << r.frontel_ms
+         << ", \"open3d_vbg_ms_per_frame\": " << r.vbg_ms
+         << ", \"open3d_scalable_ms_per_frame\": " << r.scalable_ms
+         << ", \"open3d_uniform_ms_per_frame\": " << r.uniform_ms
+         << ", \"speedup_vs_open3d_vbg\": " << r.vbg_ms / r.frontel_ms
+         << ", \"speedup_vs_open3d_scalable\": " << r.scalable_ms / r.frontel_ms
+         << ", \"speedup_vs_open3d_uniform\": " << r.uniform_ms / r.frontel_ms
          << ", \"voxels_updated_per_frame\": " << r.voxels_updated_per_frame
-         << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame << ", \"blocks_total\": "
+         << ", \"blocks_updated_per_frame\": " << r.blocks_updated_per_frame
+         << ", \"blocks_carved_per_frame\": " << r.blocks_carved_per_frame
+         << ", \"blocks_visited_per_frame\": " << r.blocks_visited_per_frame
+         << ", \"frontel_cpu_ms_per_frame\": " << r.frontel_cpu_ms
+         << ", \"cold_pass_ms_per_frame\": {\"frontel\": " << r.cold_ms[0]
+         << ", \"open3d_vbg\": " << r.cold_ms[1] << ", \"open3d_scalable\": " << r.cold_ms[2]
+         << ", \"open3d_uniform\": " << r.cold_ms[3] << "}, \"open3d_vbg_blocks\": " << r.vbg_blocks
+         << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
-         << ", \"frontels\": " << r.frontels << "}" << (i + 1 < records.size() ? "," : "") << "\n";
+         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine)
+         << "\", \"threads\": " << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";
   if (with_shift) {
@@ -304,7 +528,10 @@ int Run(int argc, char** argv) {
          << shift_ms << ", \"extraction_ms\": " << shift_extraction_ms
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
+         << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
+  }
+  if (with_shift && with_raycast) {
     // Gains at the stride against stride 1: the ratio of the summed gains,
     // the median per-view ratio, and how good the stride's best view is at
     // stride 1 (1: it picks a view as good as stride 1's best).
@@ -372,6 +599,16 @@ int Run(int argc, char** argv) {
 }  // namespace frontel::tsdf
 
 int main(int argc, char** argv) {
+  // Open3D's OpenMP threads spin while they wait; on a machine shared with
+  // other work that spinning starves them (measured: VoxelBlockGrid 3x
+  // slower at load 8). Passive waiting gives Open3D its best here: set it
+  // before libgomp starts, by running again with it.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);
+    std::cerr << "bench_tsdf: cannot re-execute itself with OMP_WAIT_POLICY=passive\n";
+    return 2;
+  }
   try {
     return frontel::tsdf::Run(argc, argv);
   } catch (const std::exception& error) {
