@@ -1,20 +1,22 @@
 # frontel-scorer: renders candidate views against Σ/Φ and scores them (SRP).
-#   frontel_scorer          the cpu splatter, o_ij images and map pictures (no bus, no GL)
-#   frontel_scorer_gl       the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
-#   frontel_scorer_service  ScorerService: the replica and SCORE_REQUEST on the bus;
-#                           RenderFollower: a task's pictures (report-renders)
-add_library(frontel_scorer block_cull.cc cpu_splatter.cc map_render.cc view_image_png.cc)
+#   frontel_scorer          include/ + src/: the cpu splatter, o_ij images and map pictures (no bus, no GL)
+#   frontel_scorer_gl       src/gl_splatter.cc: the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
+#   frontel_scorer_service  service/: ScorerService, the replica and SCORE_REQUEST on the bus;
+#                           RenderFollower, a task's pictures (report-renders)
+#   frontel-scorer          main.cc
+add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/map_render.cc src/view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
-target_include_directories(frontel_scorer PUBLIC "${PROJECT_SOURCE_DIR}")
+target_include_directories(frontel_scorer PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_core opencv_imgcodecs)
 frontel_algorithm_library(frontel_scorer)
 
-add_library(frontel_scorer_service render_follower.cc scorer_service.cc)
+add_library(frontel_scorer_service service/render_follower.cc service/scorer_service.cc)
 frontel_target_defaults(frontel_scorer_service)
+target_include_directories(frontel_scorer_service PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(frontel_scorer_service PUBLIC frontel_scorer frontel::map_sync frontel::bus)
 
 if(FRONTEL_WITH_GL)
-  add_library(frontel_scorer_gl gl_splatter.cc)
+  add_library(frontel_scorer_gl src/gl_splatter.cc)
   frontel_target_defaults(frontel_scorer_gl)
   target_link_libraries(frontel_scorer_gl PUBLIC frontel_scorer frontel::common PRIVATE frontel::gl)
   frontel_algorithm_library(frontel_scorer_gl)

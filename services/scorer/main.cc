@@ -19,14 +19,14 @@
 #include <sstream>
 
 #include "frontel/common/cli.h"
+#include "frontel/common/geometry.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/common/geometry.h"
 #include "frontel/map/snapshot.h"
-#include "services/scorer/render_follower.h"
-#include "services/scorer/scorer_service.h"
-#include "services/scorer/view_image_png.h"
+#include "frontel/scorer/view_image_png.h"
+#include "services/scorer/service/render_follower.h"
+#include "services/scorer/service/scorer_service.h"
 
 namespace frontel::scorer {
 namespace {

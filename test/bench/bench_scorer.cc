@@ -47,12 +47,12 @@
 #include "frontel/common/cli.h"
 #include "frontel/common/machine.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/cpu_splatter.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
-#include "services/scorer/block_cull.h"
-#include "services/scorer/cpu_splatter.h"
 #ifdef FRONTEL_BENCH_SCORER_GL
-#include "services/scorer/gl_splatter.h"
+#include "frontel/scorer/gl_splatter.h"
 #endif
 #ifdef FRONTEL_SIM_WITH_GL
 #include "frontel/sim_world/depth_renderer.h"

@@ -60,11 +60,11 @@
 #include "frontel/common/dataset.h"
 #include "frontel/common/depth_png.h"
 #include "frontel/common/machine.h"
+#include "frontel/scorer/cpu_splatter.h"  // PaperVirtualCamera()
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
-#include "services/scorer/cpu_splatter.h"  // PaperVirtualCamera()
 #include "support/paths.h"
 
 namespace frontel::tsdf {

@@ -9,8 +9,8 @@
 #include <random>
 
 #include "frontel/common/view_sampling.h"
-#include "services/scorer/block_cull.h"
-#include "services/scorer/cpu_splatter.h"
+#include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/cpu_splatter.h"
 #include "quarter_camera.h"
 
 namespace frontel::scorer {

@@ -13,10 +13,10 @@
 #include <random>
 
 #include "frontel/common/view_sampling.h"
-#include "services/scorer/cpu_splatter.h"
-#include "services/scorer/block_cull.h"
-#include "services/scorer/gl_splatter.h"
-#include "services/scorer/view_image_png.h"
+#include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/cpu_splatter.h"
+#include "frontel/scorer/gl_splatter.h"
+#include "frontel/scorer/view_image_png.h"
 
 namespace frontel::scorer {
 namespace {

@@ -3,7 +3,7 @@
 // 0.5-4 m) at a quarter of its resolution, for fast scorer tests.
 
 #include "frontel/common/camera.h"
-#include "services/scorer/cpu_splatter.h"
+#include "frontel/scorer/cpu_splatter.h"
 
 namespace frontel::scorer::test {
 

@@ -18,7 +18,7 @@
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
-#include "services/scorer/render_follower.h"
+#include "services/scorer/service/render_follower.h"
 
 namespace frontel::scorer {
 namespace {

@@ -13,9 +13,9 @@
 #include "frontel/common/dataset.h"
 #include "frontel/common/depth_png.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/scorer/cpu_splatter.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/tsdf_volume.h"
-#include "services/scorer/cpu_splatter.h"
 #include "support/test_support.h"
 #include "tsdf_map.h"
 

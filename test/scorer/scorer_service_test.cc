@@ -20,7 +20,7 @@
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
 #include "quarter_camera.h"
-#include "services/scorer/scorer_service.h"
+#include "services/scorer/service/scorer_service.h"
 #include "support/test_support.h"
 
 namespace frontel::scorer {

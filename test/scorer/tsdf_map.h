@@ -4,9 +4,9 @@
 
 #include <vector>
 
+#include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/splat_types.h"
 #include "frontel/tsdf/extraction.h"
-#include "services/scorer/block_cull.h"
-#include "services/scorer/splat_types.h"
 
 namespace frontel::scorer::test {
 

@@ -1,4 +1,4 @@
-#include "services/scorer/render_follower.h"
+#include "services/scorer/service/render_follower.h"
 
 #include <cmath>
 #include <filesystem>
@@ -8,8 +8,8 @@
 #include "frontel/common/durable_file.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
-#include "services/scorer/cpu_splatter.h"
-#include "services/scorer/view_image_png.h"
+#include "frontel/scorer/cpu_splatter.h"
+#include "frontel/scorer/view_image_png.h"
 
 namespace frontel::scorer {
 namespace {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "services/scorer/splat_types.h"
+#include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
 

@@ -1,4 +1,4 @@
-#include "services/scorer/map_render.h"
+#include "frontel/scorer/map_render.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "frontel/common/geometry.h"
-#include "services/scorer/cpu_splatter.h"
+#include "frontel/scorer/cpu_splatter.h"
 
 namespace frontel::scorer {
 namespace {

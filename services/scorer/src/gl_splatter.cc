@@ -1,4 +1,4 @@
-#include "services/scorer/gl_splatter.h"
+#include "frontel/scorer/gl_splatter.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,7 +7,7 @@
 
 #include "frontel/gl/gl_context.h"
 #include "frontel/gl/gl_headers.h"
-#include "services/scorer/block_cull.h"
+#include "frontel/scorer/block_cull.h"
 
 namespace frontel::scorer {
 namespace {

@@ -1,4 +1,4 @@
-#include "services/scorer/view_image_png.h"
+#include "frontel/scorer/view_image_png.h"
 
 #include <algorithm>
 #include <cmath>

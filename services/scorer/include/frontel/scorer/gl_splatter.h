@@ -17,7 +17,7 @@
 
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
-#include "services/scorer/splat_types.h"
+#include "frontel/scorer/splat_types.h"
 
 namespace frontel::gl {
 class EglContext;

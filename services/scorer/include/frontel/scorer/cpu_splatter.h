@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "frontel/common/camera.h"
-#include "services/scorer/splat_types.h"
+#include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
 

@@ -24,10 +24,10 @@
 #include "frontel/map/map_node.h"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
-#include "services/scorer/block_cull.h"
-#include "services/scorer/cpu_splatter.h"
-#include "services/scorer/gl_splatter.h"
-#include "services/scorer/splat_types.h"
+#include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/cpu_splatter.h"
+#include "frontel/scorer/gl_splatter.h"
+#include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
 

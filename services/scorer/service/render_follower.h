@@ -29,9 +29,9 @@
 #include "frontel/common/config_checks.h"
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_node.h"
+#include "frontel/scorer/map_render.h"
 #include "frontel/task_status_t.hpp"
-#include "services/scorer/map_render.h"
-#include "services/scorer/scorer_service.h"
+#include "services/scorer/service/scorer_service.h"
 
 namespace frontel::scorer {
 

@@ -1,6 +1,6 @@
-#include "services/scorer/cpu_splatter.h"
+#include "frontel/scorer/cpu_splatter.h"
 
-#include "services/scorer/block_cull.h"
+#include "frontel/scorer/block_cull.h"
 
 #include <algorithm>
 #include <atomic>

@@ -1,4 +1,4 @@
-#include "services/scorer/block_cull.h"
+#include "frontel/scorer/block_cull.h"
 
 #include <algorithm>
 #include <cmath>

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "services/scorer/splat_types.h"
+#include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
 

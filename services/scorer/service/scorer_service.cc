@@ -1,4 +1,4 @@
-#include "services/scorer/scorer_service.h"
+#include "services/scorer/service/scorer_service.h"
 
 #include <algorithm>
 
