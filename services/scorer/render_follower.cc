@@ -250,6 +250,7 @@ void RenderFollower::UpdateCounters() {
   heartbeat_->SetCounter("missed", counters_.missed);
   heartbeat_->SetCounter("failed", counters_.failed);
   heartbeat_->SetCounter("map_version", sync_->client().synced_version());
+  heartbeat_->SetCounter("map_digest", map::DigestCounter(sync_->client().synced_digest_hash()));
 }
 
 }  // namespace frontel::scorer

@@ -253,6 +253,8 @@ void ScorerService::OnRequest(const score_request_t& request) {
 }
 
 void ScorerService::Poll() {
+  // A round that ends while nothing waits still shows in the heartbeat.
+  if (sync_->client().synced_version() != counted_version_) UpdateCounters();
   if (pending_.empty()) return;
   const map::SyncClient& client = sync_->client();
   const double now = MonotonicSeconds();
@@ -371,6 +373,8 @@ void ScorerService::UpdateCounters() {
   heartbeat_->SetCounter("blocks_drawn", c.blocks_drawn);
   const auto& client = sync_->client();
   heartbeat_->SetCounter("map_version", client.synced_version());
+  counted_version_ = client.synced_version();
+  heartbeat_->SetCounter("map_digest", map::DigestCounter(client.synced_digest_hash()));
   const auto counts = client.Counts();
   heartbeat_->SetCounter("surfels", counts.surfels);
   heartbeat_->SetCounter("frontels", counts.frontels);

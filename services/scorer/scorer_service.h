@@ -149,6 +149,7 @@ class ScorerService {
   std::string scorer_id_;
   Heartbeat* heartbeat_;
   std::unique_ptr<map::SyncClientNode> sync_;
+  int64_t counted_version_ = -2;  // the replica version the heartbeat counters show
   std::map<map::BlockKey, std::vector<DiskBlock>> replica_;  ///< per map block, its culling cells
   std::set<map::BlockKey> dirty_;
   std::vector<DiskBlock> blocks_;

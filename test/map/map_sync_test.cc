@@ -124,6 +124,8 @@ void ExpectReplicaEquals(const MapStore& server, const SyncClient& client, bool 
     }
   }
   EXPECT_EQ(client.blocks().size(), non_empty);
+  // The one number the heartbeats carry (map_digest) agrees too.
+  EXPECT_EQ(client.synced_digest_hash(), DigestHash(server.blocks()));
 }
 
 std::string Feed(MapService& server, const MapDelta& delta, double block_size_m) {
@@ -168,6 +170,37 @@ TEST(MapSync, FromEmptyThenIncremental) {
   ASSERT_EQ(Feed(server, wipe, 0.25), "");
   ASSERT_TRUE(link.SyncTo(7));
   ExpectReplicaEquals(server.store(), client, true);
+}
+
+TEST(MapSync, TheDigestHashNamesEveryNonEmptyBlockItsVersionAndChecksum) {
+  std::mt19937 random(14);
+  MapService server(ServerParams());
+  ASSERT_EQ(Feed(server, test::RandomDelta(random, "tsdf", 1, 2000, -1.0f, 1.0f), 0.25), "");
+  std::map<BlockKey, Block> blocks = server.store().blocks();
+  const uint64_t hash = DigestHash(blocks);
+  EXPECT_EQ(DigestHash(blocks), hash) << "not a function of the blocks";
+  EXPECT_NE(hash, DigestHash({})) << "an empty map hashes like a full one";
+  // An empty block (a tombstone) is not in the digest, so not in the hash.
+  std::map<BlockKey, Block> with_tombstone = blocks;
+  with_tombstone[{100, 100, 100}] = Block{};
+  EXPECT_EQ(DigestHash(with_tombstone), hash);
+  // Any block's version, checksum or key changed: another hash.
+  std::map<BlockKey, Block> changed = blocks;
+  ++changed.begin()->second.version;
+  EXPECT_NE(DigestHash(changed), hash);
+  changed = blocks;
+  changed.rbegin()->second.checksum ^= 1;
+  EXPECT_NE(DigestHash(changed), hash);
+  changed = blocks;
+  auto node = changed.extract(changed.begin());
+  node.key()[2] += 1000;
+  changed.insert(std::move(node));
+  EXPECT_NE(DigestHash(changed), hash);
+  // The heartbeat counter keeps the top 52 bits: a double holds it exactly.
+  const int64_t counter = DigestCounter(hash);
+  EXPECT_GE(counter, 0);
+  EXPECT_LT(counter, int64_t{1} << 52);
+  EXPECT_EQ(static_cast<int64_t>(static_cast<double>(counter)), counter);
 }
 
 TEST(MapSync, ConvergesWithTenPercentLossBothLayouts) {

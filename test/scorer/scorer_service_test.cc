@@ -13,10 +13,12 @@
 #include <random>
 
 #include "frontel/common/bus.h"
+#include "frontel/common/heartbeat.h"
 #include "frontel/common/lcm_conversions.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/heartbeat_t.hpp"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
 #include "quarter_camera.h"
@@ -166,6 +168,28 @@ class ScorerServiceTest : public ::testing::Test {
   map::MapServerNode server_;
   std::vector<score_result_t> results_;
 };
+
+// What the chaos bench compares at the end of a run: an idle replica's
+// heartbeat shows the version it synced and the server's digest (the round
+// ends with nothing waiting, so only the poll can bring the counters up).
+TEST_F(ScorerServiceTest, AnIdleReplicasHeartbeatShowsItsVersionAndTheServersDigest) {
+  Heartbeat heartbeat(bus_, system_.channels.heartbeat, "frontel-scorer", 0.05);
+  ScorerService scorer(bus_, system_.channels, Params(0, 1), "scorer-a", &heartbeat);
+  std::map<std::string, std::map<std::string, int64_t>> counters;  // process -> its last counters
+  bus_.Subscribe<heartbeat_t>(system_.channels.heartbeat, [&](const heartbeat_t& h, const MessageInfo&) {
+    for (size_t i = 0; i < h.counter_names.size(); ++i) counters[h.process][h.counter_names[i]] = h.counter_values[i];
+  });
+  PublishScene();
+  ASSERT_TRUE(SpinUntil([&] { return scorer.sync().client().synced_version() == 1 && !scorer.sync().client().syncing(); }));
+  const int64_t digest = map::DigestCounter(map::DigestHash(map_service_.store().blocks()));
+  EXPECT_TRUE(SpinUntil([&] { return counters["frontel-scorer"]["map_version"] == 1; }, 5.0))
+      << "the idle replica's heartbeat still shows version " << counters["frontel-scorer"]["map_version"];
+  EXPECT_EQ(counters["frontel-scorer"]["map_digest"], digest);
+  // The map server's heartbeat carries the same number.
+  EXPECT_TRUE(SpinUntil([&] { return counters["map"].count("map_digest") > 0; }, 5.0));
+  EXPECT_EQ(counters["map"]["map_digest"], digest);
+  EXPECT_EQ(counters["map"]["map_version"], 1);
+}
 
 TEST_F(ScorerServiceTest, GainsEqualTheSplatterOnTheSameDisksAndRepeatsAreNotRescored) {
   ScorerService scorer(bus_, system_.channels, Params(0, 1), "scorer-a");

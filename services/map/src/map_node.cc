@@ -103,6 +103,11 @@ void MapServerNode::Run(const std::function<bool()>& stop) {
 void MapServerNode::UpdateCounters() {
   const auto& c = service_.counters();
   heartbeat_.SetCounter("map_version", service_.store().version());
+  if (digest_hash_version_ != service_.store().version()) {
+    digest_hash_ = DigestHash(service_.store().blocks());
+    digest_hash_version_ = service_.store().version();
+  }
+  heartbeat_.SetCounter("map_digest", DigestCounter(digest_hash_));
   heartbeat_.SetCounter("deltas_applied", c.deltas_applied);
   heartbeat_.SetCounter("deltas_duplicate", c.deltas_duplicate);
   heartbeat_.SetCounter("deltas_rejected", c.deltas_rejected);

@@ -5,6 +5,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "frontel/common/hash.h"
+
 namespace frontel::map {
 namespace {
 
@@ -288,6 +290,17 @@ std::vector<BlockKey> MapStore::ChangedSince(int64_t version) const {
     if (block.version > version) keys.push_back(key);
   }
   return keys;
+}
+
+uint64_t DigestHash(const std::map<BlockKey, Block>& blocks) {
+  uint64_t hash = kFnv1a64Offset;
+  for (const auto& [key, block] : blocks) {
+    if (block.empty()) continue;
+    hash = Fnv1a64(key.data(), sizeof(int32_t) * key.size(), hash);
+    hash = Fnv1a64(&block.version, sizeof(block.version), hash);
+    hash = Fnv1a64(&block.checksum, sizeof(block.checksum), hash);
+  }
+  return hash;
 }
 
 MapCounts MapStore::Counts() const {

@@ -120,6 +120,7 @@ std::optional<map_sync_request_t> SyncClient::OnDigest(const map_digest_t& diges
   }
   if (missing.empty()) {
     synced_version_ = digest.map_version;
+    synced_digest_hash_ = DigestHash(blocks_);
     current_.reset();
     digest_parts_.clear();
     return std::nullopt;

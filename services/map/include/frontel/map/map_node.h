@@ -53,6 +53,8 @@ class MapServerNode {
   double tokens_ = 0;
   double last_refill_s_ = 0;
   bool applied_since_status_ = false;
+  uint64_t digest_hash_ = 0;  // DigestHash of the store at digest_hash_version_
+  int64_t digest_hash_version_ = -1;
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId status_timer_;
   Bus::TimerId expire_timer_;

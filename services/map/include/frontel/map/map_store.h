@@ -99,6 +99,15 @@ struct MapCounts {
   int64_t bytes = 0;  ///< element memory, bytes
 };
 
+/// One number for a whole map: FNV-1a 64 over the key, version and checksum
+/// of every non-empty block in key order (what MAP_DIGEST lists). A replica
+/// that holds the server's map version exactly has the server's value; the
+/// map server and the replicas report its top 52 bits as the heartbeat
+/// counter `map_digest` (DigestCounter: exact in a JSON reader's double), so
+/// a bench can compare them.
+uint64_t DigestHash(const std::map<BlockKey, Block>& blocks);
+inline int64_t DigestCounter(uint64_t digest_hash) { return static_cast<int64_t>(digest_hash >> 12); }
+
 class MapStore {
  public:
   /// block_size_m > 0; applied_history: how many applied delta ids are

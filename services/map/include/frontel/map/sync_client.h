@@ -79,6 +79,9 @@ class SyncClient {
   bool syncing() const { return current_.has_value(); }
   /// The map version the replica is known to hold exactly (-1 before the first sync).
   int64_t synced_version() const { return synced_version_; }
+  /// DigestHash of the replica as it was when it last matched a digest
+  /// (synced_version()); 0 before.
+  uint64_t synced_digest_hash() const { return synced_digest_hash_; }
   double block_size_m() const { return block_size_m_; }
   const ReplicaBlocks& blocks() const { return blocks_; }
   MapCounts Counts() const;
@@ -98,6 +101,7 @@ class SyncClient {
   int8_t layout_;
   ReplicaBlocks blocks_;
   int64_t synced_version_ = -1;
+  uint64_t synced_digest_hash_ = 0;
   double block_size_m_ = 0;
   SyncClientStats stats_;
 
