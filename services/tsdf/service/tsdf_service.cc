@@ -387,6 +387,8 @@ int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
     unconfirmed_.push_back(
         {out.delta_id, std::move(chunks), 0, MonotonicSeconds() + params_.delta_resend_period_s});
     while (static_cast<int>(unconfirmed_.size()) > params_.max_unconfirmed_deltas) {
+      FRONTEL_LOG(Warn) << "MAP_DELTA " << unconfirmed_.front().delta_id << ": more than "
+                        << params_.max_unconfirmed_deltas << " deltas unconfirmed; giving up the oldest";
       unconfirmed_.pop_front();
       ++deltas_abandoned_;
     }
@@ -539,6 +541,7 @@ void TsdfService::UpdateCounters() {
   heartbeat_.SetCounter("deltas_resent", deltas_resent_);
   heartbeat_.SetCounter("deltas_confirmed", deltas_confirmed_);
   heartbeat_.SetCounter("deltas_abandoned", deltas_abandoned_);
+  heartbeat_.SetCounter("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));
   heartbeat_.SetCounter("acks_sent", acks_sent_);
   heartbeat_.SetCounter("acks_repeated", acks_repeated_);
   heartbeat_.SetCounter("requests_rejected", requests_rejected_);
