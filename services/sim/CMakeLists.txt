@@ -21,8 +21,8 @@ add_executable(frontel-scene-gen scene_gen_main.cc)
 frontel_target_defaults(frontel-scene-gen)
 target_link_libraries(frontel-scene-gen PRIVATE frontel_sim_camera)
 
-# ---- the arm: trajectory validation and following, ground-truth contact check ----
-add_library(frontel_sim_arm arm_driver.cc contact_checker.cc)
+# ---- the arm: trajectory validation and following, its state file, ground-truth contact check ----
+add_library(frontel_sim_arm arm_driver.cc arm_state.cc contact_checker.cc)
 frontel_target_defaults(frontel_sim_arm)
 target_include_directories(frontel_sim_arm PUBLIC "${PROJECT_SOURCE_DIR}")
 target_include_directories(frontel_sim_arm SYSTEM PRIVATE "${FRONTEL_BULLET_INCLUDE_DIR}")

@@ -1,10 +1,15 @@
 // frontel-sim: the simulated robot controller and wrist camera.
 //
-//   frontel-sim [--config FILE] [--scene FILE] [--no-camera]
+//   frontel-sim [--config FILE] [--scene FILE] [--no-camera] [--state-file FILE]
+//       --state-file: the arm's joint position is kept in FILE (rewritten,
+//       by rename, whenever it changed, at most 20 times a second) and a
+//       restarted simulator puts the arm back there: a controller that is
+//       restarted leaves the arm where it stood instead of teleporting it home
 //   frontel-sim ground-truth [--scene FILE] --out FILE.ply [--spacing M]
 //       points on the true surfaces inside the scene's POIs (evaluation)
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 
@@ -14,6 +19,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/sim_world/ground_truth.h"
 #include "frontel/sim_world/scene_loader.h"
+#include "services/sim/arm_state.h"
 #include "services/sim/sim_service.h"
 
 namespace frontel::sim {
@@ -21,9 +27,10 @@ namespace {
 
 constexpr char kProcess[] = "frontel-sim";
 constexpr char kUsage[] =
-    "usage: frontel-sim [--config FILE] [--scene FILE] [--no-camera]\n"
+    "usage: frontel-sim [--config FILE] [--scene FILE] [--no-camera] [--state-file FILE]\n"
     "           the simulated arm controller and wrist camera (ARM_TRAJECTORY in;\n"
-    "           JOINT_STATE, ARM_STATUS, DEPTH_RAW out)\n"
+    "           JOINT_STATE, ARM_STATUS, DEPTH_RAW out); --state-file: keep the arm's\n"
+    "           position there and start from it after a restart\n"
     "       frontel-sim ground-truth --out FILE.ply [--scene FILE] [--spacing M] [--config FILE]\n"
     "           points on the true surfaces inside the scene's POIs (evaluation)\n";
 
@@ -65,11 +72,19 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (args.Flag("no-camera")) params.camera_enabled = false;
+  const std::string state_file = args.String("state-file", "");
   args.Finish();
 
   const auto robot_params = system.RobotParams<robot::RobotParams>();
   const auto robot = robot::RobotModel::FromUrdfFile(system.ResolvePath(robot_params.urdf),
                                                      robot_params.base_link, robot_params.flange_link);
+  if (!state_file.empty()) {
+    std::filesystem::create_directories(std::filesystem::path(state_file).parent_path());
+    if (std::filesystem::exists(state_file)) {
+      params.arm.initial_positions_rad = ReadArmState(state_file, robot);
+      FRONTEL_LOG(Info) << "arm restored from " << state_file;
+    }
+  }
   const Scene scene = LoadScene(scene_file);
   FRONTEL_LOG(Info) << "config " << system.source() << ", scene " << scene_file << " ("
                     << scene.objects.size() << " objects, " << scene.pois.size() << " POIs)\n"
@@ -86,6 +101,15 @@ int Main(int argc, char** argv) {
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   SimService service(bus, system.channels, robot, robot_params.HandEye(), scene, params, heartbeat,
                      camera.get());
+  if (!state_file.empty()) {
+    Eigen::VectorXd saved;
+    bus.AddTimer(0.05, [&] {
+      const Eigen::VectorXd& q = service.arm().position();
+      if (saved.size() == q.size() && saved == q) return;
+      WriteArmState(state_file, q);
+      saved = q;
+    });
+  }
   heartbeat.SetState(heartbeat_t::STATE_READY);
   while (!StopRequested()) bus.SpinOnce(0.1);
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

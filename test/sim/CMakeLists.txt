@@ -10,6 +10,7 @@ endif()
 
 # The simulated arm (trajectory checks, following, ground-truth contacts).
 frontel_add_test(arm_driver_test SOURCES arm_driver_test.cc LIBS frontel_sim_arm LABELS unit)
+frontel_add_test(arm_state_test SOURCES arm_state_test.cc LIBS frontel_sim_arm LABELS unit)
 
 # The task files describe the cells of their scenes (the executive reads no scene).
 frontel_add_test(task_scene_test SOURCES task_scene_test.cc LIBS frontel_sim_world frontel_executive_task LABELS unit)
