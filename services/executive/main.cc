@@ -2,9 +2,14 @@
 //
 //   frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv|random|oracle] [--seed N]
 //                     [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]
+//                     [--hold-when-done]
 //       runs the task; resumes an unfinished run of the same task and method
 //       from its saved progress unless --fresh; exit 0 when the task ended
-//       (stop rule or view limit), 1 when it failed, 3 when aborted
+//       (stop rule or view limit), 1 when it failed, 3 when aborted.
+//       --hold-when-done (for a supervisor that respawns whatever ends, as
+//       procman's auto_respawn does): once the task has ended, or when the
+//       state folder already holds its finished run, stay up (READY) until
+//       SIGINT/SIGTERM instead of exiting or starting the task afresh
 //   frontel-executive serve [--config FILE]
 //       waits for TASK_COMMAND start (task_file) and runs each task it is sent
 //   frontel-executive camera-pose Q1 .. Q6 [--config FILE]
@@ -38,8 +43,10 @@ constexpr char kProcess[] = "frontel-executive";
 constexpr char kUsage[] =
     "usage: frontel-executive run TASK.yaml [--config FILE] [--method srp|rcp|rcv|random|oracle] [--seed N]\n"
     "                         [--max-iterations N] [--fresh] [--report-dir DIR] [--state-dir DIR]\n"
+    "                         [--hold-when-done]\n"
     "           run the task (resuming its saved progress unless --fresh); exit 0 when it\n"
-    "           ended, 1 when it failed, 3 when aborted\n"
+    "           ended, 1 when it failed, 3 when aborted; --hold-when-done: once it ended (or\n"
+    "           the state folder holds its finished run) stay up until SIGINT/SIGTERM\n"
     "       frontel-executive serve [--config FILE] [--method M] [--max-iterations N] [--fresh]\n"
     "           run each task a TASK_COMMAND start names\n"
     "       frontel-executive camera-pose Q1 .. Q6 [--config FILE]\n"
@@ -68,6 +75,31 @@ Setup LoadSetup(const std::string& config_file) {
   FRONTEL_LOG(Info) << "config " << s.system.source() << "\n"
                     << config::ToString(s.params, "services.frontel-executive");
   return s;
+}
+
+/// Whether the state folder holds a finished run of this task and method
+/// (NbvTask's progress file); if so its report is written again (a kill
+/// between saving the finished progress and writing the report leaves none).
+bool FinishedBefore(const ExecutiveParams& params, const TaskSpec& task) {
+  const std::filesystem::path file =
+      std::filesystem::path(params.state_dir) / (task.task_id + "-" + task.method + ".json");
+  if (!std::filesystem::exists(file)) return false;
+  TaskProgress saved;
+  try {
+    saved = LoadProgress(file.string());
+  } catch (const std::exception& e) {
+    FRONTEL_LOG(Warn) << e.what();
+    return false;
+  }
+  if (!saved.finished || saved.task_id != task.task_id || saved.method != task.method) return false;
+  try {
+    std::filesystem::create_directories(saved.run_folder);
+    WriteReport(saved, task, saved.run_folder);
+  } catch (const std::exception& e) {
+    // Finished all the same: never start it afresh over its results.
+    FRONTEL_LOG(Error) << "the finished task's report: " << e.what();
+  }
+  return true;
 }
 
 /// Runs one task; returns the exit status.
@@ -200,12 +232,13 @@ int Main(int argc, char** argv) {
   if (mode != "run" && mode != "serve") {
     throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
   }
-  CommandLine args(argc, argv, 2, {"fresh"});
+  CommandLine args(argc, argv, 2, {"fresh", "hold-when-done"});
   const std::string config_file = args.String("config", "");
   const std::string method = args.String("method", "");
   const long max_iterations = args.Int("max-iterations", 0);
   const long seed = args.Int("seed", -1);
   const bool fresh = args.Flag("fresh");
+  const bool hold = args.Flag("hold-when-done");
   const std::string report_dir = args.String("report-dir", "");
   const std::string state_dir = args.String("state-dir", "");
   const std::string task_file = mode == "run" ? args.Positional(1, 1, "one TASK.yaml")[0] : "";
@@ -232,6 +265,18 @@ int Main(int argc, char** argv) {
   Bus bus(setup.system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, setup.system.channels.heartbeat, kProcess, setup.system.bus.heartbeat_period_s);
   heartbeat.SetState(heartbeat_t::STATE_READY);
+  if (first && hold) {
+    if (FinishedBefore(setup.params, *first)) {
+      FRONTEL_LOG(Info) << "task " << first->task_id << " (" << first->method << ") has finished already in "
+                        << setup.params.state_dir << "; holding until stopped (--hold-when-done)";
+    } else {
+      const int status = RunTask(bus, heartbeat, setup, *first, !fresh);
+      if (status != 0) return status;
+      FRONTEL_LOG(Info) << "holding until stopped (--hold-when-done)";
+    }
+    while (!StopRequested()) bus.SpinOnce(0.1);
+    return 0;
+  }
   if (first) return RunTask(bus, heartbeat, setup, *first, !fresh);
 
   // serve: one task per TASK_COMMAND start.

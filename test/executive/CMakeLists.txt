@@ -8,3 +8,5 @@ if(FRONTEL_WITH_GL)
   frontel_add_test(prediction_test SOURCES prediction_test.cc
     LIBS frontel_executive_task frontel::tsdf frontel_scorer frontel_sim_camera LABELS gl TIMEOUT 120)
 endif()
+find_package(nlohmann_json REQUIRED)
+frontel_add_test(hold_when_done_test SOURCES hold_when_done_test.cc LIBS frontel_executive_task LABELS unit)
