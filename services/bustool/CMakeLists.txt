@@ -1,3 +1,3 @@
 add_executable(frontel-bustool main.cc)
 frontel_target_defaults(frontel-bustool)
-target_link_libraries(frontel-bustool PRIVATE frontel::common)
+target_link_libraries(frontel-bustool PRIVATE frontel::common procman_lcmtypes)

@@ -3,14 +3,20 @@
 //   frontel-bustool echo    [--for S]                 answer probes, publish a heartbeat
 //   frontel-bustool ping    [--count N] [--size B]    round trips with timeout and retry
 //                           [--large B]               one chunked payload of B bytes
-//   frontel-bustool monitor [--for S]                 print the heartbeats on the bus
+//   frontel-bustool monitor [--for S] [--json FILE]   print the heartbeats on the bus
+//                           (--json: every instance ever heard, its pid, first
+//                           and last heartbeat and last counters, and the pids
+//                           each deputy reported per command; rewritten each second)
 //   frontel-bustool url                               print the LCM URL in effect
 //
 // Common options: --config FILE (system.yaml), --timeout S, --attempts N.
 // Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
 // usage or configuration.
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <numeric>
@@ -27,6 +33,7 @@
 #include "frontel/common/request.h"
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
+#include "procman_lcm/deputy_info_t.hpp"
 
 namespace frontel {
 namespace {
@@ -36,7 +43,8 @@ constexpr char kUsage[] =
     "usage: frontel-bustool echo    [--for S]               answer probes, publish a heartbeat\n"
     "       frontel-bustool ping    [--count N] [--size B]  round trips with timeout and retry\n"
     "                               [--large B]             one chunked payload of B bytes\n"
-    "       frontel-bustool monitor [--for S]               print the heartbeats on the bus\n"
+    "       frontel-bustool monitor [--for S] [--json FILE] print the heartbeats on the bus\n"
+    "                               (--json: every instance heard and its last counters)\n"
     "       frontel-bustool url                             print the LCM URL in effect\n"
     "common options: --config FILE (system.yaml), --timeout S, --attempts N\n";
 
@@ -177,13 +185,90 @@ const char* StateName(int8_t state) {
   }
 }
 
-int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
+/// A JSON string literal (quotes, backslashes and control bytes escaped).
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+/// Every instance heard, as JSON: {"utime", "instances": [{process,
+/// instance, host, pid, state, first_utime, last_utime, heartbeats, msgs_bad,
+/// msgs_dropped, handler_errors, last_error, counters: {name: value}}],
+/// "commands": {"deputy/command": [pids in the order PM_INFO showed them]}},
+/// written to a temporary file and renamed so a reader never sees half of it.
+void WriteMonitorJson(const std::string& file, const std::map<std::string, heartbeat_t>& latest,
+                      const std::map<std::string, std::pair<int64_t, int64_t>>& seen,
+                      const std::map<std::string, std::vector<int32_t>>& command_pids) {
+  std::string out = "{\"utime\": " + std::to_string(NowUtime()) + ", \"instances\": [";
+  bool first = true;
+  for (const auto& [instance, m] : latest) {
+    const auto& [first_utime, heartbeats] = seen.at(instance);
+    out += first ? "\n" : ",\n";
+    first = false;
+    out += "  {\"process\": " + JsonString(m.process) + ", \"instance\": " + JsonString(m.instance) +
+           ", \"host\": " + JsonString(m.host) + ", \"pid\": " + std::to_string(m.pid) +
+           ", \"state\": " + JsonString(StateName(m.state)) + ", \"first_utime\": " + std::to_string(first_utime) +
+           ", \"last_utime\": " + std::to_string(m.utime) + ", \"heartbeats\": " + std::to_string(heartbeats) +
+           ", \"msgs_bad\": " + std::to_string(m.msgs_bad) + ", \"msgs_dropped\": " + std::to_string(m.msgs_dropped) +
+           ", \"handler_errors\": " + std::to_string(m.handler_errors) +
+           ", \"last_error\": " + JsonString(m.last_error) + ", \"counters\": {";
+    for (size_t i = 0; i < m.counter_names.size() && i < m.counter_values.size(); ++i) {
+      out += (i ? ", " : "") + JsonString(m.counter_names[i]) + ": " + std::to_string(m.counter_values[i]);
+    }
+    out += "}}";
+  }
+  out += "\n], \"commands\": {";
+  first = true;
+  for (const auto& [id, pids] : command_pids) {
+    out += (first ? "\n  " : ",\n  ") + JsonString(id) + ": [";
+    first = false;
+    for (size_t i = 0; i < pids.size(); ++i) out += (i ? ", " : "") + std::to_string(pids[i]);
+    out += "]";
+  }
+  out += "\n}}\n";
+  const std::string tmp = file + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    f << out;
+    if (!f) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s, const std::string& json_file) {
   std::map<std::string, heartbeat_t> latest;
-  bus.Subscribe<heartbeat_t>(system.channels.heartbeat,
-                             [&](const heartbeat_t& m, const MessageInfo&) { latest[m.instance] = m; });
+  std::map<std::string, std::pair<int64_t, int64_t>> seen;  // instance -> first utime, heartbeats heard
+  bus.Subscribe<heartbeat_t>(system.channels.heartbeat, [&](const heartbeat_t& m, const MessageInfo&) {
+    auto [it, added] = seen.try_emplace(m.instance, m.utime, 0);
+    ++it->second.second;
+    latest[m.instance] = m;
+  });
+  std::map<std::string, std::vector<int32_t>> command_pids;  // deputy/command -> pids, first seen first
+  if (!json_file.empty()) {
+    bus.Subscribe<procman_lcm::deputy_info_t>(
+        system.channels.pm_info, [&](const procman_lcm::deputy_info_t& info, const MessageInfo&) {
+          for (const auto& c : info.cmds) {
+            auto& pids = command_pids[info.deputy_id + "/" + c.cmd.command_id];
+            if (c.pid != 0 && std::find(pids.begin(), pids.end(), c.pid) == pids.end()) pids.push_back(c.pid);
+          }
+        });
+  }
   bus.AddTimer(
       1.0,
       [&] {
+        if (!json_file.empty()) WriteMonitorJson(json_file, latest, seen, command_pids);
         std::printf("--- %zu processes on %s\n", latest.size(), bus.url().c_str());
         for (const auto& [instance, m] : latest) {
           const double age_s = (NowUtime() - m.utime) / 1e6;
@@ -198,6 +283,7 @@ int RunMonitor(const SystemConfig& system, Bus& bus, double duration_s) {
       1.0);
   const double end = duration_s > 0 ? MonotonicSeconds() + duration_s : 1e300;
   while (!StopRequested() && MonotonicSeconds() < end) bus.SpinOnce(0.1);
+  if (!json_file.empty()) WriteMonitorJson(json_file, latest, seen, command_pids);
   return 0;
 }
 
@@ -213,6 +299,7 @@ int Main(int argc, char** argv) {
   const long count = args.Int("count", 10);
   const long size = args.Int("size", 64);
   const long large = args.Int("large", 0);
+  const std::string json_file = args.String("json", "");
   RetryPolicy retry;
   retry.timeout_s = args.Double("timeout", retry.timeout_s);
   retry.max_attempts = static_cast<int>(args.Int("attempts", retry.max_attempts));
@@ -235,7 +322,7 @@ int Main(int argc, char** argv) {
   Bus bus(system.EffectiveLcmUrl());
   if (mode == "echo") return RunEcho(system, bus, duration_s);
   if (mode == "ping") return RunPing(system, bus, count, size, large, retry);
-  return RunMonitor(system, bus, duration_s);
+  return RunMonitor(system, bus, duration_s, json_file);
 }
 
 }  // namespace
