@@ -42,32 +42,10 @@ task=$ROOT/config/tasks/$scenario.yaml
 if [ -z "$method" ]; then method=$(sed -n 's/^method: *\([a-z]*\).*/\1/p' "$task"); method=${method:-srp}; fi
 case $method in srp|rcp|rcv|random|oracle) ;; *) echo "demo: --method must be srp, rcp, rcv, random or oracle" >&2; exit 2 ;; esac
 if [ -n "$seed" ] && [[ ! $seed =~ ^[0-9]+$ ]]; then echo "demo: --seed must be a non-negative integer" >&2; exit 2; fi
-scene=$(sed -n 's/^scene: *\([A-Za-z0-9_.\/-]*\).*/\1/p' "$task")
-
-export FRONTEL_RUN_DIR=${run_dir:-$BUILD/demo/$scenario-$method}
-# A run folder is replaced only if a demo made it (its marker) or it is empty.
-if [ -d "$FRONTEL_RUN_DIR" ] && [ -n "$(ls -A "$FRONTEL_RUN_DIR")" ] && [ ! -f "$FRONTEL_RUN_DIR/.frontel-run" ]; then
-  echo "demo: $FRONTEL_RUN_DIR is not empty and not a run folder; refusing to replace it" >&2; exit 2
-fi
-rm -rf "$FRONTEL_RUN_DIR"
-mkdir -p "$FRONTEL_RUN_DIR/map"
-touch "$FRONTEL_RUN_DIR/.frontel-run"
-export FRONTEL_LCM_URL
-FRONTEL_LCM_URL=$("$BIN/frontel-bustool" url)
-export FRONTEL_TASK=$task FRONTEL_METHOD=$method FRONTEL_SCENE=$ROOT/config/scenes/$scene.yaml
-export FRONTEL_CONFIG=$ROOT/config/system.yaml
-# The task as run: a copy in the run folder, so options never touch the repository's.
-task_copy=$FRONTEL_RUN_DIR/$scenario.yaml
-cp "$task" "$task_copy"
-export FRONTEL_TASK=$task_copy
-if [ $fast = 1 ]; then
-  # The same system with a coarser TSDF volume.
-  FRONTEL_CONFIG=$FRONTEL_RUN_DIR/system.yaml
-  sed -e 's/^\(      resolution: \)512/\1256/' -e 's/^\(      voxel_m: \)0.0029/\10.0058/' \
-      -e "s|^\(  urdf: \)robots/|\1$ROOT/config/robots/|" "$ROOT/config/system.yaml" > "$FRONTEL_CONFIG"
-fi
-[ -z "$max_iterations" ] || sed -i "s/^max_iterations: .*/max_iterations: $max_iterations/" "$task_copy"
-if [ -n "$seed" ]; then sed -i '/^seed:/d' "$task_copy"; echo "seed: $seed" >> "$task_copy"; fi
+# shellcheck source=run_folder.sh
+. "$ROOT/scripts/run_folder.sh"
+frontel_prepare_run "$task" "$method" "${run_dir:-$BUILD/demo/$scenario-$method}" "$fast" "$max_iterations" "$seed" ||
+  { echo "demo: cannot prepare the run (above)" >&2; exit 2; }
 
 echo "=== frontel demo: $scenario with ${method^^} (task $FRONTEL_TASK, scene $FRONTEL_SCENE$([ $fast = 1 ] && echo ', 256^3 volume'))"
 echo "    processes: config/procman/nbv.cfg through frontel-sheriff; run folder $FRONTEL_RUN_DIR"
