@@ -32,8 +32,8 @@ PACKAGES=(
   libopen3d-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # isolated networks, fault injection, headless GUI checks
-  iproute2 nftables util-linux xvfb x11-apps x11-utils imagemagick
+  # isolated networks, fault injection (the chaos bench: nftables, pgrep, jq), headless GUI checks
+  iproute2 nftables util-linux procps jq xvfb x11-apps x11-utils imagemagick
 )
 
 case "${1:-}" in

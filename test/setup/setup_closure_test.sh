@@ -28,7 +28,7 @@ PROGRAMS=(
   bash c++ make cmake ctest pkg-config ccache git
   clang++ clang
   lcm-logger lcm-logplayer java javac jar
-  ip nft unshare setsid timeout
+  ip nft unshare setsid timeout pgrep jq
   Xvfb xvfb-run xwininfo xwd convert compare
   awk sed grep
 )
