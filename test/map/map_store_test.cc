@@ -284,6 +284,33 @@ TEST(DeltaWire, PartialDeltaIsNeverAppliedAndExpires) {
   EXPECT_EQ(assembler.pending_bytes(), 0);
 }
 
+// A producer re-sends a delta every second until MAP_STATUS lists it; on a
+// lossy bus each send brings some chunks. They add up across the sends as
+// long as some chunk keeps coming, even past the timeout since the first.
+TEST(DeltaWire, ChunksOfSuccessiveResendsAddUpPastTheTimeout) {
+  std::mt19937 random(6);
+  const MapDelta d = test::RandomDelta(random, "tsdf", 45, 8000, -1.0f, 1.0f);
+  const auto chunks = EncodeDelta(d, kBlock, map_block_t::LAYOUT_COMPACT16, 16 * 1024, 1);
+  ASSERT_GE(chunks.size(), 6u);
+  const double timeout_s = 5.0;
+  DeltaAssembler assembler(DeltaAssemblerLimits{timeout_s, 1 << 30, 4096});
+  std::optional<std::vector<map_delta_t>> whole;
+  // Send k (every 2 s) brings only chunk k (and a duplicate of chunk 0).
+  for (size_t k = 0; k < chunks.size(); ++k) {
+    const double now_s = 2.0 * static_cast<double>(k);
+    EXPECT_EQ(assembler.Expire(now_s), 0) << "dropped at send " << k << ", " << now_s << " s after the first";
+    ASSERT_FALSE(whole);
+    if (k > 0) EXPECT_FALSE(assembler.Add(chunks[0], now_s));
+    whole = assembler.Add(chunks[k], now_s);
+  }
+  ASSERT_TRUE(whole) << "the re-sends never made the delta whole";
+  EXPECT_EQ(DecodeDelta(*whole).frontels.size(), d.frontels.size());
+  // Silence for longer than the timeout still drops an incomplete one.
+  EXPECT_FALSE(assembler.Add(chunks[1], 100.0));
+  EXPECT_EQ(assembler.Expire(100.0 + timeout_s / 2), 0);
+  EXPECT_EQ(assembler.Expire(100.0 + timeout_s * 1.5), 1);
+}
+
 TEST(DeltaWire, InconsistentChunksAreRejected) {
   std::mt19937 random(5);
   const MapDelta d = test::RandomDelta(random, "tsdf", 44, 5000, -1.0f, 1.0f);

@@ -19,12 +19,12 @@ std::optional<std::vector<map_delta_t>> DeltaAssembler::Add(map_delta_t chunk, d
     Pending p;
     p.num_chunks = chunk.num_chunks;
     p.chunks.resize(static_cast<size_t>(chunk.num_chunks));
-    p.first_seen_s = now_s;
     it = pending_.emplace(key, std::move(p)).first;
   } else if (it->second.num_chunks != chunk.num_chunks) {
     throw std::invalid_argument("delta " + std::to_string(chunk.delta_id) + ": chunks disagree on num_chunks");
   }
   Pending& p = it->second;
+  p.last_heard_s = now_s;  // a re-send keeps what earlier sends brought
   auto& slot = p.chunks[static_cast<size_t>(chunk.chunk_index)];
   if (slot) return std::nullopt;  // a duplicate
   const int64_t bytes = chunk.getEncodedSize();
@@ -44,7 +44,7 @@ std::optional<std::vector<map_delta_t>> DeltaAssembler::Add(map_delta_t chunk, d
   while (pending_bytes_ > limits_.max_pending_bytes && !pending_.empty()) {
     auto oldest = pending_.begin();
     for (auto j = pending_.begin(); j != pending_.end(); ++j) {
-      if (j->second.first_seen_s < oldest->second.first_seen_s) oldest = j;
+      if (j->second.last_heard_s < oldest->second.last_heard_s) oldest = j;
     }
     pending_bytes_ -= oldest->second.bytes;
     pending_.erase(oldest);
@@ -56,7 +56,7 @@ std::optional<std::vector<map_delta_t>> DeltaAssembler::Add(map_delta_t chunk, d
 int64_t DeltaAssembler::Expire(double now_s) {
   int64_t n = 0;
   for (auto it = pending_.begin(); it != pending_.end();) {
-    if (now_s - it->second.first_seen_s > limits_.timeout_s) {
+    if (now_s - it->second.last_heard_s > limits_.timeout_s) {
       pending_bytes_ -= it->second.bytes;
       it = pending_.erase(it);
       ++n;

@@ -2,8 +2,11 @@
 // Collects the chunks of multi-chunk MAP_DELTA messages until a delta is
 // whole, so the map never applies part of one. Duplicates are ignored;
 // chunks that contradict their delta are rejected; incomplete deltas are
-// dropped after a timeout or when the memory they hold passes a cap (the
-// producer resends a delta until MAP_STATUS names it).
+// dropped when none of their chunks was heard for a timeout, or when the
+// memory they hold passes a cap (the least recently heard first). The
+// producer resends a delta until MAP_STATUS names it, so the chunks of
+// successive re-sends add up: on a lossy bus a delta of many chunks
+// completes although no single send arrives whole.
 
 #include <cstdint>
 #include <map>
@@ -17,7 +20,7 @@
 namespace frontel::map {
 
 struct DeltaAssemblerLimits {
-  double timeout_s = 5.0;                     ///< incomplete deltas older than this are dropped
+  double timeout_s = 5.0;                     ///< incomplete deltas unheard for this long are dropped
   int64_t max_pending_bytes = 256 << 20;      ///< memory for incomplete deltas, oldest dropped first
   int32_t max_chunks = 4096;                  ///< a chunk announcing more is rejected
 };
@@ -31,7 +34,8 @@ class DeltaAssembler {
   /// inconsistent with itself or with earlier chunks of its delta.
   std::optional<std::vector<map_delta_t>> Add(map_delta_t chunk, double now_s);
 
-  /// Drops deltas incomplete for longer than the timeout; returns how many.
+  /// Drops incomplete deltas none of whose chunks (duplicates included)
+  /// came within the timeout; returns how many.
   int64_t Expire(double now_s);
 
   size_t pending_deltas() const { return pending_.size(); }
@@ -45,7 +49,7 @@ class DeltaAssembler {
     std::vector<std::optional<map_delta_t>> chunks;
     int32_t have = 0;
     int64_t bytes = 0;
-    double first_seen_s = 0;
+    double last_heard_s = 0;  // the latest chunk of it, a duplicate too
   };
 
   DeltaAssemblerLimits limits_;
