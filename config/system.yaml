@@ -117,7 +117,7 @@ services:
     delta_layout: compact16         # MAP_DELTA elements: compact16 (16 B) or float32 (28 B)
     max_delta_message_bytes: 262144 # per MAP_DELTA chunk (under 1 MB)
     delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this
-    delta_max_resends: 5
+    delta_max_resends: -1           # -1: until MAP_STATUS lists it (giving up loses the delta)
     max_unconfirmed_deltas: 16
     collision:                      # COLLISION_MAP: occupied and unknown cells are obstacles
       cell_m: 0.05

@@ -202,6 +202,49 @@ TEST_F(TsdfServiceTest, PoiInitAcksWithItsDelta) {
   EXPECT_NE(AckFor(12)->error.find("radius"), std::string::npos);
 }
 
+class TsdfServiceResendTest : public TsdfServiceTest {
+ protected:
+  TsdfServiceResendTest() : TsdfServiceTest(FastResends()) {}
+  static TsdfParams FastResends() {
+    TsdfParams p = SmallParams();
+    p.delta_resend_period_s = 0.02;  // the default delta_max_resends: until confirmed
+    return p;
+  }
+};
+
+// A delta no MAP_STATUS lists (the map server down, or every send of it
+// short of a chunk on a lossy bus) is sent again and again, not given up
+// after a few sends (that lost deltas in the chaos run); once listed, no more.
+TEST_F(TsdfServiceResendTest, ADeltaIsResentUntilMapStatusListsIt) {
+  bus_.Publish(channels_.poi_init, PoiInit(21));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(21) != nullptr; }));
+  const int64_t id = AckFor(21)->delta_id;
+  auto sends = [&] {
+    size_t n = 0;
+    for (const auto& c : deltas_[id]) n += c.chunk_index == 0;
+    return n;
+  };
+  constexpr size_t kSends = 20;  // well past any small give-up count
+  EXPECT_TRUE(SpinUntil([&] { return sends() >= kSends; }, 10.0)) << "sent " << sends() << " times, then given up";
+  EXPECT_EQ(Counter("deltas_abandoned"), 0);
+  EXPECT_EQ(Counter("deltas_unconfirmed"), 1);
+
+  map_status_t status{};
+  status.utime = NowUtime();
+  status.server_id = "map";
+  status.map_version = 1;
+  status.applied_delta_ids = {id};
+  status.applied_versions = {1};
+  status.num_applied = 1;
+  bus_.Publish(channels_.map_status, status);
+  ASSERT_TRUE(SpinUntil([&] { return Counter("deltas_confirmed") == 1; }));
+  const size_t confirmed_at = sends();
+  SpinUntil([] { return false; }, 0.2);  // ten resend periods
+  EXPECT_EQ(sends(), confirmed_at) << "re-sent after MAP_STATUS listed it";
+  EXPECT_EQ(Counter("deltas_unconfirmed"), 0);
+  EXPECT_EQ(Counter("deltas_abandoned"), 0);
+}
+
 TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
   bus_.Publish(channels_.poi_init, PoiInit(1));
   ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));

@@ -383,7 +383,7 @@ int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
       out, block_size_m_, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
   for (const auto& chunk : chunks) bus_.Publish(channels_.map_delta, chunk);
   ++deltas_published_;
-  if (params_.max_unconfirmed_deltas > 0 && params_.delta_max_resends > 0) {
+  if (params_.max_unconfirmed_deltas > 0 && params_.delta_max_resends != 0) {
     unconfirmed_.push_back(
         {out.delta_id, std::move(chunks), 0, MonotonicSeconds() + params_.delta_resend_period_s});
     while (static_cast<int>(unconfirmed_.size()) > params_.max_unconfirmed_deltas) {
@@ -416,7 +416,7 @@ void TsdfService::Resend() {
       ++it;
       continue;
     }
-    if (it->resends >= params_.delta_max_resends) {
+    if (params_.delta_max_resends > 0 && it->resends >= params_.delta_max_resends) {
       FRONTEL_LOG(Warn) << "MAP_DELTA " << it->delta_id << ": no MAP_STATUS lists it after " << it->resends
                         << " re-sends; giving up";
       ++deltas_abandoned_;

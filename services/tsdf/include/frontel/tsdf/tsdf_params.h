@@ -36,8 +36,11 @@ struct TsdfParams {
   int max_delta_message_bytes = 262144;
   /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s.
   double delta_resend_period_s = 1.0;
-  /// Re-sends of one MAP_DELTA before giving up.
-  int delta_max_resends = 5;
+  /// Re-sends of one MAP_DELTA before giving up; -1: until MAP_STATUS lists
+  /// it (a delta given up is data the map never gets: on a lossy bus a delta
+  /// of many chunks can need more than a few sends, and a map server that
+  /// restarts takes seconds), 0: never re-sent.
+  int delta_max_resends = -1;
   /// Deltas kept for re-sending; the oldest are forgotten past this.
   int max_unconfirmed_deltas = 16;
   CollisionMapParams collision;
@@ -66,8 +69,9 @@ struct TsdfParams {
       config::InRange<int>(4096, 1000000));
     v("delta_resend_period_s", delta_resend_period_s,
       "a MAP_DELTA not in MAP_STATUS is re-sent after this, s", config::Positive<double>());
-    v("delta_max_resends", delta_max_resends, "re-sends of one MAP_DELTA before giving up",
-      config::InRange<int>(0, 1000));
+    v("delta_max_resends", delta_max_resends,
+      "re-sends of one MAP_DELTA before giving up (-1: until MAP_STATUS lists it, 0: none)",
+      config::InRange<int>(-1, 1000));
     v("max_unconfirmed_deltas", max_unconfirmed_deltas, "deltas kept for re-sending",
       config::InRange<int>(0, 1024));
     v("collision", collision, "COLLISION_MAP (occupied and unknown cells are obstacles)");
