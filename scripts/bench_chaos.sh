@@ -19,6 +19,8 @@
 #   --max-iterations N views (default the task's)
 #   --kill LIST        the commands killed (default sim,sensor,tsdf,map,scorer,executive)
 #   --no-clean         no clean run (clean_completeness null); needs --kill-window
+#   --keep-clean       reuse DIR/clean from an earlier bench if it completed
+#                      (same seed and options: the faults change nothing of it)
 #   --kill-window S    spread the kills over [5 %, 85 %] of S seconds (default:
 #                      of the clean run's wall time)
 #   --timeout S        give up a run after S s (default 14400)
@@ -47,6 +49,7 @@ fast=0
 max_iterations=
 kill_list=sim,sensor,tsdf,map,scorer,executive
 clean=1
+keep_clean=0
 window=
 timeout=14400
 run_root=$BUILD/bench/chaos
@@ -63,11 +66,12 @@ while [ $# -gt 0 ]; do
     --max-iterations) max_iterations=$2; shift 2 ;;
     --kill) kill_list=$2; shift 2 ;;
     --no-clean) clean=0; shift ;;
+    --keep-clean) keep_clean=1; shift ;;
     --kill-window) window=$2; shift 2 ;;
     --timeout) timeout=$2; shift 2 ;;
     --run-dir) run_root=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    *) echo "bench chaos: unknown option $1 (--loss, --seed, --scenario, --task, --config, --method, --fast, --max-iterations, --kill, --no-clean, --kill-window, --timeout, --run-dir, --out)" >&2; exit 2 ;;
+    *) echo "bench chaos: unknown option $1 (--loss, --seed, --scenario, --task, --config, --method, --fast, --max-iterations, --kill, --no-clean, --keep-clean, --kill-window, --timeout, --run-dir, --out)" >&2; exit 2 ;;
   esac
 done
 [[ $loss =~ ^[0-9]+$ ]] && [ "$loss" -lt 100 ] || { echo "bench chaos: --loss must be an integer percent in 0..99" >&2; exit 2; }
@@ -283,8 +287,12 @@ trap loss_off EXIT
 start=$(date +%s)
 clean_json=null
 if [ $clean = 1 ]; then
-  echo "=== bench chaos: clean run (no loss, no kills), seed $seed -> $run_root/clean"
-  run_task clean "$run_root/clean"
+  if [ $keep_clean = 1 ] && jq -e '.completed' "$run_root/clean/result.json" > /dev/null 2>&1; then
+    echo "=== bench chaos: keeping the clean run in $run_root/clean"
+  else
+    echo "=== bench chaos: clean run (no loss, no kills), seed $seed -> $run_root/clean"
+    run_task clean "$run_root/clean"
+  fi
   clean_json=$(cat "$run_root/clean/result.json")
   if [ -z "$window" ]; then window=$(jq '.wall_s | floor' <<< "$clean_json"); fi
 fi
