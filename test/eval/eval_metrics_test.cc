@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "frontel/eval/evaluator.h"
+#include "frontel/task_status_t.hpp"
 #include "frontel/eval/metrics.h"
 
 namespace frontel::eval {
@@ -231,6 +232,18 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   eval.OnDepthFrame(full, camera, X_WC, true, 600);
   eval.OnObserveAck(3, true);
   EXPECT_EQ(full_view.CountShownNotIn(0, eval.AcquiredTruth()), 0);
+
+  // A failed executive is respawned and resumes: FAILED does not end the
+  // evaluation, the next view still counts; DONE ends it.
+  eval.OnTaskState(task_status_t::STATE_FAILED);
+  EXPECT_FALSE(eval.done());
+  const size_t records = eval.records().size();
+  eval.OnObserve(4, 1, 700);
+  eval.OnDepthFrame(full, camera, X_WC, true, 800);
+  eval.OnObserveAck(4, true);
+  EXPECT_GT(eval.records().size(), records) << "the view after a FAILED was not evaluated";
+  eval.OnTaskState(task_status_t::STATE_DONE);
+  EXPECT_TRUE(eval.done());
 }
 
 }  // namespace

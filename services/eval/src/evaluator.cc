@@ -88,7 +88,8 @@ void Evaluator::OnObserveAck(int64_t request_id, bool ok) {
 
 void Evaluator::OnTaskState(int8_t state) {
   if (done_) return;
-  if (state == task_status_t::STATE_DONE || state == task_status_t::STATE_FAILED) {
+  // FAILED is not the end: a supervised executive resumes the task.
+  if (state == task_status_t::STATE_DONE) {
     done_ = true;
     Finish();
   }

@@ -104,7 +104,9 @@ class Evaluator {
   void OnObserve(int64_t request_id, int num_frames, int64_t after_utime);
   /// Its ack: after POI_INIT a successful one ends a view.
   void OnObserveAck(int64_t request_id, bool ok);
-  /// A task state (task_status_t::STATE_*): DONE or FAILED ends the evaluation.
+  /// A task state (task_status_t::STATE_*): DONE ends the evaluation; FAILED
+  /// does not (a respawned executive resumes the task: the chaos run lost its
+  /// whole evaluation to one failed view when it did).
   void OnTaskState(int8_t state);
   /// Whether a frame with these properties would be used (callers skip decoding the rest).
   bool WantsFrame(bool at_rest, int64_t sensor_utime) const;
