@@ -141,7 +141,7 @@ settle() {
     if jq -e --argjson since "$since" '
         def latest(p): [.instances[] | select(.process == p)] | max_by(.last_utime);
         latest("frontel-map") as $map | latest("frontel-tsdf") as $tsdf
-        | [.instances[] | select(.process == "frontel-scorer" and .last_utime > $map.last_utime - 3000000)] as $replicas
+        | [.instances[] | select((.process == "frontel-scorer" or .process == "frontel-scorer-renders") and .last_utime > $map.last_utime - 3000000)] as $replicas
         | $map.last_utime > $since and $tsdf.last_utime > $since
           and ($replicas | length) >= 1
           and all($replicas[]; .last_utime > $since and .counters.map_digest == $map.counters.map_digest
@@ -244,7 +244,7 @@ run_task() {
     def latest(p): [$last[0].instances[] | select(.process == p)] | max_by(.last_utime);
     ($report[0] // {}) as $r | ($eval[0] // {}) as $e | $mon[0] as $m
     | latest("frontel-map") as $map
-    | [$last[0].instances[] | select(.process == "frontel-scorer" and $map != null
+    | [$last[0].instances[] | select((.process == "frontel-scorer" or .process == "frontel-scorer-renders") and $map != null
                                    and .last_utime > $map.last_utime - 3000000)] as $replicas
     | ($counts | split(" ") | map(select(. != "") | tonumber)) as $c
     | {
