@@ -45,7 +45,7 @@ TEST(ChaosBus, TheSmallTaskCompletesUnderLossAndKillsWithNothingLost) {
   const std::string command = "FRONTEL_BUILD_DIR=" + test::BinaryDir() + " bash " + src +
                               "/scripts/bench_chaos.sh --task " + src + "/test/executive/e2e/task_small.yaml" +
                               " --config " + dir + "/system.yaml --loss " + std::to_string(kLossPercent) +
-                              " --seed 3 --kill tsdf,map,executive --no-clean --kill-window 50 --timeout 240" +
+                              " --seed 3 --kill tsdf,map,executive --no-clean --kill-window 90 --timeout 240" +
                               " --run-dir " + dir + "/runs --out " + out;
   const int status = std::system(command.c_str());
   std::ifstream in(out);
