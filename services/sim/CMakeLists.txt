@@ -22,8 +22,8 @@ add_executable(frontel-scene-gen scene_gen_main.cc)
 frontel_target_defaults(frontel-scene-gen)
 target_link_libraries(frontel-scene-gen PRIVATE frontel_sim_camera)
 
-# ---- the arm: trajectory validation and following, ground-truth contact check ----
-add_library(frontel_sim_arm src/arm_driver.cc src/contact_checker.cc)
+# ---- the arm: trajectory validation and following, its state file, ground-truth contact check ----
+add_library(frontel_sim_arm src/arm_driver.cc src/arm_state.cc src/contact_checker.cc)
 frontel_target_defaults(frontel_sim_arm)
 target_include_directories(frontel_sim_arm PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(frontel_sim_arm SYSTEM PRIVATE "${FRONTEL_BULLET_INCLUDE_DIR}")

@@ -170,11 +170,13 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
   handle(channels.task_status, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     task_status_t status{};
     if (!bus_.Decode(data, size, info.channel, status)) return false;
-    const bool ended = status.state == task_status_t::STATE_DONE || status.state == task_status_t::STATE_FAILED;
-    if (!ended) return false;
+    const auto state = status.state == task_status_t::STATE_DONE     ? Evaluator::TaskState::kDone
+                       : status.state == task_status_t::STATE_FAILED ? Evaluator::TaskState::kFailed
+                                                                     : Evaluator::TaskState::kRunning;
+    if (state == Evaluator::TaskState::kRunning) return false;
     const bool was_done = evaluator_.done();
     Poll(true);
-    evaluator_.OnTaskEnded();
+    evaluator_.OnTaskState(state);
     if (evaluator_.done() && !was_done) WriteOutputs();
     return true;
   });

@@ -85,8 +85,8 @@ void Evaluator::OnObserveAck(int64_t request_id, bool ok) {
   ComputeReady(false);
 }
 
-void Evaluator::OnTaskEnded() {
-  if (done_) return;
+void Evaluator::OnTaskState(TaskState state) {
+  if (done_ || state != TaskState::kDone) return;
   done_ = true;
   Finish();
 }

@@ -104,8 +104,11 @@ class Evaluator {
   void OnObserve(int64_t request_id, int num_frames, int64_t after_utime);
   /// Its ack: after POI_INIT a successful one ends a view.
   void OnObserveAck(int64_t request_id, bool ok);
-  /// The task is over (done or failed): ends the evaluation.
-  void OnTaskEnded();
+  /// Where the task stands (TASK_STATUS). kDone ends the evaluation; kFailed
+  /// does not: a respawned executive resumes the task (the chaos run lost its
+  /// whole evaluation to one failed view when it did).
+  enum class TaskState { kRunning, kFailed, kDone };
+  void OnTaskState(TaskState state);
   /// Whether a frame with these properties would be used (callers skip decoding the rest).
   bool WantsFrame(bool at_rest, int64_t sensor_utime) const;
   /// A posed depth frame (metres, CV_32FC1; 0 = no return).
