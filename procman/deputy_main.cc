@@ -35,13 +35,13 @@ constexpr char kUsage[] =
     "  --allow  run only exec strings that appear in this process-set file\n"
     "  --key    run only orders signed (HMAC-SHA256) with this shared key\n";
 
-void ReportCounters(Heartbeat& heartbeat, const procman::DeputyCounters& c) {
-  heartbeat.SetCounter("orders_accepted", c.orders_accepted);
-  heartbeat.SetCounter("orders_refused", c.orders_refused);
-  heartbeat.SetCounter("commands_refused", c.commands_refused);
-  heartbeat.SetCounter("starts", c.starts);
-  heartbeat.SetCounter("respawns", c.respawns);
-  heartbeat.SetCounter("kills", c.kills);
+void PutCounters(const Heartbeat::CounterSink& put, const procman::DeputyCounters& c) {
+  put("orders_accepted", c.orders_accepted);
+  put("orders_refused", c.orders_refused);
+  put("commands_refused", c.commands_refused);
+  put("starts", c.starts);
+  put("respawns", c.respawns);
+  put("kills", c.kills);
 }
 
 int Main(int argc, char** argv) {
@@ -77,7 +77,8 @@ int Main(int argc, char** argv) {
   }
   deputy.Start();
   heartbeat.SetState(heartbeat_t::STATE_READY);
-  bus.AddTimer(system.bus.heartbeat_period_s, [&] { ReportCounters(heartbeat, deputy.counters()); });
+  const Heartbeat::CounterRegistration counters =
+      heartbeat.AddCounters([&](const Heartbeat::CounterSink& put) { PutCounters(put, deputy.counters()); });
   while (!StopRequested()) bus.SpinOnce(0.1);
 
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

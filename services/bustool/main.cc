@@ -90,9 +90,11 @@ int RunEcho(const SystemConfig& system, Bus& bus, double duration_s) {
     replies.Store(request.request_id, reply);
     bus.Publish(system.channels.bus_probe_reply, reply);
     ++answered;
-    heartbeat.SetCounter("probes_answered", answered);
-    heartbeat.SetCounter("probes_repeated", repeated);
   };
+  const Heartbeat::CounterRegistration counters = heartbeat.AddCounters([&](const Heartbeat::CounterSink& put) {
+    put("probes_answered", answered);
+    put("probes_repeated", repeated);
+  });
   bus.Subscribe<bus_probe_t>(system.channels.bus_probe,
                              [&](const bus_probe_t& m, const MessageInfo&) { answer(m); });
   ChunkedSubscriber<bus_probe_t> large(bus, system.channels.bus_probe_large, LimitsFrom(system.bus),

@@ -111,12 +111,14 @@ int Main(int argc, char** argv) {
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
   EvalNode node(bus, system.channels, evaluator, out, RendererFactory(scene),
                 record ? out + "/eval_input.lcmlog" : "");
+  const Heartbeat::CounterRegistration counters = heartbeat.AddCounters([&](const Heartbeat::CounterSink& put) {
+    put("frames_used", node.frames_used());
+    put("views_evaluated", static_cast<int64_t>(evaluator.records().size()));
+  });
   heartbeat.SetState(heartbeat_t::STATE_READY);
   while (!StopRequested() && !node.done()) {
     bus.SpinOnce(0.1);
     node.Poll(false);
-    heartbeat.SetCounter("frames_used", node.frames_used());
-    heartbeat.SetCounter("views_evaluated", static_cast<int64_t>(evaluator.records().size()));
   }
   node.Finish();
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

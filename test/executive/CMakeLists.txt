@@ -9,6 +9,6 @@ if(FRONTEL_WITH_GL)
     LIBS frontel_executive_service frontel::tsdf frontel_scorer frontel_sim_camera LABELS gl TIMEOUT 120)
 endif()
 find_package(nlohmann_json REQUIRED)
-frontel_add_test(hold_when_done_test SOURCES hold_when_done_test.cc LIBS frontel_executive_task LABELS unit)
+frontel_add_test(hold_when_done_test SOURCES hold_when_done_test.cc LIBS frontel_executive_service LABELS unit)
 frontel_add_test(chaos_bus_test SOURCES chaos_bus_test.cc LIBS nlohmann_json::nlohmann_json
   LABELS bus slow TIMEOUT 400)

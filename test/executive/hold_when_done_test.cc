@@ -14,7 +14,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "services/executive/task_progress.h"
+#include "frontel/executive/task_progress.h"
 #include "support/test_support.h"
 
 namespace frontel::executive {

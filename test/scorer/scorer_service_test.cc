@@ -186,9 +186,8 @@ TEST_F(ScorerServiceTest, AnIdleReplicasHeartbeatShowsItsVersionAndTheServersDig
       << "the idle replica's heartbeat still shows version " << counters["frontel-scorer"]["map_version"];
   EXPECT_EQ(counters["frontel-scorer"]["map_digest"], digest);
   // The map server's heartbeat carries the same number.
-  EXPECT_TRUE(SpinUntil([&] { return counters["map"].count("map_digest") > 0; }, 5.0));
+  EXPECT_TRUE(SpinUntil([&] { return counters["map"]["map_version"] == 1; }, 5.0));
   EXPECT_EQ(counters["map"]["map_digest"], digest);
-  EXPECT_EQ(counters["map"]["map_version"], 1);
 }
 
 TEST_F(ScorerServiceTest, GainsEqualTheSplatterOnTheSameDisksAndRepeatsAreNotRescored) {

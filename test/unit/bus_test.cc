@@ -185,7 +185,10 @@ TEST(Heartbeat, PublishesStateAndCounters) {
   bus.Subscribe<heartbeat_t>("HEARTBEAT",
                              [&](const heartbeat_t& m, const MessageInfo&) { beats.push_back(m); });
   Heartbeat heartbeat(bus, "HEARTBEAT", "frontel-test", 0.05);
-  heartbeat.SetCounter("frames", 12);
+  int64_t frames = 11;  // a component's plain field, read at every beat
+  const Heartbeat::CounterRegistration registration =
+      heartbeat.AddCounters([&frames](const Heartbeat::CounterSink& put) { put("frames", frames); });
+  ++frames;
   bus.CountBad("a bad one");
   EXPECT_TRUE(bus.SpinUntil([&] { return beats.size() >= 2; }, 1.0));
   heartbeat.SetState(heartbeat_t::STATE_READY);  // a change goes out at once
@@ -199,6 +202,25 @@ TEST(Heartbeat, PublishesStateAndCounters) {
   EXPECT_EQ(last.counter_names[0], "frames");
   EXPECT_EQ(last.counter_values[0], 12);
   EXPECT_EQ(last.instance.rfind("frontel-test@", 0), 0u);
+}
+
+TEST(Heartbeat, ACounterSourceLeavesWithItsRegistration) {
+  Bus bus("memq://");
+  Heartbeat heartbeat(bus, "HEARTBEAT", "frontel-test", 10.0);
+  Heartbeat::CounterRegistration kept =
+      heartbeat.AddCounters([](const Heartbeat::CounterSink& put) { put("kept", 1); });
+  {
+    const Heartbeat::CounterRegistration gone =
+        heartbeat.AddCounters([](const Heartbeat::CounterSink& put) { put("gone", 2); });
+    EXPECT_EQ(heartbeat.Make().num_counters, 2);
+  }
+  const heartbeat_t beat = heartbeat.Make();
+  ASSERT_EQ(beat.num_counters, 1);
+  EXPECT_EQ(beat.counter_names[0], "kept");
+  Heartbeat::CounterRegistration moved = std::move(kept);  // moving keeps the source
+  EXPECT_EQ(heartbeat.Make().num_counters, 1);
+  moved = Heartbeat::CounterRegistration();  // an empty one in its place removes it
+  EXPECT_EQ(heartbeat.Make().num_counters, 0);
 }
 
 /// A responder that ignores the first `ignore` requests it sees (lost on the

@@ -34,6 +34,26 @@ Heartbeat::Heartbeat(Bus& bus, std::string channel, std::string process, double 
 
 Heartbeat::~Heartbeat() { bus_.CancelTimer(timer_); }
 
+Heartbeat::CounterRegistration& Heartbeat::CounterRegistration::operator=(CounterRegistration&& other) noexcept {
+  if (this != &other) {
+    if (heartbeat_ != nullptr) heartbeat_->sources_.erase(id_);
+    heartbeat_ = other.heartbeat_;
+    id_ = other.id_;
+    other.heartbeat_ = nullptr;
+  }
+  return *this;
+}
+
+Heartbeat::CounterRegistration::~CounterRegistration() {
+  if (heartbeat_ != nullptr) heartbeat_->sources_.erase(id_);
+}
+
+Heartbeat::CounterRegistration Heartbeat::AddCounters(CounterSource source) {
+  const int64_t id = next_source_++;
+  sources_.emplace(id, std::move(source));
+  return CounterRegistration(this, id);
+}
+
 void Heartbeat::SetState(int8_t state) {
   if (state == state_) return;
   state_ = state;
@@ -60,8 +80,11 @@ heartbeat_t Heartbeat::Make() const {
   msg.msgs_dropped = c.dropped;
   msg.handler_errors = c.handler_errors;
   msg.last_error = c.last_error;
-  msg.num_counters = static_cast<int32_t>(counters_.size());
-  for (const auto& [name, value] : counters_) {
+  std::map<std::string, int64_t> counters;
+  const CounterSink put = [&counters](const std::string& name, int64_t value) { counters[name] = value; };
+  for (const auto& [id, source] : sources_) source(put);
+  msg.num_counters = static_cast<int32_t>(counters.size());
+  for (const auto& [name, value] : counters) {
     msg.counter_names.push_back(name);
     msg.counter_values.push_back(value);
   }

@@ -30,6 +30,7 @@ MapServerNode::MapServerNode(Bus& bus, const SystemConfig& system, MapService& s
                                 [this] { service_.Expire(MonotonicSeconds()); });
   last_refill_s_ = MonotonicSeconds();
   tokens_ = service_.params().send_burst_bytes;
+  counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) { PutCounters(put); });
   heartbeat_.SetState(heartbeat_t::STATE_READY);
 }
 
@@ -100,29 +101,33 @@ void MapServerNode::Run(const std::function<bool()>& stop) {
   }
 }
 
-void MapServerNode::UpdateCounters() {
+void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
   const auto& c = service_.counters();
-  heartbeat_.SetCounter("map_version", service_.store().version());
+  put("map_version", service_.store().version());
   if (digest_hash_version_ != service_.store().version()) {
     digest_hash_ = DigestHash(service_.store().blocks());
     digest_hash_version_ = service_.store().version();
   }
-  heartbeat_.SetCounter("map_digest", DigestCounter(digest_hash_));
-  heartbeat_.SetCounter("deltas_applied", c.deltas_applied);
-  heartbeat_.SetCounter("deltas_duplicate", c.deltas_duplicate);
-  heartbeat_.SetCounter("deltas_rejected", c.deltas_rejected);
-  heartbeat_.SetCounter("deltas_expired", c.deltas_expired);
-  heartbeat_.SetCounter("sync_requests", c.sync_requests);
-  heartbeat_.SetCounter("snapshots_written", c.snapshots_written);
-  heartbeat_.SetCounter("snapshot_errors", c.snapshot_errors);
-  heartbeat_.SetCounter("snapshots_rejected", c.snapshots_rejected);
-  heartbeat_.SetCounter("reply_queue_bytes", queued_bytes_);
+  put("map_digest", DigestCounter(digest_hash_));
+  put("deltas_applied", c.deltas_applied);
+  put("deltas_duplicate", c.deltas_duplicate);
+  put("deltas_rejected", c.deltas_rejected);
+  put("deltas_expired", c.deltas_expired);
+  put("sync_requests", c.sync_requests);
+  put("snapshots_written", c.snapshots_written);
+  put("snapshot_errors", c.snapshot_errors);
+  put("snapshots_rejected", c.snapshots_rejected);
+  put("reply_queue_bytes", queued_bytes_);
+}
+
+void MapServerNode::UpdateState() {
+  const auto& c = service_.counters();
   heartbeat_.SetState(c.snapshot_errors > 0 || c.snapshots_rejected > 0 ? heartbeat_t::STATE_DEGRADED
                                                                         : heartbeat_t::STATE_READY);
 }
 
 void MapServerNode::PublishStatus() {
-  UpdateCounters();
+  UpdateState();
   bus_.Publish(channels_.map_status, service_.MakeStatus(heartbeat_.instance(), NowUtime()));
 }
 

@@ -57,7 +57,10 @@ RenderFollower::RenderFollower(Bus& bus, const ChannelNames& channels, const Sco
       channels_.task_status, [this](const task_status_t& s, const MessageInfo&) { OnStatus(s); });
   poll_timer_ = bus_.AddTimer(kPollPeriodS, [this] { Poll(); });
   sync_->RequestUpdate();
-  UpdateCounters();
+  if (heartbeat_ != nullptr) {
+    counters_registration_ =
+        heartbeat_->AddCounters([this](const Heartbeat::CounterSink& put) { PutCounters(put); });
+  }
 }
 
 RenderFollower::~RenderFollower() {
@@ -145,7 +148,6 @@ void RenderFollower::Poll() {
       FRONTEL_LOG(Error) << e.what();
     }
   }
-  UpdateCounters();
 }
 
 bool RenderFollower::DrawMap(int iteration, int64_t version) {
@@ -242,15 +244,14 @@ void RenderFollower::WriteIndex() const {
   WriteFileDurably((fs::path(out_dir_) / "renders.md").string(), {{text.data(), text.size()}});
 }
 
-void RenderFollower::UpdateCounters() {
-  if (heartbeat_ == nullptr) return;
-  heartbeat_->SetCounter("statuses", counters_.statuses);
-  heartbeat_->SetCounter("maps_written", counters_.maps_written);
-  heartbeat_->SetCounter("views_written", counters_.views_written);
-  heartbeat_->SetCounter("missed", counters_.missed);
-  heartbeat_->SetCounter("failed", counters_.failed);
-  heartbeat_->SetCounter("map_version", sync_->client().synced_version());
-  heartbeat_->SetCounter("map_digest", map::DigestCounter(sync_->client().synced_digest_hash()));
+void RenderFollower::PutCounters(const Heartbeat::CounterSink& put) const {
+  put("statuses", counters_.statuses);
+  put("maps_written", counters_.maps_written);
+  put("views_written", counters_.views_written);
+  put("missed", counters_.missed);
+  put("failed", counters_.failed);
+  put("map_version", sync_->client().synced_version());
+  put("map_digest", map::DigestCounter(sync_->client().synced_digest_hash()));
 }
 
 }  // namespace frontel::scorer

@@ -82,7 +82,7 @@ class RenderFollower {
   bool DrawMap(int iteration, int64_t version);
   bool DrawView(const DueView& due);
   void WriteIndex() const;
-  void UpdateCounters();
+  void PutCounters(const Heartbeat::CounterSink& put) const;
 
   Bus& bus_;
   ChannelNames channels_;
@@ -99,6 +99,7 @@ class RenderFollower {
   RenderFollowerCounters counters_;
   Bus::SubscriptionId subscription_;
   Bus::TimerId poll_timer_;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 
 }  // namespace frontel::scorer

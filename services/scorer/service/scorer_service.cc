@@ -56,7 +56,10 @@ ScorerService::ScorerService(Bus& bus, const ChannelNames& channels, const Score
       channels_.score_request, [this](const score_request_t& m, const MessageInfo&) { OnRequest(m); });
   poll_timer_ = bus_.AddTimer(kPollPeriodS, [this] { Poll(); });
   sync_->RequestUpdate();
-  UpdateCounters();
+  if (heartbeat_ != nullptr) {
+    counters_registration_ =
+        heartbeat_->AddCounters([this](const Heartbeat::CounterSink& put) { PutCounters(put); });
+  }
 }
 
 void ScorerService::ChooseBackend() {
@@ -226,13 +229,11 @@ void ScorerService::OnRequest(const score_request_t& request) {
   if (const score_result_t* cached = cache_.Find(request.request_id)) {
     ++counters_.repeats;
     Publish(*cached);
-    UpdateCounters();
     return;
   }
   for (const auto& p : pending_) {
     if (p.request.request_id == request.request_id) {
       ++counters_.repeats;  // still waiting for its map version: answered once, when it comes
-      UpdateCounters();
       return;
     }
   }
@@ -245,7 +246,6 @@ void ScorerService::OnRequest(const score_request_t& request) {
     score_result_t result = MakeResult(request, score_result_t::STATUS_REJECTED, why);
     cache_.Store(request.request_id, result);
     Publish(result);
-    UpdateCounters();
     return;
   }
   pending_.push_back({request, MonotonicSeconds()});
@@ -253,8 +253,6 @@ void ScorerService::OnRequest(const score_request_t& request) {
 }
 
 void ScorerService::Poll() {
-  // A round that ends while nothing waits still shows in the heartbeat.
-  if (sync_->client().synced_version() != counted_version_) UpdateCounters();
   if (pending_.empty()) return;
   const map::SyncClient& client = sync_->client();
   const double now = MonotonicSeconds();
@@ -279,7 +277,6 @@ void ScorerService::Poll() {
     last_round_s_ = now;
     sync_->RequestUpdate();
   }
-  UpdateCounters();
 }
 
 void ScorerService::Answer(const Pending& pending) {
@@ -358,28 +355,26 @@ void ScorerService::Answer(const Pending& pending) {
   Publish(result);
 }
 
-void ScorerService::UpdateCounters() {
-  if (!heartbeat_) return;
+void ScorerService::PutCounters(const Heartbeat::CounterSink& put) const {
   const auto& c = counters_;
-  heartbeat_->SetCounter("requests", c.requests);
-  heartbeat_->SetCounter("answered", c.answered);
-  heartbeat_->SetCounter("failed", c.failed);
-  heartbeat_->SetCounter("rejected", c.rejected);
-  heartbeat_->SetCounter("repeats", c.repeats);
-  heartbeat_->SetCounter("ignored", c.ignored);
-  heartbeat_->SetCounter("pending", static_cast<int64_t>(pending_.size()));
-  heartbeat_->SetCounter("views_scored", c.views_scored);
-  heartbeat_->SetCounter("blocks_culled", c.blocks_culled);
-  heartbeat_->SetCounter("blocks_drawn", c.blocks_drawn);
+  put("requests", c.requests);
+  put("answered", c.answered);
+  put("failed", c.failed);
+  put("rejected", c.rejected);
+  put("repeats", c.repeats);
+  put("ignored", c.ignored);
+  put("pending", static_cast<int64_t>(pending_.size()));
+  put("views_scored", c.views_scored);
+  put("blocks_culled", c.blocks_culled);
+  put("blocks_drawn", c.blocks_drawn);
   const auto& client = sync_->client();
-  heartbeat_->SetCounter("map_version", client.synced_version());
-  counted_version_ = client.synced_version();
-  heartbeat_->SetCounter("map_digest", map::DigestCounter(client.synced_digest_hash()));
+  put("map_version", client.synced_version());
+  put("map_digest", map::DigestCounter(client.synced_digest_hash()));
   const auto counts = client.Counts();
-  heartbeat_->SetCounter("surfels", counts.surfels);
-  heartbeat_->SetCounter("frontels", counts.frontels);
-  heartbeat_->SetCounter("sync_resends", client.stats().resends);
-  heartbeat_->SetCounter("sync_rejected", client.stats().rejected);
+  put("surfels", counts.surfels);
+  put("frontels", counts.frontels);
+  put("sync_resends", client.stats().resends);
+  put("sync_rejected", client.stats().rejected);
 }
 
 }  // namespace frontel::scorer

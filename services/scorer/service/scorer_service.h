@@ -140,7 +140,8 @@ class ScorerService {
   void Answer(const Pending& pending);
   score_result_t MakeResult(const score_request_t& request, int8_t status, const std::string& error) const;
   void Publish(const score_result_t& result);
-  void UpdateCounters();
+  /// The heartbeat's counters (read at every beat: an idle replica's version shows too).
+  void PutCounters(const Heartbeat::CounterSink& put) const;
   void ChooseBackend();
 
   Bus& bus_;
@@ -149,7 +150,6 @@ class ScorerService {
   std::string scorer_id_;
   Heartbeat* heartbeat_;
   std::unique_ptr<map::SyncClientNode> sync_;
-  int64_t counted_version_ = -2;  // the replica version the heartbeat counters show
   std::map<map::BlockKey, std::vector<DiskBlock>> replica_;  ///< per map block, its culling cells
   std::set<map::BlockKey> dirty_;
   std::vector<DiskBlock> blocks_;
@@ -165,6 +165,7 @@ class ScorerService {
   ScorerCounters counters_;
   Bus::SubscriptionId subscription_;
   Bus::TimerId poll_timer_;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 
 }  // namespace frontel::scorer

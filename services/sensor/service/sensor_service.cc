@@ -21,6 +21,14 @@ SensorService::SensorService(Bus& bus, const ChannelNames& channels, const robot
                                 [this](const depth_image_t& m, const MessageInfo&) { OnDepth(m); });
   // Frames waiting for a joint state that never comes are dropped on time.
   bus_.AddTimer(0.05, [this] { Drain(); });
+  counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) {
+    put("frames_received", received_);
+    put("frames_published", published_);
+    put("frames_dropped_no_pose", dropped_no_pose_);
+    put("frames_dropped_moving", dropped_moving_);
+    put("frames_dropped_overflow", dropped_overflow_);
+    put("frames_dropped_undecodable", dropped_undecodable_);
+  });
 }
 
 void SensorService::OnJointState(const joint_state_t& msg) {
@@ -31,7 +39,6 @@ void SensorService::OnJointState(const joint_state_t& msg) {
 void SensorService::OnDepth(const depth_image_t& msg) {
   ValidateDepthImage(msg);  // a bad image throws: counted by the bus guard
   ++received_;
-  heartbeat_.SetCounter("frames_received", received_);
   pending_.push_back({msg, MonotonicSeconds()});
   while (static_cast<int>(pending_.size()) > params_.max_pending_frames) {
     pending_.pop_front();
@@ -43,9 +50,6 @@ void SensorService::OnDepth(const depth_image_t& msg) {
 
 void SensorService::Drop(const std::string& why) {
   bus_.CountDropped(1, "DEPTH_RAW frame: " + why);
-  heartbeat_.SetCounter("frames_dropped_no_pose", dropped_no_pose_);
-  heartbeat_.SetCounter("frames_dropped_moving", dropped_moving_);
-  heartbeat_.SetCounter("frames_dropped_overflow", dropped_overflow_);
 }
 
 void SensorService::Drain() {
@@ -67,12 +71,11 @@ void SensorService::Drain() {
       frame = ToFrame(next.image, *result.pose);
     } catch (const std::invalid_argument& e) {  // pixels that do not decode (a corrupt PNG)
       ++dropped_undecodable_;
-      heartbeat_.SetCounter("frames_dropped_undecodable", dropped_undecodable_);
       Drop(e.what());
       continue;
     }
     bus_.Publish(channels_.depth_frame, frame);
-    heartbeat_.SetCounter("frames_published", ++published_);
+    ++published_;
   }
 }
 

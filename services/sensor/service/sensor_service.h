@@ -46,6 +46,7 @@ class SensorService {
   std::deque<Pending> pending_;
   int64_t received_ = 0, published_ = 0, dropped_no_pose_ = 0, dropped_moving_ = 0, dropped_overflow_ = 0,
           dropped_undecodable_ = 0;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the counters above
 };
 
 /// Publishes every frame of `dataset` on `channel` as DEPTH_FRAME at rate_hz

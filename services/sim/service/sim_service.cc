@@ -40,6 +40,12 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
   bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
   bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
   if (camera_ != nullptr) bus_.AddTimer(1.0 / params_.camera.rate_hz, [this] { CaptureDepth(); });
+  counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) {
+    put("trajectories", trajectories_);
+    put("trajectories_rejected", rejected_);
+    put("contacts", contacts_);
+    put("depth_frames", frames_);
+  });
   const auto start = contact_checker_.Contacts(arm_.position());
   if (!start.empty()) FRONTEL_LOG(Warn) << "the arm starts in contact with the scene: " << start.front();
 }
@@ -57,7 +63,6 @@ void SimService::OnTrajectory(const joint_trajectory_t& msg) {
   }
   if (!why.empty()) {
     ++rejected_;
-    heartbeat_.SetCounter("trajectories_rejected", rejected_);
     FRONTEL_LOG(Warn) << "trajectory " << msg.trajectory_id << " rejected: " << why;
     if (was_moving || malformed) {
       // The running trajectory (if any) goes on; say why the new one was
@@ -72,7 +77,6 @@ void SimService::OnTrajectory(const joint_trajectory_t& msg) {
     }
   } else {
     ++trajectories_;
-    heartbeat_.SetCounter("trajectories", trajectories_);
     contact_ = false;
     contact_description_.clear();
   }
@@ -87,10 +91,7 @@ int64_t SimService::StepArm() {
       for (const auto& c : contact_checker_.Contacts(q)) touched.insert(c);
     }
     if (!touched.empty()) {
-      if (!contact_) {
-        ++contacts_;
-        heartbeat_.SetCounter("contacts", contacts_);
-      }
+      if (!contact_) ++contacts_;
       for (const auto& c : touched) {
         if (contact_description_.find(c) == std::string::npos) {
           contact_description_ += (contact_description_.empty() ? "" : ", ") + c;
@@ -134,7 +135,6 @@ void SimService::CaptureDepth() {
   image.camera_id = params_.camera_id;
   image.sequence = ++frames_;
   bus_.Publish(channels_.depth_raw, image);
-  heartbeat_.SetCounter("depth_frames", frames_);
 }
 
 }  // namespace frontel::sim

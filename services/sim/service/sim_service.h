@@ -75,6 +75,7 @@ class SimService {
   bool contact_ = false;
   std::string contact_description_;
   int64_t contacts_ = 0, frames_ = 0, trajectories_ = 0, rejected_ = 0;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the counters above
 };
 
 }  // namespace frontel::sim

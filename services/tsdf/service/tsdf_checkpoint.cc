@@ -190,7 +190,6 @@ void TsdfService::Checkpoint(const char* why) {
     FRONTEL_LOG(Error) << "checkpoint (" << why << ") failed: " << e.what();
     bus_.CountHandlerError(std::string("checkpoint failed: ") + e.what());
   }
-  UpdateCounters();
 }
 
 }  // namespace frontel::tsdf

@@ -70,11 +70,12 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
   subscriptions_.push_back(bus_.Subscribe<map_status_t>(
       channels_.map_status, [this](const map_status_t& m, const MessageInfo&) { OnMapStatus(m); }));
   resend_timer_ = bus_.AddTimer(std::min(0.25, params_.delta_resend_period_s), [this] { Resend(); });
+  counters_registration_ =
+      heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) { PutCounters(put); });
   if (!params_.checkpoint.dir.empty()) {
     checkpointer_ = std::make_unique<TsdfCheckpointer>(params_.checkpoint);
     RestoreCheckpoint();
   }
-  UpdateCounters();
   // Where the volume stands (restored or initial) and the grid it moves on.
   PublishStatus(false);
   status_timer_ = bus_.AddTimer(
@@ -116,13 +117,11 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
                               "camera position X_WC");
   } catch (const std::invalid_argument& e) {
     ++bad_frames_;
-    UpdateCounters();
     bus_.CountBad(channels_.depth_frame + ": frame " + std::to_string(frame.frame_id) + ": " + e.what());
     return;
   }
   if (!params_.fuse_idle_frames && frame.arm_at_rest && observes_.empty()) {
     ++idle_skipped_;
-    UpdateCounters();
     return;
   }
   frames_.push_back(frame);
@@ -131,7 +130,6 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
     ++dropped_stale_;
     bus_.CountDropped(1, channels_.depth_frame + ": stale frame dropped (fusion is behind)");
   }
-  UpdateCounters();
 }
 
 void TsdfService::Fuse(const depth_frame_t& frame) {
@@ -188,7 +186,6 @@ bool TsdfService::Pump() {
       MonotonicSeconds() - last_checkpoint_s_ >= params_.checkpoint.period_s) {
     Checkpoint("periodic");
   }
-  UpdateCounters();
   return worked;
 }
 
@@ -224,7 +221,6 @@ void TsdfService::Ack(const request_ack_t& ack, bool durable) {
   bus_.Publish(channels_.tsdf_ack, ack);
   ++acks_sent_;
   if (ack.status == request_ack_t::STATUS_REJECTED) ++requests_rejected_;
-  UpdateCounters();
 }
 
 void TsdfService::OnPoiInit(const poi_init_t& request) {
@@ -233,7 +229,6 @@ void TsdfService::OnPoiInit(const poi_init_t& request) {
     again.utime = NowUtime();
     bus_.Publish(channels_.tsdf_ack, again);
     ++acks_repeated_;
-    UpdateCounters();
     return;
   }
   request_ack_t ack = MakeAck(request.request_id, request_ack_t::REQUEST_POI_INIT);
@@ -266,7 +261,6 @@ void TsdfService::OnObserve(const observe_t& request) {
     again.utime = NowUtime();
     bus_.Publish(channels_.tsdf_ack, again);
     ++acks_repeated_;
-    UpdateCounters();
     return;
   }
   for (const ActiveObserve& a : observes_) {
@@ -391,7 +385,6 @@ int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
       ++deltas_abandoned_;
     }
   }
-  UpdateCounters();
   return out.delta_id;
 }
 
@@ -404,7 +397,6 @@ void TsdfService::OnMapStatus(const map_status_t& status) {
       ++deltas_confirmed_;
     }
   }
-  UpdateCounters();
 }
 
 void TsdfService::Resend() {
@@ -430,7 +422,6 @@ void TsdfService::Resend() {
     it->next_s = now + params_.delta_resend_period_s;
     ++it;
   }
-  UpdateCounters();
 }
 
 void TsdfService::OnScoreRequest(const score_request_t& request) {
@@ -523,38 +514,37 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
   scores_.Store(request.request_id, result);
   bus_.Publish(channels_.score_result, result);
   ++scores_answered_;
-  UpdateCounters();
 }
 
-void TsdfService::UpdateCounters() {
-  heartbeat_.SetCounter("frames_received", received_);
-  heartbeat_.SetCounter("frames_fused", fused_);
-  heartbeat_.SetCounter("frames_dropped_stale", dropped_stale_);
-  heartbeat_.SetCounter("frames_idle_skipped", idle_skipped_);
-  heartbeat_.SetCounter("frames_bad", bad_frames_);
-  heartbeat_.SetCounter("frames_fuse_errors", fuse_errors_);
-  heartbeat_.SetCounter("frames_pending", static_cast<int64_t>(frames_.size()));
-  heartbeat_.SetCounter("observes_pending", static_cast<int64_t>(observes_.size()));
-  heartbeat_.SetCounter("shifts", fusion_.stats().shifts);
-  heartbeat_.SetCounter("shift_extractions", shifts_reported_);
-  heartbeat_.SetCounter("deltas_published", deltas_published_);
-  heartbeat_.SetCounter("deltas_resent", deltas_resent_);
-  heartbeat_.SetCounter("deltas_confirmed", deltas_confirmed_);
-  heartbeat_.SetCounter("deltas_abandoned", deltas_abandoned_);
-  heartbeat_.SetCounter("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));
-  heartbeat_.SetCounter("acks_sent", acks_sent_);
-  heartbeat_.SetCounter("acks_repeated", acks_repeated_);
-  heartbeat_.SetCounter("requests_rejected", requests_rejected_);
-  heartbeat_.SetCounter("scores_answered", scores_answered_);
-  heartbeat_.SetCounter("surfels", static_cast<int64_t>(fusion_.store().surfel_count()));
-  heartbeat_.SetCounter("frontels", static_cast<int64_t>(fusion_.store().frontel_count()));
+void TsdfService::PutCounters(const Heartbeat::CounterSink& put) const {
+  put("frames_received", received_);
+  put("frames_fused", fused_);
+  put("frames_dropped_stale", dropped_stale_);
+  put("frames_idle_skipped", idle_skipped_);
+  put("frames_bad", bad_frames_);
+  put("frames_fuse_errors", fuse_errors_);
+  put("frames_pending", static_cast<int64_t>(frames_.size()));
+  put("observes_pending", static_cast<int64_t>(observes_.size()));
+  put("shifts", fusion_.stats().shifts);
+  put("shift_extractions", shifts_reported_);
+  put("deltas_published", deltas_published_);
+  put("deltas_resent", deltas_resent_);
+  put("deltas_confirmed", deltas_confirmed_);
+  put("deltas_abandoned", deltas_abandoned_);
+  put("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));
+  put("acks_sent", acks_sent_);
+  put("acks_repeated", acks_repeated_);
+  put("requests_rejected", requests_rejected_);
+  put("scores_answered", scores_answered_);
+  put("surfels", static_cast<int64_t>(fusion_.store().surfel_count()));
+  put("frontels", static_cast<int64_t>(fusion_.store().frontel_count()));
   if (checkpointer_) {
-    heartbeat_.SetCounter("checkpoints_written", checkpoints_written_);
-    heartbeat_.SetCounter("checkpoint_errors", checkpoint_errors_);
-    heartbeat_.SetCounter("checkpoints_refused", checkpoints_refused_);
-    heartbeat_.SetCounter("checkpoint_files_restored", checkpoint_files_restored_);
-    heartbeat_.SetCounter("checkpoint_last_bytes", checkpoint_last_bytes_);
-    heartbeat_.SetCounter("checkpoint_last_ms", checkpoint_last_ms_);
+    put("checkpoints_written", checkpoints_written_);
+    put("checkpoint_errors", checkpoint_errors_);
+    put("checkpoints_refused", checkpoints_refused_);
+    put("checkpoint_files_restored", checkpoint_files_restored_);
+    put("checkpoint_last_bytes", checkpoint_last_bytes_);
+    put("checkpoint_last_ms", checkpoint_last_ms_);
   }
 }
 

@@ -107,7 +107,8 @@ class TsdfService {
   /// Encodes, publishes and keeps for re-sending; returns the delta id.
   int64_t PublishDelta(const std::vector<ElementDelta>& deltas);
   void Resend();
-  void UpdateCounters();
+  /// The heartbeat's counters (read at every beat).
+  void PutCounters(const Heartbeat::CounterSink& put) const;
   /// TSDF_STATUS now; with only_if_moved, only when the volume moved since the last one.
   void PublishStatus(bool only_if_moved);
   request_ack_t MakeAck(int64_t request_id, int8_t type) const;
@@ -140,6 +141,7 @@ class TsdfService {
   Bus::TimerId resend_timer_;
   Bus::TimerId status_timer_;
   Eigen::Vector3i announced_origin_k_;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 
 }  // namespace frontel::tsdf

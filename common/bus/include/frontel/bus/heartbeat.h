@@ -4,6 +4,7 @@
 // health at a glance.
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -17,6 +18,27 @@ std::string DefaultInstanceId(const std::string& process);
 
 class Heartbeat {
  public:
+  /// Where a source puts its counters: put(name, value).
+  using CounterSink = std::function<void(const std::string& name, int64_t value)>;
+  using CounterSource = std::function<void(const CounterSink& put)>;
+
+  /// Removes its source from the heartbeat when destroyed: hold it as the
+  /// last member of the component whose fields the source reads.
+  class CounterRegistration {
+   public:
+    CounterRegistration() = default;
+    CounterRegistration(Heartbeat* heartbeat, int64_t id) : heartbeat_(heartbeat), id_(id) {}
+    CounterRegistration(CounterRegistration&& other) noexcept { *this = std::move(other); }
+    CounterRegistration& operator=(CounterRegistration&& other) noexcept;
+    CounterRegistration(const CounterRegistration&) = delete;
+    CounterRegistration& operator=(const CounterRegistration&) = delete;
+    ~CounterRegistration();
+
+   private:
+    Heartbeat* heartbeat_ = nullptr;
+    int64_t id_ = 0;
+  };
+
   /// Publishes on `channel` every period_s from bus timers, the first at once.
   Heartbeat(Bus& bus, std::string channel, std::string process, double period_s);
   ~Heartbeat();
@@ -30,8 +52,11 @@ class Heartbeat {
   void SetState(int8_t state);
   int8_t state() const { return state_; }
 
-  /// A process-specific counter, reported in every heartbeat.
-  void SetCounter(const std::string& name, int64_t value) { counters_[name] = value; }
+  /// The one way a process's own counters reach the heartbeat: `source` is
+  /// read at every beat (and by Make), so a component keeps its counters as
+  /// plain fields, nothing copies them in by hand, and none goes stale
+  /// between updates. A name put by two sources keeps the later one.
+  [[nodiscard]] CounterRegistration AddCounters(CounterSource source);
 
   heartbeat_t Make() const;
   void PublishNow();
@@ -43,7 +68,8 @@ class Heartbeat {
   std::string instance_;
   int8_t state_ = heartbeat_t::STATE_STARTING;
   int64_t start_utime_;
-  std::map<std::string, int64_t> counters_;
+  std::map<int64_t, CounterSource> sources_;  ///< by registration, in order
+  int64_t next_source_ = 1;
   Bus::TimerId timer_;
 };
 

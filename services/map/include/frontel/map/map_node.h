@@ -41,7 +41,10 @@ class MapServerNode {
   using Outgoing = std::variant<map_sync_reply_t, map_digest_t>;
   void OnSyncRequest(const map_sync_request_t& request);
   void PublishStatus();
-  void UpdateCounters();
+  /// The heartbeat's counters (read at every beat; the digest is hashed once per version).
+  void PutCounters(const Heartbeat::CounterSink& put);
+  /// DEGRADED while snapshots fail, READY otherwise.
+  void UpdateState();
 
   Bus& bus_;
   ChannelNames channels_;
@@ -58,6 +61,7 @@ class MapServerNode {
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId status_timer_;
   Bus::TimerId expire_timer_;
+  Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 
 class SyncClientNode {
