@@ -8,6 +8,8 @@
 #         (the test binary runs through scripts/isolated.sh and refuses to run
 #         anywhere else)
 #   slow  takes more than a few seconds
+#   chaos the short chaos run: not in the default `./frontel test` (it is
+#         flaky, see README "Threat model"); `./frontel test chaos` runs it
 # Unit and gl tests get LCM_DEFAULT_URL=memq:// so nothing reaches a network.
 function(frontel_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS;ARGS" ${ARGN})

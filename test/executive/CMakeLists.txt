@@ -11,4 +11,4 @@ endif()
 find_package(nlohmann_json REQUIRED)
 frontel_add_test(hold_when_done_test SOURCES hold_when_done_test.cc LIBS frontel_executive_service LABELS unit)
 frontel_add_test(chaos_bus_test SOURCES chaos_bus_test.cc LIBS nlohmann_json::nlohmann_json
-  LABELS bus slow TIMEOUT 400)
+  LABELS bus slow chaos TIMEOUT 400)
