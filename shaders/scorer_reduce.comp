@@ -1,6 +1,6 @@
 #version 450 core
 // frontel-scorer gl backend: the gain of eq. 14-17 per tile of each view
-// layer, sum over frontel pixels of min((z/F)^2, pi r^2) (CpuSplatter::Gain).
+// layer, sum over frontel pixels of PixelGain (scorer_gain.glsl).
 // One work group per kTile x kTile tile and layer writes one partial sum.
 
 layout(local_size_x = 16, local_size_y = 16) in;
@@ -14,6 +14,8 @@ uniform float pixel_scale;  // 1 / (fx fy)
 
 shared float sums[256];
 
+#include "scorer_gain.glsl"
+
 void main() {
   const ivec2 origin = ivec2(gl_WorkGroupID.xy) * (16 * kPixelsPerThread) + ivec2(gl_LocalInvocationID.xy);
   const int layer = int(gl_WorkGroupID.z);
@@ -23,7 +25,7 @@ void main() {
       const ivec2 pixel = origin + 16 * ivec2(b, a);
       if (pixel.x >= image_size.x || pixel.y >= image_size.y) continue;
       const vec2 o_r = texelFetch(o_r_layers, ivec3(pixel, layer), 0).rg;
-      if (o_r.x < 0.0) sum += min(o_r.x * o_r.x * pixel_scale, 3.14159265358979 * o_r.y * o_r.y);
+      if (o_r.x < 0.0) sum += PixelGain(-o_r.x, o_r.y, pixel_scale);
     }
   }
   const uint index = gl_LocalInvocationIndex;

@@ -3,6 +3,8 @@ frontel_add_test(scorer_service_test SOURCES scorer_service_test.cc LIBS frontel
 frontel_add_test(scorer_roll_sharing_test SOURCES roll_sharing_test.cc LIBS frontel_scorer frontel::tsdf LABELS unit TIMEOUT 60)
 if(FRONTEL_WITH_GL)
   frontel_add_test(scorer_gl_splatter_test SOURCES gl_splatter_test.cc LIBS frontel_scorer_gl LABELS gl TIMEOUT 60)
+  # The gain's GLSL (shaders/scorer_gain.glsl) against its C++ (common/gain.h).
+  frontel_add_test(scorer_gain_glsl_test SOURCES gain_glsl_test.cc LIBS frontel::gl frontel::common LABELS gl TIMEOUT 60)
 endif()
 if(FRONTEL_WITH_GL)
   # The service tests' fixture with the gl backend tests switched on.

@@ -1,5 +1,6 @@
 #include "frontel/scorer/cpu_splatter.h"
 
+#include "frontel/common/gain.h"
 #include "frontel/scorer/block_cull.h"
 
 #include <algorithm>
@@ -324,13 +325,6 @@ int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* 
   if (avx2) return SplatDisksAvx2(first, last, f, target);
 #endif
   return SplatDisksBaseline(first, last, f, target);
-}
-
-// gamma_ij = A_v / max(A_p, 1) = min((z / F)^2, pi r^2) (eq. 15-17); with
-// fx != fy the pixel footprint is z^2 / (fx fy).
-inline double PixelGain(float depth, float tag, double pixel_scale) {
-  const double z = depth, r = tag;
-  return std::min(z * z * pixel_scale, M_PI * r * r);
 }
 
 double TargetGain(const Target& target, double pixel_scale) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "frontel/common/gain.h"
 #include "frontel/gl/gl_context.h"
 #include "frontel/gl/gl_headers.h"
 #include "frontel/scorer/block_cull.h"
@@ -348,14 +349,10 @@ ViewImage GlSplatter::Render(const std::vector<Disk>& disks, const View& view) {
 }
 
 double GlSplatter::Gain(const ViewImage& image) const {
-  // CpuSplatter::Gain: gamma_ij = min((z / F)^2, pi r^2) (eq. 15-17).
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
   double gain = 0;
   for (size_t k = 0; k < image.o.size(); ++k) {
-    if (image.o[k] >= 0) continue;
-    const double z = -image.o[k];
-    const double r = image.frontel_r[k];
-    gain += std::min(z * z * pixel_scale, M_PI * r * r);
+    if (image.o[k] < 0) gain += PixelGain(-image.o[k], image.frontel_r[k], pixel_scale);
   }
   return gain;
 }

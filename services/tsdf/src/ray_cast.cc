@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "frontel/common/gain.h"
 #include "parallel.h"
 
 namespace frontel::tsdf {
@@ -629,7 +630,6 @@ RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X
       skip_empty_blocks_, vol.n_, e, vol.origin_k_, camera, X_WC);
   const double pixel_area = 1.0 / (camera.fx * camera.fy);  // (z/F)² per z², F² = fx fy
   const double r = ElementRadius(e);
-  const double gamma_cap = M_PI * r * r;
   const double voxels_per_m2 = 1.0 / (e * e);
   const int k = params_.ray_stride;
   const bool rcp = measure != RayCastMeasure::kRcv, rcv = measure != RayCastMeasure::kRcp;
@@ -647,7 +647,7 @@ RayCastScore RayCaster::ScoreOne(const PinholeCamera& camera, const Isometry3& X
       if (!CastRay(frame, (uc - camera.cx) / camera.fx, (vc - camera.cy) / camera.fy, &hit, &score)) continue;
       const double t = hit.t;
       score.frontier_pixels += tile_pixels;
-      if (rcp) score.rcp_gain_m2 += tile_pixels * std::min(t * t * pixel_area, gamma_cap);
+      if (rcp) score.rcp_gain_m2 += tile_pixels * PixelGain(t, r, pixel_area);
       if (rcv && visited.TestAndSet(hit.block, hit.local)) {
         ++score.rcv_unknown_voxels;
         score.rcv_gain_voxels += std::clamp(tile_pixels * t * t * pixel_area * voxels_per_m2, 1.0,
@@ -668,7 +668,6 @@ void RayCaster::ScoreGroup(const PinholeCamera& camera, const std::vector<Isomet
       skip_empty_blocks_, vol.n_, e, vol.origin_k_, camera, X_WC[group.front()]);
   const double pixel_area = 1.0 / (camera.fx * camera.fy);
   const double r = ElementRadius(e);
-  const double gamma_cap = M_PI * r * r;
   const double voxels_per_m2 = 1.0 / (e * e);
   const bool rcp = measure != RayCastMeasure::kRcv, rcv = measure != RayCastMeasure::kRcp;
 
@@ -682,7 +681,7 @@ void RayCaster::ScoreGroup(const PinholeCamera& camera, const std::vector<Isomet
   for (size_t i = 0; i < rays; ++i) {
     Hit hit;
     if (!CastRay(frame, tables.ray_x[i], tables.ray_y[i], &hit, &cost)) continue;
-    shared.gamma[i] = std::min(hit.t * hit.t * pixel_area, gamma_cap);
+    shared.gamma[i] = PixelGain(hit.t, r, pixel_area);
     shared.depth[i] = static_cast<float>(hit.t);
     shared.block[i] = static_cast<int32_t>(hit.block);
     shared.local[i] = static_cast<int16_t>(hit.local);
