@@ -9,6 +9,7 @@
 
 #include "frontel/bus/chunking.h"
 #include "frontel/bus/depth_image.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/view_sampling.h"
 #include "support/paths.h"
 

@@ -8,6 +8,7 @@
 
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/common/depth_png.h"
 #include "fuzz/fuzz_support.h"
 
 namespace frontel::fuzz {

@@ -6,6 +6,7 @@
 
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/common/depth_png.h"
 #include "support/test_support.h"
 
 namespace frontel {

@@ -2,6 +2,7 @@
 
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/common/depth_png.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 

@@ -6,7 +6,6 @@
 #include <opencv2/core.hpp>
 
 #include "frontel/common/camera.h"
-#include "frontel/common/depth_png.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
 
