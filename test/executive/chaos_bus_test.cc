@@ -7,13 +7,13 @@
 // server's digest; each killed command must come back under a new pid.
 
 #include <gtest/gtest.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "e2e/small_task_system.h"
 #include "support/test_support.h"
 
 namespace frontel::executive {
@@ -29,17 +29,8 @@ TEST(ChaosBus, TheSmallTaskCompletesUnderLossAndKillsWithNothingLost) {
   const std::string dir = testing::TempDir() + "/chaos_bus_test";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  // nbv_bus_test's system: the small scene, a 128^3 volume, absolute paths.
   const std::string src = test::SourceDir();
-  YAML::Node root = YAML::LoadFile(src + "/config/system.yaml");
-  root["robot"]["urdf"] = src + "/config/robots/comau_smart_six.urdf";
-  root["services"]["frontel-sim"]["scene"] = src + "/config/scenes/test_small.yaml";
-  root["services"]["frontel-sim"]["camera"]["rate_hz"] = 15.0;
-  root["services"]["frontel-sim"]["camera"]["renderer"]["shader_dir"] = src + "/shaders";
-  root["services"]["frontel-tsdf"]["volume"]["resolution"] = 128;
-  root["services"]["frontel-tsdf"]["volume"]["voxel_m"] = 0.0117;
-  root["services"]["frontel-executive"]["score"]["timeout_s"] = 20.0;
-  std::ofstream(dir + "/system.yaml") << root;
+  test::WriteSmallTaskSystem(dir + "/system.yaml");  // nbv_bus_test's system
 
   const std::string out = dir + "/chaos.json";
   const std::string command = "FRONTEL_BUILD_DIR=" + test::BinaryDir() + " bash " + src +

@@ -13,7 +13,6 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <algorithm>
@@ -34,6 +33,7 @@
 #include "frontel/score_request_t.hpp"
 #include "frontel/task_status_t.hpp"
 #include "frontel/tsdf_status_t.hpp"
+#include "e2e/small_task_system.h"
 #include "procman_lcm/deputy_info_t.hpp"
 #include "support/test_support.h"
 
@@ -49,15 +49,7 @@ std::string PrepareRun(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir + "/map");
   const std::string src = test::SourceDir();
-  YAML::Node root = YAML::LoadFile(src + "/config/system.yaml");
-  root["robot"]["urdf"] = src + "/config/robots/comau_smart_six.urdf";
-  root["services"]["frontel-sim"]["scene"] = src + "/config/scenes/test_small.yaml";
-  root["services"]["frontel-sim"]["camera"]["rate_hz"] = 15.0;
-  root["services"]["frontel-sim"]["camera"]["renderer"]["shader_dir"] = src + "/shaders";
-  root["services"]["frontel-tsdf"]["volume"]["resolution"] = 128;
-  root["services"]["frontel-tsdf"]["volume"]["voxel_m"] = 0.0117;
-  root["services"]["frontel-executive"]["score"]["timeout_s"] = 20.0;
-  std::ofstream(dir + "/system.yaml") << root;
+  test::WriteSmallTaskSystem(dir + "/system.yaml");
   setenv("FRONTEL_CONFIG", (dir + "/system.yaml").c_str(), 1);
   setenv("FRONTEL_SCENE", (src + "/config/scenes/test_small.yaml").c_str(), 1);
   setenv("FRONTEL_TASK", (src + "/test/executive/e2e/task_small.yaml").c_str(), 1);

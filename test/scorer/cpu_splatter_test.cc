@@ -273,6 +273,14 @@ TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
   }
 }
 
+// Appends a block of `disks` with its bounds.
+void AddBlock(std::vector<DiskBlock>* blocks, std::vector<Disk> disks) {
+  DiskBlock b;
+  b.disks = std::move(disks);
+  ComputeBounds(&b);
+  blocks->push_back(std::move(b));
+}
+
 // A wall of surfels filling the view, with blocks of frontels behind it
 // (hidden) and in front of it (drawn), all inside the predicted volume, and
 // blocks beyond the counted region: the hidden and the far blocks are
@@ -280,12 +288,6 @@ TEST(CpuSplatterCulling, SameGainsAndImagesWithCullingOnAndOff) {
 TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
   const CpuSplatter splatter(QuarterCamera(), 2);
   std::vector<DiskBlock> blocks;
-  auto add_block = [&](std::vector<Disk> disks) {
-    DiskBlock b;
-    b.disks = std::move(disks);
-    ComputeBounds(&b);
-    blocks.push_back(std::move(b));
-  };
   // The wall at x = 1.2 m: 25 blocks of 0.4 m with surfels every 2 cm.
   for (int by = -2; by <= 2; ++by)
     for (int bz = -2; bz <= 2; ++bz) {
@@ -297,7 +299,7 @@ TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
           d.p_W.z() = 0.4f * bz - 0.19f + 0.02f * z;
           disks.push_back(d);
         }
-      add_block(std::move(disks));
+      AddBlock(&blocks, std::move(disks));
     }
   // Frontels behind the wall (hidden), in front of it (seen) and far behind
   // it, beyond the counted region (volume of 2 m around x = 1: up to x = 2).
@@ -309,7 +311,7 @@ TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
       d.p_W.z() = 0.05f * (k / 5) - 0.1f;
       disks.push_back(d);
     }
-    add_block(std::move(disks));
+    AddBlock(&blocks, std::move(disks));
   }
   const View view = LookingAlongX(2.0);
   CpuSplatter::CullStats culled, unculled;
@@ -330,12 +332,6 @@ TEST(CpuSplatterCulling, OcclusionAndTheCountedRegionSkipBlocksButNotPixels) {
 TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
   const CpuSplatter splatter(QuarterCamera(), 2);
   std::vector<DiskBlock> blocks;
-  auto add_block = [&](std::vector<Disk> disks) {
-    DiskBlock b;
-    b.disks = std::move(disks);
-    ComputeBounds(&b);
-    blocks.push_back(std::move(b));
-  };
   std::vector<Disk> wall;  // x = 1.2 m, world y < 0 only
   for (int y = 0; y < 40; ++y)
     for (int z = 0; z < 80; ++z) {
@@ -344,7 +340,7 @@ TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
       d.p_W.z() = -0.8f + 0.02f * z;
       wall.push_back(d);
     }
-  add_block(std::move(wall));
+  AddBlock(&blocks, std::move(wall));
   std::vector<Disk> frontels;  // x = 1.6 m, across y = 0
   for (int k = 0; k < 400; ++k) {
     Disk d = DiskAt(1.6, 0.015, true);
@@ -352,7 +348,7 @@ TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
     d.p_W.z() = 0.02f * (k / 20) - 0.2f;
     frontels.push_back(d);
   }
-  add_block(std::move(frontels));
+  AddBlock(&blocks, std::move(frontels));
   const View view = LookingAlongX(2.0);
   CpuSplatter::CullStats on, off;
   const auto with = splatter.Score(blocks, {view}, CpuSplatter::ScoreOptions{true, false, true}, &on);

@@ -126,18 +126,32 @@ TEST(FramePoser, ClipsRangeAndKeepsHoles) {
   EXPECT_NEAR(out.at<uint16_t>(40, 50), 800, 1);
 }
 
-TEST(SensorService, PublishesPosedFramesOnTheBus) {
-  const auto robot = test::RepositoryRobot();
-  Bus bus("memq://");
+/// A SensorService on memq:// and the DEPTH_FRAMEs it publishes.
+struct SensorOnBus {
+  SensorOnBus(const SensorParams& params, const Eigen::Isometry3d& X_FC)
+      : heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0),
+        service(bus, channels, robot, X_FC, params, heartbeat) {
+    bus.Subscribe<depth_frame_t>(channels.depth_frame,
+                                 [this](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+  }
+
+  const robot::RobotModel robot = test::RepositoryRobot();
+  Bus bus{"memq://"};
   const ChannelNames channels;
-  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0);
+  Heartbeat heartbeat;
+  SensorService service;
+  std::vector<depth_frame_t> frames;
+};
+
+TEST(SensorService, PublishesPosedFramesOnTheBus) {
   SensorParams params;
   params.wait_for_joint_state_s = 0.05;
   const robot::RobotParams robot_params;
-  SensorService service(bus, channels, robot, robot_params.HandEye(), params, heartbeat);
-  std::vector<depth_frame_t> frames;
-  bus.Subscribe<depth_frame_t>(channels.depth_frame,
-                               [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+  SensorOnBus sensor(params, robot_params.HandEye());
+  const robot::RobotModel& robot = sensor.robot;
+  Bus& bus = sensor.bus;
+  const ChannelNames& channels = sensor.channels;
+  const std::vector<depth_frame_t>& frames = sensor.frames;
 
   const int64_t t0 = NowUtime();
   bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0, Q(0.5))));
@@ -154,7 +168,7 @@ TEST(SensorService, PublishesPosedFramesOnTheBus) {
   // The unposable frame is dropped and counted.
   EXPECT_TRUE(bus.SpinUntil([&] { return bus.counters().dropped == 1; }, 1.0));
   EXPECT_EQ(frames.size(), 1u);
-  EXPECT_EQ(service.frames_published(), 1);
+  EXPECT_EQ(sensor.service.frames_published(), 1);
   // A malformed image is refused by the guard, never queued.
   depth_image_t broken = Image(t0 + 6'000);
   broken.data.resize(10);
@@ -164,17 +178,14 @@ TEST(SensorService, PublishesPosedFramesOnTheBus) {
 }
 
 TEST(SensorService, FiltersReencodesAndDropsPixelsThatDoNotDecode) {
-  const auto robot = test::RepositoryRobot();
-  Bus bus("memq://");
-  const ChannelNames channels;
-  Heartbeat heartbeat(bus, channels.heartbeat, "frontel-sensor", 10.0);
   SensorParams params;
   params.clip_max_m = 0.9;
   params.output_encoding = "png";
-  SensorService service(bus, channels, robot, Eigen::Isometry3d::Identity(), params, heartbeat);
-  std::vector<depth_frame_t> frames;
-  bus.Subscribe<depth_frame_t>(channels.depth_frame,
-                               [&](const depth_frame_t& f, const MessageInfo&) { frames.push_back(f); });
+  SensorOnBus sensor(params, Eigen::Isometry3d::Identity());
+  const robot::RobotModel& robot = sensor.robot;
+  Bus& bus = sensor.bus;
+  const ChannelNames& channels = sensor.channels;
+  const std::vector<depth_frame_t>& frames = sensor.frames;
   const int64_t t0 = NowUtime();
   bus.Publish(channels.joint_state, JointStatesToLcm(State(robot, t0, Q(0))));
   // A PNG whose header is sound but whose pixels do not inflate: dropped when

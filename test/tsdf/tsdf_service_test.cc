@@ -73,6 +73,20 @@ depth_frame_t PlaneFrame(int64_t id, double camera_x = 0.0) {
   return f;
 }
 
+// Handles what waits on the bus and pumps `service` until done().
+bool SpinAndPump(Bus& bus, TsdfService& service, const std::function<bool()>& done, double timeout_s = 10.0) {
+  const double end = MonotonicSeconds() + timeout_s;
+  while (MonotonicSeconds() < end) {
+    while (bus.SpinOnce(0.0)) {
+    }
+    service.Pump();
+    while (bus.SpinOnce(0.0)) {  // what the pump published
+    }
+    if (done()) return true;
+  }
+  return false;
+}
+
 class TsdfServiceTest : public ::testing::Test {
  protected:
   explicit TsdfServiceTest(const TsdfParams& params = SmallParams())
@@ -92,18 +106,8 @@ class TsdfServiceTest : public ::testing::Test {
         [this](const score_result_t& m, const MessageInfo&) { scores_.push_back(m); });
   }
 
-  // Handles what waits on the bus and pumps the service until done().
   bool SpinUntil(const std::function<bool()>& done, double timeout_s = 10.0) {
-    const double end = MonotonicSeconds() + timeout_s;
-    while (MonotonicSeconds() < end) {
-      while (bus_.SpinOnce(0.0)) {
-      }
-      service_.Pump();
-      while (bus_.SpinOnce(0.0)) {  // what the pump published
-      }
-      if (done()) return true;
-    }
-    return false;
+    return SpinAndPump(bus_, service_, done, timeout_s);
   }
   void Settle() {
     SpinUntil([this] { return service_.pending_frames() == 0; }, 10.0);
@@ -516,17 +520,8 @@ TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   params.status_period_s = 1000;      // only the start and the moves
   params.checkpoint.dir = dir.string();
   auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
-  auto spin_until = [&](const std::function<bool()>& done) {
-    const double end = MonotonicSeconds() + 10.0;
-    do {
-      while (bus.SpinOnce(0.0)) {
-      }
-      service->Pump();
-      while (bus.SpinOnce(0.0)) {
-      }
-    } while (MonotonicSeconds() < end && !done());
-    return done();
-  };
+  // `service` is replaced when the test "kills" it: spin whichever is current.
+  auto spin_until = [&](const std::function<bool()>& done) { return SpinAndPump(bus, *service, done); };
   auto expect_status = [&](const tsdf_status_t& s, const Eigen::Vector3i& origin, int64_t moves) {
     EXPECT_EQ(s.tsdf_id, heartbeat.instance());
     EXPECT_EQ(s.resolution, 64);
@@ -734,17 +729,8 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
                              [&](const map_delta_t& m, const MessageInfo&) { ++delta_chunks[m.delta_id]; });
   auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
   EXPECT_EQ(service->checkpoint_files_restored(), 0);
-  auto spin_until = [&](const std::function<bool()>& done) {
-    const double end = MonotonicSeconds() + 10.0;
-    do {
-      while (bus.SpinOnce(0.0)) {
-      }
-      service->Pump();
-      while (bus.SpinOnce(0.0)) {
-      }
-    } while (MonotonicSeconds() < end && !done());
-    return done();
-  };
+  // `service` is replaced when the test "kills" it: spin whichever is current.
+  auto spin_until = [&](const std::function<bool()>& done) { return SpinAndPump(bus, *service, done); };
   auto ack_for = [&](int64_t id) -> const request_ack_t* {
     for (auto it = acks.rbegin(); it != acks.rend(); ++it)
       if (it->request_id == id) return &*it;
