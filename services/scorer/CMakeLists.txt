@@ -4,7 +4,8 @@
 #   frontel_scorer_service  service/: ScorerService, the replica and SCORE_REQUEST on the bus;
 #                           RenderFollower, a task's pictures (report-renders)
 #   frontel-scorer          main.cc
-add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/map_render.cc src/view_image_png.cc)
+add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/map_render.cc src/score_backend.cc
+                           src/view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_core opencv_imgcodecs)

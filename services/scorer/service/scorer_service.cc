@@ -23,11 +23,6 @@ double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_cloc
   return std::chrono::duration<double>(b - a).count();
 }
 
-[[maybe_unused]] bool SameCamera(const PinholeCamera& a, const PinholeCamera& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
-         a.cy == b.cy && a.min_range_m == b.min_range_m && a.max_range_m == b.max_range_m;
-}
-
 }  // namespace
 
 void ScorerParams::Check() const {
@@ -63,7 +58,6 @@ ScorerService::ScorerService(Bus& bus, const ChannelNames& channels, const Score
 }
 
 void ScorerService::ChooseBackend() {
-  backend_ = "cpu";
   if (params_.backend != "cpu") {
 #ifdef FRONTEL_SCORER_WITH_GL
     GlSplatterParams gl_params = params_.gl;
@@ -72,7 +66,7 @@ void ScorerService::ChooseBackend() {
     try {
       auto gl = std::make_shared<GlSplatter>(PaperVirtualCamera(), gl_params);
       if (params_.backend == "gl" || gl->hardware()) {
-        gl_ = std::move(gl);
+        backend_ = MakeGlBackend(std::move(gl), params_.culling);
       } else {
         FRONTEL_LOG(Info) << "backend auto: " << gl->device_description()
                           << " is a software renderer, using cpu";
@@ -89,18 +83,12 @@ void ScorerService::ChooseBackend() {
     FRONTEL_LOG(Info) << "backend auto: built without GL, using cpu";
 #endif
   }
-#ifdef FRONTEL_SCORER_WITH_GL
-  if (gl_) {
-    backend_ = "gl";
-    backend_description_ = gl_->device_description();
-  } else
-#endif
-  {
-    const int threads =
-        params_.threads > 0 ? params_.threads : static_cast<int>(std::thread::hardware_concurrency());
-    backend_description_ = "cpu splatter, " + std::to_string(std::max(1, threads)) + " threads";
+  if (!backend_) {
+    backend_ = MakeCpuBackend(params_.threads, CpuSplatter::ScoreOptions{params_.culling, params_.roll_sharing});
   }
-  FRONTEL_LOG(Info) << "backend " << backend_ << " (configured " << params_.backend
+  backend_name_ = backend_->name();
+  backend_description_ = backend_->description();
+  FRONTEL_LOG(Info) << "backend " << backend_name_ << " (configured " << params_.backend
                     << "): " << backend_description_;
 }
 
@@ -202,7 +190,7 @@ score_result_t ScorerService::MakeResult(const score_request_t& request, int8_t 
   result.request_id = request.request_id;
   result.scorer_id = scorer_id_;
   result.method = request.method;
-  result.backend = backend_;
+  result.backend = backend_name_;
   result.shard_index = params_.shard_index;
   result.num_shards = params_.num_shards;
   result.map_version = sync_->client().synced_version();
@@ -295,51 +283,23 @@ void ScorerService::Answer(const Pending& pending) {
                                              request.volume_center_W[v][2]);
       view.volume_size_m = request.volume_size_m[v];
     }
-    // Shard k takes the viewpoints (the groups of rolls sharing a camera
-    // centre and axis) with group index mod n = k: a group never splits, so
-    // the shards' gains are exactly a single scorer's, roll sharing or not.
-    std::vector<int32_t> indices;
-    const auto groups = CpuSplatter::GroupRolls(all);
-    for (size_t g = static_cast<size_t>(params_.shard_index); g < groups.size();
-         g += static_cast<size_t>(params_.num_shards)) {
-      for (const size_t v : groups[g]) indices.push_back(static_cast<int32_t>(v));
-    }
-    std::sort(indices.begin(), indices.end());
+    std::vector<int32_t> indices = ShardViews(all, params_.shard_index, params_.num_shards);
     std::vector<View> views;
     views.reserve(indices.size());
     for (const int32_t v : indices) views.push_back(all[static_cast<size_t>(v)]);
     const auto t1 = std::chrono::steady_clock::now();
     const float sync_s = static_cast<float>(start_s - pending.arrived_s + Seconds(t0, t1));
     result = MakeResult(request, score_result_t::STATUS_OK, "");
-#ifdef FRONTEL_SCORER_WITH_GL
-    if (gl_) {
-      if (!SameCamera(gl_->camera(), camera)) gl_->SetCamera(camera);
-      GlSplatter::Stats stats;
-      result.gains = gl_->Score(blocks, views, params_.culling, &stats, blocks_generation_);
-      result.phase_names = {"sync", "upload", "render", "reduce", "download"};
-      result.phase_seconds = {sync_s, static_cast<float>(stats.upload_s), static_cast<float>(stats.render_s),
-                              static_cast<float>(stats.reduce_s), static_cast<float>(stats.download_s)};
-      counters_.blocks_culled += stats.blocks_culled;
-      counters_.blocks_drawn += stats.blocks_drawn;
-    } else
-#endif
-    {
-      const CpuSplatter splatter(camera, params_.threads);
-      CpuSplatter::CullStats stats;
-      result.gains =
-          splatter.Score(blocks, views, CpuSplatter::ScoreOptions{params_.culling, params_.roll_sharing}, &stats);
-      const auto t2 = std::chrono::steady_clock::now();
-      // Render and reduce run interleaved on the threads; their split is measured in thread time.
-      const double score_s = Seconds(t1, t2);
-      const double thread_s = stats.render_s + stats.reduce_s;
-      const double reduce_fraction = thread_s > 0 ? stats.reduce_s / thread_s : 0.0;
-      result.phase_names = {"sync", "render", "reduce", "download"};
-      result.phase_seconds = {sync_s, static_cast<float>(score_s * (1 - reduce_fraction)),
-                              static_cast<float>(score_s * reduce_fraction),
-                              static_cast<float>(Seconds(t2, std::chrono::steady_clock::now()))};
-      counters_.blocks_culled += stats.blocks_culled;
-      counters_.blocks_drawn += stats.blocks_drawn;
+    BackendRun run;
+    result.gains = backend_->Score(blocks, views, camera, blocks_generation_, &run);
+    result.phase_names = {"sync"};
+    result.phase_seconds = {sync_s};
+    for (const auto& [name, seconds] : run.phase_s) {
+      result.phase_names.push_back(name);
+      result.phase_seconds.push_back(static_cast<float>(seconds));
     }
+    counters_.blocks_culled += run.blocks_culled;
+    counters_.blocks_drawn += run.blocks_drawn;
     result.num_views = static_cast<int32_t>(result.gains.size());
     result.view_indices = std::move(indices);
     result.num_phases = static_cast<int32_t>(result.phase_names.size());

@@ -27,6 +27,7 @@
 #include "frontel/scorer/block_cull.h"
 #include "frontel/scorer/cpu_splatter.h"
 #include "frontel/scorer/gl_splatter.h"
+#include "frontel/scorer/score_backend.h"
 #include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
@@ -120,7 +121,7 @@ class ScorerService {
   size_t pending() const { return pending_.size(); }
   const std::string& scorer_id() const { return scorer_id_; }
   /// The backend in use, "gl" or "cpu" (auto resolved at construction), as in SCORE_RESULT.backend.
-  const std::string& backend() const { return backend_; }
+  const std::string& backend() const { return backend_name_; }
   /// The renderer behind it: the GL device description, or "cpu splatter, N threads".
   const std::string& backend_description() const { return backend_description_; }
 
@@ -155,10 +156,8 @@ class ScorerService {
   std::vector<DiskBlock> blocks_;
   bool blocks_stale_ = true;
   int64_t blocks_generation_ = 0;  ///< bumped whenever blocks_ is rebuilt (the gl backend's upload key)
-  std::string backend_, backend_description_;
-  // shared_ptr: its deleter is bound where it is made, so a build without GL
-  // (no GlSplatter symbols) never references one.
-  std::shared_ptr<GlSplatter> gl_;
+  std::string backend_name_, backend_description_;
+  std::unique_ptr<ScoreBackend> backend_;  // cpu or gl (ChooseBackend)
   std::vector<Pending> pending_;
   double last_round_s_ = 0;
   ReplyCache<score_result_t> cache_;

@@ -434,4 +434,46 @@ std::string GlSplatter::device_description() const { return context_->descriptio
 std::string GlSplatter::renderer() const { return context_->renderer(); }
 bool GlSplatter::hardware() const { return context_->hardware(); }
 
+namespace {
+
+bool SameCamera(const PinholeCamera& a, const PinholeCamera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.min_range_m == b.min_range_m && a.max_range_m == b.max_range_m;
+}
+
+class GlBackend final : public ScoreBackend {
+ public:
+  GlBackend(std::shared_ptr<GlSplatter> splatter, bool cull) : splatter_(std::move(splatter)), cull_(cull) {}
+
+  const char* name() const override { return "gl"; }
+  std::string description() const override { return splatter_->device_description(); }
+
+  std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                           const PinholeCamera& camera, int64_t map_version, BackendRun* run) override {
+    if (!SameCamera(splatter_->camera(), camera)) splatter_->SetCamera(camera);
+    GlSplatter::Stats stats;
+    std::vector<float> gains = splatter_->Score(blocks, views, cull_, &stats, map_version);
+    if (run != nullptr) {
+      run->phase_s = {{"upload", stats.upload_s},
+                      {"render", stats.render_s},
+                      {"reduce", stats.reduce_s},
+                      {"download", stats.download_s}};
+      run->blocks_culled = stats.blocks_culled;
+      run->blocks_drawn = stats.blocks_drawn;
+    }
+    return gains;
+  }
+
+ private:
+  std::shared_ptr<GlSplatter> splatter_;
+  bool cull_;
+};
+
+}  // namespace
+
+std::unique_ptr<ScoreBackend> MakeGlBackend(std::shared_ptr<GlSplatter> splatter, bool cull) {
+  if (!splatter) throw std::invalid_argument("MakeGlBackend: no GlSplatter");
+  return std::make_unique<GlBackend>(std::move(splatter), cull);
+}
+
 }  // namespace frontel::scorer

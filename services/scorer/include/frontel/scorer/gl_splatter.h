@@ -17,6 +17,7 @@
 
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
+#include "frontel/scorer/score_backend.h"
 #include "frontel/scorer/splat_types.h"
 
 namespace frontel::gl {
@@ -141,5 +142,10 @@ class GlSplatter {
   bool uploaded_ = false;
   std::vector<int> draw_first_, draw_count_;
 };
+
+/// A GlSplatter as the scorer's backend (score_backend.h): switches its
+/// camera when a request's differs, keeps the map uploaded while the map
+/// version is the same. cull: as GlSplatter::Score.
+std::unique_ptr<ScoreBackend> MakeGlBackend(std::shared_ptr<GlSplatter> splatter, bool cull);
 
 }  // namespace frontel::scorer
