@@ -18,6 +18,7 @@ add_library(frontel_common
   core/src/log.cc
   core/src/machine.cc
   core/src/process.cc
+  core/src/request_id.cc
   core/src/resources.cc
   core/src/system_config.cc
   core/src/time.cc

@@ -1,15 +1,17 @@
 # frontel-executive: the NBV task.
-#   frontel_executive          include/ + src/ (no bus): IK for camera poses, FCL collision
-#                              checking, OMPL RRT-Connect, time parametrisation, the order
-#                              candidates are tried in (random baseline), saved progress
-#   frontel_executive_service  service/: the task loop on the bus, the task file, the report
+#   frontel_executive          include/ + src/ (no bus): the NBV loop and its ports (nbv_loop.h,
+#                              nbv_ports.h), the task file, IK for camera poses, FCL collision
+#                              checking, OMPL RRT-Connect (ArmMotion: the real plan port), time
+#                              parametrisation, the order candidates are tried in, saved progress
+#   frontel_executive_service  service/: the loop's ports on the bus, the executive's config, the report
 #   frontel-executive          main.cc
 find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(ompl REQUIRED)
 find_package(nlohmann_json REQUIRED)
 add_library(frontel_executive src/ik.cc src/time_parametrization.cc src/collision_checker.cc src/planner.cc
-                              src/candidate_order.cc src/task_progress.cc)
+                              src/arm_motion.cc src/candidate_order.cc src/task_progress.cc src/task_spec.cc
+                              src/nbv_loop.cc)
 frontel_target_defaults(frontel_executive)
 target_include_directories(frontel_executive PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" ${OCTOMAP_INCLUDE_DIRS}
   PRIVATE ${OMPL_INCLUDE_DIRS})
@@ -17,7 +19,8 @@ target_link_libraries(frontel_executive PUBLIC frontel::robot ${OCTOMAP_LIBRARIE
                                         PRIVATE fcl ${OMPL_LIBRARIES})
 frontel_algorithm_library(frontel_executive)
 
-add_library(frontel_executive_service service/nbv_task.cc service/task_config.cc service/task_report.cc)
+add_library(frontel_executive_service service/bus_ports.cc service/nbv_task.cc service/task_config.cc
+                                      service/task_report.cc)
 frontel_target_defaults(frontel_executive_service)
 target_include_directories(frontel_executive_service PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(frontel_executive_service

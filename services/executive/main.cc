@@ -33,6 +33,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
+#include "frontel/task_command_t.hpp"
 #include "services/executive/service/nbv_task.h"
 #include "services/executive/service/task_report.h"
 

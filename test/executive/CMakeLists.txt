@@ -1,5 +1,6 @@
 frontel_add_test(motion_test SOURCES motion_test.cc LIBS frontel_executive frontel_sim_arm LABELS unit)
 frontel_add_test(planning_test SOURCES planning_test.cc LIBS frontel_executive frontel_sim_arm LABELS unit TIMEOUT 120)
+frontel_add_test(nbv_loop_test SOURCES nbv_loop_test.cc LIBS frontel_executive LABELS unit)
 frontel_add_test(nbv_task_test SOURCES nbv_task_test.cc
   LIBS frontel_executive_service frontel::map_sync LABELS unit TIMEOUT 120)
 frontel_add_test(nbv_bus_test SOURCES nbv_bus_test.cc LIBS frontel_executive_service procman_lcmtypes

@@ -15,17 +15,25 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "frontel/arm_status_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/candidate_views_t.hpp"
+#include "frontel/collision_map_t.hpp"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/executive/candidate_order.h"
+#include "frontel/joint_state_t.hpp"
+#include "frontel/joint_trajectory_t.hpp"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
+#include "frontel/map_block_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/poi_init_t.hpp"
+#include "frontel/request_ack_t.hpp"
 #include "frontel/score_request_t.hpp"
+#include "frontel/score_result_t.hpp"
+#include "frontel/task_status_t.hpp"
 #include "frontel/tsdf_status_t.hpp"
 #include "services/executive/service/nbv_task.h"
 #include "support/robot_fixture.h"
@@ -551,7 +559,7 @@ TEST(TaskConfig, BadTaskFilesNameTheKey) {
   EXPECT_EQ(ok.scene, "") << "a real cell has no simulated scene";
   ASSERT_EQ(ok.pois.size(), 1u);
   EXPECT_EQ(ok.pois[0].name, "objects");
-  EXPECT_EQ(ok.Method(), score_request_t::METHOD_SRP);
+  EXPECT_EQ(ok.Method(), ScoringMethod::kSrp);
   // The collision checker's boxes: the task's, then the floor as a slab whose top is floor_z_m.
   const auto boxes = FixtureBoxes(ok.fixtures);
   ASSERT_EQ(boxes.size(), 3u);
@@ -575,7 +583,7 @@ TEST(TaskConfig, BadTaskFilesNameTheKey) {
   EXPECT_EQ(random.MinGain(), 0);
   std::ofstream(dir + "/oracle.yaml") << cell + "method: oracle\nmin_gain_points: 5\n";
   const TaskSpec oracle = LoadTask(dir + "/oracle.yaml");
-  EXPECT_EQ(oracle.Method(), score_request_t::METHOD_ORACLE);
+  EXPECT_EQ(oracle.Method(), ScoringMethod::kOracle);
   EXPECT_EQ(oracle.MinGain(), 5);
 }
 

@@ -10,12 +10,12 @@
 
 #include "../scorer/tsdf_map.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/executive/task_spec.h"
 #include "frontel/scorer/cpu_splatter.h"
 #include "frontel/scorer/view_image_png.h"
 #include "frontel/sim/depth_camera.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "frontel/tsdf/fusion.h"
-#include "services/executive/service/task_config.h"
 #include "support/robot_fixture.h"
 #include "support/test_support.h"
 

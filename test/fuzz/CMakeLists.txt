@@ -44,6 +44,6 @@ frontel_fuzz_target(map_snapshot LIBS frontel::map)
 frontel_fuzz_target(tsdf_checkpoint LIBS frontel::tsdf zstd::libzstd_shared)
 # The task loader is one file of the executive's task library, compiled in
 # here so the target needs no planner, FCL or OMPL.
-frontel_fuzz_target(config_loaders SOURCES "${PROJECT_SOURCE_DIR}/services/executive/service/task_config.cc"
+frontel_fuzz_target(config_loaders SOURCES "${PROJECT_SOURCE_DIR}/services/executive/src/task_spec.cc"
                     LIBS frontel::bus frontel::sim_world frontel::robot)
 frontel_fuzz_target(procman LIBS frontel::procman)

@@ -14,9 +14,9 @@
 
 #include "frontel/common/config.h"
 #include "frontel/common/system_config.h"
+#include "frontel/executive/task_spec.h"
 #include "frontel/sim_world/scene_loader.h"
 #include "fuzz/fuzz_support.h"
-#include "services/executive/service/task_config.h"
 
 namespace frontel::fuzz {
 namespace {

@@ -13,4 +13,4 @@ frontel_add_test(arm_driver_test SOURCES arm_driver_test.cc LIBS frontel_sim_arm
 frontel_add_test(arm_state_test SOURCES arm_state_test.cc LIBS frontel_sim_arm LABELS unit)
 
 # The task files describe the cells of their scenes (the executive reads no scene).
-frontel_add_test(task_scene_test SOURCES task_scene_test.cc LIBS frontel_sim_world frontel_executive_service LABELS unit)
+frontel_add_test(task_scene_test SOURCES task_scene_test.cc LIBS frontel_sim_world frontel_executive LABELS unit)

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "frontel/executive/task_spec.h"
 #include "frontel/sim_world/scene_loader.h"
-#include "services/executive/service/task_config.h"
 #include "support/test_support.h"
 
 namespace frontel {

@@ -12,26 +12,32 @@
 #include <utility>
 
 #include "frontel/bus/bus.h"
-#include "frontel/common/config_checks.h"
 #include "frontel/common/log.h"
+#include "frontel/common/request_id.h"
 #include "frontel/common/time.h"
 
 namespace frontel {
 
-struct RetryPolicy {
-  double timeout_s = 1.0;  ///< wait for a reply this long before sending again
-  int max_attempts = 3;    ///< sends in all, the first included
-
-  template <class V>
-  void Visit(V& v) {
-    v("timeout_s", timeout_s, "wait for a reply this long before retrying, s", config::Positive<double>());
-    v("max_attempts", max_attempts, "sends in all, the first included", config::InRange<int>(1, 1000));
-  }
+/// How a wait on the bus may end early.
+struct WaitHooks {
+  /// Runs between spins; throws to end the wait (e.g. an abort of the task).
+  std::function<void()> interrupt;
+  /// RetryUntil: when true, send again now instead of waiting out the timeout
+  /// (e.g. a reply that says "not yet": the work is worth asking again for).
+  std::function<bool()> resend_now;
 };
 
-/// A fresh request id: random, positive, unique across processes and restarts
-/// for all practical purposes.
-int64_t NewRequestId();
+/// Spins the bus until done() or timeout_s, running hooks.interrupt between
+/// spins (at most 50 ms apart). Returns done().
+bool WaitFor(Bus& bus, const std::function<bool()>& done, double timeout_s, const WaitHooks& hooks = {});
+
+/// The one retry loop of frontel's request/reply over the lossy bus: calls
+/// send(attempt) (1-based) and waits until done(), sending again after each
+/// policy.timeout_s (or at once when hooks.resend_now() holds), at most
+/// policy.max_attempts sends. `what` names the request in the warning of a
+/// missed attempt. Returns the sends made; done() tells the outcome.
+int RetryUntil(Bus& bus, const RetryPolicy& policy, const std::function<void(int attempt)>& send,
+               const std::function<bool()>& done, const std::string& what, const WaitHooks& hooks = {});
 
 template <class Reply>
 struct CallResult {
@@ -53,16 +59,9 @@ CallResult<Reply> Call(Bus& bus, const std::string& request_channel, const Reque
     }
   });
   try {
-    while (!result.reply && result.attempts < policy.max_attempts) {
-      ++result.attempts;
-      bus.Publish(request_channel, request);
-      bus.SpinUntil([&] { return result.reply.has_value(); }, policy.timeout_s);
-      if (!result.reply) {
-        FRONTEL_LOG(Warn) << request_channel << " request " << request.request_id << ": no reply on "
-                          << reply_channel << " after attempt " << result.attempts << " of "
-                          << policy.max_attempts;
-      }
-    }
+    result.attempts = RetryUntil(
+        bus, policy, [&](int) { bus.Publish(request_channel, request); }, [&] { return result.reply.has_value(); },
+        request_channel + " request " + std::to_string(request.request_id) + " (reply on " + reply_channel + ")");
   } catch (...) {
     bus.Unsubscribe(subscription);
     throw;

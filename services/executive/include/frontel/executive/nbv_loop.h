@@ -1,0 +1,104 @@
+#pragma once
+// The NBV policy (paper Sec. III, DESIGN §2) without a bus: the initial
+// scan, POI_INIT and a first view, then per iteration the candidates scored,
+// tried in decreasing gain (or the random baseline's order) through
+// planning until one is executed, observed from, and the stop rule. It
+// talks to the world through its ports (nbv_ports.h) and saves its progress
+// after every completed step, so a restarted executive carries on from
+// there (the saved request ids make the retried requests idempotent).
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "frontel/common/time.h"
+#include "frontel/executive/nbv_ports.h"
+#include "frontel/executive/task_progress.h"
+#include "frontel/executive/task_spec.h"
+#include "frontel/executive/time_parametrization.h"
+#include "frontel/robot/robot_model.h"
+
+namespace frontel::executive {
+
+struct NbvPorts {
+  ScorePort& score;
+  PlanPort& plan;
+  ArmPort& arm;
+  ObservePort& observe;
+  StatusPort& status;
+};
+
+struct NbvLoopSettings {
+  TimingParams timing;                                ///< time parametrisation of the planned paths
+  std::string state_dir = "/tmp/frontel-executive";   ///< progress per task and method
+  std::string report_dir = "/tmp/frontel-reports";    ///< a folder per run (progress.run_folder)
+};
+
+class NbvLoop {
+ public:
+  /// The robot model and the ports must outlive the loop.
+  NbvLoop(TaskSpec task, const robot::RobotModel& robot, NbvLoopSettings settings, NbvPorts ports);
+
+  /// Runs the task to its end. With resume, carries on from the saved
+  /// progress of the same task and method if there is an unfinished one.
+  /// Before the final status (kDone or kFailed) is shown, on_end runs with
+  /// the final progress (the report). Throws TaskAborted or
+  /// std::runtime_error after saving and showing why.
+  TaskProgress Run(bool resume);
+
+  /// After the first view: unknown voxels in the POIs.
+  std::function<void(int64_t unknown_voxels)> on_first_view;
+  /// After each completed iteration, with its record.
+  std::function<void(const IterationRecord&)> on_iteration;
+  /// Once the task ended, failed or was aborted, before the final status.
+  std::function<void(const TaskProgress&)> on_end;
+
+  const std::string& progress_file() const { return progress_file_; }
+  const TaskProgress& progress() const { return progress_; }
+  /// The candidates of the last scoring, in request order.
+  const std::vector<Candidate>& candidates() const { return candidates_; }
+
+ private:
+  void Initialise();
+  void BuildCandidates();
+  struct Observed {
+    ObserveAck ack;
+    MapVersion map;
+    double observe_s = 0, map_s = 0;  ///< the two phases
+  };
+  /// OBSERVE where the arm now rests (the volume first re-centred on
+  /// volume_center_W if given), then the map version holding it
+  /// (progress_.map_version) and its collision map. `what` names the step
+  /// in the error when the tsdf answers failed.
+  Observed ObserveAtRest(int64_t request_id, const Eigen::Vector3d* volume_center_W, const std::string& what);
+  /// One iteration: false when the stop rule ends the task (progress_.stop_reason set).
+  bool Iterate();
+  /// Tries candidates in `order` until one is executed. Returns false when
+  /// none is; *below_threshold then tells whether the rest gain less than
+  /// the stop threshold (rather than running out of candidates).
+  bool MoveToBest(const std::vector<size_t>& order, IterationRecord* record, bool* below_threshold);
+  /// Executes a path (timed here); "" on success, else why not.
+  std::string Execute(const std::vector<Eigen::VectorXd>& path, double* seconds);
+  void MoveStraight(const std::vector<double>& target, const std::string& what);
+  void UseCollisionMap(int64_t observe_request_id);
+  /// A new state, shown at once.
+  void Show(LoopState state, const std::string& message = "");
+  /// Counters of the same state, shown with the next periodic status.
+  void Update() { ports_.status.Show(status_, false); }
+  void Save();
+
+  TaskSpec task_;
+  const robot::RobotModel& robot_;
+  NbvLoopSettings settings_;
+  NbvPorts ports_;
+  std::string progress_file_;
+  TaskProgress progress_;
+  std::vector<Candidate> candidates_;
+  double predicted_volume_m_ = 0;  ///< edge of the volume each view is scored in
+  bool have_collision_map_ = false;
+  StatusView status_;
+  Stopwatch wall_;  ///< since the last Save
+};
+
+}  // namespace frontel::executive

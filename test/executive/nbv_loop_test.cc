@@ -1,0 +1,327 @@
+// The NBV policy (frontel/executive/nbv_loop.h) against in-process fakes of
+// its ports, with no bus: candidates tried in decreasing gain until one is
+// feasible, the volume re-centred where the chosen view was scored, the two
+// stop rules, the random baseline's order without scoring, the reachability
+// pre-filter, progress saved and resumed after an abort, and a failing
+// observation ending the task with the report written before the final
+// status.
+
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <filesystem>
+#include <set>
+
+#include "frontel/common/view_sampling.h"
+#include "frontel/executive/candidate_order.h"
+#include "frontel/executive/nbv_loop.h"
+#include "support/robot_fixture.h"
+
+namespace frontel::executive {
+namespace {
+
+namespace fs = std::filesystem;
+
+const VolumeGrid kGrid{128, 0.0117, 8};
+
+/// Every port of the loop, in process, recording what it is asked.
+class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, public ObservePort, public StatusPort {
+ public:
+  explicit FakeWorld(int joints) : q(Eigen::VectorXd::Zero(joints)) {}
+
+  // --- score: gain of view i = (i + 1) / 1000 / scoring number, unless `gains` is set.
+  std::function<std::vector<float>(const ScoreQuery&)> gains;
+  std::function<void(int scoring)> before_scoring;  // may throw
+  std::vector<ScoreQuery> scorings;
+  std::vector<Candidate> scored;  // the views of the latest scoring
+
+  Scores Score(const ScoreQuery& query) override {
+    scorings.push_back(query);
+    if (before_scoring) before_scoring(static_cast<int>(scorings.size()));
+    scored = *query.views;
+    Scores s;
+    if (gains) {
+      s.gains = gains(query);
+    } else {
+      for (size_t i = 0; i < scored.size(); ++i) s.gains.push_back((i + 1) / 1000.0f / scorings.size());
+    }
+    s.phase_s["score"] = 0.5;
+    return s;
+  }
+
+  /// Index of a pose among the latest scoring's views (-1: none).
+  int IndexOf(const Eigen::Isometry3d& X_WC) const {
+    for (size_t i = 0; i < scored.size(); ++i) {
+      if (scored[i].view.X_WC.isApprox(X_WC, 1e-12)) return static_cast<int>(i);
+    }
+    return -1;
+  }
+
+  // --- plan: feasible unless `refuse` names a failure.
+  std::function<std::string(const Eigen::Isometry3d&)> refuse;
+  std::function<bool(const Eigen::Isometry3d&)> reachable;
+  std::vector<Eigen::Isometry3d> planned;
+  int collision_maps_used = 0;
+  std::vector<Eigen::VectorXd> arm_was_at;
+
+  MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) override {
+    planned.push_back(X_WC);
+    MotionAttempt a;
+    a.ik_s = 0.001;
+    a.failure = refuse ? refuse(X_WC) : "";
+    if (a.failure.empty()) {
+      Eigen::VectorXd goal = q0;
+      goal[0] += 0.1;
+      a.path = {q0, goal};
+      a.planning_s = 0.01;
+    }
+    return a;
+  }
+  bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd&) override {
+    return !reachable || reachable(X_WC);
+  }
+  std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
+  size_t UseCollisionMap(std::shared_ptr<octomap::OcTree>) override {
+    ++collision_maps_used;
+    return 0;
+  }
+  void ArmWasAt(const Eigen::VectorXd& at) override { arm_was_at.push_back(at); }
+
+  // --- arm: executes every trajectory at once.
+  Eigen::VectorXd q;
+  int64_t now = 1000;
+  std::vector<JointTrajectory> trajectories;
+
+  ArmReading Read() override { return ArmReading{q, now += 1000}; }
+  std::string Execute(const JointTrajectory& t, double* seconds) override {
+    trajectories.push_back(t);
+    q = t.points.back().positions;
+    *seconds = t.Duration();
+    return "";
+  }
+  int Contacts() const override { return 0; }
+
+  // --- observe: each OBSERVE clears 100 unknown voxels and makes a map version.
+  std::vector<ObserveQuery> observes;
+  int poi_inits = 0;
+  int fail_observe = -1;  // the observation (1-based) answered failed
+  int64_t unknown = 1000, map_version = 0;
+
+  VolumeGrid AnnouncedGrid() override { return kGrid; }
+  ObserveAck InitPois(int64_t request_id, const std::vector<Poi>&) override {
+    ++poi_inits;
+    return ObserveAck{true, "", request_id, 0, unknown, ++map_version};
+  }
+  ObserveAck Observe(const ObserveQuery& query) override {
+    observes.push_back(query);
+    if (static_cast<int>(observes.size()) == fail_observe) {
+      return ObserveAck{false, "only 1 of 3 frames at rest", query.request_id, 1, -1, 0};
+    }
+    unknown -= 100;
+    return ObserveAck{true, "", query.request_id, query.num_frames, unknown, ++map_version};
+  }
+  MapVersion WaitMapVersion(int64_t delta_id) override { return MapVersion{delta_id, 10 * delta_id, 20 * delta_id}; }
+  std::shared_ptr<octomap::OcTree> CollisionMap(int64_t) override { return std::make_shared<octomap::OcTree>(0.05); }
+
+  // --- status
+  std::vector<StatusView> shown;  // published at once
+  int announced = 0;
+  void Show(const StatusView& status, bool publish_now) override {
+    if (publish_now) shown.push_back(status);
+  }
+  void AnnounceCandidates(const std::vector<Candidate>&) override { ++announced; }
+  void WaitWhilePaused() override {}
+
+  NbvPorts Ports() { return NbvPorts{*this, *this, *this, *this, *this}; }
+};
+
+class NbvLoopTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::TempDir() + "/nbv_loop_test/" + testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    settings_.state_dir = dir_ + "/state";
+    settings_.report_dir = dir_ + "/reports";
+    task_.task_id = "fake";
+    task_.pois = {Poi{"cup", Eigen::Vector3d(1.0, 0.2, 0.9), 0.1}};
+    task_.views.num_latitudes = 2;
+    task_.views.num_longitudes = 3;
+    task_.views.num_rolls = 2;  // 12 views
+    task_.max_iterations = 3;
+  }
+
+  robot::RobotModel robot_ = test::RepositoryRobot();
+  std::string dir_;
+  NbvLoopSettings settings_;
+  TaskSpec task_;
+};
+
+TEST_F(NbvLoopTest, TriesCandidatesInDecreasingGainAndObservesInTheVolumeTheChosenViewWasScoredIn) {
+  FakeWorld world(robot_.num_joints());
+  world.refuse = [&](const Eigen::Isometry3d& X) {
+    return world.IndexOf(X) == 11 ? std::string("no exact path found in 1 s") : std::string();
+  };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  size_t shown_at_end = 0;
+  loop.on_end = [&](const TaskProgress& p) {
+    EXPECT_TRUE(p.finished);
+    shown_at_end = world.shown.size();
+  };
+  const TaskProgress progress = loop.Run(false);
+
+  ASSERT_EQ(progress.iterations.size(), 3u);
+  EXPECT_EQ(progress.stop_reason, "reached 3 views");
+  EXPECT_EQ(world.poi_inits, 1);
+  ASSERT_EQ(world.scorings.size(), 3u);
+  const Eigen::Vector3d center = kGrid.SnappedCenter(task_.pois[0].center_W);
+  for (size_t k = 0; k < 3; ++k) {
+    const IterationRecord& r = progress.iterations[k];
+    EXPECT_EQ(r.chosen_view, 10) << "the best view (11) has no path: the next best is taken";
+    EXPECT_EQ(r.attempts, 2);
+    EXPECT_EQ(r.failures.at("no path"), 1);
+    EXPECT_FLOAT_EQ(r.best_gain, 12 / 1000.0f / (k + 1));
+    EXPECT_FLOAT_EQ(r.chosen_gain, 11 / 1000.0f / (k + 1));
+    EXPECT_EQ(r.chosen_poi, "cup");
+    // Scored on the map version of the previous observation, observed in the volume it was scored in.
+    EXPECT_EQ(world.scorings[k].min_map_version, static_cast<int64_t>(k + 2));
+    EXPECT_DOUBLE_EQ(world.scorings[k].volume_edge_m, kGrid.PredictedEdge());
+    ASSERT_TRUE(world.observes[k + 1].volume_center_W.has_value());
+    EXPECT_TRUE(world.observes[k + 1].volume_center_W->isApprox(center));
+    EXPECT_EQ(r.unknown_voxels, 1000 - 100 * static_cast<int64_t>(k + 2));
+    EXPECT_EQ(r.map_version, static_cast<int64_t>(k + 3));
+    EXPECT_EQ(r.surfels, 10 * r.map_version);
+  }
+  EXPECT_FALSE(world.observes[0].volume_center_W.has_value()) << "the first view where the arm stands";
+  EXPECT_EQ(world.trajectories.size(), 3u);
+  EXPECT_EQ(world.collision_maps_used, 4) << "the first view's and one per view";
+  // Status: the view being moved to is shown, the report is written before the final state.
+  bool moving_with_target = false;
+  for (const auto& s : world.shown) {
+    moving_with_target |= s.state == LoopState::kMoving && s.target && s.target->index == 10;
+  }
+  EXPECT_TRUE(moving_with_target);
+  ASSERT_FALSE(world.shown.empty());
+  EXPECT_EQ(world.shown.back().state, LoopState::kDone);
+  EXPECT_EQ(shown_at_end, world.shown.size() - 1);
+  EXPECT_TRUE(LoadProgress(loop.progress_file()).finished);
+}
+
+TEST_F(NbvLoopTest, StopsWhenTheBestGainFallsBelowTheThreshold) {
+  FakeWorld world(robot_.num_joints());
+  world.gains = [&](const ScoreQuery& q) {
+    const float scale = world.scorings.size() == 1 ? 1.0f : 0.01f;  // the second scoring finds little
+    return std::vector<float>(q.views->size(), 0.01f * scale);
+  };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+  EXPECT_EQ(progress.iterations.size(), 1u);
+  EXPECT_TRUE(progress.finished);
+  EXPECT_EQ(progress.stop_reason.rfind("best gain 0.0001", 0), 0u) << progress.stop_reason;
+}
+
+TEST_F(NbvLoopTest, StopsWhenEveryFeasibleViewGainsLessThanTheThreshold) {
+  FakeWorld world(robot_.num_joints());
+  // View 0 gains less than min_gain_m2 (0.002); every other view is infeasible.
+  world.refuse = [&](const Eigen::Isometry3d& X) {
+    return world.IndexOf(X) >= 1 ? std::string("no IK solution") : std::string();
+  };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+  EXPECT_TRUE(progress.iterations.empty());
+  EXPECT_EQ(progress.stop_reason.rfind("the best feasible view gains less than", 0), 0u) << progress.stop_reason;
+  EXPECT_NE(progress.stop_reason.find("no IK solution x11"), std::string::npos) << progress.stop_reason;
+  EXPECT_TRUE(world.trajectories.empty());
+}
+
+TEST_F(NbvLoopTest, TheRandomBaselineTakesItsSeededOrderWithoutScoring) {
+  task_.method = "random";
+  task_.seed = 7;
+  FakeWorld world(robot_.num_joints());
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+  EXPECT_TRUE(world.scorings.empty());
+  ASSERT_EQ(progress.iterations.size(), 3u);
+  std::set<size_t> taken;
+  for (const auto& r : progress.iterations) {
+    const auto order = RandomOrder(12, 7, r.iteration, taken);
+    EXPECT_EQ(r.chosen_view, static_cast<int>(order.front()));
+    EXPECT_EQ(r.attempts, 1);
+    taken.insert(static_cast<size_t>(r.chosen_view));
+  }
+  EXPECT_EQ(world.announced, 3) << "CANDIDATE_VIEWS before each choice";
+}
+
+TEST_F(NbvLoopTest, ThePrefilterScoresOnlyReachableViews) {
+  task_.prefilter_reachable = true;
+  FakeWorld world(robot_.num_joints());
+  const auto views = SampleViewSphere(task_.pois[0].center_W, 0, task_.views);
+  world.reachable = [&](const Eigen::Isometry3d& X) {
+    for (size_t i = 0; i < views.size(); ++i) {
+      if (views[i].X_WC.isApprox(X, 1e-12)) return i % 2 == 0;
+    }
+    return false;
+  };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  loop.Run(false);
+  ASSERT_FALSE(world.scorings.empty());
+  EXPECT_EQ(world.scorings[0].views->size(), 6u);
+  EXPECT_EQ(loop.candidates().size(), 6u);
+}
+
+TEST_F(NbvLoopTest, AnAbortedTaskIsSavedAndANewLoopResumesAfterItsLastView) {
+  TaskProgress aborted;
+  {
+    FakeWorld world(robot_.num_joints());
+    world.before_scoring = [](int scoring) {
+      if (scoring == 2) throw TaskAborted("aborted while waiting for SCORE_RESULT");
+    };
+    NbvLoop loop(task_, robot_, settings_, world.Ports());
+    EXPECT_THROW(loop.Run(false), TaskAborted);
+    aborted = LoadProgress(loop.progress_file());
+    EXPECT_EQ(world.shown.back().state, LoopState::kFailed);
+  }
+  EXPECT_FALSE(aborted.finished);
+  ASSERT_EQ(aborted.iterations.size(), 1u);
+  EXPECT_EQ(aborted.stop_reason, "aborted while waiting for SCORE_RESULT");
+
+  FakeWorld world(robot_.num_joints());
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(true);
+  EXPECT_EQ(world.poi_inits, 0) << "initialised before the abort";
+  EXPECT_EQ(progress.restarts, 1);
+  EXPECT_EQ(progress.run_folder, aborted.run_folder);
+  ASSERT_EQ(progress.iterations.size(), 3u);
+  EXPECT_EQ(progress.iterations[0].chosen_view, aborted.iterations[0].chosen_view);
+  ASSERT_FALSE(world.arm_was_at.empty());
+  EXPECT_TRUE(world.arm_was_at[0].isApprox(Eigen::Map<const Eigen::VectorXd>(
+      aborted.iterations[0].q.data(), static_cast<Eigen::Index>(aborted.iterations[0].q.size()))))
+      << "where the arm stood at the saved view is free";
+  ASSERT_FALSE(world.observes.empty());
+  EXPECT_FALSE(world.observes[0].volume_center_W.has_value()) << "resuming observes from where the arm stands";
+  EXPECT_EQ(world.scorings.size(), 2u);
+}
+
+TEST_F(NbvLoopTest, AFailedObservationFailsTheTaskAfterWritingTheReport) {
+  FakeWorld world(robot_.num_joints());
+  world.fail_observe = 3;  // the second view's
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  bool reported = false;
+  loop.on_end = [&](const TaskProgress& p) {
+    reported = true;
+    EXPECT_FALSE(p.finished);
+  };
+  try {
+    loop.Run(false);
+    FAIL() << "the task did not fail";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "OBSERVE failed: only 1 of 3 frames at rest");
+  }
+  EXPECT_TRUE(reported);
+  EXPECT_EQ(loop.progress().stop_reason, "failed: OBSERVE failed: only 1 of 3 frames at rest");
+  EXPECT_EQ(loop.progress().iterations.size(), 1u);
+  EXPECT_EQ(world.shown.back().state, LoopState::kFailed);
+  EXPECT_EQ(world.shown.back().message, "OBSERVE failed: only 1 of 3 frames at rest");
+}
+
+}  // namespace
+}  // namespace frontel::executive
