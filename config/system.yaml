@@ -116,6 +116,7 @@ services:
     fuse_idle_frames: false         # frames at rest with no OBSERVE waiting are skipped (the same view again: nothing new, CPU to scoring)
     delta_layout: compact16         # MAP_DELTA elements: compact16 (16 B) or float32 (28 B)
     max_delta_message_bytes: 262144 # per MAP_DELTA chunk (under 1 MB)
+    delta_block_size_m: 0.25        # MAP_DELTA chunks group elements in blocks this big (frontel-map re-bins into its own)
     delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this
     delta_max_resends: -1           # -1: until MAP_STATUS lists it (giving up loses the delta)
     max_unconfirmed_deltas: 16

@@ -23,8 +23,8 @@
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
-#include "frontel/map/ply.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/ply.h"
+#include "frontel/map_model/snapshot.h"
 
 namespace frontel::map {
 namespace {

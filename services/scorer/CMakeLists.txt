@@ -1,14 +1,15 @@
 # frontel-scorer: renders candidate views against Σ/Φ and scores them (SRP).
-#   frontel_scorer          include/ + src/: the cpu splatter, o_ij images and map pictures (no bus, no GL)
+#   frontel_scorer          include/ + src/: the backend interface and sharding, the cpu splatter, the
+#                           map's blocks as disks, o_ij images and map pictures (no bus, no GL)
 #   frontel_scorer_gl       src/gl_splatter.cc: the gl backend (EGL + shaders/scorer_*), with FRONTEL_WITH_GL
 #   frontel_scorer_service  service/: ScorerService, the replica and SCORE_REQUEST on the bus;
 #                           RenderFollower, a task's pictures (report-renders)
 #   frontel-scorer          main.cc
-add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/map_render.cc src/score_backend.cc
-                           src/view_image_png.cc)
+add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/map_disks.cc src/map_render.cc
+                           src/score_backend.cc src/view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(frontel_scorer PUBLIC frontel::common PRIVATE Threads::Threads opencv_core opencv_imgcodecs)
+target_link_libraries(frontel_scorer PUBLIC frontel::common frontel::map_model PRIVATE Threads::Threads opencv_core opencv_imgcodecs)
 frontel_algorithm_library(frontel_scorer)
 
 add_library(frontel_scorer_service service/render_follower.cc service/scorer_service.cc)

@@ -23,7 +23,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/snapshot.h"
 #include "frontel/scorer/view_image_png.h"
 #include "services/scorer/service/render_follower.h"
 #include "services/scorer/service/scorer_service.h"

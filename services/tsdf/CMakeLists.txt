@@ -32,7 +32,7 @@ add_library(frontel_tsdf_service service/tsdf_service.cc service/tsdf_checkpoint
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
 frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map frontel::bus)
+target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel::map_model frontel::bus)
 
 add_executable(frontel-tsdf src/main.cc)
 frontel_target_defaults(frontel-tsdf)

@@ -6,11 +6,11 @@
 #
 #   test/architecture/service_edges_test.sh SOURCE_DIR
 #
-# Allowed besides a service's own headers: common (frontel/common, robot, gl,
-# sim_world), the LCM types, and the map sync client for replicas. KNOWN
-# lists the edges that are still there (issue 16 removes them): the test
-# fails on any other edge, and on a KNOWN edge that is gone (so the list
-# shrinks with the code and never hides a new one).
+# Allowed besides a service's own headers: common (frontel/common, bus,
+# map_model, robot, gl, sim_world), the LCM types, and the map sync client
+# for replicas. KNOWN lists edges that are still there but should go: the
+# test fails on any other edge, and on a KNOWN edge that is gone (so the
+# list shrinks with the code and never hides a new one).
 set -uo pipefail
 source_dir=${1:?usage: service_edges_test.sh SOURCE_DIR}
 cd "$source_dir" || exit 2
@@ -19,12 +19,9 @@ ALLOWED=(
   "scorer -> frontel/map/sync_client.h"  # the map sync client: what replicas share
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
 )
-KNOWN=(
-  "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot
-  "tsdf -> frontel/map/map_service.h"            # the map's wire codec and store for deltas
-  "tsdf -> frontel/map/map_store.h"
-  "tsdf -> frontel/map/snapshot.h"               # frontel-tsdf fuse --snapshot
-)
+# Edges still there that should go (none left: the map model and its
+# codec moved to common, issue 16 item 2). A new one is FORBIDDEN, not known.
+KNOWN=()
 
 services=$(ls -d services/*/ | xargs -n1 basename)
 service_re=$(echo $services | tr ' ' '|')

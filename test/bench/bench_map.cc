@@ -27,6 +27,7 @@
 #include <thread>
 
 #include "frontel/bus/bus.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/log.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"

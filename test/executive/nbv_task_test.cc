@@ -18,6 +18,7 @@
 #include "frontel/arm_status_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/candidate_views_t.hpp"
 #include "frontel/collision_map_t.hpp"
 #include "frontel/common/system_config.h"

@@ -15,8 +15,9 @@
 
 #include "frontel/bus/bus.h"
 #include "frontel/bus/chunking.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/map_service.h"
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 #include "fuzz/fuzz_support.h"
 
 namespace frontel::fuzz {

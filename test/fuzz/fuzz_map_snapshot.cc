@@ -10,7 +10,7 @@
 #include <filesystem>
 
 #include "frontel/common/hash.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/snapshot.h"
 #include "fuzz/fuzz_support.h"
 
 namespace frontel::fuzz {

@@ -13,10 +13,11 @@
 #include <random>
 
 #include "frontel/bus/bus.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 #include "frontel/map_status_t.hpp"
 #include "map_test_util.h"
 #include "support/test_support.h"

@@ -7,9 +7,10 @@
 #include <fstream>
 #include <random>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/map_service.h"
-#include "frontel/map/ply.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/ply.h"
+#include "frontel/map_model/snapshot.h"
 #include "map_test_util.h"
 #include "support/test_support.h"
 

@@ -9,10 +9,11 @@
 #include <limits>
 #include <random>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/delta_assembler.h"
-#include "frontel/map/element_codec.h"
 #include "frontel/map/map_service.h"
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/element_codec.h"
+#include "frontel/map_model/map_store.h"
 #include "map_test_util.h"
 
 namespace frontel::map {

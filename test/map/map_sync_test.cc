@@ -10,6 +10,7 @@
 #include <random>
 #include <variant>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map/sync_client.h"
 #include "map_test_util.h"

@@ -13,7 +13,7 @@ if(FRONTEL_WITH_GL)
                    ARGS --gtest_filter=*Gl*:*Auto* TIMEOUT 60)
   target_compile_definitions(scorer_service_gl_test PRIVATE FRONTEL_SCORER_TEST_GL=1)
 endif()
-frontel_add_test(scorer_image_cli_test SOURCES image_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
+frontel_add_test(scorer_image_cli_test SOURCES image_cli_test.cc LIBS frontel::map_model LABELS unit TIMEOUT 60)
 add_dependencies(scorer_image_cli_test frontel-scorer)
 frontel_add_test(scorer_render_follower_test SOURCES render_follower_test.cc LIBS frontel_scorer_service frontel::map_sync
                  opencv_imgcodecs LABELS unit TIMEOUT 60)

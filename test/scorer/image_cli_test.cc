@@ -13,8 +13,8 @@
 #include <fstream>
 #include <string>
 
-#include "frontel/map/map_store.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/map_store.h"
+#include "frontel/map_model/snapshot.h"
 #include "support/test_support.h"
 
 namespace frontel::scorer {

@@ -14,6 +14,7 @@
 
 #include "frontel/bus/bus.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/map/map_node.h"

@@ -15,6 +15,7 @@
 #include "frontel/bus/bus.h"
 #include "frontel/bus/heartbeat.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/common/view_sampling.h"

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <string>
 
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/snapshot.h"
 #include "support/test_support.h"
 
 namespace frontel::tsdf {

@@ -2,6 +2,7 @@
 // requests, bad frames, stale-frame dropping, RCP scoring and the volume
 // announced in TSDF_STATUS, with a 64³ volume and a synthetic plane.
 
+#include "frontel/bus/map_codec.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 #include <gtest/gtest.h>
@@ -18,7 +19,7 @@
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/time.h"
 #include "frontel/common/volume_grid.h"
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 
 namespace frontel::tsdf {
 namespace {
@@ -92,7 +93,7 @@ class TsdfServiceTest : public ::testing::Test {
   explicit TsdfServiceTest(const TsdfParams& params = SmallParams())
       : bus_("memq://"),
         heartbeat_(bus_, channels_.heartbeat, "frontel-tsdf", 1.0),
-        service_(bus_, channels_, params, 0.25, heartbeat_) {
+        service_(bus_, channels_, params, heartbeat_) {
     bus_.Subscribe<request_ack_t>(channels_.tsdf_ack,
                                   [this](const request_ack_t& m, const MessageInfo&) { acks_.push_back(m); });
     bus_.Subscribe<map_delta_t>(channels_.map_delta, [this](const map_delta_t& m, const MessageInfo&) {
@@ -519,7 +520,7 @@ TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   TsdfParams params = SmallParams();  // centred on (0, 0, 0.48)
   params.status_period_s = 1000;      // only the start and the moves
   params.checkpoint.dir = dir.string();
-  auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  auto service = std::make_unique<TsdfService>(bus, channels, params, heartbeat);
   // `service` is replaced when the test "kills" it: spin whichever is current.
   auto spin_until = [&](const std::function<bool()>& done) { return SpinAndPump(bus, *service, done); };
   auto expect_status = [&](const tsdf_status_t& s, const Eigen::Vector3i& origin, int64_t moves) {
@@ -559,7 +560,7 @@ TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   // A respawn restores the checkpoint of that OBSERVE and announces where the volume is.
   service.reset();
   statuses.clear();
-  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  service = std::make_unique<TsdfService>(bus, channels, params, heartbeat);
   ASSERT_TRUE(spin_until([&] { return !statuses.empty(); }));
   ASSERT_EQ(statuses.size(), 1u);
   EXPECT_EQ(Eigen::Vector3i(statuses[0].origin_k[0], statuses[0].origin_k[1], statuses[0].origin_k[2]),
@@ -578,7 +579,7 @@ TEST(TsdfServiceStatus, AnnouncesTheGridAtStartOnEveryMoveAndAfterARestart) {
   params = SmallParams();
   params.status_period_s = 0.05;
   statuses.clear();
-  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  service = std::make_unique<TsdfService>(bus, channels, params, heartbeat);
   spin_until([&] { return statuses.size() >= 4; });
   ASSERT_GE(statuses.size(), 4u);
   for (const auto& s : statuses) expect_status(s, Eigen::Vector3i(-32, -32, 16), 0);
@@ -678,7 +679,7 @@ TEST(TsdfServiceTimeout, ObserveShortOfFramesFails) {
   Heartbeat heartbeat(bus, channels.heartbeat, "frontel-tsdf", 1.0);
   TsdfParams params = SmallParams();
   params.observe_timeout_s = 0.2;
-  TsdfService service(bus, channels, params, 0.25, heartbeat);
+  TsdfService service(bus, channels, params, heartbeat);
   std::vector<request_ack_t> acks;
   bus.Subscribe<request_ack_t>(channels.tsdf_ack,
                                [&](const request_ack_t& m, const MessageInfo&) { acks.push_back(m); });
@@ -727,7 +728,7 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
                                [&](const request_ack_t& m, const MessageInfo&) { acks.push_back(m); });
   bus.Subscribe<map_delta_t>(channels.map_delta,
                              [&](const map_delta_t& m, const MessageInfo&) { ++delta_chunks[m.delta_id]; });
-  auto service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  auto service = std::make_unique<TsdfService>(bus, channels, params, heartbeat);
   EXPECT_EQ(service->checkpoint_files_restored(), 0);
   // `service` is replaced when the test "kills" it: spin whichever is current.
   auto spin_until = [&](const std::function<bool()>& done) { return SpinAndPump(bus, *service, done); };
@@ -769,7 +770,7 @@ TEST(TsdfServiceCheckpoint, RestartResumesTheStateAndAnswersRetries) {
 
   service.reset();  // no MAP_STATUS confirmed the deltas
   delta_chunks.clear();
-  service = std::make_unique<TsdfService>(bus, channels, params, 0.25, heartbeat);
+  service = std::make_unique<TsdfService>(bus, channels, params, heartbeat);
   EXPECT_EQ(service->checkpoint_files_restored(), 2);
   EXPECT_EQ(service->fusion().UnknownInPois({{"p", Eigen::Vector3d(0, 0, kPlaneZ), 0.1}}), unknown);
   EXPECT_EQ(service->fusion().store().surfel_count(), surfels);

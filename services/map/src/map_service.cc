@@ -1,3 +1,4 @@
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/map_service.h"
 
 #include "frontel/common/log.h"

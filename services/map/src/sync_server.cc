@@ -1,3 +1,4 @@
+#include "frontel/bus/map_codec.h"
 #include "frontel/map/sync_server.h"
 
 #include <algorithm>

@@ -98,37 +98,6 @@ ScorerService::~ScorerService() {
   sync_->client().on_block_changed = nullptr;
 }
 
-namespace {
-
-// A map block as disks (surfels, then frontels); bounds left to SplitIntoCells.
-DiskBlock DiskBlockOf(const map::BlockKey& key, const map::Block& block) {
-  DiskBlock out;
-  out.key = key;
-  out.disks.reserve(block.size());
-  for (int kind = 0; kind < 2; ++kind) {
-    for (const auto& e : kind == 0 ? block.surfels : block.frontels) {
-      Disk d;
-      d.p_W = e.position_W;
-      d.n_W = e.normal_W;
-      d.radius_m = e.radius_m;
-      d.frontel = kind == 1;
-      out.disks.push_back(d);
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
-std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m) {
-  std::vector<DiskBlock> out;
-  for (const auto& [key, block] : blocks) {
-    if (block.empty()) continue;
-    for (auto& cell : SplitIntoCells(DiskBlockOf(key, block), cull_cell_m)) out.push_back(std::move(cell));
-  }
-  return out;
-}
-
 const std::vector<DiskBlock>& ScorerService::Blocks() {
   if (!blocks_stale_) return blocks_;
   const auto& replica = sync_->client().blocks();

@@ -27,14 +27,11 @@
 #include "frontel/scorer/block_cull.h"
 #include "frontel/scorer/cpu_splatter.h"
 #include "frontel/scorer/gl_splatter.h"
+#include "frontel/scorer/map_disks.h"
 #include "frontel/scorer/score_backend.h"
 #include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
-
-/// A whole map (a replica or a snapshot's blocks) as the scorer draws it:
-/// blocks split into culling cells of cull_cell_m (SplitIntoCells).
-std::vector<DiskBlock> DiskBlocksOf(const std::map<map::BlockKey, map::Block>& blocks, double cull_cell_m);
 
 /// services.frontel-scorer.report_renders: `frontel-scorer report-renders`
 /// (render_follower.h), not the scoring service.

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 #include "frontel/tsdf/fusion.h"
 
 namespace frontel::tsdf {

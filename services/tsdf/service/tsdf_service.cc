@@ -1,3 +1,4 @@
+#include "frontel/bus/map_codec.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 #include <algorithm>
@@ -10,7 +11,7 @@
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 #include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "services/tsdf/service/map_delta.h"
@@ -45,18 +46,16 @@ std::string Point(const Eigen::Vector3d& p) {
 
 }  // namespace
 
-TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params,
-                         double block_size_m, Heartbeat& heartbeat)
+TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params, Heartbeat& heartbeat)
     : bus_(bus),
       channels_(channels),
       params_(params),
-      block_size_m_(block_size_m),
       layout_(params.delta_layout == "float32" ? map_block_t::LAYOUT_FLOAT32 : map_block_t::LAYOUT_COMPACT16),
       heartbeat_(heartbeat),
       fusion_(params.volume, params.initial_center_W),
       next_delta_id_(std::max<int64_t>(NowUtime(), 1)) {
-  if (!(block_size_m > 0) || !std::isfinite(block_size_m)) {
-    throw std::invalid_argument("TsdfService: block_size_m must be positive");
+  if (!(params.delta_block_size_m > 0) || !std::isfinite(params.delta_block_size_m)) {
+    throw std::invalid_argument("TsdfService: delta_block_size_m must be positive");
   }
   params_.ray_cast.Validate();
   subscriptions_.push_back(bus_.Subscribe<depth_frame_t>(
@@ -372,7 +371,7 @@ void TsdfService::FinishObserve(bool timed_out) {
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
   map::MapDelta out = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
   std::vector<map_delta_t> chunks = map::EncodeDelta(
-      out, block_size_m_, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
+      out, params_.delta_block_size_m, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
   for (const auto& chunk : chunks) bus_.Publish(channels_.map_delta, chunk);
   ++deltas_published_;
   if (params_.max_unconfirmed_deltas > 0 && params_.delta_max_resends != 0) {

@@ -52,10 +52,8 @@ namespace frontel::tsdf {
 
 class TsdfService {
  public:
-  /// block_size_m: services.frontel-map.block_size_m (MAP_DELTA keys).
   /// Throws std::invalid_argument for bad params.
-  TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params, double block_size_m,
-              Heartbeat& heartbeat);
+  TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParams& params, Heartbeat& heartbeat);
   ~TsdfService();
   TsdfService(const TsdfService&) = delete;
   TsdfService& operator=(const TsdfService&) = delete;
@@ -116,7 +114,6 @@ class TsdfService {
   Bus& bus_;
   ChannelNames channels_;
   TsdfParams params_;
-  double block_size_m_;
   int8_t layout_;
   Heartbeat& heartbeat_;
   TsdfFusion fusion_;

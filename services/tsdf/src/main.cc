@@ -31,8 +31,7 @@
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
-#include "frontel/map/map_service.h"
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/snapshot.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ply.h"
@@ -148,15 +147,12 @@ int Run(int argc, char** argv, int first) {
   auto params = system.ServiceParams<TsdfParams>(kProcess);
   if (!checkpoint_dir.empty()) params.checkpoint.dir = checkpoint_dir;
   params.volume.Validate();
-  // MAP_DELTA keys are in the map server's blocks.
-  const auto map_params = system.ServiceParams<map::MapParams>("frontel-map");
   FRONTEL_LOG(Info) << "config " << system.source() << "\n"
-                    << config::ToString(params, std::string("services.") + kProcess)
-                    << "services.frontel-map.block_size_m = " << map_params.block_size_m;
+                    << config::ToString(params, std::string("services.") + kProcess);
   InstallStopSignals();
   Bus bus(system.EffectiveLcmUrl());
   Heartbeat heartbeat(bus, system.channels.heartbeat, kProcess, system.bus.heartbeat_period_s);
-  TsdfService service(bus, system.channels, params, map_params.block_size_m, heartbeat);
+  TsdfService service(bus, system.channels, params, heartbeat);
   heartbeat.SetState(heartbeat_t::STATE_READY);
   service.Run([] { return StopRequested(); });
   heartbeat.SetState(heartbeat_t::STATE_STOPPING);

@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/config_checks.h"
 #include "frontel/map/delta_assembler.h"
-#include "frontel/map/map_store.h"
-#include "frontel/map/snapshot.h"
 #include "frontel/map/sync_server.h"
+#include "frontel/map_model/snapshot.h"
 #include "frontel/map_status_t.hpp"
 
 namespace frontel::map {

@@ -20,8 +20,8 @@
 #include <set>
 #include <string>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/config_checks.h"
-#include "frontel/map/map_store.h"
 #include "frontel/map_digest_t.hpp"
 #include "frontel/map_sync_reply_t.hpp"
 #include "frontel/map_sync_request_t.hpp"

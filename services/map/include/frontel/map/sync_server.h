@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "frontel/map/map_store.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/map_digest_t.hpp"
 #include "frontel/map_sync_reply_t.hpp"
 #include "frontel/map_sync_request_t.hpp"

@@ -34,6 +34,10 @@ struct TsdfParams {
   std::string delta_layout = "compact16";
   /// Largest MAP_DELTA chunk, bytes (under 1 MB).
   int max_delta_message_bytes = 262144;
+  /// MAP_DELTA chunks group elements in blocks of this edge, m (the map
+  /// server bins every element again into its own blocks: any edge is
+  /// correct; the map's own keeps chunks block-aligned with it).
+  double delta_block_size_m = 0.25;
   /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s.
   double delta_resend_period_s = 1.0;
   /// Re-sends of one MAP_DELTA before giving up; -1: until MAP_STATUS lists
@@ -67,6 +71,9 @@ struct TsdfParams {
     v("delta_layout", delta_layout, "MAP_DELTA element layout", config::OneOf({"float32", "compact16"}));
     v("max_delta_message_bytes", max_delta_message_bytes, "largest MAP_DELTA chunk, bytes (under 1 MB)",
       config::InRange<int>(4096, 1000000));
+    v("delta_block_size_m", delta_block_size_m,
+      "MAP_DELTA chunks group elements in blocks of this edge, m (the map server re-bins them)",
+      config::InRange<double>(0.01, 100.0));
     v("delta_resend_period_s", delta_resend_period_s,
       "a MAP_DELTA not in MAP_STATUS is re-sent after this, s", config::Positive<double>());
     v("delta_max_resends", delta_max_resends,

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 
 namespace frontel::map {
 

@@ -1,4 +1,4 @@
-#include "frontel/map/ply.h"
+#include "frontel/map_model/ply.h"
 
 #include <cstring>
 #include <fstream>

@@ -1,4 +1,4 @@
-#include "frontel/map/element_codec.h"
+#include "frontel/map_model/element_codec.h"
 
 #include <algorithm>
 #include <bit>
@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "frontel/common/hash.h"
-#include "frontel/map_block_t.hpp"
 
 namespace frontel::map {
 namespace {
@@ -134,8 +133,8 @@ void AppendCompact16(std::span<const Element> first, std::span<const Element> se
 
 size_t EncodedBytes(int8_t layout, size_t count) {
   switch (layout) {
-    case map_block_t::LAYOUT_FLOAT32: return count * kFloat32ElementBytes;
-    case map_block_t::LAYOUT_COMPACT16:
+    case kLayoutFloat32: return count * kFloat32ElementBytes;
+    case kLayoutCompact16:
       return count == 0 ? 0 : kCompact16HeaderBytes + count * kCompact16ElementBytes;
     default: throw std::invalid_argument("unknown element layout " + std::to_string(layout));
   }
@@ -148,7 +147,7 @@ std::vector<Element> DecodeElements(int8_t layout, const uint8_t* data, size_t s
                                 " bytes in layout " + std::to_string(layout) + ", got " + std::to_string(size));
   }
   std::vector<Element> elements(count);
-  if (layout == map_block_t::LAYOUT_FLOAT32) {
+  if (layout == kLayoutFloat32) {
     for (size_t i = 0; i < count; ++i) {
       const uint8_t* p = data + i * kFloat32ElementBytes;
       Element& e = elements[i];

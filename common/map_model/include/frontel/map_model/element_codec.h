@@ -1,5 +1,6 @@
 #pragma once
-// Surfel/frontel elements and their wire layouts (map_block_t LAYOUT_*).
+// Surfel/frontel elements and their byte layouts (map_block_t LAYOUT_* on the
+// bus, the same values: frontel/bus/map_codec.h checks them).
 //
 // LAYOUT_FLOAT32 is the paper's 28 bytes: position, normal, radius as float32.
 // LAYOUT_COMPACT16 keeps position and radius exact and quantises the normal
@@ -24,6 +25,10 @@ struct Element {
 
   bool operator==(const Element&) const = default;
 };
+
+/// The layouts (map_block_t::LAYOUT_FLOAT32 and LAYOUT_COMPACT16).
+inline constexpr int8_t kLayoutFloat32 = 1;
+inline constexpr int8_t kLayoutCompact16 = 2;
 
 inline constexpr size_t kFloat32ElementBytes = 28;
 inline constexpr size_t kCompact16ElementBytes = 16;

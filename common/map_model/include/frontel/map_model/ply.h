@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/map/map_store.h"
+#include "frontel/map_model/map_store.h"
 
 namespace frontel::map {
 

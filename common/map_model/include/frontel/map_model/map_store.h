@@ -1,6 +1,7 @@
 #pragma once
 // Σ (surfels) and Φ (frontels) in voxel-aligned blocks, each with the map
-// version of its last change and a checksum. No bus here: frontel-map and the
+// version of its last change and a checksum. No bus here (the wire forms are
+// frontel/bus/map_codec.h): frontel-map, frontel-tsdf, the replicas and the
 // tests drive it directly.
 //
 // A delta clears its regions, then adds its elements. Apply() validates the
@@ -19,10 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "frontel/map/element_codec.h"
-#include "frontel/map_block_t.hpp"
-#include "frontel/map_delta_t.hpp"
-#include "frontel/map_region_t.hpp"
+#include "frontel/map_model/element_codec.h"
 
 namespace frontel::map {
 
@@ -57,6 +55,9 @@ struct ClearRegion {
   Eigen::Vector3d BoundsMax() const;
 };
 
+/// "" if the region is usable (finite, min <= max, within 1e6 m, radius >= 0), else why not.
+std::string ValidateRegion(const ClearRegion& region);
+
 /// A whole delta (all chunks), decoded.
 struct MapDelta {
   std::string source;
@@ -65,26 +66,6 @@ struct MapDelta {
   std::vector<Element> surfels;
   std::vector<Element> frontels;
 };
-
-/// Decodes the chunks of one delta (any order, all present) into a MapDelta;
-/// throws std::invalid_argument naming the problem (bad region, layout,
-/// sizes, NaN, chunks that disagree).
-MapDelta DecodeDelta(const std::vector<map_delta_t>& chunks);
-ClearRegion DecodeRegion(const map_region_t& region);
-map_region_t EncodeRegion(const ClearRegion& region);
-
-/// The wire form of a block. `layout` LAYOUT_COMPACT16 falls back to
-/// LAYOUT_FLOAT32 when the block's elements do not share one radius.
-map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout);
-/// Decodes a block's elements (version and checksum copied as they are);
-/// throws std::invalid_argument for bad sizes, layouts or elements.
-Block DecodeBlock(const map_block_t& message);
-
-/// Splits a delta's elements into map_delta_t chunks of at most
-/// max_message_bytes each (about), binned by block_size_m (the producer side;
-/// tests and tools use it).
-std::vector<map_delta_t> EncodeDelta(const MapDelta& delta, double block_size_m, int8_t layout,
-                                     size_t max_message_bytes, int64_t utime);
 
 struct AppliedDelta {
   std::string source;

@@ -1,4 +1,4 @@
-#include "frontel/map/snapshot.h"
+#include "frontel/map_model/snapshot.h"
 
 #include <algorithm>
 #include <cstring>
@@ -139,7 +139,7 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
     const size_t element_bytes = (static_cast<size_t>(ns) + nf) * kFloat32ElementBytes;
     if (element_bytes > r.left()) throw SnapshotError("truncated block");
     try {
-      auto all = DecodeElements(map_block_t::LAYOUT_FLOAT32, r.Take(element_bytes), element_bytes, ns + static_cast<size_t>(nf));
+      auto all = DecodeElements(kLayoutFloat32, r.Take(element_bytes), element_bytes, ns + static_cast<size_t>(nf));
       b.surfels.assign(all.begin(), all.begin() + ns);
       b.frontels.assign(all.begin() + ns, all.end());
     } catch (const std::invalid_argument& e) {
