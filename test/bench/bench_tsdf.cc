@@ -408,7 +408,7 @@ int Run(int argc, char** argv) {
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
   // frames, then shift by E/3 sideways; time the extraction of the old volume
   // against moving the voxels out (point cloud, Ω) and in.
-  double shift_ms = 0, shift_extraction_ms = 0;
+  double shift_ms = 0, shift_extraction_ms = 0, whole_extraction_ms = 0;
   const PinholeCamera camera = scorer::PaperVirtualCamera();
   std::vector<RayCastRecord> ray_casts;
   Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
@@ -424,6 +424,12 @@ int Run(int argc, char** argv) {
     const double E = params.resolution * params.voxel_m;
     TsdfFusion fusion(params, poses[0] * Eigen::Vector3d(0, 0, E / 2));
     for (int i = 0; i < std::min(frames, 5); ++i) fusion.Integrate(depth_m[i], dataset.camera, poses[i]);
+    // What a shift extracted before it took only the part that leaves the
+    // interior (the whole old volume; the rest is the next OBSERVE's), timed
+    // on the same volume for the ratio.
+    const auto w0 = std::chrono::steady_clock::now();
+    const Extraction whole = Extract(fusion.volume());
+    whole_extraction_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
     shift_ms = fusion.stats().last_shift_ms;
     shift_extraction_ms = fusion.stats().last_extraction_ms;
@@ -431,7 +437,8 @@ int Run(int argc, char** argv) {
     shift_omega_nodes = fusion.omega().NodeCount();
     shift_omega_voxels = fusion.omega().KnownVoxels();
     std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms, extraction "
-              << shift_extraction_ms << " ms; point cloud " << shift_cloud << ", omega " << shift_omega_voxels
+              << shift_extraction_ms << " ms (the whole volume: " << whole_extraction_ms << " ms, "
+              << whole.surfels.size() + whole.frontels.size() << " elements); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
     if (with_raycast) {
@@ -526,6 +533,7 @@ int Run(int argc, char** argv) {
   if (with_shift) {
     json << ",\n  \"shift\": {\"volume\": 512, \"voxel_m\": 0.0029, \"by\": \"E/3\", \"shift_ms\": "
          << shift_ms << ", \"extraction_ms\": " << shift_extraction_ms
+         << ", \"whole_volume_extraction_ms\": " << whole_extraction_ms
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
          << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <random>
 #include <unordered_set>
 
@@ -114,7 +116,8 @@ TEST(TsdfFusion, ShiftsWhenTheSensorLooksAway) {
   std::vector<ElementDelta> deltas;
   fusion.Integrate(PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.4), camera, X_WC, &deltas);
   EXPECT_EQ(fusion.stats().shifts, 1);
-  ASSERT_EQ(deltas.size(), 1u);
+  ASSERT_GE(deltas.size(), 1u);
+  ASSERT_LE(deltas.size(), 3u) << "at most one piece of the old interior per axis";
   // Origins snap to whole blocks (Ω bricks): within half a block per axis.
   EXPECT_LT((fusion.volume().Center_W() - X_WC * Eigen::Vector3d(0, 0, kEdge / 2)).norm(),
             std::sqrt(3.0) * kBlockEdge / 2 * kE);
@@ -139,6 +142,63 @@ TEST(TsdfFusion, ExtractionsAcrossShiftsLeaveNoDuplicates) {
     EXPECT_EQ(keys.size(), elements.size());
   }
   EXPECT_GT(fusion.store().surfel_count(), 500u);
+}
+
+/// Σ or Φ of a store in a canonical order, for comparing stores.
+std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> Sorted(const std::vector<Element>& elements) {
+  std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> out;
+  for (const auto& e : elements) out.push_back({{e.k.x(), e.k.y(), e.k.z()}, {e.n_W.x(), e.n_W.y(), e.n_W.z()}});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(TsdfFusion, AShiftExtractsOnlyWhatLeavesAndTheNextObserveGivesWhatAWholeExtractionWould) {
+  // `slab` shifts as TsdfFusion does; `whole` extracts the whole old volume
+  // before each shift (Observe, then ShiftTo: what shifting did before).
+  TsdfFusion slab = FusedSphere(), whole = FusedSphere();
+  slab.Observe();
+  whole.Observe();
+  const Eigen::Vector3d home = slab.volume().Center_W();
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d eye(0.06, 0.02, 0.05);
+  const std::vector<Eigen::Vector3d> targets = {home + Eigen::Vector3d(0.2, -0.08, 0.0),
+                                                home + Eigen::Vector3d(0.05, 0.1, 0.12)};
+  for (const Eigen::Vector3d& target : targets) {
+    // New data in what stays, seen since the last extraction.
+    const cv::Mat depth = PlaneDepth(camera, CameraAt(eye), Eigen::Vector3d(0.1, 0, 1).normalized(), 0.45);
+    slab.Integrate(depth, camera, CameraAt(eye));
+    whole.Integrate(depth, camera, CameraAt(eye));
+    const VoxelBox old_interior = InteriorBox(slab.volume());
+    const std::vector<ElementDelta> pieces = slab.ShiftTo(target);
+    whole.Observe();
+    whole.ShiftTo(target);
+    // The pieces: disjoint, in the old interior, everything of it the new interior does not hold.
+    const VoxelBox new_interior = InteriorBox(slab.volume());
+    ASSERT_FALSE(pieces.empty());
+    int64_t piece_voxels = 0;
+    for (const auto& p : pieces) {
+      ASSERT_EQ(p.kind, ElementDelta::Kind::kBox);
+      EXPECT_TRUE(old_interior.Contains(p.box.lo) && old_interior.Contains(p.box.hi));
+      piece_voxels += (p.box.hi - p.box.lo + Eigen::Vector3i::Ones()).cast<int64_t>().prod();
+    }
+    int64_t leaving = 0;
+    for (int z = old_interior.lo.z(); z <= old_interior.hi.z(); ++z)
+      for (int y = old_interior.lo.y(); y <= old_interior.hi.y(); ++y)
+        for (int x = old_interior.lo.x(); x <= old_interior.hi.x(); ++x) {
+          const Eigen::Vector3i k(x, y, z);
+          if (new_interior.Contains(k)) continue;
+          ++leaving;
+          int in = 0;
+          for (const auto& p : pieces) in += p.box.Contains(k);
+          ASSERT_EQ(in, 1) << "voxel " << k.transpose() << " leaves the interior: in exactly one piece";
+        }
+    EXPECT_EQ(piece_voxels, leaving);
+  }
+  slab.Observe();
+  whole.Observe();
+  EXPECT_EQ(Sorted(slab.store().Surfels()), Sorted(whole.store().Surfels()));
+  EXPECT_EQ(Sorted(slab.store().Frontels()), Sorted(whole.store().Frontels()));
+  EXPECT_GT(slab.store().surfel_count(), 500u);
 }
 
 TEST(TsdfFusion, PoiOutsideTheVolumeIsClosedByEq6Frontels) {

@@ -142,12 +142,13 @@ void TsdfService::Fuse(const depth_frame_t& frame) {
   const cv::Mat depth = DepthToMetres(DecodeDepth(frame.image), frame.image.depth_unit_m);
   std::vector<ElementDelta> shift_deltas;
   changed_since_checkpoint_ = true;
+  const int shifts_before = fusion_.stats().shifts;
   fusion_.Integrate(depth, camera, PoseFromLcm(frame.X_WC), &shift_deltas);
   ++fused_;
   // KinFu LS: the extraction before a shift goes out at once.
-  if (!shift_deltas.empty()) {
-    shifts_reported_ += static_cast<int64_t>(shift_deltas.size());
-    PublishDelta(shift_deltas);
+  if (fusion_.stats().shifts != shifts_before) {
+    shifts_reported_ += fusion_.stats().shifts - shifts_before;
+    if (!shift_deltas.empty()) PublishDelta(shift_deltas);
     PublishStatus(true);
   }
   if (!observes_.empty()) {
@@ -306,9 +307,9 @@ void TsdfService::OnObserve(const observe_t& request) {
     const Eigen::Vector3d now = fusion_.volume().Center_W();
     if (fusion_.OriginFor(center) != fusion_.volume().origin_k()) {  // compared as the grid snaps them
       changed_since_checkpoint_ = true;
-      const ElementDelta delta = fusion_.ShiftTo(center);
+      const std::vector<ElementDelta> deltas = fusion_.ShiftTo(center);
       ++shifts_reported_;
-      PublishDelta({delta});
+      if (!deltas.empty()) PublishDelta(deltas);
       FRONTEL_LOG(Info) << "OBSERVE " << request.request_id << ": volume re-centred from [" << now.transpose()
                         << "] to [" << fusion_.volume().Center_W().transpose() << "]";
       PublishStatus(true);

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "frontel/common/voxel_key.h"
 #include "parallel.h"
 
 namespace frontel::tsdf {
@@ -12,26 +13,30 @@ namespace {
 constexpr std::array<std::array<int, 3>, 6> kN6 = {
     {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
 
-// Runs fn(x, y, z, out) for the interior voxels of every touched block, over
-// chunks of blocks in parallel, and concatenates the per-chunk outputs in
-// block order (deterministic whatever the thread timing).
+// Runs fn(x, y, z, out) for the voxels in the local box [lo, hi] (inclusive;
+// the interior, 1 .. n-2, at most) of every touched block, over chunks of
+// blocks in parallel, and concatenates the per-chunk outputs in block order
+// (deterministic whatever the thread timing).
 template <class T, class Fn>
-std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, Fn&& fn) {
+std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                                Fn&& fn) {
   const int nb = volume.blocks_per_edge();
   const int64_t blocks = static_cast<int64_t>(nb) * nb * nb;
   constexpr int64_t kChunk = 64;
   const int64_t chunks = (blocks + kChunk - 1) / kChunk;
   std::vector<std::vector<T>> out(chunks);
   const int n = volume.resolution();
+  const Eigen::Vector3i from = lo.cwiseMax(Eigen::Vector3i::Ones());
+  const Eigen::Vector3i to = (hi + Eigen::Vector3i::Ones()).cwiseMin(Eigen::Vector3i::Constant(n - 1));  // exclusive
   internal::ParallelFor(chunks, 1, volume.threads(), [&](int64_t c0, int64_t c1, int) {
     for (int64_t c = c0; c < c1; ++c) {
       for (int64_t bi = c * kChunk; bi < std::min(blocks, (c + 1) * kChunk); ++bi) {
         const int bx = static_cast<int>(bi % nb), by = static_cast<int>((bi / nb) % nb),
                   bz = static_cast<int>(bi / (static_cast<int64_t>(nb) * nb));
         if (!volume.BlockTouched(bx, by, bz)) continue;
-        for (int z = std::max(1, bz * kBlockEdge); z < std::min(n - 1, (bz + 1) * kBlockEdge); ++z)
-          for (int y = std::max(1, by * kBlockEdge); y < std::min(n - 1, (by + 1) * kBlockEdge); ++y)
-            for (int x = std::max(1, bx * kBlockEdge); x < std::min(n - 1, (bx + 1) * kBlockEdge); ++x)
+        for (int z = std::max(from.z(), bz * kBlockEdge); z < std::min(to.z(), (bz + 1) * kBlockEdge); ++z)
+          for (int y = std::max(from.y(), by * kBlockEdge); y < std::min(to.y(), (by + 1) * kBlockEdge); ++y)
+            for (int x = std::max(from.x(), bx * kBlockEdge); x < std::min(to.x(), (bx + 1) * kBlockEdge); ++x)
               fn(x, y, z, out[c]);
       }
     }
@@ -51,14 +56,16 @@ VoxelBox InteriorBox(const TsdfVolume& volume) {
           volume.origin_k() + Eigen::Vector3i::Constant(volume.resolution() - 2)};
 }
 
-Extraction Extract(const TsdfVolume& volume) {
+Extraction Extract(const TsdfVolume& volume) { return ExtractBox(volume, InteriorBox(volume)); }
+
+Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
   struct Tagged {
     Element element;
     bool frontel;
   };
   const Eigen::Vector3i origin = volume.origin_k();
   std::vector<Tagged> found =
-      ForTouchedBlocks<Tagged>(volume, [&](int x, int y, int z, std::vector<Tagged>& out) {
+      ForTouchedBlocks<Tagged>(volume, box.lo - origin, box.hi - origin, [&](int x, int y, int z, std::vector<Tagged>& out) {
         const Voxel& c = volume.at(x, y, z);
         if (!(c.w > 0 && c.v >= 0)) return;  // only empty voxels carry elements
         bool surfel = false, frontel = false;
@@ -96,14 +103,15 @@ Extraction Extract(const TsdfVolume& volume) {
         }
       });
   Extraction extraction;
-  extraction.region = InteriorBox(volume);
+  const VoxelBox interior = InteriorBox(volume);
+  extraction.region = {box.lo.cwiseMax(interior.lo), box.hi.cwiseMin(interior.hi)};
   for (const Tagged& t : found) (t.frontel ? extraction.frontels : extraction.surfels).push_back(t.element);
   return extraction;
 }
 
 std::vector<Eigen::Vector3d> ZeroCrossings_W(const TsdfVolume& volume) {
   return ForTouchedBlocks<Eigen::Vector3d>(
-      volume, [&](int x, int y, int z, std::vector<Eigen::Vector3d>& out) {
+      volume, Eigen::Vector3i::Ones(), Eigen::Vector3i::Constant(volume.resolution() - 2), [&](int x, int y, int z, std::vector<Eigen::Vector3d>& out) {
         const Voxel& c = volume.at(x, y, z);
         if (c.w == 0) return;
         for (int axis = 0; axis < 3; ++axis) {
@@ -122,10 +130,7 @@ std::vector<Eigen::Vector3d> ZeroCrossings_W(const TsdfVolume& volume) {
       });
 }
 
-uint64_t ElementStore::BucketKey(const Eigen::Vector3i& bucket) {
-  auto part = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>(v + (1 << 20)) & 0x1FFFFF); };
-  return (part(bucket.x()) << 42) | (part(bucket.y()) << 21) | part(bucket.z());
-}
+uint64_t ElementStore::BucketKey(const Eigen::Vector3i& bucket) { return PackVoxelKey(bucket); }
 
 Eigen::Vector3i ElementStore::BucketOf(const Eigen::Vector3i& k) {
   auto floor_div = [](int a) {

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "frontel/common/voxel_key.h"
+
 namespace frontel::tsdf {
 namespace {
 
@@ -43,7 +45,7 @@ TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initia
 
 double TsdfFusion::MaxAbsCoordinateM(const VolumeParams& params) {
   constexpr double kWorldBoundM = 1000.0;
-  constexpr double kKeyVoxels = 1 << 20;  // Key(): 21 bits per axis, offset by 2^20
+  constexpr double kKeyVoxels = kVoxelKeyHalfRange;  // Key(): 21 bits per axis, offset by 2^20
   return std::min(kWorldBoundM, 0.5 * (kKeyVoxels - params.resolution) * params.voxel_m);
 }
 
@@ -57,15 +59,9 @@ void TsdfFusion::CheckPosition(const VolumeParams& params, const Eigen::Vector3d
   throw std::invalid_argument(out.str());
 }
 
-uint64_t TsdfFusion::Key(const Eigen::Vector3i& k) {
-  auto part = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>(v + (1 << 20)) & 0x1FFFFF); };
-  return (part(k.x()) << 42) | (part(k.y()) << 21) | part(k.z());
-}
+uint64_t TsdfFusion::Key(const Eigen::Vector3i& k) { return PackVoxelKey(k); }
 
-Eigen::Vector3i TsdfFusion::KeyToIndex(uint64_t key) {
-  return {static_cast<int>((key >> 42) & 0x1FFFFF) - (1 << 20),
-          static_cast<int>((key >> 21) & 0x1FFFFF) - (1 << 20), static_cast<int>(key & 0x1FFFFF) - (1 << 20)};
-}
+Eigen::Vector3i TsdfFusion::KeyToIndex(uint64_t key) { return UnpackVoxelKey(key); }
 
 Eigen::Vector3i TsdfFusion::OriginFor(const Eigen::Vector3d& center_W) const {
   return grid().OriginFor(center_W);
@@ -78,23 +74,61 @@ IntegrationStats TsdfFusion::Integrate(const cv::Mat& depth_m, const PinholeCame
   const double E = volume_.resolution() * volume_.voxel_m();
   const Eigen::Vector3d ahead_W = X_WC * Eigen::Vector3d(0, 0, E / 2);
   if ((ahead_W - volume_.Center_W()).norm() > E / 3) {
-    ElementDelta delta = ShiftTo(ahead_W);
-    if (deltas) deltas->push_back(std::move(delta));
+    std::vector<ElementDelta> shift = ShiftTo(ahead_W);
+    if (deltas) {
+      for (ElementDelta& d : shift) deltas->push_back(std::move(d));
+    }
   }
   return volume_.Integrate(depth_m, camera, X_WC);
 }
 
-ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
-  CheckPosition(volume_.params(), target_W, "TsdfFusion::ShiftTo: target");
-  const auto t0 = Clock::now();
-  ++outside_revision_;
-  Extraction extraction = Extract(volume_);
-  store_.Replace(extraction);
-  const auto t1 = Clock::now();
+namespace {
 
+/// a less b, as disjoint boxes (none when b holds a).
+std::vector<VoxelBox> BoxMinus(const VoxelBox& a, const VoxelBox& b) {
+  const bool overlap = (a.lo.array() <= b.hi.array()).all() && (b.lo.array() <= a.hi.array()).all();
+  if (!overlap) return {a};
+  std::vector<VoxelBox> pieces;
+  VoxelBox rest = a;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (rest.lo[axis] < b.lo[axis]) {
+      VoxelBox piece = rest;
+      piece.hi[axis] = b.lo[axis] - 1;
+      pieces.push_back(piece);
+      rest.lo[axis] = b.lo[axis];
+    }
+    if (rest.hi[axis] > b.hi[axis]) {
+      VoxelBox piece = rest;
+      piece.lo[axis] = b.hi[axis] + 1;
+      pieces.push_back(piece);
+      rest.hi[axis] = b.hi[axis];
+    }
+  }
+  return pieces;  // rest lies in b
+}
+
+}  // namespace
+
+std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
+  CheckPosition(volume_.params(), target_W, "TsdfFusion::ShiftTo: target");
   const int n = volume_.resolution();
   const Eigen::Vector3i old_origin = volume_.origin_k();
   const Eigen::Vector3i new_origin = OriginFor(target_W);
+  const auto t0 = Clock::now();
+  ++outside_revision_;
+  // Extracted now: only the part of the old interior that the new volume's
+  // interior does not hold (the next extraction there, at the next OBSERVE,
+  // replaces the rest, as it would have replaced a whole extraction now).
+  const VoxelBox new_interior{new_origin + Eigen::Vector3i::Ones(),
+                              new_origin + Eigen::Vector3i::Constant(n - 2)};
+  std::vector<ElementDelta> deltas;
+  for (const VoxelBox& leaving : BoxMinus(InteriorBox(volume_), new_interior)) {
+    Extraction extraction = ExtractBox(volume_, leaving);
+    store_.Replace(extraction);
+    deltas.push_back(BoxDelta(std::move(extraction)));
+  }
+  const auto t1 = Clock::now();
+
   // Out: what leaves the volume goes to the point cloud or to Ω, block by
   // block; a block of one weight goes to Ω in a single call. Threads scan
   // z slabs of blocks into their own lists; the shared maps take them after.
@@ -155,7 +189,7 @@ ElementDelta TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   ++stats_.shifts;
   stats_.last_extraction_ms = Ms(t0, t1);
   stats_.last_shift_ms = Ms(t1, t2);
-  return BoxDelta(std::move(extraction));
+  return deltas;
 }
 
 ElementDelta TsdfFusion::Observe() {

@@ -42,6 +42,10 @@ struct Extraction {
 /// padding layer (its neighbours lie outside the volume). The region is the
 /// volume's interior. Multithreaded; the order is deterministic.
 Extraction Extract(const TsdfVolume& volume);
+/// The same for the voxels of a global box only (clipped to the interior;
+/// the region is the clipped box). Equal to Extract's elements inside it:
+/// neighbours outside the box are read as they are.
+Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box);
 
 /// The interior box of a volume (all voxels but the padding), global indices.
 VoxelBox InteriorBox(const TsdfVolume& volume);

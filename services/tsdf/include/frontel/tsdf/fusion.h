@@ -45,10 +45,14 @@ class TsdfFusion {
   /// extraction before a shift are appended to `deltas`.
   IntegrationStats Integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Isometry3& X_WC,
                              std::vector<ElementDelta>* deltas = nullptr);
-  /// Re-centres the volume on target_W: extracts Σ/Φ from the old volume
-  /// (the returned delta, also applied to the store), streams out what
-  /// leaves, streams in what Ω and the point cloud hold for the new region.
-  ElementDelta ShiftTo(const Eigen::Vector3d& target_W);
+  /// Re-centres the volume on target_W: extracts Σ/Φ from the part of the
+  /// old volume's interior that the new interior does not hold (one box
+  /// delta per piece, at most one per axis; also applied to the store),
+  /// streams out what leaves, streams in what Ω and the point cloud hold
+  /// for the new region. The rest of the old interior is extracted by the
+  /// next Observe(), which replaces the new interior: after it, Σ/Φ are
+  /// what extracting the whole old volume now would have left.
+  std::vector<ElementDelta> ShiftTo(const Eigen::Vector3d& target_W);
   /// Extracts Σ/Φ of the current volume (OBSERVE), applied to the store.
   ElementDelta Observe();
   /// POI_INIT: w = 0 inside the spheres in the volume; Σ/Φ deleted in the
