@@ -515,6 +515,107 @@ TEST(Extraction, RepeatedExtractionLeavesNoDuplicates) {
   EXPECT_GT(store.surfel_count(), 1000u);
 }
 
+/// The extraction rules of eq. 1-5 applied to every interior voxel with no
+/// shortcut (no block skipped), in the same voxel order within a block: the
+/// oracle of Extract's block skipping.
+std::vector<std::tuple<int, int, int, bool, float, float, float>> ReferenceElements(const TsdfVolume& volume,
+                                                                                 const VoxelBox& box) {
+  std::vector<std::tuple<int, int, int, bool, float, float, float>> out;
+  const int n = volume.resolution();
+  const std::array<std::array<int, 3>, 6> n6 = {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+  for (int z = 1; z < n - 1; ++z)
+    for (int y = 1; y < n - 1; ++y)
+      for (int x = 1; x < n - 1; ++x) {
+        const Eigen::Vector3i k = volume.origin_k() + Eigen::Vector3i(x, y, z);
+        if (!box.Contains(k)) continue;
+        const Voxel& c = volume.at(x, y, z);
+        if (!(c.w > 0 && c.v >= 0)) continue;
+        bool surfel = false, frontel = false;
+        Eigen::Vector3f g = Eigen::Vector3f::Zero();
+        for (const auto& d : n6) {
+          const Voxel& nb = volume.at(x + d[0], y + d[1], z + d[2]);
+          surfel |= nb.w > 0 && nb.v < 0;
+          frontel |= nb.w == 0;
+          g += (nb.w > 0 ? static_cast<float>(nb.v) : 0.0f) * Eigen::Vector3f(d[0], d[1], d[2]);
+        }
+        if (surfel) {
+          const Eigen::Vector3f nrm = g.norm() > 0 ? Eigen::Vector3f(g / g.norm()) : Eigen::Vector3f::UnitZ();
+          out.emplace_back(k.x(), k.y(), k.z(), false, nrm.x(), nrm.y(), nrm.z());
+        }
+        if (frontel) out.emplace_back(k.x(), k.y(), k.z(), true, 0.0f, 0.0f, 0.0f);  // normal: checked elsewhere
+      }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<std::tuple<int, int, int, bool, float, float, float>> Elements(const Extraction& e) {
+  std::vector<std::tuple<int, int, int, bool, float, float, float>> out;
+  for (const auto& s : e.surfels) out.emplace_back(s.k.x(), s.k.y(), s.k.z(), false, s.n_W.x(), s.n_W.y(), s.n_W.z());
+  for (const auto& f : e.frontels) out.emplace_back(f.k.x(), f.k.y(), f.k.z(), true, 0.0f, 0.0f, 0.0f);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
+  // Known empty space (carved whole blocks), a surface, unknown space and a
+  // cleared sphere: every block kind next to every other.
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d c_W(0.02, 0.0, 0.45);
+  for (const Eigen::Vector3d& eye : {kEye, Eigen::Vector3d(0.12, -0.05, -0.25)}) {
+    const Isometry3 X_WC = LookAt(eye, c_W);
+    cv::Mat depth = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.8);
+    const cv::Mat sphere = SphereDepth(camera, X_WC, c_W, 0.12);
+    sphere.copyTo(depth, sphere > 0);
+    volume.Integrate(depth, camera, X_WC);
+  }
+  volume.ClearSphere(Eigen::Vector3d(-0.1, 0.1, 0.3), 0.12);
+  volume.UpdateBlockKinds();
+  int kinds[3] = {0, 0, 0};
+  const int nb = volume.blocks_per_edge();
+  for (int bz = 0; bz < nb; ++bz)
+    for (int by = 0; by < nb; ++by)
+      for (int bx = 0; bx < nb; ++bx) {
+        if (volume.BlockTouched(bx, by, bz)) ++kinds[static_cast<int>(volume.block_kind(bx, by, bz))];
+      }
+  EXPECT_GT(kinds[static_cast<int>(BlockKind::kEmpty)], 100) << "blocks of known empty space";
+  EXPECT_GT(kinds[static_cast<int>(BlockKind::kMixed)], 100);
+  EXPECT_GT(kinds[static_cast<int>(BlockKind::kUnknown)], 0) << "touched, then cleared";
+
+  const auto all = Elements(Extract(volume));
+  EXPECT_EQ(all, ReferenceElements(volume, InteriorBox(volume)));
+  EXPECT_GT(all.size(), 5000u);
+  const VoxelBox box{kOrigin + Eigen::Vector3i(7, 20, 33), kOrigin + Eigen::Vector3i(60, 71, 90)};
+  EXPECT_EQ(Elements(ExtractBox(volume, box)), ReferenceElements(volume, box));
+}
+
+TEST(Extraction, BlockAlignedFrontiersAndSurfacesAreFoundOnEveryFaceOfAnEmptyBlock) {
+  // Known empty space whose boundaries all fall on block faces: an unknown
+  // block-sized hole (frontels on the six faces around it), an occupied slab
+  // (surfels on its faces), unknown space around the whole region.
+  TsdfVolume volume(TestParams(), kOrigin);
+  const Voxel empty{32767, 1}, occupied{-32767, 1}, unknown{0, 0};
+  for (int z = 8; z < 88; ++z)
+    for (int y = 8; y < 88; ++y)
+      for (int x = 8; x < 88; ++x) {
+        const bool hole = x >= 40 && x < 48 && y >= 40 && y < 48 && z >= 40 && z < 48;
+        const bool slab = x >= 64 && x < 72 && y >= 16 && y < 80 && z >= 16 && z < 80;
+        volume.Store(x, y, z, hole ? unknown : slab ? occupied : empty);
+      }
+  volume.UpdateBlockKinds();
+  const auto all = Elements(Extract(volume));
+  const auto reference = ReferenceElements(volume, InteriorBox(volume));
+  EXPECT_EQ(all, reference);
+  // Each face of the hole: 8 x 8 frontels; each face of the slab bordering empty space: surfels.
+  int hole_frontels = 0;
+  for (const auto& e : reference) {
+    const Eigen::Vector3i k = Eigen::Vector3i(std::get<0>(e), std::get<1>(e), std::get<2>(e)) - kOrigin;
+    const bool next_to_hole = (k.array() >= 39).all() && (k.array() <= 48).all();
+    hole_frontels += std::get<3>(e) && next_to_hole;
+  }
+  EXPECT_EQ(hole_frontels, 6 * 64);
+}
+
 TEST(Extraction, ClearedSphereIsClosedByFrontels) {
   TsdfVolume volume(TestParams(), kOrigin);
   const PinholeCamera camera = SmallCamera();

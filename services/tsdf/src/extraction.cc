@@ -34,10 +34,37 @@ std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i&
         const int bx = static_cast<int>(bi % nb), by = static_cast<int>((bi / nb) % nb),
                   bz = static_cast<int>(bi / (static_cast<int64_t>(nb) * nb));
         if (!volume.BlockTouched(bx, by, bz)) continue;
-        for (int z = std::max(from.z(), bz * kBlockEdge); z < std::min(to.z(), (bz + 1) * kBlockEdge); ++z)
-          for (int y = std::max(from.y(), by * kBlockEdge); y < std::min(to.y(), (by + 1) * kBlockEdge); ++y)
-            for (int x = std::max(from.x(), bx * kBlockEdge); x < std::min(to.x(), (bx + 1) * kBlockEdge); ++x)
+        const BlockKind kind = volume.block_kind(bx, by, bz);
+        if (kind == BlockKind::kUnknown) continue;  // no known voxel: nothing to find
+        // A block of known empty voxels holds something only on a face whose
+        // neighbour block is not all known empty (every N6 neighbour of its
+        // other voxels is known empty): only those faces are visited.
+        std::array<bool, 6> face{true, true, true, true, true, true};  // -x +x -y +y -z +z
+        bool all_faces = true;
+        if (kind == BlockKind::kEmpty) {
+          const Eigen::Vector3i b(bx, by, bz);
+          for (int f = 0; f < 6; ++f) {
+            Eigen::Vector3i nbk = b;
+            nbk[f / 2] += f % 2 ? 1 : -1;
+            const bool inside = (nbk.array() >= 0).all() && (nbk.array() < nb).all();
+            // Outside the volume: only padding voxels border it, which are not extracted.
+            face[f] = inside && volume.block_kind(nbk.x(), nbk.y(), nbk.z()) != BlockKind::kEmpty;
+          }
+          all_faces = false;
+          if (std::none_of(face.begin(), face.end(), [](bool f) { return f; })) continue;
+        }
+        const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
+        const Eigen::Vector3i b1 = b0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
+        for (int z = std::max(from.z(), b0.z()); z < std::min(to.z(), b1.z() + 1); ++z)
+          for (int y = std::max(from.y(), b0.y()); y < std::min(to.y(), b1.y() + 1); ++y)
+            for (int x = std::max(from.x(), b0.x()); x < std::min(to.x(), b1.x() + 1); ++x) {
+              if (!all_faces && !((face[0] && x == b0.x()) || (face[1] && x == b1.x()) ||
+                                  (face[2] && y == b0.y()) || (face[3] && y == b1.y()) ||
+                                  (face[4] && z == b0.z()) || (face[5] && z == b1.z()))) {
+                continue;
+              }
               fn(x, y, z, out[c]);
+            }
       }
     }
   });
