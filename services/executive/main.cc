@@ -135,104 +135,108 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   }
 }
 
-int Main(int argc, char** argv) {
-  log::SetProcessName(kProcess);
-  const std::string mode = argc > 1 ? argv[1] : "";
-  if (mode == "report") {
-    CommandLine args(argc, argv, 2, {});
-    const auto files = args.Positional(2, 2, "PROGRESS.json and TASK.yaml");
-    args.Finish();
-    const TaskProgress p = LoadProgress(files[0]);
-    WriteReport(p, LoadTask(files[1]), p.run_folder);
-    std::printf("%s/report.md\n", p.run_folder.c_str());
-    return 0;
-  }
-  if (mode == "camera-pose") {
-    CommandLine args(argc, argv, 2, {});
-    const Setup setup = LoadSetup(args.String("config", ""));
-    const auto joints = static_cast<size_t>(setup.robot->num_joints());
-    const auto& values = args.Positional(joints, joints, std::to_string(joints) + " joint positions (rad)");
-    args.Finish();
-    Eigen::VectorXd q(values.size());
-    for (size_t i = 0; i < values.size(); ++i) {
-      size_t used = 0;
-      try {
-        q[static_cast<Eigen::Index>(i)] = std::stod(values[i], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != values[i].size() || !std::isfinite(q[static_cast<Eigen::Index>(i)]))
-        throw UsageError("joint position '" + values[i] + "' is not a finite number");
+/// `report PROGRESS.json TASK.yaml`: the report again from saved progress.
+int ReportCommand(int argc, char** argv) {
+  CommandLine args(argc, argv, 2, {});
+  const auto files = args.Positional(2, 2, "PROGRESS.json and TASK.yaml");
+  args.Finish();
+  const TaskProgress p = LoadProgress(files[0]);
+  WriteReport(p, LoadTask(files[1]), p.run_folder);
+  std::printf("%s/report.md\n", p.run_folder.c_str());
+  return 0;
+}
+
+/// `camera-pose Q1 .. Q6`: where the camera is at a joint position.
+int CameraPoseCommand(int argc, char** argv) {
+  CommandLine args(argc, argv, 2, {});
+  const Setup setup = LoadSetup(args.String("config", ""));
+  const auto joints = static_cast<size_t>(setup.robot->num_joints());
+  const auto& values = args.Positional(joints, joints, std::to_string(joints) + " joint positions (rad)");
+  args.Finish();
+  Eigen::VectorXd q(values.size());
+  for (size_t i = 0; i < values.size(); ++i) {
+    size_t used = 0;
+    try {
+      q[static_cast<Eigen::Index>(i)] = std::stod(values[i], &used);
+    } catch (const std::exception&) {
+      used = 0;
     }
-    const std::string problem = setup.robot->CheckPosition(q);
-    if (!problem.empty()) throw std::invalid_argument(problem);
-    const Eigen::Isometry3d X_WC = setup.robot->Flange(q) * setup.robot_params.HandEye();
-    const Eigen::Vector3d p = X_WC.translation(), z = X_WC.linear().col(2), y = X_WC.linear().col(1);
-    std::printf("camera at [%.3f, %.3f, %.3f] m, looking along [%.3f, %.3f, %.3f], image down [%.3f, %.3f, %.3f]\n",
-                p.x(), p.y(), p.z(), z.x(), z.y(), z.z(), y.x(), y.y(), y.z());
-    return 0;
+    if (used != values[i].size() || !std::isfinite(q[static_cast<Eigen::Index>(i)]))
+      throw UsageError("joint position '" + values[i] + "' is not a finite number");
   }
-  if (mode == "slices") {
-    CommandLine args(argc, argv, 2, {});
-    const double step = args.Double("step", 0.1);
-    const std::string file = args.Positional(1, 1, "one FILE.bt")[0];
-    args.Finish();
-    if (!(step > 0)) throw UsageError("--step must be > 0");
-    octomap::OcTree tree(0.05);
-    if (!tree.readBinary(file)) throw std::runtime_error("cannot read " + file);
-    double x0, y0, z0, x1, y1, z1;
-    tree.getMetricMin(x0, y0, z0);
-    tree.getMetricMax(x1, y1, z1);
-    const double cell = tree.getResolution();
-    for (double z = z0 + cell / 2; z < z1; z += step) {
-      std::printf("z = %.2f m (x down from %.2f, y right from %.2f; # obstacle, . free or absent)\n", z, x0, y0);
-      for (double x = x0 + cell / 2; x < x1; x += cell) {
-        std::string row;
-        for (double y = y0 + cell / 2; y < y1; y += cell) {
-          const octomap::OcTreeNode* n = tree.search(x, y, z);
-          row += n != nullptr && tree.isNodeOccupied(n) ? '#' : '.';
-        }
-        std::printf("  %s\n", row.c_str());
+  const std::string problem = setup.robot->CheckPosition(q);
+  if (!problem.empty()) throw std::invalid_argument(problem);
+  const Eigen::Isometry3d X_WC = setup.robot->Flange(q) * setup.robot_params.HandEye();
+  const Eigen::Vector3d p = X_WC.translation(), z = X_WC.linear().col(2), y = X_WC.linear().col(1);
+  std::printf("camera at [%.3f, %.3f, %.3f] m, looking along [%.3f, %.3f, %.3f], image down [%.3f, %.3f, %.3f]\n",
+              p.x(), p.y(), p.z(), z.x(), z.y(), z.z(), y.x(), y.y(), y.z());
+  return 0;
+}
+
+/// `slices FILE.bt`: a collision map as text, one horizontal slice per step.
+int SlicesCommand(int argc, char** argv) {
+  CommandLine args(argc, argv, 2, {});
+  const double step = args.Double("step", 0.1);
+  const std::string file = args.Positional(1, 1, "one FILE.bt")[0];
+  args.Finish();
+  if (!(step > 0)) throw UsageError("--step must be > 0");
+  octomap::OcTree tree(0.05);
+  if (!tree.readBinary(file)) throw std::runtime_error("cannot read " + file);
+  double x0, y0, z0, x1, y1, z1;
+  tree.getMetricMin(x0, y0, z0);
+  tree.getMetricMax(x1, y1, z1);
+  const double cell = tree.getResolution();
+  for (double z = z0 + cell / 2; z < z1; z += step) {
+    std::printf("z = %.2f m (x down from %.2f, y right from %.2f; # obstacle, . free or absent)\n", z, x0, y0);
+    for (double x = x0 + cell / 2; x < x1; x += cell) {
+      std::string row;
+      for (double y = y0 + cell / 2; y < y1; y += cell) {
+        const octomap::OcTreeNode* n = tree.search(x, y, z);
+        row += n != nullptr && tree.isNodeOccupied(n) ? '#' : '.';
       }
+      std::printf("  %s\n", row.c_str());
     }
-    return 0;
   }
-  if (mode == "views") {
-    CommandLine args(argc, argv, 2, {});
-    const Setup setup = LoadSetup(args.String("config", ""));
-    const std::string task_file = args.Positional(1, 1, "one TASK.yaml")[0];
-    args.Finish();
-    const TaskSpec task = LoadTask(task_file);
-    InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
-    CollisionChecker checker(*setup.robot, setup.params.collision);
-    checker.SetFixtures(FixtureBoxes(task.fixtures));
-    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(setup.robot->num_joints());
-    if (!task.start_positions_rad.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(task.start_positions_rad.data(), q0.size());
-    int index = 0, reachable = 0, free = 0;
-    for (size_t p = 0; p < task.pois.size(); ++p) {
-      for (const auto& v : SampleViewSphere(task.pois[p].center_W, static_cast<int>(p), task.views)) {
-        const auto solutions = ik.Solve(v.X_WC, q0);
-        int free_solutions = 0;
-        std::string why;
-        for (const auto& q : solutions) {
-          std::string w;
-          if (!checker.InCollision(q, &w)) ++free_solutions; else why = w;
-        }
-        reachable += !solutions.empty();
-        free += free_solutions > 0;
-        const Eigen::Vector3d t = v.X_WC.translation();
-        std::printf("%5d %s lat %d lon %2d roll %d camera [%6.3f %6.3f %6.3f]  IK %zu, %d free of fixtures%s%s\n", index,
-                    task.pois[p].name.c_str(), v.latitude_index, v.longitude_index, v.roll_index, t.x(), t.y(), t.z(),
-                    solutions.size(), free_solutions, why.empty() ? "" : ": ", why.c_str());
-        ++index;
+  return 0;
+}
+
+/// `views TASK.yaml`: the candidate views, their IK solutions and which are free of the fixtures.
+int ViewsCommand(int argc, char** argv) {
+  CommandLine args(argc, argv, 2, {});
+  const Setup setup = LoadSetup(args.String("config", ""));
+  const std::string task_file = args.Positional(1, 1, "one TASK.yaml")[0];
+  args.Finish();
+  const TaskSpec task = LoadTask(task_file);
+  InverseKinematics ik(*setup.robot, setup.robot_params.HandEye(), setup.params.ik);
+  CollisionChecker checker(*setup.robot, setup.params.collision);
+  checker.SetFixtures(FixtureBoxes(task.fixtures));
+  Eigen::VectorXd q0 = Eigen::VectorXd::Zero(setup.robot->num_joints());
+  if (!task.start_positions_rad.empty()) q0 = Eigen::Map<const Eigen::VectorXd>(task.start_positions_rad.data(), q0.size());
+  int index = 0, reachable = 0, free = 0;
+  for (size_t p = 0; p < task.pois.size(); ++p) {
+    for (const auto& v : SampleViewSphere(task.pois[p].center_W, static_cast<int>(p), task.views)) {
+      const auto solutions = ik.Solve(v.X_WC, q0);
+      int free_solutions = 0;
+      std::string why;
+      for (const auto& q : solutions) {
+        std::string w;
+        if (!checker.InCollision(q, &w)) ++free_solutions; else why = w;
       }
+      reachable += !solutions.empty();
+      free += free_solutions > 0;
+      const Eigen::Vector3d t = v.X_WC.translation();
+      std::printf("%5d %s lat %d lon %2d roll %d camera [%6.3f %6.3f %6.3f]  IK %zu, %d free of fixtures%s%s\n", index,
+                  task.pois[p].name.c_str(), v.latitude_index, v.longitude_index, v.roll_index, t.x(), t.y(), t.z(),
+                  solutions.size(), free_solutions, why.empty() ? "" : ": ", why.c_str());
+      ++index;
     }
-    std::printf("%d views: %d with IK, %d with a solution free of the fixtures and the arm itself\n", index, reachable, free);
-    return 0;
   }
-  if (mode != "run" && mode != "serve") {
-    throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
-  }
+  std::printf("%d views: %d with IK, %d with a solution free of the fixtures and the arm itself\n", index, reachable, free);
+  return 0;
+}
+
+/// `run TASK.yaml` (one task) or `serve` (each task a TASK_COMMAND start names).
+int RunOrServeCommand(const std::string& mode, int argc, char** argv) {
   CommandLine args(argc, argv, 2, {"fresh", "hold-when-done"});
   const std::string config_file = args.String("config", "");
   const std::string method = args.String("method", "");
@@ -301,6 +305,18 @@ int Main(int argc, char** argv) {
   }
   bus.Unsubscribe(sub);
   return 0;
+}
+
+
+int Main(int argc, char** argv) {
+  log::SetProcessName(kProcess);
+  const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "report") return ReportCommand(argc, argv);
+  if (mode == "camera-pose") return CameraPoseCommand(argc, argv);
+  if (mode == "slices") return SlicesCommand(argc, argv);
+  if (mode == "views") return ViewsCommand(argc, argv);
+  if (mode == "run" || mode == "serve") return RunOrServeCommand(mode, argc, argv);
+  throw UsageError(mode.empty() ? "no command given" : "unknown command '" + mode + "'");
 }
 
 }  // namespace
