@@ -8,7 +8,10 @@
 # lcmgen/<name>/raw, and lcm_check_gen (lcmtypes/wire, built first) writes
 # lcmgen/<name>/cpp/<pkg>/<type>.hpp, which includes lcm-gen's and adds the
 # type's bounded pre-decode check (frontel::wire::WireCheck<type>, used by the
-# bus guard), plus <pkg>/wire_types.hpp listing every type. So every listed
+# bus guard), plus <pkg>/wire_types.hpp listing every type, and
+# <pkg>/<type>_fields.hpp, the type's reflection (frontel::wire::Fields: its
+# members for a visitor and the JSON Schema of its JSON form; frontel-foxglove
+# shows any channel with it), with <pkg>/fields_all.hpp including them all. So every listed
 # type has its check, with no hand work for a new one.
 # Every <dir>/*.lcm must be listed: an unlisted file fails the configure (and,
 # through CONFIGURE_DEPENDS, the next build), so a type cannot silently go
@@ -35,7 +38,7 @@ function(frontel_lcm_types)
     endif()
     list(APPEND lcm_files "${ARG_DIRECTORY}/${t}.lcm")
     list(APPEND raw_files "${gen_dir}/raw/${ARG_PACKAGE}/${t}.hpp")
-    list(APPEND hpp_files "${gen_dir}/cpp/${ARG_PACKAGE}/${t}.hpp")
+    list(APPEND hpp_files "${gen_dir}/cpp/${ARG_PACKAGE}/${t}.hpp" "${gen_dir}/cpp/${ARG_PACKAGE}/${t}_fields.hpp")
     list(APPEND java_files "${gen_dir}/java/${ARG_PACKAGE}/${t}.java")
   endforeach()
 
@@ -49,7 +52,7 @@ function(frontel_lcm_types)
   # The raw headers include their nested types as "<pkg>/<type>.hpp", which
   # the include path resolves to the checked headers in cpp/ (raw/ is not on it).
   add_custom_command(
-    OUTPUT ${hpp_files} "${gen_dir}/cpp/${ARG_PACKAGE}/wire_types.hpp"
+    OUTPUT ${hpp_files} "${gen_dir}/cpp/${ARG_PACKAGE}/wire_types.hpp" "${gen_dir}/cpp/${ARG_PACKAGE}/fields_all.hpp"
     COMMAND ${CMAKE_COMMAND} -E make_directory "${gen_dir}/cpp/${ARG_PACKAGE}"
     COMMAND frontel_lcm_check_gen --package ${ARG_PACKAGE} --out "${gen_dir}/cpp" --raw-include "../../raw/"
             ${lcm_files}
