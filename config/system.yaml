@@ -141,6 +141,16 @@ services:
     truth_spacing_m: 0.002          # ground-truth points on the true meshes inside the POIs
     pixel_stride: 1                 # back-project every pixel of the frames used
     observability: true             # only true points some candidate view shows count (renders them with EGL)
+  frontel-foxglove:                 # the Foxglove WebSocket bridge and the built-in view (services/foxglove/README.md)
+    server:
+      host: 127.0.0.1               # this host only; 0.0.0.0 serves the LAN (no authentication: anyone reaching the port sees the run)
+      port: 8765                    # Foxglove's default: ws://127.0.0.1:8765 (and http://127.0.0.1:8765/)
+      max_client_pending_bytes: 16777216  # per client: keyless messages (images, transforms) beyond this are dropped for it
+    bridge:
+      transforms_rate_hz: 20.0      # /tf from JOINT_STATE (100 Hz) at most this often
+      depth_rate_hz: 2.0            # /depth images at most this often
+      max_views_drawn: 300          # /views: the best candidate views of the last scoring, as frusta
+      generic_channels: ".*"        # every channel also as JSON of all its fields (converted only while a client subscribes)
   frontel-executive:
     ik: {method: auto, time_budget_s: 0.02}
     collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block

@@ -34,6 +34,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # isolated networks, fault injection (the chaos bench: nftables, pgrep, jq), headless GUI checks
   iproute2 nftables util-linux procps jq xvfb x11-apps x11-utils imagemagick
+  # frontel-foxglove: three.js for the built-in page; node + npm run the real Foxglove
+  # clients of its tests (npm packages below); headless Chromium for the page's test
+  libjs-three nodejs npm chromium
 )
 
 case "${1:-}" in
@@ -44,6 +47,9 @@ esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do
+  # A Node.js that ships its own npm (NodeSource's nodejs conflicts with
+  # Debian's npm package) already gives what the npm package would.
+  if [ "$p" = npm ] && command -v npm >/dev/null 2>&1; then continue; fi
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
@@ -51,13 +57,24 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "frontel setup: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "frontel setup: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  echo "frontel setup: done"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "frontel setup: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-echo "frontel setup: done"
+# The npm packages of the foxglove tests (test/node/package-lock.json: the
+# @foxglove/ws-protocol client, @foxglove/schemas, @mcap/core, ajv, ws), into
+# test/node/node_modules (ignored by git); the tests fetch nothing.
+node_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/test/node"
+if [ ! -f "$node_dir/node_modules/.package-lock.json" ] ||
+   [ "$node_dir/package-lock.json" -nt "$node_dir/node_modules/.package-lock.json" ]; then
+  echo "frontel setup: npm ci in $node_dir"
+  npm ci --prefix "$node_dir" --no-audit --no-fund --loglevel=error
+else
+  echo "frontel setup: npm packages of test/node present"
+fi

@@ -18,6 +18,9 @@ cd "$source_dir" || exit 2
 ALLOWED=(
   "scorer -> frontel/map/sync_client.h"  # the map sync client: what replicas share
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
+  "foxglove -> frontel/map/sync_client.h"  # frontel-foxglove's map replica (live)
+  "foxglove -> frontel/map/map_node.h"     # ... and its bus node
+  "foxglove -> frontel/map/map_store.h"    # frontel-mcap: DecodeBlock of a recorded run's MAP_SYNC_REPLY blocks (the sync client's wire codec)
 )
 KNOWN=(
   "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot

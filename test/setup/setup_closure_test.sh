@@ -31,6 +31,7 @@ PROGRAMS=(
   ip nft unshare setsid timeout pgrep jq
   Xvfb xvfb-run xwininfo xwd convert compare
   awk sed grep
+  node npm chromium env
 )
 
 fail() { echo "setup-closure: $*" >&2; exit 1; }
