@@ -12,13 +12,16 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
+#include "frontel/foxglove/forwarder.h"
 #include "frontel/foxglove/mcap_writer.h"
 #include "frontel/foxglove/scene.h"
 #include "frontel/foxglove/schemas.h"
@@ -119,13 +122,22 @@ TEST(WebSocket, HttpRequestHead) {
 // A blocking loopback client of FoxgloveServer, pumping the server while it waits.
 class TestClient {
  public:
-  TestClient(FoxgloveServer& server) : server_(server) {
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+  /// port: where to connect (default the server's own); retried for 2 s.
+  explicit TestClient(FoxgloveServer& server, int port = 0) : server_(server) {
     sockaddr_in addr{};
     addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<uint16_t>(server.port()));
+    addr.sin_port = htons(static_cast<uint16_t>(port ? port : server.port()));
     addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    EXPECT_EQ(::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    bool connected = false;
+    for (int i = 0; i < 200 && !connected; ++i) {
+      fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+      connected = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+      if (!connected) {
+        ::close(fd_);
+        ::usleep(10000);
+      }
+    }
+    EXPECT_TRUE(connected);
   }
   ~TestClient() { ::close(fd_); }
   void Send(const std::string& bytes) { ASSERT_EQ(::send(fd_, bytes.data(), bytes.size(), 0), ssize_t(bytes.size())); }
@@ -345,6 +357,44 @@ TEST(FoxgloveServer, RefusesBadClientsAndServesFiles) {
   }
   EXPECT_GE(server.stats().protocol_errors, 2);
   fs::remove_all(dir);
+}
+
+TEST(Forwarder, ReachesTheServerThroughItsUnixSocket) {
+  // How ./frontel demo --view reaches a bridge inside a network namespace.
+  const std::string socket_path =
+      (fs::temp_directory_path() / ("foxglove_test_" + std::to_string(::getpid()) + ".sock")).string();
+  ServerParams params = LoopbackParams();
+  params.unix_socket = socket_path;
+  FoxgloveServer server(params, "behind-a-socket");
+  EXPECT_EQ(fs::status(socket_path).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  int port = 0;
+  {
+    // A free loopback port for the forwarder.
+    const int probe = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::bind(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    socklen_t len = sizeof addr;
+    ::getsockname(probe, reinterpret_cast<sockaddr*>(&addr), &len);
+    port = ntohs(addr.sin_port);
+    ::close(probe);
+  }
+  std::atomic<bool> stop{false};
+  long forwarded = 0;
+  std::thread forwarder([&] { forwarded = ForwardTcpToUnix("127.0.0.1", port, socket_path, [&] { return stop.load(); }); });
+  {
+    TestClient client(server, port);
+    client.Handshake();
+    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+    EXPECT_EQ(client.in().rfind("HTTP/1.1 101 Switching Protocols", 0), 0u);
+    const auto frames = client.Frames();
+    ASSERT_GE(frames.size(), 1u);
+    EXPECT_EQ(json::parse(frames[0].second)["name"], "behind-a-socket");
+  }
+  stop = true;
+  forwarder.join();
+  EXPECT_EQ(forwarded, 1);
 }
 
 TEST(Mcap, Crc32KnownAnswer) {
