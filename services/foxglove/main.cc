@@ -93,6 +93,17 @@ int Main(int argc, char** argv) {
     auto it = blocks.find(key);
     bridge.OnBlock(key, it == blocks.end() ? nullptr : &it->second, static_cast<uint64_t>(NowUtime()) * 1000ull);
   };
+  // A client subscribing to /map gets the whole replica, built now (blocks
+  // are built only while someone watches): the retained blocks of an
+  // earlier watcher may be stale.
+  server.on_subscribe = [&](FoxgloveServer::ChannelId channel) {
+    if (static_cast<int>(channel) != bridge.map_topic()) return;
+    server.ClearRetained(channel);
+    const uint64_t now_ns = static_cast<uint64_t>(NowUtime()) * 1000ull;
+    for (const auto& [key, block] : sync.client().blocks()) {
+      if (!block.empty()) bridge.OnBlock(key, &block, now_ns, true);
+    }
+  };
   bus.SubscribeRaw(".*", [&](const uint8_t* data, size_t size, const MessageInfo& info) {
     bridge.OnMessage(info.channel, data, size, static_cast<uint64_t>(info.recv_utime) * 1000ull);
   });

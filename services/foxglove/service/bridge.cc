@@ -239,9 +239,10 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
   }
 }
 
-void Bridge::OnBlock(const map::BlockKey& key, const map::Block* block, uint64_t log_ns) {
+void Bridge::OnBlock(const map::BlockKey& key, const map::Block* block, uint64_t log_ns, bool always) {
   const std::string id = BlockId(key[0], key[1], key[2]);
   const int topic = Topic("/map", kSceneUpdate);
+  if (!always && !sink_.Wanted(topic)) return;
   json update;
   if (!block || block->empty()) {
     update = SceneUpdateJson(json::array(), json::array({DeletionJson(log_ns, id)}));

@@ -84,7 +84,12 @@ class Bridge {
   /// One LCM message (whole, fingerprint first). Never throws: a bad message is counted.
   void OnMessage(const std::string& channel, const uint8_t* data, size_t size, uint64_t log_time_ns);
   /// A map block changed (block: its new contents, nullptr or empty = gone).
-  void OnBlock(const map::BlockKey& key, const map::Block* block, uint64_t log_time_ns);
+  /// Built only while the sink wants /map (a live client subscribed; always
+  /// for a file) unless `always`: the live bridge sends the whole replica
+  /// again when a client subscribes (main.cc), so an unwatched map costs nothing.
+  void OnBlock(const map::BlockKey& key, const map::Block* block, uint64_t log_time_ns, bool always = false);
+  /// The sink's channel of /map.
+  int map_topic() { return Topic("/map", "foxglove.SceneUpdate"); }
 
   const BridgeCounters& counters() const { return counters_; }
 

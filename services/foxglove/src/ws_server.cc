@@ -313,6 +313,7 @@ void FoxgloveServer::OnText(Client& c, const std::string& text) {
           status(1, "subscribe: subscription id " + std::to_string(sub) + " is in use");
           continue;
         }
+        if (on_subscribe) on_subscribe(channel);
         c.subscriptions[sub] = channel;
         auto r = retained_.find(channel);
         if (r != retained_.end()) {

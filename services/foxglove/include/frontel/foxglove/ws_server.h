@@ -107,6 +107,11 @@ class FoxgloveServer {
   /// Accepts, reads and writes whatever is ready, waiting up to timeout_ms.
   void Poll(int timeout_ms);
 
+  /// Called when a client subscribes to a channel, before that client is
+  /// sent the channel's retained messages: a state built only while someone
+  /// watches (the map) can be rebuilt here, with ClearRetained and Publish.
+  std::function<void(ChannelId)> on_subscribe;
+
  private:
   struct Client;
   void Accept(int listen_fd);
