@@ -11,6 +11,7 @@
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
+#include "frontel/common/resources.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/foxglove/forwarder.h"
@@ -75,7 +76,9 @@ int Main(int argc, char** argv) {
 
   InstallStopSignals();
   FoxgloveServer server(params.server, kProcess);
-  const std::string web = system.ResolvePath(params.web_dir);
+  const std::string web = params.web_dir.empty()
+                              ? FindResourceDir("", "FRONTEL_WEB_DIR", "services/foxglove/web")
+                              : system.ResolvePath(params.web_dir);
   server.AddStaticFile("/", {web + "/index.html", "text/html; charset=utf-8"});
   server.AddStaticFile("/index.html", {web + "/index.html", "text/html; charset=utf-8"});
   server.AddStaticFile("/viewer.js", {web + "/viewer.js", "text/javascript; charset=utf-8"});

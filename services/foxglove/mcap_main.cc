@@ -104,12 +104,14 @@ int Main(int argc, char** argv) {
   writer.Close();
   const auto& s = writer.stats();
   std::printf("frontel-mcap: %lld events of %s -> %s: %llu messages in %u chunks, %.3f s to %.3f s, %llu bytes; "
-              "%lld map blocks (%lld block updates), %lld messages undecodable, %lld bad map replies\n",
+              "%lld map blocks (%lld block updates), %lld messages undecodable, %lld of no frontel type (another version's "
+              "fingerprint), %lld bad map replies\n",
               static_cast<long long>(events), log_file.c_str(), out.c_str(),
               static_cast<unsigned long long>(s.messages), s.chunks, s.start_ns * 1e-9, s.end_ns * 1e-9,
               static_cast<unsigned long long>(s.bytes), static_cast<long long>(block_versions.size()),
               static_cast<long long>(bridge.counters().blocks_sent),
-              static_cast<long long>(bridge.counters().undecodable), static_cast<long long>(bad_replies));
+              static_cast<long long>(bridge.counters().undecodable),
+              static_cast<long long>(bridge.counters().unknown_type), static_cast<long long>(bad_replies));
   return 0;
 }
 

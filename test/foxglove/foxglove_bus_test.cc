@@ -107,8 +107,7 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
     out << "robot:\n  urdf: " << src << "/config/robots/comau_smart_six.urdf\n"
         << "services:\n"
         << "  frontel-map:\n    block_size_m: 0.25\n    snapshot_dir: " << (dir / "snapshots").string() << "\n"
-        << "  frontel-foxglove:\n    server: {port: " << kPort << "}\n"
-        << "    web_dir: " << src << "/services/foxglove/web\n";
+        << "  frontel-foxglove:\n    server: {port: " << kPort << "}\n";  // the page found above the executable
   }
   const SystemConfig system = SystemConfig::LoadFile(config);
   const ChannelNames& ch = system.channels;

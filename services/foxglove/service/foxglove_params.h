@@ -14,8 +14,11 @@ struct FoxgloveParams {
   ServerParams server;
   BridgeParams bridge;
   map::SyncClientParams sync;
-  /// The built-in page's files (index.html, viewer.js), relative to the config folder or absolute.
-  std::string web_dir = "../services/foxglove/web";
+  /// The built-in page's files (index.html, viewer.js): relative to the
+  /// config folder or absolute; "" = $FRONTEL_WEB_DIR, else
+  /// ./services/foxglove/web, else that folder above the executable (the
+  /// repository, for build*/bin), as shaders are found.
+  std::string web_dir;
   /// Debian's libjs-three: three.min.js and examples/js/controls/OrbitControls.js.
   std::string three_js_dir = "/usr/share/javascript/three";
 
@@ -24,8 +27,9 @@ struct FoxgloveParams {
     v("server", server, "the WebSocket/HTTP server");
     v("bridge", bridge, "what is shown and how often");
     v("sync", sync, "the map replica's sync client");
-    v("web_dir", web_dir, "folder of the built-in page (index.html, viewer.js), relative to the config folder",
-      config::NonEmpty());
+    v("web_dir", web_dir,
+      "folder of the built-in page (index.html, viewer.js), relative to the config folder; \"\": "
+      "$FRONTEL_WEB_DIR, ./services/foxglove/web or that folder above the executable");
     v("three_js_dir", three_js_dir, "three.js of Debian's libjs-three (three.min.js, examples/js/controls/)",
       config::NonEmpty());
   }
