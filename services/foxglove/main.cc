@@ -47,8 +47,8 @@ int Main(int argc, char** argv) {
     if (socket.empty()) throw UsageError("--unix-socket PATH is required");
     if (port < 1 || port > 65535) throw UsageError("--port must be in [1, 65535]");
     InstallStopSignals();
-    std::printf("frontel-foxglove forward: http://%s:%ld/ and ws://%s:%ld -> %s\n", host.c_str(), port, host.c_str(),
-                port, socket.c_str());
+    std::printf("frontel-foxglove forward: http://%s:%ld/ and ws://%s:%ld -> %s\n", host.c_str(), port,
+                host.c_str(), port, socket.c_str());
     std::fflush(stdout);
     const long n = ForwardTcpToUnix(host, static_cast<int>(port), socket, [] { return StopRequested(); });
     std::printf("frontel-foxglove forward: %ld connections forwarded\n", n);
@@ -63,7 +63,8 @@ int Main(int argc, char** argv) {
   params.server.unix_socket = args.String("unix-socket", params.server.unix_socket);
   args.Finish();
   if (params.server.port < 0 || params.server.port > 65535) throw UsageError("--port must be in [0, 65535]");
-  FRONTEL_LOG(Info) << "config " << system.source() << "\n" << config::ToString(params, "services.frontel-foxglove");
+  FRONTEL_LOG(Info) << "config " << system.source() << "\n"
+                    << config::ToString(params, "services.frontel-foxglove");
 
   std::unique_ptr<robot::RobotModel> robot;
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
@@ -82,7 +83,8 @@ int Main(int argc, char** argv) {
   server.AddStaticFile("/", {web + "/index.html", "text/html; charset=utf-8"});
   server.AddStaticFile("/index.html", {web + "/index.html", "text/html; charset=utf-8"});
   server.AddStaticFile("/viewer.js", {web + "/viewer.js", "text/javascript; charset=utf-8"});
-  server.AddStaticFile("/three.min.js", {params.three_js_dir + "/three.min.js", "text/javascript; charset=utf-8"});
+  server.AddStaticFile("/three.min.js",
+                       {params.three_js_dir + "/three.min.js", "text/javascript; charset=utf-8"});
   server.AddStaticFile("/OrbitControls.js", {params.three_js_dir + "/examples/js/controls/OrbitControls.js",
                                              "text/javascript; charset=utf-8"});
   ServerSink sink(server);
@@ -94,7 +96,8 @@ int Main(int argc, char** argv) {
   sync.client().on_block_changed = [&](const map::BlockKey& key) {
     const auto& blocks = sync.client().blocks();
     auto it = blocks.find(key);
-    bridge.OnBlock(key, it == blocks.end() ? nullptr : &it->second, static_cast<uint64_t>(NowUtime()) * 1000ull);
+    bridge.OnBlock(key, it == blocks.end() ? nullptr : &it->second,
+                   static_cast<uint64_t>(NowUtime()) * 1000ull);
   };
   // A client subscribing to /map gets the whole replica, built now (blocks
   // are built only while someone watches): the retained blocks of an
@@ -110,18 +113,19 @@ int Main(int argc, char** argv) {
   bus.SubscribeRaw(".*", [&](const uint8_t* data, size_t size, const MessageInfo& info) {
     bridge.OnMessage(info.channel, data, size, static_cast<uint64_t>(info.recv_utime) * 1000ull);
   });
-  const Heartbeat::CounterRegistration counters = heartbeat.AddCounters([&](const Heartbeat::CounterSink& put) {
-    put("clients", static_cast<int64_t>(server.num_clients()));
-    put("connections", server.stats().connections);
-    put("messages_sent", server.stats().messages_sent);
-    put("messages_replaced", server.stats().messages_replaced);
-    put("messages_dropped", server.stats().messages_dropped);
-    put("protocol_errors", server.stats().protocol_errors);
-    put("blocks_sent", bridge.counters().blocks_sent);
-    put("undecodable", bridge.counters().undecodable);
-    put("bridge_errors", bridge.counters().handler_errors);
-    put("map_version", sync.client().synced_version());
-  });
+  const Heartbeat::CounterRegistration counters =
+      heartbeat.AddCounters([&](const Heartbeat::CounterSink& put) {
+        put("clients", static_cast<int64_t>(server.num_clients()));
+        put("connections", server.stats().connections);
+        put("messages_sent", server.stats().messages_sent);
+        put("messages_replaced", server.stats().messages_replaced);
+        put("messages_dropped", server.stats().messages_dropped);
+        put("protocol_errors", server.stats().protocol_errors);
+        put("blocks_sent", bridge.counters().blocks_sent);
+        put("undecodable", bridge.counters().undecodable);
+        put("bridge_errors", bridge.counters().handler_errors);
+        put("map_version", sync.client().synced_version());
+      });
   heartbeat.SetState(heartbeat_t::STATE_READY);
   std::printf("frontel-foxglove: Foxglove at ws://%s:%d, the built-in view at http://%s:%d/%s%s\n",
               params.server.host.c_str(), server.port(), params.server.host.c_str(), server.port(),

@@ -56,9 +56,9 @@ int Main(int argc, char** argv) {
   Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
   if (params.bridge.robot) {
     const auto robot_params = system.RobotParams<robot::RobotParams>();
-    robot = std::make_unique<robot::RobotModel>(robot::RobotModel::FromUrdfFile(
-        urdf.empty() ? system.ResolvePath(robot_params.urdf) : urdf, robot_params.base_link,
-        robot_params.flange_link));
+    robot = std::make_unique<robot::RobotModel>(
+        robot::RobotModel::FromUrdfFile(urdf.empty() ? system.ResolvePath(robot_params.urdf) : urdf,
+                                        robot_params.base_link, robot_params.flange_link));
     X_FC = robot_params.HandEye();
   }
 
@@ -75,7 +75,8 @@ int Main(int argc, char** argv) {
   for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
     ++events;
     // Log times are the logger's receive times; never let them step back in the file.
-    const uint64_t log_ns = std::max<uint64_t>(last_ns, static_cast<uint64_t>(std::max<int64_t>(e->timestamp, 0)) * 1000ull);
+    const uint64_t log_ns =
+        std::max<uint64_t>(last_ns, static_cast<uint64_t>(std::max<int64_t>(e->timestamp, 0)) * 1000ull);
     last_ns = log_ns;
     const auto* data = static_cast<const uint8_t*>(e->data);
     const size_t size = static_cast<size_t>(e->datalen);
@@ -103,15 +104,17 @@ int Main(int argc, char** argv) {
   }
   writer.Close();
   const auto& s = writer.stats();
-  std::printf("frontel-mcap: %lld events of %s -> %s: %llu messages in %u chunks, %.3f s to %.3f s, %llu bytes; "
-              "%lld map blocks (%lld block updates), %lld messages undecodable, %lld of no frontel type (another version's "
-              "fingerprint), %lld bad map replies\n",
-              static_cast<long long>(events), log_file.c_str(), out.c_str(),
-              static_cast<unsigned long long>(s.messages), s.chunks, s.start_ns * 1e-9, s.end_ns * 1e-9,
-              static_cast<unsigned long long>(s.bytes), static_cast<long long>(block_versions.size()),
-              static_cast<long long>(bridge.counters().blocks_sent),
-              static_cast<long long>(bridge.counters().undecodable),
-              static_cast<long long>(bridge.counters().unknown_type), static_cast<long long>(bad_replies));
+  std::printf(
+      "frontel-mcap: %lld events of %s -> %s: %llu messages in %u chunks, %.3f s to %.3f s, %llu bytes; "
+      "%lld map blocks (%lld block updates), %lld messages undecodable, %lld of no frontel type (another "
+      "version's "
+      "fingerprint), %lld bad map replies\n",
+      static_cast<long long>(events), log_file.c_str(), out.c_str(),
+      static_cast<unsigned long long>(s.messages), s.chunks, s.start_ns * 1e-9, s.end_ns * 1e-9,
+      static_cast<unsigned long long>(s.bytes), static_cast<long long>(block_versions.size()),
+      static_cast<long long>(bridge.counters().blocks_sent),
+      static_cast<long long>(bridge.counters().undecodable),
+      static_cast<long long>(bridge.counters().unknown_type), static_cast<long long>(bad_replies));
   return 0;
 }
 

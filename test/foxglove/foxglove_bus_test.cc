@@ -97,7 +97,8 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
   const std::string src = test::SourceDir(), bin = test::BinaryDir() + "/bin";
   const std::string node_modules = src + "/test/node/node_modules";
   ASSERT_TRUE(fs::exists(node_modules + "/@foxglove/ws-protocol"))
-      << node_modules << " lacks @foxglove/ws-protocol: run scripts/setup.sh (it installs the test's npm packages)";
+      << node_modules
+      << " lacks @foxglove/ws-protocol: run scripts/setup.sh (it installs the test's npm packages)";
   const fs::path dir = fs::path(test::BinaryDir()) / "test" / "foxglove" / "bus";
   fs::remove_all(dir);
   fs::create_directories(dir / "snapshots");
@@ -106,12 +107,15 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
     std::ofstream out(config);
     out << "robot:\n  urdf: " << src << "/config/robots/comau_smart_six.urdf\n"
         << "services:\n"
-        << "  frontel-map:\n    block_size_m: 0.25\n    snapshot_dir: " << (dir / "snapshots").string() << "\n"
-        << "  frontel-foxglove:\n    server: {port: " << kPort << "}\n";  // the page found above the executable
+        << "  frontel-map:\n    block_size_m: 0.25\n    snapshot_dir: " << (dir / "snapshots").string()
+        << "\n"
+        << "  frontel-foxglove:\n    server: {port: " << kPort
+        << "}\n";  // the page found above the executable
   }
   const SystemConfig system = SystemConfig::LoadFile(config);
   const ChannelNames& ch = system.channels;
-  const auto robot = robot::RobotModel::FromUrdfFile(src + "/config/robots/comau_smart_six.urdf", "base_link", "link_6");
+  const auto robot =
+      robot::RobotModel::FromUrdfFile(src + "/config/robots/comau_smart_six.urdf", "base_link", "link_6");
 
   Bus bus(system.EffectiveLcmUrl());
   std::set<int64_t> applied;
@@ -122,7 +126,8 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
   bus.Subscribe<heartbeat_t>(ch.heartbeat, [&](const heartbeat_t& h, const MessageInfo&) {
     if (h.process == "frontel-foxglove" && h.state == heartbeat_t::STATE_READY) bridge_ready = true;
   });
-  test::ChildProcess map_server({bin + "/frontel-map", "--config", config, "--snapshot-dir", (dir / "snapshots").string()});
+  test::ChildProcess map_server(
+      {bin + "/frontel-map", "--config", config, "--snapshot-dir", (dir / "snapshots").string()});
   test::ChildProcess bridge({bin + "/frontel-foxglove", "run", "--config", config});
 
   // The map: block (0,0,0) with 3 surfels and 2 frontels, block (4,0,0) with 1 surfel.
@@ -152,8 +157,10 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
   ASSERT_TRUE(bridge_ready) << "frontel-foxglove never reported READY";
 
   const std::string summary_file = (dir / "client.json").string();
-  const std::string need = "/map,/pois,/tsdf_volume,/views,/tf,/robot,/depth,/log,TASK_STATUS,HEARTBEAT,JOINT_STATE";
-  test::ChildProcess client({"env", "NODE_PATH=" + node_modules, "node", src + "/test/foxglove/ws_client_check.js",
+  const std::string need =
+      "/map,/pois,/tsdf_volume,/views,/tf,/robot,/depth,/log,TASK_STATUS,HEARTBEAT,JOINT_STATE";
+  test::ChildProcess client({"env", "NODE_PATH=" + node_modules, "node",
+                             src + "/test/foxglove/ws_client_check.js",
                              "ws://127.0.0.1:" + std::to_string(kPort), summary_file, need, "45"});
 
   // What a run publishes, again and again until the client has seen it all.
@@ -281,7 +288,8 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
   const json& views = s["entities"]["/views"];
   ASSERT_TRUE(views.contains("candidates") && views.contains("chosen")) << views.dump();
   EXPECT_EQ(views["candidates"]["lines"][0]["points"].size(), 4u * 16u);  // 4 views, 8 segments each
-  EXPECT_EQ(views["candidates"]["lines"][0]["colors"][0], (json{{"r", 1.0}, {"g", 0.0}, {"b", 0.0}, {"a", 1.0}}))
+  EXPECT_EQ(views["candidates"]["lines"][0]["colors"][0],
+            (json{{"r", 1.0}, {"g", 0.0}, {"b", 0.0}, {"a", 1.0}}))
       << "the best view (gain 0.04) first, red";
   EXPECT_EQ(views["chosen"]["lines"][0]["points"].size(), 16u);
   EXPECT_EQ(s["samples"]["/tf"]["transforms"].size(), robot.links().size() + 1);  // every link and the camera
@@ -330,8 +338,8 @@ TEST(FoxgloveBus, FoxgloveClientSeesTheRun) {
       frontel_px += r > 100 && r > g + 40 && g > b + 20;
     }
   }
-  std::printf("screenshot %s: %d background, %d surfel and %d frontel pixels of %d\n", shot.c_str(), background,
-              surfel_px, frontel_px, image_bgr.rows * image_bgr.cols);
+  std::printf("screenshot %s: %d background, %d surfel and %d frontel pixels of %d\n", shot.c_str(),
+              background, surfel_px, frontel_px, image_bgr.rows * image_bgr.cols);
   EXPECT_GT(surfel_px, kMinSurfelPixels) << "the map's surfels are not drawn in " << shot;
   EXPECT_GT(frontel_px, kMinFrontelPixels) << "the map's frontels are not drawn in " << shot;
 

@@ -14,10 +14,10 @@
 
 #include <atomic>
 #include <cmath>
-#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
@@ -57,7 +57,8 @@ TEST(WebSocket, ServerFrameHeaders) {
   const std::string medium = EncodeFrame(Opcode::kBinary, std::string(256, 'x'));
   EXPECT_EQ(medium.substr(0, 4), std::string("\x82\x7e\x01\x00", 4));  // 16-bit length
   const std::string large = EncodeFrame(Opcode::kBinary, std::string(65536, 'x'));
-  EXPECT_EQ(large.substr(0, 10), std::string("\x82\x7f\x00\x00\x00\x00\x00\x01\x00\x00", 10));  // 64-bit length
+  EXPECT_EQ(large.substr(0, 10),
+            std::string("\x82\x7f\x00\x00\x00\x00\x00\x01\x00\x00", 10));  // 64-bit length
 }
 
 TEST(WebSocket, DecoderUnmasksJoinsFragmentsAndPassesControlFrames) {
@@ -140,7 +141,9 @@ class TestClient {
     EXPECT_TRUE(connected);
   }
   ~TestClient() { ::close(fd_); }
-  void Send(const std::string& bytes) { ASSERT_EQ(::send(fd_, bytes.data(), bytes.size(), 0), ssize_t(bytes.size())); }
+  void Send(const std::string& bytes) {
+    ASSERT_EQ(::send(fd_, bytes.data(), bytes.size(), 0), ssize_t(bytes.size()));
+  }
   /// Reads until `enough` says the bytes suffice (or 5 s pass).
   bool ReadUntil(const std::function<bool(const std::string&)>& enough) {
     for (int i = 0; i < 500 && !enough(in_); ++i) {
@@ -187,9 +190,10 @@ class TestClient {
     return frames;
   }
   void Handshake() {
-    Send("GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-         "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
-         "Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n");
+    Send(
+        "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+        "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+        "Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n");
   }
 
  private:
@@ -233,7 +237,8 @@ TEST(FoxgloveServer, HandshakeServerInfoAdvertiseAndSubscribe) {
   const auto channel = server.AddChannel(info);
   TestClient client(server);
   client.Handshake();
-  ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+  ASSERT_TRUE(
+      client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
   EXPECT_EQ(client.in().rfind("HTTP/1.1 101 Switching Protocols", 0), 0u);
   EXPECT_NE(client.in().find("Sec-WebSocket-Accept: s3pPLMBiTxaQ9kYGzzhZRbK+xOo=\r\n"), std::string::npos);
   EXPECT_NE(client.in().find("Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n"), std::string::npos);
@@ -245,9 +250,10 @@ TEST(FoxgloveServer, HandshakeServerInfoAdvertiseAndSubscribe) {
   EXPECT_EQ(advertise["channels"][0]["topic"], "/a");
   EXPECT_EQ(advertise["channels"][0]["schemaEncoding"], "jsonschema");
 
-  client.Send(EncodeMaskedFrame(Opcode::kText, R"({"op":"subscribe","subscriptions":[{"id":9,"channelId":)" +
-                                                   std::to_string(channel) + "}]}",
-                                0x01020304));
+  client.Send(EncodeMaskedFrame(
+      Opcode::kText,
+      R"({"op":"subscribe","subscriptions":[{"id":9,"channelId":)" + std::to_string(channel) + "}]}",
+      0x01020304));
   for (int i = 0; i < 20; ++i) server.Poll(1);
   EXPECT_TRUE(server.HasSubscribers(channel));
   server.Publish(channel, 1234567890123ull, "{\"x\":1}");
@@ -268,7 +274,8 @@ TEST(FoxgloveServer, HandshakeServerInfoAdvertiseAndSubscribe) {
 
   // An unknown op gets a status warning, and the connection stays.
   client.Send(EncodeMaskedFrame(Opcode::kText, R"({"op":"getParameters","parameterNames":[]})", 7));
-  ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"status\"") != std::string::npos; }));
+  ASSERT_TRUE(
+      client.ReadUntil([](const std::string& in) { return in.find("\"status\"") != std::string::npos; }));
   EXPECT_EQ(server.num_clients(), 1u);
 }
 
@@ -281,9 +288,11 @@ TEST(FoxgloveServer, ASlowClientGetsTheLatestStateNotAQueue) {
   const auto channel = server.AddChannel(info);
   TestClient client(server);
   client.Handshake();
-  ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+  ASSERT_TRUE(
+      client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
   client.Frames();
-  client.Send(EncodeMaskedFrame(Opcode::kText, R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})", 5));
+  client.Send(
+      EncodeMaskedFrame(Opcode::kText, R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})", 5));
   for (int i = 0; i < 20; ++i) server.Poll(1);
   ASSERT_TRUE(server.HasSubscribers(channel));
   // 1000 versions of two keys while the server is not polled (the client
@@ -308,9 +317,11 @@ TEST(FoxgloveServer, ASlowClientGetsTheLatestStateNotAQueue) {
   // A client subscribing later is sent the retained latest of each key first.
   TestClient late(server);
   late.Handshake();
-  ASSERT_TRUE(late.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+  ASSERT_TRUE(
+      late.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
   late.Frames();
-  late.Send(EncodeMaskedFrame(Opcode::kText, R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":1}]})", 6));
+  late.Send(
+      EncodeMaskedFrame(Opcode::kText, R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":1}]})", 6));
   ASSERT_TRUE(late.ReadUntil([](const std::string& in) { return CountFrames(in) >= 2; }));
   frames = late.Frames();
   ASSERT_EQ(frames.size(), 2u);
@@ -326,26 +337,31 @@ TEST(FoxgloveServer, RefusesBadClientsAndServesFiles) {
   {
     TestClient client(server);
     client.Send("GET /?v=1 HTTP/1.1\r\nHost: x\r\n\r\n");
-    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("</html>") != std::string::npos; }));
+    ASSERT_TRUE(
+        client.ReadUntil([](const std::string& in) { return in.find("</html>") != std::string::npos; }));
     EXPECT_EQ(client.in().rfind("HTTP/1.1 200 OK", 0), 0u);
   }
   {
     TestClient client(server);
     client.Send("GET /nothing HTTP/1.1\r\n\r\n");
-    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\r\n\r\n") != std::string::npos; }));
+    ASSERT_TRUE(
+        client.ReadUntil([](const std::string& in) { return in.find("\r\n\r\n") != std::string::npos; }));
     EXPECT_EQ(client.in().rfind("HTTP/1.1 404", 0), 0u);
   }
   {
     TestClient client(server);  // another subprotocol
-    client.Send("GET / HTTP/1.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: a2V5\r\n"
-                "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: chat\r\n\r\n");
-    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\r\n\r\n") != std::string::npos; }));
+    client.Send(
+        "GET / HTTP/1.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: a2V5\r\n"
+        "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: chat\r\n\r\n");
+    ASSERT_TRUE(
+        client.ReadUntil([](const std::string& in) { return in.find("\r\n\r\n") != std::string::npos; }));
     EXPECT_EQ(client.in().rfind("HTTP/1.1 400", 0), 0u);
   }
   {
     TestClient client(server);  // an unmasked frame: closed with 1002
     client.Handshake();
-    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+    ASSERT_TRUE(client.ReadUntil(
+        [](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
     client.Frames();
     client.Send(EncodeFrame(Opcode::kText, "{}"));
     ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.size() >= 4; }));
@@ -366,7 +382,8 @@ TEST(Forwarder, ReachesTheServerThroughItsUnixSocket) {
   ServerParams params = LoopbackParams();
   params.unix_socket = socket_path;
   FoxgloveServer server(params, "behind-a-socket");
-  EXPECT_EQ(fs::status(socket_path).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(fs::status(socket_path).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write);
   int port = 0;
   {
     // A free loopback port for the forwarder.
@@ -382,11 +399,13 @@ TEST(Forwarder, ReachesTheServerThroughItsUnixSocket) {
   }
   std::atomic<bool> stop{false};
   long forwarded = 0;
-  std::thread forwarder([&] { forwarded = ForwardTcpToUnix("127.0.0.1", port, socket_path, [&] { return stop.load(); }); });
+  std::thread forwarder(
+      [&] { forwarded = ForwardTcpToUnix("127.0.0.1", port, socket_path, [&] { return stop.load(); }); });
   {
     TestClient client(server, port);
     client.Handshake();
-    ASSERT_TRUE(client.ReadUntil([](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
+    ASSERT_TRUE(client.ReadUntil(
+        [](const std::string& in) { return in.find("\"advertise\"") != std::string::npos; }));
     EXPECT_EQ(client.in().rfind("HTTP/1.1 101 Switching Protocols", 0), 0u);
     const auto frames = client.Frames();
     ASSERT_GE(frames.size(), 1u);
@@ -409,7 +428,8 @@ uint64_t Le(const std::string& s, size_t pos, int bytes) {
 }
 
 TEST(Mcap, FileStructureReadsBack) {
-  const std::string path = (fs::temp_directory_path() / ("foxglove_test_" + std::to_string(::getpid()) + ".mcap")).string();
+  const std::string path =
+      (fs::temp_directory_path() / ("foxglove_test_" + std::to_string(::getpid()) + ".mcap")).string();
   {
     McapWriter writer(path, 200);  // small chunks: several of them
     const uint16_t schema = writer.AddSchema("foxglove.Log", "jsonschema", FoxgloveSchema("foxglove.Log"));
@@ -517,7 +537,7 @@ TEST(LcmJson, EveryFieldOfAMessageByItsFingerprint) {
   bytes.resize(static_cast<size_t>(image.getEncodedSize()));
   image.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
   ASSERT_TRUE(FindLcmType(bytes.data(), bytes.size())->to_json(bytes.data(), bytes.size(), &j, &why)) << why;
-  EXPECT_EQ(j["data"], "Zm9v");     // a byte array as base64
+  EXPECT_EQ(j["data"], "Zm9v");              // a byte array as base64
   EXPECT_TRUE(j["depth_unit_m"].is_null());  // JSON has no NaN
   EXPECT_EQ(j["intrinsics"]["width"], 0);    // nested types as objects
 
@@ -526,7 +546,8 @@ TEST(LcmJson, EveryFieldOfAMessageByItsFingerprint) {
   const size_t data_size_at = bytes.size() - 3 - 4;
   hostile[data_size_at] = 0x7f;
   hostile[data_size_at + 1] = hostile[data_size_at + 2] = hostile[data_size_at + 3] = 0xff;
-  EXPECT_FALSE(FindLcmType(hostile.data(), hostile.size())->to_json(hostile.data(), hostile.size(), &j, &why));
+  EXPECT_FALSE(
+      FindLcmType(hostile.data(), hostile.size())->to_json(hostile.data(), hostile.size(), &j, &why));
   EXPECT_NE(why.find("data"), std::string::npos) << why;
   // LCM's boolean (an int8_t in C++) as JSON true/false, as its schema says.
   frontel::depth_frame_t frame{};
@@ -536,7 +557,8 @@ TEST(LcmJson, EveryFieldOfAMessageByItsFingerprint) {
   ASSERT_TRUE(FindLcmType(bytes.data(), bytes.size())->to_json(bytes.data(), bytes.size(), &j, &why)) << why;
   EXPECT_TRUE(j["arm_at_rest"].is_boolean());
   EXPECT_EQ(j["arm_at_rest"], true);
-  EXPECT_EQ(json::parse(FindLcmType(bytes.data(), bytes.size())->schema)["properties"]["arm_at_rest"]["type"], "boolean");
+  EXPECT_EQ(json::parse(FindLcmType(bytes.data(), bytes.size())->schema)["properties"]["arm_at_rest"]["type"],
+            "boolean");
   const uint8_t unknown[8] = {1, 2, 3, 4, 5, 6, 7, 8};
   EXPECT_EQ(FindLcmType(unknown, 8), nullptr);
   EXPECT_EQ(FindLcmType(unknown, 4), nullptr);

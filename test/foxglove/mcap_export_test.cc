@@ -87,7 +87,8 @@ TEST(McapExport, McapCoreReadsTheRecordedRun) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string log_file = (dir / "run.lcmlog").string(), mcap = (dir / "run.mcap").string();
-  const auto robot = robot::RobotModel::FromUrdfFile(src + "/config/robots/comau_smart_six.urdf", "base_link", "link_6");
+  const auto robot =
+      robot::RobotModel::FromUrdfFile(src + "/config/robots/comau_smart_six.urdf", "base_link", "link_6");
   {
     LogWriter log(log_file);
     const int64_t t0 = kStartUtime;
@@ -174,8 +175,8 @@ TEST(McapExport, McapCoreReadsTheRecordedRun) {
                                src + "/config/system.yaml"});
   ASSERT_EQ(exporter.Wait(60), 0);
   const std::string summary_file = (dir / "mcap.json").string();
-  test::ChildProcess reader({"env", "NODE_PATH=" + node_modules, "node", src + "/test/foxglove/mcap_check.js", mcap,
-                             summary_file});
+  test::ChildProcess reader(
+      {"env", "NODE_PATH=" + node_modules, "node", src + "/test/foxglove/mcap_check.js", mcap, summary_file});
   const int rc = reader.Wait(60);
   std::ifstream in(summary_file);
   ASSERT_TRUE(in) << "no summary at " << summary_file;

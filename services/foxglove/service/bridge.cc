@@ -101,7 +101,8 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
   std::string why;
   auto bad = [&](const char* what) {
     ++counters_.undecodable;
-    counters_.last_error = channel + ": " + std::to_string(size) + " bytes do not decode as " + what + ": " + why;
+    counters_.last_error =
+        channel + ": " + std::to_string(size) + " bytes do not decode as " + what + ": " + why;
   };
 
   if (std::regex_match(channel, generic_)) {
@@ -118,8 +119,9 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
           bad(type->name.c_str());
           return;
         }
-        const uint64_t time_ns =
-            j.is_object() && j.contains("utime") && j["utime"].is_number_integer() ? UtimeToNs(j["utime"]) : log_ns;
+        const uint64_t time_ns = j.is_object() && j.contains("utime") && j["utime"].is_number_integer()
+                                     ? UtimeToNs(j["utime"])
+                                     : log_ns;
         sink_.Publish(topic, log_ns, time_ns, j.dump(), "latest");
       }
     }
@@ -129,20 +131,23 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
     task_status_t m;
     if (!DecodeAs(data, size, m, &why)) return bad("task_status_t");
     std::vector<PoiView> pois;
-    for (const poi_t& p : m.pois) pois.push_back({p.name, {p.center_W[0], p.center_W[1], p.center_W[2]}, p.radius_m});
+    for (const poi_t& p : m.pois)
+      pois.push_back({p.name, {p.center_W[0], p.center_W[1], p.center_W[2]}, p.radius_m});
     if (!pois.empty()) PublishPois(log_ns, UtimeToNs(m.utime), pois);
     PublishChosen(log_ns, m);
   } else if (Is<poi_init_t>(data, size)) {
     poi_init_t m;
     if (!DecodeAs(data, size, m, &why)) return bad("poi_init_t");
     std::vector<PoiView> pois;
-    for (const poi_t& p : m.pois) pois.push_back({p.name, {p.center_W[0], p.center_W[1], p.center_W[2]}, p.radius_m});
+    for (const poi_t& p : m.pois)
+      pois.push_back({p.name, {p.center_W[0], p.center_W[1], p.center_W[2]}, p.radius_m});
     PublishPois(log_ns, UtimeToNs(m.utime), pois);
   } else if (Is<tsdf_status_t>(data, size)) {
     tsdf_status_t m;
     if (!DecodeAs(data, size, m, &why)) return bad("tsdf_status_t");
     const Eigen::Vector3d c(m.center_W[0], m.center_W[1], m.center_W[2]);
-    const json update = SceneUpdateJson({VolumeEntity(UtimeToNs(m.utime), c, m.resolution * m.voxel_m, palette_)});
+    const json update =
+        SceneUpdateJson({VolumeEntity(UtimeToNs(m.utime), c, m.resolution * m.voxel_m, palette_)});
     sink_.Publish(Topic("/tsdf_volume", kSceneUpdate), log_ns, UtimeToNs(m.utime), update.dump(), "volume");
   } else if (Is<score_request_t>(data, size)) {
     score_request_t m;
@@ -156,7 +161,8 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
     if (!DecodeAs(data, size, m, &why)) return bad("score_result_t");
     if (request_ && m.request_id == request_->request_id && m.status == score_result_t::STATUS_OK) {
       for (int i = 0; i < m.num_views; ++i) {
-        if (m.view_indices[i] >= 0 && m.view_indices[i] < request_->num_views) gains_[m.view_indices[i]] = m.gains[i];
+        if (m.view_indices[i] >= 0 && m.view_indices[i] < request_->num_views)
+          gains_[m.view_indices[i]] = m.gains[i];
       }
       PublishViews(log_ns, m.request_id);
     }
@@ -181,7 +187,8 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
     last_tf_ns_ = log_ns;
     std::vector<Transform> transforms;
     const auto poses = robot_->LinkPoses(q);
-    for (size_t i = 0; i < poses.size(); ++i) transforms.push_back({kWorldFrame, robot_->links()[i].link, poses[i]});
+    for (size_t i = 0; i < poses.size(); ++i)
+      transforms.push_back({kWorldFrame, robot_->links()[i].link, poses[i]});
     transforms.push_back({kWorldFrame, "camera", robot_->Flange(q) * X_FC_});
     sink_.Publish(topic, log_ns, t, FrameTransformsJson(t, transforms).dump(), "latest");
   } else if (Is<joint_trajectory_t>(data, size) && robot_) {
@@ -213,13 +220,15 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
     if (!m.last_error.empty() && m.last_error != shown) {
       const LogLevel level = m.state == heartbeat_t::STATE_DEGRADED ? LogLevel::kError : LogLevel::kWarning;
       const uint64_t t = UtimeToNs(m.utime);
-      sink_.Publish(Topic("/log", "foxglove.Log"), log_ns, t, LogJson(t, level, m.last_error, m.instance).dump(),
+      sink_.Publish(Topic("/log", "foxglove.Log"), log_ns, t,
+                    LogJson(t, level, m.last_error, m.instance).dump(),
                     m.instance);  // retained: a viewer joining later sees each process's latest error
     }
     shown = m.last_error;
   } else if (Is<depth_frame_t>(data, size) || Is<depth_image_t>(data, size)) {
     const int topic = Topic("/depth", "foxglove.RawImage");
-    if (last_depth_ns_ && log_ns < last_depth_ns_ + static_cast<uint64_t>(1e9 / params_.depth_rate_hz)) return;
+    if (last_depth_ns_ && log_ns < last_depth_ns_ + static_cast<uint64_t>(1e9 / params_.depth_rate_hz))
+      return;
     if (!sink_.Wanted(topic)) return;
     depth_image_t image;
     if (Is<depth_frame_t>(data, size)) {
@@ -233,9 +242,10 @@ void Bridge::Dispatch(const std::string& channel, const uint8_t* data, size_t si
     last_depth_ns_ = log_ns;
     const cv::Mat continuous = depth.isContinuous() ? depth : depth.clone();
     const uint64_t t = UtimeToNs(image.sensor_utime > 0 ? image.sensor_utime : image.utime);
-    sink_.Publish(topic, log_ns, t,
-                  RawImage16Json(t, "camera", continuous.cols, continuous.rows, continuous.ptr<uint16_t>()).dump(),
-                  "latest");
+    sink_.Publish(
+        topic, log_ns, t,
+        RawImage16Json(t, "camera", continuous.cols, continuous.rows, continuous.ptr<uint16_t>()).dump(),
+        "latest");
   }
 }
 
@@ -280,7 +290,8 @@ void Bridge::PublishViews(uint64_t log_ns, int64_t request_id) {
   }
   const auto& k = request_->intrinsics;
   const uint64_t t = UtimeToNs(request_->utime);
-  json entity = ViewsEntity(t, "candidates", views, k.fx, k.fy, k.width, k.height, params_.frustum_depth_m, 1.0);
+  json entity =
+      ViewsEntity(t, "candidates", views, k.fx, k.fy, k.width, k.height, params_.frustum_depth_m, 1.0);
   entity["metadata"].push_back({{"key", "request_id"}, {"value", std::to_string(request_id)}});
   entity["metadata"].push_back({{"key", "answered"}, {"value", std::to_string(gains_.size())}});
   sink_.Publish(Topic("/views", kSceneUpdate), log_ns, t, SceneUpdateJson({entity}).dump(), "candidates");
@@ -294,8 +305,8 @@ void Bridge::PublishChosen(uint64_t log_ns, const task_status_t& m) {
     const auto& k = m.target_intrinsics;
     if (!(k.fx > 0 && k.fy > 0 && k.width > 0 && k.height > 0)) return;
     std::vector<Frustum> one{{PoseOf(m.target_X_WC), m.target_gain}};
-    json entity = ViewsEntity(t, "chosen", one, k.fx, k.fy, k.width, k.height, 3 * params_.frustum_depth_m, 4.0,
-                              &palette_.chosen);
+    json entity = ViewsEntity(t, "chosen", one, k.fx, k.fy, k.width, k.height, 3 * params_.frustum_depth_m,
+                              4.0, &palette_.chosen);
     entity["metadata"] = json::array({{{"key", "view"}, {"value", std::to_string(m.target_view)}},
                                       {{"key", "poi"}, {"value", m.target_poi}},
                                       {{"key", "gain"}, {"value", std::to_string(m.target_gain)}}});
@@ -320,15 +331,17 @@ void Bridge::PublishRobotGeometry(uint64_t log_ns, uint64_t time_ns) {
       const json pose = PoseJson(s.X_LS), color = ColorJson(palette_.link);
       switch (s.type) {
         case robot::CollisionShape::Type::kBox:
-          e["cubes"].push_back(
-              {{"pose", pose}, {"size", {{"x", s.size.x()}, {"y", s.size.y()}, {"z", s.size.z()}}}, {"color", color}});
+          e["cubes"].push_back({{"pose", pose},
+                                {"size", {{"x", s.size.x()}, {"y", s.size.y()}, {"z", s.size.z()}}},
+                                {"color", color}});
           break;
         case robot::CollisionShape::Type::kCylinder:
-          e["cylinders"].push_back({{"pose", pose},
-                                    {"size", {{"x", 2 * s.size.x()}, {"y", 2 * s.size.x()}, {"z", s.size.y()}}},
-                                    {"bottom_scale", 1.0},
-                                    {"top_scale", 1.0},
-                                    {"color", color}});
+          e["cylinders"].push_back(
+              {{"pose", pose},
+               {"size", {{"x", 2 * s.size.x()}, {"y", 2 * s.size.x()}, {"z", s.size.y()}}},
+               {"bottom_scale", 1.0},
+               {"top_scale", 1.0},
+               {"color", color}});
           break;
         case robot::CollisionShape::Type::kSphere:
           e["spheres"].push_back(

@@ -41,13 +41,14 @@
 namespace frontel::foxglove {
 
 struct BridgeParams {
-  double transforms_rate_hz = 20;  ///< /tf at most this often
-  double depth_rate_hz = 2;        ///< /depth at most this often
-  int max_views_drawn = 300;       ///< /views: the best this-many candidates
-  double frustum_depth_m = 0.05;   ///< /views: frustum length
+  double transforms_rate_hz = 20;       ///< /tf at most this often
+  double depth_rate_hz = 2;             ///< /depth at most this often
+  int max_views_drawn = 300;            ///< /views: the best this-many candidates
+  double frustum_depth_m = 0.05;        ///< /views: frustum length
   std::string generic_channels = ".*";  ///< LCM channels (regex) also shown as JSON of all their fields
-  int generic_max_message_bytes = 4 * 1024 * 1024;  ///< larger messages are not shown as generic JSON (counted)
-  bool robot = true;  ///< /tf and /robot from the URDF of the `robot` config section
+  int generic_max_message_bytes =
+      4 * 1024 * 1024;  ///< larger messages are not shown as generic JSON (counted)
+  bool robot = true;    ///< /tf and /robot from the URDF of the `robot` config section
 
   template <class V>
   void Visit(V& v) {
@@ -56,9 +57,10 @@ struct BridgeParams {
     v("depth_rate_hz", depth_rate_hz, "/depth images at most this often, Hz", config::Positive<double>());
     v("max_views_drawn", max_views_drawn, "/views: draw the best this-many candidate views",
       config::InRange<int>(0, 100000));
-    v("frustum_depth_m", frustum_depth_m, "/views: length of a drawn view frustum, m", config::Positive<double>());
-    v("generic_channels", generic_channels, "LCM channels (an ECMAScript regex) also shown as JSON of every field",
-      config::NonEmpty());
+    v("frustum_depth_m", frustum_depth_m, "/views: length of a drawn view frustum, m",
+      config::Positive<double>());
+    v("generic_channels", generic_channels,
+      "LCM channels (an ECMAScript regex) also shown as JSON of every field", config::NonEmpty());
     v("generic_max_message_bytes", generic_max_message_bytes,
       "messages larger than this are not shown as generic JSON, bytes", config::Positive<int>());
     v("robot", robot, "show the arm (/tf, /robot) from the URDF of the robot section");
@@ -66,12 +68,12 @@ struct BridgeParams {
 };
 
 struct BridgeCounters {
-  int64_t messages = 0;        ///< LCM messages seen
-  int64_t undecodable = 0;     ///< of a known type but failing its check or decode
-  int64_t unknown_type = 0;    ///< no frontel type has the fingerprint
-  int64_t generic_skipped = 0; ///< over generic_max_message_bytes
-  int64_t blocks_sent = 0;     ///< map block entities (and deletions) published
-  int64_t handler_errors = 0;  ///< exceptions while presenting a message
+  int64_t messages = 0;         ///< LCM messages seen
+  int64_t undecodable = 0;      ///< of a known type but failing its check or decode
+  int64_t unknown_type = 0;     ///< no frontel type has the fingerprint
+  int64_t generic_skipped = 0;  ///< over generic_max_message_bytes
+  int64_t blocks_sent = 0;      ///< map block entities (and deletions) published
+  int64_t handler_errors = 0;   ///< exceptions while presenting a message
   std::string last_error;
 };
 
@@ -115,9 +117,9 @@ class Bridge {
   std::string pois_shown_;                          // the POIs last published (JSON), to send changes only
   uint64_t last_tf_ns_ = 0, last_depth_ns_ = 0;
   bool robot_geometry_sent_ = false;
-  std::optional<score_request_t> request_;                // the last scoring's views
-  std::map<int32_t, float> gains_;                        // its gains so far, by view index
-  std::string chosen_shown_ = "none";  // nothing to delete before a first chosen view
+  std::optional<score_request_t> request_;  // the last scoring's views
+  std::map<int32_t, float> gains_;          // its gains so far, by view index
+  std::string chosen_shown_ = "none";       // nothing to delete before a first chosen view
 };
 
 /// µs -> ns (0 and negative: 0).

@@ -45,7 +45,8 @@ json ToJson(const T& v) {
       return v.value != 0;
     } else {
       json a = json::array();
-      for (const auto& x : v.value) a.push_back(ToJson(wire::Boolean<std::remove_cv_t<std::remove_reference_t<decltype(x)>>>{x}));
+      for (const auto& x : v.value)
+        a.push_back(ToJson(wire::Boolean<std::remove_cv_t<std::remove_reference_t<decltype(x)>>>{x}));
       return a;
     }
   } else if constexpr (std::is_same_v<T, bool>) {
@@ -110,7 +111,8 @@ const Registry& Types() {
   static const Registry registry = [] {
     Registry r;
     AddAll<wire::frontel_types>(r, std::make_index_sequence<std::tuple_size_v<wire::frontel_types>>());
-    AddAll<wire::procman_lcm_types>(r, std::make_index_sequence<std::tuple_size_v<wire::procman_lcm_types>>());
+    AddAll<wire::procman_lcm_types>(r,
+                                    std::make_index_sequence<std::tuple_size_v<wire::procman_lcm_types>>());
     return r;
   }();
   return registry;

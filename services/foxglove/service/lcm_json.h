@@ -25,5 +25,4 @@ const LcmJsonType* FindLcmType(const uint8_t* data, size_t size);
 /// Every type known, for tests.
 size_t NumLcmTypes();
 
-
 }  // namespace frontel::foxglove

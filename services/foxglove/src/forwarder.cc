@@ -22,7 +22,8 @@ struct Pair {
   bool closed = false;
 };
 
-constexpr size_t kMaxPendingBytes = 8 * 1024 * 1024;  // per direction: stop reading a side the other cannot take
+constexpr size_t kMaxPendingBytes =
+    8 * 1024 * 1024;  // per direction: stop reading a side the other cannot take
 
 bool Pump(int from, int to, std::string& pending) {
   if (pending.size() > kMaxPendingBytes) return true;
@@ -56,12 +57,14 @@ long ForwardTcpToUnix(const std::string& host, int port, const std::string& unix
   }
   sockaddr_un un{};
   un.sun_family = AF_UNIX;
-  if (unix_socket.size() >= sizeof un.sun_path) throw std::runtime_error("forward: unix socket path too long");
+  if (unix_socket.size() >= sizeof un.sun_path)
+    throw std::runtime_error("forward: unix socket path too long");
   std::memcpy(un.sun_path, unix_socket.c_str(), unix_socket.size() + 1);
   const int listen_fd = ::socket(AF_INET, SOCK_STREAM, 0);
   const int one = 1;
   ::setsockopt(listen_fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (::bind(listen_fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listen_fd, 16) != 0) {
+  if (::bind(listen_fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(listen_fd, 16) != 0) {
     const std::string why = std::strerror(errno);
     ::close(listen_fd);
     throw std::runtime_error("forward: cannot listen on " + host + ":" + std::to_string(port) + ": " + why);

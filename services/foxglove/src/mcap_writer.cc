@@ -41,7 +41,8 @@ std::string Record(uint8_t op, const std::string& content) {
   U64(r, content.size());
   return r + content;
 }
-std::string SchemaRecord(uint16_t id, const std::string& name, const std::string& encoding, const std::string& data) {
+std::string SchemaRecord(uint16_t id, const std::string& name, const std::string& encoding,
+                         const std::string& data) {
   std::string c;
   U16(c, id);
   Str(c, name);
@@ -49,7 +50,8 @@ std::string SchemaRecord(uint16_t id, const std::string& name, const std::string
   Str(c, data);  // uint32 length-prefixed bytes
   return Record(kSchema, c);
 }
-std::string ChannelRecord(uint16_t id, uint16_t schema_id, const std::string& topic, const std::string& encoding) {
+std::string ChannelRecord(uint16_t id, uint16_t schema_id, const std::string& topic,
+                          const std::string& encoding) {
   std::string c;
   U16(c, id);
   U16(c, schema_id);
@@ -82,7 +84,8 @@ uint32_t Crc32(const void* data, size_t size, uint32_t crc) {
   return c ^ 0xFFFFFFFFu;
 }
 
-McapWriter::McapWriter(const std::string& path, uint64_t chunk_bytes) : path_(path), chunk_bytes_(chunk_bytes) {
+McapWriter::McapWriter(const std::string& path, uint64_t chunk_bytes)
+    : path_(path), chunk_bytes_(chunk_bytes) {
   file_.open(path, std::ios::binary | std::ios::trunc);
   if (!file_) throw std::runtime_error("mcap: cannot write " + path);
   Out(std::string(kMagic, 8));
@@ -107,16 +110,19 @@ void McapWriter::Out(const std::string& bytes) {
   offset_ += bytes.size();
 }
 
-uint16_t McapWriter::AddSchema(const std::string& name, const std::string& encoding, const std::string& data) {
+uint16_t McapWriter::AddSchema(const std::string& name, const std::string& encoding,
+                               const std::string& data) {
   if (schemas_.size() >= 65535) throw std::invalid_argument("mcap: more than 65535 schemas");
   schemas_.push_back({name, encoding, data});
   schema_written_.push_back(false);
   return static_cast<uint16_t>(schemas_.size());
 }
 
-uint16_t McapWriter::AddChannel(uint16_t schema_id, const std::string& topic, const std::string& message_encoding) {
+uint16_t McapWriter::AddChannel(uint16_t schema_id, const std::string& topic,
+                                const std::string& message_encoding) {
   if (schema_id == 0 || schema_id > schemas_.size()) {
-    throw std::invalid_argument("mcap: channel '" + topic + "' names unknown schema " + std::to_string(schema_id));
+    throw std::invalid_argument("mcap: channel '" + topic + "' names unknown schema " +
+                                std::to_string(schema_id));
   }
   if (channels_.size() >= 65535) throw std::invalid_argument("mcap: more than 65535 channels");
   channels_.push_back({schema_id, topic, message_encoding});
@@ -130,8 +136,8 @@ void McapWriter::Write(uint16_t channel_id, uint64_t log_time_ns, const std::str
     throw std::invalid_argument("mcap: message on unknown channel " + std::to_string(channel_id));
   }
   if (stats_.messages > 0 && log_time_ns < last_time_ns_) {
-    throw std::invalid_argument("mcap: log time " + std::to_string(log_time_ns) + " ns before the previous message's " +
-                                std::to_string(last_time_ns_));
+    throw std::invalid_argument("mcap: log time " + std::to_string(log_time_ns) +
+                                " ns before the previous message's " + std::to_string(last_time_ns_));
   }
   last_time_ns_ = log_time_ns;
   // Schema and Channel go into the chunk before their first message, so a
@@ -174,7 +180,12 @@ void McapWriter::FlushChunk() {
   Str(c, "");  // no compression
   U64(c, chunk_.size());
   c += chunk_;
-  ChunkIndex index{chunk_has_messages_ ? chunk_start_ns_ : 0, chunk_has_messages_ ? chunk_end_ns_ : 0, offset_, 0, {}, 0,
+  ChunkIndex index{chunk_has_messages_ ? chunk_start_ns_ : 0,
+                   chunk_has_messages_ ? chunk_end_ns_ : 0,
+                   offset_,
+                   0,
+                   {},
+                   0,
                    chunk_.size()};
   const std::string record = Record(kChunk, c);
   index.length = record.size();
@@ -223,10 +234,12 @@ void McapWriter::Close() {
   };
   std::string schemas, channels, chunk_indexes, statistics;
   for (size_t i = 0; i < schemas_.size(); ++i) {
-    schemas += SchemaRecord(static_cast<uint16_t>(i + 1), schemas_[i].name, schemas_[i].encoding, schemas_[i].data);
+    schemas +=
+        SchemaRecord(static_cast<uint16_t>(i + 1), schemas_[i].name, schemas_[i].encoding, schemas_[i].data);
   }
   for (size_t i = 0; i < channels_.size(); ++i) {
-    channels += ChannelRecord(static_cast<uint16_t>(i), channels_[i].schema_id, channels_[i].topic, channels_[i].encoding);
+    channels += ChannelRecord(static_cast<uint16_t>(i), channels_[i].schema_id, channels_[i].topic,
+                              channels_[i].encoding);
   }
   for (const ChunkIndex& ci : chunk_indexes_) {
     std::string c;

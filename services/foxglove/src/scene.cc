@@ -13,7 +13,9 @@ namespace {
 
 // Coordinates rounded to 0.1 mm keep the JSON short (a map is large).
 double Round(double v) { return std::round(v * 1e4) / 1e4; }
-json Point(const Eigen::Vector3d& p) { return {{"x", Round(p.x())}, {"y", Round(p.y())}, {"z", Round(p.z())}}; }
+json Point(const Eigen::Vector3d& p) {
+  return {{"x", Round(p.x())}, {"y", Round(p.y())}, {"z", Round(p.z())}};
+}
 json Point(const Eigen::Vector3f& p) { return Point(Eigen::Vector3d(p.cast<double>())); }
 json IdentityPose() { return PoseJson(Eigen::Isometry3d::Identity()); }
 
@@ -107,7 +109,8 @@ json PoiEntity(uint64_t time_ns, const std::vector<PoiView>& pois, const Palette
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = p.center_W;
     const double d = 2 * p.radius_m;
-    e["spheres"].push_back({{"pose", PoseJson(X)}, {"size", {{"x", d}, {"y", d}, {"z", d}}}, {"color", ColorJson(palette.poi)}});
+    e["spheres"].push_back(
+        {{"pose", PoseJson(X)}, {"size", {{"x", d}, {"y", d}, {"z", d}}}, {"color", ColorJson(palette.poi)}});
     X.translation().z() += p.radius_m + 0.03;
     e["texts"].push_back({{"pose", PoseJson(X)},
                           {"billboard", true},
@@ -152,8 +155,9 @@ Rgba GainColor(double g, double lo, double hi) {
   return {2 * t - 1.0, 2.0 - 2 * t, 0.0, 1.0};
 }
 
-json ViewsEntity(uint64_t time_ns, const std::string& id, const std::vector<Frustum>& views, double fx, double fy,
-                 int width, int height, double depth_m, double thickness_px, const Rgba* fixed_color) {
+json ViewsEntity(uint64_t time_ns, const std::string& id, const std::vector<Frustum>& views, double fx,
+                 double fy, int width, int height, double depth_m, double thickness_px,
+                 const Rgba* fixed_color) {
   json e = EmptyEntity(time_ns, kWorldFrame, id);
   double lo = 0, hi = 0;
   for (size_t i = 0; i < views.size(); ++i) {
@@ -161,7 +165,8 @@ json ViewsEntity(uint64_t time_ns, const std::string& id, const std::vector<Frus
     hi = i ? std::max(hi, views[i].gain) : views[i].gain;
   }
   const double x = depth_m * (width / 2.0) / fx, y = depth_m * (height / 2.0) / fy;
-  const Eigen::Vector3d corners_C[4] = {{-x, -y, depth_m}, {x, -y, depth_m}, {x, y, depth_m}, {-x, y, depth_m}};
+  const Eigen::Vector3d corners_C[4] = {
+      {-x, -y, depth_m}, {x, -y, depth_m}, {x, y, depth_m}, {-x, y, depth_m}};
   json points = json::array(), colors = json::array();
   for (const Frustum& f : views) {
     const json color = ColorJson(fixed_color ? *fixed_color : GainColor(f.gain, lo, hi));
@@ -220,19 +225,29 @@ json FrameTransformsJson(uint64_t time_ns, const std::vector<Transform>& transfo
   return {{"transforms", std::move(list)}};
 }
 
-json RawImage16Json(uint64_t time_ns, const std::string& frame_id, int width, int height, const uint16_t* pixels) {
+json RawImage16Json(uint64_t time_ns, const std::string& frame_id, int width, int height,
+                    const uint16_t* pixels) {
   std::string bytes(static_cast<size_t>(width) * height * 2, '\0');
   for (size_t i = 0; i < static_cast<size_t>(width) * height; ++i) {
     bytes[2 * i] = static_cast<char>(pixels[i] & 0xFF);
     bytes[2 * i + 1] = static_cast<char>(pixels[i] >> 8);
   }
-  return {{"timestamp", TimeJson(time_ns)}, {"frame_id", frame_id}, {"width", width}, {"height", height},
-          {"encoding", "16UC1"}, {"step", 2 * width}, {"data", Base64Encode(bytes)}};
+  return {{"timestamp", TimeJson(time_ns)},
+          {"frame_id", frame_id},
+          {"width", width},
+          {"height", height},
+          {"encoding", "16UC1"},
+          {"step", 2 * width},
+          {"data", Base64Encode(bytes)}};
 }
 
 json LogJson(uint64_t time_ns, LogLevel level, const std::string& message, const std::string& name) {
-  return {{"timestamp", TimeJson(time_ns)}, {"level", static_cast<int>(level)}, {"message", message},
-          {"name", name},                   {"file", ""},                       {"line", 0}};
+  return {{"timestamp", TimeJson(time_ns)},
+          {"level", static_cast<int>(level)},
+          {"message", message},
+          {"name", name},
+          {"file", ""},
+          {"line", 0}};
 }
 
 }  // namespace frontel::foxglove

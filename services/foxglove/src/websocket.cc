@@ -147,7 +147,8 @@ std::vector<FrameDecoder::Message> FrameDecoder::Feed(const uint8_t* data, size_
     const uint8_t b0 = static_cast<uint8_t>(buffer_[pos]);
     const uint8_t b1 = static_cast<uint8_t>(buffer_[pos + 1]);
     const bool fin = b0 & 0x80;
-    if (b0 & 0x70) throw std::invalid_argument("WebSocket frame with reserved bits set (no extension agreed)");
+    if (b0 & 0x70)
+      throw std::invalid_argument("WebSocket frame with reserved bits set (no extension agreed)");
     const uint8_t op = b0 & 0x0F;
     if (!(op <= 2 || (op >= 8 && op <= 10))) {
       throw std::invalid_argument("WebSocket frame with reserved opcode " + std::to_string(op));
@@ -157,7 +158,8 @@ std::vector<FrameDecoder::Message> FrameDecoder::Feed(const uint8_t* data, size_
     size_t header = 2;
     if (length == 126) {
       if (avail < 4) break;
-      length = (uint64_t{static_cast<uint8_t>(buffer_[pos + 2])} << 8) | static_cast<uint8_t>(buffer_[pos + 3]);
+      length =
+          (uint64_t{static_cast<uint8_t>(buffer_[pos + 2])} << 8) | static_cast<uint8_t>(buffer_[pos + 3]);
       header = 4;
     } else if (length == 127) {
       if (avail < 10) break;
@@ -171,8 +173,8 @@ std::vector<FrameDecoder::Message> FrameDecoder::Feed(const uint8_t* data, size_
     }
     const size_t pending = control ? 0 : fragments_.size();
     if (length > max_message_bytes_ || pending + length > max_message_bytes_) {
-      throw std::length_error("WebSocket message of " + std::to_string(pending + length) + " bytes over the limit of " +
-                              std::to_string(max_message_bytes_));
+      throw std::length_error("WebSocket message of " + std::to_string(pending + length) +
+                              " bytes over the limit of " + std::to_string(max_message_bytes_));
     }
     if (avail < header + 4 + length) break;
     const uint8_t* key = reinterpret_cast<const uint8_t*>(buffer_.data() + pos + header);
@@ -184,7 +186,8 @@ std::vector<FrameDecoder::Message> FrameDecoder::Feed(const uint8_t* data, size_
       continue;
     }
     if (op == 0) {
-      if (!fragmented_) throw std::invalid_argument("WebSocket continuation frame without a message to continue");
+      if (!fragmented_)
+        throw std::invalid_argument("WebSocket continuation frame without a message to continue");
       fragments_ += payload;
       if (fin) {
         out.push_back({*fragmented_, std::move(fragments_)});

@@ -2,11 +2,11 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
-#include <sys/stat.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -32,10 +32,11 @@ void SetNonBlocking(int fd) {
   }
 }
 
-std::string HttpResponse(const std::string& status, const std::string& content_type, const std::string& body) {
+std::string HttpResponse(const std::string& status, const std::string& content_type,
+                         const std::string& body) {
   std::ostringstream out;
-  out << "HTTP/1.1 " << status << "\r\nContent-Type: " << content_type << "\r\nContent-Length: " << body.size()
-      << "\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n"
+  out << "HTTP/1.1 " << status << "\r\nContent-Type: " << content_type
+      << "\r\nContent-Length: " << body.size() << "\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n"
       << body;
   return out.str();
 }
@@ -70,10 +71,12 @@ FoxgloveServer::FoxgloveServer(const ServerParams& params, std::string name)
     throw std::runtime_error("foxglove server: host '" + params_.host + "' is not an IPv4 address");
   }
   listen_fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (listen_fd_ < 0) throw std::runtime_error("foxglove server: socket: " + std::string(std::strerror(errno)));
+  if (listen_fd_ < 0)
+    throw std::runtime_error("foxglove server: socket: " + std::string(std::strerror(errno)));
   const int one = 1;
   ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listen_fd_, 16) != 0) {
+  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(listen_fd_, 16) != 0) {
     const std::string why = std::strerror(errno);
     ::close(listen_fd_);
     throw std::runtime_error("foxglove server: cannot listen on " + where + ": " + why);
@@ -150,7 +153,8 @@ bool FoxgloveServer::HasSubscribers(ChannelId channel) const {
   return false;
 }
 
-void FoxgloveServer::Publish(ChannelId channel, uint64_t time_ns, const std::string& payload, const std::string& key) {
+void FoxgloveServer::Publish(ChannelId channel, uint64_t time_ns, const std::string& payload,
+                             const std::string& key) {
   if (!key.empty()) retained_[channel][key] = {time_ns, payload};
   for (auto& c : clients_) {
     if (!c->websocket || c->closing) continue;
@@ -234,7 +238,8 @@ void FoxgloveServer::OnHttp(Client& c, const HttpRequest& request) {
     const std::string key = request.Header("sec-websocket-key");
     if (key.empty() || request.Header("sec-websocket-version") != "13") {
       ++stats_.protocol_errors;
-      c.out += HttpResponse("400 Bad Request", "text/plain", "WebSocket upgrade needs Sec-WebSocket-Key and version 13\n");
+      c.out += HttpResponse("400 Bad Request", "text/plain",
+                            "WebSocket upgrade needs Sec-WebSocket-Key and version 13\n");
       c.closing = true;
       return;
     }
@@ -245,9 +250,10 @@ void FoxgloveServer::OnHttp(Client& c, const HttpRequest& request) {
       c.closing = true;
       return;
     }
-    c.out += std::string("HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n") +
-             "Sec-WebSocket-Accept: " + WebSocketAccept(key) + "\r\nSec-WebSocket-Protocol: " + kSubprotocol +
-             "\r\n\r\n";
+    c.out +=
+        std::string("HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n") +
+        "Sec-WebSocket-Accept: " + WebSocketAccept(key) + "\r\nSec-WebSocket-Protocol: " + kSubprotocol +
+        "\r\n\r\n";
     c.websocket = true;
     c.decoder = std::make_unique<FrameDecoder>(static_cast<size_t>(params_.max_incoming_message_bytes));
     ++stats_.connections;
@@ -273,7 +279,8 @@ void FoxgloveServer::OnHttp(Client& c, const HttpRequest& request) {
     std::stringstream body;
     body << in.rdbuf();
     if (!in) {
-      c.out += HttpResponse("500 Internal Server Error", "text/plain", "cannot read " + it->second.path + "\n");
+      c.out +=
+          HttpResponse("500 Internal Server Error", "text/plain", "cannot read " + it->second.path + "\n");
       stats_.last_error = "cannot read " + it->second.path;
     } else {
       c.out += HttpResponse("200 OK", it->second.content_type, body.str());
@@ -286,7 +293,8 @@ void FoxgloveServer::OnText(Client& c, const std::string& text) {
   auto status = [&](int level, const std::string& message) {
     ++stats_.protocol_errors;
     stats_.last_error = message;
-    c.out += EncodeFrame(Opcode::kText, nlohmann::json{{"op", "status"}, {"level", level}, {"message", message}}.dump());
+    c.out += EncodeFrame(Opcode::kText,
+                         nlohmann::json{{"op", "status"}, {"level", level}, {"message", message}}.dump());
   };
   nlohmann::json msg;
   try {
@@ -360,7 +368,8 @@ void FoxgloveServer::Read(Client& c) {
       if (end == std::string::npos) {
         if (c.head.size() > kMaxHttpHead) {
           ++stats_.protocol_errors;
-          c.out += HttpResponse("431 Request Header Fields Too Large", "text/plain", "request head too large\n");
+          c.out +=
+              HttpResponse("431 Request Header Fields Too Large", "text/plain", "request head too large\n");
           c.closing = true;
         }
         continue;
@@ -413,11 +422,11 @@ void FoxgloveServer::Read(Client& c) {
           break;
         case Opcode::kBinary:
           ++stats_.protocol_errors;
-          c.out += EncodeFrame(Opcode::kText,
-                               nlohmann::json{{"op", "status"},
-                                              {"level", 1},
-                                              {"message", "client publishing is not supported by this server"}}
-                                   .dump());
+          c.out += EncodeFrame(
+              Opcode::kText, nlohmann::json{{"op", "status"},
+                                            {"level", 1},
+                                            {"message", "client publishing is not supported by this server"}}
+                                 .dump());
           break;
         case Opcode::kPing:
           c.out += EncodeFrame(Opcode::kPong, m.payload);

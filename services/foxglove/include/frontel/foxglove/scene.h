@@ -62,7 +62,8 @@ struct PoiView {
 nlohmann::json PoiEntity(uint64_t time_ns, const std::vector<PoiView>& pois, const Palette& palette);
 
 /// The TSDF volume: the 12 edges of the cube of edge `edge_m` centred at center_W.
-nlohmann::json VolumeEntity(uint64_t time_ns, const Eigen::Vector3d& center_W, double edge_m, const Palette& palette);
+nlohmann::json VolumeEntity(uint64_t time_ns, const Eigen::Vector3d& center_W, double edge_m,
+                            const Palette& palette);
 
 struct Frustum {
   Eigen::Isometry3d X_WC;
@@ -70,14 +71,15 @@ struct Frustum {
 };
 /// Candidate views as small frusta (depth_m deep, the intrinsics' aspect
 /// and field of view) coloured by gain from blue (lowest) to red (highest).
-nlohmann::json ViewsEntity(uint64_t time_ns, const std::string& id, const std::vector<Frustum>& views, double fx,
-                           double fy, int width, int height, double depth_m, double thickness_px,
+nlohmann::json ViewsEntity(uint64_t time_ns, const std::string& id, const std::vector<Frustum>& views,
+                           double fx, double fy, int width, int height, double depth_m, double thickness_px,
                            const Rgba* fixed_color = nullptr);
 /// Gain g in [lo, hi] as a blue -> green -> red colour.
 Rgba GainColor(double g, double lo, double hi);
 
 /// A polyline through points_W.
-nlohmann::json PathEntity(uint64_t time_ns, const std::vector<Eigen::Vector3d>& points_W, const Palette& palette);
+nlohmann::json PathEntity(uint64_t time_ns, const std::vector<Eigen::Vector3d>& points_W,
+                          const Palette& palette);
 
 struct Transform {
   std::string parent, child;

@@ -16,7 +16,8 @@ class Sink {
  public:
   virtual ~Sink() = default;
   /// The channel of `topic` (created, with its schema, on first use).
-  virtual int Channel(const std::string& topic, const std::string& schema_name, const std::string& schema) = 0;
+  virtual int Channel(const std::string& topic, const std::string& schema_name,
+                      const std::string& schema) = 0;
   /// Someone would read a keyless message on it now (a live client subscribed; always for a file).
   virtual bool Wanted(int channel) const = 0;
   /// log_time_ns: when it was recorded (MCAP log time, non-decreasing);

@@ -41,13 +41,15 @@ struct ServerParams {
 
   template <class V>
   void Visit(V& v) {
-    v("host", host, "address the WebSocket/HTTP server binds (127.0.0.1: this host only)", config::NonEmpty());
-    v("port", port, "TCP port of the WebSocket/HTTP server (0: any free port)", config::InRange<int>(0, 65535));
+    v("host", host, "address the WebSocket/HTTP server binds (127.0.0.1: this host only)",
+      config::NonEmpty());
+    v("port", port, "TCP port of the WebSocket/HTTP server (0: any free port)",
+      config::InRange<int>(0, 65535));
     v("max_clients", max_clients, "connections served at once", config::InRange<int>(1, 1024));
     v("max_client_pending_bytes", max_client_pending_bytes,
       "unsent bytes per client beyond which keyless messages are dropped for it", config::Positive<int>());
-    v("max_incoming_message_bytes", max_incoming_message_bytes, "largest message accepted from a client, bytes",
-      config::InRange<int>(1024, 64 * 1024 * 1024));
+    v("max_incoming_message_bytes", max_incoming_message_bytes,
+      "largest message accepted from a client, bytes", config::InRange<int>(1024, 64 * 1024 * 1024));
     v("unix_socket", unix_socket, "also serve on this Unix socket (\"\": none; mode 0600)");
   }
 };
@@ -61,12 +63,12 @@ struct ChannelInfo {
 };
 
 struct ServerStats {
-  int64_t connections = 0;       ///< WebSocket connections accepted in all
-  int64_t http_requests = 0;     ///< plain HTTP requests answered
-  int64_t messages_sent = 0;     ///< MessageData frames queued to clients
-  int64_t messages_replaced = 0; ///< unsent keyed messages replaced by a newer one
-  int64_t messages_dropped = 0;  ///< keyless messages dropped for slow clients
-  int64_t protocol_errors = 0;   ///< bad client input (connection closed or status sent)
+  int64_t connections = 0;        ///< WebSocket connections accepted in all
+  int64_t http_requests = 0;      ///< plain HTTP requests answered
+  int64_t messages_sent = 0;      ///< MessageData frames queued to clients
+  int64_t messages_replaced = 0;  ///< unsent keyed messages replaced by a newer one
+  int64_t messages_dropped = 0;   ///< keyless messages dropped for slow clients
+  int64_t protocol_errors = 0;    ///< bad client input (connection closed or status sent)
   std::string last_error;
 };
 
@@ -119,8 +121,8 @@ class FoxgloveServer {
   void Write(Client& c);
   void OnHttp(Client& c, const HttpRequest& request);
   void OnText(Client& c, const std::string& text);
-  void Queue(Client& c, uint32_t subscription, ChannelId channel, uint64_t time_ns, const std::string& payload,
-             const std::string& key);
+  void Queue(Client& c, uint32_t subscription, ChannelId channel, uint64_t time_ns,
+             const std::string& payload, const std::string& key);
   void SendControl(Client& c, const std::string& frame);
   void Fail(Client& c, uint16_t code, const std::string& why);
   std::string AdvertiseJson(const std::vector<ChannelId>& ids) const;
