@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <map>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/foxglove/mcap_writer.h"
 #include "frontel/foxglove/sink.h"
-#include "frontel/map/map_store.h"
 #include "frontel/map_sync_reply_t.hpp"
 #include "frontel/robot/robot_model.h"
 #include "frontel/wire/wire_check.h"

@@ -20,7 +20,6 @@ ALLOWED=(
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
   "foxglove -> frontel/map/sync_client.h"  # frontel-foxglove's map replica (live)
   "foxglove -> frontel/map/map_node.h"     # ... and its bus node
-  "foxglove -> frontel/map/map_store.h"    # frontel-mcap: DecodeBlock of a recorded run's MAP_SYNC_REPLY blocks (the sync client's wire codec)
 )
 # Edges still there that should go (none left: the map model and its
 # codec moved to common, issue 16 item 2). A new one is FORBIDDEN, not known.

@@ -17,12 +17,12 @@
 
 #include "frontel/bus/bus.h"
 #include "frontel/bus/depth_image.h"
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/joint_state_t.hpp"
-#include "frontel/map/map_store.h"
 #include "frontel/map_status_t.hpp"
 #include "frontel/robot/robot_model.h"
 #include "frontel/score_request_t.hpp"

@@ -14,10 +14,10 @@
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/joint_state_t.hpp"
 #include "frontel/joint_trajectory_t.hpp"
-#include "frontel/map/map_store.h"
 #include "frontel/map_sync_reply_t.hpp"
 #include "frontel/robot/robot_model.h"
 #include "frontel/score_request_t.hpp"
