@@ -14,7 +14,9 @@ add_library(frontel_common
   core/src/dataset.cc
   core/src/depth_png.cc
   core/src/durable_file.cc
+  core/src/fakenect_folder.cc
   core/src/geometry.cc
+  core/src/kinect_depth.cc
   core/src/log.cc
   core/src/machine.cc
   core/src/process.cc

@@ -30,6 +30,9 @@ PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   # comparison benchmarks (TBB: bench_tsdf holds Open3D's TBB to its thread count)
   libopen3d-dev libtbb-dev
+  # frontel-camera: Kinect v1 through libfreenect (its fakenect replay library, in libfreenect0.5,
+  # comes with it), OpenNI2 devices and .oni files
+  libfreenect-dev libopenni2-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # isolated networks, fault injection (the chaos bench: nftables, pgrep, jq), headless GUI checks

@@ -1,6 +1,7 @@
 # One folder per process: the algorithm library + a thin main (DESIGN.md §5).
 add_subdirectory(bustool)
 add_subdirectory(sim)
+add_subdirectory(camera)
 add_subdirectory(sensor)
 add_subdirectory(tsdf)
 add_subdirectory(map)

@@ -10,7 +10,8 @@ namespace frontel {
 const std::vector<std::string>& KnownServices() {
   static const std::vector<std::string> names = {"frontel-sim",    "frontel-sensor",  "frontel-tsdf",
                                                  "frontel-map",    "frontel-scorer",  "frontel-executive",
-                                                 "frontel-deputy", "frontel-sheriff", "frontel-bustool", "frontel-eval"};
+                                                 "frontel-deputy", "frontel-sheriff", "frontel-bustool", "frontel-eval",
+                                                 "frontel-camera"};
   return names;
 }
 
