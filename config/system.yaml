@@ -19,6 +19,7 @@ channels:
   joint_state: JOINT_STATE
   arm_trajectory: ARM_TRAJECTORY
   arm_status: ARM_STATUS
+  arm_stop: ARM_STOP
   depth_raw: DEPTH_RAW
   depth_frame: DEPTH_FRAME
   poi_init: POI_INIT

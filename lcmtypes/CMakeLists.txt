@@ -9,6 +9,7 @@ frontel_lcm_types(
   DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
   TYPES
     arm_status_t
+    arm_stop_t
     bus_probe_t
     camera_intrinsics_t
     candidate_views_t

@@ -8,6 +8,12 @@
 //                           and last heartbeat and last counters, and the pids
 //                           each deputy reported per command; rewritten each second)
 //   frontel-bustool url                               print the LCM URL in effect
+//   frontel-bustool arm-check [--amplitude RAD] [--duration S] [--min-rate HZ]
+//                           [--max-age-ms MS] [--tolerance RAD] [--stop-latency S]
+//                           exercise the running arm driver against
+//                           docs/arm-driver.md: small motions inside the URDF
+//                           limits, refused trajectories, a stop; a pass/fail
+//                           table, exit 0 when every check passed
 //
 // Common options: --config FILE (system.yaml), --timeout S, --attempts N.
 // Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
@@ -22,6 +28,7 @@
 #include <numeric>
 #include <random>
 
+#include "arm_check.h"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/chunking.h"
 #include "frontel/bus/heartbeat.h"
@@ -46,6 +53,9 @@ constexpr char kUsage[] =
     "       frontel-bustool monitor [--for S] [--json FILE] print the heartbeats on the bus\n"
     "                               (--json: every instance heard and its last counters)\n"
     "       frontel-bustool url                             print the LCM URL in effect\n"
+    "       frontel-bustool arm-check [--amplitude RAD] [--duration S] [--min-rate HZ]\n"
+    "                               [--max-age-ms MS] [--tolerance RAD] [--stop-latency S]\n"
+    "                               check the running arm driver (docs/arm-driver.md)\n"
     "common options: --config FILE (system.yaml), --timeout S, --attempts N\n";
 
 ReassemblerLimits LimitsFrom(const BusParams& bus) {
@@ -293,10 +303,30 @@ int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc < 2) throw UsageError("no command given");
   const std::string mode = argv[1];
-  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url")
+  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url" && mode != "arm-check")
     throw UsageError("unknown command '" + mode + "'");
   CommandLine args(argc, argv, 2, {});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  if (mode == "arm-check") {
+    bustool::ArmCheckOptions options;
+    options.amplitude_rad = args.Double("amplitude", options.amplitude_rad);
+    options.duration_s = args.Double("duration", options.duration_s);
+    options.min_joint_state_hz = args.Double("min-rate", options.min_joint_state_hz);
+    options.max_joint_state_age_s = args.Double("max-age-ms", options.max_joint_state_age_s * 1e3) / 1e3;
+    options.position_tolerance_rad = args.Double("tolerance", options.position_tolerance_rad);
+    options.stop_latency_s = args.Double("stop-latency", options.stop_latency_s);
+    args.Finish();
+    if (!(options.amplitude_rad > 0 && options.amplitude_rad <= 0.2))
+      throw UsageError("--amplitude must be in (0, 0.2] rad: arm-check moves the arm only a little");
+    if (!(options.duration_s >= 0.5 && options.duration_s <= 30))
+      throw UsageError("--duration must be in [0.5, 30] s");
+    if (!(options.min_joint_state_hz > 0 && options.max_joint_state_age_s > 0 &&
+          options.position_tolerance_rad > 0 && options.stop_latency_s > 0))
+      throw UsageError("--min-rate, --max-age-ms, --tolerance and --stop-latency must be > 0");
+    InstallStopSignals();
+    Bus bus(system.EffectiveLcmUrl());
+    return bustool::RunArmCheck(system, bus, options);
+  }
   const double duration_s = args.Double("for", 0);
   const long count = args.Int("count", 10);
   const long size = args.Int("size", 64);

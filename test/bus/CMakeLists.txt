@@ -21,3 +21,7 @@ if(FRONTEL_WITH_GL)
   frontel_add_test(sim_sensor_test SOURCES sim_sensor_test.cc LIBS frontel::robot yaml-cpp LABELS bus gl TIMEOUT 180)
   add_dependencies(sim_sensor_test frontel-sim frontel-sensor frontel-sheriff)
 endif()
+
+# frontel-bustool arm-check: frontel-sim passes, a driver that never moves fails.
+frontel_add_test(arm_check_bus_test SOURCES arm_check_bus_test.cc LIBS frontel::robot LABELS bus slow TIMEOUT 180)
+add_dependencies(arm_check_bus_test frontel-bustool frontel-sim)

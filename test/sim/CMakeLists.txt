@@ -14,3 +14,8 @@ frontel_add_test(arm_state_test SOURCES arm_state_test.cc LIBS frontel_sim_arm L
 
 # The task files describe the cells of their scenes (the executive reads no scene).
 frontel_add_test(task_scene_test SOURCES task_scene_test.cc LIBS frontel_sim_world frontel_executive LABELS unit)
+
+# frontel-sim's arm on memq:// (no camera): repeated trajectory ids, ARM_STOP.
+if(FRONTEL_WITH_GL)
+  frontel_add_test(sim_service_test SOURCES sim_service_test.cc LIBS frontel_sim_service LABELS unit TIMEOUT 60)
+endif()

@@ -1,6 +1,6 @@
 // The simulated arm: trajectories over the limits are refused with the
 // reason, sound ones are followed, and the ground-truth contact check sees
-// the arm touch a table.
+// the arm touch a table; a stop holds the arm where it is.
 
 #include <gtest/gtest.h>
 
@@ -157,6 +157,32 @@ TEST(ContactChecker, SeesTheArmTouchATable) {
   bool named = false;
   for (const auto& c : contacts) named |= c.find("table_1") != std::string::npos;
   EXPECT_TRUE(named);
+}
+
+TEST(ArmDriver, StopHoldsTheArmWhereItIs) {
+  const auto robot = test::RepositoryRobot();
+  const ArmDriverParams params;
+  ArmDriver arm(robot, params);
+  const Eigen::VectorXd from = Start(params);
+  Eigen::VectorXd to = from;
+  to[0] += 0.5;
+  EXPECT_FALSE(arm.Stop(0.0, "nothing runs")) << "a stop of an idle arm changes nothing";
+  EXPECT_EQ(arm.state(), ArmState::kIdle);
+  ASSERT_EQ(arm.Start(Move(robot, from, to, 1.0), 10.0), "");
+  ASSERT_TRUE(arm.Stop(10.5, "operator"));
+  EXPECT_EQ(arm.state(), ArmState::kStopped);
+  EXPECT_EQ(arm.reason(), "operator");
+  EXPECT_NEAR(arm.position()[0], from[0] + 0.25, 1e-3);  // where the trajectory had brought it
+  EXPECT_EQ(arm.velocity().norm(), 0);
+  const Eigen::VectorXd held = arm.position();
+  arm.Update(12.0);  // past the abandoned trajectory's end
+  EXPECT_EQ(arm.position(), held);
+  EXPECT_FALSE(arm.Stop(12.5, "again"));
+  // A new trajectory from where it stopped is accepted.
+  EXPECT_EQ(arm.Start(Move(robot, held, from, 1.0), 13.0), "");
+  arm.Update(14.5);
+  EXPECT_EQ(arm.state(), ArmState::kDone);
+  EXPECT_LT((arm.position() - from).norm(), 1e-12);
 }
 
 }  // namespace

@@ -224,7 +224,8 @@ std::string NbvBusPorts::Execute(const JointTrajectory& planned, double* seconds
     const auto it = arm_status_.find(id);
     if (it == arm_status_.end()) return nullptr;
     const int8_t s = it->second.state;
-    return s == arm_status_t::STATE_DONE || s == arm_status_t::STATE_REJECTED || s == arm_status_t::STATE_FAULT
+    return s == arm_status_t::STATE_DONE || s == arm_status_t::STATE_REJECTED || s == arm_status_t::STATE_FAULT ||
+                   s == arm_status_t::STATE_STOPPED
                ? &it->second
                : nullptr;
   };
@@ -234,6 +235,7 @@ std::string NbvBusPorts::Execute(const JointTrajectory& planned, double* seconds
   if (status == nullptr) return "arm did not finish trajectory in " + std::to_string(duration) + " s + margin";
   if (status->state == arm_status_t::STATE_REJECTED) return "arm rejected: " + status->reason;
   if (status->state == arm_status_t::STATE_FAULT) return "arm fault: " + status->reason;
+  if (status->state == arm_status_t::STATE_STOPPED) return "arm stopped: " + status->reason;
   return "";
 }
 

@@ -3,6 +3,7 @@
 #include <set>
 
 #include "frontel/arm_status_t.hpp"
+#include "frontel/arm_stop_t.hpp"
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
@@ -18,6 +19,7 @@ int8_t StateToLcm(ArmState state) {
     case ArmState::kMoving: return arm_status_t::STATE_MOVING;
     case ArmState::kDone: return arm_status_t::STATE_DONE;
     case ArmState::kRejected: return arm_status_t::STATE_REJECTED;
+    case ArmState::kStopped: return arm_status_t::STATE_STOPPED;
   }
   return arm_status_t::STATE_FAULT;
 }
@@ -37,12 +39,16 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
       camera_(camera) {
   bus_.Subscribe<joint_trajectory_t>(
       channels_.arm_trajectory, [this](const joint_trajectory_t& m, const MessageInfo&) { OnTrajectory(m); });
+  bus_.Subscribe<arm_stop_t>(channels_.arm_stop,
+                             [this](const arm_stop_t& m, const MessageInfo&) { OnStop(m); });
   bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
   bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
   if (camera_ != nullptr) bus_.AddTimer(1.0 / params_.camera.rate_hz, [this] { CaptureDepth(); });
   counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) {
     put("trajectories", trajectories_);
     put("trajectories_rejected", rejected_);
+    put("trajectories_repeated", repeats_);
+    put("stops", stops_);
     put("contacts", contacts_);
     put("depth_frames", frames_);
   });
@@ -52,6 +58,19 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
 
 void SimService::OnTrajectory(const joint_trajectory_t& msg) {
   StepArm();  // bring the arm to now before judging where the trajectory starts
+  if (known_.count(msg.trajectory_id)) {
+    // A repeat (the executive re-sends when it heard no ARM_STATUS): never
+    // run a trajectory twice; answer with that trajectory's status.
+    ++repeats_;
+    if (msg.trajectory_id == arm_.trajectory_id()) {
+      PublishStatus();
+    } else {
+      arm_status_t again = known_[msg.trajectory_id];
+      again.utime = NowUtime();
+      bus_.Publish(channels_.arm_status, again);
+    }
+    return;
+  }
   const bool was_moving = arm_.state() == ArmState::kMoving;
   std::string why;
   bool malformed = false;
@@ -73,6 +92,7 @@ void SimService::OnTrajectory(const joint_trajectory_t& msg) {
       refused.state = arm_status_t::STATE_REJECTED;
       refused.reason = why;
       bus_.Publish(channels_.arm_status, refused);
+      Remember(refused);
       return;
     }
   } else {
@@ -81,6 +101,28 @@ void SimService::OnTrajectory(const joint_trajectory_t& msg) {
     contact_description_.clear();
   }
   PublishStatus();
+}
+
+void SimService::Remember(const arm_status_t& status) {
+  if (status.trajectory_id == 0) return;
+  if (known_.insert_or_assign(status.trajectory_id, status).second)
+    known_order_.push_back(status.trajectory_id);
+  while (known_order_.size() > kRememberedTrajectories) {
+    known_.erase(known_order_.front());
+    known_order_.pop_front();
+  }
+}
+
+void SimService::OnStop(const arm_stop_t& msg) {
+  StepArm();
+  const bool applies = msg.trajectory_id == 0 || msg.trajectory_id == arm_.trajectory_id();
+  if (applies &&
+      arm_.Stop(MonotonicSeconds(), "stopped by ARM_STOP " + std::to_string(msg.stop_id) +
+                                        (msg.reason.empty() ? std::string() : ": " + msg.reason))) {
+    ++stops_;
+    FRONTEL_LOG(Warn) << "trajectory " << arm_.trajectory_id() << " " << arm_.reason();
+  }
+  PublishStatus();  // a stop is always answered with the arm's state
 }
 
 int64_t SimService::StepArm() {
@@ -117,6 +159,7 @@ void SimService::PublishStatus() {
   status.contact = contact_;
   status.contact_description = contact_description_;
   bus_.Publish(channels_.arm_status, status);
+  Remember(status);
   last_state_ = arm_.state();
   last_trajectory_id_ = arm_.trajectory_id();
 }

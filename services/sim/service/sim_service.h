@@ -1,14 +1,19 @@
 #pragma once
 // frontel-sim on the bus: stands in for the robot controller and the wrist
 // camera. Follows ARM_TRAJECTORY, publishes JOINT_STATE (100 Hz) and
-// ARM_STATUS (on change and 10 Hz), checks every executed motion against the
+// ARM_STATUS (on change and 10 Hz), stops on ARM_STOP, never runs a
+// trajectory_id twice (docs/arm-driver.md), checks every executed motion against the
 // true scene (contacts go out in ARM_STATUS and the heartbeat), and renders
 // DEPTH_RAW (30 Hz) from the camera pose FK(q) * X_FC.
 
+#include <deque>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "frontel/arm_status_t.hpp"
+#include "frontel/arm_stop_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/heartbeat.h"
 #include "frontel/common/system_config.h"
@@ -57,6 +62,8 @@ class SimService {
 
  private:
   void OnTrajectory(const joint_trajectory_t& msg);
+  void OnStop(const arm_stop_t& msg);
+  void Remember(const arm_status_t& status);
   /// Advances the arm and publishes JOINT_STATE; returns its stamp.
   int64_t StepArm();
   void PublishStatus();
@@ -74,7 +81,12 @@ class SimService {
   int64_t last_trajectory_id_ = -1;
   bool contact_ = false;
   std::string contact_description_;
-  int64_t contacts_ = 0, frames_ = 0, trajectories_ = 0, rejected_ = 0;
+  int64_t contacts_ = 0, frames_ = 0, trajectories_ = 0, rejected_ = 0, repeats_ = 0, stops_ = 0;
+  /// The last status of each trajectory id received (the newest
+  /// kRememberedTrajectories): a repeat is answered with it, never run again.
+  static constexpr size_t kRememberedTrajectories = 1024;
+  std::map<int64_t, arm_status_t> known_;
+  std::deque<int64_t> known_order_;
   Heartbeat::CounterRegistration counters_registration_;  // last: reads the counters above
 };
 

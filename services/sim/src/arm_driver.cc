@@ -144,6 +144,17 @@ std::string ArmDriver::Start(const JointTrajectory& trajectory, double now_s) {
   return "";
 }
 
+bool ArmDriver::Stop(double now_s, const std::string& why) {
+  if (state_ != ArmState::kMoving) return false;
+  Update(now_s);
+  if (state_ != ArmState::kMoving) return false;  // it finished on its own just now
+  state_ = ArmState::kStopped;
+  qd_.setZero();
+  knots_.clear();
+  reason_ = why;
+  return true;
+}
+
 void ArmDriver::Sample(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd) const {
   if (t <= knots_.front().t) {
     *q = knots_.front().q;

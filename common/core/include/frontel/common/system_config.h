@@ -45,6 +45,7 @@ struct ChannelNames {
   std::string joint_state = "JOINT_STATE";
   std::string arm_trajectory = "ARM_TRAJECTORY";
   std::string arm_status = "ARM_STATUS";
+  std::string arm_stop = "ARM_STOP";
   std::string depth_raw = "DEPTH_RAW";
   std::string depth_frame = "DEPTH_FRAME";
   std::string poi_init = "POI_INIT";
@@ -79,6 +80,7 @@ struct ChannelNames {
     v("joint_state", joint_state, "joint_state_t, arm -> sensor, executive", name);
     v("arm_trajectory", arm_trajectory, "joint_trajectory_t, executive -> arm", name);
     v("arm_status", arm_status, "arm_status_t, arm -> executive", name);
+    v("arm_stop", arm_stop, "arm_stop_t, operator / arm-check -> arm", name);
     v("depth_raw", depth_raw, "depth_image_t, camera -> sensor", name);
     v("depth_frame", depth_frame, "depth_frame_t, sensor -> tsdf", name);
     v("poi_init", poi_init, "poi_init_t, executive -> tsdf", name);

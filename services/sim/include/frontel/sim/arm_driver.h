@@ -42,7 +42,7 @@ struct ArmDriverParams {
 };
 
 /// What the arm is doing (ARM_STATUS carries it as arm_status_t::STATE_*).
-enum class ArmState { kIdle, kMoving, kDone, kRejected };
+enum class ArmState { kIdle, kMoving, kDone, kRejected, kStopped };
 
 class ArmDriver {
  public:
@@ -52,6 +52,12 @@ class ArmDriver {
   /// Validates `trajectory` and, if it is sound, starts following it at
   /// now_s. Returns "" when accepted, else the reason (state REJECTED).
   std::string Start(const JointTrajectory& trajectory, double now_s);
+
+  /// ARM_STOP: advances the arm to now_s and holds it there (a simulated
+  /// arm stops at once; a real one decelerates within its limits). The
+  /// running trajectory is abandoned (state kStopped, `why` as the reason).
+  /// Returns false, changing nothing, when the arm is not moving.
+  bool Stop(double now_s, const std::string& why);
 
   /// Advances the arm to now_s. Returns the positions passed through since
   /// the previous update, at most max_check_step_rad apart (for contact
