@@ -68,6 +68,13 @@ services:
     camera: {width: 640, height: 480, fx: 528.0, fy: 528.0, cx: 319.5, cy: 239.5,
              min_range_m: 0.5, max_range_m: 4.0, rate_hz: 30.0,
              noise: {enabled: true, seed: 1}}
+  frontel-camera:                  # a real depth camera in frontel-sim's place (services/camera/README.md)
+    driver: freenect               # freenect (Kinect v1 via libfreenect; also fakenect) or openni2 (Kinect v1, Xtion, Astra, .oni files)
+    camera_id: wrist
+    encoding: raw
+    min_range_m: 0.5
+    max_range_m: 4.0
+    freenect: {constants: auto}    # raw->mm constants: the device's where libfreenect can read them, else freenect.kinect
   frontel-sensor:
     max_joint_state_gap_s: 0.05    # joint states around a frame must be this close to its exposure
     max_joint_speed_rad_s: 1.0     # frames taken while the arm moves faster are dropped

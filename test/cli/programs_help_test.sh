@@ -13,7 +13,7 @@ set -uo pipefail
 bin_dir=${1:?usage: programs_help_test.sh BIN_DIR}
 # The programs the issue tracker and the README name; each must be built.
 required=(frontel-sensor frontel-tsdf frontel-map frontel-scorer frontel-executive frontel-bustool
-          frontel-deputy frontel-sheriff frontel-scene-gen)
+          frontel-deputy frontel-sheriff frontel-scene-gen frontel-camera)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export LCM_DEFAULT_URL="file://$work/bus.lcmlog?mode=w"

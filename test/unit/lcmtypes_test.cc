@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "frontel/arm_status_t.hpp"
+#include "frontel/arm_stop_t.hpp"
 #include "frontel/bus_probe_t.hpp"
 #include "frontel/camera_intrinsics_t.hpp"
 #include "frontel/chunk_t.hpp"
@@ -178,6 +179,15 @@ TEST(LcmTypes, JointStateAndTrajectory) {
   a.contact = true;
   a.contact_description = "link_4 / table_1";
   EXPECT_EQ(RoundTrip(a).state, arm_status_t::STATE_REJECTED);
+  arm_stop_t stop{};
+  stop.utime = 3;
+  stop.stop_id = 77;
+  stop.trajectory_id = 9;
+  stop.reason = "operator";
+  const arm_stop_t stop_back = RoundTrip(stop);
+  EXPECT_EQ(stop_back.stop_id, 77);
+  EXPECT_EQ(stop_back.trajectory_id, 9);
+  EXPECT_EQ(stop_back.reason, "operator");
 }
 
 TEST(LcmTypes, DepthImageAndFrame) {
