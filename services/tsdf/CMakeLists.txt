@@ -34,6 +34,12 @@ frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(frontel_tsdf_service PUBLIC frontel::tsdf frontel_map frontel::bus)
 
+# `frontel-tsdf fuse RUN.lcmlog`: the service on memq:// fed from an LCM log,
+# raw frames posed with frontel-sensor's core library (not its bus service).
+add_library(frontel_tsdf_log service/log_fusion.cc)
+frontel_target_defaults(frontel_tsdf_log)
+target_link_libraries(frontel_tsdf_log PUBLIC frontel::tsdf_service frontel_sensor frontel::robot)
+
 add_executable(frontel-tsdf src/main.cc)
 frontel_target_defaults(frontel-tsdf)
-target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service)
+target_link_libraries(frontel-tsdf PRIVATE frontel::tsdf_service frontel_tsdf_log)

@@ -18,6 +18,10 @@ cd "$source_dir" || exit 2
 ALLOWED=(
   "scorer -> frontel/map/sync_client.h"  # the map sync client: what replicas share
   "scorer -> frontel/map/map_node.h"     # ... and its bus node
+  # frontel-tsdf fuse RUN.lcmlog poses DEPTH_RAW with frontel-sensor's own
+  # core (no bus in it), so an offline fusion poses as the live sensor does.
+  "tsdf -> frontel/sensor/frame_poser.h"
+  "tsdf -> frontel/sensor/joint_state_buffer.h"
 )
 KNOWN=(
   "scorer -> frontel/map/snapshot.h"             # frontel-scorer image reads a map snapshot

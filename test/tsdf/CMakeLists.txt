@@ -10,8 +10,10 @@ frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf
 frontel_add_test(tsdf_fusion_test SOURCES fusion_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_params_test SOURCES tsdf_params_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
-frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map LABELS unit TIMEOUT 60)
+frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map frontel::bus LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
+# Offline fusion of LCM logs (FuseLog): posed and raw frames, bad events, the log's clock.
+frontel_add_test(tsdf_log_fusion_test SOURCES log_fusion_test.cc LIBS frontel_tsdf_log LABELS unit TIMEOUT 60)
 # Checkpoints: bit-exact round trips, incremental = full, refused corrupt files.
 find_package(zstd CONFIG REQUIRED)  # the test writes a hostile checkpoint body itself
 frontel_add_test(tsdf_checkpoint_test SOURCES checkpoint_test.cc LIBS frontel::tsdf zstd::libzstd_shared LABELS unit TIMEOUT 60)

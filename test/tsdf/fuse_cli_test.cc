@@ -1,6 +1,7 @@
 // `frontel-tsdf fuse DIR --out DIR` on a few living-room frames writes Σ/Φ as
 // PLY files whose headers match their sizes and, with --snapshot, a map
-// snapshot holding the same elements; bad usage exits 2.
+// snapshot holding the same elements; so does `frontel-tsdf fuse RUN.lcmlog`
+// on a log of posed frames, printing the map's digest line; bad usage exits 2.
 
 #include <gtest/gtest.h>
 
@@ -10,7 +11,10 @@
 #include <fstream>
 #include <string>
 
+#include "frontel/common/system_config.h"
 #include "frontel/map/snapshot.h"
+#include "log_writer.h"
+#include "plane_frame.h"
 #include "support/test_support.h"
 
 namespace frontel::tsdf {
@@ -55,6 +59,53 @@ TEST(FuseCli, WritesSurfelsAndFrontelsAsPly) {
   const auto map_counts = snapshot.Counts();
   EXPECT_EQ(static_cast<size_t>(map_counts.surfels), counts[0]);
   EXPECT_EQ(static_cast<size_t>(map_counts.frontels), counts[1]);
+  std::filesystem::remove_all(out);
+}
+
+// stdout of `frontel-tsdf ARGS` into `out`, and the exit status.
+int RunTsdfOutput(const std::string& args, std::string* out) {
+  const std::string file = testing::TempDir() + "/fuse_cli_test.stdout";
+  const int status = RunTsdf(args + " >" + file);
+  std::ifstream in(file);
+  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return status;
+}
+
+TEST(FuseCli, FusesAnLcmLogLikeAFolder) {
+  const std::string out = testing::TempDir() + "/frontel_fuse_cli_log_test";
+  std::filesystem::remove_all(out);
+  const ChannelNames ch;
+  std::vector<Event> events;
+  for (int i = 1; i <= 4; ++i) {
+    const depth_frame_t frame = PlaneFrame(i, 0.01 * i);
+    events.push_back(Encoded(frame.utime, ch.depth_frame, frame));
+  }
+  const std::string log = WriteLog("fuse_cli_test", events);
+  const std::string small = " --config " + frontel::test::SourceDir() +
+                            "/config/system.yaml --resolution 64 --voxel-m 0.01 --truncation-m 0.03";
+  std::string printed;
+  ASSERT_EQ(RunTsdfOutput("fuse " + log + " --out " + out + " --snapshot " + out + "/map.fmap" + small, &printed), 0);
+  size_t counts[2] = {0, 0};
+  int i = 0;
+  for (const char* name : {"surfels.ply", "frontels.ply"}) {
+    const auto [vertices, bytes] = ReadPly(out + "/" + name);
+    EXPECT_GT(vertices, 500u) << name;
+    EXPECT_EQ(bytes, vertices * kPlyRecordBytes) << name;
+    counts[i++] = vertices;
+  }
+  const map::MapStore snapshot = map::ReadSnapshot(out + "/map.fmap");
+  EXPECT_EQ(static_cast<size_t>(snapshot.Counts().surfels), counts[0]);
+  EXPECT_EQ(static_cast<size_t>(snapshot.Counts().frontels), counts[1]);
+  // The line a script reads: the numbers frontel-map's heartbeat would report.
+  const std::string line = "map_version " + std::to_string(snapshot.version()) + " map_digest " +
+                           std::to_string(map::DigestCounter(map::DigestHash(snapshot.blocks()))) + " surfels " +
+                           std::to_string(counts[0]) + " frontels " + std::to_string(counts[1]) + " frames_fused 4";
+  EXPECT_NE(printed.find(line), std::string::npos) << printed;
+  // Wrong frames for this log, or a bad --source: usage errors, nothing written.
+  EXPECT_EQ(RunTsdf("fuse " + log + " --out " + out + "/raw --source raw" + small), 2);
+  EXPECT_EQ(RunTsdf("fuse " + log + " --out " + out + "/bad --source sideways" + small), 2);
+  EXPECT_EQ(RunTsdf("fuse " + log + " --snapshot " + out + "/x.fmap" + small), 2);  // no --out
+  EXPECT_FALSE(std::filesystem::exists(out + "/raw"));
   std::filesystem::remove_all(out);
 }
 

@@ -88,6 +88,8 @@ TsdfService::~TsdfService() {
   bus_.CancelTimer(status_timer_);
 }
 
+double TsdfService::Now() const { return now_s_ ? now_s_() : MonotonicSeconds(); }
+
 void TsdfService::PublishStatus(bool only_if_moved) {
   const Eigen::Vector3i& origin = fusion_.volume().origin_k();
   if (only_if_moved && origin == announced_origin_k_) return;
@@ -177,7 +179,7 @@ bool TsdfService::Pump() {
     if (active.frames >= active.request.num_frames) {
       FinishObserve(false);
       worked = true;
-    } else if (MonotonicSeconds() - active.started_s > params_.observe_timeout_s) {
+    } else if (Now() - active.started_s > params_.observe_timeout_s) {
       FinishObserve(true);
       worked = true;
     }
@@ -315,7 +317,7 @@ void TsdfService::OnObserve(const observe_t& request) {
       PublishStatus(true);
     }
   }
-  observes_.push_back({request, 0, MonotonicSeconds()});
+  observes_.push_back({request, 0, Now()});
 }
 
 void TsdfService::FinishObserve(bool timed_out) {
@@ -332,7 +334,7 @@ void TsdfService::FinishObserve(bool timed_out) {
     FRONTEL_LOG(Warn) << ack.error;
     Ack(ack, /*durable=*/true);
     // Only the next OBSERVE's clock starts now.
-    if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
+    if (!observes_.empty()) observes_.front().started_s = Now();
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -366,7 +368,7 @@ void TsdfService::FinishObserve(bool timed_out) {
                     << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << ", "
                     << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
   Ack(ack, /*durable=*/true);
-  if (!observes_.empty()) observes_.front().started_s = MonotonicSeconds();
+  if (!observes_.empty()) observes_.front().started_s = Now();
 }
 
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {

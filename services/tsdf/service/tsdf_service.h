@@ -65,6 +65,10 @@ class TsdfService {
   bool Pump();
   /// Drains the bus, pumps, until stop() returns true.
   void Run(const std::function<bool()>& stop);
+  /// The clock an OBSERVE's timeout runs on (default MonotonicSeconds): the
+  /// offline fusion of a log (log_fusion.h) passes the log's time, so a
+  /// replayed OBSERVE times out where the live one did, however fast it runs.
+  void set_clock(std::function<double()> now_s) { now_s_ = std::move(now_s); }
 
   const TsdfFusion& fusion() const { return fusion_; }
   int64_t frames_fused() const { return fused_; }
@@ -113,6 +117,8 @@ class TsdfService {
   void PublishStatus(bool only_if_moved);
   request_ack_t MakeAck(int64_t request_id, int8_t type) const;
 
+  double Now() const;
+
   Bus& bus_;
   ChannelNames channels_;
   TsdfParams params_;
@@ -141,6 +147,7 @@ class TsdfService {
   Bus::TimerId resend_timer_;
   Bus::TimerId status_timer_;
   Eigen::Vector3i announced_origin_k_;
+  std::function<double()> now_s_;
   Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 

@@ -9,6 +9,13 @@
 //       LS shifting and writes Σ/Φ as surfels.ply and frontels.ply (x y z nx
 //       ny nz radius, world frame) and, with --snapshot, a frontel-map
 //       snapshot of them.
+//   frontel-tsdf fuse RUN.lcmlog --out DIR [--snapshot FILE] [--config FILE]
+//                [--source auto|posed|raw] [--extract-at-end] [--frames N] ...
+//       the same from an LCM log (service/log_fusion.h): DEPTH_FRAME, or
+//       DEPTH_RAW + JOINT_STATE posed with frontel-sensor's code, with the
+//       log's POI_INITs and OBSERVEs, every frame in order, through the
+//       service's own handling; the snapshot is the map frontel-map would
+//       hold (its digest is printed, as the map's heartbeat reports it).
 //   frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]
 //       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
 //       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, TSDF_STATUS, HEARTBEAT
@@ -18,6 +25,7 @@
 // Exit status 0 on success, 1 on a runtime failure, 2 on bad usage/config.
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <iostream>
@@ -33,11 +41,14 @@
 #include "frontel/common/system_config.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map/snapshot.h"
+#include "frontel/robot/robot_model.h"
+#include "frontel/sensor/frame_poser.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ply.h"
 #include "frontel/tsdf/tsdf_params.h"
 #include "frontel/tsdf/tsdf_volume.h"
+#include "services/tsdf/service/log_fusion.h"
 #include "services/tsdf/service/map_delta.h"
 #include "services/tsdf/service/tsdf_service.h"
 
@@ -56,11 +67,90 @@ constexpr char kUsage[] =
     "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
     "                         [--voxel-m E] [--truncation-m T]\n"
     "           fuse a dataset folder (Open3D or TUM layout), write surfels.ply and\n"
-    "           frontels.ply to --out and, with --snapshot, a map snapshot\n";
+    "           frontels.ply to --out and, with --snapshot, a map snapshot\n"
+    "       frontel-tsdf fuse RUN.lcmlog --out DIR [--snapshot FILE] [--config FILE]\n"
+    "                         [--source auto|posed|raw] [--extract-at-end] [--frames N]\n"
+    "                         [--resolution N] [--voxel-m E] [--truncation-m T] [--block-size-m B]\n"
+    "           fuse an LCM log: DEPTH_FRAME (posed) or DEPTH_RAW + JOINT_STATE (posed here as\n"
+    "           frontel-sensor poses them; auto: DEPTH_FRAME when the log has it) with its\n"
+    "           POI_INITs and OBSERVEs, as frontel-tsdf run would; extracts at the end when\n"
+    "           the log has no OBSERVE (or with --extract-at-end); the snapshot is the map\n"
+    "           frontel-map would hold; config from --config, FRONTEL_CONFIG or the nearest\n"
+    "           config/system.yaml\n";
+
+int FuseLogFile(const std::string& log_path, CommandLine& cli) {
+  const std::string out = cli.String("out", "");
+  const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(cli.String("config", "")));
+  LogFusionOptions options;
+  options.tsdf = system.ServiceParams<TsdfParams>(kProcess);
+  options.tsdf.volume.resolution = static_cast<int>(cli.Int("resolution", options.tsdf.volume.resolution));
+  options.tsdf.volume.voxel_m = cli.Double("voxel-m", options.tsdf.volume.voxel_m);
+  options.tsdf.volume.truncation_m = cli.Double("truncation-m", options.tsdf.volume.truncation_m);
+  options.max_frames = cli.Int("frames", -1);
+  options.block_size_m =
+      cli.Double("block-size-m", system.ServiceParams<map::MapParams>("frontel-map").block_size_m);
+  const std::string snapshot = cli.String("snapshot", "");
+  const std::string source = cli.String("source", "auto");
+  options.extract_at_end = cli.Flag("extract-at-end");
+  cli.Finish();
+  if (out.empty()) throw UsageError("fuse needs --out DIR");
+  if (source == "auto") {
+    options.source = LogFusionOptions::Source::kAuto;
+  } else if (source == "posed") {
+    options.source = LogFusionOptions::Source::kPosed;
+  } else if (source == "raw") {
+    options.source = LogFusionOptions::Source::kRaw;
+  } else {
+    throw UsageError("--source must be auto, posed or raw (got '" + source + "')");
+  }
+  if (!(options.block_size_m > 0)) throw UsageError("--block-size-m must be positive");
+  options.tsdf.volume.Validate();
+  options.channels = system.channels;
+  options.sensor = system.ServiceParams<sensor::SensorParams>("frontel-sensor");
+  const auto robot_params = system.RobotParams<robot::RobotParams>();
+  options.X_FC = robot_params.HandEye();
+  // Only raw frames need the arm, but a config whose URDF does not load is wrong either way.
+  options.robot = std::make_shared<robot::RobotModel>(robot::RobotModel::FromUrdfFile(
+      system.ResolvePath(robot_params.urdf), robot_params.base_link, robot_params.flange_link));
+  options.tsdf.checkpoint.dir.clear();  // offline: no checkpoints
+  std::cerr << "config " << system.source() << "\n"
+            << config::ToString(options.tsdf, std::string("services.") + kProcess);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const LogFusionResult r = FuseLog(log_path, options);
+  const auto t1 = std::chrono::steady_clock::now();
+  std::filesystem::create_directories(out);
+  WritePly(out + "/surfels.ply", r.surfels, r.voxel_m);
+  WritePly(out + "/frontels.ply", r.frontels, r.voxel_m);
+  if (!snapshot.empty()) {
+    map::WriteSnapshot(*r.map, snapshot);
+    FRONTEL_LOG(Info) << "wrote map snapshot " << snapshot << " (version " << r.map->version() << ")";
+  }
+  const map::MapCounts counts = r.map->Counts();
+  FRONTEL_LOG(Info) << "read " << r.events << " events of " << log_path << " in "
+                    << std::chrono::duration<double>(t1 - t0).count() << " s: " << r.frames_in_log << " on "
+                    << r.frames_channel << ", " << r.frames_to_tsdf << " posed frames to the tsdf ("
+                    << r.raw_dropped_no_pose << " without joint states, " << r.raw_dropped_moving
+                    << " moving too fast, " << r.raw_dropped_overflow << " overflowed), " << r.frames_fused
+                    << " fused, " << r.frames_idle_skipped << " at rest skipped, " << r.frames_bad << " bad; "
+                    << r.poi_inits << " POI_INIT and " << r.observes << " OBSERVE (" << r.acks_ok << " ok, "
+                    << r.acks_failed << " failed, " << r.acks_rejected << " rejected)"
+                    << (r.idle_frames_fused ? ", frames at rest fused (no OBSERVE)" : "")
+                    << (r.extracted_at_end ? ", extracted at the end" : "") << "; " << r.deltas
+                    << " map deltas; " << r.messages_bad << " messages refused";
+  // One line a script can read: the numbers frontel-map's heartbeat reports.
+  std::printf("map_version %lld map_digest %lld surfels %lld frontels %lld frames_fused %lld\n",
+              static_cast<long long>(r.map->version()),
+              static_cast<long long>(map::DigestCounter(map::DigestHash(r.map->blocks()))),
+              static_cast<long long>(counts.surfels), static_cast<long long>(counts.frontels),
+              static_cast<long long>(r.frames_fused));
+  return r.frames_fused > 0 ? 0 : 1;
+}
 
 int Fuse(int argc, char** argv) {
-  CommandLine cli(argc, argv, 2, {});
-  const std::string dir = cli.Positional(1, 1, "one dataset folder")[0];
+  CommandLine cli(argc, argv, 2, {"extract-at-end"});
+  const std::string dir = cli.Positional(1, 1, "one dataset folder or LCM log")[0];
+  if (IsLcmLog(dir)) return FuseLogFile(dir, cli);
   const std::string out = cli.String("out", "");
   const std::string config_file = cli.String("config", "");
   TsdfParams params;
