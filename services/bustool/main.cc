@@ -8,6 +8,10 @@
 //                           and last heartbeat and last counters, and the pids
 //                           each deputy reported per command; rewritten each second)
 //   frontel-bustool url                               print the LCM URL in effect
+//   frontel-bustool replay-check LOG --frames raw|posed [--for S]
+//                           after a replay (config/procman/replay.cfg): the
+//                           frames the log played reached the tsdf, were fused
+//                           and their deltas are in the map (replay_check.h)
 //
 // Common options: --config FILE (system.yaml), --timeout S, --attempts N.
 // Exit status 0 when every probe was answered, 1 when some were lost, 2 on bad
@@ -34,6 +38,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
 #include "procman_lcm/deputy_info_t.hpp"
+#include "services/bustool/replay_check.h"
 
 namespace frontel {
 namespace {
@@ -46,6 +51,10 @@ constexpr char kUsage[] =
     "       frontel-bustool monitor [--for S] [--json FILE] print the heartbeats on the bus\n"
     "                               (--json: every instance heard and its last counters)\n"
     "       frontel-bustool url                             print the LCM URL in effect\n"
+    "       frontel-bustool replay-check LOG --frames raw|posed [--for S]\n"
+    "                           after a replay: every frame LOG played reached frontel-tsdf and\n"
+    "                           was fused, its deltas are in the map (exit 1 naming what is short;\n"
+    "                           a log without OBSERVE is extracted once first); waits up to S s (60)\n"
     "common options: --config FILE (system.yaml), --timeout S, --attempts N\n";
 
 ReassemblerLimits LimitsFrom(const BusParams& bus) {
@@ -293,9 +302,23 @@ int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc < 2) throw UsageError("no command given");
   const std::string mode = argv[1];
-  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url")
+  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url" && mode != "replay-check")
     throw UsageError("unknown command '" + mode + "'");
   CommandLine args(argc, argv, 2, {});
+  if (mode == "replay-check") {
+    const std::string log_file = args.Positional(1, 1, "one LCM log")[0];
+    const std::string frames = args.String("frames", "");
+    const double wait_s = args.Double("for", 60.0);
+    const std::string config_file = args.String("config", "");
+    args.Finish();
+    if (frames != "raw" && frames != "posed") throw UsageError("replay-check needs --frames raw or --frames posed");
+    if (!(wait_s > 0)) throw UsageError("--for must be > 0");
+    if (!std::filesystem::is_regular_file(log_file)) throw UsageError("no log file " + log_file);
+    const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
+    InstallStopSignals();
+    Bus bus(system.EffectiveLcmUrl());
+    return RunReplayCheck(system, bus, log_file, frames, wait_s);
+  }
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
   const double duration_s = args.Double("for", 0);
   const long count = args.Int("count", 10);
