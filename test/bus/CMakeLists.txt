@@ -20,4 +20,10 @@ endif()
 if(FRONTEL_WITH_GL)
   frontel_add_test(sim_sensor_test SOURCES sim_sensor_test.cc LIBS frontel::robot yaml-cpp LABELS bus gl TIMEOUT 180)
   add_dependencies(sim_sensor_test frontel-sim frontel-sensor frontel-sheriff)
+  # A recorded run replayed through config/procman/replay.cfg and fused
+  # offline by `frontel-tsdf fuse LOG` gives the live map back (issue 22).
+  frontel_add_test(replay_bus_test SOURCES replay_bus_test.cc LIBS frontel::robot frontel_map yaml-cpp
+                   LABELS bus gl TIMEOUT 240)
+  add_dependencies(replay_bus_test frontel-sim frontel-sensor frontel-tsdf frontel-map frontel-sheriff
+                   frontel-bustool)
 endif()
