@@ -14,6 +14,11 @@
 #                  512^3 (2.9 mm): about 4x less work per view
 #   --max-iterations N
 #   --run-dir DIR  the run folder (default build/demo/SCENARIO-METHOD)
+#   --record observes|all
+#                  what task.lcmlog keeps: every channel but the depth images
+#                  and the posed frames of each OBSERVE (observes, default), or
+#                  everything, DEPTH_RAW and DEPTH_FRAME at 30 Hz included (all:
+#                  what config/procman/replay.cfg's script replay needs)
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
@@ -26,6 +31,7 @@ fast=0
 max_iterations=
 seed=
 run_dir=
+record=observes
 while [ $# -gt 0 ]; do
   case $1 in
     --scenario) scenario=$2; shift 2 ;;
@@ -34,7 +40,8 @@ while [ $# -gt 0 ]; do
     --fast) fast=1; shift ;;
     --max-iterations) max_iterations=$2; shift 2 ;;
     --run-dir) run_dir=$2; shift 2 ;;
-    *) echo "demo: unknown option $1 (--scenario S, --method srp|rcp|rcv|random|oracle, --seed N, --fast, --max-iterations N, --run-dir DIR)" >&2; exit 2 ;;
+    --record) record=$2; shift 2 ;;
+    *) echo "demo: unknown option $1 (--scenario S, --method srp|rcp|rcv|random|oracle, --seed N, --fast, --max-iterations N, --run-dir DIR, --record observes|all)" >&2; exit 2 ;;
   esac
 done
 task=$ROOT/config/tasks/$scenario.yaml
@@ -42,6 +49,8 @@ task=$ROOT/config/tasks/$scenario.yaml
 if [ -z "$method" ]; then method=$(sed -n 's/^method: *\([a-z]*\).*/\1/p' "$task"); method=${method:-srp}; fi
 case $method in srp|rcp|rcv|random|oracle) ;; *) echo "demo: --method must be srp, rcp, rcv, random or oracle" >&2; exit 2 ;; esac
 if [ -n "$seed" ] && [[ ! $seed =~ ^[0-9]+$ ]]; then echo "demo: --seed must be a non-negative integer" >&2; exit 2; fi
+case $record in observes|all) ;; *) echo "demo: --record must be observes or all" >&2; exit 2 ;; esac
+export FRONTEL_RECORD=$record
 # shellcheck source=run_folder.sh
 . "$ROOT/scripts/run_folder.sh"
 frontel_prepare_run "$task" "$method" "${run_dir:-$BUILD/demo/$scenario-$method}" "$fast" "$max_iterations" "$seed" ||
@@ -55,7 +64,13 @@ status=0
   --output executive --no-table || status=$?
 end=$(date +%s)
 report=$(ls -d "$FRONTEL_RUN_DIR"/reports/*/ 2>/dev/null | tail -1)
-echo "--- demo wall time $((end - start)) s; bus log (no depth images) $FRONTEL_RUN_DIR/task.lcmlog"
+log_size=$(du -m "$FRONTEL_RUN_DIR/task.lcmlog" 2>/dev/null | cut -f1)
+if [ "$record" = all ]; then
+  echo "--- demo wall time $((end - start)) s; bus log (every channel, ${log_size:-?} MB) $FRONTEL_RUN_DIR/task.lcmlog"
+else
+  echo "--- demo wall time $((end - start)) s; bus log (no depth images but the OBSERVEs' frames, ${log_size:-?} MB) $FRONTEL_RUN_DIR/task.lcmlog"
+fi
+echo "    replay it: README \"Logging and replay\" (config/procman/replay.cfg; offline: frontel-tsdf fuse $FRONTEL_RUN_DIR/task.lcmlog --out DIR)"
 if [ -n "$report" ]; then
   echo "--- report: ${report}report.md (report.json, unknown_voxels.png)"
 fi

@@ -8,6 +8,15 @@
 //                           and last heartbeat and last counters, and the pids
 //                           each deputy reported per command; rewritten each second)
 //   frontel-bustool url                               print the LCM URL in effect
+//   frontel-bustool record LOG [--depth observes|all]
+//                           an LCM log of the bus: every channel but the depth
+//                           images and the DEPTH_FRAMEs of OBSERVEs (observes,
+//                           the demo's default), or everything (all:
+//                           lcm-logger) (record.h)
+//   frontel-bustool play LOG --channels REGEX [--speed S]
+//                           play the log's channels at its pace, each POI_INIT
+//                           and OBSERVE held until the tsdf acked the last
+//                           (play.h)
 //   frontel-bustool replay-check LOG --frames raw|posed [--for S]
 //                           after a replay (config/procman/replay.cfg): the
 //                           frames the log played reached the tsdf, were fused
@@ -18,6 +27,7 @@
 // usage or configuration.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -38,6 +48,8 @@
 #include "frontel/common/system_config.h"
 #include "frontel/heartbeat_t.hpp"
 #include "procman_lcm/deputy_info_t.hpp"
+#include "services/bustool/play.h"
+#include "services/bustool/record.h"
 #include "services/bustool/replay_check.h"
 
 namespace frontel {
@@ -51,6 +63,14 @@ constexpr char kUsage[] =
     "       frontel-bustool monitor [--for S] [--json FILE] print the heartbeats on the bus\n"
     "                               (--json: every instance heard and its last counters)\n"
     "       frontel-bustool url                             print the LCM URL in effect\n"
+    "       frontel-bustool record LOG [--depth observes|all]\n"
+    "                           record the bus to LOG until stopped: every channel but the depth\n"
+    "                           images, and DEPTH_FRAME while an OBSERVE waits (observes, default);\n"
+    "                           all: everything, through lcm-logger\n"
+    "       frontel-bustool play LOG --channels REGEX [--speed S] [--ack-timeout S]\n"
+    "                           play the events of the channels REGEX matches at the log's pace\n"
+    "                           times S (default 1), each POI_INIT/OBSERVE held until frontel-tsdf\n"
+    "                           acknowledged the earlier ones (default 60 s, then on; exit 1)\n"
     "       frontel-bustool replay-check LOG --frames raw|posed [--for S]\n"
     "                           after a replay: every frame LOG played reached frontel-tsdf and\n"
     "                           was fused, its deltas are in the map (exit 1 naming what is short;\n"
@@ -302,9 +322,47 @@ int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
   if (argc < 2) throw UsageError("no command given");
   const std::string mode = argv[1];
-  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url" && mode != "replay-check")
+  if (mode != "echo" && mode != "ping" && mode != "monitor" && mode != "url" && mode != "replay-check" &&
+      mode != "record" && mode != "play")
     throw UsageError("unknown command '" + mode + "'");
   CommandLine args(argc, argv, 2, {});
+  if (mode == "record") {
+    const std::string log_file = args.Positional(1, 1, "one LCM log to write")[0];
+    std::string depth = args.String("depth", "observes");
+    const std::string config_file = args.String("config", "");
+    args.Finish();
+    if (depth.empty()) depth = "observes";  // a process set's unset ${FRONTEL_RECORD}
+    if (depth != "observes" && depth != "all") throw UsageError("--depth must be observes or all");
+    const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
+    InstallStopSignals();
+    return RunRecord(system, log_file, depth);
+  }
+  if (mode == "play") {
+    const std::string log_file = args.Positional(1, 1, "one LCM log")[0];
+    const std::string channels = args.String("channels", "");
+    const std::string speed_text = args.String("speed", "");
+    const double ack_timeout_s = args.Double("ack-timeout", 60.0);
+    const std::string config_file = args.String("config", "");
+    args.Finish();
+    if (channels.empty()) throw UsageError("play needs --channels REGEX");
+    double speed = 1.0;  // also for a process set's empty ${FRONTEL_REPLAY_SPEED}
+    if (!speed_text.empty()) {
+      size_t used = 0;
+      try {
+        speed = std::stod(speed_text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != speed_text.size() || !(speed > 0) || !std::isfinite(speed))
+        throw UsageError("--speed must be a number > 0 (got '" + speed_text + "')");
+    }
+    if (!(ack_timeout_s > 0)) throw UsageError("--ack-timeout must be > 0");
+    if (!std::filesystem::is_regular_file(log_file)) throw UsageError("no log file " + log_file);
+    const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
+    InstallStopSignals();
+    Bus bus(system.EffectiveLcmUrl());
+    return RunPlay(system, bus, log_file, channels, speed, ack_timeout_s);
+  }
   if (mode == "replay-check") {
     const std::string log_file = args.Positional(1, 1, "one LCM log")[0];
     const std::string frames = args.String("frames", "");

@@ -10,7 +10,10 @@
 // map equals the replayed one: the map digest (blocks, versions and element checksums) is
 // equal, and, to say how far apart they are when it is not, at least 99 % of
 // the surfels and of the frontels match within 1 mm and the counts agree
-// within 1 %. A replay of a log without frames fails its check (exit 1).
+// within 1 %. The default recording (`frontel-bustool record`, what the
+// demo keeps) holds only the frames each OBSERVE counts and replays through
+// script "replay-posed" to the map its offline fusion gives; a replay of a
+// log without frames fails its check.
 //
 // Why the digest can be equal: every frame is fused (fuse_idle_frames on,
 // a queue that never drops at this size), the POI_INIT goes out before the
@@ -235,6 +238,10 @@ TEST(Replay, ReplayedAndOfflineMapsEqualTheLiveOne) {
       std::make_unique<test::ChildProcess>(std::vector<std::string>{bin + "frontel-sensor", "--config", config});
   auto logger = std::make_unique<test::ChildProcess>(
       std::vector<std::string>{"lcm-logger", "--quiet", "--force", "--lcm-url=" + url, log});
+  // What the demo records by default: the frames each OBSERVE counts, no other depth images.
+  const std::string observes_log = dir + "/live/observes.lcmlog";
+  auto recorder = std::make_unique<test::ChildProcess>(
+      std::vector<std::string>{bin + "frontel-bustool", "record", observes_log, "--config", config});
   ASSERT_TRUE(bus.SpinUntil([&] { return ready("frontel-map") && ready("frontel-tsdf") && ready("frontel-sensor"); },
                             30.0))
       << "map, tsdf and sensor did not come up";
@@ -302,8 +309,9 @@ TEST(Replay, ReplayedAndOfflineMapsEqualTheLiveOne) {
   const int64_t live_fused = Counter(live_tsdf, "frames_fused").value_or(-1);
   std::printf("live: %lld frames fused, sensor published %lld\n", static_cast<long long>(live_fused),
               static_cast<long long>(Counter(beats["frontel-sensor"], "frames_published").value_or(-1)));
-  for (auto* p : {logger.get(), sensor.get(), tsdf.get(), map.get()}) p->Signal(p == logger.get() ? SIGINT : SIGTERM);
-  for (auto* p : {logger.get(), sensor.get(), tsdf.get(), map.get()}) EXPECT_EQ(p->Wait(20.0), 0);
+  for (auto* p : {logger.get(), recorder.get(), sensor.get(), tsdf.get(), map.get()})
+    p->Signal(p == logger.get() ? SIGINT : SIGTERM);
+  for (auto* p : {logger.get(), recorder.get(), sensor.get(), tsdf.get(), map.get()}) EXPECT_EQ(p->Wait(20.0), 0);
   const map::MapStore live = NewestSnapshot(dir + "/live/map");
 
   // --- the replay, through config/procman/replay.cfg as a user runs it
@@ -334,6 +342,37 @@ TEST(Replay, ReplayedAndOfflineMapsEqualTheLiveOne) {
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
   const map::MapStore fused = map::ReadSnapshot(offline + "/map.fmap");
   ExpectSameMap(replayed, fused, "replay vs offline");
+
+  // --- the default recording: the frames each OBSERVE counted, no DEPTH_RAW, no map traffic
+  {
+    std::map<std::string, int64_t> counts;
+    lcm::LogFile in(observes_log, "r");
+    ASSERT_TRUE(in.good()) << observes_log;
+    for (const lcm::LogEvent* e = in.readNextEvent(); e != nullptr; e = in.readNextEvent()) ++counts[e->channel];
+    const int64_t observes = static_cast<int64_t>(goals.size()) + 1;
+    EXPECT_EQ(counts[ch.depth_frame], observes * kObserveFrames);
+    EXPECT_EQ(counts[ch.observe], observes);
+    EXPECT_EQ(counts[ch.poi_init], 1);
+    EXPECT_GT(counts[ch.joint_state], 100);
+    for (const std::string& out : {ch.depth_raw, ch.map_delta, ch.map_sync_reply, ch.map_digest})
+      EXPECT_EQ(counts[out], 0) << out;
+    std::printf("default recording: %lld DEPTH_FRAMEs of %lld OBSERVEs, %lld bytes (every channel: %lld bytes)\n",
+                static_cast<long long>(counts[ch.depth_frame]), static_cast<long long>(observes),
+                static_cast<long long>(fs::file_size(observes_log)), static_cast<long long>(fs::file_size(log)));
+  }
+  // ... replays through script replay-posed and passes its check.
+  setenv("FRONTEL_LOG", observes_log.c_str(), 1);
+  setenv("FRONTEL_REPLAY_DIR", (dir + "/replay_observes").c_str(), 1);
+  test::ChildProcess observes_sheriff({bin + "frontel-sheriff", test::SourceDir() + "/config/procman/replay.cfg",
+                                       "--lone", "--script", "replay-posed", "--exit-when-done", "--script-timeout",
+                                       "200", "--no-table", "--output", "check-posed"});
+  EXPECT_EQ(observes_sheriff.Wait(220.0), 0) << "the default recording's replay failed its check";
+  const std::string offline_observes = dir + "/offline_observes";
+  const std::string fuse_observes = bin + "frontel-tsdf fuse " + observes_log + " --config " + config + " --out " +
+                                    offline_observes + " --snapshot " + offline_observes + "/map.fmap";
+  ASSERT_EQ(std::system(fuse_observes.c_str()), 0) << fuse_observes;
+  ExpectSameMap(NewestSnapshot(dir + "/replay_observes/map"), map::ReadSnapshot(offline_observes + "/map.fmap"),
+                "default recording: replay-posed vs offline");
 
   // --- a replay that produces nothing fails: the run's joint states without its frames
   const std::string joints_only = dir + "/joints_only.lcmlog";

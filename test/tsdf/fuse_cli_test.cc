@@ -117,6 +117,8 @@ TEST(FuseCli, BadUsageExitsTwo) {
   EXPECT_EQ(RunTsdf("bogus"), 2);
   EXPECT_EQ(RunTsdf("run --config /nonexistent/system.yaml"), 2);
   EXPECT_EQ(RunTsdf("run --bogus 1 --config /nonexistent/system.yaml"), 2);
+  EXPECT_EQ(RunTsdf("run --max-pending-frames 0 --config /nonexistent/system.yaml"), 2);
+  EXPECT_EQ(RunTsdf("run --max-pending-frames 65 --config " + frontel::test::SourceDir() + "/config/system.yaml"), 2);
 }
 
 }  // namespace

@@ -16,7 +16,7 @@
 //       log's POI_INITs and OBSERVEs, every frame in order, through the
 //       service's own handling; the snapshot is the map frontel-map would
 //       hold (its digest is printed, as the map's heartbeat reports it).
-//   frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]
+//   frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR] [--max-pending-frames N]
 //       the LCM service: DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST (RCP/RCV)
 //       in; MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, TSDF_STATUS, HEARTBEAT
 //       out.
@@ -58,11 +58,12 @@ namespace {
 constexpr char kProcess[] = "frontel-tsdf";
 
 constexpr char kUsage[] =
-    "usage: frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR]\n"
+    "usage: frontel-tsdf [run] [--config FILE] [--checkpoint-dir DIR] [--max-pending-frames N]\n"
     "           the fusion service (DEPTH_FRAME, POI_INIT, OBSERVE, SCORE_REQUEST RCP/RCV in;\n"
     "           MAP_DELTA, COLLISION_MAP, TSDF_ACK, SCORE_RESULT, TSDF_STATUS out); checkpoints\n"
     "           its state to DIR (default services.frontel-tsdf.checkpoint.dir) and restores it\n"
-    "           at start\n"
+    "           at start; N frames wait for fusion before the oldest is dropped (default\n"
+    "           services.frontel-tsdf.max_pending_frames; a replay queues up to 64)\n"
     "       frontel-tsdf fuse DIR --out DIR [--config FILE] [--frames N] [--resolution N]\n"
     "                         [--snapshot FILE [--block-size-m B]] [--fx F --fy F --cx C --cy C]\n"
     "                         [--voxel-m E] [--truncation-m T]\n"
@@ -233,10 +234,25 @@ int Run(int argc, char** argv, int first) {
   CommandLine cli(argc, argv, first, {});
   const std::string config_file = cli.String("config", "");
   const std::string checkpoint_dir = cli.String("checkpoint-dir", "");
+  const std::string max_pending = cli.String("max-pending-frames", "");
   cli.Finish();
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(config_file));
   auto params = system.ServiceParams<TsdfParams>(kProcess);
   if (!checkpoint_dir.empty()) params.checkpoint.dir = checkpoint_dir;
+  // A replay (config/procman/replay.cfg) queues every frame rather than drop one as stale.
+  if (!max_pending.empty()) {
+    size_t used = 0;
+    long n = 0;
+    try {
+      n = std::stol(max_pending, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != max_pending.size() || n < 1 || n > 64) {
+      throw UsageError("--max-pending-frames must be an integer in [1, 64] (got '" + max_pending + "')");
+    }
+    params.max_pending_frames = static_cast<int>(n);
+  }
   params.volume.Validate();
   // MAP_DELTA keys are in the map server's blocks.
   const auto map_params = system.ServiceParams<map::MapParams>("frontel-map");
