@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdio>
+#include <map>
 #include <optional>
 #include <regex>
 #include <set>
@@ -30,13 +31,23 @@ int RunPlay(const SystemConfig& system, Bus& bus, const std::string& log_file, c
   lcm::LogFile log(log_file, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + log_file);
   std::set<int64_t> unacked;
-  bus.Subscribe<request_ack_t>(ch.tsdf_ack,
-                               [&](const request_ack_t& ack, const MessageInfo&) { unacked.erase(ack.request_id); });
+  std::map<int64_t, request_ack_t> replayed;  // the replay's answer per request
+  bus.Subscribe<request_ack_t>(ch.tsdf_ack, [&](const request_ack_t& ack, const MessageInfo&) {
+    if (unacked.erase(ack.request_id) > 0) replayed[ack.request_id] = ack;
+  });
+  std::map<int64_t, int8_t> live;  // the run's answers, as the log has them
   int64_t played = 0, requests = 0, acks_missing = 0;
   double held_s = 0;
   double start_s = 0;
   int64_t first_utime = -1;
   for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr && !StopRequested(); e = log.readNextEvent()) {
+    if (e->channel == ch.tsdf_ack) {
+      request_ack_t ack;
+      if (bus.Decode(static_cast<const uint8_t*>(e->data), static_cast<size_t>(e->datalen), e->channel, ack) &&
+          !live.count(ack.request_id)) {
+        live[ack.request_id] = ack.status;
+      }
+    }
     if (!std::regex_match(e->channel, pattern)) continue;
     if (first_utime < 0) {
       first_utime = e->timestamp;
@@ -82,11 +93,23 @@ int RunPlay(const SystemConfig& system, Bus& bus, const std::string& log_file, c
   if (!bus.SpinUntil([&] { return unacked.empty() || StopRequested(); }, ack_timeout_s)) {
     acks_missing += static_cast<int64_t>(unacked.size());
   }
-  std::printf("play: %lld events of %s played (%lld POI_INIT/OBSERVE), held %.1f s for acks, %lld acks missing\n",
+  // A request the run's tsdf answered OK must be answered OK again.
+  int64_t worse = 0;
+  for (const auto& [id, ack] : replayed) {
+    if (ack.status == request_ack_t::STATUS_OK) continue;
+    const auto it = live.find(id);
+    const bool live_ok = it == live.end() || it->second == request_ack_t::STATUS_OK;
+    std::printf("play: request %lld answered %s in the replay (%s in the run): %s\n", static_cast<long long>(id),
+                ack.status == request_ack_t::STATUS_FAILED ? "FAILED" : "REJECTED",
+                it == live.end() ? "no answer logged" : live_ok ? "OK" : "not OK either", ack.error.c_str());
+    if (live_ok) ++worse;
+  }
+  std::printf("play: %lld events of %s played (%lld POI_INIT/OBSERVE), held %.1f s for acks, %lld acks missing, "
+              "%lld answered worse than in the run\n",
               static_cast<long long>(played), log_file.c_str(), static_cast<long long>(requests), held_s,
-              static_cast<long long>(acks_missing));
+              static_cast<long long>(acks_missing), static_cast<long long>(worse));
   std::fflush(stdout);
-  return acks_missing == 0 ? 0 : 1;
+  return acks_missing == 0 && worse == 0 ? 0 : 1;
 }
 
 }  // namespace frontel

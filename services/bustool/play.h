@@ -8,7 +8,9 @@
 // would otherwise hand it a POI_INIT, or an OBSERVE that re-centres the
 // volume, before the previous OBSERVE's frames are fused: another map. An
 // ack that does not come within the timeout is reported and the player
-// goes on.
+// goes on. Exit 1 when an ack never came, or when the replay answered a
+// request FAILED or REJECTED that the run (the log's TSDF_ACK) answered OK
+// (an OBSERVE that timed out short of frames: frames lost, play slower).
 
 #include <string>
 

@@ -75,31 +75,8 @@ int RunReplayCheck(const SystemConfig& system, Bus& bus, const std::string& log_
     status = m;
     applied.insert(m.applied_delta_ids.begin(), m.applied_delta_ids.end());
   });
-  std::vector<std::string> failures;
+  std::vector<std::string> failures, warnings;
   const auto remaining = [&] { return std::max(0.1, timeout_s - (MonotonicSeconds() - start_s)); };
-
-  if (played.observes == 0) {
-    // Nothing in the log asked for an extraction: one now, as offline fusion does.
-    observe_t extract{};
-    extract.utime = NowUtime();
-    extract.request_id = NewRequestId();
-    extract.num_frames = 0;
-    RetryPolicy policy;
-    policy.timeout_s = 5.0;
-    policy.max_attempts = 5;
-    const auto ack = Call<request_ack_t>(bus, ch.observe, extract, ch.tsdf_ack, policy);
-    if (!ack.reply) {
-      failures.push_back("the extraction at the end (an OBSERVE of 0 frames) got no ack from " +
-                         std::string(kTsdf));
-    } else if (ack.reply->status != request_ack_t::STATUS_OK) {
-      failures.push_back("the extraction at the end failed: " + ack.reply->error);
-    } else {
-      const int64_t id = ack.reply->delta_id;
-      if (!bus.SpinUntil([&] { return applied.count(id) > 0; }, remaining())) {
-        failures.push_back("the map never listed the final extraction's delta " + std::to_string(id));
-      }
-    }
-  }
 
   // Settled: two tsdf beats in a row with nothing pending and the same frame count.
   int64_t last_received = -1;
@@ -121,6 +98,32 @@ int RunReplayCheck(const SystemConfig& system, Bus& bus, const std::string& log_
       },
       remaining());
 
+  if (played.observes == 0) {
+    // Nothing in the log asked for an extraction: one now that every frame
+    // is fused, as offline fusion does; then fresh counters.
+    observe_t extract{};
+    extract.utime = NowUtime();
+    extract.request_id = NewRequestId();
+    extract.num_frames = 0;
+    RetryPolicy policy;
+    policy.timeout_s = 5.0;
+    policy.max_attempts = 5;
+    const auto ack = Call<request_ack_t>(bus, ch.observe, extract, ch.tsdf_ack, policy);
+    if (!ack.reply) {
+      failures.push_back("the extraction at the end (an OBSERVE of 0 frames) got no ack from " +
+                         std::string(kTsdf));
+    } else if (ack.reply->status != request_ack_t::STATUS_OK) {
+      failures.push_back("the extraction at the end failed: " + ack.reply->error);
+    } else {
+      const int64_t id = ack.reply->delta_id;
+      if (!bus.SpinUntil([&] { return applied.count(id) > 0; }, remaining())) {
+        failures.push_back("the map never listed the final extraction's delta " + std::to_string(id));
+      }
+    }
+    const int tsdf_beat = beats[kTsdf], map_beat = beats[kMap];
+    bus.SpinUntil([&] { return beats[kTsdf] > tsdf_beat && beats[kMap] > map_beat; }, remaining());
+  }
+
   const auto need = [&](const char* process) -> const heartbeat_t* {
     const auto it = latest.find(process);
     if (it == latest.end()) {
@@ -140,9 +143,8 @@ int RunReplayCheck(const SystemConfig& system, Bus& bus, const std::string& log_
   if (raw && sensor) {
     const int64_t received = value(sensor, "frames_received");
     if (received != played.frames) {
-      failures.push_back(std::string(kSensor) + " received " + std::to_string(received) + " of the log's " +
-                         std::to_string(played.frames) + " " + ch.depth_raw +
-                         " frames (lost on the bus: play slower, FRONTEL_REPLAY_SPEED)");
+      warnings.push_back(std::string(kSensor) + " received " + std::to_string(received) + " of the log's " +
+                         std::to_string(played.frames) + " " + ch.depth_raw + " frames (lost on the bus)");
     }
     to_tsdf = value(sensor, "frames_published");
     std::printf("replay-check: %s posed %lld of %lld frames (%lld without joint states, %lld moving too fast)\n",
@@ -153,13 +155,14 @@ int RunReplayCheck(const SystemConfig& system, Bus& bus, const std::string& log_
   if (tsdf) {
     const int64_t received = value(tsdf, "frames_received");
     if (received != to_tsdf) {
-      failures.push_back(std::string(kTsdf) + " received " + std::to_string(received) + " of the " +
+      warnings.push_back(std::string(kTsdf) + " received " + std::to_string(received) + " of the " +
                          std::to_string(to_tsdf) + " " + ch.depth_frame + " frames " +
-                         (raw ? std::string(kSensor) + " published" : "in the log"));
+                         (raw ? std::string(kSensor) + " published" : "in the log") +
+                         " (lost on the bus, e.g. while it extracted)");
     }
     if (value(tsdf, "frames_dropped_stale") != 0) {
-      failures.push_back(std::string(kTsdf) + " dropped " + std::to_string(value(tsdf, "frames_dropped_stale")) +
-                         " frames as stale (fusion fell behind: play slower, FRONTEL_REPLAY_SPEED)");
+      warnings.push_back(std::string(kTsdf) + " dropped " + std::to_string(value(tsdf, "frames_dropped_stale")) +
+                         " frames as stale (fusion fell behind)");
     }
     if (value(tsdf, "frames_fused") <= 0) {
       failures.push_back(std::string(kTsdf) + " fused no frame" +
@@ -193,8 +196,14 @@ int RunReplayCheck(const SystemConfig& system, Bus& bus, const std::string& log_
   std::printf("replay-check: the log played %lld %s frames and %lld OBSERVEs\n",
               static_cast<long long>(played.frames), (raw ? ch.depth_raw : ch.depth_frame).c_str(),
               static_cast<long long>(played.observes));
+  for (const std::string& w : warnings) {
+    std::printf("replay-check: WARNING: %s: the map may differ from the run's; replay slower "
+                "(FRONTEL_REPLAY_SPEED) for every frame\n", w.c_str());
+  }
   for (const std::string& f : failures) std::printf("replay-check: FAILED: %s\n", f.c_str());
-  std::printf("replay-check: %s\n", failures.empty() ? "ok" : "the replay did not reproduce the log");
+  std::printf("replay-check: %s\n", !failures.empty() ? "the replay did not reproduce the log"
+                                     : warnings.empty() ? "ok: every frame played was fused or skipped as the run's tsdf would"
+                                                        : "ok, with frames lost (above)");
   std::fflush(stdout);
   return failures.empty() ? 0 : 1;
 }

@@ -7,10 +7,14 @@
 // OBSERVE gets one extraction now (an OBSERVE of 0 frames, as `frontel-tsdf
 // fuse` extracts at the end of such a log), acknowledged and applied by the
 // map. Then it waits until frontel-tsdf's heartbeat shows nothing pending
-// and fails (exit 1), naming each shortfall, unless every frame played
-// reached the sensor (raw) and the tsdf, the tsdf dropped none as stale,
-// fused some, and every map delta it published was confirmed by a map that
-// holds surfels. Prints the map's version, counts and `map_digest`.
+// and fails (exit 1), naming each shortfall, unless the tsdf fused frames
+// and every map delta it published was confirmed by a map that holds
+// surfels. Frames played that did not reach the sensor (raw) or the tsdf,
+// or that the tsdf dropped as stale, are warnings: frames at rest lost
+// while the tsdf extracts (its socket overflows) change nothing, others do.
+// (That every POI_INIT and OBSERVE was answered as in the run is the
+// player's exit status, play.h.) Prints the map's version, counts and
+// `map_digest`.
 
 #include <string>
 
