@@ -37,6 +37,7 @@ add_library(frontel_bus
   bus/src/depth_image.cc
   bus/src/heartbeat.cc
   bus/src/lcm_conversions.cc
+  bus/src/lcm_log.cc
   bus/src/request.cc)
 add_library(frontel::bus ALIAS frontel_bus)
 frontel_target_defaults(frontel_bus)

@@ -9,6 +9,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "frontel/bus/lcm_log.h"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
 #include "frontel/common/time.h"
@@ -28,6 +29,9 @@ int RunPlay(const SystemConfig& system, Bus& bus, const std::string& log_file, c
     throw std::invalid_argument("--channels '" + channels + "' is not a regular expression: " + e.what());
   }
   const ChannelNames& ch = system.channels;
+  std::string framing;
+  const int64_t whole_events = CountWholeLogEvents(log_file, &framing);
+  if (!framing.empty()) FRONTEL_LOG(Warn) << framing << "; playing the " << whole_events << " events before it";
   lcm::LogFile log(log_file, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + log_file);
   std::set<int64_t> unacked;
@@ -40,7 +44,9 @@ int RunPlay(const SystemConfig& system, Bus& bus, const std::string& log_file, c
   double held_s = 0;
   double start_s = 0;
   int64_t first_utime = -1;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr && !StopRequested(); e = log.readNextEvent()) {
+  int64_t read = 0;
+  for (const lcm::LogEvent* e = nullptr; read < whole_events && !StopRequested() && (e = log.readNextEvent()) != nullptr;
+       ++read) {
     if (e->channel == ch.tsdf_ack) {
       request_ack_t ack;
       if (bus.Decode(static_cast<const uint8_t*>(e->data), static_cast<size_t>(e->datalen), e->channel, ack) &&

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "frontel/bus/lcm_log.h"
 #include "frontel/bus/request.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
@@ -38,11 +39,13 @@ struct Played {
 };
 
 Played ReadLog(const std::string& path, const std::string& frames_channel, const std::string& observe_channel) {
+  const int64_t whole_events = CountWholeLogEvents(path);  // as the player plays them
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + path);
   Played played;
   std::set<int64_t> observes;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
+  const lcm::LogEvent* e = nullptr;
+  for (int64_t i = 0; i < whole_events && (e = log.readNextEvent()) != nullptr; ++i) {
     if (e->channel == frames_channel) ++played.frames;
     if (e->channel == observe_channel) {
       observe_t observe;

@@ -4,8 +4,9 @@
 // JOINT_STATE are posed as frontel-sensor poses them (the same map as the
 // frames posed by hand from FK and the hand-eye transform); a frame with no
 // joint state around it is dropped; bad events are counted and skipped; an
-// OBSERVE short of frames times out on the log's clock; a log without frames
-// is refused naming the channel.
+// OBSERVE short of frames times out on the log's clock; only the whole
+// events before a truncated or lying one are read; a log without frames is
+// refused naming the channel.
 
 #include "services/tsdf/service/log_fusion.h"
 
@@ -16,6 +17,7 @@
 
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/bus/lcm_log.h"
 #include "frontel/common/geometry.h"
 #include "frontel/joint_state_t.hpp"
 #include "frontel/observe_t.hpp"
@@ -242,6 +244,38 @@ TEST(LogFusion, BadEventsAreCountedAndSkipped) {
   EXPECT_EQ(r.frames_fused, 3);
   EXPECT_EQ(r.acks_ok, 2);
   EXPECT_GT(r.map->Counts().surfels, 500);
+}
+
+TEST(LogFusion, ReadsTheWholeEventsBeforeATruncatedOrLyingOne) {
+  const std::vector<Event> events = PosedEvents();
+  const std::string good = WriteLog("log_fusion_test_framed", events);
+  std::string problem = "unset";
+  EXPECT_EQ(CountWholeLogEvents(good, &problem), static_cast<int64_t>(events.size()));
+  EXPECT_EQ(problem, "");
+  // An event whose header claims 2^31-1 bytes of data after the good ones:
+  // LCM's reader would allocate that much; it is never read.
+  const std::string lying = testing::TempDir() + "/log_fusion_test_lying.lcmlog";
+  std::filesystem::copy_file(good, lying, std::filesystem::copy_options::overwrite_existing);
+  {
+    std::ofstream out(lying, std::ios::binary | std::ios::app);
+    const unsigned char header[] = {0xED, 0xA1, 0xDA, 0x01, 0, 0, 0, 0, 0, 0, 0, 99, 0, 0, 0, 0, 0, 0, 0, 1,
+                                    0, 0, 0, 11, 0x7f, 0xff, 0xff, 0xff};
+    out.write(reinterpret_cast<const char*>(header), sizeof(header));
+    out << "DEPTH_FRAME" << std::string(100, 'x');
+  }
+  EXPECT_EQ(CountWholeLogEvents(lying, &problem), static_cast<int64_t>(events.size()));
+  EXPECT_NE(problem.find("claims 11 + 2147483647 bytes"), std::string::npos) << problem;
+  const LogFusionResult r = FuseLog(lying, SmallOptions());
+  EXPECT_EQ(r.events, static_cast<int64_t>(events.size()));
+  EXPECT_EQ(r.frames_fused, 3);
+  EXPECT_EQ(r.log_problem, problem);
+  // A last event cut short, as a killed logger leaves it.
+  const std::string cut = testing::TempDir() + "/log_fusion_test_cut.lcmlog";
+  std::filesystem::copy_file(good, cut, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::resize_file(cut, std::filesystem::file_size(good) - 10);
+  EXPECT_EQ(CountWholeLogEvents(cut, &problem), static_cast<int64_t>(events.size()) - 1);
+  EXPECT_NE(problem.find("event " + std::to_string(events.size() - 1)), std::string::npos) << problem;
+  EXPECT_EQ(FuseLog(cut, SmallOptions()).frames_fused, 3);  // the last frame was idle anyway
 }
 
 TEST(LogFusion, AnObserveShortOfFramesTimesOutOnTheLogClock) {

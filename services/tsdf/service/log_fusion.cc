@@ -10,6 +10,7 @@
 #include "frontel/bus/bus.h"
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/heartbeat.h"
+#include "frontel/bus/lcm_log.h"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/depth_frame_t.hpp"
@@ -32,12 +33,13 @@ struct Pending {
   double arrived_s;
 };
 
-/// Counts the events of each channel (a first pass, to pick the frames).
-std::map<std::string, int64_t> CountChannels(const std::string& path) {
+/// Counts the events of each channel among the first `events` (a first pass, to pick the frames).
+std::map<std::string, int64_t> CountChannels(const std::string& path, int64_t events) {
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + path);
   std::map<std::string, int64_t> counts;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) ++counts[e->channel];
+  const lcm::LogEvent* e = nullptr;
+  for (int64_t i = 0; i < events && (e = log.readNextEvent()) != nullptr; ++i) ++counts[e->channel];
   return counts;
 }
 
@@ -52,7 +54,11 @@ bool IsLcmLog(const std::string& path) {
 
 LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options) {
   const ChannelNames& ch = options.channels;
-  const std::map<std::string, int64_t> counts = CountChannels(path);
+  // LCM's reader allocates what each header claims: only whole events are read.
+  std::string framing;
+  const int64_t whole_events = CountWholeLogEvents(path, &framing);
+  if (!framing.empty()) FRONTEL_LOG(Warn) << framing << "; reading the " << whole_events << " events before it";
+  const std::map<std::string, int64_t> counts = CountChannels(path, whole_events);
   const auto count = [&](const std::string& channel) {
     const auto it = counts.find(channel);
     return it == counts.end() ? int64_t{0} : it->second;
@@ -63,6 +69,7 @@ LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options
   }
   const bool raw = source == LogFusionOptions::Source::kRaw;
   LogFusionResult result;
+  result.log_problem = framing;
   result.frames_channel = raw ? ch.depth_raw : ch.depth_frame;
   result.frames_in_log = count(result.frames_channel);
   if (result.frames_in_log == 0) {
@@ -175,7 +182,8 @@ LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options
 
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + path);
-  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr && !frames_done(); e = log.readNextEvent()) {
+  for (const lcm::LogEvent* e = nullptr;
+       result.events < whole_events && !frames_done() && (e = log.readNextEvent()) != nullptr;) {
     ++result.events;
     now_utime = e->timestamp;
     now_s = static_cast<double>(e->timestamp) * 1e-6;

@@ -66,14 +66,17 @@ struct LogFusionResult {
   int64_t deltas = 0;    ///< MAP_DELTAs applied to `map`
   int64_t messages_bad = 0;  ///< events or frames refused (bad bytes, bad frames), counted and skipped
   bool extracted_at_end = false;
+  std::string log_problem;  ///< what ended the log early (a truncated or lying event), "" if none
   bool idle_frames_fused = false;  ///< no OBSERVE in the log: fuse_idle_frames was turned on
   std::unique_ptr<map::MapStore> map;  ///< what frontel-map would hold
   std::vector<Element> surfels, frontels;  ///< the tsdf's Σ/Φ at the end
   double voxel_m = 0;
 };
 
-/// Fuses the log at `path`. Throws std::runtime_error when the log cannot be
-/// read, std::invalid_argument for options that cannot work (DEPTH_RAW
+/// Fuses the log at `path`, up to its first event that is not whole
+/// (CountWholeLogEvents: truncated, or a header that claims more than the
+/// file holds; named in log_problem). Throws std::runtime_error when the log
+/// cannot be read, std::invalid_argument for options that cannot work (DEPTH_RAW
 /// without a robot, no frames on the chosen channel).
 LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options);
 

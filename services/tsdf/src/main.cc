@@ -138,7 +138,8 @@ int FuseLogFile(const std::string& log_path, CommandLine& cli) {
                     << r.acks_failed << " failed, " << r.acks_rejected << " rejected)"
                     << (r.idle_frames_fused ? ", frames at rest fused (no OBSERVE)" : "")
                     << (r.extracted_at_end ? ", extracted at the end" : "") << "; " << r.deltas
-                    << " map deltas; " << r.messages_bad << " messages refused";
+                    << " map deltas; " << r.messages_bad << " messages refused"
+                    << (r.log_problem.empty() ? "" : "; the log ends early: " + r.log_problem);
   // One line a script can read: the numbers frontel-map's heartbeat reports.
   std::printf("map_version %lld map_digest %lld surfels %lld frontels %lld frames_fused %lld\n",
               static_cast<long long>(r.map->version()),
