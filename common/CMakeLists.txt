@@ -56,6 +56,7 @@ add_library(frontel_bus
   bus/src/depth_image.cc
   bus/src/heartbeat.cc
   bus/src/lcm_conversions.cc
+  bus/src/lcm_log.cc
   bus/src/map_codec.cc
   bus/src/request.cc)
 add_library(frontel::bus ALIAS frontel_bus)
@@ -66,5 +67,6 @@ target_link_libraries(frontel_bus
   PRIVATE opencv_imgcodecs Threads::Threads)
 
 add_subdirectory(robot)
+add_subdirectory(posing)
 add_subdirectory(gl)
 add_subdirectory(sim_world)

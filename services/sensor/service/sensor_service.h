@@ -14,7 +14,7 @@
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
 #include "frontel/joint_state_t.hpp"
-#include "frontel/sensor/frame_poser.h"
+#include "frontel/posing/frame_poser.h"
 
 namespace frontel::sensor {
 

@@ -11,7 +11,7 @@
 
 #include "frontel/common/config_checks.h"
 #include "frontel/robot/robot_model.h"
-#include "frontel/sensor/joint_state_buffer.h"
+#include "frontel/posing/joint_state_buffer.h"
 
 namespace frontel::sensor {
 

@@ -1,4 +1,4 @@
-#include "frontel/sensor/joint_state_buffer.h"
+#include "frontel/posing/joint_state_buffer.h"
 
 #include <algorithm>
 #include <cmath>

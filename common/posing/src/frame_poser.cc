@@ -1,4 +1,4 @@
-#include "frontel/sensor/frame_poser.h"
+#include "frontel/posing/frame_poser.h"
 
 #include <opencv2/imgproc.hpp>
 #include <sstream>
