@@ -22,6 +22,7 @@
 #include "frontel/joint_state_t.hpp"
 #include "frontel/joint_trajectory_t.hpp"
 #include "frontel/robot/robot_model.h"
+#include "support/cosine_move.h"
 #include "support/test_support.h"
 
 namespace frontel {
@@ -56,25 +57,7 @@ std::string WriteConfig() {
 
 joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from,
                         const Eigen::VectorXd& to, double duration, int64_t id) {
-  joint_trajectory_t t{};
-  t.utime = NowUtime();
-  t.trajectory_id = id;
-  t.num_joints = robot.num_joints();
-  t.joint_names = robot.joint_names();
-  const int knots = static_cast<int>(std::ceil(duration / 0.1)) + 1;
-  for (int k = 0; k < knots; ++k) {
-    const double s = static_cast<double>(k) / (knots - 1);
-    joint_trajectory_point_t p{};
-    p.time_from_start_s = s * duration;
-    p.num_joints = robot.num_joints();
-    for (int i = 0; i < robot.num_joints(); ++i) {
-      p.positions.push_back(from[i] + (to[i] - from[i]) * (0.5 - 0.5 * std::cos(M_PI * s)));
-      p.velocities.push_back((to[i] - from[i]) * 0.5 * M_PI * std::sin(M_PI * s) / duration);
-    }
-    t.points.push_back(p);
-  }
-  t.num_points = static_cast<int32_t>(t.points.size());
-  return t;
+  return test::CosineMove(robot, from, to, duration, id);
 }
 
 TEST(SimSensor, PosesAtRestMatchForwardKinematicsAndContactsAreReported) {

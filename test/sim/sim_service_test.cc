@@ -14,6 +14,7 @@
 #include "frontel/common/time.h"
 #include "frontel/joint_state_t.hpp"
 #include "services/sim/service/sim_service.h"
+#include "support/cosine_move.h"
 #include "support/robot_fixture.h"
 
 namespace frontel::sim {
@@ -21,14 +22,7 @@ namespace {
 
 joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& from,
                         const Eigen::VectorXd& to, double duration, int64_t id) {
-  JointTrajectory t{id, robot.joint_names(), {}};
-  const int knots = static_cast<int>(std::ceil(duration / 0.1)) + 1;
-  for (int k = 0; k < knots; ++k) {
-    const double s = static_cast<double>(k) / (knots - 1);
-    t.points.push_back({s * duration, from + (to - from) * (0.5 - 0.5 * std::cos(M_PI * s)),
-                        (to - from) * 0.5 * M_PI * std::sin(M_PI * s) / duration});
-  }
-  return TrajectoryToLcm(t);
+  return test::CosineMove(robot, from, to, duration, id);
 }
 
 struct SimOnMemq {
