@@ -25,4 +25,4 @@ target_link_libraries(frontel-foxglove PRIVATE frontel_foxglove_service)
 
 add_executable(frontel-mcap mcap_main.cc)
 frontel_target_defaults(frontel-mcap)
-target_link_libraries(frontel-mcap PRIVATE frontel_foxglove_service)
+target_link_libraries(frontel-mcap PRIVATE frontel_foxglove_service frontel::sim_world)

@@ -1,7 +1,7 @@
 // frontel-mcap: a recorded run (an lcm-logger log) as an MCAP file with what
 // frontel-foxglove would show live (services/foxglove/README.md).
 //
-//   frontel-mcap LOG.lcmlog --out RUN.mcap [--config FILE] [--urdf FILE] [--generic REGEX]
+//   frontel-mcap LOG.lcmlog --out RUN.mcap [--config FILE] [--urdf FILE] [--scene FILE] [--generic REGEX]
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -15,9 +15,12 @@
 #include "frontel/common/process.h"
 #include "frontel/common/system_config.h"
 #include "frontel/foxglove/mcap_writer.h"
+#include "frontel/foxglove/scene.h"
+#include "frontel/foxglove/schemas.h"
 #include "frontel/foxglove/sink.h"
 #include "frontel/map_sync_reply_t.hpp"
 #include "frontel/robot/robot_model.h"
+#include "frontel/sim_world/scene_loader.h"
 #include "frontel/wire/wire_check.h"
 #include "services/foxglove/service/bridge.h"
 #include "services/foxglove/service/foxglove_params.h"
@@ -27,11 +30,13 @@ namespace {
 
 constexpr char kProcess[] = "frontel-mcap";
 constexpr char kUsage[] =
-    "usage: frontel-mcap LOG.lcmlog --out RUN.mcap [--config FILE] [--urdf FILE] [--generic REGEX]\n"
+    "usage: frontel-mcap LOG.lcmlog --out RUN.mcap [--config FILE] [--urdf FILE] [--scene FILE]\n"
+    "                    [--generic REGEX]\n"
     "           writes what frontel-foxglove shows (map blocks, POIs, volume, views, path, arm,\n"
     "           depth, logs, and every channel matching REGEX as JSON: default\n"
     "           services.frontel-foxglove.bridge.generic_channels) with schemas, channels, chunk\n"
-    "           and message indexes and the summary; --urdf overrides the robot section's URDF\n";
+    "           and message indexes and the summary; --urdf overrides the robot section's URDF;\n"
+    "           --scene adds a simulated scene's objects (config/scenes/NAME.yaml) on /scene\n";
 
 int Main(int argc, char** argv) {
   log::SetProcessName(kProcess);
@@ -40,6 +45,7 @@ int Main(int argc, char** argv) {
   auto params = system.ServiceParams<FoxgloveParams>("frontel-foxglove");
   const std::string out = args.String("out", "");
   const std::string urdf = args.String("urdf", "");
+  const std::string scene_file = args.String("scene", "");
   params.bridge.generic_channels = args.String("generic", params.bridge.generic_channels);
   std::string log_file;
   try {
@@ -62,6 +68,22 @@ int Main(int argc, char** argv) {
     X_FC = robot_params.HandEye();
   }
 
+  // The simulated world the run took place in, if given: its objects as
+  // meshes (what the map reconstructs), once at the start of the log.
+  std::vector<nlohmann::json> scene_entities;
+  if (!scene_file.empty()) {
+    const sim::Scene scene = sim::LoadScene(scene_file);  // throws naming what is wrong
+    for (const auto& object : scene.objects) {
+      std::vector<Eigen::Vector3f> vertices_W;
+      vertices_W.reserve(object.mesh.vertices.size());
+      for (const auto& v : object.mesh.vertices) vertices_W.push_back((object.X_WO * v.cast<double>()).cast<float>());
+      const Rgba color = object.is_wall ? Rgba{0.8f, 0.8f, 0.8f, 0.3f}
+                         : object.is_table ? Rgba{0.6f, 0.45f, 0.3f, 0.6f}
+                                           : Rgba{0.5f, 0.7f, 0.5f, 0.6f};
+      scene_entities.push_back(MeshEntity(0, "scene/" + object.name, vertices_W, object.mesh.triangles, color));
+    }
+  }
+
   lcm::LogFile log(log_file, "r");
   if (!log.good()) throw std::runtime_error("cannot read the log " + log_file);
   McapWriter writer(out);
@@ -78,6 +100,11 @@ int Main(int argc, char** argv) {
     const uint64_t log_ns =
         std::max<uint64_t>(last_ns, static_cast<uint64_t>(std::max<int64_t>(e->timestamp, 0)) * 1000ull);
     last_ns = log_ns;
+    if (events == 1 && !scene_entities.empty()) {
+      for (auto& entity : scene_entities) entity["timestamp"] = TimeJson(log_ns);
+      sink.Publish(sink.Channel("/scene", "foxglove.SceneUpdate", FoxgloveSchema("foxglove.SceneUpdate")), log_ns,
+                   log_ns, SceneUpdateJson(nlohmann::json(scene_entities), nlohmann::json::array()).dump(), "scene");
+    }
     const auto* data = static_cast<const uint8_t*>(e->data);
     const size_t size = static_cast<size_t>(e->datalen);
     bridge.OnMessage(e->channel, data, size, log_ns);

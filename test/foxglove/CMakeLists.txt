@@ -7,5 +7,6 @@ frontel_add_test(foxglove_test SOURCES foxglove_test.cc LIBS frontel_foxglove_se
 frontel_add_test(foxglove_bus_test SOURCES foxglove_bus_test.cc LIBS frontel::map_sync frontel::robot frontel_foxglove
                  opencv_imgcodecs LABELS bus TIMEOUT 300)
 add_dependencies(foxglove_bus_test frontel-foxglove frontel-map)
-frontel_add_test(mcap_export_test SOURCES mcap_export_test.cc LIBS frontel::map_sync frontel::robot LABELS unit)
+frontel_add_test(mcap_export_test SOURCES mcap_export_test.cc LIBS frontel::map_sync frontel::robot frontel::sim_world
+                 LABELS unit)
 add_dependencies(mcap_export_test frontel-mcap)

@@ -22,6 +22,7 @@
 #include "frontel/robot/robot_model.h"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
+#include "frontel/sim_world/scene_loader.h"
 #include "frontel/task_status_t.hpp"
 #include "frontel/tsdf_status_t.hpp"
 #include "support/paths.h"
@@ -219,6 +220,30 @@ TEST(McapExport, McapCoreReadsTheRecordedRun) {
   EXPECT_EQ(s["schemas"]["/map"]["messageEncoding"], "json");
   EXPECT_EQ(s["schemas"]["/tf"]["name"], "foxglove.FrameTransforms");
   EXPECT_EQ(s["schemas"]["TASK_STATUS"]["name"], "frontel.task_status_t");
+  EXPECT_FALSE(t.contains("/scene")) << "no --scene: no scene topic";
+
+  // --scene: the simulated world's objects on /scene, once, every triangle of every object.
+  const std::string scene_file = src + "/config/scenes/scenario1.yaml";
+  const std::string with_scene = (dir / "scene.mcap").string(), scene_summary = (dir / "scene.json").string();
+  test::ChildProcess scene_exporter({test::BinaryDir() + "/bin/frontel-mcap", log_file, "--out", with_scene,
+                                     "--config", src + "/config/system.yaml", "--scene", scene_file});
+  ASSERT_EQ(scene_exporter.Wait(60), 0);
+  test::ChildProcess scene_reader(
+      {"env", "NODE_PATH=" + node_modules, "node", src + "/test/foxglove/mcap_check.js", with_scene, scene_summary});
+  const int scene_rc = scene_reader.Wait(60);
+  const json ss = json::parse(std::ifstream(scene_summary));
+  ASSERT_EQ(scene_rc, 0) << ss["errors"].dump(1);
+  ASSERT_TRUE(ss["topics"].contains("/scene"));
+  EXPECT_EQ(ss["topics"]["/scene"]["count"], 1);
+  EXPECT_EQ(ss["schemas"]["/scene"]["name"], "foxglove.SceneUpdate");
+  const sim::Scene scene = sim::LoadScene(scene_file);
+  const json& objects = ss["topics"]["/scene"]["entities"];
+  ASSERT_EQ(objects.size(), scene.objects.size());
+  for (const auto& object : scene.objects) {
+    ASSERT_TRUE(objects.contains("scene/" + object.name)) << object.name;
+    EXPECT_EQ(objects["scene/" + object.name]["triangles"], (json{3 * object.mesh.triangles.size()})) << object.name;
+  }
+  EXPECT_EQ(ss["topics"]["/map"]["count"], 4) << "the rest as without --scene";
 }
 
 }  // namespace

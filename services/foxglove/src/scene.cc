@@ -81,6 +81,27 @@ std::array<Eigen::Vector3f, 3> DiskTriangle(const Disk& disk) {
   return corners;
 }
 
+json MeshEntity(uint64_t time_ns, const std::string& id, const std::vector<Eigen::Vector3f>& vertices_W,
+                const std::vector<Eigen::Vector3i>& triangles, const Rgba& color) {
+  json e = EmptyEntity(time_ns, kWorldFrame, id);
+  json points = json::array();
+  for (const Eigen::Vector3i& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || static_cast<size_t>(t[k]) >= vertices_W.size()) {
+        throw std::invalid_argument("mesh " + id + ": triangle names vertex " + std::to_string(t[k]) + " of " +
+                                    std::to_string(vertices_W.size()));
+      }
+      points.push_back(Point(vertices_W[static_cast<size_t>(t[k])]));
+    }
+  }
+  e["triangles"].push_back(json{{"pose", IdentityPose()},
+                                {"points", std::move(points)},
+                                {"color", ColorJson(color)},
+                                {"colors", json::array()},
+                                {"indices", json::array()}});
+  return e;
+}
+
 json BlockEntity(uint64_t time_ns, const std::string& id, const std::vector<Disk>& surfels,
                  const std::vector<Disk>& frontels, int64_t version, const Palette& palette) {
   json e = EmptyEntity(time_ns, kWorldFrame, id);

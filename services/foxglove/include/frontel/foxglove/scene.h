@@ -78,6 +78,11 @@ nlohmann::json ViewsEntity(uint64_t time_ns, const std::string& id, const std::v
 Rgba GainColor(double g, double lo, double hi);
 
 /// A polyline through points_W.
+/// A triangle mesh in W as one entity (a scene object of the simulated world):
+/// its triangles' corners in order, three points each, one colour.
+nlohmann::json MeshEntity(uint64_t time_ns, const std::string& id, const std::vector<Eigen::Vector3f>& vertices_W,
+                          const std::vector<Eigen::Vector3i>& triangles, const Rgba& color);
+
 nlohmann::json PathEntity(uint64_t time_ns, const std::vector<Eigen::Vector3d>& points_W,
                           const Palette& palette);
 
