@@ -9,11 +9,13 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
 
 #include "frontel/common/view_sampling.h"
 #include "frontel/executive/candidate_order.h"
+#include "frontel/executive/ik.h"
 #include "frontel/executive/nbv_loop.h"
 #include "support/robot_fixture.h"
 
@@ -129,7 +131,11 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
   void Show(const StatusView& status, bool publish_now) override {
     if (publish_now) shown.push_back(status);
   }
-  void AnnounceCandidates(const std::vector<Candidate>&) override { ++announced; }
+  size_t announced_views = 0;
+  void AnnounceCandidates(const std::vector<Candidate>& c) override {
+    ++announced;
+    announced_views = c.size();
+  }
   void WaitWhilePaused() override {}
 
   NbvPorts Ports() { return NbvPorts{*this, *this, *this, *this, *this}; }
@@ -251,21 +257,93 @@ TEST_F(NbvLoopTest, TheRandomBaselineTakesItsSeededOrderWithoutScoring) {
   EXPECT_EQ(world.announced, 3) << "CANDIDATE_VIEWS before each choice";
 }
 
-TEST_F(NbvLoopTest, ThePrefilterScoresOnlyReachableViews) {
+TEST_F(NbvLoopTest, ThePrefilterScoresOnlyViewpointsWithAReachableRoll) {
   task_.prefilter_reachable = true;
   FakeWorld world(robot_.num_joints());
-  const auto views = SampleViewSphere(task_.pois[0].center_W, 0, task_.views);
+  const auto views = SampleViewSphere(task_.pois[0].center_W, 0, task_.views);  // 6 viewpoints x 2 rolls
   world.reachable = [&](const Eigen::Isometry3d& X) {
     for (size_t i = 0; i < views.size(); ++i) {
-      if (views[i].X_WC.isApprox(X, 1e-12)) return i % 2 == 0;
+      if (views[i].X_WC.isApprox(X, 1e-12)) return i == 0 || i == 7;  // viewpoint 0 roll 0, viewpoint 3 roll 1
     }
     return false;
   };
   NbvLoop loop(task_, robot_, settings_, world.Ports());
   loop.Run(false);
   ASSERT_FALSE(world.scorings.empty());
-  EXPECT_EQ(world.scorings[0].views->size(), 6u);
-  EXPECT_EQ(loop.candidates().size(), 6u);
+  ASSERT_EQ(world.scorings[0].views->size(), 4u) << "both rolls of viewpoints 0 and 3";
+  EXPECT_EQ(world.announced_views, 12u) << "CANDIDATE_VIEWS: the whole sphere, for frontel-eval";
+  std::set<std::pair<int, int>> viewpoints;
+  for (const auto& c : *world.scorings[0].views) viewpoints.insert({c.view.latitude_index, c.view.longitude_index});
+  EXPECT_EQ(viewpoints, (std::set<std::pair<int, int>>{{views[0].latitude_index, views[0].longitude_index},
+                                                       {views[7].latitude_index, views[7].longitude_index}}));
+}
+
+/// The real closed-form IK as the plan port, without collision checking: a
+/// view is feasible exactly when IK reaches it (deterministic, unlike RRT).
+class IkOnlyPlan final : public PlanPort {
+ public:
+  IkOnlyPlan(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC) : ik_(robot, X_FC, IkParams{}) {}
+  MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) override {
+    MotionAttempt a;
+    const auto solutions = ik_.Solve(X_WC, q0);
+    if (solutions.empty()) {
+      a.failure = "no IK solution";
+    } else {
+      a.path = {q0, solutions.front()};
+    }
+    return a;
+  }
+  bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) override {
+    return !ik_.Solve(X_WC, q0).empty();
+  }
+  std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
+  size_t UseCollisionMap(std::shared_ptr<octomap::OcTree>) override { return 0; }
+  void ArmWasAt(const Eigen::VectorXd&) override {}
+  bool analytic() const { return ik_.analytic(); }
+
+ private:
+  InverseKinematics ik_;
+};
+
+TEST_F(NbvLoopTest, WithTheRealIkThePrefilterChoosesTheSameViewsAsScoringAll) {
+  // The shipped scenario's task (3 POIs, 2880 views), the repository arm.
+  TaskSpec task = LoadTask(test::SourceDir() + "/config/tasks/scenario1.yaml");
+  task.initial_scan_rad.clear();
+  task.start_positions_rad.clear();
+  task.max_iterations = 4;
+  const Eigen::Isometry3d X_FC = test::RepositoryRobotParams().HandEye();
+  auto run = [&](bool prefilter, std::vector<std::vector<double>>* chosen, size_t* scored) {
+    task.prefilter_reachable = prefilter;
+    FakeWorld world(robot_.num_joints());
+    world.q = Eigen::Map<const Eigen::VectorXd>(
+        std::vector<double>{0.0, -0.3, -0.3, 0.0, 1.64, 0.0}.data(), robot_.num_joints());
+    // A gain per camera pose that does not depend on the other views scored.
+    world.gains = [](const ScoreQuery& q) {
+      std::vector<float> g;
+      for (const auto& c : *q.views) {
+        const Eigen::Vector3d p = c.view.X_WC.translation(), z = c.view.X_WC.linear().col(2);
+        g.push_back(static_cast<float>(0.01 + 0.005 * (1 + std::sin(37 * p.x() + 11 * p.y() + 5 * z.z()))));
+      }
+      return g;
+    };
+    IkOnlyPlan plan(robot_, X_FC);
+    EXPECT_TRUE(plan.analytic());
+    NbvLoopSettings settings = settings_;
+    settings.state_dir += prefilter ? "/on" : "/off";
+    NbvLoop loop(task, robot_, settings,
+                 NbvPorts{world, plan, world, world, world});
+    const TaskProgress progress = loop.Run(false);
+    for (const auto& r : progress.iterations) chosen->push_back(r.X_WC);
+    *scored = world.scorings.front().views->size();
+  };
+  std::vector<std::vector<double>> all, filtered;
+  size_t scored_all = 0, scored_filtered = 0;
+  run(false, &all, &scored_all);
+  run(true, &filtered, &scored_filtered);
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(filtered, all) << "the same camera pose at every view";
+  EXPECT_EQ(scored_all, 2880u);
+  EXPECT_LT(scored_filtered, scored_all * 3 / 4) << scored_filtered << " of " << scored_all << " views scored";
 }
 
 TEST_F(NbvLoopTest, AnAbortedTaskIsSavedAndANewLoopResumesAfterItsLastView) {

@@ -218,6 +218,9 @@ class NbvTaskTest : public ::testing::Test {
     task_ = LoadTask(test::SourceDir() + "/test/executive/e2e/task_small.yaml");
     task_.initial_scan_rad.clear();
     task_.max_iterations = 2;
+    // Every view scored, the unreachable best one among them (the paper's
+    // pipeline; the pre-filter has its own test in nbv_loop_test).
+    task_.prefilter_reachable = false;
     params_.score = RetryPolicy{0.5, 3};
     params_.observe = RetryPolicy{2.0, 2};
     params_.poi_init = RetryPolicy{2.0, 2};

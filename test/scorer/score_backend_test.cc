@@ -78,6 +78,33 @@ TEST(ScoreBackend, TheCpuBackendGivesTheSplattersGainsAndNamesItsPhases) {
   }
 }
 
+TEST(ScoreBackend, AViewpointsGainsDoNotDependOnTheOtherViewpointsScored) {
+  // What the executive's reachability pre-filter relies on (it drops whole
+  // viewpoints only): a viewpoint's rolls score the same whatever other
+  // viewpoints share the request, with roll sharing and without. (Dropping
+  // single rolls of a viewpoint would change its shared render: ~1 %.)
+  const Eigen::Vector3d poi(0.8, 0.1, 0.7);
+  const auto views = SphereViews(poi);  // 6 viewpoints x 4 rolls, rolls innermost
+  const auto blocks = FrontelShell(poi);
+  const CpuSplatter splatter(test::QuarterCamera(), 2);
+  for (const bool roll_sharing : {false, true}) {
+    const CpuSplatter::ScoreOptions options{true, roll_sharing};
+    const auto all = splatter.Score(blocks, views, options);
+    std::vector<View> some;
+    std::vector<size_t> kept;
+    for (size_t i = 0; i < views.size(); ++i) {
+      if ((i / 4) % 3 == 1) continue;  // viewpoints 1 and 4 left out
+      some.push_back(views[i]);
+      kept.push_back(i);
+    }
+    const auto subset = splatter.Score(blocks, some, options);
+    ASSERT_EQ(subset.size(), kept.size());
+    for (size_t k = 0; k < kept.size(); ++k) {
+      EXPECT_EQ(subset[k], all[kept[k]]) << "view " << kept[k] << (roll_sharing ? " (roll sharing)" : "");
+    }
+  }
+}
+
 TEST(ScoreBackend, ShardsPartitionTheViewsByViewpoint) {
   const auto views = SphereViews(Eigen::Vector3d(0.8, 0.1, 0.7));  // 6 viewpoints x 4 rolls
   const auto groups = CpuSplatter::GroupRolls(views);

@@ -34,6 +34,9 @@ MotionAttempt ArmMotion::PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry
 }
 
 bool ArmMotion::Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) {
+  // Only the closed form proves a pose unreachable whatever the arm's state;
+  // the numeric solver's restarts start from q0, so it may find later what it misses now.
+  if (!ik_.analytic()) return true;
   return !ik_.Solve(X_WC, q0).empty();
 }
 

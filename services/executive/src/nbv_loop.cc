@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <set>
+#include <tuple>
 
 #include "frontel/common/log.h"
 #include "frontel/common/request_id.h"
@@ -177,14 +178,33 @@ void NbvLoop::BuildCandidates() {
       candidates_.push_back(c);
     }
   }
+  sphere_candidates_ = candidates_;
   if (task_.prefilter_reachable) {
+    // Whole viewpoints only (POI, latitude, longitude): one stays when some
+    // roll of it has an IK solution. A viewpoint's gains do not depend on the
+    // other viewpoints scored (the scorer renders its rolls together), and
+    // a view without an IK solution is refused whatever the arm's state
+    // (the closed form's solutions exist or not regardless of q), so the
+    // view chosen is the one chosen without the filter.
     const Eigen::VectorXd q = ports_.arm.Read().q;
     const size_t before = candidates_.size();
+    auto viewpoint = [](const Candidate& c) {
+      return std::make_tuple(c.view.poi_index, c.view.latitude_index, c.view.longitude_index);
+    };
+    std::set<std::tuple<int, int, int>> reachable;
+    size_t with_ik = 0;
+    for (const Candidate& c : candidates_) {
+      if (ports_.plan.Reachable(c.view.X_WC, q)) {
+        reachable.insert(viewpoint(c));
+        ++with_ik;
+      }
+    }
     candidates_.erase(std::remove_if(candidates_.begin(), candidates_.end(),
-                                     [&](const Candidate& c) { return !ports_.plan.Reachable(c.view.X_WC, q); }),
+                                     [&](const Candidate& c) { return reachable.count(viewpoint(c)) == 0; }),
                       candidates_.end());
-    FRONTEL_LOG(Info) << "reachability pre-filter: " << candidates_.size() << " of " << before
-                      << " views have an IK solution";
+    FRONTEL_LOG(Info) << "reachability pre-filter: " << with_ik << " of " << before << " views have an IK solution; "
+                      << candidates_.size() << " views of " << reachable.size()
+                      << " viewpoints with one are scored";
   }
 }
 
@@ -253,7 +273,9 @@ bool NbvLoop::Iterate() {
   }
   Show(LoopState::kScoring,
        std::string(MethodLabel(task_.Method())) + " on " + std::to_string(candidates_.size()) + " views");
-  ports_.status.AnnounceCandidates(candidates_);
+  // Every view of the spheres, the pre-filter's dropped ones too: frontel-eval's
+  // observability (and so its figures) does not depend on the filter.
+  ports_.status.AnnounceCandidates(sphere_candidates_);
   for (auto& c : candidates_) c.gain = 0;
   std::vector<size_t> order;
   if (task_.Scored()) {

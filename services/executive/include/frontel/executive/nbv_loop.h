@@ -95,6 +95,7 @@ class NbvLoop {
   std::string progress_file_;
   TaskProgress progress_;
   std::vector<Candidate> candidates_;
+  std::vector<Candidate> sphere_candidates_;  ///< before the reachability pre-filter
   double predicted_volume_m_ = 0;  ///< edge of the volume each view is scored in
   bool have_collision_map_ = false;
   StatusView status_;

@@ -87,7 +87,8 @@ class PlanPort {
   virtual ~PlanPort() = default;
   /// A collision-free path from q0 to a configuration that puts the camera at X_WC.
   virtual MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) = 0;
-  /// Whether some configuration puts the camera at X_WC (near q0 first).
+  /// false only when no configuration, whatever the arm's state, puts the
+  /// camera at X_WC (the reachability pre-filter's test).
   virtual bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) = 0;
   /// "" when the straight joint move q0 -> goal is free of what is known, else why not.
   virtual std::string StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) = 0;
@@ -186,7 +187,8 @@ class StatusPort {
   /// The latest status. publish_now: a new state, shown at once; else
   /// counters that the next periodic status carries.
   virtual void Show(const StatusView& status, bool publish_now) = 0;
-  /// The views every method chooses among (frontel-eval's observability).
+  /// Every view of the POIs' view spheres, before the reachability
+  /// pre-filter (frontel-eval's observability and the oracle's views).
   virtual void AnnounceCandidates(const std::vector<Candidate>& candidates) = 0;
   /// Returns at once unless the operator paused the task; then when resumed.
   virtual void WaitWhilePaused() = 0;

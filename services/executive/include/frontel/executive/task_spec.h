@@ -124,7 +124,10 @@ struct TaskSpec {
   /// Space the lab knows is empty although the camera may never see it
   /// (around and below the arm): never an obstacle in the collision map.
   std::vector<FreeBox> known_free;
-  bool prefilter_reachable = false;  ///< drop views without IK before scoring (paper: score all)
+  /// Score only the viewpoints with some roll that has an IK solution (the
+  /// same view is chosen as without: see NbvLoop::BuildCandidates; a no-op
+  /// for an arm without closed-form IK). The paper scores all.
+  bool prefilter_reachable = true;
   int max_candidates = 100000;       ///< candidates tried per iteration before giving up (IK is cheap; most fail there)
 
   template <class V>
@@ -155,7 +158,8 @@ struct TaskSpec {
     v("initial_scan_rad", initial_scan_rad,
       "joint positions of the initial scan, visited in order with an OBSERVE at each, before POI_INIT");
     v("known_free", known_free, "boxes known to be empty: not obstacles even where unknown");
-    v("prefilter_reachable", prefilter_reachable, "score only views with an IK solution");
+    v("prefilter_reachable", prefilter_reachable,
+      "score only viewpoints with some roll that IK reaches (the same view is chosen; false: score all, as the paper)");
     v("max_candidates", max_candidates, "candidates tried per iteration at most",
       config::InRange<int>(1, 1000000));
   }
