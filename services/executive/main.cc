@@ -112,7 +112,7 @@ int RunTask(Bus& bus, Heartbeat& heartbeat, const Setup& setup, TaskSpec task, b
   FRONTEL_LOG(Info) << "task " << task.task_id << ": " << task.pois.size()
                     << " POIs, method " << task.method << ", " << world.fixtures.size() << " fixtures\n"
                     << config::ToString(task, "task");
-  NbvTask nbv(bus, setup.system.channels, task, setup.params, std::move(world), heartbeat.instance());
+  NbvTask nbv(bus, setup.system.channels, task, setup.params, std::move(world));
   heartbeat.SetState(heartbeat_t::STATE_BUSY);
   try {
     const TaskProgress p = nbv.Run(resume);

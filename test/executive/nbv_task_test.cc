@@ -283,7 +283,7 @@ TEST_F(NbvTaskTest, RetriesALostScoreResultAndTakesTheNextCandidateWhenTheBestIs
   std::vector<task_status_t> statuses;
   bus_.Subscribe<task_status_t>(system_.channels.task_status,
                                 [&](const task_status_t& s, const MessageInfo&) { statuses.push_back(s); });
-  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  NbvTask task(bus_, system_.channels, task_, params_, World());
   const TaskProgress p = task.Run(false);
 
   EXPECT_TRUE(p.finished);
@@ -380,7 +380,7 @@ TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
   fakes_.drop_first_score_request = false;
   int views_before_crash = 0;
   {
-    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-1");
+    NbvTask task(bus_, system_.channels, task_, params_, World());
     // The executive "crashes" right after its first view.
     task.on_iteration = [&](const IterationRecord& r) {
       views_before_crash = r.iteration;
@@ -390,7 +390,7 @@ TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
   }
   EXPECT_EQ(views_before_crash, 1);
   const int poi_inits = fakes_.poi_inits;
-  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-2");
+  NbvTask task(bus_, system_.channels, task_, params_, World());
   const TaskProgress p = task.Run(true);
   EXPECT_TRUE(p.finished);
   EXPECT_EQ(p.restarts, 1);
@@ -406,7 +406,7 @@ TEST_F(NbvTaskTest, AFailedObserveIsSentAgainAndTooManyFailTheTask) {
   fakes_.drop_first_score_request = false;
   fakes_.fail_observes = 2;  // the first view's OBSERVE fails twice: the third try succeeds
   {
-    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+    NbvTask task(bus_, system_.channels, task_, params_, World());
     const TaskProgress p = task.Run(false);
     EXPECT_TRUE(p.finished) << p.stop_reason;
     EXPECT_EQ(p.iterations.size(), 2u);
@@ -415,7 +415,7 @@ TEST_F(NbvTaskTest, AFailedObserveIsSentAgainAndTooManyFailTheTask) {
   // More failures in a row than observe_failed_retries: the task fails, saying why.
   fs::remove_all(dir_);
   fakes_.fail_observes = fakes_.failed_observes + params_.observe_failed_retries + 1;
-  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  NbvTask task(bus_, system_.channels, task_, params_, World());
   try {
     task.Run(false);
     ADD_FAILURE() << "the task went on without an OBSERVE";
@@ -430,7 +430,7 @@ TEST_F(NbvTaskTest, TheRandomBaselineTriesTheViewsInItsSeededOrderWithoutScoring
                                     [&](const candidate_views_t& v, const MessageInfo&) { announced.push_back(v); });
   task_.method = "random";
   task_.seed = 7;
-  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  NbvTask task(bus_, system_.channels, task_, params_, World());
   const TaskProgress p = task.Run(false);
   EXPECT_TRUE(p.finished) << p.stop_reason;
   ASSERT_EQ(p.iterations.size(), 2u) << p.stop_reason;
@@ -486,7 +486,7 @@ TEST_F(NbvTaskTest, WithoutTsdfStatusTheTaskFailsNamingItAndPredictedVolumeMOver
   fakes_.announce_volume = false;
   params_.tsdf_status_timeout_s = 0.3;
   {
-    NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+    NbvTask task(bus_, system_.channels, task_, params_, World());
     try {
       task.Run(false);
       ADD_FAILURE() << "the task scored without knowing the tsdf's volume";
@@ -500,7 +500,7 @@ TEST_F(NbvTaskTest, WithoutTsdfStatusTheTaskFailsNamingItAndPredictedVolumeMOver
   fs::remove_all(dir_);
   fakes_.announce_volume = true;
   task_.predicted_volume_m = 1.5;
-  NbvTask task(bus_, system_.channels, task_, params_, World(), "executive-test");
+  NbvTask task(bus_, system_.channels, task_, params_, World());
   const TaskProgress p = task.Run(false);
   EXPECT_TRUE(p.finished) << p.stop_reason;
   ASSERT_FALSE(fakes_.score_centers.empty());

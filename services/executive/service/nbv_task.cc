@@ -6,12 +6,8 @@
 
 namespace frontel::executive {
 
-NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, ExecutiveParams params, TaskWorld world,
-                 std::string instance_id)
-    : task_(std::move(task)),
-      params_(std::move(params)),
-      world_(std::move(world)),
-      instance_id_(std::move(instance_id)) {
+NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, ExecutiveParams params, TaskWorld world)
+    : task_(std::move(task)), params_(std::move(params)), world_(std::move(world)) {
   if (world_.robot == nullptr) throw std::invalid_argument("NbvTask: no robot model");
   if (task_.pois.empty()) throw std::invalid_argument("task " + task_.task_id + ": no POIs");
   bus_ports_ = std::make_unique<NbvBusPorts>(bus, channels, task_, params_, *world_.robot);

@@ -27,8 +27,7 @@ struct TaskWorld {
 
 class NbvTask {
  public:
-  NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, ExecutiveParams params, TaskWorld world,
-          std::string instance_id);
+  NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, ExecutiveParams params, TaskWorld world);
   NbvTask(const NbvTask&) = delete;
   NbvTask& operator=(const NbvTask&) = delete;
 
@@ -49,7 +48,6 @@ class NbvTask {
   TaskSpec task_;
   ExecutiveParams params_;
   TaskWorld world_;
-  std::string instance_id_;
   std::unique_ptr<NbvBusPorts> bus_ports_;
   std::unique_ptr<ArmMotion> motion_;
   std::unique_ptr<NbvLoop> loop_;
