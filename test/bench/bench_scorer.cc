@@ -292,11 +292,10 @@ int Run(int argc, char** argv) {
             << blocks.size() << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";
 
   const PinholeCamera camera = PaperVirtualCamera();
+  // One list for every scorer: SRP, the ray casters and OctoMap score the same views.
   std::vector<View> views;
-  std::vector<tsdf::RayCastView> cast_views;
   for (const auto& c : SampleViewSphere(poi, 0, ViewSphereParams())) {
     views.push_back({c.X_WC, poi, volume_params.resolution * volume_params.voxel_m});
-    cast_views.push_back({c.X_WC, poi});
   }
 
   const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -378,13 +377,13 @@ int Run(int argc, char** argv) {
   // POI, every pixel (stride 1), each measure alone, per roll and with roll
   // sharing, on whole viewpoints (all views by default); and the service's
   // default stride 2 ----
-  std::vector<tsdf::RayCastView> cast_subset;
+  std::vector<View> cast_subset;
   {
     std::vector<Isometry3> poses;
-    for (const auto& v : cast_views) poses.push_back(v.X_WC);
+    for (const auto& v : views) poses.push_back(v.X_WC);
     const auto groups = tsdf::RayCaster::GroupRolls(poses);
     for (const auto& g : EvenSubset(groups, raycast_viewpoints))
-      for (size_t i : g) cast_subset.push_back(cast_views[i]);
+      for (size_t i : g) cast_subset.push_back(views[i]);
   }
   const double cast_scale = static_cast<double>(views.size()) / std::max<size_t>(1, cast_subset.size());
   double rcp_s = -1, rcv_s = -1, rcp_shared_s = -1, rcv_shared_s = -1, rcp2_s = -1, rcp2_shared_s = -1;
@@ -466,7 +465,7 @@ int Run(int argc, char** argv) {
   double octomap_s = -1, octomap_build_s = -1, octomap_measured_s = -1;
   int64_t unknown_cells = 0, octomap_nodes = 0;
   double octomap_resolution = 0;
-  const std::vector<tsdf::RayCastView> octomap_subset = EvenSubset(cast_views, octomap_views);
+  const std::vector<View> octomap_subset = EvenSubset(views, octomap_views);
   if (!skipped("octomap")) {
     auto t0 = Clock::now();
     const auto tree = OctreeOf(fusion.volume());

@@ -84,11 +84,11 @@ constexpr double kPoiRadiusM = 0.2;
 constexpr double kMaxPolarRad = 67.5 * M_PI / 180;  // the cap of the sphere facing the first camera
 
 // Candidate views on the cap of the sphere around poi_W whose pole points to eye_W.
-std::vector<RayCastView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
+std::vector<ScoringView> CandidateViews(const Eigen::Vector3d& poi_W, const Eigen::Vector3d& eye_W,
                                         int count) {
   const Eigen::Vector3d pole = (eye_W - poi_W).normalized();
   const Eigen::Vector3d a = pole.unitOrthogonal(), b = pole.cross(a);
-  std::vector<RayCastView> views;
+  std::vector<ScoringView> views;
   for (int i = 0; i < kLatitudes; ++i)
     for (int j = 0; j < kLongitudes; ++j)
       for (int k = 0; k < kRolls; ++k) {
@@ -462,7 +462,7 @@ int Run(int argc, char** argv) {
           }
         }
       fusion.InitPois({{"poi", poi_W, kPoiRadiusM}});
-      const std::vector<RayCastView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
+      const std::vector<ScoringView> candidates = CandidateViews(poi_W, poses[0].translation(), views);
       view_count = static_cast<int>(candidates.size());
       for (int k : stride == 1 ? std::vector<int>{1} : std::vector<int>{1, stride}) {
         RayCastParams rc;

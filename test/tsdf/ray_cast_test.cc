@@ -462,7 +462,7 @@ TEST(RayCaster, ScoreViewsShiftsPerCentreWithoutMovingTheVolume) {
   TsdfFusion real = MovedAway();
   const PinholeCamera camera = SmallCamera();
   const Eigen::Vector3d away_W = simulated.volume().Center_W();
-  std::vector<RayCastView> views;
+  std::vector<ScoringView> views;
   for (const Isometry3& X_WC : PoiViews()) {
     views.push_back({X_WC, kHome_W});
     views.push_back({X_WC, away_W});  // the live volume's own centre: no shift
@@ -482,7 +482,7 @@ TEST(RayCaster, ScoreViewsShiftsPerCentreWithoutMovingTheVolume) {
   for (size_t i = 0; i < views.size(); i += 2)
     ExpectSameScore(scores[i], RayCaster(home, EveryPixel()).Score(camera, views[i].X_WC),
                     "home " + std::to_string(i));
-  std::vector<RayCastView> bad = views;
+  std::vector<ScoringView> bad = views;
   bad[3].volume_center_W.x() = NAN;
   EXPECT_THROW(ScoreViews(simulated, camera, bad, RayCastParams{}), std::invalid_argument);
 }

@@ -376,6 +376,39 @@ TEST_F(TsdfServiceTest, StaleFramesAreDroppedAndCounted) {
   EXPECT_EQ(bus_.counters().dropped, 4);
 }
 
+// What the OBSERVE's log line reports: the frames of the cycle it ends, by
+// motion and rest (issue 17: does the tsdf keep up with the camera?).
+TEST_F(TsdfServiceTest, EachObserveTalliesItsCycleByMotionAndRest) {
+  EXPECT_EQ(service_.last_frame_cycle().moving.received, 0);
+  for (int i = 0; i < 6; ++i) {
+    depth_frame_t moving = PlaneFrame(i + 1);
+    moving.arm_at_rest = false;
+    bus_.Publish(channels_.depth_frame, moving);
+  }
+  Settle();  // max_pending_frames 2: four of the six fall out
+  bus_.Publish(channels_.observe, Observe(7, 2));
+  for (int i = 0; i < 2; ++i) {
+    bus_.Publish(channels_.depth_frame, PlaneFrame(10 + i));
+    Settle();
+  }
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(7) != nullptr; }));
+  const TsdfService::FrameCycle& cycle = service_.last_frame_cycle();
+  EXPECT_EQ(cycle.moving.received, 6);
+  EXPECT_EQ(cycle.moving.fused, 2);
+  EXPECT_EQ(cycle.moving.dropped, 4);
+  EXPECT_EQ(cycle.at_rest.received, 2);
+  EXPECT_EQ(cycle.at_rest.fused, 2);
+  EXPECT_EQ(cycle.at_rest.dropped, 0);
+
+  // The next cycle starts empty.
+  bus_.Publish(channels_.observe, Observe(8, 1));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(20));
+  Settle();
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(8) != nullptr; }));
+  EXPECT_EQ(service_.last_frame_cycle().moving.received, 0);
+  EXPECT_EQ(service_.last_frame_cycle().at_rest.fused, 1);
+}
+
 TEST_F(TsdfServiceTest, ShiftPublishesThePreShiftExtraction) {
   bus_.Publish(channels_.depth_frame, PlaneFrame(1));
   Settle();
@@ -487,15 +520,13 @@ TEST_F(TsdfServiceTest, RayCastVolumeSizesAreTheGridsEdgeLessItsPredictionMargin
     ASSERT_TRUE(SpinUntil([&] { return scores_.size() == i + 1; }, 5.0));
     const score_result_t& r = scores_.back();
     EXPECT_EQ(r.status == score_result_t::STATUS_OK, sizes[i].second) << sizes[i].first << ": " << r.error;
-    if (!sizes[i].second) {
-      EXPECT_NE(
-          r.error.find("view 0: volume size " +
-                       std::string(sizes[i].first == 0.59f   ? "0.59"
-                                   : sizes[i].first == 0.65f ? "0.65"
-                                                             : "0") +
-                       " m is not this volume's: 0.6 m (2 voxels off each face) to 0.64 m (64 voxels of "
-                       "0.01 m (0.64 m), origin on multiples of 8 voxels)"),
-          std::string::npos)
+    if (sizes[i].first == 0.0f) {
+      EXPECT_NE(r.error.find("view 0: volume_size_m must be finite and > 0"), std::string::npos) << r.error;
+    } else if (!sizes[i].second) {
+      EXPECT_NE(r.error.find("view 0: volume size " + std::string(sizes[i].first == 0.59f ? "0.59" : "0.65") +
+                             " m is not this volume's: 0.6 m (2 voxels off each face) to 0.64 m (64 voxels of "
+                             "0.01 m (0.64 m), origin on multiples of 8 voxels)"),
+                std::string::npos)
           << r.error;
     }
   }

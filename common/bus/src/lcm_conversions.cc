@@ -1,5 +1,7 @@
 #include "frontel/bus/lcm_conversions.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -115,6 +117,41 @@ joint_trajectory_t TrajectoryToLcm(const JointTrajectory& trajectory) {
     msg.points.push_back(std::move(out));
   }
   return msg;
+}
+
+std::vector<ScoringView> ScoringViewsFromLcm(const score_request_t& request) {
+  const size_t n = static_cast<size_t>(std::max(0, request.num_views));
+  if (request.num_views < 0 || request.X_WC.size() != n || request.volume_center_W.size() != n ||
+      request.volume_size_m.size() != n) {
+    throw std::invalid_argument("num_views " + std::to_string(request.num_views) +
+                                " disagrees with the arrays (X_WC " + std::to_string(request.X_WC.size()) +
+                                ", volume_center_W " + std::to_string(request.volume_center_W.size()) +
+                                ", volume_size_m " + std::to_string(request.volume_size_m.size()) + ")");
+  }
+  std::vector<ScoringView> views(n);
+  for (size_t v = 0; v < n; ++v) {
+    const std::string which = "view " + std::to_string(v) + ": ";
+    try {
+      views[v].X_WC = PoseFromLcm(request.X_WC[v]);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(which + "bad X_WC: " + e.what());
+    }
+    const auto& c = request.volume_center_W[v];
+    views[v].volume_center_W = Eigen::Vector3d(c[0], c[1], c[2]);
+    if (!views[v].volume_center_W.allFinite()) throw std::invalid_argument(which + "volume_center_W is not finite");
+    views[v].volume_size_m = request.volume_size_m[v];
+    if (!std::isfinite(views[v].volume_size_m) || views[v].volume_size_m <= 0) {
+      throw std::invalid_argument(which + "volume_size_m must be finite and > 0");
+    }
+  }
+  return views;
+}
+
+void AppendScoringView(const ScoringView& view, score_request_t* request) {
+  request->X_WC.push_back(PoseToLcm(view.X_WC));
+  request->volume_center_W.push_back({view.volume_center_W.x(), view.volume_center_W.y(), view.volume_center_W.z()});
+  request->volume_size_m.push_back(static_cast<float>(view.volume_size_m));
+  request->num_views = static_cast<int32_t>(request->X_WC.size());
 }
 
 }  // namespace frontel

@@ -368,12 +368,7 @@ Scores NbvBusPorts::Score(const ScoreQuery& query) {
   request.method = MethodToLcm(query.method);
   request.min_map_version = query.min_map_version;
   request.intrinsics = CameraToLcm(query.camera);
-  request.num_views = static_cast<int32_t>(views.size());
-  for (const auto& c : views) {
-    request.X_WC.push_back(PoseToLcm(c.view.X_WC));
-    request.volume_center_W.push_back({c.volume_center_W.x(), c.volume_center_W.y(), c.volume_center_W.z()});
-    request.volume_size_m.push_back(static_cast<float>(query.volume_edge_m));
-  }
+  for (const auto& c : views) AppendScoringView({c.view.X_WC, c.volume_center_W, query.volume_edge_m}, &request);
   const int shards = request.method == score_request_t::METHOD_SRP ? params_.score_shards : 1;
   auto& got = results_[request.request_id];
   auto complete = [&] {

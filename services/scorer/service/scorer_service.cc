@@ -122,12 +122,6 @@ std::string ScorerService::Validate(const score_request_t& r, int max_views) {
   if (r.num_views > max_views) {
     return "num_views " + std::to_string(r.num_views) + " exceeds max_views " + std::to_string(max_views);
   }
-  const auto n = static_cast<size_t>(r.num_views);
-  if (r.X_WC.size() != n || r.volume_center_W.size() != n || r.volume_size_m.size() != n) {
-    return "num_views " + std::to_string(r.num_views) + " disagrees with the arrays (X_WC " +
-           std::to_string(r.X_WC.size()) + ", volume_center_W " + std::to_string(r.volume_center_W.size()) +
-           ", volume_size_m " + std::to_string(r.volume_size_m.size()) + ")";
-  }
   try {
     CameraFromLcm(r.intrinsics);
   } catch (const std::exception& e) {
@@ -137,18 +131,10 @@ std::string ScorerService::Validate(const score_request_t& r, int max_views) {
     return "intrinsics " + std::to_string(r.intrinsics.width) + "x" + std::to_string(r.intrinsics.height) +
            " exceed " + std::to_string(kMaxPixels) + " pixels";
   }
-  for (size_t v = 0; v < n; ++v) {
-    try {
-      PoseFromLcm(r.X_WC[v]);
-    } catch (const std::exception& e) {
-      return "view " + std::to_string(v) + ": bad X_WC: " + e.what();
-    }
-    for (double c : r.volume_center_W[v]) {
-      if (!std::isfinite(c)) return "view " + std::to_string(v) + ": volume_center_W is not finite";
-    }
-    if (!std::isfinite(r.volume_size_m[v]) || r.volume_size_m[v] <= 0) {
-      return "view " + std::to_string(v) + ": volume_size_m must be finite and > 0";
-    }
+  try {
+    ScoringViewsFromLcm(r);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
   }
   return "";
 }
@@ -244,14 +230,7 @@ void ScorerService::Answer(const Pending& pending) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<DiskBlock>& blocks = Blocks();
     const PinholeCamera camera = CameraFromLcm(request.intrinsics);
-    std::vector<View> all(static_cast<size_t>(request.num_views));
-    for (int32_t v = 0; v < request.num_views; ++v) {
-      View& view = all[static_cast<size_t>(v)];
-      view.X_WC = PoseFromLcm(request.X_WC[v]);
-      view.volume_center_W = Eigen::Vector3d(request.volume_center_W[v][0], request.volume_center_W[v][1],
-                                             request.volume_center_W[v][2]);
-      view.volume_size_m = request.volume_size_m[v];
-    }
+    const std::vector<View> all = ScoringViewsFromLcm(request);
     std::vector<int32_t> indices = ShardViews(all, params_.shard_index, params_.num_shards);
     std::vector<View> views;
     views.reserve(indices.size());

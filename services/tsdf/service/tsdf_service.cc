@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
@@ -121,12 +122,15 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
     bus_.CountBad(channels_.depth_frame + ": frame " + std::to_string(frame.frame_id) + ": " + e.what());
     return;
   }
+  ++Tally(frame.arm_at_rest).received;
   if (!params_.fuse_idle_frames && frame.arm_at_rest && observes_.empty()) {
     ++idle_skipped_;
+    ++Tally(true).skipped;
     return;
   }
   frames_.push_back(frame);
   while (static_cast<int>(frames_.size()) > params_.max_pending_frames) {
+    ++Tally(frames_.front().arm_at_rest).dropped;
     frames_.pop_front();
     ++dropped_stale_;
     bus_.CountDropped(1, channels_.depth_frame + ": stale frame dropped (fusion is behind)");
@@ -147,6 +151,7 @@ void TsdfService::Fuse(const depth_frame_t& frame) {
   const int shifts_before = fusion_.stats().shifts;
   fusion_.Integrate(depth, camera, PoseFromLcm(frame.X_WC), &shift_deltas);
   ++fused_;
+  ++Tally(frame.arm_at_rest).fused;
   // KinFu LS: the extraction before a shift goes out at once.
   if (fusion_.stats().shifts != shifts_before) {
     shifts_reported_ += fusion_.stats().shifts - shifts_before;
@@ -320,9 +325,23 @@ void TsdfService::OnObserve(const observe_t& request) {
   observes_.push_back({request, 0, Now()});
 }
 
+namespace {
+
+std::string Describe(const TsdfService::FrameTally& t) {
+  std::ostringstream out;
+  out << t.received << " received, " << t.fused << " fused, " << t.dropped << " dropped";
+  if (t.skipped > 0) out << ", " << t.skipped << " skipped";
+  return out.str();
+}
+
+}  // namespace
+
 void TsdfService::FinishObserve(bool timed_out) {
   const ActiveObserve active = observes_.front();
   observes_.pop_front();
+  last_cycle_ = std::exchange(cycle_, FrameCycle{});
+  FRONTEL_LOG(Info) << "OBSERVE " << active.request.request_id << ": frames since the last OBSERVE: moving "
+                    << Describe(last_cycle_.moving) << "; at rest " << Describe(last_cycle_.at_rest);
   request_ack_t ack = MakeAck(active.request.request_id, request_ack_t::REQUEST_OBSERVE);
   ack.frames_integrated = active.frames;
   if (timed_out) {
@@ -460,17 +479,12 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
     // this volume. Centres need no check: ScoreViews snaps them on the grid.
     const VolumeGrid grid = fusion_.grid();
     const double size_tolerance_m = 1e-3 * grid.voxel_m;
-    std::vector<RayCastView> views;
-    views.reserve(request.num_views);
-    for (int i = 0; i < request.num_views; ++i) {
+    const std::vector<ScoringView> views = ScoringViewsFromLcm(request);
+    for (size_t i = 0; i < views.size(); ++i) {
       try {
-        RayCastView view;
-        view.X_WC = PoseFromLcm(request.X_WC[i]);
-        TsdfFusion::CheckPosition(params_.volume, view.X_WC.translation(), "camera position");
-        view.volume_center_W = Eigen::Vector3d(request.volume_center_W[i][0], request.volume_center_W[i][1],
-                                               request.volume_center_W[i][2]);
-        TsdfFusion::CheckPosition(params_.volume, view.volume_center_W, "volume centre");
-        const double size = request.volume_size_m[i];
+        TsdfFusion::CheckPosition(params_.volume, views[i].X_WC.translation(), "camera position");
+        TsdfFusion::CheckPosition(params_.volume, views[i].volume_center_W, "volume centre");
+        const double size = views[i].volume_size_m;
         if (!(size >= grid.PredictedEdge() - size_tolerance_m && size <= grid.Edge() + size_tolerance_m)) {
           std::ostringstream out;
           out << "volume size " << size << " m is not this volume's: " << grid.PredictedEdge() << " m ("
@@ -478,7 +492,6 @@ void TsdfService::OnScoreRequest(const score_request_t& request) {
               << grid.ToString() << ")";
           throw std::invalid_argument(out.str());
         }
-        views.push_back(view);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("view " + std::to_string(i) + ": " + e.what());
       }

@@ -72,6 +72,21 @@ class TsdfService {
   int64_t frames_fused() const { return fused_; }
   int64_t frames_dropped() const { return dropped_stale_; }
   int64_t frames_idle_skipped() const { return idle_skipped_; }
+
+  /// Frames of one cycle (from one OBSERVE's end to the next's), by whether
+  /// the arm moved or rested when the frame was taken: does the tsdf keep up
+  /// with the camera? Logged with every OBSERVE.
+  struct FrameTally {
+    int64_t received = 0;  ///< valid frames that arrived
+    int64_t fused = 0;
+    int64_t dropped = 0;  ///< stale: fusion was behind
+    int64_t skipped = 0;  ///< at rest with no OBSERVE waiting (fuse_idle_frames off)
+  };
+  struct FrameCycle {
+    FrameTally moving, at_rest;
+  };
+  /// The cycle that ended with the last OBSERVE (empty before the first).
+  const FrameCycle& last_frame_cycle() const { return last_cycle_; }
   int64_t frames_bad() const { return bad_frames_; }
   size_t pending_frames() const { return frames_.size(); }
   bool observing() const { return !observes_.empty(); }
@@ -130,6 +145,8 @@ class TsdfService {
   ReplyCache<score_result_t> scores_;
   std::deque<Unconfirmed> unconfirmed_;
   int64_t next_delta_id_;
+  FrameTally& Tally(bool at_rest) { return at_rest ? cycle_.at_rest : cycle_.moving; }
+  FrameCycle cycle_, last_cycle_;
   int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, idle_skipped_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
   int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;

@@ -720,7 +720,7 @@ void RayCaster::ScoreGroup(const PinholeCamera& camera, const std::vector<Isomet
 // ---------------------------------------------------------------------------
 
 std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
-                                     const std::vector<RayCastView>& views, const RayCastParams& params,
+                                     const std::vector<ScoringView>& views, const RayCastParams& params,
                                      RayCastTimings* timings, RayCastMeasure measure) {
   params.Validate();
   camera.Validate();

@@ -2,15 +2,19 @@
 // Conversions between our Eigen types and the LCM message structs. These
 // touch message structs only, never the bus.
 
+#include <vector>
+
 #include "frontel/camera_intrinsics_t.hpp"
 #include "frontel/common/camera.h"
 #include "frontel/common/geometry.h"
 #include "frontel/common/joint_motion.h"
 #include "frontel/common/poi.h"
+#include "frontel/common/scoring_view.h"
 #include "frontel/joint_state_t.hpp"
 #include "frontel/joint_trajectory_t.hpp"
 #include "frontel/poi_t.hpp"
 #include "frontel/pose_t.hpp"
+#include "frontel/score_request_t.hpp"
 
 namespace frontel {
 
@@ -36,5 +40,12 @@ joint_state_t JointStatesToLcm(const JointStates& states);
 /// the trajectory's joints. utime and start_utime are the bus's business.
 JointTrajectory TrajectoryFromLcm(const joint_trajectory_t& msg);
 joint_trajectory_t TrajectoryToLcm(const JointTrajectory& trajectory);
+
+/// The views of a SCORE_REQUEST (its sizes already checked by the bus
+/// guard). Throws std::invalid_argument naming the view for a bad pose or a
+/// volume that is not finite and positive.
+std::vector<ScoringView> ScoringViewsFromLcm(const score_request_t& request);
+/// Appends one view to a SCORE_REQUEST (num_views too).
+void AppendScoringView(const ScoringView& view, score_request_t* request);
 
 }  // namespace frontel

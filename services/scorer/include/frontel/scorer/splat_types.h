@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "frontel/common/scoring_view.h"
+
 namespace frontel::scorer {
 
 /// One surfel or frontel: a disk in the world frame.
@@ -32,14 +34,8 @@ struct DiskBlock {
 /// largest disk radius from its disks.
 void ComputeBounds(DiskBlock* block);
 
-/// A candidate view: the camera pose and the TSDF volume the tsdf would hold
-/// there (elements outside it occlude but are not counted, as KinFu cannot
-/// see outside its volume).
-struct View {
-  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();
-  double volume_size_m = 1.5;  ///< cube edge E
-};
+/// A candidate view (common's, what SCORE_REQUEST carries per view).
+using View = ScoringView;
 
 /// The rendered virtual sensor image o_ij of eq. 7: +z for a surfel, -z for
 /// a frontel, 0 for nothing, out of range or outside the volume; radius of

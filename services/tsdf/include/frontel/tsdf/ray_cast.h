@@ -39,6 +39,7 @@
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
 #include "frontel/common/geometry.h"
+#include "frontel/common/scoring_view.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
@@ -195,13 +196,6 @@ class RayCaster {
   bool skip_empty_blocks_;
 };
 
-/// A candidate view of a SCORE_REQUEST and the centre of the volume it is
-/// predicted to be seen in (the view's POI).
-struct RayCastView {
-  Isometry3 X_WC = Isometry3::Identity();
-  Eigen::Vector3d volume_center_W = Eigen::Vector3d::Zero();
-};
-
 /// Phase timings of ScoreViews (the paper's Table II rows).
 struct RayCastTimings {
   double shift_s = 0;    ///< building the shifted volumes
@@ -212,11 +206,12 @@ struct RayCastTimings {
 /// Scores each view on the volume shifted to its centre: the views are
 /// grouped by the origin their centre snaps to, one RayCastVolume is built
 /// per group (the 960 views of a POI share one) and dropped before the next.
-/// Results are in the order of `views`. Throws std::invalid_argument for a
-/// bad camera, pose or centre.
+/// Results are in the order of `views`. A view's volume_size_m is not read:
+/// the volume is this fusion's (the service checks a request's size against
+/// it). Throws std::invalid_argument for a bad camera, pose or centre.
 /// measure: as RayCaster::ScoreViews.
 std::vector<RayCastScore> ScoreViews(const TsdfFusion& fusion, const PinholeCamera& camera,
-                                     const std::vector<RayCastView>& views, const RayCastParams& params,
+                                     const std::vector<ScoringView>& views, const RayCastParams& params,
                                      RayCastTimings* timings = nullptr,
                                      RayCastMeasure measure = RayCastMeasure::kBoth);
 
