@@ -6,6 +6,7 @@ add_library(frontel_procman
   src/deputy.cc
   src/exec_string.cc
   src/options.cc
+  src/output_logs.cc
   src/proc_usage.cc
   src/programs.cc
   src/sheriff.cc

@@ -2,7 +2,7 @@
 //
 //   frontel-sheriff PROCESS_SET.cfg [--script NAME [--exit-when-done] [--script-timeout S]]
 //                   [--lone [--deputy-id ID]] [--observer] [--start all|ID,GROUP...] [--output all|ID,ID...]
-//                   [--table-period S] [--no-table] [--for S] [--id ID] [--key KEY_FILE]
+//                   [--output-dir DIR] [--table-period S] [--no-table] [--for S] [--id ID] [--key KEY_FILE]
 //                   [--config system.yaml]
 //
 // --script          run this script of the process set
@@ -11,6 +11,7 @@
 // --observer        only watch: send no orders
 // --start           start these commands or groups (or all) once their deputies are heard
 // --output          stream these commands' output (prefixed with the command id)
+// --output-dir      append every command's output to DIR/<command>.log
 // --for             exit after S seconds (0: run until SIGINT/SIGTERM)
 // --key             sign orders with this shared key (deputies started with --key need it)
 //
@@ -33,6 +34,7 @@
 #include "frontel/common/time.h"
 #include "frontel/procman/deputy.h"
 #include "frontel/procman/options.h"
+#include "frontel/procman/output_logs.h"
 #include "frontel/procman/sheriff.h"
 
 namespace frontel {
@@ -42,8 +44,8 @@ constexpr char kProcess[] = "frontel-sheriff";
 constexpr char kUsage[] =
     "usage: frontel-sheriff PROCESS_SET.cfg [--script NAME [--exit-when-done] [--script-timeout S]]\n"
     "                       [--lone [--deputy-id ID]] [--observer] [--start all|ID,GROUP...]\n"
-    "                       [--output all|ID,ID...] [--table-period S] [--no-table] [--for S]\n"
-    "                       [--id ID] [--key KEY_FILE] [--config FILE]\n"
+    "                       [--output all|ID,ID...] [--output-dir DIR] [--table-period S] [--no-table]\n"
+    "                       [--for S] [--id ID] [--key KEY_FILE] [--config FILE]\n"
     "           load a process set, drive the deputies, show a status table\n"
     "  --script          run this script of the process set\n"
     "  --exit-when-done  exit when the script ends: 0 if it completed and no command failed, else 1\n"
@@ -51,6 +53,7 @@ constexpr char kUsage[] =
     "  --observer        only watch: send no orders\n"
     "  --start           start these commands or groups (or all) once their deputies are heard\n"
     "  --output          stream these commands' output (prefixed with the command id)\n"
+    "  --output-dir      append every command's output to DIR/<command>.log (DIR/deputy-<id>.log)\n"
     "  --for             exit after S seconds (0: run until SIGINT/SIGTERM)\n"
     "  --key             sign orders with this shared key\n";
 
@@ -101,7 +104,7 @@ int Main(int argc, char** argv) {
   SystemConfig system;
   procman::SheriffConfig config;
   procman::SheriffParams params;
-  std::string script_name, output, lone_id, start;
+  std::string script_name, output, output_dir, lone_id, start;
   bool exit_when_done = false, lone = false, no_table = false;
   double table_period_s = 1, duration_s = 0, script_timeout_s = 60;
   try {
@@ -115,6 +118,7 @@ int Main(int argc, char** argv) {
     params.observer = args.Flag("observer");
     params.sheriff_id = args.String("id", "");
     output = args.String("output", "");
+    output_dir = args.String("output-dir", "");
     start = args.String("start", "");
     table_period_s = args.Double("table-period", table_period_s);
     no_table = args.Flag("no-table");
@@ -173,9 +177,19 @@ int Main(int argc, char** argv) {
 
   procman::Sheriff sheriff(bus, config, params, channels);
   const std::set<std::string> shown = SplitList(output);
-  if (!shown.empty()) {
+  std::unique_ptr<procman::OutputLogs> logs;
+  if (!output_dir.empty()) {
+    try {
+      logs = std::make_unique<procman::OutputLogs>(output_dir);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", kProcess, e.what());
+      return 2;
+    }
+  }
+  if (!shown.empty() || logs) {
     sheriff.SetOutputHandler(
         [&](const std::string& deputy_id, const std::string& id, const std::string& text) {
+          if (logs) logs->Write(deputy_id, id, text);
           if (!shown.count("all") && !shown.count(id)) return;
           std::istringstream lines(text);
           for (std::string l; std::getline(lines, l);) {

@@ -61,7 +61,7 @@ echo "    processes: config/procman/nbv.cfg through frontel-sheriff; run folder 
 start=$(date +%s)
 status=0
 "$BIN/frontel-sheriff" "$ROOT/config/procman/nbv.cfg" --lone --script task --exit-when-done --script-timeout 14400 \
-  --output executive --no-table || status=$?
+  --output executive --output-dir "$FRONTEL_RUN_DIR/logs" --no-table || status=$?
 end=$(date +%s)
 report=$(ls -d "$FRONTEL_RUN_DIR"/reports/*/ 2>/dev/null | tail -1)
 log_size=$(du -m "$FRONTEL_RUN_DIR/task.lcmlog" 2>/dev/null | cut -f1)
@@ -80,5 +80,10 @@ fi
 if [ -f "$FRONTEL_RUN_DIR/eval/eval.md" ]; then
   echo "--- reconstruction figures: $FRONTEL_RUN_DIR/eval/eval.md (eval.json; offline: frontel-eval offline $FRONTEL_RUN_DIR/eval/eval_input.lcmlog)"
 fi
+if [ -f "$FRONTEL_RUN_DIR/logs/tsdf.log" ] &&
+  "$ROOT/scripts/frame_cycles.sh" "$FRONTEL_RUN_DIR" > "$FRONTEL_RUN_DIR/frame_cycles.md" 2>/dev/null; then
+  echo "--- tsdf frames per view (moving / at rest): $(tail -1 "$FRONTEL_RUN_DIR/frame_cycles.md") ($FRONTEL_RUN_DIR/frame_cycles.md)"
+fi
+echo "    every process's output: $FRONTEL_RUN_DIR/logs/<command>.log"
 if [ $status -eq 0 ]; then echo "=== demo done"; else echo "=== demo: the sheriff reported a failure (status $status)"; fi
 exit $status

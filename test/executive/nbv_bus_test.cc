@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <set>
@@ -175,7 +176,10 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   bus.Subscribe<observe_t>(system.channels.observe, [&](const observe_t& o, const MessageInfo&) {
     if (o.recenter) recentred.push_back({o.volume_center_W[0], o.volume_center_W[1], o.volume_center_W[2]});
   });
-  test::ChildProcess sheriff(TaskScript());
+  // As the demo runs it: every command's output kept in the run folder.
+  std::vector<std::string> script = TaskScript();
+  script.insert(script.end(), {"--output-dir", dir + "/logs"});
+  test::ChildProcess sheriff(script);
   int status = -1;
   bus.SpinUntil(
       [&] {
@@ -190,6 +194,15 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   ASSERT_FALSE(statuses.empty()) << "no TASK_STATUS on the bus";
   EXPECT_EQ(statuses.back().state, task_status_t::STATE_DONE) << statuses.back().message;
   EXPECT_TRUE(fs::exists(dir + "/task.lcmlog")) << "lcm-logger recorded nothing";
+  // The tsdf's frames per cycle, from its log in the run folder (the demo's frame_cycles.md).
+  for (const char* command : {"tsdf", "map", "executive"}) {
+    EXPECT_TRUE(fs::exists(dir + "/logs/" + command + ".log")) << "no output kept of " << command;
+  }
+  const std::string cycles = dir + "/frame_cycles.md";
+  EXPECT_EQ(std::system((test::SourceDir() + "/scripts/frame_cycles.sh " + dir + " > " + cycles).c_str()), 0);
+  std::ifstream cycles_in(cycles);
+  const std::string table((std::istreambuf_iterator<char>(cycles_in)), {});
+  EXPECT_NE(table.find("| OBSERVE | moving: received"), std::string::npos) << table;
 
   ASSERT_FALSE(volumes.empty()) << "no TSDF_STATUS on the bus";
   const VolumeGrid grid{volumes.back().resolution, volumes.back().voxel_m, volumes.back().snap_voxels};
