@@ -36,6 +36,7 @@ endif()
 # writes its own JSON (keys in bench_map.cc) to the --benchmark_out file.
 add_executable(bench_map bench_map.cc)
 frontel_target_defaults(bench_map)
+target_include_directories(bench_map PRIVATE "${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_map PRIVATE frontel::map_sync)
 
 # bench_scorer: SRP (cpu splatter, per roll and roll sharing) against RCP/RCV
@@ -57,3 +58,16 @@ foreach(bench bench_common bench_tsdf bench_checkpoint bench_sim bench_map bench
     set_target_properties(${bench} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()
 endforeach()
+
+# bench_scale: how the map server, snapshots, a replica's sync (also lossy)
+# and SRP grow with maps of 1, 3 and 10 M elements, and SCORE_REQUESTs of
+# several POIs over shards (issue 20); writes its own JSON (keys in bench_scale.cc).
+add_executable(bench_scale bench_scale.cc)
+frontel_target_defaults(bench_scale)
+target_include_directories(bench_scale PRIVATE "${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_scale PRIVATE frontel::map_sync frontel_scorer)
+add_test(NAME bench_scale_smoke
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/isolated.sh bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_scale_smoke.sh
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(bench_scale_smoke PROPERTIES LABELS "bus;slow" TIMEOUT 240
+                     ENVIRONMENT "FRONTEL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

@@ -11,7 +11,6 @@
 //   of block data), sync_float32_s, sync_float32_mb_per_s, machine.
 // Options: --elements N (default 1000000), --rate MB/S (server pacing).
 
-#include <sys/utsname.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,7 +18,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -35,58 +33,14 @@
 #include "frontel/map/map_service.h"
 #include "frontel/map/sync_client.h"
 #include "frontel/map/sync_server.h"
+#include "test/bench/isolated_bench.h"
 
 namespace frontel::map {
 namespace {
 
-namespace fs = std::filesystem;
-
 constexpr int kElementsPerDelta = 10000;
 constexpr double kBlockSizeM = 0.25;
 constexpr float kRadius = 0.0050229f;
-
-std::string FindRepository() {
-  if (const char* dir = std::getenv("FRONTEL_SOURCE_DIR")) return dir;
-  for (fs::path p = fs::read_symlink("/proc/self/exe").parent_path(); p.has_parent_path() && p != p.parent_path();
-       p = p.parent_path()) {
-    if (fs::exists(p / "scripts/isolated.sh")) return p.string();
-  }
-  throw std::runtime_error("cannot find the repository (set FRONTEL_SOURCE_DIR)");
-}
-
-// True when this network namespace has loopback only (as isolated.sh checks).
-bool OnlyLoopback() {
-  std::ifstream dev("/proc/self/net/dev");
-  std::string line;
-  int row = 0;
-  while (std::getline(dev, line)) {
-    if (++row <= 2) continue;
-    const std::string name = line.substr(0, line.find(':'));
-    if (name.find_first_not_of(' ') == std::string::npos || name.substr(name.find_first_not_of(' ')) != "lo") {
-      return false;
-    }
-  }
-  return row > 2;
-}
-
-std::string Machine() {
-  utsname u{};
-  uname(&u);
-  std::string cpu = "unknown cpu";
-  std::ifstream info("/proc/cpuinfo");
-  for (std::string line; std::getline(info, line);) {
-    if (line.rfind("model name", 0) == 0) {
-      cpu = line.substr(line.find(':') + 2);
-      break;
-    }
-  }
-  std::string os = u.sysname;
-  std::ifstream release("/etc/os-release");
-  for (std::string line; std::getline(release, line);) {
-    if (line.rfind("PRETTY_NAME=", 0) == 0) os = line.substr(13, line.size() - 14);
-  }
-  return os + ", " + u.release + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + cpu;
-}
 
 // Elements on 8 horizontal planes through a 2.5 m cube: about one surface
 // layer per block, like an extraction of a scene.
@@ -158,20 +112,8 @@ int Main(int argc, char** argv) {
       return 2;
     }
   }
-  const std::string repo = FindRepository();
-  const char* isolated = std::getenv("FRONTEL_ISOLATED");
-  if (!isolated || std::string(isolated) != "1" || !OnlyLoopback()) {
-    // Into the private namespace: udpm:// never reaches the host network.
-    const std::string script = repo + "/scripts/isolated.sh";
-    const std::string self = fs::read_symlink("/proc/self/exe").string();
-    std::vector<char*> args{const_cast<char*>(script.c_str()), const_cast<char*>(self.c_str())};
-    for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
-    args.push_back(nullptr);
-    setenv("FRONTEL_SOURCE_DIR", repo.c_str(), 1);
-    execv(script.c_str(), args.data());
-    std::perror("bench_map: cannot run scripts/isolated.sh");
-    return 97;
-  }
+  const std::string repo = bench::FindRepository();
+  bench::EnterIsolatedNetwork(repo, argc, argv, "bench_map");
   log::SetProcessName("bench_map");
   const SystemConfig system = SystemConfig::LoadFile(repo + "/config/system.yaml");
   MapParams params = system.ServiceParams<MapParams>("frontel-map");
@@ -292,7 +234,7 @@ int Main(int argc, char** argv) {
        << "  \"send_rate_mb_s\": " << params.send_rate_mb_s << ",\n"
        << "  \"max_message_bytes\": " << params.max_message_bytes << ",\n"
        << "  \"transport\": \"udpm loopback in a private network namespace, server and client in two processes\",\n"
-       << "  \"machine\": \"" << Machine() << "\"\n"
+       << "  \"machine\": \"" << bench::Machine() << "\"\n"
        << "}\n";
   std::printf("%s", json.str().c_str());
   if (!out.empty()) {
