@@ -1,7 +1,7 @@
 // frontel-scorer: SRP view scoring (paper Sec. III-C/D) for a shard of each
 // SCORE_REQUEST, on a replica of Σ/Φ kept through the map sync client.
 //
-//   frontel-scorer [--config FILE]
+//   frontel-scorer [--config FILE] [--shard-index I]
 //   frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png
 //       [--roll DEG] [--volume-center X,Y,Z] [--volume-size M] [--config FILE]
 //       [--width PX --height PX --f PX --min-range M --max-range M]
@@ -33,8 +33,10 @@ namespace {
 
 constexpr char kProcess[] = "frontel-scorer";
 constexpr char kUsage[] =
-    "usage: frontel-scorer [--config FILE]\n"
-    "           the SRP scoring service (SCORE_REQUEST in, SCORE_RESULT out)\n"
+    "usage: frontel-scorer [--config FILE] [--shard-index I]\n"
+    "           the SRP scoring service (SCORE_REQUEST in, SCORE_RESULT out); --shard-index\n"
+    "           overrides services.frontel-scorer.shard_index (0 <= I < num_shards), so that\n"
+    "           the shards of a multi-host set share one system.yaml\n"
     "       frontel-scorer image SNAPSHOT.fmap --eye X,Y,Z --look-at X,Y,Z --out FILE.png\n"
     "                      [--roll DEG] [--volume-center X,Y,Z] [--volume-size M] [--config FILE]\n"
     "                      [--width PX --height PX --f PX --min-range M --max-range M]\n"
@@ -139,10 +141,20 @@ int Main(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "report-renders") return ReportRenders(argc, argv);
   CommandLine args(argc, argv, 1, {});
   const SystemConfig system = SystemConfig::LoadFile(FindSystemConfig(args.String("config", "")));
+  constexpr long kNotGiven = -1;
+  const long shard_index = args.Int("shard-index", kNotGiven);
   args.Finish();
-  InstallStopSignals();
-  const auto params = system.ServiceParams<ScorerParams>(kProcess);
+  auto params = system.ServiceParams<ScorerParams>(kProcess);
+  if (shard_index != kNotGiven) {
+    if (shard_index < 0 || shard_index >= params.num_shards) {
+      throw UsageError("--shard-index " + std::to_string(shard_index) +
+                       " must be >= 0 and below services.frontel-scorer.num_shards (" +
+                       std::to_string(params.num_shards) + " in " + system.source() + ")");
+    }
+    params.shard_index = static_cast<int>(shard_index);
+  }
   params.Check();
+  InstallStopSignals();
   FRONTEL_LOG(Info) << "config " << system.source() << "\n"
                     << config::ToString(params, "services.frontel-scorer");
   Bus bus(system.EffectiveLcmUrl());
