@@ -13,3 +13,8 @@ find_package(nlohmann_json REQUIRED)
 frontel_add_test(hold_when_done_test SOURCES hold_when_done_test.cc LIBS frontel_executive_service LABELS unit)
 frontel_add_test(chaos_bus_test SOURCES chaos_bus_test.cc LIBS nlohmann_json::nlohmann_json
   LABELS bus slow chaos TIMEOUT 400)
+# The task on four network namespaces joined by a bridge, through
+# config/procman/multi_host.cfg (issue 20 item 3); needs root in the private
+# namespace (veth, bridge, nested namespaces), as `frontel isolated` gives.
+frontel_add_test(multi_host_bus_test SOURCES multi_host_bus_test.cc
+  LIBS frontel_executive_service nlohmann_json::nlohmann_json LABELS bus TIMEOUT 400)
