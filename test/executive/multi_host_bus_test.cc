@@ -83,12 +83,18 @@ class Lan {
                 " && ip route replace 224.0.0.0/4 dev " + kBridge) == 0;
   }
 
+  /// Leaves this namespace as it was, loopback only, for the next test's
+  /// isolation check: the veth pairs are deleted here (a namespace whose
+  /// last process ended is torn down asynchronously, its veths with it).
   ~Lan() {
     for (auto& [name, host] : hosts_) {
+      Shell("ip link del veth-" + name + " 2>/dev/null");
       host.holder->Signal(SIGKILL);
       host.holder->Wait(5.0);
     }
     Shell(std::string("ip link del ") + kBridge + " 2>/dev/null; ip route replace 224.0.0.0/4 dev lo");
+    for (int i = 0; i < 500 && test::NetworkInterfaces() != std::vector<std::string>{"lo"}; ++i)
+      usleep(10000);
   }
 
   bool ok() const { return ok_; }
@@ -106,7 +112,8 @@ class Lan {
     for (int i = 0; i < 200; ++i) {
       std::error_code error;
       const auto theirs = fs::read_symlink("/proc/" + pid + "/ns/net", error);
-      if (!error && theirs != own && fs::read_symlink("/proc/" + pid + "/exe", error).filename() == "sleep") break;
+      if (!error && theirs != own && fs::read_symlink("/proc/" + pid + "/exe", error).filename() == "sleep")
+        break;
       usleep(10000);
     }
     const std::string veth = "veth-" + name;
@@ -123,8 +130,8 @@ class Lan {
   /// argv run on `host` (in its network and UTS namespaces) with `env` set.
   std::vector<std::string> On(const std::string& host, const std::vector<std::string>& argv,
                               const std::vector<std::string>& env = {}) const {
-    std::vector<std::string> out = {"nsenter", "-t", std::to_string(hosts_.at(host).holder->pid()), "-n", "-u",
-                                    "--", "env"};
+    std::vector<std::string> out = {
+        "nsenter", "-t", std::to_string(hosts_.at(host).holder->pid()), "-n", "-u", "--", "env"};
     out.insert(out.end(), env.begin(), env.end());
     out.insert(out.end(), argv.begin(), argv.end());
     return out;
@@ -132,7 +139,8 @@ class Lan {
 
   /// A shell command line run on `host`.
   std::string OnShell(const std::string& host, const std::string& command) const {
-    return "nsenter -t " + std::to_string(hosts_.at(host).holder->pid()) + " -n -u -- sh -c '" + command + "'";
+    return "nsenter -t " + std::to_string(hosts_.at(host).holder->pid()) + " -n -u -- sh -c '" + command +
+           "'";
   }
 
   const std::string& address(const std::string& host) const { return hosts_.at(host).address; }
@@ -209,15 +217,17 @@ TEST(MultiHostBus, TheBridgeCarriesMulticastBetweenHostsThatStaySeparate) {
   const std::string config = "FRONTEL_CONFIG=" + test::SourceDir() + "/config/system.yaml";
 
   // Each host has its own name, address and routes.
-  EXPECT_EQ(Shell(lan->OnShell("host-c", "test \"$(hostname)\" = host-c && ip -4 addr show dev eth0 | grep -q " +
-                                             lan->address("host-c") + "/24")),
-            0);
+  EXPECT_EQ(
+      Shell(lan->OnShell("host-c", "test \"$(hostname)\" = host-c && ip -4 addr show dev eth0 | grep -q " +
+                                       lan->address("host-c") + "/24")),
+      0);
 
   {  // A probe published on host-a reaches host-c, and its answer comes back; so does a 3 MB chunked one.
-    test::ChildProcess echo(
-        lan->On("host-c", {Bin("frontel-bustool"), "echo", "--for", "20"}, {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl1}));
+    test::ChildProcess echo(lan->On("host-c", {Bin("frontel-bustool"), "echo", "--for", "20"},
+                                    {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl1}));
     sleep(1);
-    test::ChildProcess ping(lan->On("host-a", {Bin("frontel-bustool"), "ping", "--count", "20", "--large", "3000000"},
+    test::ChildProcess ping(lan->On("host-a",
+                                    {Bin("frontel-bustool"), "ping", "--count", "20", "--large", "3000000"},
                                     {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl1}));
     EXPECT_EQ(ping.Wait(60.0), 0) << "probes from host-a were not all answered by host-c";
     // A ttl=0 bus stays on its host: host-c's echo never hears host-a's probes.
@@ -228,8 +238,8 @@ TEST(MultiHostBus, TheBridgeCarriesMulticastBetweenHostsThatStaySeparate) {
     echo.Wait(10.0);
   }
   {  // ... while on its own host a ttl=0 bus works.
-    test::ChildProcess echo(
-        lan->On("host-a", {Bin("frontel-bustool"), "echo", "--for", "20"}, {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl0}));
+    test::ChildProcess echo(lan->On("host-a", {Bin("frontel-bustool"), "echo", "--for", "20"},
+                                    {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl0}));
     sleep(1);
     test::ChildProcess ping(lan->On("host-a", {Bin("frontel-bustool"), "ping", "--count", "5"},
                                     {config, std::string("LCM_DEFAULT_URL=") + kUrlTtl0}));
@@ -264,9 +274,11 @@ TEST(MultiHostBus, TheBridgeCarriesMulticastBetweenHostsThatStaySeparate) {
     InNamespace on_c(lan->NamespaceFd("host-c"));
     ASSERT_TRUE(on_c.ok()) << "setns into host-c";
     EXPECT_EQ(ConnectTcp("127.0.0.1", kPort), ECONNREFUSED) << "host-c reached host-a's loopback service";
-    EXPECT_NE(ConnectTcp(lan->address("host-a"), kPort), 0) << "host-a's loopback service answered on the LAN";
+    EXPECT_NE(ConnectTcp(lan->address("host-a"), kPort), 0)
+        << "host-a's loopback service answered on the LAN";
   }
-  EXPECT_EQ(ConnectTcp("127.0.0.1", kPort), ECONNREFUSED) << "the workstation reached host-a's loopback service";
+  EXPECT_EQ(ConnectTcp("127.0.0.1", kPort), ECONNREFUSED)
+      << "the workstation reached host-a's loopback service";
   close(listener);
 }
 
@@ -332,14 +344,17 @@ TEST(MultiHostBus, TheTaskRunsOnFourHostsAndTheShardsAnswerAsOneScorer) {
   });
   std::map<int64_t, score_request_t> requests;
   std::map<int64_t, std::vector<score_result_t>> sharded, reference;
-  bus.Subscribe<score_request_t>(system.channels.score_request, [&](const score_request_t& r, const MessageInfo&) {
-    if (r.method != score_request_t::METHOD_SRP || requests.count(r.request_id)) return;
-    requests[r.request_id] = r;
-    bus.Publish(kReferenceRequest, r);  // the same request to the unsharded scorer
-  });
-  bus.Subscribe<score_result_t>(system.channels.score_result, [&](const score_result_t& r, const MessageInfo&) {
-    if (r.status == score_result_t::STATUS_OK) sharded[r.request_id].push_back(r);
-  });
+  bus.Subscribe<score_request_t>(
+      system.channels.score_request, [&](const score_request_t& r, const MessageInfo&) {
+        if (r.method != score_request_t::METHOD_SRP || requests.count(r.request_id)) return;
+        requests[r.request_id] = r;
+        bus.Publish(kReferenceRequest, r);  // the same request to the unsharded scorer
+      });
+  bus.Subscribe<score_result_t>(system.channels.score_result,
+                                [&](const score_result_t& r, const MessageInfo&) {
+                                  if (r.status == score_result_t::STATUS_OK)
+                                    sharded[r.request_id].push_back(r);
+                                });
   bus.Subscribe<score_result_t>(kReferenceResult, [&](const score_result_t& r, const MessageInfo&) {
     if (r.status == score_result_t::STATUS_OK) reference[r.request_id].push_back(r);
   });
@@ -360,9 +375,9 @@ TEST(MultiHostBus, TheTaskRunsOnFourHostsAndTheShardsAnswerAsOneScorer) {
   // The unsharded reference scorer, on the workstation.
   test::ChildProcess reference_scorer({Bin("frontel-scorer"), "--config", run.reference_yaml});
   bus.SpinFor(1.0);
-  test::ChildProcess sheriff({"env", "FRONTEL_CONFIG=" + run.system_yaml, Bin("frontel-sheriff"), cfg, "--script",
-                              "task", "--exit-when-done", "--script-timeout", "300", "--no-table", "--key",
-                              run.key});
+  test::ChildProcess sheriff({"env", "FRONTEL_CONFIG=" + run.system_yaml, Bin("frontel-sheriff"), cfg,
+                              "--script", "task", "--exit-when-done", "--script-timeout", "300", "--no-table",
+                              "--key", run.key});
   int status = -1;
   bus.SpinUntil(
       [&] {
@@ -394,9 +409,9 @@ TEST(MultiHostBus, TheTaskRunsOnFourHostsAndTheShardsAnswerAsOneScorer) {
 
   // Each process ran where multi_host.cfg places it.
   const std::map<std::string, std::set<std::string>> expected = {
-      {"frontel-sim", {"host-a"}},      {"frontel-sensor", {"host-a"}},   {"frontel-tsdf", {"host-a"}},
-      {"frontel-map", {"host-b"}},      {"frontel-executive", {"host-b"}},
-      {"frontel-deputy", {"host-a", "host-b", "host-c", "host-d"}}};
+      {"frontel-sim", {"host-a"}},       {"frontel-sensor", {"host-a"}},
+      {"frontel-tsdf", {"host-a"}},      {"frontel-map", {"host-b"}},
+      {"frontel-executive", {"host-b"}}, {"frontel-deputy", {"host-a", "host-b", "host-c", "host-d"}}};
   for (const auto& [process, where] : expected) EXPECT_EQ(process_hosts[process], where) << process;
   // The shards on host-c and host-d, the reference on the workstation (this namespace's hostname).
   char workstation[256] = {};
@@ -418,7 +433,8 @@ TEST(MultiHostBus, TheTaskRunsOnFourHostsAndTheShardsAnswerAsOneScorer) {
       EXPECT_EQ(r.num_shards, 2);
       EXPECT_GT(r.num_views, 0) << "shard " << shard << " answered no view";
       EXPECT_EQ(r.map_version, by_shard.begin()->second.map_version) << "the shards scored different maps";
-      scorer_hosts.insert(r.scorer_id.substr(r.scorer_id.find('@') + 1, r.scorer_id.find(':') - r.scorer_id.find('@') - 1));
+      scorer_hosts.insert(
+          r.scorer_id.substr(r.scorer_id.find('@') + 1, r.scorer_id.find(':') - r.scorer_id.find('@') - 1));
       for (int i = 0; i < r.num_views; ++i) {
         const int v = r.view_indices[static_cast<size_t>(i)];
         ASSERT_TRUE(v >= 0 && v < request.num_views);
@@ -453,8 +469,8 @@ TEST(MultiHostBus, TheTaskRunsOnFourHostsAndTheShardsAnswerAsOneScorer) {
     ++compared;
   }
   EXPECT_GE(compared, 2) << "fewer than two requests compared";
-  std::printf("multi_host_bus_test: %zu SRP requests, %d compared with the unsharded scorer\n", requests.size(),
-              compared);
+  std::printf("multi_host_bus_test: %zu SRP requests, %d compared with the unsharded scorer\n",
+              requests.size(), compared);
 }
 
 }  // namespace
