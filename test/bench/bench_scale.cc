@@ -6,7 +6,8 @@
 // outward from the first, so a bigger map is more building, not a denser
 // one. Per size, in one run:
 //   - the map server in a child process, fed the map as MAP_DELTA chunks; its
-//     resident memory (server_rss_mb) and bytes per element in both layouts;
+//     own resident memory (server_rss_mb: private pages, not those shared
+//     with this process after the fork) and bytes per element in both layouts;
 //   - snapshot write and read (common's WriteSnapshot / ReadSnapshot);
 //   - a new replica's full sync over udpm:// in a private network namespace
 //     (compact16), then again with `--loss` % of the datagrams dropped by
@@ -24,7 +25,8 @@
 // bytes_per_element_compact, server_rss_mb, snapshot_write_s, snapshot_read_s,
 // snapshot_mb, sync_s, sync_mb, sync_mb_per_s, sync_lossy_s,
 // sync_lossy_mb_per_s, replica_rebuild_s, srp_960_views_s, srp_blocks_drawn,
-// srp_blocks_culled}, srp_growth_first_to_last, multi_poi[] {pois, shards,
+// srp_960_views_cpu_s, srp_blocks_culled}, srp_growth_first_to_last (wall),
+// srp_cpu_growth_first_to_last (process CPU time; SRP: the fastest of --repeat runs), multi_poi[] {pois, shards,
 // views, shard_s[], max_shard_s, sum_shard_s, merge_s, predicted_s}, loss_percent,
 // threads, transport, machine.
 
@@ -34,6 +36,7 @@
 #include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -155,12 +158,25 @@ Building MakeBuilding(int64_t elements) {
   return b;
 }
 
-int64_t ResidentBytes(pid_t pid) {
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(status, line);) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6)) * 1024;
+// The process's own resident memory: private pages (smaps_rollup). After a
+// fork the parent's pages the child only reads stay shared and are not its.
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+int64_t PrivateResidentBytes(pid_t pid) {
+  std::ifstream rollup("/proc/" + std::to_string(pid) + "/smaps_rollup");
+  int64_t kb = 0;
+  bool found = false;
+  for (std::string line; std::getline(rollup, line);) {
+    if (line.rfind("Private_Clean:", 0) == 0 || line.rfind("Private_Dirty:", 0) == 0) {
+      kb += std::stoll(line.substr(line.find(':') + 1));
+      found = true;
+    }
   }
-  return -1;
+  return found ? kb * 1024 : -1;
 }
 
 // nftables on loopback input, as scripts/bench_chaos.sh drops (the sender's
@@ -221,7 +237,7 @@ struct Record {
   double bytes_full = 0, bytes_compact = 0, rss_mb = 0;
   double snapshot_write_s = 0, snapshot_read_s = 0, snapshot_mb = 0;
   Sync sync, lossy;
-  double srp_s = 0;
+  double srp_s = 0, srp_cpu_s = 0;
   scorer::CpuSplatter::CullStats srp_stats;
 };
 
@@ -244,6 +260,7 @@ int Main(int argc, char** argv) {
   std::string out;
   std::vector<double> sizes{1, 3, 10}, pois_list{1, 4, 12}, shards_list{1, 2, 4};
   double loss = 10;
+  int repeat = 3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -261,10 +278,12 @@ int Main(int argc, char** argv) {
       shards_list = ParseList(value());
     } else if (a == "--loss") {
       loss = std::stod(value());
+    } else if (a == "--repeat") {
+      repeat = std::stoi(value());
     } else {
       std::fprintf(stderr,
                    "usage: bench_scale [--benchmark_out=FILE] [--sizes M,M,..] (millions of elements)\n"
-                   "                   [--pois N,..] [--shards N,..] [--loss PERCENT]\n");
+                   "                   [--pois N,..] [--shards N,..] [--loss PERCENT] [--repeat N]\n");
       return 2;
     }
   }
@@ -278,6 +297,7 @@ int Main(int argc, char** argv) {
     if (!(s >= 1 && s <= 64)) throw std::invalid_argument("--shards: each in [1, 64]");
   }
   if (!(loss >= 0 && loss < 100)) throw std::invalid_argument("--loss: a percentage in [0, 100)");
+  if (!(repeat >= 1 && repeat <= 100)) throw std::invalid_argument("--repeat: in [1, 100]");
 
   const std::string repo = bench::FindRepository();
   bench::EnterIsolatedNetwork(repo, argc, argv, "bench_scale");
@@ -348,7 +368,7 @@ int Main(int argc, char** argv) {
     const int64_t version = static_cast<int64_t>(building.deltas.size());
     const bool up = bus.SpinUntil([&] { return server_version == version; }, 600.0);
     if (up) {
-      r.rss_mb = static_cast<double>(ResidentBytes(server)) / 1e6;
+      r.rss_mb = static_cast<double>(PrivateResidentBytes(server)) / 1e6;
       std::fprintf(stderr, "bench_scale: syncing a new replica\n");
       r.sync = SyncReplica(bus, system, version, r.elements, /*rebuild=*/true);
       if (Loss(loss)) {
@@ -367,11 +387,19 @@ int Main(int argc, char** argv) {
     }
 
     // SRP on what the replica holds, the 960 views around the first box.
+    // The fastest of `repeat` runs, wall and process CPU time (the machine is shared).
     std::fprintf(stderr, "bench_scale: SRP, 960 views\n");
     const std::vector<scorer::View> views = ViewsAround({BoxCentre(building.rooms.front())});
-    watch.Restart();
-    splatter.Score(r.sync.blocks, views, options, &r.srp_stats);
-    r.srp_s = watch.ElapsedSeconds();
+    for (int run = 0; run < repeat; ++run) {
+      scorer::CpuSplatter::CullStats stats;
+      const double cpu0 = ProcessCpuSeconds();
+      watch.Restart();
+      splatter.Score(r.sync.blocks, views, options, &stats);
+      const double wall = watch.ElapsedSeconds(), cpu = ProcessCpuSeconds() - cpu0;
+      if (run == 0 || wall < r.srp_s) r.srp_s = wall;
+      if (run == 0 || cpu < r.srp_cpu_s) r.srp_cpu_s = cpu;
+      r.srp_stats = stats;
+    }
     last_blocks = std::move(r.sync.blocks);
     last_rooms = building.rooms;
     r.sync.blocks.clear();
@@ -438,11 +466,14 @@ int Main(int argc, char** argv) {
       json << ", \"sync_lossy_s\": null, \"sync_lossy_mb_per_s\": null";
     }
     json << ", \"replica_rebuild_s\": " << r.sync.rebuild_s << ", \"srp_960_views_s\": " << r.srp_s
+         << ", \"srp_960_views_cpu_s\": " << r.srp_cpu_s
          << ", \"srp_blocks_drawn\": " << r.srp_stats.blocks_drawn
          << ", \"srp_blocks_culled\": " << r.srp_stats.blocks_culled << "}" << (i + 1 < records.size() ? "," : "")
          << "\n";
   }
-  json << "  ],\n  \"srp_growth_first_to_last\": " << records.back().srp_s / records.front().srp_s << ",\n";
+  json << "  ],\n  \"srp_growth_first_to_last\": " << records.back().srp_s / records.front().srp_s << ",\n"
+       << "  \"srp_cpu_growth_first_to_last\": " << records.back().srp_cpu_s / records.front().srp_cpu_s << ",\n"
+       << "  \"srp_repeat\": " << repeat << ",\n";
   json << "  \"multi_poi\": [\n";
   for (size_t i = 0; i < multi.size(); ++i) {
     const MultiPoi& m = multi[i];

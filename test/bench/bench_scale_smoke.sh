@@ -6,7 +6,7 @@ set -euo pipefail
 bin=${1:?usage: bench_scale_smoke.sh BIN_DIR}
 out=$(mktemp /tmp/bench_scale_smoke.XXXXXX.json)
 trap 'rm -f "$out"' EXIT
-"$bin/bench_scale" --sizes 0.05,0.1 --pois 1 --shards 1,2 --loss 10 --benchmark_out="$out" > /dev/null
+"$bin/bench_scale" --sizes 0.05,0.1 --pois 1 --shards 1,2 --loss 10 --repeat 1 --benchmark_out="$out" > /dev/null
 jq -e '
   (.records | length == 2)
   and all(.records[]; .elements > 0 and .bytes_per_element_compact <= 16.1 and .bytes_per_element_full == 28
