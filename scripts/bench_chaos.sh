@@ -162,7 +162,10 @@ run_task() {
   local mode=$1 dir=$2
   frontel_prepare_run "$task" "$method" "$dir" "$fast" "$max_iterations" "$seed" "$system" ||
     { echo "bench chaos: cannot prepare $dir" >&2; exit 2; }
-  mkdir -p "$dir/sim"
+  mkdir -p "$dir/sim" "$dir/logs"
+  # Each process's own log, complete (sheriff.log has what PM_OUTPUT brought
+  # over the lossy bus): DIR/logs/<process>-<pid>.log.
+  export FRONTEL_LOG_DIR=$dir/logs
   "$BIN/frontel-bustool" monitor --config "$FRONTEL_CONFIG" --json "$dir/monitor.json" > "$dir/monitor.log" 2>&1 &
   local monitor_pid=$!
   local -a kill_at=() kill_name=() kill_pid=() kill_t=() respawn_s=()

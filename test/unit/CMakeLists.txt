@@ -7,3 +7,4 @@ frontel_add_test(depth_image_test SOURCES depth_image_test.cc LIBS opencv_imgcod
 frontel_add_test(cli_test SOURCES cli_test.cc LABELS unit)
 frontel_add_test(wire_check_test SOURCES wire_check_test.cc ../support/alloc_counter.cc LIBS procman_lcmtypes LABELS unit)
 frontel_add_test(volume_grid_test SOURCES volume_grid_test.cc LABELS unit)
+frontel_add_test(log_test SOURCES log_test.cc LABELS unit)

@@ -7,6 +7,9 @@
 #include <ctime>
 #include <mutex>
 #include <stdexcept>
+#include <string>
+
+#include <unistd.h>
 
 namespace frontel::log {
 namespace {
@@ -35,6 +38,23 @@ Level LevelFromEnvironment() {
 std::atomic<int>& CurrentLevel() {
   static std::atomic<int> level{static_cast<int>(LevelFromEnvironment())};
   return level;
+}
+
+// FRONTEL_LOG_DIR: every line also goes to DIR/<process>-<pid>.log, opened at
+// the first line (the process has named itself by then). Under a supervisor
+// the lines reach the sheriff as PM_OUTPUT over a bus that may lose them (the
+// chaos run drops 10 % of the datagrams); this copy is complete.
+std::FILE* LogFile() {
+  static std::FILE* file = [] () -> std::FILE* {
+    const char* dir = std::getenv("FRONTEL_LOG_DIR");
+    if (dir == nullptr || *dir == '\0') return nullptr;
+    const std::string path =
+        std::string(dir) + "/" + MutableProcessName() + "-" + std::to_string(getpid()) + ".log";
+    std::FILE* f = std::fopen(path.c_str(), "a");
+    if (f == nullptr) std::fprintf(stderr, "FRONTEL_LOG_DIR: cannot open %s; logging to stderr only\n", path.c_str());
+    return f;
+  }();
+  return file;
 }
 
 char LevelLetter(Level level) {
@@ -86,6 +106,11 @@ void Write(Level level, std::string_view message) {
   std::fprintf(stderr, "[%s %s.%03d %c] %.*s\n", MutableProcessName().c_str(), stamp, millis,
                LevelLetter(level), static_cast<int>(message.size()), message.data());
   std::fflush(stderr);
+  if (std::FILE* file = LogFile()) {
+    std::fprintf(file, "[%s %s.%03d %c] %.*s\n", MutableProcessName().c_str(), stamp, millis, LevelLetter(level),
+                 static_cast<int>(message.size()), message.data());
+    std::fflush(file);
+  }
 }
 
 }  // namespace frontel::log
