@@ -165,10 +165,14 @@ services:
     collision: {padding_m: 0.02}   # around every arm primitive; unknown and occupied cells both block
     planner: {time_limit_s: 2.0, check_step_rad: 0.01}
     timing: {velocity_scale: 0.5, acceleration_rad_s2: 2.0}
-    poi_init: {timeout_s: 30.0, max_attempts: 3}
-    observe: {timeout_s: 30.0, max_attempts: 3}
+    # Requests are re-sent every timeout_s until answered (repeats are answered
+    # from reply caches, never redone), so a lost datagram costs one period;
+    # timeout_s x max_attempts is the whole wait.
+    poi_init: {timeout_s: 2.0, max_attempts: 45}
+    observe: {timeout_s: 2.0, max_attempts: 45}
     observe_failed_retries: 2       # an OBSERVE the tsdf fails (too few frames at rest in time) is sent again this many times
-    score: {timeout_s: 300.0, max_attempts: 3}   # 2880 views at 512^3 on a 2-core machine take minutes
+    score: {timeout_s: 10.0, max_attempts: 90}   # 2880 views at 512^3 on a 2-core machine take minutes: 15 min in all
+    trajectory: {timeout_s: 1.0, max_attempts: 5}
     score_shards: 1                 # = services.frontel-scorer.num_shards
     state_dir: /tmp/frontel-executive   # progress per task, for resuming after a restart
     report_dir: /tmp/frontel-reports    # one folder per run: report.json, report.md, PNGs

@@ -14,6 +14,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
+
+#include <yaml-cpp/yaml.h>
 
 #include "frontel/arm_status_t.hpp"
 #include "frontel/bus/bus.h"
@@ -589,6 +592,31 @@ TEST(TaskConfig, BadTaskFilesNameTheKey) {
   const TaskSpec oracle = LoadTask(dir + "/oracle.yaml");
   EXPECT_EQ(oracle.Method(), ScoringMethod::kOracle);
   EXPECT_EQ(oracle.MinGain(), 5);
+}
+
+// At 10 % datagram loss about one OBSERVE/TSDF_ACK exchange in five loses
+// its request or its reply. frontel-tsdf ignores a repeat of an OBSERVE in
+// progress and answers a finished one from its reply cache, so the repeat
+// is what recovers a loss: the shipped re-send period must be short next to
+// how long the tsdf itself may take (observe_timeout_s, after which it
+// answers FAILED), and the whole wait must outlast that. With a 30 s period
+// (before) every lost datagram stalled the task for 30 s and chaos_bus_test
+// ran into its time limit.
+TEST(ExecutiveParams, TheShippedRetryPeriodsRecoverALostDatagramBeforeTheTsdfWouldGiveUp) {
+  const std::string file = frontel::test::SourceDir() + "/config/system.yaml";
+  const auto params = SystemConfig::LoadFile(file).ServiceParams<ExecutiveParams>("frontel-executive");
+  const double tsdf_deadline_s = YAML::LoadFile(file)["services"]["frontel-tsdf"]["observe_timeout_s"].as<double>();
+  ASSERT_GT(tsdf_deadline_s, 0);
+  for (const auto& [name, policy] : {std::pair<const char*, RetryPolicy>{"observe", params.observe},
+                                     std::pair<const char*, RetryPolicy>{"poi_init", params.poi_init}}) {
+    SCOPED_TRACE(name);
+    EXPECT_LE(policy.timeout_s, tsdf_deadline_s / 4) << "a lost request or reply waits out the period";
+    EXPECT_GE(policy.timeout_s * policy.max_attempts, 2 * tsdf_deadline_s)
+        << "the executive would give up while the tsdf can still answer";
+  }
+  // The arm answers a repeated trajectory id with its status: more than two
+  // sends, so that losing a trajectory and one re-send does not fail the view.
+  EXPECT_GE(params.trajectory.max_attempts, 4);
 }
 
 }  // namespace

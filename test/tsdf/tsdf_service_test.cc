@@ -322,6 +322,33 @@ class TsdfServiceIdleTest : public TsdfServiceTest {
   }
 };
 
+// The executive re-sends an OBSERVE every observe.timeout_s until its
+// TSDF_ACK comes (a lost request or reply costs one period): repeats that
+// arrive while it waits for frames change nothing, and it is answered once.
+TEST_F(TsdfServiceTest, RepeatsOfAnObserveInProgressAreAnsweredOnceWithItsFrames) {
+  bus_.Publish(channels_.observe, Observe(7, 2));
+  for (int repeat = 0; repeat < 5; ++repeat) bus_.Publish(channels_.observe, Observe(7, 2));
+  ASSERT_TRUE(SpinUntil([&] { return service_.observing(); }));
+  EXPECT_EQ(Counter("observes_pending"), 1) << "a repeat was queued as another OBSERVE";
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  Settle();
+  bus_.Publish(channels_.observe, Observe(7, 2));  // one more while it still needs a frame
+  bus_.Publish(channels_.depth_frame, PlaneFrame(2));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(7) != nullptr; }));
+  SpinUntil([] { return false; }, 0.2);  // anything more it would send
+  ASSERT_EQ(acks_.size(), 1u);
+  EXPECT_EQ(acks_[0].frames_integrated, 2);
+  EXPECT_EQ(Counter("acks_sent"), 1);
+  EXPECT_EQ(Counter("acks_repeated"), 0);
+  EXPECT_FALSE(service_.observing());
+  // A repeat after the ack (the ack was lost) gets the same ack from the cache.
+  bus_.Publish(channels_.observe, Observe(7, 2));
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == 2; }));
+  EXPECT_EQ(acks_[1].delta_id, acks_[0].delta_id);
+  EXPECT_EQ(Counter("acks_repeated"), 1);
+  EXPECT_EQ(service_.frames_fused(), 2);
+}
+
 TEST_F(TsdfServiceIdleTest, FramesAtRestWaitForAnObserve) {
   for (int i = 0; i < 3; ++i) bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
   Settle();

@@ -211,10 +211,10 @@ std::string NbvBusPorts::Execute(const JointTrajectory& planned, double* seconds
   joint_trajectory_t trajectory = TrajectoryToLcm(planned);
   const double duration = planned.Duration();
   const Stopwatch clock;
-  // A lost ARM_TRAJECTORY shows as no status naming it within 2 s: sent once more.
+  // A lost ARM_TRAJECTORY shows as no status naming it within the period: sent again.
   waiting_for_ = "ARM_STATUS";
   RetryUntil(
-      bus_, RetryPolicy{2.0, 2},
+      bus_, params_.trajectory,
       [&](int) {
         trajectory.utime = NowUtime();
         bus_.Publish(channels_.arm_trajectory, trajectory);

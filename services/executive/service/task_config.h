@@ -22,10 +22,17 @@ struct ExecutiveParams {
   CollisionParams collision;
   PlannerParams planner;
   TimingParams timing;
-  RetryPolicy poi_init{30.0, 3};   ///< POI_INIT until TSDF_ACK
-  RetryPolicy observe{30.0, 3};    ///< OBSERVE until TSDF_ACK
+  // Each request is re-sent at its period until answered (frontel-tsdf and
+  // the scorers ignore a repeat of one in progress and answer a finished one
+  // from their reply caches), so a lost request or reply costs one period,
+  // not the whole wait; period x attempts is how long the executive waits
+  // in all. At 10 % datagram loss a 30 s period made every lost OBSERVE or
+  // TSDF_ACK (about one exchange in five) a 30 s stall.
+  RetryPolicy poi_init{2.0, 45};   ///< POI_INIT until TSDF_ACK
+  RetryPolicy observe{2.0, 45};    ///< OBSERVE until TSDF_ACK
   int observe_failed_retries = 2;  ///< a failed OBSERVE (too few frames at rest) sent again, new ids
-  RetryPolicy score{120.0, 3};     ///< SCORE_REQUEST until every shard answered
+  RetryPolicy score{10.0, 36};     ///< SCORE_REQUEST until every shard answered
+  RetryPolicy trajectory{1.0, 5};  ///< ARM_TRAJECTORY until an ARM_STATUS names it
   double map_version_timeout_s = 20.0;  ///< wait for MAP_STATUS to list a delta
   double collision_map_timeout_s = 5.0; ///< wait for the COLLISION_MAP of an OBSERVE
   double arm_timeout_margin_s = 10.0;   ///< beyond the trajectory's duration
@@ -49,6 +56,9 @@ struct ExecutiveParams {
       "again this many times under new request ids before the task fails",
       config::InRange<int>(0, 100));
     v("score", score, "SCORE_REQUEST retries");
+    v("trajectory", trajectory,
+      "ARM_TRAJECTORY re-sends until an ARM_STATUS names it (the arm answers a repeated id with its status, "
+      "never runs it twice)");
     v("map_version_timeout_s", map_version_timeout_s, "wait for MAP_STATUS to list a delta id, s",
       config::Positive<double>());
     v("collision_map_timeout_s", collision_map_timeout_s,
