@@ -37,7 +37,7 @@ function(frontel_fuzz_target name)
   endforeach()
 endfunction()
 
-frontel_fuzz_target(bus_decode LIBS frontel::bus frontel::map procman_lcmtypes)
+frontel_fuzz_target(bus_decode LIBS frontel::bus frontel::map frontel_sim_arm procman_lcmtypes)
 frontel_fuzz_target(depth_codec LIBS frontel::bus)
 frontel_fuzz_target(chunk_assembler LIBS frontel::bus frontel::map)
 frontel_fuzz_target(map_snapshot LIBS frontel::map_model)

@@ -3,7 +3,10 @@
 // procman_lcm/wire_types.hpp: a type added to lcmtypes/ is in them with no
 // hand work), the rest is the message as it would arrive. It goes the way
 // of every subscription, Bus::Decode (the generated WireCheck, then LCM's
-// decode), then the validator the receivers run on that type, if it has one.
+// decode), then the validator the receivers run on that type, if it has one
+// (joint_trajectory_t: frontel-sim's ArmDriver::Validate on the repository's
+// robot; score_request_t's checks are the scorer service's own, not reached
+// here without linking that service).
 // Properties: a message the guard accepts re-encodes to the same bytes; the
 // validators refuse with std::invalid_argument only.
 
@@ -17,7 +20,10 @@
 #include "frontel/bus/depth_image.h"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/bus/map_codec.h"
+#include "frontel/common/system_config.h"
 #include "frontel/map_model/map_store.h"
+#include "frontel/robot/robot_model.h"
+#include "frontel/sim/arm_driver.h"
 #include "frontel/wire_types.hpp"
 #include "fuzz/fuzz_support.h"
 #include "procman_lcm/wire_types.hpp"
@@ -42,6 +48,18 @@ void Validate(const camera_intrinsics_t& m) { (void)CameraFromLcm(m); }
 void Validate(const map_delta_t& m) { (void)map::DecodeDelta({m}); }
 void Validate(const map_block_t& m) { (void)map::DecodeBlock(m); }
 void Validate(const map_region_t& m) { (void)map::DecodeRegion(m); }
+// The arm's check of a trajectory (frontel-sim's ArmDriver, on the
+// repository's robot: joint names, knot times, limits, start, rest).
+const sim::ArmDriver& TheArm() {
+  static const robot::RobotModel robot = [] {
+    const auto system = SystemConfig::LoadFile(SourcePath("config/system.yaml"));
+    const auto params = system.RobotParams<robot::RobotParams>();
+    return robot::RobotModel::FromUrdfFile(system.ResolvePath(params.urdf), params.base_link, params.flange_link);
+  }();
+  static const sim::ArmDriver arm(robot, sim::ArmDriverParams{});
+  return arm;
+}
+void Validate(const joint_trajectory_t& m) { (void)TheArm().Validate(TrajectoryFromLcm(m)); }
 void Validate(const chunk_t& m) {
   // One chunk on its own (a fresh reassembler): a whole payload or nothing.
   Reassembler r;
@@ -51,6 +69,7 @@ void Validate(const chunk_t& m) {
          std::to_string(m.payload_size));
   }
 }
+
 
 Bus& TheBus() {
   static Bus bus("memq://");
@@ -139,6 +158,19 @@ std::vector<Seed> TargetSeeds() {
     const auto chunks = map::EncodeDelta(delta, 0.25, layout, 1 << 16, 1);
     seeds.push_back(Real("delta-" + std::to_string(layout), chunks.at(0)));
   }
+  // A trajectory the arm accepts: from its initial position, a small move and back to rest.
+  JointTrajectory trajectory{11, TheArm().robot().joint_names(), {}};
+  const Eigen::VectorXd q0 = TheArm().position();
+  for (int k = 0; k <= 10; ++k) {
+    const double s = k / 10.0;
+    Eigen::VectorXd q = q0;
+    q[0] += 0.05 * (0.5 - 0.5 * std::cos(M_PI * s));
+    Eigen::VectorXd qd = Eigen::VectorXd::Zero(q0.size());
+    qd[0] = 0.05 * 0.5 * M_PI * std::sin(M_PI * s);
+    trajectory.points.push_back({s, q, qd});
+  }
+  if (!TheArm().Validate(trajectory).empty()) Fail("the seed trajectory is refused: " + TheArm().Validate(trajectory));
+  seeds.push_back(Real("trajectory", TrajectoryToLcm(trajectory)));
   const auto chunks = SplitPayload(EncodeLcm(frame), depth_frame_t::getHash(), "sensor", 1, 1 << 16, 1);
   seeds.push_back(Real("chunk", chunks.at(0)));
   return seeds;

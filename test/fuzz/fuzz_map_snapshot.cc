@@ -3,6 +3,7 @@
 //   0  the file as it is (magic, header, checksum and all);
 //   1  the body, under a header the harness writes with the right length
 //      and FNV-1a checksum, so the fuzzer reaches the body's parser.
+// The file's bytes go to map::DecodeSnapshot, what ReadSnapshot parses.
 // Properties: a bad file is refused with SnapshotError; a snapshot that
 // reads back writes and reads again to the same map (version, counts, every
 // block's checksum and elements, the applied deltas).
@@ -73,16 +74,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
   const std::vector<uint8_t> rest(data + 1, data + size);
   const std::vector<uint8_t> file = data[0] == 1 ? WithHeader(rest) : rest;
-  const std::string path = ScratchDir() + "/in.fmap";
-  WriteFileBytes(path, file.data(), file.size());
+  // The bytes of the file straight into the parser ReadSnapshot runs after
+  // reading it (no scratch file per input: a file write, fsync and read
+  // made this target many times slower; map_persistence_test covers the files).
   std::optional<map::MapStore> store;
   try {
-    store.emplace(map::ReadSnapshot(path));
+    store.emplace(map::DecodeSnapshot(file));
   } catch (const map::SnapshotError&) {
     return 0;
   }
-  const std::string again = ScratchDir() + "/again.fmap";
-  map::WriteSnapshot(*store, again);
-  SameMap(*store, map::ReadSnapshot(again));
+  const std::vector<uint8_t> again = map::EncodeSnapshot(*store);
+  SameMap(*store, map::DecodeSnapshot(again));
   return 0;
 }

@@ -46,8 +46,10 @@ void Reset() {
 // The header of checkpoint.h: magic, format 1, kind, seq, base seq, raw
 // bytes, body bytes, body hash (seed 2), header hash (seed 1).
 std::vector<uint8_t> Wrap(uint32_t kind, uint64_t seq, uint64_t base, const std::vector<uint8_t>& raw) {
+  // One context for every input (ZSTD_compress makes and frees one per call).
+  static ZSTD_CCtx* const ctx = ZSTD_createCCtx();
   std::vector<uint8_t> body(ZSTD_compressBound(raw.size()));
-  const size_t n = ZSTD_compress(body.data(), body.size(), raw.data(), raw.size(), 1);
+  const size_t n = ZSTD_compressCCtx(ctx, body.data(), body.size(), raw.data(), raw.size(), 1);
   if (ZSTD_isError(n)) Fail("zstd cannot compress the fuzz body");
   body.resize(n);
   std::vector<uint8_t> file{'F', 'R', 'N', 'T', 'L', 'T', 'S', 'D'};

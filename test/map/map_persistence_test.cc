@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 
 #include "frontel/bus/map_codec.h"
@@ -139,6 +141,30 @@ TEST(MapSnapshot, CorruptOrTruncatedNewestFallsBackToPreviousGood) {
   MapService again(Params(dir.path()));
   EXPECT_EQ(again.store().version(), 1);
   EXPECT_EQ(again.rejected_snapshots().size(), 4u);
+}
+
+// What WriteSnapshot puts in the file is EncodeSnapshot's bytes, and
+// DecodeSnapshot (ReadSnapshot's parser, the fuzz target's entry) reads them.
+TEST(MapSnapshot, TheFileIsTheEncodedSnapshotAndDecodesBack) {
+  TempDir dir;
+  std::mt19937 random(5);
+  MapStore store(0.25);
+  store.Apply(test::RandomDelta(random, "tsdf", 1, 500, -1, 1));
+  store.Apply(test::RandomDelta(random, "poi", 2, 100, -0.5, 0.5));
+  const std::string path = dir.path() + "/s.fmap";
+  WriteSnapshot(store, path);
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<uint8_t> encoded = EncodeSnapshot(store);
+  EXPECT_EQ(file, encoded);
+  ASSERT_GE(encoded.size(), 28u);
+  uint64_t body_bytes = 0;
+  std::memcpy(&body_bytes, encoded.data() + 12, 8);
+  EXPECT_EQ(body_bytes, encoded.size() - 28) << "the header's length is the body's";
+  ExpectSameStore(DecodeSnapshot(encoded), store);
+  ExpectSameStore(ReadSnapshot(path), store);
+  std::vector<uint8_t> cut(encoded.begin(), encoded.end() - 1);
+  EXPECT_THROW(DecodeSnapshot(cut), SnapshotError);
 }
 
 TEST(MapSnapshot, KeepsOnlyTheNewestFew) {

@@ -59,35 +59,46 @@ class Reader {
 
 }  // namespace
 
-void WriteSnapshot(const MapStore& store, const std::string& path) {
-  Writer body;
-  body.Put(store.block_size_m());
-  body.Put(store.version());
-  body.Put(static_cast<uint32_t>(store.applied().size()));
+std::vector<uint8_t> EncodeSnapshot(const MapStore& store) {
+  // The header's length and checksum are filled in once the body is written
+  // behind it (one buffer, no copy of the body).
+  Writer file;
+  uint64_t magic = 0;
+  std::memcpy(&magic, kMagic, sizeof(magic));
+  file.Put(magic);
+  file.Put(kFormat);
+  file.Put(uint64_t{0});
+  file.Put(uint64_t{0});
+  file.Put(store.block_size_m());
+  file.Put(store.version());
+  file.Put(static_cast<uint32_t>(store.applied().size()));
   for (const AppliedDelta& a : store.applied()) {
-    body.Put(static_cast<uint32_t>(a.source.size()));
-    body.bytes.insert(body.bytes.end(), a.source.begin(), a.source.end());
-    body.Put(a.delta_id);
-    body.Put(a.version);
+    file.Put(static_cast<uint32_t>(a.source.size()));
+    file.bytes.insert(file.bytes.end(), a.source.begin(), a.source.end());
+    file.Put(a.delta_id);
+    file.Put(a.version);
   }
-  body.Put(static_cast<uint64_t>(store.blocks().size()));
+  file.Put(static_cast<uint64_t>(store.blocks().size()));
   for (const auto& [key, block] : store.blocks()) {
-    for (int32_t k : key) body.Put(k);
-    body.Put(block.version);
-    body.Put(block.checksum);
-    body.Put(static_cast<uint32_t>(block.surfels.size()));
-    body.Put(static_cast<uint32_t>(block.frontels.size()));
-    AppendFloat32(block.surfels, body.bytes);
-    AppendFloat32(block.frontels, body.bytes);
+    for (int32_t k : key) file.Put(k);
+    file.Put(block.version);
+    file.Put(block.checksum);
+    file.Put(static_cast<uint32_t>(block.surfels.size()));
+    file.Put(static_cast<uint32_t>(block.frontels.size()));
+    AppendFloat32(block.surfels, file.bytes);
+    AppendFloat32(block.frontels, file.bytes);
   }
-  Writer header;
-  header.bytes.insert(header.bytes.end(), std::begin(kMagic), std::end(kMagic));
-  header.Put(kFormat);
-  header.Put(static_cast<uint64_t>(body.bytes.size()));
-  header.Put(Fnv1a64(body.bytes.data(), body.bytes.size()));
+  const uint64_t body_bytes = file.bytes.size() - kHeaderBytes;
+  const uint64_t checksum = Fnv1a64(file.bytes.data() + kHeaderBytes, body_bytes);
+  std::memcpy(file.bytes.data() + 12, &body_bytes, sizeof(body_bytes));
+  std::memcpy(file.bytes.data() + 20, &checksum, sizeof(checksum));
+  return std::move(file.bytes);
+}
 
+void WriteSnapshot(const MapStore& store, const std::string& path) {
+  const std::vector<uint8_t> file = EncodeSnapshot(store);
   try {
-    WriteFileDurably(path, {{header.bytes.data(), header.bytes.size()}, {body.bytes.data(), body.bytes.size()}});
+    WriteFileDurably(path, {{file.data(), file.size()}});
   } catch (const std::runtime_error& e) {
     throw SnapshotError(e.what());
   }
@@ -97,6 +108,10 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SnapshotError("cannot open");
   const std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return DecodeSnapshot(file, applied_history);
+}
+
+MapStore DecodeSnapshot(const std::vector<uint8_t>& file, size_t applied_history) {
   if (file.size() < kHeaderBytes) throw SnapshotError("truncated header (" + std::to_string(file.size()) + " bytes)");
   if (!std::equal(std::begin(kMagic), std::end(kMagic), file.begin())) throw SnapshotError("not a frontel-map snapshot");
   Reader header(file.data() + 8, kHeaderBytes - 8);

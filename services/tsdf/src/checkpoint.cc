@@ -3,6 +3,7 @@
 #include <zstd.h>
 
 #include <algorithm>
+#include <memory>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -214,9 +215,15 @@ class Compressor {
 class Decompressor {
  public:
   Decompressor(const uint8_t* data, size_t size, uint64_t raw_bytes)
-      : ctx_(ZSTD_createDCtx()), in_{data, size, 0}, left_(raw_bytes) {
+      : ctx_(ZSTD_createDCtx()),
+        in_{data, size, 0},
+        left_(raw_bytes),
+        // One byte more than the body (an excess still shows in ExpectEnd)
+        // up to kStageBytes, uninitialised: a small checkpoint needs no
+        // zeroed 1 MB stage (that was most of the fuzz target's time).
+        stage_size_(static_cast<size_t>(std::min<uint64_t>(raw_bytes, kStageBytes - 1) + 1)),
+        stage_(new uint8_t[stage_size_]) {
     if (!ctx_) throw CheckpointError("zstd: cannot create a decompression context");
-    stage_.resize(kStageBytes);
   }
   ~Decompressor() { ZSTD_freeDCtx(ctx_); }
   template <class T>
@@ -238,7 +245,7 @@ class Decompressor {
     while (n > 0) {
       if (at_ == have_) Refill();
       const size_t take = std::min(n, have_ - at_);
-      std::memcpy(p, stage_.data() + at_, take);
+      std::memcpy(p, stage_.get() + at_, take);
       at_ += take;
       p += take;
       n -= take;
@@ -253,7 +260,7 @@ class Decompressor {
 
  private:
   void Refill() {
-    ZSTD_outBuffer out{stage_.data(), stage_.size(), 0};
+    ZSTD_outBuffer out{stage_.get(), stage_size_, 0};
     while (out.pos == 0) {
       if (in_.pos == in_.size) throw Refused("compressed body ends early");
       const size_t r = ZSTD_decompressStream(ctx_, &out, &in_);
@@ -264,9 +271,10 @@ class Decompressor {
   }
   ZSTD_DCtx* ctx_;
   ZSTD_inBuffer in_;
-  std::vector<uint8_t> stage_;
-  size_t at_ = 0, have_ = 0;
   uint64_t left_;
+  size_t stage_size_;
+  std::unique_ptr<uint8_t[]> stage_;
+  size_t at_ = 0, have_ = 0;
 };
 
 struct FileName {

@@ -32,6 +32,11 @@ void WriteSnapshot(const MapStore& store, const std::string& path);
 /// Reads a snapshot; throws SnapshotError saying what is wrong.
 MapStore ReadSnapshot(const std::string& path, size_t applied_history = 4096);
 
+/// The file's bytes (what WriteSnapshot writes) and back (what ReadSnapshot
+/// parses once the file is read; the fuzz target feeds it directly).
+std::vector<uint8_t> EncodeSnapshot(const MapStore& store);
+MapStore DecodeSnapshot(const std::vector<uint8_t>& file, size_t applied_history = 4096);
+
 /// A folder of snapshots named snapshot-<version>.fmap, keeping the newest few.
 class SnapshotDirectory {
  public:
