@@ -397,6 +397,8 @@ TEST_F(NbvTaskTest, ANewExecutiveResumesAfterTheLastCompletedView) {
   const TaskProgress p = task.Run(true);
   EXPECT_TRUE(p.finished);
   EXPECT_EQ(p.restarts, 1);
+  EXPECT_EQ(p.stop_reason, "reached " + std::to_string(task_.max_iterations) + " views")
+      << "the crash that ended the first run is not why the task stopped";
   ASSERT_EQ(p.iterations.size(), 2u);
   EXPECT_EQ(p.iterations[0].iteration, 1);
   EXPECT_EQ(p.iterations[1].iteration, 2);

@@ -300,7 +300,9 @@ TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
   EXPECT_EQ(acks_.back().frames_integrated, 3);
   EXPECT_EQ(acks_.back().unknown_voxels_in_pois, ack.unknown_voxels_in_pois);
   EXPECT_EQ(deltas_.size(), deltas_before);
-  EXPECT_EQ(collision_.size(), 1u);
+  // The latest OBSERVE's collision map again (for an executive that lost it), the same bytes.
+  ASSERT_EQ(collision_.size(), 2u);
+  EXPECT_EQ(collision_[1].data, collision_[0].data);
   EXPECT_EQ(Counter("acks_repeated"), 1);
 
   // OBSERVE of 0 frames extracts at once.
@@ -347,6 +349,31 @@ TEST_F(TsdfServiceTest, RepeatsOfAnObserveInProgressAreAnsweredOnceWithItsFrames
   EXPECT_EQ(acks_[1].delta_id, acks_[0].delta_id);
   EXPECT_EQ(Counter("acks_repeated"), 1);
   EXPECT_EQ(service_.frames_fused(), 2);
+}
+
+// The COLLISION_MAP of an OBSERVE is several datagrams, often lost at 10 %
+// loss, and a respawned executive has no earlier map to plan on: it repeats
+// the OBSERVE, and the tsdf sends the latest OBSERVE's map again with the
+// cached ack (an older OBSERVE's repeat gets only its ack).
+TEST_F(TsdfServiceTest, ARepeatOfTheLatestObserveAlsoSendsItsCollisionMapAgain) {
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(3) != nullptr; }));
+  ASSERT_TRUE(SpinUntil([&] { return collision_.size() == 1; }));
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  ASSERT_TRUE(SpinUntil([&] { return collision_.size() == 2; })) << "the map was not sent again";
+  EXPECT_EQ(collision_[1].observe_request_id, 3);
+  EXPECT_EQ(collision_[1].data, collision_[0].data);
+  EXPECT_EQ(Counter("collision_maps_repeated"), 1);
+  // A later OBSERVE's map is the latest: a repeat of OBSERVE 3 is answered with its ack only.
+  bus_.Publish(channels_.observe, Observe(4, 1));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(2));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(4) != nullptr && collision_.size() == 3; }));
+  const size_t acks_before = acks_.size();
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == acks_before + 1; }));
+  SpinUntil([] { return false; }, 0.2);
+  EXPECT_EQ(collision_.size(), 3u);
 }
 
 TEST_F(TsdfServiceIdleTest, FramesAtRestWaitForAnObserve) {

@@ -300,6 +300,7 @@ ObserveAck NbvBusPorts::Observe(const ObserveQuery& query) {
     }, "OBSERVE");
     // Only a shortage of frames is worth another request (a failure after
     // the frames, such as the collision map's, would come again).
+    last_observe_ = observe;
     const bool short_of_frames =
         ack.status == request_ack_t::STATUS_FAILED && ack.frames_integrated < observe.num_frames;
     if (!short_of_frames || failed >= params_.observe_failed_retries) return FromLcm(ack);
@@ -339,6 +340,22 @@ std::shared_ptr<octomap::OcTree> NbvBusPorts::CollisionMap(int64_t observe_reque
                         [&](const collision_map_t& c) { return c.observe_request_id == observe_request_id; });
   };
   Wait([&] { return find() != collision_maps_.end(); }, params_.collision_map_timeout_s, "COLLISION_MAP");
+  if (find() == collision_maps_.end() && last_observe_ && last_observe_->request_id == observe_request_id) {
+    // Lost on the way (several datagrams: at 10 % loss often): frontel-tsdf
+    // sends the latest OBSERVE's map again when that OBSERVE is repeated.
+    // With no earlier map to plan on (a respawned executive), ask as long as
+    // an OBSERVE may take; else a little, then plan on the earlier one.
+    const int attempts = collision_maps_.empty() ? params_.observe.max_attempts : 2;
+    waiting_for_ = "COLLISION_MAP";
+    RetryUntil(
+        bus_, RetryPolicy{params_.observe.timeout_s, attempts},
+        [&](int) {
+          last_observe_->utime = NowUtime();
+          bus_.Publish(channels_.observe, *last_observe_);
+        },
+        [&] { return find() != collision_maps_.end(); },
+        "COLLISION_MAP of OBSERVE " + std::to_string(observe_request_id), hooks_);
+  }
   auto it = find();
   if (it == collision_maps_.end()) {
     if (collision_maps_.empty()) {

@@ -24,6 +24,7 @@
 #include "frontel/common/system_config.h"
 #include "frontel/executive/nbv_ports.h"
 #include "frontel/joint_state_t.hpp"
+#include "frontel/observe_t.hpp"
 #include "frontel/request_ack_t.hpp"
 #include "frontel/score_result_t.hpp"
 #include "frontel/tsdf_status_t.hpp"
@@ -82,6 +83,7 @@ class NbvBusPorts final : public ScorePort, public ArmPort, public ObservePort, 
   int64_t map_version_ = -1;
   MapVersion map_size_;  // the latest MAP_STATUS's counts
   std::deque<collision_map_t> collision_maps_;  // the latest few, oldest first
+  std::optional<observe_t> last_observe_;      // the latest OBSERVE answered (repeated to get its map again)
   std::optional<tsdf_status_t> tsdf_status_;
   // Task control.
   bool paused_ = false, abort_ = false;

@@ -356,6 +356,10 @@ TaskProgress NbvLoop::Run(bool resume) {
       if (!saved.finished && saved.task_id == task_.task_id && saved.method == task_.method) {
         progress_ = std::move(saved);
         ++progress_.restarts;
+        // Why the previous run ended is not why this one will: a task that
+        // finishes after a resume says how it finished (found by the chaos
+        // run: its report said "failed" for a task that completed).
+        progress_.stop_reason.clear();
         resumed = true;
         FRONTEL_LOG(Info) << "resuming task " << task_.task_id << " after view " << progress_.iterations.size()
                           << " (" << progress_file_ << ")";

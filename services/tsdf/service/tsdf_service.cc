@@ -259,6 +259,11 @@ void TsdfService::OnPoiInit(const poi_init_t& request) {
 
 void TsdfService::OnObserve(const observe_t& request) {
   if (const request_ack_t* cached = acks_.Find(request.request_id)) {
+    if (last_collision_map_ && last_collision_map_->observe_request_id == request.request_id) {
+      last_collision_map_->utime = NowUtime();
+      bus_.Publish(channels_.collision_map, *last_collision_map_);
+      ++collision_maps_repeated_;
+    }
     request_ack_t again = *cached;
     again.utime = NowUtime();
     bus_.Publish(channels_.tsdf_ack, again);
@@ -358,6 +363,7 @@ void TsdfService::FinishObserve(bool timed_out) {
     map.data.assign(data.begin(), data.end());
     map.data_size = static_cast<int32_t>(map.data.size());
     bus_.Publish(channels_.collision_map, map);
+    last_collision_map_ = std::move(map);
   } catch (const std::exception& e) {
     ack.status = request_ack_t::STATUS_FAILED;
     ack.error = std::string("collision map: ") + e.what();
@@ -536,6 +542,7 @@ void TsdfService::PutCounters(const Heartbeat::CounterSink& put) const {
   put("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));
   put("acks_sent", acks_sent_);
   put("acks_repeated", acks_repeated_);
+  put("collision_maps_repeated", collision_maps_repeated_);
   put("requests_rejected", requests_rejected_);
   put("scores_answered", scores_answered_);
   put("surfels", static_cast<int64_t>(fusion_.store().surfel_count()));

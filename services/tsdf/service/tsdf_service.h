@@ -129,10 +129,15 @@ class TsdfService {
   ReplyCache<request_ack_t> acks_;
   ReplyCache<score_result_t> scores_;
   std::deque<Unconfirmed> unconfirmed_;
+  // The latest OBSERVE's COLLISION_MAP, sent again with the cached ack when
+  // that OBSERVE is repeated (an executive that lost it, e.g. a respawned
+  // one with no earlier map, asks again that way). Not checkpointed.
+  std::optional<collision_map_t> last_collision_map_;
   int64_t next_delta_id_;
   int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, idle_skipped_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
   int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;
+  int64_t collision_maps_repeated_ = 0;
   int64_t shifts_reported_ = 0;
   std::unique_ptr<TsdfCheckpointer> checkpointer_;
   bool changed_since_checkpoint_ = false;
