@@ -300,7 +300,9 @@ TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
   EXPECT_EQ(acks_.back().frames_integrated, 3);
   EXPECT_EQ(acks_.back().unknown_voxels_in_pois, ack.unknown_voxels_in_pois);
   EXPECT_EQ(deltas_.size(), deltas_before);
-  EXPECT_EQ(collision_.size(), 1u);
+  // The latest OBSERVE's collision map again (for an executive that lost it), the same bytes.
+  ASSERT_EQ(collision_.size(), 2u);
+  EXPECT_EQ(collision_[1].data, collision_[0].data);
   EXPECT_EQ(Counter("acks_repeated"), 1);
 
   // OBSERVE of 0 frames extracts at once.
@@ -321,6 +323,58 @@ class TsdfServiceIdleTest : public TsdfServiceTest {
     return p;
   }
 };
+
+// The executive re-sends an OBSERVE every observe.timeout_s until its
+// TSDF_ACK comes (a lost request or reply costs one period): repeats that
+// arrive while it waits for frames change nothing, and it is answered once.
+TEST_F(TsdfServiceTest, RepeatsOfAnObserveInProgressAreAnsweredOnceWithItsFrames) {
+  bus_.Publish(channels_.observe, Observe(7, 2));
+  for (int repeat = 0; repeat < 5; ++repeat) bus_.Publish(channels_.observe, Observe(7, 2));
+  ASSERT_TRUE(SpinUntil([&] { return service_.observing(); }));
+  EXPECT_EQ(Counter("observes_pending"), 1) << "a repeat was queued as another OBSERVE";
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  Settle();
+  bus_.Publish(channels_.observe, Observe(7, 2));  // one more while it still needs a frame
+  bus_.Publish(channels_.depth_frame, PlaneFrame(2));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(7) != nullptr; }));
+  SpinUntil([] { return false; }, 0.2);  // anything more it would send
+  ASSERT_EQ(acks_.size(), 1u);
+  EXPECT_EQ(acks_[0].frames_integrated, 2);
+  EXPECT_EQ(Counter("acks_sent"), 1);
+  EXPECT_EQ(Counter("acks_repeated"), 0);
+  EXPECT_FALSE(service_.observing());
+  // A repeat after the ack (the ack was lost) gets the same ack from the cache.
+  bus_.Publish(channels_.observe, Observe(7, 2));
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == 2; }));
+  EXPECT_EQ(acks_[1].delta_id, acks_[0].delta_id);
+  EXPECT_EQ(Counter("acks_repeated"), 1);
+  EXPECT_EQ(service_.frames_fused(), 2);
+}
+
+// The COLLISION_MAP of an OBSERVE is several datagrams, often lost at 10 %
+// loss, and a respawned executive has no earlier map to plan on: it repeats
+// the OBSERVE, and the tsdf sends the latest OBSERVE's map again with the
+// cached ack (an older OBSERVE's repeat gets only its ack).
+TEST_F(TsdfServiceTest, ARepeatOfTheLatestObserveAlsoSendsItsCollisionMapAgain) {
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(3) != nullptr; }));
+  ASSERT_TRUE(SpinUntil([&] { return collision_.size() == 1; }));
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  ASSERT_TRUE(SpinUntil([&] { return collision_.size() == 2; })) << "the map was not sent again";
+  EXPECT_EQ(collision_[1].observe_request_id, 3);
+  EXPECT_EQ(collision_[1].data, collision_[0].data);
+  EXPECT_EQ(Counter("collision_maps_repeated"), 1);
+  // A later OBSERVE's map is the latest: a repeat of OBSERVE 3 is answered with its ack only.
+  bus_.Publish(channels_.observe, Observe(4, 1));
+  bus_.Publish(channels_.depth_frame, PlaneFrame(2));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(4) != nullptr && collision_.size() == 3; }));
+  const size_t acks_before = acks_.size();
+  bus_.Publish(channels_.observe, Observe(3, 1));
+  ASSERT_TRUE(SpinUntil([&] { return acks_.size() == acks_before + 1; }));
+  SpinUntil([] { return false; }, 0.2);
+  EXPECT_EQ(collision_.size(), 3u);
+}
 
 TEST_F(TsdfServiceIdleTest, FramesAtRestWaitForAnObserve) {
   for (int i = 0; i < 3; ++i) bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
