@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "frontel/common/byte_io.h"
 #include "frontel/common/durable_file.h"
 #include "frontel/common/hash.h"
 
@@ -18,44 +19,8 @@ constexpr size_t kHeaderBytes = 8 + 4 + 8 + 8;
 constexpr char kPrefix[] = "snapshot-";
 constexpr char kSuffix[] = ".fmap";
 
-class Writer {
- public:
-  template <class T>
-  void Put(T v) {
-    const size_t at = bytes.size();
-    bytes.resize(at + sizeof(T));
-    std::memcpy(bytes.data() + at, &v, sizeof(T));
-  }
-  std::vector<uint8_t> bytes;
-};
-
-class Reader {
- public:
-  Reader(const uint8_t* data, size_t size) : data_(data), size_(size) {}
-  template <class T>
-  T Get() {
-    Need(sizeof(T));
-    T v;
-    std::memcpy(&v, data_ + at_, sizeof(T));
-    at_ += sizeof(T);
-    return v;
-  }
-  const uint8_t* Take(size_t n) {
-    Need(n);
-    const uint8_t* p = data_ + at_;
-    at_ += n;
-    return p;
-  }
-  size_t left() const { return size_ - at_; }
-
- private:
-  void Need(size_t n) const {
-    if (n > size_ - at_) throw SnapshotError("truncated body");
-  }
-  const uint8_t* data_;
-  size_t size_;
-  size_t at_ = 0;
-};
+using Writer = ByteWriter;
+using Reader = ByteReader<SnapshotError>;
 
 }  // namespace
 
@@ -99,7 +64,7 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
   const std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (file.size() < kHeaderBytes) throw SnapshotError("truncated header (" + std::to_string(file.size()) + " bytes)");
   if (!std::equal(std::begin(kMagic), std::end(kMagic), file.begin())) throw SnapshotError("not a frontel-map snapshot");
-  Reader header(file.data() + 8, kHeaderBytes - 8);
+  Reader header(file.data() + 8, kHeaderBytes - 8, "snapshot header: ");
   const auto format = header.Get<uint32_t>();
   const auto body_bytes = header.Get<uint64_t>();
   const auto body_checksum = header.Get<uint64_t>();
@@ -111,7 +76,7 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
   const uint8_t* body = file.data() + kHeaderBytes;
   if (Fnv1a64(body, body_bytes) != body_checksum) throw SnapshotError("checksum mismatch (corrupt)");
 
-  Reader r(body, body_bytes);
+  Reader r(body, body_bytes, "snapshot body: ");
   const auto block_size_m = r.Get<double>();
   const auto version = r.Get<int64_t>();
   if (!(block_size_m >= 1e-3) || !(block_size_m <= 1e3) || version < 0) throw SnapshotError("bad block size or version");
@@ -147,7 +112,7 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history) {
     }
     blocks.emplace(key, std::move(b));
   }
-  if (r.left() != 0) throw SnapshotError("trailing bytes");
+  r.ExpectEnd();
   MapStore store(block_size_m, applied_history);
   try {
     store.Restore(version, std::move(blocks), std::move(applied));

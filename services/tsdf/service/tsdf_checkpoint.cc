@@ -10,6 +10,7 @@
 
 #include <cstring>
 
+#include "frontel/common/byte_io.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
 #include "services/tsdf/service/tsdf_service.h"
@@ -19,14 +20,8 @@ namespace {
 
 constexpr uint32_t kStateVersion = 1;
 
-class Out {
+class Out : public ByteWriter {
  public:
-  template <class T>
-  void Put(T v) {
-    const size_t at = bytes.size();
-    bytes.resize(at + sizeof(T));
-    std::memcpy(bytes.data() + at, &v, sizeof(T));
-  }
   template <class Msg>
   void PutMessage(const Msg& m) {
     const int size = m.getEncodedSize();
@@ -36,46 +31,20 @@ class Out {
     if (m.encode(bytes.data() + at, 0, size) != size)
       throw CheckpointError("cannot encode " + std::string(Msg::getTypeName()));
   }
-  std::vector<uint8_t> bytes;
 };
 
-class In {
+class In : public ByteReader<CheckpointError> {
  public:
-  explicit In(const std::vector<uint8_t>& bytes) : bytes_(bytes) {}
-  template <class T>
-  T Get() {
-    Need(sizeof(T));
-    T v;
-    std::memcpy(&v, bytes_.data() + at_, sizeof(T));
-    at_ += sizeof(T);
-    return v;
-  }
-  /// A count of items of at least min_bytes each, checked against what is left.
-  uint32_t Count(size_t min_bytes) {
-    const auto n = Get<uint32_t>();
-    if (n > (bytes_.size() - at_) / min_bytes) throw CheckpointError("service state: count beyond its bytes");
-    return n;
-  }
+  explicit In(const std::vector<uint8_t>& bytes) : ByteReader(bytes.data(), bytes.size(), "service state: ") {}
   template <class Msg>
   Msg GetMessage() {
     const auto size = Get<uint32_t>();
-    Need(size);
+    const uint8_t* data = Take(size);
     Msg m;
-    if (m.decode(bytes_.data() + at_, 0, static_cast<int>(size)) != static_cast<int>(size))
+    if (m.decode(data, 0, static_cast<int>(size)) != static_cast<int>(size))
       throw CheckpointError(std::string("service state: a bad ") + Msg::getTypeName());
-    at_ += size;
     return m;
   }
-  void ExpectEnd() const {
-    if (at_ != bytes_.size()) throw CheckpointError("service state: trailing bytes");
-  }
-
- private:
-  void Need(size_t n) const {
-    if (n > bytes_.size() - at_) throw CheckpointError("service state: truncated");
-  }
-  const std::vector<uint8_t>& bytes_;
-  size_t at_ = 0;
 };
 
 }  // namespace
