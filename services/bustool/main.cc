@@ -16,9 +16,9 @@
 //                           table, exit 0 when every check passed
 //   frontel-bustool record LOG [--depth observes|all]
 //                           an LCM log of the bus: every channel but the depth
-//                           images and the DEPTH_FRAMEs of OBSERVEs (observes,
-//                           the demo's default), or everything (all:
-//                           lcm-logger) (record.h)
+//                           images (save the DEPTH_FRAMEs of OBSERVEs) and the
+//                           replicas' sync (observes, the demo's default), or
+//                           everything but the sync (all: lcm-logger) (record.h)
 //   frontel-bustool play LOG --channels REGEX [--speed S]
 //                           play the log's channels at its pace, each POI_INIT
 //                           and OBSERVE held until the tsdf acked the last
@@ -75,8 +75,8 @@ constexpr char kUsage[] =
     "                               check the running arm driver (docs/arm-driver.md)\n"
     "       frontel-bustool record LOG [--depth observes|all]\n"
     "                           record the bus to LOG until stopped: every channel but the depth\n"
-    "                           images, and DEPTH_FRAME while an OBSERVE waits (observes, default);\n"
-    "                           all: everything, through lcm-logger\n"
+    "                           images and MAP_SYNC_REPLY/MAP_DIGEST, and DEPTH_FRAME while an OBSERVE\n"
+    "                           waits (observes, default); all: everything but the sync, through lcm-logger\n"
     "       frontel-bustool play LOG --channels REGEX [--speed S] [--ack-timeout S]\n"
     "                           play the events of the channels REGEX matches at the log's pace\n"
     "                           times S (default 1), each POI_INIT/OBSERVE held until frontel-tsdf\n"

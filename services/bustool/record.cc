@@ -25,10 +25,13 @@ int RunRecord(const SystemConfig& system, const std::string& log_file, const std
   const std::string url = system.EffectiveLcmUrl();
   if (depth == "all") {
     // lcm-logger writes from its own thread: the 30 Hz depth streams need it.
-    FRONTEL_LOG(Info) << "recording every channel with lcm-logger to " << log_file;
+    // The replicas' sync is left out: MAP_DELTA rebuilds every replica.
+    FRONTEL_LOG(Info) << "recording every channel but " << ch.map_sync_reply << " and " << ch.map_digest
+                      << " with lcm-logger to " << log_file;
     const std::string url_arg = "--lcm-url=" + url;
-    std::vector<const char*> args = {"lcm-logger", "--quiet", "--force", url_arg.c_str(), log_file.c_str(),
-                                     nullptr};
+    const std::string left_out = "--channel=" + ch.map_sync_reply + "|" + ch.map_digest;
+    std::vector<const char*> args = {"lcm-logger", "--quiet", "--force", "--invert-channels", left_out.c_str(),
+                                     url_arg.c_str(), log_file.c_str(), nullptr};
     execvp(args[0], const_cast<char* const*>(args.data()));
     throw std::runtime_error(std::string("cannot run lcm-logger: ") + std::strerror(errno));
   }
@@ -37,9 +40,9 @@ int RunRecord(const SystemConfig& system, const std::string& log_file, const std
   lcm::LogFile log(log_file, "w");
   if (!log.good()) throw std::runtime_error("cannot write the log " + log_file);
   Bus bus(url);
-  // What the tsdf made from the frames (MAP_DELTA: the run folder keeps the
-  // map's snapshots; a replay makes them again) and the replicas' sync.
-  const std::set<std::string> left_out = {ch.depth_raw, ch.map_delta, ch.map_sync_reply, ch.map_digest};
+  // The replicas' sync (MAP_DELTA stays: every replica state, and the map's,
+  // can be rebuilt from it).
+  const std::set<std::string> left_out = {ch.depth_raw, ch.map_sync_reply, ch.map_digest};
   struct Open {
     int64_t request_id, after_utime;
     int32_t wanted, kept;
@@ -97,13 +100,13 @@ int RunRecord(const SystemConfig& system, const std::string& log_file, const std
   // As lcm-logger does: on disk within a fraction of a second.
   bus.AddTimer(0.25, [&] { std::fflush(log.getFilePtr()); });
   FRONTEL_LOG(Info) << "recording to " << log_file << ": every channel but " << ch.depth_raw << ", "
-                    << ch.map_delta << ", " << ch.map_sync_reply << " and " << ch.map_digest << ", and only the "
-                    << ch.depth_frame << "s each " << ch.observe << " counts";
+                    << ch.map_sync_reply << " and " << ch.map_digest << ", and only the " << ch.depth_frame
+                    << "s each " << ch.observe << " counts";
   while (!StopRequested()) bus.SpinOnce(0.1);
   std::fflush(log.getFilePtr());
   FRONTEL_LOG(Info) << "recorded " << events << " events to " << log_file << " (" << frames_kept
                     << " depth frames of OBSERVEs kept, " << frames_left_out << " other depth frames and "
-                    << others_left_out << " map messages left out)";
+                    << others_left_out << " sync messages left out)";
   return 0;
 }
 

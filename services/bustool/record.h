@@ -11,12 +11,13 @@
 // replay-posed), `frontel-tsdf fuse LOG` and `frontel-eval offline` need.
 // Left out: DEPTH_RAW, the other DEPTH_FRAMEs (the 30 Hz streams, about 18
 // MB/s each at 640x480; the frames taken while the arm moves too, so a
-// replay of this log fuses the OBSERVEs' frames only), MAP_DELTA (the run
-// folder keeps the map's snapshots; a replay makes the deltas again),
-// MAP_SYNC_REPLY and MAP_DIGEST (the replicas' sync).
+// replay of this log fuses the OBSERVEs' frames only), MAP_SYNC_REPLY and
+// MAP_DIGEST (the replicas' sync). MAP_DELTA stays: the deltas carry only
+// what changed, and the map and every replica can be rebuilt from them.
 //
-// all: every channel (DEPTH_RAW and JOINT_STATE, so the sensor can pose the
-// frames again): lcm-logger itself (exec'd), which writes from its own thread.
+// all: every channel but MAP_SYNC_REPLY and MAP_DIGEST (DEPTH_RAW and
+// JOINT_STATE too, so the sensor can pose the frames again): lcm-logger
+// itself (exec'd, --invert-channels), which writes from its own thread.
 
 #include <string>
 
