@@ -41,6 +41,7 @@ frontel_algorithm_library(frontel_common)
 #   of it, replicas hold it; its wire forms are common/bus's map_codec.h.
 add_library(frontel_map_model
   map_model/src/element_codec.cc
+  map_model/src/change_tracker.cc
   map_model/src/map_store.cc
   map_model/src/ply.cc
   map_model/src/snapshot.cc)

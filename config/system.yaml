@@ -95,6 +95,7 @@ services:
     max_delta_chunks: 4096
     applied_history: 4096           # delta ids remembered for idempotence
     status_recent_deltas: 32        # delta id -> version pairs in MAP_STATUS
+    status_stale_blocks: 256        # (delta id, block) edits that could not apply, in MAP_STATUS (the tsdf re-sends those blocks whole)
   frontel-scorer:
     shard_index: 0                  # answers the views with index mod num_shards == shard_index
     num_shards: 1                   # scorers sharing each SCORE_REQUEST (one per host, say)
@@ -107,7 +108,7 @@ services:
     max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
     max_views: 100000
     reply_cache_size: 64            # answers kept for repeated request ids
-    sync: {request_timeout_s: 1.0, max_keys_per_request: 20000, layout: server}
+    sync: {request_timeout_s: 1.0, max_keys_per_request: 20000, layout: server, apply_deltas: true, max_pending_deltas: 64}  # apply_deltas: the replica applies MAP_DELTA itself, syncing only when it missed one
     report_renders: {map_width: 480, map_height: 360, threads: 1}  # frontel-scorer report-renders: map_<i>.png size; splatter threads (the scoring runs beside)
   frontel-tsdf:
     volume:
@@ -123,9 +124,10 @@ services:
     observe_timeout_s: 10.0         # an OBSERVE still short of frames at rest after this fails
     fuse_idle_frames: false         # frames at rest with no OBSERVE waiting are skipped (the same view again: nothing new, CPU to scoring)
     delta_layout: compact16         # MAP_DELTA elements: compact16 (16 B) or float32 (28 B)
+    delta_changes_only: true        # MAP_DELTA carries only the blocks that changed, as diffs or whole (false: every extracted element again)
     max_delta_message_bytes: 262144 # per MAP_DELTA chunk (under 1 MB)
-    delta_block_size_m: 0.25        # MAP_DELTA chunks group elements in blocks this big (frontel-map re-bins into its own; keep it frontel-map's block_size_m: `frontel-tsdf fuse` bins its map by it)
-    delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this
+    delta_block_size_m: 0.25        # MAP_DELTA blocks: must be frontel-map's block_size_m with delta_changes_only (the edits name map blocks; `frontel-tsdf fuse` bins its map by it too)
+    delta_resend_period_s: 1.0      # a MAP_DELTA not yet listed in MAP_STATUS is re-sent after this, then after 2, 4 and 8 times this
     delta_max_resends: -1           # -1: until MAP_STATUS lists it (giving up loses the delta)
     max_unconfirmed_deltas: 16
     collision:                      # COLLISION_MAP: occupied and unknown cells are obstacles

@@ -21,6 +21,7 @@ frontel_lcm_types(
     joint_state_t
     joint_trajectory_point_t
     joint_trajectory_t
+    map_block_edit_t
     map_block_t
     map_delta_t
     map_digest_t

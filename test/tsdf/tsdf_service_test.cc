@@ -3,6 +3,7 @@
 // announced in TSDF_STATUS, with a 64³ volume and a synthetic plane.
 
 #include "frontel/bus/map_codec.h"
+#include "services/tsdf/service/map_delta.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 #include <gtest/gtest.h>
@@ -10,9 +11,13 @@
 
 #include <unistd.h>
 
+#include <array>
+#include <climits>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "frontel/bus/depth_image.h"
@@ -173,7 +178,19 @@ class TsdfServiceTest : public ::testing::Test {
   std::vector<score_result_t> scores_;
 };
 
-TEST_F(TsdfServiceTest, PoiInitAcksWithItsDelta) {
+// The deltas as regions and all their elements (delta_changes_only off):
+// what the map server and frontel-tsdf fuse still accept.
+class TsdfServiceRegionDeltas : public TsdfServiceTest {
+ protected:
+  TsdfServiceRegionDeltas() : TsdfServiceTest(Regions()) {}
+  static TsdfParams Regions() {
+    TsdfParams p = SmallParams();
+    p.delta_changes_only = false;
+    return p;
+  }
+};
+
+TEST_F(TsdfServiceRegionDeltas, PoiInitAcksWithItsDelta) {
   bus_.Publish(channels_.poi_init, PoiInit(11));
   ASSERT_TRUE(SpinUntil([&] { return AckFor(11) != nullptr; }));
   const request_ack_t ack = *AckFor(11);
@@ -250,7 +267,7 @@ TEST_F(TsdfServiceResendTest, ADeltaIsResentUntilMapStatusListsIt) {
   EXPECT_EQ(Counter("deltas_abandoned"), 0);
 }
 
-TEST_F(TsdfServiceTest, ObserveIntegratesExtractsAndPublishesCollisionMap) {
+TEST_F(TsdfServiceRegionDeltas, ObserveIntegratesExtractsAndPublishesCollisionMap) {
   bus_.Publish(channels_.poi_init, PoiInit(1));
   ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));
   const int64_t unknown_before = AckFor(1)->unknown_voxels_in_pois;
@@ -376,7 +393,7 @@ TEST_F(TsdfServiceTest, StaleFramesAreDroppedAndCounted) {
   EXPECT_EQ(bus_.counters().dropped, 4);
 }
 
-TEST_F(TsdfServiceTest, ShiftPublishesThePreShiftExtraction) {
+TEST_F(TsdfServiceRegionDeltas, ShiftPublishesThePreShiftExtraction) {
   bus_.Publish(channels_.depth_frame, PlaneFrame(1));
   Settle();
   EXPECT_TRUE(deltas_.empty());
@@ -390,6 +407,106 @@ TEST_F(TsdfServiceTest, ShiftPublishesThePreShiftExtraction) {
   ASSERT_EQ(delta.clear_regions.size(), 1u);
   EXPECT_EQ(delta.clear_regions[0].shape, map::ClearRegion::Shape::kBox);
   EXPECT_GT(delta.surfels.size(), 500u);  // the plane seen from the first pose
+}
+
+// Every delta applied in turn, as frontel-map applies them.
+map::MapStore ApplyAll(const std::function<map::MapDelta(int64_t)>& delta_of,
+                       const std::map<int64_t, std::vector<map_delta_t>>& deltas, int64_t up_to = INT64_MAX) {
+  map::MapStore store(0.25);
+  for (const auto& [id, chunks] : deltas) {
+    if (id > up_to) break;
+    const auto result = store.Apply(delta_of(id));
+    EXPECT_TRUE(result.applied);
+    EXPECT_TRUE(result.stale_blocks.empty());
+  }
+  return store;
+}
+
+size_t ElementsSent(const map::MapDelta& d) {
+  size_t n = 0;
+  for (const auto& e : d.edits) n += e.surfels.size() + e.frontels.size() + e.removed_surfels.size() + e.removed_frontels.size();
+  return n;
+}
+
+// The default: only changed blocks travel, and the deltas applied in turn
+// give the map exactly the fusion's elements.
+TEST_F(TsdfServiceTest, ChangeOnlyDeltasGiveTheMapTheFusionsElements) {
+  bus_.Publish(channels_.poi_init, PoiInit(1));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));
+  auto observe = [&](int64_t id) {
+    bus_.Publish(channels_.observe, Observe(id, 3));
+    for (int i = 0; i < 3; ++i) {
+      bus_.Publish(channels_.depth_frame, PlaneFrame(10 * id + i));
+      Settle();
+    }
+    EXPECT_TRUE(SpinUntil([&] { return AckFor(id) != nullptr; }));
+    return AckFor(id)->delta_id;
+  };
+  const int64_t first = observe(2);
+  const map::MapDelta delta = DeltaOf(first);
+  EXPECT_TRUE(delta.clear_regions.empty() && delta.surfels.empty() && delta.frontels.empty());
+  ASSERT_FALSE(delta.edits.empty());
+  auto expect_fusion = [&](const map::MapStore& store) {
+    std::vector<map::Element> surfels, frontels;
+    ToMapElements(service_.fusion().store(), service_.fusion().volume().voxel_m(), &surfels, &frontels);
+    std::set<std::array<float, 3>> want_s, want_f, got_s, got_f;
+    for (const auto& e : surfels) want_s.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    for (const auto& e : frontels) want_f.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    for (const auto& [key, block] : store.blocks()) {
+      for (const auto& e : block.surfels) got_s.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+      for (const auto& e : block.frontels) got_f.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    }
+    EXPECT_GT(want_s.size(), 500u);
+    EXPECT_EQ(got_s, want_s);
+    EXPECT_EQ(got_f, want_f);
+    EXPECT_EQ(store.Counts().surfels, static_cast<int64_t>(surfels.size()));
+    EXPECT_EQ(store.Counts().frontels, static_cast<int64_t>(frontels.size()));
+  };
+  expect_fusion(ApplyAll([&](int64_t id) { return DeltaOf(id); }, deltas_));
+  // The same view again changes (almost) nothing: (almost) nothing travels.
+  const int64_t second = observe(3);
+  EXPECT_LT(ElementsSent(DeltaOf(second)) * 10, ElementsSent(delta));
+  expect_fusion(ApplyAll([&](int64_t id) { return DeltaOf(id); }, deltas_));
+  EXPECT_GT(Counter("delta_blocks_unchanged"), 0);
+}
+
+// MAP_STATUS lists an edit the map could not apply: that block goes whole
+// in a repair delta, once.
+TEST_F(TsdfServiceTest, BlocksTheMapCouldNotEditAreSentWhole) {
+  bus_.Publish(channels_.observe, Observe(2, 3));
+  for (int i = 0; i < 3; ++i) {
+    bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
+    Settle();
+  }
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(2) != nullptr; }));
+  const int64_t id = AckFor(2)->delta_id;
+  const map::MapDelta delta = DeltaOf(id);
+  ASSERT_FALSE(delta.edits.empty());
+  const map::BlockKey key = delta.edits.back().key;
+  map_status_t status{};
+  status.utime = NowUtime();
+  status.server_id = "map";
+  status.map_version = 1;
+  status.applied_delta_ids = {id};
+  status.applied_versions = {1};
+  status.num_applied = 1;
+  status.stale_delta_ids = {id};
+  status.stale_keys = {{key[0], key[1], key[2]}};
+  status.num_stale = 1;
+  bus_.Publish(channels_.map_status, status);
+  ASSERT_TRUE(SpinUntil([&] { return deltas_.rbegin()->first > id; }));
+  const map::MapDelta repair = DeltaOf(deltas_.rbegin()->first);
+  ASSERT_EQ(repair.edits.size(), 1u);
+  EXPECT_EQ(repair.edits[0].key, key);
+  EXPECT_EQ(repair.edits[0].kind, map::BlockEdit::Kind::kFull);
+  const map::MapStore store = ApplyAll([&](int64_t i) { return DeltaOf(i); }, deltas_, id);
+  EXPECT_EQ(repair.edits[0].checksum, store.Find(key)->checksum);
+  EXPECT_EQ(Counter("delta_blocks_repaired"), 1);
+  // The same status again: repaired already, no second repair.
+  const size_t deltas = deltas_.size();
+  bus_.Publish(channels_.map_status, status);
+  SpinUntil([] { return false; }, 0.2);
+  EXPECT_EQ(deltas_.size(), deltas);
 }
 
 TEST_F(TsdfServiceTest, RcpScoreRequestAnswersWithGainsAndPhases) {

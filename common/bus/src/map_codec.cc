@@ -110,8 +110,56 @@ MapDelta DecodeDelta(const std::vector<map_delta_t>& chunks) {
       delta.surfels.insert(delta.surfels.end(), block.surfels.begin(), block.surfels.end());
       delta.frontels.insert(delta.frontels.end(), block.frontels.begin(), block.frontels.end());
     }
+    // Edits name their block: ValidateDelta checks each element lies in it.
+    for (const map_block_edit_t& e : c.edits) delta.edits.push_back(DecodeEdit(e));
   }
   return delta;
+}
+
+map_block_edit_t EncodeEdit(const BlockEdit& edit, int8_t layout) {
+  map_block_edit_t m{};
+  m.kind = edit.kind == BlockEdit::Kind::kFull ? map_block_edit_t::EDIT_FULL : map_block_edit_t::EDIT_DIFF;
+  m.base_checksum = static_cast<int64_t>(edit.base_checksum);
+  m.num_removed_surfels = static_cast<int32_t>(edit.removed_surfels.size());
+  m.num_removed_frontels = static_cast<int32_t>(edit.removed_frontels.size());
+  for (const auto* part : {&edit.removed_surfels, &edit.removed_frontels}) {
+    for (const Eigen::Vector3f& p : *part) m.removed_W.push_back({p.x(), p.y(), p.z()});
+  }
+  m.num_removed = static_cast<int32_t>(m.removed_W.size());
+  Block elements;
+  elements.checksum = edit.checksum;
+  elements.surfels = edit.surfels;
+  elements.frontels = edit.frontels;
+  m.block = EncodeBlock(edit.key, elements, layout);
+  return m;
+}
+
+BlockEdit DecodeEdit(const map_block_edit_t& m) {
+  BlockEdit edit;
+  if (m.kind == map_block_edit_t::EDIT_FULL) {
+    edit.kind = BlockEdit::Kind::kFull;
+  } else if (m.kind == map_block_edit_t::EDIT_DIFF) {
+    edit.kind = BlockEdit::Kind::kDiff;
+  } else {
+    throw std::invalid_argument("block edit: unknown kind " + std::to_string(m.kind));
+  }
+  if (m.num_removed_surfels < 0 || m.num_removed_frontels < 0 ||
+      static_cast<int64_t>(m.num_removed_surfels) + m.num_removed_frontels != m.num_removed ||
+      m.num_removed != static_cast<int64_t>(m.removed_W.size())) {
+    throw std::invalid_argument("block edit: removed counts disagree with removed_W");
+  }
+  for (int32_t i = 0; i < m.num_removed; ++i) {
+    const auto& p = m.removed_W[static_cast<size_t>(i)];
+    if (p.size() != 3) throw std::invalid_argument("block edit: a removed position without 3 coordinates");
+    (i < m.num_removed_surfels ? edit.removed_surfels : edit.removed_frontels).emplace_back(p[0], p[1], p[2]);
+  }
+  edit.base_checksum = static_cast<uint64_t>(m.base_checksum);
+  edit.key = {m.block.key[0], m.block.key[1], m.block.key[2]};
+  Block block = DecodeBlock(m.block);
+  edit.checksum = block.checksum;
+  edit.surfels = std::move(block.surfels);
+  edit.frontels = std::move(block.frontels);
+  return edit;
 }
 
 std::vector<map_delta_t> EncodeDelta(const MapDelta& delta, double block_size_m, int8_t layout,
@@ -130,21 +178,22 @@ std::vector<map_delta_t> EncodeDelta(const MapDelta& delta, double block_size_m,
   header.num_clear_regions = static_cast<int32_t>(header.clear_regions.size());
 
   std::vector<map_delta_t> chunks{header};
-  size_t bytes = static_cast<size_t>(header.getEncodedSize());
+  ChunkPacker packer(max_message_bytes, static_cast<size_t>(header.getEncodedSize()));
   for (const auto& [key, block] : blocks) {
     map_block_t m = EncodeBlock(key, block, layout);
-    const size_t block_bytes = static_cast<size_t>(m.getEncodedSize());
-    if (!chunks.back().blocks.empty() && bytes + block_bytes > max_message_bytes) {
-      chunks.push_back(header);
-      bytes = static_cast<size_t>(header.getEncodedSize());
-    }
+    if (packer.StartsNewMessage(static_cast<size_t>(m.getEncodedSize()))) chunks.push_back(header);
     chunks.back().blocks.push_back(std::move(m));
-    bytes += block_bytes;
+  }
+  for (const BlockEdit& edit : delta.edits) {
+    map_block_edit_t m = EncodeEdit(edit, layout);
+    if (packer.StartsNewMessage(static_cast<size_t>(m.getEncodedSize()))) chunks.push_back(header);
+    chunks.back().edits.push_back(std::move(m));
   }
   for (size_t i = 0; i < chunks.size(); ++i) {
     chunks[i].chunk_index = static_cast<int32_t>(i);
     chunks[i].num_chunks = static_cast<int32_t>(chunks.size());
     chunks[i].num_blocks = static_cast<int32_t>(chunks[i].blocks.size());
+    chunks[i].num_edits = static_cast<int32_t>(chunks[i].edits.size());
   }
   return chunks;
 }

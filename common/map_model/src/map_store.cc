@@ -74,11 +74,7 @@ MapStore::MapStore(double block_size_m, size_t applied_history)
   if (!(block_size_m >= 1e-3) || !std::isfinite(block_size_m)) throw std::invalid_argument("block size must be >= 1 mm");
 }
 
-BlockKey MapStore::KeyOf(const Eigen::Vector3f& p_W) const {
-  BlockKey key;
-  for (int i = 0; i < 3; ++i) key[i] = static_cast<int32_t>(std::floor(static_cast<double>(p_W[i]) / block_size_m_));
-  return key;
-}
+BlockKey MapStore::KeyOf(const Eigen::Vector3f& p_W) const { return BlockKeyOf(p_W, block_size_m_); }
 
 const Block* MapStore::Find(const BlockKey& key) const {
   const auto it = blocks_.find(key);
@@ -91,36 +87,106 @@ std::optional<int64_t> MapStore::AppliedVersion(const std::string& source, int64
   return it->second;
 }
 
-MapStore::ApplyResult MapStore::Apply(const MapDelta& delta) {
-  // Everything is checked before anything changes: a bad delta leaves the map as it was.
+bool PositionLess(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  if (a.x() != b.x()) return a.x() < b.x();
+  if (a.y() != b.y()) return a.y() < b.y();
+  return a.z() < b.z();
+}
+
+uint64_t EmptyChecksum() {
+  static const uint64_t empty = ElementsChecksum({}, {});
+  return empty;
+}
+
+BlockKey BlockKeyOf(const Eigen::Vector3f& p_W, double block_size_m) {
+  BlockKey key;
+  for (int i = 0; i < 3; ++i) key[i] = static_cast<int32_t>(std::floor(static_cast<double>(p_W[i]) / block_size_m));
+  return key;
+}
+
+void ValidateDelta(const MapDelta& delta, double block_size_m) {
+  const std::string what = "delta " + std::to_string(delta.delta_id) + ": ";
   for (const auto* part : {&delta.surfels, &delta.frontels}) {
     for (size_t i = 0; i < part->size(); ++i) {
       const std::string why = ValidateElement((*part)[i]);
       if (!why.empty()) {
-        throw std::invalid_argument("delta " + std::to_string(delta.delta_id) + ": " +
-                                    (part == &delta.surfels ? "surfel " : "frontel ") + std::to_string(i) + ": " + why);
+        throw std::invalid_argument(what + (part == &delta.surfels ? "surfel " : "frontel ") + std::to_string(i) +
+                                    ": " + why);
       }
     }
   }
   for (size_t i = 0; i < delta.clear_regions.size(); ++i) {
     const std::string why = ValidateRegion(delta.clear_regions[i]);
-    if (!why.empty()) throw std::invalid_argument("delta " + std::to_string(delta.delta_id) + ": " + why);
+    if (!why.empty()) throw std::invalid_argument(what + why);
   }
+  std::set<BlockKey> keys;
+  for (const BlockEdit& edit : delta.edits) {
+    const std::string where = what + "edit of block (" + std::to_string(edit.key[0]) + ", " +
+                              std::to_string(edit.key[1]) + ", " + std::to_string(edit.key[2]) + "): ";
+    if (!keys.insert(edit.key).second) throw std::invalid_argument(where + "a second edit of the block");
+    if (edit.kind == BlockEdit::Kind::kFull && !(edit.removed_surfels.empty() && edit.removed_frontels.empty())) {
+      throw std::invalid_argument(where + "a whole block with removed positions");
+    }
+    for (const auto* part : {&edit.surfels, &edit.frontels}) {
+      for (size_t i = 0; i < part->size(); ++i) {
+        const Element& e = (*part)[i];
+        const std::string why = ValidateElement(e);
+        if (!why.empty()) throw std::invalid_argument(where + "element " + std::to_string(i) + ": " + why);
+        if (BlockKeyOf(e.position_W, block_size_m) != edit.key) {
+          throw std::invalid_argument(where + "element " + std::to_string(i) + " lies outside the block (blocks of " +
+                                      std::to_string(block_size_m) + " m)");
+        }
+        if (i > 0 && ElementLess(e, (*part)[i - 1])) {
+          throw std::invalid_argument(where + "elements not in position order");
+        }
+      }
+    }
+    for (const auto* part : {&edit.removed_surfels, &edit.removed_frontels}) {
+      for (size_t i = 0; i < part->size(); ++i) {
+        if (!(*part)[i].allFinite()) throw std::invalid_argument(where + "a non-finite removed position");
+        if (i > 0 && PositionLess((*part)[i], (*part)[i - 1])) {
+          throw std::invalid_argument(where + "removed positions not in position order");
+        }
+      }
+    }
+  }
+}
 
-  ApplyResult result;
-  if (const auto version = AppliedVersion(delta.source, delta.delta_id)) {
-    result.version = *version;
-    return result;
+namespace {
+
+// old (in position order) minus the removed positions, with the upserts
+// merged in (an upsert at an existing position replaces it).
+std::vector<Element> MergeDiff(const std::vector<Element>& old, const std::vector<Eigen::Vector3f>& removed,
+                               const std::vector<Element>& upserts) {
+  std::vector<Element> out;
+  out.reserve(old.size() + upserts.size());
+  size_t r = 0, u = 0;
+  for (const Element& e : old) {
+    const Eigen::Vector3f& p = e.position_W;
+    while (r < removed.size() && PositionLess(removed[r], p)) ++r;
+    while (u < upserts.size() && PositionLess(upserts[u].position_W, p)) out.push_back(upserts[u++]);
+    if (u < upserts.size() && upserts[u].position_W == p) {
+      out.push_back(upserts[u++]);
+      continue;
+    }
+    if (r < removed.size() && removed[r] == p) continue;
+    out.push_back(e);
   }
-  const int64_t new_version = version_ + 1;
+  while (u < upserts.size()) out.push_back(upserts[u++]);
+  return out;
+}
+
+}  // namespace
+
+DeltaEffect ApplyDelta(std::map<BlockKey, Block>& blocks, double block_size_m, const MapDelta& delta,
+                       int64_t new_version, bool verify) {
   std::set<BlockKey> changed;
-
   for (const ClearRegion& region : delta.clear_regions) {
     const Eigen::Vector3d lo = region.BoundsMin(), hi = region.BoundsMax();
-    for (auto& [key, block] : blocks_) {
+    for (auto& [key, block] : blocks) {
       if (block.empty()) continue;
-      const Eigen::Vector3d block_lo = Eigen::Vector3d(key[0], key[1], key[2]) * block_size_m_;
-      const Eigen::Vector3d block_hi = block_lo.array() + block_size_m_;
+      const Eigen::Vector3d block_lo = Eigen::Vector3d(key[0], key[1], key[2]) * block_size_m;
+      const Eigen::Vector3d block_hi = block_lo.array() + block_size_m;
       if (!BoxesOverlap(lo, hi, block_lo, block_hi)) continue;
       const size_t before = block.size();
       auto inside = [&region](const Element& e) { return region.Contains(e.position_W); };
@@ -130,20 +196,65 @@ MapStore::ApplyResult MapStore::Apply(const MapDelta& delta) {
     }
   }
   for (const Element& e : delta.surfels) {
-    const BlockKey key = KeyOf(e.position_W);
-    blocks_[key].surfels.push_back(e);
+    const BlockKey key = BlockKeyOf(e.position_W, block_size_m);
+    blocks[key].surfels.push_back(e);
     changed.insert(key);
   }
   for (const Element& e : delta.frontels) {
-    const BlockKey key = KeyOf(e.position_W);
-    blocks_[key].frontels.push_back(e);
+    const BlockKey key = BlockKeyOf(e.position_W, block_size_m);
+    blocks[key].frontels.push_back(e);
     changed.insert(key);
   }
   for (const BlockKey& key : changed) {
-    Block& block = blocks_[key];
+    Block& block = blocks[key];
     block.version = new_version;
     block.checksum = ElementsChecksum(block.surfels, block.frontels);
   }
+
+  DeltaEffect effect;
+  for (const BlockEdit& edit : delta.edits) {
+    auto it = blocks.find(edit.key);
+    const Block absent;
+    const Block& old = it == blocks.end() ? absent : it->second;
+    const bool late = old.edit_delta_id != 0 && old.edit_delta_id >= delta.delta_id;
+    if (late || (edit.kind == BlockEdit::Kind::kDiff && EffectiveChecksum(old) != edit.base_checksum)) {
+      effect.stale.push_back(edit.key);
+      continue;
+    }
+    Block next;
+    if (edit.kind == BlockEdit::Kind::kFull) {
+      next.surfels = edit.surfels;
+      next.frontels = edit.frontels;
+    } else {
+      next.surfels = MergeDiff(old.surfels, edit.removed_surfels, edit.surfels);
+      next.frontels = MergeDiff(old.frontels, edit.removed_frontels, edit.frontels);
+    }
+    next.checksum = verify ? ElementsChecksum(next.surfels, next.frontels) : edit.checksum;
+    if (verify && next.checksum != edit.checksum) {
+      effect.stale.push_back(edit.key);  // not what the producer holds: it sends the block whole
+      continue;
+    }
+    next.edit_delta_id = delta.delta_id;
+    if (it == blocks.end()) it = blocks.emplace(edit.key, Block{}).first;
+    const bool same = EffectiveChecksum(it->second) == EffectiveChecksum(next) && !changed.count(edit.key);
+    next.version = same ? it->second.version : new_version;
+    it->second = std::move(next);
+    if (!same) changed.insert(edit.key);
+  }
+  effect.changed.assign(changed.begin(), changed.end());
+  return effect;
+}
+
+MapStore::ApplyResult MapStore::Apply(const MapDelta& delta) {
+  // Everything is checked before anything changes: a bad delta leaves the map as it was.
+  ValidateDelta(delta, block_size_m_);
+  ApplyResult result;
+  if (const auto version = AppliedVersion(delta.source, delta.delta_id)) {
+    result.version = *version;
+    return result;
+  }
+  const int64_t new_version = version_ + 1;
+  DeltaEffect effect = ApplyDelta(blocks_, block_size_m_, delta, new_version, /*verify=*/true);
   version_ = new_version;
   applied_.push_back({delta.source, delta.delta_id, new_version});
   applied_index_[{delta.source, delta.delta_id}] = new_version;
@@ -153,7 +264,8 @@ MapStore::ApplyResult MapStore::Apply(const MapDelta& delta) {
   }
   result.applied = true;
   result.version = new_version;
-  result.changed_blocks.assign(changed.begin(), changed.end());
+  result.changed_blocks = std::move(effect.changed);
+  result.stale_blocks = std::move(effect.stale);
   return result;
 }
 

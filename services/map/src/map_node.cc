@@ -104,15 +104,12 @@ void MapServerNode::Run(const std::function<bool()>& stop) {
 void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
   const auto& c = service_.counters();
   put("map_version", service_.store().version());
-  if (digest_hash_version_ != service_.store().version()) {
-    digest_hash_ = DigestHash(service_.store().blocks());
-    digest_hash_version_ = service_.store().version();
-  }
-  put("map_digest", DigestCounter(digest_hash_));
+  put("map_digest", DigestCounter(service_.digest_hash()));
   put("deltas_applied", c.deltas_applied);
   put("deltas_duplicate", c.deltas_duplicate);
   put("deltas_rejected", c.deltas_rejected);
   put("deltas_expired", c.deltas_expired);
+  put("edits_stale", c.edits_stale);
   put("sync_requests", c.sync_requests);
   put("snapshots_written", c.snapshots_written);
   put("snapshot_errors", c.snapshot_errors);
@@ -139,9 +136,12 @@ SyncClientNode::SyncClientNode(Bus& bus, const ChannelNames& channels, SyncClien
   subscriptions_.push_back(bus_.Subscribe<map_digest_t>(
       channels_.map_digest,
       [this](const map_digest_t& m, const MessageInfo&) { Send(client_.OnDigest(m, MonotonicSeconds())); }));
+  subscriptions_.push_back(bus_.Subscribe<map_delta_t>(
+      channels_.map_delta,
+      [this](const map_delta_t& m, const MessageInfo&) { client_.OnDeltaChunk(m, MonotonicSeconds()); }));
   subscriptions_.push_back(bus_.Subscribe<map_status_t>(channels_.map_status, [this](const map_status_t& m, const MessageInfo&) {
     server_version_ = m.map_version;
-    if (m.map_version != client_.synced_version()) RequestUpdate();
+    Send(client_.OnStatus(m, MonotonicSeconds()));
   }));
   poll_timer_ = bus_.AddTimer(0.05, [this] { Send(client_.Poll(MonotonicSeconds())); });
 }

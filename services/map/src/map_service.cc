@@ -56,6 +56,11 @@ MapService::DeltaResult MapService::OnDeltaChunk(const map_delta_t& chunk, doubl
     }
     ++counters_.deltas_applied;
     dirty_ = true;
+    for (const BlockKey& key : result.stale_blocks) {
+      ++counters_.edits_stale;
+      stale_.emplace_back(delta.delta_id, key);
+    }
+    while (static_cast<int>(stale_.size()) > params_.status_stale_blocks) stale_.pop_front();
     return DeltaResult::kApplied;
   } catch (const std::invalid_argument& e) {
     return reject("delta " + std::to_string(chunk.delta_id) + " from '" + chunk.source + "' rejected: " + e.what());
@@ -109,7 +114,21 @@ map_status_t MapService::MakeStatus(const std::string& server_id, int64_t utime)
     s.applied_versions.push_back(applied[i].version);
   }
   s.num_applied = static_cast<int32_t>(n);
+  s.map_digest = static_cast<int64_t>(digest_hash());
+  for (const auto& [delta_id, key] : stale_) {
+    s.stale_delta_ids.push_back(delta_id);
+    s.stale_keys.push_back({key[0], key[1], key[2]});
+  }
+  s.num_stale = static_cast<int32_t>(stale_.size());
   return s;
+}
+
+uint64_t MapService::digest_hash() const {
+  if (digest_version_ != store_->version()) {
+    digest_hash_ = DigestHash(store_->blocks());
+    digest_version_ = store_->version();
+  }
+  return digest_hash_;
 }
 
 }  // namespace frontel::map

@@ -148,6 +148,81 @@ std::optional<map_sync_request_t> SyncClient::Poll(double now_s) {
   return current_;  // the same request, same id
 }
 
+void SyncClient::OnDeltaChunk(const map_delta_t& chunk, double now_s) {
+  if (!params_.apply_deltas) return;
+  assembler_.Expire(now_s);
+  // A re-send of a delta already heard or applied costs nothing more.
+  if (done_ids_.count(chunk.delta_id) || heard_.count(chunk.delta_id)) return;
+  try {
+    auto whole = assembler_.Add(chunk, now_s);
+    if (!whole) return;
+    MapDelta delta = DecodeDelta(*whole);
+    const int64_t id = delta.delta_id;
+    heard_[id] = std::move(delta);
+    while (static_cast<int>(heard_.size()) > params_.max_pending_deltas) heard_.erase(heard_.begin());
+  } catch (const std::exception& e) {
+    ++stats_.rejected;  // the server rejects it too, or a sync brings what it held
+    stats_.last_error = "delta " + std::to_string(chunk.delta_id) + ": " + e.what();
+  }
+}
+
+void SyncClient::ApplyHeard(const MapDelta& delta, int64_t version) {
+  const DeltaEffect effect = ApplyDelta(blocks_, block_size_m_, delta, version, /*verify=*/false);
+  for (const BlockKey& key : effect.changed) {
+    const auto it = blocks_.find(key);
+    if (it != blocks_.end() && it->second.empty()) blocks_.erase(it);
+    if (on_block_changed) on_block_changed(key);
+  }
+}
+
+std::optional<map_sync_request_t> SyncClient::OnStatus(const map_status_t& status, double now_s) {
+  if (!params_.apply_deltas) {
+    if (status.map_version != synced_version_) return RequestUpdate(now_s);
+    return std::nullopt;
+  }
+  if (current_) return std::nullopt;  // a round runs; its digest says where it ends
+  if (synced_version_ < 0) return RequestUpdate(now_s);
+  std::map<int64_t, int64_t> id_of;  // version -> delta id
+  const size_t n = std::min(status.applied_delta_ids.size(), status.applied_versions.size());
+  for (size_t i = 0; i < n; ++i) id_of[status.applied_versions[i]] = status.applied_delta_ids[i];
+  for (const auto& [version, id] : id_of) {
+    if (version > synced_version_) break;
+    heard_.erase(id);
+    done_ids_.insert(id);
+  }
+  bool applied = false;
+  while (synced_version_ < status.map_version && block_size_m_ > 0) {
+    const auto placed = id_of.find(synced_version_ + 1);
+    if (placed == id_of.end()) break;
+    const auto heard = heard_.find(placed->second);
+    if (heard == heard_.end()) break;
+    try {
+      ValidateDelta(heard->second, block_size_m_);
+    } catch (const std::invalid_argument& e) {
+      stats_.last_error = e.what();
+      break;
+    }
+    ApplyHeard(heard->second, synced_version_ + 1);
+    done_ids_.insert(placed->second);
+    heard_.erase(heard);
+    ++synced_version_;
+    ++stats_.deltas_applied;
+    applied = true;
+  }
+  while (done_ids_.size() > 4096) done_ids_.erase(done_ids_.begin());
+  if (synced_version_ < status.map_version) {
+    ++stats_.delta_gaps;  // a delta it did not hear: what changed since its version
+    return RequestUpdate(now_s);
+  }
+  const uint64_t mine = applied ? DigestHash(blocks_) : synced_digest_hash_;
+  if (synced_version_ > status.map_version || mine != static_cast<uint64_t>(status.map_digest)) {
+    ++stats_.digest_mismatches;  // the digest round repairs the blocks that differ
+    return NewRequest(map_sync_request_t::MODE_DIGEST, now_s);
+  }
+  synced_digest_hash_ = mine;
+  return std::nullopt;
+}
+
 MapCounts SyncClient::Counts() const {
   MapCounts c;
   for (const auto& [key, block] : blocks_) {

@@ -87,20 +87,14 @@ SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request,
     header.map_version = store.version();
     header.block_size_m = static_cast<float>(store.block_size_m());
     response.replies.push_back(header);
-    size_t bytes = static_cast<size_t>(header.getEncodedSize());
+    ChunkPacker packer(options.max_message_bytes, static_cast<size_t>(header.getEncodedSize()));
     const Block absent;  // a key the store never had: an empty block, version 0
     for (const BlockKey& key : keys) {
       const Block* block = store.Find(key);
       map_block_t m = EncodeBlock(key, block ? *block : absent, layout);
-      if (!block) m.checksum = static_cast<int64_t>(ElementsChecksum({}, {}));
-      const size_t block_bytes = static_cast<size_t>(m.getEncodedSize());
-      // A block larger than the limit travels alone (its own message).
-      if (!response.replies.back().blocks.empty() && bytes + block_bytes > options.max_message_bytes) {
-        response.replies.push_back(header);
-        bytes = static_cast<size_t>(header.getEncodedSize());
-      }
+      if (!block) m.checksum = static_cast<int64_t>(EmptyChecksum());
+      if (packer.StartsNewMessage(static_cast<size_t>(m.getEncodedSize()))) response.replies.push_back(header);
       response.replies.back().blocks.push_back(std::move(m));
-      bytes += block_bytes;
     }
     for (size_t i = 0; i < response.replies.size(); ++i) {
       auto& r = response.replies[i];

@@ -42,4 +42,12 @@ map::MapDelta ToMapDelta(const std::vector<ElementDelta>& deltas, double voxel_m
   return out;
 }
 
+void ToMapElements(const ElementStore& store, double voxel_m, std::vector<map::Element>* surfels,
+                   std::vector<map::Element>* frontels) {
+  surfels->clear();
+  frontels->clear();
+  for (const Element& e : store.Surfels()) surfels->push_back(ToMapElement(e, voxel_m));
+  for (const Element& e : store.Frontels()) frontels->push_back(ToMapElement(e, voxel_m));
+}
+
 }  // namespace frontel::tsdf

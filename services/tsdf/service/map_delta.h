@@ -15,5 +15,8 @@ namespace frontel::tsdf {
 /// is left out (as applying them in turn would).
 map::MapDelta ToMapDelta(const std::vector<ElementDelta>& deltas, double voxel_m, std::string source,
                          int64_t delta_id);
+/// What the store holds as map elements (the change tracker's start).
+void ToMapElements(const ElementStore& store, double voxel_m, std::vector<map::Element>* surfels,
+                   std::vector<map::Element>* frontels);
 
 }  // namespace frontel::tsdf

@@ -75,6 +75,8 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
     checkpointer_ = std::make_unique<TsdfCheckpointer>(params_.checkpoint);
     RestoreCheckpoint();
   }
+  // What was sent before a restart is what the restored store holds.
+  ResetTracker();
   // Where the volume stands (restored or initial) and the grid it moves on.
   PublishStatus(false);
   status_timer_ = bus_.AddTimer(
@@ -372,17 +374,50 @@ void TsdfService::FinishObserve(bool timed_out) {
 }
 
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
-  map::MapDelta out = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
+  map::MapDelta full = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
+  if (!tracker_) return PublishMapDelta(std::move(full));
+  map::MapDelta changes;
+  changes.source = full.source;
+  changes.delta_id = full.delta_id;
+  changes.edits = tracker_->Track(full);
+  return PublishMapDelta(std::move(changes));
+}
+
+void TsdfService::ResetTracker() {
+  if (!params_.delta_changes_only) return;
+  tracker_ = std::make_unique<map::ChangeTracker>(params_.delta_block_size_m, layout_);
+  std::vector<map::Element> surfels, frontels;
+  ToMapElements(fusion_.store(), fusion_.volume().voxel_m(), &surfels, &frontels);
+  tracker_->Reset(surfels, frontels);
+}
+
+int64_t TsdfService::PublishMapDelta(map::MapDelta out) {
+  if (tracker_ && !needs_full_.empty()) {
+    // Blocks the map could not apply an edit to, or whose delta was given up: whole now.
+    std::vector<map::BlockKey> keys(needs_full_.begin(), needs_full_.end());
+    std::erase_if(out.edits, [&](const map::BlockEdit& e) { return needs_full_.count(e.key) > 0; });
+    for (map::BlockEdit& edit : tracker_->FullEdits(keys)) out.edits.push_back(std::move(edit));
+    for (const map::BlockKey& key : keys) repaired_in_[key] = out.delta_id;
+    blocks_repaired_ += static_cast<int64_t>(keys.size());
+    needs_full_.clear();
+  }
+  std::vector<map::BlockKey> edited;
+  for (const map::BlockEdit& e : out.edits) edited.push_back(e.key);
   std::vector<map_delta_t> chunks = map::EncodeDelta(
       out, params_.delta_block_size_m, layout_, static_cast<size_t>(params_.max_delta_message_bytes), NowUtime());
   for (const auto& chunk : chunks) bus_.Publish(channels_.map_delta, chunk);
   ++deltas_published_;
   if (params_.max_unconfirmed_deltas > 0 && params_.delta_max_resends != 0) {
-    unconfirmed_.push_back(
-        {out.delta_id, std::move(chunks), 0, MonotonicSeconds() + params_.delta_resend_period_s});
+    // The first re-send waits for twice the last confirmation took (a map
+    // writing its snapshot confirms late), at least the period.
+    const double now = MonotonicSeconds();
+    const double wait_s = std::clamp(2 * confirm_latency_s_, params_.delta_resend_period_s,
+                                     8 * params_.delta_resend_period_s);
+    unconfirmed_.push_back({out.delta_id, std::move(chunks), 0, now + wait_s, std::move(edited), now});
     while (static_cast<int>(unconfirmed_.size()) > params_.max_unconfirmed_deltas) {
       FRONTEL_LOG(Warn) << "MAP_DELTA " << unconfirmed_.front().delta_id << ": more than "
                         << params_.max_unconfirmed_deltas << " deltas unconfirmed; giving up the oldest";
+      needs_full_.insert(unconfirmed_.front().edited.begin(), unconfirmed_.front().edited.end());
       unconfirmed_.pop_front();
       ++deltas_abandoned_;
     }
@@ -395,9 +430,29 @@ void TsdfService::OnMapStatus(const map_status_t& status) {
     const auto it = std::find_if(unconfirmed_.begin(), unconfirmed_.end(),
                                  [id](const Unconfirmed& u) { return u.delta_id == id; });
     if (it != unconfirmed_.end()) {
+      if (it->resends == 0) confirm_latency_s_ = MonotonicSeconds() - it->published_s;
       unconfirmed_.erase(it);
       ++deltas_confirmed_;
     }
+  }
+  if (!tracker_) return;
+  // Edits the map could not apply (a delta before them was lost): those blocks whole,
+  // unless a repair was sent after the delta that went stale.
+  const size_t n = std::min(status.stale_delta_ids.size(), status.stale_keys.size());
+  for (size_t i = 0; i < n; ++i) {
+    if (status.stale_keys[i].size() != 3) continue;
+    const map::BlockKey key{status.stale_keys[i][0], status.stale_keys[i][1], status.stale_keys[i][2]};
+    const auto repaired = repaired_in_.find(key);
+    if (repaired != repaired_in_.end() && repaired->second > status.stale_delta_ids[i]) continue;
+    needs_full_.insert(key);
+  }
+  if (!needs_full_.empty()) {
+    map::MapDelta repair;
+    repair.source = heartbeat_.instance();
+    repair.delta_id = next_delta_id_++;
+    FRONTEL_LOG(Info) << "MAP_DELTA " << repair.delta_id << ": " << needs_full_.size()
+                      << " blocks whole again (the map could not apply their edits)";
+    PublishMapDelta(std::move(repair));
   }
 }
 
@@ -421,7 +476,9 @@ void TsdfService::Resend() {
     }
     ++it->resends;
     ++deltas_resent_;
-    it->next_s = now + params_.delta_resend_period_s;
+    // Backing off (1, 2, 4, then 8 periods): a map busy writing its snapshot
+    // confirms late, and each early re-send is the whole delta again.
+    it->next_s = now + params_.delta_resend_period_s * static_cast<double>(1 << std::min(it->resends, 3));
     ++it;
   }
 }
@@ -534,6 +591,14 @@ void TsdfService::PutCounters(const Heartbeat::CounterSink& put) const {
   put("deltas_confirmed", deltas_confirmed_);
   put("deltas_abandoned", deltas_abandoned_);
   put("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));
+  if (tracker_) {
+    const map::ChangeStats& c = tracker_->stats();
+    put("delta_blocks_unchanged", c.blocks_unchanged);
+    put("delta_blocks_diff", c.blocks_diff);
+    put("delta_blocks_full", c.blocks_full);
+    put("delta_elements_sent", c.elements_sent);
+    put("delta_blocks_repaired", blocks_repaired_);
+  }
   put("acks_sent", acks_sent_);
   put("acks_repeated", acks_repeated_);
   put("requests_rejected", requests_rejected_);

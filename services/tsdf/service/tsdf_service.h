@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,7 @@
 #include "frontel/request_ack_t.hpp"
 #include "frontel/score_request_t.hpp"
 #include "frontel/score_result_t.hpp"
+#include "frontel/map_model/change_tracker.h"
 #include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/tsdf_params.h"
@@ -90,6 +92,8 @@ class TsdfService {
     std::vector<map_delta_t> chunks;
     int resends = 0;
     double next_s = 0;
+    std::vector<map::BlockKey> edited;  // blocks its edits touch: sent whole again if it is given up
+    double published_s = 0;
   };
 
   void OnDepthFrame(const depth_frame_t& frame);
@@ -108,6 +112,11 @@ class TsdfService {
   void DecodeState(const std::vector<uint8_t>& bytes);
   /// Encodes, publishes and keeps for re-sending; returns the delta id.
   int64_t PublishDelta(const std::vector<ElementDelta>& deltas);
+  /// Encodes, publishes and keeps a delta for re-sending (edits of blocks
+  /// waiting for repair made whole first).
+  int64_t PublishMapDelta(map::MapDelta delta);
+  /// The change tracker from what the fusion's store holds (start, restore).
+  void ResetTracker();
   void Resend();
   /// The heartbeat's counters (read at every beat).
   void PutCounters(const Heartbeat::CounterSink& put) const;
@@ -129,6 +138,11 @@ class TsdfService {
   ReplyCache<request_ack_t> acks_;
   ReplyCache<score_result_t> scores_;
   std::deque<Unconfirmed> unconfirmed_;
+  std::unique_ptr<map::ChangeTracker> tracker_;  // delta_changes_only: what the map holds
+  std::set<map::BlockKey> needs_full_;           // sent whole with the next delta
+  std::map<map::BlockKey, int64_t> repaired_in_; // the delta that last sent a block whole for a repair
+  int64_t blocks_repaired_ = 0;
+  double confirm_latency_s_ = 0;  // publication to MAP_STATUS of the last confirmed delta
   int64_t next_delta_id_;
   int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, idle_skipped_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "frontel/map_block_edit_t.hpp"
 #include "frontel/map_block_t.hpp"
 #include "frontel/map_delta_t.hpp"
 #include "frontel/map_model/map_store.h"
@@ -29,7 +30,42 @@ map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout);
 /// throws std::invalid_argument for bad sizes, layouts or elements.
 Block DecodeBlock(const map_block_t& message);
 
-/// Splits a delta's elements into map_delta_t chunks of at most
+/// The one packing rule of the map's multi-message forms (MAP_DELTA chunks,
+/// MAP_SYNC_REPLY chunks): whole parts (blocks, edits) into messages of about
+/// max_bytes at most, so each message decodes on its own; a part larger than
+/// that travels alone. (common's chunking.h splits one opaque payload into
+/// byte pieces instead: bustool's large pings, whose parts mean nothing alone.)
+class ChunkPacker {
+ public:
+  ChunkPacker(size_t max_bytes, size_t header_bytes) : max_bytes_(max_bytes), header_bytes_(header_bytes) {}
+  /// Counts a part of part_bytes in; true when it must start a new message
+  /// (the current one holds parts and this one would pass the limit).
+  bool StartsNewMessage(size_t part_bytes) {
+    const bool fresh = parts_ > 0 && bytes_ + part_bytes > max_bytes_;
+    if (fresh) {
+      bytes_ = header_bytes_;
+      parts_ = 0;
+    }
+    bytes_ += part_bytes;
+    ++parts_;
+    return fresh;
+  }
+
+ private:
+  size_t max_bytes_;
+  size_t header_bytes_;
+  size_t bytes_ = header_bytes_;
+  size_t parts_ = 0;
+};
+
+/// The wire form of a block edit (its elements in layout, falling back to
+/// float32 as EncodeBlock does) and back; DecodeEdit throws
+/// std::invalid_argument for bad kinds, counts, sizes or elements (that the
+/// elements lie in the block and in order is ValidateDelta's check).
+map_block_edit_t EncodeEdit(const BlockEdit& edit, int8_t layout);
+BlockEdit DecodeEdit(const map_block_edit_t& message);
+
+/// Splits a delta's elements and edits into map_delta_t chunks of at most
 /// max_message_bytes each (about), binned by block_size_m (the producer side;
 /// tests and tools use it).
 std::vector<map_delta_t> EncodeDelta(const MapDelta& delta, double block_size_m, int8_t layout,

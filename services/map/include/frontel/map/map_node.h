@@ -56,8 +56,6 @@ class MapServerNode {
   double tokens_ = 0;
   double last_refill_s_ = 0;
   bool applied_since_status_ = false;
-  uint64_t digest_hash_ = 0;  // DigestHash of the store at digest_hash_version_
-  int64_t digest_hash_version_ = -1;
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId status_timer_;
   Bus::TimerId expire_timer_;
@@ -66,8 +64,9 @@ class MapServerNode {
 
 class SyncClientNode {
  public:
-  /// Subscribes MAP_SYNC_REPLY, MAP_DIGEST and MAP_STATUS; a MAP_STATUS with
-  /// another version than the replica's starts a sync round.
+  /// Subscribes MAP_SYNC_REPLY, MAP_DIGEST, MAP_DELTA and MAP_STATUS; a
+  /// MAP_STATUS applies the deltas heard (SyncClient::OnStatus) and starts a
+  /// sync round only when they do not reach its version and digest.
   SyncClientNode(Bus& bus, const ChannelNames& channels, SyncClientParams params, std::string client_id);
   ~SyncClientNode();
   SyncClientNode(const SyncClientNode&) = delete;

@@ -3,6 +3,7 @@
 // snapshots and status. MapServerNode (map_node.h) connects it to LCM.
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,7 @@ struct MapParams {
   int max_delta_chunks = 4096;
   int applied_history = 4096;
   int status_recent_deltas = 32;
+  int status_stale_blocks = 256;
 
   template <class V>
   void Visit(V& v) {
@@ -59,6 +61,9 @@ struct MapParams {
       config::InRange<int>(1, 10000000));
     v("status_recent_deltas", status_recent_deltas, "applied delta ids listed in MAP_STATUS",
       config::InRange<int>(0, 10000));
+    v("status_stale_blocks", status_stale_blocks,
+      "block edits that could not apply, listed in MAP_STATUS (the producer sends those blocks whole)",
+      config::InRange<int>(0, 10000));
   }
 };
 
@@ -67,6 +72,7 @@ struct MapServiceCounters {
   int64_t deltas_duplicate = 0;  ///< already applied: changed nothing
   int64_t deltas_rejected = 0;   ///< bad content or chunks
   int64_t deltas_expired = 0;    ///< incomplete, dropped
+  int64_t edits_stale = 0;       ///< block edits that could not apply (listed in MAP_STATUS)
   int64_t sync_requests = 0;
   int64_t sync_rejected = 0;
   int64_t snapshots_written = 0;
@@ -93,6 +99,8 @@ class MapService {
   SyncResponse OnSyncRequest(const map_sync_request_t& request, int64_t utime);
 
   map_status_t MakeStatus(const std::string& server_id, int64_t utime) const;
+  /// DigestHash of the store (hashed once per version).
+  uint64_t digest_hash() const;
 
   const MapStore& store() const { return *store_; }
   const MapParams& params() const { return params_; }
@@ -109,6 +117,9 @@ class MapService {
   SyncServeOptions serve_options_;
   MapServiceCounters counters_;
   bool dirty_ = false;
+  std::deque<std::pair<int64_t, BlockKey>> stale_;  // (delta id, block), newest last
+  mutable uint64_t digest_hash_ = 0;                // DigestHash at digest_version_
+  mutable int64_t digest_version_ = -1;
   std::string loaded_snapshot_;
   std::vector<std::string> rejected_snapshots_;
 };

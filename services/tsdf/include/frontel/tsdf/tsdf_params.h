@@ -32,13 +32,21 @@ struct TsdfParams {
   bool fuse_idle_frames = true;
   /// MAP_DELTA element layout: compact16 or float32.
   std::string delta_layout = "compact16";
+  /// MAP_DELTA carries only the blocks whose contents changed since what was
+  /// sent before, each as a diff or whole (map_block_edit_t); false: the
+  /// extracted regions and all their elements (every block again).
+  bool delta_changes_only = true;
   /// Largest MAP_DELTA chunk, bytes (under 1 MB).
   int max_delta_message_bytes = 262144;
-  /// MAP_DELTA chunks group elements in blocks of this edge, m (the map
-  /// server bins every element again into its own blocks: any edge is
-  /// correct; the map's own keeps chunks block-aligned with it).
+  /// MAP_DELTA blocks, m. With delta_changes_only the edits name blocks of
+  /// this edge: it must be frontel-map's block_size_m (the map refuses edits
+  /// whose elements lie outside its block). Without, the map server bins
+  /// every element again into its own blocks: any edge is correct.
   double delta_block_size_m = 0.25;
-  /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s.
+  /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s, or
+  /// after twice the time the last delta took to be confirmed if that is
+  /// longer (up to 8 periods: a map server writing its snapshot confirms
+  /// late); the next re-sends wait 2, 4, then 8 periods.
   double delta_resend_period_s = 1.0;
   /// Re-sends of one MAP_DELTA before giving up; -1: until MAP_STATUS lists
   /// it (a delta given up is data the map never gets: on a lossy bus a delta
@@ -69,10 +77,13 @@ struct TsdfParams {
     v("fuse_idle_frames", fuse_idle_frames,
       "fuse frames taken at rest while no OBSERVE waits (false: skip them, counted as frames_idle_skipped)");
     v("delta_layout", delta_layout, "MAP_DELTA element layout", config::OneOf({"float32", "compact16"}));
+    v("delta_changes_only", delta_changes_only,
+      "MAP_DELTA carries only the blocks that changed, as diffs or whole (false: every extracted element again)");
     v("max_delta_message_bytes", max_delta_message_bytes, "largest MAP_DELTA chunk, bytes (under 1 MB)",
       config::InRange<int>(4096, 1000000));
     v("delta_block_size_m", delta_block_size_m,
-      "MAP_DELTA chunks group elements in blocks of this edge, m (the map server re-bins them)",
+      "MAP_DELTA blocks, m: with delta_changes_only the map's block_size_m (edits name map blocks), else any "
+      "(the map server re-bins)",
       config::InRange<double>(0.01, 100.0));
     v("delta_resend_period_s", delta_resend_period_s,
       "a MAP_DELTA not in MAP_STATUS is re-sent after this, s", config::Positive<double>());
