@@ -15,10 +15,11 @@
 #   --max-iterations N
 #   --run-dir DIR  the run folder (default build/demo/SCENARIO-METHOD)
 #   --record observes|all
-#                  what task.lcmlog keeps: every channel but the depth images
-#                  and the posed frames of each OBSERVE (observes, default), or
-#                  everything, DEPTH_RAW and DEPTH_FRAME at 30 Hz included (all:
-#                  what config/procman/replay.cfg's script replay needs)
+#                  what task.lcmlog keeps: every channel (MAP_DELTA included)
+#                  but the depth images and the replicas' sync, and the posed
+#                  frames of each OBSERVE (observes, default), or everything
+#                  but the sync, DEPTH_RAW and DEPTH_FRAME at 30 Hz included
+#                  (all: what config/procman/replay.cfg's script replay needs)
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${FRONTEL_BUILD_DIR:-$ROOT/build}
@@ -66,7 +67,7 @@ end=$(date +%s)
 report=$(ls -d "$FRONTEL_RUN_DIR"/reports/*/ 2>/dev/null | tail -1)
 log_size=$(du -m "$FRONTEL_RUN_DIR/task.lcmlog" 2>/dev/null | cut -f1)
 if [ "$record" = all ]; then
-  echo "--- demo wall time $((end - start)) s; bus log (every channel, ${log_size:-?} MB) $FRONTEL_RUN_DIR/task.lcmlog"
+  echo "--- demo wall time $((end - start)) s; bus log (every channel but the replicas' sync, ${log_size:-?} MB) $FRONTEL_RUN_DIR/task.lcmlog"
 else
   echo "--- demo wall time $((end - start)) s; bus log (no depth images but the OBSERVEs' frames, ${log_size:-?} MB) $FRONTEL_RUN_DIR/task.lcmlog"
 fi
