@@ -20,6 +20,7 @@
 #include "frontel/joint_state_t.hpp"
 #include "frontel/joint_trajectory_point_t.hpp"
 #include "frontel/joint_trajectory_t.hpp"
+#include "frontel/map_block_edit_t.hpp"
 #include "frontel/map_block_t.hpp"
 #include "frontel/map_delta_t.hpp"
 #include "frontel/map_digest_t.hpp"
@@ -278,6 +279,17 @@ TEST(LcmTypes, MapDeltaSyncDigestStatus) {
   d.clear_regions = {box, sphere};
   d.num_blocks = 2;
   d.blocks = {SampleBlock(1), SampleBlock(2)};
+  map_block_edit_t edit{};
+  edit.kind = map_block_edit_t::EDIT_DIFF;
+  edit.base_checksum = -7;
+  edit.num_removed_surfels = 1;
+  edit.num_removed_frontels = 1;
+  edit.num_removed = 2;
+  edit.removed_W = {{0.1f, 0.2f, 0.3f}, {-0.1f, 0.0f, 0.5f}};
+  edit.block = SampleBlock(3);
+  EXPECT_FLOAT_EQ(RoundTrip(edit).removed_W[1][2], 0.5f);
+  d.num_edits = 1;
+  d.edits = {edit};
   EXPECT_EQ(RoundTrip(d).blocks[1].key[1], -2);
 
   map_sync_request_t r{};
