@@ -20,6 +20,8 @@ channels:
   arm_trajectory: ARM_TRAJECTORY
   arm_status: ARM_STATUS
   arm_stop: ARM_STOP
+  base_move: BASE_MOVE
+  base_state: BASE_STATE
   depth_raw: DEPTH_RAW
   depth_frame: DEPTH_FRAME
   poi_init: POI_INIT

@@ -10,6 +10,8 @@ frontel_lcm_types(
   TYPES
     arm_status_t
     arm_stop_t
+    base_move_t
+    base_state_t
     bus_probe_t
     camera_intrinsics_t
     candidate_views_t

@@ -88,6 +88,63 @@ TEST(FramePoser, PosesByForwardKinematicsAndHandEye) {
   EXPECT_EQ(poser.Pose(1'005'000, buffer, 0.0, 1'006'000).pose->frame_id, 2);
 }
 
+Eigen::Isometry3d BasePose(double x, double y, double yaw_rad) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(x, y, 0);
+  return X;
+}
+
+TEST(BaseStateBuffer, GivesThePlacementOfEachTimeOnceHeardPastIt) {
+  BaseStateBuffer base(5.0);
+  EXPECT_TRUE(base.At(123)->isApprox(Eigen::Isometry3d::Identity())) << "never told: a fixed base, W";
+  const Eigen::Isometry3d A = BasePose(1, 2, 0.5), B = BasePose(-3, 1, -1.0);
+  base.Add(1'000'000, 500'000, A);
+  EXPECT_TRUE(base.At(900'000)->isApprox(A));
+  EXPECT_FALSE(base.At(1'000'001)) << "after the newest report a move may have come unheard";
+  EXPECT_FALSE(base.At(400'000)) << "before the first placement";
+  base.Add(1'100'000, 1'050'000, B);  // moved at 1.05 s
+  EXPECT_TRUE(base.At(1'040'000)->isApprox(A));
+  EXPECT_TRUE(base.At(1'050'000)->isApprox(B));
+  EXPECT_TRUE(base.At(1'100'000)->isApprox(B));
+  base.Add(1'090'000, 500'000, A);  // a late report of the old placement changes nothing
+  EXPECT_TRUE(base.At(1'060'000)->isApprox(B));
+  EXPECT_EQ(base.newest_utime(), 1'100'000);
+  EXPECT_THROW(base.Add(10, 20, A), std::invalid_argument);
+  Eigen::Isometry3d bad = A;
+  bad.translation().x() = NAN;
+  EXPECT_THROW(base.Add(2'000'000, 1'900'000, bad), std::invalid_argument);
+}
+
+TEST(FramePoser, PosesOnTheBaseOfTheExposure) {
+  const auto robot = test::RepositoryRobot();
+  const robot::RobotParams robot_params;
+  SensorParams params;
+  FramePoser poser(robot, robot_params.HandEye(), params);
+  JointStateBuffer joints(robot.joint_names(), 5.0);
+  for (int64_t t = 1'000'000; t <= 1'200'000; t += 10'000) joints.Add(State(robot, t, Q(0.3)));
+  BaseStateBuffer base(5.0);
+  const Eigen::Isometry3d A = BasePose(2, -1, 0.7), B = BasePose(-2, 1.5, 3.0);
+  base.Add(1'050'000, 0, A);
+  const Eigen::Isometry3d X_BC = robot.Flange(Q(0.3)) * robot_params.HandEye();
+  const PoseResult on_a = poser.Pose(1'040'000, joints, base, 0.0, 1'060'000);
+  ASSERT_TRUE(on_a.pose) << on_a.dropped;
+  EXPECT_TRUE(on_a.pose->X_WC.isApprox(A * X_BC, kPoseTolerance));
+  // A frame after the newest base report waits for the next one ...
+  const PoseResult waiting = poser.Pose(1'100'000, joints, base, 0.0, 1'110'000);
+  EXPECT_FALSE(waiting.pose);
+  EXPECT_TRUE(waiting.dropped.empty()) << waiting.dropped;
+  // ... which says the base moved before it was taken.
+  base.Add(1'150'000, 1'080'000, B);
+  const PoseResult on_b = poser.Pose(1'100'000, joints, base, 0.0, 1'160'000);
+  ASSERT_TRUE(on_b.pose) << on_b.dropped;
+  EXPECT_TRUE(on_b.pose->X_WC.isApprox(B * X_BC, kPoseTolerance));
+  // One that never gets a later report is dropped after the wait, saying why.
+  const PoseResult late = poser.Pose(1'190'000, joints, base, params.wait_for_joint_state_s, 1'500'000);
+  EXPECT_FALSE(late.pose);
+  EXPECT_NE(late.dropped.find("no base state"), std::string::npos) << late.dropped;
+}
+
 TEST(FramePoser, DropsFramesItCannotPose) {
   const auto robot = test::RepositoryRobot();
   SensorParams params;

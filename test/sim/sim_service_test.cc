@@ -1,18 +1,24 @@
 // SimService (frontel-sim's arm on the bus) on memq://, without its camera:
 // a repeated trajectory_id is never run twice (the executive re-sends a
 // trajectory when it heard no ARM_STATUS), and ARM_STOP holds the arm and
-// reports the trajectory as STOPPED (docs/arm-driver.md).
+// reports the trajectory as STOPPED (docs/arm-driver.md). BASE_MOVE places
+// the arm's base (BASE_STATE says where, a repeat never moves it again, a
+// bad pose or a moving arm is refused) and the contact check follows it.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "frontel/arm_status_t.hpp"
 #include "frontel/arm_stop_t.hpp"
+#include "frontel/base_move_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/time.h"
 #include "frontel/joint_state_t.hpp"
+#include "frontel/sim_world/procedural_meshes.h"
 #include "services/sim/service/sim_service.h"
 #include "support/cosine_move.h"
 #include "support/robot_fixture.h"
@@ -26,12 +32,16 @@ joint_trajectory_t Move(const robot::RobotModel& robot, const Eigen::VectorXd& f
 }
 
 struct SimOnMemq {
-  SimOnMemq()
+  explicit SimOnMemq(const Scene& scene = Scene{})
       : robot(test::RepositoryRobot()),
         bus("memq://"),
         heartbeat(bus, channels.heartbeat, "frontel-sim", 1.0),
-        service(bus, channels, robot, Eigen::Isometry3d::Identity(), Scene{}, SimParams{}, heartbeat,
+        service(bus, channels, robot, Eigen::Isometry3d::Identity(), scene, SimParams{}, heartbeat,
                 nullptr) {
+    bus.Subscribe<base_state_t>(channels.base_state, [this](const base_state_t& s, const MessageInfo&) {
+      base = s;
+      ++base_states;
+    });
     bus.Subscribe<arm_status_t>(channels.arm_status, [this](const arm_status_t& s, const MessageInfo&) {
       status[s.trajectory_id] = s;
       history[s.trajectory_id].push_back(s.state);
@@ -41,6 +51,16 @@ struct SimOnMemq {
       qd = Eigen::Map<const Eigen::VectorXd>(s.velocity.data(), s.num_joints);
     });
     bus.SpinUntil([&] { return q.size() > 0; }, 2.0);
+  }
+  bool WaitBase(int64_t move_id, double timeout_s) {
+    return bus.SpinUntil([&] { return base && base->move_id == move_id; }, timeout_s);
+  }
+  void MoveBase(int64_t move_id, const Eigen::Isometry3d& X_WB) {
+    base_move_t move{};
+    move.utime = NowUtime();
+    move.move_id = move_id;
+    move.X_WB = PoseToLcm(X_WB);
+    bus.Publish(channels.base_move, move);
   }
   bool WaitState(int64_t id, int8_t state, double timeout_s) {
     return bus.SpinUntil([&] { return status.count(id) && status[id].state == state; }, timeout_s);
@@ -54,7 +74,93 @@ struct SimOnMemq {
   std::map<int64_t, arm_status_t> status;
   std::map<int64_t, std::vector<int8_t>> history;
   Eigen::VectorXd q, qd;
+  std::optional<base_state_t> base;
+  int base_states = 0;
 };
+
+Eigen::Isometry3d Pose(const Eigen::Vector3d& p, double yaw_rad) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = p;
+  return X;
+}
+
+TEST(SimService, BaseMovePlacesTheBaseOnceAndRefusesBadMoves) {
+  SimOnMemq sim;
+  ASSERT_TRUE(sim.bus.SpinUntil([&] { return sim.base.has_value(); }, 1.0)) << "no BASE_STATE at the status rate";
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_IDLE);
+  EXPECT_EQ(sim.base->move_id, 0);
+  EXPECT_TRUE(PoseFromLcm(sim.base->X_WB).isApprox(Eigen::Isometry3d::Identity()));
+
+  const int64_t before = NowUtime();
+  const Eigen::Isometry3d X_WB = Pose({2.0, 1.0, 0.0}, M_PI / 2);
+  sim.MoveBase(5, X_WB);
+  ASSERT_TRUE(sim.WaitBase(5, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_DONE) << sim.base->reason;
+  EXPECT_TRUE(PoseFromLcm(sim.base->X_WB).isApprox(X_WB, 1e-12));
+  EXPECT_GE(sim.base->since_utime, before);
+  EXPECT_TRUE(sim.service.base_pose().isApprox(X_WB, 1e-12));
+
+  // A repeat of move 5 with another pose is answered and moves nothing.
+  sim.base.reset();
+  sim.MoveBase(5, Pose({-1.0, 0.0, 0.0}, 0));
+  ASSERT_TRUE(sim.WaitBase(5, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_DONE);
+  EXPECT_TRUE(sim.service.base_pose().isApprox(X_WB, 1e-12));
+
+  // A quaternion of length 0 and a move_id of 0 are refused, naming why.
+  base_move_t bad{};
+  bad.move_id = 6;
+  bad.X_WB = PoseToLcm(X_WB);
+  for (double& c : bad.X_WB.orientation) c = 0;
+  sim.bus.Publish(sim.channels.base_move, bad);
+  ASSERT_TRUE(sim.WaitBase(6, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_REJECTED);
+  EXPECT_NE(sim.base->reason.find("X_WB"), std::string::npos) << sim.base->reason;
+  sim.MoveBase(0, Pose({-1.0, 0.0, 0.0}, 0));
+  ASSERT_TRUE(sim.WaitBase(0, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_REJECTED);
+  EXPECT_NE(sim.base->reason.find("move_id"), std::string::npos) << sim.base->reason;
+  EXPECT_TRUE(sim.service.base_pose().isApprox(X_WB, 1e-12));
+
+  // While the arm moves the base stays.
+  Eigen::VectorXd goal = sim.q;
+  goal[0] += 0.3;
+  sim.bus.Publish(sim.channels.arm_trajectory, Move(sim.robot, sim.q, goal, 1.0, 41));
+  ASSERT_TRUE(sim.WaitState(41, arm_status_t::STATE_MOVING, 1.0));
+  sim.MoveBase(7, Pose({-1.0, 0.0, 0.0}, 0));
+  ASSERT_TRUE(sim.WaitBase(7, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_REJECTED);
+  EXPECT_NE(sim.base->reason.find("moving"), std::string::npos) << sim.base->reason;
+  EXPECT_TRUE(sim.service.base_pose().isApprox(X_WB, 1e-12));
+  EXPECT_EQ(sim.service.contacts(), 0);
+}
+
+TEST(SimService, TheContactCheckFollowsTheBase) {
+  // A block 5 m away: the arm at the origin touches nothing; with the base
+  // placed in the block's middle the arm's links stand inside it.
+  Scene scene;
+  SceneObject block;
+  block.name = "block";
+  block.mesh = MakeBox(Eigen::Vector3d(4.7, -0.4, 0.2), Eigen::Vector3d(5.3, 0.4, 1.6));
+  scene.objects.push_back(block);
+  SimOnMemq sim(scene);
+  sim.bus.SpinFor(0.2);
+  EXPECT_EQ(sim.service.contacts(), 0);
+  sim.MoveBase(8, Pose({5.0, 0.0, 0.0}, 0));
+  ASSERT_TRUE(sim.WaitBase(8, 1.0));
+  EXPECT_EQ(sim.base->state, base_state_t::STATE_DONE);
+  EXPECT_EQ(sim.service.contacts(), 1);
+  // Back in the free room: a trajectory there touches nothing.
+  sim.MoveBase(9, Pose({0.0, 0.0, 0.0}, 0));
+  ASSERT_TRUE(sim.WaitBase(9, 1.0));
+  Eigen::VectorXd goal = sim.q;
+  goal[0] += 0.2;
+  sim.bus.Publish(sim.channels.arm_trajectory, Move(sim.robot, sim.q, goal, 0.3, 42));
+  ASSERT_TRUE(sim.WaitState(42, arm_status_t::STATE_DONE, 3.0));
+  EXPECT_FALSE(sim.status[42].contact) << sim.status[42].contact_description;
+  EXPECT_EQ(sim.service.contacts(), 1);
+}
 
 TEST(SimService, ARepeatedTrajectoryIsNotRunAgain) {
   SimOnMemq sim;

@@ -5,12 +5,14 @@
 
 namespace frontel::sensor {
 
+const BaseStateBuffer FramePoser::kFixedBase(1.0);
+
 FramePoser::FramePoser(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC,
                        const SensorParams& params)
     : robot_(robot), X_FC_(X_FC), params_(params) {}
 
-PoseResult FramePoser::Pose(int64_t sensor_utime, const JointStateBuffer& joints, double waited_s,
-                            int64_t now_utime) {
+PoseResult FramePoser::Pose(int64_t sensor_utime, const JointStateBuffer& joints, const BaseStateBuffer& base,
+                            double waited_s, int64_t now_utime) {
   PoseResult result;
   const int64_t wait_us = static_cast<int64_t>(params_.wait_for_joint_state_s * 1e6);
   if (sensor_utime - now_utime > wait_us) {
@@ -39,7 +41,16 @@ PoseResult FramePoser::Pose(int64_t sensor_utime, const JointStateBuffer& joints
     result.dropped = why.str();
     return result;
   }
-  result.pose = FramePose{next_frame_id_++, robot_.Flange(state->position) * X_FC_,
+  const std::optional<Eigen::Isometry3d> X_WB = base.At(sensor_utime);
+  if (!X_WB) {
+    if (base.newest_utime() >= sensor_utime || waited_s >= params_.wait_for_joint_state_s) {
+      std::ostringstream why;
+      why << "no base state at frame time " << sensor_utime << " (newest " << base.newest_utime() << ")";
+      result.dropped = why.str();
+    }
+    return result;
+  }
+  result.pose = FramePose{next_frame_id_++, *X_WB * robot_.Flange(state->position) * X_FC_,
                           speed < params_.at_rest_speed_rad_s};
   return result;
 }

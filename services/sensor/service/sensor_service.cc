@@ -15,9 +15,12 @@ SensorService::SensorService(Bus& bus, const ChannelNames& channels, const robot
       params_(params),
       heartbeat_(heartbeat),
       joints_(robot.joint_names(), params.joint_state_history_s),
+      base_(params.joint_state_history_s),
       poser_(robot, X_FC, params) {
   bus_.Subscribe<joint_state_t>(channels_.joint_state,
                                 [this](const joint_state_t& m, const MessageInfo&) { OnJointState(m); });
+  bus_.Subscribe<base_state_t>(channels_.base_state,
+                               [this](const base_state_t& m, const MessageInfo&) { OnBaseState(m); });
   bus_.Subscribe<depth_image_t>(channels_.depth_raw,
                                 [this](const depth_image_t& m, const MessageInfo&) { OnDepth(m); });
   // Frames waiting for a joint state that never comes are dropped on time.
@@ -34,6 +37,12 @@ SensorService::SensorService(Bus& bus, const ChannelNames& channels, const robot
 
 void SensorService::OnJointState(const joint_state_t& msg) {
   joints_.Add(JointStatesFromLcm(msg));
+  Drain();
+}
+
+void SensorService::OnBaseState(const base_state_t& msg) {
+  // A bad pose throws (PoseFromLcm, Add): counted by the bus guard.
+  base_.Add(msg.utime, msg.since_utime, PoseFromLcm(msg.X_WB));
   Drain();
 }
 
@@ -58,7 +67,7 @@ void SensorService::Drain() {
   const double now_s = MonotonicSeconds();
   while (!pending_.empty()) {
     const PoseResult result =
-        poser_.Pose(pending_.front().image.sensor_utime, joints_, now_s - pending_.front().arrived_s, now);
+        poser_.Pose(pending_.front().image.sensor_utime, joints_, base_, now_s - pending_.front().arrived_s, now);
     if (!result.pose && result.dropped.empty()) return;  // still waiting for its joint state
     const Pending next = std::move(pending_.front());
     pending_.pop_front();  // first: a frame that fails below must not block the queue

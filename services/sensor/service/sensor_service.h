@@ -11,6 +11,7 @@
 #include "frontel/bus/heartbeat.h"
 #include "frontel/common/dataset.h"
 #include "frontel/common/system_config.h"
+#include "frontel/base_state_t.hpp"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
 #include "frontel/joint_state_t.hpp"
@@ -27,6 +28,7 @@ class SensorService {
 
  private:
   void OnJointState(const joint_state_t& msg);
+  void OnBaseState(const base_state_t& msg);
   void OnDepth(const depth_image_t& msg);
   void Drain();
   void Drop(const std::string& why);
@@ -38,6 +40,7 @@ class SensorService {
   SensorParams params_;
   Heartbeat& heartbeat_;
   JointStateBuffer joints_;
+  BaseStateBuffer base_;  ///< BASE_STATE of a mobile base (none heard: fixed, W)
   FramePoser poser_;
   struct Pending {
     depth_image_t image;

@@ -42,7 +42,14 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
   bus_.Subscribe<arm_stop_t>(channels_.arm_stop,
                              [this](const arm_stop_t& m, const MessageInfo&) { OnStop(m); });
   bus_.AddTimer(1.0 / params_.joint_state_rate_hz, [this] { StepArm(); });
-  bus_.AddTimer(1.0 / params_.status_rate_hz, [this] { PublishStatus(); });
+  bus_.Subscribe<base_move_t>(channels_.base_move,
+                              [this](const base_move_t& m, const MessageInfo&) { OnBaseMove(m); });
+  base_state_.state = base_state_t::STATE_IDLE;
+  base_since_utime_ = NowUtime();
+  bus_.AddTimer(1.0 / params_.status_rate_hz, [this] {
+    PublishStatus();
+    PublishBaseState(NowUtime());
+  });
   if (camera_ != nullptr) bus_.AddTimer(1.0 / params_.camera.rate_hz, [this] { CaptureDepth(); });
   counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) {
     put("trajectories", trajectories_);
@@ -50,6 +57,8 @@ SimService::SimService(Bus& bus, const ChannelNames& channels, const robot::Robo
     put("trajectories_repeated", repeats_);
     put("stops", stops_);
     put("contacts", contacts_);
+    put("base_moves", base_moves_done_);
+    put("base_moves_rejected", base_moves_rejected_);
     put("depth_frames", frames_);
   });
   const auto start = contact_checker_.Contacts(arm_.position());
@@ -125,6 +134,71 @@ void SimService::OnStop(const arm_stop_t& msg) {
   PublishStatus();  // a stop is always answered with the arm's state
 }
 
+void SimService::OnBaseMove(const base_move_t& msg) {
+  StepArm();
+  if (const auto known = base_moves_.find(msg.move_id); known != base_moves_.end()) {
+    // A repeat: never moved twice. The latest state of that move is its answer.
+    if (msg.move_id != base_state_.move_id) {
+      base_state_t again = known->second;
+      again.utime = NowUtime();
+      bus_.Publish(channels_.base_state, again);
+    } else {
+      PublishBaseState(NowUtime());
+    }
+    return;
+  }
+  std::string why;
+  Eigen::Isometry3d X_WB = X_WB_;
+  if (msg.move_id <= 0) {
+    why = "move_id must be > 0, got " + std::to_string(msg.move_id);
+  } else if (arm_.state() == ArmState::kMoving) {
+    why = "the arm is moving (trajectory " + std::to_string(arm_.trajectory_id()) + ")";
+  } else {
+    try {
+      X_WB = PoseFromLcm(msg.X_WB);
+    } catch (const std::invalid_argument& e) {
+      why = std::string("X_WB: ") + e.what();
+    }
+  }
+  base_state_.move_id = msg.move_id;
+  base_state_.reason = why;
+  if (!why.empty()) {
+    ++base_moves_rejected_;
+    base_state_.state = base_state_t::STATE_REJECTED;
+    FRONTEL_LOG(Warn) << "BASE_MOVE " << msg.move_id << " rejected: " << why;
+  } else {
+    ++base_moves_done_;
+    base_state_.state = base_state_t::STATE_DONE;
+    X_WB_ = X_WB;
+    base_since_utime_ = NowUtime();
+    contact_checker_.SetBasePose(X_WB_);
+    const auto touched = contact_checker_.Contacts(arm_.position());
+    if (!touched.empty()) {
+      ++contacts_;
+      contact_ = true;
+      for (const auto& c : touched) {
+        if (contact_description_.find(c) == std::string::npos) {
+          contact_description_ += (contact_description_.empty() ? "" : ", ") + c;
+        }
+      }
+      FRONTEL_LOG(Warn) << "CONTACT with the true scene where the base was placed: " << contact_description_;
+    }
+    const Eigen::Vector3d p = X_WB_.translation();
+    FRONTEL_LOG(Info) << "BASE_MOVE " << msg.move_id << ": the base now at [" << p.x() << ", " << p.y() << ", "
+                      << p.z() << "]";
+  }
+  PublishBaseState(NowUtime());
+  base_moves_[msg.move_id] = base_state_;
+  while (base_moves_.size() > kRememberedTrajectories) base_moves_.erase(base_moves_.begin());
+}
+
+void SimService::PublishBaseState(int64_t utime) {
+  base_state_.utime = utime;
+  base_state_.since_utime = base_since_utime_;
+  base_state_.X_WB = PoseToLcm(X_WB_);
+  bus_.Publish(channels_.base_state, base_state_);
+}
+
 int64_t SimService::StepArm() {
   const auto passed = arm_.Update(MonotonicSeconds());
   if (arm_.state() == ArmState::kMoving || passed.size() > 1) {
@@ -168,7 +242,10 @@ void SimService::CaptureDepth() {
   // A joint state stamped at the exposure itself (a hardware-triggered
   // camera): the sensor poses the frame exactly, however long rendering takes.
   const int64_t exposure = StepArm();
-  const Eigen::Isometry3d X_WC = arm_.robot().Flange(arm_.position()) * X_FC_;
+  // The base as of the exposure, before the image: the sensor poses the
+  // frame once it has heard where the base stood then.
+  PublishBaseState(exposure);
+  const Eigen::Isometry3d X_WC = X_WB_ * arm_.robot().Flange(arm_.position()) * X_FC_;
   depth_image_t image = EncodeDepth(
       camera_->CaptureMillimetres(X_WC), camera_->camera(),
       params_.depth_encoding == "png" ? depth_image_t::ENCODING_PNG16 : depth_image_t::ENCODING_RAW_U16,

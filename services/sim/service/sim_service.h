@@ -4,7 +4,12 @@
 // ARM_STATUS (on change and 10 Hz), stops on ARM_STOP, never runs a
 // trajectory_id twice (docs/arm-driver.md), checks every executed motion against the
 // true scene (contacts go out in ARM_STATUS and the heartbeat), and renders
-// DEPTH_RAW (30 Hz) from the camera pose FK(q) * X_FC.
+// DEPTH_RAW (30 Hz) from the camera pose X_WB * FK(q) * X_FC. The arm
+// stands on a mobile base: BASE_MOVE places it (at once, the arm at rest;
+// a repeated move_id is answered, never moved again) and BASE_STATE says
+// where it stands (on every change, before every DEPTH_RAW and at the
+// status rate), so frontel-sensor poses each frame on the base it was
+// taken from.
 
 #include <deque>
 #include <map>
@@ -14,6 +19,8 @@
 
 #include "frontel/arm_status_t.hpp"
 #include "frontel/arm_stop_t.hpp"
+#include "frontel/base_move_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/heartbeat.h"
 #include "frontel/common/system_config.h"
@@ -59,10 +66,15 @@ class SimService {
 
   const ArmDriver& arm() const { return arm_; }
   int64_t contacts() const { return contacts_; }
+  /// Where the base stands in W.
+  const Eigen::Isometry3d& base_pose() const { return X_WB_; }
 
  private:
   void OnTrajectory(const joint_trajectory_t& msg);
   void OnStop(const arm_stop_t& msg);
+  void OnBaseMove(const base_move_t& msg);
+  /// BASE_STATE as of `utime`.
+  void PublishBaseState(int64_t utime);
   void Remember(const arm_status_t& status);
   /// Advances the arm and publishes JOINT_STATE; returns its stamp.
   int64_t StepArm();
@@ -81,6 +93,12 @@ class SimService {
   int64_t last_trajectory_id_ = -1;
   bool contact_ = false;
   std::string contact_description_;
+  // The base: where it stands since when, and the last BASE_MOVE handled.
+  Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
+  int64_t base_since_utime_ = 0;
+  base_state_t base_state_{};
+  std::map<int64_t, base_state_t> base_moves_;  ///< every move handled (a repeat is answered with it)
+  int64_t base_moves_done_ = 0, base_moves_rejected_ = 0;
   int64_t contacts_ = 0, frames_ = 0, trajectories_ = 0, rejected_ = 0, repeats_ = 0, stops_ = 0;
   /// The last status of each trajectory id received (the newest
   /// kRememberedTrajectories): a repeat is answered with it, never run again.

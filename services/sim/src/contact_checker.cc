@@ -104,7 +104,7 @@ std::vector<std::string> ContactChecker::Contacts(const Eigen::VectorXd& q) {
   World& w = *world_;
   const auto poses = robot_.LinkPoses(q);
   for (size_t k = 0; k < w.robot_objects.size(); ++k) {
-    w.robot_objects[k]->setWorldTransform(ToBullet(poses[w.link_of_object[k]]));
+    w.robot_objects[k]->setWorldTransform(ToBullet(X_WB_ * poses[w.link_of_object[k]]));
   }
   w.world.updateAabbs();
   w.world.performDiscreteCollisionDetection();

@@ -16,6 +16,7 @@
 #include "frontel/common/log.h"
 #include "frontel/depth_frame_t.hpp"
 #include "frontel/depth_image_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/joint_state_t.hpp"
 #include "frontel/observe_t.hpp"
 #include "frontel/request_ack_t.hpp"
@@ -134,6 +135,7 @@ LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options
   // states by arrival, here the log's time.
   std::unique_ptr<sensor::JointStateBuffer> joints;
   std::unique_ptr<sensor::FramePoser> poser;
+  sensor::BaseStateBuffer base(options.sensor.joint_state_history_s);  // BASE_STATE of a mobile base
   if (raw) {
     joints = std::make_unique<sensor::JointStateBuffer>(options.robot->joint_names(),
                                                         options.sensor.joint_state_history_s);
@@ -145,7 +147,7 @@ LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options
   const auto drain = [&](bool end_of_log) {
     while (!pending.empty() && !frames_done()) {
       const double waited = end_of_log ? std::numeric_limits<double>::infinity() : now_s - pending.front().arrived_s;
-      const sensor::PoseResult pose = poser->Pose(pending.front().image.sensor_utime, *joints, waited, now_utime);
+      const sensor::PoseResult pose = poser->Pose(pending.front().image.sensor_utime, *joints, base, waited, now_utime);
       if (!pose.pose && pose.dropped.empty()) return;  // its joint state may still come
       const Pending next = std::move(pending.front());
       pending.pop_front();
@@ -202,6 +204,16 @@ LogFusionResult FuseLog(const std::string& path, const LogFusionOptions& options
       if (!bus.Decode(data, size, e->channel, msg)) continue;
       try {
         joints->Add(JointStatesFromLcm(msg));
+      } catch (const std::invalid_argument& error) {
+        bus.CountBad(e->channel + ": " + error.what());
+        continue;
+      }
+      drain(false);
+    } else if (raw && e->channel == ch.base_state) {
+      base_state_t msg;
+      if (!bus.Decode(data, size, e->channel, msg)) continue;
+      try {
+        base.Add(msg.utime, msg.since_utime, PoseFromLcm(msg.X_WB));
       } catch (const std::invalid_argument& error) {
         bus.CountBad(e->channel + ": " + error.what());
         continue;

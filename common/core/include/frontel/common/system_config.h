@@ -46,6 +46,8 @@ struct ChannelNames {
   std::string arm_trajectory = "ARM_TRAJECTORY";
   std::string arm_status = "ARM_STATUS";
   std::string arm_stop = "ARM_STOP";
+  std::string base_move = "BASE_MOVE";
+  std::string base_state = "BASE_STATE";
   std::string depth_raw = "DEPTH_RAW";
   std::string depth_frame = "DEPTH_FRAME";
   std::string poi_init = "POI_INIT";
@@ -81,6 +83,8 @@ struct ChannelNames {
     v("arm_trajectory", arm_trajectory, "joint_trajectory_t, executive -> arm", name);
     v("arm_status", arm_status, "arm_status_t, arm -> executive", name);
     v("arm_stop", arm_stop, "arm_stop_t, operator / arm-check -> arm", name);
+    v("base_move", base_move, "base_move_t, executive -> mobile base (frontel-sim)", name);
+    v("base_state", base_state, "base_state_t, mobile base -> sensor, executive (none on a fixed base)", name);
     v("depth_raw", depth_raw, "depth_image_t, camera -> sensor", name);
     v("depth_frame", depth_frame, "depth_frame_t, sensor -> tsdf", name);
     v("poi_init", poi_init, "poi_init_t, executive -> tsdf", name);

@@ -1,6 +1,6 @@
 #pragma once
-// Sensor ingestion: poses a depth image from the arm's joint states,
-// X_WC = FK(q(t)) * X_FC at the exposure time t, and filters its depth
+// Sensor ingestion: poses a depth image from the arm's joint states and
+// its base's pose, X_WC = X_WB(t) * FK(q(t)) * X_FC at the exposure time t, and filters its depth
 // (range clip, bilateral). Frames that cannot be posed (no joint state
 // around t, arm too fast) are refused with the reason. No bus here: the
 // service turns DEPTH_RAW into DEPTH_FRAME around it.
@@ -11,6 +11,7 @@
 
 #include "frontel/common/config_checks.h"
 #include "frontel/robot/robot_model.h"
+#include "frontel/posing/base_state_buffer.h"
 #include "frontel/posing/joint_state_buffer.h"
 
 namespace frontel::sensor {
@@ -78,7 +79,14 @@ class FramePoser {
   /// it arrived) passes wait_for_joint_state_s; then it is dropped. Judging
   /// by arrival rather than by stamps keeps replayed logs working. now_utime
   /// catches frames stamped in the future.
-  PoseResult Pose(int64_t sensor_utime, const JointStateBuffer& joints, double waited_s, int64_t now_utime);
+  /// The base's pose comes from `base` (base_state_buffer.h) and waits the
+  /// same way for a report at or after the exposure.
+  PoseResult Pose(int64_t sensor_utime, const JointStateBuffer& joints, const BaseStateBuffer& base, double waited_s,
+                  int64_t now_utime);
+  /// A fixed base (W).
+  PoseResult Pose(int64_t sensor_utime, const JointStateBuffer& joints, double waited_s, int64_t now_utime) {
+    return Pose(sensor_utime, joints, kFixedBase, waited_s, now_utime);
+  }
 
   /// Whether Filter changes anything (a clip or the bilateral filter is on).
   bool filters() const;
@@ -88,6 +96,7 @@ class FramePoser {
   cv::Mat Filter(const cv::Mat& depth_u16, float depth_unit_m) const;
 
  private:
+  static const BaseStateBuffer kFixedBase;  ///< never told anything: W
   const robot::RobotModel& robot_;
   Eigen::Isometry3d X_FC_;
   SensorParams params_;

@@ -4,6 +4,7 @@
 // URDF's link primitives and the scene's triangle meshes.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,9 +26,14 @@ class ContactChecker {
   /// The (link, scene object) pairs in contact at q, as "link / object".
   std::vector<std::string> Contacts(const Eigen::VectorXd& q);
 
+  /// Where the arm's base stands in the scene's frame W from now on
+  /// (identity: the base is W).
+  void SetBasePose(const Eigen::Isometry3d& X_WB) { X_WB_ = X_WB; }
+
  private:
   struct World;
   const robot::RobotModel& robot_;
+  Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
   std::unique_ptr<World> world_;
 };
 
