@@ -4,13 +4,16 @@
 // stop rules, the random baseline's order without scoring, the reachability
 // pre-filter, progress saved and resumed after an abort, and a failing
 // observation ending the task with the report written before the final
-// status.
+// status. With stations (a mobile base): visited in order, each with its own
+// initial scan, POI_INIT of the POIs it serves (listed or reachable) and its
+// own stop rule, the views planned on its base.
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "frontel/common/view_sampling.h"
@@ -36,11 +39,14 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
   std::function<void(int scoring)> before_scoring;  // may throw
   std::vector<ScoreQuery> scorings;
   std::vector<Candidate> scored;  // the views of the latest scoring
+  std::vector<std::set<std::string>> scored_pois;  // the POIs of each scoring's views
 
   Scores Score(const ScoreQuery& query) override {
     scorings.push_back(query);
     if (before_scoring) before_scoring(static_cast<int>(scorings.size()));
     scored = *query.views;
+    scored_pois.emplace_back();
+    for (const auto& c : scored) scored_pois.back().insert(c.poi_name);
     Scores s;
     if (gains) {
       s.gains = gains(query);
@@ -66,8 +72,12 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
   int collision_maps_used = 0;
   std::vector<Eigen::VectorXd> arm_was_at;
 
+  Eigen::Isometry3d plan_base = Eigen::Isometry3d::Identity();  // as SetBasePose left it
+  std::vector<Eigen::Isometry3d> planned_bases;                // plan_base at each PlanTo
+
   MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) override {
     planned.push_back(X_WC);
+    planned_bases.push_back(plan_base);
     MotionAttempt a;
     a.ik_s = 0.001;
     a.failure = refuse ? refuse(X_WC) : "";
@@ -83,11 +93,13 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
     return !reachable || reachable(X_WC);
   }
   std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
-  size_t UseCollisionMap(std::shared_ptr<octomap::OcTree>) override {
-    ++collision_maps_used;
+  int collision_maps_dropped = 0;
+  size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) override {
+    ++(tree ? collision_maps_used : collision_maps_dropped);
     return 0;
   }
   void ArmWasAt(const Eigen::VectorXd& at) override { arm_was_at.push_back(at); }
+  void SetBasePose(const Eigen::Isometry3d& X_WB) override { plan_base = X_WB; }
 
   // --- arm: executes every trajectory at once.
   Eigen::VectorXd q;
@@ -102,6 +114,17 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
     return "";
   }
   int Contacts() const override { return 0; }
+  // --- the base: moves at once.
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Isometry3d> base_moves;
+  std::vector<Eigen::VectorXd> q_at_base_move;
+  std::string MoveBase(const Eigen::Isometry3d& X_WB, double* seconds) override {
+    base_moves.push_back(X_WB);
+    q_at_base_move.push_back(q);
+    base = X_WB;
+    *seconds = 1;
+    return "";
+  }
 
   // --- observe: each OBSERVE clears 100 unknown voxels and makes a map version.
   std::vector<ObserveQuery> observes;
@@ -109,13 +132,19 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
   int fail_observe = -1;  // the observation (1-based) answered failed
   int64_t unknown = 1000, map_version = 0;
 
+  std::vector<std::vector<std::string>> poi_init_names;  // the POIs of each POI_INIT
+  std::vector<Eigen::Isometry3d> observe_bases;          // the base at each OBSERVE
+
   VolumeGrid AnnouncedGrid() override { return kGrid; }
-  ObserveAck InitPois(int64_t request_id, const std::vector<Poi>&) override {
+  ObserveAck InitPois(int64_t request_id, const std::vector<Poi>& pois) override {
     ++poi_inits;
+    poi_init_names.emplace_back();
+    for (const auto& p : pois) poi_init_names.back().push_back(p.name);
     return ObserveAck{true, "", request_id, 0, unknown, ++map_version};
   }
   ObserveAck Observe(const ObserveQuery& query) override {
     observes.push_back(query);
+    observe_bases.push_back(base);
     if (static_cast<int>(observes.size()) == fail_observe) {
       return ObserveAck{false, "only 1 of 3 frames at rest", query.request_id, 1, -1, 0};
     }
@@ -299,6 +328,7 @@ class IkOnlyPlan final : public PlanPort {
   std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
   size_t UseCollisionMap(std::shared_ptr<octomap::OcTree>) override { return 0; }
   void ArmWasAt(const Eigen::VectorXd&) override {}
+  void SetBasePose(const Eigen::Isometry3d&) override {}
   bool analytic() const { return ik_.analytic(); }
 
  private:
@@ -377,6 +407,127 @@ TEST_F(NbvLoopTest, AnAbortedTaskIsSavedAndANewLoopResumesAfterItsLastView) {
   ASSERT_FALSE(world.observes.empty());
   EXPECT_FALSE(world.observes[0].volume_center_W.has_value()) << "resuming observes from where the arm stands";
   EXPECT_EQ(world.scorings.size(), 2u);
+}
+
+Eigen::Isometry3d BaseAt(double x, double y, double yaw_deg) {
+  TaskStation s;
+  s.base_xyz = Eigen::Vector3d(x, y, 0);
+  s.base_rpy_deg = Eigen::Vector3d(0, 0, yaw_deg);
+  return s.X_WB();
+}
+
+TEST_F(NbvLoopTest, StationsAreVisitedInOrderEachWithItsScanPoisAndStopRule) {
+  // Four POIs: a near station s1, b near s2, c listed by s3, d reachable from none.
+  task_.pois = {Poi{"a", Eigen::Vector3d(1.0, 0.0, 0.9), 0.1}, Poi{"b", Eigen::Vector3d(4.0, 1.0, 0.9), 0.1},
+                Poi{"c", Eigen::Vector3d(4.0, 4.0, 0.9), 0.1}, Poi{"d", Eigen::Vector3d(20.0, 20.0, 0.9), 0.1}};
+  task_.max_iterations = 5;
+  task_.min_reachable_viewpoints = 6;  // every viewpoint of the 6
+  task_.initial_scan_rad = {{0.1, -0.3, -0.9, 0.0, 1.5, 0.0}};
+  task_.travel_rad = {0.0, -0.5, -0.5, 0.0, 1.0, 0.0};
+  TaskStation s1, s2, s3;
+  s1.name = "s1";
+  s1.max_views = 2;
+  s2.name = "s2";
+  s2.base_xyz = Eigen::Vector3d(4.0, 0.0, 0.0);
+  s2.base_rpy_deg = Eigen::Vector3d(0, 0, 90);
+  s2.initial_scan_rad = {{0.2, -0.3, -0.9, 0.0, 1.5, 0.0}, {0.3, -0.3, -0.9, 0.0, 1.5, 0.0}};
+  s3.name = "s3";
+  s3.base_xyz = Eigen::Vector3d(4.0, 3.0, 0.0);
+  s3.pois = {"c"};
+  task_.stations = {s1, s2, s3};
+  const std::vector<Eigen::Isometry3d> bases = {BaseAt(0, 0, 0), BaseAt(4, 0, 90), BaseAt(4, 3, 0)};
+
+  FakeWorld world(robot_.num_joints());
+  // Reachable: camera within 2.5 m of the base the plan port stands on.
+  world.reachable = [&](const Eigen::Isometry3d& X_WC) {
+    return (X_WC.translation() - world.plan_base.translation()).head<2>().norm() < 2.5;
+  };
+  // s1 and s3 find plenty; s2's second scoring finds little (its stop rule).
+  std::map<int, int> scorings_at;  // by station
+  world.gains = [&](const ScoreQuery& q) {
+    int at = -1;
+    for (size_t k = 0; k < bases.size(); ++k) at = world.base.isApprox(bases[k], 1e-12) ? static_cast<int>(k) : at;
+    const int n = ++scorings_at[at];
+    const float g = at == 1 && n == 2 ? 0.0001f : 0.01f;
+    std::vector<float> gains;
+    for (size_t i = 0; i < q.views->size(); ++i) gains.push_back(g * (1 + 0.001f * i));
+    return gains;
+  };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+
+  // The base went to each station in order, the arm at travel_rad each time.
+  ASSERT_EQ(world.base_moves.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_TRUE(world.base_moves[k].isApprox(bases[k], 1e-12)) << "station " << k;
+    EXPECT_LT((world.q_at_base_move[k] - Eigen::Map<const Eigen::VectorXd>(task_.travel_rad.data(), 6))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-12);
+  }
+  // One POI_INIT per station, of the POIs it serves.
+  EXPECT_EQ(world.poi_init_names, (std::vector<std::vector<std::string>>{{"a"}, {"b"}, {"c"}}));
+  // Each station's scan (s2 its own two poses, the others the task's one)
+  // then its first view, all observed on that station's base.
+  // OBSERVEs: s1: scan 1 + first 1 + 2 views; s2: scan 2 + first 1 + 1 view; s3: scan 1 + first 1 + 2 views.
+  const std::vector<int> station_of_observe = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2};
+  ASSERT_EQ(world.observes.size(), station_of_observe.size());
+  for (size_t i = 0; i < station_of_observe.size(); ++i) {
+    EXPECT_TRUE(world.observe_bases[i].isApprox(bases[static_cast<size_t>(station_of_observe[i])], 1e-12))
+        << "OBSERVE " << i;
+  }
+  for (const size_t first_view : {1u, 6u, 9u}) {
+    EXPECT_FALSE(world.observes[first_view].volume_center_W.has_value()) << "a station's first view, where it stands";
+  }
+  // Every scoring only of the station's POIs, every plan on the station's base.
+  ASSERT_EQ(world.scorings.size(), 6u) << "2 at s1, 2 at s2 (the second stops it), 2 at s3";
+  const std::vector<std::string> poi_of_scoring = {"a", "a", "b", "b", "c", "c"};
+  for (size_t k = 0; k < world.scorings.size(); ++k) {
+    EXPECT_EQ(world.scored_pois[k], std::set<std::string>{poi_of_scoring[k]}) << "scoring " << k;
+  }
+  ASSERT_EQ(world.planned.size(), 5u);
+  const std::vector<int> station_of_view = {0, 0, 1, 2, 2};
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_TRUE(world.planned_bases[i].isApprox(bases[static_cast<size_t>(station_of_view[i])], 1e-12));
+    EXPECT_EQ(progress.iterations[i].station, station_of_view[i]);
+  }
+  // The stop rules: s1 its max_views, s2 the gain, s3 the task's max_iterations.
+  ASSERT_EQ(progress.stations.size(), 3u);
+  EXPECT_EQ(progress.stations[0].pois, std::vector<std::string>{"a"});
+  EXPECT_EQ(progress.stations[1].pois, std::vector<std::string>{"b"});
+  EXPECT_EQ(progress.stations[2].pois, std::vector<std::string>{"c"});
+  EXPECT_EQ(progress.stations[0].views, 2);
+  EXPECT_EQ(progress.stations[1].views, 1);
+  EXPECT_EQ(progress.stations[2].views, 2);
+  EXPECT_EQ(progress.stations[0].stop_reason, "reached 2 views at the station");
+  EXPECT_EQ(progress.stations[1].stop_reason.rfind("best gain 0.0001", 0), 0u) << progress.stations[1].stop_reason;
+  EXPECT_EQ(progress.stations[2].stop_reason, "reached 5 views");
+  EXPECT_EQ(progress.unserved_pois, std::vector<std::string>{"d"});
+  EXPECT_TRUE(progress.finished);
+  EXPECT_EQ(progress.stop_reason, "reached 5 views at station s3; POIs no station served: d");
+  EXPECT_EQ(world.collision_maps_dropped, 3) << "each station's scan path is the user's: fixtures and arm only";
+}
+
+TEST_F(NbvLoopTest, AStationAfterTheViewLimitIsNotVisited) {
+  task_.max_iterations = 2;
+  TaskStation s1, s2;
+  s1.name = "s1";
+  s2.name = "s2";
+  s2.base_xyz = Eigen::Vector3d(2, 0, 0);
+  s2.pois = {"cup"};
+  task_.stations = {s1, s2};
+  FakeWorld world(robot_.num_joints());
+  // Nothing is reachable from s1 (at W), everything from s2.
+  world.reachable = [&](const Eigen::Isometry3d&) { return !world.plan_base.isApprox(Eigen::Isometry3d::Identity()); };
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+  ASSERT_EQ(progress.stations.size(), 2u);
+  EXPECT_TRUE(progress.stations[0].pois.empty());
+  EXPECT_EQ(progress.stations[0].stop_reason.rfind("no POI to serve", 0), 0u) << progress.stations[0].stop_reason;
+  EXPECT_EQ(world.poi_init_names, (std::vector<std::vector<std::string>>{{"cup"}})) << "no POI_INIT at s1";
+  EXPECT_EQ(progress.stations[1].views, 2);
+  EXPECT_EQ(world.base_moves.size(), 2u);
+  EXPECT_EQ(progress.stop_reason, "reached 2 views at station s2");
 }
 
 TEST_F(NbvLoopTest, AFailedObservationFailsTheTaskAfterWritingTheReport) {

@@ -7,9 +7,11 @@
 #include <sstream>
 
 #include "frontel/bus/lcm_conversions.h"
+#include "frontel/base_move_t.hpp"
 #include "frontel/candidate_views_t.hpp"
 #include "frontel/common/log.h"
 #include "frontel/common/process.h"
+#include "frontel/common/request_id.h"
 #include "frontel/common/time.h"
 #include "frontel/joint_trajectory_t.hpp"
 #include "frontel/map_status_t.hpp"
@@ -63,6 +65,8 @@ NbvBusPorts::NbvBusPorts(Bus& bus, const ChannelNames& channels, const TaskSpec&
   };
   subscriptions_.push_back(bus_.Subscribe<joint_state_t>(
       channels_.joint_state, [this](const joint_state_t& s, const MessageInfo&) { joint_state_ = s; }));
+  subscriptions_.push_back(bus_.Subscribe<base_state_t>(
+      channels_.base_state, [this](const base_state_t& s, const MessageInfo&) { base_state_ = s; }));
   subscriptions_.push_back(
       bus_.Subscribe<arm_status_t>(channels_.arm_status, [this](const arm_status_t& s, const MessageInfo&) {
         arm_status_[s.trajectory_id] = s;
@@ -236,6 +240,34 @@ std::string NbvBusPorts::Execute(const JointTrajectory& planned, double* seconds
   if (status->state == arm_status_t::STATE_REJECTED) return "arm rejected: " + status->reason;
   if (status->state == arm_status_t::STATE_FAULT) return "arm fault: " + status->reason;
   if (status->state == arm_status_t::STATE_STOPPED) return "arm stopped: " + status->reason;
+  return "";
+}
+
+std::string NbvBusPorts::MoveBase(const Eigen::Isometry3d& X_WB, double* seconds) {
+  base_move_t move{};
+  move.move_id = NewRequestId();
+  move.X_WB = PoseToLcm(X_WB);
+  const Stopwatch clock;
+  waiting_for_ = "BASE_STATE";
+  auto answered = [&] {
+    return base_state_ && base_state_->move_id == move.move_id &&
+           (base_state_->state == base_state_t::STATE_DONE || base_state_->state == base_state_t::STATE_REJECTED);
+  };
+  const int sends = RetryUntil(
+      bus_, params_.base_move,
+      [&](int) {
+        move.utime = NowUtime();
+        bus_.Publish(channels_.base_move, move);
+      },
+      answered, "BASE_MOVE " + std::to_string(move.move_id), hooks_);
+  *seconds = clock.ElapsedSeconds();
+  if (!answered()) {
+    return "no BASE_STATE answered BASE_MOVE " + std::to_string(move.move_id) + " in " + std::to_string(sends) +
+           " sends on " + channels_.base_move + " (is a mobile base, frontel-sim, running?)";
+  }
+  if (base_state_->state == base_state_t::STATE_REJECTED) return "base rejected: " + base_state_->reason;
+  const Eigen::Isometry3d X = PoseFromLcm(base_state_->X_WB);
+  if (!X.isApprox(X_WB, 1e-9)) return "the base reports another pose than the one asked for";
   return "";
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // The NBV loop's ports on the bus (DESIGN §4): SCORE_REQUEST to the scorer
 // shards (SRP) or the tsdf (RCP/RCV), ARM_TRAJECTORY / ARM_STATUS and
-// JOINT_STATE, POI_INIT and OBSERVE answered by TSDF_ACK, MAP_STATUS for the
+// JOINT_STATE, BASE_MOVE / BASE_STATE (a mobile base), POI_INIT and OBSERVE answered by TSDF_ACK, MAP_STATUS for the
 // map version holding a delta, COLLISION_MAP, TSDF_STATUS for the volume
 // grid, TASK_STATUS / CANDIDATE_VIEWS / TASK_COMMAND for the operator.
 // Every request goes through common's one retry mechanism (RetryUntil,
@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "frontel/arm_status_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/request.h"
 #include "frontel/collision_map_t.hpp"
@@ -44,6 +45,7 @@ class NbvBusPorts final : public ScorePort, public ArmPort, public ObservePort, 
   ArmReading Read() override;
   std::string Execute(const JointTrajectory& trajectory, double* seconds) override;
   int Contacts() const override { return static_cast<int>(contact_trajectories_.size()); }
+  std::string MoveBase(const Eigen::Isometry3d& X_WB, double* seconds) override;
 
   VolumeGrid AnnouncedGrid() override;
   ObserveAck InitPois(int64_t request_id, const std::vector<Poi>& pois) override;
@@ -76,6 +78,7 @@ class NbvBusPorts final : public ScorePort, public ArmPort, public ObservePort, 
   std::optional<joint_state_t> joint_state_;
   std::map<int64_t, arm_status_t> arm_status_;  // by trajectory id (latest)
   std::set<int64_t> contact_trajectories_;
+  std::optional<base_state_t> base_state_;  // the latest BASE_STATE
   std::map<int64_t, request_ack_t> acks_;       // by request id
   std::map<int64_t, std::map<int32_t, score_result_t>> results_;  // request id -> shard -> result
   std::map<int64_t, int64_t> delta_versions_;                     // delta id -> map version

@@ -29,6 +29,7 @@ struct ExecutiveParams {
   double map_version_timeout_s = 20.0;  ///< wait for MAP_STATUS to list a delta
   double collision_map_timeout_s = 5.0; ///< wait for the COLLISION_MAP of an OBSERVE
   double arm_timeout_margin_s = 10.0;   ///< beyond the trajectory's duration
+  RetryPolicy base_move{5.0, 3};        ///< BASE_MOVE until BASE_STATE names it done or rejected
   double joint_state_timeout_s = 5.0;
   double tsdf_status_timeout_s = 5.0;  ///< wait for TSDF_STATUS (the volume grid) before scoring
   int score_shards = 1;  ///< SRP answers expected per request (services.frontel-scorer.num_shards)
@@ -56,6 +57,7 @@ struct ExecutiveParams {
       config::Positive<double>());
     v("arm_timeout_margin_s", arm_timeout_margin_s, "a trajectory may overrun its duration by this, s",
       config::Positive<double>());
+    v("base_move", base_move, "BASE_MOVE retries (a mobile base: the task's stations)");
     v("joint_state_timeout_s", joint_state_timeout_s, "wait for JOINT_STATE, s", config::Positive<double>());
     v("tsdf_status_timeout_s", tsdf_status_timeout_s,
       "wait for TSDF_STATUS (frontel-tsdf's volume grid, announced at 1 Hz) before scoring, s",

@@ -68,7 +68,7 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
     view["gain"] = r.chosen_gain;  // the gain of the view taken
     iterations.push_back(std::move(view));
   }
-  const json report{{"task_id", p.task_id},
+  json report{{"task_id", p.task_id},
                     {"scenario", task.scene},
                     {"method", p.method},
                     {"seed", task.seed},
@@ -83,6 +83,26 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
                     {"virtual_camera", {task.virtual_camera.width, task.virtual_camera.height, task.virtual_camera.f_px}},
                     {"machine", MachineDescription()},
                     {"per_iteration", iterations}};
+  json stations = json::array();
+  for (const auto& st : p.stations) {
+    json per_poi = json::object();
+    for (const auto& name : st.pois) per_poi[name] = 0;
+    for (const auto& r : p.iterations) {
+      if (r.station >= 0 && static_cast<size_t>(r.station) < p.stations.size() &&
+          &p.stations[static_cast<size_t>(r.station)] == &st && per_poi.contains(r.chosen_poi)) {
+        per_poi[r.chosen_poi] = per_poi[r.chosen_poi].get<int>() + 1;
+      }
+    }
+    stations.push_back({{"name", st.name},
+                        {"pois", st.pois},
+                        {"views", st.views},
+                        {"views_per_poi", per_poi},
+                        {"initial_unknown_voxels", st.initial_unknown_voxels},
+                        {"final_unknown_voxels", st.final_unknown_voxels},
+                        {"stop_reason", st.stop_reason}});
+  }
+  report["stations"] = stations;
+  report["unserved_pois"] = p.unserved_pois;
   {
     std::ofstream out(folder + "/report.json");
     out << report.dump(1) << '\n';
@@ -97,17 +117,43 @@ void WriteReport(const TaskProgress& p, const TaskSpec& task, const std::string&
      << "- reconstruction figures (completeness, Q_t, accuracy): frontel-eval's eval.md (services/eval/README.md)\n"
      << "- contacts with the true scene (simulator): " << p.contacts << "\n"
      << "- wall time: " << Fixed(p.wall_s, 1) << " s" << (p.restarts ? " (" + std::to_string(p.restarts) + " restarts)" : "")
-     << "\n- machine: " << MachineDescription() << "\n\n"
-     << "## Views (paper Table II phases, s)\n\n"
-     << "| view | gain | best gain | POI | candidate | attempts | score | ik | planning | execution | observe | map | "
+     << "\n- machine: " << MachineDescription() << "\n\n";
+  if (!task.stations.empty()) {
+    md << "## Stations of the base\n\n"
+       << "| station | base (x, y, yaw) | POIs served | views | unknown voxels first / last | stopped |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (size_t k = 0; k < p.stations.size(); ++k) {
+      const auto& st = p.stations[k];
+      const TaskStation* spec = k < task.stations.size() ? &task.stations[k] : nullptr;
+      std::string pois;
+      for (const auto& name : st.pois) pois += (pois.empty() ? "" : ", ") + name;
+      md << "| " << st.name << " | "
+         << (spec ? Fixed(spec->base_xyz.x(), 2) + ", " + Fixed(spec->base_xyz.y(), 2) + ", " +
+                        Fixed(spec->base_rpy_deg.z(), 0) + " deg"
+                  : std::string("-"))
+         << " | " << (pois.empty() ? "-" : pois) << " | " << st.views << " | " << st.initial_unknown_voxels << " / "
+         << st.final_unknown_voxels << " | " << st.stop_reason << " |\n";
+    }
+    if (!p.unserved_pois.empty()) {
+      md << "\nPOIs no station served (reachable from none):";
+      for (const auto& name : p.unserved_pois) md << " " << name;
+      md << "\n";
+    }
+    md << "\nCompleteness per POI (ground truth): frontel-eval's eval.md, table \"Per POI\".\n\n";
+  }
+  md << "## Views (paper Table II phases, s)\n\n"
+     << "| view | station | gain | best gain | POI | candidate | attempts | score | ik | planning | execution | observe | map | "
         "unknown voxels | surfels | frontels |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto phase = [](const IterationRecord& r, const char* name) {
     const auto it = r.phase_s.find(name);
     return it == r.phase_s.end() ? std::string("-") : Fixed(it->second, 2);
   };
   for (const auto& r : p.iterations) {
-    md << "| " << r.iteration << " | " << r.chosen_gain << " | " << r.best_gain << " | " << r.chosen_poi << " | "
+    const std::string station = r.station >= 0 && static_cast<size_t>(r.station) < p.stations.size()
+                                    ? p.stations[static_cast<size_t>(r.station)].name
+                                    : std::string("-");
+    md << "| " << r.iteration << " | " << station << " | " << r.chosen_gain << " | " << r.best_gain << " | " << r.chosen_poi << " | "
        << r.chosen_view << " | " << r.attempts << " | " << phase(r, "score") << " | " << phase(r, "ik") << " | "
        << phase(r, "planning") << " | " << phase(r, "execution") << " | " << phase(r, "observe") << " | "
        << phase(r, "map") << " | " << r.unknown_voxels << " | " << r.surfels << " | " << r.frontels << " |\n";

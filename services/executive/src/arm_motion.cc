@@ -20,7 +20,7 @@ ArmMotion::ArmMotion(const robot::RobotModel& robot, const Eigen::Isometry3d& X_
 MotionAttempt ArmMotion::PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) {
   MotionAttempt attempt;
   const Stopwatch ik_clock;
-  const auto solutions = ik_.Solve(X_WC, q0);
+  const auto solutions = ik_.Solve(X_WB_.inverse() * X_WC, q0);
   attempt.ik_s = ik_clock.ElapsedSeconds();
   if (solutions.empty()) {
     attempt.failure = "no IK solution";
@@ -37,7 +37,7 @@ bool ArmMotion::Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& 
   // Only the closed form proves a pose unreachable whatever the arm's state;
   // the numeric solver's restarts start from q0, so it may find later what it misses now.
   if (!ik_.analytic()) return true;
-  return !ik_.Solve(X_WC, q0).empty();
+  return !ik_.Solve(X_WB_.inverse() * X_WC, q0).empty();
 }
 
 std::string ArmMotion::StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) {
@@ -47,12 +47,32 @@ std::string ArmMotion::StraightMoveBlocked(const Eigen::VectorXd& q0, const Eige
 }
 
 size_t ArmMotion::UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) {
-  size_t freed = checker_.FreeCellsOccupiedByArm(*tree, arm_configurations_);
+  if (!tree) {
+    checker_.SetCollisionMap(nullptr);
+    return 0;
+  }
+  size_t freed = 0;
+  for (size_t i = 0; i < arm_configurations_.size();) {
+    // The configurations of one base together.
+    std::vector<Eigen::VectorXd> on_base;
+    const Eigen::Isometry3d& X_WB = arm_configurations_[i].first;
+    for (; i < arm_configurations_.size() && arm_configurations_[i].first.matrix() == X_WB.matrix(); ++i) {
+      on_base.push_back(arm_configurations_[i].second);
+    }
+    checker_.SetBasePose(X_WB);
+    freed += checker_.FreeCellsOccupiedByArm(*tree, on_base);
+  }
+  checker_.SetBasePose(X_WB_);
   for (const auto& box : known_free_) freed += CollisionChecker::FreeCellsInBox(*tree, box.min_W, box.max_W);
   checker_.SetCollisionMap(std::move(tree));
   return freed;
 }
 
-void ArmMotion::ArmWasAt(const Eigen::VectorXd& q) { arm_configurations_.push_back(q); }
+void ArmMotion::ArmWasAt(const Eigen::VectorXd& q) { arm_configurations_.emplace_back(X_WB_, q); }
+
+void ArmMotion::SetBasePose(const Eigen::Isometry3d& X_WB) {
+  X_WB_ = X_WB;
+  checker_.SetBasePose(X_WB);
+}
 
 }  // namespace frontel::executive

@@ -33,6 +33,7 @@ struct CollisionChecker::Impl {
   std::set<std::pair<int, int>> skipped_pairs;  // link index pairs not checked
   fcl::DynamicAABBTreeCollisionManagerd robot_manager;
   fcl::DynamicAABBTreeCollisionManagerd environment_manager;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
 
   Impl(const robot::RobotModel& r, const CollisionParams& p) : robot(r), params(p) {}
 
@@ -44,7 +45,7 @@ struct CollisionChecker::Impl {
   void Place(const Eigen::VectorXd& q) {
     const auto poses = robot.LinkPoses(q);
     for (auto& part : parts) {
-      const Eigen::Isometry3d X = poses[part.link] * part.X_LS;
+      const Eigen::Isometry3d X = X_WB * poses[part.link] * part.X_LS;
       part.object->setTransform(X.linear(), X.translation());
       part.object->computeAABB();  // FCL does not refresh the AABB on setTransform
     }
@@ -123,6 +124,8 @@ void CollisionChecker::SetFixtures(const std::vector<FixtureBox>& boxes) {
   for (auto& o : m.environment) m.environment_manager.registerObject(o.get());
   m.environment_manager.setup();
 }
+
+void CollisionChecker::SetBasePose(const Eigen::Isometry3d& X_WB) { impl_->X_WB = X_WB; }
 
 void CollisionChecker::SetCollisionMap(std::shared_ptr<const octomap::OcTree> tree) {
   Impl& m = *impl_;

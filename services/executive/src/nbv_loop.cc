@@ -39,6 +39,188 @@ NbvLoop::NbvLoop(TaskSpec task, const robot::RobotModel& robot, NbvLoopSettings 
     : task_(std::move(task)), robot_(robot), settings_(std::move(settings)), ports_(ports) {
   if (task_.pois.empty()) throw std::invalid_argument("task " + task_.task_id + ": no POIs");
   progress_file_ = (fs::path(settings_.state_dir) / (task_.task_id + "-" + task_.method + ".json")).string();
+  if (task_.stations.empty()) {
+    Station fixed;  // the base at W serves every POI
+    fixed.name = "base";
+    fixed.initial_scan_rad = task_.initial_scan_rad;
+    stations_.push_back(std::move(fixed));
+  }
+  for (const TaskStation& t : task_.stations) {
+    Station station;
+    station.name = t.name;
+    station.moves_base = true;
+    station.X_WB = t.X_WB();
+    station.listed_pois = t.pois;
+    station.initial_scan_rad = t.initial_scan_rad.empty() ? task_.initial_scan_rad : t.initial_scan_rad;
+    station.max_views = t.max_views;
+    stations_.push_back(std::move(station));
+  }
+}
+
+int NbvLoop::StationViews(size_t s) const {
+  int views = 0;
+  for (const auto& r : progress_.iterations) views += r.station == static_cast<int>(s);
+  return views;
+}
+
+void NbvLoop::ArriveAt(size_t s, bool travel) {
+  const Station& station = stations_[s];
+  const std::string what = "station " + station.name;
+  // Where the base stands as far as the loop knows: the previous station
+  // (or W, where a mobile base starts) on a fresh arrival, else this one.
+  const Eigen::Isometry3d X_WB_before =
+      !travel ? station.X_WB : s > 0 ? stations_[s - 1].X_WB : Eigen::Isometry3d::Identity();
+  ports_.plan.SetBasePose(X_WB_before);
+  if (travel && !task_.travel_rad.empty()) MoveStraight(task_.travel_rad, what + ": travel_rad");
+  // From here until the station's first view the arm moves on the user's
+  // path (its scan), checked against the fixtures and the arm itself only,
+  // as at the first station: the map so far holds the new cell as unknown,
+  // which the collision map makes an obstacle.
+  ports_.plan.UseCollisionMap(nullptr);
+  have_collision_map_ = false;
+  // The arm as it stands must be free of the fixtures at the new base
+  // before the base goes there (they are in W).
+  const Eigen::VectorXd q = ports_.arm.Read().q;
+  ports_.plan.SetBasePose(station.X_WB);
+  const std::string blocked = ports_.plan.StraightMoveBlocked(q, q);
+  if (!blocked.empty()) {
+    ports_.plan.SetBasePose(X_WB_before);
+    throw std::runtime_error(what + ": the arm would stand in collision there (" + blocked + ")");
+  }
+  Show(LoopState::kMoving, what + ": moving the base");
+  double seconds = 0;
+  const std::string failure = ports_.arm.MoveBase(station.X_WB, &seconds);
+  if (!failure.empty()) {
+    ports_.plan.SetBasePose(X_WB_before);
+    throw std::runtime_error(what + ": " + failure);
+  }
+  ports_.plan.ArmWasAt(q);
+  const Eigen::Vector3d p = station.X_WB.translation();
+  FRONTEL_LOG(Info) << what << ": the base at [" << p.x() << ", " << p.y() << ", " << p.z() << "] after " << seconds
+                    << " s";
+}
+
+std::vector<size_t> NbvLoop::ChoosePois(size_t s) {
+  const Station& station = stations_[s];
+  std::vector<size_t> chosen;
+  auto index_of = [&](const std::string& name) {
+    for (size_t p = 0; p < task_.pois.size(); ++p) {
+      if (task_.pois[p].name == name) return p;
+    }
+    throw std::runtime_error("station " + station.name + ": no POI named '" + name + "'");
+  };
+  if (!station.moves_base) {
+    for (size_t p = 0; p < task_.pois.size(); ++p) chosen.push_back(p);
+    return chosen;
+  }
+  if (!station.listed_pois.empty()) {
+    for (const auto& name : station.listed_pois) chosen.push_back(index_of(name));
+    return chosen;
+  }
+  // Those no station lists and no earlier station served, reachable from here.
+  std::set<std::string> taken;
+  for (const Station& other : stations_) taken.insert(other.listed_pois.begin(), other.listed_pois.end());
+  for (size_t k = 0; k < s && k < progress_.stations.size(); ++k) {
+    taken.insert(progress_.stations[k].pois.begin(), progress_.stations[k].pois.end());
+  }
+  const Eigen::VectorXd q = ports_.arm.Read().q;
+  for (size_t p = 0; p < task_.pois.size(); ++p) {
+    if (taken.count(task_.pois[p].name)) continue;
+    std::set<std::pair<int, int>> viewpoints;
+    for (const auto& v : SampleViewSphere(task_.pois[p].center_W, static_cast<int>(p), task_.views)) {
+      if (!viewpoints.count({v.latitude_index, v.longitude_index}) && ports_.plan.Reachable(v.X_WC, q)) {
+        viewpoints.insert({v.latitude_index, v.longitude_index});
+      }
+    }
+    FRONTEL_LOG(Info) << "station " << station.name << ": POI " << task_.pois[p].name << " has " << viewpoints.size()
+                      << " viewpoints with an IK solution (" << task_.min_reachable_viewpoints << " make it served here)";
+    if (static_cast<int>(viewpoints.size()) >= task_.min_reachable_viewpoints) chosen.push_back(p);
+  }
+  return chosen;
+}
+
+void NbvLoop::RunStations() {
+  bool out_of_views = false;
+  while (progress_.station < stations_.size()) {
+    const size_t s = progress_.station;
+    const Station& station = stations_[s];
+    if (progress_.stations.size() <= s) {
+      StationRecord fresh;
+      fresh.name = station.name;
+      progress_.stations.push_back(fresh);
+    }
+    if (!progress_.stations[s].done) {
+      if (station.moves_base) ArriveAt(s, !progress_.initialised);
+      if (!progress_.initialised) {
+        std::vector<std::string> names;
+        for (const size_t p : ChoosePois(s)) names.push_back(task_.pois[p].name);
+        progress_.stations[s].pois = names;
+        Save();
+      }
+      station_pois_.clear();
+      for (const auto& name : progress_.stations[s].pois) {
+        for (size_t p = 0; p < task_.pois.size(); ++p) {
+          if (task_.pois[p].name == name) station_pois_.push_back(p);
+        }
+      }
+      station_stop_.clear();
+      if (station_pois_.empty()) {
+        station_stop_ = "no POI to serve (none reachable that another station does not serve)";
+      } else {
+        if (!progress_.initialised) Initialise();
+        if (status_.map_version < 0) {
+          status_.map_version =
+              progress_.iterations.empty() ? progress_.map_version : progress_.iterations.back().map_version;
+        }
+        BuildCandidates();
+        while (true) {
+          if (static_cast<int>(progress_.iterations.size()) >= task_.max_iterations) {
+            station_stop_ = "reached " + std::to_string(task_.max_iterations) + " views";
+            out_of_views = true;
+            break;
+          }
+          if (station.max_views > 0 && StationViews(s) >= station.max_views) {
+            station_stop_ = "reached " + std::to_string(station.max_views) + " views at the station";
+            break;
+          }
+          if (!Iterate()) break;
+        }
+      }
+      StationRecord& record = progress_.stations[s];
+      record.stop_reason = station_stop_;
+      record.views = StationViews(s);
+      if (!station_pois_.empty()) record.final_unknown_voxels = status_.unknown_voxels_in_pois;
+      record.done = true;
+      if (station.moves_base) {
+        FRONTEL_LOG(Info) << "station " << station.name << " done: " << record.views << " views of "
+                          << record.pois.size() << " POIs; " << record.stop_reason;
+      }
+      Save();
+    }
+    if (out_of_views || s + 1 == stations_.size()) break;
+    progress_.station = s + 1;
+    progress_.initialised = false;
+    progress_.poi_init_request_id = 0;
+    progress_.initial_observe_request_id = 0;
+    Save();
+  }
+  if (task_.stations.empty()) {
+    progress_.stop_reason = progress_.stations.empty() ? station_stop_ : progress_.stations.front().stop_reason;
+    return;
+  }
+  std::set<std::string> served;
+  for (const auto& r : progress_.stations) served.insert(r.pois.begin(), r.pois.end());
+  progress_.unserved_pois.clear();
+  for (const Poi& poi : task_.pois) {
+    if (!served.count(poi.name)) progress_.unserved_pois.push_back(poi.name);
+  }
+  progress_.stop_reason = out_of_views ? "reached " + std::to_string(task_.max_iterations) + " views at station " +
+                                             progress_.stations.back().name
+                                       : "visited " + std::to_string(progress_.stations.size()) + " stations";
+  if (!progress_.unserved_pois.empty()) {
+    progress_.stop_reason += "; POIs no station served:";
+    for (const auto& name : progress_.unserved_pois) progress_.stop_reason += " " + name;
+  }
 }
 
 void NbvLoop::Show(LoopState state, const std::string& message) {
@@ -123,34 +305,42 @@ void NbvLoop::MoveStraight(const std::vector<double>& target, const std::string&
 }
 
 void NbvLoop::Initialise() {
-  Show(LoopState::kInitialising, "initial scan");
+  const size_t s = progress_.station;
+  const Station& station = stations_[s];
+  const std::string at = station.moves_base ? "station " + station.name + ": " : "";
+  std::vector<Poi> pois;
+  for (const size_t p : station_pois_) pois.push_back(task_.pois[p]);
+  Show(LoopState::kInitialising, at + "initial scan");
   // Before anything is observed only the fixtures and the arm itself are
-  // known: the scan path is the user's (as in the paper), checked for those.
-  if (!task_.start_positions_rad.empty()) MoveStraight(task_.start_positions_rad, "start_positions_rad");
-  for (size_t i = 0; i < task_.initial_scan_rad.size(); ++i) {
-    const std::string what = "initial_scan_rad[" + std::to_string(i) + "]";
-    MoveStraight(task_.initial_scan_rad[i], what);
+  // known: the scan path is the user's (as in the paper), checked for those
+  // (at a later station also against what the earlier ones observed).
+  if (s == 0 && !task_.start_positions_rad.empty()) MoveStraight(task_.start_positions_rad, "start_positions_rad");
+  const auto& scan = station.initial_scan_rad;
+  for (size_t i = 0; i < scan.size(); ++i) {
+    const std::string what = at + "initial_scan_rad[" + std::to_string(i) + "]";
+    MoveStraight(scan[i], what);
     ObserveQuery query;
     query.request_id = NewRequestId();
     query.after_utime = ports_.arm.Read().utime;
     query.num_frames = task_.observe_frames;
     const ObserveAck ack = ports_.observe.Observe(query);
     if (!ack.ok) throw std::runtime_error(what + ": OBSERVE failed: " + ack.error);
-    FRONTEL_LOG(Info) << "initial scan " << i + 1 << "/" << task_.initial_scan_rad.size() << ": "
+    FRONTEL_LOG(Info) << at << "initial scan " << i + 1 << "/" << scan.size() << ": "
                       << ack.frames_integrated << " frames";
   }
-  Show(LoopState::kInitialising, "POI_INIT");
+  Show(LoopState::kInitialising, at + "POI_INIT");
   if (progress_.poi_init_request_id == 0) progress_.poi_init_request_id = NewRequestId();
   if (progress_.initial_observe_request_id == 0) progress_.initial_observe_request_id = NewRequestId();
   Save();
-  const ObserveAck init = ports_.observe.InitPois(progress_.poi_init_request_id, task_.pois);
+  const ObserveAck init = ports_.observe.InitPois(progress_.poi_init_request_id, pois);
   if (!init.ok) throw std::runtime_error("POI_INIT failed: " + init.error);
   ports_.observe.WaitMapVersion(init.delta_id);
 
-  Show(LoopState::kObserving, "first view");
+  Show(LoopState::kObserving, at + "first view");
   ports_.plan.ArmWasAt(ports_.arm.Read().q);
   const Observed first = ObserveAtRest(progress_.initial_observe_request_id, nullptr, "first OBSERVE");
-  progress_.initial_unknown_voxels = first.ack.unknown_voxels_in_pois;
+  if (s == 0) progress_.initial_unknown_voxels = first.ack.unknown_voxels_in_pois;
+  progress_.stations[s].initial_unknown_voxels = first.ack.unknown_voxels_in_pois;
   status_.map_version = progress_.map_version;
   progress_.initialised = true;
   Save();
@@ -167,7 +357,7 @@ void NbvLoop::BuildCandidates() {
                              std::to_string(VolumeGrid::kPredictionMarginVoxels) +
                              " voxels off each face (set the task's predicted_volume_m)");
   }
-  for (size_t p = 0; p < task_.pois.size(); ++p) {
+  for (const size_t p : station_pois_) {
     // Where frontel-tsdf will centre its volume on this POI (its grid snaps the centre).
     const Eigen::Vector3d center = grid.SnappedCenter(task_.pois[p].center_W);
     for (const auto& v : SampleViewSphere(task_.pois[p].center_W, static_cast<int>(p), task_.views)) {
@@ -264,6 +454,7 @@ bool NbvLoop::Iterate() {
   ports_.status.WaitWhilePaused();
   IterationRecord record;
   record.iteration = static_cast<int>(progress_.iterations.size()) + 1;
+  record.station = static_cast<int>(progress_.station);
   if (!have_collision_map_) {
     // Resumed: observe from where the arm stands, which brings a fresh
     // collision map and the map version to score on.
@@ -303,7 +494,7 @@ bool NbvLoop::Iterate() {
     }
     status_.best_gain = static_cast<float>(record.best_gain);
     if (record.best_gain < task_.MinGain()) {
-      progress_.stop_reason =
+      station_stop_ =
           "best gain " + std::to_string(record.best_gain) + " below " + std::to_string(task_.MinGain());
       return false;
     }
@@ -320,12 +511,11 @@ bool NbvLoop::Iterate() {
   bool below_threshold = false;
   if (!MoveToBest(order, &record, &below_threshold)) {
     // The NBV is the best feasible view (the paper plans in decreasing gain).
-    progress_.stop_reason = below_threshold ? "the best feasible view gains less than " +
-                                                  std::to_string(task_.MinGain()) + " ("
-                                            : "no feasible view among the candidates (";
-    progress_.stop_reason += std::to_string(record.attempts) + " tried: ";
-    for (const auto& [why, n] : record.failures) progress_.stop_reason += why + " x" + std::to_string(n) + "; ";
-    progress_.stop_reason += ")";
+    station_stop_ = below_threshold ? "the best feasible view gains less than " + std::to_string(task_.MinGain()) + " ("
+                                    : "no feasible view among the candidates (";
+    station_stop_ += std::to_string(record.attempts) + " tried: ";
+    for (const auto& [why, n] : record.failures) station_stop_ += why + " x" + std::to_string(n) + "; ";
+    station_stop_ += ")";
     return false;
   }
   Show(LoopState::kObserving, "view " + std::to_string(record.iteration));
@@ -360,6 +550,9 @@ TaskProgress NbvLoop::Run(bool resume) {
         FRONTEL_LOG(Info) << "resuming task " << task_.task_id << " after view " << progress_.iterations.size()
                           << " (" << progress_file_ << ")";
         for (const auto& r : progress_.iterations) {
+          if (r.station >= 0 && static_cast<size_t>(r.station) < stations_.size()) {
+            ports_.plan.SetBasePose(stations_[static_cast<size_t>(r.station)].X_WB);
+          }
           if (r.q.size() == static_cast<size_t>(robot_.num_joints())) {
             ports_.plan.ArmWasAt(Eigen::Map<const Eigen::VectorXd>(r.q.data(), static_cast<Eigen::Index>(r.q.size())));
           }
@@ -385,17 +578,7 @@ TaskProgress NbvLoop::Run(bool resume) {
     Show(state, state == LoopState::kDone ? progress_.stop_reason : status_.message);
   };
   try {
-    if (!progress_.initialised) Initialise();
-    if (status_.map_version < 0) {
-      status_.map_version =
-          progress_.iterations.empty() ? progress_.map_version : progress_.iterations.back().map_version;
-    }
-    BuildCandidates();
-    while (static_cast<int>(progress_.iterations.size()) < task_.max_iterations && Iterate()) {
-    }
-    if (progress_.stop_reason.empty()) {
-      progress_.stop_reason = "reached " + std::to_string(task_.max_iterations) + " views";
-    }
+    RunStations();
     progress_.finished = true;
     end(LoopState::kDone);
   } catch (const TaskAborted& e) {

@@ -13,10 +13,13 @@ using nlohmann::json;
 // missing key on reading throws (a damaged file).
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(IterationRecord, iteration, best_gain, best_gain_by_poi, chosen_gain, chosen_view,
                                    chosen_poi, X_WC, q, attempts, failures, unknown_voxels, map_version,
-                                   frames_integrated, phase_s, surfels, frontels)
+                                   frames_integrated, phase_s, surfels, frontels, station)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(StationRecord, name, pois, views, initial_unknown_voxels, final_unknown_voxels,
+                                   stop_reason, done)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TaskProgress, task_id, method, run_folder, poi_init_request_id,
                                    initial_observe_request_id, initialised, initial_unknown_voxels, map_version,
-                                   iterations, contacts, wall_s, restarts, finished, stop_reason)
+                                   iterations, contacts, wall_s, restarts, finished, stop_reason, station, stations,
+                                   unserved_pois)
 
 json ToJson(const IterationRecord& r) { return r; }
 

@@ -52,6 +52,17 @@ double TaskSpec::MinGain() const {
   return min_gain_m2;
 }
 
+Eigen::Isometry3d TaskStation::X_WB() const {
+  const Eigen::Vector3d rpy = base_rpy_deg * (M_PI / 180);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  X.translation() = base_xyz;
+  return X;
+}
+
 namespace {
 
 /// Keys LoadTask needs from the file itself: defaults would be a cell that
@@ -115,6 +126,34 @@ TaskSpec LoadTask(const std::string& file) {
     const auto& b = task.known_free[i];
     if (!(b.min_W.array() < b.max_W.array()).all()) {
       throw config::ConfigError(file + ": known_free[" + std::to_string(i) + "]", "min must be below max on every axis");
+    }
+  }
+  {
+    const FreeBox& w = task.collision_workspace;
+    if (!(w.min_W == w.max_W) && !(w.min_W.array() < w.max_W.array()).all()) {
+      throw config::ConfigError(file + ": collision_workspace", "min must be below max on every axis");
+    }
+  }
+  std::set<std::string> poi_names, station_names, listed;
+  for (size_t i = 0; i < task.pois.size(); ++i) {
+    if (!poi_names.insert(task.pois[i].name).second && !task.stations.empty()) {
+      throw config::ConfigError(file + ": pois[" + std::to_string(i) + "].name",
+                                "'" + task.pois[i].name + "' is taken (with stations, POI names are unique)");
+    }
+  }
+  for (size_t i = 0; i < task.stations.size(); ++i) {
+    const TaskStation& station = task.stations[i];
+    const std::string at = file + ": stations[" + std::to_string(i) + "]";
+    if (!station_names.insert(station.name).second) {
+      throw config::ConfigError(at + ".name", "'" + station.name + "' is taken (station names are unique)");
+    }
+    for (size_t k = 0; k < station.pois.size(); ++k) {
+      const std::string& name = station.pois[k];
+      const std::string key = at + ".pois[" + std::to_string(k) + "]";
+      if (!poi_names.count(name)) throw config::ConfigError(key, "no POI named '" + name + "' in pois");
+      if (!listed.insert(name).second) {
+        throw config::ConfigError(key, "POI '" + name + "' is listed by another station (one station serves a POI)");
+      }
     }
   }
   if (task.views.min_latitude_rad >= task.views.max_latitude_rad) {

@@ -1,5 +1,6 @@
 #pragma once
-// The NBV loop's real PlanPort: IK for the camera pose, then RRT-Connect
+// The NBV loop's real PlanPort: IK for the camera pose (in the base frame:
+// X_BC = X_WB^-1 X_WC, the base where SetBasePose put it), then RRT-Connect
 // through space known to be free (the fixtures, the arm itself and the
 // latest collision map, with the cells the arm has occupied and the task's
 // known-free boxes freed in it).
@@ -30,14 +31,17 @@ class ArmMotion final : public PlanPort {
   std::string StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override;
   size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) override;
   void ArmWasAt(const Eigen::VectorXd& q) override;
+  void SetBasePose(const Eigen::Isometry3d& X_WB) override;
 
  private:
+  Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
   std::vector<FreeBox> known_free_;
   double check_step_rad_;
   InverseKinematics ik_;
   CollisionChecker checker_;
   Planner planner_;
-  std::vector<Eigen::VectorXd> arm_configurations_;  // where the arm has been (self filter)
+  // Where the arm has been (self filter), by the base it stood on.
+  std::vector<std::pair<Eigen::Isometry3d, Eigen::VectorXd>> arm_configurations_;
 };
 
 }  // namespace frontel::executive

@@ -47,6 +47,9 @@ class CollisionChecker {
   CollisionChecker& operator=(const CollisionChecker&) = delete;
 
   void SetFixtures(const std::vector<FixtureBox>& boxes);
+  /// Where the arm's base stands in W from now on (identity until told):
+  /// the link poses are X_WB times the model's.
+  void SetBasePose(const Eigen::Isometry3d& X_WB);
   /// The octree of the latest COLLISION_MAP (nullptr: none).
   void SetCollisionMap(std::shared_ptr<const octomap::OcTree> tree);
 

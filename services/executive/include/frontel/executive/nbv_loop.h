@@ -2,7 +2,13 @@
 // The NBV policy (paper Sec. III, DESIGN §2) without a bus: the initial
 // scan, POI_INIT and a first view, then per iteration the candidates scored,
 // tried in decreasing gain (or the random baseline's order) through
-// planning until one is executed, observed from, and the stop rule. It
+// planning until one is executed, observed from, and the stop rule. With
+// stations (a mobile base, TaskSpec::stations) it does so at each station
+// in turn for the POIs that station serves: the arm to travel_rad, the
+// base moved, the station's initial scan, POI_INIT of its POIs, its first
+// view and its views until its stop rule (the gain threshold, its
+// max_views, no feasible view); the map and the volume carry over, and
+// max_iterations bounds the views over all stations. It
 // talks to the world through its ports (nbv_ports.h) and saves its progress
 // after every completed step, so a restarted executive carries on from
 // there (the saved request ids make the retried requests idempotent).
@@ -47,7 +53,7 @@ class NbvLoop {
   /// std::runtime_error after saving and showing why.
   TaskProgress Run(bool resume);
 
-  /// After the first view: unknown voxels in the POIs.
+  /// After the first view (of each station): unknown voxels in its POIs.
   std::function<void(int64_t unknown_voxels)> on_first_view;
   /// After each completed iteration, with its record.
   std::function<void(const IterationRecord&)> on_iteration;
@@ -60,6 +66,25 @@ class NbvLoop {
   const std::vector<Candidate>& candidates() const { return candidates_; }
 
  private:
+  /// A station as the loop runs it (the task's, or one standing for the
+  /// fixed base at W serving every POI, which moves no base).
+  struct Station {
+    std::string name;
+    bool moves_base = false;
+    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+    std::vector<std::string> listed_pois;
+    std::vector<std::vector<double>> initial_scan_rad;
+    int max_views = 0;
+  };
+  /// Runs the stations from progress_.station on; sets progress_.stop_reason.
+  void RunStations();
+  /// The base to station s (the arm first to travel_rad when `travel`), the
+  /// plan port told where it stands.
+  void ArriveAt(size_t s, bool travel);
+  /// The POIs station s serves (indices in task_.pois).
+  std::vector<size_t> ChoosePois(size_t s);
+  /// Views taken at station s so far.
+  int StationViews(size_t s) const;
   void Initialise();
   void BuildCandidates();
   struct Observed {
@@ -72,7 +97,7 @@ class NbvLoop {
   /// (progress_.map_version) and its collision map. `what` names the step
   /// in the error when the tsdf answers failed.
   Observed ObserveAtRest(int64_t request_id, const Eigen::Vector3d* volume_center_W, const std::string& what);
-  /// One iteration: false when the stop rule ends the task (progress_.stop_reason set).
+  /// One iteration: false when the stop rule ends the station (station_stop_ set).
   bool Iterate();
   /// Tries candidates in `order` until one is executed. Returns false when
   /// none is; *below_threshold then tells whether the rest gain less than
@@ -89,6 +114,9 @@ class NbvLoop {
   void Save();
 
   TaskSpec task_;
+  std::vector<Station> stations_;
+  std::vector<size_t> station_pois_;  ///< the POIs of the current station (indices in task_.pois)
+  std::string station_stop_;          ///< why the current station ended
   const robot::RobotModel& robot_;
   NbvLoopSettings settings_;
   NbvPorts ports_;

@@ -93,10 +93,14 @@ class PlanPort {
   /// "" when the straight joint move q0 -> goal is free of what is known, else why not.
   virtual std::string StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) = 0;
   /// Plans from now on with this map of the observed space (cells where the
-  /// arm has been are freed in it first). Returns the cells freed.
+  /// arm has been are freed in it first). Returns the cells freed. nullptr:
+  /// against the fixtures and the arm itself only (a station's scan path).
   virtual size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) = 0;
-  /// The arm stood at q: space it took is free (the self filter).
+  /// The arm stood at q (on its current base): space it took is free (the self filter).
   virtual void ArmWasAt(const Eigen::VectorXd& q) = 0;
+  /// The arm's base stands at X_WB from now on (camera poses, link poses and
+  /// reachability are taken from there); identity until told.
+  virtual void SetBasePose(const Eigen::Isometry3d& X_WB) = 0;
 };
 
 // --- arm ---------------------------------------------------------------
@@ -116,6 +120,9 @@ class ArmPort {
   virtual std::string Execute(const JointTrajectory& trajectory, double* seconds) = 0;
   /// Trajectories during which the arm touched something, so far.
   virtual int Contacts() const = 0;
+  /// Moves the arm's base to X_WB (the arm at rest): "" once it stands
+  /// there, else why not ("base rejected: ..."). *seconds: time it took.
+  virtual std::string MoveBase(const Eigen::Isometry3d& X_WB, double* seconds) = 0;
 };
 
 // --- observe -----------------------------------------------------------

@@ -30,15 +30,27 @@ struct IterationRecord {
   /// ("score.render", ...), "ik", "planning", "execution", "observe", "map".
   std::map<std::string, double> phase_s;
   int64_t surfels = -1, frontels = -1;  ///< map size after the view
+  int station = 0;                      ///< index of the station the view was taken from
+};
+
+/// One station of the base (task_spec.h TaskStation) as visited.
+struct StationRecord {
+  std::string name;
+  std::vector<std::string> pois;        ///< the POIs it served
+  int views = 0;                        ///< views taken there
+  int64_t initial_unknown_voxels = -1;  ///< unknown voxels in its POIs at its first view
+  int64_t final_unknown_voxels = -1;    ///< after its last view
+  std::string stop_reason;              ///< why it ended, "" while it runs
+  bool done = false;
 };
 
 struct TaskProgress {
   std::string task_id;
   std::string method;
   std::string run_folder;    ///< the report folder of this run
-  int64_t poi_init_request_id = 0;
-  int64_t initial_observe_request_id = 0;
-  bool initialised = false;  ///< POI_INIT and the first view done
+  int64_t poi_init_request_id = 0;        ///< of the current station
+  int64_t initial_observe_request_id = 0; ///< of the current station
+  bool initialised = false;  ///< the current station's POI_INIT and first view done
   int64_t initial_unknown_voxels = -1;
   int64_t map_version = -1;  ///< latest map version the task waited for
   std::vector<IterationRecord> iterations;
@@ -47,6 +59,9 @@ struct TaskProgress {
   int restarts = 0;            ///< times the task was resumed
   bool finished = false;
   std::string stop_reason;     ///< why it stopped, "" while running
+  size_t station = 0;                 ///< the station being served (index in the task's; 0 without stations)
+  std::vector<StationRecord> stations;  ///< those begun so far
+  std::vector<std::string> unserved_pois;  ///< POIs no station served (reachable from none)
 };
 
 /// One record as JSON (the progress file's and the report's form).

@@ -86,6 +86,37 @@ struct FreeBox {
   }
 };
 
+/// A place the arm's base is set down at (a mobile base), with what the
+/// arm does there: its own initial scan, then NBV views of the POIs it
+/// serves. The map, the TSDF volume and its shifts carry over from one
+/// station to the next.
+struct TaskStation {
+  std::string name;
+  Eigen::Vector3d base_xyz = Eigen::Vector3d::Zero();      ///< the base frame's origin in W, m
+  Eigen::Vector3d base_rpy_deg = Eigen::Vector3d::Zero();  ///< its orientation (fixed x, y, z), degrees
+  /// Names of the POIs served here; empty: every POI no station lists and
+  /// no earlier station serves that is reachable from here (some
+  /// min_reachable_viewpoints of its viewpoints have an IK solution).
+  std::vector<std::string> pois;
+  /// The station's initial scan, joint positions; empty: the task's
+  /// initial_scan_rad.
+  std::vector<std::vector<double>> initial_scan_rad;
+  int max_views = 0;  ///< views at this station at most (0: only the task's max_iterations)
+
+  template <class V>
+  void Visit(V& v) {
+    v("name", name, "label of the station in the report and TASK_STATUS", config::NonEmpty());
+    v("base_xyz", base_xyz, "the base's origin in W, m");
+    v("base_rpy_deg", base_rpy_deg, "the base's orientation: roll, pitch, yaw about fixed x, y, z, degrees");
+    v("pois", pois, "names of the POIs served here ([]: those reachable from here that no station lists)");
+    v("initial_scan_rad", initial_scan_rad, "the station's initial scan ([]: the task's initial_scan_rad)");
+    v("max_views", max_views, "views at this station at most (0: no limit but max_iterations)",
+      config::InRange<int>(0, 1000));
+  }
+  /// X_WB: the base frame in W.
+  Eigen::Isometry3d X_WB() const;
+};
+
 /// A task file.
 struct TaskSpec {
   std::string task_id;          ///< "" = the file's name without extension
@@ -100,7 +131,7 @@ struct TaskSpec {
   /// order; oracle: frontel-eval's ground-truth gain, an upper bound).
   std::string method = "srp";
   int64_t seed = 1;             ///< random: the order's seed (with the view number)
-  int max_iterations = 10;      ///< views taken at most (paper: 10)
+  int max_iterations = 10;      ///< views taken at most, over every station (paper: 10)
   double min_gain_m2 = 0.002;   ///< stop below this best gain, SRP and RCP (paper)
   double min_gain_voxels = 237; ///< stop below this best gain, RCV (paper)
   double min_gain_points = 1;   ///< stop below this best gain, oracle (true points)
@@ -129,6 +160,21 @@ struct TaskSpec {
   /// for an arm without closed-form IK). The paper scores all.
   bool prefilter_reachable = true;
   int max_candidates = 100000;       ///< candidates tried per iteration before giving up (IK is cheap; most fail there)
+  /// The base's stations, visited in order (a mobile base). Empty: the
+  /// base stands where it is, at W, and serves every POI (no BASE_MOVE).
+  std::vector<TaskStation> stations;
+  /// Where the arm goes before the base moves to a station (a pose that
+  /// fits every station; empty: the arm stays as it is).
+  std::vector<double> travel_rad;
+  /// A POI is reachable from a station when this many of its viewpoints
+  /// (latitude, longitude) have a roll with an IK solution there.
+  int min_reachable_viewpoints = 12;
+  /// The space frontel-tsdf's COLLISION_MAP must cover for this task (its
+  /// collision.workspace_min_W / max_W; the planner takes space outside the
+  /// map for free): `./frontel demo` writes it into the run's system
+  /// configuration (scripts/run_folder.sh). A label to the executive; an
+  /// empty box: the system's own.
+  FreeBox collision_workspace;
 
   template <class V>
   void Visit(V& v) {
@@ -162,6 +208,16 @@ struct TaskSpec {
       "score only viewpoints with some roll that IK reaches (the same view is chosen; false: score all, as the paper)");
     v("max_candidates", max_candidates, "candidates tried per iteration at most",
       config::InRange<int>(1, 1000000));
+    v("stations", stations,
+      "the base's stations, visited in order: name, base_xyz, base_rpy_deg, pois, initial_scan_rad, max_views "
+      "([]: the base stays at W)");
+    v("travel_rad", travel_rad, "joint positions the arm takes before the base moves ([]: as it is)");
+    v("collision_workspace", collision_workspace,
+      "the box frontel-tsdf's COLLISION_MAP must cover (the demo sets it in the run's system configuration; "
+      "min = max: the system's)");
+    v("min_reachable_viewpoints", min_reachable_viewpoints,
+      "viewpoints of a POI with an IK solution from a station that make it reachable from there",
+      config::InRange<int>(1, 100000));
   }
 
   static std::vector<std::string> kMethods() { return {"srp", "rcp", "rcv", "random", "oracle"}; }
