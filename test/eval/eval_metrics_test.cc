@@ -1,6 +1,7 @@
 // frontel-eval's figures on cases with known answers: a plane seen half, a
 // face no view shows, points acquired before POI_INIT, a point 6 mm off, the
-// oracle's gain (true points a view shows that G has not acquired).
+// oracle's gain (true points a view shows that G has not acquired), a later
+// station's POI_INIT adding its POIs with their own T, truth and G.
 
 #include <gtest/gtest.h>
 
@@ -243,6 +244,58 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   EXPECT_GT(eval.records().size(), records) << "the view after a FAILED was not evaluated";
   eval.OnTaskState(Evaluator::TaskState::kDone);
   EXPECT_TRUE(eval.done());
+}
+
+TEST(Evaluator, ALaterStationsPoiInitAddsItsPoisWithTheirOwnScan) {
+  const PinholeCamera camera = Camera(320, 240, 262.5);
+  const Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  const cv::Mat full(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  cv::Mat left = full.clone(), right = full.clone();
+  left.colRange(camera.width / 2, camera.width).setTo(0);  // only x < 0
+  right.colRange(0, camera.width / 2).setTo(0);            // only x > 0
+  sim::Scene scene = PlaneScene();
+  const Poi p1{"p1", Eigen::Vector3d(-0.25, 0, 1), 0.15}, p2{"p2", Eigen::Vector3d(0.25, 0, 1), 0.15};
+  scene.pois = {p1, p2};
+  EvalParams params;
+  params.truth_spacing_m = 0.004;
+  Evaluator eval(scene, params);
+  eval.OnObserve(1, 1, 0);  // station 1's scan: T of p1
+  eval.OnDepthFrame(full, camera, X_WC, true, 10);
+  eval.OnObserveAck(1, true);
+  eval.OnPoiInit({p1});
+  const size_t first_truth = eval.truth().size();
+  eval.OnObserve(2, 1, 100);  // station 1's first view: p1 only
+  eval.OnDepthFrame(left, camera, X_WC, true, 110);
+  eval.OnObserveAck(2, true);
+  eval.OnObserve(3, 1, 200);  // station 2's scan: T of p2 (after POI_INIT, before its own)
+  eval.OnDepthFrame(full, camera, X_WC, true, 210);
+  eval.OnObserveAck(3, true);
+  eval.OnPoiInit({p2});
+  eval.OnPoiInit({p2});  // a retry changes nothing
+  ASSERT_EQ(eval.pois().size(), 2u);
+  EXPECT_GT(eval.truth().size(), first_truth + 1000) << "p2's true points";
+  eval.OnObserve(4, 1, 300);  // station 2's first view: p2 only
+  eval.OnDepthFrame(right, camera, X_WC, true, 310);
+  eval.OnObserveAck(4, true);
+  EXPECT_THROW(eval.SetObservable(std::vector<bool>(eval.truth().size(), true)), std::invalid_argument)
+      << "the observability covers the first POI_INIT's true points";
+  eval.SetObservable(std::vector<bool>(first_truth, true));
+  ASSERT_FALSE(eval.records().empty());
+  const ViewRecord& r = eval.records().back();
+  ASSERT_EQ(r.pois.size(), 2u);
+  const PoiFigures &f1 = r.pois[0], &f2 = r.pois[1];
+  EXPECT_EQ(f2.name, "p2");
+  EXPECT_TRUE(f1.observability_known);
+  EXPECT_FALSE(f2.observability_known) << "a later station's truth is not rendered";
+  // Each POI's T is the disk of its own scan: one point per pixel (3.8 mm at 1 m, coarser than the
+  // 2.9 mm cells), about pi 0.15^2 F^2.
+  EXPECT_NEAR(static_cast<double>(f2.paper.t_points), M_PI * 0.15 * 0.15 * 262.5 * 262.5, 200);
+  EXPECT_NEAR(static_cast<double>(f1.paper.t_points), static_cast<double>(f2.paper.t_points), 300);
+  // Both seen whole after POI_INIT (p1 by the first view and the second scan, p2 by its first view).
+  EXPECT_GT(f1.truth.completeness_near, 0.99);
+  EXPECT_GT(f2.truth.completeness_near, 0.99);
+  EXPECT_GT(f2.paper.completeness, 0.99);
+  EXPECT_EQ(f1.truth.truth_points + f2.truth.truth_points, r.truth.truth_points);
 }
 
 }  // namespace

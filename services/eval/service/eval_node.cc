@@ -67,6 +67,21 @@ std::string Markdown(const std::vector<ViewRecord>& records) {
                   Percent(r.truth.accuracy).c_str(), r.truth.mean_distance_m * 1000);
     md += row;
   }
+  if (!records.empty() && !records.back().pois.empty()) {
+    // Per POI at the last view (a task on stations names each station's POIs as it gets there).
+    md += "\n## Per POI after view " + std::to_string(records.back().iteration) +
+          "\n\n| POI | |T| | |G| | completeness (paper) | observable | GT 5 mm | GT 2 cm | accuracy 5 mm |\n"
+          "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& p : records.back().pois) {
+      char row[512];
+      std::snprintf(row, sizeof row, "| %s | %lld | %lld | %s | %lld%s | %s | %s | %s |\n", p.name.c_str(),
+                    static_cast<long long>(p.paper.t_points), static_cast<long long>(p.paper.g_points),
+                    Percent(p.paper.completeness).c_str(), static_cast<long long>(p.truth.observable_points),
+                    p.observability_known ? "" : " (all)", Percent(p.truth.completeness_near).c_str(),
+                    Percent(p.truth.completeness_far).c_str(), Percent(p.truth.accuracy).c_str());
+      md += row;
+    }
+  }
   return md;
 }
 

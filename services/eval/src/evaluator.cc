@@ -49,27 +49,63 @@ Evaluator::Evaluator(sim::Scene scene, EvalParams params) : scene_(std::move(sce
   params_.Check();
 }
 
-bool Evaluator::InPoi(const Eigen::Vector3f& p, double margin_m) const {
-  for (const auto& poi : pois_) {
-    if ((p.cast<double>() - poi.center_W).norm() <= poi.radius_m + margin_m) return true;
+bool Evaluator::InPoi(const Eigen::Vector3f& p, double margin_m, size_t count) const {
+  for (size_t i = 0; i < pois_.size() && i < count; ++i) {
+    if ((p.cast<double>() - pois_[i].center_W).norm() <= pois_[i].radius_m + margin_m) return true;
   }
   return false;
 }
 
 void Evaluator::OnPoiInit(const std::vector<Poi>& pois) {
-  if (poi_init_) return;  // a retried POI_INIT
   if (pois.empty()) throw std::invalid_argument("eval: POI_INIT without POIs");
+  std::vector<Poi> added;
+  for (const Poi& poi : pois) {
+    const bool known = std::any_of(pois_.begin(), pois_.end(), [&](const Poi& p) {
+      return p.name == poi.name && (p.center_W - poi.center_W).norm() < 1e-9 && p.radius_m == poi.radius_m;
+    });
+    if (!known) added.push_back(poi);
+  }
+  if (added.empty()) return;  // a retried POI_INIT
+  if (poi_init_) observe_.reset();  // a station's: its scan's OBSERVE still open counts no more
+  const bool first = !poi_init_;
   poi_init_ = true;
-  pois_ = pois;
-  observe_.reset();  // an OBSERVE of the scan still open counts no more
+  if (first) observe_.reset();  // an OBSERVE of the scan still open counts no more
+  auto in_added = [&](const Eigen::Vector3f& x) {
+    return std::any_of(added.begin(), added.end(), [&](const Poi& poi) {
+      return (x.cast<double>() - poi.center_W).norm() <= poi.radius_m;
+    });
+  };
   for (const auto& p : scan_points_) {
-    if (InPoi(p, 0)) T_.push_back(p);
+    if (in_added(p)) T_.push_back(p);
   }
-  scan_points_.clear();
+  pois_.insert(pois_.end(), added.begin(), added.end());
+  std::vector<Eigen::Vector3f> kept;  // T of POIs still to come (the scene's, not initialised yet)
+  for (const auto& p : scan_points_) {
+    if (InLaterPoi(p)) kept.push_back(p);
+  }
+  scan_points_ = std::move(kept);
   scan_cells_.clear();
-  for (const auto& p : sim::SampleSceneSurface(NearPois(scene_, pois_), params_.truth_spacing_m, 1)) {
-    if (InPoi(p.cast<float>(), 0)) truth_.push_back(p.cast<float>());
+  for (const auto& p : scan_points_) scan_cells_.insert(CellOf(p.cast<double>(), params_.t_cell_m));
+  for (const auto& p : sim::SampleSceneSurface(NearPois(scene_, added), params_.truth_spacing_m, 1)) {
+    // A true point already counted (in an earlier POI too) is not counted twice.
+    if (in_added(p.cast<float>()) && (first || !InPoi(p.cast<float>(), 0, pois_.size() - added.size()))) {
+      truth_.push_back(p.cast<float>());
+    }
   }
+  if (first) {
+    first_truth_ = truth_.size();
+    first_pois_ = pois_.size();
+  }
+  if (observable_) observable_->resize(truth_.size(), true);
+}
+
+bool Evaluator::InLaterPoi(const Eigen::Vector3f& p) const {
+  for (const Poi& poi : scene_.pois) {
+    if ((p.cast<double>() - poi.center_W).norm() > poi.radius_m) continue;
+    const bool initialised = std::any_of(pois_.begin(), pois_.end(), [&](const Poi& q) { return q.name == poi.name; });
+    if (!initialised) return true;
+  }
+  return false;
 }
 
 void Evaluator::OnObserve(int64_t request_id, int num_frames, int64_t after_utime) {
@@ -105,6 +141,7 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
   if (!camera_) camera_ = camera;
   const int stride = params_.pixel_stride;
   const bool scan = !poi_init_;
+  const bool later_scan = poi_init_ && !scene_.pois.empty();  // T of the POIs of a later station
   for (int v = 0; v < depth_m.rows; v += stride) {
     const float* row = depth_m.ptr<float>(v);
     for (int u = 0; u < depth_m.cols; u += stride) {
@@ -115,8 +152,11 @@ void Evaluator::OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera
         const Eigen::Vector3d c = (p.cast<double>() / params_.t_cell_m).array().floor();
         if ((c.array().abs() >= kCellRange).any()) continue;
         if (scan_cells_.insert(CellOf(p.cast<double>(), params_.t_cell_m)).second) scan_points_.push_back(p);
-      } else if (InPoi(p, params_.quality_radius_m)) {
-        G_.push_back(p);
+      } else {
+        if (InPoi(p, params_.quality_radius_m)) G_.push_back(p);
+        if (later_scan && InLaterPoi(p) && scan_cells_.insert(CellOf(p.cast<double>(), params_.t_cell_m)).second) {
+          scan_points_.push_back(p);
+        }
       }
     }
   }
@@ -162,8 +202,9 @@ const std::vector<bool>& Evaluator::AcquiredTruth() {
 }
 
 void Evaluator::SetObservable(std::vector<bool> observable) {
-  if (observable.size() != truth_.size())
-    throw std::invalid_argument("eval: one observable flag per true point");
+  if (observable.size() != first_truth_ || observable.size() > truth_.size())
+    throw std::invalid_argument("eval: one observable flag per true point of the first POI_INIT");
+  observable.resize(truth_.size(), true);  // a later station's: not rendered, every one counts
   observable_ = std::move(observable);
   ComputeReady(false);
 }
@@ -250,6 +291,7 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
   for (size_t p = 0; p < pois_.size(); ++p) {
     PoiFigures f;
     f.name = pois_[p].name;
+    f.observability_known = r.observability_known && p < first_pois_;
     figures(static_cast<int>(p), &f.paper, &f.truth);
     r.pois.push_back(f);
   }
@@ -285,6 +327,7 @@ std::string RecordsToJson(const std::vector<ViewRecord>& records, const EvalPara
     for (const auto& p : r.pois) {
       nlohmann::json j = paper(p.paper);
       j.update(truth(p.truth));
+      j["observability_known"] = p.observability_known;
       pois[p.name] = j;
     }
     v["pois"] = pois;

@@ -22,9 +22,15 @@
 //   them with the sensor's camera (the frames' intrinsics and range).
 // A record is made at each successful OBSERVE after POI_INIT: iteration 0
 // is the first view (right after POI_INIT), then one per view taken.
+// A task on a mobile base sends a POI_INIT per station, each with the POIs
+// that station serves: a later one adds its POIs (T from the frames used
+// before it inside them, their true points) and the frames after it count
+// for them as G; the observability of their true points is not rendered
+// (every true point of theirs counts, said per POI).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -79,6 +85,7 @@ struct EvalParams {
 
 struct PoiFigures {
   std::string name;
+  bool observability_known = false;  ///< false: every true point of the POI counted as observable
   PaperFigures paper;
   TruthFigures truth;
 };
@@ -98,7 +105,8 @@ class Evaluator {
   /// The scene is the ground truth; throws std::invalid_argument for bad params.
   Evaluator(sim::Scene scene, EvalParams params);
 
-  /// The task's POIs (POI_INIT): the initial scan ends here.
+  /// The task's POIs (POI_INIT): the initial scan ends here. A later one
+  /// with POIs not known yet (a station's) adds them; a repeat changes nothing.
   void OnPoiInit(const std::vector<Poi>& pois);
   /// An OBSERVE request (a repeated id is ignored).
   void OnObserve(int64_t request_id, int num_frames, int64_t after_utime);
@@ -115,7 +123,8 @@ class Evaluator {
   void OnDepthFrame(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
                     bool at_rest, int64_t sensor_utime);
   /// Which true points (truth()) some candidate view shows; views waiting
-  /// for it are computed now.
+  /// for it are computed now. It may cover only the first true points (of
+  /// the first POI_INIT's POIs): the rest count as observable.
   void SetObservable(std::vector<bool> observable);
 
   /// The candidate views a camera could take: those whose centre lies
@@ -157,16 +166,22 @@ class Evaluator {
   };
   void ComputeReady(bool force);
   ViewRecord Compute(const PendingView& view) const;
-  bool InPoi(const Eigen::Vector3f& p, double margin_m) const;
+  /// Inside one of the first `count` POIs (grown by margin_m).
+  bool InPoi(const Eigen::Vector3f& p, double margin_m, size_t count = SIZE_MAX) const;
+  /// Inside a POI of the scene that no POI_INIT named yet.
+  bool InLaterPoi(const Eigen::Vector3f& p) const;
 
   sim::Scene scene_;
   EvalParams params_;
   std::vector<Poi> pois_;
+  size_t first_truth_ = 0;  ///< true points of the first POI_INIT's POIs (the observability covers these)
+  size_t first_pois_ = 0;   ///< POIs of the first POI_INIT
   bool poi_init_ = false, done_ = false;
   std::optional<ActiveObserve> observe_;
   std::unordered_set<int64_t> observes_seen_, acks_seen_;
   std::optional<PinholeCamera> camera_;
-  // T before POI_INIT: one point per t_cell over the whole scene (cut to the POIs at POI_INIT).
+  // T before POI_INIT: one point per t_cell over the whole scene (cut to the POIs at POI_INIT);
+  // after it, only inside the scene's POIs not initialised yet (a later station's T).
   std::vector<Eigen::Vector3f> scan_points_;
   std::unordered_set<CellKey, CellKeyHash> scan_cells_;
   std::vector<Eigen::Vector3f> T_;
