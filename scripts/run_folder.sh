@@ -37,11 +37,22 @@ frontel_prepare_run() {
   touch "$FRONTEL_RUN_DIR/.frontel-run"
   export FRONTEL_METHOD=$method FRONTEL_SCENE=$ROOT/config/scenes/$scene.yaml
   export FRONTEL_CONFIG=$system
-  if [ "$fast" = 1 ]; then
-    # The same system with a coarser TSDF volume.
+  # A task whose arm works beyond the system's collision workspace (a room
+  # on a mobile base) names the box frontel-tsdf's COLLISION_MAP must cover.
+  local workspace_min workspace_max
+  workspace_min=$(sed -n 's/^collision_workspace: *{min: *\(\[[^]]*\]\), *max: *\[[^]]*\]}.*/\1/p' "$task")
+  workspace_max=$(sed -n 's/^collision_workspace: *{min: *\[[^]]*\], *max: *\(\[[^]]*\]\)}.*/\1/p' "$task")
+  if [ "$fast" = 1 ] || [ -n "$workspace_min" ]; then
+    # The same system with a coarser TSDF volume and/or the task's collision workspace.
     FRONTEL_CONFIG=$FRONTEL_RUN_DIR/system.yaml
-    sed -e 's/^\(      resolution: \)512/\1256/' -e 's/^\(      voxel_m: \)0.0029/\10.0058/' \
-        -e "s|^\(  urdf: \)robots/|\1$ROOT/config/robots/|" "$system" > "$FRONTEL_CONFIG"
+    local edits=(-e "s|^\(  urdf: \)robots/|\1$ROOT/config/robots/|")
+    if [ "$fast" = 1 ]; then
+      edits+=(-e 's/^\(      resolution: \)512/\1256/' -e 's/^\(      voxel_m: \)0.0029/\10.0058/')
+    fi
+    if [ -n "$workspace_min" ]; then
+      edits+=(-e "s/^\(      workspace_min_W: \).*/\1$workspace_min/" -e "s/^\(      workspace_max_W: \).*/\1$workspace_max/")
+    fi
+    sed "${edits[@]}" "$system" > "$FRONTEL_CONFIG"
   fi
   export FRONTEL_LCM_URL
   FRONTEL_LCM_URL=$("$BIN/frontel-bustool" url --config "$FRONTEL_CONFIG")
