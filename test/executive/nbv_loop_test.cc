@@ -92,6 +92,13 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
   bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd&) override {
     return !reachable || reachable(X_WC);
   }
+  int joint_plans = 0;
+  MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override {
+    ++joint_plans;
+    MotionAttempt a;
+    a.path = {q0, goal};
+    return a;
+  }
   std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
   int collision_maps_dropped = 0;
   size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) override {
@@ -325,6 +332,11 @@ class IkOnlyPlan final : public PlanPort {
   bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) override {
     return !ik_.Solve(X_WC, q0).empty();
   }
+  MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override {
+    MotionAttempt a;
+    a.path = {q0, goal};
+    return a;
+  }
   std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
   size_t UseCollisionMap(std::shared_ptr<octomap::OcTree>) override { return 0; }
   void ArmWasAt(const Eigen::VectorXd&) override {}
@@ -506,6 +518,7 @@ TEST_F(NbvLoopTest, StationsAreVisitedInOrderEachWithItsScanPoisAndStopRule) {
   EXPECT_TRUE(progress.finished);
   EXPECT_EQ(progress.stop_reason, "reached 5 views at station s3; POIs no station served: d");
   EXPECT_EQ(world.collision_maps_dropped, 3) << "each station's scan path is the user's: fixtures and arm only";
+  EXPECT_EQ(world.joint_plans, 2) << "to travel_rad from the last view of s1 and s2 planned (at W: a straight move)";
 }
 
 TEST_F(NbvLoopTest, AStationAfterTheViewLimitIsNotVisited) {

@@ -23,8 +23,9 @@ NbvTask::NbvTask(Bus& bus, const ChannelNames& channels, TaskSpec task, Executiv
 
 TaskProgress NbvTask::Run(bool resume) {
   loop_->on_first_view = [this](int64_t unknown) {
-    std::printf("frontel-executive: task %s (%s): first view: %ld unknown voxels in %zu POIs\n",
-                task_.task_id.c_str(), task_.method.c_str(), static_cast<long>(unknown), task_.pois.size());
+    std::printf("frontel-executive: task %s (%s): first view: %ld unknown voxels in the POIs%s\n",
+                task_.task_id.c_str(), task_.method.c_str(), static_cast<long>(unknown),
+                task_.stations.empty() ? "" : " of the station");
     std::fflush(stdout);
   };
   loop_->on_iteration = [this](const IterationRecord& r) {

@@ -33,6 +33,15 @@ MotionAttempt ArmMotion::PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry
   return attempt;
 }
 
+MotionAttempt ArmMotion::PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) {
+  MotionAttempt attempt;
+  PlanResult plan = planner_.Plan(q0, {goal});
+  attempt.planning_s = plan.planning_s;
+  attempt.path = std::move(plan.path);
+  attempt.failure = std::move(plan.failure);
+  return attempt;
+}
+
 bool ArmMotion::Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) {
   // Only the closed form proves a pose unreachable whatever the arm's state;
   // the numeric solver's restarts start from q0, so it may find later what it misses now.

@@ -71,7 +71,30 @@ void NbvLoop::ArriveAt(size_t s, bool travel) {
   const Eigen::Isometry3d X_WB_before =
       !travel ? station.X_WB : s > 0 ? stations_[s - 1].X_WB : Eigen::Isometry3d::Identity();
   ports_.plan.SetBasePose(X_WB_before);
-  if (travel && !task_.travel_rad.empty()) MoveStraight(task_.travel_rad, what + ": travel_rad");
+  if (travel && !task_.travel_rad.empty()) {
+    // Planned (RRT-Connect through what is known): from a view the straight
+    // joint move sweeps through space no camera has seen.
+    const Eigen::VectorXd q0 = ports_.arm.Read().q;
+    const Eigen::VectorXd goal = Eigen::Map<const Eigen::VectorXd>(
+        task_.travel_rad.data(), static_cast<Eigen::Index>(task_.travel_rad.size()));
+    if (goal.size() != q0.size()) {
+      throw std::runtime_error("travel_rad has " + std::to_string(goal.size()) + " joints, the arm " +
+                               std::to_string(q0.size()));
+    }
+    if ((goal - q0).cwiseAbs().maxCoeff() >= 1e-3) {
+      const MotionAttempt motion = have_collision_map_ ? ports_.plan.PlanToJoints(q0, goal) : MotionAttempt{};
+      if (have_collision_map_ && motion.path.empty()) {
+        throw std::runtime_error(what + ": no path to travel_rad (" + motion.failure + ")");
+      }
+      if (!have_collision_map_) {
+        MoveStraight(task_.travel_rad, what + ": travel_rad");  // nothing observed yet: the user's move
+      } else {
+        double seconds = 0;
+        const std::string failure = Execute(motion.path, &seconds);
+        if (!failure.empty()) throw std::runtime_error(what + ": travel_rad: " + failure);
+      }
+    }
+  }
   // From here until the station's first view the arm moves on the user's
   // path (its scan), checked against the fixtures and the arm itself only,
   // as at the first station: the map so far holds the new cell as unknown,

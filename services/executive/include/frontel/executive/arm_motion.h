@@ -27,6 +27,7 @@ class ArmMotion final : public PlanPort {
             const PlannerParams& planner);
 
   MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) override;
+  MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override;
   bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) override;
   std::string StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override;
   size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) override;

@@ -87,6 +87,9 @@ class PlanPort {
   virtual ~PlanPort() = default;
   /// A collision-free path from q0 to a configuration that puts the camera at X_WC.
   virtual MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) = 0;
+  /// A collision-free path from q0 to the joint position `goal` (the arm's
+  /// travel pose before its base moves).
+  virtual MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) = 0;
   /// false only when no configuration, whatever the arm's state, puts the
   /// camera at X_WC (the reachability pre-filter's test).
   virtual bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) = 0;
