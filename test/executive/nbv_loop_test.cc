@@ -93,10 +93,15 @@ class FakeWorld final : public ScorePort, public PlanPort, public ArmPort, publi
     return !reachable || reachable(X_WC);
   }
   int joint_plans = 0;
+  bool refuse_joint_plans = false;  // then the loop retraces the way it came
   MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) override {
     ++joint_plans;
     MotionAttempt a;
-    a.path = {q0, goal};
+    if (refuse_joint_plans) {
+      a.failure = "path failed the dense re-check";
+    } else {
+      a.path = {q0, goal};
+    }
     return a;
   }
   std::string StraightMoveBlocked(const Eigen::VectorXd&, const Eigen::VectorXd&) override { return ""; }
@@ -541,6 +546,41 @@ TEST_F(NbvLoopTest, AStationAfterTheViewLimitIsNotVisited) {
   EXPECT_EQ(progress.stations[1].views, 2);
   EXPECT_EQ(world.base_moves.size(), 2u);
   EXPECT_EQ(progress.stop_reason, "reached 2 views at station s2");
+}
+
+TEST_F(NbvLoopTest, WithoutAPathToTravelRadTheArmRetracesItsWayBackFromTheStation) {
+  task_.max_iterations = 3;
+  task_.initial_scan_rad = {{0.1, -0.3, -0.9, 0.0, 1.5, 0.0}, {0.3, -0.3, -0.9, 0.0, 1.5, 0.0}};
+  task_.travel_rad = {0.0, -0.5, -0.5, 0.0, 1.0, 0.0};
+  TaskStation s1, s2;
+  s1.name = "s1";
+  s1.pois = {"cup"};
+  s1.max_views = 2;
+  s2.name = "s2";
+  s2.base_xyz = Eigen::Vector3d(1, 0, 0);
+  task_.stations = {s1, s2};
+  FakeWorld world(robot_.num_joints());
+  world.refuse_joint_plans = true;
+  NbvLoop loop(task_, robot_, settings_, world.Ports());
+  const TaskProgress progress = loop.Run(false);
+  EXPECT_EQ(world.joint_plans, 3) << "RRT-Connect tried 3 times";
+  ASSERT_EQ(world.base_moves.size(), 2u);
+  const Eigen::VectorXd travel = Eigen::Map<const Eigen::VectorXd>(task_.travel_rad.data(), 6);
+  EXPECT_LT((world.q_at_base_move[1] - travel).cwiseAbs().maxCoeff(), 1e-9) << "back at travel_rad";
+  // The trajectory back: every waypoint of s1's motions (2 scan moves, 2 views) in reverse order.
+  std::vector<Eigen::VectorXd> forward;
+  size_t back = 0;
+  for (size_t i = 0; i < world.trajectories.size(); ++i) {
+    if ((world.trajectories[i].points.back().positions - travel).cwiseAbs().maxCoeff() < 1e-9 && i > 0) back = i;
+  }
+  ASSERT_GT(back, 0u);
+  EXPECT_EQ(back, 5u) << "travel at W, 2 scan moves, 2 views, then the way back";
+  EXPECT_LT((world.trajectories[back].points.front().positions - world.trajectories[4].points.back().positions)
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-9);
+  EXPECT_EQ(progress.stations.size(), 2u);
+  EXPECT_TRUE(progress.finished) << progress.stop_reason;
 }
 
 TEST_F(NbvLoopTest, AFailedObservationFailsTheTaskAfterWritingTheReport) {

@@ -82,15 +82,32 @@ void NbvLoop::ArriveAt(size_t s, bool travel) {
                                std::to_string(q0.size()));
     }
     if ((goal - q0).cwiseAbs().maxCoeff() >= 1e-3) {
-      const MotionAttempt motion = have_collision_map_ ? ports_.plan.PlanToJoints(q0, goal) : MotionAttempt{};
-      if (have_collision_map_ && motion.path.empty()) {
-        throw std::runtime_error(what + ": no path to travel_rad (" + motion.failure + ")");
-      }
       if (!have_collision_map_) {
         MoveStraight(task_.travel_rad, what + ": travel_rad");  // nothing observed yet: the user's move
       } else {
+        MotionAttempt motion;
+        for (int attempt = 0; attempt < kTravelPlanAttempts && motion.path.empty(); ++attempt) {
+          motion = ports_.plan.PlanToJoints(q0, goal);
+        }
+        std::vector<Eigen::VectorXd> path = motion.path;
+        if (path.empty()) {
+          // Back the way the arm came since it arrived at the last station
+          // (every motion it executed there, reversed: space it has been in),
+          // which ends where it arrived, at travel_rad.
+          FRONTEL_LOG(Warn) << what << ": no path to travel_rad (" << motion.failure << "): retracing "
+                            << executed_paths_.size() << " motions";
+          for (auto it = executed_paths_.rbegin(); it != executed_paths_.rend(); ++it) {
+            for (auto p = it->rbegin(); p != it->rend(); ++p) {
+              if (path.empty() || (path.back() - *p).cwiseAbs().maxCoeff() > 1e-9) path.push_back(*p);
+            }
+          }
+          if (path.empty() || (path.back() - goal).cwiseAbs().maxCoeff() > 1e-3) {
+            throw std::runtime_error(what + ": no path to travel_rad (" + motion.failure +
+                                     ") and the way back does not end there");
+          }
+        }
         double seconds = 0;
-        const std::string failure = Execute(motion.path, &seconds);
+        const std::string failure = Execute(path, &seconds);
         if (!failure.empty()) throw std::runtime_error(what + ": travel_rad: " + failure);
       }
     }
@@ -118,6 +135,7 @@ void NbvLoop::ArriveAt(size_t s, bool travel) {
     throw std::runtime_error(what + ": " + failure);
   }
   ports_.plan.ArmWasAt(q);
+  executed_paths_.clear();  // the way back from here starts at travel_rad
   const Eigen::Vector3d p = station.X_WB.translation();
   FRONTEL_LOG(Info) << what << ": the base at [" << p.x() << ", " << p.y() << ", " << p.z() << "] after " << seconds
                     << " s";
@@ -264,6 +282,7 @@ std::string NbvLoop::Execute(const std::vector<Eigen::VectorXd>& path, double* s
   const JointTrajectory planned = TimeParametrize(robot_, path, settings_.timing, NewRequestId());
   const std::string failure = ports_.arm.Execute(planned, seconds);
   if (!failure.empty()) return failure;
+  executed_paths_.push_back(path);
   // Where the arm went is now known to be free of obstacles (self filter).
   Eigen::VectorXd last = path.front();
   ports_.plan.ArmWasAt(last);

@@ -117,6 +117,9 @@ class NbvLoop {
   std::vector<Station> stations_;
   std::vector<size_t> station_pois_;  ///< the POIs of the current station (indices in task_.pois)
   std::string station_stop_;          ///< why the current station ended
+  /// The paths executed since the base arrived at its station (the way back to travel_rad).
+  std::vector<std::vector<Eigen::VectorXd>> executed_paths_;
+  static constexpr int kTravelPlanAttempts = 3;  ///< RRT-Connect tries to travel_rad before retracing
   const robot::RobotModel& robot_;
   NbvLoopSettings settings_;
   NbvPorts ports_;
