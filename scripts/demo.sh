@@ -6,7 +6,7 @@
 # the scorer's render follower, lcm-logger, frontel-eval and
 # frontel-executive), then where the report, the renders and the figures are.
 #
-#   --scenario S   config/tasks/S.yaml (scenario1, scenario2; default scenario1)
+#   --scenario S   config/tasks/S.yaml (scenario1, scenario2, lab_room; default scenario1)
 #   --method M     srp, rcp or rcv (default: the task's, srp); the baselines
 #                  random and oracle (frontel-eval scores from the ground truth)
 #   --seed N       the task's seed (the random baseline's order)
