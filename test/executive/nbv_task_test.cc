@@ -16,6 +16,8 @@
 #include <sstream>
 
 #include "frontel/arm_status_t.hpp"
+#include "frontel/base_move_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/bus/bus.h"
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/bus/map_codec.h"
@@ -67,6 +69,18 @@ class FakeSystem {
       s.trajectory_id = t.trajectory_id;
       s.state = arm_status_t::STATE_DONE;
       bus_.Publish(ch_.arm_status, s);
+    });
+    bus_.Subscribe<base_move_t>(ch_.base_move, [this](const base_move_t& m, const MessageInfo&) {
+      base_move_ids.push_back(m.move_id);
+      if (base_move_ids.size() == 1) return;  // the first BASE_MOVE is lost on the way
+      base_state_t b{};
+      b.utime = b.since_utime = NowUtime();
+      b.move_id = m.move_id;
+      b.state = reject_base_moves ? base_state_t::STATE_REJECTED : base_state_t::STATE_DONE;
+      b.reason = reject_base_moves ? "the base is parked" : "";
+      b.X_WB = m.X_WB;
+      if (!reject_base_moves) base_poses.push_back(PoseFromLcm(m.X_WB));
+      bus_.Publish(ch_.base_state, b);
     });
     bus_.Subscribe<poi_init_t>(ch_.poi_init, [this](const poi_init_t& r, const MessageInfo&) {
       ++poi_inits;
@@ -123,6 +137,9 @@ class FakeSystem {
   }
 
   int best_view = -1, second_view = -1;
+  std::vector<int64_t> base_move_ids;        ///< every BASE_MOVE heard
+  std::vector<Eigen::Isometry3d> base_poses; ///< where the base was placed
+  bool reject_base_moves = false;
   bool drop_first_score_request = true;
   std::map<int64_t, int> score_requests_seen;
   int trajectories = 0, poi_inits = 0, observes = 0;
@@ -457,6 +474,50 @@ TEST_F(NbvTaskTest, TheRandomBaselineTriesTheViewsInItsSeededOrderWithoutScoring
     EXPECT_TRUE(PoseFromLcm(announced[0].X_WC[i]).isApprox(task.candidates()[i].view.X_WC, 1e-12));
     EXPECT_EQ(announced[0].poi_index[i], task.candidates()[i].view.poi_index);
   }
+}
+
+TEST_F(NbvTaskTest, StationsMoveTheBaseOverTheBusAndTheReportListsThem) {
+  PickViews();
+  params_.base_move = RetryPolicy{0.3, 3};
+  TaskStation s1, s2;
+  s1.name = "s1";
+  s1.pois = {task_.pois[0].name};
+  s1.max_views = 1;
+  s2.name = "s2";  // at the same place: nothing left to serve there
+  task_.stations = {s1, s2};
+  NbvTask task(bus_, system_.channels, task_, params_, World());
+  const TaskProgress p = task.Run(false);
+  EXPECT_TRUE(p.finished) << p.stop_reason;
+  EXPECT_EQ(p.stop_reason, "visited 2 stations");
+  ASSERT_EQ(fakes_.base_poses.size(), 2u);
+  for (const auto& X : fakes_.base_poses) EXPECT_TRUE(X.isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  ASSERT_EQ(fakes_.base_move_ids.size(), 3u) << "the lost first BASE_MOVE sent again with its id";
+  EXPECT_EQ(fakes_.base_move_ids[0], fakes_.base_move_ids[1]);
+  EXPECT_EQ(fakes_.poi_inits, 1);
+  ASSERT_EQ(p.stations.size(), 2u);
+  EXPECT_EQ(p.stations[0].views, 1);
+  EXPECT_EQ(p.stations[1].stop_reason.rfind("no POI to serve", 0), 0u) << p.stations[1].stop_reason;
+  std::ifstream in(fs::path(p.run_folder) / "report.json");
+  const auto report = nlohmann::json::parse(in);
+  ASSERT_EQ(report.at("stations").size(), 2u);
+  EXPECT_EQ(report.at("stations")[0].at("views_per_poi").at(task_.pois[0].name), 1);
+  EXPECT_EQ(report.at("per_iteration")[0].at("station"), 0);
+}
+
+TEST_F(NbvTaskTest, ARefusedBaseMoveFailsTheTaskNamingWhy) {
+  fakes_.reject_base_moves = true;
+  params_.base_move = RetryPolicy{0.3, 3};
+  TaskStation s1;
+  s1.name = "dock";
+  task_.stations = {s1};
+  NbvTask task(bus_, system_.channels, task_, params_, World());
+  try {
+    task.Run(false);
+    FAIL() << "the task did not fail";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "station dock: base rejected: the base is parked");
+  }
+  EXPECT_EQ(fakes_.poi_inits, 0);
 }
 
 TEST(CandidateOrder, DecreasingGainKeepsTiesInIndexOrder) {
