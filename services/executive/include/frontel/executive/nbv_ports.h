@@ -87,16 +87,23 @@ class PlanPort {
   virtual ~PlanPort() = default;
   /// A collision-free path from q0 to a configuration that puts the camera at X_WC.
   virtual MotionAttempt PlanTo(const Eigen::VectorXd& q0, const Eigen::Isometry3d& X_WC) = 0;
+  /// A collision-free path from q0 to the joint position `goal` (the arm's
+  /// travel pose before its base moves).
+  virtual MotionAttempt PlanToJoints(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) = 0;
   /// false only when no configuration, whatever the arm's state, puts the
   /// camera at X_WC (the reachability pre-filter's test).
   virtual bool Reachable(const Eigen::Isometry3d& X_WC, const Eigen::VectorXd& q0) = 0;
   /// "" when the straight joint move q0 -> goal is free of what is known, else why not.
   virtual std::string StraightMoveBlocked(const Eigen::VectorXd& q0, const Eigen::VectorXd& goal) = 0;
   /// Plans from now on with this map of the observed space (cells where the
-  /// arm has been are freed in it first). Returns the cells freed.
+  /// arm has been are freed in it first). Returns the cells freed. nullptr:
+  /// against the fixtures and the arm itself only (a station's scan path).
   virtual size_t UseCollisionMap(std::shared_ptr<octomap::OcTree> tree) = 0;
-  /// The arm stood at q: space it took is free (the self filter).
+  /// The arm stood at q (on its current base): space it took is free (the self filter).
   virtual void ArmWasAt(const Eigen::VectorXd& q) = 0;
+  /// The arm's base stands at X_WB from now on (camera poses, link poses and
+  /// reachability are taken from there); identity until told.
+  virtual void SetBasePose(const Eigen::Isometry3d& X_WB) = 0;
 };
 
 // --- arm ---------------------------------------------------------------
@@ -116,6 +123,9 @@ class ArmPort {
   virtual std::string Execute(const JointTrajectory& trajectory, double* seconds) = 0;
   /// Trajectories during which the arm touched something, so far.
   virtual int Contacts() const = 0;
+  /// Moves the arm's base to X_WB (the arm at rest): "" once it stands
+  /// there, else why not ("base rejected: ..."). *seconds: time it took.
+  virtual std::string MoveBase(const Eigen::Isometry3d& X_WB, double* seconds) = 0;
 };
 
 // --- observe -----------------------------------------------------------
