@@ -301,7 +301,9 @@ TEST(DeltaWire, ChunksOfSuccessiveResendsAddUpPastTheTimeout) {
     const double now_s = 2.0 * static_cast<double>(k);
     EXPECT_EQ(assembler.Expire(now_s), 0) << "dropped at send " << k << ", " << now_s << " s after the first";
     ASSERT_FALSE(whole);
-    if (k > 0) EXPECT_FALSE(assembler.Add(chunks[0], now_s));
+    if (k > 0) {
+      EXPECT_FALSE(assembler.Add(chunks[0], now_s));
+    }
     whole = assembler.Add(chunks[k], now_s);
   }
   ASSERT_TRUE(whole) << "the re-sends never made the delta whole";

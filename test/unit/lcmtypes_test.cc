@@ -10,6 +10,8 @@
 
 #include "frontel/arm_status_t.hpp"
 #include "frontel/arm_stop_t.hpp"
+#include "frontel/base_move_t.hpp"
+#include "frontel/base_state_t.hpp"
 #include "frontel/bus_probe_t.hpp"
 #include "frontel/camera_intrinsics_t.hpp"
 #include "frontel/chunk_t.hpp"
@@ -189,6 +191,28 @@ TEST(LcmTypes, JointStateAndTrajectory) {
   EXPECT_EQ(stop_back.stop_id, 77);
   EXPECT_EQ(stop_back.trajectory_id, 9);
   EXPECT_EQ(stop_back.reason, "operator");
+}
+
+TEST(LcmTypes, BaseMoveAndState) {
+  base_move_t move{};
+  move.utime = 5;
+  move.move_id = 12;
+  move.X_WB = SamplePose();
+  const base_move_t move_back = RoundTrip(move);
+  EXPECT_EQ(move_back.move_id, 12);
+  EXPECT_EQ(move_back.X_WB.position[1], move.X_WB.position[1]);
+  base_state_t state{};
+  state.utime = 8;
+  state.since_utime = 6;
+  state.move_id = 12;
+  state.state = base_state_t::STATE_REJECTED;
+  state.reason = "the arm is moving";
+  state.X_WB = SamplePose();
+  const base_state_t state_back = RoundTrip(state);
+  EXPECT_EQ(state_back.since_utime, 6);
+  EXPECT_EQ(state_back.state, base_state_t::STATE_REJECTED);
+  EXPECT_EQ(state_back.reason, "the arm is moving");
+  EXPECT_EQ(state_back.X_WB.orientation[0], state.X_WB.orientation[0]);
 }
 
 TEST(LcmTypes, DepthImageAndFrame) {
