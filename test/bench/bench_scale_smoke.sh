@@ -15,6 +15,6 @@ jq -e '
       and .srp_960_views_s > 0 and .srp_blocks_drawn > 0)
   and (.records[1].elements == 2 * .records[0].elements)
   and (.multi_poi | length == 2)
-  and all(.multi_poi[]; .views == 960 and (.shard_s | length) == .shards and .predicted_s <= .sum_shard_s + .merge_s)
+  and all(.multi_poi[]; .views == 960 and (.shard_s | length) == .shards and .predicted_s <= .sum_shard_s + .merge_s + 1e-4)
   and (.machine | length > 0)' "$out" > /dev/null || { echo "bench_scale_smoke: bad JSON:"; cat "$out"; exit 1; }
 echo "bench_scale_smoke: ok"

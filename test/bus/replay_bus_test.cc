@@ -326,7 +326,7 @@ TEST(Replay, ReplayedAndOfflineMapsEqualTheLiveOne) {
   const map::MapStore fused = map::ReadSnapshot(offline + "/map.fmap");
   ExpectSameMap(replayed, fused, "replay vs offline");
 
-  // --- the default recording: the frames each OBSERVE counted, no DEPTH_RAW, no map traffic
+  // --- the default recording: the frames each OBSERVE counted and MAP_DELTA, no DEPTH_RAW, no sync traffic
   {
     std::map<std::string, int64_t> counts;
     lcm::LogFile in(observes_log, "r");
@@ -337,8 +337,9 @@ TEST(Replay, ReplayedAndOfflineMapsEqualTheLiveOne) {
     EXPECT_EQ(counts[ch.observe], observes);
     EXPECT_EQ(counts[ch.poi_init], 1);
     EXPECT_GT(counts[ch.joint_state], 100);
-    for (const std::string& out : {ch.depth_raw, ch.map_delta, ch.map_sync_reply, ch.map_digest})
-      EXPECT_EQ(counts[out], 0) << out;
+    // MAP_DELTA stays (every replica state can be rebuilt from it); the replicas' sync does not.
+    EXPECT_GT(counts[ch.map_delta], 0);
+    for (const std::string& out : {ch.depth_raw, ch.map_sync_reply, ch.map_digest}) EXPECT_EQ(counts[out], 0) << out;
     std::printf("default recording: %lld DEPTH_FRAMEs of %lld OBSERVEs, %lld bytes (every channel: %lld bytes)\n",
                 static_cast<long long>(counts[ch.depth_frame]), static_cast<long long>(observes),
                 static_cast<long long>(fs::file_size(observes_log)), static_cast<long long>(fs::file_size(log)));

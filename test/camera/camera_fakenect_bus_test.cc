@@ -103,6 +103,8 @@ Dirs WriteConfig() {
   tsdf["initial_center_W"] = std::vector<double>{0.82, 0.0, 0.90};
   tsdf["checkpoint"]["dir"] = "";
   tsdf["delta_layout"] = "float32";
+  // The OBSERVE's delta holds every element extracted (the runs compare them), not only what changed.
+  tsdf["delta_changes_only"] = false;
   root["services"]["frontel-tsdf"] = tsdf;
   root["services"]["frontel-camera"]["driver"] = "freenect";
   d.config = (d.root / "system.yaml").string();
