@@ -1,8 +1,14 @@
 #include "frontel/bus/request.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace frontel {
+namespace {
+
+constexpr double kReportEveryS = 10.0;
+
+}  // namespace
 
 bool WaitFor(Bus& bus, const std::function<bool()>& done, double timeout_s, const WaitHooks& hooks) {
   const Stopwatch clock;
@@ -23,9 +29,14 @@ int RetryUntil(Bus& bus, const RetryPolicy& policy, const std::function<void(int
     send(attempts);
     const auto finished = [&] { return done() || (hooks.resend_now && hooks.resend_now()); };
     WaitFor(bus, finished, policy.timeout_s, hooks);
-    if (!done()) {
+    // One line per 10 s of waiting, and at the last attempt: with a short
+    // re-send period a lost datagram is routine on a lossy bus, not news.
+    const double waited_s = attempts * policy.timeout_s;
+    const bool report = attempts == policy.max_attempts ||
+                        std::floor(waited_s / kReportEveryS) > std::floor((waited_s - policy.timeout_s) / kReportEveryS);
+    if (!done() && report) {
       FRONTEL_LOG(Warn) << what << ": no complete answer after attempt " << attempts << " of "
-                        << policy.max_attempts;
+                        << policy.max_attempts << " (" << waited_s << " s)";
     }
   }
   return attempts;
