@@ -236,16 +236,7 @@ int Main(int argc, char** argv) {
        << "  \"transport\": \"udpm loopback in a private network namespace, server and client in two processes\",\n"
        << "  \"machine\": \"" << bench::Machine() << "\"\n"
        << "}\n";
-  std::printf("%s", json.str().c_str());
-  if (!out.empty()) {
-    std::ofstream file(out);
-    file << json.str();
-    if (!file) {
-      std::fprintf(stderr, "bench_map: cannot write %s\n", out.c_str());
-      return 1;
-    }
-  }
-  return 0;
+  return bench::WriteJson(json.str(), out, "bench_map");
 }
 
 }  // namespace

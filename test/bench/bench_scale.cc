@@ -500,16 +500,7 @@ int Main(int argc, char** argv) {
           "predicted_s = slowest shard + merge is the time with one host per shard\",\n"
        << "  \"machine\": \"" << bench::Machine() << "\"\n"
        << "}\n";
-  std::printf("%s", json.str().c_str());
-  if (!out.empty()) {
-    std::ofstream file(out);
-    file << json.str();
-    if (!file) {
-      std::fprintf(stderr, "bench_scale: cannot write %s\n", out.c_str());
-      return 1;
-    }
-  }
-  return 0;
+  return bench::WriteJson(json.str(), out, "bench_scale");
 }
 
 }  // namespace

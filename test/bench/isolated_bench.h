@@ -79,4 +79,18 @@ inline std::string Machine() {
   return os + ", " + u.release + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + cpu;
 }
 
+/// Prints the JSON and writes it to `out` (unless empty); 1 when the file
+/// cannot be written (named on stderr), else 0: the program's exit status.
+inline int WriteJson(const std::string& json, const std::string& out, const char* program) {
+  std::printf("%s", json.c_str());
+  if (out.empty()) return 0;
+  std::ofstream file(out);
+  file << json;
+  if (!file) {
+    std::fprintf(stderr, "%s: cannot write %s\n", program, out.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace frontel::bench
