@@ -80,6 +80,14 @@ TEST(Config, UnknownKeyNamesThePath) {
   EXPECT_NE(ErrorText("inner: {cuont: 2}").find("known here: count, offset"), std::string::npos);
 }
 
+// Found by fuzz_config_loaders: a list as a key escaped as yaml-cpp's
+// "bad conversion" with no path (it ended the fuzz run).
+TEST(Config, AKeyThatIsNotANameNamesThePath) {
+  EXPECT_EQ(ErrorKey("inner: {count, [3.4, 3.4]}"), "svc.inner");
+  EXPECT_NE(ErrorText("inner: {count, [3.4, 3.4]}").find("a key that is not a name: a list"), std::string::npos);
+  EXPECT_EQ(ErrorKey("{a: 1}: 2"), "svc");
+}
+
 TEST(Config, WrongTypeNamesThePath) {
   EXPECT_EQ(ErrorKey("period_s: fast"), "svc.period_s");
   EXPECT_NE(ErrorText("period_s: fast").find("expected a number"), std::string::npos);

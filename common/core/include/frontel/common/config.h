@@ -173,7 +173,12 @@ class Reader {
   void Finish() const {
     if (!node_.IsMap()) return;
     for (const auto& entry : node_) {
-      const std::string key = entry.first.as<std::string>();
+      // YAML allows a list or a mapping as a key ("{[1, 2]: x}"); no field has one.
+      if (!entry.first.IsScalar()) {
+        throw ConfigError(path_.empty() ? "<top>" : path_,
+                          "a key that is not a name: " + internal::Describe(entry.first));
+      }
+      const std::string key = entry.first.Scalar();
       if (!seen_.count(key)) {
         std::string known;
         for (const auto& k : seen_) known += (known.empty() ? "" : ", ") + k;
