@@ -1,26 +1,32 @@
 #!/usr/bin/env bash
-# `./frontel bench fuzz [--seconds N] [--only NAME] [--out FILE]`: builds the
-# libFuzzer targets of test/fuzz with clang (ASan + UBSan + libFuzzer) into
-# build-fuzz/, runs each for N seconds (default 60) from its seeds and what
-# earlier runs found, and writes per target: execs, execs_per_s, coverage
+# `./frontel bench fuzz [--seconds N] [--runs N] [--only NAME] [--out FILE]`:
+# builds the libFuzzer targets of test/fuzz with clang (ASan + UBSan +
+# libFuzzer) into build-fuzz/, runs each for N seconds (default 60; with
+# --runs, until N executions or the seconds, whichever comes first) from its
+# seeds and what earlier runs found, and writes per target: execs, execs_per_s, coverage
 # (libFuzzer's cov and ft), corpus size, crashes (count and artifact paths),
 # seconds, peak RSS. Niced, at most 2 build jobs: the machine is shared.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 DIR=${FRONTEL_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
-seconds=60 only="" out=""
+seconds=60 runs="" only="" out=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=${2:?--seconds needs a number}; shift 2 ;;
     --seconds=*) seconds=${1#--seconds=}; shift ;;
+    --runs) runs=${2:?--runs needs a number}; shift 2 ;;
+    --runs=*) runs=${1#--runs=}; shift ;;
     --only) only=${2:?--only needs a target name}; shift 2 ;;
     --only=*) only=${1#--only=}; shift ;;
     --out) out=${2:?--out needs a file}; shift 2 ;;
     --out=*) out=${1#--out=}; shift ;;
-    *) echo "usage: frontel bench fuzz [--seconds N] [--only NAME] [--out FILE]" >&2; exit 2 ;;
+    *) echo "usage: frontel bench fuzz [--seconds N] [--runs N] [--only NAME] [--out FILE]" >&2; exit 2 ;;
   esac
 done
 [[ $seconds =~ ^[0-9]+$ ]] && [ "$seconds" -gt 0 ] || { echo "fuzz: --seconds wants a positive integer" >&2; exit 2; }
+if [ -n "$runs" ]; then
+  [[ $runs =~ ^[0-9]+$ ]] && [ "$runs" -gt 0 ] || { echo "fuzz: --runs wants a positive integer" >&2; exit 2; }
+fi
 out=${out:-$DIR/fuzz.json}
 command -v clang++ >/dev/null || { echo "fuzz: no clang++ (scripts/setup.sh installs it)" >&2; exit 2; }
 
@@ -35,7 +41,11 @@ jobs=$(nproc)
 nice -n 15 cmake --build "$DIR" -j "$jobs" --target frontel_fuzzers
 
 mapfile -t targets < <(cd "$DIR/bin" && ls fuzz_* | sort)
-[ -n "$only" ] && targets=("fuzz_$only")
+if [ -n "$only" ]; then  # one name or several, comma-separated
+  IFS=, read -ra names <<<"$only"
+  targets=()
+  for n in "${names[@]}"; do targets+=("fuzz_$n"); done
+fi
 machine="$(nproc)-core $(uname -m), $(awk -F': ' '/model name/ { print $2; exit }' /proc/cpuinfo)"
 results=()
 for t in "${targets[@]}"; do
@@ -58,7 +68,7 @@ for t in "${targets[@]}"; do
   # A finding ends the run with a non-zero status; it is counted below.
   FRONTEL_SOURCE_DIR="$ROOT" ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} \
     UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1} \
-    "$bin" -max_total_time="$seconds" -print_final_stats=1 -artifact_prefix="$artifacts/" \
+    "$bin" -max_total_time="$seconds" ${runs:+-runs="$runs"} -print_final_stats=1 -artifact_prefix="$artifacts/" \
     -timeout=10 -rss_limit_mb=2048 "${dirs[@]}" >"$log" 2>&1 || true
   wall=$(awk -v ns=$(( $(date +%s%N) - start )) 'BEGIN { printf "%.1f", ns / 1e9 }')
   stat() { sed -n "s/^stat::$1: *\([0-9]*\).*/\1/p" "$log" | tail -1; }
@@ -81,6 +91,7 @@ mkdir -p "$(dirname "$out")"
   echo "  \"machine\": \"$machine\","
   echo "  \"date\": \"$(date -u +%Y-%m-%dT%H:%M:%SZ)\","
   echo "  \"seconds_per_target\": $seconds,"
+  echo "  \"runs_per_target\": ${runs:-null},"
   echo "  \"build\": \"clang $(clang++ -dumpversion), -fsanitize=fuzzer,address,undefined, RelWithDebInfo\","
   echo "  \"targets\": ["
   for i in "${!results[@]}"; do
