@@ -197,6 +197,7 @@ struct Sync {
   double seconds = 0;
   int64_t bytes = 0;
   bool ok = false;
+  map::SyncClientStats stats;  // resends and repair rounds: what loss cost
   double rebuild_s = 0;
   std::vector<scorer::DiskBlock> blocks;
 };
@@ -211,6 +212,7 @@ Sync SyncReplica(Bus& bus, const SystemConfig& system, int64_t version, int64_t 
   s.ok = client.SyncUntil(version, 600.0);
   s.seconds = watch.ElapsedSeconds();
   s.bytes = client.client().stats().bytes_received;
+  s.stats = client.client().stats();
   const map::MapCounts c = client.client().Counts();
   s.ok = s.ok && c.surfels + c.frontels == elements;
   if (s.ok && rebuild) {
@@ -458,10 +460,13 @@ int Main(int argc, char** argv) {
          << ", \"server_rss_mb\": " << r.rss_mb << ", \"snapshot_write_s\": " << r.snapshot_write_s
          << ", \"snapshot_read_s\": " << r.snapshot_read_s << ", \"snapshot_mb\": " << r.snapshot_mb
          << ", \"sync_s\": " << r.sync.seconds << ", \"sync_mb\": " << r.sync.bytes / 1e6
-         << ", \"sync_mb_per_s\": " << r.sync.bytes / 1e6 / r.sync.seconds;
+         << ", \"sync_mb_per_s\": " << r.sync.bytes / 1e6 / r.sync.seconds
+         << ", \"sync_resends\": " << r.sync.stats.resends << ", \"sync_repairs\": " << r.sync.stats.repairs;
     if (loss > 0) {
       json << ", \"sync_lossy_s\": " << r.lossy.seconds
-           << ", \"sync_lossy_mb_per_s\": " << r.lossy.bytes / 1e6 / r.lossy.seconds;
+           << ", \"sync_lossy_mb_per_s\": " << r.lossy.bytes / 1e6 / r.lossy.seconds
+           << ", \"sync_lossy_resends\": " << r.lossy.stats.resends
+           << ", \"sync_lossy_repairs\": " << r.lossy.stats.repairs;
     } else {
       json << ", \"sync_lossy_s\": null, \"sync_lossy_mb_per_s\": null";
     }
