@@ -2,6 +2,9 @@
 // messages and failing handlers, timers, heartbeat, request/retry.
 
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
 #include <unistd.h>
 
 #include "frontel/bus/bus.h"
@@ -177,6 +180,28 @@ TEST(Bus, WatchedFdsAreServedBesideMessagesAndCanBeUnwatched) {
   EXPECT_GE(bus.counters().handler_errors, 1);
   close(pipe_fds[0]);
   close(pipe_fds[1]);
+}
+
+// After a long handler the timers must see what already waits: the tsdf's
+// MAP_DELTA re-send timer fired before the queued MAP_STATUS that confirmed
+// the delta was read, and nearly every delta of a 512^3 demo went twice.
+TEST(Bus, DueTimersRunAfterTheMessagesAlreadyWaiting) {
+  Bus bus("memq://");
+  std::vector<int64_t> got;
+  bus.Subscribe<observe_t>("OBSERVE",
+                           [&](const observe_t& m, const MessageInfo&) { got.push_back(m.request_id); });
+  std::vector<size_t> seen_by_timer;
+  bus.AddTimer(0.01, [&] { seen_by_timer.push_back(got.size()); }, 0.01);
+  for (int64_t id = 1; id <= 3; ++id) {
+    observe_t m{};
+    m.request_id = id;
+    bus.Publish("OBSERVE", m);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));  // the timer is due, three messages wait
+  EXPECT_TRUE(bus.SpinOnce(0.0));
+  EXPECT_EQ(got, (std::vector<int64_t>{1, 2, 3}));
+  ASSERT_EQ(seen_by_timer.size(), 1u);
+  EXPECT_EQ(seen_by_timer[0], 3u) << "the timer ran before the waiting messages were handled";
 }
 
 TEST(Heartbeat, PublishesStateAndCounters) {

@@ -13,6 +13,12 @@
 #include "frontel/common/time.h"
 
 namespace frontel {
+namespace {
+
+// Messages SpinOnce handles after the first one before it runs the timers.
+constexpr int kMaxMessagesBeforeTimers = 256;
+
+}  // namespace
 
 struct Bus::Subscription {
   Bus* bus;
@@ -164,6 +170,13 @@ bool Bus::SpinOnce(double timeout_s) {
   int status = 0;
   if (fd_watches_.empty() || !PollWithFds(wait_s, &status)) {
     status = lcm_handle_timeout(lcm_, static_cast<int>(std::ceil(wait_s * 1000.0)));
+  }
+  // Then what else already waits, before the timers: after a long handler a
+  // due timer (a re-send) must not act before the answer in the queue (a
+  // MAP_STATUS confirming the delta) is read. Bounded, so a flood cannot
+  // starve the timers.
+  for (int i = 0; status > 0 && i < kMaxMessagesBeforeTimers; ++i) {
+    if (lcm_handle_timeout(lcm_, 0) <= 0) break;
   }
   retired_.clear();
   // A signal (SIGINT/SIGTERM asking the process to stop) interrupts the wait: not an error.

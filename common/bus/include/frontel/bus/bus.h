@@ -122,8 +122,10 @@ class Bus {
   FdWatchId WatchFd(int fd, std::function<void()> on_ready);
   void UnwatchFd(FdWatchId id);
 
-  /// Waits up to timeout_s for one message (or a watched fd) and handles it,
-  /// then runs the timers that are due. Returns true if a message was handled.
+  /// Waits up to timeout_s for one message (or a watched fd) and handles it
+  /// and the messages already waiting behind it (up to 256), then runs the
+  /// timers that are due: a timer sees every answer that has arrived.
+  /// Returns true if a message was handled.
   bool SpinOnce(double timeout_s);
   /// Spins for duration_s.
   void SpinFor(double duration_s);
