@@ -37,11 +37,13 @@ frontel_algorithm_library(frontel_common)
 # common/map_model (libfrontel_map_model, frontel::map_model, headers
 #   frontel/map_model/; no LCM): the surfel map everyone shares: elements and
 #   their byte layouts, blocks, clear regions, deltas, the store that applies
-#   them, snapshots and PLY. frontel-map serves it, frontel-tsdf emits deltas
-#   of it, replicas hold it; its wire forms are common/bus's map_codec.h.
+#   them, the producer's element map with its change tracker, snapshots and
+#   PLY. frontel-map serves it, frontel-tsdf holds its Σ/Φ in it and emits
+#   deltas of it, replicas hold it; its wire forms are common/bus's map_codec.h.
 add_library(frontel_map_model
   map_model/src/element_codec.cc
   map_model/src/change_tracker.cc
+  map_model/src/element_map.cc
   map_model/src/map_store.cc
   map_model/src/ply.cc
   map_model/src/snapshot.cc)

@@ -1,7 +1,8 @@
 # frontel-tsdf: libfrontel_tsdf (TSDF volume with unknown space, projective
 # integration, KinFu LS shifting with the point cloud and the octree Ω,
 # surfel/frontel extraction, POI clearing, the OctoMap collision map, RCV/RCP
-# ray casting, PLY output; no LCM), frontel_tsdf_service (TsdfService: the
+# ray casting, PLY output; Σ/Φ held in common's map::ElementMap; no LCM),
+# frontel_tsdf_service (TsdfService: the
 # library on the bus; extractions as map deltas) and the thin frontel-tsdf
 # main (its offline `fuse` reads datasets with common's reader).
 # Checkpoints of the state (checkpoint.h) are zstd-compressed.
@@ -15,6 +16,7 @@ add_library(frontel_tsdf
   src/extraction.cc
   src/fusion.cc
   src/integrate_kernels.cc
+  src/map_delta.cc
   src/ray_cast.cc
   src/tsdf_volume.cc)
 add_library(frontel::tsdf ALIAS frontel_tsdf)
@@ -24,11 +26,11 @@ set_source_files_properties(src/integrate_kernels.cc PROPERTIES COMPILE_OPTIONS 
 frontel_target_defaults(frontel_tsdf)
 target_include_directories(frontel_tsdf PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(frontel_tsdf SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(frontel_tsdf PUBLIC frontel::common Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
+target_link_libraries(frontel_tsdf PUBLIC frontel::common frontel::map_model Eigen3::Eigen opencv_core ${OCTOMAP_LIBRARIES}
                       PRIVATE Threads::Threads zstd::libzstd_shared)
 frontel_algorithm_library(frontel_tsdf)
 
-add_library(frontel_tsdf_service service/tsdf_service.cc service/tsdf_checkpoint.cc service/map_delta.cc)
+add_library(frontel_tsdf_service service/tsdf_service.cc service/tsdf_checkpoint.cc)
 add_library(frontel::tsdf_service ALIAS frontel_tsdf_service)
 frontel_target_defaults(frontel_tsdf_service)
 target_include_directories(frontel_tsdf_service PUBLIC "${PROJECT_SOURCE_DIR}")

@@ -163,11 +163,11 @@ int64_t OctomapUnknownCells(const octomap::OcTree& tree, const Eigen::AlignedBox
 
 // Where the frontels lie (for the notes): on a POI sphere (within 1 cm),
 // near a face of the final volume (4 voxels), elsewhere inside it, outside it.
-std::string FrontelCensus(const std::vector<tsdf::Element>& frontels, const std::vector<Poi>& pois,
+std::string FrontelCensus(const std::vector<map::Element>& frontels, const std::vector<Poi>& pois,
                           const Eigen::AlignedBox3d& volume, double voxel_m) {
   int64_t sphere = 0, face = 0, inside = 0, outside = 0;
   for (const auto& e : frontels) {
-    const Eigen::Vector3d p = (e.k.cast<double>().array() + 0.5).matrix() * voxel_m;
+    const Eigen::Vector3d p = e.position_W.cast<double>();
     bool on_sphere = false;
     for (const auto& q : pois) on_sphere |= std::abs((p - q.center_W).norm() - q.radius_m) < 0.01;
     const bool in = volume.contains(p);
@@ -284,7 +284,7 @@ int Run(int argc, char** argv) {
   const auto frontels = fusion.store().Frontels();
   // As the scorer's replica holds them: map blocks split into culling cells.
   std::vector<DiskBlock> blocks;
-  for (auto& block : test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM)) {
+  for (auto& block : test::BlocksFromElements(surfels, frontels, kBlockM)) {
     for (auto& cell : SplitIntoCells(std::move(block), kCullCellM)) blocks.push_back(std::move(cell));
   }
   const std::string census = FrontelCensus(frontels, pois, fusion.volume().Bounds_W(), volume_params.voxel_m);

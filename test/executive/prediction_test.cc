@@ -53,7 +53,7 @@ void Look(World& w, const Eigen::Isometry3d& X_WC, int frames = 2) {
 std::vector<float> Gains(const World& w, const std::vector<scorer::View>& views, const PinholeCamera& camera) {
   w.fusion->Observe();  // the extraction OBSERVE makes (it is applied to the fusion's store)
   const auto& store = w.fusion->store();
-  const auto blocks = scorer::test::BlocksFromElements(store.Surfels(), store.Frontels(), w.voxel_m, 0.25);
+  const auto blocks = scorer::test::BlocksFromElements(store.Surfels(), store.Frontels(), 0.25);
   return scorer::CpuSplatter(camera, 0).Score(blocks, views);
 }
 
@@ -89,7 +89,7 @@ TEST(Prediction, TakingTheBestViewRemovesMostOfItsPredictedGain) {
     std::printf("round %d: view %zu gain %.4f -> %.4f m^2\n", round, best, before[best], after[best]);
     {
       const auto& store = w.fusion->store();
-      const auto blocks = scorer::test::BlocksFromElements(store.Surfels(), store.Frontels(), w.voxel_m, 0.25);
+      const auto blocks = scorer::test::BlocksFromElements(store.Surfels(), store.Frontels(), 0.25);
       scorer::WriteViewImagePng(scorer::CpuSplatter(camera, 0).Render(blocks, views[best]),
                                 testing::TempDir() + "/prediction_round" + std::to_string(round) + ".png", 0.5, 2.0);
     }

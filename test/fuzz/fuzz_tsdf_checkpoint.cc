@@ -43,7 +43,7 @@ void Reset() {
   fs::create_directories(Folder());
 }
 
-// The header of checkpoint.h: magic, format 1, kind, seq, base seq, raw
+// The header of checkpoint.h: magic, format 2, kind, seq, base seq, raw
 // bytes, body bytes, body hash (seed 2), header hash (seed 1).
 std::vector<uint8_t> Wrap(uint32_t kind, uint64_t seq, uint64_t base, const std::vector<uint8_t>& raw) {
   // One context for every input (ZSTD_compress makes and frees one per call).
@@ -53,7 +53,7 @@ std::vector<uint8_t> Wrap(uint32_t kind, uint64_t seq, uint64_t base, const std:
   if (ZSTD_isError(n)) Fail("zstd cannot compress the fuzz body");
   body.resize(n);
   std::vector<uint8_t> file{'F', 'R', 'N', 'T', 'L', 'T', 'S', 'D'};
-  AppendPod(file, uint32_t{1});
+  AppendPod(file, uint32_t{2});  // format
   AppendPod(file, kind);
   AppendPod(file, seq);
   AppendPod(file, base);

@@ -6,6 +6,7 @@
 
 #include "frontel/scorer/block_cull.h"
 #include "frontel/scorer/splat_types.h"
+#include "frontel/map_model/element_codec.h"
 #include "frontel/tsdf/extraction.h"
 
 namespace frontel::scorer::test {
@@ -21,6 +22,23 @@ inline std::vector<DiskBlock> BlocksFromElements(const std::vector<tsdf::Element
       d.p_W = ((e.k.cast<double>().array() + 0.5) * voxel_m).matrix().cast<float>();
       d.n_W = e.n_W;
       d.radius_m = radius;
+      d.frontel = kind == 1;
+      all.disks.push_back(d);
+    }
+  }
+  return SplitIntoCells(std::move(all), block_m);
+}
+
+/// The same for what the fusion holds (TsdfFusion::store(): map elements).
+inline std::vector<DiskBlock> BlocksFromElements(const std::vector<map::Element>& surfels,
+                                                 const std::vector<map::Element>& frontels, double block_m) {
+  DiskBlock all;
+  for (int kind = 0; kind < 2; ++kind) {
+    for (const map::Element& e : kind == 0 ? surfels : frontels) {
+      Disk d;
+      d.p_W = e.position_W;
+      d.n_W = e.normal_W;
+      d.radius_m = e.radius_m;
       d.frontel = kind == 1;
       all.disks.push_back(d);
     }

@@ -80,11 +80,12 @@ void Step(TsdfFusion& fusion, int step) {
 }
 constexpr int kSteps = 6;
 
-using Elements = std::vector<std::tuple<int, int, int, float, float, float>>;
-Elements Sorted(const std::vector<Element>& elements) {
+using Elements = std::vector<std::tuple<float, float, float, float, float, float, float>>;
+Elements Sorted(const std::vector<map::Element>& elements) {
   Elements out;
-  for (const Element& e : elements)
-    out.emplace_back(e.k.x(), e.k.y(), e.k.z(), e.n_W.x(), e.n_W.y(), e.n_W.z());
+  for (const map::Element& e : elements)
+    out.emplace_back(e.position_W.x(), e.position_W.y(), e.position_W.z(), e.normal_W.x(), e.normal_W.y(),
+                     e.normal_W.z(), e.radius_m);
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -382,8 +383,9 @@ TEST_F(CheckpointTest, OtherVolumeParamsAreRefused) {
 
 // A full checkpoint whose body the test writes itself (the layout of
 // checkpoint.h), with correct sizes and hashes: one point cloud brick at
-// brick index `brick_x`.
-std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int32_t brick_x) {
+// brick index `brick_x`. Format 1 (before Σ/Φ moved into map blocks) had no
+// element block edge in its body.
+std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int32_t brick_x, uint32_t format = 2) {
   std::vector<uint8_t> raw;
   auto put = [&](auto v) {
     const size_t at = raw.size();
@@ -395,6 +397,7 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
   put(p.voxel_m);
   put(p.truncation_m);
   put(static_cast<int32_t>(p.max_weight));
+  if (format >= 2) put(fusion.store().block_size_m());
   for (int i = 0; i < 3; ++i) put(static_cast<int32_t>(fusion.volume().origin_k()[i]));
   put(uint64_t{0});  // service state
   put(uint64_t{0});  // deletes
@@ -414,7 +417,7 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
     std::memcpy(file.data() + at, &v, sizeof(v));
   };
   for (char c : std::string("FRNTLTSD")) file.push_back(static_cast<uint8_t>(c));
-  put_file(uint32_t{1});  // format
+  put_file(format);
   put_file(uint32_t{1});  // full
   put_file(uint64_t{1});  // seq
   put_file(uint64_t{1});  // base seq
@@ -424,6 +427,33 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
   put_file(CheckpointHash(file.data(), file.size(), 1));
   file.insert(file.end(), body.begin(), body.end());
   return file;
+}
+
+// Format 2 holds Σ/Φ by map block of the fusion's element map; a format 1
+// file is refused naming both formats, and so is one of another block edge.
+TEST_F(CheckpointTest, AFormat1FileOrAnotherElementBlockEdgeIsRefusedByName) {
+  const CheckpointParams params = ParamsIn("f1");
+  fs::create_directories(params.dir);
+  TsdfFusion restored = Fresh();
+  const std::vector<uint8_t> old = FullCheckpointWithCloudBrick(restored, 5, 1);
+  std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+      .write(reinterpret_cast<const char*>(old.data()), static_cast<std::streamsize>(old.size()));
+  CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
+  EXPECT_FALSE(load.restored);
+  ASSERT_EQ(load.rejected.size(), 1u);
+  EXPECT_NE(load.rejected[0].find("format 1, this build reads format 2"), std::string::npos) << load.rejected[0];
+
+  // Written with blocks of 0.5 m, read by a fusion holding Σ/Φ in blocks of 0.25 m.
+  const CheckpointParams other = ParamsIn("edge");
+  TsdfFusion coarse(Params(), kHome, 0.5);
+  Step(coarse, 0);
+  TsdfCheckpointer(other).Write(coarse, {});
+  load = TsdfCheckpointer(other).Load(restored);
+  EXPECT_FALSE(load.restored);
+  ASSERT_EQ(load.rejected.size(), 1u);
+  EXPECT_NE(load.rejected[0].find("blocks of 0.500000 m; this tsdf holds them in blocks of 0.250000 m"),
+            std::string::npos)
+      << load.rejected[0];
 }
 
 // Found by fuzz_tsdf_checkpoint: a full checkpoint's cloud brick key was

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <random>
+#include <set>
 #include <unordered_set>
 
 #include "frontel/tsdf/fusion.h"
@@ -137,17 +138,20 @@ TEST(TsdfFusion, ExtractionsAcrossShiftsLeaveNoDuplicates) {
   fusion.ShiftTo(home);
   fusion.Observe();
   for (const auto& elements : {fusion.store().Surfels(), fusion.store().Frontels()}) {
-    std::unordered_set<Eigen::Vector3i, Key> keys;
-    for (const auto& e : elements) keys.insert(e.k);
-    EXPECT_EQ(keys.size(), elements.size());
+    std::set<std::array<float, 3>> positions;
+    for (const auto& e : elements) positions.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    EXPECT_EQ(positions.size(), elements.size());
   }
   EXPECT_GT(fusion.store().surfel_count(), 500u);
 }
 
 /// Σ or Φ of a store in a canonical order, for comparing stores.
-std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> Sorted(const std::vector<Element>& elements) {
-  std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> out;
-  for (const auto& e : elements) out.push_back({{e.k.x(), e.k.y(), e.k.z()}, {e.n_W.x(), e.n_W.y(), e.n_W.z()}});
+std::vector<std::pair<std::array<float, 4>, std::array<float, 3>>> Sorted(const std::vector<map::Element>& elements) {
+  std::vector<std::pair<std::array<float, 4>, std::array<float, 3>>> out;
+  for (const auto& e : elements) {
+    out.push_back({{e.position_W.x(), e.position_W.y(), e.position_W.z(), e.radius_m},
+                   {e.normal_W.x(), e.normal_W.y(), e.normal_W.z()}});
+  }
   std::sort(out.begin(), out.end());
   return out;
 }

@@ -3,7 +3,7 @@
 // announced in TSDF_STATUS, with a 64³ volume and a synthetic plane.
 
 #include "frontel/bus/map_codec.h"
-#include "services/tsdf/service/map_delta.h"
+#include "frontel/tsdf/map_delta.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 #include <gtest/gtest.h>
@@ -534,8 +534,8 @@ TEST_F(TsdfServiceTest, ChangeOnlyDeltasGiveTheMapTheFusionsElements) {
   EXPECT_TRUE(delta.clear_regions.empty() && delta.surfels.empty() && delta.frontels.empty());
   ASSERT_FALSE(delta.edits.empty());
   auto expect_fusion = [&](const map::MapStore& store) {
-    std::vector<map::Element> surfels, frontels;
-    ToMapElements(service_.fusion().store(), service_.fusion().volume().voxel_m(), &surfels, &frontels);
+    const std::vector<map::Element> surfels = service_.fusion().store().Surfels();
+    const std::vector<map::Element> frontels = service_.fusion().store().Frontels();
     std::set<std::array<float, 3>> want_s, want_f, got_s, got_f;
     for (const auto& e : surfels) want_s.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
     for (const auto& e : frontels) want_f.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});

@@ -13,6 +13,8 @@
 #include <unordered_set>
 
 #include "frontel/tsdf/extraction.h"
+#include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/map_delta.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "tsdf_test_scenes.h"
 
@@ -494,19 +496,24 @@ TEST(Extraction, FrontelsLieOnTheObservedBoundary) {
 TEST(Extraction, RepeatedExtractionLeavesNoDuplicates) {
   TsdfVolume volume(TestParams(), kOrigin);
   const PinholeCamera camera = SmallCamera();
-  ElementStore store;
-  auto unique = [](const std::vector<Element>& elements) {
-    std::unordered_set<Eigen::Vector3i, Key> keys;
-    for (const auto& e : elements) keys.insert(e.k);
-    return keys.size();
+  // The fusion's store: common's element map, changed by the extraction's region delta.
+  map::ElementMap store(kDefaultElementBlockM);
+  auto unique = [](const std::vector<map::Element>& elements) {
+    std::set<std::array<float, 3>> positions;
+    for (const auto& e : elements) positions.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    return positions.size();
   };
   const Eigen::Vector3d c_W(0, 0, 0.5);
   for (int i = 0; i < 3; ++i) {
     const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.1 * i, -0.45, 0.45 - 0.05 * i), c_W, 0.1 * i);
     volume.Integrate(SphereDepth(camera, X_WC, c_W, 0.2), camera, X_WC);
     const Extraction extraction = Extract(volume);
-    store.Replace(extraction);
-    store.Replace(extraction);  // a retried delta
+    ElementDelta delta;
+    delta.box = extraction.region;
+    delta.surfels = extraction.surfels;
+    delta.frontels = extraction.frontels;
+    store.Apply(ToMapDelta({&delta, 1}, volume.voxel_m()));
+    store.Apply(ToMapDelta({&delta, 1}, volume.voxel_m()));  // a retried delta
     EXPECT_EQ(store.surfel_count(), extraction.surfels.size());
     EXPECT_EQ(store.frontel_count(), extraction.frontels.size());
     EXPECT_EQ(unique(store.Surfels()), store.surfel_count());

@@ -14,16 +14,31 @@ bool HasRepeatedPosition(const std::vector<Element>& sorted) {
   return false;
 }
 
-}  // namespace
-
-ChangeTracker::ChangeTracker(double block_size_m, int8_t layout) : block_size_m_(block_size_m), layout_(layout) {
-  if (!(block_size_m >= 1e-3) || !std::isfinite(block_size_m)) {
-    throw std::invalid_argument("ChangeTracker: block size must be >= 1 mm");
-  }
+void CheckLayout(int8_t layout) {
   if (layout != kLayoutFloat32 && layout != kLayoutCompact16) {
     throw std::invalid_argument("ChangeTracker: layout must be float32 or compact16");
   }
 }
+
+}  // namespace
+
+ChangeTracker::ChangeTracker(double block_size_m, int8_t layout) : layout_(layout) {
+  if (!(block_size_m >= 1e-3) || !std::isfinite(block_size_m)) {
+    throw std::invalid_argument("ChangeTracker: block size must be >= 1 mm");
+  }
+  CheckLayout(layout);
+  owned_ = std::make_unique<ElementMap>(block_size_m);
+  map_ = owned_.get();
+  map_->set_journal(true);
+}
+
+ChangeTracker::ChangeTracker(ElementMap& map, int8_t layout) : map_(&map), layout_(layout) {
+  CheckLayout(layout);
+  map_->set_journal(true);
+  Reset();
+}
+
+ChangeTracker::~ChangeTracker() { map_->set_journal(false); }
 
 uint32_t ChangeTracker::Code(const Element& e) const {
   if (layout_ != kLayoutCompact16) return 0;
@@ -32,23 +47,26 @@ uint32_t ChangeTracker::Code(const Element& e) const {
   return static_cast<uint32_t>(static_cast<uint16_t>(u)) | (static_cast<uint32_t>(static_cast<uint16_t>(v)) << 16);
 }
 
-Element ChangeTracker::Quantised(const Element& e, uint32_t code) const {
+Element ChangeTracker::Quantised(const Element& e) const {
   if (layout_ != kLayoutCompact16) return e;
+  const uint32_t code = Code(e);
   Element q = e;
   q.normal_W = DecodeOctahedral(static_cast<int16_t>(code & 0xffffu), static_cast<int16_t>(code >> 16));
   return q;
 }
 
-std::vector<Element> ChangeTracker::MapElements(const Part& part) const {
+std::vector<Element> ChangeTracker::MapElements(const std::vector<Element>& elements) const {
+  if (layout_ != kLayoutCompact16) return elements;
   std::vector<Element> out;
-  out.reserve(part.elements.size());
-  for (size_t i = 0; i < part.elements.size(); ++i) out.push_back(Quantised(part.elements[i], part.codes[i]));
+  out.reserve(elements.size());
+  for (const Element& e : elements) out.push_back(Quantised(e));
   return out;
 }
 
-uint64_t ChangeTracker::MapChecksum(const Tracked& t) const {
-  if (layout_ != kLayoutCompact16) return ElementsChecksum(t.surfels.elements, t.frontels.elements);
-  return ElementsChecksum(MapElements(t.surfels), MapElements(t.frontels));
+uint64_t ChangeTracker::MapChecksum(const BlockElements& block) const {
+  if (block.empty()) return EmptyChecksum();
+  if (layout_ != kLayoutCompact16) return ElementsChecksum(block.surfels, block.frontels);
+  return ElementsChecksum(MapElements(block.surfels), MapElements(block.frontels));
 }
 
 void ChangeTracker::PrepareForWire(BlockEdit& edit) const {
@@ -56,102 +74,64 @@ void ChangeTracker::PrepareForWire(BlockEdit& edit) const {
   // which must then carry what compact16 would have given.
   if (layout_ != kLayoutCompact16 || SharesOneRadius(edit.surfels, edit.frontels)) return;
   for (auto* part : {&edit.surfels, &edit.frontels}) {
-    for (Element& e : *part) e = Quantised(e, Code(e));
+    for (Element& e : *part) e = Quantised(e);
   }
 }
 
-BlockEdit ChangeTracker::Full(const BlockKey& key, const Tracked& t, uint64_t base) const {
+BlockEdit ChangeTracker::Full(const BlockKey& key, const BlockElements& block, uint64_t checksum,
+                              uint64_t base) const {
   BlockEdit edit;
   edit.key = key;
   edit.kind = BlockEdit::Kind::kFull;
   edit.base_checksum = base;
-  edit.checksum = t.checksum;
-  edit.surfels = t.surfels.elements;
-  edit.frontels = t.frontels.elements;
+  edit.checksum = checksum;
+  edit.surfels = block.surfels;
+  edit.frontels = block.frontels;
   PrepareForWire(edit);
   return edit;
 }
 
 std::vector<BlockEdit> ChangeTracker::Track(const MapDelta& delta) {
   if (!delta.edits.empty()) throw std::invalid_argument("ChangeTracker::Track: the delta already holds edits");
-  std::map<BlockKey, std::pair<std::vector<Element>, std::vector<Element>>> added;
-  for (const Element& e : delta.surfels) added[BlockKeyOf(e.position_W, block_size_m_)].first.push_back(e);
-  for (const Element& e : delta.frontels) added[BlockKeyOf(e.position_W, block_size_m_)].second.push_back(e);
-  std::set<BlockKey> candidates;
-  for (const auto& [key, parts] : added) candidates.insert(key);
-  for (const ClearRegion& region : delta.clear_regions) {
-    const Eigen::Vector3d lo = region.BoundsMin(), hi = region.BoundsMax();
-    for (const auto& [key, t] : blocks_) {
-      const Eigen::Vector3d block_lo = Eigen::Vector3d(key[0], key[1], key[2]) * block_size_m_;
-      const Eigen::Vector3d block_hi = block_lo.array() + block_size_m_;
-      if ((lo.array() <= block_hi.array()).all() && (block_lo.array() <= hi.array()).all()) candidates.insert(key);
-    }
-  }
+  map_->Apply(delta);
+  return TakeChanges();
+}
 
+std::vector<BlockEdit> ChangeTracker::TakeChanges() {
+  ElementJournal journal = map_->TakeJournal();
+  stats_.blocks_looked_at += journal.blocks_looked_at;
+  // Blocks looked at whose elements came out the same never reach the journal.
+  stats_.blocks_unchanged += journal.blocks_looked_at - static_cast<int64_t>(journal.before.size());
+  const BlockElements absent;
   std::vector<BlockEdit> edits;
-  for (const BlockKey& key : candidates) {
-    ++stats_.blocks_looked_at;
-    auto found = blocks_.find(key);
-    const Tracked empty;
-    const Tracked& old = found == blocks_.end() ? empty : found->second;
-    const auto add_it = added.find(key);
-    Tracked next;
+  for (const auto& [key, was_block] : journal.before) {
+    const auto found = map_->blocks().find(key);
+    const BlockElements& now_block = found == map_->blocks().end() ? absent : found->second;
+    const auto sent = checksums_.find(key);
+    const uint64_t base = sent == checksums_.end() ? EmptyChecksum() : sent->second;
     bool repeated = false;
     size_t removed_count = 0, upsert_count = 0;
     std::vector<Eigen::Vector3f> removed[2];
     std::vector<Element> upserts[2];
     for (int kind = 0; kind < 2; ++kind) {
-      const Part& was = kind == 0 ? old.surfels : old.frontels;
-      Part& now = kind == 0 ? next.surfels : next.frontels;
-      // What stays of the block (outside every region), then what is added.
-      Part kept;
-      for (size_t i = 0; i < was.elements.size(); ++i) {
-        const Element& e = was.elements[i];
-        const bool cleared = std::any_of(delta.clear_regions.begin(), delta.clear_regions.end(),
-                                         [&](const ClearRegion& r) { return r.Contains(e.position_W); });
-        if (cleared) continue;
-        kept.elements.push_back(e);
-        kept.codes.push_back(was.codes[i]);
-      }
-      std::vector<Element> fresh;
-      if (add_it != added.end()) fresh = kind == 0 ? add_it->second.first : add_it->second.second;
-      std::stable_sort(fresh.begin(), fresh.end(), ElementLess);
-      // Merge (both in position order).
-      now.elements.reserve(kept.elements.size() + fresh.size());
-      now.codes.reserve(kept.elements.size() + fresh.size());
-      size_t i = 0, j = 0;
-      while (i < kept.elements.size() || j < fresh.size()) {
-        if (j == fresh.size() || (i < kept.elements.size() && !ElementLess(fresh[j], kept.elements[i]))) {
-          now.elements.push_back(kept.elements[i]);
-          now.codes.push_back(kept.codes[i++]);
-        } else {
-          now.codes.push_back(Code(fresh[j]));
-          now.elements.push_back(fresh[j++]);
-        }
-      }
-      repeated = repeated || HasRepeatedPosition(now.elements) || HasRepeatedPosition(was.elements);
+      const std::vector<Element>& was = kind == 0 ? was_block.surfels : was_block.frontels;
+      const std::vector<Element>& now = kind == 0 ? now_block.surfels : now_block.frontels;
+      repeated = repeated || HasRepeatedPosition(now) || HasRepeatedPosition(was);
       if (repeated) continue;
-      // The diff of was -> now by position.
-      i = 0;
-      j = 0;
-      while (i < was.elements.size() || j < now.elements.size()) {
-        if (j == now.elements.size() ||
-            (i < was.elements.size() && PositionLess(was.elements[i].position_W, now.elements[j].position_W))) {
-          removed[kind].push_back(was.elements[i++].position_W);
-        } else if (i == was.elements.size() ||
-                   PositionLess(now.elements[j].position_W, was.elements[i].position_W)) {
-          upserts[kind].push_back(now.elements[j++]);
+      // The diff of was -> now by position (both in position order).
+      size_t i = 0, j = 0;
+      while (i < was.size() || j < now.size()) {
+        if (j == now.size() || (i < was.size() && PositionLess(was[i].position_W, now[j].position_W))) {
+          removed[kind].push_back(was[i++].position_W);
+        } else if (i == was.size() || PositionLess(now[j].position_W, was[i].position_W)) {
+          upserts[kind].push_back(now[j++]);
         } else {
-          const Element& a = was.elements[i];
-          const Element& b = now.elements[j];
+          const Element& a = was[i];
+          const Element& b = now[j];
+          // The same code gives the same quantised normal: what the map holds.
           const bool same = a.radius_m == b.radius_m &&
-                            (layout_ == kLayoutCompact16 ? was.codes[i] == now.codes[j] : a.normal_W == b.normal_W);
-          if (same) {
-            // Keep what the map holds (the same code, so the same quantised normal).
-            now.elements[j] = a;
-          } else {
-            upserts[kind].push_back(b);
-          }
+                            (layout_ == kLayoutCompact16 ? Code(a) == Code(b) : a.normal_W == b.normal_W);
+          if (!same) upserts[kind].push_back(b);
           ++i;
           ++j;
         }
@@ -159,29 +139,24 @@ std::vector<BlockEdit> ChangeTracker::Track(const MapDelta& delta) {
       removed_count += removed[kind].size();
       upsert_count += upserts[kind].size();
     }
-    const uint64_t base = found == blocks_.end() ? EmptyChecksum() : (old.surfels.elements.empty() &&
-                                                                       old.frontels.elements.empty()
-                                                                           ? EmptyChecksum()
-                                                                           : old.checksum);
     if (!repeated && removed_count == 0 && upsert_count == 0) {
       ++stats_.blocks_unchanged;
       continue;
     }
-    next.checksum = next.surfels.elements.empty() && next.frontels.elements.empty() ? EmptyChecksum()
-                                                                                     : MapChecksum(next);
+    const uint64_t checksum = MapChecksum(now_block);
     const size_t element_bytes = layout_ == kLayoutCompact16 ? kCompact16ElementBytes : kFloat32ElementBytes;
-    const size_t full_bytes = (next.surfels.elements.size() + next.frontels.elements.size()) * element_bytes;
+    const size_t full_bytes = now_block.size() * element_bytes;
     const size_t diff_bytes = removed_count * 12 + upsert_count * element_bytes;
     if (repeated || static_cast<double>(diff_bytes) >= diff_ratio * static_cast<double>(full_bytes)) {
-      edits.push_back(Full(key, next, base));
+      edits.push_back(Full(key, now_block, checksum, base));
       ++stats_.blocks_full;
-      stats_.elements_sent += static_cast<int64_t>(next.surfels.elements.size() + next.frontels.elements.size());
+      stats_.elements_sent += static_cast<int64_t>(now_block.size());
     } else {
       BlockEdit edit;
       edit.key = key;
       edit.kind = BlockEdit::Kind::kDiff;
       edit.base_checksum = base;
-      edit.checksum = next.checksum;
+      edit.checksum = checksum;
       edit.removed_surfels = std::move(removed[0]);
       edit.removed_frontels = std::move(removed[1]);
       edit.surfels = std::move(upserts[0]);
@@ -191,10 +166,10 @@ std::vector<BlockEdit> ChangeTracker::Track(const MapDelta& delta) {
       ++stats_.blocks_diff;
       stats_.elements_sent += static_cast<int64_t>(removed_count + upsert_count);
     }
-    if (next.surfels.elements.empty() && next.frontels.elements.empty()) {
-      if (found != blocks_.end()) blocks_.erase(found);
+    if (now_block.empty()) {
+      if (sent != checksums_.end()) checksums_.erase(sent);
     } else {
-      blocks_[key] = std::move(next);
+      checksums_[key] = checksum;
     }
   }
   return edits;
@@ -203,31 +178,32 @@ std::vector<BlockEdit> ChangeTracker::Track(const MapDelta& delta) {
 std::vector<BlockEdit> ChangeTracker::FullEdits(const std::vector<BlockKey>& keys) const {
   std::vector<BlockEdit> edits;
   std::set<BlockKey> unique(keys.begin(), keys.end());
-  const Tracked empty{{}, {}, EmptyChecksum()};
+  const BlockElements empty;
   for (const BlockKey& key : unique) {
-    const auto it = blocks_.find(key);
-    edits.push_back(Full(key, it == blocks_.end() ? empty : it->second, 0));
+    const auto it = map_->blocks().find(key);
+    if (it == map_->blocks().end()) {
+      edits.push_back(Full(key, empty, EmptyChecksum(), 0));
+    } else {
+      edits.push_back(Full(key, it->second, MapChecksum(it->second), 0));
+    }
   }
   return edits;
 }
 
-void ChangeTracker::Reset(const std::vector<Element>& surfels, const std::vector<Element>& frontels) {
-  blocks_.clear();
-  MapDelta all;
-  all.surfels = surfels;
-  all.frontels = frontels;
-  const ChangeStats before = stats_;
-  Track(all);
-  stats_ = before;
+void ChangeTracker::Reset() {
+  map_->TakeJournal();
+  checksums_.clear();
+  for (const auto& [key, block] : map_->blocks()) checksums_[key] = MapChecksum(block);
 }
 
 std::map<BlockKey, Block> ChangeTracker::MapView() const {
   std::map<BlockKey, Block> out;
-  for (const auto& [key, t] : blocks_) {
+  for (const auto& [key, block] : map_->blocks()) {
     Block& b = out[key];
-    b.surfels = MapElements(t.surfels);
-    b.frontels = MapElements(t.frontels);
-    b.checksum = t.checksum;
+    b.surfels = MapElements(block.surfels);
+    b.frontels = MapElements(block.frontels);
+    const auto sum = checksums_.find(key);
+    b.checksum = sum == checksums_.end() ? MapChecksum(block) : sum->second;
   }
   return out;
 }

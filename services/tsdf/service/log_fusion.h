@@ -69,7 +69,7 @@ struct LogFusionResult {
   std::string log_problem;  ///< what ended the log early (a truncated or lying event), "" if none
   bool idle_frames_fused = false;  ///< no OBSERVE in the log: fuse_idle_frames was turned on
   std::unique_ptr<map::MapStore> map;  ///< what frontel-map would hold
-  std::vector<Element> surfels, frontels;  ///< the tsdf's Σ/Φ at the end
+  std::vector<map::Element> surfels, frontels;  ///< the tsdf's Σ/Φ at the end
   double voxel_m = 0;
 };
 

@@ -15,7 +15,7 @@
 #include "frontel/map_model/map_store.h"
 #include "frontel/tsdf/collision_map.h"
 #include "frontel/tsdf/ray_cast.h"
-#include "services/tsdf/service/map_delta.h"
+#include "frontel/tsdf/map_delta.h"
 
 namespace frontel::tsdf {
 namespace {
@@ -37,6 +37,14 @@ std::string CheckPoi(const poi_t& poi, size_t i, const VolumeParams& volume) {
   return "";
 }
 
+double CheckedBlockSize(double block_m) {
+  // The element map needs at least 1 mm (keys within 1e4 m fit in int32).
+  if (!(block_m >= 1e-3) || !std::isfinite(block_m)) {
+    throw std::invalid_argument("TsdfService: delta_block_size_m must be at least 1 mm");
+  }
+  return block_m;
+}
+
 /// "[x y z]" to 9 digits.
 std::string Point(const Eigen::Vector3d& p) {
   std::ostringstream out;
@@ -53,11 +61,8 @@ TsdfService::TsdfService(Bus& bus, const ChannelNames& channels, const TsdfParam
       params_(params),
       layout_(params.delta_layout == "float32" ? map_block_t::LAYOUT_FLOAT32 : map_block_t::LAYOUT_COMPACT16),
       heartbeat_(heartbeat),
-      fusion_(params.volume, params.initial_center_W),
+      fusion_(params.volume, params.initial_center_W, CheckedBlockSize(params.delta_block_size_m)),
       next_delta_id_(std::max<int64_t>(NowUtime(), 1)) {
-  if (!(params.delta_block_size_m > 0) || !std::isfinite(params.delta_block_size_m)) {
-    throw std::invalid_argument("TsdfService: delta_block_size_m must be positive");
-  }
   params_.ray_cast.Validate();
   subscriptions_.push_back(bus_.Subscribe<depth_frame_t>(
       channels_.depth_frame, [this](const depth_frame_t& m, const MessageInfo&) { OnDepthFrame(m); }));
@@ -401,19 +406,18 @@ void TsdfService::FinishObserve(bool timed_out) {
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
   map::MapDelta full = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
   if (!tracker_) return PublishMapDelta(std::move(full));
+  // The fusion applied the same deltas to its element map: the tracker reads what changed there.
   map::MapDelta changes;
   changes.source = full.source;
   changes.delta_id = full.delta_id;
-  changes.edits = tracker_->Track(full);
+  changes.edits = tracker_->TakeChanges();
   return PublishMapDelta(std::move(changes));
 }
 
 void TsdfService::ResetTracker() {
   if (!params_.delta_changes_only) return;
-  tracker_ = std::make_unique<map::ChangeTracker>(params_.delta_block_size_m, layout_);
-  std::vector<map::Element> surfels, frontels;
-  ToMapElements(fusion_.store(), fusion_.volume().voxel_m(), &surfels, &frontels);
-  tracker_->Reset(surfels, frontels);
+  tracker_.reset();  // the old one turns the map's journal off when it goes
+  tracker_ = std::make_unique<map::ChangeTracker>(fusion_.mutable_store(), layout_);
 }
 
 int64_t TsdfService::PublishMapDelta(map::MapDelta out) {

@@ -130,7 +130,8 @@ class TsdfService {
   /// Encodes, publishes and keeps a delta for re-sending (edits of blocks
   /// waiting for repair made whole first).
   int64_t PublishMapDelta(map::MapDelta delta);
-  /// The change tracker from what the fusion's store holds (start, restore).
+  /// The change tracker of the fusion's element map: what it holds counts
+  /// as sent (start, restore).
   void ResetTracker();
   void Resend();
   /// The heartbeat's counters (read at every beat).
@@ -157,7 +158,7 @@ class TsdfService {
   // that OBSERVE is repeated (an executive that lost it, e.g. a respawned
   // one with no earlier map, asks again that way). Not checkpointed.
   std::optional<collision_map_t> last_collision_map_;
-  std::unique_ptr<map::ChangeTracker> tracker_;  // delta_changes_only: what the map holds
+  std::unique_ptr<map::ChangeTracker> tracker_;  // delta_changes_only: reads fusion_'s element map
   std::set<map::BlockKey> needs_full_;           // sent whole with the next delta
   std::map<map::BlockKey, int64_t> repaired_in_; // the delta that last sent a block whole for a repair
   int64_t blocks_repaired_ = 0;

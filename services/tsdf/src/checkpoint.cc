@@ -40,13 +40,7 @@ struct CheckpointAccess {
   static const std::unordered_map<uint64_t, Voxel>& cloud(const TsdfFusion& f) { return f.cloud_; }
   static uint64_t CloudKey(const Eigen::Vector3i& k) { return TsdfFusion::Key(k); }
   static Eigen::Vector3i CloudIndex(uint64_t key) { return TsdfFusion::KeyToIndex(key); }
-  using Buckets = std::unordered_map<uint64_t, std::vector<Element>>;
-  static const Buckets& buckets(const TsdfFusion& f, bool frontels) {
-    return frontels ? f.store_.frontels_ : f.store_.surfels_;
-  }
-  static Buckets& buckets(TsdfFusion& f, bool frontels) {
-    return frontels ? f.store_.frontels_ : f.store_.surfels_;
-  }
+  static map::ElementMap& store(TsdfFusion& f) { return f.store_; }
 };
 
 }  // namespace internal
@@ -59,7 +53,10 @@ using Key = TsdfCheckpointer::Key;
 using Clock = std::chrono::steady_clock;
 
 constexpr char kMagic[8] = {'F', 'R', 'N', 'T', 'L', 'T', 'S', 'D'};
-constexpr uint32_t kFormat = 1;
+// Format 2: Σ/Φ by map block of the fusion's element map (float32 elements)
+// and the block edge in the body; format 1 held them in 32³-voxel buckets as
+// (voxel index, normal) and is refused by name (a restart from one starts empty).
+constexpr uint32_t kFormat = 2;
 constexpr uint32_t kKindFull = 1, kKindIncremental = 2;
 constexpr size_t kHeaderBytes = 8 + 4 + 4 + 8 * 6;
 constexpr size_t kKeyBytes = 1 + 4 * 4;
@@ -72,39 +69,16 @@ constexpr int kOmegaHalf = 1 << (kOmegaDepth - 1);
 constexpr uint8_t kVolumeBlock = 1;  // key: global block index; payload: 512 voxels
 constexpr uint8_t kOmegaLeaf = 2;    // key: origin, edge; payload: u16 w or 512 u16 (a brick)
 constexpr uint8_t kCloudBrick = 3;   // key: global 8^3 brick; payload: (u16 index, i16 v, u16 w)...
-constexpr uint8_t kSurfels = 4;      // key: store bucket key (low, high); payload: elements
+constexpr uint8_t kSurfels = 4;      // key: map block (i, j, k, 0); payload: float32 elements in position order
 constexpr uint8_t kFrontels = 5;
 
 constexpr size_t kBlockBytes = TsdfVolume::kBlockVoxels * sizeof(Voxel);
 constexpr size_t kCloudEntryBytes = 6;
 static_assert(sizeof(Voxel) == 4 && std::is_trivially_copyable_v<Voxel>, "voxels are written raw");
-constexpr size_t kElementBytes = 24;  // i32 k[3], f32 n_W[3]
 
-void EncodeElements(const std::vector<Element>& elements, std::vector<uint8_t>* out) {
-  out->resize(elements.size() * kElementBytes);
-  uint8_t* p = out->data();
-  for (const Element& e : elements) {
-    const int32_t k[3] = {e.k.x(), e.k.y(), e.k.z()};
-    const float n[3] = {e.n_W.x(), e.n_W.y(), e.n_W.z()};
-    std::memcpy(p, k, 12);
-    std::memcpy(p + 12, n, 12);
-    p += kElementBytes;
-  }
-}
-
-std::vector<Element> DecodeElements(const std::vector<uint8_t>& bytes) {
-  std::vector<Element> elements(bytes.size() / kElementBytes);
-  const uint8_t* p = bytes.data();
-  for (Element& e : elements) {
-    int32_t k[3];
-    float n[3];
-    std::memcpy(k, p, 12);
-    std::memcpy(n, p + 12, 12);
-    e.k = Eigen::Vector3i(k[0], k[1], k[2]);
-    e.n_W = Eigen::Vector3f(n[0], n[1], n[2]);
-    p += kElementBytes;
-  }
-  return elements;
+void EncodeElements(const std::vector<map::Element>& elements, std::vector<uint8_t>* out) {
+  out->clear();
+  map::AppendFloat32(elements, *out);
 }
 
 // A checkpoint file that is not used: the folder's state as of the one before it stands.
@@ -136,13 +110,8 @@ Key MakeKey(uint8_t kind, int32_t a, int32_t b, int32_t c, int32_t d) {
   key.k[3] = d;
   return key;
 }
-Key BucketItemKey(uint8_t kind, uint64_t bucket) {
-  return MakeKey(kind, static_cast<int32_t>(bucket & 0xFFFFFFFFu), static_cast<int32_t>(bucket >> 32), 0, 0);
-}
-uint64_t BucketOfKey(const Key& key) {
-  return static_cast<uint64_t>(static_cast<uint32_t>(key.k[0])) |
-         (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32);
-}
+Key BlockItemKey(uint8_t kind, const map::BlockKey& block) { return MakeKey(kind, block[0], block[1], block[2], 0); }
+map::BlockKey BlockOfKey(const Key& key) { return {key.k[0], key.k[1], key.k[2]}; }
 bool KeyLess(const Key& a, const Key& b) {
   if (a.kind != b.kind) return a.kind < b.kind;
   return std::lexicographical_compare(a.k, a.k + 4, b.k, b.k + 4);
@@ -346,7 +315,9 @@ CheckedFile ReadChecked(const std::string& path) {
   };
   const uint32_t format = get(8, uint32_t{});
   if (format != kFormat)
-    throw Refused("format " + std::to_string(format) + ", this build reads " + std::to_string(kFormat));
+    throw Refused("format " + std::to_string(format) + ", this build reads format " + std::to_string(kFormat) +
+                  (format == 1 ? " only (format 1 held Σ/Φ in voxel buckets, before they moved into map blocks)"
+                               : ""));
   if (get(kHeaderBytes - 8, uint64_t{}) != CheckpointHash(f.bytes.data(), kHeaderBytes - 8, 1))
     throw Refused("header checksum mismatch");
   f.header.kind = get(12, uint32_t{});
@@ -376,6 +347,13 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
   const auto voxel_m = in.Get<double>();
   const auto truncation_m = in.Get<double>();
   const auto max_weight = in.Get<int32_t>();
+  const auto element_block_m = in.Get<double>();
+  const double store_block_m = Access::store(fusion).block_size_m();
+  if (element_block_m != store_block_m) {
+    throw Refused("written with Σ/Φ in blocks of " + std::to_string(element_block_m) +
+                  " m; this tsdf holds them in blocks of " + std::to_string(store_block_m) +
+                  " m (delta_block_size_m)");
+  }
   if (static_cast<int>(resolution) != p.resolution || voxel_m != p.voxel_m ||
       truncation_m != p.truncation_m || max_weight != p.max_weight) {
     throw Refused("written for a volume of " + std::to_string(resolution) + " voxels of " +
@@ -403,8 +381,7 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
     Access::ResetAt(volume, origin);
     omega = EmptyOctree(kOmegaDepth);
     cloud.clear();
-    Access::buckets(fusion, false).clear();
-    Access::buckets(fusion, true).clear();
+    Access::store(fusion).Clear();
   } else if (origin != volume.origin_k()) {
     volume.Move(origin);
   }
@@ -442,6 +419,20 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
       cloud.erase(Access::CloudKey(base + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)));
   };
   static const std::vector<Voxel> kZeroBlock(TsdfVolume::kBlockVoxels);
+  // One kind of one element block set (empty: gone), the other kept.
+  map::ElementMap& store = Access::store(fusion);
+  auto set_part = [&](const Key& key, std::vector<map::Element> elements) {
+    if (key.k[3] != 0) throw CheckpointError("element block key with a fourth index");
+    const map::BlockKey block = BlockOfKey(key);
+    map::BlockElements next;
+    if (const auto it = store.blocks().find(block); it != store.blocks().end()) next = it->second;
+    (key.kind == kFrontels ? next.frontels : next.surfels) = std::move(elements);
+    try {
+      store.SetBlock(block, std::move(next));
+    } catch (const std::invalid_argument& e) {
+      throw CheckpointError(std::string("element block: ") + e.what());
+    }
+  };
 
   const uint64_t deletes = in.Get<uint64_t>();
   if (deletes > in.left() / kKeyBytes) throw CheckpointError("more deletions than the body holds");
@@ -462,7 +453,7 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
         break;
       case kSurfels:
       case kFrontels:
-        Access::buckets(fusion, key.kind == kFrontels).erase(BucketOfKey(key));
+        set_part(key, {});
         break;
       default:
         throw CheckpointError("unknown item kind " + std::to_string(key.kind));
@@ -518,9 +509,14 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
       }
       case kSurfels:
       case kFrontels: {
-        if (bytes % kElementBytes != 0 || bytes == 0)
-          throw CheckpointError("bucket of " + std::to_string(bytes) + " bytes");
-        Access::buckets(fusion, key.kind == kFrontels)[BucketOfKey(key)] = DecodeElements(payload);
+        if (bytes % map::kFloat32ElementBytes != 0 || bytes == 0)
+          throw CheckpointError("element block of " + std::to_string(bytes) + " bytes");
+        try {
+          set_part(key, map::DecodeElements(map::kLayoutFloat32, payload.data(), bytes,
+                                            bytes / map::kFloat32ElementBytes));
+        } catch (const std::invalid_argument& e) {
+          throw CheckpointError(std::string("element block: ") + e.what());
+        }
         break;
       }
       default:
@@ -676,12 +672,12 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
   }
 
   std::vector<uint8_t> encoded;
-  for (const bool frontels : {false, true}) {
-    for (const auto& [bucket, elements] : Access::buckets(fusion, frontels)) {
-      if (elements.empty()) continue;
-      EncodeElements(elements, &encoded);
-      out.hashes[BucketItemKey(frontels ? kFrontels : kSurfels, bucket)] =
-          CheckpointHash(encoded.data(), encoded.size());
+  for (const auto& [block, elements] : fusion.store().blocks()) {
+    for (const bool frontels : {false, true}) {
+      const std::vector<map::Element>& part = frontels ? elements.frontels : elements.surfels;
+      if (part.empty()) continue;
+      EncodeElements(part, &encoded);
+      out.hashes[BlockItemKey(frontels ? kFrontels : kSurfels, block)] = CheckpointHash(encoded.data(), encoded.size());
     }
   }
   return out;
@@ -729,6 +725,7 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
   body.Put(p.voxel_m);
   body.Put(p.truncation_m);
   body.Put(static_cast<int32_t>(p.max_weight));
+  body.Put(fusion.store().block_size_m());
   for (int i = 0; i < 3; ++i) body.Put(static_cast<int32_t>(volume.origin_k()[i]));
   body.Put(static_cast<uint64_t>(service_state.size()));
   body.Bytes(service_state.data(), service_state.size());
@@ -755,7 +752,8 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
         break;
       }
       default: {
-        EncodeElements(Access::buckets(fusion, key.kind == kFrontels).at(BucketOfKey(key)), &encoded);
+        const map::BlockElements& block = fusion.store().blocks().at(BlockOfKey(key));
+        EncodeElements(key.kind == kFrontels ? block.frontels : block.surfels, &encoded);
         body.Put(static_cast<uint32_t>(encoded.size()));
         body.Bytes(encoded.data(), encoded.size());
       }

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 
-#include "frontel/common/voxel_key.h"
 #include "parallel.h"
 
 namespace frontel::tsdf {
@@ -155,73 +154,6 @@ std::vector<Eigen::Vector3d> ZeroCrossings_W(const TsdfVolume& volume) {
           out.push_back(p);
         }
       });
-}
-
-uint64_t ElementStore::BucketKey(const Eigen::Vector3i& bucket) { return PackVoxelKey(bucket); }
-
-Eigen::Vector3i ElementStore::BucketOf(const Eigen::Vector3i& k) {
-  auto floor_div = [](int a) {
-    return a >= 0 ? a / kStoreBucket : -((-a + kStoreBucket - 1) / kStoreBucket);
-  };
-  return {floor_div(k.x()), floor_div(k.y()), floor_div(k.z())};
-}
-
-void ElementStore::EraseBox(Buckets& buckets, const VoxelBox& box) {
-  const Eigen::Vector3i b0 = BucketOf(box.lo), b1 = BucketOf(box.hi);
-  for (int bz = b0.z(); bz <= b1.z(); ++bz)
-    for (int by = b0.y(); by <= b1.y(); ++by)
-      for (int bx = b0.x(); bx <= b1.x(); ++bx) {
-        auto it = buckets.find(BucketKey({bx, by, bz}));
-        if (it == buckets.end()) continue;
-        auto& elements = it->second;
-        elements.erase(std::remove_if(elements.begin(), elements.end(),
-                                      [&](const Element& e) { return box.Contains(e.k); }),
-                       elements.end());
-        if (elements.empty()) buckets.erase(it);
-      }
-}
-
-void ElementStore::Add(Buckets& buckets, const std::vector<Element>& elements) {
-  for (const Element& e : elements) buckets[BucketKey(BucketOf(e.k))].push_back(e);
-}
-
-void ElementStore::Replace(const Extraction& extraction) {
-  EraseBox(surfels_, extraction.region);
-  EraseBox(frontels_, extraction.region);
-  // An element outside the region would survive the next Replace of it.
-  for (const auto* set : {&extraction.surfels, &extraction.frontels})
-    for (const Element& e : *set)
-      if (!extraction.region.Contains(e.k))
-        throw std::invalid_argument("ElementStore::Replace: element outside region");
-  Add(surfels_, extraction.surfels);
-  Add(frontels_, extraction.frontels);
-}
-
-void ElementStore::EraseSphere(const Eigen::Vector3d& center_W, double radius_m, double voxel_m) {
-  for (Buckets* buckets : {&surfels_, &frontels_}) {
-    for (auto it = buckets->begin(); it != buckets->end();) {
-      auto& elements = it->second;
-      elements.erase(std::remove_if(elements.begin(), elements.end(),
-                                    [&](const Element& e) {
-                                      const Eigen::Vector3d p = (e.k.cast<double>().array() + 0.5) * voxel_m;
-                                      return (p - center_W).norm() <= radius_m;
-                                    }),
-                     elements.end());
-      it = elements.empty() ? buckets->erase(it) : std::next(it);
-    }
-  }
-}
-
-size_t ElementStore::Count(const Buckets& buckets) {
-  size_t n = 0;
-  for (const auto& [key, elements] : buckets) n += elements.size();
-  return n;
-}
-
-std::vector<Element> ElementStore::Flatten(const Buckets& buckets) {
-  std::vector<Element> all;
-  for (const auto& [key, elements] : buckets) all.insert(all.end(), elements.begin(), elements.end());
-  return all;
 }
 
 }  // namespace frontel::tsdf

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "frontel/common/voxel_key.h"
+#include "frontel/tsdf/map_delta.h"
 
 namespace frontel::tsdf {
 namespace {
@@ -37,8 +38,9 @@ ElementDelta BoxDelta(Extraction&& extraction) {
 
 }  // namespace
 
-TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W)
-    : volume_(params), omega_(16) {
+TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W,
+                       double element_block_m)
+    : volume_(params), omega_(16), store_(element_block_m) {
   CheckPosition(params, initial_center_W, "TsdfFusion: initial centre");
   volume_.Move(OriginFor(initial_center_W));
 }
@@ -123,10 +125,9 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
                               new_origin + Eigen::Vector3i::Constant(n - 2)};
   std::vector<ElementDelta> deltas;
   for (const VoxelBox& leaving : BoxMinus(InteriorBox(volume_), new_interior)) {
-    Extraction extraction = ExtractBox(volume_, leaving);
-    store_.Replace(extraction);
-    deltas.push_back(BoxDelta(std::move(extraction)));
+    deltas.push_back(BoxDelta(ExtractBox(volume_, leaving)));
   }
+  Apply(deltas);
   const auto t1 = Clock::now();
 
   // Out: what leaves the volume goes to the point cloud or to Ω, block by
@@ -193,9 +194,14 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
 }
 
 ElementDelta TsdfFusion::Observe() {
-  Extraction extraction = Extract(volume_);
-  store_.Replace(extraction);
-  return BoxDelta(std::move(extraction));
+  ElementDelta delta = BoxDelta(Extract(volume_));
+  Apply({&delta, 1});
+  return delta;
+}
+
+void TsdfFusion::Apply(std::span<const ElementDelta> deltas) {
+  if (deltas.empty()) return;
+  store_.Apply(ToMapDelta(deltas, volume_.voxel_m()));
 }
 
 Voxel TsdfFusion::Lookup(const Eigen::Vector3i& k) const {
@@ -251,8 +257,7 @@ std::vector<ElementDelta> TsdfFusion::InitPois(const std::vector<Poi>& pois) {
           if (omega_.Get(k)) omega_.Set(k, 0);
           cloud_.erase(Key(k));
         }
-    store_.EraseSphere(poi.center_W, poi.radius_m, e);
-    store_.Add(delta.frontels);
+    Apply({&delta, 1});  // the sphere's elements go, the eq. 6 frontels come
     deltas.push_back(std::move(delta));
   }
   return deltas;

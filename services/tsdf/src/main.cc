@@ -48,7 +48,6 @@
 #include "frontel/tsdf/tsdf_params.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "services/tsdf/service/log_fusion.h"
-#include "services/tsdf/service/map_delta.h"
 #include "services/tsdf/service/tsdf_service.h"
 
 namespace frontel::tsdf {
@@ -122,8 +121,8 @@ int FuseLogFile(const std::string& log_path, CommandLine& cli) {
   const LogFusionResult r = FuseLog(log_path, options);
   const auto t1 = std::chrono::steady_clock::now();
   std::filesystem::create_directories(out);
-  WritePly(out + "/surfels.ply", r.surfels, r.voxel_m);
-  WritePly(out + "/frontels.ply", r.frontels, r.voxel_m);
+  WritePly(out + "/surfels.ply", r.surfels);
+  WritePly(out + "/frontels.ply", r.frontels);
   if (!snapshot.empty()) {
     map::WriteSnapshot(*r.map, snapshot);
     FRONTEL_LOG(Info) << "wrote map snapshot " << snapshot << " (version " << r.map->version() << ")";
@@ -199,27 +198,19 @@ int Fuse(int argc, char** argv) {
   const auto t1 = std::chrono::steady_clock::now();
   fusion.Observe();
   const auto t2 = std::chrono::steady_clock::now();
-  const ElementStore& store = fusion.store();
+  const map::ElementMap& store = fusion.store();
   std::filesystem::create_directories(out);
-  WritePly(out + "/surfels.ply", store.Surfels(), e);
-  WritePly(out + "/frontels.ply", store.Frontels(), e);
+  WritePly(out + "/surfels.ply", store.Surfels());
+  WritePly(out + "/frontels.ply", store.Frontels());
   if (!snapshot.empty()) {
     // A map snapshot frontel-map can start from (and `frontel-map inspect` reads).
     map::MapStore map_store(block_size_m);
-    ElementDelta all;
-    all.kind = ElementDelta::Kind::kBox;
+    map::MapDelta all;
+    all.source = "frontel-tsdf fuse";
+    all.delta_id = 1;
     all.surfels = store.Surfels();
     all.frontels = store.Frontels();
-    // Everything the elements span (the store covers what every shift extracted).
-    all.box.lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max());
-    all.box.hi = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
-    for (const auto* part : {&all.surfels, &all.frontels}) {
-      for (const Element& el : *part) {
-        all.box.lo = all.box.lo.cwiseMin(el.k);
-        all.box.hi = all.box.hi.cwiseMax(el.k);
-      }
-    }
-    map_store.Apply(ToMapDelta({all}, e, "frontel-tsdf fuse", 1));
+    map_store.Apply(all);
     map::WriteSnapshot(map_store, snapshot);
     FRONTEL_LOG(Info) << "wrote map snapshot " << snapshot << " (version " << map_store.version() << ")";
   }

@@ -7,7 +7,8 @@
 // The state is kept as items, each a key and a payload: the touched blocks of
 // the active volume (global 8³ block index; 512 raw voxels), the leaves of Ω
 // (origin and edge; a weight or a brick of weights), the TSDF point cloud by
-// global 8³ brick (its voxels there) and the buckets of Σ/Φ (their elements).
+// global 8³ brick (its voxels there) and the blocks of Σ/Φ (TsdfFusion's
+// element map: per map block its surfels, its frontels, float32 as on the bus).
 // A full checkpoint holds every item; an incremental one only the items whose
 // payload hash changed since the last checkpoint, and the keys that went
 // away. A full one is written first, after a restore, and whenever the
@@ -21,13 +22,17 @@
 //           u64 seq | u64 base seq (the full it builds on) | u64 raw bytes |
 //           u64 body bytes | u64 body hash | u64 header hash
 //   body (zstd): u32 resolution | f64 voxel_m | f64 truncation_m |
-//           i32 max_weight | i32 origin_k[3] | u64 n, service bytes |
+//           i32 max_weight | f64 element block edge, m | i32 origin_k[3] |
+//           u64 n, service bytes |
 //           u64 deletes, each key | u64 puts, each key, u32 n, payload
 //   key: u8 kind | i32[4]
 // The hashes (64-bit, our own mix) cover the header and the compressed body;
 // every count is checked against the bytes left before anything is allocated.
 // A torn, truncated or corrupt file is refused with the reason; an
-// incremental chain is applied up to the first refused link.
+// incremental chain is applied up to the first refused link. Format 2
+// (this one) holds Σ/Φ by map block; a format 1 file (32³-voxel buckets of
+// voxel index and normal, before the element map) is refused, naming both
+// formats, as are files of another volume or element block edge.
 
 #include <cstdint>
 #include <stdexcept>

@@ -1,13 +1,14 @@
 #pragma once
-// Surfel and frontel extraction from the TSDF volume (paper eq. 1-5) and the
-// local store of Σ (surfels) and Φ (frontels) that an extraction replaces
-// region by region, so that repeated extraction never duplicates elements.
+// Surfel and frontel extraction from the TSDF volume (paper eq. 1-5). What
+// the extractions leave, Σ (surfels) and Φ (frontels), is held once, in
+// common's element map (frontel/map_model/element_map.h, TsdfFusion::store()):
+// each extraction replaces its region there (map_delta.h), so that repeated
+// extraction never duplicates elements.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "frontel/tsdf/tsdf_volume.h"
@@ -23,6 +24,10 @@ struct Element {
 
 /// Disk radius of every element for voxel edge e: √3·e.
 inline double ElementRadius(double voxel_m) { return std::sqrt(3.0) * voxel_m; }
+
+/// Edge of the blocks Σ/Φ are held in (TsdfParams::delta_block_size_m, the
+/// map's block_size_m) unless a TsdfFusion is given another, m.
+inline constexpr double kDefaultElementBlockM = 0.25;
 
 /// Global voxel box [lo, hi] (inclusive) that an extraction covers.
 struct VoxelBox {
@@ -49,38 +54,6 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box);
 
 /// The interior box of a volume (all voxels but the padding), global indices.
 VoxelBox InteriorBox(const TsdfVolume& volume);
-
-/// Σ and Φ, keyed by global voxel index, in buckets of kStoreBucket³ voxels so
-/// a region is replaced without visiting the whole store.
-class ElementStore {
- public:
-  static constexpr int kStoreBucket = 32;
-
-  /// Deletes every element in extraction.region, then adds the extraction's.
-  void Replace(const Extraction& extraction);
-  /// Adds frontels (eq. 6 after a POI clearing) without clearing a region.
-  void Add(const std::vector<Element>& frontels) { Add(frontels_, frontels); }
-  /// Deletes every element whose centre is within radius of centre_W.
-  void EraseSphere(const Eigen::Vector3d& center_W, double radius_m, double voxel_m);
-
-  size_t surfel_count() const { return Count(surfels_); }
-  size_t frontel_count() const { return Count(frontels_); }
-  std::vector<Element> Surfels() const { return Flatten(surfels_); }
-  std::vector<Element> Frontels() const { return Flatten(frontels_); }
-
- private:
-  friend struct internal::CheckpointAccess;
-  using Buckets = std::unordered_map<uint64_t, std::vector<Element>>;
-  static uint64_t BucketKey(const Eigen::Vector3i& bucket);
-  static Eigen::Vector3i BucketOf(const Eigen::Vector3i& k);
-  static void EraseBox(Buckets& buckets, const VoxelBox& box);
-  static void Add(Buckets& buckets, const std::vector<Element>& elements);
-  static size_t Count(const Buckets& buckets);
-  static std::vector<Element> Flatten(const Buckets& buckets);
-
-  Buckets surfels_;
-  Buckets frontels_;
-};
 
 /// Zero crossings of the TSDF between 6-neighbours both observed (w > 0),
 /// linearly interpolated: the fused surface as points, for comparisons.

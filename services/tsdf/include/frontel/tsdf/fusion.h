@@ -4,15 +4,19 @@
 // voxels in the TSDF point cloud, empty voxels' weights in the octree Ω) and
 // comes back when the volume returns. Σ/Φ are extracted from the old volume
 // before each shift and from the current one on Observe(); each extraction
-// replaces what the store held in its region. POI initialisation clears
-// spheres consistently in the volume, Ω and Σ/Φ. No LCM in here.
+// replaces what the store (common's map::ElementMap, the one copy of Σ/Φ in
+// frontel-tsdf) held in its region, applied as the map server applies the
+// same delta. POI initialisation clears spheres consistently in the volume,
+// Ω and Σ/Φ. No LCM in here.
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "frontel/common/poi.h"
+#include "frontel/map_model/element_map.h"
 #include "frontel/tsdf/empty_octree.h"
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/tsdf_volume.h"
@@ -37,8 +41,11 @@ struct FusionStats {
 
 class TsdfFusion {
  public:
-  /// The volume starts centred on initial_center_W (snapped to the grid).
-  TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W);
+  /// The volume starts centred on initial_center_W (snapped to the grid);
+  /// Σ/Φ are held in blocks of element_block_m (the edge MAP_DELTA's edits
+  /// name: TsdfParams::delta_block_size_m).
+  TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initial_center_W,
+             double element_block_m = kDefaultElementBlockM);
 
   /// Shifts first when the point E/2 ahead of the sensor is farther than E/3
   /// from the volume centre (KinFu LS), then integrates. Deltas of the
@@ -65,7 +72,10 @@ class TsdfFusion {
   int64_t UnknownInPois(const std::vector<Poi>& pois) const;
 
   const TsdfVolume& volume() const { return volume_; }
-  const ElementStore& store() const { return store_; }
+  /// Σ/Φ: what every extraction and POI clearing so far left.
+  const map::ElementMap& store() const { return store_; }
+  /// The same, for the service's change tracker (it turns the journal on).
+  map::ElementMap& mutable_store() { return store_; }
   const EmptyOctree& omega() const { return omega_; }
   size_t cloud_size() const { return cloud_.size(); }
   const FusionStats& stats() const { return stats_; }
@@ -104,7 +114,10 @@ class TsdfFusion {
   TsdfVolume volume_;
   EmptyOctree omega_;
   std::unordered_map<uint64_t, Voxel> cloud_;  // the TSDF point cloud: w > 0, v < v_max
-  ElementStore store_;
+  /// Applies deltas to store_ as one MapDelta (ToMapDelta).
+  void Apply(std::span<const ElementDelta> deltas);
+
+  map::ElementMap store_;
   FusionStats stats_;
   int64_t outside_revision_ = 0;
 };

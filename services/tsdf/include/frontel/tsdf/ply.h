@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "frontel/tsdf/extraction.h"
+#include "frontel/map_model/element_codec.h"
 
 namespace frontel::tsdf {
 
 /// Writes elements as a binary little-endian PLY: x y z nx ny nz radius
 /// (float32, world frame, m). Throws std::runtime_error if it cannot write.
-void WritePly(const std::string& path, const std::vector<Element>& elements, double voxel_m);
+void WritePly(const std::string& path, const std::vector<map::Element>& elements);
 
 }  // namespace frontel::tsdf

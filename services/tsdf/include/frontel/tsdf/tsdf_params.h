@@ -6,6 +6,7 @@
 #include "frontel/common/config.h"
 #include "frontel/tsdf/checkpoint.h"
 #include "frontel/tsdf/collision_map.h"
+#include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
@@ -42,7 +43,7 @@ struct TsdfParams {
   /// this edge: it must be frontel-map's block_size_m (the map refuses edits
   /// whose elements lie outside its block). Without, the map server bins
   /// every element again into its own blocks: any edge is correct.
-  double delta_block_size_m = 0.25;
+  double delta_block_size_m = kDefaultElementBlockM;
   /// A MAP_DELTA not listed in MAP_STATUS is sent again after this, s, or
   /// after twice the time the last delta took to be confirmed if that is
   /// longer (up to 8 periods: a map server writing its snapshot confirms

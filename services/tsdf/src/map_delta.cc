@@ -1,7 +1,8 @@
-#include "services/tsdf/service/map_delta.h"
+#include "frontel/tsdf/map_delta.h"
+
+#include "frontel/tsdf/fusion.h"
 
 namespace frontel::tsdf {
-namespace {
 
 map::Element ToMapElement(const Element& e, double voxel_m) {
   map::Element out;
@@ -18,9 +19,7 @@ map::ClearRegion ToRegion(const ElementDelta& d, double voxel_m) {
                                (d.box.hi.cast<double>() + Eigen::Vector3d::Ones()) * voxel_m);
 }
 
-}  // namespace
-
-map::MapDelta ToMapDelta(const std::vector<ElementDelta>& deltas, double voxel_m, std::string source,
+map::MapDelta ToMapDelta(std::span<const ElementDelta> deltas, double voxel_m, std::string source,
                          int64_t delta_id) {
   map::MapDelta out;
   out.source = std::move(source);
@@ -29,6 +28,7 @@ map::MapDelta ToMapDelta(const std::vector<ElementDelta>& deltas, double voxel_m
   for (size_t i = 0; i < deltas.size(); ++i) {
     for (const auto* part : {&deltas[i].surfels, &deltas[i].frontels}) {
       auto& dest = part == &deltas[i].surfels ? out.surfels : out.frontels;
+      dest.reserve(dest.size() + part->size());
       for (const Element& element : *part) {
         const map::Element m = ToMapElement(element, voxel_m);
         bool cleared_later = false;
@@ -40,14 +40,6 @@ map::MapDelta ToMapDelta(const std::vector<ElementDelta>& deltas, double voxel_m
     }
   }
   return out;
-}
-
-void ToMapElements(const ElementStore& store, double voxel_m, std::vector<map::Element>* surfels,
-                   std::vector<map::Element>* frontels) {
-  surfels->clear();
-  frontels->clear();
-  for (const Element& e : store.Surfels()) surfels->push_back(ToMapElement(e, voxel_m));
-  for (const Element& e : store.Frontels()) frontels->push_back(ToMapElement(e, voxel_m));
 }
 
 }  // namespace frontel::tsdf
