@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <random>
 #include <set>
 #include <unordered_set>
 
+#include "frontel/map_model/change_tracker.h"
 #include "frontel/tsdf/fusion.h"
 #include "tsdf_test_scenes.h"
 
@@ -143,6 +145,34 @@ TEST(TsdfFusion, ExtractionsAcrossShiftsLeaveNoDuplicates) {
     EXPECT_EQ(positions.size(), elements.size());
   }
   EXPECT_GT(fusion.store().surfel_count(), 500u);
+}
+
+// Σ/Φ are held once: in the fusion's element map (map elements, 28 bytes
+// each, in blocks), which the service's change tracker reads instead of
+// keeping a copy. Before, the fusion kept voxel key + normal (24 bytes) in
+// its own store and the tracker a second copy (28 + 4 bytes of code).
+TEST(TsdfFusion, SigmaPhiAreHeldOnceInTheElementMapThatTheTrackerReads) {
+  TsdfFusion fusion = FusedSphere();
+  map::ChangeTracker tracker(fusion.mutable_store(), map::kLayoutCompact16);
+  EXPECT_EQ(&tracker.map(), &fusion.store());
+  fusion.Observe();
+  const std::vector<map::BlockEdit> first = tracker.TakeChanges();
+  ASSERT_FALSE(first.empty());
+  size_t sent = 0;
+  for (const auto& edit : first) sent += edit.surfels.size() + edit.frontels.size();
+  const size_t elements = fusion.store().surfel_count() + fusion.store().frontel_count();
+  EXPECT_EQ(sent, elements);  // the first delta carries everything, whole
+  EXPECT_GT(elements, 1000u);
+  // What the tracker took is gone from the journal: nothing held twice.
+  EXPECT_TRUE(fusion.mutable_store().TakeJournal().before.empty());
+  // The same extraction again changes nothing and leaves no journal.
+  fusion.Observe();
+  EXPECT_TRUE(tracker.TakeChanges().empty());
+  const double bytes_per_element = static_cast<double>(fusion.store().MemoryBytes()) / static_cast<double>(elements);
+  std::printf("Σ/Φ: %zu elements, %.1f bytes each in the element map\n", elements, bytes_per_element);
+  EXPECT_GE(bytes_per_element, static_cast<double>(sizeof(map::Element)));
+  EXPECT_LT(bytes_per_element, 40.0);  // 28 B, vector slack and block nodes
+  static_assert(sizeof(map::Element) == 28, "the map element is the paper's 28 bytes");
 }
 
 /// Σ or Φ of a store in a canonical order, for comparing stores.
