@@ -4,9 +4,10 @@
 
 #include <vector>
 
+#include "frontel/map_model/map_store.h"
 #include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/map_disks.h"
 #include "frontel/scorer/splat_types.h"
-#include "frontel/map_model/element_codec.h"
 #include "frontel/tsdf/extraction.h"
 
 namespace frontel::scorer::test {
@@ -29,21 +30,14 @@ inline std::vector<DiskBlock> BlocksFromElements(const std::vector<tsdf::Element
   return SplitIntoCells(std::move(all), block_m);
 }
 
-/// The same for what the fusion holds (TsdfFusion::store(): map elements).
+/// The same for what the fusion holds (TsdfFusion::store(): map elements),
+/// through the scorer's own converter.
 inline std::vector<DiskBlock> BlocksFromElements(const std::vector<map::Element>& surfels,
                                                  const std::vector<map::Element>& frontels, double block_m) {
-  DiskBlock all;
-  for (int kind = 0; kind < 2; ++kind) {
-    for (const map::Element& e : kind == 0 ? surfels : frontels) {
-      Disk d;
-      d.p_W = e.position_W;
-      d.n_W = e.normal_W;
-      d.radius_m = e.radius_m;
-      d.frontel = kind == 1;
-      all.disks.push_back(d);
-    }
-  }
-  return SplitIntoCells(std::move(all), block_m);
+  map::Block all;
+  all.surfels = surfels;
+  all.frontels = frontels;
+  return SplitIntoCells(DiskBlockOf({0, 0, 0}, all), block_m);
 }
 
 }  // namespace frontel::scorer::test

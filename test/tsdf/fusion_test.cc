@@ -168,10 +168,22 @@ TEST(TsdfFusion, SigmaPhiAreHeldOnceInTheElementMapThatTheTrackerReads) {
   // The same extraction again changes nothing and leaves no journal.
   fusion.Observe();
   EXPECT_TRUE(tracker.TakeChanges().empty());
-  const double bytes_per_element = static_cast<double>(fusion.store().MemoryBytes()) / static_cast<double>(elements);
-  std::printf("Σ/Φ: %zu elements, %.1f bytes each in the element map\n", elements, bytes_per_element);
+  // A new view and the next extraction replace most blocks: they keep no
+  // more room than they hold (seen failing at 45.5 bytes when a block
+  // reserved room for what it held before plus what was added).
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d eye(0.06, 0.02, 0.05);
+  fusion.Integrate(PlaneDepth(camera, CameraAt(eye), Eigen::Vector3d(0.1, 0, 1).normalized(), 0.45), camera,
+                   CameraAt(eye));
+  fusion.Observe();
+  EXPECT_FALSE(tracker.TakeChanges().empty());
+  EXPECT_TRUE(fusion.mutable_store().TakeJournal().before.empty());
+  const size_t held = fusion.store().surfel_count() + fusion.store().frontel_count();
+  ASSERT_GT(held, 1000u);
+  const double bytes_per_element = static_cast<double>(fusion.store().MemoryBytes()) / static_cast<double>(held);
+  std::printf("Σ/Φ: %zu elements, %.1f bytes each in the element map\n", held, bytes_per_element);
   EXPECT_GE(bytes_per_element, static_cast<double>(sizeof(map::Element)));
-  EXPECT_LT(bytes_per_element, 40.0);  // 28 B, vector slack and block nodes
+  EXPECT_LT(bytes_per_element, 32.0);  // 28 B and the blocks' nodes
   static_assert(sizeof(map::Element) == 28, "the map element is the paper's 28 bytes");
 }
 

@@ -130,7 +130,7 @@ std::vector<BlockEdit> ChangeTracker::TakeChanges() {
           const Element& b = now[j];
           // The same code gives the same quantised normal: what the map holds.
           const bool same = a.radius_m == b.radius_m &&
-                            (layout_ == kLayoutCompact16 ? Code(a) == Code(b) : a.normal_W == b.normal_W);
+                            (a.normal_W == b.normal_W || (layout_ == kLayoutCompact16 && Code(a) == Code(b)));
           if (!same) upserts[kind].push_back(b);
           ++i;
           ++j;

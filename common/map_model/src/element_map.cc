@@ -57,17 +57,20 @@ void ElementMap::Apply(const MapDelta& delta) {
       std::vector<Element> fresh;
       if (add_it != added.end()) fresh = std::move(kind == 0 ? add_it->second.surfels : add_it->second.frontels);
       std::stable_sort(fresh.begin(), fresh.end(), ElementLess);
-      now.reserve(was.size() + fresh.size());
-      // What stays (outside every region) merged with what is added, both in
-      // position order, a kept element first at a tie.
-      size_t j = 0;
+      // What stays (outside every region), then merged with what is added,
+      // both in position order, a kept element first at a tie; reserved for
+      // exactly that (the block keeps this capacity).
+      std::vector<Element> kept;
+      kept.reserve(was.size());
       for (const Element& e : was) {
         const bool cleared = std::any_of(delta.clear_regions.begin(), delta.clear_regions.end(),
                                          [&](const ClearRegion& r) { return r.Contains(e.position_W); });
-        if (cleared) {
-          touched = true;
-          continue;
-        }
+        if (!cleared) kept.push_back(e);
+      }
+      touched = touched || kept.size() != was.size();
+      now.reserve(kept.size() + fresh.size());
+      size_t j = 0;
+      for (const Element& e : kept) {
         while (j < fresh.size() && ElementLess(fresh[j], e)) now.push_back(fresh[j++]);
         now.push_back(e);
       }

@@ -404,12 +404,13 @@ void TsdfService::FinishObserve(bool timed_out) {
 }
 
 int64_t TsdfService::PublishDelta(const std::vector<ElementDelta>& deltas) {
-  map::MapDelta full = ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++);
-  if (!tracker_) return PublishMapDelta(std::move(full));
+  if (!tracker_) {
+    return PublishMapDelta(ToMapDelta(deltas, fusion_.volume().voxel_m(), heartbeat_.instance(), next_delta_id_++));
+  }
   // The fusion applied the same deltas to its element map: the tracker reads what changed there.
   map::MapDelta changes;
-  changes.source = full.source;
-  changes.delta_id = full.delta_id;
+  changes.source = heartbeat_.instance();
+  changes.delta_id = next_delta_id_++;
   changes.edits = tracker_->TakeChanges();
   return PublishMapDelta(std::move(changes));
 }
