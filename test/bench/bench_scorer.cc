@@ -260,7 +260,7 @@ int Run(int argc, char** argv) {
   tsdf::VolumeParams volume_params;  // the paper's 512³, 2.9 mm
   tsdf::TsdfFusion fusion(volume_params, poi);
   std::vector<Poi> pois;
-  for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
+  for (const auto& p : scene.pois) pois.push_back(p);
   const PinholeCamera sensor = SensorCamera();
   sim::DepthRenderer renderer(sensor);
   renderer.SetScene(scene);

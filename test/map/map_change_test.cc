@@ -395,3 +395,56 @@ TEST(ChangeOnly, BadEditsAreRefusedNamingTheProblem) {
 
 }  // namespace
 }  // namespace frontel::map
+
+namespace frontel::map {
+namespace {
+
+// The producer's element map (element_map.h): a region delta applies as the
+// map applies it, and the journal keeps what changed blocks held before
+// (only those), which a tracker built on the map turns into edits.
+TEST(ElementMap, AppliesRegionDeltasAndJournalsOnlyTheBlocksThatChange) {
+  ElementMap elements(kBlockM);
+  elements.set_journal(true);
+  elements.Apply(Extraction({0, 0, 0}, {40, 30, 30}, 0, 1));
+  MapStore store(kBlockM);
+  store.Apply(Extraction({0, 0, 0}, {40, 30, 30}, 0, 1));
+  ASSERT_EQ(static_cast<int64_t>(elements.surfel_count()), store.Counts().surfels);
+  ASSERT_EQ(static_cast<int64_t>(elements.frontel_count()), store.Counts().frontels);
+  ElementJournal journal = elements.TakeJournal();
+  EXPECT_EQ(journal.before.size(), elements.blocks().size());  // every block new
+  for (const auto& [key, before] : journal.before) EXPECT_TRUE(before.empty());
+  // The same extraction again: looked at, nothing journalled.
+  elements.Apply(Extraction({0, 0, 0}, {40, 30, 30}, 0, 2));
+  journal = elements.TakeJournal();
+  EXPECT_TRUE(journal.before.empty());
+  EXPECT_EQ(journal.blocks_looked_at, static_cast<int64_t>(elements.blocks().size()));
+  // A changed extraction: only the blocks whose elements change, with what they held.
+  const std::map<BlockKey, BlockElements> was = elements.blocks();
+  elements.Apply(Extraction({0, 0, 0}, {40, 30, 30}, 1, 3));
+  journal = elements.TakeJournal();
+  ASSERT_FALSE(journal.before.empty());
+  for (const auto& [key, before] : journal.before) {
+    const auto old = was.find(key);
+    const BlockElements held = old == was.end() ? BlockElements{} : old->second;
+    EXPECT_EQ(before.surfels, held.surfels);
+    EXPECT_EQ(before.frontels, held.frontels);
+    const auto now = elements.blocks().find(key);
+    EXPECT_TRUE(now == elements.blocks().end() || now->second.surfels != held.surfels ||
+                now->second.frontels != held.frontels);
+  }
+  for (const auto& [key, block] : elements.blocks()) {
+    EXPECT_TRUE(std::is_sorted(block.surfels.begin(), block.surfels.end(), ElementLess));
+    if (!journal.before.count(key)) EXPECT_EQ(block.surfels, was.at(key).surfels);
+  }
+  // SetBlock refuses elements outside the block or out of order.
+  BlockElements outside;
+  outside.surfels.push_back(VoxelElement(30, 0, 0, 0));
+  EXPECT_THROW(elements.SetBlock({0, 0, 0}, outside), std::invalid_argument);
+  BlockElements unordered;
+  unordered.surfels = {VoxelElement(2, 0, 0, 0), VoxelElement(1, 0, 0, 0)};
+  EXPECT_THROW(elements.SetBlock({0, 0, 0}, unordered), std::invalid_argument);
+  EXPECT_THROW(ElementMap(0.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace frontel::map
