@@ -9,11 +9,12 @@
 #include <unistd.h>
 #include <zstd.h>
 
-#include <cstring>
-
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <tuple>
 
 #include "tsdf_test_scenes.h"
@@ -385,7 +386,9 @@ TEST_F(CheckpointTest, OtherVolumeParamsAreRefused) {
 // checkpoint.h), with correct sizes and hashes: one point cloud brick at
 // brick index `brick_x`. Format 1 (before Σ/Φ moved into map blocks) had no
 // element block edge in its body.
-std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int32_t brick_x, uint32_t format = 2) {
+// A full checkpoint holding one put item (kind, key, payload), written by hand.
+std::vector<uint8_t> FullCheckpointWithItem(const TsdfFusion& fusion, uint8_t kind, const std::array<int32_t, 4>& key,
+                                            const std::vector<uint8_t>& payload, uint32_t format = 2) {
   std::vector<uint8_t> raw;
   auto put = [&](auto v) {
     const size_t at = raw.size();
@@ -402,12 +405,10 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
   put(uint64_t{0});  // service state
   put(uint64_t{0});  // deletes
   put(uint64_t{1});  // puts
-  put(uint8_t{3});   // a cloud brick
-  for (int32_t k : {brick_x, 0, 0, 0}) put(k);
-  put(uint32_t{6});
-  put(uint16_t{0});  // voxel 0 of the brick
-  put(int16_t{100});
-  put(uint16_t{3});
+  put(kind);
+  for (int32_t k : key) put(k);
+  put(static_cast<uint32_t>(payload.size()));
+  raw.insert(raw.end(), payload.begin(), payload.end());
   std::vector<uint8_t> body(ZSTD_compressBound(raw.size()));
   body.resize(ZSTD_compress(body.data(), body.size(), raw.data(), raw.size(), 1));
   std::vector<uint8_t> file;
@@ -427,6 +428,12 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
   put_file(CheckpointHash(file.data(), file.size(), 1));
   file.insert(file.end(), body.begin(), body.end());
   return file;
+}
+
+// One cloud brick (kind 3) at (brick_x, 0, 0) holding voxel 0 (v 100, w 3).
+std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int32_t brick_x, uint32_t format = 2) {
+  const std::vector<uint8_t> voxel{0, 0, 100, 0, 3, 0};  // u16 index 0, i16 v 100, u16 w 3 (little-endian)
+  return FullCheckpointWithItem(fusion, 3, {brick_x, 0, 0, 0}, voxel, format);
 }
 
 // Format 2 holds Σ/Φ by map block of the fusion's element map; a format 1
@@ -480,6 +487,27 @@ TEST_F(CheckpointTest, CloudBricksOutsideOmegaAreRefused) {
       } catch (const CheckpointError& e) {
         EXPECT_NE(std::string(e.what()).find("point cloud brick out of range"), std::string::npos) << e.what();
       }
+    }
+  }
+}
+
+// Found by fuzz_tsdf_checkpoint (UBSan): an Ω leaf origin near INT_MAX
+// overflowed origin + edge in the range check (wrapping, it passed).
+TEST_F(CheckpointTest, OmegaLeavesNearTheIntegerLimitsAreRefused) {
+  const std::vector<uint8_t> weight{5, 0};  // one u16 weight for the whole leaf
+  for (const int32_t x : {std::numeric_limits<int32_t>::max() - 7, std::numeric_limits<int32_t>::min()}) {
+    SCOPED_TRACE(x);
+    const CheckpointParams params = ParamsIn("leaf" + std::to_string(x));
+    fs::create_directories(params.dir);
+    TsdfFusion restored = Fresh();
+    const std::vector<uint8_t> file = FullCheckpointWithItem(restored, 2, {x, 0, 0, 8}, weight);
+    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    try {
+      TsdfCheckpointer(params).Load(restored);
+      ADD_FAILURE() << "an Ω leaf at x = " << x << " was accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find("leaf with a bad origin or edge"), std::string::npos) << e.what();
     }
   }
 }

@@ -397,7 +397,8 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
     const int edge = key.k[3];
     const Eigen::Vector3i o(key.k[0], key.k[1], key.k[2]);
     if (edge < EmptyOctree::kBrickEdge || edge > 2 * kOmegaHalf || (edge & (edge - 1)) != 0 ||
-        (o.array() < -kOmegaHalf).any() || ((o.array() + edge) > kOmegaHalf).any() ||
+        // o > kOmegaHalf - edge, not o + edge > kOmegaHalf: o may be near INT_MAX.
+        (o.array() < -kOmegaHalf).any() || (o.array() > kOmegaHalf - edge).any() ||
         ((o.array() + kOmegaHalf).unaryExpr([edge](int v) { return v % edge; }) != 0).any())
       throw CheckpointError("Ω leaf with a bad origin or edge");
     *lo = o;
