@@ -142,7 +142,23 @@ struct Record {
   double frontel_cpu_ms = 0;         // CPU time (all threads) per frame, timed passes
   int64_t vbg_blocks = 0;            // blocks the VoxelBlockGrid holds at the end
   double cold_ms[4] = {0, 0, 0, 0};  // pass 0 (fresh volumes): frontel, vbg, scalable, uniform
+  uint64_t voxel_digest = 0;         // FNV-1a of every voxel after all passes: equal digests, equal volumes
 };
+
+// FNV-1a over the voxels (v, w) in index order: a change of the fusion that
+// must not change its result keeps this number.
+uint64_t VoxelDigest(const TsdfVolume& volume) {
+  uint64_t h = 1469598103934665603ull;
+  const int n = volume.resolution();
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const Voxel& voxel = volume.at(x, y, z);
+        const uint32_t bits = static_cast<uint16_t>(voxel.v) | (static_cast<uint32_t>(voxel.w) << 16);
+        h = (h ^ bits) * 1099511628211ull;
+      }
+  return h;
+}
 
 // One volume of the comparison: where it lies and what it fuses.
 struct VolumeSetup {
@@ -297,6 +313,7 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
     record.blocks_visited_per_frame = visited / n_frames;
   }
   if (vbg) record.vbg_blocks = vbg->GetHashMap().Size();
+  record.voxel_digest = VoxelDigest(volume);
   for (int k = 0; k < 4; ++k) record.cold_ms[k] = cold[k];
   const auto t3 = Clock::now();
   const Extraction extraction = Extract(volume);
@@ -319,7 +336,8 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
             << record.blocks_visited_per_frame << " looked at); cold pass " << record.cold_ms[0] << " / "
             << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3]
             << " ms; VBG holds " << record.vbg_blocks << " blocks; extraction " << record.extract_ms
-            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
+            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels); voxel digest "
+            << std::hex << record.voxel_digest << std::dec << "\n";
   return record;
 }
 
@@ -526,7 +544,8 @@ int Run(int argc, char** argv) {
          << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
-         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine)
+         << ", \"frontels\": " << r.frontels << ", \"voxel_digest\": \"" << std::hex << r.voxel_digest
+         << std::dec << "\", \"machine\": \"" << Escape(machine)
          << "\", \"threads\": " << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";

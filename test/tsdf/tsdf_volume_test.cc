@@ -345,6 +345,86 @@ TEST(TsdfVolume, Avx2AndPlainKernelsGiveTheSameBits) {
       }
 }
 
+// The bits of every voxel and the kind of every block of two volumes.
+void ExpectSameVoxelsAndTrueKinds(const TsdfVolume& want, const TsdfVolume& got) {
+  int64_t differing = 0, wrong_kinds = 0;
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x)
+        differing += want.at(x, y, z).v != got.at(x, y, z).v || want.at(x, y, z).w != got.at(x, y, z).w;
+  const int nb = got.blocks_per_edge();
+  for (int bz = 0; bz < nb; ++bz)
+    for (int by = 0; by < nb; ++by)
+      for (int bx = 0; bx < nb; ++bx)
+        wrong_kinds += got.block_kind(bx, by, bz) != ClassifyBlock(got.block_data(bx, by, bz));
+  EXPECT_EQ(differing, 0);
+  EXPECT_EQ(wrong_kinds, 0);
+}
+
+TEST(TsdfVolume, FusionShortcutsGiveThePlainBitsOverAnyStoredVoxels) {
+  // The shortcuts of the fused update (free space seen again: v = +v_max and
+  // tsdf = 1 keep v and only count w; a block of unknown or known-empty
+  // voxels carved whole is known empty after) against the plain kernel with
+  // carving off, over voxels stored at random: blocks all unknown, all known
+  // empty (many at +v_max), or anything, every weight from 0 to 65535 (so
+  // the cap too), then the sphere before the plane three times (its surface
+  // fused to w = 3) and the plane alone (the sphere's blocks carved whole
+  // while still occupied). Seen failing with the shortcut taken where
+  // tsdf < 1 too and with every block carved whole marked empty.
+  const PinholeCamera camera = SmallCamera();
+  const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.3, 0.2, -0.2), Eigen::Vector3d(0.0, 0.05, 0.5), 0.7);
+  const cv::Mat sphere = SphereOnPlaneDepth(camera, X_WC);
+  const cv::Mat plane = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.9);
+  for (int max_weight : {65535, 128}) {
+    SCOPED_TRACE(testing::Message() << "max_weight " << max_weight);
+    VolumeParams p = TestParams(2);
+    p.max_weight = max_weight;
+    std::vector<TsdfVolume> volumes;
+    std::vector<std::pair<IntegrationKernel, bool>> paths = {{IntegrationKernel::kScalar, false},
+                                                             {IntegrationKernel::kScalar, true}};
+    if (__builtin_cpu_supports("avx2")) paths.push_back({IntegrationKernel::kAvx2, true});
+    for (const auto& [kernel, carving] : paths) {
+      volumes.emplace_back(p, kOrigin);
+      volumes.back().set_kernel(kernel);
+      volumes.back().set_block_carving(carving);
+    }
+    std::mt19937 rng(17);
+    std::uniform_int_distribution<int> weight(1, 65535), any_v(-32767, 32767), pick(0, 9);
+    const int nb = kN / kBlockEdge;
+    int64_t next_w = 0;
+    for (int bz = 0; bz < nb; ++bz)
+      for (int by = 0; by < nb; ++by)
+        for (int bx = 0; bx < nb; ++bx) {
+          const int kind = pick(rng) % 3;  // 0: unknown, 1: known empty, 2: anything
+          for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+            Voxel voxel;
+            if (kind == 1) {
+              voxel.w = static_cast<uint16_t>(1 + next_w++ % 65535);  // every weight, in turn
+              const int r = pick(rng);
+              voxel.v = static_cast<int16_t>(r < 7 ? 32767 : r < 8 ? 32766 : r < 9 ? 0 : any_v(rng) & 0x7FFF);
+            } else if (kind == 2) {
+              voxel.w = static_cast<uint16_t>(pick(rng) < 2 ? 0 : weight(rng));
+              voxel.v = static_cast<int16_t>(pick(rng) < 5 ? 32767 : any_v(rng));
+            }
+            if (voxel.w > max_weight) voxel.w = static_cast<uint16_t>(max_weight);
+            const int x = bx * kBlockEdge + i % 8, y = by * kBlockEdge + i / 8 % 8, z = bz * kBlockEdge + i / 64;
+            for (TsdfVolume& volume : volumes) volume.Store(x, y, z, voxel);
+          }
+        }
+    int64_t carved = 0;
+    for (size_t k = 0; k < volumes.size(); ++k) {
+      volumes[k].UpdateBlockKinds();
+      for (int i = 0; i < 3; ++i) carved += volumes[k].Integrate(sphere, camera, X_WC).blocks_carved;
+      carved += volumes[k].Integrate(plane, camera, X_WC).blocks_carved;
+    }
+    EXPECT_GT(carved, 100);
+    for (size_t k = 1; k < volumes.size(); ++k) {
+      SCOPED_TRACE(testing::Message() << "path " << k);
+      ExpectSameVoxelsAndTrueKinds(volumes[0], volumes[k]);
+    }
+  }
+}
+
 TEST(TsdfVolume, ThreadCountDoesNotChangeTheResult) {
   const PinholeCamera camera = SmallCamera();
   const Isometry3 X_WC = LookAt(Eigen::Vector3d(0.2, 0.1, -0.2), Eigen::Vector3d(0, 0, 0.5), -0.2);

@@ -96,6 +96,16 @@ __attribute__((target("avx2"))) inline __m256i Fuse8(__m256i voxels, __m256 tsdf
   const __m256 one = _mm256_set1_ps(1.0f);
   const __m256i v = _mm256_srai_epi32(_mm256_slli_epi32(voxels, 16), 16);
   const __m256i w = _mm256_srli_epi32(voxels, 16);
+  const __m256i w_new = _mm256_min_epi32(_mm256_add_epi32(w, _mm256_set1_epi32(1)), max_weight);
+  // Free space seen again (v already +v_max, tsdf = 1) keeps v exactly and
+  // only counts w (FuseVoxel's arithmetic gives that for every w:
+  // FreeSpaceSeenAgainKeepsV): where every lane to fuse is such, no division.
+  const __m256i free_again = _mm256_and_si256(_mm256_cmpeq_epi32(v, _mm256_set1_epi32(static_cast<int>(kTsdfScale))),
+                                              _mm256_castps_si256(_mm256_cmp_ps(tsdf, one, _CMP_EQ_OQ)));
+  if (_mm256_movemask_ps(_mm256_andnot_ps(_mm256_castsi256_ps(free_again), mask)) == 0)
+    return _mm256_blendv_epi8(
+        voxels, _mm256_or_si256(_mm256_slli_epi32(w_new, 16), _mm256_and_si256(voxels, _mm256_set1_epi32(0xFFFF))),
+        _mm256_castps_si256(mask));
   const __m256 vf = _mm256_cvtepi32_ps(v), wf = _mm256_cvtepi32_ps(w);
   const __m256 fused = _mm256_div_ps(
       _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(vf, _mm256_set1_ps(1.0f / kTsdfScale)), wf), tsdf),
@@ -104,7 +114,6 @@ __attribute__((target("avx2"))) inline __m256i Fuse8(__m256i voxels, __m256 tsdf
                                        _mm256_cmp_ps(fused, _mm256_setzero_ps(), _CMP_GE_OQ));
   const __m256i v_new =
       _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(fused, _mm256_set1_ps(kTsdfScale)), half));
-  const __m256i w_new = _mm256_min_epi32(_mm256_add_epi32(w, _mm256_set1_epi32(1)), max_weight);
   const __m256i fused_voxels =
       _mm256_or_si256(_mm256_slli_epi32(w_new, 16), _mm256_and_si256(v_new, _mm256_set1_epi32(0xFFFF)));
   return _mm256_blendv_epi8(voxels, fused_voxels, _mm256_castps_si256(mask));

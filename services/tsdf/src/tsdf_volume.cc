@@ -28,36 +28,74 @@ constexpr double kCarveMarginM = 1e-4;
 constexpr double kCarveMarginRelative = 1e-4;  // of v_max, for the float sdf/v_max against 1
 
 // Quantised depth per kTile×kTile tile: the largest, and the smallest when
-// every pixel of the tile has a measurement (0 otherwise).
+// every pixel of the tile has a measurement (0 otherwise); and the same over
+// 2^k tile rows (level k: rows ty .. ty + 2^k - 1), so that a query over any
+// number of tile rows reads two rows of one level (a sparse table along y):
+// a block's footprint spans ~10 tile rows at 7.8 mm, and this query ran for
+// every block and sub-block looked at.
 struct DepthTiles {
-  int tiles_x = 0, tiles_y = 0;
-  std::vector<uint16_t> max_q, min_q;
+  int tiles_x = 0, tiles_y = 0, levels = 0;
+  size_t level_size = 0;  // tiles_x * tiles_y
+  std::vector<uint16_t> max_q, min_q;  // levels x tiles_y x tiles_x
 
-  DepthTiles(const uint16_t* depth_q, int width, int height) {
-    tiles_x = (width + kTile - 1) / kTile;
-    tiles_y = (height + kTile - 1) / kTile;
-    max_q.assign(static_cast<size_t>(tiles_x) * tiles_y, 0);
-    min_q.assign(max_q.size(), 0xFFFF);
-    for (int v = 0; v < height; ++v) {
-      const uint16_t* row = depth_q + static_cast<size_t>(v) * width;
-      uint16_t* max_row = &max_q[static_cast<size_t>(v / kTile) * tiles_x];
-      uint16_t* min_row = &min_q[static_cast<size_t>(v / kTile) * tiles_x];
-      for (int u = 0; u < width; ++u) {
-        max_row[u / kTile] = std::max(max_row[u / kTile], row[u]);
-        min_row[u / kTile] = std::min(min_row[u / kTile], row[u]);  // a 0 (no measurement) sticks
+  // Level 0 of tile rows [ty0, ty1) from the quantised depth.
+  void FillRows(const uint16_t* depth_q, int width, int height, int ty0, int ty1) {
+    for (int ty = ty0; ty < ty1; ++ty) {
+      uint16_t* max_row = &max_q[static_cast<size_t>(ty) * tiles_x];
+      uint16_t* min_row = &min_q[static_cast<size_t>(ty) * tiles_x];
+      std::fill_n(max_row, tiles_x, uint16_t{0});
+      std::fill_n(min_row, tiles_x, uint16_t{0xFFFF});
+      for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
+        const uint16_t* row = depth_q + static_cast<size_t>(v) * width;
+        for (int u = 0; u < width; ++u) {
+          max_row[u / kTile] = std::max(max_row[u / kTile], row[u]);
+          min_row[u / kTile] = std::min(min_row[u / kTile], row[u]);  // a 0 (no measurement) sticks
+        }
       }
     }
   }
-  // Largest and smallest (0: some pixel without a measurement) quantised
-  // depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive).
-  void Range(int u0, int u1, int v0, int v1, uint16_t* largest, uint16_t* smallest) const {
-    uint16_t hi = 0, lo = 0xFFFF;
-    for (int ty = v0 / kTile; ty <= v1 / kTile; ++ty) {
-      const size_t row = static_cast<size_t>(ty) * tiles_x;
-      for (int tx = u0 / kTile; tx <= u1 / kTile; ++tx) {
-        hi = std::max(hi, max_q[row + tx]);
-        lo = std::min(lo, min_q[row + tx]);
+  // Levels 1.. from level 0 (rows past the end clamp to the last).
+  void BuildLevels() {
+    for (int k = 1; k < levels; ++k) {
+      const int half = 1 << (k - 1);
+      for (int ty = 0; ty < tiles_y; ++ty) {
+        const int other = std::min(tiles_y - 1, ty + half);
+        const uint16_t* a_max = &max_q[(k - 1) * level_size + static_cast<size_t>(ty) * tiles_x];
+        const uint16_t* b_max = &max_q[(k - 1) * level_size + static_cast<size_t>(other) * tiles_x];
+        const uint16_t* a_min = &min_q[(k - 1) * level_size + static_cast<size_t>(ty) * tiles_x];
+        const uint16_t* b_min = &min_q[(k - 1) * level_size + static_cast<size_t>(other) * tiles_x];
+        uint16_t* out_max = &max_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
+        uint16_t* out_min = &min_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
+        for (int tx = 0; tx < tiles_x; ++tx) {
+          out_max[tx] = std::max(a_max[tx], b_max[tx]);
+          out_min[tx] = std::min(a_min[tx], b_min[tx]);
+        }
       }
+    }
+  }
+  void Resize(int width, int height) {
+    tiles_x = (width + kTile - 1) / kTile;
+    tiles_y = (height + kTile - 1) / kTile;
+    levels = 1;
+    while ((1 << levels) <= tiles_y) ++levels;
+    level_size = static_cast<size_t>(tiles_x) * tiles_y;
+    max_q.resize(levels * level_size);
+    min_q.resize(levels * level_size);
+  }
+  // Largest and smallest (0: some pixel without a measurement) quantised
+  // depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive):
+  // exactly the min/max over those tiles.
+  void Range(int u0, int u1, int v0, int v1, uint16_t* largest, uint16_t* smallest) const {
+    const int ty0 = v0 / kTile, ty1 = v1 / kTile, tx0 = u0 / kTile, tx1 = u1 / kTile;
+    const int span = ty1 - ty0 + 1;
+    int k = 0;
+    while ((2 << k) <= span) ++k;
+    const size_t r0 = k * level_size + static_cast<size_t>(ty0) * tiles_x;
+    const size_t r1 = k * level_size + static_cast<size_t>(ty1 + 1 - (1 << k)) * tiles_x;
+    uint16_t hi = 0, lo = 0xFFFF;
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      hi = std::max(hi, std::max(max_q[r0 + tx], max_q[r1 + tx]));
+      lo = std::min(lo, std::min(min_q[r0 + tx], min_q[r1 + tx]));
     }
     *largest = hi;
     *smallest = lo;
@@ -280,22 +318,31 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   const float max_range = static_cast<float>(camera.max_range_m);
   depth_q_.resize(static_cast<size_t>(width) * height + 1);
   depth_q_.back() = 0;
-  uint16_t frame_max_q = 0;
-  for (int v = 0; v < height; ++v) {
-    const float* in = depth_m.ptr<float>(v);
-    uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
-    for (int u = 0; u < width; ++u) {
-      const float d = in[u];
-      const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
-      q[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
-      frame_max_q = std::max(frame_max_q, q[u]);
+  DepthTiles tiles;
+  tiles.Resize(width, height);
+  // Quantisation and the tiles' level 0 by bands of tile rows over the threads.
+  std::vector<uint16_t> band_max_q(threads_, 0);
+  internal::ParallelFor(tiles.tiles_y, 8, threads_, [&](int64_t ty0, int64_t ty1, int worker) {
+    uint16_t band_max = 0;
+    for (int v = static_cast<int>(ty0) * kTile; v < std::min<int>(height, static_cast<int>(ty1) * kTile); ++v) {
+      const float* in = depth_m.ptr<float>(v);
+      uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
+      for (int u = 0; u < width; ++u) {
+        const float d = in[u];
+        const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
+        q[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
+        band_max = std::max(band_max, q[u]);
+      }
     }
-  }
+    tiles.FillRows(depth_q_.data(), width, height, static_cast<int>(ty0), static_cast<int>(ty1));
+    band_max_q[worker] = std::max(band_max_q[worker], band_max);
+  });
+  const uint16_t frame_max_q = *std::max_element(band_max_q.begin(), band_max_q.end());
   IntegrationStats stats;
   stats.blocks_total = static_cast<int64_t>(nb_) * nb_ * nb_;
   if (frame_max_q == 0) return stats;
   const float frame_max = frame_max_q * unit;
-  const DepthTiles tiles(depth_q_.data(), width, height);
+  tiles.BuildLevels();
 
   const double e = params_.voxel_m;
   const Isometry3 X_CW = X_WC.inverse();
@@ -358,10 +405,12 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
       // for float (voxels) against double (here) rounding.
       const double x_lo = c_C.x() - radius, x_hi = c_C.x() + radius;
       const double y_lo = c_C.y() - radius, y_hi = c_C.y() + radius;
-      const double u_lo = fxd * std::min(x_lo / z_min, x_lo / z_max) + cxd - 1;
-      const double u_up = fxd * std::max(x_hi / z_min, x_hi / z_max) + cxd + 1;
-      const double v_lo = fyd * std::min(y_lo / z_min, y_lo / z_max) + cyd - 1;
-      const double v_up = fyd * std::max(y_hi / z_min, y_hi / z_max) + cyd + 1;
+      // Two divisions, not eight: the pixel of slack covers the rounding.
+      const double inv_near = 1.0 / z_min, inv_far = 1.0 / z_max;
+      const double u_lo = fxd * std::min(x_lo * inv_near, x_lo * inv_far) + cxd - 1;
+      const double u_up = fxd * std::max(x_hi * inv_near, x_hi * inv_far) + cxd + 1;
+      const double v_lo = fyd * std::min(y_lo * inv_near, y_lo * inv_far) + cyd - 1;
+      const double v_up = fyd * std::max(y_hi * inv_near, y_hi * inv_far) + cyd + 1;
       if (u_up < -0.5 || v_up < -0.5 || u_lo >= width - 0.5 || v_lo >= height - 0.5) return fp;
       fp.inside_image = u_lo >= -0.5 && v_lo >= -0.5 && u_up < width - 0.5 && v_up < height - 0.5;
       u0 = std::max(0, static_cast<int>(std::floor(u_lo)));
@@ -414,7 +463,12 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
         const bool interior =
             block_carving_ && bx > 0 && by > 0 && bz > 0 && bx < nb_ - 1 && by < nb_ - 1 && bz < nb_ - 1;
         int64_t n;
+        // A block of unknown or known-empty voxels carved whole is known
+        // empty after (v >= 0 and tsdf = 1 give v >= 0): no need to classify.
+        bool now_empty = false;
         if (interior && block_fp.carve) {
+          now_empty = kinds_[bi] == static_cast<uint8_t>(BlockKind::kUnknown) ||
+                      kinds_[bi] == static_cast<uint8_t>(BlockKind::kEmpty);
           n = avx2 ? internal::CarveBlockAvx2(f.max_weight, block)
                    : internal::CarveBlockScalar(f.max_weight, block);
           ++my_carved;
@@ -436,7 +490,9 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
           touched_[bi] = 1;
           // The block is in cache: its kind costs little here (the ray caster's
           // skipping needs it).
-          kinds_[bi] = static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block) : ClassifyBlock(block));
+          kinds_[bi] = now_empty ? static_cast<uint8_t>(BlockKind::kEmpty)
+                                 : static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block)
+                                                             : ClassifyBlock(block));
         }
         my_voxels += n;
       }
