@@ -11,6 +11,11 @@
 namespace frontel::tsdf::internal {
 namespace {
 
+// A voxel this many v_max before its depth along z gets tsdf = 1 whatever
+// its ray's length: |p_C| / z >= 1 and float rounds sdf / v_max at most a
+// few 2^-24 below; 1e-5 leaves ample room.
+constexpr float kFarAheadFactor = 1.0f + 1e-5f;
+
 // x range of block bx inside [lo, hi], local to the block: [begin, end).
 inline void XRange(int bx, int lo, int hi, int* begin, int* end) {
   *begin = std::max(lo, bx * kBlockEdge) - bx * kBlockEdge;
@@ -131,6 +136,7 @@ __attribute__((target("avx2"))) int64_t IntegrateBlockAvx2(const Frame& f, int b
   const __m256 u_lo = _mm256_set1_ps(-0.5f), u_hi = _mm256_set1_ps(f.width - 0.5f),
                v_hi = _mm256_set1_ps(f.height - 0.5f), half = _mm256_set1_ps(0.5f);
   const __m256 neg_trunc = _mm256_set1_ps(-f.trunc), inv_trunc = _mm256_set1_ps(f.inv_trunc);
+  const __m256 far_ahead = _mm256_set1_ps(f.trunc * kFarAheadFactor);
   const __m256 unit = _mm256_set1_ps(f.depth_unit_m), one = _mm256_set1_ps(1.0f);
   const __m256 zero = _mm256_setzero_ps(), zcut = _mm256_set1_ps(z_cut);
   const __m256i width = _mm256_set1_epi32(f.width);
@@ -196,13 +202,19 @@ __attribute__((target("avx2"))) int64_t IntegrateBlockAvx2(const Frame& f, int b
                                            dp[at[6]], dp[at[7]]);
       mask = _mm256_and_ps(mask, _mm256_castsi256_ps(_mm256_xor_si256(
                                      _mm256_cmpeq_epi32(dq, _mm256_setzero_si256()), _mm256_set1_epi32(-1))));
-      const __m256 norm = _mm256_sqrt_ps(
-          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(px, px), _mm256_mul_ps(py, py)), _mm256_mul_ps(pz, pz)));
-      const __m256 sdf = _mm256_mul_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(dq), unit), pz),
-                                       _mm256_mul_ps(norm, inv_z));
-      mask = _mm256_and_ps(mask, _mm256_cmp_ps(sdf, neg_trunc, _CMP_NLE_UQ));
-      // The carved lanes join with tsdf = 1.
-      const __m256 tsdf = _mm256_blendv_ps(_mm256_min_ps(_mm256_mul_ps(sdf, inv_trunc), one), one, carved);
+      const __m256 ahead = _mm256_sub_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(dq), unit), pz);
+      __m256 tsdf = one;
+      // Every lane to fuse at least far_ahead before its depth along z: the
+      // sdf along the ray (ahead times |p_C| / z >= 1 - 2^-21 in float) is
+      // >= v_max, so tsdf = 1 and the ray's length is not needed.
+      if (_mm256_movemask_ps(_mm256_andnot_ps(_mm256_cmp_ps(ahead, far_ahead, _CMP_GE_OQ), mask)) != 0) {
+        const __m256 norm = _mm256_sqrt_ps(
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(px, px), _mm256_mul_ps(py, py)), _mm256_mul_ps(pz, pz)));
+        const __m256 sdf = _mm256_mul_ps(ahead, _mm256_mul_ps(norm, inv_z));
+        mask = _mm256_and_ps(mask, _mm256_cmp_ps(sdf, neg_trunc, _CMP_NLE_UQ));
+        // The carved lanes join with tsdf = 1.
+        tsdf = _mm256_blendv_ps(_mm256_min_ps(_mm256_mul_ps(sdf, inv_trunc), one), one, carved);
+      }
       mask = _mm256_or_ps(mask, carved);
       const int bits = _mm256_movemask_ps(mask);
       if (bits == 0) continue;
