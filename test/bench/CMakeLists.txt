@@ -8,6 +8,15 @@ target_link_libraries(bench_common PRIVATE frontel::bus frontel_test_paths bench
 # ScalableTSDFVolume and UniformTSDFVolume; writes its own JSON (keys in
 # bench_tsdf.cc) to the --benchmark_out file. OpenMP and TBB: to hold Open3D's
 # CPU kernels to the bench's thread count.
+# The simulated scan of scenario 1 (EGL depth camera) that bench_scorer maps
+# and bench_tsdf fuses (sim_scan.h).
+if(FRONTEL_WITH_GL)
+  add_library(frontel_bench_sim_scan STATIC sim_scan.cc)
+  frontel_target_defaults(frontel_bench_sim_scan)
+  target_link_libraries(frontel_bench_sim_scan PUBLIC frontel_sim_world frontel::common opencv_core)
+  set_target_properties(frontel_bench_sim_scan PROPERTIES EXCLUDE_FROM_ALL TRUE)
+endif()
+
 find_package(Open3D CONFIG REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(TBB CONFIG REQUIRED)
@@ -15,6 +24,9 @@ add_executable(bench_tsdf bench_tsdf.cc)
 frontel_target_defaults(bench_tsdf)
 target_link_libraries(bench_tsdf PRIVATE frontel::tsdf frontel_scorer frontel::common frontel_test_paths Open3D::Open3D
                       opencv_imgcodecs OpenMP::OpenMP_CXX TBB::tbb)
+if(FRONTEL_WITH_GL)  # the 0.5-1.5 m record fuses the simulated scan of scenario 1
+  target_link_libraries(bench_tsdf PRIVATE frontel_bench_sim_scan)
+endif()
 
 # bench_checkpoint: frontel-tsdf's checkpoint (full, incremental, restore) at
 # 512³ on the living room; writes its own JSON (keys in bench_checkpoint.cc).
@@ -47,7 +59,7 @@ frontel_target_defaults(bench_scorer)
 target_include_directories(bench_scorer PRIVATE "${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_scorer PRIVATE frontel_scorer frontel::tsdf)
 if(FRONTEL_WITH_GL)  # the map is simulated with the EGL depth camera; SRP gl beside the cpu
-  target_link_libraries(bench_scorer PRIVATE frontel_sim_world frontel_scorer_gl)
+  target_link_libraries(bench_scorer PRIVATE frontel_bench_sim_scan frontel_scorer_gl)
   target_compile_definitions(bench_scorer PRIVATE FRONTEL_BENCH_SCORER_GL=1)
 endif()
 

@@ -55,8 +55,7 @@
 #include "frontel/scorer/gl_splatter.h"
 #endif
 #ifdef FRONTEL_SIM_WITH_GL
-#include "frontel/sim_world/depth_renderer.h"
-#include "frontel/sim_world/scene_loader.h"
+#include "sim_scan.h"
 #endif
 
 namespace frontel::scorer {
@@ -76,19 +75,6 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
   return out;
-}
-
-// The Kinect-like simulated sensor that builds the map.
-PinholeCamera SensorCamera() {
-  PinholeCamera c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 525;
-  c.cx = 319.5;
-  c.cy = 239.5;
-  c.min_range_m = 0.3;
-  c.max_range_m = 3.0;
-  return c;
 }
 
 // An OctoMap of the fused volume the way ig_active_reconstruction-style
@@ -255,26 +241,17 @@ int Run(int argc, char** argv) {
 #else
   // ---- the map: the initial scan, POI_INIT, extraction ----
   const auto t_map0 = Clock::now();
-  const sim::Scene scene = sim::LoadScene(sim::FindSceneDir() + "/scenario1.yaml");
+  // Frames from the upper half of each POI's view sphere, as an arm would take them.
+  const bench::SimScan scan = bench::RenderScenario1Scan(frames);
+  const sim::Scene& scene = scan.scene;
   const Eigen::Vector3d poi = scene.pois.at(0).center_W;
   tsdf::VolumeParams volume_params;  // the paper's 512³, 2.9 mm
   tsdf::TsdfFusion fusion(volume_params, poi);
-  std::vector<Poi> pois;
-  for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
-  const PinholeCamera sensor = SensorCamera();
-  sim::DepthRenderer renderer(sensor);
-  renderer.SetScene(scene);
-  // Frames from the upper half of each POI's view sphere, as an arm would take them.
-  ViewSphereParams sphere;
-  sphere.num_rolls = 1;
-  sphere.min_latitude_rad = 0.15;
-  sphere.max_latitude_rad = 1.2;
-  sphere.num_latitudes = 2;
-  sphere.num_longitudes = std::max(1, frames / 2);
-  for (const auto& p : pois) {
-    fusion.ShiftTo(p.center_W);
-    for (const auto& c : SampleViewSphere(p.center_W, 0, sphere))
-      fusion.Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
+  const std::vector<Poi> pois = scene.pois;
+  for (size_t i = 0; i < pois.size(); ++i) {
+    fusion.ShiftTo(pois[i].center_W);
+    for (const bench::ScanFrame& frame : scan.frames)
+      if (frame.poi == i) fusion.Integrate(frame.depth_m, scan.camera, frame.X_WC);
   }
   fusion.ShiftTo(poi);
   fusion.InitPois(pois);
@@ -493,8 +470,8 @@ int Run(int argc, char** argv) {
 
   auto ratio = [](double baseline, double srp) { return baseline > 0 && srp > 0 ? baseline / srp : -1.0; };
   std::ostringstream notes;
-  notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
-        << sphere.num_latitudes * sphere.num_longitudes
+  notes << "Map: scenario1 simulated (EGL depth camera, " << scan.renderer << "), "
+        << scan.frames.size() / std::max<size_t>(1, pois.size())
         << " 640x480 frames from the upper view sphere of each of the 3 POIs with the volume centred on it, "
            "fused at 512^3 x 2.9 mm, POI_INIT of the 3 POIs with the volume back on POI 0, OBSERVE. Frontels: "
         << census << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "

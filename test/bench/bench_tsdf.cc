@@ -7,9 +7,13 @@
 //   - pipelines::integration::ScalableTSDFVolume (its defaults: 16³ units,
 //     depth sampling stride 4),
 //   - pipelines::integration::UniformTSDFVolume (dense, the volume's cube).
-// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), and the paper's
+// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), the paper's
 // 512³ x 2.9 mm placed on the data (centred on the mean of the points E/2
-// ahead of the frames' cameras). Open3D's sparse volumes are not bounded:
+// ahead of the frames' cameras), and (EGL builds) the paper's volume on a
+// simulated scan of scenario 1 at 0.5-1.5 m (sim_scan.h: bench_scorer's
+// scan, the view sphere of POI 0; depth rounded to mm and cut to the band).
+// Each record carries a digest of frontel's voxels after all passes, so a
+// change that must not change the fusion's result can show it did not. Open3D's sparse volumes are not bounded:
 // they get each depth image masked to the points within the volume (grown by
 // v_max), so all four fuse the same region; frontel and Uniform get it whole
 // (both are bounded by the volume; frontel also carves along the rays).
@@ -18,7 +22,8 @@
 // views of a POI at the paper's 560x540, F = 528 (simulated shift to the POI,
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
-//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
+//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512|none] [--paper 1] [--scan 1]
+//                        [--scan-frames 16] [--repeat R]
 //                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0]
 //                        [--stride K] [--views N]
 //
@@ -66,6 +71,9 @@
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "support/paths.h"
+#ifdef FRONTEL_SIM_WITH_GL
+#include "sim_scan.h"
+#endif
 
 namespace frontel::tsdf {
 namespace {
@@ -76,6 +84,9 @@ constexpr double kVolumeEdgeM = 4.0;
 constexpr double kTruncationM = 0.04;
 const Eigen::Vector3d kOrigin_W(-1.5, -2.0, -0.5);
 constexpr double kMaxDepthM = 3.0;  // Open3D's default depth_trunc
+// The record of issue 17's 33 ms goal: the paper's volume on a scan at
+// 0.5-1.5 m (scenario 1 simulated; depth outside the band cut for everyone).
+constexpr double kScanMinDepthM = 0.5, kScanMaxDepthM = 1.5;
 // RCV/RCP: the executive's candidates (DESIGN.md §2): 10 latitudes x 12
 // longitudes x 8 rolls at 0.8 m around the POI, the POI of scenario 1's size.
 constexpr int kLatitudes = 10, kLongitudes = 12, kRolls = 8;
@@ -352,6 +363,10 @@ int Run(int argc, char** argv) {
   const bool with_raycast = args.Int("raycast", 1) != 0;  // --raycast 0 skips RCV/RCP scoring
   const bool with_open3d = args.Int("open3d", 1) != 0;    // --open3d 0 times ours alone (profiling)
   const bool with_paper = args.Int("paper", 1) != 0;      // --paper 0 skips the 512³ x 2.9 mm record
+  // --scan 0 skips the 512³ x 2.9 mm record on the simulated 0.5-1.5 m scan
+  // of scenario 1; --scan-frames: its frames (the view sphere of POI 0).
+  const bool with_scan = args.Int("scan", 1) != 0;
+  const int scan_frames = static_cast<int>(args.Int("scan-frames", 16));
   const int threads =
       static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
@@ -364,10 +379,12 @@ int Run(int argc, char** argv) {
     o3d.uniform = list.find("uniform") != std::string::npos;
   }
   std::vector<int> sizes = {512, 256};
-  if (const std::string list = args.String("sizes", ""); !list.empty()) {
+  if (const std::string list = args.String("sizes", ""); !list.empty()) {  // "none": no cube record
     sizes.clear();
+    if (list == "none") sizes.push_back(-1);
     std::stringstream items(list);
-    for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
+    for (std::string item; list != "none" && std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
+    if (list == "none") sizes.clear();
   }
   args.Finish();
   if (threads < 1 || threads > 256) throw std::invalid_argument("bench_tsdf: --threads must be in [1, 256]");
@@ -421,6 +438,54 @@ int Run(int argc, char** argv) {
     setup.truncation_m = paper.truncation_m;
     setup.origin_W = paper.Grid().OriginFor(centre_W).cast<double>() * paper.voxel_m;
     records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
+  }
+
+  std::string scan_note;
+  if (with_scan) {
+#ifdef FRONTEL_SIM_WITH_GL
+    // Scenario 1 as the simulated sensor sees it from the upper view sphere
+    // of its first POI (0.8 m around it: bench_scorer's scan, sim_scan.h),
+    // depth in millimetres as a Kinect gives it, cut to 0.5-1.5 m; the
+    // paper's volume centred on the POI (where the executive puts it).
+    const bench::SimScan scan = bench::RenderScenario1Scan(scan_frames, 1);
+    PinholeCamera scan_camera = scan.camera;
+    scan_camera.min_range_m = 0.0;  // the band is cut in the images, for Open3D too
+    scan_camera.max_range_m = kMaxDepthM;
+    Frames scan_data;
+    int64_t kept = 0, returns = 0;
+    for (const bench::ScanFrame& frame : scan.frames) {
+      cv::Mat mm(frame.depth_m.rows, frame.depth_m.cols, CV_16UC1);
+      for (int v = 0; v < mm.rows; ++v)
+        for (int u = 0; u < mm.cols; ++u) {
+          const float z = frame.depth_m.at<float>(v, u);
+          returns += z > 0;
+          const bool in_band = z >= kScanMinDepthM && z <= kScanMaxDepthM;
+          kept += in_band;
+          mm.at<uint16_t>(v, u) = in_band ? static_cast<uint16_t>(std::lround(z * 1000.0)) : 0;
+        }
+      scan_data.depth_m.push_back(DepthToMetres(mm, 0.001));
+      scan_data.depth_mm.push_back(mm);
+      scan_data.poses.push_back(frame.X_WC);
+    }
+    VolumeParams paper;
+    VolumeSetup setup;
+    setup.name = "paper_on_scan_0.5_1.5m";
+    setup.resolution = paper.resolution;
+    setup.voxel_m = paper.voxel_m;
+    setup.truncation_m = paper.truncation_m;
+    setup.origin_W = paper.Grid().OriginFor(scan.scene.pois.at(0).center_W).cast<double>() * paper.voxel_m;
+    records.push_back(RunRecord(setup, scan_data, scan_camera, repeat, threads, with_open3d, o3d));
+    std::ostringstream note;
+    note << scan.frames.size() << " frames of scenario 1 (EGL depth camera, " << scan.renderer
+         << ") from the upper view sphere (0.8 m) of POI " << scan.scene.pois.at(0).name << ", 640x480, F = 525, "
+         << "depth rounded to mm and cut to " << kScanMinDepthM << "-" << kScanMaxDepthM << " m ("
+         << (returns ? 100.0 * kept / returns : 0) << " % of the returns kept); the paper's volume centred on the POI";
+    scan_note = note.str();
+    std::cerr << "bench_tsdf scan: " << scan_note << "\n";
+#else
+    scan_note = "not measured: this build has no EGL (FRONTEL_WITH_GL off)";
+    std::cerr << "bench_tsdf: no scan record (" << scan_note << ")\n";
+#endif
   }
 
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
@@ -549,6 +614,7 @@ int Run(int argc, char** argv) {
          << "\", \"threads\": " << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";
+  if (with_scan) json << ",\n  \"scan_record\": \"" << Escape(scan_note) << "\"";
   if (with_shift) {
     json << ",\n  \"shift\": {\"volume\": 512, \"voxel_m\": 0.0029, \"by\": \"E/3\", \"shift_ms\": "
          << shift_ms << ", \"extraction_ms\": " << shift_extraction_ms
