@@ -158,6 +158,17 @@ struct Record {
 
 // FNV-1a over the voxels (v, w) in index order: a change of the fusion that
 // must not change its result keeps this number.
+// FNV-1a over elements (key and normal bits) in order.
+uint64_t ElementDigest(const std::vector<Element>& elements, uint64_t h = 1469598103934665603ull) {
+  for (const Element& e : elements) {
+    uint32_t words[6];
+    std::memcpy(words, e.k.data(), 12);
+    std::memcpy(words + 3, e.n_W.data(), 12);
+    for (uint32_t word : words) h = (h ^ word) * 1099511628211ull;
+  }
+  return h;
+}
+
 uint64_t VoxelDigest(const TsdfVolume& volume) {
   uint64_t h = 1469598103934665603ull;
   const int n = volume.resolution();
@@ -492,6 +503,7 @@ int Run(int argc, char** argv) {
   // frames, then shift by E/3 sideways; time the extraction of the old volume
   // against moving the voxels out (point cloud, Ω) and in.
   double shift_ms = 0, shift_extraction_ms = 0, whole_extraction_ms = 0;
+  double shift_cpu_ms = 0, shift_extraction_cpu_ms = 0;  // CPU time of the same two
   const PinholeCamera camera = scorer::PaperVirtualCamera();
   std::vector<RayCastRecord> ray_casts;
   Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
@@ -516,12 +528,17 @@ int Run(int argc, char** argv) {
     fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
     shift_ms = fusion.stats().last_shift_ms;
     shift_extraction_ms = fusion.stats().last_extraction_ms;
+    shift_cpu_ms = fusion.stats().last_shift_cpu_ms;
+    shift_extraction_cpu_ms = fusion.stats().last_extraction_cpu_ms;
     shift_cloud = fusion.cloud_size();
     shift_omega_nodes = fusion.omega().NodeCount();
     shift_omega_voxels = fusion.omega().KnownVoxels();
-    std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms, extraction "
-              << shift_extraction_ms << " ms (the whole volume: " << whole_extraction_ms << " ms, "
-              << whole.surfels.size() + whole.frontels.size() << " elements); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
+    std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms (CPU " << shift_cpu_ms
+              << "), extraction " << shift_extraction_ms << " ms (CPU " << shift_extraction_cpu_ms
+              << ", share of CPU " << shift_extraction_cpu_ms / (shift_cpu_ms + shift_extraction_cpu_ms)
+              << ") (the whole volume: " << whole_extraction_ms << " ms, "
+              << whole.surfels.size() + whole.frontels.size() << " elements, digest " << std::hex
+              << ElementDigest(whole.frontels, ElementDigest(whole.surfels)) << std::dec << "); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
     if (with_raycast) {
@@ -622,6 +639,8 @@ int Run(int argc, char** argv) {
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
          << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)
+         << ", \"shift_cpu_ms\": " << shift_cpu_ms << ", \"extraction_cpu_ms\": " << shift_extraction_cpu_ms
+         << ", \"extraction_share_cpu\": " << shift_extraction_cpu_ms / (shift_cpu_ms + shift_extraction_cpu_ms)
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
   }
   if (with_shift && with_raycast) {

@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 #include <stdexcept>
 
@@ -17,6 +18,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+double ProcessCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
 }
 
 static_assert(kBlockEdge == EmptyOctree::kBrickEdge, "volume blocks stream as Ω bricks");
@@ -115,6 +121,7 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   const Eigen::Vector3i old_origin = volume_.origin_k();
   const Eigen::Vector3i new_origin = OriginFor(target_W);
   const auto t0 = Clock::now();
+  const double cpu0 = ProcessCpuMs();
   ++outside_revision_;
   // Extracted now: only the part of the old interior that the new volume's
   // interior does not hold (the next extraction there, at the next OBSERVE,
@@ -128,6 +135,7 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
     deltas.push_back(BoxDelta(std::move(extraction)));
   }
   const auto t1 = Clock::now();
+  const double cpu1 = ProcessCpuMs();
 
   // Out: what leaves the volume goes to the point cloud or to Ω, block by
   // block; a block of one weight goes to Ω in a single call. Threads scan
@@ -189,6 +197,8 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   ++stats_.shifts;
   stats_.last_extraction_ms = Ms(t0, t1);
   stats_.last_shift_ms = Ms(t1, t2);
+  stats_.last_extraction_cpu_ms = cpu1 - cpu0;
+  stats_.last_shift_cpu_ms = ProcessCpuMs() - cpu1;
   return deltas;
 }
 

@@ -7,6 +7,10 @@
 #include <string>
 #include <thread>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "integrate_kernels.h"
 #include "parallel.h"
 
@@ -102,6 +106,23 @@ struct DepthTiles {
   }
 };
 
+// Sizes n voxels, all unknown, on transparent huge pages where Linux gives
+// them (a hint, asked before the pages are first touched): the 512³ volume
+// is 512 MB, so with 4 KB pages every block row of a frame, every
+// neighbour block of an extraction and every block a shift moves is a TLB
+// miss. Without the hint (or another OS) the same voxels, slower.
+void AllocateVoxels(std::vector<Voxel>* voxels, size_t n) {
+  std::vector<Voxel>().swap(*voxels);
+  voxels->reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(voxels->data()) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(voxels->data() + n)) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+  voxels->assign(n, Voxel{});
+}
+
 }  // namespace
 
 BlockKind ClassifyBlock(const Voxel* block) {
@@ -143,7 +164,7 @@ TsdfVolume::TsdfVolume(const VolumeParams& params, const Eigen::Vector3i& origin
     : params_(params), n_(params.resolution), nb_(params.resolution / kBlockEdge), origin_k_(origin_k) {
   params_.Validate();
   threads_ = params_.threads > 0 ? params_.threads : std::max(1u, std::thread::hardware_concurrency());
-  voxels_.assign(static_cast<size_t>(n_) * n_ * n_, Voxel{});
+  AllocateVoxels(&voxels_, static_cast<size_t>(n_) * n_ * n_);
   touched_.assign(static_cast<size_t>(nb_) * nb_ * nb_, 0);
   kinds_.assign(touched_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
 }
@@ -217,7 +238,8 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
     UpdateBlockKinds();
     return;
   }
-  std::vector<Voxel> moved(voxels_.size());
+  std::vector<Voxel> moved;
+  AllocateVoxels(&moved, voxels_.size());
   std::vector<uint8_t> touched(touched_.size(), 0);
   std::vector<uint8_t> kinds(kinds_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
   if ((d.array().abs() < n_).all()) {

@@ -33,6 +33,10 @@ struct FusionStats {
   int shifts = 0;
   double last_shift_ms = 0;       ///< moving voxels out/in (excluding extraction)
   double last_extraction_ms = 0;  ///< extraction before the last shift
+  /// The same two as CPU time of the process (all its threads), ms: on a
+  /// shared machine the wall time depends on the others' load.
+  double last_shift_cpu_ms = 0;
+  double last_extraction_cpu_ms = 0;
 };
 
 class TsdfFusion {
