@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -78,6 +80,30 @@ int64_t IntegrateBlockScalar(const Frame& f, int bx, int by, int bz, int lo, int
     }
   }
   return updated;
+}
+
+uint16_t QuantiseDepthRowScalar(const float* in, int width, float inv_unit, float min_range, float max_range,
+                                uint16_t* out) {
+  uint16_t largest = 0;
+  for (int u = 0; u < width; ++u) {
+    const float d = in[u];
+    const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
+    out[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
+    largest = std::max(largest, out[u]);
+  }
+  return largest;
+}
+
+void TileRangeRowScalar(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row) {
+  const int tiles = (width + 3) / 4;
+  std::fill_n(max_row, tiles, uint16_t{0});
+  std::fill_n(min_row, tiles, uint16_t{0xFFFF});
+  for (int r = 0; r < rows; ++r)
+    for (int u = 0; u < width; ++u) {
+      const uint16_t q = depth[static_cast<size_t>(r) * width + u];
+      max_row[u / 4] = std::max(max_row[u / 4], q);
+      min_row[u / 4] = std::min(min_row[u / 4], q);  // a 0 (no measurement) sticks
+    }
 }
 
 int64_t CarveBlockScalar(int max_weight, Voxel* block) {
@@ -235,6 +261,74 @@ __attribute__((target("avx2"))) int64_t CarveBlockAvx2(int max_weight, Voxel* bl
   return TsdfVolume::kBlockVoxels;
 }
 
+__attribute__((target("avx2"))) uint16_t QuantiseDepthRowAvx2(const float* in, int width, float inv_unit,
+                                                               float min_range, float max_range,
+                                                               uint16_t* out) {
+  const __m256 zero = _mm256_setzero_ps(), lo = _mm256_set1_ps(min_range), hi = _mm256_set1_ps(max_range);
+  const __m256 inf = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  const __m256 scale = _mm256_set1_ps(inv_unit), half = _mm256_set1_ps(0.5f), cap = _mm256_set1_ps(65535.0f);
+  __m256i largest = _mm256_setzero_si256();
+  int u = 0;
+  for (; u + 16 <= width; u += 16) {
+    __m256i q[2];
+    for (int k = 0; k < 2; ++k) {
+      const __m256 d = _mm256_loadu_ps(in + u + 8 * k);
+      // Ordered compares: NaN fails them all; ±inf fails d > 0 or d < inf.
+      const __m256 valid = _mm256_and_ps(
+          _mm256_and_ps(_mm256_cmp_ps(d, zero, _CMP_GT_OQ), _mm256_cmp_ps(d, inf, _CMP_LT_OQ)),
+          _mm256_and_ps(_mm256_cmp_ps(d, lo, _CMP_GE_OQ), _mm256_cmp_ps(d, hi, _CMP_LE_OQ)));
+      // min(65535, d / unit + 0.5) as std::min(65535.0f, x) takes it (x first when not less).
+      const __m256 x = _mm256_add_ps(_mm256_mul_ps(d, scale), half);
+      q[k] = _mm256_and_si256(_mm256_cvttps_epi32(_mm256_min_ps(x, cap)), _mm256_castps_si256(valid));
+    }
+    // Saturating pack works lane-wise: put the 16 values back in order.
+    const __m256i packed = _mm256_permute4x64_epi64(_mm256_packus_epi32(q[0], q[1]), 0xD8);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + u), packed);
+    largest = _mm256_max_epu16(largest, packed);
+  }
+  alignas(32) uint16_t lanes[16];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), largest);
+  uint16_t result = *std::max_element(lanes, lanes + 16);
+  if (u < width)
+    result = std::max(result, QuantiseDepthRowScalar(in + u, width - u, inv_unit, min_range, max_range, out + u));
+  return result;
+}
+
+__attribute__((target("avx2"))) void TileRangeRowAvx2(const uint16_t* depth, int width, int rows,
+                                                      uint16_t* max_row, uint16_t* min_row) {
+  int u = 0;
+  for (; u + 16 <= width; u += 16) {
+    __m256i hi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(depth + u)), lo = hi;
+    for (int r = 1; r < rows; ++r) {
+      const __m256i q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(depth + static_cast<size_t>(r) * width + u));
+      hi = _mm256_max_epu16(hi, q);
+      lo = _mm256_min_epu16(lo, q);
+    }
+    // Groups of four columns: word 0 of each 64-bit lane ends up holding its group's extreme.
+    hi = _mm256_max_epu16(hi, _mm256_srli_epi64(hi, 16));
+    hi = _mm256_max_epu16(hi, _mm256_srli_epi64(hi, 32));
+    lo = _mm256_min_epu16(lo, _mm256_or_si256(_mm256_srli_epi64(lo, 16), _mm256_set1_epi64x(0xFFFF000000000000ll)));
+    lo = _mm256_min_epu16(lo, _mm256_or_si256(_mm256_srli_epi64(lo, 32), _mm256_set1_epi64x(0xFFFFFFFF00000000ll)));
+    alignas(32) uint16_t h[16], l[16];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(h), hi);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(l), lo);
+    for (int t = 0; t < 4; ++t) {
+      max_row[u / 4 + t] = h[4 * t];
+      min_row[u / 4 + t] = l[4 * t];
+    }
+  }
+  if (u < width) {  // the last columns (width not a multiple of 16)
+    const int tiles = (width - u + 3) / 4;
+    std::vector<uint16_t> hi(tiles), lo(tiles);
+    std::vector<uint16_t> part(static_cast<size_t>(rows) * (width - u));
+    for (int r = 0; r < rows; ++r)
+      std::copy_n(depth + static_cast<size_t>(r) * width + u, width - u, &part[static_cast<size_t>(r) * (width - u)]);
+    TileRangeRowScalar(part.data(), width - u, rows, hi.data(), lo.data());
+    std::copy(hi.begin(), hi.end(), max_row + u / 4);
+    std::copy(lo.begin(), lo.end(), min_row + u / 4);
+  }
+}
+
 __attribute__((target("avx2"))) BlockKind ClassifyBlockAvx2(const Voxel* block) {
   // Per lane: unknown (w == 0), occupied (w > 0, v < 0), empty (w > 0, v >= 0).
   const __m256i zero = _mm256_setzero_si256();
@@ -258,6 +352,13 @@ __attribute__((target("avx2"))) BlockKind ClassifyBlockAvx2(const Voxel* block) 
 #else  // no AVX2 on this target: the plain kernels run
 
 bool CpuHasAvx2() { return false; }
+uint16_t QuantiseDepthRowAvx2(const float* in, int width, float inv_unit, float min_range, float max_range,
+                              uint16_t* out) {
+  return QuantiseDepthRowScalar(in, width, inv_unit, min_range, max_range, out);
+}
+void TileRangeRowAvx2(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row) {
+  TileRangeRowScalar(depth, width, rows, max_row, min_row);
+}
 int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo, int hi, float z_cut,
                            uint8_t carved_sub, Voxel* block) {
   return IntegrateBlockScalar(f, bx, by, bz, lo, hi, z_cut, carved_sub, block);

@@ -42,6 +42,21 @@ int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo, int h
 int64_t CarveBlockScalar(int max_weight, Voxel* block);
 int64_t CarveBlockAvx2(int max_weight, Voxel* block);
 
+/// One row of the depth image quantised to the integration's uint16 steps:
+/// out[u] = round-half-up(d / unit) capped at 65535 where d is finite, > 0
+/// and within [min_range, max_range], else 0. Returns the row's largest.
+/// Both give the same values.
+uint16_t QuantiseDepthRowScalar(const float* in, int width, float inv_unit, float min_range, float max_range,
+                                uint16_t* out);
+uint16_t QuantiseDepthRowAvx2(const float* in, int width, float inv_unit, float min_range, float max_range,
+                              uint16_t* out);
+
+/// Largest and smallest of each 4x4 tile of `rows` (1-4) quantised depth
+/// rows starting at depth (row stride width): max_row[t], min_row[t] for
+/// tile t = u / 4. Both give the same values.
+void TileRangeRowScalar(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row);
+void TileRangeRowAvx2(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row);
+
 /// ClassifyBlock, AVX2.
 BlockKind ClassifyBlockAvx2(const Voxel* block);
 

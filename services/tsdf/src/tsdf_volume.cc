@@ -42,20 +42,16 @@ struct DepthTiles {
   size_t level_size = 0;  // tiles_x * tiles_y
   std::vector<uint16_t> max_q, min_q;  // levels x tiles_y x tiles_x
 
-  // Level 0 of tile rows [ty0, ty1) from the quantised depth.
-  void FillRows(const uint16_t* depth_q, int width, int height, int ty0, int ty1) {
-    for (int ty = ty0; ty < ty1; ++ty) {
-      uint16_t* max_row = &max_q[static_cast<size_t>(ty) * tiles_x];
-      uint16_t* min_row = &min_q[static_cast<size_t>(ty) * tiles_x];
-      std::fill_n(max_row, tiles_x, uint16_t{0});
-      std::fill_n(min_row, tiles_x, uint16_t{0xFFFF});
-      for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
-        const uint16_t* row = depth_q + static_cast<size_t>(v) * width;
-        for (int u = 0; u < width; ++u) {
-          max_row[u / kTile] = std::max(max_row[u / kTile], row[u]);
-          min_row[u / kTile] = std::min(min_row[u / kTile], row[u]);  // a 0 (no measurement) sticks
-        }
-      }
+  // Level 0 of tile row ty from the quantised depth.
+  void FillRow(const uint16_t* depth_q, int width, int height, int ty, bool avx2) {
+    const int rows = std::min(kTile, height - ty * kTile);
+    const uint16_t* first = depth_q + static_cast<size_t>(ty) * kTile * width;
+    uint16_t* max_row = &max_q[static_cast<size_t>(ty) * tiles_x];
+    uint16_t* min_row = &min_q[static_cast<size_t>(ty) * tiles_x];
+    if (avx2) {
+      internal::TileRangeRowAvx2(first, width, rows, max_row, min_row);
+    } else {
+      internal::TileRangeRowScalar(first, width, rows, max_row, min_row);
     }
   }
   // Levels 1.. from level 0 (rows past the end clamp to the last).
@@ -340,26 +336,24 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   const float max_range = static_cast<float>(camera.max_range_m);
   depth_q_.resize(static_cast<size_t>(width) * height + 1);
   depth_q_.back() = 0;
+  const bool avx2 =
+      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   DepthTiles tiles;
   tiles.Resize(width, height);
-  // Quantisation and the tiles' level 0 by bands of tile rows over the threads.
-  std::vector<uint16_t> band_max_q(threads_, 0);
-  internal::ParallelFor(tiles.tiles_y, 8, threads_, [&](int64_t ty0, int64_t ty1, int worker) {
-    uint16_t band_max = 0;
-    for (int v = static_cast<int>(ty0) * kTile; v < std::min<int>(height, static_cast<int>(ty1) * kTile); ++v) {
+  // Quantisation and the tiles' level 0, a tile row at a time (AVX2: a
+  // fraction of a millisecond, so no threads: no second join per frame).
+  uint16_t frame_max_q = 0;
+  for (int ty = 0; ty < tiles.tiles_y; ++ty) {
+    for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
       const float* in = depth_m.ptr<float>(v);
       uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
-      for (int u = 0; u < width; ++u) {
-        const float d = in[u];
-        const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
-        q[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
-        band_max = std::max(band_max, q[u]);
-      }
+      frame_max_q = std::max(frame_max_q, avx2 ? internal::QuantiseDepthRowAvx2(in, width, inv_unit, min_range,
+                                                                                max_range, q)
+                                               : internal::QuantiseDepthRowScalar(in, width, inv_unit, min_range,
+                                                                                  max_range, q));
     }
-    tiles.FillRows(depth_q_.data(), width, height, static_cast<int>(ty0), static_cast<int>(ty1));
-    band_max_q[worker] = std::max(band_max_q[worker], band_max);
-  });
-  const uint16_t frame_max_q = *std::max_element(band_max_q.begin(), band_max_q.end());
+    tiles.FillRow(depth_q_.data(), width, height, ty, avx2);
+  }
   IntegrationStats stats;
   stats.blocks_total = static_cast<int64_t>(nb_) * nb_ * nb_;
   if (frame_max_q == 0) return stats;
@@ -384,8 +378,6 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
     for (int c = 0; c < 3; ++c) f.A[r][c] = static_cast<float>(A(r, c));
     f.b[r] = static_cast<float>(b(r));
   }
-  const bool avx2 =
-      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   const int lo = 1, hi = n_ - 2;  // one-voxel padding is never updated
   // A block as a sphere: centre of its voxel centres, radius to its corners
   // plus half a voxel so a centre's pixel footprint is inside.
