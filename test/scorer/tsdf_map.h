@@ -4,7 +4,9 @@
 
 #include <vector>
 
+#include "frontel/map_model/map_store.h"
 #include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/map_disks.h"
 #include "frontel/scorer/splat_types.h"
 #include "frontel/tsdf/extraction.h"
 
@@ -26,6 +28,16 @@ inline std::vector<DiskBlock> BlocksFromElements(const std::vector<tsdf::Element
     }
   }
   return SplitIntoCells(std::move(all), block_m);
+}
+
+/// The same for what the fusion holds (TsdfFusion::store(): map elements),
+/// through the scorer's own converter.
+inline std::vector<DiskBlock> BlocksFromElements(const std::vector<map::Element>& surfels,
+                                                 const std::vector<map::Element>& frontels, double block_m) {
+  map::Block all;
+  all.surfels = surfels;
+  all.frontels = frontels;
+  return SplitIntoCells(DiskBlockOf({0, 0, 0}, all), block_m);
 }
 
 }  // namespace frontel::scorer::test
