@@ -7,9 +7,13 @@
 //   - pipelines::integration::ScalableTSDFVolume (its defaults: 16³ units,
 //     depth sampling stride 4),
 //   - pipelines::integration::UniformTSDFVolume (dense, the volume's cube).
-// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), and the paper's
+// Records: the 4 m cube at 512³ (7.8 mm) and 256³ (15.6 mm), the paper's
 // 512³ x 2.9 mm placed on the data (centred on the mean of the points E/2
-// ahead of the frames' cameras). Open3D's sparse volumes are not bounded:
+// ahead of the frames' cameras), and (EGL builds) the paper's volume on a
+// simulated scan of scenario 1 at 0.5-1.5 m (sim_scan.h: bench_scorer's
+// scan, the view sphere of POI 0; depth rounded to mm and cut to the band).
+// Each record carries a digest of frontel's voxels after all passes, so a
+// change that must not change the fusion's result can show it did not. Open3D's sparse volumes are not bounded:
 // they get each depth image masked to the points within the volume (grown by
 // v_max), so all four fuse the same region; frontel and Uniform get it whole
 // (both are bounded by the volume; frontel also carves along the rays).
@@ -18,7 +22,8 @@
 // views of a POI at the paper's 560x540, F = 528 (simulated shift to the POI,
 // ray casting) at stride 1 and at --stride, with the gain ratio between them.
 //
-//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512] [--paper 1] [--repeat R]
+//   ./frontel bench tsdf --out FILE [--frames N] [--sizes 256,512|none] [--paper 1] [--scan 1]
+//                        [--scan-frames 16] [--repeat R]
 //                        [--threads T] [--open3d 0] [--o3d vbg,scalable,uniform] [--shift 0] [--raycast 0]
 //                        [--stride K] [--views N]
 //
@@ -66,6 +71,9 @@
 #include "frontel/tsdf/ray_cast.h"
 #include "frontel/tsdf/tsdf_volume.h"
 #include "support/paths.h"
+#ifdef FRONTEL_SIM_WITH_GL
+#include "sim_scan.h"
+#endif
 
 namespace frontel::tsdf {
 namespace {
@@ -76,6 +84,9 @@ constexpr double kVolumeEdgeM = 4.0;
 constexpr double kTruncationM = 0.04;
 const Eigen::Vector3d kOrigin_W(-1.5, -2.0, -0.5);
 constexpr double kMaxDepthM = 3.0;  // Open3D's default depth_trunc
+// The record of issue 17's 33 ms goal: the paper's volume on a scan at
+// 0.5-1.5 m (scenario 1 simulated; depth outside the band cut for everyone).
+constexpr double kScanMinDepthM = 0.5, kScanMaxDepthM = 1.5;
 // RCV/RCP: the executive's candidates (DESIGN.md §2): 10 latitudes x 12
 // longitudes x 8 rolls at 0.8 m around the POI, the POI of scenario 1's size.
 constexpr int kLatitudes = 10, kLongitudes = 12, kRolls = 8;
@@ -142,7 +153,34 @@ struct Record {
   double frontel_cpu_ms = 0;         // CPU time (all threads) per frame, timed passes
   int64_t vbg_blocks = 0;            // blocks the VoxelBlockGrid holds at the end
   double cold_ms[4] = {0, 0, 0, 0};  // pass 0 (fresh volumes): frontel, vbg, scalable, uniform
+  uint64_t voxel_digest = 0;         // FNV-1a of every voxel after all passes: equal digests, equal volumes
 };
+
+// FNV-1a over the voxels (v, w) in index order: a change of the fusion that
+// must not change its result keeps this number.
+// FNV-1a over elements (key and normal bits) in order.
+uint64_t ElementDigest(const std::vector<Element>& elements, uint64_t h = 1469598103934665603ull) {
+  for (const Element& e : elements) {
+    uint32_t words[6];
+    std::memcpy(words, e.k.data(), 12);
+    std::memcpy(words + 3, e.n_W.data(), 12);
+    for (uint32_t word : words) h = (h ^ word) * 1099511628211ull;
+  }
+  return h;
+}
+
+uint64_t VoxelDigest(const TsdfVolume& volume) {
+  uint64_t h = 1469598103934665603ull;
+  const int n = volume.resolution();
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const Voxel& voxel = volume.at(x, y, z);
+        const uint32_t bits = static_cast<uint16_t>(voxel.v) | (static_cast<uint32_t>(voxel.w) << 16);
+        h = (h ^ bits) * 1099511628211ull;
+      }
+  return h;
+}
 
 // One volume of the comparison: where it lies and what it fuses.
 struct VolumeSetup {
@@ -297,6 +335,7 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
     record.blocks_visited_per_frame = visited / n_frames;
   }
   if (vbg) record.vbg_blocks = vbg->GetHashMap().Size();
+  record.voxel_digest = VoxelDigest(volume);
   for (int k = 0; k < 4; ++k) record.cold_ms[k] = cold[k];
   const auto t3 = Clock::now();
   const Extraction extraction = Extract(volume);
@@ -319,7 +358,8 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
             << record.blocks_visited_per_frame << " looked at); cold pass " << record.cold_ms[0] << " / "
             << record.cold_ms[1] << " / " << record.cold_ms[2] << " / " << record.cold_ms[3]
             << " ms; VBG holds " << record.vbg_blocks << " blocks; extraction " << record.extract_ms
-            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels)\n";
+            << " ms (" << record.surfels << " surfels, " << record.frontels << " frontels); voxel digest "
+            << std::hex << record.voxel_digest << std::dec << "\n";
   return record;
 }
 
@@ -334,6 +374,10 @@ int Run(int argc, char** argv) {
   const bool with_raycast = args.Int("raycast", 1) != 0;  // --raycast 0 skips RCV/RCP scoring
   const bool with_open3d = args.Int("open3d", 1) != 0;    // --open3d 0 times ours alone (profiling)
   const bool with_paper = args.Int("paper", 1) != 0;      // --paper 0 skips the 512³ x 2.9 mm record
+  // --scan 0 skips the 512³ x 2.9 mm record on the simulated 0.5-1.5 m scan
+  // of scenario 1; --scan-frames: its frames (the view sphere of POI 0).
+  const bool with_scan = args.Int("scan", 1) != 0;
+  const int scan_frames = static_cast<int>(args.Int("scan-frames", 16));
   const int threads =
       static_cast<int>(args.Int("threads", std::max(1u, std::thread::hardware_concurrency())));
   const int stride = static_cast<int>(args.Int("stride", RayCastParams{}.ray_stride));  // the config default
@@ -346,10 +390,12 @@ int Run(int argc, char** argv) {
     o3d.uniform = list.find("uniform") != std::string::npos;
   }
   std::vector<int> sizes = {512, 256};
-  if (const std::string list = args.String("sizes", ""); !list.empty()) {
+  if (const std::string list = args.String("sizes", ""); !list.empty()) {  // "none": no cube record
     sizes.clear();
+    if (list == "none") sizes.push_back(-1);
     std::stringstream items(list);
-    for (std::string item; std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
+    for (std::string item; list != "none" && std::getline(items, item, ',');) sizes.push_back(std::stoi(item));
+    if (list == "none") sizes.clear();
   }
   args.Finish();
   if (threads < 1 || threads > 256) throw std::invalid_argument("bench_tsdf: --threads must be in [1, 256]");
@@ -405,10 +451,59 @@ int Run(int argc, char** argv) {
     records.push_back(RunRecord(setup, data, dataset.camera, repeat, threads, with_open3d, o3d));
   }
 
+  std::string scan_note;
+  if (with_scan) {
+#ifdef FRONTEL_SIM_WITH_GL
+    // Scenario 1 as the simulated sensor sees it from the upper view sphere
+    // of its first POI (0.8 m around it: bench_scorer's scan, sim_scan.h),
+    // depth in millimetres as a Kinect gives it, cut to 0.5-1.5 m; the
+    // paper's volume centred on the POI (where the executive puts it).
+    const bench::SimScan scan = bench::RenderScenario1Scan(scan_frames, 1);
+    PinholeCamera scan_camera = scan.camera;
+    scan_camera.min_range_m = 0.0;  // the band is cut in the images, for Open3D too
+    scan_camera.max_range_m = kMaxDepthM;
+    Frames scan_data;
+    int64_t kept = 0, returns = 0;
+    for (const bench::ScanFrame& frame : scan.frames) {
+      cv::Mat mm(frame.depth_m.rows, frame.depth_m.cols, CV_16UC1);
+      for (int v = 0; v < mm.rows; ++v)
+        for (int u = 0; u < mm.cols; ++u) {
+          const float z = frame.depth_m.at<float>(v, u);
+          returns += z > 0;
+          const bool in_band = z >= kScanMinDepthM && z <= kScanMaxDepthM;
+          kept += in_band;
+          mm.at<uint16_t>(v, u) = in_band ? static_cast<uint16_t>(std::lround(z * 1000.0)) : 0;
+        }
+      scan_data.depth_m.push_back(DepthToMetres(mm, 0.001));
+      scan_data.depth_mm.push_back(mm);
+      scan_data.poses.push_back(frame.X_WC);
+    }
+    VolumeParams paper;
+    VolumeSetup setup;
+    setup.name = "paper_on_scan_0.5_1.5m";
+    setup.resolution = paper.resolution;
+    setup.voxel_m = paper.voxel_m;
+    setup.truncation_m = paper.truncation_m;
+    setup.origin_W = paper.Grid().OriginFor(scan.scene.pois.at(0).center_W).cast<double>() * paper.voxel_m;
+    records.push_back(RunRecord(setup, scan_data, scan_camera, repeat, threads, with_open3d, o3d));
+    std::ostringstream note;
+    note << scan.frames.size() << " frames of scenario 1 (EGL depth camera, " << scan.renderer
+         << ") from the upper view sphere (0.8 m) of POI " << scan.scene.pois.at(0).name << ", 640x480, F = 525, "
+         << "depth rounded to mm and cut to " << kScanMinDepthM << "-" << kScanMaxDepthM << " m ("
+         << (returns ? 100.0 * kept / returns : 0) << " % of the returns kept); the paper's volume centred on the POI";
+    scan_note = note.str();
+    std::cerr << "bench_tsdf scan: " << scan_note << "\n";
+#else
+    scan_note = "not measured: this build has no EGL (FRONTEL_WITH_GL off)";
+    std::cerr << "bench_tsdf: no scan record (" << scan_note << ")\n";
+#endif
+  }
+
   // KinFu LS shift at the paper's parameters (512³, 2.9 mm): fuse a few
   // frames, then shift by E/3 sideways; time the extraction of the old volume
   // against moving the voxels out (point cloud, Ω) and in.
   double shift_ms = 0, shift_extraction_ms = 0, whole_extraction_ms = 0;
+  double shift_cpu_ms = 0, shift_extraction_cpu_ms = 0;  // CPU time of the same two
   const PinholeCamera camera = scorer::PaperVirtualCamera();
   std::vector<RayCastRecord> ray_casts;
   Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
@@ -433,12 +528,17 @@ int Run(int argc, char** argv) {
     fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
     shift_ms = fusion.stats().last_shift_ms;
     shift_extraction_ms = fusion.stats().last_extraction_ms;
+    shift_cpu_ms = fusion.stats().last_shift_cpu_ms;
+    shift_extraction_cpu_ms = fusion.stats().last_extraction_cpu_ms;
     shift_cloud = fusion.cloud_size();
     shift_omega_nodes = fusion.omega().NodeCount();
     shift_omega_voxels = fusion.omega().KnownVoxels();
-    std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms, extraction "
-              << shift_extraction_ms << " ms (the whole volume: " << whole_extraction_ms << " ms, "
-              << whole.surfels.size() + whole.frontels.size() << " elements); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
+    std::cerr << "bench_tsdf shift 512^3 e=2.9mm by E/3: moving " << shift_ms << " ms (CPU " << shift_cpu_ms
+              << "), extraction " << shift_extraction_ms << " ms (CPU " << shift_extraction_cpu_ms
+              << ", share of CPU " << shift_extraction_cpu_ms / (shift_cpu_ms + shift_extraction_cpu_ms)
+              << ") (the whole volume: " << whole_extraction_ms << " ms, "
+              << whole.surfels.size() + whole.frontels.size() << " elements, digest " << std::hex
+              << ElementDigest(whole.frontels, ElementDigest(whole.surfels)) << std::dec << "); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
               << " voxels in " << shift_omega_nodes << " nodes\n";
 
     if (with_raycast) {
@@ -526,10 +626,12 @@ int Run(int argc, char** argv) {
          << ", \"blocks_total\": "
          << static_cast<int64_t>(r.volume / kBlockEdge) * (r.volume / kBlockEdge) * (r.volume / kBlockEdge)
          << ", \"extraction_ms\": " << r.extract_ms << ", \"surfels\": " << r.surfels
-         << ", \"frontels\": " << r.frontels << ", \"machine\": \"" << Escape(machine)
+         << ", \"frontels\": " << r.frontels << ", \"voxel_digest\": \"" << std::hex << r.voxel_digest
+         << std::dec << "\", \"machine\": \"" << Escape(machine)
          << "\", \"threads\": " << threads << "}" << (i + 1 < records.size() ? "," : "") << "\n";
   }
   json << "  ]";
+  if (with_scan) json << ",\n  \"scan_record\": \"" << Escape(scan_note) << "\"";
   if (with_shift) {
     json << ",\n  \"shift\": {\"volume\": 512, \"voxel_m\": 0.0029, \"by\": \"E/3\", \"shift_ms\": "
          << shift_ms << ", \"extraction_ms\": " << shift_extraction_ms
@@ -537,6 +639,8 @@ int Run(int argc, char** argv) {
          << ", \"point_cloud_voxels\": " << shift_cloud << ", \"omega_voxels\": " << shift_omega_voxels
          << ", \"omega_nodes\": " << shift_omega_nodes
          << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)
+         << ", \"shift_cpu_ms\": " << shift_cpu_ms << ", \"extraction_cpu_ms\": " << shift_extraction_cpu_ms
+         << ", \"extraction_share_cpu\": " << shift_extraction_cpu_ms / (shift_cpu_ms + shift_extraction_cpu_ms)
          << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
   }
   if (with_shift && with_raycast) {

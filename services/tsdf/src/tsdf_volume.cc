@@ -7,6 +7,10 @@
 #include <string>
 #include <thread>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "integrate_kernels.h"
 #include "parallel.h"
 
@@ -28,41 +32,92 @@ constexpr double kCarveMarginM = 1e-4;
 constexpr double kCarveMarginRelative = 1e-4;  // of v_max, for the float sdf/v_max against 1
 
 // Quantised depth per kTile×kTile tile: the largest, and the smallest when
-// every pixel of the tile has a measurement (0 otherwise).
+// every pixel of the tile has a measurement (0 otherwise); and the same over
+// 2^k tile rows (level k: rows ty .. ty + 2^k - 1), so that a query over any
+// number of tile rows reads two rows of one level (a sparse table along y):
+// a block's footprint spans ~10 tile rows at 7.8 mm, and this query ran for
+// every block and sub-block looked at.
 struct DepthTiles {
-  int tiles_x = 0, tiles_y = 0;
-  std::vector<uint16_t> max_q, min_q;
+  int tiles_x = 0, tiles_y = 0, levels = 0;
+  size_t level_size = 0;  // tiles_x * tiles_y
+  std::vector<uint16_t> max_q, min_q;  // levels x tiles_y x tiles_x
 
-  DepthTiles(const uint16_t* depth_q, int width, int height) {
-    tiles_x = (width + kTile - 1) / kTile;
-    tiles_y = (height + kTile - 1) / kTile;
-    max_q.assign(static_cast<size_t>(tiles_x) * tiles_y, 0);
-    min_q.assign(max_q.size(), 0xFFFF);
-    for (int v = 0; v < height; ++v) {
-      const uint16_t* row = depth_q + static_cast<size_t>(v) * width;
-      uint16_t* max_row = &max_q[static_cast<size_t>(v / kTile) * tiles_x];
-      uint16_t* min_row = &min_q[static_cast<size_t>(v / kTile) * tiles_x];
-      for (int u = 0; u < width; ++u) {
-        max_row[u / kTile] = std::max(max_row[u / kTile], row[u]);
-        min_row[u / kTile] = std::min(min_row[u / kTile], row[u]);  // a 0 (no measurement) sticks
+  // Level 0 of tile row ty from the quantised depth.
+  void FillRow(const uint16_t* depth_q, int width, int height, int ty, bool avx2) {
+    const int rows = std::min(kTile, height - ty * kTile);
+    const uint16_t* first = depth_q + static_cast<size_t>(ty) * kTile * width;
+    uint16_t* max_row = &max_q[static_cast<size_t>(ty) * tiles_x];
+    uint16_t* min_row = &min_q[static_cast<size_t>(ty) * tiles_x];
+    if (avx2) {
+      internal::TileRangeRowAvx2(first, width, rows, max_row, min_row);
+    } else {
+      internal::TileRangeRowScalar(first, width, rows, max_row, min_row);
+    }
+  }
+  // Levels 1.. from level 0 (rows past the end clamp to the last).
+  void BuildLevels() {
+    for (int k = 1; k < levels; ++k) {
+      const int half = 1 << (k - 1);
+      for (int ty = 0; ty < tiles_y; ++ty) {
+        const int other = std::min(tiles_y - 1, ty + half);
+        const uint16_t* a_max = &max_q[(k - 1) * level_size + static_cast<size_t>(ty) * tiles_x];
+        const uint16_t* b_max = &max_q[(k - 1) * level_size + static_cast<size_t>(other) * tiles_x];
+        const uint16_t* a_min = &min_q[(k - 1) * level_size + static_cast<size_t>(ty) * tiles_x];
+        const uint16_t* b_min = &min_q[(k - 1) * level_size + static_cast<size_t>(other) * tiles_x];
+        uint16_t* out_max = &max_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
+        uint16_t* out_min = &min_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
+        for (int tx = 0; tx < tiles_x; ++tx) {
+          out_max[tx] = std::max(a_max[tx], b_max[tx]);
+          out_min[tx] = std::min(a_min[tx], b_min[tx]);
+        }
       }
     }
   }
+  void Resize(int width, int height) {
+    tiles_x = (width + kTile - 1) / kTile;
+    tiles_y = (height + kTile - 1) / kTile;
+    levels = 1;
+    while ((1 << levels) <= tiles_y) ++levels;
+    level_size = static_cast<size_t>(tiles_x) * tiles_y;
+    max_q.resize(levels * level_size);
+    min_q.resize(levels * level_size);
+  }
   // Largest and smallest (0: some pixel without a measurement) quantised
-  // depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive).
+  // depth over the tiles covering pixels [u0, u1] x [v0, v1] (inclusive):
+  // exactly the min/max over those tiles.
   void Range(int u0, int u1, int v0, int v1, uint16_t* largest, uint16_t* smallest) const {
+    const int ty0 = v0 / kTile, ty1 = v1 / kTile, tx0 = u0 / kTile, tx1 = u1 / kTile;
+    const int span = ty1 - ty0 + 1;
+    int k = 0;
+    while ((2 << k) <= span) ++k;
+    const size_t r0 = k * level_size + static_cast<size_t>(ty0) * tiles_x;
+    const size_t r1 = k * level_size + static_cast<size_t>(ty1 + 1 - (1 << k)) * tiles_x;
     uint16_t hi = 0, lo = 0xFFFF;
-    for (int ty = v0 / kTile; ty <= v1 / kTile; ++ty) {
-      const size_t row = static_cast<size_t>(ty) * tiles_x;
-      for (int tx = u0 / kTile; tx <= u1 / kTile; ++tx) {
-        hi = std::max(hi, max_q[row + tx]);
-        lo = std::min(lo, min_q[row + tx]);
-      }
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      hi = std::max(hi, std::max(max_q[r0 + tx], max_q[r1 + tx]));
+      lo = std::min(lo, std::min(min_q[r0 + tx], min_q[r1 + tx]));
     }
     *largest = hi;
     *smallest = lo;
   }
 };
+
+// Sizes n voxels, all unknown, on transparent huge pages where Linux gives
+// them (a hint, asked before the pages are first touched): the 512³ volume
+// is 512 MB, so with 4 KB pages every block row of a frame, every
+// neighbour block of an extraction and every block a shift moves is a TLB
+// miss. Without the hint (or another OS) the same voxels, slower.
+void AllocateVoxels(std::vector<Voxel>* voxels, size_t n) {
+  std::vector<Voxel>().swap(*voxels);
+  voxels->reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(voxels->data()) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(voxels->data() + n)) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+  voxels->assign(n, Voxel{});
+}
 
 }  // namespace
 
@@ -105,7 +160,7 @@ TsdfVolume::TsdfVolume(const VolumeParams& params, const Eigen::Vector3i& origin
     : params_(params), n_(params.resolution), nb_(params.resolution / kBlockEdge), origin_k_(origin_k) {
   params_.Validate();
   threads_ = params_.threads > 0 ? params_.threads : std::max(1u, std::thread::hardware_concurrency());
-  voxels_.assign(static_cast<size_t>(n_) * n_ * n_, Voxel{});
+  AllocateVoxels(&voxels_, static_cast<size_t>(n_) * n_ * n_);
   touched_.assign(static_cast<size_t>(nb_) * nb_ * nb_, 0);
   kinds_.assign(touched_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
 }
@@ -179,7 +234,8 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
     UpdateBlockKinds();
     return;
   }
-  std::vector<Voxel> moved(voxels_.size());
+  std::vector<Voxel> moved;
+  AllocateVoxels(&moved, voxels_.size());
   std::vector<uint8_t> touched(touched_.size(), 0);
   std::vector<uint8_t> kinds(kinds_.size(), static_cast<uint8_t>(BlockKind::kUnknown));
   if ((d.array().abs() < n_).all()) {
@@ -280,22 +336,29 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   const float max_range = static_cast<float>(camera.max_range_m);
   depth_q_.resize(static_cast<size_t>(width) * height + 1);
   depth_q_.back() = 0;
+  const bool avx2 =
+      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
+  DepthTiles tiles;
+  tiles.Resize(width, height);
+  // Quantisation and the tiles' level 0, a tile row at a time (AVX2: a
+  // fraction of a millisecond, so no threads: no second join per frame).
   uint16_t frame_max_q = 0;
-  for (int v = 0; v < height; ++v) {
-    const float* in = depth_m.ptr<float>(v);
-    uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
-    for (int u = 0; u < width; ++u) {
-      const float d = in[u];
-      const bool valid = std::isfinite(d) && d > 0.0f && d >= min_range && d <= max_range;
-      q[u] = valid ? static_cast<uint16_t>(std::min(65535.0f, d * inv_unit + 0.5f)) : 0;
-      frame_max_q = std::max(frame_max_q, q[u]);
+  for (int ty = 0; ty < tiles.tiles_y; ++ty) {
+    for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
+      const float* in = depth_m.ptr<float>(v);
+      uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
+      frame_max_q = std::max(frame_max_q, avx2 ? internal::QuantiseDepthRowAvx2(in, width, inv_unit, min_range,
+                                                                                max_range, q)
+                                               : internal::QuantiseDepthRowScalar(in, width, inv_unit, min_range,
+                                                                                  max_range, q));
     }
+    tiles.FillRow(depth_q_.data(), width, height, ty, avx2);
   }
   IntegrationStats stats;
   stats.blocks_total = static_cast<int64_t>(nb_) * nb_ * nb_;
   if (frame_max_q == 0) return stats;
   const float frame_max = frame_max_q * unit;
-  const DepthTiles tiles(depth_q_.data(), width, height);
+  tiles.BuildLevels();
 
   const double e = params_.voxel_m;
   const Isometry3 X_CW = X_WC.inverse();
@@ -315,8 +378,6 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
     for (int c = 0; c < 3; ++c) f.A[r][c] = static_cast<float>(A(r, c));
     f.b[r] = static_cast<float>(b(r));
   }
-  const bool avx2 =
-      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   const int lo = 1, hi = n_ - 2;  // one-voxel padding is never updated
   // A block as a sphere: centre of its voxel centres, radius to its corners
   // plus half a voxel so a centre's pixel footprint is inside.
@@ -358,10 +419,12 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
       // for float (voxels) against double (here) rounding.
       const double x_lo = c_C.x() - radius, x_hi = c_C.x() + radius;
       const double y_lo = c_C.y() - radius, y_hi = c_C.y() + radius;
-      const double u_lo = fxd * std::min(x_lo / z_min, x_lo / z_max) + cxd - 1;
-      const double u_up = fxd * std::max(x_hi / z_min, x_hi / z_max) + cxd + 1;
-      const double v_lo = fyd * std::min(y_lo / z_min, y_lo / z_max) + cyd - 1;
-      const double v_up = fyd * std::max(y_hi / z_min, y_hi / z_max) + cyd + 1;
+      // Two divisions, not eight: the pixel of slack covers the rounding.
+      const double inv_near = 1.0 / z_min, inv_far = 1.0 / z_max;
+      const double u_lo = fxd * std::min(x_lo * inv_near, x_lo * inv_far) + cxd - 1;
+      const double u_up = fxd * std::max(x_hi * inv_near, x_hi * inv_far) + cxd + 1;
+      const double v_lo = fyd * std::min(y_lo * inv_near, y_lo * inv_far) + cyd - 1;
+      const double v_up = fyd * std::max(y_hi * inv_near, y_hi * inv_far) + cyd + 1;
       if (u_up < -0.5 || v_up < -0.5 || u_lo >= width - 0.5 || v_lo >= height - 0.5) return fp;
       fp.inside_image = u_lo >= -0.5 && v_lo >= -0.5 && u_up < width - 0.5 && v_up < height - 0.5;
       u0 = std::max(0, static_cast<int>(std::floor(u_lo)));
@@ -414,7 +477,12 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
         const bool interior =
             block_carving_ && bx > 0 && by > 0 && bz > 0 && bx < nb_ - 1 && by < nb_ - 1 && bz < nb_ - 1;
         int64_t n;
+        // A block of unknown or known-empty voxels carved whole is known
+        // empty after (v >= 0 and tsdf = 1 give v >= 0): no need to classify.
+        bool now_empty = false;
         if (interior && block_fp.carve) {
+          now_empty = kinds_[bi] == static_cast<uint8_t>(BlockKind::kUnknown) ||
+                      kinds_[bi] == static_cast<uint8_t>(BlockKind::kEmpty);
           n = avx2 ? internal::CarveBlockAvx2(f.max_weight, block)
                    : internal::CarveBlockScalar(f.max_weight, block);
           ++my_carved;
@@ -436,7 +504,9 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
           touched_[bi] = 1;
           // The block is in cache: its kind costs little here (the ray caster's
           // skipping needs it).
-          kinds_[bi] = static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block) : ClassifyBlock(block));
+          kinds_[bi] = now_empty ? static_cast<uint8_t>(BlockKind::kEmpty)
+                                 : static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block)
+                                                             : ClassifyBlock(block));
         }
         my_voxels += n;
       }
