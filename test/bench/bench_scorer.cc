@@ -10,6 +10,7 @@
 //   ./frontel bench scorer --out FILE [--frames N] [--raycast-viewpoints N]
 //       [--gl-views N] [--octomap-views N] [--cull-check-views N] [--repeat N]
 //       [--skip per_roll,exact_paths,cull_check,raycast,stride2,gl,octomap]
+//       [--map-cache FILE] [--gains-out FILE]
 //
 // A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
 // frontel script passes it and writes one JSON object with the keys of issue
@@ -25,7 +26,12 @@
 // runs (default 3). Ray casting runs on --raycast-viewpoints whole viewpoints
 // (all 120 by default, 8 rolls each) and is scaled to 960; gl on a software
 // renderer and OctoMap on subsets, scaled (named in notes); --skip leaves
-// parts out while developing (their keys are then null). The full run takes
+// parts out while developing (their keys are then null); --map-cache FILE
+// writes the map's disk blocks to FILE after building them, or, when FILE
+// exists, reads them instead of simulating (SRP parts only: the ray casters
+// and OctoMap need the TSDF, so they must be skipped); --gains-out FILE
+// writes every view's SRP gain (per roll, roll sharing) exactly, to compare
+// two builds bit for bit. The full run takes
 // about 6 minutes on the 2-core VM (most of it the per-view ray casting).
 
 #include <octomap/octomap.h>
@@ -196,6 +202,94 @@ std::vector<T> EvenSubset(const std::vector<T>& all, int n) {
   return subset;
 }
 
+// What the JSON and notes say about the map, also when it is read from --map-cache.
+struct MapSummary {
+  size_t surfels = 0, frontels = 0;
+  std::string census, device;
+  double build_s = 0;
+};
+
+// --map-cache: the disk blocks (and the summary) of a map built before, so
+// that SRP-only runs while developing skip the two minutes of simulation and
+// fusion. A plain binary file of this program's own layout (not a format to
+// keep): magic, summary, blocks with their disks.
+constexpr uint64_t kMapCacheMagic = 0x31686361434d5246ull;  // "FRMCach1"
+
+template <class T>
+void Put(std::ostream& out, const T& x) {
+  out.write(reinterpret_cast<const char*>(&x), sizeof(T));
+}
+void PutString(std::ostream& out, const std::string& s) {
+  Put<uint64_t>(out, s.size());
+  out.write(s.data(), static_cast<std::streamsize>(s.size()));
+}
+template <class T>
+T Get(std::istream& in) {
+  T x{};
+  if (!in.read(reinterpret_cast<char*>(&x), sizeof(T))) throw std::runtime_error("map cache: truncated");
+  return x;
+}
+std::string GetString(std::istream& in, uint64_t max) {
+  const uint64_t n = Get<uint64_t>(in);
+  if (n > max) throw std::runtime_error("map cache: a string of " + std::to_string(n) + " bytes");
+  std::string s(n, '\0');
+  if (!in.read(s.data(), static_cast<std::streamsize>(n))) throw std::runtime_error("map cache: truncated");
+  return s;
+}
+
+void WriteMapCache(const std::string& path, const MapSummary& map, const std::vector<DiskBlock>& blocks) {
+  std::ofstream out(path, std::ios::binary);
+  Put(out, kMapCacheMagic);
+  Put<uint64_t>(out, map.surfels);
+  Put<uint64_t>(out, map.frontels);
+  Put(out, map.build_s);
+  PutString(out, map.census);
+  PutString(out, map.device);
+  Put<uint64_t>(out, blocks.size());
+  for (const DiskBlock& b : blocks) {
+    Put(out, b.key);
+    Put<uint64_t>(out, b.disks.size());
+    for (const Disk& d : b.disks) {
+      for (int a = 0; a < 3; ++a) Put(out, d.p_W[a]);
+      for (int a = 0; a < 3; ++a) Put(out, d.n_W[a]);
+      Put(out, d.radius_m);
+      Put<uint8_t>(out, d.frontel ? 1 : 0);
+    }
+  }
+  if (!out) throw std::runtime_error("cannot write the map cache " + path);
+}
+
+std::vector<DiskBlock> ReadMapCache(const std::string& path, MapSummary* map) {
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const uint64_t size = static_cast<uint64_t>(in.tellg());
+  in.seekg(0);
+  if (Get<uint64_t>(in) != kMapCacheMagic) throw std::runtime_error(path + " is no bench_scorer map cache");
+  map->surfels = Get<uint64_t>(in);
+  map->frontels = Get<uint64_t>(in);
+  map->build_s = Get<double>(in);
+  map->census = GetString(in, size);
+  map->device = GetString(in, size);
+  const uint64_t num_blocks = Get<uint64_t>(in);
+  constexpr uint64_t kDiskBytes = 7 * sizeof(float) + 1;
+  if (num_blocks > size / 8) throw std::runtime_error("map cache: " + std::to_string(num_blocks) + " blocks");
+  std::vector<DiskBlock> blocks(num_blocks);
+  for (DiskBlock& b : blocks) {
+    b.key = Get<std::array<int32_t, 3>>(in);
+    const uint64_t n = Get<uint64_t>(in);
+    if (n > size / kDiskBytes) throw std::runtime_error("map cache: a block of " + std::to_string(n) + " disks");
+    b.disks.resize(n);
+    for (Disk& d : b.disks) {
+      for (int a = 0; a < 3; ++a) d.p_W[a] = Get<float>(in);
+      for (int a = 0; a < 3; ++a) d.n_W[a] = Get<float>(in);
+      d.radius_m = Get<float>(in);
+      d.frontel = Get<uint8_t>(in) != 0;
+    }
+    ComputeBounds(&b);
+  }
+  return blocks;
+}
+
 std::string LoadAverage() {
   std::ifstream in("/proc/loadavg");
   std::string one, five, fifteen;
@@ -245,6 +339,8 @@ int Run(int argc, char** argv) {
   const int cull_check_views = static_cast<int>(args.Int("cull-check-views", 8));
   const int repeat = std::max(1, static_cast<int>(args.Int("repeat", 3)));
   const std::string skip = args.String("skip", "");
+  const std::string map_cache = args.String("map-cache", "");
+  const std::string gains_out = args.String("gains-out", "");
   args.Finish();
   const std::string machine = Machine();
   auto skipped = [&](const std::string& part) { return ("," + skip + ",").find("," + part + ",") != std::string::npos; };
@@ -258,12 +354,7 @@ int Run(int argc, char** argv) {
   const sim::Scene scene = sim::LoadScene(sim::FindSceneDir() + "/scenario1.yaml");
   const Eigen::Vector3d poi = scene.pois.at(0).center_W;
   tsdf::VolumeParams volume_params;  // the paper's 512³, 2.9 mm
-  tsdf::TsdfFusion fusion(volume_params, poi);
-  std::vector<Poi> pois;
-  for (const auto& p : scene.pois) pois.push_back({p.center_W, p.radius_m});
-  const PinholeCamera sensor = SensorCamera();
-  sim::DepthRenderer renderer(sensor);
-  renderer.SetScene(scene);
+  const std::vector<Poi>& pois = scene.pois;
   // Frames from the upper half of each POI's view sphere, as an arm would take them.
   ViewSphereParams sphere;
   sphere.num_rolls = 1;
@@ -271,25 +362,43 @@ int Run(int argc, char** argv) {
   sphere.max_latitude_rad = 1.2;
   sphere.num_latitudes = 2;
   sphere.num_longitudes = std::max(1, frames / 2);
-  for (const auto& p : pois) {
-    fusion.ShiftTo(p.center_W);
-    for (const auto& c : SampleViewSphere(p.center_W, 0, sphere))
-      fusion.Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
-  }
-  fusion.ShiftTo(poi);
-  fusion.InitPois(pois);
-  fusion.Observe();
-  const auto t_map1 = Clock::now();
-  const auto surfels = fusion.store().Surfels();
-  const auto frontels = fusion.store().Frontels();
+  std::unique_ptr<tsdf::TsdfFusion> fusion;  // null when the disks come from --map-cache
+  MapSummary map;
   // As the scorer's replica holds them: map blocks split into culling cells.
   std::vector<DiskBlock> blocks;
-  for (auto& block : test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM)) {
-    for (auto& cell : SplitIntoCells(std::move(block), kCullCellM)) blocks.push_back(std::move(cell));
+  if (!map_cache.empty() && std::ifstream(map_cache)) {
+    if (!skipped("raycast") || !skipped("octomap"))
+      throw std::invalid_argument("--map-cache " + map_cache +
+                                  " holds the disks only (no TSDF for the ray casters): add --skip raycast,octomap");
+    blocks = ReadMapCache(map_cache, &map);
+  } else {
+    fusion = std::make_unique<tsdf::TsdfFusion>(volume_params, poi);
+    const PinholeCamera sensor = SensorCamera();
+    sim::DepthRenderer renderer(sensor);
+    renderer.SetScene(scene);
+    for (const auto& p : pois) {
+      fusion->ShiftTo(p.center_W);
+      for (const auto& c : SampleViewSphere(p.center_W, 0, sphere))
+        fusion->Integrate(renderer.Render(c.X_WC), sensor, c.X_WC);
+    }
+    fusion->ShiftTo(poi);
+    fusion->InitPois(pois);
+    fusion->Observe();
+    const auto surfels = fusion->store().Surfels();
+    const auto frontels = fusion->store().Frontels();
+    for (auto& block : test::BlocksFromElements(surfels, frontels, volume_params.voxel_m, kBlockM)) {
+      for (auto& cell : SplitIntoCells(std::move(block), kCullCellM)) blocks.push_back(std::move(cell));
+    }
+    map.surfels = surfels.size();
+    map.frontels = frontels.size();
+    map.census = FrontelCensus(frontels, pois, fusion->volume().Bounds_W(), volume_params.voxel_m);
+    map.device = renderer.device_description();
+    map.build_s = Seconds(t_map0, Clock::now());
+    if (!map_cache.empty()) WriteMapCache(map_cache, map, blocks);
   }
-  const std::string census = FrontelCensus(frontels, pois, fusion.volume().Bounds_W(), volume_params.voxel_m);
-  std::cerr << "map: " << surfels.size() << " surfels, " << frontels.size() << " frontels (" << census << "), "
-            << blocks.size() << " blocks, built in " << Seconds(t_map0, t_map1) << " s\n";
+  std::cerr << "map: " << map.surfels << " surfels, " << map.frontels << " frontels (" << map.census << "), "
+            << blocks.size() << " blocks, built in " << map.build_s << " s"
+            << (fusion ? "" : " (read from " + map_cache + ")") << "\n";
 
   const PinholeCamera camera = PaperVirtualCamera();
   // One list for every scorer: SRP, the ray casters and OctoMap score the same views.
@@ -316,7 +425,6 @@ int Run(int argc, char** argv) {
     cpu_times.emplace_back(name, best_cpu);
     return best;
   };
-  auto fastest = [&](auto&& run) { return fastest_cpu("", run); };
 
   // ---- SRP cpu: per roll (the paper's comparison), and with roll sharing ----
   const CpuSplatter splatter(camera, threads);
@@ -347,6 +455,17 @@ int Run(int argc, char** argv) {
     std::cerr << "srp cpu shared without per-disk occlusion " << srp_shared_block_only_s << " s ("
               << block_only_stats.pixels_tested << " ray-disk tests), largest gain difference "
               << disk_occlusion_max_difference << " m^2; with it " << shared_stats.disks_hidden << " disks hidden\n";
+  }
+  if (!gains_out.empty()) {
+    // Every gain exactly (%a), to compare two builds bit for bit.
+    std::ofstream out(gains_out);
+    for (size_t v = 0; v < views.size(); ++v) {
+      char line[96];
+      std::snprintf(line, sizeof line, "%zu %a %a\n", v, per_roll.empty() ? 0.0 : double(per_roll[v]),
+                    double(shared[v]));
+      out << line;
+    }
+    if (!out) throw std::runtime_error("cannot write " + gains_out);
   }
   double total_shared = 0;
   for (float g : shared) total_shared += g;
@@ -400,7 +519,7 @@ int Run(int argc, char** argv) {
       for (int r = 0; r < repeat; ++r) {
         tsdf::RayCastTimings timings;
         const double c = ProcessCpuSeconds();
-        scores = tsdf::ScoreViews(fusion, camera, cast_subset, params, &timings, measure);
+        scores = tsdf::ScoreViews(*fusion, camera, cast_subset, params, &timings, measure);
         const double cpu = ProcessCpuSeconds() - c;
         // The shift is built once per request whatever the views: not extrapolated.
         const double wall = timings.raycast_s * cast_scale + timings.shift_s;
@@ -468,7 +587,7 @@ int Run(int argc, char** argv) {
   const std::vector<View> octomap_subset = EvenSubset(views, octomap_views);
   if (!skipped("octomap")) {
     auto t0 = Clock::now();
-    const auto tree = OctreeOf(fusion.volume());
+    const auto tree = OctreeOf(fusion->volume());
     octomap_build_s = Seconds(t0, Clock::now());
     octomap_nodes = static_cast<int64_t>(tree->size());
     octomap_resolution = tree->getResolution();
@@ -477,7 +596,7 @@ int Run(int argc, char** argv) {
       std::atomic<int64_t> cells{0};
       auto work = [&] {
         for (size_t i = next++; i < octomap_subset.size(); i = next++)
-          cells += OctomapUnknownCells(*tree, fusion.volume().Bounds_W(), camera, octomap_subset[i].X_WC);
+          cells += OctomapUnknownCells(*tree, fusion->volume().Bounds_W(), camera, octomap_subset[i].X_WC);
       };
       std::vector<std::thread> pool;
       for (int t = 1; t < threads; ++t) pool.emplace_back(work);
@@ -493,11 +612,11 @@ int Run(int argc, char** argv) {
 
   auto ratio = [](double baseline, double srp) { return baseline > 0 && srp > 0 ? baseline / srp : -1.0; };
   std::ostringstream notes;
-  notes << "Map: scenario1 simulated (EGL depth camera, " << renderer.device_description() << "), "
+  notes << "Map: scenario1 simulated (EGL depth camera, " << map.device << "), "
         << sphere.num_latitudes * sphere.num_longitudes
         << " 640x480 frames from the upper view sphere of each of the 3 POIs with the volume centred on it, "
            "fused at 512^3 x 2.9 mm, POI_INIT of the 3 POIs with the volume back on POI 0, OBSERVE. Frontels: "
-        << census << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "
+        << map.census << " (the paper's Table I: ~0.5 M surfels, ~0.3 M frontels after a continuous scan). "
         << "Every variant: " << threads << " threads, the fastest of " << repeat
         << " runs. Like for like: speedup_srp_vs_rcp/rcv divide the per-view ray casting (rcp_s, rcv_s) by SRP "
            "cpu per roll (srp_cpu_per_roll_s, key speedup_srp_variant); speedup_shared_* divide ray casting with "
@@ -547,8 +666,8 @@ int Run(int argc, char** argv) {
   };
   json << "{\n"
        << "  \"views\": " << views.size() << ",\n"
-       << "  \"surfels\": " << surfels.size() << ",\n"
-       << "  \"frontels\": " << frontels.size() << ",\n"
+       << "  \"surfels\": " << map.surfels << ",\n"
+       << "  \"frontels\": " << map.frontels << ",\n"
        << "  \"width\": " << camera.width << ",\n"
        << "  \"height\": " << camera.height << ",\n"
        << "  \"threads\": " << threads << ",\n"
@@ -594,7 +713,7 @@ int Run(int argc, char** argv) {
        << "  \"ray_disk_tests\": " << shared_stats.pixels_tested << ",\n"
        << "  \"ray_disk_tests_block_cull_only\": " << block_only_stats.pixels_tested << ",\n"
        << "  \"total_gain_m2\": " << total_shared << ",\n"
-       << "  \"map_build_s\": " << Seconds(t_map0, t_map1) << ",\n"
+       << "  \"map_build_s\": " << map.build_s << ",\n"
        << "  \"octomap_build_s\": " << Json(octomap_build_s) << ",\n"
        << "  \"gl_renderer\": " << (gl_renderer.empty() ? std::string("null") : "\"" + Escape(gl_renderer) + "\"") << ",\n"
        << "  \"machine\": \"" << Escape(machine) << "\",\n"
