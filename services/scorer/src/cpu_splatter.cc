@@ -12,6 +12,10 @@
 #include <stdexcept>
 #include <thread>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 namespace frontel::scorer {
 namespace {
 
@@ -25,7 +29,7 @@ constexpr int kTilePx = 8;
 // pixel the float ray-disk test accepts; the exact test still decides.
 constexpr double kSpanRadiusMargin = 1e-3;
 constexpr int kSpanPixelMargin = 1;
-constexpr int kSpanMinSpritePixels = 8;
+constexpr int kSpanMinSpritePixels = 16;
 // The projected bounding box of a disk is widened by this (pixels) for the
 // float rounding of the projection.
 constexpr float kBoxSlackPx = 0.01f;
@@ -70,7 +74,8 @@ struct CpuSplatter::Target {
     const DiskBlock* block;
   };
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
-  int64_t disks_hidden = 0;  ///< disks skipped by the per-disk occlusion test
+  int64_t disks_hidden = 0;    ///< disks skipped by the per-disk occlusion test
+  int64_t disks_splatted = 0;  ///< disks that reached the pixel test
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -192,6 +197,7 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
         tag[k] = new_tag;
       }
     }
+    ++target->disks_splatted;
     return 1;
   }
 
@@ -236,6 +242,7 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       return 0;
     }
   }
+  ++target->disks_splatted;
   const float n_dot_p = n.dot(p);
   const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
   const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
@@ -418,11 +425,22 @@ void ResetTiles(const Raster& ra, Target* t) {
 }
 
 // The farthest depth of tile (tx, ty) over the pixels a view reads (-inf
-// for none: nothing drawn there matters).
-float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
+// for none: nothing drawn there matters). Depths are never NaN (a pixel
+// takes t only when t > 0 and t < its old depth), so the maximum does not
+// depend on the order it is taken in: the AVX2 build (one 8-pixel row of the
+// tile per instruction; the buffers are padded by kRowLanes) gives the
+// baseline's result.
+[[gnu::always_inline]] inline void TileRows(const Raster& ra, int ty, int* j0, int* j1) {
+  *j0 = ty * kTilePx;
+  *j1 = std::min(ra.h, (ty + 1) * kTilePx);
+}
+
+float TileFarBaseline(const Raster& ra, const Target& t, int tx, int ty) {
   const bool rows_limited = !ra.row_lo.empty();
   float far = -std::numeric_limits<float>::infinity();
-  for (int j = ty * kTilePx; j < std::min(ra.h, (ty + 1) * kTilePx); ++j) {
+  int j0, j1;
+  TileRows(ra, ty, &j0, &j1);
+  for (int j = j0; j < j1; ++j) {
     int a = tx * kTilePx, b = std::min(ra.w, (tx + 1) * kTilePx) - 1;
     if (rows_limited) {
       a = std::max(a, ra.row_lo[j]);
@@ -432,6 +450,44 @@ float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
     for (int i = a; i <= b; ++i) far = std::max(far, row[i]);
   }
   return far;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+static_assert(kTilePx == 8 && kRowLanes >= 8, "TileFarAvx2 reads one 8-float vector per tile row");
+__attribute__((target("avx2"))) float TileFarAvx2(const Raster& ra, const Target& t, int tx, int ty) {
+  const bool rows_limited = !ra.row_lo.empty();
+  const __m256 minus_inf = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256 far = minus_inf;
+  int j0, j1;
+  TileRows(ra, ty, &j0, &j1);
+  const int x0 = tx * kTilePx;
+  for (int j = j0; j < j1; ++j) {
+    int a = x0, b = std::min(ra.w, x0 + kTilePx) - 1;
+    if (rows_limited) {
+      a = std::max(a, ra.row_lo[j]);
+      b = std::min(b, ra.row_hi[j]);
+    }
+    if (a > b) continue;
+    // Lanes a - x0 .. b - x0 of the 8 pixels from x0 (past b: the next row or the padding, masked).
+    const __m256i keep = _mm256_and_si256(_mm256_cmpgt_epi32(lane, _mm256_set1_epi32(a - x0 - 1)),
+                                          _mm256_cmpgt_epi32(_mm256_set1_epi32(b - x0 + 1), lane));
+    const __m256 d = _mm256_loadu_ps(t.depth.data() + static_cast<size_t>(j) * ra.w + x0);
+    far = _mm256_max_ps(far, _mm256_blendv_ps(minus_inf, d, _mm256_castsi256_ps(keep)));
+  }
+  __m128 m = _mm_max_ps(_mm256_castps256_ps128(far), _mm256_extractf128_ps(far, 1));
+  m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+  m = _mm_max_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+}
+#endif
+
+float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
+#ifdef FRONTEL_SPLAT_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return TileFarAvx2(ra, t, tx, ty);
+#endif
+  return TileFarBaseline(ra, t, tx, ty);
 }
 
 // Whether every pixel of rect already holds something nearer than near_z.
@@ -478,11 +534,14 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   ResetTarget(raster, target);
   Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
   target->disks_hidden = 0;
+  target->disks_splatted = 0;
   BlockCounts counts;
   if (!cull) {
     for (const DiskBlock& block : blocks) {
       counts.pixels_tested += SplatDisks(block.disks.data(), block.disks.data() + block.disks.size(), frame, target);
+      counts.disks_drawn += static_cast<int64_t>(block.disks.size());
     }
+    counts.disks_splatted = target->disks_splatted;
     return counts;
   }
   // Blocks that may matter (BlockCuller), nearest first, so that what is
@@ -517,9 +576,11 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
     if (disk_occlusion && bounded) RefreshTiles(raster, target, rect);
     const std::vector<Disk>& disks = e.block->disks;
     counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
+    counts.disks_drawn += static_cast<int64_t>(disks.size());
     MarkStale(target, bounded ? rect : whole);
   }
   counts.disks_hidden = target->disks_hidden;
+  counts.disks_splatted = target->disks_splatted;
   return counts;
 }
 
@@ -669,11 +730,11 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
   std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
-      disks_hidden{0};
+      disks_hidden{0}, disks_drawn{0}, disks_splatted{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0, my_disks_hidden = 0;
+            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
@@ -687,6 +748,8 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       my_occluded += counts.occluded;
       my_tested += counts.pixels_tested;
       my_disks_hidden += counts.disks_hidden;
+      my_disks_drawn += counts.disks_drawn;
+      my_disks_splatted += counts.disks_splatted;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -702,8 +765,15 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
         }
         for (size_t r = 0; r < item.views.size(); ++r) {
           const std::vector<int32_t>& lookup = item.tables->lookup[r];
+          // In lookup order, as a plain sum; the zeros (most pixels) skipped:
+          // adding +0 leaves a sum of non-negative terms as it is, and the
+          // sum's chain of dependent additions is what this loop waits on.
           double gain = 0;
-          for (const int32_t k : lookup) gain += target.gain[static_cast<size_t>(k)];
+          const float* const g = target.gain.data();
+          for (const int32_t k : lookup) {
+            const float x = g[static_cast<size_t>(k)];
+            if (x != 0) gain += x;
+          }
           gains[item.views[r]] = static_cast<float>(gain);
         }
       }
@@ -719,6 +789,8 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     renders += my_renders;
     groups += my_groups;
     disks_hidden += my_disks_hidden;
+    disks_drawn += my_disks_drawn;
+    disks_splatted += my_disks_splatted;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -734,6 +806,8 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->blocks_occluded = occluded;
     stats->pixels_tested = tested;
     stats->disks_hidden = disks_hidden;
+    stats->disks_drawn = disks_drawn;
+    stats->disks_splatted = disks_splatted;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;
