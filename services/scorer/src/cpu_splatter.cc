@@ -158,6 +158,17 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   return c;
 }
 
+// Whether every occlusion tile under pixels [i0, i1] x [j0, j1] is nearer than near.
+[[gnu::always_inline]] inline bool TilesNearer(const Frame& f, int i0, int i1, int j0, int j1, float near) {
+  for (int ty = j0 / kTilePx; ty <= j1 / kTilePx; ++ty) {
+    const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
+    for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
+      if (!(row[tx] < near)) return false;
+    }
+  }
+  return true;
+}
+
 // Splats one disk; returns the pixels it tested. A pixel keeps the least
 // (depth, tag) of the disks that cover it, so the image does not depend on
 // the order the disks are drawn in (a tie in depth goes to the lesser tag:
@@ -179,6 +190,18 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
   if (i0 > i1 || j0 > j1) return 0;
 
+  // Hidden when every tile under the disk's pixels is already nearer than
+  // any point of the disk (depths only decrease, so a stale tile's far depth
+  // is an upper bound and still proves it). First on the sprite's tiles,
+  // before the disk's normal and box are computed (and for disks smaller
+  // than a pixel, whose pixel is the sprite's); then again on the tiles of
+  // its bounding box when they are fewer.
+  const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
+  if (f.tile_far && TilesNearer(f, i0, i1, j0, j1, near)) {
+    ++target->disks_hidden;
+    return 0;
+  }
+  const int bi0 = i0, bi1 = i1, bj0 = j0, bj1 = j1;
   const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
   const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
   float* const depth = target->depth.data();
@@ -222,25 +245,12 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       if (i0 > i1 || j0 > j1) return 0;
     }
   }
-  if (f.tile_far) {
-    // Hidden when every tile under the disk's pixels is already nearer than
-    // any point of the disk (depths only decrease, so a stale tile's far
-    // depth is an upper bound and still proves it).
-    const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
-    bool hidden = true;
-    for (int ty = j0 / kTilePx; hidden && ty <= j1 / kTilePx; ++ty) {
-      const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
-      for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
-        if (!(row[tx] < near)) {
-          hidden = false;
-          break;
-        }
-      }
-    }
-    if (hidden) {
-      ++target->disks_hidden;
-      return 0;
-    }
+  if (f.tile_far && !(bi0 / kTilePx == i0 / kTilePx && bi1 / kTilePx == i1 / kTilePx && bj0 / kTilePx == j0 / kTilePx &&
+                       bj1 / kTilePx == j1 / kTilePx) &&
+      TilesNearer(f, i0, i1, j0, j1, near)) {
+    // The bounding box's tiles (fewer than the sprite's) are all nearer.
+    ++target->disks_hidden;
+    return 0;
   }
   ++target->disks_splatted;
   const float n_dot_p = n.dot(p);
