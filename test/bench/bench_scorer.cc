@@ -488,7 +488,7 @@ int Run(int argc, char** argv) {
             << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
             << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
             << shared_stats.pixels_tested << " ray-disk tests; disks drawn " << shared_stats.disks_drawn << ", hidden "
-            << shared_stats.disks_hidden << ", splatted " << shared_stats.disks_splatted << "); sharing vs per roll: worst "
+            << shared_stats.disks_hidden << ", splatted " << shared_stats.disks_splatted << ", pruned " << shared_stats.disks_pruned << "); sharing vs per roll: worst "
             << srp_sharing.worst_relative << ", best view "
             << (!srp_sharing.checked ? "-" : srp_sharing.best_view_agrees ? "same" : "DIFFERENT")
             << "\n";

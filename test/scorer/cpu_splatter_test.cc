@@ -368,5 +368,114 @@ TEST(CpuSplatterCulling, DisksBehindNearerPixelsAreSkippedOneByOne) {
   EXPECT_EQ(a.frontel_r, b.frontel_r);
 }
 
+// A block of frontels at (x, y, 0), 5 x 5 of them 1 cm apart in y, z, facing the camera.
+std::vector<Disk> FrontelPatch(double x, double y, double radius) {
+  std::vector<Disk> disks;
+  for (int k = 0; k < 25; ++k) {
+    Disk d = DiskAt(x, radius, true);
+    d.p_W.y() = static_cast<float>(y + 0.01 * (k % 5 - 2));
+    d.p_W.z() = static_cast<float>(0.01 * (k / 5 - 2));
+    disks.push_back(d);
+  }
+  return disks;
+}
+
+// The eye outside the predicted volume (x in [0.5, 1.5], |y|, |z| <= 0.5):
+// a block in the frustum and nearer than the farthest counted point, but
+// beside the volume and outside the hull of the eye and the volume, can
+// neither count nor hide a counted pixel, so BlockCuller skips it; gains and
+// image are the unculled ones.
+TEST(CpuSplatterCulling, BlocksOutsideTheHullOfTheEyeAndTheVolumeAreSkipped) {
+  const CpuSplatter splatter(QuarterCamera(), 2);
+  std::vector<DiskBlock> blocks;
+  AddBlock(&blocks, FrontelPatch(1.0, 0.0, 0.01));  // counted
+  AddBlock(&blocks, FrontelPatch(1.2, 0.6, 0.01));  // beside the volume: tan = 0.5 < 70 / 132
+  View view = LookingAlongX();
+  view.volume_size_m = 1.0;
+  const BlockCuller culler(splatter.camera(), view, MaxDiskRadius(blocks));
+  EXPECT_TRUE(culler.MayMatter(blocks[0], nullptr));
+  EXPECT_FALSE(culler.MayMatter(blocks[1], nullptr)) << "outside the hull";
+  EXPECT_FALSE(culler.eye_in_counted_box());
+  // Inside the hull (between the eye and the volume, uncounted) it stays.
+  DiskBlock between;
+  between.disks = FrontelPatch(0.3, 0.05, 0.01);
+  ComputeBounds(&between);
+  EXPECT_TRUE(culler.MayMatter(between, nullptr));
+  CpuSplatter::CullStats culled, unculled;
+  const auto with = splatter.Score(blocks, {view}, true, &culled);
+  const auto without = splatter.Score(blocks, {view}, false, &unculled);
+  EXPECT_EQ(with, without);
+  EXPECT_GT(with[0], 0.0f);
+  EXPECT_EQ(culled.blocks_culled, 1);
+  EXPECT_EQ(culled.blocks_drawn, 1);
+  const ViewImage a = splatter.Render(blocks, view, true), b = splatter.Render(blocks, view, false);
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.frontel_r, b.frontel_r);
+  // The uncounted patch is seen (it writes 0 but holds depth): no pixel of
+  // the counted one is behind it, so nothing changes without it.
+  std::vector<DiskBlock> beside_only(blocks.begin() + 1, blocks.end());
+  EXPECT_EQ(splatter.Score(beside_only, {view}, false)[0], 0.0f);
+}
+
+// The eye inside the predicted volume (x in [-0.4, 1.6], |y|, |z| <= 1):
+// the hull of the eye and the volume is the volume, so the disks of a drawn
+// block that lie beyond its far face (uncounted, behind every counted hit)
+// are skipped one by one; gains and image are the unculled ones.
+TEST(CpuSplatterCulling, DisksOutsideTheVolumeSeenFromInsideAreSkippedOneByOne) {
+  const CpuSplatter splatter(QuarterCamera(), 2);
+  std::vector<Disk> disks = FrontelPatch(1.0, -0.1, 0.01);  // counted
+  for (const Disk& d : FrontelPatch(1.75, 0.3, 0.01)) disks.push_back(d);  // beyond x = 1.6
+  std::vector<DiskBlock> blocks;
+  AddBlock(&blocks, std::move(disks));
+  View view = LookingAlongX();
+  view.volume_center_W = Eigen::Vector3d(0.6, 0, 0);
+  view.volume_size_m = 2.0;
+  const BlockCuller culler(splatter.camera(), view, MaxDiskRadius(blocks));
+  EXPECT_TRUE(culler.eye_in_counted_box());
+  CpuSplatter::CullStats culled;
+  const auto with = splatter.Score(blocks, {view}, true, &culled);
+  const auto without = splatter.Score(blocks, {view}, false);
+  EXPECT_EQ(with, without);
+  EXPECT_GT(with[0], 0.0f);
+  EXPECT_EQ(culled.blocks_drawn, 1);
+  EXPECT_EQ(culled.disks_pruned, 25) << "the patch beyond the far face";
+  EXPECT_EQ(culled.disks_splatted, 25) << "the counted patch";
+  const ViewImage a = splatter.Render(blocks, view, true), b = splatter.Render(blocks, view, false);
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.frontel_r, b.frontel_r);
+  // A volume that holds the far patch too: nothing is pruned.
+  view.volume_size_m = 4.0;
+  CpuSplatter::CullStats all;
+  splatter.Score(blocks, {view}, true, &all);
+  EXPECT_EQ(all.disks_pruned, 0);
+}
+
+// Roll sharing renders one big image whose rows are read only in part (the
+// rolls' pixels): culling, the occlusion tiles over those rows and the
+// per-disk tests leave every roll's gain as without culling.
+TEST(CpuSplatterCulling, RollSharingGainsAreTheSameWithCullingOnAndOff) {
+  PinholeCamera camera = QuarterCamera();
+  camera.max_range_m = 1.5;
+  const CpuSplatter splatter(camera, 2);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = SpreadScene(poi);
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
+  for (size_t c = 0; c < candidates.size(); c += 40) {
+    for (size_t r = 0; r < 8; ++r) views.push_back({candidates[c / 8 * 8 + r].X_WC, poi.cast<double>(), 0.8});
+  }
+  CpuSplatter::CullStats culled;
+  const auto with = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true, true}, &culled);
+  const auto block_only = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true, false});
+  const auto without = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{false, true});
+  EXPECT_EQ(with, without);
+  EXPECT_EQ(block_only, without);
+  EXPECT_GT(culled.roll_groups, 0);
+  EXPECT_GT(culled.disks_hidden + culled.disks_pruned, 0);
+  double total = 0;
+  for (float g : with) total += g;
+  EXPECT_GT(total, 0.0);
+}
+
 }  // namespace
 }  // namespace frontel::scorer

@@ -76,6 +76,7 @@ struct CpuSplatter::Target {
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
   int64_t disks_hidden = 0;    ///< disks skipped by the per-disk occlusion test
   int64_t disks_splatted = 0;  ///< disks that reached the pixel test
+  int64_t disks_pruned = 0;    ///< disks outside the hull of the eye and the counted box
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -108,6 +109,10 @@ struct Frame {
   // (upper bounds while stale, see RenderBlocksInto).
   const float* tile_far = nullptr;
   int tiles_x = 0;
+  // Per-disk hull pruning (BlockCuller::eye_in_counted_box; +inf: off): a
+  // disk whose centre is farther than this plus its radius from the volume
+  // centre along an axis lies outside the counted box with its sphere.
+  float prune_inf = std::numeric_limits<float>::infinity();
 };
 
 Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
@@ -176,6 +181,13 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
 [[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
   const Raster& ra = *f.raster;
   const int w = ra.w, h = ra.h;
+  // Uncounted and outside the hull of the eye and the counted box: it can
+  // change no counted pixel (see RenderBlocksInto).
+  const float volume_inf = (disk.p_W - f.center_W).cwiseAbs().maxCoeff();
+  if (volume_inf > f.prune_inf + disk.radius_m) {
+    ++target->disks_pruned;
+    return 0;
+  }
   const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
   if (p.z() < kNearClipM) return 0;
   const float r = disk.radius_m;
@@ -202,7 +214,7 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
     return 0;
   }
   const int bi0 = i0, bi1 = i1, bj0 = j0, bj1 = j1;
-  const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
+  const bool inside_volume = volume_inf <= f.half_volume;
   const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
   float* const depth = target->depth.data();
   float* const tag = target->tag.data();
@@ -545,6 +557,7 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
   target->disks_hidden = 0;
   target->disks_splatted = 0;
+  target->disks_pruned = 0;
   BlockCounts counts;
   if (!cull) {
     for (const DiskBlock& block : blocks) {
@@ -569,6 +582,17 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   }
   std::sort(target->order.begin(), target->order.end(),
             [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
+  if (culler.eye_in_counted_box()) {
+    // The hull of the eye and the counted box is the box: a disk whose
+    // sphere, grown by the cull margin at the farthest range and half a
+    // pixel's angle there (a sub-pixel disk writes up to half a pixel off its
+    // ray), lies outside it is centred outside the volume (uncounted) and on
+    // no segment from the eye to a counted hit, so it can neither count nor
+    // hide what counts (o_ij is the same without it, every pixel).
+    const double far = camera_.max_range_m;
+    frame.prune_inf = static_cast<float>(culler.counted_box_half_m() + kCullMarginM +
+                                         far * (kCullMarginRelative + 1 / std::min(frustum.fx, frustum.fy)));
+  }
   ResetTiles(raster, target);
   if (disk_occlusion) {
     frame.tile_far = target->tile_far.data();
@@ -591,6 +615,7 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   }
   counts.disks_hidden = target->disks_hidden;
   counts.disks_splatted = target->disks_splatted;
+  counts.disks_pruned = target->disks_pruned;
   return counts;
 }
 
@@ -740,11 +765,11 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
   std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
-      disks_hidden{0}, disks_drawn{0}, disks_splatted{0};
+      disks_hidden{0}, disks_drawn{0}, disks_splatted{0}, disks_pruned{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0;
+            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0, my_disks_pruned = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
@@ -760,6 +785,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       my_disks_hidden += counts.disks_hidden;
       my_disks_drawn += counts.disks_drawn;
       my_disks_splatted += counts.disks_splatted;
+      my_disks_pruned += counts.disks_pruned;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -801,6 +827,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     disks_hidden += my_disks_hidden;
     disks_drawn += my_disks_drawn;
     disks_splatted += my_disks_splatted;
+    disks_pruned += my_disks_pruned;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -818,6 +845,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->disks_hidden = disks_hidden;
     stats->disks_drawn = disks_drawn;
     stats->disks_splatted = disks_splatted;
+    stats->disks_pruned = disks_pruned;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;

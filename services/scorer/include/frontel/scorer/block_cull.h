@@ -45,6 +45,15 @@ class BlockCuller {
   bool MayMatter(const DiskBlock& block, Eigen::Vector3d* center_C) const {
     return MayMatter(block.center_W, block.radius_m, center_C);
   }
+  /// Half edge of the counted box (the predicted volume grown by the largest
+  /// disk radius and half a pixel's angle at its farthest corner), m, and
+  /// whether the eye lies inside it: then the hull of the eye and the box is
+  /// the box, and a disk whose sphere lies outside the box neither counts nor
+  /// occludes a counted hit (the per-disk form of the hull test of MayMatter).
+  double counted_box_half_m() const { return box_half_m_; }
+  bool eye_in_counted_box() const {
+    return ((eye_W_ - box_center_W_).cwiseAbs().array() < box_half_m_).all();
+  }
   /// Margin added to a bounding sphere at camera-frame centre c_C, m.
   static double Margin(const Eigen::Vector3d& c_C) { return kCullMarginM + kCullMarginRelative * c_C.norm(); }
 
@@ -52,6 +61,13 @@ class BlockCuller {
   PinholeCamera frustum_;
   Eigen::Isometry3d X_CW_;
   double counted_far_m_;  ///< farthest distance from the camera of a counted hit
+  /// A lower bound of the distance from c_W to the convex hull of the eye and
+  /// the counted box (every segment from the eye to a counted hit lies in it).
+  double HullDistanceLowerBound(const Eigen::Vector3d& c_W) const;
+  Eigen::Vector3d eye_W_, box_center_W_;
+  double box_half_m_ = 0;        ///< the counted box's half edge (grown), m
+  double inv_focal_ = 0;         ///< half a pixel's angle, twice (rad)
+  double hull_lipschitz_m_ = 0;  ///< bounds the hull distance's change per unit of the search parameter
 };
 
 }  // namespace frontel::scorer

@@ -75,6 +75,7 @@ class CpuSplatter {
     int64_t disks_hidden = 0;     ///< disks of drawn blocks skipped as hidden (disk_occlusion)
     int64_t disks_drawn = 0;      ///< disks of the drawn blocks (each render)
     int64_t disks_splatted = 0;   ///< disks of drawn blocks that reached the pixel test (on screen, not hidden)
+    int64_t disks_pruned = 0;     ///< disks of drawn blocks outside the hull of the eye and the counted box
     int64_t renders = 0;      ///< images rendered (a roll group counts once)
     int64_t roll_groups = 0;  ///< groups of >= 2 views rendered once
     double render_s = 0;      ///< thread time spent rendering, s
@@ -102,7 +103,7 @@ class CpuSplatter {
 
  private:
   struct BlockCounts {
-    int64_t culled = 0, occluded = 0, pixels_tested = 0, disks_hidden = 0, disks_drawn = 0, disks_splatted = 0;
+    int64_t culled = 0, occluded = 0, pixels_tested = 0, disks_hidden = 0, disks_drawn = 0, disks_splatted = 0, disks_pruned = 0;
   };
   /// frustum: the camera of raster (for culling).
   BlockCounts RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
