@@ -484,11 +484,19 @@ int Run(int argc, char** argv) {
     std::cerr << "culling check: " << subset.size() << " views, largest gain difference culled vs not "
               << cull_max_difference << " m^2\n";
   }
+  if (srp_per_roll_s > 0)
+    std::cerr << "srp cpu per roll: " << per_roll_stats.renders << " renders; blocks drawn " << per_roll_stats.blocks_drawn
+              << ", culled " << per_roll_stats.blocks_culled << ", occluded " << per_roll_stats.blocks_occluded << "; "
+              << per_roll_stats.pixels_tested << " ray-disk tests; disks drawn " << per_roll_stats.disks_drawn
+              << ", hidden " << per_roll_stats.disks_hidden << ", splatted " << per_roll_stats.disks_splatted
+              << ", pruned " << per_roll_stats.disks_pruned << "; thread time render " << per_roll_stats.render_s
+              << " s, reduce " << per_roll_stats.reduce_s << " s\n";
   std::cerr << "srp cpu: per roll " << srp_per_roll_s << " s, roll sharing " << srp_shared_s << " s ("
             << shared_stats.renders << " renders; blocks drawn " << shared_stats.blocks_drawn << ", culled "
             << shared_stats.blocks_culled << ", occluded " << shared_stats.blocks_occluded << "; "
             << shared_stats.pixels_tested << " ray-disk tests; disks drawn " << shared_stats.disks_drawn << ", hidden "
-            << shared_stats.disks_hidden << ", splatted " << shared_stats.disks_splatted << ", pruned " << shared_stats.disks_pruned << "); sharing vs per roll: worst "
+            << shared_stats.disks_hidden << ", splatted " << shared_stats.disks_splatted << ", pruned " << shared_stats.disks_pruned << "; thread time render " << shared_stats.render_s << " s, reduce "
+            << shared_stats.reduce_s << " s); sharing vs per roll: worst "
             << srp_sharing.worst_relative << ", best view "
             << (!srp_sharing.checked ? "-" : srp_sharing.best_view_agrees ? "same" : "DIFFERENT")
             << "\n";

@@ -477,5 +477,37 @@ TEST(CpuSplatterCulling, RollSharingGainsAreTheSameWithCullingOnAndOff) {
   EXPECT_GT(total, 0.0);
 }
 
+// The AVX2 loops (8 disks' centres and sprites at once, 8 pixels per
+// instruction, the occlusion tiles) give the baseline x86-64 build's images
+// and gains bit for bit: random disks, per view and with roll sharing.
+TEST(CpuSplatter, Avx2AndBaselineLoopsGiveTheSameImages) {
+  if (!internal::SplatterUsesAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
+  PinholeCamera camera = QuarterCamera();
+  camera.max_range_m = 1.5;
+  const CpuSplatter splatter(camera, 2);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = SpreadScene(poi);
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
+  for (size_t c = 0; c < candidates.size(); c += 40) {
+    for (size_t r = 0; r < 8; ++r) views.push_back({candidates[c / 8 * 8 + r].X_WC, poi.cast<double>(), 0.8});
+  }
+  const CpuSplatter::ScoreOptions per_view{true, false}, shared{true, true};
+  const auto avx2 = splatter.Score(blocks, views, per_view), avx2_shared = splatter.Score(blocks, views, shared);
+  const ViewImage a = splatter.Render(blocks, views[3], true);
+  internal::ForceBaselineSplatterForTesting(true);
+  EXPECT_FALSE(internal::SplatterUsesAvx2());
+  const auto baseline = splatter.Score(blocks, views, per_view), baseline_shared = splatter.Score(blocks, views, shared);
+  const ViewImage b = splatter.Render(blocks, views[3], true);
+  internal::ForceBaselineSplatterForTesting(false);
+  EXPECT_EQ(avx2, baseline);
+  EXPECT_EQ(avx2_shared, baseline_shared);
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.frontel_r, b.frontel_r);
+  double total = 0;
+  for (float g : avx2) total += g;
+  EXPECT_GT(total, 0.0);
+}
+
 }  // namespace
 }  // namespace frontel::scorer

@@ -19,6 +19,8 @@
 namespace frontel::scorer {
 namespace {
 
+std::atomic<bool> g_force_baseline{false};  // internal::ForceBaselineSplatterForTesting
+
 // Disks this close to the camera plane are not projected (the GL path's near clip).
 constexpr double kNearClipM = 1e-3;
 // Occlusion culling: tiles of kTilePx x kTilePx pixels keep the farthest
@@ -178,29 +180,60 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
 // (depth, tag) of the disks that cover it, so the image does not depend on
 // the order the disks are drawn in (a tie in depth goes to the lesser tag:
 // a counted surfel before an uncounted element before a counted frontel).
-[[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+// What the first steps of a disk give the rest (SplatDiskFront, or its
+// AVX2 form for 8 disks at once, SplatRangeAvx2).
+struct DiskFront {
+  Eigen::Vector3f p;  ///< centre in the camera frame
+  float u, v;         ///< its pixel coordinates
+  float volume_inf;   ///< |p_W - volume centre|, infinity norm
+  int i0, i1, j0, j1;  ///< the sprite's pixels (clamped to the image)
+};
+
+// The disk's centre in the camera frame and its sprite's pixels (eq. 9-10);
+// false when it cannot change a counted pixel: pruned (counted in target),
+// behind the near clip, or off the image.
+[[gnu::always_inline]] inline bool SplatDiskFront(const Disk& disk, const Frame& f, Target* target, DiskFront* out) {
   const Raster& ra = *f.raster;
-  const int w = ra.w, h = ra.h;
   // Uncounted and outside the hull of the eye and the counted box: it can
   // change no counted pixel (see RenderBlocksInto).
   const float volume_inf = (disk.p_W - f.center_W).cwiseAbs().maxCoeff();
   if (volume_inf > f.prune_inf + disk.radius_m) {
     ++target->disks_pruned;
-    return 0;
+    return false;
   }
-  const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
-  if (p.z() < kNearClipM) return 0;
+  // p = R_CW p_W + p_CW, each row summed as r0 x + (r1 y + r2 z) (Eigen's
+  // order for a 3x3 product, kept from before), as SplatDisksAvx2 does.
+  const Eigen::Matrix3f& R = f.R_CW;
+  const Eigen::Vector3f& q = disk.p_W;
+  const Eigen::Vector3f p(R(0, 0) * q.x() + (R(0, 1) * q.y() + R(0, 2) * q.z()) + f.p_CW.x(),
+                          R(1, 0) * q.x() + (R(1, 1) * q.y() + R(1, 2) * q.z()) + f.p_CW.y(),
+                          R(2, 0) * q.x() + (R(2, 1) * q.y() + R(2, 2) * q.z()) + f.p_CW.z());
+  if (p.z() < kNearClipM) return false;
   const float r = disk.radius_m;
   // Sprite: eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10); the
   // disk may reach nearer than its centre, so size it by its nearest point.
   const float z_near = std::max(static_cast<float>(kNearClipM), p.z() - r);
   const float half = f.sprite_scale * f.focal * r / z_near;
   const float u = ra.fx * p.x() / p.z() + ra.cx, v = ra.fy * p.y() / p.z() + ra.cy;
-  int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
-  int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
-  int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
-  int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
-  if (i0 > i1 || j0 > j1) return 0;
+  out->i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
+  out->i1 = std::min(ra.w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
+  out->j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
+  out->j1 = std::min(ra.h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
+  if (out->i0 > out->i1 || out->j0 > out->j1) return false;
+  out->p = p;
+  out->u = u;
+  out->v = v;
+  out->volume_inf = volume_inf;
+  return true;
+}
+
+[[gnu::always_inline]] inline int64_t SplatDiskRest(const Disk& disk, const DiskFront& front, const Frame& f,
+                                                    Target* target) {
+  const Raster& ra = *f.raster;
+  const int w = ra.w, h = ra.h;
+  const Eigen::Vector3f& p = front.p;
+  const float r = disk.radius_m, u = front.u, v = front.v, volume_inf = front.volume_inf;
+  int i0 = front.i0, i1 = front.i1, j0 = front.j0, j1 = front.j1;
 
   // Hidden when every tile under the disk's pixels is already nearer than
   // any point of the disk (depths only decrease, so a stale tile's far depth
@@ -324,6 +357,11 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   return tested;
 }
 
+[[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+  DiskFront front;
+  return SplatDiskFront(disk, f, target, &front) ? SplatDiskRest(disk, front, f, target) : 0;
+}
+
 // Splats disks [first, last) in order; returns the pixels tested. Built
 // twice: for AVX2 (8 pixels per instruction in the inner loop), used where
 // the CPU has it, and for baseline x86-64 (or any other target). No FMA:
@@ -342,16 +380,114 @@ int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, 
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FRONTEL_SPLAT_AVX2 1
+static_assert(sizeof(Disk) == 8 * sizeof(float), "SplatDisksAvx2 reads a disk as 8 floats");
+
+// SplatRange with SplatDiskFront done for 8 disks at a time: the same
+// operations in the same order on each lane (IEEE single precision, no FMA),
+// so each disk gets the scalar path's numbers and the image is the same.
 __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
                                                             Target* target) {
-  return SplatRange(first, last, f, target);
+  constexpr int kLanes = 8;
+  const Raster& ra = *f.raster;
+  const __m256 r00 = _mm256_set1_ps(f.R_CW(0, 0)), r01 = _mm256_set1_ps(f.R_CW(0, 1)), r02 = _mm256_set1_ps(f.R_CW(0, 2));
+  const __m256 r10 = _mm256_set1_ps(f.R_CW(1, 0)), r11 = _mm256_set1_ps(f.R_CW(1, 1)), r12 = _mm256_set1_ps(f.R_CW(1, 2));
+  const __m256 r20 = _mm256_set1_ps(f.R_CW(2, 0)), r21 = _mm256_set1_ps(f.R_CW(2, 1)), r22 = _mm256_set1_ps(f.R_CW(2, 2));
+  const __m256 t0 = _mm256_set1_ps(f.p_CW.x()), t1 = _mm256_set1_ps(f.p_CW.y()), t2 = _mm256_set1_ps(f.p_CW.z());
+  const __m256 c0 = _mm256_set1_ps(f.center_W.x()), c1 = _mm256_set1_ps(f.center_W.y()),
+               c2 = _mm256_set1_ps(f.center_W.z());
+  const __m256 prune = _mm256_set1_ps(f.prune_inf), near_clip = _mm256_set1_ps(static_cast<float>(kNearClipM));
+  const __m256 sprite_scale = _mm256_set1_ps(f.sprite_scale), focal = _mm256_set1_ps(f.focal);
+  const __m256 fx = _mm256_set1_ps(ra.fx), fy = _mm256_set1_ps(ra.fy), cx = _mm256_set1_ps(ra.cx),
+               cy = _mm256_set1_ps(ra.cy), half_px = _mm256_set1_ps(0.5f);
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256i zero = _mm256_setzero_si256(), w1 = _mm256_set1_epi32(ra.w - 1), h1 = _mm256_set1_epi32(ra.h - 1);
+  int64_t tested = 0;
+  const Disk* d = first;
+  for (; last - d >= kLanes; d += kLanes) {
+    alignas(32) float x[kLanes], y[kLanes], z[kLanes], rad[kLanes];
+    for (int k = 0; k < kLanes; ++k) {
+      x[k] = d[k].p_W.x();
+      y[k] = d[k].p_W.y();
+      z[k] = d[k].p_W.z();
+      rad[k] = d[k].radius_m;
+    }
+    const __m256 X = _mm256_load_ps(x), Y = _mm256_load_ps(y), Z = _mm256_load_ps(z), R = _mm256_load_ps(rad);
+    // volume_inf: the largest of the three (no NaN here: any order gives it).
+    const __m256 vinf = _mm256_max_ps(_mm256_max_ps(_mm256_and_ps(_mm256_sub_ps(X, c0), abs_mask),
+                                                    _mm256_and_ps(_mm256_sub_ps(Y, c1), abs_mask)),
+                                      _mm256_and_ps(_mm256_sub_ps(Z, c2), abs_mask));
+    const __m256 pruned = _mm256_cmp_ps(vinf, _mm256_add_ps(prune, R), _CMP_GT_OQ);
+    // p = R_CW p_W + p_CW as SplatDiskFront sums it: (r0 x + (r1 y + r2 z)) + t.
+    const __m256 px = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r00, X), _mm256_add_ps(_mm256_mul_ps(r01, Y), _mm256_mul_ps(r02, Z))), t0);
+    const __m256 py = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r10, X), _mm256_add_ps(_mm256_mul_ps(r11, Y), _mm256_mul_ps(r12, Z))), t1);
+    const __m256 pz = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r20, X), _mm256_add_ps(_mm256_mul_ps(r21, Y), _mm256_mul_ps(r22, Z))), t2);
+    const __m256 clipped = _mm256_cmp_ps(pz, near_clip, _CMP_LT_OQ);
+    // std::max(near, z - r) is (near < z - r) ? z - r : near; max_ps(a, b) is (a > b) ? a : b.
+    const __m256 z_near = _mm256_max_ps(_mm256_sub_ps(pz, R), near_clip);
+    const __m256 half = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(sprite_scale, focal), R), z_near);
+    const __m256 u = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(fx, px), pz), cx);
+    const __m256 v = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(fy, py), pz), cy);
+    // floor(a + 0.5) as an int (truncating a whole number: static_cast<int>).
+#define FRONTEL_PIXEL(a) _mm256_cvttps_epi32(_mm256_floor_ps(_mm256_add_ps((a), half_px)))
+    const __m256i i0 = _mm256_max_epi32(zero, FRONTEL_PIXEL(_mm256_sub_ps(u, half)));
+    const __m256i i1 = _mm256_min_epi32(w1, FRONTEL_PIXEL(_mm256_add_ps(u, half)));
+    const __m256i j0 = _mm256_max_epi32(zero, FRONTEL_PIXEL(_mm256_sub_ps(v, half)));
+    const __m256i j1 = _mm256_min_epi32(h1, FRONTEL_PIXEL(_mm256_add_ps(v, half)));
+#undef FRONTEL_PIXEL
+    const __m256i off = _mm256_or_si256(_mm256_cmpgt_epi32(i0, i1), _mm256_cmpgt_epi32(j0, j1));
+    // In SplatDiskFront's order: pruned first (counted), then clipped, then off the image.
+    const int pruned_bits = _mm256_movemask_ps(pruned);
+    const int keep_bits = ~pruned_bits & ~_mm256_movemask_ps(clipped) &
+                          ~_mm256_movemask_ps(_mm256_castsi256_ps(off)) & 0xff;
+    target->disks_pruned += __builtin_popcount(static_cast<unsigned>(pruned_bits));
+    if (!keep_bits) continue;
+    alignas(32) float pxs[kLanes], pys[kLanes], pzs[kLanes], us[kLanes], vs[kLanes], vinfs[kLanes];
+    alignas(32) int32_t i0s[kLanes], i1s[kLanes], j0s[kLanes], j1s[kLanes];
+    _mm256_store_ps(pxs, px);
+    _mm256_store_ps(pys, py);
+    _mm256_store_ps(pzs, pz);
+    _mm256_store_ps(us, u);
+    _mm256_store_ps(vs, v);
+    _mm256_store_ps(vinfs, vinf);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(i0s), i0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(i1s), i1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(j0s), j0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(j1s), j1);
+    for (int bits = keep_bits; bits; bits &= bits - 1) {
+      const int k = __builtin_ctz(static_cast<unsigned>(bits));
+      DiskFront front;
+      front.p = Eigen::Vector3f(pxs[k], pys[k], pzs[k]);
+      front.u = us[k];
+      front.v = vs[k];
+      front.volume_inf = vinfs[k];
+      front.i0 = i0s[k];
+      front.i1 = i1s[k];
+      front.j0 = j0s[k];
+      front.j1 = j1s[k];
+      tested += SplatDiskRest(d[k], front, f, target);
+    }
+  }
+  for (; d != last; ++d) tested += SplatDisk(*d, f, target);
+  return tested;
 }
 #endif
 
-int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+// The AVX2 builds, where the CPU has AVX2 and no test asked for the baseline.
+bool UseAvx2() {
 #ifdef FRONTEL_SPLAT_AVX2
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return SplatDisksAvx2(first, last, f, target);
+  return avx2 && !g_force_baseline.load(std::memory_order_relaxed);
+#else
+  return false;
+#endif
+}
+
+int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+#ifdef FRONTEL_SPLAT_AVX2
+  if (UseAvx2()) return SplatDisksAvx2(first, last, f, target);
 #endif
   return SplatDisksBaseline(first, last, f, target);
 }
@@ -384,6 +520,11 @@ ViewImage ToImage(const Raster& raster, const Target& target) {
 double Seconds(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 }  // namespace
+
+namespace internal {
+void ForceBaselineSplatterForTesting(bool baseline) { g_force_baseline = baseline; }
+bool SplatterUsesAvx2() { return UseAvx2(); }
+}  // namespace internal
 
 CpuSplatter::CpuSplatter(const PinholeCamera& camera, int threads) : camera_(camera) {
   camera_.Validate();
@@ -506,8 +647,7 @@ __attribute__((target("avx2"))) float TileFarAvx2(const Raster& ra, const Target
 
 float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
 #ifdef FRONTEL_SPLAT_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return TileFarAvx2(ra, t, tx, ty);
+  if (UseAvx2()) return TileFarAvx2(ra, t, tx, ty);
 #endif
   return TileFarBaseline(ra, t, tx, ty);
 }

@@ -117,4 +117,12 @@ class CpuSplatter {
   std::shared_ptr<const Raster> raster_;  ///< camera_'s pixel grid
 };
 
+namespace internal {
+/// Tests only: render with the baseline x86-64 loops even where the CPU has
+/// AVX2 (the two must give the same images, bit for bit).
+void ForceBaselineSplatterForTesting(bool baseline);
+/// Whether the AVX2 loops run now.
+bool SplatterUsesAvx2();
+}  // namespace internal
+
 }  // namespace frontel::scorer
