@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <random>
+#include <set>
 #include <unordered_set>
 
+#include "frontel/map_model/change_tracker.h"
 #include "frontel/tsdf/fusion.h"
 #include "tsdf_test_scenes.h"
 
@@ -137,17 +140,60 @@ TEST(TsdfFusion, ExtractionsAcrossShiftsLeaveNoDuplicates) {
   fusion.ShiftTo(home);
   fusion.Observe();
   for (const auto& elements : {fusion.store().Surfels(), fusion.store().Frontels()}) {
-    std::unordered_set<Eigen::Vector3i, Key> keys;
-    for (const auto& e : elements) keys.insert(e.k);
-    EXPECT_EQ(keys.size(), elements.size());
+    std::set<std::array<float, 3>> positions;
+    for (const auto& e : elements) positions.insert({e.position_W.x(), e.position_W.y(), e.position_W.z()});
+    EXPECT_EQ(positions.size(), elements.size());
   }
   EXPECT_GT(fusion.store().surfel_count(), 500u);
 }
 
+// Σ/Φ are held once: in the fusion's element map (map elements, 28 bytes
+// each, in blocks), which the service's change tracker reads instead of
+// keeping a copy. Before, the fusion kept voxel key + normal (24 bytes) in
+// its own store and the tracker a second copy (28 + 4 bytes of code).
+TEST(TsdfFusion, SigmaPhiAreHeldOnceInTheElementMapThatTheTrackerReads) {
+  TsdfFusion fusion = FusedSphere();
+  map::ChangeTracker tracker(fusion.mutable_store(), map::kLayoutCompact16);
+  EXPECT_EQ(&tracker.map(), &fusion.store());
+  fusion.Observe();
+  const std::vector<map::BlockEdit> first = tracker.TakeChanges();
+  ASSERT_FALSE(first.empty());
+  size_t sent = 0;
+  for (const auto& edit : first) sent += edit.surfels.size() + edit.frontels.size();
+  const size_t elements = fusion.store().surfel_count() + fusion.store().frontel_count();
+  EXPECT_EQ(sent, elements);  // the first delta carries everything, whole
+  EXPECT_GT(elements, 1000u);
+  // What the tracker took is gone from the journal: nothing held twice.
+  EXPECT_TRUE(fusion.mutable_store().TakeJournal().before.empty());
+  // The same extraction again changes nothing and leaves no journal.
+  fusion.Observe();
+  EXPECT_TRUE(tracker.TakeChanges().empty());
+  // A new view and the next extraction replace most blocks: they keep no
+  // more room than they hold (seen failing at 45.5 bytes when a block
+  // reserved room for what it held before plus what was added).
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d eye(0.06, 0.02, 0.05);
+  fusion.Integrate(PlaneDepth(camera, CameraAt(eye), Eigen::Vector3d(0.1, 0, 1).normalized(), 0.45), camera,
+                   CameraAt(eye));
+  fusion.Observe();
+  EXPECT_FALSE(tracker.TakeChanges().empty());
+  EXPECT_TRUE(fusion.mutable_store().TakeJournal().before.empty());
+  const size_t held = fusion.store().surfel_count() + fusion.store().frontel_count();
+  ASSERT_GT(held, 1000u);
+  const double bytes_per_element = static_cast<double>(fusion.store().MemoryBytes()) / static_cast<double>(held);
+  std::printf("Σ/Φ: %zu elements, %.1f bytes each in the element map\n", held, bytes_per_element);
+  EXPECT_GE(bytes_per_element, static_cast<double>(sizeof(map::Element)));
+  EXPECT_LT(bytes_per_element, 32.0);  // 28 B and the blocks' nodes
+  static_assert(sizeof(map::Element) == 28, "the map element is the paper's 28 bytes");
+}
+
 /// Σ or Φ of a store in a canonical order, for comparing stores.
-std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> Sorted(const std::vector<Element>& elements) {
-  std::vector<std::pair<std::array<int, 3>, std::array<float, 3>>> out;
-  for (const auto& e : elements) out.push_back({{e.k.x(), e.k.y(), e.k.z()}, {e.n_W.x(), e.n_W.y(), e.n_W.z()}});
+std::vector<std::pair<std::array<float, 4>, std::array<float, 3>>> Sorted(const std::vector<map::Element>& elements) {
+  std::vector<std::pair<std::array<float, 4>, std::array<float, 3>>> out;
+  for (const auto& e : elements) {
+    out.push_back({{e.position_W.x(), e.position_W.y(), e.position_W.z(), e.radius_m},
+                   {e.normal_W.x(), e.normal_W.y(), e.normal_W.z()}});
+  }
   std::sort(out.begin(), out.end());
   return out;
 }
