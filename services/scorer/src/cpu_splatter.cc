@@ -12,8 +12,14 @@
 #include <stdexcept>
 #include <thread>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 namespace frontel::scorer {
 namespace {
+
+std::atomic<bool> g_force_baseline{false};  // internal::ForceBaselineSplatterForTesting
 
 // Disks this close to the camera plane are not projected (the GL path's near clip).
 constexpr double kNearClipM = 1e-3;
@@ -25,7 +31,7 @@ constexpr int kTilePx = 8;
 // pixel the float ray-disk test accepts; the exact test still decides.
 constexpr double kSpanRadiusMargin = 1e-3;
 constexpr int kSpanPixelMargin = 1;
-constexpr int kSpanMinSpritePixels = 8;
+constexpr int kSpanMinSpritePixels = 16;
 // The projected bounding box of a disk is widened by this (pixels) for the
 // float rounding of the projection.
 constexpr float kBoxSlackPx = 0.01f;
@@ -70,7 +76,9 @@ struct CpuSplatter::Target {
     const DiskBlock* block;
   };
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
-  int64_t disks_hidden = 0;  ///< disks skipped by the per-disk occlusion test
+  int64_t disks_hidden = 0;    ///< disks skipped by the per-disk occlusion test
+  int64_t disks_splatted = 0;  ///< disks that reached the pixel test
+  int64_t disks_pruned = 0;    ///< disks outside the hull of the eye and the counted box
 };
 
 /// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
@@ -103,6 +111,10 @@ struct Frame {
   // (upper bounds while stale, see RenderBlocksInto).
   const float* tile_far = nullptr;
   int tiles_x = 0;
+  // Per-disk hull pruning (BlockCuller::eye_in_counted_box; +inf: off): a
+  // disk whose centre is farther than this plus its radius from the volume
+  // centre along an axis lies outside the counted box with its sphere.
+  float prune_inf = std::numeric_limits<float>::infinity();
 };
 
 Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
@@ -153,28 +165,89 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   return c;
 }
 
+// Whether every occlusion tile under pixels [i0, i1] x [j0, j1] is nearer than near.
+[[gnu::always_inline]] inline bool TilesNearer(const Frame& f, int i0, int i1, int j0, int j1, float near) {
+  for (int ty = j0 / kTilePx; ty <= j1 / kTilePx; ++ty) {
+    const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
+    for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
+      if (!(row[tx] < near)) return false;
+    }
+  }
+  return true;
+}
+
 // Splats one disk; returns the pixels it tested. A pixel keeps the least
 // (depth, tag) of the disks that cover it, so the image does not depend on
 // the order the disks are drawn in (a tie in depth goes to the lesser tag:
 // a counted surfel before an uncounted element before a counted frontel).
-[[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+// What the first steps of a disk give the rest (SplatDiskFront, or its
+// AVX2 form for 8 disks at once, SplatRangeAvx2).
+struct DiskFront {
+  Eigen::Vector3f p;  ///< centre in the camera frame
+  float u, v;         ///< its pixel coordinates
+  float volume_inf;   ///< |p_W - volume centre|, infinity norm
+  int i0, i1, j0, j1;  ///< the sprite's pixels (clamped to the image)
+};
+
+// The disk's centre in the camera frame and its sprite's pixels (eq. 9-10);
+// false when it cannot change a counted pixel: pruned (counted in target),
+// behind the near clip, or off the image.
+[[gnu::always_inline]] inline bool SplatDiskFront(const Disk& disk, const Frame& f, Target* target, DiskFront* out) {
   const Raster& ra = *f.raster;
-  const int w = ra.w, h = ra.h;
-  const Eigen::Vector3f p = f.R_CW * disk.p_W + f.p_CW;
-  if (p.z() < kNearClipM) return 0;
+  // Uncounted and outside the hull of the eye and the counted box: it can
+  // change no counted pixel (see RenderBlocksInto).
+  const float volume_inf = (disk.p_W - f.center_W).cwiseAbs().maxCoeff();
+  if (volume_inf > f.prune_inf + disk.radius_m) {
+    ++target->disks_pruned;
+    return false;
+  }
+  // p = R_CW p_W + p_CW, each row summed as r0 x + (r1 y + r2 z) (Eigen's
+  // order for a 3x3 product, kept from before), as SplatDisksAvx2 does.
+  const Eigen::Matrix3f& R = f.R_CW;
+  const Eigen::Vector3f& q = disk.p_W;
+  const Eigen::Vector3f p(R(0, 0) * q.x() + (R(0, 1) * q.y() + R(0, 2) * q.z()) + f.p_CW.x(),
+                          R(1, 0) * q.x() + (R(1, 1) * q.y() + R(1, 2) * q.z()) + f.p_CW.y(),
+                          R(2, 0) * q.x() + (R(2, 1) * q.y() + R(2, 2) * q.z()) + f.p_CW.z());
+  if (p.z() < kNearClipM) return false;
   const float r = disk.radius_m;
   // Sprite: eq. 9 (l = 2 F r / z) enlarged by 1/cos(HFOV) (eq. 10); the
   // disk may reach nearer than its centre, so size it by its nearest point.
   const float z_near = std::max(static_cast<float>(kNearClipM), p.z() - r);
   const float half = f.sprite_scale * f.focal * r / z_near;
   const float u = ra.fx * p.x() / p.z() + ra.cx, v = ra.fy * p.y() / p.z() + ra.cy;
-  int i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
-  int i1 = std::min(w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
-  int j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
-  int j1 = std::min(h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
-  if (i0 > i1 || j0 > j1) return 0;
+  out->i0 = std::max(0, static_cast<int>(std::floor(u - half + 0.5f)));
+  out->i1 = std::min(ra.w - 1, static_cast<int>(std::floor(u + half + 0.5f)));
+  out->j0 = std::max(0, static_cast<int>(std::floor(v - half + 0.5f)));
+  out->j1 = std::min(ra.h - 1, static_cast<int>(std::floor(v + half + 0.5f)));
+  if (out->i0 > out->i1 || out->j0 > out->j1) return false;
+  out->p = p;
+  out->u = u;
+  out->v = v;
+  out->volume_inf = volume_inf;
+  return true;
+}
 
-  const bool inside_volume = (disk.p_W - f.center_W).cwiseAbs().maxCoeff() <= f.half_volume;
+[[gnu::always_inline]] inline int64_t SplatDiskRest(const Disk& disk, const DiskFront& front, const Frame& f,
+                                                    Target* target) {
+  const Raster& ra = *f.raster;
+  const int w = ra.w, h = ra.h;
+  const Eigen::Vector3f& p = front.p;
+  const float r = disk.radius_m, u = front.u, v = front.v, volume_inf = front.volume_inf;
+  int i0 = front.i0, i1 = front.i1, j0 = front.j0, j1 = front.j1;
+
+  // Hidden when every tile under the disk's pixels is already nearer than
+  // any point of the disk (depths only decrease, so a stale tile's far depth
+  // is an upper bound and still proves it). First on the sprite's tiles,
+  // before the disk's normal and box are computed (and for disks smaller
+  // than a pixel, whose pixel is the sprite's); then again on the tiles of
+  // its bounding box when they are fewer.
+  const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
+  if (f.tile_far && TilesNearer(f, i0, i1, j0, j1, near)) {
+    ++target->disks_hidden;
+    return 0;
+  }
+  const int bi0 = i0, bi1 = i1, bj0 = j0, bj1 = j1;
+  const bool inside_volume = volume_inf <= f.half_volume;
   const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
   float* const depth = target->depth.data();
   float* const tag = target->tag.data();
@@ -192,6 +265,7 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
         tag[k] = new_tag;
       }
     }
+    ++target->disks_splatted;
     return 1;
   }
 
@@ -216,26 +290,14 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
       if (i0 > i1 || j0 > j1) return 0;
     }
   }
-  if (f.tile_far) {
-    // Hidden when every tile under the disk's pixels is already nearer than
-    // any point of the disk (depths only decrease, so a stale tile's far
-    // depth is an upper bound and still proves it).
-    const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
-    bool hidden = true;
-    for (int ty = j0 / kTilePx; hidden && ty <= j1 / kTilePx; ++ty) {
-      const float* row = f.tile_far + static_cast<size_t>(ty) * f.tiles_x;
-      for (int tx = i0 / kTilePx; tx <= i1 / kTilePx; ++tx) {
-        if (!(row[tx] < near)) {
-          hidden = false;
-          break;
-        }
-      }
-    }
-    if (hidden) {
-      ++target->disks_hidden;
-      return 0;
-    }
+  if (f.tile_far && !(bi0 / kTilePx == i0 / kTilePx && bi1 / kTilePx == i1 / kTilePx && bj0 / kTilePx == j0 / kTilePx &&
+                       bj1 / kTilePx == j1 / kTilePx) &&
+      TilesNearer(f, i0, i1, j0, j1, near)) {
+    // The bounding box's tiles (fewer than the sprite's) are all nearer.
+    ++target->disks_hidden;
+    return 0;
   }
+  ++target->disks_splatted;
   const float n_dot_p = n.dot(p);
   const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
   const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
@@ -295,6 +357,11 @@ Conic DiskConic(const Eigen::Vector3f& p_f, const Eigen::Vector3f& n_f, float ra
   return tested;
 }
 
+[[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
+  DiskFront front;
+  return SplatDiskFront(disk, f, target, &front) ? SplatDiskRest(disk, front, f, target) : 0;
+}
+
 // Splats disks [first, last) in order; returns the pixels tested. Built
 // twice: for AVX2 (8 pixels per instruction in the inner loop), used where
 // the CPU has it, and for baseline x86-64 (or any other target). No FMA:
@@ -313,16 +380,114 @@ int64_t SplatDisksBaseline(const Disk* first, const Disk* last, const Frame& f, 
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FRONTEL_SPLAT_AVX2 1
+static_assert(sizeof(Disk) == 8 * sizeof(float), "SplatDisksAvx2 reads a disk as 8 floats");
+
+// SplatRange with SplatDiskFront done for 8 disks at a time: the same
+// operations in the same order on each lane (IEEE single precision, no FMA),
+// so each disk gets the scalar path's numbers and the image is the same.
 __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const Disk* last, const Frame& f,
                                                             Target* target) {
-  return SplatRange(first, last, f, target);
+  constexpr int kLanes = 8;
+  const Raster& ra = *f.raster;
+  const __m256 r00 = _mm256_set1_ps(f.R_CW(0, 0)), r01 = _mm256_set1_ps(f.R_CW(0, 1)), r02 = _mm256_set1_ps(f.R_CW(0, 2));
+  const __m256 r10 = _mm256_set1_ps(f.R_CW(1, 0)), r11 = _mm256_set1_ps(f.R_CW(1, 1)), r12 = _mm256_set1_ps(f.R_CW(1, 2));
+  const __m256 r20 = _mm256_set1_ps(f.R_CW(2, 0)), r21 = _mm256_set1_ps(f.R_CW(2, 1)), r22 = _mm256_set1_ps(f.R_CW(2, 2));
+  const __m256 t0 = _mm256_set1_ps(f.p_CW.x()), t1 = _mm256_set1_ps(f.p_CW.y()), t2 = _mm256_set1_ps(f.p_CW.z());
+  const __m256 c0 = _mm256_set1_ps(f.center_W.x()), c1 = _mm256_set1_ps(f.center_W.y()),
+               c2 = _mm256_set1_ps(f.center_W.z());
+  const __m256 prune = _mm256_set1_ps(f.prune_inf), near_clip = _mm256_set1_ps(static_cast<float>(kNearClipM));
+  const __m256 sprite_scale = _mm256_set1_ps(f.sprite_scale), focal = _mm256_set1_ps(f.focal);
+  const __m256 fx = _mm256_set1_ps(ra.fx), fy = _mm256_set1_ps(ra.fy), cx = _mm256_set1_ps(ra.cx),
+               cy = _mm256_set1_ps(ra.cy), half_px = _mm256_set1_ps(0.5f);
+  const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256i zero = _mm256_setzero_si256(), w1 = _mm256_set1_epi32(ra.w - 1), h1 = _mm256_set1_epi32(ra.h - 1);
+  int64_t tested = 0;
+  const Disk* d = first;
+  for (; last - d >= kLanes; d += kLanes) {
+    alignas(32) float x[kLanes], y[kLanes], z[kLanes], rad[kLanes];
+    for (int k = 0; k < kLanes; ++k) {
+      x[k] = d[k].p_W.x();
+      y[k] = d[k].p_W.y();
+      z[k] = d[k].p_W.z();
+      rad[k] = d[k].radius_m;
+    }
+    const __m256 X = _mm256_load_ps(x), Y = _mm256_load_ps(y), Z = _mm256_load_ps(z), R = _mm256_load_ps(rad);
+    // volume_inf: the largest of the three (no NaN here: any order gives it).
+    const __m256 vinf = _mm256_max_ps(_mm256_max_ps(_mm256_and_ps(_mm256_sub_ps(X, c0), abs_mask),
+                                                    _mm256_and_ps(_mm256_sub_ps(Y, c1), abs_mask)),
+                                      _mm256_and_ps(_mm256_sub_ps(Z, c2), abs_mask));
+    const __m256 pruned = _mm256_cmp_ps(vinf, _mm256_add_ps(prune, R), _CMP_GT_OQ);
+    // p = R_CW p_W + p_CW as SplatDiskFront sums it: (r0 x + (r1 y + r2 z)) + t.
+    const __m256 px = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r00, X), _mm256_add_ps(_mm256_mul_ps(r01, Y), _mm256_mul_ps(r02, Z))), t0);
+    const __m256 py = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r10, X), _mm256_add_ps(_mm256_mul_ps(r11, Y), _mm256_mul_ps(r12, Z))), t1);
+    const __m256 pz = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(r20, X), _mm256_add_ps(_mm256_mul_ps(r21, Y), _mm256_mul_ps(r22, Z))), t2);
+    const __m256 clipped = _mm256_cmp_ps(pz, near_clip, _CMP_LT_OQ);
+    // std::max(near, z - r) is (near < z - r) ? z - r : near; max_ps(a, b) is (a > b) ? a : b.
+    const __m256 z_near = _mm256_max_ps(_mm256_sub_ps(pz, R), near_clip);
+    const __m256 half = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(sprite_scale, focal), R), z_near);
+    const __m256 u = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(fx, px), pz), cx);
+    const __m256 v = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(fy, py), pz), cy);
+    // floor(a + 0.5) as an int (truncating a whole number: static_cast<int>).
+#define FRONTEL_PIXEL(a) _mm256_cvttps_epi32(_mm256_floor_ps(_mm256_add_ps((a), half_px)))
+    const __m256i i0 = _mm256_max_epi32(zero, FRONTEL_PIXEL(_mm256_sub_ps(u, half)));
+    const __m256i i1 = _mm256_min_epi32(w1, FRONTEL_PIXEL(_mm256_add_ps(u, half)));
+    const __m256i j0 = _mm256_max_epi32(zero, FRONTEL_PIXEL(_mm256_sub_ps(v, half)));
+    const __m256i j1 = _mm256_min_epi32(h1, FRONTEL_PIXEL(_mm256_add_ps(v, half)));
+#undef FRONTEL_PIXEL
+    const __m256i off = _mm256_or_si256(_mm256_cmpgt_epi32(i0, i1), _mm256_cmpgt_epi32(j0, j1));
+    // In SplatDiskFront's order: pruned first (counted), then clipped, then off the image.
+    const int pruned_bits = _mm256_movemask_ps(pruned);
+    const int keep_bits = ~pruned_bits & ~_mm256_movemask_ps(clipped) &
+                          ~_mm256_movemask_ps(_mm256_castsi256_ps(off)) & 0xff;
+    target->disks_pruned += __builtin_popcount(static_cast<unsigned>(pruned_bits));
+    if (!keep_bits) continue;
+    alignas(32) float pxs[kLanes], pys[kLanes], pzs[kLanes], us[kLanes], vs[kLanes], vinfs[kLanes];
+    alignas(32) int32_t i0s[kLanes], i1s[kLanes], j0s[kLanes], j1s[kLanes];
+    _mm256_store_ps(pxs, px);
+    _mm256_store_ps(pys, py);
+    _mm256_store_ps(pzs, pz);
+    _mm256_store_ps(us, u);
+    _mm256_store_ps(vs, v);
+    _mm256_store_ps(vinfs, vinf);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(i0s), i0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(i1s), i1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(j0s), j0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(j1s), j1);
+    for (int bits = keep_bits; bits; bits &= bits - 1) {
+      const int k = __builtin_ctz(static_cast<unsigned>(bits));
+      DiskFront front;
+      front.p = Eigen::Vector3f(pxs[k], pys[k], pzs[k]);
+      front.u = us[k];
+      front.v = vs[k];
+      front.volume_inf = vinfs[k];
+      front.i0 = i0s[k];
+      front.i1 = i1s[k];
+      front.j0 = j0s[k];
+      front.j1 = j1s[k];
+      tested += SplatDiskRest(d[k], front, f, target);
+    }
+  }
+  for (; d != last; ++d) tested += SplatDisk(*d, f, target);
+  return tested;
 }
 #endif
 
-int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+// The AVX2 builds, where the CPU has AVX2 and no test asked for the baseline.
+bool UseAvx2() {
 #ifdef FRONTEL_SPLAT_AVX2
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return SplatDisksAvx2(first, last, f, target);
+  return avx2 && !g_force_baseline.load(std::memory_order_relaxed);
+#else
+  return false;
+#endif
+}
+
+int64_t SplatDisks(const Disk* first, const Disk* last, const Frame& f, Target* target) {
+#ifdef FRONTEL_SPLAT_AVX2
+  if (UseAvx2()) return SplatDisksAvx2(first, last, f, target);
 #endif
   return SplatDisksBaseline(first, last, f, target);
 }
@@ -355,6 +520,11 @@ ViewImage ToImage(const Raster& raster, const Target& target) {
 double Seconds(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 }  // namespace
+
+namespace internal {
+void ForceBaselineSplatterForTesting(bool baseline) { g_force_baseline = baseline; }
+bool SplatterUsesAvx2() { return UseAvx2(); }
+}  // namespace internal
 
 CpuSplatter::CpuSplatter(const PinholeCamera& camera, int threads) : camera_(camera) {
   camera_.Validate();
@@ -418,11 +588,22 @@ void ResetTiles(const Raster& ra, Target* t) {
 }
 
 // The farthest depth of tile (tx, ty) over the pixels a view reads (-inf
-// for none: nothing drawn there matters).
-float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
+// for none: nothing drawn there matters). Depths are never NaN (a pixel
+// takes t only when t > 0 and t < its old depth), so the maximum does not
+// depend on the order it is taken in: the AVX2 build (one 8-pixel row of the
+// tile per instruction; the buffers are padded by kRowLanes) gives the
+// baseline's result.
+[[gnu::always_inline]] inline void TileRows(const Raster& ra, int ty, int* j0, int* j1) {
+  *j0 = ty * kTilePx;
+  *j1 = std::min(ra.h, (ty + 1) * kTilePx);
+}
+
+float TileFarBaseline(const Raster& ra, const Target& t, int tx, int ty) {
   const bool rows_limited = !ra.row_lo.empty();
   float far = -std::numeric_limits<float>::infinity();
-  for (int j = ty * kTilePx; j < std::min(ra.h, (ty + 1) * kTilePx); ++j) {
+  int j0, j1;
+  TileRows(ra, ty, &j0, &j1);
+  for (int j = j0; j < j1; ++j) {
     int a = tx * kTilePx, b = std::min(ra.w, (tx + 1) * kTilePx) - 1;
     if (rows_limited) {
       a = std::max(a, ra.row_lo[j]);
@@ -432,6 +613,43 @@ float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
     for (int i = a; i <= b; ++i) far = std::max(far, row[i]);
   }
   return far;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+static_assert(kTilePx == 8 && kRowLanes >= 8, "TileFarAvx2 reads one 8-float vector per tile row");
+__attribute__((target("avx2"))) float TileFarAvx2(const Raster& ra, const Target& t, int tx, int ty) {
+  const bool rows_limited = !ra.row_lo.empty();
+  const __m256 minus_inf = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256 far = minus_inf;
+  int j0, j1;
+  TileRows(ra, ty, &j0, &j1);
+  const int x0 = tx * kTilePx;
+  for (int j = j0; j < j1; ++j) {
+    int a = x0, b = std::min(ra.w, x0 + kTilePx) - 1;
+    if (rows_limited) {
+      a = std::max(a, ra.row_lo[j]);
+      b = std::min(b, ra.row_hi[j]);
+    }
+    if (a > b) continue;
+    // Lanes a - x0 .. b - x0 of the 8 pixels from x0 (past b: the next row or the padding, masked).
+    const __m256i keep = _mm256_and_si256(_mm256_cmpgt_epi32(lane, _mm256_set1_epi32(a - x0 - 1)),
+                                          _mm256_cmpgt_epi32(_mm256_set1_epi32(b - x0 + 1), lane));
+    const __m256 d = _mm256_loadu_ps(t.depth.data() + static_cast<size_t>(j) * ra.w + x0);
+    far = _mm256_max_ps(far, _mm256_blendv_ps(minus_inf, d, _mm256_castsi256_ps(keep)));
+  }
+  __m128 m = _mm_max_ps(_mm256_castps256_ps128(far), _mm256_extractf128_ps(far, 1));
+  m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+  m = _mm_max_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+}
+#endif
+
+float TileFar(const Raster& ra, const Target& t, int tx, int ty) {
+#ifdef FRONTEL_SPLAT_AVX2
+  if (UseAvx2()) return TileFarAvx2(ra, t, tx, ty);
+#endif
+  return TileFarBaseline(ra, t, tx, ty);
 }
 
 // Whether every pixel of rect already holds something nearer than near_z.
@@ -478,11 +696,15 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   ResetTarget(raster, target);
   Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
   target->disks_hidden = 0;
+  target->disks_splatted = 0;
+  target->disks_pruned = 0;
   BlockCounts counts;
   if (!cull) {
     for (const DiskBlock& block : blocks) {
       counts.pixels_tested += SplatDisks(block.disks.data(), block.disks.data() + block.disks.size(), frame, target);
+      counts.disks_drawn += static_cast<int64_t>(block.disks.size());
     }
+    counts.disks_splatted = target->disks_splatted;
     return counts;
   }
   // Blocks that may matter (BlockCuller), nearest first, so that what is
@@ -500,6 +722,17 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   }
   std::sort(target->order.begin(), target->order.end(),
             [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
+  if (culler.eye_in_counted_box()) {
+    // The hull of the eye and the counted box is the box: a disk whose
+    // sphere, grown by the cull margin at the farthest range and half a
+    // pixel's angle there (a sub-pixel disk writes up to half a pixel off its
+    // ray), lies outside it is centred outside the volume (uncounted) and on
+    // no segment from the eye to a counted hit, so it can neither count nor
+    // hide what counts (o_ij is the same without it, every pixel).
+    const double far = camera_.max_range_m;
+    frame.prune_inf = static_cast<float>(culler.counted_box_half_m() + kCullMarginM +
+                                         far * (kCullMarginRelative + 1 / std::min(frustum.fx, frustum.fy)));
+  }
   ResetTiles(raster, target);
   if (disk_occlusion) {
     frame.tile_far = target->tile_far.data();
@@ -517,9 +750,12 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
     if (disk_occlusion && bounded) RefreshTiles(raster, target, rect);
     const std::vector<Disk>& disks = e.block->disks;
     counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
+    counts.disks_drawn += static_cast<int64_t>(disks.size());
     MarkStale(target, bounded ? rect : whole);
   }
   counts.disks_hidden = target->disks_hidden;
+  counts.disks_splatted = target->disks_splatted;
+  counts.disks_pruned = target->disks_pruned;
   return counts;
 }
 
@@ -669,11 +905,11 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
   std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
-      disks_hidden{0};
+      disks_hidden{0}, disks_drawn{0}, disks_splatted{0}, disks_pruned{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0, my_disks_hidden = 0;
+            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0, my_disks_pruned = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
@@ -687,6 +923,9 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       my_occluded += counts.occluded;
       my_tested += counts.pixels_tested;
       my_disks_hidden += counts.disks_hidden;
+      my_disks_drawn += counts.disks_drawn;
+      my_disks_splatted += counts.disks_splatted;
+      my_disks_pruned += counts.disks_pruned;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -702,8 +941,15 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
         }
         for (size_t r = 0; r < item.views.size(); ++r) {
           const std::vector<int32_t>& lookup = item.tables->lookup[r];
+          // In lookup order, as a plain sum; the zeros (most pixels) skipped:
+          // adding +0 leaves a sum of non-negative terms as it is, and the
+          // sum's chain of dependent additions is what this loop waits on.
           double gain = 0;
-          for (const int32_t k : lookup) gain += target.gain[static_cast<size_t>(k)];
+          const float* const g = target.gain.data();
+          for (const int32_t k : lookup) {
+            const float x = g[static_cast<size_t>(k)];
+            if (x != 0) gain += x;
+          }
           gains[item.views[r]] = static_cast<float>(gain);
         }
       }
@@ -719,6 +965,9 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     renders += my_renders;
     groups += my_groups;
     disks_hidden += my_disks_hidden;
+    disks_drawn += my_disks_drawn;
+    disks_splatted += my_disks_splatted;
+    disks_pruned += my_disks_pruned;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -734,6 +983,9 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->blocks_occluded = occluded;
     stats->pixels_tested = tested;
     stats->disks_hidden = disks_hidden;
+    stats->disks_drawn = disks_drawn;
+    stats->disks_splatted = disks_splatted;
+    stats->disks_pruned = disks_pruned;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;
