@@ -162,6 +162,10 @@ TEST(SceneLoaderTest, ErrorsNameTheKey) {
       {"name: x\npois:\n  - {name: p}\n", "pois[0].center"},
       {"name: x\npois: {name: p}\n", "pois"},
       {"name: x\nfloor: {size: [3]}\n", "floor.size"},
+      // A list or a mapping as a key (found by fuzz_config_loaders: it escaped as yaml-cpp's bad conversion).
+      {"name: x\n[1, 2]: 3\n", "(root)"},
+      {"name: x\nfloor: {size, [3.4, 3.4]}\n", "floor"},
+      {"name: x\nobjects:\n  - {name: a, mesh: {[box]: {}}}\n", "objects[0].mesh"},
   };
   for (const auto& c : cases) {
     const std::string error = ErrorOf(c.yaml);

@@ -135,6 +135,18 @@ TEST(SystemConfig, RejectsUnknownSectionsAndServices) {
     EXPECT_EQ(e.key_path(), "services.frontel-tsfd");
   }
   try {
+    SystemConfig::FromYaml(YAML::Load("services: {[frontel-tsdf]: {}}"), "t.yaml");
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key_path(), "services");
+  }
+  try {
+    SystemConfig::FromYaml(YAML::Load("{bus: 1}: {}"), "t.yaml");
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key_path(), "t.yaml");
+  }
+  try {
     SystemConfig::FromYaml(YAML::Load("channels: {heartbeat: ''}"), "t.yaml");
     FAIL();
   } catch (const config::ConfigError& e) {

@@ -25,7 +25,7 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
   if (!root.IsDefined() || root.IsNull()) return config;
   if (!root.IsMap()) throw config::ConfigError(source, "expected a mapping at the top level");
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
+    const std::string key = config::KeyName(entry.first, source);
     if (key != "bus" && key != "channels" && key != "robot" && key != "services") {
       throw config::ConfigError(key, "unknown key (known here: bus, channels, robot, services) in " + source);
     }
@@ -38,7 +38,7 @@ SystemConfig SystemConfig::FromYaml(const YAML::Node& root, const std::string& s
     if (!services.IsMap()) throw config::ConfigError("services", "expected a mapping of process names");
     const auto& known = KnownServices();
     for (const auto& entry : services) {
-      const std::string name = entry.first.as<std::string>();
+      const std::string name = config::KeyName(entry.first, "services");
       if (std::find(known.begin(), known.end(), name) == known.end()) {
         std::string list;
         for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;

@@ -30,7 +30,7 @@ void CheckKeys(const YAML::Node& node, const std::string& path, const std::set<s
   std::string known;
   for (const auto& k : allowed) known += (known.empty() ? "" : ", ") + k;
   for (const auto& entry : node) {
-    const std::string key = entry.first.as<std::string>();
+    const std::string key = config::KeyName(entry.first, path);
     if (!allowed.count(key))
       throw ConfigError(JoinPath(path, key), "unknown key (known here: " + known + ")");
   }
@@ -218,7 +218,7 @@ Mesh MeshFromYaml(const YAML::Node& node, const std::string& path, const std::st
   for (const auto& name : ProceduralShapeNames()) allowed.insert(name);
   CheckKeys(node, path, allowed);
   if (node.size() != 1) throw ConfigError(path, "expected exactly one of file or a shape name");
-  const std::string key = node.begin()->first.as<std::string>();
+  const std::string key = config::KeyName(node.begin()->first, path);
   const std::string key_path = JoinPath(path, key);
   if (key == "file") {
     const std::string name = config::internal::ParseScalar<std::string>(node["file"], key_path);

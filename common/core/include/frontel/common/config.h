@@ -144,6 +144,17 @@ void PrintValue(std::ostream& out, const T& value) {
 
 }  // namespace internal
 
+/// The name a mapping's key gives: YAML allows a list or a mapping as a key
+/// ("{[1, 2]: x}"), which no frontel file has; that is a ConfigError at
+/// parent_path, not yaml-cpp's bad conversion.
+inline std::string KeyName(const YAML::Node& key, const std::string& parent_path) {
+  if (!key.IsScalar()) {
+    throw ConfigError(parent_path.empty() ? "(root)" : parent_path,
+                      "a key that is not a name: " + internal::Describe(key));
+  }
+  return key.Scalar();
+}
+
 /// Reads a YAML mapping into a Params struct through its Visit member.
 class Reader {
  public:
@@ -173,12 +184,7 @@ class Reader {
   void Finish() const {
     if (!node_.IsMap()) return;
     for (const auto& entry : node_) {
-      // YAML allows a list or a mapping as a key ("{[1, 2]: x}"); no field has one.
-      if (!entry.first.IsScalar()) {
-        throw ConfigError(path_.empty() ? "<top>" : path_,
-                          "a key that is not a name: " + internal::Describe(entry.first));
-      }
-      const std::string key = entry.first.Scalar();
+      const std::string key = KeyName(entry.first, path_);
       if (!seen_.count(key)) {
         std::string known;
         for (const auto& k : seen_) known += (known.empty() ? "" : ", ") + k;
