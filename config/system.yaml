@@ -89,7 +89,7 @@ services:
     status_period_s: 1.0            # MAP_STATUS, also sent after each applied batch of deltas
     wire_layout: compact16          # sync replies: compact16 (16 B/element) or float32 (28 B, exact)
     max_message_bytes: 262144       # per sync reply / digest chunk (under 1 MB)
-    send_rate_mb_s: 120.0           # reply pacing (about 1 GbE): a replica must drain its 4 MB socket buffer; services/map/README.md "Sync"
+    send_rate_mb_s: 100.0           # reply pacing (under 1 GbE): a replica must drain its 4 MB socket buffer; services/map/README.md "Sync"
     send_burst_bytes: 1048576
     max_queued_bytes: 268435456
     delta_timeout_s: 5.0            # incomplete multi-chunk deltas are dropped after this

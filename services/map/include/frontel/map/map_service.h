@@ -25,7 +25,7 @@ struct MapParams {
   double status_period_s = 1.0;
   std::string wire_layout = "compact16";
   int max_message_bytes = 262144;
-  double send_rate_mb_s = 120.0;
+  double send_rate_mb_s = 100.0;
   int send_burst_bytes = 1048576;
   int max_queued_bytes = 256 << 20;
   double delta_timeout_s = 5.0;
