@@ -450,20 +450,32 @@ TEST(CpuSplatterCulling, DisksOutsideTheVolumeSeenFromInsideAreSkippedOneByOne) 
   EXPECT_EQ(all.disks_pruned, 0);
 }
 
-// Roll sharing renders one big image whose rows are read only in part (the
-// rolls' pixels): culling, the occlusion tiles over those rows and the
-// per-disk tests leave every roll's gain as without culling.
-TEST(CpuSplatterCulling, RollSharingGainsAreTheSameWithCullingOnAndOff) {
+// The camera of the roll-sharing tests: QuarterCamera with a 1.5 m range.
+PinholeCamera RollCamera() {
   PinholeCamera camera = QuarterCamera();
   camera.max_range_m = 1.5;
-  const CpuSplatter splatter(camera, 2);
-  const Eigen::Vector3f poi(1, 0, 0.8);
-  const std::vector<DiskBlock> blocks = SpreadScene(poi);
+  return camera;
+}
+
+// Every 40th view sphere candidate's viewpoint with its 8 rolls (roll groups
+// for roll sharing).
+std::vector<View> RollGroupViews(const Eigen::Vector3f& poi) {
   std::vector<View> views;
   const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
   for (size_t c = 0; c < candidates.size(); c += 40) {
     for (size_t r = 0; r < 8; ++r) views.push_back({candidates[c / 8 * 8 + r].X_WC, poi.cast<double>(), 0.8});
   }
+  return views;
+}
+
+// Roll sharing renders one big image whose rows are read only in part (the
+// rolls' pixels): culling, the occlusion tiles over those rows and the
+// per-disk tests leave every roll's gain as without culling.
+TEST(CpuSplatterCulling, RollSharingGainsAreTheSameWithCullingOnAndOff) {
+  const CpuSplatter splatter(RollCamera(), 2);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = SpreadScene(poi);
+  const std::vector<View> views = RollGroupViews(poi);
   CpuSplatter::CullStats culled;
   const auto with = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true, true}, &culled);
   const auto block_only = splatter.Score(blocks, views, CpuSplatter::ScoreOptions{true, true, false});
@@ -482,16 +494,10 @@ TEST(CpuSplatterCulling, RollSharingGainsAreTheSameWithCullingOnAndOff) {
 // and gains bit for bit: random disks, per view and with roll sharing.
 TEST(CpuSplatter, Avx2AndBaselineLoopsGiveTheSameImages) {
   if (!internal::SplatterUsesAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
-  PinholeCamera camera = QuarterCamera();
-  camera.max_range_m = 1.5;
-  const CpuSplatter splatter(camera, 2);
+  const CpuSplatter splatter(RollCamera(), 2);
   const Eigen::Vector3f poi(1, 0, 0.8);
   const std::vector<DiskBlock> blocks = SpreadScene(poi);
-  std::vector<View> views;
-  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
-  for (size_t c = 0; c < candidates.size(); c += 40) {
-    for (size_t r = 0; r < 8; ++r) views.push_back({candidates[c / 8 * 8 + r].X_WC, poi.cast<double>(), 0.8});
-  }
+  const std::vector<View> views = RollGroupViews(poi);
   const CpuSplatter::ScoreOptions per_view{true, false}, shared{true, true};
   const auto avx2 = splatter.Score(blocks, views, per_view), avx2_shared = splatter.Score(blocks, views, shared);
   const ViewImage a = splatter.Render(blocks, views[3], true);
