@@ -34,6 +34,7 @@
 #include "frontel/map/sync_client.h"
 #include "frontel/map/sync_server.h"
 #include "test/bench/isolated_bench.h"
+#include "test/bench/map_server_fork.h"
 
 namespace frontel::map {
 namespace {
@@ -168,28 +169,11 @@ int Main(int argc, char** argv) {
   const double serve_full_ms = serve_ms(map_block_t::LAYOUT_FLOAT32, &decode_full_ms);
 
   // The server in a child process, the client here, over udpm://.
-  const pid_t server = fork();
-  if (server == 0) {
-    log::SetProcessName("bench_map-server");
-    MapService service(params);
-    for (const MapDelta& d : deltas) {
-      for (const auto& chunk : EncodeDelta(d, kBlockSizeM, map_block_t::LAYOUT_FLOAT32, 1 << 20, 0)) {
-        service.OnDeltaChunk(chunk, 0);
-      }
-    }
-    Bus bus(system.EffectiveLcmUrl());
-    MapServerNode node(bus, system, service, "frontel-map");
-    static volatile std::sig_atomic_t stop = 0;
-    std::signal(SIGTERM, [](int) { stop = 1; });
-    node.Run([] { return stop != 0; });
-    _exit(0);
-  }
+  const pid_t server =
+      bench::ForkMapServer(system, params, deltas, kBlockSizeM, map_block_t::LAYOUT_FLOAT32, 1 << 20, "bench_map-server");
   Bus bus(system.EffectiveLcmUrl());
-  int64_t server_version = -1;
-  bus.Subscribe<map_status_t>(system.channels.map_status,
-                              [&](const map_status_t& s, const MessageInfo&) { server_version = s.map_version; });
   const int64_t version = static_cast<int64_t>(deltas.size());
-  const bool up = bus.SpinUntil([&] { return server_version == version; }, 120.0);
+  const bool up = bench::WaitForMapVersion(bus, system, version, 120.0);
   SyncFigures compact, full;
   if (up) {
     std::fprintf(stderr, "bench_map: syncing compact16\n");

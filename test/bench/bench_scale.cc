@@ -59,6 +59,7 @@
 #include "frontel/scorer/map_disks.h"
 #include "frontel/scorer/score_backend.h"
 #include "test/bench/isolated_bench.h"
+#include "test/bench/map_server_fork.h"
 
 namespace frontel {
 namespace {
@@ -347,28 +348,11 @@ int Main(int argc, char** argv) {
     fs::remove(snapshot);
 
     // The server in a child process, fed what frontel-tsdf would send.
-    const pid_t server = fork();
-    if (server == 0) {
-      log::SetProcessName("bench_scale-server");
-      map::MapService service(params);
-      for (const MapDelta& d : building.deltas) {
-        for (const auto& chunk : map::EncodeDelta(d, kBlockSizeM, map_block_t::LAYOUT_COMPACT16, 1 << 18, 0)) {
-          service.OnDeltaChunk(chunk, 0);
-        }
-      }
-      Bus bus(system.EffectiveLcmUrl());
-      map::MapServerNode node(bus, system, service, "frontel-map");
-      static volatile std::sig_atomic_t stop = 0;
-      std::signal(SIGTERM, [](int) { stop = 1; });
-      node.Run([] { return stop != 0; });
-      _exit(0);
-    }
+    const pid_t server = bench::ForkMapServer(system, params, building.deltas, kBlockSizeM,
+                                              map_block_t::LAYOUT_COMPACT16, 1 << 18, "bench_scale-server");
     Bus bus(system.EffectiveLcmUrl());
-    int64_t server_version = -1;
-    bus.Subscribe<map_status_t>(system.channels.map_status,
-                                [&](const map_status_t& s, const MessageInfo&) { server_version = s.map_version; });
     const int64_t version = static_cast<int64_t>(building.deltas.size());
-    const bool up = bus.SpinUntil([&] { return server_version == version; }, 600.0);
+    const bool up = bench::WaitForMapVersion(bus, system, version, 600.0);
     if (up) {
       r.rss_mb = static_cast<double>(PrivateResidentBytes(server)) / 1e6;
       std::fprintf(stderr, "bench_scale: syncing a new replica\n");
