@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `./frontel bench fuzz [--seconds N] [--runs N] [--only NAME] [--out FILE]`:
+# `./frontel bench fuzz [--seconds N] [--runs N] [--only NAME[,NAME...]] [--out FILE]`:
 # builds the libFuzzer targets of test/fuzz with clang (ASan + UBSan +
 # libFuzzer) into build-fuzz/, runs each for N seconds (default 60; with
 # --runs, until N executions or the seconds, whichever comes first) from its
@@ -20,13 +20,12 @@ while [ $# -gt 0 ]; do
     --only=*) only=${1#--only=}; shift ;;
     --out) out=${2:?--out needs a file}; shift 2 ;;
     --out=*) out=${1#--out=}; shift ;;
-    *) echo "usage: frontel bench fuzz [--seconds N] [--runs N] [--only NAME] [--out FILE]" >&2; exit 2 ;;
+    *) echo "usage: frontel bench fuzz [--seconds N] [--runs N] [--only NAME[,NAME...]] [--out FILE]" >&2; exit 2 ;;
   esac
 done
-[[ $seconds =~ ^[0-9]+$ ]] && [ "$seconds" -gt 0 ] || { echo "fuzz: --seconds wants a positive integer" >&2; exit 2; }
-if [ -n "$runs" ]; then
-  [[ $runs =~ ^[0-9]+$ ]] && [ "$runs" -gt 0 ] || { echo "fuzz: --runs wants a positive integer" >&2; exit 2; }
-fi
+positive() { [[ $2 =~ ^[0-9]+$ ]] && [ "$2" -gt 0 ] || { echo "fuzz: $1 wants a positive integer" >&2; exit 2; }; }
+positive --seconds "$seconds"
+[ -z "$runs" ] || positive --runs "$runs"
 out=${out:-$DIR/fuzz.json}
 command -v clang++ >/dev/null || { echo "fuzz: no clang++ (scripts/setup.sh installs it)" >&2; exit 2; }
 
