@@ -23,8 +23,9 @@
 // would take.
 // JSON: records[] {elements, blocks, rooms, bytes_per_element_full,
 // bytes_per_element_compact, server_rss_mb, snapshot_write_s, snapshot_read_s,
-// snapshot_mb, sync_s, sync_mb, sync_mb_per_s, sync_lossy_s,
-// sync_lossy_mb_per_s, replica_rebuild_s, srp_960_views_s, srp_blocks_drawn,
+// snapshot_mb, sync_s, sync_mb, sync_mb_per_s, sync_resends, sync_repairs,
+// sync_lossy_s, sync_lossy_mb_per_s, sync_lossy_resends, sync_lossy_repairs,
+// replica_rebuild_s, srp_960_views_s, srp_blocks_drawn,
 // srp_960_views_cpu_s, srp_blocks_culled}, srp_growth_first_to_last (wall),
 // srp_cpu_growth_first_to_last (process CPU time; SRP: the fastest of --repeat runs), multi_poi[] {pois, shards,
 // views, shard_s[], max_shard_s, sum_shard_s, merge_s, predicted_s}, loss_percent,
@@ -196,9 +197,8 @@ bool Loss(double percent) {
 
 struct Sync {
   double seconds = 0;
-  int64_t bytes = 0;
   bool ok = false;
-  map::SyncClientStats stats;  // resends and repair rounds: what loss cost
+  map::SyncClientStats stats;  // bytes received, resends and repair rounds (what loss cost)
   double rebuild_s = 0;
   std::vector<scorer::DiskBlock> blocks;
 };
@@ -212,7 +212,6 @@ Sync SyncReplica(Bus& bus, const SystemConfig& system, int64_t version, int64_t 
   Sync s;
   s.ok = client.SyncUntil(version, 600.0);
   s.seconds = watch.ElapsedSeconds();
-  s.bytes = client.client().stats().bytes_received;
   s.stats = client.client().stats();
   const map::MapCounts c = client.client().Counts();
   s.ok = s.ok && c.surfels + c.frontels == elements;
@@ -443,12 +442,12 @@ int Main(int argc, char** argv) {
          << ", \"bytes_per_element_full\": " << r.bytes_full << ", \"bytes_per_element_compact\": " << r.bytes_compact
          << ", \"server_rss_mb\": " << r.rss_mb << ", \"snapshot_write_s\": " << r.snapshot_write_s
          << ", \"snapshot_read_s\": " << r.snapshot_read_s << ", \"snapshot_mb\": " << r.snapshot_mb
-         << ", \"sync_s\": " << r.sync.seconds << ", \"sync_mb\": " << r.sync.bytes / 1e6
-         << ", \"sync_mb_per_s\": " << r.sync.bytes / 1e6 / r.sync.seconds
+         << ", \"sync_s\": " << r.sync.seconds << ", \"sync_mb\": " << r.sync.stats.bytes_received / 1e6
+         << ", \"sync_mb_per_s\": " << r.sync.stats.bytes_received / 1e6 / r.sync.seconds
          << ", \"sync_resends\": " << r.sync.stats.resends << ", \"sync_repairs\": " << r.sync.stats.repairs;
     if (loss > 0) {
       json << ", \"sync_lossy_s\": " << r.lossy.seconds
-           << ", \"sync_lossy_mb_per_s\": " << r.lossy.bytes / 1e6 / r.lossy.seconds
+           << ", \"sync_lossy_mb_per_s\": " << r.lossy.stats.bytes_received / 1e6 / r.lossy.seconds
            << ", \"sync_lossy_resends\": " << r.lossy.stats.resends
            << ", \"sync_lossy_repairs\": " << r.lossy.stats.repairs;
     } else {
