@@ -85,6 +85,9 @@ std::vector<Seed> TargetSeeds() {
   Reset();
   tsdf::CheckpointParams params;
   params.dir = Folder();
+  // No new full checkpoint while the chain grows: the seeds keep a full one
+  // and its increments (the incremental path's parser is fuzzed too).
+  params.full_ratio = 100;
   tsdf::TsdfCheckpointer writer(params);
   tsdf::TsdfFusion fusion(Params(), kCenter);
   const PinholeCamera camera = SmallCamera();
