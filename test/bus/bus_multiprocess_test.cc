@@ -9,6 +9,8 @@
 #include <csignal>
 #include <filesystem>
 #include <map>
+#include <thread>
+#include <chrono>
 
 #include "frontel/bus/bus.h"
 #include "frontel/bus/chunking.h"
@@ -84,6 +86,29 @@ TEST(BusMultiProcess, EchoProcessAnswersProbesAndChunkedPayloads) {
   echo.Signal(SIGTERM);
   EXPECT_EQ(echo.Wait(5.0), 0) << "echo did not stop cleanly on SIGTERM";
   EXPECT_EQ(bus.counters().bad, 0);
+}
+
+// On udpm, LCM's receive thread keeps at most a subscription's queue
+// capacity of messages until someone spins and drops the rest silently
+// (memq does not: it checks only at dispatch). A raised capacity keeps a
+// burst of chunks whole.
+TEST(BusMultiProcess, ARaisedQueueCapacityKeepsABurstThatLcmsDefaultDrops) {
+  constexpr int kBurst = 200;
+  const SystemConfig system = System();
+  auto receive_burst = [&](int capacity) {
+    Bus bus(system.EffectiveLcmUrl());
+    int got = 0;
+    const auto id = bus.Subscribe<bus_probe_t>("TEST_QUEUE_BURST", [&](const bus_probe_t&, const MessageInfo&) { ++got; });
+    if (capacity > 0) bus.SetQueueCapacity(id, capacity);
+    for (int i = 0; i < kBurst; ++i) bus.Publish("TEST_QUEUE_BURST", Probe(64, static_cast<uint8_t>(i)));
+    // No spin while the receive thread takes them in.
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    bus.SpinUntil([&] { return got == kBurst; }, 2.0);
+    return got;
+  };
+  // LCM 1.3.1 keeps capacity + 1 (it compares with <=).
+  EXPECT_LE(receive_burst(0), Bus::kLcmDefaultQueueCapacity + 1);
+  EXPECT_EQ(receive_burst(2 * kBurst), kBurst);
 }
 
 TEST(BusMultiProcess, LcmLoggerRecordsWhatLogFileReadsBack) {

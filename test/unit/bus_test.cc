@@ -127,6 +127,17 @@ TEST(Bus, HandlerMayUnsubscribeItself) {
   EXPECT_EQ(calls, 1);
 }
 
+// (That a raised capacity keeps a burst LCM would drop needs udpm:
+// bus_multiprocess_test. memq checks the queue only at dispatch.)
+TEST(Bus, AQueueCapacityOutsideItsRangeOrForNoSubscriptionIsRefused) {
+  Bus bus("memq://");
+  const auto id = bus.Subscribe<observe_t>("OBSERVE", [](const observe_t&, const MessageInfo&) {});
+  EXPECT_NO_THROW(bus.SetQueueCapacity(id, 1000));
+  EXPECT_THROW(bus.SetQueueCapacity(id, 0), std::invalid_argument);  // LCM: unlimited
+  EXPECT_THROW(bus.SetQueueCapacity(id, 100001), std::invalid_argument);
+  EXPECT_THROW(bus.SetQueueCapacity(id + 1, 10), std::invalid_argument);
+}
+
 TEST(Bus, TimersFireAtTheirPeriodAndCanBeCancelled) {
   Bus bus("memq://");
   int fast = 0, cancelled = 0;

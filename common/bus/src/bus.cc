@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include <poll.h>
 
@@ -70,6 +72,19 @@ void Bus::Unsubscribe(SubscriptionId id) {
   lcm_unsubscribe(lcm_, it->second->handle);
   retired_.push_back(std::move(it->second));
   subscriptions_.erase(it);
+}
+
+void Bus::SetQueueCapacity(SubscriptionId id, int messages) {
+  auto it = subscriptions_.find(id);
+  if (it == subscriptions_.end()) {
+    throw std::invalid_argument("SetQueueCapacity: no subscription " + std::to_string(id));
+  }
+  // 0 would mean "no limit" to LCM: a stalled loop could then hold any number.
+  if (messages < 1 || messages > 100000) {
+    throw std::invalid_argument("SetQueueCapacity: " + std::to_string(messages) +
+                                " messages is outside [1, 100000]");
+  }
+  lcm_subscription_set_queue_capacity(it->second->handle, messages);
 }
 
 void Bus::Dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {

@@ -23,6 +23,7 @@ MapServerNode::MapServerNode(Bus& bus, const SystemConfig& system, MapService& s
     }
     if (result == MapService::DeltaResult::kRejected) bus_.CountBad(channels_.map_delta + ": " + error);
   }));
+  bus_.SetQueueCapacity(subscriptions_.back(), Bus::kChunkQueueCapacity);
   subscriptions_.push_back(bus_.Subscribe<map_sync_request_t>(
       channels_.map_sync_request, [this](const map_sync_request_t& m, const MessageInfo&) { OnSyncRequest(m); }));
   status_timer_ = bus_.AddTimer(service_.params().status_period_s, [this] { PublishStatus(); });
@@ -133,12 +134,14 @@ SyncClientNode::SyncClientNode(Bus& bus, const ChannelNames& channels, SyncClien
   subscriptions_.push_back(bus_.Subscribe<map_sync_reply_t>(
       channels_.map_sync_reply,
       [this](const map_sync_reply_t& m, const MessageInfo&) { client_.OnReply(m, MonotonicSeconds()); }));
+  bus_.SetQueueCapacity(subscriptions_.back(), Bus::kChunkQueueCapacity);
   subscriptions_.push_back(bus_.Subscribe<map_digest_t>(
       channels_.map_digest,
       [this](const map_digest_t& m, const MessageInfo&) { Send(client_.OnDigest(m, MonotonicSeconds())); }));
   subscriptions_.push_back(bus_.Subscribe<map_delta_t>(
       channels_.map_delta,
       [this](const map_delta_t& m, const MessageInfo&) { client_.OnDeltaChunk(m, MonotonicSeconds()); }));
+  bus_.SetQueueCapacity(subscriptions_.back(), Bus::kChunkQueueCapacity);
   subscriptions_.push_back(bus_.Subscribe<map_status_t>(channels_.map_status, [this](const map_status_t& m, const MessageInfo&) {
     server_version_ = m.map_version;
     Send(client_.OnStatus(m, MonotonicSeconds()));

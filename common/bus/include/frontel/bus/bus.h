@@ -85,6 +85,17 @@ class Bus {
   SubscriptionId SubscribeRaw(const std::string& channel, RawHandler handler);
   void Unsubscribe(SubscriptionId id);
 
+  /// LCM keeps at most this many received messages per subscription waiting
+  /// for a spin (its default: 30) and drops later ones without a word. A
+  /// subscription that takes bursts of chunks (a map delta, a sync answer)
+  /// raises it, so a busy loop loses none; `messages` in [1, 100000].
+  /// Throws std::invalid_argument for another count or an unknown id.
+  void SetQueueCapacity(SubscriptionId id, int messages);
+  static constexpr int kLcmDefaultQueueCapacity = 30;
+  /// For subscriptions to chunked payloads (MAP_DELTA, MAP_SYNC_REPLY): a
+  /// whole 128 MB answer of 256 KB chunks may wait while the loop is busy.
+  static constexpr int kChunkQueueCapacity = 512;
+
   /// Decodes `msg` from a whole LCM message; on failure counts it in `bad`
   /// with the reason and returns false. The bytes first pass Msg's generated
   /// pre-decode check (frontel/wire/wire_check.h): every count and string
