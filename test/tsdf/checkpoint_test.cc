@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <tuple>
 
 #include "tsdf_test_scenes.h"
@@ -388,7 +389,8 @@ TEST_F(CheckpointTest, OtherVolumeParamsAreRefused) {
 // element block edge in its body.
 // A full checkpoint holding one put item (kind, key, payload), written by hand.
 std::vector<uint8_t> FullCheckpointWithItem(const TsdfFusion& fusion, uint8_t kind, const std::array<int32_t, 4>& key,
-                                            const std::vector<uint8_t>& payload, uint32_t format = 2) {
+                                            const std::vector<uint8_t>& payload, uint32_t format = 2,
+                                            std::optional<Eigen::Vector3i> origin = std::nullopt) {
   std::vector<uint8_t> raw;
   auto put = [&](auto v) {
     const size_t at = raw.size();
@@ -401,7 +403,7 @@ std::vector<uint8_t> FullCheckpointWithItem(const TsdfFusion& fusion, uint8_t ki
   put(p.truncation_m);
   put(static_cast<int32_t>(p.max_weight));
   if (format >= 2) put(fusion.store().block_size_m());
-  for (int i = 0; i < 3; ++i) put(static_cast<int32_t>(fusion.volume().origin_k()[i]));
+  for (int i = 0; i < 3; ++i) put(static_cast<int32_t>(origin.value_or(fusion.volume().origin_k())[i]));
   put(uint64_t{0});  // service state
   put(uint64_t{0});  // deletes
   put(uint64_t{1});  // puts
@@ -510,6 +512,23 @@ TEST_F(CheckpointTest, OmegaLeavesNearTheIntegerLimitsAreRefused) {
       EXPECT_NE(std::string(e.what()).find("leaf with a bad origin or edge"), std::string::npos) << e.what();
     }
   }
+}
+
+// A block-aligned volume origin near INT_MAX: origin + resolution wrapped
+// past the range check before (UBSan's finding in fuzz_tsdf_checkpoint).
+TEST_F(CheckpointTest, AVolumeOriginNearTheIntegerLimitIsRefused) {
+  const int32_t x = std::numeric_limits<int32_t>::max() - 7;  // a multiple of the block edge
+  const CheckpointParams params = ParamsIn("origin");
+  fs::create_directories(params.dir);
+  TsdfFusion restored = Fresh();
+  const std::vector<uint8_t> file =
+      FullCheckpointWithItem(restored, 2, {0, 0, 0, 8}, {5, 0}, 2, Eigen::Vector3i(x, 0, 0));
+  std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+      .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  const CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
+  EXPECT_FALSE(load.restored);
+  ASSERT_EQ(load.rejected.size(), 1u);
+  EXPECT_NE(load.rejected[0].find("volume origin out of range"), std::string::npos) << load.rejected[0];
 }
 
 TEST_F(CheckpointTest, BadParamsAreRefused) {

@@ -106,7 +106,8 @@ TaskSpec LoadTask(const std::string& file) {
     RequireKeys(root, file);
   } catch (const config::ConfigError& e) {
     if (e.key_path().rfind(file + ": ", 0) == 0) throw;
-    throw config::ConfigError(file + ": " + e.key_path(), std::string(e.what()).substr(e.key_path().size() + 11));
+    // (Not cut out of what(): a key holding a NUL byte ends what() early.)
+    throw config::ConfigError(file + ": " + e.key_path(), e.problem());
   }
   if (task.task_id.empty()) task.task_id = fs::path(file).stem().string();
   std::set<std::string> names;

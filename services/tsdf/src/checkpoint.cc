@@ -365,7 +365,8 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
   Eigen::Vector3i origin;
   for (int i = 0; i < 3; ++i) origin[i] = in.Get<int32_t>();
   const int n = volume.resolution();
-  if ((origin.array() < -kOmegaHalf).any() || (origin.array() + n > kOmegaHalf).any() ||
+  // origin > kOmegaHalf - n, not origin + n > kOmegaHalf: origin may be near INT_MAX.
+  if ((origin.array() < -kOmegaHalf).any() || (origin.array() > kOmegaHalf - n).any() ||
       (origin.array().unaryExpr([](int v) { return v % kBlockEdge; }) != 0).any())
     throw Refused("volume origin out of range or not block-aligned");
   const uint64_t service_bytes = in.Get<uint64_t>();

@@ -40,11 +40,14 @@ namespace frontel::config {
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(const std::string& key_path, const std::string& problem)
-      : std::runtime_error("config '" + key_path + "': " + problem), key_path_(key_path) {}
+      : std::runtime_error("config '" + key_path + "': " + problem), key_path_(key_path), problem_(problem) {}
   const std::string& key_path() const { return key_path_; }
+  /// What was wrong, without the key (what() says both).
+  const std::string& problem() const { return problem_; }
 
  private:
   std::string key_path_;
+  std::string problem_;
 };
 
 namespace internal {
