@@ -446,5 +446,67 @@ TEST(ElementMap, AppliesRegionDeltasAndJournalsOnlyTheBlocksThatChange) {
   EXPECT_THROW(ElementMap(0.0), std::invalid_argument);
 }
 
+TEST(ElementMap, ApplyGroupedGivesWhatApplyGives) {
+  // Two maps through the same deltas: one by Apply, the other by
+  // ApplyGrouped of the same elements bucketed by block and put in position
+  // order here; a new region, a changed re-extraction over part of it, one
+  // that clears a block and adds nothing to it.
+  ElementMap plain(kBlockM), grouped(kBlockM);
+  plain.set_journal(true);
+  grouped.set_journal(true);
+  const std::vector<MapDelta> deltas = {Extraction({0, 0, 0}, {40, 30, 30}, 0, 1),
+                                        Extraction({10, -5, 3}, {52, 22, 31}, 1, 2),
+                                        Extraction({-3, 0, 0}, {30, 30, 12}, 2, 3)};
+  for (MapDelta delta : deltas) {
+    if (delta.delta_id == 3) delta.surfels.clear();  // a region cleared of its surfels
+    plain.Apply(delta);
+    std::map<BlockKey, BlockElements> by_block;
+    for (const Element& e : delta.surfels) by_block[BlockKeyOf(e.position_W, kBlockM)].surfels.push_back(e);
+    for (const Element& e : delta.frontels) by_block[BlockKeyOf(e.position_W, kBlockM)].frontels.push_back(e);
+    std::vector<std::pair<BlockKey, BlockElements>> added;
+    for (auto& [key, block] : by_block) {
+      std::sort(block.surfels.begin(), block.surfels.end(), ElementLess);
+      std::sort(block.frontels.begin(), block.frontels.end(), ElementLess);
+      added.emplace_back(key, std::move(block));
+    }
+    std::reverse(added.begin(), added.end());  // blocks in any order
+    grouped.ApplyGrouped(delta.clear_regions, std::move(added));
+    ASSERT_EQ(plain.blocks().size(), grouped.blocks().size()) << "delta " << delta.delta_id;
+    for (const auto& [key, block] : plain.blocks()) {
+      ASSERT_TRUE(grouped.blocks().count(key));
+      EXPECT_EQ(block.surfels, grouped.blocks().at(key).surfels);
+      EXPECT_EQ(block.frontels, grouped.blocks().at(key).frontels);
+    }
+    const ElementJournal a = plain.TakeJournal(), b = grouped.TakeJournal();
+    EXPECT_EQ(a.blocks_looked_at, b.blocks_looked_at);
+    ASSERT_EQ(a.before.size(), b.before.size());
+    for (const auto& [key, before] : a.before) {
+      ASSERT_TRUE(b.before.count(key));
+      EXPECT_EQ(before.surfels, b.before.at(key).surfels);
+      EXPECT_EQ(before.frontels, b.before.at(key).frontels);
+    }
+  }
+  EXPECT_EQ(plain.surfel_count(), grouped.surfel_count());
+  EXPECT_GT(plain.surfel_count(), 30u);
+  EXPECT_GT(plain.blocks().size(), 4u);
+  // A block named twice, or out of position order, is refused by name.
+  BlockElements one;
+  one.surfels.push_back(VoxelElement(1, 1, 1, 0));
+  try {
+    grouped.ApplyGrouped({}, {{BlockKey{0, 0, 0}, one}, {BlockKey{0, 0, 0}, one}});
+    ADD_FAILURE() << "a block named twice was taken";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("named twice"), std::string::npos) << error.what();
+  }
+  BlockElements unordered;
+  unordered.frontels = {VoxelElement(2, 0, 0, 0), VoxelElement(1, 0, 0, 0)};
+  try {
+    grouped.ApplyGrouped({}, {{BlockKey{0, 0, 0}, unordered}});
+    ADD_FAILURE() << "elements out of order were taken";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("out of position order"), std::string::npos) << error.what();
+  }
+}
+
 }  // namespace
 }  // namespace frontel::map

@@ -12,6 +12,7 @@
 
 #include "frontel/map_model/change_tracker.h"
 #include "frontel/tsdf/fusion.h"
+#include "frontel/tsdf/map_delta.h"
 #include "tsdf_test_scenes.h"
 
 namespace frontel::tsdf {
@@ -245,6 +246,69 @@ TEST(TsdfFusion, AShiftExtractsOnlyWhatLeavesAndTheNextObserveGivesWhatAWholeExt
   EXPECT_EQ(Sorted(slab.store().Surfels()), Sorted(whole.store().Surfels()));
   EXPECT_EQ(Sorted(slab.store().Frontels()), Sorted(whole.store().Frontels()));
   EXPECT_GT(slab.store().surfel_count(), 500u);
+}
+
+// Every block of two element maps, elements in order.
+void ExpectSameBlocks(const map::ElementMap& a, const map::ElementMap& b, const std::string& after) {
+  ASSERT_EQ(a.blocks().size(), b.blocks().size()) << after;
+  auto it = b.blocks().begin();
+  for (const auto& [key, block] : a.blocks()) {
+    ASSERT_EQ(key, it->first) << after;
+    EXPECT_EQ(block.surfels, it->second.surfels) << after << ": block " << key[0] << " " << key[1] << " " << key[2];
+    EXPECT_EQ(block.frontels, it->second.frontels) << after << ": block " << key[0] << " " << key[1] << " " << key[2];
+    ++it;
+  }
+  EXPECT_EQ(a.surfel_count(), b.surfel_count()) << after;
+  EXPECT_EQ(a.frontel_count(), b.frontel_count()) << after;
+}
+
+TEST(TsdfFusion, TheStoreTakesEachExtractionAsTheMapAppliesIt) {
+  // The fusion groups its extractions by map block over its threads; a map
+  // given the same deltas (ToMapDelta, ElementMap::Apply, as frontel-map
+  // applies them) must hold the same blocks, element for element, in order.
+  for (const int threads : {1, 3}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    VolumeParams params = Params();
+    params.threads = threads;
+    TsdfFusion fusion(params, Eigen::Vector3d(0, 0, 0.3));
+    map::ElementMap map(kDefaultElementBlockM);
+    const PinholeCamera camera = SmallCamera();
+    auto fuse = [&](const Eigen::Vector3d& eye, double wall_z) {
+      const cv::Mat sphere = SphereDepth(camera, CameraAt(eye), Eigen::Vector3d(0, 0, 0.4), 0.06);
+      cv::Mat depth = PlaneDepth(camera, CameraAt(eye), Eigen::Vector3d(0.1, 0, 1).normalized(), wall_z);
+      sphere.copyTo(depth, sphere > 0);
+      fusion.Integrate(depth, camera, CameraAt(eye));
+    };
+    fuse(Eigen::Vector3d(0, 0, 0), 0.55);
+    fuse(Eigen::Vector3d(0.04, -0.03, 0.02), 0.5);
+    const double e = fusion.volume().voxel_m();
+    ElementDelta observed = fusion.Observe();
+    map.Apply(ToMapDelta({&observed, 1}, e));
+    ExpectSameBlocks(fusion.store(), map, "the first OBSERVE");
+    // Shifts on one and on three axes (three pieces, each cleared by none of
+    // the later ones), with new data in between; a re-extraction of what
+    // stayed replaces blocks that already hold elements.
+    for (const Eigen::Vector3d& by : {Eigen::Vector3d(0.16, 0, 0), Eigen::Vector3d(-0.09, 0.12, -0.1)}) {
+      fuse(Eigen::Vector3d(0.02, 0.01, 0.03), 0.45);
+      const std::vector<ElementDelta> pieces = fusion.ShiftTo(fusion.volume().Center_W() + by);
+      map.Apply(ToMapDelta(pieces, e));
+      ExpectSameBlocks(fusion.store(), map, "a shift");
+      observed = fusion.Observe();
+      map.Apply(ToMapDelta({&observed, 1}, e));
+      ExpectSameBlocks(fusion.store(), map, "the OBSERVE after a shift");
+    }
+    // A POI sphere (the plain path where its frontels lie outside the volume).
+    for (const ElementDelta& sphere : fusion.InitPois({{"p", fusion.volume().Center_W(), 0.05}}))
+      map.Apply(ToMapDelta({&sphere, 1}, e));
+    observed = fusion.Observe();
+    map.Apply(ToMapDelta({&observed, 1}, e));
+    ExpectSameBlocks(fusion.store(), map, "POI_INIT and OBSERVE");
+    EXPECT_GT(map.surfel_count(), 300u);
+    EXPECT_GT(map.frontel_count(), 300u);
+    EXPECT_GT(map.blocks().size(), 8u);
+    // The grouped path ran for the OBSERVEs and the shifts.
+    EXPECT_GE(fusion.stats().store_updates_grouped, 6);
+  }
 }
 
 TEST(TsdfFusion, PoiOutsideTheVolumeIsClosedByEq6Frontels) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -13,6 +12,16 @@ namespace {
 bool BoxesOverlap(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& block_lo,
                   const Eigen::Vector3d& block_hi) {
   return (lo.array() <= block_hi.array()).all() && (block_lo.array() <= hi.array()).all();
+}
+
+// ElementLess, inline (PositionLess is out of line): the order check of
+// ApplyGrouped runs over every added element.
+inline bool InOrder(const Element& a, const Element& b) {
+  const Eigen::Vector3f& p = a.position_W;
+  const Eigen::Vector3f& q = b.position_W;
+  if (p.x() != q.x()) return p.x() < q.x();
+  if (p.y() != q.y()) return p.y() < q.y();
+  return p.z() < q.z();
 }
 
 template <class T>
@@ -30,44 +39,75 @@ ElementMap::ElementMap(double block_size_m) : block_size_m_(block_size_m) {
 
 void ElementMap::Apply(const MapDelta& delta) {
   if (!delta.edits.empty()) throw std::invalid_argument("ElementMap::Apply: a delta with block edits");
-  std::map<BlockKey, BlockElements> added;
-  for (const Element& e : delta.surfels) added[BlockKeyOf(e.position_W, block_size_m_)].surfels.push_back(e);
-  for (const Element& e : delta.frontels) added[BlockKeyOf(e.position_W, block_size_m_)].frontels.push_back(e);
-  std::set<BlockKey> candidates;
-  for (const auto& [key, parts] : added) candidates.insert(key);
-  for (const ClearRegion& region : delta.clear_regions) {
+  std::map<BlockKey, BlockElements> by_block;
+  for (const Element& e : delta.surfels) by_block[BlockKeyOf(e.position_W, block_size_m_)].surfels.push_back(e);
+  for (const Element& e : delta.frontels) by_block[BlockKeyOf(e.position_W, block_size_m_)].frontels.push_back(e);
+  std::vector<std::pair<BlockKey, BlockElements>> added;
+  added.reserve(by_block.size());
+  for (auto& [key, parts] : by_block) {
+    std::stable_sort(parts.surfels.begin(), parts.surfels.end(), ElementLess);
+    std::stable_sort(parts.frontels.begin(), parts.frontels.end(), ElementLess);
+    added.emplace_back(key, std::move(parts));
+  }
+  ApplyGrouped(delta.clear_regions, std::move(added));
+}
+
+void ElementMap::ApplyGrouped(const std::vector<ClearRegion>& clear_regions,
+                              std::vector<std::pair<BlockKey, BlockElements>> added) {
+  std::sort(added.begin(), added.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (size_t i = 0; i < added.size(); ++i) {
+    if (i > 0 && added[i - 1].first == added[i].first)
+      throw std::invalid_argument("ElementMap::ApplyGrouped: a block named twice");
+    for (const std::vector<Element>* part : {&added[i].second.surfels, &added[i].second.frontels})
+      if (!std::is_sorted(part->begin(), part->end(), InOrder))
+        throw std::invalid_argument("ElementMap::ApplyGrouped: a block's elements out of position order");
+  }
+  // The blocks looked at: those added to and those under a region, in key order.
+  std::vector<BlockKey> candidates;
+  candidates.reserve(added.size());
+  for (const auto& [key, parts] : added) candidates.push_back(key);
+  for (const ClearRegion& region : clear_regions) {
     const Eigen::Vector3d lo = region.BoundsMin(), hi = region.BoundsMax();
     for (const auto& [key, block] : blocks_) {
       const Eigen::Vector3d block_lo = Eigen::Vector3d(key[0], key[1], key[2]) * block_size_m_;
       const Eigen::Vector3d block_hi = block_lo.array() + block_size_m_;
-      if (BoxesOverlap(lo, hi, block_lo, block_hi)) candidates.insert(key);
+      if (BoxesOverlap(lo, hi, block_lo, block_hi)) candidates.push_back(key);
     }
   }
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   const BlockElements absent;
+  size_t next_added = 0;  // added and candidates are both in key order
   for (const BlockKey& key : candidates) {
     ++journal_.blocks_looked_at;
     const auto found = blocks_.find(key);
     const BlockElements& old = found == blocks_.end() ? absent : found->second;
-    const auto add_it = added.find(key);
+    BlockElements* fresh_parts = nullptr;
+    if (next_added < added.size() && added[next_added].first == key) fresh_parts = &added[next_added++].second;
     BlockElements next;
     bool touched = false;
     for (int kind = 0; kind < 2; ++kind) {
       const std::vector<Element>& was = kind == 0 ? old.surfels : old.frontels;
       std::vector<Element>& now = kind == 0 ? next.surfels : next.frontels;
       std::vector<Element> fresh;
-      if (add_it != added.end()) fresh = std::move(kind == 0 ? add_it->second.surfels : add_it->second.frontels);
-      std::stable_sort(fresh.begin(), fresh.end(), ElementLess);
+      if (fresh_parts) fresh = std::move(kind == 0 ? fresh_parts->surfels : fresh_parts->frontels);
       // What stays (outside every region), then merged with what is added,
       // both in position order, a kept element first at a tie; reserved for
       // exactly that (the block keeps this capacity).
       std::vector<Element> kept;
       kept.reserve(was.size());
       for (const Element& e : was) {
-        const bool cleared = std::any_of(delta.clear_regions.begin(), delta.clear_regions.end(),
+        const bool cleared = std::any_of(clear_regions.begin(), clear_regions.end(),
                                          [&](const ClearRegion& r) { return r.Contains(e.position_W); });
         if (!cleared) kept.push_back(e);
       }
       touched = touched || kept.size() != was.size();
+      touched = touched || !fresh.empty();
+      if (kept.empty()) {
+        now = std::move(fresh);  // nothing to merge with: the added elements as they are
+        now.shrink_to_fit();
+        continue;
+      }
       now.reserve(kept.size() + fresh.size());
       size_t j = 0;
       for (const Element& e : kept) {
@@ -75,7 +115,6 @@ void ElementMap::Apply(const MapDelta& delta) {
         now.push_back(e);
       }
       while (j < fresh.size()) now.push_back(fresh[j++]);
-      touched = touched || !fresh.empty();
     }
     // A block that comes out as it was (an unchanged re-extraction) stays out of the journal.
     if (!touched || (next.surfels == old.surfels && next.frontels == old.frontels)) continue;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "parallel.h"
@@ -27,27 +28,61 @@ struct Halo {
   std::array<uint8_t, kEdge * kEdge * kEdge> empty;  // 1: known empty (w > 0, v >= 0)
 
   // Voxels outside the volume read as unknown (no extracted voxel reads them:
-  // the padding is not extracted).
+  // the padding is not extracted). Rows of 8 are copied from the block and
+  // its 26 neighbours (pointers found once), not looked up voxel by voxel.
   void Fill(const TsdfVolume& volume, int bx, int by, int bz) {
-    const int n = volume.resolution();
-    const int x0 = bx * kBlockEdge, y0 = by * kBlockEdge, z0 = bz * kBlockEdge;
-    const Voxel* block = volume.block_data(bx, by, bz);
-    for (int lz = -1; lz <= kBlockEdge; ++lz)
+    const int nb = volume.blocks_per_edge();
+    const Voxel* around[27];  // (sx, sy, sz) in 0..2: neighbour block bx + sx - 1, ...
+    for (int sz = 0; sz < 3; ++sz)
+      for (int sy = 0; sy < 3; ++sy)
+        for (int sx = 0; sx < 3; ++sx) {
+          const int x = bx + sx - 1, y = by + sy - 1, z = bz + sz - 1;
+          const bool inside = x >= 0 && y >= 0 && z >= 0 && x < nb && y < nb && z < nb;
+          around[(sz * 3 + sy) * 3 + sx] = inside ? volume.block_data(x, y, z) : nullptr;
+        }
+    for (int lz = -1; lz <= kBlockEdge; ++lz) {
+      const int sz = lz < 0 ? 0 : lz < kBlockEdge ? 1 : 2, z = lz & (kBlockEdge - 1);
       for (int ly = -1; ly <= kBlockEdge; ++ly) {
-        Voxel* row = &voxels[Index(-1, ly, lz)];
-        const int y = y0 + ly, z = z0 + lz;
-        if (ly >= 0 && ly < kBlockEdge && lz >= 0 && lz < kBlockEdge) {
-          std::copy_n(block + (lz * kBlockEdge + ly) * kBlockEdge, kBlockEdge, row + 1);
-          row[0] = x0 > 0 ? volume.at(x0 - 1, y, z) : Voxel{};
-          row[kEdge - 1] = x0 + kBlockEdge < n ? volume.at(x0 + kBlockEdge, y, z) : Voxel{};
-          continue;
+        const int sy = ly < 0 ? 0 : ly < kBlockEdge ? 1 : 2, y = ly & (kBlockEdge - 1);
+        const int row = (z * kBlockEdge + y) * kBlockEdge;
+        const Voxel* const* in = &around[(sz * 3 + sy) * 3];
+        Voxel* out = &voxels[Index(-1, ly, lz)];
+        out[0] = in[0] ? in[0][row + kBlockEdge - 1] : Voxel{};
+        if (in[1]) {
+          std::memcpy(out + 1, in[1] + row, sizeof(Voxel) * kBlockEdge);  // a constant size: inlined
+        } else {
+          std::fill_n(out + 1, kBlockEdge, Voxel{});
         }
-        const bool row_inside = y >= 0 && y < n && z >= 0 && z < n;
-        for (int lx = -1; lx <= kBlockEdge; ++lx) {
-          const int x = x0 + lx;
-          row[lx + 1] = row_inside && x >= 0 && x < n ? volume.at(x, y, z) : Voxel{};
-        }
+        out[kEdge - 1] = in[2] ? in[2][row] : Voxel{};
       }
+    }
+    for (size_t i = 0; i < voxels.size(); ++i) empty[i] = voxels[i].w > 0 && voxels[i].v >= 0;
+  }
+
+  // Asks for the lines Fill of block (bx, by, bz) reads: the block and its
+  // two x neighbours (a voxel of each row: every line), the y/z face rows.
+  // The y/z neighbours lie 2 KB * nb and 2 KB * nb² away: without this each
+  // Fill waited on ~100 lines from memory, a few at a time.
+  static void Prefetch(const TsdfVolume& volume, int bx, int by, int bz) {
+    const int nb = volume.blocks_per_edge();
+    constexpr int kBlockBytes = TsdfVolume::kBlockVoxels * sizeof(Voxel), kRowBytes = kBlockEdge * sizeof(Voxel);
+    for (int x = std::max(0, bx - 1); x <= std::min(nb - 1, bx + 1); ++x) {
+      const char* block = reinterpret_cast<const char*>(volume.block_data(x, by, bz));
+      for (int line = 0; line < kBlockBytes; line += 64) __builtin_prefetch(block + line);
+    }
+    for (int f = 0; f < 4; ++f) {
+      const int y = by + (f == 0 ? -1 : f == 1 ? 1 : 0), z = bz + (f == 2 ? -1 : f == 3 ? 1 : 0);
+      if (y < 0 || z < 0 || y >= nb || z >= nb) continue;
+      const char* block = reinterpret_cast<const char*>(volume.block_data(bx, y, z));
+      if (f < 2) {  // the row y = 7 (-y) or 0 (+y) of each z
+        const int ly = f == 0 ? kBlockEdge - 1 : 0;
+        for (int lz = 0; lz < kBlockEdge; ++lz) __builtin_prefetch(block + (lz * kBlockEdge + ly) * kRowBytes);
+      } else {  // the plane z = 7 (-z) or 0 (+z): 256 bytes
+        const int lz = f == 2 ? kBlockEdge - 1 : 0;
+        for (int line = 0; line < kBlockEdge * kRowBytes; line += 64)
+          __builtin_prefetch(block + lz * kBlockEdge * kRowBytes + line);
+      }
+    }
   }
 };
 
@@ -80,6 +115,13 @@ const std::array<Offset, 26> kN26 = [] {
         if (dx || dy || dz) offsets[i++] = MakeOffset(dx, dy, dz, true);
   return offsets;
 }();
+
+// Eight bytes as one word (little-endian: byte i is bits 8i..8i+7).
+inline uint64_t Bytes8(const uint8_t* p) {
+  uint64_t word;
+  std::memcpy(&word, p, sizeof(word));
+  return word;
+}
 
 template <class T, class Fn>
 std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
@@ -133,7 +175,6 @@ std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i&
           // without a branch per voxel, in the same order.
           Halo& h = *halos[worker];
           h.Fill(volume, bx, by, bz);
-          for (size_t i = 0; i < h.voxels.size(); ++i) h.empty[i] = h.voxels[i].w > 0 && h.voxels[i].v >= 0;
           for (int z = std::max(from.z(), b0.z()); z < std::min(to.z(), b1.z() + 1); ++z)
             for (int y = std::max(from.y(), b0.y()); y < std::min(to.y(), b1.y() + 1); ++y) {
               uint8_t candidate[kBlockEdge];
@@ -183,59 +224,141 @@ VoxelBox InteriorBox(const TsdfVolume& volume) {
 Extraction Extract(const TsdfVolume& volume) { return ExtractBox(volume, InteriorBox(volume)); }
 
 Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
-  struct Tagged {
-    Element element;
-    bool frontel;
-  };
   const Eigen::Vector3i origin = volume.origin_k();
-  std::vector<Tagged> found =
-      ForTouchedBlocks<Tagged>(volume, box.lo - origin, box.hi - origin, true, [&](int x, int y, int z, const Halo* halo, std::vector<Tagged>& out) {
-        const Voxel* in_halo = halo ? &halo->voxels[Halo::Index(x & 7, y & 7, z & 7)] : nullptr;
-        const Voxel& c = in_halo ? *in_halo : volume.at(x, y, z);
-        if (!(c.w > 0 && c.v >= 0)) return;  // only empty voxels carry elements
-        // A mixed block's voxels read their neighbours from its halo; away
-        // from its block's faces a voxel's neighbours are at fixed offsets in
-        // the block's storage; else each is looked up.
-        const bool inside_block = ((x + 1) & 7) > 1 && ((y + 1) & 7) > 1 && ((z + 1) & 7) > 1;
-        const auto at = [&](const Offset& d) -> const Voxel& {
-          return in_halo ? in_halo[d.halo] : inside_block ? (&c)[d.block] : volume.at(x + d.dx, y + d.dy, z + d.dz);
-        };
-        bool surfel = false, frontel = false;
-        for (const Offset& d : kN6Offsets) {
-          const Voxel& nb = at(d);
-          surfel |= nb.w > 0 && nb.v < 0;
-          frontel |= nb.w == 0;
-        }
-        if (!surfel && !frontel) return;  // most empty voxels: all six neighbours known empty
-        const Eigen::Vector3i k = origin + Eigen::Vector3i(x, y, z);
-        if (surfel) {
-          Eigen::Vector3f gradient = Eigen::Vector3f::Zero();
-          for (const Offset& d : kN6Offsets) {
-            const Voxel& nb = at(d);
-            // eq. 3; an unknown neighbour holds v = 0 (as KinFu stores it).
-            const float v = nb.w > 0 ? static_cast<float>(nb.v) : 0.0f;
-            gradient += v * d.dir;
-          }
-          const float norm = gradient.norm();
-          out.push_back({{k, norm > 0 ? Eigen::Vector3f(gradient / norm) : Eigen::Vector3f::UnitZ()}, false});
-        }
-        if (frontel) {
-          // eq. 4-5 over N26: points from unknown (-1) towards known (+1).
-          Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-          for (const Offset& d : kN26) normal += (at(d).w > 0 ? 1.0f : -1.0f) * d.dir;
-          if (normal.squaredNorm() < 1e-12f) {
-            // Symmetric neighbourhood: fall back to the away-from-unknown N6 sum.
-            for (const Offset& d : kN6Offsets)
-              if (at(d).w == 0) normal -= d.dir;
-          }
-          const float norm = normal.norm();
-          out.push_back({{k, norm > 0 ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ()}, true});
-        }
-      });
+  const int n = volume.resolution(), nb = volume.blocks_per_edge();
   Extraction extraction;
   const VoxelBox interior = InteriorBox(volume);
   extraction.region = {box.lo.cwiseMax(interior.lo), box.hi.cwiseMin(interior.hi)};
-  for (const Tagged& t : found) (t.frontel ? extraction.frontels : extraction.surfels).push_back(t.element);
+  // Local voxels [from, to) of the box, clipped to the interior.
+  const Eigen::Vector3i from = (box.lo - origin).cwiseMax(Eigen::Vector3i::Ones());
+  const Eigen::Vector3i to = (box.hi - origin + Eigen::Vector3i::Ones()).cwiseMin(Eigen::Vector3i::Constant(n - 1));
+  if ((from.array() >= to.array()).any()) return extraction;
+  // Only the blocks the box meets (a shift's slab is a third of the volume
+  // or less), in block order, in chunks over the threads; each chunk's
+  // elements go to its own lists, joined in chunk order (deterministic).
+  const Eigen::Vector3i b_lo = from / kBlockEdge;
+  const Eigen::Vector3i b_n = (to - Eigen::Vector3i::Ones()) / kBlockEdge - b_lo + Eigen::Vector3i::Ones();
+  const int64_t blocks = static_cast<int64_t>(b_n.x()) * b_n.y() * b_n.z();
+  constexpr int64_t kChunk = 64;
+  const int64_t chunks = (blocks + kChunk - 1) / kChunk;
+  struct Part {
+    std::vector<Element> surfels, frontels;
+  };
+  std::vector<Part> parts(chunks);
+  std::vector<std::unique_ptr<Halo>> halos(volume.threads());
+  internal::ParallelFor(chunks, 1, volume.threads(), [&](int64_t c0, int64_t c1, int worker) {
+    if (!halos[worker]) halos[worker] = std::make_unique<Halo>();
+    Halo& h = *halos[worker];
+    std::vector<Eigen::Vector3i> todo;
+    for (int64_t c = c0; c < c1; ++c) {
+      Part& out = parts[c];
+      // The chunk's blocks that can hold elements first, so the next one's
+      // lines are asked for while this one is read.
+      todo.clear();
+      for (int64_t i = c * kChunk; i < std::min(blocks, (c + 1) * kChunk); ++i) {
+        const int bx = b_lo.x() + static_cast<int>(i % b_n.x());
+        const int by = b_lo.y() + static_cast<int>((i / b_n.x()) % b_n.y());
+        const int bz = b_lo.z() + static_cast<int>(i / (static_cast<int64_t>(b_n.x()) * b_n.y()));
+        if (!volume.BlockTouched(bx, by, bz)) continue;
+        const BlockKind kind = volume.block_kind(bx, by, bz);
+        if (kind == BlockKind::kUnknown) continue;  // no known voxel: nothing to find
+        if (kind == BlockKind::kEmpty) {
+          // A block of known empty voxels holds something only on a face
+          // whose neighbour block is not all known empty (every N6
+          // neighbour of its other voxels is known empty). Outside the
+          // volume only padding voxels border it, which are not extracted.
+          bool any_face = false;
+          for (int f = 0; f < 6 && !any_face; ++f) {
+            Eigen::Vector3i nbk(bx, by, bz);
+            nbk[f / 2] += f % 2 ? 1 : -1;
+            const bool inside = (nbk.array() >= 0).all() && (nbk.array() < nb).all();
+            any_face = inside && volume.block_kind(nbk.x(), nbk.y(), nbk.z()) != BlockKind::kEmpty;
+          }
+          if (!any_face) continue;
+        }
+        todo.emplace_back(bx, by, bz);
+      }
+      if (!todo.empty()) Halo::Prefetch(volume, todo[0].x(), todo[0].y(), todo[0].z());
+      for (size_t t = 0; t < todo.size(); ++t) {
+        const int bx = todo[t].x(), by = todo[t].y(), bz = todo[t].z();
+        if (t + 1 < todo.size()) Halo::Prefetch(volume, todo[t + 1].x(), todo[t + 1].y(), todo[t + 1].z());
+        // The block and its one-voxel shell, copied (its voxels read 6 or
+        // 26 neighbours, a third of them in blocks far apart in memory);
+        // only its known empty voxels with a neighbour that is not can hold
+        // an element (eq. 1, 2): picked without a branch per voxel, in
+        // z, y, x order. In an empty block those lie on the faces above.
+        h.Fill(volume, bx, by, bz);
+        const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
+        const Eigen::Vector3i lo = from.cwiseMax(b0);
+        const Eigen::Vector3i hi = to.cwiseMin(b0 + Eigen::Vector3i::Constant(kBlockEdge));  // exclusive
+        const uint8_t* e = h.empty.data();
+        // Bytes lx of a row inside [lo.x, hi.x) (a byte per voxel, 0 or 1).
+        uint64_t x_bytes = 0;
+        for (int x = lo.x(); x < hi.x(); ++x) x_bytes |= uint64_t{1} << (8 * (x & 7));
+        for (int z = lo.z(); z < hi.z(); ++z)
+          for (int y = lo.y(); y < hi.y(); ++y) {
+            const int row = Halo::Index(0, y & 7, z & 7);
+            // A row's 8 candidates at once: empty and not all six neighbours empty.
+            uint64_t candidates = Bytes8(e + row) &
+                                  ~(Bytes8(e + row - 1) & Bytes8(e + row + 1) & Bytes8(e + row - Halo::kEdge) &
+                                    Bytes8(e + row + Halo::kEdge) & Bytes8(e + row - Halo::kEdge * Halo::kEdge) &
+                                    Bytes8(e + row + Halo::kEdge * Halo::kEdge)) &
+                                  x_bytes;
+            for (; candidates != 0; candidates &= candidates - 1) {
+              const int x = (b0.x() | (__builtin_ctzll(candidates) >> 3));
+              const Voxel* c = &h.voxels[row + (x & 7)];
+              bool surfel = false, frontel = false;
+              for (const Offset& d : kN6Offsets) {
+                const Voxel& v = c[d.halo];
+                surfel |= v.w > 0 && v.v < 0;
+                frontel |= v.w == 0;
+              }
+              const Eigen::Vector3i k = origin + Eigen::Vector3i(x, y, z);
+              if (surfel) {
+                Eigen::Vector3f gradient = Eigen::Vector3f::Zero();
+                for (const Offset& d : kN6Offsets) {
+                  const Voxel& v = c[d.halo];
+                  // eq. 3; an unknown neighbour holds v = 0 (as KinFu stores it).
+                  const float value = v.w > 0 ? static_cast<float>(v.v) : 0.0f;
+                  gradient += value * d.dir;
+                }
+                const float norm = gradient.norm();
+                out.surfels.push_back({k, norm > 0 ? Eigen::Vector3f(gradient / norm) : Eigen::Vector3f::UnitZ()});
+              }
+              if (frontel) {
+                // eq. 4-5 over N26: points from unknown (-1) towards known (+1).
+                Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+                for (const Offset& d : kN26) normal += (c[d.halo].w > 0 ? 1.0f : -1.0f) * d.dir;
+                if (normal.squaredNorm() < 1e-12f) {
+                  // Symmetric neighbourhood: fall back to the away-from-unknown N6 sum.
+                  for (const Offset& d : kN6Offsets)
+                    if (c[d.halo].w == 0) normal -= d.dir;
+                }
+                const float norm = normal.norm();
+                out.frontels.push_back({k, norm > 0 ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ()});
+              }
+            }
+          }
+      }
+    }
+  });
+  // Joined in chunk order, each chunk copied to its place over the threads
+  // (the copies fault in the new pages: ~3 µs a page on this VM).
+  std::vector<size_t> at_surfel(chunks + 1, 0), at_frontel(chunks + 1, 0);
+  for (int64_t c = 0; c < chunks; ++c) {
+    at_surfel[c + 1] = at_surfel[c] + parts[c].surfels.size();
+    at_frontel[c + 1] = at_frontel[c] + parts[c].frontels.size();
+  }
+  extraction.surfels.resize(at_surfel.back());
+  extraction.frontels.resize(at_frontel.back());
+  internal::ParallelFor(chunks, 16, volume.threads(), [&](int64_t c0, int64_t c1, int) {
+    for (int64_t c = c0; c < c1; ++c) {
+      std::copy(parts[c].surfels.begin(), parts[c].surfels.end(), extraction.surfels.begin() + at_surfel[c]);
+      std::copy(parts[c].frontels.begin(), parts[c].frontels.end(), extraction.frontels.begin() + at_frontel[c]);
+      Part().surfels.swap(parts[c].surfels);
+      Part().frontels.swap(parts[c].frontels);
+    }
+  });
   return extraction;
 }
 

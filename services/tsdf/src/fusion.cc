@@ -4,11 +4,14 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <map>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "frontel/common/voxel_key.h"
 #include "frontel/tsdf/map_delta.h"
@@ -211,7 +214,203 @@ ElementDelta TsdfFusion::Observe() {
 
 void TsdfFusion::Apply(std::span<const ElementDelta> deltas) {
   if (deltas.empty()) return;
-  store_.Apply(ToMapDelta(deltas, volume_.voxel_m()));
+  if (ApplyGrouped(deltas)) {
+    ++stats_.store_updates_grouped;
+  } else {
+    store_.Apply(ToMapDelta(deltas, volume_.voxel_m()));
+    ++stats_.store_updates_plain;
+  }
+}
+
+namespace {
+
+// Sorts values by their bits [shift, shift + 33) (three 11-bit digits,
+// least significant first; each pass stable): branch-free, where a
+// comparison sort of these keys mispredicted about every other step.
+void RadixSort33(std::vector<uint64_t>* values, std::vector<uint64_t>* scratch, int shift) {
+  constexpr int kDigitBits = 11, kBuckets = 1 << kDigitBits;
+  const size_t n = values->size();
+  if (n < 64) {
+    std::sort(values->begin(), values->end(), [&](uint64_t a, uint64_t b) { return (a >> shift) < (b >> shift); });
+    return;
+  }
+  scratch->resize(n);
+  uint64_t* from = values->data();
+  uint64_t* to = scratch->data();
+  for (int pass = 0; pass < 3; ++pass) {
+    const int s = shift + pass * kDigitBits;
+    uint32_t start[kBuckets] = {};
+    for (size_t i = 0; i < n; ++i) ++start[(from[i] >> s) & (kBuckets - 1)];
+    uint32_t sum = 0;
+    for (int d = 0; d < kBuckets; ++d) sum += std::exchange(start[d], sum);
+    for (size_t i = 0; i < n; ++i) to[start[(from[i] >> s) & (kBuckets - 1)]++] = from[i];
+    std::swap(from, to);
+  }
+  if (from != values->data()) std::copy_n(from, n, values->data());
+}
+
+}  // namespace
+
+bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
+  // ToMapDelta + ElementMap::Apply, over the threads: each element's map
+  // block is found in parallel, the elements are counted into their blocks
+  // once, and each block's are put in position order in parallel by an
+  // integer key: position order is voxel index order (x, then y, then z), as
+  // p = (k + ½)e. The map then takes the blocks as they are. The same
+  // result; false (nothing applied) where the shortcut does not hold: a
+  // voxel index beyond kOrderRange of the volume's origin or a block key far
+  // off the volume (a POI sphere far out), or two elements of a kind at one
+  // float position.
+  constexpr int kOrderBits = 11, kOrderRange = 1 << kOrderBits;  // >= the largest resolution
+  constexpr int kIndexBits = 64 - 3 * kOrderBits;
+  constexpr uint32_t kNone = 0xFFFFFFFF;
+  const double e = volume_.voxel_m(), block_m = store_.block_size_m();
+  const Eigen::Vector3i base = volume_.origin_k();
+  std::vector<map::ClearRegion> regions;
+  for (const ElementDelta& d : deltas) regions.push_back(ToRegion(d, e));
+  // The map blocks around the volume, densely numbered.
+  const map::BlockKey key_lo = map::BlockKeyOf((base.cast<double>() * e).cast<float>(), block_m);
+  const map::BlockKey key_hi = map::BlockKeyOf(
+      ((base + Eigen::Vector3i::Constant(volume_.resolution())).cast<double>() * e).cast<float>(), block_m);
+  int64_t span[3], cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    span[a] = static_cast<int64_t>(key_hi[a]) - key_lo[a] + 3;  // a block of slack each side for rounding
+    cells *= span[a];
+  }
+  if (cells > (int64_t{1} << 22)) return false;
+  // ToMapElement's position and BlockKeyOf's key per axis depend on that
+  // axis's voxel index alone: one table per axis over the volume's indices
+  // (kOrderRange of them from its origin), the same floats and keys.
+  std::array<std::vector<float>, 3> position_of;
+  std::array<std::vector<int32_t>, 3> key_of;
+  for (int a = 0; a < 3; ++a) {
+    position_of[a].resize(kOrderRange);
+    key_of[a].resize(kOrderRange);
+    for (int i = 0; i < kOrderRange; ++i) {
+      Element probe{Eigen::Vector3i::Constant(base[a] + i), Eigen::Vector3f::Zero()};
+      const map::Element m = ToMapElement(probe, e);
+      position_of[a][i] = m.position_W[a];
+      key_of[a][i] = map::BlockKeyOf(m.position_W, block_m)[a];
+    }
+  }
+  const float radius = static_cast<float>(ElementRadius(e));
+  auto map_element = [&](const Element& from) {
+    const Eigen::Vector3i k = from.k - base;  // in [0, kOrderRange) (checked below)
+    map::Element m;
+    m.position_W = Eigen::Vector3f(position_of[0][k.x()], position_of[1][k.y()], position_of[2][k.z()]);
+    m.normal_W = from.n_W;
+    m.radius_m = radius;
+    return m;
+  };
+  // Elements of one kind of the batch, numbered through the deltas in order.
+  size_t total[2] = {0, 0};
+  std::vector<size_t> first[2];
+  for (int kind = 0; kind < 2; ++kind)
+    for (const ElementDelta& d : deltas) {
+      first[kind].push_back(total[kind]);
+      total[kind] += (kind ? d.frontels : d.surfels).size();
+    }
+  if (std::max(total[0], total[1]) >= (size_t{1} << kIndexBits)) return false;
+  auto element = [&](int kind, size_t index) -> const Element& {
+    size_t i = deltas.size() - 1;
+    while (first[kind][i] > index) --i;
+    return (kind ? deltas[i].frontels : deltas[i].surfels)[index - first[kind][i]];
+  };
+  // Each element's block cell (kNone: a later region of the batch clears it,
+  // as in ToMapDelta), in pieces over the threads.
+  constexpr int64_t kPiece = 16384;
+  std::vector<uint32_t> cell_of[2];
+  std::atomic<bool> off_grid{false};
+  for (int kind = 0; kind < 2; ++kind) {
+    cell_of[kind].resize(total[kind]);
+    const int64_t pieces = (static_cast<int64_t>(total[kind]) + kPiece - 1) / kPiece;
+    internal::ParallelFor(pieces, 1, volume_.threads(), [&](int64_t p0, int64_t p1, int) {
+      for (int64_t p = p0; p < p1; ++p)
+        for (size_t j = p * kPiece; j < std::min(total[kind], static_cast<size_t>((p + 1) * kPiece)); ++j) {
+          size_t i = deltas.size() - 1;
+          while (first[kind][i] > j) --i;
+          const Element& from = (kind ? deltas[i].frontels : deltas[i].surfels)[j - first[kind][i]];
+          const Eigen::Vector3i k = from.k - base;
+          if ((k.array() < 0).any() || (k.array() >= kOrderRange).any()) {
+            off_grid = true;
+            return;
+          }
+          const map::Element m = map_element(from);
+          bool cleared_later = false;
+          for (size_t r = i + 1; r < regions.size() && !cleared_later; ++r)
+            cleared_later = regions[r].Contains(m.position_W);
+          if (cleared_later) {
+            cell_of[kind][j] = kNone;
+            continue;
+          }
+          int64_t cell = 0;
+          bool inside = true;
+          for (int a = 2; a >= 0; --a) {
+            const int64_t c = static_cast<int64_t>(key_of[a][k[a]]) - key_lo[a] + 1;
+            inside = inside && c >= 0 && c < span[a];
+            cell = cell * span[a] + c;
+          }
+          if (!inside) {
+            off_grid = true;
+            return;
+          }
+          cell_of[kind][j] = static_cast<uint32_t>(cell);
+        }
+    });
+  }
+  if (off_grid) return false;
+  // Counted into segments by (cell, kind), then each element's sort key
+  // (voxel order, then its number) written into its segment.
+  std::vector<uint32_t> count(static_cast<size_t>(cells) * 2, 0);
+  for (int kind = 0; kind < 2; ++kind)
+    for (const uint32_t c : cell_of[kind])
+      if (c != kNone) ++count[2 * static_cast<size_t>(c) + kind];
+  std::vector<size_t> segment_begin(count.size() + 1, 0);
+  for (size_t s = 0; s < count.size(); ++s) segment_begin[s + 1] = segment_begin[s] + count[s];
+  std::vector<uint64_t> keys(segment_begin.back());
+  {
+    std::vector<size_t> cursor(segment_begin.begin(), segment_begin.end() - 1);
+    for (int kind = 0; kind < 2; ++kind)
+      for (size_t j = 0; j < total[kind]; ++j) {
+        const uint32_t c = cell_of[kind][j];
+        if (c == kNone) continue;
+        const Eigen::Vector3i k = element(kind, j).k - base;
+        const uint64_t order = (static_cast<uint64_t>(k.x()) << (2 * kOrderBits)) |
+                               (static_cast<uint64_t>(k.y()) << kOrderBits) | static_cast<uint64_t>(k.z());
+        keys[cursor[2 * static_cast<size_t>(c) + kind]++] = (order << kIndexBits) | j;
+      }
+  }
+  std::vector<size_t> cells_used;
+  for (size_t c = 0; c < static_cast<size_t>(cells); ++c)
+    if (count[2 * c] + count[2 * c + 1] > 0) cells_used.push_back(c);
+  std::vector<std::pair<map::BlockKey, map::BlockElements>> added(cells_used.size());
+  std::atomic<bool> ties{false};
+  internal::ParallelFor(static_cast<int64_t>(cells_used.size()), 1, volume_.threads(), [&](int64_t g0, int64_t g1, int) {
+    std::vector<uint64_t> segment, scratch;
+    for (int64_t g = g0; g < g1; ++g) {
+      int64_t c = static_cast<int64_t>(cells_used[g]);
+      for (int a = 0; a < 3; ++a) {
+        added[g].first[a] = static_cast<int32_t>(c % span[a] + key_lo[a] - 1);
+        c /= span[a];
+      }
+      for (int kind = 0; kind < 2; ++kind) {
+        const size_t s = 2 * cells_used[g] + kind;
+        segment.assign(keys.begin() + segment_begin[s], keys.begin() + segment_begin[s + 1]);
+        RadixSort33(&segment, &scratch, kIndexBits);
+        std::vector<map::Element>& out = kind == 0 ? added[g].second.surfels : added[g].second.frontels;
+        out.reserve(segment.size());
+        for (size_t j = 0; j < segment.size(); ++j) {
+          out.push_back(map_element(element(kind, segment[j] & ((uint64_t{1} << kIndexBits) - 1))));
+          // Distinct voxels at one float position (a voxel far below the
+          // float spacing): the map's order would keep their input order.
+          if (j > 0 && !map::PositionLess(out[j - 1].position_W, out[j].position_W)) ties = true;
+        }
+      }
+    }
+  });
+  if (ties) return false;
+  store_.ApplyGrouped(regions, std::move(added));
+  return true;
 }
 
 Voxel TsdfFusion::Lookup(const Eigen::Vector3i& k) const {

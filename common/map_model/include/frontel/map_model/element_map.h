@@ -42,6 +42,15 @@ class ElementMap {
   /// position order, an added element after a kept one at the same position).
   /// Throws std::invalid_argument for a delta with block edits.
   void Apply(const MapDelta& delta);
+  /// Apply() of a delta whose elements come already grouped by block: clears
+  /// the regions, then adds to each block of `added` its elements, each kind
+  /// in position order (ElementLess; ties keep their order) and all inside
+  /// that block, no block twice. The same result as Apply() of a MapDelta
+  /// with these regions and elements, without bucketing and sorting them
+  /// again (the fusion groups its extractions over its threads). Throws
+  /// std::invalid_argument for a block named twice or a kind out of order.
+  void ApplyGrouped(const std::vector<ClearRegion>& clear_regions,
+                    std::vector<std::pair<BlockKey, BlockElements>> added);
   /// Sets a whole block (a checkpoint's restore); elements in position order
   /// inside the block, else std::invalid_argument. Empty: the block goes.
   void SetBlock(const BlockKey& key, BlockElements elements);

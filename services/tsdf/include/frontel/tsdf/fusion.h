@@ -41,6 +41,10 @@ struct FusionStats {
   /// shared machine the wall time depends on the others' load.
   double last_shift_cpu_ms = 0;
   double last_extraction_cpu_ms = 0;
+  /// Extractions the store took grouped by block over the threads (the
+  /// rest through ToMapDelta and ElementMap::Apply: the same result).
+  int64_t store_updates_grouped = 0;
+  int64_t store_updates_plain = 0;
 };
 
 class TsdfFusion {
@@ -118,8 +122,11 @@ class TsdfFusion {
   TsdfVolume volume_;
   EmptyOctree omega_;
   std::unordered_map<uint64_t, Voxel> cloud_;  // the TSDF point cloud: w > 0, v < v_max
-  /// Applies deltas to store_ as one MapDelta (ToMapDelta).
+  /// Applies deltas to store_ as one MapDelta (ToMapDelta) would.
   void Apply(std::span<const ElementDelta> deltas);
+  /// The same over the threads, grouped by map block here; false (nothing
+  /// applied) where it cannot (fusion.cc says when).
+  bool ApplyGrouped(std::span<const ElementDelta> deltas);
 
   map::ElementMap store_;
   FusionStats stats_;
