@@ -5,6 +5,11 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <utility>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>  // every x86-64
+#endif
 
 #include "parallel.h"
 
@@ -14,12 +19,8 @@ namespace {
 constexpr std::array<std::array<int, 3>, 6> kN6 = {
     {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
 
-// Runs fn(x, y, z, out) for the voxels in the local box [lo, hi] (inclusive;
-// the interior, 1 .. n-2, at most) of every touched block, over chunks of
-// blocks in parallel, and concatenates the per-chunk outputs in block order
-// (deterministic whatever the thread timing).
-// A mixed block and the one-voxel shell around it, copied once (each voxel
-// of a mixed block reads 6 or 26 neighbours, a third of them in other
+// A block and the one-voxel shell around it, copied once (each voxel of a
+// block with elements reads 6 or 26 neighbours, a third of them in other
 // blocks, far apart in the volume's storage). Local coordinates -1 .. 8.
 struct Halo {
   static constexpr int kEdge = kBlockEdge + 2;
@@ -116,6 +117,54 @@ const std::array<Offset, 26> kN26 = [] {
   return offsets;
 }();
 
+// eq. 4-5: the normal of the frontel at each halo index, summed over N26 in
+// kN26's order (from unknown, -1, towards known, +1), four frontels per SSE
+// vector: lane i adds ±dir to its sum exactly as the plain sum adds
+// (±1) * dir (the sign flip is the product's exact value), so the same
+// floats; then normalised as ever (and the N6 fallback of a symmetric
+// neighbourhood), in order.
+void FrontelNormals(const Halo& h, const std::vector<std::pair<int, Eigen::Vector3i>>& at,
+                    std::vector<Element>* out) {
+  const Voxel* voxels = h.voxels.data();
+  for (size_t f0 = 0; f0 < at.size(); f0 += 4) {
+    const int lanes = static_cast<int>(std::min<size_t>(4, at.size() - f0));
+    int index[4];
+    for (int i = 0; i < 4; ++i) index[i] = at[f0 + std::min(i, lanes - 1)].first;
+    alignas(16) float x[4], y[4], z[4];
+#if defined(__SSE2__)
+    __m128 nx = _mm_setzero_ps(), ny = _mm_setzero_ps(), nz = _mm_setzero_ps();
+    const __m128i zero = _mm_setzero_si128(), sign = _mm_set1_epi32(static_cast<int>(0x80000000u));
+    for (const Offset& d : kN26) {
+      const __m128i w = _mm_setr_epi32(voxels[index[0] + d.halo].w, voxels[index[1] + d.halo].w,
+                                       voxels[index[2] + d.halo].w, voxels[index[3] + d.halo].w);
+      const __m128 flip = _mm_castsi128_ps(_mm_and_si128(_mm_cmpeq_epi32(w, zero), sign));  // unknown: -dir
+      nx = _mm_add_ps(nx, _mm_xor_ps(_mm_set1_ps(d.dir.x()), flip));
+      ny = _mm_add_ps(ny, _mm_xor_ps(_mm_set1_ps(d.dir.y()), flip));
+      nz = _mm_add_ps(nz, _mm_xor_ps(_mm_set1_ps(d.dir.z()), flip));
+    }
+    _mm_store_ps(x, nx);
+    _mm_store_ps(y, ny);
+    _mm_store_ps(z, nz);
+#else
+    for (int i = 0; i < 4; ++i) {
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (const Offset& d : kN26) sum += (voxels[index[i] + d.halo].w > 0 ? 1.0f : -1.0f) * d.dir;
+      x[i] = sum.x(), y[i] = sum.y(), z[i] = sum.z();
+    }
+#endif
+    for (int i = 0; i < lanes; ++i) {
+      Eigen::Vector3f normal(x[i], y[i], z[i]);
+      if (normal.squaredNorm() < 1e-12f) {
+        // Symmetric neighbourhood: fall back to the away-from-unknown N6 sum.
+        for (const Offset& d : kN6Offsets)
+          if (voxels[index[i] + d.halo].w == 0) normal -= d.dir;
+      }
+      const float norm = normal.norm();
+      out->push_back({at[f0 + i].second, norm > 0 ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ()});
+    }
+  }
+}
+
 // Eight bytes as one word (little-endian: byte i is bits 8i..8i+7).
 inline uint64_t Bytes8(const uint8_t* p) {
   uint64_t word;
@@ -123,9 +172,14 @@ inline uint64_t Bytes8(const uint8_t* p) {
   return word;
 }
 
+// Runs fn(x, y, z, nullptr, out) for the voxels in the local box [lo, hi]
+// (inclusive; the interior, 1 .. n-2, at most) of every touched block (of a
+// known empty block only those on a face next to a block that is not), over
+// chunks of blocks in parallel, and concatenates the per-chunk outputs in
+// block order (deterministic whatever the thread timing).
 template <class T, class Fn>
 std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
-                                bool with_halo, Fn&& fn) {
+                                Fn&& fn) {
   const int nb = volume.blocks_per_edge();
   constexpr int64_t kChunk = 64;
   const int n = volume.resolution();
@@ -138,9 +192,7 @@ std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i&
   const int64_t blocks = static_cast<int64_t>(b_n.x()) * b_n.y() * b_n.z();
   const int64_t chunks = (blocks + kChunk - 1) / kChunk;
   std::vector<std::vector<T>> out(chunks);
-  std::vector<std::unique_ptr<Halo>> halos(volume.threads());
-  internal::ParallelFor(chunks, 1, volume.threads(), [&](int64_t c0, int64_t c1, int worker) {
-    if (with_halo && !halos[worker]) halos[worker] = std::make_unique<Halo>();
+  internal::ParallelFor(chunks, 1, volume.threads(), [&](int64_t c0, int64_t c1, int) {
     for (int64_t c = c0; c < c1; ++c) {
       for (int64_t i = c * kChunk; i < std::min(blocks, (c + 1) * kChunk); ++i) {
         const int bx = b_lo.x() + static_cast<int>(i % b_n.x()), by = b_lo.y() + static_cast<int>((i / b_n.x()) % b_n.y()),
@@ -168,28 +220,7 @@ std::vector<T> ForTouchedBlocks(const TsdfVolume& volume, const Eigen::Vector3i&
         const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
         const Eigen::Vector3i b1 = b0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
         const int x0 = std::max(from.x(), b0.x()), x1 = std::min(to.x(), b1.x() + 1);  // [x0, x1)
-        const Halo* halo = nullptr;
-        if (with_halo && kind == BlockKind::kMixed) {
-          // Elements only: fn sees only the known empty voxels with a
-          // neighbour that is not (the others hold no element), picked here
-          // without a branch per voxel, in the same order.
-          Halo& h = *halos[worker];
-          h.Fill(volume, bx, by, bz);
-          for (int z = std::max(from.z(), b0.z()); z < std::min(to.z(), b1.z() + 1); ++z)
-            for (int y = std::max(from.y(), b0.y()); y < std::min(to.y(), b1.y() + 1); ++y) {
-              uint8_t candidate[kBlockEdge];
-              const int row = Halo::Index(0, y & 7, z & 7);
-              for (int lx = 0; lx < kBlockEdge; ++lx) {
-                const int i = row + lx;
-                const uint8_t* e = h.empty.data();
-                candidate[lx] = e[i] & ~(e[i - 1] & e[i + 1] & e[i - Halo::kEdge] & e[i + Halo::kEdge] &
-                                         e[i - Halo::kEdge * Halo::kEdge] & e[i + Halo::kEdge * Halo::kEdge]);
-              }
-              for (int x = x0; x < x1; ++x)
-                if (candidate[x & 7]) fn(x, y, z, &h, out[c]);
-            }
-          continue;
-        }
+        const void* halo = nullptr;
         for (int z = std::max(from.z(), b0.z()); z < std::min(to.z(), b1.z() + 1); ++z)
           for (int y = std::max(from.y(), b0.y()); y < std::min(to.y(), b1.y() + 1); ++y) {
             if (all_faces || (face[2] && y == b0.y()) || (face[3] && y == b1.y()) || (face[4] && z == b0.z()) ||
@@ -250,6 +281,7 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
     if (!halos[worker]) halos[worker] = std::make_unique<Halo>();
     Halo& h = *halos[worker];
     std::vector<Eigen::Vector3i> todo;
+    std::vector<std::pair<int, Eigen::Vector3i>> frontel_at;  // a block's frontels: halo index, voxel
     for (int64_t c = c0; c < c1; ++c) {
       Part& out = parts[c];
       // The chunk's blocks that can hold elements first, so the next one's
@@ -291,6 +323,7 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
         const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
         const Eigen::Vector3i lo = from.cwiseMax(b0);
         const Eigen::Vector3i hi = to.cwiseMin(b0 + Eigen::Vector3i::Constant(kBlockEdge));  // exclusive
+        frontel_at.clear();
         const uint8_t* e = h.empty.data();
         // Bytes lx of a row inside [lo.x, hi.x) (a byte per voxel, 0 or 1).
         uint64_t x_bytes = 0;
@@ -325,20 +358,11 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
                 const float norm = gradient.norm();
                 out.surfels.push_back({k, norm > 0 ? Eigen::Vector3f(gradient / norm) : Eigen::Vector3f::UnitZ()});
               }
-              if (frontel) {
-                // eq. 4-5 over N26: points from unknown (-1) towards known (+1).
-                Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-                for (const Offset& d : kN26) normal += (c[d.halo].w > 0 ? 1.0f : -1.0f) * d.dir;
-                if (normal.squaredNorm() < 1e-12f) {
-                  // Symmetric neighbourhood: fall back to the away-from-unknown N6 sum.
-                  for (const Offset& d : kN6Offsets)
-                    if (c[d.halo].w == 0) normal -= d.dir;
-                }
-                const float norm = normal.norm();
-                out.frontels.push_back({k, norm > 0 ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ()});
-              }
+              if (frontel) frontel_at.push_back({row + (x & 7), k});
             }
           }
+        // eq. 4-5 of the block's frontels, in their order.
+        FrontelNormals(h, frontel_at, &out.frontels);
       }
     }
   });
@@ -364,8 +388,8 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
 
 std::vector<Eigen::Vector3d> ZeroCrossings_W(const TsdfVolume& volume) {
   return ForTouchedBlocks<Eigen::Vector3d>(
-      volume, Eigen::Vector3i::Ones(), Eigen::Vector3i::Constant(volume.resolution() - 2), false,
-      [&](int x, int y, int z, const Halo*, std::vector<Eigen::Vector3d>& out) {
+      volume, Eigen::Vector3i::Ones(), Eigen::Vector3i::Constant(volume.resolution() - 2),
+      [&](int x, int y, int z, const void*, std::vector<Eigen::Vector3d>& out) {
         const Voxel& c = volume.at(x, y, z);
         if (c.w == 0) return;
         for (int axis = 0; axis < 3; ++axis) {
