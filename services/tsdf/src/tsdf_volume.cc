@@ -465,6 +465,7 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
         const Footprint block_fp = footprint(c_C, block_radius);
         if (!block_fp.visible) continue;
         const float block_max = block_fp.max_q * unit;
+        const double block_min = static_cast<double>(block_fp.min_q * unit);
         ++my_blocks;
         const int64_t bi = row * nb_ + bx;
         Voxel* block = &voxels_[static_cast<size_t>(bi) * kBlockVoxels];
@@ -494,7 +495,13 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
                   c_C + A * Eigen::Vector3d((s & 1) ? 2 : -2, (s & 2) ? 2 : -2, (s & 4) ? 2 : -2);
               // Its nearest depth is at most the block's deepest one.
               if (c_sub.z() + sub_radius + carve_gap > block_max) continue;
-              if (footprint(c_sub, sub_radius).carve) carved_sub |= static_cast<uint8_t>(1 << s);
+              // Its box lies in the block's (the centres are 2 voxels apart
+              // on each block axis, |offset| + its radius <= the block's on
+              // each camera axis), so its footprint lies in the block's and
+              // its nearest depth is at least the block's nearest: in front
+              // of that by v_max, footprint() would say carve.
+              if (c_sub.z() + sub_radius + carve_gap <= block_min || footprint(c_sub, sub_radius).carve)
+                carved_sub |= static_cast<uint8_t>(1 << s);
             }
           const float z_cut = block_max + f.trunc;
           n = avx2 ? internal::IntegrateBlockAvx2(f, bx, by, bz, lo, hi, z_cut, carved_sub, block)
