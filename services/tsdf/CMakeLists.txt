@@ -17,6 +17,7 @@ add_library(frontel_tsdf
   src/fusion.cc
   src/integrate_kernels.cc
   src/map_delta.cc
+  src/parallel.cc
   src/ray_cast.cc
   src/tsdf_volume.cc)
 add_library(frontel::tsdf ALIAS frontel_tsdf)

@@ -30,3 +30,6 @@ add_dependencies(tsdf_bus_test frontel-tsdf frontel-map)
 frontel_add_test(tsdf_checkpoint_bus_test SOURCES tsdf_checkpoint_bus_test.cc
                  LIBS frontel::bus opencv_core LABELS bus TIMEOUT 90)
 add_dependencies(tsdf_checkpoint_bus_test frontel-tsdf frontel-map)
+# ParallelFor and its persistent worker pool (services/tsdf/src/parallel.h, private).
+frontel_add_test(tsdf_parallel_test SOURCES parallel_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
+target_include_directories(tsdf_parallel_test PRIVATE "${PROJECT_SOURCE_DIR}/services/tsdf/src")
