@@ -310,10 +310,10 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
         }
         todo.emplace_back(bx, by, bz);
       }
-      if (!todo.empty()) Halo::Prefetch(volume, todo[0].x(), todo[0].y(), todo[0].z());
+      for (size_t t = 0; t < std::min<size_t>(2, todo.size()); ++t) Halo::Prefetch(volume, todo[t].x(), todo[t].y(), todo[t].z());
       for (size_t t = 0; t < todo.size(); ++t) {
         const int bx = todo[t].x(), by = todo[t].y(), bz = todo[t].z();
-        if (t + 1 < todo.size()) Halo::Prefetch(volume, todo[t + 1].x(), todo[t + 1].y(), todo[t + 1].z());
+        if (t + 2 < todo.size()) Halo::Prefetch(volume, todo[t + 2].x(), todo[t + 2].y(), todo[t + 2].z());
         // The block and its one-voxel shell, copied (its voxels read 6 or
         // 26 neighbours, a third of them in blocks far apart in memory);
         // only its known empty voxels with a neighbour that is not can hold

@@ -259,8 +259,8 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
   // p = (k + ½)e. The map then takes the blocks as they are. The same
   // result; false (nothing applied) where the shortcut does not hold: a
   // voxel index beyond kOrderRange of the volume's origin or a block key far
-  // off the volume (a POI sphere far out), or two elements of a kind at one
-  // float position.
+  // off the volume (a POI sphere far out), or two voxel indices at one float
+  // position.
   constexpr int kOrderBits = 11, kOrderRange = 1 << kOrderBits;  // >= the largest resolution
   constexpr int kIndexBits = 64 - 3 * kOrderBits;
   constexpr uint32_t kNone = 0xFFFFFFFF;
@@ -293,6 +293,11 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
       key_of[a][i] = map::BlockKeyOf(m.position_W, block_m)[a];
     }
   }
+  // Distinct voxels at one float position (a voxel far below the float
+  // spacing) would leave the map's order to their input order: then not here.
+  for (int a = 0; a < 3; ++a)
+    for (int i = 1; i < kOrderRange; ++i)
+      if (!(position_of[a][i - 1] < position_of[a][i])) return false;
   const float radius = static_cast<float>(ElementRadius(e));
   auto map_element = [&](const Element& from) {
     const Eigen::Vector3i k = from.k - base;  // in [0, kOrderRange) (checked below)
@@ -384,7 +389,6 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
   for (size_t c = 0; c < static_cast<size_t>(cells); ++c)
     if (count[2 * c] + count[2 * c + 1] > 0) cells_used.push_back(c);
   std::vector<std::pair<map::BlockKey, map::BlockElements>> added(cells_used.size());
-  std::atomic<bool> ties{false};
   internal::ParallelFor(static_cast<int64_t>(cells_used.size()), 1, volume_.threads(), [&](int64_t g0, int64_t g1, int) {
     std::vector<uint64_t> segment, scratch;
     for (int64_t g = g0; g < g1; ++g) {
@@ -401,14 +405,10 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
         out.reserve(segment.size());
         for (size_t j = 0; j < segment.size(); ++j) {
           out.push_back(map_element(element(kind, segment[j] & ((uint64_t{1} << kIndexBits) - 1))));
-          // Distinct voxels at one float position (a voxel far below the
-          // float spacing): the map's order would keep their input order.
-          if (j > 0 && !map::PositionLess(out[j - 1].position_W, out[j].position_W)) ties = true;
         }
       }
     }
   });
-  if (ties) return false;
   store_.ApplyGrouped(regions, std::move(added));
   return true;
 }
