@@ -3,17 +3,11 @@
 namespace frontel::tsdf::internal {
 
 WorkerPool& WorkerPool::Instance() {
-  static WorkerPool pool;
-  return pool;
-}
-
-WorkerPool::~WorkerPool() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  wake_.notify_all();
-  for (std::thread& thread : threads_) thread.join();
+  // Never destroyed: its threads sleep until the process ends (no join at
+  // exit, none in a forked child, which has none of them; a loop run from
+  // another static's destructor still works).
+  static WorkerPool* const pool = new WorkerPool();
+  return *pool;
 }
 
 bool WorkerPool::Run(int helpers, const std::function<void(int)>& body) {
@@ -45,8 +39,7 @@ void WorkerPool::Loop() {
   uint64_t seen = 0;
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [&] { return stop_ || (open_ && generation_ != seen && joined_ < wanted_); });
-    if (stop_) return;
+    wake_.wait(lock, [&] { return open_ && generation_ != seen && joined_ < wanted_; });
     seen = generation_;
     const int worker = ++joined_;
     ++running_;

@@ -19,7 +19,7 @@
 namespace frontel::tsdf::internal {
 
 /// The process's helper threads, started on first use and added to as a
-/// caller asks for more; one caller at a time.
+/// caller asks for more; one caller at a time. Never destroyed.
 class WorkerPool {
  public:
   static WorkerPool& Instance();
@@ -32,7 +32,6 @@ class WorkerPool {
 
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
-  ~WorkerPool();
 
  private:
   WorkerPool() = default;
@@ -45,7 +44,7 @@ class WorkerPool {
   const std::function<void(int)>* body_ = nullptr;  // the open call's
   uint64_t generation_ = 0;                         // counts calls
   int wanted_ = 0, joined_ = 0, running_ = 0;
-  bool open_ = false, stop_ = false;
+  bool open_ = false;
 };
 
 /// Calls fn(begin, end, worker) over [0, n) in chunks of `chunk`; worker is
