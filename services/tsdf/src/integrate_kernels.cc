@@ -106,6 +106,14 @@ void TileRangeRowScalar(const uint16_t* depth, int width, int rows, uint16_t* ma
     }
 }
 
+void TileLevelRowScalar(const uint16_t* a_max, const uint16_t* b_max, const uint16_t* a_min, const uint16_t* b_min,
+                        int n, uint16_t* out_max, uint16_t* out_min) {
+  for (int t = 0; t < n; ++t) {
+    out_max[t] = std::max(a_max[t], b_max[t]);
+    out_min[t] = std::min(a_min[t], b_min[t]);
+  }
+}
+
 int64_t CarveBlockScalar(int max_weight, Voxel* block) {
   for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) block[i] = FuseVoxel(block[i], 1.0f, max_weight);
   return TsdfVolume::kBlockVoxels;
@@ -329,6 +337,21 @@ __attribute__((target("avx2"))) void TileRangeRowAvx2(const uint16_t* depth, int
   }
 }
 
+__attribute__((target("avx2"))) void TileLevelRowAvx2(const uint16_t* a_max, const uint16_t* b_max,
+                                                      const uint16_t* a_min, const uint16_t* b_min, int n,
+                                                      uint16_t* out_max, uint16_t* out_min) {
+  int t = 0;
+  for (; t + 16 <= n; t += 16) {
+    const __m256i hi_a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a_max + t));
+    const __m256i hi_b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b_max + t));
+    const __m256i lo_a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a_min + t));
+    const __m256i lo_b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b_min + t));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out_max + t), _mm256_max_epu16(hi_a, hi_b));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out_min + t), _mm256_min_epu16(lo_a, lo_b));
+  }
+  TileLevelRowScalar(a_max + t, b_max + t, a_min + t, b_min + t, n - t, out_max + t, out_min + t);
+}
+
 __attribute__((target("avx2"))) BlockKind ClassifyBlockAvx2(const Voxel* block) {
   // Per lane: unknown (w == 0), occupied (w > 0, v < 0), empty (w > 0, v >= 0).
   const __m256i zero = _mm256_setzero_si256();
@@ -364,6 +387,10 @@ int64_t IntegrateBlockAvx2(const Frame& f, int bx, int by, int bz, int lo, int h
   return IntegrateBlockScalar(f, bx, by, bz, lo, hi, z_cut, carved_sub, block);
 }
 int64_t CarveBlockAvx2(int max_weight, Voxel* block) { return CarveBlockScalar(max_weight, block); }
+void TileLevelRowAvx2(const uint16_t* a_max, const uint16_t* b_max, const uint16_t* a_min, const uint16_t* b_min,
+                      int n, uint16_t* out_max, uint16_t* out_min) {
+  TileLevelRowScalar(a_max, b_max, a_min, b_min, n, out_max, out_min);
+}
 BlockKind ClassifyBlockAvx2(const Voxel* block) { return ClassifyBlock(block); }
 
 #endif

@@ -57,6 +57,13 @@ uint16_t QuantiseDepthRowAvx2(const float* in, int width, float inv_unit, float 
 void TileRangeRowScalar(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row);
 void TileRangeRowAvx2(const uint16_t* depth, int width, int rows, uint16_t* max_row, uint16_t* min_row);
 
+/// out_max[t] = max(a_max[t], b_max[t]), out_min[t] = min(a_min[t], b_min[t])
+/// for t < n: a row of the tiles' next level. Both give the same values.
+void TileLevelRowScalar(const uint16_t* a_max, const uint16_t* b_max, const uint16_t* a_min, const uint16_t* b_min,
+                        int n, uint16_t* out_max, uint16_t* out_min);
+void TileLevelRowAvx2(const uint16_t* a_max, const uint16_t* b_max, const uint16_t* a_min, const uint16_t* b_min,
+                      int n, uint16_t* out_max, uint16_t* out_min);
+
 /// ClassifyBlock, AVX2.
 BlockKind ClassifyBlockAvx2(const Voxel* block);
 

@@ -55,7 +55,7 @@ struct DepthTiles {
     }
   }
   // Levels 1.. from level 0 (rows past the end clamp to the last).
-  void BuildLevels() {
+  void BuildLevels(bool avx2) {
     for (int k = 1; k < levels; ++k) {
       const int half = 1 << (k - 1);
       for (int ty = 0; ty < tiles_y; ++ty) {
@@ -66,9 +66,10 @@ struct DepthTiles {
         const uint16_t* b_min = &min_q[(k - 1) * level_size + static_cast<size_t>(other) * tiles_x];
         uint16_t* out_max = &max_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
         uint16_t* out_min = &min_q[k * level_size + static_cast<size_t>(ty) * tiles_x];
-        for (int tx = 0; tx < tiles_x; ++tx) {
-          out_max[tx] = std::max(a_max[tx], b_max[tx]);
-          out_min[tx] = std::min(a_min[tx], b_min[tx]);
+        if (avx2) {
+          internal::TileLevelRowAvx2(a_max, b_max, a_min, b_min, tiles_x, out_max, out_min);
+        } else {
+          internal::TileLevelRowScalar(a_max, b_max, a_min, b_min, tiles_x, out_max, out_min);
         }
       }
     }
@@ -340,25 +341,30 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
       kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
   DepthTiles tiles;
   tiles.Resize(width, height);
-  // Quantisation and the tiles' level 0, a tile row at a time (AVX2: a
-  // fraction of a millisecond, so no threads: no second join per frame).
-  uint16_t frame_max_q = 0;
-  for (int ty = 0; ty < tiles.tiles_y; ++ty) {
-    for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
-      const float* in = depth_m.ptr<float>(v);
-      uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
-      frame_max_q = std::max(frame_max_q, avx2 ? internal::QuantiseDepthRowAvx2(in, width, inv_unit, min_range,
-                                                                                max_range, q)
-                                               : internal::QuantiseDepthRowScalar(in, width, inv_unit, min_range,
-                                                                                  max_range, q));
+  // Quantisation and the tiles' level 0, a few tile rows at a time over
+  // the threads (the depth is read from memory here: ~0.3-0.7 ms of one
+  // thread per frame at 7.8 mm, 3-6 % of the frame), then the levels (AVX2).
+  constexpr int64_t kTileRowsPerChunk = 8;
+  std::vector<uint16_t> chunk_max((tiles.tiles_y + kTileRowsPerChunk - 1) / kTileRowsPerChunk, 0);
+  internal::ParallelFor(tiles.tiles_y, kTileRowsPerChunk, threads_, [&](int64_t ty0, int64_t ty1, int) {
+    uint16_t largest = 0;
+    for (int ty = static_cast<int>(ty0); ty < ty1; ++ty) {
+      for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v) {
+        const float* in = depth_m.ptr<float>(v);
+        uint16_t* q = &depth_q_[static_cast<size_t>(v) * width];
+        largest = std::max(largest, avx2 ? internal::QuantiseDepthRowAvx2(in, width, inv_unit, min_range, max_range, q)
+                                         : internal::QuantiseDepthRowScalar(in, width, inv_unit, min_range, max_range, q));
+      }
+      tiles.FillRow(depth_q_.data(), width, height, ty, avx2);
     }
-    tiles.FillRow(depth_q_.data(), width, height, ty, avx2);
-  }
+    chunk_max[ty0 / kTileRowsPerChunk] = largest;
+  });
+  const uint16_t frame_max_q = *std::max_element(chunk_max.begin(), chunk_max.end());
   IntegrationStats stats;
   stats.blocks_total = static_cast<int64_t>(nb_) * nb_ * nb_;
   if (frame_max_q == 0) return stats;
   const float frame_max = frame_max_q * unit;
-  tiles.BuildLevels();
+  tiles.BuildLevels(avx2);
 
   const double e = params_.voxel_m;
   const Isometry3 X_CW = X_WC.inverse();
