@@ -61,6 +61,7 @@
 #include "frontel/scorer/gl_splatter.h"
 #endif
 #ifdef FRONTEL_SIM_WITH_GL
+#include "frontel/sim_world/scene_loader.h"
 #include "sim_scan.h"
 #endif
 
