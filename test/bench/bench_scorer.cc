@@ -53,8 +53,11 @@
 #include "frontel/common/cli.h"
 #include "frontel/common/machine.h"
 #include "frontel/common/view_sampling.h"
+#include "frontel/map_model/snapshot.h"
 #include "frontel/scorer/block_cull.h"
 #include "frontel/scorer/cpu_splatter.h"
+#include "frontel/scorer/level_of_detail.h"
+#include "frontel/scorer/map_disks.h"
 #include "frontel/tsdf/fusion.h"
 #include "frontel/tsdf/ray_cast.h"
 #ifdef FRONTEL_BENCH_SCORER_GL
@@ -295,11 +298,22 @@ std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("nu
 // An approximation (or another path) against its exact path: the worst
 // relative gain difference over the views with more than 5% of the exact
 // top gain, and whether both pick the same best view.
+constexpr int kTopViews = 10;  // the top views whose order an approximation must keep
 struct Agreement {
   bool checked = false;
   double worst_relative = -1;
   bool best_view_agrees = false;
+  bool top_order_agrees = false;  ///< the kTopViews best views, in the same order
 };
+
+// The views by decreasing gain (ties: the lower index first), the first n.
+std::vector<size_t> TopViews(const std::vector<float>& gains, int n) {
+  std::vector<size_t> order(gains.size());
+  for (size_t v = 0; v < order.size(); ++v) order[v] = v;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return gains[a] > gains[b]; });
+  order.resize(std::min<size_t>(order.size(), static_cast<size_t>(n)));
+  return order;
+}
 
 Agreement Compare(const std::vector<float>& exact, const std::vector<float>& other) {
   Agreement a;
@@ -312,6 +326,7 @@ Agreement Compare(const std::vector<float>& exact, const std::vector<float>& oth
       a.worst_relative = std::max<double>(a.worst_relative, std::abs(other[v] - exact[v]) / exact[v]);
   a.best_view_agrees = std::max_element(exact.begin(), exact.end()) - exact.begin() ==
                        std::max_element(other.begin(), other.end()) - other.begin();
+  a.top_order_agrees = TopViews(exact, kTopViews) == TopViews(other, kTopViews);
   return a;
 }
 
@@ -328,6 +343,10 @@ int Run(int argc, char** argv) {
   const std::string skip = args.String("skip", "");
   const std::string map_cache = args.String("map-cache", "");
   const std::string gains_out = args.String("gains-out", "");
+  // Level of detail (an approximation, measured against the exact path).
+  const double lod_distance_m = args.Double("lod-distance", 1.0);
+  const double lod_merge_m = args.Double("lod-merge", 0.006);
+  const std::string task_map = args.String("task-map", "");
   args.Finish();
   const std::string machine = Machine();
   auto skipped = [&](const std::string& part) { return ("," + skip + ",").find("," + part + ",") != std::string::npos; };
@@ -445,6 +464,62 @@ int Run(int argc, char** argv) {
       out << line;
     }
     if (!out) throw std::runtime_error("cannot write " + gains_out);
+  }
+  // ---- level of detail for far cells (issue 18 item 2): an approximation,
+  // against the exact path on this map and on a recorded task map ----
+  double lod_build_s = -1, srp_shared_lod_s = -1, srp_per_roll_lod_s = -1, task_exact_s = -1, task_lod_s = -1;
+  Agreement lod_shared, lod_per_roll, lod_task;
+  CpuSplatter::CullStats lod_stats, task_exact_stats, task_lod_stats;
+  size_t lod_disks = 0, disks_total = 0, task_views = 0, task_surfels = 0, task_frontels = 0;
+  if (!skipped("lod")) {
+    const auto t0 = Clock::now();
+    for (DiskBlock& b : blocks) BuildLevelOfDetail(&b, lod_merge_m);
+    lod_build_s = Seconds(t0, Clock::now());
+    for (const DiskBlock& b : blocks) lod_disks += b.lod_disks.size(), disks_total += b.disks.size();
+    CpuSplatter::ScoreOptions lod_options{true, true, true, lod_distance_m};
+    std::vector<float> shared_lod, per_roll_lod;
+    srp_shared_lod_s = fastest_cpu("srp_cpu_shared_lod",
+                                   [&] { shared_lod = splatter.Score(blocks, views, lod_options, &lod_stats); });
+    lod_shared = Compare(shared, shared_lod);
+    if (!per_roll.empty()) {
+      CpuSplatter::ScoreOptions per_roll_lod_options = lod_options;
+      per_roll_lod_options.roll_sharing = false;
+      srp_per_roll_lod_s = fastest_cpu("srp_cpu_per_roll_lod",
+                                       [&] { per_roll_lod = splatter.Score(blocks, views, per_roll_lod_options); });
+      lod_per_roll = Compare(per_roll, per_roll_lod);
+    }
+    std::cerr << "lod (cells deeper than " << lod_distance_m << " m, merged per " << lod_merge_m << " m: "
+              << disks_total << " disks -> " << lod_disks << ", built in " << lod_build_s << " s): roll sharing "
+              << srp_shared_lod_s << " s (" << lod_stats.blocks_lod << " cells drawn merged, "
+              << lod_stats.pixels_tested << " ray-disk tests), worst " << lod_shared.worst_relative << ", best view "
+              << (lod_shared.best_view_agrees ? "same" : "DIFFERENT") << ", top " << kTopViews << " order "
+              << (lod_shared.top_order_agrees ? "same" : "DIFFERENT") << "; per roll " << srp_per_roll_lod_s
+              << " s, worst " << lod_per_roll.worst_relative << "\n";
+    if (!task_map.empty()) {
+      // The task's scoring: 960 views of each POI of scenario 1, the volume on that POI, roll sharing.
+      const map::MapStore store = map::ReadSnapshot(task_map);
+      task_surfels = static_cast<size_t>(store.Counts().surfels);
+      task_frontels = static_cast<size_t>(store.Counts().frontels);
+      std::vector<DiskBlock> task_blocks = DiskBlocksOf(store.blocks(), kCullCellM);
+      for (DiskBlock& b : task_blocks) BuildLevelOfDetail(&b, lod_merge_m);
+      std::vector<View> all;
+      for (size_t i = 0; i < pois.size(); ++i)
+        for (const auto& c : SampleViewSphere(pois[i].center_W, static_cast<int>(i), ViewSphereParams()))
+          all.push_back({c.X_WC, pois[i].center_W, volume_params.resolution * volume_params.voxel_m});
+      task_views = all.size();
+      std::vector<float> exact, approx;
+      task_exact_s = fastest_cpu("task_srp_cpu_shared", [&] {
+        exact = splatter.Score(task_blocks, all, CpuSplatter::ScoreOptions{true, true}, &task_exact_stats);
+      });
+      task_lod_s = fastest_cpu("task_srp_cpu_shared_lod",
+                               [&] { approx = splatter.Score(task_blocks, all, lod_options, &task_lod_stats); });
+      lod_task = Compare(exact, approx);
+      std::cerr << "task map " << task_map << " (" << task_surfels << " surfels, " << task_frontels << " frontels, "
+                << task_views << " views): exact " << task_exact_s << " s, lod " << task_lod_s << " s ("
+                << task_lod_stats.blocks_lod << " cells drawn merged), worst " << lod_task.worst_relative
+                << ", best view " << (lod_task.best_view_agrees ? "same" : "DIFFERENT") << ", top " << kTopViews
+                << " order " << (lod_task.top_order_agrees ? "same" : "DIFFERENT") << "\n";
+    }
   }
   double total_shared = 0;
   for (float g : shared) total_shared += g;
@@ -651,7 +726,9 @@ int Run(int argc, char** argv) {
   auto agreement = [&](const std::string& key, const Agreement& a) {
     json << "  \"" << key << "_worst_relative_difference\": " << Json(a.worst_relative) << ",\n"
          << "  \"" << key << "_best_view_agrees\": " << (a.checked ? (a.best_view_agrees ? "true" : "false") : "null")
-         << ",\n";
+         << ",\n"
+         << "  \"" << key << "_top" << kTopViews << "_order_agrees\": "
+         << (a.checked ? (a.top_order_agrees ? "true" : "false") : "null") << ",\n";
   };
   json << "{\n"
        << "  \"views\": " << views.size() << ",\n"
@@ -684,6 +761,26 @@ int Run(int argc, char** argv) {
   agreement("rcp_shared", rcp_sharing);
   agreement("rcv_shared", rcv_sharing);
   agreement("rcp_stride2_shared", rcp2_sharing);
+  json << "  \"lod_distance_m\": " << lod_distance_m << ",\n"
+       << "  \"lod_merge_m\": " << lod_merge_m << ",\n"
+       << "  \"lod_build_s\": " << Json(lod_build_s) << ",\n"
+       << "  \"lod_disks\": " << lod_disks << ",\n"
+       << "  \"lod_cells_drawn_merged\": " << lod_stats.blocks_lod << ",\n"
+       << "  \"lod_ray_disk_tests\": " << lod_stats.pixels_tested << ",\n"
+       << "  \"srp_cpu_shared_lod_s\": " << Json(srp_shared_lod_s) << ",\n"
+       << "  \"srp_cpu_per_roll_lod_s\": " << Json(srp_per_roll_lod_s) << ",\n";
+  agreement("lod_shared", lod_shared);
+  agreement("lod_per_roll", lod_per_roll);
+  json << "  \"lod_task_map\": " << (task_map.empty() ? std::string("null") : "\"" + Escape(task_map) + "\"") << ",\n"
+       << "  \"lod_task_views\": " << task_views << ",\n"
+       << "  \"lod_task_surfels\": " << task_surfels << ",\n"
+       << "  \"lod_task_frontels\": " << task_frontels << ",\n"
+       << "  \"lod_task_exact_s\": " << Json(task_exact_s) << ",\n"
+       << "  \"lod_task_lod_s\": " << Json(task_lod_s) << ",\n";
+  agreement("lod_task", lod_task);
+  // Level of detail is on by default only where it kept the best view and
+  // the top views' order on both maps (it is not: see the README).
+  json << "  \"lod_default\": false,\n";
   json << "  \"cpu_time_s\": {";
   {
     bool first = true;

@@ -74,6 +74,8 @@ struct CpuSplatter::Target {
     double near_z;  ///< nearest depth any of the block's disks can have
     Eigen::Vector3d c_C;
     const DiskBlock* block;
+    double radius_m;  ///< the bounding sphere of what is drawn (the merged disks' too with lod)
+    bool lod;         ///< draw the block's merged disks
   };
   std::vector<Entry> order;  ///< the blocks to draw, nearest first
   int64_t disks_hidden = 0;    ///< disks skipped by the per-disk occlusion test
@@ -115,6 +117,9 @@ struct Frame {
   // disk whose centre is farther than this plus its radius from the volume
   // centre along an axis lies outside the counted box with its sphere.
   float prune_inf = std::numeric_limits<float>::infinity();
+  // Level of detail: a merged frontel counts with this radius in eq. 15-17
+  // (its cell's largest original one), not its own larger one; 0: its own.
+  float tag_radius = 0;
 };
 
 Frame MakeFrame(const PinholeCamera& camera, double sprite_scale, const View& view, const Raster& raster) {
@@ -248,7 +253,7 @@ struct DiskFront {
   }
   const int bi0 = i0, bi1 = i1, bj0 = j0, bj1 = j1;
   const bool inside_volume = volume_inf <= f.half_volume;
-  const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? r : kSurfelTag;
+  const float counted_tag = !inside_volume ? 0.0f : disk.frontel ? (f.tag_radius > 0 ? f.tag_radius : r) : kSurfelTag;
   float* const depth = target->depth.data();
   float* const tag = target->tag.data();
   if (2 * f.focal * r / p.z() < 1.0f) {
@@ -692,7 +697,8 @@ void MarkStale(Target* t, const int rect[4]) {
 
 CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view,
                                                        bool cull, bool disk_occlusion, const Raster& raster,
-                                                       const PinholeCamera& frustum, Target* target) const {
+                                                       const PinholeCamera& frustum, Target* target,
+                                                       double lod_distance_m) const {
   ResetTarget(raster, target);
   Frame frame = MakeFrame(camera_, sprite_scale_, view, raster);
   target->disks_hidden = 0;
@@ -710,15 +716,27 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   // Blocks that may matter (BlockCuller), nearest first, so that what is
   // drawn early hides what lies behind: a block whose bounding sphere is
   // farther than every pixel its rectangle covers cannot change a pixel.
-  const BlockCuller culler(frustum, view, MaxDiskRadius(blocks));
+  // Level of detail (an approximation, see level_of_detail.h): a cell with
+  // merged disks is culled and occlusion-tested by the sphere holding both
+  // its disk sets, and drawn from the merged ones when that sphere lies
+  // wholly beyond lod_distance_m.
+  const bool lod = lod_distance_m > 0;
+  double max_disk_radius = MaxDiskRadius(blocks);
+  if (lod) {
+    for (const DiskBlock& block : blocks) max_disk_radius = std::max<double>(max_disk_radius, block.lod_max_disk_radius_m);
+  }
+  const BlockCuller culler(frustum, view, max_disk_radius);
   target->order.clear();
   for (const DiskBlock& block : blocks) {
     Eigen::Vector3d c_C;
-    if (block.disks.empty() || !culler.MayMatter(block, &c_C)) {
+    const bool has_lod = lod && !block.lod_disks.empty();
+    const double radius = has_lod ? std::max(block.radius_m, block.lod_radius_m) : block.radius_m;
+    if (block.disks.empty() || !culler.MayMatter(block.center_W, radius, &c_C)) {
       ++counts.culled;
       continue;
     }
-    target->order.push_back({c_C.z() - block.radius_m - BlockCuller::Margin(c_C), c_C, &block});
+    const double near_z = c_C.z() - radius - BlockCuller::Margin(c_C);
+    target->order.push_back({near_z, c_C, &block, radius, has_lod && near_z > lod_distance_m});
   }
   std::sort(target->order.begin(), target->order.end(),
             [](const Target::Entry& a, const Target::Entry& b) { return a.near_z < b.near_z; });
@@ -741,14 +759,16 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   const int whole[4] = {0, raster.w - 1, 0, raster.h - 1};
   for (const Target::Entry& e : target->order) {
     int rect[4];
-    const bool bounded = SphereRect(raster, e.c_C, e.block->radius_m + BlockCuller::Margin(e.c_C), rect);
+    const bool bounded = SphereRect(raster, e.c_C, e.radius_m + BlockCuller::Margin(e.c_C), rect);
     if (bounded && Hidden(raster, target, rect, e.near_z)) {
       ++counts.occluded;
       continue;
     }
     // The per-disk test needs the tiles under the block as they are now.
     if (disk_occlusion && bounded) RefreshTiles(raster, target, rect);
-    const std::vector<Disk>& disks = e.block->disks;
+    const std::vector<Disk>& disks = e.lod ? e.block->lod_disks : e.block->disks;
+    counts.lod += e.lod;
+    frame.tag_radius = e.lod ? e.block->max_disk_radius_m : 0.0f;
     counts.pixels_tested += SplatDisks(disks.data(), disks.data() + disks.size(), frame, target);
     counts.disks_drawn += static_cast<int64_t>(disks.size());
     MarkStale(target, bounded ? rect : whole);
@@ -905,11 +925,12 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
   std::vector<float> gains(views.size(), 0.0f);
   std::atomic<size_t> next{0};
   std::atomic<int64_t> render_ns{0}, reduce_ns{0}, culled{0}, occluded{0}, tested{0}, renders{0}, groups{0},
-      disks_hidden{0}, disks_drawn{0}, disks_splatted{0}, disks_pruned{0};
+      disks_hidden{0}, disks_drawn{0}, disks_splatted{0}, disks_pruned{0}, blocks_lod{0};
   auto worker = [&] {
     Target target;
     int64_t my_render_ns = 0, my_reduce_ns = 0, my_culled = 0, my_occluded = 0, my_tested = 0, my_renders = 0,
-            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0, my_disks_pruned = 0;
+            my_groups = 0, my_disks_hidden = 0, my_disks_drawn = 0, my_disks_splatted = 0, my_disks_pruned = 0,
+            my_blocks_lod = 0;
     for (size_t it = next++; it < items.size(); it = next++) {
       const Item& item = items[it];
       const auto t0 = std::chrono::steady_clock::now();
@@ -917,8 +938,9 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       const bool disk_occlusion = options.cull && options.disk_occlusion;
       const BlockCounts counts =
           item.tables ? RenderBlocksInto(blocks, base, options.cull, disk_occlusion, item.tables->raster,
-                                         item.tables->frustum, &target)
-                      : RenderBlocksInto(blocks, base, options.cull, disk_occlusion, *raster_, camera_, &target);
+                                         item.tables->frustum, &target, options.lod_distance_m)
+                      : RenderBlocksInto(blocks, base, options.cull, disk_occlusion, *raster_, camera_, &target,
+                                         options.lod_distance_m);
       my_culled += counts.culled;
       my_occluded += counts.occluded;
       my_tested += counts.pixels_tested;
@@ -926,6 +948,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       my_disks_drawn += counts.disks_drawn;
       my_disks_splatted += counts.disks_splatted;
       my_disks_pruned += counts.disks_pruned;
+      my_blocks_lod += counts.lod;
       if (item.tables) ++my_groups;
       ++my_renders;
       const auto t1 = std::chrono::steady_clock::now();
@@ -968,6 +991,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     disks_drawn += my_disks_drawn;
     disks_splatted += my_disks_splatted;
     disks_pruned += my_disks_pruned;
+    blocks_lod += my_blocks_lod;
   };
   std::vector<std::thread> pool;
   const int n = std::min<int>(threads_, static_cast<int>(std::max<size_t>(1, items.size())));
@@ -986,6 +1010,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
     stats->disks_drawn = disks_drawn;
     stats->disks_splatted = disks_splatted;
     stats->disks_pruned = disks_pruned;
+    stats->blocks_lod = blocks_lod;
     stats->blocks_drawn = static_cast<int64_t>(blocks.size()) * renders - culled - occluded;
   }
   return gains;

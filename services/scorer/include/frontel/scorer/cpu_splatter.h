@@ -66,6 +66,11 @@ class CpuSplatter {
     /// With cull: skip each disk whose pixels' tiles are all nearer than the
     /// disk (the per-disk level of the occlusion culling; same gains).
     bool disk_occlusion = true;
+    /// With cull: a cell whose bounding sphere lies wholly farther than this
+    /// from the camera (m) is drawn from its merged disks (DiskBlock::lod_disks,
+    /// BuildLevelOfDetail) where it has them. An approximation; 0: off (the
+    /// default; see level_of_detail.h and the README's Level of detail).
+    double lod_distance_m = 0;
   };
   struct CullStats {
     int64_t blocks_drawn = 0;
@@ -76,6 +81,7 @@ class CpuSplatter {
     int64_t disks_drawn = 0;      ///< disks of the drawn blocks (each render)
     int64_t disks_splatted = 0;   ///< disks of drawn blocks that reached the pixel test (on screen, not hidden)
     int64_t disks_pruned = 0;     ///< disks of drawn blocks outside the hull of the eye and the counted box
+    int64_t blocks_lod = 0;       ///< drawn blocks drawn from their merged disks (lod_distance_m)
     int64_t renders = 0;      ///< images rendered (a roll group counts once)
     int64_t roll_groups = 0;  ///< groups of >= 2 views rendered once
     double render_s = 0;      ///< thread time spent rendering, s
@@ -103,12 +109,13 @@ class CpuSplatter {
 
  private:
   struct BlockCounts {
-    int64_t culled = 0, occluded = 0, pixels_tested = 0, disks_hidden = 0, disks_drawn = 0, disks_splatted = 0, disks_pruned = 0;
+    int64_t culled = 0, occluded = 0, pixels_tested = 0, disks_hidden = 0, disks_drawn = 0, disks_splatted = 0, disks_pruned = 0,
+            lod = 0;
   };
-  /// frustum: the camera of raster (for culling).
+  /// frustum: the camera of raster (for culling); lod_distance_m: ScoreOptions'.
   BlockCounts RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
                                bool disk_occlusion, const Raster& raster, const PinholeCamera& frustum,
-                               Target* target) const;
+                               Target* target, double lod_distance_m = 0) const;
   std::shared_ptr<const RollTables> MakeRollTables(const std::vector<Eigen::Matrix3d>& R_C0Ck) const;
 
   PinholeCamera camera_;

@@ -28,6 +28,11 @@ struct DiskBlock {
   float radius_m = 0.0f;  ///< bounding sphere radius, m
   std::vector<Disk> disks;
   float max_disk_radius_m = 0.0f;  ///< largest disk radius, m
+  /// Level of detail (BuildLevelOfDetail; empty: none): the disks merged,
+  /// drawn instead of `disks` only where ScoreOptions::lod_distance_m asks.
+  std::vector<Disk> lod_disks;
+  float lod_radius_m = 0.0f;           ///< sphere about center_W holding every merged disk whole, m
+  float lod_max_disk_radius_m = 0.0f;  ///< largest merged disk radius, m
 };
 
 /// Fills a block's bounding sphere (centre of the disks' bounding box) and
