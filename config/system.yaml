@@ -107,6 +107,8 @@ services:
     culling: true                   # skip blocks outside a view's frustum, range and counted region, and (cpu) hidden ones (same gains)
     cull_cell_m: 0.125              # map blocks split into cells this size for culling, m (0: whole blocks)
     roll_sharing: true              # cpu: render the 8 rolls of a viewpoint once (gains within ~1% of per roll, ~6x faster)
+    lod_distance_m: 0               # cpu: cells deeper than this drawn from merged disks (approximation, bench: up to 8% per view; 0: off)
+    lod_merge_m: 0.006              # cpu, with lod_distance_m: disks merged per cube of this edge, m
     max_wait_s: 5.0                 # wait this long for min_map_version, then STATUS_FAILED
     max_views: 100000
     reply_cache_size: 64            # answers kept for repeated request ids

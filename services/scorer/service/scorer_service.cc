@@ -11,6 +11,7 @@
 #include "frontel/bus/lcm_conversions.h"
 #include "frontel/common/log.h"
 #include "frontel/common/time.h"
+#include "frontel/scorer/level_of_detail.h"
 
 namespace frontel::scorer {
 namespace {
@@ -84,7 +85,7 @@ void ScorerService::ChooseBackend() {
 #endif
   }
   if (!backend_) {
-    backend_ = MakeCpuBackend(params_.threads, CpuSplatter::ScoreOptions{params_.culling, params_.roll_sharing});
+    backend_ = MakeCpuBackend(params_.threads, CpuSplatter::ScoreOptions{params_.culling, params_.roll_sharing, true, params_.lod_distance_m});
   }
   backend_name_ = backend_->name();
   backend_description_ = backend_->description();
@@ -108,6 +109,9 @@ const std::vector<DiskBlock>& ScorerService::Blocks() {
       continue;
     }
     replica_[key] = SplitIntoCells(DiskBlockOf(key, it->second), params_.cull_cell_m);
+    if (params_.lod_distance_m > 0) {
+      for (DiskBlock& cell : replica_[key]) BuildLevelOfDetail(&cell, params_.lod_merge_m);
+    }
   }
   dirty_.clear();
   blocks_.clear();

@@ -58,6 +58,8 @@ struct ScorerParams {
   bool culling = true;          ///< skip blocks a view cannot see or count (BlockCuller), occlusion culling
   double cull_cell_m = 0.125;   ///< map blocks split into cells this size for culling, m (0: whole blocks)
   bool roll_sharing = true;     ///< cpu: render the rolls of one viewpoint once (README: ~1% of per roll)
+  double lod_distance_m = 0;    ///< cpu: cells deeper than this drawn from merged disks (an approximation; 0: off)
+  double lod_merge_m = 0.006;   ///< cpu, with lod_distance_m: disks merged per cube of this edge, m
   double max_wait_s = 5.0;      ///< wait this long for min_map_version before STATUS_FAILED, s
   int max_views = 100000;       ///< larger requests are rejected
   int reply_cache_size = 64;    ///< answers kept for repeated request ids
@@ -79,6 +81,12 @@ struct ScorerParams {
       config::InRange<double>(0, 100));
     v("roll_sharing", roll_sharing,
       "cpu: render views sharing centre and optical axis (the rolls of a viewpoint) once");
+    v("lod_distance_m", lod_distance_m,
+      "cpu: cells wholly deeper than this are drawn from merged disks (level of detail, an approximation: "
+      "README), m; 0: off",
+      config::InRange<double>(0, 1000));
+    v("lod_merge_m", lod_merge_m, "cpu, with lod_distance_m: the disks of a cell merged per cube of this edge, m",
+      config::InRange<double>(1e-4, 1));
     v("max_wait_s", max_wait_s, "wait this long for the request's map version, s",
       config::Positive<double>());
     v("max_views", max_views, "most views a request may carry", config::InRange<int>(1, 10000000));
