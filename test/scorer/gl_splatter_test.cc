@@ -85,7 +85,7 @@ TEST(GlSplatter, FrontelFacingTheCameraGivesItsArea) {
   EXPECT_NEAR(gl.Gain(image), M_PI * R * R, kAreaTolerance * M_PI * R * R);
   EXPECT_NEAR(image.o[Center(gl.camera())], -0.6f, 1e-5);
   EXPECT_FLOAT_EQ(image.frontel_r[Center(gl.camera())], static_cast<float>(R));
-  const auto gains = gl.Score({DiskBlock{{}, Eigen::Vector3f(0.6f, 0, 0), 0.11f, {DiskAt(0.6, R, true)}}},
+  const auto gains = gl.Score({DiskBlock{{}, Eigen::Vector3f(0.6f, 0, 0), 0.11f, {DiskAt(0.6, R, true)}, 0.0f, {}, 0.0f, 0.0f}},
                               {LookingAlongX()}, false);
   EXPECT_NEAR(gains[0], M_PI * R * R, kAreaTolerance * M_PI * R * R);
 }
