@@ -9,8 +9,9 @@
 //
 //   ./frontel bench scorer --out FILE [--frames N] [--raycast-viewpoints N]
 //       [--gl-views N] [--octomap-views N] [--cull-check-views N] [--repeat N]
-//       [--skip per_roll,exact_paths,cull_check,raycast,stride2,gl,octomap]
+//       [--skip per_roll,exact_paths,cull_check,lod,raycast,stride2,gl,octomap]
 //       [--map-cache FILE] [--gains-out FILE]
+//       [--lod-distance M] [--lod-merge M] [--task-map SNAPSHOT.fmap]
 //
 // A plain program (not Google Benchmark): it takes --benchmark_out=FILE as the
 // frontel script passes it and writes one JSON object with the keys of issue
@@ -31,7 +32,12 @@
 // exists, reads them instead of simulating (SRP parts only: the ray casters
 // and OctoMap need the TSDF, so they must be skipped); --gains-out FILE
 // writes every view's SRP gain (per roll, roll sharing) exactly, to compare
-// two builds bit for bit. The full run takes
+// two builds bit for bit. Level of detail (level_of_detail.h, an
+// approximation) runs with --lod-distance (1 m) and --lod-merge (6 mm)
+// against the exact path, with roll sharing and per roll, and with
+// --task-map on a frontel-map snapshot of a task (960 views per POI of
+// scenario 1): worst relative difference, best view and the order of the 10
+// best views. The full run takes
 // about 6 minutes on the 2-core VM (most of it the per-view ray casting).
 
 #include <octomap/octomap.h>
@@ -719,8 +725,23 @@ int Run(int argc, char** argv) {
                                       std::to_string(gl_worst_relative))
         << "; srp_gl_shared_s: null, the gl backend has no roll sharing yet. cpu_time_s: the process CPU time "
            "(all threads) of each variant's fastest run (ray casting scaled as its wall time), less stretched "
-           "than wall time when the machine is shared. Keys of parts left out with --skip "
-           "are null.";
+           "than wall time when the machine is shared. ";
+  if (lod_build_s >= 0) {
+    notes << "Level of detail (an approximation; lod_default: whether the scorer uses it by default): cells "
+             "wholly deeper than lod_distance_m = "
+          << lod_distance_m << " m drawn from their disks merged per " << lod_merge_m << " m cube, kind and normal axis ("
+          << disks_total << " disks -> " << lod_disks << ", built in " << lod_build_s
+          << " s), with roll sharing (srp_cpu_shared_lod_s against srp_cpu_shared_s) and per roll "
+             "(srp_cpu_per_roll_lod_s against srp_cpu_per_roll_s); lod_*_top"
+          << kTopViews << "_order_agrees: the " << kTopViews << " best views in the same order";
+    if (task_views > 0)
+      notes << "; lod_task_*: the recorded task map " << task_map << " (" << task_surfels << " surfels, "
+            << task_frontels << " frontels), " << task_views
+            << " views (960 per POI of scenario 1, the volume on that POI), roll sharing, exact against level of "
+               "detail";
+    notes << ". ";
+  }
+  notes << "Keys of parts left out with --skip are null.";
   std::ostringstream json;
   json.precision(6);
   auto agreement = [&](const std::string& key, const Agreement& a) {
@@ -778,9 +799,8 @@ int Run(int argc, char** argv) {
        << "  \"lod_task_exact_s\": " << Json(task_exact_s) << ",\n"
        << "  \"lod_task_lod_s\": " << Json(task_lod_s) << ",\n";
   agreement("lod_task", lod_task);
-  // Level of detail is on by default only where it kept the best view and
-  // the top views' order on both maps (it is not: see the README).
-  json << "  \"lod_default\": false,\n";
+  // Whether the splatter (and so the service, lod_distance_m 0) uses it by default.
+  json << "  \"lod_default\": " << (CpuSplatter::ScoreOptions{}.lod_distance_m > 0 ? "true" : "false") << ",\n";
   json << "  \"cpu_time_s\": {";
   {
     bool first = true;
