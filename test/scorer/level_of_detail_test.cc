@@ -16,8 +16,8 @@
 namespace frontel::scorer {
 namespace {
 
-constexpr double kVoxelM = 0.0029;      // the paper's voxel edge
-constexpr double kMergeM = 0.006;       // bench_scorer's default bucket edge
+constexpr double kVoxelM = 0.0029;       // the paper's voxel edge
+constexpr double kMergeM = 0.006;        // bench_scorer's default bucket edge
 constexpr double kWallTolerance = 0.02;  // relative: the merged disks' rim on a 0.3 m wall
 
 Disk MakeDisk(Eigen::Vector3f p, Eigen::Vector3f n, float radius, bool frontel) {
@@ -34,8 +34,8 @@ TEST(LevelOfDetail, MergesEachBucketOfOneKindCubeAndNormalAxis) {
   const Eigen::Vector3f n(-1, 0, 0);
   // Four frontels on a 3 mm square inside the cube [0, 6 mm)^3.
   for (int k = 0; k < 4; ++k)
-    block.disks.push_back(
-        MakeDisk(Eigen::Vector3f(0.002f, 0.0015f + 0.003f * (k % 2), 0.0015f + 0.003f * (k / 2)), n, 0.005f, true));
+    block.disks.push_back(MakeDisk(
+        Eigen::Vector3f(0.002f, 0.0015f + 0.003f * (k % 2), 0.0015f + 0.003f * (k / 2)), n, 0.005f, true));
   // In the same cube: a surfel (another kind) and a frontel facing +x (another normal axis).
   block.disks.push_back(MakeDisk(Eigen::Vector3f(0.003f, 0.003f, 0.003f), n, 0.005f, false));
   block.disks.push_back(MakeDisk(Eigen::Vector3f(0.004f, 0.003f, 0.003f), -n, 0.004f, true));
@@ -91,15 +91,16 @@ std::vector<DiskBlock> FrontelWall(double x) {
   const int n = static_cast<int>(0.3 / kVoxelM);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
-      wall.disks.push_back(MakeDisk(Eigen::Vector3f(static_cast<float>(x), static_cast<float>((i - n / 2) * kVoxelM),
-                                                    static_cast<float>((j - n / 2) * kVoxelM)),
-                                    Eigen::Vector3f(-1, 0, 0), static_cast<float>(std::sqrt(3.0) * kVoxelM), true));
+      wall.disks.push_back(
+          MakeDisk(Eigen::Vector3f(static_cast<float>(x), static_cast<float>((i - n / 2) * kVoxelM),
+                                   static_cast<float>((j - n / 2) * kVoxelM)),
+                   Eigen::Vector3f(-1, 0, 0), static_cast<float>(std::sqrt(3.0) * kVoxelM), true));
   // A surfel patch in front of part of it, nearer than the LOD distance.
   for (int i = 0; i < n / 3; ++i)
     for (int j = 0; j < n / 3; ++j)
-      wall.disks.push_back(MakeDisk(Eigen::Vector3f(0.8f, static_cast<float>(i * kVoxelM * 0.4),
-                                                    static_cast<float>(j * kVoxelM * 0.4)),
-                                    Eigen::Vector3f(-1, 0, 0), static_cast<float>(std::sqrt(3.0) * kVoxelM), false));
+      wall.disks.push_back(MakeDisk(
+          Eigen::Vector3f(0.8f, static_cast<float>(i * kVoxelM * 0.4), static_cast<float>(j * kVoxelM * 0.4)),
+          Eigen::Vector3f(-1, 0, 0), static_cast<float>(std::sqrt(3.0) * kVoxelM), false));
   std::vector<DiskBlock> cells = SplitIntoCells(std::move(wall), 0.125);
   for (DiskBlock& c : cells) BuildLevelOfDetail(&c, kMergeM);
   return cells;
@@ -126,7 +127,7 @@ TEST(LevelOfDetail, OffOrOutOfReachItChangesNoGain) {
   CpuSplatter::ScoreOptions options;
   const std::vector<float> exact = splatter.Score(plain, views, options);
   EXPECT_EQ(splatter.Score(cells, views, options), exact);  // off: the merged disks are not drawn
-  options.lod_distance_m = 100;  // on, every cell nearer
+  options.lod_distance_m = 100;                             // on, every cell nearer
   CpuSplatter::CullStats stats;
   EXPECT_EQ(splatter.Score(cells, views, options, &stats), exact);
   EXPECT_EQ(stats.blocks_lod, 0);

@@ -22,6 +22,8 @@
 #include "frontel/heartbeat_t.hpp"
 #include "frontel/map/map_node.h"
 #include "frontel/map/map_service.h"
+#include "frontel/scorer/level_of_detail.h"
+#include "frontel/scorer/map_disks.h"
 #include "quarter_camera.h"
 #include "services/scorer/service/scorer_service.h"
 #include "support/test_support.h"
@@ -230,6 +232,32 @@ TEST_F(ScorerServiceTest, GainsEqualTheSplatterOnTheSameDisksAndRepeatsAreNotRes
   EXPECT_EQ(scorer.counters().views_scored, scored);
   EXPECT_EQ(scorer.counters().repeats, 1);
   EXPECT_EQ(scorer.counters().answered, 1);
+}
+
+// lod_distance_m on: the replica's cells get their merged disks and the
+// gains are the splatter's with level of detail on the same cells (and not
+// the exact ones: the test's elements merge at lod_merge_m 0.1 m).
+TEST_F(ScorerServiceTest, LevelOfDetailWhenAskedGivesTheSplattersGainsWithIt) {
+  ScorerParams params = Params(0, 1);
+  params.lod_distance_m = 0.01;
+  params.lod_merge_m = 0.1;
+  ScorerService scorer(bus_, system_.channels, params, "scorer-lod");
+  const map::MapStore reference = PublishScene();
+  const std::vector<View> views = TestViews();
+  bus_.Publish(system_.channels.score_request, MakeRequest(12, views, 1));
+  ASSERT_TRUE(SpinUntil([&] { return !ResultsFor(12).empty(); }));
+  const score_result_t r = ResultsFor(12).front();
+  ASSERT_EQ(r.status, score_result_t::STATUS_OK) << r.error;
+  ASSERT_EQ(r.num_views, static_cast<int32_t>(views.size()));
+
+  std::vector<DiskBlock> cells = DiskBlocksOf(reference.blocks(), params.cull_cell_m);
+  for (DiskBlock& c : cells) BuildLevelOfDetail(&c, params.lod_merge_m);
+  const CpuSplatter splatter(test::QuarterCamera(), 2);
+  CpuSplatter::ScoreOptions options{true, params.roll_sharing, true, params.lod_distance_m};
+  const std::vector<float> expected = splatter.Score(cells, views, options);
+  const std::vector<float> exact = splatter.Score(DisksOf(reference), views);
+  for (int i = 0; i < r.num_views; ++i) EXPECT_EQ(r.gains[i], expected[i]) << "view " << i;
+  EXPECT_NE(expected, exact);
 }
 
 TEST_F(ScorerServiceTest, TwoShardsMergeToTheSingleScorersAnswerExactly) {

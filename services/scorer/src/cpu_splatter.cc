@@ -723,7 +723,8 @@ CpuSplatter::BlockCounts CpuSplatter::RenderBlocksInto(const std::vector<DiskBlo
   const bool lod = lod_distance_m > 0;
   double max_disk_radius = MaxDiskRadius(blocks);
   if (lod) {
-    for (const DiskBlock& block : blocks) max_disk_radius = std::max<double>(max_disk_radius, block.lod_max_disk_radius_m);
+    for (const DiskBlock& block : blocks)
+      max_disk_radius = std::max<double>(max_disk_radius, block.lod_max_disk_radius_m);
   }
   const BlockCuller culler(frustum, view, max_disk_radius);
   target->order.clear();

@@ -21,7 +21,8 @@ int DominantAxis(const Eigen::Vector3f& n) {
 
 void BuildLevelOfDetail(DiskBlock* block, double merge_m) {
   if (!(merge_m > 0) || !std::isfinite(merge_m))
-    throw std::invalid_argument("level of detail: merge_m must be finite and > 0, got " + std::to_string(merge_m));
+    throw std::invalid_argument("level of detail: merge_m must be finite and > 0, got " +
+                                std::to_string(merge_m));
   // Buckets in key order, so the merged disks do not depend on the disks' order within a bucket's key.
   using Key = std::tuple<int, int32_t, int32_t, int32_t, int>;  // kind, cube, normal axis
   std::map<Key, std::vector<const Disk*>> buckets;
@@ -47,7 +48,8 @@ void BuildLevelOfDetail(DiskBlock* block, double merge_m) {
       // Same dominant signed axis: the sum cannot vanish (its dominant component only adds up).
       n.normalize();
       double radius = 0;
-      for (const Disk* d : members) radius = std::max(radius, (d->p_W.cast<double>() - c).norm() + d->radius_m);
+      for (const Disk* d : members)
+        radius = std::max(radius, (d->p_W.cast<double>() - c).norm() + d->radius_m);
       merged.p_W = c.cast<float>();
       merged.n_W = n.cast<float>();
       merged.radius_m = static_cast<float>(radius);
