@@ -280,6 +280,99 @@ TEST(MapSync, ReplicaFollowsAServerThatWentBack) {
   ExpectReplicaEquals(older.store(), client, true);
 }
 
+// Reply chunks are encoded when their turn comes, not when the request
+// arrives: a block changed between the plan and its chunk travels in its new
+// version; one changed after its chunk went is repaired by the digest round
+// (the digest is read after the last chunk). num_chunks is the plan's, and
+// every index of it is sent once.
+TEST(MapSync, ChunksEncodedAsTheyGoCarryLaterChangesAndTheDigestRepairsTheRest) {
+  std::mt19937 random(21);
+  MapService server(ServerParams());
+  for (int i = 1; i <= 5; ++i) {
+    ASSERT_EQ(Feed(server, test::RandomDelta(random, "tsdf", i, 3000, -1.0f, 1.0f), 0.25), "");
+  }
+  SyncClientParams params;
+  params.layout = "float32";
+  SyncClient client("scorer", params);
+  const auto request = client.RequestUpdate(0);
+  ASSERT_TRUE(request);
+  const SyncPlan plan = server.PlanSyncRequest(*request);
+  const size_t n = plan.num_chunks();
+  ASSERT_GE(n, 4u);
+  const BlockKey sent_early = plan.chunks[0].front(), sent_late = plan.chunks[n - 1].back();
+
+  std::vector<int32_t> indices;
+  auto deliver = [&](size_t i) {
+    const map_sync_reply_t reply = EncodeReplyChunk(server.store(), plan, i, 0);
+    EXPECT_EQ(reply.num_chunks, static_cast<int32_t>(n));
+    indices.push_back(reply.chunk_index);
+    client.OnReply(reply, 0);
+  };
+  deliver(0);
+  deliver(1);
+  // A delta now adds an element to a block already sent and to one not sent yet.
+  MapDelta later;
+  later.source = "tsdf";
+  later.delta_id = 6;
+  for (const BlockKey& k : {sent_early, sent_late}) {
+    later.surfels.push_back(test::MakeElement((k[0] + 0.5f) * 0.25f, (k[1] + 0.5f) * 0.25f, (k[2] + 0.5f) * 0.25f));
+  }
+  ASSERT_EQ(Feed(server, later, 0.25), "");
+  ASSERT_EQ(server.store().Find(sent_late)->version, 6);
+  for (size_t i = 2; i < n; ++i) deliver(i);
+  std::vector<int32_t> expected(n);
+  for (size_t i = 0; i < n; ++i) expected[i] = static_cast<int32_t>(i);
+  EXPECT_EQ(indices, expected);
+  ASSERT_TRUE(client.blocks().count(sent_late));
+  EXPECT_EQ(client.blocks().at(sent_late).version, 6) << "the chunk was encoded before the delta";
+  EXPECT_LT(client.blocks().at(sent_early).version, 6);
+
+  // The digest (read now) names only the block changed after its chunk went.
+  std::optional<map_sync_request_t> repair;
+  for (const map_digest_t& d : MakeDigest(server.store(), request->request_id, "scorer", 16 * 1024, 0)) {
+    if (auto r = client.OnDigest(d, 0)) repair = r;
+  }
+  ASSERT_TRUE(repair);
+  ASSERT_EQ(repair->mode, map_sync_request_t::MODE_KEYS);
+  ASSERT_EQ(repair->num_keys, 1);
+  EXPECT_EQ(BlockKey({repair->keys[0][0], repair->keys[0][1], repair->keys[0][2]}), sent_early);
+  const SyncResponse answer = server.OnSyncRequest(*repair, 0);
+  for (const auto& r : answer.replies) client.OnReply(r, 0);
+  for (const auto& d : answer.digests) EXPECT_FALSE(client.OnDigest(d, 0));
+  EXPECT_FALSE(client.syncing());
+  EXPECT_EQ(client.synced_version(), 6);
+  ExpectReplicaEquals(server.store(), client, true);
+}
+
+// The plan packs the chunks as encoding everything at once would.
+TEST(MapSync, ThePlanPacksAsEncodingEverythingWould) {
+  std::mt19937 random(22);
+  MapService server(ServerParams());
+  for (int i = 1; i <= 3; ++i) {
+    ASSERT_EQ(Feed(server, test::RandomDelta(random, "tsdf", i, 3000, -1.0f, 1.0f), 0.25), "");
+  }
+  for (const char* layout : {"float32", "compact16"}) {
+    SyncClientParams params;
+    params.layout = layout;
+    SyncClient client("scorer", params);
+    const auto request = client.RequestUpdate(0);
+    const SyncPlan plan = server.PlanSyncRequest(*request);
+    int64_t bytes = 0;
+    size_t blocks = 0;
+    for (size_t i = 0; i < plan.num_chunks(); ++i) {
+      int64_t left_out = 0;
+      const map_sync_reply_t reply = EncodeReplyChunk(server.store(), plan, i, 0, &left_out);
+      EXPECT_EQ(left_out, 0);
+      EXPECT_LE(reply.getEncodedSize(), ServerParams().max_message_bytes);
+      EXPECT_EQ(reply.blocks.size(), plan.chunks[i].size());
+      bytes += reply.getEncodedSize();
+      blocks += reply.blocks.size();
+    }
+    EXPECT_EQ(static_cast<int64_t>(blocks), server.store().Counts().blocks);
+    EXPECT_LE(bytes, plan.planned_bytes) << layout;
+  }
+}
+
 TEST(MapSync, MalformedRequestsAreRefused) {
   MapService server(ServerParams());
   map_sync_request_t r{};

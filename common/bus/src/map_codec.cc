@@ -66,6 +66,15 @@ map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout) 
   return m;
 }
 
+size_t EncodedBlockSize(const BlockKey& key, const Block& block, int8_t layout) {
+  (void)key;
+  static const size_t kFixed = static_cast<size_t>(map_block_t{}.getEncodedSize());  // no data
+  const int8_t actual = layout == map_block_t::LAYOUT_COMPACT16 && SharesOneRadius(block.surfels, block.frontels)
+                            ? map_block_t::LAYOUT_COMPACT16
+                            : map_block_t::LAYOUT_FLOAT32;
+  return kFixed + EncodedBytes(actual, block.size());
+}
+
 Block DecodeBlock(const map_block_t& m) {
   if (m.num_surfels < 0 || m.num_frontels < 0 || m.data_size != static_cast<int64_t>(m.data.size())) {
     throw std::invalid_argument("block: negative counts or data_size disagrees with data");

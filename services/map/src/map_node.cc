@@ -42,28 +42,24 @@ MapServerNode::~MapServerNode() {
 
 void MapServerNode::OnSyncRequest(const map_sync_request_t& request) {
   // A client that re-sends while its answer is still queued gets it once.
-  if (queued_requests_.count(request.request_id)) return;
+  for (const Answer& a : queue_) {
+    if (a.plan.request_id == request.request_id) return;
+  }
   if (queued_bytes_ > service_.params().max_queued_bytes) {
     bus_.CountDropped(1, channels_.map_sync_request + ": reply queue full, request " +
                              std::to_string(request.request_id) + " left for its retry");
     return;
   }
-  SyncResponse response;
+  Answer answer;
   try {
-    response = service_.OnSyncRequest(request, NowUtime());
+    answer.plan = service_.PlanSyncRequest(request);
   } catch (const std::invalid_argument& e) {
     bus_.CountBad(channels_.map_sync_request + ": " + e.what());
     return;
   }
-  for (auto& r : response.replies) {
-    queued_requests_.insert(request.request_id);
-    queue_.emplace_back(request.request_id, std::move(r));
-  }
-  for (auto& d : response.digests) {
-    queued_requests_.insert(request.request_id);
-    queue_.emplace_back(request.request_id, std::move(d));
-  }
-  queued_bytes_ += response.bytes;
+  answer.unsent_planned = answer.plan.planned_bytes;
+  queued_bytes_ += answer.unsent_planned;
+  queue_.push_back(std::move(answer));
 }
 
 void MapServerNode::Pump() {
@@ -74,23 +70,43 @@ void MapServerNode::Pump() {
     applied_since_status_ = false;
   }
   const MapParams& p = service_.params();
+  // Encoding time counts against the pace at the next refill; at most a burst per call, so deltas
+  // and requests keep being read while a large answer goes out.
   const double now = MonotonicSeconds();
   tokens_ = std::min<double>(p.send_burst_bytes, tokens_ + (now - last_refill_s_) * p.send_rate_mb_s * 1e6);
   last_refill_s_ = now;
   while (!queue_.empty() && tokens_ > 0) {
-    auto& [request_id, message] = queue_.front();
-    const int64_t size = std::visit([](const auto& m) { return static_cast<int64_t>(m.getEncodedSize()); }, message);
-    if (std::holds_alternative<map_sync_reply_t>(message)) {
-      bus_.Publish(channels_.map_sync_reply, std::get<map_sync_reply_t>(message));
+    Answer& a = queue_.front();
+    int64_t size = 0;
+    // Encoded only now, from the store as it is: the pace, not the whole answer, sets when it goes.
+    if (a.next_chunk < a.plan.num_chunks()) {
+      const map_sync_reply_t reply =
+          EncodeReplyChunk(service_.store(), a.plan, a.next_chunk++, NowUtime(), &blocks_left_out_);
+      bus_.Publish(channels_.map_sync_reply, reply);
+      size = reply.getEncodedSize();
     } else {
-      auto& digest = std::get<map_digest_t>(message);
+      if (!a.digest_made) {
+        // After the last reply chunk: at least as new as every block the answer sent.
+        for (auto& d : MakeDigest(service_.store(), a.plan.request_id, a.plan.client_id, a.plan.max_message_bytes,
+                                  NowUtime())) {
+          a.digest.push_back(std::move(d));
+        }
+        a.digest_made = true;
+      }
+      map_digest_t& digest = a.digest.front();
       digest.utime = NowUtime();
       bus_.Publish(channels_.map_digest, digest);
+      size = digest.getEncodedSize();
+      a.digest.pop_front();
     }
     tokens_ -= static_cast<double>(size);
-    queued_bytes_ -= size;
-    queued_requests_.erase(queued_requests_.find(request_id));
-    queue_.pop_front();
+    const int64_t counted = std::min(size, a.unsent_planned);
+    a.unsent_planned -= counted;
+    queued_bytes_ -= counted;
+    if (a.digest_made && a.digest.empty()) {
+      queued_bytes_ -= a.unsent_planned;
+      queue_.pop_front();
+    }
   }
 }
 
@@ -115,6 +131,7 @@ void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
   put("snapshot_errors", c.snapshot_errors);
   put("snapshots_rejected", c.snapshots_rejected);
   put("reply_queue_bytes", queued_bytes_);
+  put("sync_blocks_left_out", blocks_left_out_);
 }
 
 void MapServerNode::UpdateState() {

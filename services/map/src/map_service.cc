@@ -86,6 +86,17 @@ bool MapService::SaveSnapshotIfDirty() {
   }
 }
 
+SyncPlan MapService::PlanSyncRequest(const map_sync_request_t& request) {
+  ++counters_.sync_requests;
+  try {
+    return PlanSync(*store_, request, serve_options_);
+  } catch (const std::invalid_argument& e) {
+    ++counters_.sync_rejected;
+    counters_.last_error = e.what();
+    throw;
+  }
+}
+
 SyncResponse MapService::OnSyncRequest(const map_sync_request_t& request, int64_t utime) {
   ++counters_.sync_requests;
   try {

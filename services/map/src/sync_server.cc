@@ -11,6 +11,22 @@ namespace {
 constexpr size_t kDigestHeaderBytes = 64;
 constexpr size_t kDigestEntryBytes = 3 * 4 + 8 + 8;
 
+const Block& Absent() {
+  static const Block absent;  // a key the store never had: an empty block, version 0
+  return absent;
+}
+
+map_sync_reply_t ReplyHeader(const MapStore& store, const SyncPlan& plan, int64_t utime) {
+  map_sync_reply_t header{};
+  header.utime = utime;
+  header.request_id = plan.request_id;
+  header.client_id = plan.client_id;
+  header.map_version = store.version();
+  header.block_size_m = static_cast<float>(store.block_size_m());
+  header.num_chunks = static_cast<int32_t>(plan.chunks.size());
+  return header;
+}
+
 }  // namespace
 
 std::vector<map_digest_t> MakeDigest(const MapStore& store, int64_t request_id, const std::string& client_id,
@@ -44,8 +60,7 @@ std::vector<map_digest_t> MakeDigest(const MapStore& store, int64_t request_id, 
   return chunks;
 }
 
-SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options,
-                       int64_t utime) {
+SyncPlan PlanSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options) {
   int8_t layout = request.layout;
   if (layout == map_block_t::LAYOUT_INVALID) layout = options.layout;
   if (layout != map_block_t::LAYOUT_FLOAT32 && layout != map_block_t::LAYOUT_COMPACT16) {
@@ -78,31 +93,67 @@ SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request,
                                   std::to_string(request.mode));
   }
 
-  SyncResponse response;
+  SyncPlan plan;
+  plan.request_id = request.request_id;
+  plan.client_id = request.client_id;
+  plan.layout = layout;
+  plan.max_message_bytes = options.max_message_bytes;
   if (request.mode != map_sync_request_t::MODE_DIGEST) {
-    map_sync_reply_t header{};
-    header.utime = utime;
-    header.request_id = request.request_id;
-    header.client_id = request.client_id;
-    header.map_version = store.version();
-    header.block_size_m = static_cast<float>(store.block_size_m());
-    response.replies.push_back(header);
-    ChunkPacker packer(options.max_message_bytes, static_cast<size_t>(header.getEncodedSize()));
-    const Block absent;  // a key the store never had: an empty block, version 0
+    // The same packing as encoding everything now would give, from the sizes alone.
+    const size_t header_bytes = static_cast<size_t>(ReplyHeader(store, plan, 0).getEncodedSize());
+    ChunkPacker packer(options.max_message_bytes, header_bytes);
+    plan.chunks.emplace_back();
+    plan.planned_bytes = static_cast<int64_t>(header_bytes);
     for (const BlockKey& key : keys) {
       const Block* block = store.Find(key);
-      map_block_t m = EncodeBlock(key, block ? *block : absent, layout);
-      if (!block) m.checksum = static_cast<int64_t>(EmptyChecksum());
-      if (packer.StartsNewMessage(static_cast<size_t>(m.getEncodedSize()))) response.replies.push_back(header);
-      response.replies.back().blocks.push_back(std::move(m));
+      const size_t bytes = EncodedBlockSize(key, block ? *block : Absent(), layout);
+      if (packer.StartsNewMessage(bytes)) {
+        plan.chunks.emplace_back();
+        plan.planned_bytes += static_cast<int64_t>(header_bytes);
+      }
+      plan.chunks.back().push_back(key);
+      plan.planned_bytes += static_cast<int64_t>(bytes);
     }
-    for (size_t i = 0; i < response.replies.size(); ++i) {
-      auto& r = response.replies[i];
-      r.chunk_index = static_cast<int32_t>(i);
-      r.num_chunks = static_cast<int32_t>(response.replies.size());
-      r.num_blocks = static_cast<int32_t>(r.blocks.size());
-      response.bytes += r.getEncodedSize();
+  }
+  int64_t blocks = 0;
+  for (const auto& [key, block] : store.blocks()) blocks += block.empty() ? 0 : 1;
+  plan.planned_bytes += blocks * static_cast<int64_t>(kDigestEntryBytes) + static_cast<int64_t>(kDigestHeaderBytes);
+  return plan;
+}
+
+map_sync_reply_t EncodeReplyChunk(const MapStore& store, const SyncPlan& plan, size_t index, int64_t utime,
+                                  int64_t* left_out) {
+  if (index >= plan.chunks.size()) {
+    throw std::out_of_range("sync reply chunk " + std::to_string(index) + " of " +
+                            std::to_string(plan.chunks.size()));
+  }
+  map_sync_reply_t reply = ReplyHeader(store, plan, utime);
+  reply.chunk_index = static_cast<int32_t>(index);
+  size_t bytes = static_cast<size_t>(reply.getEncodedSize());
+  for (const BlockKey& key : plan.chunks[index]) {
+    const Block* block = store.Find(key);
+    map_block_t m = EncodeBlock(key, block ? *block : Absent(), plan.layout);
+    if (!block) m.checksum = static_cast<int64_t>(EmptyChecksum());
+    const size_t part = static_cast<size_t>(m.getEncodedSize());
+    // A block that grew since the plan may no longer fit (a lone block always goes).
+    if (!reply.blocks.empty() && bytes + part > plan.max_message_bytes) {
+      if (left_out) ++*left_out;
+      continue;
     }
+    bytes += part;
+    reply.blocks.push_back(std::move(m));
+  }
+  reply.num_blocks = static_cast<int32_t>(reply.blocks.size());
+  return reply;
+}
+
+SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options,
+                       int64_t utime) {
+  const SyncPlan plan = PlanSync(store, request, options);
+  SyncResponse response;
+  for (size_t i = 0; i < plan.num_chunks(); ++i) {
+    response.replies.push_back(EncodeReplyChunk(store, plan, i, utime));
+    response.bytes += response.replies.back().getEncodedSize();
   }
   response.digests = MakeDigest(store, request.request_id, request.client_id, options.max_message_bytes, utime);
   for (const auto& d : response.digests) response.bytes += d.getEncodedSize();

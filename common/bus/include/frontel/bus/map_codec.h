@@ -26,6 +26,9 @@ map_region_t EncodeRegion(const ClearRegion& region);
 /// The wire form of a block. `layout` LAYOUT_COMPACT16 falls back to
 /// LAYOUT_FLOAT32 when the block's elements do not share one radius.
 map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout);
+/// EncodeBlock(key, block, layout).getEncodedSize(), without encoding (the
+/// sync server plans its reply chunks with it).
+size_t EncodedBlockSize(const BlockKey& key, const Block& block, int8_t layout);
 /// Decodes a block's elements (version and checksum copied as they are);
 /// throws std::invalid_argument for bad sizes, layouts or elements.
 Block DecodeBlock(const map_block_t& message);

@@ -28,8 +28,10 @@ class MapServerNode {
   MapServerNode(const MapServerNode&) = delete;
   MapServerNode& operator=(const MapServerNode&) = delete;
 
-  /// Snapshot and status after applied deltas; sends queued sync replies as
-  /// fast as the pacing allows. Call after every SpinOnce.
+  /// Snapshot and status after applied deltas; encodes and sends the queued
+  /// answers' next chunks as fast as the pacing allows (each chunk encoded
+  /// from the store when its turn comes, the digest after an answer's last
+  /// chunk). Call after every SpinOnce.
   void Pump();
   /// Spins and pumps until stop() returns true.
   void Run(const std::function<bool()>& stop);
@@ -38,7 +40,14 @@ class MapServerNode {
   Heartbeat& heartbeat() { return heartbeat_; }
 
  private:
-  using Outgoing = std::variant<map_sync_reply_t, map_digest_t>;
+  // One answer being sent: its plan, the next reply chunk to encode, then its digest.
+  struct Answer {
+    SyncPlan plan;
+    size_t next_chunk = 0;
+    bool digest_made = false;
+    std::deque<map_digest_t> digest;  // made when the last reply chunk went out
+    int64_t unsent_planned = 0;       // what of plan.planned_bytes queued_bytes_ still counts
+  };
   void OnSyncRequest(const map_sync_request_t& request);
   void PublishStatus();
   /// The heartbeat's counters (read at every beat; the digest is hashed once per version).
@@ -50,9 +59,9 @@ class MapServerNode {
   ChannelNames channels_;
   MapService& service_;
   Heartbeat heartbeat_;
-  std::deque<std::pair<int64_t, Outgoing>> queue_;  // (request id, message)
-  std::multiset<int64_t> queued_requests_;
-  int64_t queued_bytes_ = 0;
+  std::deque<Answer> queue_;
+  int64_t queued_bytes_ = 0;  // planned bytes of the queued answers not sent yet
+  int64_t blocks_left_out_ = 0;  // blocks that grew past their chunk's room between plan and encoding
   double tokens_ = 0;
   double last_refill_s_ = 0;
   bool applied_since_status_ = false;

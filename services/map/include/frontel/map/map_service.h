@@ -95,7 +95,11 @@ class MapService {
   /// error (counted, in last_error).
   bool SaveSnapshotIfDirty();
 
-  /// Answers a sync request; throws std::invalid_argument for a bad one.
+  /// Plans the answer to a sync request (MapServerNode encodes its chunks
+  /// as the pace allows: EncodeReplyChunk); throws std::invalid_argument for a bad one.
+  SyncPlan PlanSyncRequest(const map_sync_request_t& request);
+  /// Answers a sync request at once (every chunk encoded now); throws
+  /// std::invalid_argument for a bad one.
   SyncResponse OnSyncRequest(const map_sync_request_t& request, int64_t utime);
 
   map_status_t MakeStatus(const std::string& server_id, int64_t utime) const;
