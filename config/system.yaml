@@ -98,6 +98,8 @@ services:
     applied_history: 4096           # delta ids remembered for idempotence
     status_recent_deltas: 32        # delta id -> version pairs in MAP_STATUS
     status_stale_blocks: 256        # (delta id, block) edits that could not apply, in MAP_STATUS (the tsdf re-sends those blocks whole)
+    status_missing_chunks: 1024     # chunks of deltas held in part, in MAP_STATUS (the NACK: the tsdf re-sends only those)
+    nack_quiet_s: 0.1               # a delta held in part quiet this long gets an early MAP_STATUS (its NACK), s
   frontel-scorer:
     shard_index: 0                  # answers the views with index mod num_shards == shard_index
     num_shards: 1                   # scorers sharing each SCORE_REQUEST (one per host, say)

@@ -382,5 +382,61 @@ TEST(MapServiceInput, BadDeltasAreCountedAndChangeNothing) {
   EXPECT_EQ(status.num_surfels + status.num_frontels, 100);
 }
 
+// The NACK: MAP_STATUS names the chunks the map lacks of a delta it holds in
+// part, so the producer re-sends only those; an early status is due once per
+// silence of nack_quiet_s (the periodic status repeats the list, so a lost
+// NACK costs a period, not the delta); the list is bounded.
+TEST(MapServiceInput, MapStatusNamesTheMissingChunksOfADeltaHeldInPart) {
+  MapParams params;
+  params.snapshot_dir = "";
+  params.nack_quiet_s = 0.1;
+  MapService service(params);
+  std::mt19937 random(7);
+  const MapDelta d = test::RandomDelta(random, "tsdf-a", 9, 5000, -1.0f, 1.0f);
+  const auto chunks = EncodeDelta(d, kBlock, map_block_t::LAYOUT_COMPACT16, 16 * 1024, 1);
+  ASSERT_GE(chunks.size(), 5u);
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    if (i == 1 || i == 3) continue;  // lost
+    EXPECT_EQ(service.OnDeltaChunk(chunks[i], 0.0), MapService::DeltaResult::kIncomplete);
+  }
+  map_status_t status = service.MakeStatus("map", 0);
+  ASSERT_EQ(status.num_partial, 1);
+  EXPECT_EQ(status.partial_sources[0], "tsdf-a");
+  EXPECT_EQ(status.partial_delta_ids[0], 9);
+  EXPECT_EQ(status.partial_num_missing[0], 2);
+  EXPECT_EQ(status.missing_chunks, (std::vector<int32_t>{1, 3}));
+  EXPECT_EQ(status.num_missing_chunks, 2);
+
+  EXPECT_FALSE(service.TakeNackDue(0.05)) << "chunks may still be on their way";
+  EXPECT_TRUE(service.TakeNackDue(0.15));
+  EXPECT_FALSE(service.TakeNackDue(0.5)) << "one early NACK per silence";
+  EXPECT_EQ(service.OnDeltaChunk(chunks[1], 1.0), MapService::DeltaResult::kIncomplete);
+  EXPECT_FALSE(service.TakeNackDue(1.05));
+  EXPECT_TRUE(service.TakeNackDue(1.2)) << "a chunk came, then silence again";
+  EXPECT_EQ(service.counters().nacks, 2);
+  status = service.MakeStatus("map", 0);
+  EXPECT_EQ(status.missing_chunks, (std::vector<int32_t>{3}));
+
+  // Bounded: with room for one chunk, a second partial delta is left for a later list.
+  MapParams small = params;
+  small.status_missing_chunks = 1;
+  MapService bounded(small);
+  for (size_t i = 2; i < chunks.size(); ++i) bounded.OnDeltaChunk(chunks[i], 0.0);
+  const MapDelta other = test::RandomDelta(random, "tsdf-a", 10, 5000, -1.0f, 1.0f);
+  const auto other_chunks = EncodeDelta(other, kBlock, map_block_t::LAYOUT_COMPACT16, 16 * 1024, 1);
+  bounded.OnDeltaChunk(other_chunks[0], 0.5);
+  status = bounded.MakeStatus("map", 0);
+  ASSERT_EQ(status.num_partial, 1);
+  EXPECT_EQ(status.partial_delta_ids[0], 10) << "the most recently heard first";
+  EXPECT_EQ(status.missing_chunks, (std::vector<int32_t>{1}));
+
+  // The last chunk completes the delta: applied, nothing listed.
+  EXPECT_EQ(service.OnDeltaChunk(chunks[3], 2.0), MapService::DeltaResult::kApplied);
+  status = service.MakeStatus("map", 0);
+  EXPECT_EQ(status.num_partial, 0);
+  EXPECT_EQ(status.num_missing_chunks, 0);
+  EXPECT_FALSE(service.TakeNackDue(10.0));
+}
+
 }  // namespace
 }  // namespace frontel::map

@@ -596,6 +596,76 @@ TEST_F(TsdfServiceTest, BlocksTheMapCouldNotEditAreSentWhole) {
   EXPECT_EQ(deltas_.size(), deltas);
 }
 
+class TsdfServiceNackTest : public TsdfServiceTest {
+ protected:
+  TsdfServiceNackTest() : TsdfServiceTest(SmallChunks()) {}
+  static TsdfParams SmallChunks() {
+    TsdfParams p = SmallParams();
+    p.max_delta_message_bytes = 4096;  // a block edit per chunk: many chunks
+    p.delta_resend_period_s = 2.0;
+    return p;
+  }
+};
+
+// The map names the chunks it lacks of a delta it holds in part (MAP_STATUS
+// partial_*): only those go again, and the whole delta is not re-sent while
+// the map's statuses name what it lacks. A NACK that is lost costs a whole
+// re-send a period later, as before; a NACK of another producer's delta, or a
+// malformed one, sends nothing.
+TEST_F(TsdfServiceNackTest, OnlyTheChunksMapStatusNamesMissingAreSentAgain) {
+  bus_.Publish(channels_.observe, Observe(2, 3));
+  for (int i = 0; i < 3; ++i) {
+    bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
+    Settle();
+  }
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(2) != nullptr; }));
+  const int64_t id = AckFor(2)->delta_id;
+  ASSERT_TRUE(deltas_.count(id));
+  const int32_t n = deltas_[id].front().num_chunks;
+  ASSERT_GE(n, 3);
+  const std::string source = deltas_[id].front().source;
+  auto sends_of = [&](int32_t index) {
+    int n_sent = 0;
+    for (const auto& c : deltas_[id]) n_sent += c.chunk_index == index;
+    return n_sent;
+  };
+  SpinUntil([] { return false; }, 0.15);  // the chunks' first send is past the NACK guard
+  map_status_t status{};
+  status.utime = NowUtime();
+  status.server_id = "map";
+  auto nack = [&](const std::string& from, std::vector<int32_t> missing) {
+    status.partial_sources = {from};
+    status.partial_delta_ids = {id};
+    status.partial_num_missing = {static_cast<int32_t>(missing.size())};
+    status.num_partial = 1;
+    status.missing_chunks = std::move(missing);
+    status.num_missing_chunks = static_cast<int32_t>(status.missing_chunks.size());
+  };
+  nack(source, {1, n - 1});
+  bus_.Publish(channels_.map_status, status);
+  ASSERT_TRUE(SpinUntil([&] { return sends_of(1) == 2 && sends_of(n - 1) == 2; }, 1.0));
+  for (int32_t i = 0; i < n; ++i) {
+    if (i != 1 && i != n - 1) EXPECT_EQ(sends_of(i), 1) << "chunk " << i << " the map holds went again";
+  }
+  EXPECT_EQ(Counter("delta_chunks_nacked"), 2);
+  EXPECT_EQ(Counter("deltas_resent"), 0);
+
+  // Another producer's delta of the same id, or counts that disagree: nothing goes.
+  SpinUntil([] { return false; }, 0.15);
+  nack("another-tsdf", {0});
+  bus_.Publish(channels_.map_status, status);
+  nack(source, {0});
+  status.partial_num_missing = {5};
+  bus_.Publish(channels_.map_status, status);
+  SpinUntil([] { return false; }, 0.2);
+  EXPECT_EQ(sends_of(0), 1);
+  EXPECT_EQ(Counter("delta_chunks_nacked"), 2);
+
+  // No status names it any more (NACKs lost): the whole delta goes again.
+  ASSERT_TRUE(SpinUntil([&] { return sends_of(0) == 2; }, 10.0)) << "a lost NACK lost the delta";
+  EXPECT_EQ(Counter("deltas_resent"), 1);
+}
+
 TEST_F(TsdfServiceTest, RcpScoreRequestAnswersWithGainsAndPhases) {
   bus_.Publish(channels_.poi_init, PoiInit(1));
   ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));

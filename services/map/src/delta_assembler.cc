@@ -1,5 +1,6 @@
 #include "frontel/map/delta_assembler.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace frontel::map {
@@ -25,6 +26,7 @@ std::optional<std::vector<map_delta_t>> DeltaAssembler::Add(map_delta_t chunk, d
   }
   Pending& p = it->second;
   p.last_heard_s = now_s;  // a re-send keeps what earlier sends brought
+  p.nacked = false;
   auto& slot = p.chunks[static_cast<size_t>(chunk.chunk_index)];
   if (slot) return std::nullopt;  // a duplicate
   const int64_t bytes = chunk.getEncodedSize();
@@ -51,6 +53,39 @@ std::optional<std::vector<map_delta_t>> DeltaAssembler::Add(map_delta_t chunk, d
     ++dropped_;
   }
   return std::nullopt;
+}
+
+std::vector<DeltaAssembler::Partial> DeltaAssembler::Missing(size_t max_chunks) const {
+  std::vector<const std::pair<const Key, Pending>*> order;
+  for (const auto& entry : pending_) order.push_back(&entry);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto* a, const auto* b) { return a->second.last_heard_s > b->second.last_heard_s; });
+  std::vector<Partial> out;
+  size_t listed = 0;
+  for (const auto* entry : order) {
+    if (listed >= max_chunks) break;
+    Partial partial{entry->first.first, entry->first.second, {}};
+    const auto& chunks = entry->second.chunks;
+    for (size_t i = 0; i < chunks.size() && listed < max_chunks; ++i) {
+      if (!chunks[i]) {
+        partial.missing.push_back(static_cast<int32_t>(i));
+        ++listed;
+      }
+    }
+    out.push_back(std::move(partial));
+  }
+  return out;
+}
+
+bool DeltaAssembler::TakeNackDue(double now_s, double quiet_s) {
+  bool due = false;
+  for (auto& [key, p] : pending_) {
+    if (!p.nacked && now_s - p.last_heard_s >= quiet_s) {
+      p.nacked = true;
+      due = true;
+    }
+  }
+  return due;
 }
 
 int64_t DeltaAssembler::Expire(double now_s) {

@@ -28,6 +28,10 @@ MapServerNode::MapServerNode(Bus& bus, const SystemConfig& system, MapService& s
   status_timer_ = bus_.AddTimer(service_.params().status_period_s, [this] { PublishStatus(); });
   expire_timer_ = bus_.AddTimer(std::max(0.1, service_.params().delta_timeout_s / 4),
                                 [this] { service_.Expire(MonotonicSeconds()); });
+  // Timers run after the messages already waiting: a chunk still in the socket buffer is not NACKed.
+  nack_timer_ = bus_.AddTimer(std::min(0.05, service_.params().nack_quiet_s / 2), [this] {
+    if (service_.TakeNackDue(MonotonicSeconds())) PublishStatus();
+  });
   last_refill_s_ = MonotonicSeconds();
   tokens_ = service_.params().send_burst_bytes;
   counters_registration_ = heartbeat_.AddCounters([this](const Heartbeat::CounterSink& put) { PutCounters(put); });
@@ -38,6 +42,7 @@ MapServerNode::~MapServerNode() {
   for (auto id : subscriptions_) bus_.Unsubscribe(id);
   bus_.CancelTimer(status_timer_);
   bus_.CancelTimer(expire_timer_);
+  bus_.CancelTimer(nack_timer_);
 }
 
 void MapServerNode::OnSyncRequest(const map_sync_request_t& request) {
@@ -126,6 +131,7 @@ void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
   put("deltas_rejected", c.deltas_rejected);
   put("deltas_expired", c.deltas_expired);
   put("edits_stale", c.edits_stale);
+  put("nacks", c.nacks);
   put("sync_requests", c.sync_requests);
   put("snapshots_written", c.snapshots_written);
   put("snapshot_errors", c.snapshot_errors);

@@ -71,6 +71,12 @@ MapService::DeltaResult MapService::OnDeltaChunk(const map_delta_t& chunk, doubl
 
 void MapService::Expire(double now_s) { counters_.deltas_expired += assembler_.Expire(now_s); }
 
+bool MapService::TakeNackDue(double now_s) {
+  if (!assembler_.TakeNackDue(now_s, params_.nack_quiet_s)) return false;
+  ++counters_.nacks;
+  return true;
+}
+
 bool MapService::SaveSnapshotIfDirty() {
   if (!dirty_ || !snapshots_) return true;
   try {
@@ -131,6 +137,14 @@ map_status_t MapService::MakeStatus(const std::string& server_id, int64_t utime)
     s.stale_keys.push_back({key[0], key[1], key[2]});
   }
   s.num_stale = static_cast<int32_t>(stale_.size());
+  for (auto& partial : assembler_.Missing(static_cast<size_t>(params_.status_missing_chunks))) {
+    s.partial_sources.push_back(std::move(partial.source));
+    s.partial_delta_ids.push_back(partial.delta_id);
+    s.partial_num_missing.push_back(static_cast<int32_t>(partial.missing.size()));
+    s.missing_chunks.insert(s.missing_chunks.end(), partial.missing.begin(), partial.missing.end());
+  }
+  s.num_partial = static_cast<int32_t>(s.partial_delta_ids.size());
+  s.num_missing_chunks = static_cast<int32_t>(s.missing_chunks.size());
   return s;
 }
 

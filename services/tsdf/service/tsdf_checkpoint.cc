@@ -97,6 +97,7 @@ void TsdfService::DecodeState(const std::vector<uint8_t>& bytes) {
     for (uint32_t c = in.Count(4), j = 0; j < c; ++j) u.chunks.push_back(in.GetMessage<map_delta_t>());
     u.next_s = now;  // the map may not have them: re-send at once
     u.published_s = now;
+    u.chunk_sent_s.assign(u.chunks.size(), now - 1e9);  // not sent by this process yet
     unconfirmed.push_back(std::move(u));
   }
   in.ExpectEnd();

@@ -443,7 +443,9 @@ int64_t TsdfService::PublishMapDelta(map::MapDelta out) {
     const double now = MonotonicSeconds();
     const double wait_s = std::clamp(2 * confirm_latency_s_, params_.delta_resend_period_s,
                                      8 * params_.delta_resend_period_s);
-    unconfirmed_.push_back({out.delta_id, std::move(chunks), 0, now + wait_s, std::move(edited), now});
+    const size_t n = chunks.size();
+    unconfirmed_.push_back(
+        {out.delta_id, std::move(chunks), 0, now + wait_s, std::move(edited), now, std::vector<double>(n, now)});
     while (static_cast<int>(unconfirmed_.size()) > params_.max_unconfirmed_deltas) {
       FRONTEL_LOG(Warn) << "MAP_DELTA " << unconfirmed_.front().delta_id << ": more than "
                         << params_.max_unconfirmed_deltas << " deltas unconfirmed; giving up the oldest";
@@ -465,6 +467,7 @@ void TsdfService::OnMapStatus(const map_status_t& status) {
       ++deltas_confirmed_;
     }
   }
+  ResendMissingChunks(status);
   if (!tracker_) return;
   // Edits the map could not apply (a delta before them was lost): those blocks whole,
   // unless a repair was sent after the delta that went stale.
@@ -486,6 +489,47 @@ void TsdfService::OnMapStatus(const map_status_t& status) {
   }
 }
 
+namespace {
+// A chunk the map names missing goes again only if its last send is older than
+// this: the NACK may have been written before that send arrived.
+constexpr double kNackResendMinIntervalS = 0.1;
+}  // namespace
+
+void TsdfService::ResendMissingChunks(const map_status_t& status) {
+  const size_t n = std::min({status.partial_sources.size(), status.partial_delta_ids.size(),
+                             status.partial_num_missing.size()});
+  size_t at = 0;  // into missing_chunks
+  const double now = MonotonicSeconds();
+  for (size_t i = 0; i < n; ++i) {
+    const int32_t count = status.partial_num_missing[i];
+    if (count < 0 || status.missing_chunks.size() - at < static_cast<size_t>(count)) {
+      bus_.CountBad(channels_.map_status + ": partial_num_missing disagrees with missing_chunks");
+      return;
+    }
+    const size_t first = at;
+    at += static_cast<size_t>(count);
+    const int64_t id = status.partial_delta_ids[i];
+    // Our delta: its id and its chunks' source (a delta restored from a checkpoint keeps the old instance's).
+    const auto it = std::find_if(unconfirmed_.begin(), unconfirmed_.end(), [&](const Unconfirmed& u) {
+      return u.delta_id == id && !u.chunks.empty() && u.chunks.front().source == status.partial_sources[i];
+    });
+    if (it == unconfirmed_.end() || it->chunk_sent_s.size() != it->chunks.size()) continue;
+    for (size_t j = first; j < at; ++j) {
+      const int32_t index = status.missing_chunks[j];
+      if (index < 0 || static_cast<size_t>(index) >= it->chunks.size()) continue;
+      if (now - it->chunk_sent_s[static_cast<size_t>(index)] < kNackResendMinIntervalS) continue;
+      map_delta_t& chunk = it->chunks[static_cast<size_t>(index)];
+      chunk.utime = NowUtime();
+      bus_.Publish(channels_.map_delta, chunk);
+      it->chunk_sent_s[static_cast<size_t>(index)] = now;
+      ++delta_chunks_nacked_;
+    }
+    // The map holds the rest: no whole re-send while its statuses keep naming what it lacks
+    // (a status lost is repeated a period later; a map that dropped the delta lists it no more).
+    it->next_s = std::max(it->next_s, now + params_.delta_resend_period_s);
+  }
+}
+
 void TsdfService::Resend() {
   const double now = MonotonicSeconds();
   for (auto it = unconfirmed_.begin(); it != unconfirmed_.end();) {
@@ -500,9 +544,10 @@ void TsdfService::Resend() {
       it = unconfirmed_.erase(it);
       continue;
     }
-    for (auto& chunk : it->chunks) {
-      chunk.utime = NowUtime();
-      bus_.Publish(channels_.map_delta, chunk);
+    for (size_t i = 0; i < it->chunks.size(); ++i) {
+      it->chunks[i].utime = NowUtime();
+      bus_.Publish(channels_.map_delta, it->chunks[i]);
+      it->chunk_sent_s[i] = now;
     }
     ++it->resends;
     ++deltas_resent_;
@@ -612,6 +657,7 @@ void TsdfService::PutCounters(const Heartbeat::CounterSink& put) const {
   put("shift_extractions", shifts_reported_);
   put("deltas_published", deltas_published_);
   put("deltas_resent", deltas_resent_);
+  put("delta_chunks_nacked", delta_chunks_nacked_);
   put("deltas_confirmed", deltas_confirmed_);
   put("deltas_abandoned", deltas_abandoned_);
   put("deltas_unconfirmed", static_cast<int64_t>(unconfirmed_.size()));

@@ -109,6 +109,7 @@ class TsdfService {
     double next_s = 0;
     std::vector<map::BlockKey> edited;  // blocks its edits touch: sent whole again if it is given up
     double published_s = 0;
+    std::vector<double> chunk_sent_s;   // when each chunk last went (a NACKed chunk goes again after a while)
   };
 
   void OnDepthFrame(const depth_frame_t& frame);
@@ -134,6 +135,8 @@ class TsdfService {
   /// as sent (start, restore).
   void ResetTracker();
   void Resend();
+  /// The chunks MAP_STATUS says the map lacks of our deltas: only those again.
+  void ResendMissingChunks(const map_status_t& status);
   /// The heartbeat's counters (read at every beat).
   void PutCounters(const Heartbeat::CounterSink& put) const;
   /// TSDF_STATUS now; with only_if_moved, only when the volume moved since the last one.
@@ -167,6 +170,7 @@ class TsdfService {
   FrameTally& Tally(bool at_rest) { return at_rest ? cycle_.at_rest : cycle_.moving; }
   FrameCycle cycle_, last_cycle_;
   int64_t received_ = 0, fused_ = 0, dropped_stale_ = 0, idle_skipped_ = 0, bad_frames_ = 0, fuse_errors_ = 0;
+  int64_t delta_chunks_nacked_ = 0;  // chunks re-sent because MAP_STATUS named them missing
   int64_t deltas_published_ = 0, deltas_resent_ = 0, deltas_confirmed_ = 0, deltas_abandoned_ = 0;
   int64_t acks_sent_ = 0, acks_repeated_ = 0, requests_rejected_ = 0, scores_answered_ = 0;
   int64_t collision_maps_repeated_ = 0;

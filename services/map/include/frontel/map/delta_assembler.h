@@ -38,6 +38,21 @@ class DeltaAssembler {
   /// came within the timeout; returns how many.
   int64_t Expire(double now_s);
 
+  /// A delta held in part and the chunk indices it lacks.
+  struct Partial {
+    std::string source;
+    int64_t delta_id = 0;
+    std::vector<int32_t> missing;
+  };
+  /// The deltas held in part, the most recently heard first, with at most
+  /// max_chunks missing indices in all (the last delta listed may show only
+  /// some of its own; the deltas past it are left for a later list).
+  std::vector<Partial> Missing(size_t max_chunks) const;
+  /// True when some delta held in part has had no chunk for quiet_s and was
+  /// not reported since its last chunk; marks those as reported (a NACK is
+  /// sent once per silence; the periodic status repeats it).
+  bool TakeNackDue(double now_s, double quiet_s);
+
   size_t pending_deltas() const { return pending_.size(); }
   int64_t pending_bytes() const { return pending_bytes_; }
   int64_t dropped() const { return dropped_; }
@@ -50,6 +65,7 @@ class DeltaAssembler {
     int32_t have = 0;
     int64_t bytes = 0;
     double last_heard_s = 0;  // the latest chunk of it, a duplicate too
+    bool nacked = false;      // reported missing since that chunk
   };
 
   DeltaAssemblerLimits limits_;

@@ -21,8 +21,9 @@ namespace frontel::map {
 class MapServerNode {
  public:
   /// Subscribes MAP_DELTA and MAP_SYNC_REQUEST; publishes MAP_STATUS every
-  /// status period and after each applied batch of deltas (after its snapshot),
-  /// and a heartbeat.
+  /// status period, after each applied batch of deltas (after its snapshot),
+  /// and when a delta held in part goes quiet (the NACK of its missing
+  /// chunks, checked by a timer: after the messages waiting were read), and a heartbeat.
   MapServerNode(Bus& bus, const SystemConfig& system, MapService& service, const std::string& process_name);
   ~MapServerNode();
   MapServerNode(const MapServerNode&) = delete;
@@ -68,6 +69,7 @@ class MapServerNode {
   std::vector<Bus::SubscriptionId> subscriptions_;
   Bus::TimerId status_timer_;
   Bus::TimerId expire_timer_;
+  Bus::TimerId nack_timer_;
   Heartbeat::CounterRegistration counters_registration_;  // last: reads the fields above
 };
 

@@ -34,6 +34,8 @@ struct MapParams {
   int applied_history = 4096;
   int status_recent_deltas = 32;
   int status_stale_blocks = 256;
+  int status_missing_chunks = 1024;
+  double nack_quiet_s = 0.1;
 
   template <class V>
   void Visit(V& v) {
@@ -64,6 +66,12 @@ struct MapParams {
     v("status_stale_blocks", status_stale_blocks,
       "block edits that could not apply, listed in MAP_STATUS (the producer sends those blocks whole)",
       config::InRange<int>(0, 10000));
+    v("status_missing_chunks", status_missing_chunks,
+      "chunks of deltas held in part listed in MAP_STATUS (the NACK: their producer re-sends only those)",
+      config::InRange<int>(0, 100000));
+    v("nack_quiet_s", nack_quiet_s,
+      "a delta held in part whose chunks stopped this long ago is NACKed by an early MAP_STATUS, s",
+      config::InRange<double>(0.001, 60.0));
   }
 };
 
@@ -73,6 +81,7 @@ struct MapServiceCounters {
   int64_t deltas_rejected = 0;   ///< bad content or chunks
   int64_t deltas_expired = 0;    ///< incomplete, dropped
   int64_t edits_stale = 0;       ///< block edits that could not apply (listed in MAP_STATUS)
+  int64_t nacks = 0;             ///< early MAP_STATUS sent because a delta held in part went quiet
   int64_t sync_requests = 0;
   int64_t sync_rejected = 0;
   int64_t snapshots_written = 0;
@@ -90,6 +99,9 @@ class MapService {
   /// One MAP_DELTA chunk; a whole delta is applied. On kRejected, *error says why.
   DeltaResult OnDeltaChunk(const map_delta_t& chunk, double now_s, std::string* error = nullptr);
   void Expire(double now_s);
+  /// True when a delta held in part went quiet (nack_quiet_s) since its last
+  /// chunk: MAP_STATUS, which lists its missing chunks, should go now.
+  bool TakeNackDue(double now_s);
 
   /// Writes a snapshot if deltas were applied since the last one; false on
   /// error (counted, in last_error).
