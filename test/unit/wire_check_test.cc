@@ -186,8 +186,9 @@ TEST(WireCheck, MapStatusClaimingTwoToThe27DeltasIsRefusedForNothing) {
   map_status_t status{};
   std::vector<uint8_t> bytes(static_cast<size_t>(status.getEncodedSize()));
   status.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
-  ASSERT_EQ(bytes.size(), 77u);  // 65 then, + map_digest and num_stale
-  PutBigEndian(bytes, bytes.size() - 16, 4, int64_t{1} << 27);  // num_applied, before map_digest and num_stale
+  ASSERT_EQ(bytes.size(), 85u);  // 65 then, + map_digest, num_stale, num_partial and num_missing_chunks
+  // num_applied, before map_digest, num_stale, num_partial and num_missing_chunks
+  PutBigEndian(bytes, bytes.size() - 24, 4, int64_t{1} << 27);
   uint64_t requested = 0;
   EXPECT_FALSE(GuardDecode<map_status_t>(bus, bytes, &requested));
   EXPECT_LT(requested, kMaxExtraBytes);
