@@ -218,6 +218,78 @@ TEST(ElementCodec, CompactFallsBackToFloat32ForMixedRadii) {
   EXPECT_THROW(AppendCompact16(block.surfels, {}, out), std::invalid_argument);
 }
 
+// LAYOUT_COMPACT16 folds the block's radius into the sign bits its elements'
+// coordinates do not need (their block's sign): 16 bytes per element and
+// nothing more, decoding to exactly the elements the headed form gives.
+TEST(ElementCodec, Compact16FoldsTheRadiusIntoSignBitsAndDecodesExactly) {
+  std::mt19937 random(12);
+  const BlockKey key{-1, 0, 2};  // x < 0, y and z >= 0
+  std::uniform_real_distribution<float> u(0.0f, 0.25f);
+  Block block;
+  for (int i = 0; i < 100; ++i) {
+    const Element e = MakeElement(-0.99f * u(random) - 1e-4f, u(random), 0.5f + u(random));
+    (i % 5 == 0 ? block.frontels : block.surfels).push_back(e);
+  }
+  block.checksum = ElementsChecksum(block.surfels, block.frontels);
+  const map_block_t m = EncodeBlock(key, block, map_block_t::LAYOUT_COMPACT16);
+  ASSERT_EQ(m.layout, map_block_t::LAYOUT_COMPACT16);
+  EXPECT_EQ(m.data_size, 100 * 16) << "no 4-byte radius ahead of the elements";
+  EXPECT_EQ(EncodedBlockSize(key, block, map_block_t::LAYOUT_COMPACT16), static_cast<size_t>(m.getEncodedSize()));
+  const Block back = DecodeBlock(m);
+  // The headed form of the same elements decodes to the same thing.
+  std::vector<uint8_t> headed;
+  AppendCompact16(block.surfels, block.frontels, headed);
+  const auto reference = DecodeElements(map_block_t::LAYOUT_COMPACT16, headed.data(), headed.size(), 100);
+  ASSERT_EQ(back.surfels.size(), block.surfels.size());
+  ASSERT_EQ(back.frontels.size(), block.frontels.size());
+  for (size_t i = 0; i < back.surfels.size(); ++i) {
+    EXPECT_EQ(back.surfels[i].position_W, block.surfels[i].position_W) << "positions stay exact";
+    EXPECT_EQ(back.surfels[i].radius_m, block.surfels[i].radius_m) << "the radius stays exact";
+    EXPECT_EQ(back.surfels[i], reference[i]);
+  }
+  for (size_t i = 0; i < back.frontels.size(); ++i) {
+    EXPECT_EQ(back.frontels[i], reference[back.surfels.size() + i]);
+  }
+  // Without the block's key the folded form cannot be read, and says so.
+  try {
+    DecodeElements(map_block_t::LAYOUT_COMPACT16, m.data.data(), m.data.size(), 100);
+    ADD_FAILURE() << "decoded folded elements without their block";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("block's key"), std::string::npos) << e.what();
+  }
+  // An element past the radius's bits whose sign is not its block's is refused.
+  map_block_t hostile = m;
+  hostile.data[20 * 16 + 3] ^= 0x80;  // element 20, x: sign bit
+  try {
+    DecodeBlock(hostile);
+    ADD_FAILURE() << "accepted an element outside its block";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sign"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ElementCodec, Compact16KeepsTheHeadedFormWhereFoldingCannotBeExact) {
+  const BlockKey key{0, 0, 0};
+  Block few;
+  for (int i = 0; i < 10; ++i) few.surfels.push_back(MakeElement(0.01f * i, 0.1f, 0.1f));
+  EXPECT_EQ(EncodeBlock(key, few, map_block_t::LAYOUT_COMPACT16).data_size, 4 + 10 * 16) << "too few to fold";
+  Block zero = few;
+  zero.surfels.push_back(MakeElement(-0.0f, 0.2f, 0.2f));  // -0.0 lies in block 0 but has a sign bit
+  const map_block_t m = EncodeBlock(key, zero, map_block_t::LAYOUT_COMPACT16);
+  EXPECT_EQ(m.data_size, 4 + 11 * 16);
+  const Block back = DecodeBlock(m);
+  EXPECT_TRUE(std::signbit(back.surfels.back().position_W.x())) << "-0.0 comes back as -0.0";
+  Block eleven = few;
+  eleven.surfels.push_back(MakeElement(0.0f, 0.2f, 0.2f));
+  EXPECT_EQ(EncodeBlock(key, eleven, map_block_t::LAYOUT_COMPACT16).data_size, 11 * 16);
+  const Block folded = DecodeBlock(EncodeBlock(key, eleven, map_block_t::LAYOUT_COMPACT16));
+  ASSERT_EQ(folded.surfels.size(), 11u);
+  for (size_t i = 0; i < 11; ++i) {
+    EXPECT_EQ(folded.surfels[i].position_W, eleven.surfels[i].position_W);
+    EXPECT_EQ(folded.surfels[i].radius_m, eleven.surfels[i].radius_m);
+  }
+}
+
 TEST(ElementCodec, HostileBlocksAreRejected) {
   Block block;
   block.surfels = {MakeElement(0.1f, 0.1f, 0.1f)};

@@ -5,6 +5,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "frontel/map_model/compact16_fold.h"
+
 namespace frontel::map {
 
 static_assert(kLayoutFloat32 == map_block_t::LAYOUT_FLOAT32 && kLayoutCompact16 == map_block_t::LAYOUT_COMPACT16,
@@ -16,6 +18,9 @@ bool SameRegion(const map_region_t& a, const map_region_t& b) {
   return a.shape == b.shape && std::equal(a.min_W, a.min_W + 3, b.min_W) && std::equal(a.max_W, a.max_W + 3, b.max_W) &&
          std::equal(a.center_W, a.center_W + 3, b.center_W) && a.radius_m == b.radius_m;
 }
+
+// A block's coordinates are negative on the axes where its index is.
+AxisSigns SignsOf(const BlockKey& key) { return {key[0] < 0, key[1] < 0, key[2] < 0}; }
 
 }  // namespace
 
@@ -56,7 +61,7 @@ map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout) 
   m.num_frontels = static_cast<int32_t>(block.frontels.size());
   if (layout == map_block_t::LAYOUT_COMPACT16 && SharesOneRadius(block.surfels, block.frontels)) {
     m.layout = map_block_t::LAYOUT_COMPACT16;
-    AppendCompact16(block.surfels, block.frontels, m.data);
+    AppendCompact16(SignsOf(key), block.surfels, block.frontels, m.data);
   } else {
     m.layout = map_block_t::LAYOUT_FLOAT32;
     AppendFloat32(block.surfels, m.data);
@@ -67,12 +72,11 @@ map_block_t EncodeBlock(const BlockKey& key, const Block& block, int8_t layout) 
 }
 
 size_t EncodedBlockSize(const BlockKey& key, const Block& block, int8_t layout) {
-  (void)key;
   static const size_t kFixed = static_cast<size_t>(map_block_t{}.getEncodedSize());  // no data
-  const int8_t actual = layout == map_block_t::LAYOUT_COMPACT16 && SharesOneRadius(block.surfels, block.frontels)
-                            ? map_block_t::LAYOUT_COMPACT16
-                            : map_block_t::LAYOUT_FLOAT32;
-  return kFixed + EncodedBytes(actual, block.size());
+  if (layout == map_block_t::LAYOUT_COMPACT16 && SharesOneRadius(block.surfels, block.frontels)) {
+    return kFixed + Compact16Bytes(SignsOf(key), block.surfels, block.frontels);
+  }
+  return kFixed + EncodedBytes(map_block_t::LAYOUT_FLOAT32, block.size());
 }
 
 Block DecodeBlock(const map_block_t& m) {
@@ -80,7 +84,8 @@ Block DecodeBlock(const map_block_t& m) {
     throw std::invalid_argument("block: negative counts or data_size disagrees with data");
   }
   const size_t count = static_cast<size_t>(m.num_surfels) + static_cast<size_t>(m.num_frontels);
-  std::vector<Element> all = DecodeElements(m.layout, m.data.data(), m.data.size(), count);
+  const AxisSigns negative = SignsOf({m.key[0], m.key[1], m.key[2]});
+  std::vector<Element> all = DecodeElements(m.layout, m.data.data(), m.data.size(), count, negative);
   Block b;
   b.version = m.version;
   b.checksum = static_cast<uint64_t>(m.checksum);

@@ -1,4 +1,5 @@
 #include "frontel/map_model/element_codec.h"
+#include "frontel/map_model/compact16_fold.h"
 
 #include <algorithm>
 #include <bit>
@@ -131,6 +132,63 @@ void AppendCompact16(std::span<const Element> first, std::span<const Element> se
   }
 }
 
+namespace {
+
+constexpr uint32_t kSignBit = 0x80000000u;
+
+bool FoldedSignsMatch(const AxisSigns& negative, std::span<const Element> part) {
+  for (const Element& e : part) {
+    for (int c = 0; c < 3; ++c) {
+      if (std::signbit(e.position_W[c]) != negative[static_cast<size_t>(c)]) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool CanFoldCompact16(const AxisSigns& negative, std::span<const Element> first, std::span<const Element> second) {
+  return first.size() + second.size() >= kCompact16FoldMinElements && SharesOneRadius(first, second) &&
+         FoldedSignsMatch(negative, first) && FoldedSignsMatch(negative, second);
+}
+
+size_t Compact16Bytes(const AxisSigns& negative, std::span<const Element> first, std::span<const Element> second) {
+  const size_t n = first.size() + second.size();
+  if (n == 0) return 0;
+  return (CanFoldCompact16(negative, first, second) ? 0 : kCompact16HeaderBytes) + n * kCompact16ElementBytes;
+}
+
+void AppendCompact16(const AxisSigns& negative, std::span<const Element> first, std::span<const Element> second,
+                     std::vector<uint8_t>& out) {
+  if (!CanFoldCompact16(negative, first, second)) {
+    AppendCompact16(first, second, out);
+    return;
+  }
+  const float radius = !first.empty() ? first.front().radius_m : second.front().radius_m;
+  uint32_t radius_bits = 0;
+  std::memcpy(&radius_bits, &radius, 4);
+  const size_t at = out.size();
+  out.resize(at + (first.size() + second.size()) * kCompact16ElementBytes);
+  uint8_t* p = out.data() + at;
+  size_t index = 0;
+  for (auto part : {first, second}) {
+    for (const Element& e : part) {
+      uint32_t xyz[3];
+      std::memcpy(xyz, e.position_W.data(), 12);
+      for (size_t c = 0; c < 3 && index < kCompact16FoldMinElements; ++c) {
+        const size_t bit = 3 * index + c;
+        if (bit < 32) xyz[c] = (xyz[c] & ~kSignBit) | (((radius_bits >> bit) & 1u) << 31);
+      }
+      int16_t uv[2] = {0, 0};
+      EncodeOctahedral(e.normal_W, &uv[0], &uv[1]);
+      std::memcpy(p, xyz, 12);
+      std::memcpy(p + 12, uv, 4);
+      p += kCompact16ElementBytes;
+      ++index;
+    }
+  }
+}
+
 size_t EncodedBytes(int8_t layout, size_t count) {
   switch (layout) {
     case kLayoutFloat32: return count * kFloat32ElementBytes;
@@ -140,8 +198,48 @@ size_t EncodedBytes(int8_t layout, size_t count) {
   }
 }
 
-std::vector<Element> DecodeElements(int8_t layout, const uint8_t* data, size_t size, size_t count) {
+namespace {
+
+// Both forms of LAYOUT_COMPACT16 with the block's signs, only the headed one without.
+std::vector<Element> DecodeElementsOf(int8_t layout, const uint8_t* data, size_t size, size_t count,
+                                      const AxisSigns* negative) {
   const size_t expected = EncodedBytes(layout, count);
+  const bool folded = layout == kLayoutCompact16 && count >= kCompact16FoldMinElements &&
+                      size == count * kCompact16ElementBytes;
+  if (folded && !negative) {
+    throw std::invalid_argument("folded compact16 elements need their block's key");
+  }
+  if (folded) {
+    std::vector<Element> elements(count);
+    uint32_t radius_bits = 0;
+    for (size_t i = 0; i < count; ++i) {
+      const uint8_t* p = data + i * kCompact16ElementBytes;
+      uint32_t xyz[3];
+      std::memcpy(xyz, p, 12);
+      for (size_t c = 0; c < 3; ++c) {
+        const size_t bit = 3 * i + c;
+        const uint32_t sign = (*negative)[c] ? kSignBit : 0u;
+        if (bit < 32) {
+          radius_bits |= (xyz[c] >> 31) << bit;
+        } else if ((xyz[c] & kSignBit) != sign) {
+          throw std::invalid_argument("element " + std::to_string(i) + ": coordinate " + std::to_string(c) +
+                                      " has not the sign of its block");
+        }
+        xyz[c] = (xyz[c] & ~kSignBit) | sign;
+      }
+      Element& e = elements[i];
+      std::memcpy(e.position_W.data(), xyz, 12);
+      e.normal_W = DecodeOctahedral(Get<int16_t>(p + 12), Get<int16_t>(p + 14));
+    }
+    float radius = 0;
+    std::memcpy(&radius, &radius_bits, 4);
+    for (size_t i = 0; i < count; ++i) {
+      elements[i].radius_m = radius;
+      const std::string why = ValidateElement(elements[i]);
+      if (!why.empty()) throw std::invalid_argument("element " + std::to_string(i) + ": " + why);
+    }
+    return elements;
+  }
   if (size != expected) {
     throw std::invalid_argument(std::to_string(count) + " elements need " + std::to_string(expected) +
                                 " bytes in layout " + std::to_string(layout) + ", got " + std::to_string(size));
@@ -170,6 +268,17 @@ std::vector<Element> DecodeElements(int8_t layout, const uint8_t* data, size_t s
     if (!why.empty()) throw std::invalid_argument("element " + std::to_string(i) + ": " + why);
   }
   return elements;
+}
+
+}  // namespace
+
+std::vector<Element> DecodeElements(int8_t layout, const uint8_t* data, size_t size, size_t count,
+                                    const AxisSigns& negative) {
+  return DecodeElementsOf(layout, data, size, count, &negative);
+}
+
+std::vector<Element> DecodeElements(int8_t layout, const uint8_t* data, size_t size, size_t count) {
+  return DecodeElementsOf(layout, data, size, count, nullptr);
 }
 
 uint64_t ElementsChecksum(std::span<const Element> surfels, std::span<const Element> frontels) {
