@@ -25,12 +25,15 @@ MapServerNode::MapServerNode(Bus& bus, const SystemConfig& system, MapService& s
   }));
   subscriptions_.push_back(bus_.Subscribe<map_sync_request_t>(
       channels_.map_sync_request, [this](const map_sync_request_t& m, const MessageInfo&) { OnSyncRequest(m); }));
-  status_timer_ = bus_.AddTimer(service_.params().status_period_s, [this] { PublishStatus(); });
+  // A delta applied in this spin is announced by Pump, after its snapshot, with the same lists.
+  status_timer_ = bus_.AddTimer(service_.params().status_period_s, [this] {
+    if (!applied_since_status_) PublishStatus();
+  });
   expire_timer_ = bus_.AddTimer(std::max(0.1, service_.params().delta_timeout_s / 4),
                                 [this] { service_.Expire(MonotonicSeconds()); });
   // Timers run after the messages already waiting: a chunk still in the socket buffer is not NACKed.
   nack_timer_ = bus_.AddTimer(std::min(0.05, service_.params().nack_quiet_s / 2), [this] {
-    if (service_.TakeNackDue(MonotonicSeconds())) PublishStatus();
+    if (service_.TakeNackDue(MonotonicSeconds()) && !applied_since_status_) PublishStatus();
   });
   last_refill_s_ = MonotonicSeconds();
   tokens_ = service_.params().send_burst_bytes;

@@ -4,9 +4,9 @@
 //
 // LAYOUT_FLOAT32 is the paper's 28 bytes: position, normal, radius as float32.
 // LAYOUT_COMPACT16 keeps position and radius exact and quantises the normal
-// (octahedral, two int16): 16 bytes per element plus one shared float32
-// radius per block. Its angular error is under kCompact16MaxNormalErrorRad
-// (tested); a block whose elements do not share one radius stays float32.
+// (octahedral, two int16): 16 bytes per element, the block's one radius in
+// sign bits (compact16_fold.h) or, in small blocks, 4 bytes ahead. Normal
+// error under kCompact16MaxNormalErrorRad; mixed radii stay float32.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -32,7 +32,7 @@ inline constexpr int8_t kLayoutCompact16 = 2;
 
 inline constexpr size_t kFloat32ElementBytes = 28;
 inline constexpr size_t kCompact16ElementBytes = 16;
-inline constexpr size_t kCompact16HeaderBytes = 4;  ///< the shared radius
+inline constexpr size_t kCompact16HeaderBytes = 4;  ///< the shared radius (headed form)
 /// Largest angle between a normal and its LAYOUT_COMPACT16 round trip, rad.
 inline constexpr double kCompact16MaxNormalErrorRad = 2e-4;  // measured worst 1.3e-4 (test)
 
