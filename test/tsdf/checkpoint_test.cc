@@ -531,6 +531,28 @@ TEST_F(CheckpointTest, AVolumeOriginNearTheIntegerLimitIsRefused) {
   EXPECT_NE(load.rejected[0].find("volume origin out of range"), std::string::npos) << load.rejected[0];
 }
 
+// A volume block key near the integer limits: key - origin overflowed int
+// (UBSan's finding in fuzz_tsdf_checkpoint; without the sanitizer the wrap
+// happened to refuse it too, so this case fails only in a sanitize build).
+TEST_F(CheckpointTest, VolumeBlockKeysNearTheIntegerLimitsAreRefused) {
+  const std::vector<uint8_t> block(TsdfVolume::kBlockVoxels * sizeof(Voxel), 0);
+  for (const int32_t x : {std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::min()}) {
+    SCOPED_TRACE(x);
+    const CheckpointParams params = ParamsIn("block" + std::to_string(x));
+    fs::create_directories(params.dir);
+    TsdfFusion restored = Fresh();
+    const std::vector<uint8_t> file = FullCheckpointWithItem(restored, 1, {x, 0, 0, 0}, block);
+    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    try {
+      TsdfCheckpointer(params).Load(restored);
+      ADD_FAILURE() << "a volume block at x = " << x << " was accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find("volume block outside the volume"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST_F(CheckpointTest, BadParamsAreRefused) {
   CheckpointParams p = ParamsIn("a");
   p.period_s = 0;

@@ -389,10 +389,14 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
   const int nb = volume.blocks_per_edge();
   const Eigen::Vector3i origin_b = origin / kBlockEdge;
   auto block_index = [&](const Key& key) -> size_t {
-    const Eigen::Vector3i b = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) - origin_b;
-    if ((b.array() < 0).any() || (b.array() >= nb).any() || key.k[3] != 0)
-      throw CheckpointError("volume block outside the volume");
-    return (static_cast<size_t>(b.z()) * nb + b.y()) * nb + b.x();
+    // In 64 bits: a key near the integer limits less the origin overflows int.
+    int64_t b[3];
+    for (int i = 0; i < 3; ++i) {
+      b[i] = int64_t{key.k[i]} - origin_b[i];
+      if (b[i] < 0 || b[i] >= nb) throw CheckpointError("volume block outside the volume");
+    }
+    if (key.k[3] != 0) throw CheckpointError("volume block outside the volume");
+    return (static_cast<size_t>(b[2]) * nb + static_cast<size_t>(b[1])) * nb + static_cast<size_t>(b[0]);
   };
   auto leaf_box = [&](const Key& key, Eigen::Vector3i* lo, Eigen::Vector3i* hi) {
     const int edge = key.k[3];
