@@ -119,6 +119,18 @@ class TsdfServiceTest : public ::testing::Test {
     SpinUntil([this] { return service_.pending_frames() == 0; }, 10.0);
   }
 
+  /// OBSERVE `request_id` of 3 frames, plane frames first_frame, +1, +2, each
+  /// fused before the next: the delta id of its ack, or -1 with no ack.
+  int64_t ObservePlaneFrames(int64_t request_id, int64_t first_frame) {
+    bus_.Publish(channels_.observe, Observe(request_id, 3));
+    for (int i = 0; i < 3; ++i) {
+      bus_.Publish(channels_.depth_frame, PlaneFrame(first_frame + i));
+      Settle();
+    }
+    if (!SpinUntil([&] { return AckFor(request_id) != nullptr; })) return -1;
+    return AckFor(request_id)->delta_id;
+  }
+
   map::MapDelta DeltaOf(int64_t id) {
     // Re-sends repeat the chunks: keep one of each index.
     std::map<int32_t, map_delta_t> unique;
@@ -521,13 +533,9 @@ TEST_F(TsdfServiceTest, ChangeOnlyDeltasGiveTheMapTheFusionsElements) {
   bus_.Publish(channels_.poi_init, PoiInit(1));
   ASSERT_TRUE(SpinUntil([&] { return AckFor(1) != nullptr; }));
   auto observe = [&](int64_t id) {
-    bus_.Publish(channels_.observe, Observe(id, 3));
-    for (int i = 0; i < 3; ++i) {
-      bus_.Publish(channels_.depth_frame, PlaneFrame(10 * id + i));
-      Settle();
-    }
-    EXPECT_TRUE(SpinUntil([&] { return AckFor(id) != nullptr; }));
-    return AckFor(id)->delta_id;
+    const int64_t delta_id = ObservePlaneFrames(id, 10 * id);
+    EXPECT_GE(delta_id, 0) << "no ack for OBSERVE " << id;
+    return delta_id;
   };
   const int64_t first = observe(2);
   const map::MapDelta delta = DeltaOf(first);
@@ -560,13 +568,8 @@ TEST_F(TsdfServiceTest, ChangeOnlyDeltasGiveTheMapTheFusionsElements) {
 // MAP_STATUS lists an edit the map could not apply: that block goes whole
 // in a repair delta, once.
 TEST_F(TsdfServiceTest, BlocksTheMapCouldNotEditAreSentWhole) {
-  bus_.Publish(channels_.observe, Observe(2, 3));
-  for (int i = 0; i < 3; ++i) {
-    bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
-    Settle();
-  }
-  ASSERT_TRUE(SpinUntil([&] { return AckFor(2) != nullptr; }));
-  const int64_t id = AckFor(2)->delta_id;
+  const int64_t id = ObservePlaneFrames(2, 1);
+  ASSERT_GE(id, 0) << "no ack for OBSERVE 2";
   const map::MapDelta delta = DeltaOf(id);
   ASSERT_FALSE(delta.edits.empty());
   const map::BlockKey key = delta.edits.back().key;
@@ -613,13 +616,8 @@ class TsdfServiceNackTest : public TsdfServiceTest {
 // re-send a period later, as before; a NACK of another producer's delta, or a
 // malformed one, sends nothing.
 TEST_F(TsdfServiceNackTest, OnlyTheChunksMapStatusNamesMissingAreSentAgain) {
-  bus_.Publish(channels_.observe, Observe(2, 3));
-  for (int i = 0; i < 3; ++i) {
-    bus_.Publish(channels_.depth_frame, PlaneFrame(i + 1));
-    Settle();
-  }
-  ASSERT_TRUE(SpinUntil([&] { return AckFor(2) != nullptr; }));
-  const int64_t id = AckFor(2)->delta_id;
+  const int64_t id = ObservePlaneFrames(2, 1);
+  ASSERT_GE(id, 0) << "no ack for OBSERVE 2";
   ASSERT_TRUE(deltas_.count(id));
   const int32_t n = deltas_[id].front().num_chunks;
   ASSERT_GE(n, 3);
@@ -645,7 +643,9 @@ TEST_F(TsdfServiceNackTest, OnlyTheChunksMapStatusNamesMissingAreSentAgain) {
   bus_.Publish(channels_.map_status, status);
   ASSERT_TRUE(SpinUntil([&] { return sends_of(1) == 2 && sends_of(n - 1) == 2; }, 1.0));
   for (int32_t i = 0; i < n; ++i) {
-    if (i != 1 && i != n - 1) EXPECT_EQ(sends_of(i), 1) << "chunk " << i << " the map holds went again";
+    if (i != 1 && i != n - 1) {
+      EXPECT_EQ(sends_of(i), 1) << "chunk " << i << " the map holds went again";
+    }
   }
   EXPECT_EQ(Counter("delta_chunks_nacked"), 2);
   EXPECT_EQ(Counter("deltas_resent"), 0);
