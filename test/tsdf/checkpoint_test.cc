@@ -159,6 +159,27 @@ class CheckpointTest : public ::testing::Test {
   }
   static TsdfFusion Fresh() { return TsdfFusion(Params(), kHome); }
 
+  /// The folder `sub` holding `file` as its one checkpoint, a full one.
+  CheckpointParams FolderWithFullCheckpoint(const std::string& sub, const std::vector<uint8_t>& file) const {
+    const CheckpointParams params = ParamsIn(sub);
+    fs::create_directories(params.dir);
+    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
+        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    return params;
+  }
+
+  /// Load passes the file's checks and throws CheckpointError naming `reason`
+  /// while applying it (`what` says which item, for the failure message).
+  static void ExpectLoadThrows(const CheckpointParams& params, TsdfFusion& fusion, const std::string& reason,
+                               const std::string& what) {
+    try {
+      TsdfCheckpointer(params).Load(fusion);
+      ADD_FAILURE() << what << " was accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+    }
+  }
+
   fs::path dir_;
 };
 
@@ -441,16 +462,14 @@ std::vector<uint8_t> FullCheckpointWithCloudBrick(const TsdfFusion& fusion, int3
 // Format 2 holds Σ/Φ by map block of the fusion's element map; a format 1
 // file is refused naming both formats, and so is one of another block edge.
 TEST_F(CheckpointTest, AFormat1FileOrAnotherElementBlockEdgeIsRefusedByName) {
-  const CheckpointParams params = ParamsIn("f1");
-  fs::create_directories(params.dir);
   TsdfFusion restored = Fresh();
-  const std::vector<uint8_t> old = FullCheckpointWithCloudBrick(restored, 5, 1);
-  std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
-      .write(reinterpret_cast<const char*>(old.data()), static_cast<std::streamsize>(old.size()));
+  const CheckpointParams params =
+      FolderWithFullCheckpoint("f1", FullCheckpointWithCloudBrick(restored, 5, 1));
   CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
   EXPECT_FALSE(load.restored);
   ASSERT_EQ(load.rejected.size(), 1u);
-  EXPECT_NE(load.rejected[0].find("format 1, this build reads format 2"), std::string::npos) << load.rejected[0];
+  EXPECT_NE(load.rejected[0].find("format 1, this build reads format 2"), std::string::npos)
+      << load.rejected[0];
 
   // Written with blocks of 0.5 m, read by a fusion holding Σ/Φ in blocks of 0.25 m.
   const CheckpointParams other = ParamsIn("edge");
@@ -472,23 +491,16 @@ TEST_F(CheckpointTest, CloudBricksOutsideOmegaAreRefused) {
   for (const auto& [brick_x, ok] : {std::pair{5, true}, std::pair{1 << 28, false}, std::pair{1 << 12, false},
                                     std::pair{-(1 << 12), true}}) {
     SCOPED_TRACE(brick_x);
-    const CheckpointParams params = ParamsIn("b" + std::to_string(brick_x));
-    fs::create_directories(params.dir);
     TsdfFusion restored = Fresh();
-    const std::vector<uint8_t> file = FullCheckpointWithCloudBrick(restored, brick_x);
-    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
-        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    const CheckpointParams params =
+        FolderWithFullCheckpoint(std::to_string(brick_x), FullCheckpointWithCloudBrick(restored, brick_x));
     if (ok) {
       const CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
       EXPECT_TRUE(load.restored);
       EXPECT_EQ(restored.cloud_size(), 1u);
     } else {
-      try {
-        TsdfCheckpointer(params).Load(restored);
-        ADD_FAILURE() << "a cloud brick at " << brick_x << " was accepted";
-      } catch (const CheckpointError& e) {
-        EXPECT_NE(std::string(e.what()).find("point cloud brick out of range"), std::string::npos) << e.what();
-      }
+      ExpectLoadThrows(params, restored, "point cloud brick out of range",
+                       "a cloud brick at " + std::to_string(brick_x));
     }
   }
 }
@@ -499,18 +511,11 @@ TEST_F(CheckpointTest, OmegaLeavesNearTheIntegerLimitsAreRefused) {
   const std::vector<uint8_t> weight{5, 0};  // one u16 weight for the whole leaf
   for (const int32_t x : {std::numeric_limits<int32_t>::max() - 7, std::numeric_limits<int32_t>::min()}) {
     SCOPED_TRACE(x);
-    const CheckpointParams params = ParamsIn("leaf" + std::to_string(x));
-    fs::create_directories(params.dir);
     TsdfFusion restored = Fresh();
-    const std::vector<uint8_t> file = FullCheckpointWithItem(restored, 2, {x, 0, 0, 8}, weight);
-    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
-        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
-    try {
-      TsdfCheckpointer(params).Load(restored);
-      ADD_FAILURE() << "an Ω leaf at x = " << x << " was accepted";
-    } catch (const CheckpointError& e) {
-      EXPECT_NE(std::string(e.what()).find("leaf with a bad origin or edge"), std::string::npos) << e.what();
-    }
+    const CheckpointParams params = FolderWithFullCheckpoint(
+        "leaf" + std::to_string(x), FullCheckpointWithItem(restored, 2, {x, 0, 0, 8}, weight));
+    ExpectLoadThrows(params, restored, "leaf with a bad origin or edge",
+                     "an Ω leaf at x = " + std::to_string(x));
   }
 }
 
@@ -518,13 +523,9 @@ TEST_F(CheckpointTest, OmegaLeavesNearTheIntegerLimitsAreRefused) {
 // past the range check before (UBSan's finding in fuzz_tsdf_checkpoint).
 TEST_F(CheckpointTest, AVolumeOriginNearTheIntegerLimitIsRefused) {
   const int32_t x = std::numeric_limits<int32_t>::max() - 7;  // a multiple of the block edge
-  const CheckpointParams params = ParamsIn("origin");
-  fs::create_directories(params.dir);
   TsdfFusion restored = Fresh();
-  const std::vector<uint8_t> file =
-      FullCheckpointWithItem(restored, 2, {0, 0, 0, 8}, {5, 0}, 2, Eigen::Vector3i(x, 0, 0));
-  std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
-      .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  const CheckpointParams params = FolderWithFullCheckpoint(
+      "origin", FullCheckpointWithItem(restored, 2, {0, 0, 0, 8}, {5, 0}, 2, Eigen::Vector3i(x, 0, 0)));
   const CheckpointLoadResult load = TsdfCheckpointer(params).Load(restored);
   EXPECT_FALSE(load.restored);
   ASSERT_EQ(load.rejected.size(), 1u);
@@ -538,18 +539,11 @@ TEST_F(CheckpointTest, VolumeBlockKeysNearTheIntegerLimitsAreRefused) {
   const std::vector<uint8_t> block(TsdfVolume::kBlockVoxels * sizeof(Voxel), 0);
   for (const int32_t x : {std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::min()}) {
     SCOPED_TRACE(x);
-    const CheckpointParams params = ParamsIn("block" + std::to_string(x));
-    fs::create_directories(params.dir);
     TsdfFusion restored = Fresh();
-    const std::vector<uint8_t> file = FullCheckpointWithItem(restored, 1, {x, 0, 0, 0}, block);
-    std::ofstream(params.dir + "/tsdf-1.full.ckpt", std::ios::binary)
-        .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
-    try {
-      TsdfCheckpointer(params).Load(restored);
-      ADD_FAILURE() << "a volume block at x = " << x << " was accepted";
-    } catch (const CheckpointError& e) {
-      EXPECT_NE(std::string(e.what()).find("volume block outside the volume"), std::string::npos) << e.what();
-    }
+    const CheckpointParams params = FolderWithFullCheckpoint(
+        "block" + std::to_string(x), FullCheckpointWithItem(restored, 1, {x, 0, 0, 0}, block));
+    ExpectLoadThrows(params, restored, "volume block outside the volume",
+                     "a volume block at x = " + std::to_string(x));
   }
 }
 
