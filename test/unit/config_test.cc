@@ -121,37 +121,23 @@ TEST(SystemConfig, RepositoryFileLoads) {
   EXPECT_NE(system.bus.lcm_url.find("ttl=0"), std::string::npos);
 }
 
+// The key path SystemConfig::FromYaml names for `yaml` ("t.yaml"), or
+// "<no error>".
+std::string SystemErrorKey(const std::string& yaml) {
+  try {
+    SystemConfig::FromYaml(YAML::Load(yaml), "t.yaml");
+  } catch (const config::ConfigError& e) {
+    return e.key_path();
+  }
+  return "<no error>";
+}
+
 TEST(SystemConfig, RejectsUnknownSectionsAndServices) {
-  try {
-    SystemConfig::FromYaml(YAML::Load("buss: {}"), "t.yaml");
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "buss");
-  }
-  try {
-    SystemConfig::FromYaml(YAML::Load("services: {frontel-tsfd: {}}"), "t.yaml");
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "services.frontel-tsfd");
-  }
-  try {
-    SystemConfig::FromYaml(YAML::Load("services: {[frontel-tsdf]: {}}"), "t.yaml");
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "services");
-  }
-  try {
-    SystemConfig::FromYaml(YAML::Load("{bus: 1}: {}"), "t.yaml");
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "t.yaml");
-  }
-  try {
-    SystemConfig::FromYaml(YAML::Load("channels: {heartbeat: ''}"), "t.yaml");
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "channels.heartbeat");
-  }
+  EXPECT_EQ(SystemErrorKey("buss: {}"), "buss");
+  EXPECT_EQ(SystemErrorKey("services: {frontel-tsfd: {}}"), "services.frontel-tsfd");
+  EXPECT_EQ(SystemErrorKey("services: {[frontel-tsdf]: {}}"), "services");
+  EXPECT_EQ(SystemErrorKey("{bus: 1}: {}"), "t.yaml");
+  EXPECT_EQ(SystemErrorKey("channels: {heartbeat: ''}"), "channels.heartbeat");
 }
 
 TEST(SystemConfig, ServiceSectionsLoadIntoParams) {
