@@ -434,7 +434,9 @@ TEST(ElementMap, AppliesRegionDeltasAndJournalsOnlyTheBlocksThatChange) {
   }
   for (const auto& [key, block] : elements.blocks()) {
     EXPECT_TRUE(std::is_sorted(block.surfels.begin(), block.surfels.end(), ElementLess));
-    if (!journal.before.count(key)) EXPECT_EQ(block.surfels, was.at(key).surfels);
+    if (!journal.before.count(key)) {
+      EXPECT_EQ(block.surfels, was.at(key).surfels);
+    }
   }
   // SetBlock refuses elements outside the block or out of order.
   BlockElements outside;

@@ -104,14 +104,7 @@ SyncPlan MapService::PlanSyncRequest(const map_sync_request_t& request) {
 }
 
 SyncResponse MapService::OnSyncRequest(const map_sync_request_t& request, int64_t utime) {
-  ++counters_.sync_requests;
-  try {
-    return ServeSync(*store_, request, serve_options_, utime);
-  } catch (const std::invalid_argument& e) {
-    ++counters_.sync_rejected;
-    counters_.last_error = e.what();
-    throw;
-  }
+  return ServePlan(*store_, PlanSyncRequest(request), utime);
 }
 
 map_status_t MapService::MakeStatus(const std::string& server_id, int64_t utime) const {

@@ -147,17 +147,20 @@ map_sync_reply_t EncodeReplyChunk(const MapStore& store, const SyncPlan& plan, s
   return reply;
 }
 
-SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options,
-                       int64_t utime) {
-  const SyncPlan plan = PlanSync(store, request, options);
+SyncResponse ServePlan(const MapStore& store, const SyncPlan& plan, int64_t utime) {
   SyncResponse response;
   for (size_t i = 0; i < plan.num_chunks(); ++i) {
     response.replies.push_back(EncodeReplyChunk(store, plan, i, utime));
     response.bytes += response.replies.back().getEncodedSize();
   }
-  response.digests = MakeDigest(store, request.request_id, request.client_id, options.max_message_bytes, utime);
+  response.digests = MakeDigest(store, plan.request_id, plan.client_id, plan.max_message_bytes, utime);
   for (const auto& d : response.digests) response.bytes += d.getEncodedSize();
   return response;
+}
+
+SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options,
+                       int64_t utime) {
+  return ServePlan(store, PlanSync(store, request, options), utime);
 }
 
 }  // namespace frontel::map

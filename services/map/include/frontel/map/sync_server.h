@@ -61,6 +61,9 @@ SyncPlan PlanSync(const MapStore& store, const map_sync_request_t& request, cons
 map_sync_reply_t EncodeReplyChunk(const MapStore& store, const SyncPlan& plan, size_t index, int64_t utime,
                                   int64_t* left_out = nullptr);
 
+/// Every reply chunk of a plan and the digest, encoded now.
+SyncResponse ServePlan(const MapStore& store, const SyncPlan& plan, int64_t utime);
+
 /// Answers one request at once: the plan, every reply chunk, the digest.
 SyncResponse ServeSync(const MapStore& store, const map_sync_request_t& request, const SyncServeOptions& options,
                        int64_t utime);
