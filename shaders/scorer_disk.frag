@@ -8,8 +8,8 @@ flat in vec3 disk_p_C;
 flat in vec3 disk_n_C;
 flat in float disk_r_m;
 flat in int disk_flags;
+flat in vec4 disk_intrinsics;  // fx, fy, cx, cy of the disk's image (px)
 
-uniform vec4 intrinsics;  // fx, fy, cx, cy (px)
 uniform float min_range_m;
 uniform float max_range_m;
 uniform float depth_scale;  // gl_FragDepth = z * depth_scale, in [0, 1]
@@ -31,7 +31,8 @@ void main() {
     // Window (i + 1/2, j + 1/2) is pixel (i, j): the ray (dx, dy, 1) meets
     // the disk's plane at depth t = (n.p) / (n.d).
     const vec2 pixel = gl_FragCoord.xy - 0.5;
-    const vec3 d = vec3((pixel.x - intrinsics.z) / intrinsics.x, (pixel.y - intrinsics.w) / intrinsics.y, 1.0);
+    const vec4 k = disk_intrinsics;
+    const vec3 d = vec3((pixel.x - k.z) / k.x, (pixel.y - k.w) / k.y, 1.0);
     const float denom = dot(disk_n_C, d);
     if (abs(denom) < 1e-12) discard;
     t = dot(disk_n_C, disk_p_C) / denom;

@@ -1,4 +1,6 @@
 #version 450 core
+#extension GL_ARB_shader_draw_parameters : require
+#extension GL_ARB_shader_viewport_layer_array : require
 // frontel-scorer gl backend, pass 1: each disk as a point sprite. Sprites
 // larger than max_point_px are left to the quad pass (scorer_quads.vert).
 

@@ -5,7 +5,7 @@
 #   frontel_scorer_service  service/: ScorerService, the replica and SCORE_REQUEST on the bus;
 #                           RenderFollower, a task's pictures (report-renders)
 #   frontel-scorer          main.cc
-add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/level_of_detail.cc src/map_disks.cc src/map_render.cc
+add_library(frontel_scorer src/block_cull.cc src/cpu_splatter.cc src/level_of_detail.cc src/map_disks.cc src/map_render.cc src/roll_groups.cc
                            src/score_backend.cc src/view_image_png.cc)
 frontel_target_defaults(frontel_scorer)
 target_include_directories(frontel_scorer PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

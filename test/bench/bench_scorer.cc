@@ -624,8 +624,9 @@ int Run(int argc, char** argv) {
 
   // ---- SRP gl (llvmpipe here; a GPU where EGL finds one): all views on a
   // hardware renderer, else a subset extrapolated; gains against the cpu ----
-  double srp_gl_s = -1, gl_worst_relative = -1;
-  size_t gl_timed = 0;
+  double srp_gl_s = -1, gl_worst_relative = -1, srp_gl_shared_s = -1, gl_shared_worst_relative = -1;
+  size_t gl_timed = 0, gl_shared_timed = 0;
+  int64_t gl_draw_calls = 0, gl_shared_draw_calls = 0;
   std::string gl_renderer;
 #ifdef FRONTEL_BENCH_SCORER_GL
   if (!skipped("gl")) {
@@ -634,15 +635,39 @@ int Run(int argc, char** argv) {
       gl_renderer = gl.renderer();
       GlSplatter::Stats stats;
       gl.Score(blocks, {views.front()}, true, &stats, 1);  // uploads the map
+      // Per roll: every view on a GPU, else an even subset scaled.
       std::vector<View> timed = gl.hardware() ? views : EvenSubset(views, gl_views);
       gl_timed = timed.size();
       std::vector<float> gl_gains;
       srp_gl_s = fastest_cpu("srp_gl_timed_views", [&] { gl_gains = gl.Score(blocks, timed, true, &stats, 1); }) *
                  static_cast<double>(views.size()) / timed.size();
+      gl_draw_calls = stats.draw_calls;
       const std::vector<float> cpu_gains = splatter.Score(blocks, timed, CpuSplatter::ScoreOptions{true, false});
       gl_worst_relative = Compare(cpu_gains, gl_gains).worst_relative;
       std::cerr << "srp gl (" << gl_renderer << "): " << srp_gl_s << " s for " << views.size() << " views (timed "
-                << timed.size() << "), worst relative difference to cpu " << gl_worst_relative << "\n";
+                << timed.size() << ", " << stats.draw_calls << " draws), worst relative difference to cpu "
+                << gl_worst_relative << "\n";
+      // Roll sharing: whole viewpoints (every view on a GPU), against the cpu's roll sharing.
+      std::vector<View> shared_timed;
+      if (gl.hardware()) {
+        shared_timed = views;
+      } else {
+        const auto groups = CpuSplatter::GroupRolls(views);
+        for (const auto& g : EvenSubset(groups, std::max(1, gl_views / 8)))
+          for (size_t i : g) shared_timed.push_back(views[i]);
+      }
+      gl_shared_timed = shared_timed.size();
+      const GlSplatter::ScoreOptions sharing{true, true};
+      srp_gl_shared_s = fastest_cpu("srp_gl_shared_timed_views", [&] {
+                          gl_gains = gl.Score(blocks, shared_timed, sharing, &stats, 1);
+                        }) * static_cast<double>(views.size()) / shared_timed.size();
+      gl_shared_draw_calls = stats.draw_calls;
+      const std::vector<float> cpu_shared_gains =
+          splatter.Score(blocks, shared_timed, CpuSplatter::ScoreOptions{true, true});
+      gl_shared_worst_relative = Compare(cpu_shared_gains, gl_gains).worst_relative;
+      std::cerr << "srp gl shared: " << srp_gl_shared_s << " s for " << views.size() << " views (timed "
+                << shared_timed.size() << ", " << stats.renders << " images, " << stats.draw_calls
+                << " draws), worst relative difference to cpu roll sharing " << gl_shared_worst_relative << "\n";
     } catch (const std::exception& e) {
       std::cerr << "srp gl: " << e.what() << "\n";
     }
@@ -720,10 +745,15 @@ int Run(int argc, char** argv) {
         << " views. srp_gl_s: "
         << (gl_renderer.empty() ? std::string("the gl backend is not available in this build or machine")
                                 : "the gl backend (per roll) on " + gl_renderer + ", map uploaded before timing, " +
-                                      std::to_string(gl_timed) + " views timed and scaled to " +
-                                      std::to_string(views.size()) + ", worst relative gain difference vs cpu " +
-                                      std::to_string(gl_worst_relative))
-        << "; srp_gl_shared_s: null, the gl backend has no roll sharing yet. cpu_time_s: the process CPU time "
+                                      std::to_string(gl_timed) + " views timed (" + std::to_string(gl_draw_calls) +
+                                      " multi-draws) and scaled to " + std::to_string(views.size()) +
+                                      ", worst relative gain difference vs cpu " + std::to_string(gl_worst_relative) +
+                                      "; srp_gl_shared_s: the gl backend with roll sharing, " +
+                                      std::to_string(gl_shared_timed) + " views of whole viewpoints timed (" +
+                                      std::to_string(gl_shared_draw_calls) + " multi-draws) and scaled, worst "
+                                      "relative gain difference vs cpu roll sharing " +
+                                      std::to_string(gl_shared_worst_relative))
+        << ". cpu_time_s: the process CPU time "
            "(all threads) of each variant's fastest run (ray casting scaled as its wall time), less stretched "
            "than wall time when the machine is shared. ";
   if (lod_build_s >= 0) {
@@ -762,7 +792,7 @@ int Run(int argc, char** argv) {
        << "  \"srp_cpu_per_roll_s\": " << Json(srp_per_roll_s) << ",\n"
        << "  \"srp_cpu_shared_s\": " << Json(srp_shared_s) << ",\n"
        << "  \"srp_gl_s\": " << Json(srp_gl_s) << ",\n"
-       << "  \"srp_gl_shared_s\": null,\n"
+       << "  \"srp_gl_shared_s\": " << Json(srp_gl_shared_s) << ",\n"
        << "  \"rcp_s\": " << Json(rcp_s) << ",\n"
        << "  \"rcv_s\": " << Json(rcv_s) << ",\n"
        << "  \"rcp_shared_s\": " << Json(rcp_shared_s) << ",\n"
@@ -812,6 +842,7 @@ int Run(int argc, char** argv) {
   }
   json << "},\n";
   json << "  \"gl_worst_relative_difference\": " << Json(gl_worst_relative) << ",\n"
+       << "  \"gl_shared_worst_relative_difference\": " << Json(gl_shared_worst_relative) << ",\n"
        << "  \"cull_max_difference\": " << Json(cull_max_difference) << ",\n"
        << "  \"srp_cpu_shared_block_cull_only_s\": " << Json(srp_shared_block_only_s) << ",\n"
        << "  \"disk_occlusion_max_difference\": " << Json(disk_occlusion_max_difference) << ",\n"

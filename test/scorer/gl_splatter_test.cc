@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -263,6 +264,50 @@ TEST(GlSplatter, QuadPassMatchesTheCpuWhenMostSpritesExceedThePointLimit) {
       same_sign += (a.o[k] > 0) == (b.o[k] > 0) && (a.o[k] < 0) == (b.o[k] < 0);
     EXPECT_GE(same_sign, kSameSignFraction * a.o.size()) << "view " << v;
   }
+}
+
+// The rolls of `viewpoints` viewpoints of the paper's sampling (8 rolls each), every 23rd viewpoint.
+std::vector<View> RollsOfSomeViewpoints(const Eigen::Vector3f& poi, size_t viewpoints) {
+  std::vector<View> views;
+  const auto candidates = SampleViewSphere(poi.cast<double>(), 0, ViewSphereParams());
+  for (size_t c = 0; c < candidates.size() && views.size() < 8 * viewpoints; ++c) {
+    if ((c / 8) % 23 == 0) views.push_back({candidates[c].X_WC, poi.cast<double>(), 1.2});
+  }
+  return views;
+}
+
+TEST(GlSplatter, RollSharingRendersAViewpointOnceAndMatchesPerRollAndTheCpu) {
+  GlSplatter& gl = Gl();  // 4 layers a batch
+  const CpuSplatter cpu(gl.camera(), 2);
+  const Eigen::Vector3f poi(1, 0, 0.8);
+  const std::vector<DiskBlock> blocks = MixedScene(poi);
+  const std::vector<View> views = RollsOfSomeViewpoints(poi, 5);  // 40 views: batches of 4 and 1 images
+  ASSERT_EQ(views.size(), 40u);
+  GlSplatter::Stats per_roll_stats, shared_stats;
+  const auto per_roll = gl.Score(blocks, views, GlSplatter::ScoreOptions{true, false}, &per_roll_stats, 3);
+  const auto shared = gl.Score(blocks, views, GlSplatter::ScoreOptions{true, true}, &shared_stats, 3);
+  const auto cpu_shared = cpu.Score(blocks, views, CpuSplatter::ScoreOptions{true, true});
+  EXPECT_EQ(per_roll_stats.renders, 40);
+  EXPECT_EQ(shared_stats.renders, 5);
+  EXPECT_EQ(shared_stats.roll_groups, 5);
+  // Every batch is two multi-draws at most, whatever its number of views.
+  EXPECT_LE(per_roll_stats.draw_calls, 2 * 10);
+  EXPECT_LE(shared_stats.draw_calls, 2 * 2);
+  const float top = *std::max_element(per_roll.begin(), per_roll.end());
+  ASSERT_GT(top, 0.0f);
+  int seeing = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    seeing += per_roll[v] > 0;
+    // The cpu splatter's roll sharing reads the same big pixels.
+    EXPECT_NEAR(shared[v], cpu_shared[v], kGainTolerance * cpu_shared[v] + 1e-7) << "view " << v;
+    // Rolls by multiples of 90 degrees map pixel centres onto big pixel centres.
+    if (v % 2 == 0) {
+      EXPECT_NEAR(shared[v], per_roll[v], 1e-4 * per_roll[v] + 1e-7) << "view " << v;
+    }
+    // The others take each pixel's nearest big pixel (roll_sharing_test's bound).
+    EXPECT_NEAR(shared[v], per_roll[v], 0.02 * std::max(per_roll[v], 0.05f * top)) << "view " << v;
+  }
+  EXPECT_GT(seeing, 20) << "most views see frontels";
 }
 
 TEST(GlSplatter, GpuReductionEqualsTheSumOfItsImages) {

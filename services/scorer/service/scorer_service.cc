@@ -67,7 +67,7 @@ void ScorerService::ChooseBackend() {
     try {
       auto gl = std::make_shared<GlSplatter>(PaperVirtualCamera(), gl_params);
       if (params_.backend == "gl" || gl->hardware()) {
-        backend_ = MakeGlBackend(std::move(gl), params_.culling);
+        backend_ = MakeGlBackend(std::move(gl), GlSplatter::ScoreOptions{params_.culling, params_.roll_sharing});
       } else {
         FRONTEL_LOG(Info) << "backend auto: " << gl->device_description()
                           << " is a software renderer, using cpu";

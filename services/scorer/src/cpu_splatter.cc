@@ -2,6 +2,7 @@
 
 #include "frontel/common/gain.h"
 #include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/roll_groups.h"
 
 #include <algorithm>
 #include <atomic>
@@ -35,11 +36,6 @@ constexpr int kSpanMinSpritePixels = 16;
 // The projected bounding box of a disk is widened by this (pixels) for the
 // float rounding of the projection.
 constexpr float kBoxSlackPx = 0.01f;
-// Views whose centres, optical axes and volumes agree this closely share a render.
-constexpr double kSameCentreM = 1e-6;
-constexpr double kSameAxis = 1e-6;
-// Roll angles are keyed to this, rad, to reuse lookup tables across viewpoints.
-constexpr double kRollKeyRad = 1e-9;
 // Pixel tags: 0 nothing counted, kSurfelTag a counted surfel, > 0 a counted frontel's radius.
 constexpr float kSurfelTag = -1.0f;
 // Per-disk occlusion culling compares a tile's farthest depth with the
@@ -83,11 +79,10 @@ struct CpuSplatter::Target {
   int64_t disks_pruned = 0;    ///< disks outside the hull of the eye and the counted box
 };
 
-/// A roll group's big image and, per roll, the big pixel nearest each of its pixel centres.
+/// A roll group's big image (roll_groups.h) and its pixel grid.
 struct CpuSplatter::RollTables {
+  std::shared_ptr<const RollImage> image;
   Raster raster;
-  PinholeCamera frustum;  ///< the big image's camera, for culling
-  std::vector<std::vector<int32_t>> lookup;
 };
 
 namespace {
@@ -805,77 +800,22 @@ double CpuSplatter::Gain(const ViewImage& image) const {
 }
 
 std::vector<std::vector<size_t>> CpuSplatter::GroupRolls(const std::vector<View>& views) {
-  std::vector<std::vector<size_t>> groups;
-  for (size_t v = 0; v < views.size(); ++v) {
-    const View& a = views[v];
-    bool placed = false;
-    for (auto& group : groups) {
-      const View& b = views[group.front()];
-      if ((a.X_WC.translation() - b.X_WC.translation()).norm() <= kSameCentreM &&
-          (a.X_WC.linear().col(2) - b.X_WC.linear().col(2)).norm() <= kSameAxis &&
-          (a.volume_center_W - b.volume_center_W).norm() <= kSameCentreM &&
-          std::abs(a.volume_size_m - b.volume_size_m) <= kSameCentreM) {
-        group.push_back(v);
-        placed = true;
-        break;
-      }
-    }
-    if (!placed) groups.push_back({v});
-  }
-  return groups;
+  return scorer::GroupRolls(views);
 }
 
 std::shared_ptr<const CpuSplatter::RollTables> CpuSplatter::MakeRollTables(
-    const std::vector<Eigen::Matrix3d>& R_C0Ck) const {
+    std::shared_ptr<const RollImage> image) const {
   auto tables = std::make_shared<RollTables>();
-  const PinholeCamera& c = camera_;
-  // Normalised base-frame coordinates of a roll pixel (u, v).
-  auto base_xy = [&](const Eigen::Matrix3d& R, double u, double v) {
-    const Eigen::Vector3d d = R * Eigen::Vector3d((u - c.cx) / c.fx, (v - c.cy) / c.fy, 1);
-    return Eigen::Vector2d(d.x() / d.z(), d.y() / d.z());
-  };
-  Eigen::AlignedBox2d box;
-  for (const auto& R : R_C0Ck) {
-    for (double u : {-0.5, c.width - 0.5}) {
-      for (double v : {-0.5, c.height - 0.5}) box.extend(base_xy(R, u, v));
-    }
-  }
-  // Same focal length on both axes (the finer of the roll's), so no roll loses resolution.
   Raster& ra = tables->raster;
-  const double focal = std::max(c.fx, c.fy);
-  ra.fx = ra.fy = static_cast<float>(focal);
-  // Principal point an integer number of pixels from the roll's, so the
-  // first roll (and with fx = fy those by multiples of 90 degrees) maps pixel
-  // centre to pixel centre exactly.
-  ra.cx = static_cast<float>(c.cx + std::ceil(-focal * box.min().x() - c.cx) + 1);
-  ra.cy = static_cast<float>(c.cy + std::ceil(-focal * box.min().y() - c.cy) + 1);
-  ra.w = static_cast<int>(std::ceil(ra.cx + focal * box.max().x())) + 2;
-  ra.h = static_cast<int>(std::ceil(ra.cy + focal * box.max().y())) + 2;
+  ra.w = image->width;
+  ra.h = image->height;
+  ra.fx = ra.fy = static_cast<float>(image->focal);
+  ra.cx = static_cast<float>(image->cx);
+  ra.cy = static_cast<float>(image->cy);
   FillRays(&ra);
-  ra.row_lo.assign(static_cast<size_t>(ra.h), ra.w);
-  ra.row_hi.assign(static_cast<size_t>(ra.h), -1);
-  for (const auto& R : R_C0Ck) {
-    std::vector<int32_t> lookup(static_cast<size_t>(c.width) * c.height);
-    for (int v = 0; v < c.height; ++v) {
-      for (int u = 0; u < c.width; ++u) {
-        const Eigen::Vector2d xy = base_xy(R, u, v);
-        const int i = std::clamp(static_cast<int>(std::lround(focal * xy.x() + ra.cx)), 0, ra.w - 1);
-        const int j = std::clamp(static_cast<int>(std::lround(focal * xy.y() + ra.cy)), 0, ra.h - 1);
-        lookup[static_cast<size_t>(v) * c.width + u] = j * ra.w + i;
-        ra.row_lo[j] = std::min(ra.row_lo[j], i);
-        ra.row_hi[j] = std::max(ra.row_hi[j], i);
-      }
-    }
-    tables->lookup.push_back(std::move(lookup));
-  }
-  PinholeCamera& cull = tables->frustum;
-  cull = camera_;
-  cull.width = ra.w;
-  cull.height = ra.h;
-  cull.fx = cull.fy = focal;
-  cull.cx = ra.cx;
-  cull.cy = ra.cy;
-  cull.min_range_m = 0;
+  ra.row_lo = image->row_lo;
+  ra.row_hi = image->row_hi;
+  tables->image = std::move(image);
   return tables;
 }
 
@@ -892,34 +832,21 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
 
 std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
                                       const ScoreOptions& options, CullStats* stats) const {
-  // Work items: one view, or a group of rolls with its lookup tables.
+  // Work items: one view, or a group of rolls with its big image's grid.
   struct Item {
     std::vector<size_t> views;
     std::shared_ptr<const RollTables> tables;
   };
   std::vector<Item> items;
-  if (options.roll_sharing) {
-    std::map<std::vector<int64_t>, std::shared_ptr<const RollTables>> by_rolls;
-    for (auto& group : GroupRolls(views)) {
-      Item item;
-      item.views = std::move(group);
-      if (item.views.size() > 1) {
-        const Eigen::Matrix3d R_WC0 = views[item.views.front()].X_WC.linear();
-        std::vector<Eigen::Matrix3d> R_C0Ck;
-        std::vector<int64_t> key;
-        for (size_t v : item.views) {
-          R_C0Ck.push_back(R_WC0.transpose() * views[v].X_WC.linear());
-          const double angle = std::atan2(R_C0Ck.back()(1, 0), R_C0Ck.back()(0, 0));
-          key.push_back(std::llround(angle / kRollKeyRad));
-        }
-        auto& tables = by_rolls[key];
-        if (!tables) tables = MakeRollTables(R_C0Ck);
-        item.tables = tables;
-      }
-      items.push_back(std::move(item));
+  std::map<const RollImage*, std::shared_ptr<const RollTables>> grids;
+  for (RenderItem& render : PlanRenders(camera_, views, options.roll_sharing)) {
+    Item item{std::move(render.views), nullptr};
+    if (render.rolls) {
+      auto& tables = grids[render.rolls.get()];
+      if (!tables) tables = MakeRollTables(render.rolls);
+      item.tables = tables;
     }
-  } else {
-    for (size_t v = 0; v < views.size(); ++v) items.push_back({{v}, nullptr});
+    items.push_back(std::move(item));
   }
 
   const double pixel_scale = 1.0 / (camera_.fx * camera_.fy);
@@ -939,7 +866,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
       const bool disk_occlusion = options.cull && options.disk_occlusion;
       const BlockCounts counts =
           item.tables ? RenderBlocksInto(blocks, base, options.cull, disk_occlusion, item.tables->raster,
-                                         item.tables->frustum, &target, options.lod_distance_m)
+                                         item.tables->image->frustum, &target, options.lod_distance_m)
                       : RenderBlocksInto(blocks, base, options.cull, disk_occlusion, *raster_, camera_, &target,
                                          options.lod_distance_m);
       my_culled += counts.culled;
@@ -964,7 +891,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
               target.tag[k] > 0 ? static_cast<float>(PixelGain(target.depth[k], target.tag[k], pixel_scale)) : 0;
         }
         for (size_t r = 0; r < item.views.size(); ++r) {
-          const std::vector<int32_t>& lookup = item.tables->lookup[r];
+          const std::vector<int32_t>& lookup = item.tables->image->lookup[r];
           // In lookup order, as a plain sum; the zeros (most pixels) skipped:
           // adding +0 leaves a sum of non-negative terms as it is, and the
           // sum's chain of dependent additions is what this loop waits on.

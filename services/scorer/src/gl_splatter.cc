@@ -1,14 +1,17 @@
 #include "frontel/scorer/gl_splatter.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "frontel/common/gain.h"
 #include "frontel/gl/gl_context.h"
 #include "frontel/gl/gl_headers.h"
 #include "frontel/scorer/block_cull.h"
+#include "frontel/scorer/roll_groups.h"
 
 namespace frontel::scorer {
 namespace {
@@ -20,6 +23,8 @@ constexpr double kNearClipM = 1e-3;
 constexpr float kDepthScale = 1.0f / 1024.0f;
 // scorer_reduce.comp: one work group per kReduceTilePx x kReduceTilePx pixels.
 constexpr int kReduceTilePx = 64;
+// GlSplatter::UploadStorage: a buffer bound elsewhere (indirect commands) or later.
+constexpr unsigned kNoBinding = ~0u;
 
 // One disk in the vertex buffer (scorer_disk.glsl attributes 0-3).
 struct GpuDisk {
@@ -60,6 +65,7 @@ GlSplatter::GlSplatter(const PinholeCamera& camera, const GlSplatterParams& para
   }
   if (!(params_.max_point_px >= 0)) throw std::invalid_argument("GlSplatter: max_point_px must be >= 0");
   context_ = std::make_unique<gl::EglContext>(params_.allow_software);
+  CheckCapabilities();
   const std::string dir = gl::FindShaderDir(params_.shader_dir);
   points_ = std::make_unique<gl::GlProgram>(dir, "scorer_points.vert", "scorer_disk.frag");
   quads_ = std::make_unique<gl::GlProgram>(dir, "scorer_quads.vert", "scorer_disk.frag");
@@ -70,8 +76,9 @@ GlSplatter::GlSplatter(const PinholeCamera& camera, const GlSplatterParams& para
   FRONTEL_GL(glCreateVertexArrays(1, &quad_array_));
   SetDiskFormat(point_array_, disk_buffer_, 0);
   SetDiskFormat(quad_array_, disk_buffer_, 1);
-  FRONTEL_GL(glCreateBuffers(1, &partials_));
-  FRONTEL_GL(glCreateBuffers(1, &gains_));
+  for (unsigned* b : {&renders_, &draw_renders_, &indirect_, &outputs_, &partials_, &gains_, &lookups_}) {
+    FRONTEL_GL(glCreateBuffers(1, b));
+  }
   SetCamera(camera);
 }
 
@@ -87,21 +94,45 @@ GlSplatter::~GlSplatter() {
   glDeleteVertexArrays(1, &point_array_);
   glDeleteVertexArrays(1, &quad_array_);
   glDeleteBuffers(1, &disk_buffer_);
-  glDeleteBuffers(1, &partials_);
-  glDeleteBuffers(1, &gains_);
+  for (unsigned* b : {&renders_, &draw_renders_, &indirect_, &outputs_, &partials_, &gains_, &lookups_}) {
+    glDeleteBuffers(1, b);
+  }
   points_.reset();
   quads_.reset();
   reduce_.reset();
   sum_.reset();
 }
 
+void GlSplatter::CheckCapabilities() const {
+  GLint count = 0;
+  FRONTEL_GL(glGetIntegerv(GL_NUM_EXTENSIONS, &count));
+  auto has = [&](const char* name) {
+    for (GLint i = 0; i < count; ++i) {
+      const auto* e = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+      if (e != nullptr && std::strcmp(e, name) == 0) return true;
+    }
+    return false;
+  };
+  for (const char* needed : {"GL_ARB_shader_draw_parameters", "GL_ARB_shader_viewport_layer_array"}) {
+    if (!has(needed)) {
+      throw std::runtime_error(std::string("GL: the scorer's gl backend needs ") + needed + ", which " +
+                               context_->renderer() + " lacks");
+    }
+  }
+  GLint vertex_blocks = 0;
+  FRONTEL_GL(glGetIntegerv(GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS, &vertex_blocks));
+  if (vertex_blocks < 2) {
+    throw std::runtime_error("GL: the scorer's gl backend needs 2 shader storage blocks in the vertex stage; " +
+                             context_->renderer() + " offers " + std::to_string(vertex_blocks));
+  }
+}
+
 void GlSplatter::ReleaseTargets() {
-  if (!framebuffers_.empty())
-    glDeleteFramebuffers(static_cast<GLsizei>(framebuffers_.size()), framebuffers_.data());
-  framebuffers_.clear();
+  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
   if (layers_ != 0) glDeleteTextures(1, &layers_);
-  if (depth_ != 0) glDeleteRenderbuffers(1, &depth_);
-  layers_ = depth_ = 0;
+  if (depth_ != 0) glDeleteTextures(1, &depth_);
+  layers_ = depth_ = framebuffer_ = 0;
+  target_w_ = target_h_ = 0;
 }
 
 void GlSplatter::ReleaseMap() {
@@ -113,48 +144,22 @@ void GlSplatter::ReleaseMap() {
 void GlSplatter::SetCamera(const PinholeCamera& camera) {
   camera.Validate();
   context_->MakeCurrent();
-  const bool resize = !layers_ || camera.width != camera_.width || camera.height != camera_.height;
   camera_ = camera;
-  // As CpuSplatter: the image corner is the worst case of eq. 10.
+  // As CpuSplatter: the image corner is the worst case of eq. 10 (a roll
+  // group's big image needs no more: rolls keep each ray's angle to the axis).
   sprite_scale_ = 1.0 / std::cos(camera_.HalfFovDiagonal());
-  if (resize) AllocateTargets();
-
-  // A point whose centre is outside the clip volume is dropped whole, so the
-  // viewport reaches guard_px_ beyond the image on every side: a sprite of at
-  // most max_point_px_ centred outside the guard band cannot touch the image.
-  GLfloat point_range[2] = {1, 1};
-  GLint max_viewport[2] = {0, 0};
-  GLfloat bounds[2] = {0, 0};
-  FRONTEL_GL(glGetFloatv(GL_POINT_SIZE_RANGE, point_range));
-  FRONTEL_GL(glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_viewport));
-  FRONTEL_GL(glGetFloatv(GL_VIEWPORT_BOUNDS_RANGE, bounds));
-  const int room = std::min({(max_viewport[0] - camera_.width) / 2, (max_viewport[1] - camera_.height) / 2,
-                             static_cast<int>(-bounds[0])});
-  guard_px_ = std::max(0, std::min(room, static_cast<int>(std::ceil(point_range[1] / 2)) + 2));
-  max_point_px_ = std::min(point_range[1], 2.0f * static_cast<float>(guard_px_ - 2));
-  if (params_.max_point_px > 0)
-    max_point_px_ = std::min(max_point_px_, static_cast<float>(params_.max_point_px));
-  if (max_point_px_ < 1) max_point_px_ = 0;  // every disk takes the quad pass
-
-  const float vw = static_cast<float>(camera_.width + 2 * guard_px_);
-  const float vh = static_cast<float>(camera_.height + 2 * guard_px_);
-  const float g = static_cast<float>(guard_px_);
-  const float fx = static_cast<float>(camera_.fx), fy = static_cast<float>(camera_.fy);
+  uploaded_roll_keys_.clear();  // lookups depend on the camera
+  EnsureTargets(camera_.width, camera_.height);
+  tiles_x_ = (camera_.width + kReduceTilePx - 1) / kReduceTilePx;
+  tiles_y_ = (camera_.height + kReduceTilePx - 1) / kReduceTilePx;
   for (const gl::GlProgram* p : {points_.get(), quads_.get()}) {
-    FRONTEL_GL(glProgramUniform4f(p->id(), p->Uniform("intrinsics"), fx, fy, static_cast<float>(camera_.cx),
-                                  static_cast<float>(camera_.cy)));
     FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("sprite_scale"), static_cast<float>(sprite_scale_)));
-    FRONTEL_GL(glProgramUniform4f(p->id(), p->Uniform("pixel_to_ndc"), 2 / vw, 2 / vh,
-                                  2 * (0.5f + g) / vw - 1, 2 * (0.5f + g) / vh - 1));
-    FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("max_point_px"), max_point_px_));
     FRONTEL_GL(
         glProgramUniform1f(p->id(), p->Uniform("min_range_m"), static_cast<float>(camera_.min_range_m)));
     FRONTEL_GL(
         glProgramUniform1f(p->id(), p->Uniform("max_range_m"), static_cast<float>(camera_.max_range_m)));
     FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("depth_scale"), kDepthScale));
   }
-  FRONTEL_GL(glProgramUniform2f(quads_->id(), quads_->Uniform("image_size"),
-                                static_cast<float>(camera_.width), static_cast<float>(camera_.height)));
   FRONTEL_GL(
       glProgramUniform2i(reduce_->id(), reduce_->Uniform("image_size"), camera_.width, camera_.height));
   FRONTEL_GL(glProgramUniform1f(reduce_->id(), reduce_->Uniform("pixel_scale"),
@@ -162,32 +167,53 @@ void GlSplatter::SetCamera(const PinholeCamera& camera) {
   FRONTEL_GL(glProgramUniform1i(sum_->id(), sum_->Uniform("tiles_per_view"), tiles_x_ * tiles_y_));
 }
 
-void GlSplatter::AllocateTargets() {
+void GlSplatter::EnsureTargets(int w, int h) {
+  w = std::max(w, camera_.width);
+  h = std::max(h, camera_.height);
+  if (layers_ != 0 && w == target_w_ && h == target_h_) return;
   ReleaseTargets();
-  const int w = camera_.width, h = camera_.height, layers = params_.views_per_batch;
+  const int layers = params_.views_per_batch;
   FRONTEL_GL(glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &layers_));
   FRONTEL_GL(glTextureStorage3D(layers_, 1, GL_RG32F, w, h, layers));
   FRONTEL_GL(glTextureParameteri(layers_, GL_TEXTURE_MIN_FILTER, GL_NEAREST));
   FRONTEL_GL(glTextureParameteri(layers_, GL_TEXTURE_MAG_FILTER, GL_NEAREST));
-  FRONTEL_GL(glCreateRenderbuffers(1, &depth_));
-  FRONTEL_GL(glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT32F, w, h));
-  framebuffers_.assign(static_cast<size_t>(layers), 0);
-  FRONTEL_GL(glCreateFramebuffers(layers, framebuffers_.data()));
-  for (int k = 0; k < layers; ++k) {
-    const unsigned fb = framebuffers_[static_cast<size_t>(k)];
-    FRONTEL_GL(glNamedFramebufferTextureLayer(fb, GL_COLOR_ATTACHMENT0, layers_, 0, k));
-    FRONTEL_GL(glNamedFramebufferRenderbuffer(fb, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_));
-    const GLenum status = glCheckNamedFramebufferStatus(fb, GL_FRAMEBUFFER);
-    gl::CheckGl("glCheckNamedFramebufferStatus", __FILE__, __LINE__);
-    if (status != GL_FRAMEBUFFER_COMPLETE) {
-      throw std::runtime_error("GL: scorer framebuffer incomplete (status " + std::to_string(status) + ")");
-    }
+  FRONTEL_GL(glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &depth_));
+  FRONTEL_GL(glTextureStorage3D(depth_, 1, GL_DEPTH_COMPONENT32F, w, h, layers));
+  FRONTEL_GL(glCreateFramebuffers(1, &framebuffer_));
+  // Whole arrays attached: the framebuffer is layered, gl_Layer picks the image.
+  FRONTEL_GL(glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0, layers_, 0));
+  FRONTEL_GL(glNamedFramebufferTexture(framebuffer_, GL_DEPTH_ATTACHMENT, depth_, 0));
+  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
+  gl::CheckGl("glCheckNamedFramebufferStatus", __FILE__, __LINE__);
+  if (status != GL_FRAMEBUFFER_COMPLETE) {
+    throw std::runtime_error("GL: scorer framebuffer incomplete (status " + std::to_string(status) + ")");
   }
-  tiles_x_ = (w + kReduceTilePx - 1) / kReduceTilePx;
-  tiles_y_ = (h + kReduceTilePx - 1) / kReduceTilePx;
-  FRONTEL_GL(glNamedBufferData(partials_,
-                               static_cast<GLsizeiptr>(sizeof(float)) * tiles_x_ * tiles_y_ * layers, nullptr,
-                               GL_DYNAMIC_COPY));
+  target_w_ = w;
+  target_h_ = h;
+
+  // A point whose centre is outside the clip volume is dropped whole, so the
+  // viewport reaches guard_px_ beyond the target on every side: a sprite of
+  // at most max_point_px_ centred outside the guard band cannot touch it.
+  GLfloat point_range[2] = {1, 1};
+  GLint max_viewport[2] = {0, 0};
+  GLfloat bounds[2] = {0, 0};
+  FRONTEL_GL(glGetFloatv(GL_POINT_SIZE_RANGE, point_range));
+  FRONTEL_GL(glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_viewport));
+  FRONTEL_GL(glGetFloatv(GL_VIEWPORT_BOUNDS_RANGE, bounds));
+  const int room = std::min({(max_viewport[0] - w) / 2, (max_viewport[1] - h) / 2, static_cast<int>(-bounds[0])});
+  guard_px_ = std::max(0, std::min(room, static_cast<int>(std::ceil(point_range[1] / 2)) + 2));
+  max_point_px_ = std::min(point_range[1], 2.0f * static_cast<float>(guard_px_ - 2));
+  if (params_.max_point_px > 0)
+    max_point_px_ = std::min(max_point_px_, static_cast<float>(params_.max_point_px));
+  if (max_point_px_ < 1) max_point_px_ = 0;  // every disk takes the quad pass
+  const float vw = static_cast<float>(w + 2 * guard_px_);
+  const float vh = static_cast<float>(h + 2 * guard_px_);
+  const float g = static_cast<float>(guard_px_);
+  for (const gl::GlProgram* p : {points_.get(), quads_.get()}) {
+    FRONTEL_GL(glProgramUniform4f(p->id(), p->Uniform("pixel_to_ndc"), 2 / vw, 2 / vh,
+                                  2 * (0.5f + g) / vw - 1, 2 * (0.5f + g) / vh - 1));
+    FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("max_point_px"), max_point_px_));
+  }
 }
 
 bool GlSplatter::Upload(const std::vector<DiskBlock>& blocks, int64_t map_version) {
@@ -226,38 +252,17 @@ bool GlSplatter::Upload(const std::vector<DiskBlock>& blocks, int64_t map_versio
   return true;
 }
 
-int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* quad_blocks) {
-  const unsigned fb = framebuffers_[static_cast<size_t>(layer)];
-  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fb));
-  FRONTEL_GL(
-      glViewport(-guard_px_, -guard_px_, camera_.width + 2 * guard_px_, camera_.height + 2 * guard_px_));
-  const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
-  FRONTEL_GL(glClearNamedFramebufferfv(fb, GL_COLOR, 0, nothing));
-  FRONTEL_GL(glClearNamedFramebufferfv(fb, GL_DEPTH, 0, &far_depth));
-
-  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
-  const Eigen::Matrix3f R_CW = X_CW.linear().cast<float>();
-  const Eigen::Vector3f p_CW = X_CW.translation().cast<float>();
-  const Eigen::Vector3f center_W = view.volume_center_W.cast<float>();
-  const float half_volume = static_cast<float>(view.volume_size_m / 2);
-  for (const gl::GlProgram* p : {points_.get(), quads_.get()}) {
-    FRONTEL_GL(glProgramUniformMatrix3fv(p->id(), p->Uniform("R_CW"), 1, GL_FALSE, R_CW.data()));
-    FRONTEL_GL(glProgramUniform3fv(p->id(), p->Uniform("p_CW"), 1, p_CW.data()));
-    FRONTEL_GL(glProgramUniform3fv(p->id(), p->Uniform("volume_center_W"), 1, center_W.data()));
-    FRONTEL_GL(glProgramUniform1f(p->id(), p->Uniform("half_volume_m"), half_volume));
-  }
-
+int64_t GlSplatter::PlanDraws(const View& view, const PinholeCamera& frustum, int32_t render, bool cull,
+                              DrawLists* lists) {
   // Visible blocks nearest first (so a GPU's early depth test rejects what
   // they hide: the fragment shader declares depth_greater), ranges adjacent
-  // in the buffer merged into one; blocks that may hold a sprite too big for
-  // a point also go to the quad pass.
-  const double focal = std::max(camera_.fx, camera_.fy);
-  draw_first_.clear();
-  draw_count_.clear();
+  // in the buffer merged into one draw; blocks that may hold a sprite too
+  // big for a point also go to the quad pass.
+  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
+  const double focal = std::max(frustum.fx, frustum.fy);
   draw_order_.clear();
-  std::vector<const BlockRange*> quad_ranges;
   int64_t culled = 0;
-  const BlockCuller culler(camera_, view, max_disk_radius_m_);
+  const BlockCuller culler(frustum, view, max_disk_radius_m_);
   for (const BlockRange& b : blocks_) {
     Eigen::Vector3d c_C;
     if (!cull) {
@@ -271,34 +276,38 @@ int64_t GlSplatter::DrawView(const View& view, int layer, bool cull, int64_t* qu
   }
   std::sort(draw_order_.begin(), draw_order_.end(),
             [](const DrawItem& a, const DrawItem& b) { return a.near_z < b.near_z; });
+  const size_t first_point = lists->points.size();
   for (const DrawItem& item : draw_order_) {
     const BlockRange& b = *item.block;
-    if (!draw_count_.empty() && draw_first_.back() + draw_count_.back() == b.first) {
-      draw_count_.back() += b.count;
+    const auto first = static_cast<uint32_t>(b.first), count = static_cast<uint32_t>(b.count);
+    if (lists->points.size() > first_point && lists->points.back().first + lists->points.back().count == first) {
+      lists->points.back().count += count;
     } else {
-      draw_first_.push_back(b.first);
-      draw_count_.push_back(b.count);
+      lists->points.push_back({count, 1, first, 0});
+      lists->point_render.push_back(render);
     }
     const double z_near = std::max(kNearClipM, item.near_z);
     const double largest = 2 * sprite_scale_ * focal * b.max_disk_radius_m / z_near + 2 + 1e-3;
-    if (largest > max_point_px_) quad_ranges.push_back(&b);
-  }
-  if (!draw_first_.empty()) {
-    points_->Use();
-    FRONTEL_GL(glBindVertexArray(point_array_));
-    FRONTEL_GL(glMultiDrawArrays(GL_POINTS, draw_first_.data(), draw_count_.data(),
-                                 static_cast<GLsizei>(draw_first_.size())));
-  }
-  if (!quad_ranges.empty()) {
-    quads_->Use();
-    FRONTEL_GL(glBindVertexArray(quad_array_));
-    for (const BlockRange* b : quad_ranges) {
-      FRONTEL_GL(glDrawArraysInstancedBaseInstance(GL_TRIANGLE_STRIP, 0, 4, b->count,
-                                                   static_cast<GLuint>(b->first)));
+    if (largest > max_point_px_) {
+      // One quad per disk: the disks are the instances (divisor 1 from base_instance).
+      lists->quads.push_back({4, count, 0, first});
+      lists->quad_render.push_back(render);
     }
   }
-  if (quad_blocks) *quad_blocks += static_cast<int64_t>(quad_ranges.size());
   return culled;
+}
+
+template <class T>
+void GlSplatter::UploadStorage(unsigned buffer, size_t* capacity, const std::vector<T>& data, unsigned binding) {
+  const size_t bytes = std::max<size_t>(1, data.size()) * sizeof(T);
+  if (*capacity < bytes) {
+    FRONTEL_GL(glNamedBufferData(buffer, static_cast<GLsizeiptr>(bytes), nullptr, GL_DYNAMIC_DRAW));
+    *capacity = bytes;
+  }
+  if (!data.empty()) {
+    FRONTEL_GL(glNamedBufferSubData(buffer, 0, static_cast<GLsizeiptr>(data.size() * sizeof(T)), data.data()));
+  }
+  if (binding != kNoBinding) FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer));
 }
 
 namespace {
@@ -314,14 +323,64 @@ void SetDrawState() {
   FRONTEL_GL(glEnable(GL_PROGRAM_POINT_SIZE));
 }
 
+// One image as the vertex stage reads it (scorer_disk.glsl's Render).
+struct GpuRender {
+  float R_CW[3][4];
+  float p_CW[4];
+  float volume[4];
+  float intrinsics[4];
+  float image[4];
+};
+static_assert(sizeof(GpuRender) == 112);
+
+GpuRender MakeGpuRender(const View& view, const PinholeCamera& frustum, int layer) {
+  GpuRender r{};
+  const Eigen::Isometry3d X_CW = view.X_WC.inverse();
+  const Eigen::Matrix3f R_CW = X_CW.linear().cast<float>();
+  const Eigen::Vector3f p_CW = X_CW.translation().cast<float>();
+  for (int c = 0; c < 3; ++c) {
+    for (int k = 0; k < 3; ++k) r.R_CW[c][k] = R_CW(k, c);
+  }
+  for (int k = 0; k < 3; ++k) {
+    r.p_CW[k] = p_CW[k];
+    r.volume[k] = static_cast<float>(view.volume_center_W[k]);
+  }
+  r.volume[3] = static_cast<float>(view.volume_size_m / 2);
+  r.intrinsics[0] = static_cast<float>(frustum.fx);
+  r.intrinsics[1] = static_cast<float>(frustum.fy);
+  r.intrinsics[2] = static_cast<float>(frustum.cx);
+  r.intrinsics[3] = static_cast<float>(frustum.cy);
+  r.image[0] = static_cast<float>(frustum.width);
+  r.image[1] = static_cast<float>(frustum.height);
+  r.image[2] = static_cast<float>(layer);
+  return r;
+}
+
 }  // namespace
 
 ViewImage GlSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
                              int64_t map_version) {
   Upload(blocks, map_version);
   context_->MakeCurrent();
+  EnsureTargets(camera_.width, camera_.height);
   SetDrawState();
-  DrawView(view, 0, cull, nullptr);
+  DrawLists lists;
+  PlanDraws(view, camera_, 0, cull, &lists);
+  const std::vector<GpuRender> renders = {MakeGpuRender(view, camera_, 0)};
+  UploadStorage(renders_, &renders_capacity_, renders, 2);
+  std::vector<int32_t> draw_render = lists.point_render;
+  draw_render.insert(draw_render.end(), lists.quad_render.begin(), lists.quad_render.end());
+  UploadStorage(draw_renders_, &draw_renders_capacity_, draw_render, 3);
+  std::vector<DrawCommand> commands = lists.points;
+  commands.insert(commands.end(), lists.quads.begin(), lists.quads.end());
+  UploadStorage(indirect_, &indirect_capacity_, commands, kNoBinding);
+  FRONTEL_GL(glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_));
+  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_));
+  FRONTEL_GL(glViewport(-guard_px_, -guard_px_, target_w_ + 2 * guard_px_, target_h_ + 2 * guard_px_));
+  const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
+  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_COLOR, 0, nothing));
+  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &far_depth));
+  DrawBatch(0, lists.points.size(), lists.points.size(), lists.quads.size(), nullptr);
   FRONTEL_GL(glBindVertexArray(0));
   const size_t n = static_cast<size_t>(camera_.width) * camera_.height;
   std::vector<float> o_r(2 * n);
@@ -339,6 +398,30 @@ ViewImage GlSplatter::Render(const std::vector<DiskBlock>& blocks, const View& v
     image.frontel_r[k] = o_r[2 * k + 1];
   }
   return image;
+}
+
+void GlSplatter::DrawBatch(size_t first_point, size_t points, size_t first_quad, size_t quads,
+                           int64_t* draw_calls) {
+  // Commands lie in the indirect buffer (bound), points then quads; the
+  // draw_render entry of command k is entry k of DrawRenders.
+  if (points > 0) {
+    points_->Use();
+    FRONTEL_GL(glUniform1i(points_->Uniform("first_draw"), static_cast<GLint>(first_point)));
+    FRONTEL_GL(glBindVertexArray(point_array_));
+    FRONTEL_GL(glMultiDrawArraysIndirect(GL_POINTS,
+                                         reinterpret_cast<const void*>(first_point * sizeof(DrawCommand)),
+                                         static_cast<GLsizei>(points), 0));
+    if (draw_calls) ++*draw_calls;
+  }
+  if (quads > 0) {
+    quads_->Use();
+    FRONTEL_GL(glUniform1i(quads_->Uniform("first_draw"), static_cast<GLint>(first_quad)));
+    FRONTEL_GL(glBindVertexArray(quad_array_));
+    FRONTEL_GL(glMultiDrawArraysIndirect(GL_TRIANGLE_STRIP,
+                                         reinterpret_cast<const void*>(first_quad * sizeof(DrawCommand)),
+                                         static_cast<GLsizei>(quads), 0));
+    if (draw_calls) ++*draw_calls;
+  }
 }
 
 ViewImage GlSplatter::Render(const std::vector<Disk>& disks, const View& view) {
@@ -359,6 +442,11 @@ double GlSplatter::Gain(const ViewImage& image) const {
 
 std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
                                      bool cull, Stats* stats, int64_t map_version) {
+  return Score(blocks, views, ScoreOptions{cull, false}, stats, map_version);
+}
+
+std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
+                                     const ScoreOptions& options, Stats* stats, int64_t map_version) {
   Stats s;
   const auto t0 = std::chrono::steady_clock::now();
   s.uploaded = Upload(blocks, map_version);
@@ -370,41 +458,135 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
     return gains;
   }
   context_->MakeCurrent();
-  if (gains_capacity_ < views.size()) {
-    FRONTEL_GL(glNamedBufferData(gains_, static_cast<GLsizeiptr>(views.size() * sizeof(float)), nullptr,
-                                 GL_DYNAMIC_READ));
-    gains_capacity_ = views.size();
+
+  // The images, in batches of views_per_batch layers; each view one output
+  // (its layer, or its roll's lookup into its group's layer).
+  const std::vector<RenderItem> items = PlanRenders(camera_, views, options.roll_sharing);
+  int need_w = camera_.width, need_h = camera_.height;
+  std::vector<const RollImage*> roll_images;  // distinct, in order of first use
+  std::vector<std::vector<int64_t>> roll_keys;
+  for (const RenderItem& item : items) {
+    if (!item.rolls) continue;
+    need_w = std::max(need_w, item.rolls->width);
+    need_h = std::max(need_h, item.rolls->height);
+    if (std::find(roll_images.begin(), roll_images.end(), item.rolls.get()) == roll_images.end()) {
+      roll_images.push_back(item.rolls.get());
+      roll_keys.push_back(item.rolls->roll_key);
+    }
   }
-  SetDrawState();
-  FRONTEL_GL(glBindTextureUnit(0, layers_));
-  FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, partials_));
-  FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, gains_));
-  const int first_view_location = sum_->Uniform("first_view");
+  EnsureTargets(need_w, need_h);
+  const size_t roll_pixels = static_cast<size_t>(camera_.width) * camera_.height;
+  // Each roll image's lookups, concatenated, uploaded unless the same as the last request's.
+  std::vector<size_t> lookup_first(roll_images.size(), 0);
+  size_t lookup_entries = 0;
+  for (size_t k = 0; k < roll_images.size(); ++k) {
+    lookup_first[k] = lookup_entries;
+    lookup_entries += roll_images[k]->lookup.size() * roll_pixels;
+  }
+  if (lookup_entries > static_cast<size_t>(INT32_MAX)) throw std::invalid_argument("GlSplatter: too many rolls");
+  if (roll_keys != uploaded_roll_keys_) {
+    std::vector<int32_t> lookups;
+    lookups.reserve(lookup_entries);
+    for (const RollImage* image : roll_images) {
+      for (const auto& table : image->lookup) lookups.insert(lookups.end(), table.begin(), table.end());
+    }
+    UploadStorage(lookups_, &lookups_capacity_, lookups, kNoBinding);
+    uploaded_roll_keys_ = roll_keys;
+  }
+
   const size_t batch = static_cast<size_t>(params_.views_per_batch);
-  const size_t batches = (views.size() + batch - 1) / batch;
+  const size_t batches = (items.size() + batch - 1) / batch;
+  std::vector<GpuRender> renders;
+  renders.reserve(items.size());
+  std::vector<std::array<int32_t, 4>> outputs;
+  outputs.reserve(views.size());
+  DrawLists lists;
+  // Per batch: its commands' ranges and its outputs' range.
+  struct BatchRange {
+    size_t first_point, points, first_quad, quads, first_output, outputs;
+  };
+  std::vector<BatchRange> ranges(batches);
+  for (size_t b = 0; b < batches; ++b) {
+    BatchRange& range = ranges[b];
+    range.first_point = lists.points.size();
+    range.first_quad = lists.quads.size();
+    range.first_output = outputs.size();
+    for (size_t i = b * batch; i < std::min(items.size(), (b + 1) * batch); ++i) {
+      const RenderItem& item = items[i];
+      const int layer = static_cast<int>(i - b * batch);
+      const View& view = views[item.views.front()];
+      const PinholeCamera& frustum = item.rolls ? item.rolls->frustum : camera_;
+      renders.push_back(MakeGpuRender(view, frustum, layer));
+      s.blocks_culled += PlanDraws(view, frustum, static_cast<int32_t>(i), options.cull, &lists);
+      ++s.renders;
+      if (item.rolls) ++s.roll_groups;
+      const size_t image = item.rolls ? static_cast<size_t>(std::find(roll_images.begin(), roll_images.end(),
+                                                                      item.rolls.get()) -
+                                                            roll_images.begin())
+                                      : 0;
+      for (size_t r = 0; r < item.views.size(); ++r) {
+        const int32_t lookup = item.rolls ? static_cast<int32_t>(lookup_first[image] + r * roll_pixels) : -1;
+        const int32_t width = item.rolls ? item.rolls->width : camera_.width;
+        outputs.push_back({layer, lookup, width, static_cast<int32_t>(item.views[r])});
+      }
+    }
+    range.points = lists.points.size() - range.first_point;
+    range.quads = lists.quads.size() - range.first_quad;
+    range.outputs = outputs.size() - range.first_output;
+  }
+  s.quad_blocks = static_cast<int64_t>(lists.quads.size());  // one command per block
+  // Everything a request draws and reduces is uploaded once: points commands, then quads.
+  const size_t quad_base = lists.points.size();
+  std::vector<int32_t> draw_render = lists.point_render;
+  draw_render.insert(draw_render.end(), lists.quad_render.begin(), lists.quad_render.end());
+  std::vector<DrawCommand> commands = lists.points;
+  commands.insert(commands.end(), lists.quads.begin(), lists.quads.end());
+  UploadStorage(renders_, &renders_capacity_, renders, 2);
+  UploadStorage(draw_renders_, &draw_renders_capacity_, draw_render, 3);
+  UploadStorage(indirect_, &indirect_capacity_, commands, kNoBinding);
+  UploadStorage(outputs_, &outputs_capacity_, outputs, 4);
+  FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, lookups_));
+  const size_t tiles = static_cast<size_t>(tiles_x_) * tiles_y_;
+  if (partials_capacity_ < outputs.size() * tiles * sizeof(float)) {
+    partials_capacity_ = outputs.size() * tiles * sizeof(float);
+    FRONTEL_GL(glNamedBufferData(partials_, static_cast<GLsizeiptr>(partials_capacity_), nullptr, GL_DYNAMIC_COPY));
+  }
+  FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, partials_));
+  if (gains_capacity_ < views.size() * sizeof(float)) {
+    gains_capacity_ = views.size() * sizeof(float);
+    FRONTEL_GL(glNamedBufferData(gains_, static_cast<GLsizeiptr>(gains_capacity_), nullptr, GL_DYNAMIC_READ));
+  }
+  FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, gains_));
+  FRONTEL_GL(glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_));
+  FRONTEL_GL(glBindTextureUnit(0, layers_));
+  SetDrawState();
+  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_));
+  FRONTEL_GL(glViewport(-guard_px_, -guard_px_, target_w_ + 2 * guard_px_, target_h_ + 2 * guard_px_));
+  const int first_output_location = reduce_->Uniform("first_output");
   // GPU time of each batch's drawing and reduction, read when everything is done.
   std::vector<GLuint> queries(2 * batches);
   FRONTEL_GL(glCreateQueries(GL_TIME_ELAPSED, static_cast<GLsizei>(queries.size()), queries.data()));
   try {
     for (size_t b = 0; b < batches; ++b) {
-      const size_t first = b * batch, count = std::min(batch, views.size() - first);
+      const BatchRange& range = ranges[b];
       FRONTEL_GL(glBeginQuery(GL_TIME_ELAPSED, queries[2 * b]));
-      for (size_t k = 0; k < count; ++k) {
-        s.blocks_culled += DrawView(views[first + k], static_cast<int>(k), cull, &s.quad_blocks);
-      }
+      const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
+      FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_COLOR, 0, nothing));
+      FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &far_depth));
+      DrawBatch(range.first_point, range.points, quad_base + range.first_quad, range.quads, &s.draw_calls);
       FRONTEL_GL(glEndQuery(GL_TIME_ELAPSED));
       FRONTEL_GL(glBeginQuery(GL_TIME_ELAPSED, queries[2 * b + 1]));
       reduce_->Use();
+      FRONTEL_GL(glUniform1i(first_output_location, static_cast<GLint>(range.first_output)));
       FRONTEL_GL(glDispatchCompute(static_cast<GLuint>(tiles_x_), static_cast<GLuint>(tiles_y_),
-                                   static_cast<GLuint>(count)));
-      FRONTEL_GL(glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT));
-      sum_->Use();
-      FRONTEL_GL(glUniform1i(first_view_location, static_cast<GLint>(first)));
-      FRONTEL_GL(glDispatchCompute(static_cast<GLuint>(count), 1, 1));
-      // The next batch's reduction overwrites the partials this one read.
-      FRONTEL_GL(glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT));
+                                   static_cast<GLuint>(range.outputs)));
       FRONTEL_GL(glEndQuery(GL_TIME_ELAPSED));
     }
+    // Every output's partial sums are in place; one view per work group.
+    FRONTEL_GL(glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT));
+    sum_->Use();
+    FRONTEL_GL(glDispatchCompute(static_cast<GLuint>(outputs.size()), 1, 1));
+    FRONTEL_GL(glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT));
     FRONTEL_GL(glBindVertexArray(0));
     FRONTEL_GL(glFinish());
     const auto t2 = std::chrono::steady_clock::now();
@@ -424,7 +606,7 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
     throw;
   }
   glDeleteQueries(static_cast<GLsizei>(queries.size()), queries.data());
-  s.blocks_drawn = static_cast<int64_t>(blocks_.size() * views.size()) - s.blocks_culled;
+  s.blocks_drawn = static_cast<int64_t>(blocks_.size()) * s.renders - s.blocks_culled;
   s.total_s = Seconds(t0, std::chrono::steady_clock::now());
   if (stats) *stats = s;
   return gains;
@@ -443,7 +625,8 @@ bool SameCamera(const PinholeCamera& a, const PinholeCamera& b) {
 
 class GlBackend final : public ScoreBackend {
  public:
-  GlBackend(std::shared_ptr<GlSplatter> splatter, bool cull) : splatter_(std::move(splatter)), cull_(cull) {}
+  GlBackend(std::shared_ptr<GlSplatter> splatter, const GlSplatter::ScoreOptions& options)
+      : splatter_(std::move(splatter)), options_(options) {}
 
   const char* name() const override { return "gl"; }
   std::string description() const override { return splatter_->device_description(); }
@@ -452,7 +635,7 @@ class GlBackend final : public ScoreBackend {
                            const PinholeCamera& camera, int64_t map_version, BackendRun* run) override {
     if (!SameCamera(splatter_->camera(), camera)) splatter_->SetCamera(camera);
     GlSplatter::Stats stats;
-    std::vector<float> gains = splatter_->Score(blocks, views, cull_, &stats, map_version);
+    std::vector<float> gains = splatter_->Score(blocks, views, options_, &stats, map_version);
     if (run != nullptr) {
       run->phase_s = {{"upload", stats.upload_s},
                       {"render", stats.render_s},
@@ -466,14 +649,15 @@ class GlBackend final : public ScoreBackend {
 
  private:
   std::shared_ptr<GlSplatter> splatter_;
-  bool cull_;
+  GlSplatter::ScoreOptions options_;
 };
 
 }  // namespace
 
-std::unique_ptr<ScoreBackend> MakeGlBackend(std::shared_ptr<GlSplatter> splatter, bool cull) {
+std::unique_ptr<ScoreBackend> MakeGlBackend(std::shared_ptr<GlSplatter> splatter,
+                                            const GlSplatter::ScoreOptions& options) {
   if (!splatter) throw std::invalid_argument("MakeGlBackend: no GlSplatter");
-  return std::make_unique<GlBackend>(std::move(splatter), cull);
+  return std::make_unique<GlBackend>(std::move(splatter), options);
 }
 
 }  // namespace frontel::scorer

@@ -8,19 +8,17 @@
 // the view's predicted volume occlude but write 0.
 // Gain (eq. 14-17): the sum over frontel pixels of min((z/F)^2, pi r^2).
 //
-// Roll sharing (DESIGN.md §4): views with the same camera centre, optical
-// axis and predicted volume (the rolls of one viewpoint) are rendered once,
-// into one image of the same focal length covering every rolled frustum; each
-// roll's gain is then summed over its own rotated pixel grid, each roll pixel
-// taking the big image's pixel nearest to its centre (same depth z, so the
-// same weight min((z/F)^2, pi r^2)). The nearest-pixel lookup moves each ray
-// by at most half a pixel: gains agree with per-roll rendering to ~1% (tested).
+// Roll sharing (DESIGN.md §4; the plan in roll_groups.h, shared with the gl
+// backend): the rolls of one viewpoint rendered once into a big image, each
+// roll's gain summed over its own rotated pixel grid through the nearest big
+// pixel; gains agree with per-roll rendering to ~1% (tested).
 
 #include <cstdint>
 #include <memory>
 #include <vector>
 
 #include "frontel/common/camera.h"
+#include "frontel/scorer/roll_groups.h"
 #include "frontel/scorer/splat_types.h"
 
 namespace frontel::scorer {
@@ -96,9 +94,7 @@ class CpuSplatter {
   std::vector<float> Score(const std::vector<DiskBlock>& blocks, const std::vector<View>& views,
                            const ScoreOptions& options, CullStats* stats = nullptr) const;
 
-  /// Indices of the views grouped by equal camera centre, optical axis and
-  /// predicted volume (within 1e-6 m / 1e-6 rad), whatever their order in
-  /// `views`; groups in order of their first view, indices ascending.
+  /// roll_groups.h's GroupRolls.
   static std::vector<std::vector<size_t>> GroupRolls(const std::vector<View>& views);
 
   const PinholeCamera& camera() const { return camera_; }
@@ -116,7 +112,7 @@ class CpuSplatter {
   BlockCounts RenderBlocksInto(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
                                bool disk_occlusion, const Raster& raster, const PinholeCamera& frustum,
                                Target* target, double lod_distance_m = 0) const;
-  std::shared_ptr<const RollTables> MakeRollTables(const std::vector<Eigen::Matrix3d>& R_C0Ck) const;
+  std::shared_ptr<const RollTables> MakeRollTables(std::shared_ptr<const RollImage> image) const;
 
   PinholeCamera camera_;
   int threads_;
