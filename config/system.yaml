@@ -148,7 +148,7 @@ services:
       roll_sharing_rcv: false       # RCV: the same (bench: up to 10% per view, another best view)
     checkpoint:                     # the state on disk after each POI_INIT/OBSERVE (before its ack) and while fusing; restored at start-up
       dir: /tmp/frontel-tsdf        # "" = none; the procman sets pass their run folder (--checkpoint-dir)
-      period_s: 10.0                # while fusing between requests, at most one checkpoint per this
+      period_s: 60.0                # while fusing between requests, at most one checkpoint per this (each blocks fusion: services/tsdf/README.md)
       full_ratio: 1.0               # a full checkpoint once the incremental ones add up to its size
       compression_level: 1          # zstd
     status_period_s: 1.0            # TSDF_STATUS (the volume and its grid, what the executive predicts with); also at start-up and on every move

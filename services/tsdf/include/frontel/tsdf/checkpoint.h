@@ -49,8 +49,9 @@ namespace frontel::tsdf {
 struct CheckpointParams {
   /// Folder of the checkpoints (the run folder's tsdf/); "" = none.
   std::string dir;
-  /// While frames are fused between requests, at most one checkpoint per this, s.
-  double period_s = 10.0;
+  /// While frames are fused between requests, at most one checkpoint per this, s
+  /// (each runs on the fusion's thread: no frame is fused meanwhile).
+  double period_s = 60.0;
   /// A full checkpoint once the incremental ones since the last full add up
   /// to this times its size.
   double full_ratio = 1.0;
