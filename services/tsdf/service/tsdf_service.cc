@@ -368,12 +368,16 @@ void TsdfService::FinishObserve(bool timed_out) {
     if (!observes_.empty()) observes_.front().started_s = Now();
     return;
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  // Each phase timed: the executive waits for all of them (and the checkpoint, logged by Checkpoint).
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
   changed_since_checkpoint_ = true;
   const ElementDelta delta = fusion_.Observe();
-  const auto t1 = std::chrono::steady_clock::now();
+  const auto t1 = Clock::now();
   ack.delta_id = PublishDelta({delta});
+  const auto t2 = Clock::now();
   ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
+  const auto t3 = Clock::now();
   try {
     CollisionMapStats stats;
     const auto tree = BuildCollisionMap(fusion_, params_.collision, &stats);
@@ -395,10 +399,13 @@ void TsdfService::FinishObserve(bool timed_out) {
     ack.error = std::string("collision map: ") + e.what();
     FRONTEL_LOG(Error) << "OBSERVE " << active.request.request_id << ": " << ack.error;
   }
+  const auto t4 = Clock::now();
   FRONTEL_LOG(Info) << "OBSERVE " << active.request.request_id << ": " << active.frames << " frames, "
                     << delta.surfels.size() << " surfels and " << delta.frontels.size() << " frontels in "
-                    << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << ", "
-                    << ack.unknown_voxels_in_pois << " unknown voxels in the POIs";
+                    << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << " published in "
+                    << Seconds(t1, t2) * 1e3 << " ms, " << ack.unknown_voxels_in_pois
+                    << " unknown voxels in the POIs (" << Seconds(t2, t3) * 1e3 << " ms), collision map in "
+                    << Seconds(t3, t4) * 1e3 << " ms";
   Ack(ack, /*durable=*/true);
   if (!observes_.empty()) observes_.front().started_s = Now();
 }
