@@ -654,26 +654,56 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
           out.hashes[key] = CheckpointHash(payload.data(), payload.size());
           out.payloads[key] = std::move(payload);
         });
-    // The cloud by 8^3 brick, each brick's voxels in index order.
-    std::map<std::tuple<int, int, int>, std::vector<std::pair<uint16_t, Voxel>>> bricks;
-    for (const auto& [cloud_key, voxel] : Access::cloud(fusion)) {
+    // The cloud by 8^3 brick, each brick's voxels in index order. Millions of
+    // voxels in tens of thousands of bricks: counted per brick first (a small
+    // table), then placed into one array and each brick's run sorted.
+    struct Entry {
+      uint16_t local;
+      Voxel voxel;
+    };
+    const auto& cloud = Access::cloud(fusion);
+    std::unordered_map<Key, uint32_t, KeyHash> brick_slot;  // brick -> its index below
+    std::vector<Key> brick_keys;
+    std::vector<uint32_t> slot_of(cloud.size());
+    std::vector<uint16_t> local_of(cloud.size());
+    std::vector<size_t> counts;
+    size_t i = 0;
+    for (const auto& [cloud_key, voxel] : cloud) {
       const Eigen::Vector3i k = Access::CloudIndex(cloud_key);
       const Eigen::Vector3i b(FloorDiv8(k.x()), FloorDiv8(k.y()), FloorDiv8(k.z()));
       const Eigen::Vector3i l = k - b * kBlockEdge;
-      bricks[{b.x(), b.y(), b.z()}].emplace_back(static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()),
-                                                 voxel);
-    }
-    for (auto& [b, entries] : bricks) {
-      std::sort(entries.begin(), entries.end(),
-                [](const auto& a, const auto& c) { return a.first < c.first; });
-      std::vector<uint8_t> payload(entries.size() * kCloudEntryBytes);
-      for (size_t i = 0; i < entries.size(); ++i) {
-        std::memcpy(&payload[i * kCloudEntryBytes], &entries[i].first, 2);
-        std::memcpy(&payload[i * kCloudEntryBytes + 2], &entries[i].second, 4);
+      const auto [it, added] = brick_slot.try_emplace(MakeKey(kCloudBrick, b.x(), b.y(), b.z(), 0),
+                                                      static_cast<uint32_t>(brick_keys.size()));
+      if (added) {
+        brick_keys.push_back(it->first);
+        counts.push_back(0);
       }
-      const Key key = MakeKey(kCloudBrick, std::get<0>(b), std::get<1>(b), std::get<2>(b), 0);
-      out.hashes[key] = CheckpointHash(payload.data(), payload.size());
-      out.payloads[key] = std::move(payload);
+      slot_of[i] = it->second;
+      local_of[i] = static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x());
+      ++counts[it->second];
+      ++i;
+    }
+    std::vector<size_t> first(counts.size() + 1, 0);
+    for (size_t b = 0; b < counts.size(); ++b) first[b + 1] = first[b] + counts[b];
+    std::vector<Entry> entries(cloud.size());
+    std::vector<size_t> next(first.begin(), first.end() - 1);
+    i = 0;
+    for (const auto& [cloud_key, voxel] : cloud) {
+      entries[next[slot_of[i]]++] = {local_of[i], voxel};
+      ++i;
+    }
+    for (size_t b = 0; b < brick_keys.size(); ++b) {
+      Entry* begin = entries.data() + first[b];
+      Entry* end = entries.data() + first[b + 1];
+      std::sort(begin, end, [](const Entry& x, const Entry& y) { return x.local < y.local; });
+      std::vector<uint8_t> payload(static_cast<size_t>(end - begin) * kCloudEntryBytes);
+      for (const Entry* e = begin; e != end; ++e) {
+        const size_t at = static_cast<size_t>(e - begin) * kCloudEntryBytes;
+        std::memcpy(&payload[at], &e->local, 2);
+        std::memcpy(&payload[at + 2], &e->voxel, 4);
+      }
+      out.hashes[brick_keys[b]] = CheckpointHash(payload.data(), payload.size());
+      out.payloads[brick_keys[b]] = std::move(payload);
     }
   }
 
