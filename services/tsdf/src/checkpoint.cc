@@ -609,12 +609,13 @@ std::vector<std::string> TsdfCheckpointer::List() const {
 }
 
 struct TsdfCheckpointer::ScanResult {
-  HashMap hashes;
+  HashMap inside;   // volume blocks, Σ/Φ
+  HashMap outside;  // Ω leaves, cloud bricks (when outside_scanned)
   bool outside_scanned = false;
   std::unordered_map<Key, std::vector<uint8_t>, KeyHash> payloads;  // Ω leaves and cloud bricks
 };
 
-TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, const HashMap* previous) const {
+TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bool rescan_outside) const {
   ScanResult out;
   const TsdfVolume& volume = fusion.volume();
   const int nb = volume.blocks_per_edge();
@@ -630,18 +631,15 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
       if (touched[b])
         hashes[b] = CheckpointHash(&voxels[static_cast<size_t>(b) * TsdfVolume::kBlockVoxels], kBlockBytes);
   });
-  out.hashes.reserve(static_cast<size_t>(blocks) / 2 + 1024);
+  out.inside.reserve(static_cast<size_t>(blocks) / 2 + 1024);
   for (int64_t b = 0; b < blocks; ++b) {
     if (!touched[b]) continue;
     const int bx = static_cast<int>(b % nb), by = static_cast<int>((b / nb) % nb),
               bz = static_cast<int>(b / nb / nb);
-    out.hashes[MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0)] = hashes[b];
+    out.inside[MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0)] = hashes[b];
   }
 
-  if (previous && fusion.outside_revision() == outside_revision_) {
-    for (const auto& [key, hash] : *previous)
-      if (key.kind == kOmegaLeaf || key.kind == kCloudBrick) out.hashes.emplace(key, hash);
-  } else {
+  if (rescan_outside) {
     out.outside_scanned = true;
     const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf),
                           hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
@@ -651,7 +649,7 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
           std::vector<uint8_t> payload(brick ? EmptyOctree::kBrickVoxels * sizeof(uint16_t)
                                              : sizeof(uint16_t));
           std::memcpy(payload.data(), brick ? brick : &w, payload.size());
-          out.hashes[key] = CheckpointHash(payload.data(), payload.size());
+          out.outside[key] = CheckpointHash(payload.data(), payload.size());
           out.payloads[key] = std::move(payload);
         });
     // The cloud by 8^3 brick, each brick's voxels in index order. Millions of
@@ -661,13 +659,16 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
       uint16_t local;
       Voxel voxel;
     };
+    // One pass over the cloud (a hash map of millions of nodes), then the
+    // entries placed brick after brick from arrays.
     const auto& cloud = Access::cloud(fusion);
     std::unordered_map<Key, uint32_t, KeyHash> brick_slot;  // brick -> its index below
     std::vector<Key> brick_keys;
-    std::vector<uint32_t> slot_of(cloud.size());
-    std::vector<uint16_t> local_of(cloud.size());
+    std::vector<uint32_t> slot_of;
+    std::vector<Entry> entry_of;
+    slot_of.reserve(cloud.size());
+    entry_of.reserve(cloud.size());
     std::vector<size_t> counts;
-    size_t i = 0;
     for (const auto& [cloud_key, voxel] : cloud) {
       const Eigen::Vector3i k = Access::CloudIndex(cloud_key);
       const Eigen::Vector3i b(FloorDiv8(k.x()), FloorDiv8(k.y()), FloorDiv8(k.z()));
@@ -678,20 +679,15 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
         brick_keys.push_back(it->first);
         counts.push_back(0);
       }
-      slot_of[i] = it->second;
-      local_of[i] = static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x());
+      slot_of.push_back(it->second);
+      entry_of.push_back({static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()), voxel});
       ++counts[it->second];
-      ++i;
     }
     std::vector<size_t> first(counts.size() + 1, 0);
     for (size_t b = 0; b < counts.size(); ++b) first[b + 1] = first[b] + counts[b];
-    std::vector<Entry> entries(cloud.size());
+    std::vector<Entry> entries(entry_of.size());
     std::vector<size_t> next(first.begin(), first.end() - 1);
-    i = 0;
-    for (const auto& [cloud_key, voxel] : cloud) {
-      entries[next[slot_of[i]]++] = {local_of[i], voxel};
-      ++i;
-    }
+    for (size_t i = 0; i < entry_of.size(); ++i) entries[next[slot_of[i]]++] = entry_of[i];
     for (size_t b = 0; b < brick_keys.size(); ++b) {
       Entry* begin = entries.data() + first[b];
       Entry* end = entries.data() + first[b + 1];
@@ -702,7 +698,7 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
         std::memcpy(&payload[at], &e->local, 2);
         std::memcpy(&payload[at + 2], &e->voxel, 4);
       }
-      out.hashes[brick_keys[b]] = CheckpointHash(payload.data(), payload.size());
+      out.outside[brick_keys[b]] = CheckpointHash(payload.data(), payload.size());
       out.payloads[brick_keys[b]] = std::move(payload);
     }
   }
@@ -713,7 +709,7 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, co
       const std::vector<map::Element>& part = frontels ? elements.frontels : elements.surfels;
       if (part.empty()) continue;
       EncodeElements(part, &encoded);
-      out.hashes[BlockItemKey(frontels ? kFrontels : kSurfels, block)] = CheckpointHash(encoded.data(), encoded.size());
+      out.inside[BlockItemKey(frontels ? kFrontels : kSurfels, block)] = CheckpointHash(encoded.data(), encoded.size());
     }
   }
   return out;
@@ -726,16 +722,21 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
   stats.full =
       !have_state_ || base_bytes_ == 0 ||
       static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_);
-  ScanResult scan = Scan(fusion, stats.full ? nullptr : &hashes_);
+  // Ω and the cloud change only when the outside revision moves (shifts, POI_INIT).
+  ScanResult scan = Scan(fusion, stats.full || fusion.outside_revision() != outside_revision_);
   std::vector<Key> puts, deletes;
-  for (const auto& [key, hash] : scan.hashes) {
-    if (stats.full) {
-      puts.push_back(key);
-      continue;
+  auto diff = [&](const HashMap& now, const HashMap& before) {
+    for (const auto& [key, hash] : now) {
+      if (stats.full) {
+        puts.push_back(key);
+        continue;
+      }
+      const auto it = before.find(key);
+      if (it == before.end() || it->second != hash) puts.push_back(key);
     }
-    const auto it = hashes_.find(key);
-    if (it == hashes_.end() || it->second != hash) puts.push_back(key);
-  }
+  };
+  diff(scan.inside, hashes_);
+  if (scan.outside_scanned) diff(scan.outside, outside_hashes_);
   if (!stats.full) {
     // Blocks that left the volume need no deletion: the new origin drops them.
     const Eigen::Vector3i lo = fusion.volume().origin_k() / kBlockEdge;
@@ -746,7 +747,11 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
       return true;
     };
     for (const auto& [key, hash] : hashes_)
-      if (!scan.hashes.count(key) && (key.kind != kVolumeBlock || in_volume(key))) deletes.push_back(key);
+      if (!scan.inside.count(key) && (key.kind != kVolumeBlock || in_volume(key))) deletes.push_back(key);
+    if (scan.outside_scanned) {
+      for (const auto& [key, hash] : outside_hashes_)
+        if (!scan.outside.count(key)) deletes.push_back(key);
+    }
   }
   std::sort(puts.begin(), puts.end(), KeyLess);
   std::sort(deletes.begin(), deletes.end(), KeyLess);
@@ -817,10 +822,12 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
   stats.path = path;
   stats.seq = header.seq;
   stats.file_bytes = head.size() + compressed.size();
-  stats.items = static_cast<int64_t>(scan.hashes.size());
+  stats.items = static_cast<int64_t>(scan.inside.size() +
+                                     (scan.outside_scanned ? scan.outside : outside_hashes_).size());
   stats.puts = static_cast<int64_t>(puts.size());
   stats.deletes = static_cast<int64_t>(deletes.size());
-  hashes_ = std::move(scan.hashes);
+  hashes_ = std::move(scan.inside);
+  if (scan.outside_scanned) outside_hashes_ = std::move(scan.outside);
   outside_revision_ = fusion.outside_revision();
   have_state_ = true;
   ++next_seq_;
@@ -908,8 +915,9 @@ CheckpointLoadResult TsdfCheckpointer::Load(TsdfFusion& fusion) {
   // is incremental to it (a full one when something was refused, so that the
   // refused files stop mattering).
   if (result.restored) {
-    ScanResult scan = Scan(fusion, nullptr);
-    hashes_ = std::move(scan.hashes);
+    ScanResult scan = Scan(fusion, true);
+    hashes_ = std::move(scan.inside);
+    outside_hashes_ = std::move(scan.outside);
     outside_revision_ = fusion.outside_revision();
     have_state_ = result.rejected.empty() && next_seq_ == result.seq + 1;
   }

@@ -142,12 +142,14 @@ class TsdfCheckpointer {
  private:
   using HashMap = std::unordered_map<Key, uint64_t, KeyHash>;
   struct ScanResult;
-  /// Payload hashes of every item of `fusion`; the outside items (Ω, cloud)
-  /// are copied from `previous` when the fusion's outside revision has not moved.
-  ScanResult Scan(const TsdfFusion& fusion, const HashMap* previous) const;
+  /// Payload hashes of the inside items of `fusion` (volume blocks, Σ/Φ),
+  /// and with rescan_outside those of the outside items (Ω, cloud) and their
+  /// payloads; without, the outside is what outside_hashes_ holds.
+  ScanResult Scan(const TsdfFusion& fusion, bool rescan_outside) const;
 
   CheckpointParams params_;
-  HashMap hashes_;           // items as of the last Write/Load
+  HashMap hashes_;            // inside items as of the last Write/Load
+  HashMap outside_hashes_;    // outside items then (kept while outside_revision_ holds)
   bool have_state_ = false;  // hashes_ describe what the folder holds
   int64_t outside_revision_ = -1;
   uint64_t next_seq_ = 1;
