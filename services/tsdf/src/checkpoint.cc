@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -612,7 +613,16 @@ struct TsdfCheckpointer::ScanResult {
   HashMap inside;   // volume blocks, Σ/Φ
   HashMap outside;  // Ω leaves, cloud bricks (when outside_scanned)
   bool outside_scanned = false;
-  std::unordered_map<Key, std::vector<uint8_t>, KeyHash> payloads;  // Ω leaves and cloud bricks
+  // The outside items' payloads, valid until the fusion changes (Write uses
+  // them at once): a brick's weights where Ω keeps them, a uniform leaf's
+  // weight and the cloud bricks' entries in `bytes`.
+  struct Payload {
+    const uint8_t* data;
+    uint32_t size;
+  };
+  std::unordered_map<Key, Payload, KeyHash> payloads;
+  std::deque<uint16_t> leaf_weights;
+  std::vector<uint8_t> bytes;  // sized before Payloads point into it
 };
 
 TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bool rescan_outside) const {
@@ -643,14 +653,22 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
     out.outside_scanned = true;
     const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf),
                           hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
+    // Bricks are read where Ω keeps them; a uniform leaf's weight where
+    // leaf_weights keeps it (a deque: its elements stay put).
     fusion.omega().ForEachLeafInBox(
         lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
           const Key key = MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge);
-          std::vector<uint8_t> payload(brick ? EmptyOctree::kBrickVoxels * sizeof(uint16_t)
-                                             : sizeof(uint16_t));
-          std::memcpy(payload.data(), brick ? brick : &w, payload.size());
-          out.outside[key] = CheckpointHash(payload.data(), payload.size());
-          out.payloads[key] = std::move(payload);
+          ScanResult::Payload payload;
+          if (brick) {
+            payload = {reinterpret_cast<const uint8_t*>(brick),
+                       static_cast<uint32_t>(EmptyOctree::kBrickVoxels * sizeof(uint16_t))};
+          } else {
+            out.leaf_weights.push_back(w);
+            payload = {reinterpret_cast<const uint8_t*>(&out.leaf_weights.back()),
+                       static_cast<uint32_t>(sizeof(uint16_t))};
+          }
+          out.outside[key] = CheckpointHash(payload.data, payload.size);
+          out.payloads[key] = payload;
         });
     // The cloud by 8^3 brick, each brick's voxels in index order. Millions of
     // voxels in tens of thousands of bricks: counted per brick first (a small
@@ -688,18 +706,20 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
     std::vector<Entry> entries(entry_of.size());
     std::vector<size_t> next(first.begin(), first.end() - 1);
     for (size_t i = 0; i < entry_of.size(); ++i) entries[next[slot_of[i]]++] = entry_of[i];
+    out.bytes.resize(entries.size() * kCloudEntryBytes);
     for (size_t b = 0; b < brick_keys.size(); ++b) {
       Entry* begin = entries.data() + first[b];
       Entry* end = entries.data() + first[b + 1];
       std::sort(begin, end, [](const Entry& x, const Entry& y) { return x.local < y.local; });
-      std::vector<uint8_t> payload(static_cast<size_t>(end - begin) * kCloudEntryBytes);
+      uint8_t* payload = out.bytes.data() + first[b] * kCloudEntryBytes;
       for (const Entry* e = begin; e != end; ++e) {
         const size_t at = static_cast<size_t>(e - begin) * kCloudEntryBytes;
-        std::memcpy(&payload[at], &e->local, 2);
-        std::memcpy(&payload[at + 2], &e->voxel, 4);
+        std::memcpy(payload + at, &e->local, 2);
+        std::memcpy(payload + at + 2, &e->voxel, 4);
       }
-      out.outside[brick_keys[b]] = CheckpointHash(payload.data(), payload.size());
-      out.payloads[brick_keys[b]] = std::move(payload);
+      const auto size = static_cast<uint32_t>((end - begin) * kCloudEntryBytes);
+      out.outside[brick_keys[b]] = CheckpointHash(payload, size);
+      out.payloads[brick_keys[b]] = {payload, size};
     }
   }
 
@@ -787,9 +807,9 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
       }
       case kOmegaLeaf:
       case kCloudBrick: {
-        const std::vector<uint8_t>& payload = scan.payloads.at(key);
-        body.Put(static_cast<uint32_t>(payload.size()));
-        body.Bytes(payload.data(), payload.size());
+        const ScanResult::Payload& payload = scan.payloads.at(key);
+        body.Put(payload.size);
+        body.Bytes(payload.data, payload.size);
         break;
       }
       default: {
