@@ -169,6 +169,32 @@ uint64_t ElementDigest(const std::vector<Element>& elements, uint64_t h = 146959
   return h;
 }
 
+// FNV-1a over an element map: each block's key, then its surfels' and
+// frontels' bits (position, normal, radius) in order, blocks in key order.
+uint64_t StoreDigest(const map::ElementMap& store) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* data, size_t bytes) {
+    for (size_t i = 0; i < bytes; i += 4) {
+      uint32_t word;
+      std::memcpy(&word, static_cast<const char*>(data) + i, 4);
+      h = (h ^ word) * 1099511628211ull;
+    }
+  };
+  for (const auto& [key, block] : store.blocks()) {
+    mix(key.data(), sizeof(key));
+    for (const std::vector<map::Element>* part : {&block.surfels, &block.frontels}) {
+      const uint64_t count = part->size();
+      mix(&count, sizeof(count));
+      for (const map::Element& e : *part) {
+        mix(e.position_W.data(), 12);
+        mix(e.normal_W.data(), 12);
+        mix(&e.radius_m, 4);
+      }
+    }
+  }
+  return h;
+}
+
 uint64_t VoxelDigest(const TsdfVolume& volume) {
   uint64_t h = 1469598103934665603ull;
   const int n = volume.resolution();
@@ -508,7 +534,8 @@ int Run(int argc, char** argv) {
   std::vector<RayCastRecord> ray_casts;
   Eigen::Vector3d poi_W = Eigen::Vector3d::Zero();
   int view_count = 0;
-  size_t shift_cloud = 0;
+  size_t shift_cloud = 0, shift_elements = 0;
+  uint64_t shift_delta_digest = 1469598103934665603ull, shift_store_digest = 0, shift_voxel_digest = 0;
   int64_t shift_omega_nodes = 0, shift_omega_voxels = 0;
   if (with_shift) {
     VolumeParams params;
@@ -525,7 +552,18 @@ int Run(int argc, char** argv) {
     const auto w0 = std::chrono::steady_clock::now();
     const Extraction whole = Extract(fusion.volume());
     whole_extraction_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
-    fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
+    const std::vector<ElementDelta> shift_deltas =
+        fusion.ShiftTo(fusion.volume().Center_W() + poses[0].linear() * Eigen::Vector3d(E / 3, 0, 0));
+    // What the shift extracted (the deltas' elements and the element map
+    // after it) and the voxels it left: a change that must not change the
+    // shift's result keeps these.
+    for (const ElementDelta& d : shift_deltas) {
+      shift_delta_digest = ElementDigest(d.surfels, shift_delta_digest);
+      shift_delta_digest = ElementDigest(d.frontels, shift_delta_digest);
+      shift_elements += d.surfels.size() + d.frontels.size();
+    }
+    shift_store_digest = StoreDigest(fusion.store());
+    shift_voxel_digest = VoxelDigest(fusion.volume());
     shift_ms = fusion.stats().last_shift_ms;
     shift_extraction_ms = fusion.stats().last_extraction_ms;
     shift_cpu_ms = fusion.stats().last_shift_cpu_ms;
@@ -539,7 +577,9 @@ int Run(int argc, char** argv) {
               << ") (the whole volume: " << whole_extraction_ms << " ms, "
               << whole.surfels.size() + whole.frontels.size() << " elements, digest " << std::hex
               << ElementDigest(whole.frontels, ElementDigest(whole.surfels)) << std::dec << "); point cloud " << shift_cloud << ", omega " << shift_omega_voxels
-              << " voxels in " << shift_omega_nodes << " nodes\n";
+              << " voxels in " << shift_omega_nodes << " nodes; the shift's " << shift_elements
+              << " elements: digest " << std::hex << shift_delta_digest << ", element map " << shift_store_digest
+              << ", voxels after " << shift_voxel_digest << std::dec << "\n";
 
     if (with_raycast) {
       // RCV/RCP: a POI on the surface at the centre of the first frame, made
@@ -641,7 +681,9 @@ int Run(int argc, char** argv) {
          << ", \"extraction_share\": " << shift_extraction_ms / (shift_ms + shift_extraction_ms)
          << ", \"shift_cpu_ms\": " << shift_cpu_ms << ", \"extraction_cpu_ms\": " << shift_extraction_cpu_ms
          << ", \"extraction_share_cpu\": " << shift_extraction_cpu_ms / (shift_cpu_ms + shift_extraction_cpu_ms)
-         << ", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
+         << ", \"elements\": " << shift_elements << ", \"element_digest\": \"" << std::hex << shift_delta_digest
+         << "\", \"element_map_digest\": \"" << shift_store_digest << "\", \"voxel_digest\": \""
+         << shift_voxel_digest << std::dec << "\", \"paper_shift_ms\": 781, \"paper_extraction_ms\": 132}";
   }
   if (with_shift && with_raycast) {
     // Gains at the stride against stride 1: the ratio of the summed gains,
