@@ -703,6 +703,44 @@ TEST(Extraction, BlockAlignedFrontiersAndSurfacesAreFoundOnEveryFaceOfAnEmptyBlo
   EXPECT_EQ(hole_frontels, 6 * 64);
 }
 
+TEST(Extraction, AnEmptyBlockIsSkippedOnlyWhereNoNeighbourLayerFacingItHoldsAVoxelNotEmpty) {
+  // Known empty space with one voxel of a neighbour block of the central
+  // (empty) block made unknown or occupied: on the neighbour's layer facing
+  // the central block (a frontel or surfel of the central block beside it)
+  // or one layer behind (nothing in the central block: it is skipped on its
+  // neighbours' facing layers), at a corner, an edge and inside the layer,
+  // beyond each of the six faces.
+  const Voxel empty{32767, 1}, occupied{-32767, 1}, unknown{0, 0};
+  const int c0 = 40;  // the central block: voxels 40 .. 47 on each axis
+  const std::array<std::array<int, 2>, 3> across = {{{0, 0}, {7, 3}, {7, 7}}};  // in-layer coordinates
+  for (int f = 0; f < 6; ++f)
+    for (int behind = 0; behind < 2; ++behind)
+      for (size_t at = 0; at < across.size(); ++at) {
+        SCOPED_TRACE(testing::Message() << "face " << f << (behind ? " one layer behind" : " facing layer") << " at "
+                                        << across[at][0] << "," << across[at][1]);
+        TsdfVolume volume(TestParams(), kOrigin);
+        for (int z = 8; z < 88; ++z)
+          for (int y = 8; y < 88; ++y)
+            for (int x = 8; x < 88; ++x) volume.Store(x, y, z, empty);
+        const int axis = f / 2, sign = f % 2 ? 1 : -1;
+        Eigen::Vector3i p;
+        p[axis] = sign > 0 ? c0 + 8 + behind : c0 - 1 - behind;
+        p[(axis + 1) % 3] = c0 + across[at][0];
+        p[(axis + 2) % 3] = c0 + across[at][1];
+        volume.Store(p.x(), p.y(), p.z(), at == 1 ? occupied : unknown);
+        volume.UpdateBlockKinds();
+        ASSERT_EQ(volume.block_kind(c0 / 8, c0 / 8, c0 / 8), BlockKind::kEmpty);
+        const auto all = Elements(Extract(volume));
+        EXPECT_EQ(all, ReferenceElements(volume, InteriorBox(volume)));
+        int in_central = 0;
+        for (const auto& e : all) {
+          const Eigen::Vector3i k = Eigen::Vector3i(std::get<0>(e), std::get<1>(e), std::get<2>(e)) - kOrigin;
+          in_central += (k.array() >= c0).all() && (k.array() < c0 + 8).all();
+        }
+        EXPECT_EQ(in_central, behind ? 0 : 1);
+      }
+}
+
 TEST(Extraction, ClearedSphereIsClosedByFrontels) {
   TsdfVolume volume(TestParams(), kOrigin);
   const PinholeCamera camera = SmallCamera();

@@ -172,6 +172,21 @@ inline uint64_t Bytes8(const uint8_t* p) {
   return word;
 }
 
+// Whether the layer of a neighbour block that faces face f (-x +x -y +y
+// -z +z) of the block beside it holds a voxel that is not known empty
+// (unknown, or w > 0 and v < 0).
+bool FacingLayerHasNonEmpty(const Voxel* neighbour, int f) {
+  const int axis = f / 2, layer = f % 2 ? 0 : kBlockEdge - 1;  // beyond +x: the neighbour's x = 0
+  bool found = false;
+  for (int j = 0; j < kBlockEdge; ++j)
+    for (int i = 0; i < kBlockEdge; ++i) {
+      const int x = axis == 0 ? layer : i, y = axis == 1 ? layer : axis == 0 ? i : j, z = axis == 2 ? layer : j;
+      const Voxel& v = neighbour[(z * kBlockEdge + y) * kBlockEdge + x];
+      found |= !(v.w > 0 && v.v >= 0);
+    }
+  return found;
+}
+
 // Runs fn(x, y, z, nullptr, out) for the voxels in the local box [lo, hi]
 // (inclusive; the interior, 1 .. n-2, at most) of every touched block (of a
 // known empty block only those on a face next to a block that is not), over
@@ -299,12 +314,19 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
           // whose neighbour block is not all known empty (every N6
           // neighbour of its other voxels is known empty). Outside the
           // volume only padding voxels border it, which are not extracted.
+          // Only a voxel of such a face next to one that is not known
+          // empty can: the facing layer of each such neighbour is read
+          // first (4 to 32 lines), and a block none of whose layers holds
+          // one is skipped without its copy (~120 lines and the 26
+          // neighbours' edges; in a shift's slab 9 in 10 of these blocks
+          // held nothing).
           bool any_face = false;
           for (int f = 0; f < 6 && !any_face; ++f) {
             Eigen::Vector3i nbk(bx, by, bz);
             nbk[f / 2] += f % 2 ? 1 : -1;
             const bool inside = (nbk.array() >= 0).all() && (nbk.array() < nb).all();
-            any_face = inside && volume.block_kind(nbk.x(), nbk.y(), nbk.z()) != BlockKind::kEmpty;
+            any_face = inside && volume.block_kind(nbk.x(), nbk.y(), nbk.z()) != BlockKind::kEmpty &&
+                       FacingLayerHasNonEmpty(volume.block_data(nbk.x(), nbk.y(), nbk.z()), f);
           }
           if (!any_face) continue;
         }
