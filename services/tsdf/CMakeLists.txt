@@ -19,7 +19,8 @@ add_library(frontel_tsdf
   src/map_delta.cc
   src/parallel.cc
   src/ray_cast.cc
-  src/tsdf_volume.cc)
+  src/tsdf_volume.cc
+  src/voxel_order_sort.cc)
 add_library(frontel::tsdf ALIAS frontel_tsdf)
 # The plain and the AVX2 voxel updates must give the same bits: no
 # contraction into FMA even where a build enables it (-march=native).

@@ -33,3 +33,5 @@ add_dependencies(tsdf_checkpoint_bus_test frontel-tsdf frontel-map)
 # ParallelFor and its persistent worker pool (services/tsdf/src/parallel.h, private).
 frontel_add_test(tsdf_parallel_test SOURCES parallel_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 target_include_directories(tsdf_parallel_test PRIVATE "${PROJECT_SOURCE_DIR}/services/tsdf/src")
+frontel_add_test(tsdf_voxel_order_sort_test SOURCES voxel_order_sort_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
+target_include_directories(tsdf_voxel_order_sort_test PRIVATE "${PROJECT_SOURCE_DIR}/services/tsdf/src")

@@ -1,6 +1,7 @@
 #include "frontel/tsdf/fusion.h"
 
 #include "parallel.h"
+#include "voxel_order_sort.h"
 
 #include <algorithm>
 #include <array>
@@ -224,31 +225,6 @@ void TsdfFusion::Apply(std::span<const ElementDelta> deltas) {
 
 namespace {
 
-// Sorts values by their bits [shift, shift + 33) (three 11-bit digits,
-// least significant first; each pass stable): branch-free, where a
-// comparison sort of these keys mispredicted about every other step.
-void RadixSort33(std::vector<uint64_t>* values, std::vector<uint64_t>* scratch, int shift) {
-  constexpr int kDigitBits = 11, kBuckets = 1 << kDigitBits;
-  const size_t n = values->size();
-  if (n < 64) {
-    std::sort(values->begin(), values->end(), [&](uint64_t a, uint64_t b) { return (a >> shift) < (b >> shift); });
-    return;
-  }
-  scratch->resize(n);
-  uint64_t* from = values->data();
-  uint64_t* to = scratch->data();
-  for (int pass = 0; pass < 3; ++pass) {
-    const int s = shift + pass * kDigitBits;
-    uint32_t start[kBuckets] = {};
-    for (size_t i = 0; i < n; ++i) ++start[(from[i] >> s) & (kBuckets - 1)];
-    uint32_t sum = 0;
-    for (int d = 0; d < kBuckets; ++d) sum += std::exchange(start[d], sum);
-    for (size_t i = 0; i < n; ++i) to[start[(from[i] >> s) & (kBuckets - 1)]++] = from[i];
-    std::swap(from, to);
-  }
-  if (from != values->data()) std::copy_n(from, n, values->data());
-}
-
 }  // namespace
 
 bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
@@ -263,6 +239,7 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
   // position.
   constexpr int kOrderBits = 11, kOrderRange = 1 << kOrderBits;  // >= the largest resolution
   constexpr int kIndexBits = 64 - 3 * kOrderBits;
+  static_assert(kOrderBits == internal::kVoxelOrderDigitBits, "the sort takes the voxel order in 11-bit digits");
   constexpr uint32_t kNone = 0xFFFFFFFF;
   const double e = volume_.voxel_m(), block_m = store_.block_size_m();
   const Eigen::Vector3i base = volume_.origin_k();
@@ -316,11 +293,6 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
       total[kind] += (kind ? d.frontels : d.surfels).size();
     }
   if (std::max(total[0], total[1]) >= (size_t{1} << kIndexBits)) return false;
-  auto element = [&](int kind, size_t index) -> const Element& {
-    size_t i = deltas.size() - 1;
-    while (first[kind][i] > index) --i;
-    return (kind ? deltas[i].frontels : deltas[i].surfels)[index - first[kind][i]];
-  };
   // Each element's block cell (kNone: a later region of the batch clears it,
   // as in ToMapDelta), in pieces over the threads.
   constexpr int64_t kPiece = 16384;
@@ -365,30 +337,62 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
   }
   if (off_grid) return false;
   // Counted into segments by (cell, kind), then each element's sort key
-  // (voxel order, then its number) written into its segment.
-  std::vector<uint32_t> count(static_cast<size_t>(cells) * 2, 0);
+  // (voxel order, then its rank in the segment) and normal written into its
+  // segment: in contiguous ranges of the elements over the threads, each
+  // range with its own cursors (so a segment holds its elements in input
+  // order whatever the threads), the normals copied while the elements are
+  // read in order (after the sort each is read from its segment's copy, not
+  // gathered from the whole extraction).
+  const size_t segments = static_cast<size_t>(cells) * 2;
+  const int ranges = segments * volume_.threads() <= (size_t{1} << 22) ? volume_.threads() : 1;
+  auto range_begin = [&](int kind, int r) { return total[kind] * r / ranges; };
+  std::vector<uint32_t> range_count(static_cast<size_t>(ranges) * segments, 0);
   for (int kind = 0; kind < 2; ++kind)
-    for (const uint32_t c : cell_of[kind])
-      if (c != kNone) ++count[2 * static_cast<size_t>(c) + kind];
-  std::vector<size_t> segment_begin(count.size() + 1, 0);
-  for (size_t s = 0; s < count.size(); ++s) segment_begin[s + 1] = segment_begin[s] + count[s];
+    for (int r = 0; r < ranges; ++r) {
+      uint32_t* count = &range_count[static_cast<size_t>(r) * segments];
+      for (size_t j = range_begin(kind, r); j < range_begin(kind, r + 1); ++j) {
+        const uint32_t c = cell_of[kind][j];
+        if (c != kNone) ++count[2 * static_cast<size_t>(c) + kind];
+      }
+    }
+  std::vector<size_t> segment_begin(segments + 1, 0);
+  std::vector<size_t> cursor(static_cast<size_t>(ranges) * segments);
+  for (size_t s = 0; s < segments; ++s) {
+    size_t at = segment_begin[s];
+    for (int r = 0; r < ranges; ++r) {
+      cursor[static_cast<size_t>(r) * segments + s] = at;
+      at += range_count[static_cast<size_t>(r) * segments + s];
+    }
+    segment_begin[s + 1] = at;
+  }
   std::vector<uint64_t> keys(segment_begin.back());
-  {
-    std::vector<size_t> cursor(segment_begin.begin(), segment_begin.end() - 1);
-    for (int kind = 0; kind < 2; ++kind)
-      for (size_t j = 0; j < total[kind]; ++j) {
+  std::vector<Eigen::Vector3f> normals(segment_begin.back());
+  internal::ParallelFor(2 * ranges, 1, volume_.threads(), [&](int64_t u0, int64_t u1, int) {
+    for (int64_t u = u0; u < u1; ++u) {
+      const int kind = static_cast<int>(u / ranges), r = static_cast<int>(u % ranges);
+      size_t* at = &cursor[static_cast<size_t>(r) * segments];
+      const size_t j0 = range_begin(kind, r), j1 = range_begin(kind, r + 1);
+      size_t i = 0;  // the delta of element j
+      for (size_t j = j0; j < j1; ++j) {
         const uint32_t c = cell_of[kind][j];
         if (c == kNone) continue;
-        const Eigen::Vector3i k = element(kind, j).k - base;
+        while (i + 1 < deltas.size() && first[kind][i + 1] <= j) ++i;
+        const Element& from = (kind ? deltas[i].frontels : deltas[i].surfels)[j - first[kind][i]];
+        const Eigen::Vector3i k = from.k - base;
         const uint64_t order = (static_cast<uint64_t>(k.x()) << (2 * kOrderBits)) |
                                (static_cast<uint64_t>(k.y()) << kOrderBits) | static_cast<uint64_t>(k.z());
-        keys[cursor[2 * static_cast<size_t>(c) + kind]++] = (order << kIndexBits) | j;
+        const size_t s = 2 * static_cast<size_t>(c) + kind;
+        const size_t place = at[s]++;
+        keys[place] = (order << kIndexBits) | (place - segment_begin[s]);
+        normals[place] = from.n_W;
       }
-  }
+    }
+  });
   std::vector<size_t> cells_used;
   for (size_t c = 0; c < static_cast<size_t>(cells); ++c)
-    if (count[2 * c] + count[2 * c + 1] > 0) cells_used.push_back(c);
+    if (segment_begin[2 * c + 2] > segment_begin[2 * c]) cells_used.push_back(c);
   std::vector<std::pair<map::BlockKey, map::BlockElements>> added(cells_used.size());
+  constexpr uint64_t kIndexMask = (uint64_t{1} << kIndexBits) - 1, kAxisMask = kOrderRange - 1;
   internal::ParallelFor(static_cast<int64_t>(cells_used.size()), 1, volume_.threads(), [&](int64_t g0, int64_t g1, int) {
     std::vector<uint64_t> segment, scratch;
     for (int64_t g = g0; g < g1; ++g) {
@@ -400,11 +404,18 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
       for (int kind = 0; kind < 2; ++kind) {
         const size_t s = 2 * cells_used[g] + kind;
         segment.assign(keys.begin() + segment_begin[s], keys.begin() + segment_begin[s + 1]);
-        RadixSort33(&segment, &scratch, kIndexBits);
+        internal::SortByVoxelOrder(&segment, &scratch, kIndexBits);
         std::vector<map::Element>& out = kind == 0 ? added[g].second.surfels : added[g].second.frontels;
-        out.reserve(segment.size());
+        out.resize(segment.size());
+        const Eigen::Vector3f* segment_normals = normals.data() + segment_begin[s];
         for (size_t j = 0; j < segment.size(); ++j) {
-          out.push_back(map_element(element(kind, segment[j] & ((uint64_t{1} << kIndexBits) - 1))));
+          const uint64_t order = segment[j] >> kIndexBits;  // the element's voxel, less base
+          map::Element& m = out[j];
+          m.position_W = Eigen::Vector3f(position_of[0][order >> (2 * kOrderBits)],
+                                         position_of[1][(order >> kOrderBits) & kAxisMask],
+                                         position_of[2][order & kAxisMask]);
+          m.normal_W = segment_normals[segment[j] & kIndexMask];
+          m.radius_m = radius;
         }
       }
     }
