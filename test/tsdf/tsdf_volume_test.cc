@@ -676,6 +676,53 @@ TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
   EXPECT_EQ(Elements(ExtractBox(volume, box)), ReferenceElements(volume, box));
 }
 
+TEST(Extraction, FrontelNormalsAreEq5OverTheirTwentySixNeighboursOnEveryEdgeAndCornerOfABlock) {
+  // The scene above; each frontel's normal against eq. 4-5 summed here from
+  // the volume voxel by voxel (the 26 unit directions in z, y, x order from
+  // -1, +1 towards known, -1 towards unknown; the N6 fallback of a
+  // symmetric neighbourhood), bit for bit: the frontels on the edges and
+  // corners of blocks read the shell of the 12 edge and 8 corner neighbours.
+  TsdfVolume volume(TestParams(), kOrigin);
+  const PinholeCamera camera = SmallCamera();
+  const Eigen::Vector3d c_W(0.02, 0.0, 0.45);
+  for (const Eigen::Vector3d& eye : {kEye, Eigen::Vector3d(0.12, -0.05, -0.25)}) {
+    const Isometry3 X_WC = LookAt(eye, c_W);
+    cv::Mat depth = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.8);
+    const cv::Mat sphere = SphereDepth(camera, X_WC, c_W, 0.12);
+    sphere.copyTo(depth, sphere > 0);
+    volume.Integrate(depth, camera, X_WC);
+  }
+  volume.ClearSphere(Eigen::Vector3d(-0.1, 0.1, 0.3), 0.12);
+  volume.UpdateBlockKinds();
+  const std::array<std::array<int, 3>, 6> n6 = {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+  int on_edges = 0, on_corners = 0;
+  const Extraction extraction = Extract(volume);
+  for (const Element& f : extraction.frontels) {
+    const Eigen::Vector3i l = f.k - volume.origin_k();
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const Eigen::Vector3f dir = Eigen::Vector3f(dx, dy, dz).normalized();
+          sum += (volume.at(l.x() + dx, l.y() + dy, l.z() + dz).w > 0 ? 1.0f : -1.0f) * dir;
+        }
+    if (sum.squaredNorm() < 1e-12f) {
+      for (const auto& d : n6)
+        if (volume.at(l.x() + d[0], l.y() + d[1], l.z() + d[2]).w == 0) sum -= Eigen::Vector3f(d[0], d[1], d[2]);
+    }
+    const float norm = sum.norm();
+    const Eigen::Vector3f expected = norm > 0 ? Eigen::Vector3f(sum / norm) : Eigen::Vector3f::UnitZ();
+    ASSERT_EQ(f.n_W, expected) << "frontel at local " << l.transpose();
+    int ends = 0;
+    for (int a = 0; a < 3; ++a) ends += (l[a] & (kBlockEdge - 1)) == 0 || (l[a] & (kBlockEdge - 1)) == kBlockEdge - 1;
+    on_edges += ends == 2;
+    on_corners += ends == 3;
+  }
+  EXPECT_GT(on_edges, 100);
+  EXPECT_GT(on_corners, 10);
+}
+
 TEST(Extraction, BlockAlignedFrontiersAndSurfacesAreFoundOnEveryFaceOfAnEmptyBlock) {
   // Known empty space whose boundaries all fall on block faces: an unknown
   // block-sized hole (frontels on the six faces around it), an occupied slab

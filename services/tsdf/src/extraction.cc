@@ -30,10 +30,13 @@ struct Halo {
 
   // Voxels outside the volume read as unknown (no extracted voxel reads them:
   // the padding is not extracted). Rows of 8 are copied from the block and
-  // its 26 neighbours (pointers found once), not looked up voxel by voxel.
+  // its 6 face neighbours (pointers to all 26 found once), not looked up
+  // voxel by voxel. The shell's voxels in the 12 edge and 8 corner
+  // neighbours are left as they were (only eq. 4-5's 26 neighbours of a
+  // frontel on an edge of the block read them: FillDiagonals; they were
+  // ~60 lines a block, read from memory without a prefetch).
   void Fill(const TsdfVolume& volume, int bx, int by, int bz) {
     const int nb = volume.blocks_per_edge();
-    const Voxel* around[27];  // (sx, sy, sz) in 0..2: neighbour block bx + sx - 1, ...
     for (int sz = 0; sz < 3; ++sz)
       for (int sy = 0; sy < 3; ++sy)
         for (int sx = 0; sx < 3; ++sx) {
@@ -45,20 +48,70 @@ struct Halo {
       const int sz = lz < 0 ? 0 : lz < kBlockEdge ? 1 : 2, z = lz & (kBlockEdge - 1);
       for (int ly = -1; ly <= kBlockEdge; ++ly) {
         const int sy = ly < 0 ? 0 : ly < kBlockEdge ? 1 : 2, y = ly & (kBlockEdge - 1);
+        if (sy != 1 && sz != 1) continue;  // a row of the (±y, ±z) edge and corner neighbours
         const int row = (z * kBlockEdge + y) * kBlockEdge;
         const Voxel* const* in = &around[(sz * 3 + sy) * 3];
         Voxel* out = &voxels[Index(-1, ly, lz)];
-        out[0] = in[0] ? in[0][row + kBlockEdge - 1] : Voxel{};
         if (in[1]) {
           std::memcpy(out + 1, in[1] + row, sizeof(Voxel) * kBlockEdge);  // a constant size: inlined
         } else {
           std::fill_n(out + 1, kBlockEdge, Voxel{});
         }
+        if (sy != 1 || sz != 1) continue;  // the row's x ends lie in edge neighbours
+        out[0] = in[0] ? in[0][row + kBlockEdge - 1] : Voxel{};
         out[kEdge - 1] = in[2] ? in[2][row] : Voxel{};
       }
     }
+    // The flags of the edge and corner voxels are stale too: no candidate
+    // test reads them (6 neighbours of the block's voxels only).
     for (size_t i = 0; i < voxels.size(); ++i) empty[i] = voxels[i].w > 0 && voxels[i].v >= 0;
   }
+
+  // The edge and corner neighbours (bit (sz * 3 + sy) * 3 + sx, 0..2 on
+  // each axis as `around`) whose voxels of the shell eq. 4-5 reads around
+  // the block's voxel (x, y, z) (0..7; none unless it lies on an edge).
+  static uint32_t DiagonalsAround(int x, int y, int z) {
+    const int l[3] = {x, y, z};
+    int lo[3], hi[3], ends = 0;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = l[a] == 0 ? 0 : 1;
+      hi[a] = l[a] == kBlockEdge - 1 ? 2 : 1;
+      ends += lo[a] != hi[a];
+    }
+    if (ends < 2) return 0;
+    uint32_t mask = 0;
+    for (int sz = lo[2]; sz <= hi[2]; ++sz)
+      for (int sy = lo[1]; sy <= hi[1]; ++sy)
+        for (int sx = lo[0]; sx <= hi[0]; ++sx)
+          if ((sx != 1) + (sy != 1) + (sz != 1) >= 2) mask |= 1u << ((sz * 3 + sy) * 3 + sx);
+    return mask;
+  }
+
+  // The shell's voxels in the edge and corner neighbours of `mask` (of the
+  // block Fill last copied).
+  void FillDiagonals(uint32_t mask) {
+    for (; mask != 0; mask &= mask - 1) {
+      const int bit = __builtin_ctz(mask), sx = bit % 3, sy = (bit / 3) % 3, sz = bit / 9;
+      const Voxel* in = around[bit];
+      auto range = [](int s, int* lo, int* hi) {
+        *lo = s == 0 ? -1 : s == 1 ? 0 : kBlockEdge;
+        *hi = s == 0 ? -1 : s == 1 ? kBlockEdge - 1 : kBlockEdge;
+      };
+      int x0, x1, y0, y1, z0, z1;
+      range(sx, &x0, &x1);
+      range(sy, &y0, &y1);
+      range(sz, &z0, &z1);
+      for (int lz = z0; lz <= z1; ++lz)
+        for (int ly = y0; ly <= y1; ++ly)
+          for (int lx = x0; lx <= x1; ++lx)
+            voxels[Index(lx, ly, lz)] =
+                in ? in[((lz & (kBlockEdge - 1)) * kBlockEdge + (ly & (kBlockEdge - 1))) * kBlockEdge +
+                        (lx & (kBlockEdge - 1))]
+                   : Voxel{};
+    }
+  }
+
+  const Voxel* around[27] = {};  // Fill's block's neighbours, (sx, sy, sz) in 0..2: block bx + sx - 1, ...
 
   // Asks for the lines Fill of block (bx, by, bz) reads: the block and its
   // two x neighbours (a voxel of each row: every line), the y/z face rows.
@@ -346,6 +399,7 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
         const Eigen::Vector3i lo = from.cwiseMax(b0);
         const Eigen::Vector3i hi = to.cwiseMin(b0 + Eigen::Vector3i::Constant(kBlockEdge));  // exclusive
         frontel_at.clear();
+        uint32_t diagonals = 0;  // the edge and corner neighbours its frontels' normals read
         const uint8_t* e = h.empty.data();
         // Bytes lx of a row inside [lo.x, hi.x) (a byte per voxel, 0 or 1).
         uint64_t x_bytes = 0;
@@ -380,10 +434,14 @@ Extraction ExtractBox(const TsdfVolume& volume, const VoxelBox& box) {
                 const float norm = gradient.norm();
                 out.surfels.push_back({k, norm > 0 ? Eigen::Vector3f(gradient / norm) : Eigen::Vector3f::UnitZ()});
               }
-              if (frontel) frontel_at.push_back({row + (x & 7), k});
+              if (frontel) {
+                frontel_at.push_back({row + (x & 7), k});
+                diagonals |= Halo::DiagonalsAround(x & 7, y & 7, z & 7);
+              }
             }
           }
         // eq. 4-5 of the block's frontels, in their order.
+        if (diagonals != 0) h.FillDiagonals(diagonals);
         FrontelNormals(h, frontel_at, &out.frontels);
       }
     }
