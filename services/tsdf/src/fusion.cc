@@ -294,67 +294,59 @@ bool TsdfFusion::ApplyGrouped(std::span<const ElementDelta> deltas) {
     }
   if (std::max(total[0], total[1]) >= (size_t{1} << kIndexBits)) return false;
   // Each element's block cell (kNone: a later region of the batch clears it,
-  // as in ToMapDelta), in pieces over the threads.
-  constexpr int64_t kPiece = 16384;
-  std::vector<uint32_t> cell_of[2];
-  std::atomic<bool> off_grid{false};
-  for (int kind = 0; kind < 2; ++kind) {
-    cell_of[kind].resize(total[kind]);
-    const int64_t pieces = (static_cast<int64_t>(total[kind]) + kPiece - 1) / kPiece;
-    internal::ParallelFor(pieces, 1, volume_.threads(), [&](int64_t p0, int64_t p1, int) {
-      for (int64_t p = p0; p < p1; ++p)
-        for (size_t j = p * kPiece; j < std::min(total[kind], static_cast<size_t>((p + 1) * kPiece)); ++j) {
-          size_t i = deltas.size() - 1;
-          while (first[kind][i] > j) --i;
-          const Element& from = (kind ? deltas[i].frontels : deltas[i].surfels)[j - first[kind][i]];
-          const Eigen::Vector3i k = from.k - base;
-          if ((k.array() < 0).any() || (k.array() >= kOrderRange).any()) {
-            off_grid = true;
-            return;
-          }
-          const map::Element m = map_element(from);
-          bool cleared_later = false;
-          for (size_t r = i + 1; r < regions.size() && !cleared_later; ++r)
-            cleared_later = regions[r].Contains(m.position_W);
-          if (cleared_later) {
-            cell_of[kind][j] = kNone;
-            continue;
-          }
-          int64_t cell = 0;
-          bool inside = true;
-          for (int a = 2; a >= 0; --a) {
-            const int64_t c = static_cast<int64_t>(key_of[a][k[a]]) - key_lo[a] + 1;
-            inside = inside && c >= 0 && c < span[a];
-            cell = cell * span[a] + c;
-          }
-          if (!inside) {
-            off_grid = true;
-            return;
-          }
-          cell_of[kind][j] = static_cast<uint32_t>(cell);
-        }
-    });
-  }
-  if (off_grid) return false;
-  // Counted into segments by (cell, kind), then each element's sort key
-  // (voxel order, then its rank in the segment) and normal written into its
-  // segment: in contiguous ranges of the elements over the threads, each
-  // range with its own cursors (so a segment holds its elements in input
-  // order whatever the threads), the normals copied while the elements are
-  // read in order (after the sort each is read from its segment's copy, not
-  // gathered from the whole extraction).
+  // as in ToMapDelta), counted into segments by (cell, kind), in contiguous
+  // ranges of the elements over the threads, each range with counts of its
+  // own; then each element's sort key (voxel order, then its rank in the
+  // segment) and normal written into its segment, each range from cursors
+  // of its own (so a segment holds its elements in input order whatever the
+  // threads), the normals copied while the elements are read in order
+  // (after the sort each is read from its segment's copy, not gathered from
+  // the whole extraction).
   const size_t segments = static_cast<size_t>(cells) * 2;
-  const int ranges = segments * volume_.threads() <= (size_t{1} << 22) ? volume_.threads() : 1;
+  const int ranges = segments * 8 * volume_.threads() <= (size_t{1} << 22) ? 8 * volume_.threads() : 1;
   auto range_begin = [&](int kind, int r) { return total[kind] * r / ranges; };
   std::vector<uint32_t> range_count(static_cast<size_t>(ranges) * segments, 0);
-  for (int kind = 0; kind < 2; ++kind)
-    for (int r = 0; r < ranges; ++r) {
-      uint32_t* count = &range_count[static_cast<size_t>(r) * segments];
-      for (size_t j = range_begin(kind, r); j < range_begin(kind, r + 1); ++j) {
-        const uint32_t c = cell_of[kind][j];
-        if (c != kNone) ++count[2 * static_cast<size_t>(c) + kind];
+  std::vector<uint32_t> cell_of[2];
+  for (int kind = 0; kind < 2; ++kind) cell_of[kind].resize(total[kind]);
+  std::atomic<bool> off_grid{false};
+  internal::ParallelFor(2 * ranges, 1, volume_.threads(), [&](int64_t u0, int64_t u1, int) {
+    for (int64_t u = u0; u < u1; ++u) {
+      const int kind = static_cast<int>(u / ranges), range = static_cast<int>(u % ranges);
+      uint32_t* count = &range_count[static_cast<size_t>(range) * segments];
+      for (size_t j = range_begin(kind, range); j < range_begin(kind, range + 1); ++j) {
+        size_t i = deltas.size() - 1;
+        while (first[kind][i] > j) --i;
+        const Element& from = (kind ? deltas[i].frontels : deltas[i].surfels)[j - first[kind][i]];
+        const Eigen::Vector3i k = from.k - base;
+        if ((k.array() < 0).any() || (k.array() >= kOrderRange).any()) {
+          off_grid = true;
+          return;
+        }
+        const map::Element m = map_element(from);
+        bool cleared_later = false;
+        for (size_t r = i + 1; r < regions.size() && !cleared_later; ++r)
+          cleared_later = regions[r].Contains(m.position_W);
+        if (cleared_later) {
+          cell_of[kind][j] = kNone;
+          continue;
+        }
+        int64_t cell = 0;
+        bool inside = true;
+        for (int a = 2; a >= 0; --a) {
+          const int64_t c = static_cast<int64_t>(key_of[a][k[a]]) - key_lo[a] + 1;
+          inside = inside && c >= 0 && c < span[a];
+          cell = cell * span[a] + c;
+        }
+        if (!inside) {
+          off_grid = true;
+          return;
+        }
+        cell_of[kind][j] = static_cast<uint32_t>(cell);
+        ++count[2 * static_cast<size_t>(cell) + kind];
       }
     }
+  });
+  if (off_grid) return false;
   std::vector<size_t> segment_begin(segments + 1, 0);
   std::vector<size_t> cursor(static_cast<size_t>(ranges) * segments);
   for (size_t s = 0; s < segments; ++s) {
