@@ -32,7 +32,10 @@
 //   {"machine": ..., "threads": T, "records": [{"volume", "voxel_m", "frames",
 //     "frontel_ms_per_frame", "open3d_vbg_ms_per_frame", "open3d_scalable_ms_per_frame",
 //     "open3d_uniform_ms_per_frame", "speedup_vs_open3d_vbg", "speedup_vs_open3d_scalable",
-//     "speedup_vs_open3d_uniform", "voxels_updated_per_frame", "machine", "threads", ...}]}
+//     "speedup_vs_open3d_uniform", "voxels_updated_per_frame", "machine", "threads", ...}],
+//    "shift": {"shift_ms", "extraction_ms", "extraction_share", the same as CPU times, "elements",
+//      "element_digest" (the shift's extracted elements), "element_map_digest" (the store after it),
+//      "voxel_digest" (the volume after it), ...}}
 // Threads: frontel's VolumeParams::threads, Open3D's OpenMP (omp_set_num_threads)
 // and TBB (global_control) are all set to T (default: every core).
 // Frames are picked evenly over the sequence; all are decoded before timing;
