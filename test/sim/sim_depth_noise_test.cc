@@ -177,6 +177,23 @@ TEST(DepthNoiseTest, DepthEdgesLoseBothSides) {
   }
 }
 
+// What SimDepthCamera does with the arm at rest: one mask, fresh noise per frame.
+TEST(DepthNoiseTest, AGivenMaskDrawsTheSameNoiseAsApply) {
+  cv::Mat depth = Plane(1.2);
+  depth.colRange(300, 640).setTo(1.9);  // an edge, so the mask is not empty
+  DepthNoiseParams params;
+  params.seed = kSeed;
+  DepthNoise applied(params), masked(params);
+  const cv::Mat missing = masked.MissingMask(depth, Camera());
+  ASSERT_GT(cv::countNonZero(missing), 0);
+  for (int frame = 0; frame < 3; ++frame) {
+    const cv::Mat a = applied.Apply(depth, Camera());
+    const cv::Mat b = masked.ApplyWithMask(depth, missing, Camera());
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << "frame " << frame;
+  }
+  EXPECT_THROW(masked.ApplyWithMask(depth, cv::Mat(10, 10, CV_8UC1), Camera()), std::invalid_argument);
+}
+
 TEST(DepthNoiseTest, MillimetreConversion) {
   cv::Mat depth(1, 4, CV_32FC1);
   depth.at<float>(0, 0) = 0.0f;

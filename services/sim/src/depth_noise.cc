@@ -96,7 +96,14 @@ cv::Mat DepthNoise::MissingMask(const cv::Mat& depth, const PinholeCamera& camer
 cv::Mat DepthNoise::Apply(const cv::Mat& depth, const PinholeCamera& camera) {
   CheckImage(depth, camera);
   if (!params_.enabled) return depth.clone();
-  const cv::Mat missing = MissingMask(depth, camera);
+  return ApplyWithMask(depth, MissingMask(depth, camera), camera);
+}
+
+cv::Mat DepthNoise::ApplyWithMask(const cv::Mat& depth, const cv::Mat& missing, const PinholeCamera& camera) {
+  CheckImage(depth, camera);
+  if (missing.type() != CV_8UC1 || missing.size() != depth.size())
+    throw std::invalid_argument("depth noise: the missing mask must be CV_8UC1 of the image's size");
+  if (!params_.enabled) return depth.clone();
   cv::Mat out(depth.size(), CV_32FC1, cv::Scalar(0));
   std::normal_distribution<double> normal(0.0, 1.0);
   for (int v = 0; v < depth.rows; ++v) {

@@ -60,15 +60,18 @@ class SimDepthCamera {
 
   /// Depth z in metres (CV_32FC1, 0 = no return) seen from X_WC, noise applied.
   /// The true image of an unchanged pose and scene is reused (the arm at
-  /// rest: no render, which on llvmpipe costs most of a core at 30 Hz); the
-  /// noise is drawn afresh for every frame either way.
+  /// rest: no render, which on llvmpipe costs most of a core at 30 Hz), and
+  /// with it its missing-return mask (the noise model's per-pixel normals:
+  /// most of the rest); the noise is drawn afresh for every frame either way.
   cv::Mat Capture(const Eigen::Isometry3d& X_WC) {
     if (last_render_.empty() || X_WC.matrix() != last_X_WC_.matrix()) {
       last_render_ = renderer_.Render(X_WC);
       last_X_WC_ = X_WC;
+      last_missing_ = noise_.params().enabled ? noise_.MissingMask(last_render_, camera_) : cv::Mat();
       ++renders_;
     }
-    return noise_.Apply(last_render_.clone(), camera_);
+    if (!noise_.params().enabled) return last_render_.clone();
+    return noise_.ApplyWithMask(last_render_, last_missing_, camera_);
   }
   /// Images rendered (captures from a new pose or scene).
   int64_t renders() const { return renders_; }
@@ -82,7 +85,8 @@ class SimDepthCamera {
   PinholeCamera camera_;
   DepthRenderer renderer_;
   DepthNoise noise_;
-  cv::Mat last_render_;  ///< the true image of last_X_WC_ (empty: none or stale)
+  cv::Mat last_render_;   ///< the true image of last_X_WC_ (empty: none or stale)
+  cv::Mat last_missing_;  ///< its MissingMask (noise on)
   Eigen::Isometry3d last_X_WC_ = Eigen::Isometry3d::Identity();
   int64_t renders_ = 0;
 };

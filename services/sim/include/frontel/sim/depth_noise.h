@@ -61,6 +61,10 @@ class DepthNoise {
   /// The noisy image (new CV_32FC1); `camera` gives the rays for the
   /// grazing-angle test and the range. Throws std::invalid_argument for a wrong type/size.
   cv::Mat Apply(const cv::Mat& depth_m, const PinholeCamera& camera);
+  /// The same with the missing-return mask given (MissingMask of this
+  /// depth_m, which depends on the true image alone: a caller that reuses an
+  /// image reuses its mask). The noise is drawn as Apply draws it.
+  cv::Mat ApplyWithMask(const cv::Mat& depth_m, const cv::Mat& missing, const PinholeCamera& camera);
 
   /// CV_8UC1, 255 where step 1 removes the return.
   cv::Mat MissingMask(const cv::Mat& depth_m, const PinholeCamera& camera) const;
