@@ -23,3 +23,6 @@ add_subdirectory(cli)
 add_subdirectory(architecture)
 add_subdirectory(fuzz)
 add_subdirectory(foxglove)
+if("address" IN_LIST FRONTEL_SANITIZE)
+  add_subdirectory(sanitize)  # the dlclose shim the sanitize run preloads
+endif()
