@@ -72,16 +72,23 @@ TEST(EmptyOctree, MatchesABruteForceMapUnderRandomEdits) {
   EXPECT_TRUE(tree.empty());
 }
 
-TEST(CollisionMap, ObservedEmptyIsFreeAndTheRestIsAnObstacle) {
+// 64³ voxels of 1 cm about (0, 0, 0.3): [-0.32, 0.32]² x [0, 0.64], a wall at
+// z = 0.5 fused from a camera at the origin.
+TsdfFusion WallSeenFromTheOrigin() {
   VolumeParams params;
   params.resolution = 64;
   params.voxel_m = 0.01;
   params.truncation_m = 0.04;
-  // Volume [-0.32, 0.32]² x [0, 0.64]; a wall at z = 0.5 seen from the origin.
   TsdfFusion fusion(params, Eigen::Vector3d(0, 0, 0.3));
   const PinholeCamera camera = test::SmallCamera();
   const Isometry3 X_WC = test::CameraAt({0, 0, 0});
   fusion.Integrate(test::PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.5), camera, X_WC);
+  return fusion;
+}
+
+TEST(CollisionMap, ObservedEmptyIsFreeAndTheRestIsAnObstacle) {
+  // Volume [-0.32, 0.32]² x [0, 0.64]; a wall at z = 0.5 seen from the origin.
+  TsdfFusion fusion = WallSeenFromTheOrigin();
   CollisionMapParams map_params;
   map_params.cell_m = 0.05;
   map_params.workspace_min_W = Eigen::Vector3d(-0.2, -0.15, 0.0);
@@ -155,16 +162,10 @@ std::vector<bool> FreeCellsVoxelByVoxel(const TsdfFusion& fusion, const Collisio
 }
 
 TEST(CollisionMap, CountsLeavesAndBlocksAsVoxelByVoxelAfterShifts) {
-  VolumeParams params;
-  params.resolution = 64;
-  params.voxel_m = 0.01;
-  params.truncation_m = 0.04;
-  TsdfFusion fusion(params, Eigen::Vector3d(0, 0, 0.3));
-  const PinholeCamera camera = test::SmallCamera();
   // Walls seen from two places, the volume shifted between and after, so Ω
   // (carved space that left) and the cloud (surface that left) hold voxels.
-  const Isometry3 X_WC = test::CameraAt({0, 0, 0});
-  fusion.Integrate(test::PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.5), camera, X_WC);
+  TsdfFusion fusion = WallSeenFromTheOrigin();
+  const PinholeCamera camera = test::SmallCamera();
   fusion.ShiftTo(Eigen::Vector3d(0.22, 0.05, 0.3));
   const Isometry3 X_WC2 = test::CameraAt({0.2, 0.05, 0.02});
   fusion.Integrate(test::PlaneDepth(camera, X_WC2, Eigen::Vector3d::UnitZ(), 0.45), camera, X_WC2);

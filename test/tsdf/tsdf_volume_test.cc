@@ -643,10 +643,9 @@ std::vector<std::tuple<int, int, int, bool, float, float, float>> Elements(const
   return out;
 }
 
-TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
-  // Known empty space (carved whole blocks), a surface, unknown space and a
-  // cleared sphere: every block kind next to every other.
-  TsdfVolume volume(TestParams(), kOrigin);
+// Known empty space (carved whole blocks), a surface, unknown space and a
+// cleared sphere: every block kind next to every other.
+void FuseEveryBlockKind(TsdfVolume* volume) {
   const PinholeCamera camera = SmallCamera();
   const Eigen::Vector3d c_W(0.02, 0.0, 0.45);
   for (const Eigen::Vector3d& eye : {kEye, Eigen::Vector3d(0.12, -0.05, -0.25)}) {
@@ -654,10 +653,15 @@ TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
     cv::Mat depth = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.8);
     const cv::Mat sphere = SphereDepth(camera, X_WC, c_W, 0.12);
     sphere.copyTo(depth, sphere > 0);
-    volume.Integrate(depth, camera, X_WC);
+    volume->Integrate(depth, camera, X_WC);
   }
-  volume.ClearSphere(Eigen::Vector3d(-0.1, 0.1, 0.3), 0.12);
-  volume.UpdateBlockKinds();
+  volume->ClearSphere(Eigen::Vector3d(-0.1, 0.1, 0.3), 0.12);
+  volume->UpdateBlockKinds();
+}
+
+TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
+  TsdfVolume volume(TestParams(), kOrigin);
+  FuseEveryBlockKind(&volume);
   int kinds[3] = {0, 0, 0};
   const int nb = volume.blocks_per_edge();
   for (int bz = 0; bz < nb; ++bz)
@@ -677,23 +681,13 @@ TEST(Extraction, SkippingUniformBlocksFindsEveryElementOfAVoxelByVoxelPass) {
 }
 
 TEST(Extraction, FrontelNormalsAreEq5OverTheirTwentySixNeighboursOnEveryEdgeAndCornerOfABlock) {
-  // The scene above; each frontel's normal against eq. 4-5 summed here from
+  // FuseEveryBlockKind's scene; each frontel's normal against eq. 4-5 summed here from
   // the volume voxel by voxel (the 26 unit directions in z, y, x order from
   // -1, +1 towards known, -1 towards unknown; the N6 fallback of a
   // symmetric neighbourhood), bit for bit: the frontels on the edges and
   // corners of blocks read the shell of the 12 edge and 8 corner neighbours.
   TsdfVolume volume(TestParams(), kOrigin);
-  const PinholeCamera camera = SmallCamera();
-  const Eigen::Vector3d c_W(0.02, 0.0, 0.45);
-  for (const Eigen::Vector3d& eye : {kEye, Eigen::Vector3d(0.12, -0.05, -0.25)}) {
-    const Isometry3 X_WC = LookAt(eye, c_W);
-    cv::Mat depth = PlaneDepth(camera, X_WC, Eigen::Vector3d::UnitZ(), 0.8);
-    const cv::Mat sphere = SphereDepth(camera, X_WC, c_W, 0.12);
-    sphere.copyTo(depth, sphere > 0);
-    volume.Integrate(depth, camera, X_WC);
-  }
-  volume.ClearSphere(Eigen::Vector3d(-0.1, 0.1, 0.3), 0.12);
-  volume.UpdateBlockKinds();
+  FuseEveryBlockKind(&volume);
   const std::array<std::array<int, 3>, 6> n6 = {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
   int on_edges = 0, on_corners = 0;
   const Extraction extraction = Extract(volume);
