@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -378,13 +379,16 @@ void TsdfService::FinishObserve(bool timed_out) {
   const auto t2 = Clock::now();
   ack.unknown_voxels_in_pois = fusion_.UnknownInPois(pois_);
   const auto t3 = Clock::now();
-  try {
+  // The collision map is built on a thread of its own while the checkpoint
+  // is written (both only read the fusion): the ack waits for the longer of
+  // the two, not their sum. The map still goes out before the ack.
+  const int64_t request_id = active.request.request_id;
+  std::future<collision_map_t> building = std::async(std::launch::async, [this, request_id] {
     CollisionMapStats stats;
     const auto tree = BuildCollisionMap(fusion_, params_.collision, &stats);
     const std::string data = SerializeCollisionMap(*tree);
     collision_map_t map{};
-    map.utime = NowUtime();
-    map.observe_request_id = active.request.request_id;
+    map.observe_request_id = request_id;
     map.resolution_m = params_.collision.cell_m;
     for (int i = 0; i < 3; ++i) {
       map.bounds_min_W[i] = params_.collision.workspace_min_W[i];
@@ -392,21 +396,32 @@ void TsdfService::FinishObserve(bool timed_out) {
     }
     map.data.assign(data.begin(), data.end());
     map.data_size = static_cast<int32_t>(map.data.size());
+    return map;
+  });
+  // The ack as it stands reaches the disk first (Ack below only publishes).
+  acks_.Store(ack.request_id, ack);
+  if (checkpointer_) Checkpoint("OBSERVE");
+  const auto t4 = Clock::now();
+  try {
+    collision_map_t map = building.get();
+    map.utime = NowUtime();
     bus_.Publish(channels_.collision_map, map);
     last_collision_map_ = std::move(map);
   } catch (const std::exception& e) {
     ack.status = request_ack_t::STATUS_FAILED;
     ack.error = std::string("collision map: ") + e.what();
-    FRONTEL_LOG(Error) << "OBSERVE " << active.request.request_id << ": " << ack.error;
+    FRONTEL_LOG(Error) << "OBSERVE " << request_id << ": " << ack.error;
+    acks_.Store(ack.request_id, ack);
+    if (checkpointer_) Checkpoint("OBSERVE, failed collision map");
   }
-  const auto t4 = Clock::now();
-  FRONTEL_LOG(Info) << "OBSERVE " << active.request.request_id << ": " << active.frames << " frames, "
-                    << delta.surfels.size() << " surfels and " << delta.frontels.size() << " frontels in "
-                    << Seconds(t0, t1) * 1e3 << " ms, delta " << ack.delta_id << " published in "
-                    << Seconds(t1, t2) * 1e3 << " ms, " << ack.unknown_voxels_in_pois
-                    << " unknown voxels in the POIs (" << Seconds(t2, t3) * 1e3 << " ms), collision map in "
-                    << Seconds(t3, t4) * 1e3 << " ms";
-  Ack(ack, /*durable=*/true);
+  const auto t5 = Clock::now();
+  FRONTEL_LOG(Info) << "OBSERVE " << request_id << ": " << active.frames << " frames, " << delta.surfels.size()
+                    << " surfels and " << delta.frontels.size() << " frontels in " << Seconds(t0, t1) * 1e3
+                    << " ms, delta " << ack.delta_id << " published in " << Seconds(t1, t2) * 1e3 << " ms, "
+                    << ack.unknown_voxels_in_pois << " unknown voxels in the POIs (" << Seconds(t2, t3) * 1e3
+                    << " ms), checkpoint and collision map (built beside it) in " << Seconds(t3, t4) * 1e3
+                    << " + " << Seconds(t4, t5) * 1e3 << " ms";
+  Ack(ack, /*durable=*/false);  // on disk already
   if (!observes_.empty()) observes_.front().started_s = Now();
 }
 
