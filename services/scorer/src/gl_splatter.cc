@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <stdexcept>
 
 #include "frontel/common/gain.h"
@@ -297,13 +298,15 @@ int64_t GlSplatter::PlanDraws(const View& view, const PinholeCamera& frustum, in
   return culled;
 }
 
+void GlSplatter::GrowBuffer(unsigned buffer, size_t* capacity, size_t bytes, unsigned usage) {
+  if (*capacity >= bytes) return;
+  FRONTEL_GL(glNamedBufferData(buffer, static_cast<GLsizeiptr>(bytes), nullptr, usage));
+  *capacity = bytes;
+}
+
 template <class T>
 void GlSplatter::UploadStorage(unsigned buffer, size_t* capacity, const std::vector<T>& data, unsigned binding) {
-  const size_t bytes = std::max<size_t>(1, data.size()) * sizeof(T);
-  if (*capacity < bytes) {
-    FRONTEL_GL(glNamedBufferData(buffer, static_cast<GLsizeiptr>(bytes), nullptr, GL_DYNAMIC_DRAW));
-    *capacity = bytes;
-  }
+  GrowBuffer(buffer, capacity, std::max<size_t>(1, data.size()) * sizeof(T), GL_DYNAMIC_DRAW);
   if (!data.empty()) {
     FRONTEL_GL(glNamedBufferSubData(buffer, 0, static_cast<GLsizeiptr>(data.size() * sizeof(T)), data.data()));
   }
@@ -358,29 +361,39 @@ GpuRender MakeGpuRender(const View& view, const PinholeCamera& frustum, int laye
 
 }  // namespace
 
+size_t GlSplatter::UploadDraws(const DrawLists& lists) {
+  // One indirect buffer, the point commands then the quad commands; entry k
+  // of DrawRenders is command k's image.
+  std::vector<int32_t> draw_render = lists.point_render;
+  draw_render.insert(draw_render.end(), lists.quad_render.begin(), lists.quad_render.end());
+  std::vector<DrawCommand> commands = lists.points;
+  commands.insert(commands.end(), lists.quads.begin(), lists.quads.end());
+  UploadStorage(draw_renders_, &draw_renders_capacity_, draw_render, 3);
+  UploadStorage(indirect_, &indirect_capacity_, commands, kNoBinding);
+  FRONTEL_GL(glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_));
+  SetDrawState();
+  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_));
+  FRONTEL_GL(glViewport(-guard_px_, -guard_px_, target_w_ + 2 * guard_px_, target_h_ + 2 * guard_px_));
+  return lists.points.size();
+}
+
+void GlSplatter::ClearTargets() {
+  const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
+  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_COLOR, 0, nothing));
+  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &far_depth));
+}
+
 ViewImage GlSplatter::Render(const std::vector<DiskBlock>& blocks, const View& view, bool cull,
                              int64_t map_version) {
   Upload(blocks, map_version);
   context_->MakeCurrent();
   EnsureTargets(camera_.width, camera_.height);
-  SetDrawState();
   DrawLists lists;
   PlanDraws(view, camera_, 0, cull, &lists);
-  const std::vector<GpuRender> renders = {MakeGpuRender(view, camera_, 0)};
-  UploadStorage(renders_, &renders_capacity_, renders, 2);
-  std::vector<int32_t> draw_render = lists.point_render;
-  draw_render.insert(draw_render.end(), lists.quad_render.begin(), lists.quad_render.end());
-  UploadStorage(draw_renders_, &draw_renders_capacity_, draw_render, 3);
-  std::vector<DrawCommand> commands = lists.points;
-  commands.insert(commands.end(), lists.quads.begin(), lists.quads.end());
-  UploadStorage(indirect_, &indirect_capacity_, commands, kNoBinding);
-  FRONTEL_GL(glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_));
-  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_));
-  FRONTEL_GL(glViewport(-guard_px_, -guard_px_, target_w_ + 2 * guard_px_, target_h_ + 2 * guard_px_));
-  const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
-  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_COLOR, 0, nothing));
-  FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &far_depth));
-  DrawBatch(0, lists.points.size(), lists.points.size(), lists.quads.size(), nullptr);
+  UploadStorage(renders_, &renders_capacity_, std::vector<GpuRender>{MakeGpuRender(view, camera_, 0)}, 2);
+  const size_t quad_base = UploadDraws(lists);
+  ClearTargets();
+  DrawBatch(0, lists.points.size(), quad_base, lists.quads.size(), nullptr);
   FRONTEL_GL(glBindVertexArray(0));
   const size_t n = static_cast<size_t>(camera_.width) * camera_.height;
   std::vector<float> o_r(2 * n);
@@ -404,24 +417,17 @@ void GlSplatter::DrawBatch(size_t first_point, size_t points, size_t first_quad,
                            int64_t* draw_calls) {
   // Commands lie in the indirect buffer (bound), points then quads; the
   // draw_render entry of command k is entry k of DrawRenders.
-  if (points > 0) {
-    points_->Use();
-    FRONTEL_GL(glUniform1i(points_->Uniform("first_draw"), static_cast<GLint>(first_point)));
-    FRONTEL_GL(glBindVertexArray(point_array_));
-    FRONTEL_GL(glMultiDrawArraysIndirect(GL_POINTS,
-                                         reinterpret_cast<const void*>(first_point * sizeof(DrawCommand)),
-                                         static_cast<GLsizei>(points), 0));
+  auto draw = [&](const gl::GlProgram& program, unsigned vertex_array, GLenum mode, size_t first, size_t count) {
+    if (count == 0) return;
+    program.Use();
+    FRONTEL_GL(glUniform1i(program.Uniform("first_draw"), static_cast<GLint>(first)));
+    FRONTEL_GL(glBindVertexArray(vertex_array));
+    FRONTEL_GL(glMultiDrawArraysIndirect(mode, reinterpret_cast<const void*>(first * sizeof(DrawCommand)),
+                                         static_cast<GLsizei>(count), 0));
     if (draw_calls) ++*draw_calls;
-  }
-  if (quads > 0) {
-    quads_->Use();
-    FRONTEL_GL(glUniform1i(quads_->Uniform("first_draw"), static_cast<GLint>(first_quad)));
-    FRONTEL_GL(glBindVertexArray(quad_array_));
-    FRONTEL_GL(glMultiDrawArraysIndirect(GL_TRIANGLE_STRIP,
-                                         reinterpret_cast<const void*>(first_quad * sizeof(DrawCommand)),
-                                         static_cast<GLsizei>(quads), 0));
-    if (draw_calls) ++*draw_calls;
-  }
+  };
+  draw(*points_, point_array_, GL_POINTS, first_point, points);
+  draw(*quads_, quad_array_, GL_TRIANGLE_STRIP, first_quad, quads);
 }
 
 ViewImage GlSplatter::Render(const std::vector<Disk>& disks, const View& view) {
@@ -462,27 +468,25 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
   // The images, in batches of views_per_batch layers; each view one output
   // (its layer, or its roll's lookup into its group's layer).
   const std::vector<RenderItem> items = PlanRenders(camera_, views, options.roll_sharing);
+  // Each distinct roll image's lookups, concatenated in order of first use:
+  // where its first entry lies, uploaded unless the same as the last request's.
+  const size_t roll_pixels = static_cast<size_t>(camera_.width) * camera_.height;
   int need_w = camera_.width, need_h = camera_.height;
-  std::vector<const RollImage*> roll_images;  // distinct, in order of first use
+  std::map<const RollImage*, size_t> lookup_first;
+  std::vector<const RollImage*> roll_images;
   std::vector<std::vector<int64_t>> roll_keys;
+  size_t lookup_entries = 0;
   for (const RenderItem& item : items) {
     if (!item.rolls) continue;
     need_w = std::max(need_w, item.rolls->width);
     need_h = std::max(need_h, item.rolls->height);
-    if (std::find(roll_images.begin(), roll_images.end(), item.rolls.get()) == roll_images.end()) {
+    if (lookup_first.emplace(item.rolls.get(), lookup_entries).second) {
       roll_images.push_back(item.rolls.get());
       roll_keys.push_back(item.rolls->roll_key);
+      lookup_entries += item.rolls->lookup.size() * roll_pixels;
     }
   }
   EnsureTargets(need_w, need_h);
-  const size_t roll_pixels = static_cast<size_t>(camera_.width) * camera_.height;
-  // Each roll image's lookups, concatenated, uploaded unless the same as the last request's.
-  std::vector<size_t> lookup_first(roll_images.size(), 0);
-  size_t lookup_entries = 0;
-  for (size_t k = 0; k < roll_images.size(); ++k) {
-    lookup_first[k] = lookup_entries;
-    lookup_entries += roll_images[k]->lookup.size() * roll_pixels;
-  }
   if (lookup_entries > static_cast<size_t>(INT32_MAX)) throw std::invalid_argument("GlSplatter: too many rolls");
   if (roll_keys != uploaded_roll_keys_) {
     std::vector<int32_t> lookups;
@@ -520,12 +524,9 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
       s.blocks_culled += PlanDraws(view, frustum, static_cast<int32_t>(i), options.cull, &lists);
       ++s.renders;
       if (item.rolls) ++s.roll_groups;
-      const size_t image = item.rolls ? static_cast<size_t>(std::find(roll_images.begin(), roll_images.end(),
-                                                                      item.rolls.get()) -
-                                                            roll_images.begin())
-                                      : 0;
+      const size_t first_entry = item.rolls ? lookup_first.at(item.rolls.get()) : 0;
       for (size_t r = 0; r < item.views.size(); ++r) {
-        const int32_t lookup = item.rolls ? static_cast<int32_t>(lookup_first[image] + r * roll_pixels) : -1;
+        const int32_t lookup = item.rolls ? static_cast<int32_t>(first_entry + r * roll_pixels) : -1;
         const int32_t width = item.rolls ? item.rolls->width : camera_.width;
         outputs.push_back({layer, lookup, width, static_cast<int32_t>(item.views[r])});
       }
@@ -535,33 +536,17 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
     range.outputs = outputs.size() - range.first_output;
   }
   s.quad_blocks = static_cast<int64_t>(lists.quads.size());  // one command per block
-  // Everything a request draws and reduces is uploaded once: points commands, then quads.
-  const size_t quad_base = lists.points.size();
-  std::vector<int32_t> draw_render = lists.point_render;
-  draw_render.insert(draw_render.end(), lists.quad_render.begin(), lists.quad_render.end());
-  std::vector<DrawCommand> commands = lists.points;
-  commands.insert(commands.end(), lists.quads.begin(), lists.quads.end());
+  // Everything a request draws and reduces is uploaded once.
   UploadStorage(renders_, &renders_capacity_, renders, 2);
-  UploadStorage(draw_renders_, &draw_renders_capacity_, draw_render, 3);
-  UploadStorage(indirect_, &indirect_capacity_, commands, kNoBinding);
   UploadStorage(outputs_, &outputs_capacity_, outputs, 4);
   FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, lookups_));
   const size_t tiles = static_cast<size_t>(tiles_x_) * tiles_y_;
-  if (partials_capacity_ < outputs.size() * tiles * sizeof(float)) {
-    partials_capacity_ = outputs.size() * tiles * sizeof(float);
-    FRONTEL_GL(glNamedBufferData(partials_, static_cast<GLsizeiptr>(partials_capacity_), nullptr, GL_DYNAMIC_COPY));
-  }
+  GrowBuffer(partials_, &partials_capacity_, outputs.size() * tiles * sizeof(float), GL_DYNAMIC_COPY);
   FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, partials_));
-  if (gains_capacity_ < views.size() * sizeof(float)) {
-    gains_capacity_ = views.size() * sizeof(float);
-    FRONTEL_GL(glNamedBufferData(gains_, static_cast<GLsizeiptr>(gains_capacity_), nullptr, GL_DYNAMIC_READ));
-  }
+  GrowBuffer(gains_, &gains_capacity_, views.size() * sizeof(float), GL_DYNAMIC_READ);
   FRONTEL_GL(glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, gains_));
-  FRONTEL_GL(glBindBuffer(GL_DRAW_INDIRECT_BUFFER, indirect_));
   FRONTEL_GL(glBindTextureUnit(0, layers_));
-  SetDrawState();
-  FRONTEL_GL(glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_));
-  FRONTEL_GL(glViewport(-guard_px_, -guard_px_, target_w_ + 2 * guard_px_, target_h_ + 2 * guard_px_));
+  const size_t quad_base = UploadDraws(lists);
   const int first_output_location = reduce_->Uniform("first_output");
   // GPU time of each batch's drawing and reduction, read when everything is done.
   std::vector<GLuint> queries(2 * batches);
@@ -570,9 +555,7 @@ std::vector<float> GlSplatter::Score(const std::vector<DiskBlock>& blocks, const
     for (size_t b = 0; b < batches; ++b) {
       const BatchRange& range = ranges[b];
       FRONTEL_GL(glBeginQuery(GL_TIME_ELAPSED, queries[2 * b]));
-      const float nothing[2] = {0.0f, 0.0f}, far_depth = 1.0f;
-      FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_COLOR, 0, nothing));
-      FRONTEL_GL(glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &far_depth));
+      ClearTargets();
       DrawBatch(range.first_point, range.points, quad_base + range.first_quad, range.quads, &s.draw_calls);
       FRONTEL_GL(glEndQuery(GL_TIME_ELAPSED));
       FRONTEL_GL(glBeginQuery(GL_TIME_ELAPSED, queries[2 * b + 1]));

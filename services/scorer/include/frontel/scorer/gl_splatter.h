@@ -149,8 +149,16 @@ class GlSplatter {
   /// Appends the draws of one image (render index `render`) seen from `view`
   /// through `frustum`; returns the blocks culled.
   int64_t PlanDraws(const View& view, const PinholeCamera& frustum, int32_t render, bool cull, DrawLists* lists);
+  /// Uploads the draws' commands and images into the indirect buffer and
+  /// DrawRenders, binds them, the draw state and the targets; returns the
+  /// first quad command's index.
+  size_t UploadDraws(const DrawLists& lists);
+  /// Clears every layer of the targets (nothing, far).
+  void ClearTargets();
   /// Issues one batch's two multi-draws from the bound indirect buffer.
   void DrawBatch(size_t first_point, size_t points, size_t first_quad, size_t quads, int64_t* draw_calls);
+  /// Makes `buffer` hold at least `bytes` (contents lost when it grows).
+  void GrowBuffer(unsigned buffer, size_t* capacity, size_t bytes, unsigned usage);
   /// Uploads `data` into `buffer` (growing it) and binds it to SSBO `binding`.
   template <class T>
   void UploadStorage(unsigned buffer, size_t* capacity, const std::vector<T>& data, unsigned binding);
