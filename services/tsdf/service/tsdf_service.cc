@@ -228,11 +228,19 @@ request_ack_t TsdfService::MakeAck(int64_t request_id, int8_t type) const {
 }
 
 void TsdfService::Ack(const request_ack_t& ack, bool durable) {
+  StoreAck(ack, durable);
+  SendAck(ack);
+}
+
+void TsdfService::StoreAck(const request_ack_t& ack, bool durable) {
   acks_.Store(ack.request_id, ack);
   // The state the ack reports, and the ack itself (a retry after a restart
   // is answered from the cache), reach the disk before the ack goes out.
   if (durable && checkpointer_)
     Checkpoint(ack.request_type == request_ack_t::REQUEST_POI_INIT ? "POI_INIT" : "OBSERVE");
+}
+
+void TsdfService::SendAck(const request_ack_t& ack) {
   bus_.Publish(channels_.tsdf_ack, ack);
   ++acks_sent_;
   if (ack.status == request_ack_t::STATUS_REJECTED) ++requests_rejected_;
@@ -398,9 +406,7 @@ void TsdfService::FinishObserve(bool timed_out) {
     map.data_size = static_cast<int32_t>(map.data.size());
     return map;
   });
-  // The ack as it stands reaches the disk first (Ack below only publishes).
-  acks_.Store(ack.request_id, ack);
-  if (checkpointer_) Checkpoint("OBSERVE");
+  StoreAck(ack, /*durable=*/true);  // the ack as it stands, while the map is built
   const auto t4 = Clock::now();
   try {
     collision_map_t map = building.get();
@@ -411,8 +417,7 @@ void TsdfService::FinishObserve(bool timed_out) {
     ack.status = request_ack_t::STATUS_FAILED;
     ack.error = std::string("collision map: ") + e.what();
     FRONTEL_LOG(Error) << "OBSERVE " << request_id << ": " << ack.error;
-    acks_.Store(ack.request_id, ack);
-    if (checkpointer_) Checkpoint("OBSERVE, failed collision map");
+    StoreAck(ack, /*durable=*/true);
   }
   const auto t5 = Clock::now();
   FRONTEL_LOG(Info) << "OBSERVE " << request_id << ": " << active.frames << " frames, " << delta.surfels.size()
@@ -421,7 +426,7 @@ void TsdfService::FinishObserve(bool timed_out) {
                     << ack.unknown_voxels_in_pois << " unknown voxels in the POIs (" << Seconds(t2, t3) * 1e3
                     << " ms), checkpoint and collision map (built beside it) in " << Seconds(t3, t4) * 1e3
                     << " + " << Seconds(t4, t5) * 1e3 << " ms";
-  Ack(ack, /*durable=*/false);  // on disk already
+  SendAck(ack);
   if (!observes_.empty()) observes_.front().started_s = Now();
 }
 

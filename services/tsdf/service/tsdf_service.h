@@ -119,8 +119,13 @@ class TsdfService {
   void OnMapStatus(const map_status_t& status);
   void Fuse(const depth_frame_t& frame);
   void FinishObserve(bool timed_out);
-  /// durable: checkpoints between caching the ack and sending it.
+  /// StoreAck, then SendAck.
   void Ack(const request_ack_t& ack, bool durable = false);
+  /// Caches the ack (retries are answered from the cache); durable: then
+  /// checkpoints, so the state it reports and the ack itself are on disk.
+  void StoreAck(const request_ack_t& ack, bool durable);
+  /// Publishes the ack.
+  void SendAck(const request_ack_t& ack);
   // tsdf_checkpoint.cc
   void RestoreCheckpoint();
   void Checkpoint(const char* why);

@@ -11,8 +11,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <map>
-#include <tuple>
 #include <type_traits>
 
 #include "frontel/common/durable_file.h"

@@ -49,16 +49,19 @@ std::unique_ptr<octomap::OcTree> BuildCollisionMap(const TsdfFusion& fusion, con
     const int i = axis[a].Of(k);
     return i < 0 ? -1 : i * stride[a];
   };
-  auto add = [&](const Eigen::Vector3i& k, const Voxel& v) {
-    if (v.w == 0) return;
-    const int64_t ox = offset(0, k.x()), oy = offset(1, k.y()), oz = offset(2, k.z());
-    if (ox < 0 || oy < 0 || oz < 0) return;
-    const size_t index = static_cast<size_t>(ox + oy + oz);
+  // An observed voxel (w > 0) in cell `index`.
+  auto count = [&](size_t index, const Voxel& v) {
     if (v.v < 0) {
       occupied[index] = 1;
     } else {
       ++empty[index];
     }
+  };
+  auto add = [&](const Eigen::Vector3i& k, const Voxel& v) {
+    if (v.w == 0) return;
+    const int64_t ox = offset(0, k.x()), oy = offset(1, k.y()), oz = offset(2, k.z());
+    if (ox < 0 || oy < 0 || oz < 0) return;
+    count(static_cast<size_t>(ox + oy + oz), v);
   };
   // Everything known lives in exactly one of volume, Ω, point cloud.
   // The volume: its touched blocks (the others hold no observed voxel), each
@@ -87,12 +90,7 @@ std::unique_ptr<octomap::OcTree> BuildCollisionMap(const TsdfFusion& fusion, con
               const Voxel& v = row[x];
               const int64_t ox = local[0][static_cast<size_t>(bx * kEdge + x)];
               if (v.w == 0 || ox < 0) continue;
-              const size_t index = static_cast<size_t>(ox + oy + oz);
-              if (v.v < 0) {
-                occupied[index] = 1;
-              } else {
-                ++empty[index];
-              }
+              count(static_cast<size_t>(ox + oy + oz), v);
             }
           }
         }
