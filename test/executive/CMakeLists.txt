@@ -18,3 +18,10 @@ frontel_add_test(chaos_bus_test SOURCES chaos_bus_test.cc LIBS nlohmann_json::nl
 # namespace (veth, bridge, nested namespaces), as `frontel isolated` gives.
 frontel_add_test(multi_host_bus_test SOURCES multi_host_bus_test.cc
   LIBS frontel_executive_service nlohmann_json::nlohmann_json LABELS bus TIMEOUT 400)
+# kdl_linkage.h's check where it must fire: a program whose link options load
+# Debian's OMPL ahead of KDL (options come before every library on the line).
+frontel_add_test(kdl_linkage_test
+  SOURCES kdl_linkage_test.cc ${PROJECT_SOURCE_DIR}/services/executive/src/kdl_linkage.cc LABELS unit)
+target_include_directories(kdl_linkage_test PRIVATE ${PROJECT_SOURCE_DIR}/services/executive/include)
+target_link_libraries(kdl_linkage_test PRIVATE Eigen3::Eigen ${CMAKE_DL_LIBS})
+target_link_options(kdl_linkage_test PRIVATE "SHELL:-Wl,--push-state,--no-as-needed -lompl -lorocos-kdl -Wl,--pop-state")

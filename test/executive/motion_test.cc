@@ -7,6 +7,7 @@
 
 #include "frontel/common/system_config.h"
 #include "frontel/executive/ik.h"
+#include "frontel/executive/kdl_linkage.h"
 #include "frontel/executive/time_parametrization.h"
 #include "frontel/sim/arm_driver.h"
 #include "support/robot_fixture.h"
@@ -34,6 +35,10 @@ Eigen::VectorXd RandomQ(std::mt19937& random) {
       u(-M_PI, M_PI);
   return q;
 }
+
+// The executive's link line loads KDL ahead of OMPL, so KDL's solver runs its
+// own Eigen SVD code (kdl_linkage_test shows the other order failing).
+TEST(InverseKinematics, KdlRunsItsOwnEigenSvdCode) { EXPECT_EQ(KdlSvdLinkageProblem(), ""); }
 
 TEST(InverseKinematics, NumericSolverRoundTripsCameraPoses) {
   const Arm arm = Comau();

@@ -2,8 +2,10 @@
 
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <random>
+#include <stdexcept>
 
 #include "frontel/common/time.h"
+#include "frontel/executive/kdl_linkage.h"
 
 namespace frontel::executive {
 namespace {
@@ -25,6 +27,9 @@ Eigen::Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::Unit
 InverseKinematics::InverseKinematics(const robot::RobotModel& robot, const Eigen::Isometry3d& X_FC,
                                      const IkParams& params)
     : robot_(robot), X_FC_(X_FC), params_(params) {
+  // Checked for every arm: a link line that hands KDL another library's Eigen
+  // is a defect of the build even while the closed form serves.
+  if (const std::string problem = KdlSvdLinkageProblem(); !problem.empty()) throw std::runtime_error(problem);
   // The closed form needs joint axes z, y, y, x, y, x, frames aligned with
   // the base at q = 0, and links 2..6 in one vertical plane: the SMART SiX
   // layout. Read the lengths off the chain rather than trusting constants.

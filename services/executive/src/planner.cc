@@ -1,6 +1,7 @@
 #include "frontel/executive/planner.h"
 
 #include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
@@ -12,6 +13,22 @@
 namespace frontel::executive {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
+namespace {
+
+// The joint space. RealVectorStateSpace's default projection is a random one
+// orthonormalised through Eigen's SVD, whose code OMPL and KDL both carry on two
+// Eigen layouts (kdl_linkage.h): with KDL loaded first, OMPL would run KDL's.
+// RRT-Connect projects nothing, so the first two joints serve, and no SVD runs.
+class JointSpace : public ob::RealVectorStateSpace {
+ public:
+  using RealVectorStateSpace::RealVectorStateSpace;
+  void registerProjections() override {
+    registerDefaultProjection(
+        std::make_shared<ob::RealVectorOrthogonalProjectionEvaluator>(this, std::vector<unsigned>{0, 1}));
+  }
+};
+
+}  // namespace
 
 Planner::Planner(const robot::RobotModel& robot, CollisionChecker& checker, const PlannerParams& params)
     : robot_(robot), checker_(checker), params_(params) {
@@ -27,7 +44,7 @@ PlanResult Planner::Plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     result.failure = "start in collision: " + why;
     return result;
   }
-  auto space = std::make_shared<ob::RealVectorStateSpace>(n);
+  auto space = std::make_shared<JointSpace>(n);
   ob::RealVectorBounds bounds(n);
   for (int i = 0; i < n; ++i) {
     const auto& j = robot_.joints()[i];
