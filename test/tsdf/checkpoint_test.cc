@@ -281,6 +281,28 @@ TEST_F(CheckpointTest, CompactsIntoAFullCheckpoint) {
   ExpectSameState(live, restored);
 }
 
+TEST_F(CheckpointTest, AStopDefersTheDueFullCheckpoint) {
+  // The steps of CompactsIntoAFullCheckpoint, every Write deferring: where that test's writer compacts, this one
+  // keeps adding increments.
+  TsdfFusion live = Fresh();
+  TsdfCheckpointer writer(ParamsIn("d", /*full_ratio=*/0.1));
+  Step(live, 0);
+  ASSERT_TRUE(writer.Write(live, {}, /*defer_full=*/true).full) << "no full checkpoint to build on: full all the same";
+  for (int s = 1; s < kSteps; ++s) {
+    Step(live, s);
+    EXPECT_FALSE(writer.Write(live, kServiceState, /*defer_full=*/true).full) << "step " << s;
+  }
+  // The chain restores the state, and the next instance's first Write is the full one that was due.
+  TsdfFusion restored = Fresh();
+  TsdfCheckpointer reader(ParamsIn("d", /*full_ratio=*/0.1));
+  const CheckpointLoadResult loaded = reader.Load(restored);
+  ASSERT_TRUE(loaded.restored);
+  EXPECT_EQ(loaded.files_applied, kSteps);
+  EXPECT_EQ(loaded.service_state, kServiceState);
+  ExpectSameState(live, restored);
+  EXPECT_TRUE(reader.Write(restored, {}).full);
+}
+
 void FlipByte(const std::string& path, size_t from_end) {
   std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
   f.seekg(0, std::ios::end);

@@ -143,11 +143,11 @@ void TsdfService::RestoreCheckpoint() {
   }
 }
 
-void TsdfService::Checkpoint(const char* why) {
+void TsdfService::Checkpoint(const char* why, bool defer_full) {
   if (!checkpointer_) return;
   last_checkpoint_s_ = MonotonicSeconds();
   try {
-    const CheckpointWriteStats stats = checkpointer_->Write(fusion_, EncodeState());
+    const CheckpointWriteStats stats = checkpointer_->Write(fusion_, EncodeState(), defer_full);
     ++checkpoints_written_;
     changed_since_checkpoint_ = false;
     checkpoint_last_bytes_ = static_cast<int64_t>(stats.file_bytes);

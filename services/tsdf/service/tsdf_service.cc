@@ -214,7 +214,10 @@ void TsdfService::Run(const std::function<bool()>& stop) {
     heartbeat_.SetState(observes_.empty() ? heartbeat_t::STATE_READY : heartbeat_t::STATE_BUSY);
     Pump();
   }
-  if (checkpointer_ && changed_since_checkpoint_) Checkpoint("stop");
+  // Incremental even where a full one is due: a stop has the deputy's
+  // stop_time_allowed (config/procman: 30 s for the tsdf), and a full one at
+  // 512³ took 6.5 s of the old 7 s beside the demo; the next start compacts.
+  if (checkpointer_ && changed_since_checkpoint_) Checkpoint("stop", /*defer_full=*/true);
 }
 
 request_ack_t TsdfService::MakeAck(int64_t request_id, int8_t type) const {

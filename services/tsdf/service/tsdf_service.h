@@ -128,7 +128,7 @@ class TsdfService {
   void SendAck(const request_ack_t& ack);
   // tsdf_checkpoint.cc
   void RestoreCheckpoint();
-  void Checkpoint(const char* why);
+  void Checkpoint(const char* why, bool defer_full = false);
   std::vector<uint8_t> EncodeState() const;
   void DecodeState(const std::vector<uint8_t>& bytes);
   /// Encodes, publishes and keeps for re-sending; returns the delta id.

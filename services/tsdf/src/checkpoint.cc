@@ -733,13 +733,13 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
   return out;
 }
 
-CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion,
-                                             const std::vector<uint8_t>& service_state) {
+CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std::vector<uint8_t>& service_state,
+                                             bool defer_full) {
   const auto t0 = Clock::now();
   CheckpointWriteStats stats;
-  stats.full =
-      !have_state_ || base_bytes_ == 0 ||
-      static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_);
+  stats.full = !have_state_ || base_bytes_ == 0 ||
+               (!defer_full &&
+                static_cast<double>(incremental_bytes_) > params_.full_ratio * static_cast<double>(base_bytes_));
   // Ω and the cloud change only when the outside revision moves (shifts, POI_INIT).
   ScanResult scan = Scan(fusion, stats.full || fusion.outside_revision() != outside_revision_);
   std::vector<Key> puts, deletes;

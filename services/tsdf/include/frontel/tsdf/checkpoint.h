@@ -118,10 +118,14 @@ class TsdfCheckpointer {
   CheckpointLoadResult Load(TsdfFusion& fusion);
 
   /// Writes what changed in `fusion` since the last Write or Load (all of it
-  /// when a full checkpoint is due) with `service_state`. Throws
-  /// CheckpointError on I/O failure; the next Write then includes this one's
-  /// changes.
-  CheckpointWriteStats Write(const TsdfFusion& fusion, const std::vector<uint8_t>& service_state);
+  /// when a full checkpoint is due) with `service_state`. With
+  /// `defer_full`, an incremental one even where `full_ratio` says a full one
+  /// is due (still a full one when none is there to build on): the last
+  /// checkpoint before a stop, kept short; the next instance's first Write
+  /// after its Load makes the full one. Throws CheckpointError on I/O
+  /// failure; the next Write then includes this one's changes.
+  CheckpointWriteStats Write(const TsdfFusion& fusion, const std::vector<uint8_t>& service_state,
+                             bool defer_full = false);
 
   /// Checkpoint files of the folder, oldest first.
   std::vector<std::string> List() const;
