@@ -33,10 +33,13 @@ TEST(ChaosBus, TheSmallTaskCompletesUnderLossAndKillsWithNothingLost) {
   test::WriteSmallTaskSystem(dir + "/system.yaml");  // nbv_bus_test's system
 
   const std::string out = dir + "/chaos.json";
+  // Kills spread over [5 %, 85 %] of 45 s: the task takes about 60 s on an
+  // idle 2-core machine (105-130 s at load 14-20), and with a 90 s window
+  // the last kill came after the task had finished.
   const std::string command = "FRONTEL_BUILD_DIR=" + test::BinaryDir() + " bash " + src +
                               "/scripts/bench_chaos.sh --task " + src + "/test/executive/e2e/task_small.yaml" +
                               " --config " + dir + "/system.yaml --loss " + std::to_string(kLossPercent) +
-                              " --seed 3 --kill tsdf,map,executive --no-clean --kill-window 90 --timeout 240" +
+                              " --seed 3 --kill tsdf,map,executive --no-clean --kill-window 45 --timeout 240" +
                               " --run-dir " + dir + "/runs --out " + out;
   const int status = std::system(command.c_str());
   std::ifstream in(out);
