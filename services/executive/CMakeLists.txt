@@ -9,9 +9,9 @@ find_package(fcl REQUIRED)
 find_package(octomap REQUIRED)
 find_package(ompl REQUIRED)
 find_package(nlohmann_json REQUIRED)
-add_library(frontel_executive src/ik.cc src/kdl_linkage.cc src/time_parametrization.cc src/collision_checker.cc src/planner.cc
-                              src/arm_motion.cc src/candidate_order.cc src/task_progress.cc src/task_spec.cc
-                              src/nbv_loop.cc)
+add_library(frontel_executive src/ik.cc src/kdl_linkage.cc src/time_parametrization.cc src/collision_checker.cc
+                              src/planner.cc src/arm_motion.cc src/candidate_order.cc src/task_progress.cc
+                              src/task_spec.cc src/nbv_loop.cc)
 frontel_target_defaults(frontel_executive)
 target_include_directories(frontel_executive PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" ${OCTOMAP_INCLUDE_DIRS}
   PRIVATE ${OMPL_INCLUDE_DIRS})

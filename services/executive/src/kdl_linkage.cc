@@ -24,11 +24,10 @@ std::string KdlSvdLinkageProblem() {
   // KDL's own references to (KDL is not linked -Bsymbolic).
   const void* allocate = dlsym(RTLD_DEFAULT, kSvdAllocate);
   if (!allocate) return "";  // no copy outside KDL's inlined code: nothing to be handed the wrong one
-  const std::string used = FileOf(allocate);
   const std::string kdl = FileOf(dlsym(RTLD_DEFAULT, kKdlLmaCartToJnt));
-  const std::string self = FileOf(reinterpret_cast<const void*>(&KdlSvdLinkageProblem));
   if (kdl.empty()) return "";  // KDL's solver is not in this process
-  if (used == kdl || used == self) return "";
+  const std::string used = FileOf(allocate);
+  if (used == kdl || used == FileOf(reinterpret_cast<const void*>(&KdlSvdLinkageProblem))) return "";
   return "KDL's IK solver would run Eigen's JacobiSVD<MatrixXd> code from " + used + ", loaded before " + kdl +
          " and built on another Eigen layout (Debian 12's OMPL carries Eigen 3.3's, KDL Eigen 3.4's): link "
          "orocos-kdl ahead of that library (services/executive/CMakeLists.txt)";
