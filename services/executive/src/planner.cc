@@ -1,5 +1,6 @@
 #include "frontel/executive/planner.h"
 
+#include <algorithm>
 #include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -18,13 +19,15 @@ namespace {
 // The joint space. RealVectorStateSpace's default projection is a random one
 // orthonormalised through Eigen's SVD, whose code OMPL and KDL both carry on two
 // Eigen layouts (kdl_linkage.h): with KDL loaded first, OMPL would run KDL's.
-// RRT-Connect projects nothing, so the first two joints serve, and no SVD runs.
+// RRT-Connect projects nothing, so the first two joints serve (one on a
+// one-joint arm), and no SVD runs.
 class JointSpace : public ob::RealVectorStateSpace {
  public:
   using RealVectorStateSpace::RealVectorStateSpace;
   void registerProjections() override {
-    registerDefaultProjection(
-        std::make_shared<ob::RealVectorOrthogonalProjectionEvaluator>(this, std::vector<unsigned>{0, 1}));
+    std::vector<unsigned> joints = {0, 1};
+    joints.resize(std::min<size_t>(joints.size(), getDimension()));
+    registerDefaultProjection(std::make_shared<ob::RealVectorOrthogonalProjectionEvaluator>(this, joints));
   }
 };
 
