@@ -17,27 +17,46 @@ if [ -d "$src" ]; then
   fi
 fi
 [ ${#logs[@]} -gt 0 ] && [ -f "${logs[0]}" ] || { echo "frame_cycles: no tsdf log in $src" >&2; exit 2; }
-# Line: "... OBSERVE <id>: frames since the last OBSERVE: moving R received, F fused, D dropped[, S skipped];
-#        at rest R received, F fused, D dropped[, S skipped]"
+# Line: "... OBSERVE <id>: frames since the last OBSERVE: moving R received, F fused, D dropped[, S skipped]
+#        [, M ms per frame fused (CPU C)]; at rest (the same)". The numbers are found by the word after them.
 awk '
+  function field(text, word,    re, m) {
+    re = "[0-9.]+ " word
+    if (match(text, re)) { m = substr(text, RSTART, RLENGTH); sub(/ .*/, "", m); return m + 0 }
+    return 0
+  }
+  function ms(text,    m) {
+    if (match(text, /[0-9.]+ ms per frame fused \(CPU [0-9.]+\)/)) {
+      m = substr(text, RSTART, RLENGTH); gsub(/[^0-9. ]/, "", m); split(m, v, / +/)
+      last_ms = v[1]; last_cpu = v[2]
+      return sprintf("%.1f (%.1f)", v[1], v[2])
+    }
+    last_ms = 0; last_cpu = 0
+    return "-"
+  }
   /frames since the last OBSERVE: moving/ {
     line = $0
     sub(/.*frames since the last OBSERVE: moving /, "", line)
     split(line, part, "; at rest ")
-    n = split(part[1], m, /[ ,]+/); split(part[2], r, /[ ,]+/)
-    mr = m[1]; mf = m[3]; md = m[5]
-    rr = r[1]; rf = r[3]; rd = r[5]; rs = (r[7] == "" ? 0 : r[7])
+    mr = field(part[1], "received"); mf = field(part[1], "fused,"); md = field(part[1], "dropped")
+    rr = field(part[2], "received"); rf = field(part[2], "fused,"); rd = field(part[2], "dropped")
+    rs = field(part[2], "skipped")
+    if (mf == 0) mf = field(part[1], "fused"); if (rf == 0) rf = field(part[2], "fused")
     rows++
     if (rows == 1) {
-      print "| OBSERVE | moving: received | fused | dropped | at rest: received | fused | dropped | skipped |"
-      print "|---|---|---|---|---|---|---|---|"
+      print "| OBSERVE | moving: received | fused | dropped | ms per fused frame (CPU) | at rest: received | fused | dropped | skipped | ms per fused frame (CPU) |"
+      print "|---|---|---|---|---|---|---|---|---|---|"
     }
-    printf "| %d | %d | %d | %d | %d | %d | %d | %d |\n", rows, mr, mf, md, rr, rf, rd, rs
+    mms = ms(part[1]); if (last_ms > 0) { wm += mf * last_ms; cm += mf * last_cpu; nm += mf }
+    rms = ms(part[2]); if (last_ms > 0) { wr += rf * last_ms; cr += rf * last_cpu; nr += rf }
+    printf "| %d | %d | %d | %d | %s | %d | %d | %d | %d | %s |\n", rows, mr, mf, md, mms, rr, rf, rd, rs, rms
     tmr += mr; tmf += mf; tmd += md; trr += rr; trf += rf; trd += rd; trs += rs
   }
   END {
     if (rows == 0) { print "frame_cycles: no OBSERVE lines in the log" > "/dev/stderr"; exit 1 }
-    printf "| all %d | %d | %d | %d | %d | %d | %d | %d |\n", rows, tmr, tmf, tmd, trr, trf, trd, trs
+    printf "| all %d | %d | %d | %d | %s | %d | %d | %d | %d | %s |\n", rows, tmr, tmf, tmd,
+      (wm > 0 ? sprintf("%.1f (%.1f)", wm / nm, cm / nm) : "-"), trr, trf, trd, trs,
+      (wr > 0 ? sprintf("%.1f (%.1f)", wr / nr, cr / nr) : "-")
     printf "\nmoving: %.1f %% of the frames fused; at rest: %.1f %% (skipped frames not counted)\n",
       tmr ? 100 * tmf / tmr : 100, (trr - trs) ? 100 * trf / (trr - trs) : 100
   }' "${logs[@]}"

@@ -15,6 +15,7 @@ add_library(frontel_tsdf
   src/empty_octree.cc
   src/extraction.cc
   src/fusion.cc
+  src/point_cloud.cc
   src/integrate_kernels.cc
   src/map_delta.cc
   src/parallel.cc

@@ -35,6 +35,12 @@ frontel_target_defaults(bench_checkpoint)
 target_include_directories(bench_checkpoint PRIVATE "${PROJECT_SOURCE_DIR}")
 target_link_libraries(bench_checkpoint PRIVATE frontel::tsdf frontel::common frontel_test_paths)
 
+# bench_shift: KinFu LS shifts by E/3 on a recorded frontel-tsdf state (a
+# demo's checkpoint folder, --state DIR); writes its own JSON (bench_shift.cc).
+add_executable(bench_shift bench_shift.cc)
+frontel_target_defaults(bench_shift)
+target_link_libraries(bench_shift PRIVATE frontel::tsdf frontel::common)
+
 # bench_sim: the simulated depth camera (EGL) on scenario 1, frames/s with
 # and without the noise model.
 if(FRONTEL_WITH_GL)
@@ -65,7 +71,7 @@ endif()
 
 # Benchmarks are built on demand (./frontel bench NAME builds bench_NAME), so
 # `./frontel test` and CI do not pay for them.
-foreach(bench bench_common bench_tsdf bench_checkpoint bench_sim bench_map bench_scorer)
+foreach(bench bench_common bench_tsdf bench_checkpoint bench_shift bench_sim bench_map bench_scorer)
   if(TARGET ${bench})
     set_target_properties(${bench} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()

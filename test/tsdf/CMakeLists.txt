@@ -10,6 +10,7 @@ frontel_add_test(tsdf_open3d_test SOURCES tsdf_open3d_test.cc LIBS frontel::tsdf
 frontel_add_test(tsdf_fusion_test SOURCES fusion_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_params_test SOURCES tsdf_params_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_octree_test SOURCES empty_octree_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
+frontel_add_test(tsdf_point_cloud_test SOURCES point_cloud_test.cc LIBS frontel::tsdf LABELS unit TIMEOUT 60)
 frontel_add_test(tsdf_fuse_cli_test SOURCES fuse_cli_test.cc LIBS frontel::map_model frontel::bus LABELS unit TIMEOUT 60)
 add_dependencies(tsdf_fuse_cli_test frontel-tsdf)
 # Offline fusion of LCM logs (FuseLog): posed and raw frames, bad events, the log's clock.

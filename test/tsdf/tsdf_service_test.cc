@@ -482,6 +482,11 @@ TEST_F(TsdfServiceTest, EachObserveTalliesItsCycleByMotionAndRest) {
   EXPECT_EQ(cycle.at_rest.received, 2);
   EXPECT_EQ(cycle.at_rest.fused, 2);
   EXPECT_EQ(cycle.at_rest.dropped, 0);
+  // The time the fused frames took: each fusion costs something, wall and CPU.
+  EXPECT_GT(cycle.moving.fuse_wall_s, 0);
+  EXPECT_GT(cycle.moving.fuse_cpu_s, 0);
+  EXPECT_GT(cycle.at_rest.fuse_wall_s, 0);
+  EXPECT_EQ(cycle.moving.shifts, 0);  // the plane frames keep the volume where it is
 
   // The next cycle starts empty.
   bus_.Publish(channels_.observe, Observe(8, 1));
@@ -490,6 +495,7 @@ TEST_F(TsdfServiceTest, EachObserveTalliesItsCycleByMotionAndRest) {
   ASSERT_TRUE(SpinUntil([&] { return AckFor(8) != nullptr; }));
   EXPECT_EQ(service_.last_frame_cycle().moving.received, 0);
   EXPECT_EQ(service_.last_frame_cycle().at_rest.fused, 1);
+  EXPECT_EQ(service_.last_frame_cycle().moving.fuse_wall_s, 0);
 }
 
 TEST_F(TsdfServiceRegionDeltas, ShiftPublishesThePreShiftExtraction) {

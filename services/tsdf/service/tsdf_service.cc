@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <future>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -146,6 +147,8 @@ void TsdfService::OnDepthFrame(const depth_frame_t& frame) {
 }
 
 void TsdfService::Fuse(const depth_frame_t& frame) {
+  const double wall0 = MonotonicSeconds();
+  const double cpu0 = ProcessCpuSeconds();
   PinholeCamera camera = CameraFromLcm(frame.image.intrinsics);
   camera.min_range_m = std::max(camera.min_range_m, params_.min_depth_m);
   camera.max_range_m = std::min(camera.max_range_m, params_.max_depth_m);
@@ -157,14 +160,29 @@ void TsdfService::Fuse(const depth_frame_t& frame) {
   std::vector<ElementDelta> shift_deltas;
   changed_since_checkpoint_ = true;
   const int shifts_before = fusion_.stats().shifts;
+  const double shift_ms_before = fusion_.stats().total_shift_ms;
   fusion_.Integrate(depth, camera, PoseFromLcm(frame.X_WC), &shift_deltas);
   ++fused_;
-  ++Tally(frame.arm_at_rest).fused;
+  FrameTally& tally = Tally(frame.arm_at_rest);
+  ++tally.fused;
+  tally.fuse_wall_s += MonotonicSeconds() - wall0;
+  tally.fuse_cpu_s += ProcessCpuSeconds() - cpu0;
+  tally.shifts += fusion_.stats().shifts - shifts_before;
+  tally.shift_wall_s += 1e-3 * (fusion_.stats().total_shift_ms - shift_ms_before);
   // KinFu LS: the extraction before a shift goes out at once.
   if (fusion_.stats().shifts != shifts_before) {
     shifts_reported_ += fusion_.stats().shifts - shifts_before;
+    const FusionStats& s = fusion_.stats();
+    FRONTEL_LOG(Info) << "frame " << frame.frame_id << ": volume shifted in " << std::fixed << std::setprecision(1)
+                      << s.last_extraction_ms + s.last_shift_ms << " ms (CPU "
+                      << s.last_extraction_cpu_ms + s.last_shift_cpu_ms << "): extraction " << s.last_extraction_ms
+                      << ", out " << s.last_shift_out_ms << ", move " << s.last_shift_move_ms << ", in "
+                      << s.last_shift_in_ms << "; point cloud " << fusion_.cloud_size() << " voxels";
+    const double publish0 = MonotonicSeconds();
     if (!shift_deltas.empty()) PublishDelta(shift_deltas);
     PublishStatus(true);
+    FRONTEL_LOG(Info) << "frame " << frame.frame_id << ": the shift's delta published in " << std::fixed
+                      << std::setprecision(1) << 1e3 * (MonotonicSeconds() - publish0) << " ms";
   }
   if (!observes_.empty()) {
     ActiveObserve& active = observes_.front();
@@ -355,6 +373,11 @@ std::string Describe(const TsdfService::FrameTally& t) {
   std::ostringstream out;
   out << t.received << " received, " << t.fused << " fused, " << t.dropped << " dropped";
   if (t.skipped > 0) out << ", " << t.skipped << " skipped";
+  if (t.fused > 0) {
+    out << ", " << std::fixed << std::setprecision(1) << 1e3 * t.fuse_wall_s / t.fused << " ms per frame fused (CPU "
+        << 1e3 * t.fuse_cpu_s / t.fused << ")";
+  }
+  if (t.shifts > 0) out << ", " << t.shifts << " shifts in " << 1e3 * t.shift_wall_s << " ms";
   return out.str();
 }
 

@@ -83,6 +83,10 @@ class TsdfService {
     int64_t fused = 0;
     int64_t dropped = 0;  ///< stale: fusion was behind
     int64_t skipped = 0;  ///< at rest with no OBSERVE waiting (fuse_idle_frames off)
+    double fuse_wall_s = 0;  ///< the fused frames' decode + integration (+ shift), wall
+    double fuse_cpu_s = 0;   ///< the same, the process's CPU time (every thread)
+    int64_t shifts = 0;      ///< volume shifts the fused frames set off (KinFu LS)
+    double shift_wall_s = 0;  ///< their time (extraction included), part of fuse_wall_s
   };
   struct FrameCycle {
     FrameTally moving, at_rest;

@@ -35,10 +35,7 @@ struct CheckpointAccess {
   }
   static TsdfVolume& volume(TsdfFusion& f) { return f.volume_; }
   static EmptyOctree& omega(TsdfFusion& f) { return f.omega_; }
-  static std::unordered_map<uint64_t, Voxel>& cloud(TsdfFusion& f) { return f.cloud_; }
-  static const std::unordered_map<uint64_t, Voxel>& cloud(const TsdfFusion& f) { return f.cloud_; }
-  static uint64_t CloudKey(const Eigen::Vector3i& k) { return TsdfFusion::Key(k); }
-  static Eigen::Vector3i CloudIndex(uint64_t key) { return TsdfFusion::KeyToIndex(key); }
+  static TsdfPointCloud& cloud(TsdfFusion& f) { return f.cloud_; }
   static map::ElementMap& store(TsdfFusion& f) { return f.store_; }
 };
 
@@ -98,7 +95,6 @@ inline uint64_t Avalanche(uint64_t x) {
 // Bijective in both acc and w; the rotation carries high bits down.
 inline uint64_t Lane(uint64_t acc, uint64_t w) { return Rotl(acc + w * kM2, 31) * kM1; }
 
-int FloorDiv8(int v) { return v >= 0 ? v / 8 : -((-v + 7) / 8); }
 
 Key MakeKey(uint8_t kind, int32_t a, int32_t b, int32_t c, int32_t d) {
   Key key;
@@ -380,7 +376,7 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
   if (full) {
     Access::ResetAt(volume, origin);
     omega = EmptyOctree(kOmegaDepth);
-    cloud.clear();
+    cloud.Clear();
     Access::store(fusion).Clear();
   } else if (origin != volume.origin_k()) {
     volume.Move(origin);
@@ -408,20 +404,15 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
     *lo = o;
     *hi = o + Eigen::Vector3i::Constant(edge - 1);
   };
-  // The first voxel of a cloud brick. The cloud holds what left the volume,
-  // whose origin stays inside Ω's range, so its bricks do too (and a key's
-  // voxel index cannot overflow).
-  auto cloud_brick_base = [&](const Key& key) -> Eigen::Vector3i {
+  // A cloud brick's index (its voxels' floor(k / 8)). The cloud holds what
+  // left the volume, whose origin stays inside Ω's range, so its bricks do
+  // too (and a brick's voxel indices cannot overflow).
+  auto cloud_brick = [&](const Key& key) -> Eigen::Vector3i {
     constexpr int kBricksHalf = kOmegaHalf / kBlockEdge;
     for (int i = 0; i < 3; ++i)
       if (key.k[i] < -kBricksHalf || key.k[i] >= kBricksHalf || key.k[3] != 0)
         throw CheckpointError("point cloud brick out of range");
-    return Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) * kBlockEdge;
-  };
-  auto erase_cloud_brick = [&](const Key& key) {
-    const Eigen::Vector3i base = cloud_brick_base(key);
-    for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i)
-      cloud.erase(Access::CloudKey(base + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)));
+    return Eigen::Vector3i(key.k[0], key.k[1], key.k[2]);
   };
   static const std::vector<Voxel> kZeroBlock(TsdfVolume::kBlockVoxels);
   // One kind of one element block set (empty: gone), the other kept.
@@ -454,7 +445,7 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
         break;
       }
       case kCloudBrick:
-        erase_cloud_brick(key);
+        cloud.EraseBrick(cloud_brick(key));
         break;
       case kSurfels:
       case kFrontels:
@@ -499,17 +490,16 @@ void Apply(const CheckedFile& file, TsdfFusion& fusion, std::vector<uint8_t>* se
       case kCloudBrick: {
         if (bytes % kCloudEntryBytes != 0 || bytes > TsdfVolume::kBlockVoxels * kCloudEntryBytes)
           throw CheckpointError("point cloud brick of " + std::to_string(bytes) + " bytes");
-        const Eigen::Vector3i base = cloud_brick_base(key);
-        if (!full) erase_cloud_brick(key);
-        for (size_t at = 0; at < bytes; at += kCloudEntryBytes) {
-          uint16_t index;
-          Voxel voxel;
-          std::memcpy(&index, payload.data() + at, 2);
-          std::memcpy(&voxel, payload.data() + at + 2, 4);
-          if (index >= TsdfVolume::kBlockVoxels)
+        const Eigen::Vector3i brick = cloud_brick(key);
+        if (!full) cloud.EraseBrick(brick);
+        TsdfPointCloud::Brick entries(bytes / kCloudEntryBytes);
+        for (size_t i = 0; i < entries.size(); ++i) {
+          std::memcpy(&entries[i].local, payload.data() + i * kCloudEntryBytes, 2);
+          std::memcpy(&entries[i].voxel, payload.data() + i * kCloudEntryBytes + 2, 4);
+          if (entries[i].local >= TsdfVolume::kBlockVoxels)
             throw CheckpointError("point cloud voxel index out of its brick");
-          cloud[Access::CloudKey(base + Eigen::Vector3i(index & 7, (index >> 3) & 7, index >> 6))] = voxel;
         }
+        cloud.Merge(brick, std::move(entries));
         break;
       }
       case kSurfels:
@@ -613,14 +603,13 @@ struct TsdfCheckpointer::ScanResult {
   bool outside_scanned = false;
   // The outside items' payloads, valid until the fusion changes (Write uses
   // them at once): a brick's weights where Ω keeps them, a uniform leaf's
-  // weight and the cloud bricks' entries in `bytes`.
+  // weight, the cloud bricks' entries where the cloud keeps them.
   struct Payload {
     const uint8_t* data;
     uint32_t size;
   };
   std::unordered_map<Key, Payload, KeyHash> payloads;
   std::deque<uint16_t> leaf_weights;
-  std::vector<uint8_t> bytes;  // sized before Payloads point into it
 };
 
 TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bool rescan_outside) const {
@@ -668,57 +657,16 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
           out.outside[key] = CheckpointHash(payload.data, payload.size);
           out.payloads[key] = payload;
         });
-    // The cloud by 8^3 brick, each brick's voxels in index order. Millions of
-    // voxels in tens of thousands of bricks: counted per brick first (a small
-    // table), then placed into one array and each brick's run sorted.
-    struct Entry {
-      uint16_t local;
-      Voxel voxel;
-    };
-    // One pass over the cloud (a hash map of millions of nodes), then the
-    // entries placed brick after brick from arrays.
-    const auto& cloud = Access::cloud(fusion);
-    std::unordered_map<Key, uint32_t, KeyHash> brick_slot;  // brick -> its index below
-    std::vector<Key> brick_keys;
-    std::vector<uint32_t> slot_of;
-    std::vector<Entry> entry_of;
-    slot_of.reserve(cloud.size());
-    entry_of.reserve(cloud.size());
-    std::vector<size_t> counts;
-    for (const auto& [cloud_key, voxel] : cloud) {
-      const Eigen::Vector3i k = Access::CloudIndex(cloud_key);
-      const Eigen::Vector3i b(FloorDiv8(k.x()), FloorDiv8(k.y()), FloorDiv8(k.z()));
-      const Eigen::Vector3i l = k - b * kBlockEdge;
-      const auto [it, added] = brick_slot.try_emplace(MakeKey(kCloudBrick, b.x(), b.y(), b.z(), 0),
-                                                      static_cast<uint32_t>(brick_keys.size()));
-      if (added) {
-        brick_keys.push_back(it->first);
-        counts.push_back(0);
-      }
-      slot_of.push_back(it->second);
-      entry_of.push_back({static_cast<uint16_t>((l.z() * 8 + l.y()) * 8 + l.x()), voxel});
-      ++counts[it->second];
-    }
-    std::vector<size_t> first(counts.size() + 1, 0);
-    for (size_t b = 0; b < counts.size(); ++b) first[b + 1] = first[b] + counts[b];
-    std::vector<Entry> entries(entry_of.size());
-    std::vector<size_t> next(first.begin(), first.end() - 1);
-    for (size_t i = 0; i < entry_of.size(); ++i) entries[next[slot_of[i]]++] = entry_of[i];
-    out.bytes.resize(entries.size() * kCloudEntryBytes);
-    for (size_t b = 0; b < brick_keys.size(); ++b) {
-      Entry* begin = entries.data() + first[b];
-      Entry* end = entries.data() + first[b + 1];
-      std::sort(begin, end, [](const Entry& x, const Entry& y) { return x.local < y.local; });
-      uint8_t* payload = out.bytes.data() + first[b] * kCloudEntryBytes;
-      for (const Entry* e = begin; e != end; ++e) {
-        const size_t at = static_cast<size_t>(e - begin) * kCloudEntryBytes;
-        std::memcpy(payload + at, &e->local, 2);
-        std::memcpy(payload + at + 2, &e->voxel, 4);
-      }
-      const auto size = static_cast<uint32_t>((end - begin) * kCloudEntryBytes);
-      out.outside[brick_keys[b]] = CheckpointHash(payload, size);
-      out.payloads[brick_keys[b]] = {payload, size};
-    }
+    // The cloud's bricks as they are kept: each brick's voxels in index
+    // order, entries of the checkpoint's layout (TsdfPointCloud::Entry).
+    static_assert(sizeof(TsdfPointCloud::Entry) == kCloudEntryBytes);
+    fusion.cloud().ForEachBrick([&](const Eigen::Vector3i& b, const TsdfPointCloud::Brick& brick) {
+      const Key key = MakeKey(kCloudBrick, b.x(), b.y(), b.z(), 0);
+      const ScanResult::Payload payload{reinterpret_cast<const uint8_t*>(brick.data()),
+                                        static_cast<uint32_t>(brick.size() * kCloudEntryBytes)};
+      out.outside[key] = CheckpointHash(payload.data, payload.size);
+      out.payloads[key] = payload;
+    });
   }
 
   std::vector<uint8_t> encoded;

@@ -172,17 +172,25 @@ void EmptyOctree::Set(const Eigen::Vector3i& k, uint16_t w) {
 }
 
 void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, const std::array<uint16_t, kBrickVoxels>& w) {
+  if (std::all_of(w.begin(), w.end(), [&](uint16_t x) { return x == w[0]; })) {
+    SetBrickUniform(brick_origin, w[0]);
+    return;
+  }
+  Node& node = BrickNodeAt(brick_origin);
+  node.children.reset();
+  if (!node.brick) node.brick = std::make_unique<std::array<uint16_t, kBrickVoxels>>();
+  *node.brick = w;
+}
+
+void EmptyOctree::SetBrickUniform(const Eigen::Vector3i& brick_origin, uint16_t w) {
+  internal_octree::MakeUniform(BrickNodeAt(brick_origin), w);
+}
+
+EmptyOctree::Node& EmptyOctree::BrickNodeAt(const Eigen::Vector3i& brick_origin) {
   if ((brick_origin.array() + half_).unaryExpr([](int v) { return v % kBrickEdge; }).any() ||
       !InSpan(brick_origin) || !InSpan(brick_origin + Eigen::Vector3i::Constant(kBrickEdge - 1)))
     throw std::out_of_range("EmptyOctree::SetBrick: brick not aligned or outside the span");
-  Node& node = internal_octree::BrickNode(*root_, Eigen::Vector3i::Constant(-half_), 2 * half_, brick_origin);
-  node.children.reset();
-  if (std::all_of(w.begin(), w.end(), [&](uint16_t x) { return x == w[0]; })) {
-    internal_octree::MakeUniform(node, w[0]);
-  } else {
-    if (!node.brick) node.brick = std::make_unique<std::array<uint16_t, kBrickVoxels>>();
-    *node.brick = w;
-  }
+  return internal_octree::BrickNode(*root_, Eigen::Vector3i::Constant(-half_), 2 * half_, brick_origin);
 }
 
 uint16_t EmptyOctree::Get(const Eigen::Vector3i& k) const {

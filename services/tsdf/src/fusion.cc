@@ -7,13 +7,14 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <cmath>
-#include <ctime>
 #include <map>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
+#include "frontel/common/time.h"
 #include "frontel/common/voxel_key.h"
 #include "frontel/tsdf/map_delta.h"
 
@@ -24,11 +25,7 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
-double ProcessCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
-}
+double ProcessCpuMs() { return 1e3 * ProcessCpuSeconds(); }
 
 static_assert(kBlockEdge == EmptyOctree::kBrickEdge, "volume blocks stream as Ω bricks");
 constexpr int16_t kEmptyV = static_cast<int16_t>(kTsdfScale);  // v = v_max
@@ -57,7 +54,7 @@ TsdfFusion::TsdfFusion(const VolumeParams& params, const Eigen::Vector3d& initia
 
 double TsdfFusion::MaxAbsCoordinateM(const VolumeParams& params) {
   constexpr double kWorldBoundM = 1000.0;
-  constexpr double kKeyVoxels = kVoxelKeyHalfRange;  // Key(): 21 bits per axis, offset by 2^20
+  constexpr double kKeyVoxels = kVoxelKeyHalfRange;  // PackVoxelKey: 21 bits per axis, offset by 2^20
   return std::min(kWorldBoundM, 0.5 * (kKeyVoxels - params.resolution) * params.voxel_m);
 }
 
@@ -70,10 +67,6 @@ void TsdfFusion::CheckPosition(const VolumeParams& params, const Eigen::Vector3d
       << " ±" << bound << " m on some axis (the voxel key range)";
   throw std::invalid_argument(out.str());
 }
-
-uint64_t TsdfFusion::Key(const Eigen::Vector3i& k) { return PackVoxelKey(k); }
-
-Eigen::Vector3i TsdfFusion::KeyToIndex(uint64_t key) { return UnpackVoxelKey(key); }
 
 Eigen::Vector3i TsdfFusion::OriginFor(const Eigen::Vector3d& center_W) const {
   return grid().OriginFor(center_W);
@@ -147,12 +140,16 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   // z slabs of blocks into their own lists; the shared maps take them after.
   const int nb = volume_.blocks_per_edge();
   struct Leaving {
-    std::vector<std::pair<uint64_t, Voxel>> cloud;
-    std::vector<std::pair<Eigen::Vector3i, std::array<uint16_t, EmptyOctree::kBrickVoxels>>> bricks;
+    std::vector<std::pair<Eigen::Vector3i, TsdfPointCloud::Brick>> cloud;
+    // Ω's bricks: most are of one weight (free space seen alike, or none);
+    // a deque, so the 1 KB arrays are not copied as it grows.
+    std::vector<std::pair<Eigen::Vector3i, uint16_t>> uniform;
+    std::deque<std::pair<Eigen::Vector3i, std::array<uint16_t, EmptyOctree::kBrickVoxels>>> bricks;
   };
   std::vector<Leaving> leaving(static_cast<size_t>(volume_.threads()));
   internal::ParallelFor(nb, 1, volume_.threads(), [&](int64_t z0, int64_t z1, int worker) {
     Leaving& out = leaving[worker];
+    std::array<uint16_t, EmptyOctree::kBrickVoxels> weights;
     for (int bz = static_cast<int>(z0); bz < z1; ++bz)
       for (int by = 0; by < nb; ++by)
         for (int bx = 0; bx < nb; ++bx) {
@@ -160,43 +157,69 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
           const Eigen::Vector3i k0 = old_origin + b0, k1 = k0 + Eigen::Vector3i::Constant(kBlockEdge - 1);
           if (InBox(k0, new_origin, n) && InBox(k1, new_origin, n)) continue;  // stays
           if (!volume_.BlockTouched(bx, by, bz)) continue;                     // all unknown
-          // Origins are multiples of kBlockEdge, so a block is wholly in or out.
-          std::array<uint16_t, EmptyOctree::kBrickVoxels> weights{};
+          // Origins are multiples of kBlockEdge, so a block is wholly in or
+          // out, and it is one brick of the point cloud and of Ω.
+          TsdfPointCloud::Brick band;
           const Voxel* block = volume_.block_data(bx, by, bz);
+          bool uniform = true;
           for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
-            const Voxel& voxel = block[i];  // x-fastest, as Ω's bricks
-            if (voxel.w == 0) continue;
-            if (voxel.v < kEmptyV) {
-              out.cloud.emplace_back(Key(k0 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6)), voxel);
-            } else {
-              weights[i] = voxel.w;
+            const Voxel& voxel = block[i];  // x-fastest, as Ω's and the cloud's bricks
+            weights[i] = 0;
+            if (voxel.w > 0) {
+              if (voxel.v < kEmptyV) {
+                band.push_back({static_cast<uint16_t>(i), voxel});
+              } else {
+                weights[i] = voxel.w;
+              }
             }
+            uniform = uniform && weights[i] == weights[0];
           }
-          out.bricks.emplace_back(k0, weights);
+          if (!band.empty()) out.cloud.emplace_back(TsdfPointCloud::BrickOf(k0), std::move(band));
+          if (uniform) {
+            out.uniform.emplace_back(k0, weights[0]);
+          } else {
+            out.bricks.emplace_back(k0, weights);
+          }
         }
   });
-  for (const Leaving& out : leaving) {
-    for (const auto& [key, voxel] : out.cloud) cloud_[key] = voxel;
+  for (Leaving& out : leaving) {
+    for (auto& [brick, band] : out.cloud) cloud_.Merge(brick, std::move(band));
+    for (const auto& [k0, w] : out.uniform) omega_.SetBrickUniform(k0, w);
     for (const auto& [k0, weights] : out.bricks) omega_.SetBrick(k0, weights);
   }
+  const auto t_out = Clock::now();
   volume_.Move(new_origin);
+  const auto t_move = Clock::now();
   // In: the new region from the point cloud and Ω, which give it up.
   const Eigen::Vector3i new_hi = new_origin + Eigen::Vector3i::Constant(n - 1);
-  omega_.ForEachInBox(new_origin, new_hi, [&](const Eigen::Vector3i& k, uint16_t w) {
-    const Eigen::Vector3i local = k - new_origin;
-    volume_.Store(local.x(), local.y(), local.z(), Voxel{kEmptyV, w});
-  });
+  // Ω by leaf: a uniform leaf fills its part of the box block by block, a
+  // brick is one block (both on the block grid, as the volume's origin).
+  omega_.ForEachLeafInBox(new_origin, new_hi,
+                          [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
+                            const Eigen::Vector3i lo = o.cwiseMax(new_origin) - new_origin;
+                            const Eigen::Vector3i hi =
+                                (o + Eigen::Vector3i::Constant(edge - 1)).cwiseMin(new_hi) - new_origin;
+                            if (!brick) {
+                              volume_.FillKnownEmpty(lo, hi, w);
+                            } else if (edge == kBlockEdge && (lo.x() | lo.y() | lo.z()) % kBlockEdge == 0 &&
+                                       (hi - lo).cwiseEqual(kBlockEdge - 1).all()) {
+                              volume_.StoreKnownEmptyBlock(lo.x() / kBlockEdge, lo.y() / kBlockEdge,
+                                                           lo.z() / kBlockEdge, brick);
+                            } else {  // off the block grid: voxel by voxel
+                              for (int z = lo.z(); z <= hi.z(); ++z)
+                                for (int y = lo.y(); y <= hi.y(); ++y)
+                                  for (int x = lo.x(); x <= hi.x(); ++x) {
+                                    const Eigen::Vector3i d = Eigen::Vector3i(x, y, z) + new_origin - o;
+                                    const uint16_t wv = brick[(d.z() * edge + d.y()) * edge + d.x()];
+                                    if (wv > 0) volume_.Store(x, y, z, Voxel{kEmptyV, wv});
+                                  }
+                            }
+                          });
   omega_.ClearBox(new_origin, new_hi);
-  for (auto it = cloud_.begin(); it != cloud_.end();) {
-    const Eigen::Vector3i k = KeyToIndex(it->first);
-    if (InBox(k, new_origin, n)) {
-      const Eigen::Vector3i local = k - new_origin;
-      volume_.Store(local.x(), local.y(), local.z(), it->second);
-      it = cloud_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  cloud_.TakeBox(new_origin, new_hi, [&](const Eigen::Vector3i& k, const Voxel& voxel) {
+    const Eigen::Vector3i local = k - new_origin;
+    volume_.Store(local.x(), local.y(), local.z(), voxel);
+  });
   volume_.UpdateBlockKinds();
   const auto t2 = Clock::now();
   ++stats_.shifts;
@@ -204,6 +227,11 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   stats_.last_shift_ms = Ms(t1, t2);
   stats_.last_extraction_cpu_ms = cpu1 - cpu0;
   stats_.last_shift_cpu_ms = ProcessCpuMs() - cpu1;
+  stats_.last_shift_out_ms = Ms(t1, t_out);
+  stats_.last_shift_move_ms = Ms(t_out, t_move);
+  stats_.last_shift_in_ms = Ms(t_move, t2);
+  stats_.total_shift_ms += Ms(t0, t2);
+  stats_.total_shift_cpu_ms += stats_.last_shift_cpu_ms + stats_.last_extraction_cpu_ms;
   return deltas;
 }
 
@@ -421,7 +449,7 @@ Voxel TsdfFusion::Lookup(const Eigen::Vector3i& k) const {
     const Eigen::Vector3i local = k - volume_.origin_k();
     return volume_.at(local.x(), local.y(), local.z());
   }
-  if (auto it = cloud_.find(Key(k)); it != cloud_.end()) return it->second;
+  if (const Voxel* voxel = cloud_.Find(k)) return *voxel;
   const uint16_t w = omega_.Get(k);
   return w ? Voxel{kEmptyV, w} : Voxel{};
 }
@@ -467,7 +495,7 @@ std::vector<ElementDelta> TsdfFusion::InitPois(const std::vector<Poi>& pois) {
           const Eigen::Vector3i k(x, y, z);
           if (!inside(k) || InBox(k, volume_.origin_k(), n)) continue;
           if (omega_.Get(k)) omega_.Set(k, 0);
-          cloud_.erase(Key(k));
+          cloud_.Erase(k);
         }
     Apply({&delta, 1});  // the sphere's elements go, the eq. 6 frontels come
     deltas.push_back(std::move(delta));

@@ -536,4 +536,40 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   return stats;
 }
 
+void TsdfVolume::FillKnownEmpty(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, uint16_t w) {
+  const Voxel value{static_cast<int16_t>(kTsdfScale), w};
+  for (int bz = lo.z() >> 3; bz <= hi.z() >> 3; ++bz)
+    for (int by = lo.y() >> 3; by <= hi.y() >> 3; ++by)
+      for (int bx = lo.x() >> 3; bx <= hi.x() >> 3; ++bx) {
+        const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+        Voxel* block = &voxels_[b * kBlockVoxels];
+        const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
+        const Eigen::Vector3i l0 = lo.cwiseMax(b0) - b0;
+        const Eigen::Vector3i l1 = hi.cwiseMin(b0 + Eigen::Vector3i::Constant(kBlockEdge - 1)) - b0;
+        if ((l0.array() == 0).all() && (l1.array() == kBlockEdge - 1).all()) {
+          std::fill(block, block + kBlockVoxels, value);
+        } else {
+          for (int z = l0.z(); z <= l1.z(); ++z)
+            for (int y = l0.y(); y <= l1.y(); ++y)
+              for (int x = l0.x(); x <= l1.x(); ++x) block[(z * 8 + y) * 8 + x] = value;
+        }
+        touched_[b] = 1;
+        kinds_[b] = kStaleKind;
+      }
+}
+
+void TsdfVolume::StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w) {
+  const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+  Voxel* block = &voxels_[b * kBlockVoxels];
+  bool any = false;
+  for (int i = 0; i < kBlockVoxels; ++i) {
+    if (w[i] == 0) continue;
+    block[i] = Voxel{static_cast<int16_t>(kTsdfScale), w[i]};
+    any = true;
+  }
+  if (!any) return;
+  touched_[b] = 1;
+  kinds_[b] = kStaleKind;
+}
+
 }  // namespace frontel::tsdf

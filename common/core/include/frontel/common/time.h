@@ -13,6 +13,10 @@ int64_t NowUtime();
 /// Monotonic seconds since an arbitrary origin (timeouts, periods).
 double MonotonicSeconds();
 
+/// CPU time of the whole process (every thread) in seconds: what a phase
+/// cost, less stretched than wall time on a shared machine.
+double ProcessCpuSeconds();
+
 /// Measures elapsed monotonic time.
 class Stopwatch {
  public:

@@ -33,6 +33,8 @@ class EmptyOctree {
   /// Sets the kBrickEdge³ voxels from brick_origin (a multiple of kBrickEdge)
   /// at once; w is x-fastest. Throws std::out_of_range when misaligned.
   void SetBrick(const Eigen::Vector3i& brick_origin, const std::array<uint16_t, kBrickVoxels>& w);
+  /// SetBrick with every weight w (the same tree), without the array.
+  void SetBrickUniform(const Eigen::Vector3i& brick_origin, uint16_t w);
   /// The weight of voxel k, 0 when unknown.
   uint16_t Get(const Eigen::Vector3i& k) const;
   /// Calls fn(k, w) for every known voxel in the inclusive box [lo, hi].
@@ -60,6 +62,9 @@ class EmptyOctree {
 
  private:
   bool InSpan(const Eigen::Vector3i& k) const;
+  /// The node of the brick at brick_origin (split down to it); throws
+  /// std::out_of_range when misaligned or outside the span.
+  Node& BrickNodeAt(const Eigen::Vector3i& brick_origin);
   std::unique_ptr<Node> root_;
   int depth_;
   int half_;

@@ -12,13 +12,13 @@
 #include <cstdint>
 #include <span>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "frontel/common/poi.h"
 #include "frontel/map_model/element_map.h"
 #include "frontel/tsdf/empty_octree.h"
 #include "frontel/tsdf/extraction.h"
+#include "frontel/tsdf/point_cloud.h"
 #include "frontel/tsdf/tsdf_volume.h"
 
 namespace frontel::tsdf {
@@ -41,6 +41,12 @@ struct FusionStats {
   /// shared machine the wall time depends on the others' load.
   double last_shift_cpu_ms = 0;
   double last_extraction_cpu_ms = 0;
+  /// last_shift_ms in parts (wall): what leaves into the point cloud and Ω,
+  /// the volume's move, what enters from Ω and the point cloud (and the
+  /// blocks' kinds).
+  double last_shift_out_ms = 0, last_shift_move_ms = 0, last_shift_in_ms = 0;
+  /// Every shift so far: wall and CPU ms, extraction included.
+  double total_shift_ms = 0, total_shift_cpu_ms = 0;
   /// Extractions the store took grouped by block over the threads (the
   /// rest through ToMapDelta and ElementMap::Apply: the same result).
   int64_t store_updates_grouped = 0;
@@ -86,6 +92,7 @@ class TsdfFusion {
   map::ElementMap& mutable_store() { return store_; }
   const EmptyOctree& omega() const { return omega_; }
   size_t cloud_size() const { return cloud_.size(); }
+  const TsdfPointCloud& cloud() const { return cloud_; }
   const FusionStats& stats() const { return stats_; }
   /// Bumped whenever Ω or the TSDF point cloud may have changed (a shift, a
   /// POI_INIT): checkpoints rescan them only then.
@@ -93,7 +100,7 @@ class TsdfFusion {
   /// Calls fn(k, voxel) for every voxel of the TSDF point cloud.
   template <class Fn>
   void ForEachCloudVoxel(Fn&& fn) const {
-    for (const auto& [key, voxel] : cloud_) fn(KeyToIndex(key), voxel);
+    cloud_.ForEachVoxel(fn);
   }
   /// The voxel at global index k wherever it is kept (volume, cloud, Ω).
   Voxel Lookup(const Eigen::Vector3i& k) const;
@@ -107,7 +114,7 @@ class TsdfFusion {
 
   /// The largest |x|, |y|, |z| (m) of a position the fusion accepts (volume
   /// centres, camera poses, POI centres): 1000 m, or less where the voxel is
-  /// so small that half the voxel-key range (±2^20 voxels, Key()) minus the
+  /// so small that half the voxel-key range (±2^20 voxels, PackVoxelKey) minus the
   /// volume is less. Beyond it voxel indices would wrap (about ±3 km at 2.9 mm).
   static double MaxAbsCoordinateM(const VolumeParams& params);
   /// Throws std::invalid_argument "<what> [x y z] ..." when p_W is not
@@ -116,12 +123,10 @@ class TsdfFusion {
 
  private:
   friend struct internal::CheckpointAccess;
-  static uint64_t Key(const Eigen::Vector3i& k);
-  static Eigen::Vector3i KeyToIndex(uint64_t key);
 
   TsdfVolume volume_;
   EmptyOctree omega_;
-  std::unordered_map<uint64_t, Voxel> cloud_;  // the TSDF point cloud: w > 0, v < v_max
+  TsdfPointCloud cloud_;  // the TSDF point cloud: w > 0, v < v_max
   /// Applies deltas to store_ as one MapDelta (ToMapDelta) would.
   void Apply(std::span<const ElementDelta> deltas);
   /// The same over the threads, grouped by map block here; false (nothing

@@ -149,6 +149,13 @@ class TsdfVolume {
     if (voxel.w > 0) touched_[b] = 1;
     kinds_[b] = kStaleKind;
   }
+  /// Store(x, y, z, Voxel{+v_max, w}) for every voxel of the inclusive local
+  /// box [lo, hi] (Ω's uniform leaves streamed in by a shift): whole blocks
+  /// at a time where the box holds them. w > 0.
+  void FillKnownEmpty(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, uint16_t w);
+  /// Store(…, Voxel{+v_max, w[i]}) for each voxel i (x-fastest) of block
+  /// (bx, by, bz) with w[i] > 0 (an Ω brick streamed in); the others stay.
+  void StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w);
   /// v in metres.
   float TsdfM(const Voxel& voxel) const {
     return voxel.v * static_cast<float>(params_.truncation_m) / kTsdfScale;
