@@ -6,7 +6,7 @@ find_path(FRONTEL_BULLET_INCLUDE_DIR btBulletDynamicsCommon.h PATH_SUFFIXES bull
 foreach(lib BulletDynamics BulletCollision LinearMath)
   find_library(FRONTEL_${lib}_LIBRARY ${lib} REQUIRED)
 endforeach()
-set(FRONTEL_SIM_CAMERA_SOURCES src/depth_noise.cc src/scene_generator.cc)
+set(FRONTEL_SIM_CAMERA_SOURCES src/depth_noise.cc src/gaussian.cc src/scene_generator.cc)
 if(FRONTEL_WITH_GL)
   list(APPEND FRONTEL_SIM_CAMERA_SOURCES src/depth_camera.cc)
 endif()

@@ -4,6 +4,7 @@ frontel_add_test(sim_meshes_test SOURCES sim_meshes_test.cc LIBS frontel_sim_wor
 frontel_add_test(sim_scene_loader_test SOURCES sim_scene_loader_test.cc LIBS frontel_sim_world LABELS unit)
 frontel_add_test(sim_scene_generator_test SOURCES sim_scene_generator_test.cc LIBS frontel_sim_camera LABELS unit)
 frontel_add_test(sim_depth_noise_test SOURCES sim_depth_noise_test.cc LIBS frontel_sim_camera LABELS unit)
+frontel_add_test(sim_gaussian_test SOURCES sim_gaussian_test.cc LIBS frontel_sim_camera LABELS unit)
 if(FRONTEL_WITH_GL)
   frontel_add_test(sim_depth_renderer_test SOURCES sim_depth_renderer_test.cc LIBS frontel_sim_camera frontel::gl LABELS gl)
 endif()

@@ -1,6 +1,7 @@
 #include "frontel/sim/depth_noise.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -40,54 +41,58 @@ cv::Mat DepthNoise::MissingMask(const cv::Mat& depth, const PinholeCamera& camer
   CheckImage(depth, camera);
   cv::Mat missing(depth.size(), CV_8UC1, cv::Scalar(0));
   const double cos_max = std::cos(params_.grazing_max_deg * std::numbers::pi / 180);
+  const double cos_max2 = cos_max * cos_max;
   const double jump = params_.edge_jump_fraction;
   const int w = depth.cols, h = depth.rows;
   // Ray direction per column and row (z = 1): p_C = z (ray_x[u], ray_y[v], 1).
   std::vector<double> ray_x(w), ray_y(h);
   for (int u = 0; u < w; ++u) ray_x[u] = (u - camera.cx) / camera.fx;
   for (int v = 0; v < h; ++v) ray_y[v] = (v - camera.cy) / camera.fy;
-  auto z_at = [&](int u, int v) -> double {
-    return (u < 0 || v < 0 || u >= w || v >= h) ? 0.0 : depth.ptr<float>(v)[u];
-  };
-  auto point = [&](int u, int v) {
-    const double z = z_at(u, v);
-    return Eigen::Vector3d(z * ray_x[u], z * ray_y[v], z);
-  };
-  // Tangent along (du, dv): central difference where both neighbours
-  // return, else one-sided; false when neither does.
-  auto tangent = [&](int u, int v, int du, int dv, Eigen::Vector3d& t) {
-    const bool fwd = z_at(u + du, v + dv) > 0, back = z_at(u - du, v - dv) > 0;
-    if (fwd && back) {
-      t = point(u + du, v + dv) - point(u - du, v - dv);
-    } else if (fwd) {
-      t = point(u + du, v + dv) - point(u, v);
-    } else if (back) {
-      t = point(u, v) - point(u - du, v - dv);
-    } else {
-      return false;
-    }
-    return true;
+  // Rows padded by one zero each side, and a zero row above and below: a
+  // neighbour outside the image is "no return", without a bounds test.
+  std::vector<float> zero_row(static_cast<size_t>(w) + 2, 0.0f);
+  std::vector<float> padded(static_cast<size_t>(h) * (w + 2), 0.0f);
+  for (int v = 0; v < h; ++v) std::copy_n(depth.ptr<float>(v), w, &padded[static_cast<size_t>(v) * (w + 2) + 1]);
+  auto row_at = [&](int v) -> const float* {
+    return (v < 0 || v >= h) ? zero_row.data() + 1 : &padded[static_cast<size_t>(v) * (w + 2) + 1];
   };
   for (int v = 0; v < h; ++v) {
-    const float* row = depth.ptr<float>(v);
+    const float *up = row_at(v - 1), *row = row_at(v), *down = row_at(v + 1);
+    const double ry = ray_y[v];
+    const double ry_up = v > 0 ? ray_y[v - 1] : 0.0, ry_down = v + 1 < h ? ray_y[v + 1] : 0.0;
     uint8_t* missing_row = missing.ptr<uint8_t>(v);
     for (int u = 0; u < w; ++u) {
       const double z = row[u];
       if (!(z > 0)) continue;
+      const double zl = row[u - 1], zr = row[u + 1], zu = up[u], zd = down[u];
       bool drop = false;
       if (jump > 0) {
-        for (const double zn : {z_at(u + 1, v), z_at(u - 1, v), z_at(u, v + 1), z_at(u, v - 1)}) {
+        for (const double zn : {zr, zl, zd, zu}) {
           if (zn > 0 && std::abs(zn - z) > jump * std::min(z, zn)) drop = true;
         }
       }
-      Eigen::Vector3d t_u, t_v;
-      if (!drop && tangent(u, v, 1, 0, t_u) && tangent(u, v, 0, 1, t_v)) {
-        const Eigen::Vector3d n = t_u.cross(t_v);
-        const Eigen::Vector3d ray(ray_x[u], ray_y[v], 1.0);
-        const double denominator = n.norm() * ray.norm();
-        if (denominator > 0 && std::abs(n.dot(ray)) < cos_max * denominator) drop = true;
+      if (drop) {
+        missing_row[u] = 255;
+        continue;
       }
-      if (drop) missing_row[u] = 255;
+      // Tangents along u and v: central differences where both neighbours
+      // return, else one-sided; none when neither does.
+      const double rx = ray_x[u];
+      const double rx_l = u > 0 ? ray_x[u - 1] : 0.0, rx_r = u + 1 < w ? ray_x[u + 1] : 0.0;
+      const bool has_r = zr > 0, has_l = zl > 0, has_d = zd > 0, has_u = zu > 0;
+      if (!(has_r || has_l) || !(has_d || has_u)) continue;
+      // p = z (rx, ry, 1); t_u from the row, t_v from the column.
+      const double ax = has_r ? zr * rx_r : z * rx, ay = has_r ? zr * ry : z * ry, az = has_r ? zr : z;
+      const double bx = has_l ? zl * rx_l : z * rx, by = has_l ? zl * ry : z * ry, bz = has_l ? zl : z;
+      const double tux = ax - bx, tuy = ay - by, tuz = az - bz;
+      const double cx = has_d ? zd * rx : z * rx, cy = has_d ? zd * ry_down : z * ry, cz = has_d ? zd : z;
+      const double dx = has_u ? zu * rx : z * rx, dy = has_u ? zu * ry_up : z * ry, dz = has_u ? zu : z;
+      const double tvx = cx - dx, tvy = cy - dy, tvz = cz - dz;
+      const double nx = tuy * tvz - tuz * tvy, ny = tuz * tvx - tux * tvz, nz = tux * tvy - tuy * tvx;
+      // |n·ray| < cos_max |n| |ray|, squared (both sides >= 0).
+      const double dot = nx * rx + ny * ry + nz;
+      const double n2 = nx * nx + ny * ny + nz * nz, r2 = rx * rx + ry * ry + 1.0;
+      if (n2 > 0 && dot * dot < cos_max2 * n2 * r2) missing_row[u] = 255;
     }
   }
   return missing;
@@ -105,7 +110,6 @@ cv::Mat DepthNoise::ApplyWithMask(const cv::Mat& depth, const cv::Mat& missing, 
     throw std::invalid_argument("depth noise: the missing mask must be CV_8UC1 of the image's size");
   if (!params_.enabled) return depth.clone();
   cv::Mat out(depth.size(), CV_32FC1, cv::Scalar(0));
-  std::normal_distribution<double> normal(0.0, 1.0);
   for (int v = 0; v < depth.rows; ++v) {
     const float* in_row = depth.ptr<float>(v);
     const uint8_t* missing_row = missing.ptr<uint8_t>(v);
@@ -113,7 +117,7 @@ cv::Mat DepthNoise::ApplyWithMask(const cv::Mat& depth, const cv::Mat& missing, 
     for (int u = 0; u < depth.cols; ++u) {
       const double z = in_row[u];
       if (!(z > 0) || missing_row[u]) continue;
-      double noisy = z + AxialSigma(z) * normal(random_);
+      double noisy = z + AxialSigma(z) * random_.NextNormal();
       if (params_.quantize && noisy > 0) noisy = Quantize(noisy);
       out_row[u] =
           (noisy >= camera.min_range_m && noisy <= camera.max_range_m) ? static_cast<float>(noisy) : 0.0f;
@@ -126,10 +130,11 @@ cv::Mat DepthToMillimetres(const cv::Mat& depth_m) {
   if (depth_m.type() != CV_32FC1) throw std::invalid_argument("DepthToMillimetres: expected CV_32FC1");
   cv::Mat mm(depth_m.size(), CV_16UC1, cv::Scalar(0));
   for (int v = 0; v < depth_m.rows; ++v) {
+    const float* in = depth_m.ptr<float>(v);
+    uint16_t* out = mm.ptr<uint16_t>(v);
     for (int u = 0; u < depth_m.cols; ++u) {
-      const double z_mm = std::round(static_cast<double>(depth_m.at<float>(v, u)) * 1000.0);
-      if (std::isfinite(z_mm) && z_mm > 0 && z_mm <= 65535)
-        mm.at<uint16_t>(v, u) = static_cast<uint16_t>(z_mm);
+      const double z_mm = std::round(static_cast<double>(in[u]) * 1000.0);
+      if (std::isfinite(z_mm) && z_mm > 0 && z_mm <= 65535) out[u] = static_cast<uint16_t>(z_mm);
     }
   }
   return mm;

@@ -16,10 +16,10 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <random>
 
 #include "frontel/common/camera.h"
 #include "frontel/common/config.h"
+#include "frontel/sim/gaussian.h"
 
 namespace frontel::sim {
 
@@ -79,7 +79,7 @@ class DepthNoise {
 
  private:
   DepthNoiseParams params_;
-  std::mt19937_64 random_;
+  GaussianSource random_;
 };
 
 /// CV_32FC1 metres -> CV_16UC1 millimetres (rounded; 0 stays 0, so does
