@@ -2,10 +2,13 @@
 // 2.9 mm): the living room fused (5 frames), shifted by E/3 (Ω and the point
 // cloud fill), a POI cleared and extracted; then a full checkpoint, an
 // incremental one after two more frames and an OBSERVE, one after nothing,
-// and the restore of the chain. Writes JSON (sizes in bytes, times in s) to
-// stdout and --benchmark_out.
+// and the restore of the chain. With --state DIR the state is a frontel-tsdf
+// checkpoint folder instead (a demo's RUN_DIR/tsdf: a whole task's volume,
+// Ω, point cloud and Σ/Φ), and "after_observe" follows a shift by E/3 and an
+// OBSERVE, as each view of a task does. Writes JSON (sizes in bytes, times
+// in s) to stdout and --benchmark_out.
 //
-//   bench_checkpoint [--benchmark_out FILE] [--frames N] [--dir DIR]
+//   bench_checkpoint [--benchmark_out FILE] [--frames N] [--dir DIR] [--state DIR]
 
 #include <chrono>
 #include <filesystem>
@@ -46,25 +49,44 @@ int Run(int argc, char** argv) {
   args.String("benchmark_out_format", "json");
   const int frames = static_cast<int>(args.Int("frames", 5));
   std::string dir = args.String("dir", "");
+  const std::string state = args.String("state", "");
   args.Finish();
   if (dir.empty()) dir = (std::filesystem::temp_directory_path() / "frontel_bench_checkpoint").string();
   std::filesystem::remove_all(dir);
-  Dataset dataset = LoadOpen3dDataset(test::DataDir() + "/livingroom1-clean-micro");
-  dataset.camera.min_range_m = 0.0;
-  dataset.camera.max_range_m = 3.0;
-  if (dataset.frames.size() < static_cast<size_t>(frames + 2)) throw std::invalid_argument("too few frames");
-
   VolumeParams params;  // the demo's: 512 voxels of 2.9 mm, v_max 3 cm
   const double E = params.resolution * params.voxel_m;
+  Dataset dataset;
   auto depth = [&](int i) {
     return DepthToMetres(ReadDepthPng(dataset.frames[i].depth_path), dataset.depth_unit_m);
   };
-  TsdfFusion fusion(params, dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, E / 2));
-  for (int i = 0; i < frames; ++i) fusion.Integrate(depth(i), dataset.camera, dataset.frames[i].X_WC);
-  fusion.ShiftTo(fusion.volume().Center_W() + dataset.frames[0].X_WC.linear() * Eigen::Vector3d(E / 3, 0, 0));
-  const Poi poi{"poi", dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, 1.5), 0.2};
-  fusion.InitPois({poi});
-  fusion.Observe();
+  Poi poi{"poi", Eigen::Vector3d::Zero(), 0.2};
+  Eigen::Vector3d start_W(0, 0, 0.7);
+  if (state.empty()) {
+    dataset = LoadOpen3dDataset(test::DataDir() + "/livingroom1-clean-micro");
+    dataset.camera.min_range_m = 0.0;
+    dataset.camera.max_range_m = 3.0;
+    if (dataset.frames.size() < static_cast<size_t>(frames + 2)) throw std::invalid_argument("too few frames");
+    start_W = dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, E / 2);
+    poi.center_W = dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, 1.5);
+  }
+  TsdfFusion fusion(params, start_W);
+  if (state.empty()) {
+    for (int i = 0; i < frames; ++i) fusion.Integrate(depth(i), dataset.camera, dataset.frames[i].X_WC);
+    fusion.ShiftTo(fusion.volume().Center_W() + dataset.frames[0].X_WC.linear() * Eigen::Vector3d(E / 3, 0, 0));
+    fusion.InitPois({poi});
+    fusion.Observe();
+  } else {
+    const std::filesystem::path copy = std::filesystem::temp_directory_path() / "frontel_bench_checkpoint_state";
+    std::filesystem::remove_all(copy);
+    std::filesystem::copy(state, copy);  // Load renames refused files: read a copy
+    CheckpointParams in;
+    in.dir = copy.string();
+    TsdfCheckpointer reader(in);
+    const bool restored = reader.Load(fusion).restored;
+    std::filesystem::remove_all(copy);
+    if (!restored) throw std::runtime_error("no usable checkpoint in " + state);
+    poi.center_W = fusion.volume().Center_W();
+  }
   int64_t touched = 0;
   const int nb = fusion.volume().blocks_per_edge();
   for (int z = 0; z < nb; ++z)
@@ -81,14 +103,17 @@ int Run(int argc, char** argv) {
   TsdfCheckpointer checkpointer(cp);
   const std::vector<uint8_t> service(4096, 7);  // about the service's share (acks, ids)
   const CheckpointWriteStats full = checkpointer.Write(fusion, service);
-  for (int i = frames; i < frames + 2; ++i)
-    fusion.Integrate(depth(i), dataset.camera, dataset.frames[i].X_WC);
+  if (state.empty()) {
+    for (int i = frames; i < frames + 2; ++i) fusion.Integrate(depth(i), dataset.camera, dataset.frames[i].X_WC);
+  } else {
+    fusion.ShiftTo(fusion.volume().Center_W() + Eigen::Vector3d(E / 3, 0, 0));
+  }
   fusion.Observe();
   const CheckpointWriteStats observe = checkpointer.Write(fusion, service);
   const CheckpointWriteStats idle = checkpointer.Write(fusion, service);
 
   const auto t0 = std::chrono::steady_clock::now();
-  TsdfFusion restored(params, dataset.frames[0].X_WC * Eigen::Vector3d(0, 0, E / 2));
+  TsdfFusion restored(params, start_W);
   TsdfCheckpointer reader(cp);
   const CheckpointLoadResult load = reader.Load(restored);
   const double load_s = Since(t0);

@@ -96,7 +96,6 @@ int Run(int argc, char** argv) {
   std::filesystem::copy(state, copy);
 
   VolumeParams params;  // the demo's (config/system.yaml): 512 voxels of 2.9 mm, v_max 3 cm, w <= 128
-  params.max_weight = 128;
   params.threads = threads;
   TsdfFusion fusion(params, Eigen::Vector3d(0, 0, 0.7));
   CheckpointParams cp;

@@ -552,13 +552,6 @@ uint64_t CheckpointHash(const void* data, size_t size, uint64_t seed) {
   return Avalanche(h);
 }
 
-size_t TsdfCheckpointer::KeyHash::operator()(const Key& key) const {
-  uint64_t h = Lane(key.kind, static_cast<uint32_t>(key.k[0]) |
-                                  (static_cast<uint64_t>(static_cast<uint32_t>(key.k[1])) << 32));
-  h = Lane(h,
-           static_cast<uint32_t>(key.k[2]) | (static_cast<uint64_t>(static_cast<uint32_t>(key.k[3])) << 32));
-  return static_cast<size_t>(Avalanche(h));
-}
 
 TsdfCheckpointer::TsdfCheckpointer(const CheckpointParams& params) : params_(params) {
   const std::string where = "services.frontel-tsdf.checkpoint";
@@ -598,19 +591,30 @@ std::vector<std::string> TsdfCheckpointer::List() const {
 }
 
 struct TsdfCheckpointer::ScanResult {
-  HashMap inside;   // volume blocks, Σ/Φ
-  HashMap outside;  // Ω leaves, cloud bricks (when outside_scanned)
+  ItemHashes inside;   // volume blocks, Σ/Φ
+  ItemHashes outside;  // Ω leaves, cloud bricks (when outside_scanned)
   bool outside_scanned = false;
-  // The outside items' payloads, valid until the fusion changes (Write uses
-  // them at once): a brick's weights where Ω keeps them, a uniform leaf's
-  // weight, the cloud bricks' entries where the cloud keeps them.
+  // The outside items' payloads, in outside's order, valid until the fusion
+  // changes (Write uses them at once): a brick's weights where Ω keeps them,
+  // a uniform leaf's weight (held here), the cloud bricks' entries where the
+  // cloud keeps them.
   struct Payload {
-    const uint8_t* data;
+    const uint8_t* data;  // nullptr: the uniform weight below
     uint32_t size;
+    uint16_t weight;
+    const uint8_t* bytes() const { return data ? data : reinterpret_cast<const uint8_t*>(&weight); }
   };
-  std::unordered_map<Key, Payload, KeyHash> payloads;
-  std::deque<uint16_t> leaf_weights;
+  std::vector<Payload> payloads;
 };
+
+namespace {
+
+bool ItemLess(const std::pair<TsdfCheckpointer::Key, uint64_t>& a,
+              const std::pair<TsdfCheckpointer::Key, uint64_t>& b) {
+  return KeyLess(a.first, b.first);
+}
+
+}  // namespace
 
 TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bool rescan_outside) const {
   ScanResult out;
@@ -633,40 +637,66 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
     if (!touched[b]) continue;
     const int bx = static_cast<int>(b % nb), by = static_cast<int>((b / nb) % nb),
               bz = static_cast<int>(b / nb / nb);
-    out.inside[MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0)] = hashes[b];
+    out.inside.emplace_back(MakeKey(kVolumeBlock, origin_b.x() + bx, origin_b.y() + by, origin_b.z() + bz, 0),
+                            hashes[b]);
   }
 
   if (rescan_outside) {
     out.outside_scanned = true;
-    const Eigen::Vector3i lo = Eigen::Vector3i::Constant(-kOmegaHalf),
-                          hi = Eigen::Vector3i::Constant(kOmegaHalf - 1);
-    // Bricks are read where Ω keeps them; a uniform leaf's weight where
-    // leaf_weights keeps it (a deque: its elements stay put).
-    fusion.omega().ForEachLeafInBox(
-        lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
-          const Key key = MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge);
-          ScanResult::Payload payload;
-          if (brick) {
-            payload = {reinterpret_cast<const uint8_t*>(brick),
-                       static_cast<uint32_t>(EmptyOctree::kBrickVoxels * sizeof(uint16_t))};
-          } else {
-            out.leaf_weights.push_back(w);
-            payload = {reinterpret_cast<const uint8_t*>(&out.leaf_weights.back()),
-                       static_cast<uint32_t>(sizeof(uint16_t))};
-          }
-          out.outside[key] = CheckpointHash(payload.data, payload.size);
-          out.payloads[key] = payload;
-        });
+    // Ω over the threads in thin slabs along x (its leaves cluster where the
+    // task was), each leaf listed by the slab holding its origin; bricks are
+    // read where Ω keeps them.
+    constexpr int kSlabs = 2048, kSlabEdge = 2 * kOmegaHalf / kSlabs;
+    struct Leaf {
+      Key key;
+      uint64_t hash;
+      ScanResult::Payload payload;
+    };
+    std::vector<std::vector<Leaf>> slabs(kSlabs);
+    internal::ParallelFor(kSlabs, 8, volume.threads(), [&](int64_t s0, int64_t s1, int) {
+      for (int64_t s = s0; s < s1; ++s) {
+        const int x0 = -kOmegaHalf + static_cast<int>(s) * kSlabEdge;
+        const Eigen::Vector3i lo(x0, -kOmegaHalf, -kOmegaHalf), hi(x0 + kSlabEdge - 1, kOmegaHalf - 1, kOmegaHalf - 1);
+        std::vector<Leaf>& leaves = slabs[static_cast<size_t>(s)];
+        fusion.omega().ForEachLeafInBox(
+            lo, hi, [&](const Eigen::Vector3i& o, int edge, uint16_t w, const uint16_t* brick) {
+              if (o.x() < x0) return;  // an earlier slab's
+              Leaf leaf{MakeKey(kOmegaLeaf, o.x(), o.y(), o.z(), edge), 0, {nullptr, sizeof(uint16_t), w}};
+              if (brick) {
+                leaf.payload = {reinterpret_cast<const uint8_t*>(brick),
+                                static_cast<uint32_t>(EmptyOctree::kBrickVoxels * sizeof(uint16_t)), 0};
+              }
+              leaf.hash = CheckpointHash(leaf.payload.bytes(), leaf.payload.size);
+              leaves.push_back(leaf);
+            });
+      }
+    });
     // The cloud's bricks as they are kept: each brick's voxels in index
     // order, entries of the checkpoint's layout (TsdfPointCloud::Entry).
     static_assert(sizeof(TsdfPointCloud::Entry) == kCloudEntryBytes);
+    std::vector<Leaf> cloud;
+    cloud.reserve(fusion.cloud().brick_count());
     fusion.cloud().ForEachBrick([&](const Eigen::Vector3i& b, const TsdfPointCloud::Brick& brick) {
-      const Key key = MakeKey(kCloudBrick, b.x(), b.y(), b.z(), 0);
-      const ScanResult::Payload payload{reinterpret_cast<const uint8_t*>(brick.data()),
-                                        static_cast<uint32_t>(brick.size() * kCloudEntryBytes)};
-      out.outside[key] = CheckpointHash(payload.data, payload.size);
-      out.payloads[key] = payload;
+      cloud.push_back({MakeKey(kCloudBrick, b.x(), b.y(), b.z(), 0), 0,
+                       {reinterpret_cast<const uint8_t*>(brick.data()),
+                        static_cast<uint32_t>(brick.size() * kCloudEntryBytes), 0}});
     });
+    internal::ParallelFor(static_cast<int64_t>(cloud.size()), 256, volume.threads(), [&](int64_t i0, int64_t i1, int) {
+      for (int64_t i = i0; i < i1; ++i) cloud[i].hash = CheckpointHash(cloud[i].payload.data, cloud[i].payload.size);
+    });
+    std::vector<Leaf> all;
+    size_t count = cloud.size();
+    for (const auto& leaves : slabs) count += leaves.size();
+    all.reserve(count);
+    for (auto& leaves : slabs) all.insert(all.end(), leaves.begin(), leaves.end());
+    all.insert(all.end(), cloud.begin(), cloud.end());
+    std::sort(all.begin(), all.end(), [](const Leaf& a, const Leaf& b) { return KeyLess(a.key, b.key); });
+    out.outside.reserve(all.size());
+    out.payloads.reserve(all.size());
+    for (const Leaf& leaf : all) {
+      out.outside.emplace_back(leaf.key, leaf.hash);
+      out.payloads.push_back(leaf.payload);
+    }
   }
 
   std::vector<uint8_t> encoded;
@@ -675,9 +705,11 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
       const std::vector<map::Element>& part = frontels ? elements.frontels : elements.surfels;
       if (part.empty()) continue;
       EncodeElements(part, &encoded);
-      out.inside[BlockItemKey(frontels ? kFrontels : kSurfels, block)] = CheckpointHash(encoded.data(), encoded.size());
+      out.inside.emplace_back(BlockItemKey(frontels ? kFrontels : kSurfels, block),
+                              CheckpointHash(encoded.data(), encoded.size()));
     }
   }
+  std::sort(out.inside.begin(), out.inside.end(), ItemLess);
   return out;
 }
 
@@ -691,34 +723,37 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std
   // Ω and the cloud change only when the outside revision moves (shifts, POI_INIT).
   ScanResult scan = Scan(fusion, stats.full || fusion.outside_revision() != outside_revision_);
   std::vector<Key> puts, deletes;
-  auto diff = [&](const HashMap& now, const HashMap& before) {
-    for (const auto& [key, hash] : now) {
-      if (stats.full) {
-        puts.push_back(key);
-        continue;
+  // Blocks that left the volume need no deletion: the new origin drops them.
+  const Eigen::Vector3i lo_b = fusion.volume().origin_k() / kBlockEdge;
+  const int nb_volume = fusion.volume().blocks_per_edge();
+  auto in_volume = [&](const Key& key) {
+    for (int i = 0; i < 3; ++i)
+      if (key.k[i] < lo_b[i] || key.k[i] >= lo_b[i] + nb_volume) return false;
+    return true;
+  };
+  // Both lists in key order: one walk finds what is new or changed (put) and
+  // what is gone (deleted).
+  auto diff = [&](const ItemHashes& now, const ItemHashes& before, bool inside) {
+    if (stats.full) {
+      for (const auto& item : now) puts.push_back(item.first);
+      return;
+    }
+    size_t i = 0, j = 0;
+    while (i < now.size() || j < before.size()) {
+      if (j == before.size() || (i < now.size() && KeyLess(now[i].first, before[j].first))) {
+        puts.push_back(now[i++].first);
+      } else if (i == now.size() || KeyLess(before[j].first, now[i].first)) {
+        const Key& gone = before[j++].first;
+        if (!inside || gone.kind != kVolumeBlock || in_volume(gone)) deletes.push_back(gone);
+      } else {
+        if (now[i].second != before[j].second) puts.push_back(now[i].first);
+        ++i;
+        ++j;
       }
-      const auto it = before.find(key);
-      if (it == before.end() || it->second != hash) puts.push_back(key);
     }
   };
-  diff(scan.inside, hashes_);
-  if (scan.outside_scanned) diff(scan.outside, outside_hashes_);
-  if (!stats.full) {
-    // Blocks that left the volume need no deletion: the new origin drops them.
-    const Eigen::Vector3i lo = fusion.volume().origin_k() / kBlockEdge;
-    const int nb = fusion.volume().blocks_per_edge();
-    auto in_volume = [&](const Key& key) {
-      for (int i = 0; i < 3; ++i)
-        if (key.k[i] < lo[i] || key.k[i] >= lo[i] + nb) return false;
-      return true;
-    };
-    for (const auto& [key, hash] : hashes_)
-      if (!scan.inside.count(key) && (key.kind != kVolumeBlock || in_volume(key))) deletes.push_back(key);
-    if (scan.outside_scanned) {
-      for (const auto& [key, hash] : outside_hashes_)
-        if (!scan.outside.count(key)) deletes.push_back(key);
-    }
-  }
+  diff(scan.inside, hashes_, true);
+  if (scan.outside_scanned) diff(scan.outside, outside_hashes_, false);
   std::sort(puts.begin(), puts.end(), KeyLess);
   std::sort(deletes.begin(), deletes.end(), KeyLess);
   const auto t1 = Clock::now();
@@ -753,9 +788,11 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std
       }
       case kOmegaLeaf:
       case kCloudBrick: {
-        const ScanResult::Payload& payload = scan.payloads.at(key);
+        const auto at = std::lower_bound(scan.outside.begin(), scan.outside.end(), std::make_pair(key, uint64_t{0}),
+                                         ItemLess);
+        const ScanResult::Payload& payload = scan.payloads[static_cast<size_t>(at - scan.outside.begin())];
         body.Put(payload.size);
-        body.Bytes(payload.data, payload.size);
+        body.Bytes(payload.bytes(), payload.size);
         break;
       }
       default: {

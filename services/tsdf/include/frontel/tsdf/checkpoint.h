@@ -37,7 +37,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "frontel/common/config.h"
@@ -131,7 +131,7 @@ class TsdfCheckpointer {
   std::vector<std::string> List() const;
   const CheckpointParams& params() const { return params_; }
 
-  /// Item key (exposed for the implementation's hash maps).
+  /// Item key (exposed for the implementation's item lists).
   struct Key {
     uint8_t kind = 0;
     int32_t k[4] = {0, 0, 0, 0};
@@ -139,12 +139,10 @@ class TsdfCheckpointer {
       return kind == o.kind && k[0] == o.k[0] && k[1] == o.k[1] && k[2] == o.k[2] && k[3] == o.k[3];
     }
   };
-  struct KeyHash {
-    size_t operator()(const Key& key) const;
-  };
 
  private:
-  using HashMap = std::unordered_map<Key, uint64_t, KeyHash>;
+  /// (item, payload hash) in key order, each key once.
+  using ItemHashes = std::vector<std::pair<Key, uint64_t>>;
   struct ScanResult;
   /// Payload hashes of the inside items of `fusion` (volume blocks, Σ/Φ),
   /// and with rescan_outside those of the outside items (Ω, cloud) and their
@@ -152,8 +150,8 @@ class TsdfCheckpointer {
   ScanResult Scan(const TsdfFusion& fusion, bool rescan_outside) const;
 
   CheckpointParams params_;
-  HashMap hashes_;            // inside items as of the last Write/Load
-  HashMap outside_hashes_;    // outside items then (kept while outside_revision_ holds)
+  ItemHashes hashes_;          // inside items as of the last Write/Load
+  ItemHashes outside_hashes_;  // outside items then (kept while outside_revision_ holds)
   bool have_state_ = false;  // hashes_ describe what the folder holds
   int64_t outside_revision_ = -1;
   uint64_t next_seq_ = 1;
