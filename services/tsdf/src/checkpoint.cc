@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -551,7 +550,6 @@ uint64_t CheckpointHash(const void* data, size_t size, uint64_t seed) {
   for (; i < size; ++i) h = Lane(h, p[i] | 0x100u);
   return Avalanche(h);
 }
-
 
 TsdfCheckpointer::TsdfCheckpointer(const CheckpointParams& params) : params_(params) {
   const std::string where = "services.frontel-tsdf.checkpoint";
