@@ -227,6 +227,51 @@ struct DiskFront {
   return true;
 }
 
+// Eight pixels of a row at once, in GCC's vector extensions: lowered to
+// AVX2 inside SplatDisksAvx2 and to SSE pairs in the baseline build, each
+// lane doing the scalar expression's operations in its order (IEEE single
+// precision, no FMA), so both builds give the same image bit for bit.
+typedef float V8f __attribute__((vector_size(4 * kRowLanes)));
+typedef int32_t V8i __attribute__((vector_size(4 * kRowLanes)));
+static_assert(kRowLanes == 8, "V8f holds one row vector");
+
+// A disk's constants, in every lane.
+struct RowDisk {
+  V8f nx, nz, n_dot_p, px, py, pz, rr, min_range, max_range, counted_tag;
+};
+
+// Unaligned loads and stores (out-parameters: a V8f returned by value
+// would draw GCC's ABI warning for the baseline build).
+[[gnu::always_inline]] inline void LoadV8f(const float* p, V8f* v) { __builtin_memcpy(v, p, sizeof *v); }
+[[gnu::always_inline]] inline void StoreV8f(float* p, const V8f& v) { __builtin_memcpy(p, &v, sizeof v); }
+
+// Pixels [0, count) of a row: the ray (dx, dy, 1) meets the disk's plane
+// at t = (n.p) / (n.d), t being the depth z; the pixel takes (t, tag) when
+// the hit lies on the disk and (t, tag) is less than what it holds. A zero
+// n.d gives an infinite or NaN t, which every comparison rejects. Whole
+// vectors (rows are short: a sprite of a few pixels), the lanes past count
+// masked off: they write back what they read (the buffers are padded by
+// kRowLanes).
+[[gnu::always_inline]] inline void SplatRow(const RowDisk& d, float ny_dy, float dy, int count,
+                                            const float* dx_row, float* depth_row, float* tag_row) {
+  const V8f ny_dy_v = V8f{} + ny_dy, dy_v = V8f{} + dy, zero = V8f{};
+  const V8i lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (int i = 0; i < count; i += kRowLanes) {
+    V8f dx, old, old_tag;
+    LoadV8f(dx_row + i, &dx);
+    LoadV8f(depth_row + i, &old);
+    LoadV8f(tag_row + i, &old_tag);
+    const V8f denom = d.nx * dx + ny_dy_v + d.nz;
+    const V8f t = d.n_dot_p / denom;
+    const V8f qx = t * dx - d.px, qy = t * dy_v - d.py, qz = t - d.pz;
+    const V8f q2 = qx * qx + qy * qy + qz * qz;
+    const V8f new_tag = ((t >= d.min_range) & (t <= d.max_range)) ? d.counted_tag : zero;
+    const V8i hit = (lane < count - i) & (t > zero) & (q2 <= d.rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
+    StoreV8f(depth_row + i, hit ? t : old);
+    StoreV8f(tag_row + i, hit ? new_tag : old_tag);
+  }
+}
+
 [[gnu::always_inline]] inline int64_t SplatDiskRest(const Disk& disk, const DiskFront& front, const Frame& f,
                                                     Target* target) {
   const Raster& ra = *f.raster;
@@ -299,8 +344,10 @@ struct DiskFront {
   }
   ++target->disks_splatted;
   const float n_dot_p = n.dot(p);
-  const float nx = n.x(), ny = n.y(), nz = n.z(), px = p.x(), py = p.y(), pz = p.z();
-  const float rr = r * r, min_range = f.min_range, max_range = f.max_range;
+  const float ny = n.y();
+  // The disk's constants in every lane, once per disk (not per row).
+  const RowDisk rd{V8f{} + n.x(), V8f{} + n.z(), V8f{} + n_dot_p,         V8f{} + p.x(),     V8f{} + p.y(),
+                   V8f{} + p.z(), V8f{} + r * r, V8f{} + f.min_range, V8f{} + f.max_range, V8f{} + counted_tag};
   // Small sprites: the span computation costs more than the pixels it saves.
   const Conic conic = i1 - i0 >= kSpanMinSpritePixels ? DiskConic(p, n, r) : Conic{};
   const bool rows_limited = !ra.row_lo.empty();
@@ -327,32 +374,8 @@ struct DiskFront {
     }
     if (a > b) continue;
     tested += b - a + 1;
-    const float ny_dy = ny * dy, dy_ = dy;
-    float* __restrict const depth_row = depth + static_cast<size_t>(j) * w + a;
-    float* __restrict const tag_row = tag + static_cast<size_t>(j) * w + a;
-    const float* __restrict const dx_row = ra.dx.data() + a;
-    // Branch-free so the compiler can vectorise: ray t (dx, dy, 1) meets the
-    // disk's plane at t = (n.p) / (n.d); t is the depth z. A zero n.d gives
-    // an infinite or NaN t, which every comparison below rejects. Whole
-    // vectors of kRowLanes pixels (rows are short: a sprite of a few
-    // pixels), the lanes past b masked off: they write back what they read
-    // (the buffers are padded by kRowLanes), so each pixel's arithmetic and
-    // result are what the plain loop gives.
-    const int count = b - a + 1;
-    const int lanes = (count + kRowLanes - 1) / kRowLanes * kRowLanes;
-    for (int i = 0; i < lanes; ++i) {
-      const float dx = dx_row[i];
-      const float denom = nx * dx + ny_dy + nz;
-      const float t = n_dot_p / denom;
-      const float qx = t * dx - px, qy = t * dy_ - py, qz = t - pz;
-      const float old = depth_row[i], old_tag = tag_row[i];
-      const float q2 = qx * qx + qy * qy + qz * qz;
-      const float new_tag = (t >= min_range) & (t <= max_range) ? counted_tag : 0.0f;
-      const bool hit =
-          (i < count) & (t > 0) & (q2 <= rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
-      depth_row[i] = hit ? t : old;
-      tag_row[i] = hit ? new_tag : old_tag;
-    }
+    const size_t row = static_cast<size_t>(j) * w + a;
+    SplatRow(rd, ny * dy, dy, b - a + 1, ra.dx.data() + a, depth + row, tag + row);
   }
   return tested;
 }
