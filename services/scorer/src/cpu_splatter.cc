@@ -540,6 +540,31 @@ ViewImage ToImage(const Raster& raster, const Target& target) {
   return image;
 }
 
+// Each roll's gain of a roll group: gamma of the big pixel each roll pixel
+// reads, summed in lookup order (row-major) as a plain sum of doubles. One
+// such sum waits on its chain of dependent additions, so four rolls are
+// summed at once (four independent chains); the zeros (most pixels) are
+// added too, without a branch: s + 0 is s for these non-negative sums, so
+// each sum is the same, bit for bit, as one that skips them.
+void SumRolls(const RollImage& image, const float* gamma, const std::vector<size_t>& views,
+              std::vector<float>* gains) {
+  const size_t rolls = views.size();
+  for (size_t r0 = 0; r0 < rolls; r0 += 4) {
+    // A group's last chunk repeats its last roll in the spare chains.
+    const int32_t* lookup[4];
+    for (size_t q = 0; q < 4; ++q) lookup[q] = image.lookup[std::min(r0 + q, rolls - 1)].data();
+    double sum[4] = {0, 0, 0, 0};
+    const size_t n = image.lookup[r0].size();
+    for (size_t k = 0; k < n; ++k) {
+      sum[0] += gamma[static_cast<size_t>(lookup[0][k])];
+      sum[1] += gamma[static_cast<size_t>(lookup[1][k])];
+      sum[2] += gamma[static_cast<size_t>(lookup[2][k])];
+      sum[3] += gamma[static_cast<size_t>(lookup[3][k])];
+    }
+    for (size_t q = 0; q < 4 && r0 + q < rolls; ++q) (*gains)[views[r0 + q]] = static_cast<float>(sum[q]);
+  }
+}
+
 double Seconds(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 }  // namespace
@@ -913,19 +938,7 @@ std::vector<float> CpuSplatter::Score(const std::vector<DiskBlock>& blocks, cons
           target.gain[k] =
               target.tag[k] > 0 ? static_cast<float>(PixelGain(target.depth[k], target.tag[k], pixel_scale)) : 0;
         }
-        for (size_t r = 0; r < item.views.size(); ++r) {
-          const std::vector<int32_t>& lookup = item.tables->image->lookup[r];
-          // In lookup order, as a plain sum; the zeros (most pixels) skipped:
-          // adding +0 leaves a sum of non-negative terms as it is, and the
-          // sum's chain of dependent additions is what this loop waits on.
-          double gain = 0;
-          const float* const g = target.gain.data();
-          for (const int32_t k : lookup) {
-            const float x = g[static_cast<size_t>(k)];
-            if (x != 0) gain += x;
-          }
-          gains[item.views[r]] = static_cast<float>(gain);
-        }
+        SumRolls(*item.tables->image, target.gain.data(), item.views, &gains);
       }
       const auto t2 = std::chrono::steady_clock::now();
       my_render_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
