@@ -187,6 +187,10 @@ struct DiskFront {
   float u, v;         ///< its pixel coordinates
   float volume_inf;   ///< |p_W - volume centre|, infinity norm
   int i0, i1, j0, j1;  ///< the sprite's pixels (clamped to the image)
+  // DiskBox (or its AVX2 form for 8 disks at once):
+  Eigen::Vector3f n;  ///< the normal in the camera frame
+  int box_i0, box_i1, box_j0,
+      box_j1;  ///< the sprite's pixels inside the projection of the disk's bounding box
 };
 
 // The disk's centre in the camera frame and its sprite's pixels (eq. 9-10);
@@ -225,6 +229,43 @@ struct DiskFront {
   out->v = v;
   out->volume_inf = volume_inf;
   return true;
+}
+
+// The disk's normal in the camera frame and the sprite's pixels inside the
+// projection of the disk's bounding box (half extents r sqrt(n_b^2 + n_c^2)
+// / |n|, a little enlarged): a facing disk fills its box's projection, and
+// the sprite is up to 1.6 times larger. Not r sqrt(1 - n_a^2): that cancels
+// when n is near an axis (a float n may even have n_a = 1 while the disk
+// still has a width). Sums in Eigen's order for 3 terms, a + (b + c), as
+// SplatDisksAvx2 computes them for 8 disks.
+[[gnu::always_inline]] inline void DiskBox(const Disk& disk, const Frame& f, DiskFront* front) {
+  const Raster& ra = *f.raster;
+  const Eigen::Matrix3f& R = f.R_CW;
+  const Eigen::Vector3f& m = disk.n_W;
+  const Eigen::Vector3f n(R(0, 0) * m.x() + (R(0, 1) * m.y() + R(0, 2) * m.z()),
+                          R(1, 0) * m.x() + (R(1, 1) * m.y() + R(1, 2) * m.z()),
+                          R(2, 0) * m.x() + (R(2, 1) * m.y() + R(2, 2) * m.z()));
+  front->n = n;
+  const Eigen::Vector3f& p = front->p;
+  const float xx = n.x() * n.x(), yy = n.y() * n.y(), zz = n.z() * n.z();
+  const float rm = disk.radius_m * static_cast<float>(1 + kSpanRadiusMargin) / std::sqrt(xx + (yy + zz));
+  const float ex = rm * std::sqrt(yy + zz), ey = rm * std::sqrt(xx + zz), ez = rm * std::sqrt(xx + yy);
+  const float z0 = p.z() - ez, z1 = p.z() + ez;
+  front->box_i0 = front->i0;
+  front->box_i1 = front->i1;
+  front->box_j0 = front->j0;
+  front->box_j1 = front->j1;
+  if (z0 > kNearClipM) {
+    const float xl = p.x() - ex, xh = p.x() + ex, yl = p.y() - ey, yh = p.y() + ey;
+    front->box_i0 = std::max(
+        front->i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx - kBoxSlackPx)));
+    front->box_i1 = std::min(
+        front->i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx + kBoxSlackPx)));
+    front->box_j0 = std::max(
+        front->j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - kBoxSlackPx)));
+    front->box_j1 = std::min(
+        front->j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + kBoxSlackPx)));
+  }
 }
 
 // Eight pixels of a row at once, in GCC's vector extensions: lowered to
@@ -282,10 +323,9 @@ struct RowDisk {
 
   // Hidden when every tile under the disk's pixels is already nearer than
   // any point of the disk (depths only decrease, so a stale tile's far depth
-  // is an upper bound and still proves it). First on the sprite's tiles,
-  // before the disk's normal and box are computed (and for disks smaller
-  // than a pixel, whose pixel is the sprite's); then again on the tiles of
-  // its bounding box when they are fewer.
+  // is an upper bound and still proves it). First on the sprite's tiles
+  // (for disks smaller than a pixel too, whose pixel is the sprite's); then
+  // again on the tiles of its bounding box (DiskBox) when they are fewer.
   const float near = (p.z() - r) * (1 - kDiskNearRelative) - kDiskNearAbsoluteM;
   if (f.tile_far && TilesNearer(f, i0, i1, j0, j1, near)) {
     ++target->disks_hidden;
@@ -314,27 +354,13 @@ struct RowDisk {
     return 1;
   }
 
-  const Eigen::Vector3f n = f.R_CW * disk.n_W;
-  // Only the sprite's pixels inside the projection of the disk's bounding
-  // box (half extents r sqrt(n_b^2 + n_c^2) / |n|, a little enlarged): a
-  // facing disk fills its box's projection, and the sprite is up to 1.6
-  // times larger. Not r sqrt(1 - n_a^2): that cancels when n is near an axis
-  // (a float n may even have n_a = 1 while the disk still has a width).
-  {
-    const float rm = r * static_cast<float>(1 + kSpanRadiusMargin) / n.norm();
-    const float ex = rm * std::sqrt(n.y() * n.y() + n.z() * n.z());
-    const float ey = rm * std::sqrt(n.x() * n.x() + n.z() * n.z());
-    const float ez = rm * std::sqrt(n.x() * n.x() + n.y() * n.y());
-    const float z0 = p.z() - ez, z1 = p.z() + ez;
-    if (z0 > kNearClipM) {
-      const float xl = p.x() - ex, xh = p.x() + ex, yl = p.y() - ey, yh = p.y() + ey;
-      i0 = std::max(i0, static_cast<int>(std::ceil(ra.fx * std::min(xl / z0, xl / z1) + ra.cx - kBoxSlackPx)));
-      i1 = std::min(i1, static_cast<int>(std::floor(ra.fx * std::max(xh / z0, xh / z1) + ra.cx + kBoxSlackPx)));
-      j0 = std::max(j0, static_cast<int>(std::ceil(ra.fy * std::min(yl / z0, yl / z1) + ra.cy - kBoxSlackPx)));
-      j1 = std::min(j1, static_cast<int>(std::floor(ra.fy * std::max(yh / z0, yh / z1) + ra.cy + kBoxSlackPx)));
-      if (i0 > i1 || j0 > j1) return 0;
-    }
-  }
+  // Only the sprite's pixels inside the projection of the disk's bounding box (DiskBox).
+  const Eigen::Vector3f& n = front.n;
+  i0 = front.box_i0;
+  i1 = front.box_i1;
+  j0 = front.box_j0;
+  j1 = front.box_j1;
+  if (i0 > i1 || j0 > j1) return 0;
   if (f.tile_far && !(bi0 / kTilePx == i0 / kTilePx && bi1 / kTilePx == i1 / kTilePx && bj0 / kTilePx == j0 / kTilePx &&
                        bj1 / kTilePx == j1 / kTilePx) &&
       TilesNearer(f, i0, i1, j0, j1, near)) {
@@ -382,7 +408,9 @@ struct RowDisk {
 
 [[gnu::always_inline]] inline int64_t SplatDisk(const Disk& disk, const Frame& f, Target* target) {
   DiskFront front;
-  return SplatDiskFront(disk, f, target, &front) ? SplatDiskRest(disk, front, f, target) : 0;
+  if (!SplatDiskFront(disk, f, target, &front)) return 0;
+  DiskBox(disk, f, &front);
+  return SplatDiskRest(disk, front, f, target);
 }
 
 // Splats disks [first, last) in order; returns the pixels tested. Built
@@ -424,6 +452,10 @@ __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const 
                cy = _mm256_set1_ps(ra.cy), half_px = _mm256_set1_ps(0.5f);
   const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
   const __m256i zero = _mm256_setzero_si256(), w1 = _mm256_set1_epi32(ra.w - 1), h1 = _mm256_set1_epi32(ra.h - 1);
+  const __m256 span_margin = _mm256_set1_ps(static_cast<float>(1 + kSpanRadiusMargin));
+  const __m256 box_slack = _mm256_set1_ps(kBoxSlackPx);
+  static_assert(static_cast<float>(kNearClipM) > kNearClipM, "z0 > kNearClipM is z0 >= float(kNearClipM)");
+  const __m256 box_clip = _mm256_set1_ps(static_cast<float>(kNearClipM));
   int64_t tested = 0;
   const Disk* d = first;
   for (; last - d >= kLanes; d += kLanes) {
@@ -479,6 +511,57 @@ __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const 
     _mm256_store_si256(reinterpret_cast<__m256i*>(i1s), i1);
     _mm256_store_si256(reinterpret_cast<__m256i*>(j0s), j0);
     _mm256_store_si256(reinterpret_cast<__m256i*>(j1s), j1);
+    // DiskBox for the 8 disks, in its order: n = R_CW n_W, then the box.
+    alignas(32) float mx[kLanes], my[kLanes], mz[kLanes];
+    for (int k = 0; k < kLanes; ++k) {
+      mx[k] = d[k].n_W.x();
+      my[k] = d[k].n_W.y();
+      mz[k] = d[k].n_W.z();
+    }
+    const __m256 MX = _mm256_load_ps(mx), MY = _mm256_load_ps(my), MZ = _mm256_load_ps(mz);
+    const __m256 nx =
+        _mm256_add_ps(_mm256_mul_ps(r00, MX), _mm256_add_ps(_mm256_mul_ps(r01, MY), _mm256_mul_ps(r02, MZ)));
+    const __m256 ny =
+        _mm256_add_ps(_mm256_mul_ps(r10, MX), _mm256_add_ps(_mm256_mul_ps(r11, MY), _mm256_mul_ps(r12, MZ)));
+    const __m256 nz =
+        _mm256_add_ps(_mm256_mul_ps(r20, MX), _mm256_add_ps(_mm256_mul_ps(r21, MY), _mm256_mul_ps(r22, MZ)));
+    const __m256 xx = _mm256_mul_ps(nx, nx), yy = _mm256_mul_ps(ny, ny), zz = _mm256_mul_ps(nz, nz);
+    const __m256 rm = _mm256_div_ps(_mm256_mul_ps(R, span_margin),
+                                    _mm256_sqrt_ps(_mm256_add_ps(xx, _mm256_add_ps(yy, zz))));
+    const __m256 ex = _mm256_mul_ps(rm, _mm256_sqrt_ps(_mm256_add_ps(yy, zz)));
+    const __m256 ey = _mm256_mul_ps(rm, _mm256_sqrt_ps(_mm256_add_ps(xx, zz)));
+    const __m256 ez = _mm256_mul_ps(rm, _mm256_sqrt_ps(_mm256_add_ps(xx, yy)));
+    const __m256 z0 = _mm256_sub_ps(pz, ez), z1 = _mm256_add_ps(pz, ez);
+    // z0 > kNearClipM (a double): for a float z0, z0 >= the float nearest above it.
+    const __m256i boxed = _mm256_castps_si256(_mm256_cmp_ps(z0, box_clip, _CMP_GE_OQ));
+    const __m256 xl = _mm256_sub_ps(px, ex), xh = _mm256_add_ps(px, ex), yl = _mm256_sub_ps(py, ey),
+                 yh = _mm256_add_ps(py, ey);
+    // std::min(a, b) is b < a ? b : a = min_ps(b, a); std::max(a, b) is a < b ? b : a = max_ps(b, a).
+    const __m256 x_lo = _mm256_min_ps(_mm256_div_ps(xl, z1), _mm256_div_ps(xl, z0));
+    const __m256 x_hi = _mm256_max_ps(_mm256_div_ps(xh, z1), _mm256_div_ps(xh, z0));
+    const __m256 y_lo = _mm256_min_ps(_mm256_div_ps(yl, z1), _mm256_div_ps(yl, z0));
+    const __m256 y_hi = _mm256_max_ps(_mm256_div_ps(yh, z1), _mm256_div_ps(yh, z0));
+    const __m256i c_i0 = _mm256_cvttps_epi32(
+        _mm256_ceil_ps(_mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(fx, x_lo), cx), box_slack)));
+    const __m256i c_i1 = _mm256_cvttps_epi32(
+        _mm256_floor_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(fx, x_hi), cx), box_slack)));
+    const __m256i c_j0 = _mm256_cvttps_epi32(
+        _mm256_ceil_ps(_mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(fy, y_lo), cy), box_slack)));
+    const __m256i c_j1 = _mm256_cvttps_epi32(
+        _mm256_floor_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(fy, y_hi), cy), box_slack)));
+    alignas(32) float nxs[kLanes], nys[kLanes], nzs[kLanes];
+    alignas(32) int32_t bi0s[kLanes], bi1s[kLanes], bj0s[kLanes], bj1s[kLanes];
+    _mm256_store_ps(nxs, nx);
+    _mm256_store_ps(nys, ny);
+    _mm256_store_ps(nzs, nz);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(bi0s),
+                       _mm256_blendv_epi8(i0, _mm256_max_epi32(i0, c_i0), boxed));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(bi1s),
+                       _mm256_blendv_epi8(i1, _mm256_min_epi32(i1, c_i1), boxed));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(bj0s),
+                       _mm256_blendv_epi8(j0, _mm256_max_epi32(j0, c_j0), boxed));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(bj1s),
+                       _mm256_blendv_epi8(j1, _mm256_min_epi32(j1, c_j1), boxed));
     for (int bits = keep_bits; bits; bits &= bits - 1) {
       const int k = __builtin_ctz(static_cast<unsigned>(bits));
       DiskFront front;
@@ -490,6 +573,11 @@ __attribute__((target("avx2"))) int64_t SplatDisksAvx2(const Disk* first, const 
       front.i1 = i1s[k];
       front.j0 = j0s[k];
       front.j1 = j1s[k];
+      front.n = Eigen::Vector3f(nxs[k], nys[k], nzs[k]);
+      front.box_i0 = bi0s[k];
+      front.box_i1 = bi1s[k];
+      front.box_j0 = bj0s[k];
+      front.box_j1 = bj1s[k];
       tested += SplatDiskRest(d[k], front, f, target);
     }
   }
