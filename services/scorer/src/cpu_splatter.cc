@@ -187,10 +187,11 @@ struct DiskFront {
   float u, v;         ///< its pixel coordinates
   float volume_inf;   ///< |p_W - volume centre|, infinity norm
   int i0, i1, j0, j1;  ///< the sprite's pixels (clamped to the image)
-  // DiskBox (or its AVX2 form for 8 disks at once):
-  Eigen::Vector3f n;  ///< the normal in the camera frame
-  int box_i0, box_i1, box_j0,
-      box_j1;  ///< the sprite's pixels inside the projection of the disk's bounding box
+  // DiskBox (or its AVX2 form for 8 disks at once): the normal in the
+  // camera frame, and the sprite's pixels inside the projection of the
+  // disk's bounding box.
+  Eigen::Vector3f n;
+  int box_i0, box_i1, box_j0, box_j1;
 };
 
 // The disk's centre in the camera frame and its sprite's pixels (eq. 9-10);
@@ -307,7 +308,8 @@ struct RowDisk {
     const V8f qx = t * dx - d.px, qy = t * dy_v - d.py, qz = t - d.pz;
     const V8f q2 = qx * qx + qy * qy + qz * qz;
     const V8f new_tag = ((t >= d.min_range) & (t <= d.max_range)) ? d.counted_tag : zero;
-    const V8i hit = (lane < count - i) & (t > zero) & (q2 <= d.rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
+    const V8i hit =
+        (lane < count - i) & (t > zero) & (q2 <= d.rr) & ((t < old) | ((t == old) & (new_tag < old_tag)));
     StoreV8f(depth_row + i, hit ? t : old);
     StoreV8f(tag_row + i, hit ? new_tag : old_tag);
   }
@@ -372,8 +374,9 @@ struct RowDisk {
   const float n_dot_p = n.dot(p);
   const float ny = n.y();
   // The disk's constants in every lane, once per disk (not per row).
-  const RowDisk rd{V8f{} + n.x(), V8f{} + n.z(), V8f{} + n_dot_p,         V8f{} + p.x(),     V8f{} + p.y(),
-                   V8f{} + p.z(), V8f{} + r * r, V8f{} + f.min_range, V8f{} + f.max_range, V8f{} + counted_tag};
+  const RowDisk rd{V8f{} + n.x(),       V8f{} + n.z(),       V8f{} + n_dot_p,    V8f{} + p.x(),
+                   V8f{} + p.y(),       V8f{} + p.z(),       V8f{} + r * r,      V8f{} + f.min_range,
+                   V8f{} + f.max_range, V8f{} + counted_tag};
   // Small sprites: the span computation costs more than the pixels it saves.
   const Conic conic = i1 - i0 >= kSpanMinSpritePixels ? DiskConic(p, n, r) : Conic{};
   const bool rows_limited = !ra.row_lo.empty();
