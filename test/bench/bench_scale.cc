@@ -37,7 +37,6 @@
 #include <algorithm>
 #include <cmath>
 #include <csignal>
-#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -162,12 +161,6 @@ Building MakeBuilding(int64_t elements) {
 
 // The process's own resident memory: private pages (smaps_rollup). After a
 // fork the parent's pages the child only reads stay shared and are not its.
-double ProcessCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
 int64_t PrivateResidentBytes(pid_t pid) {
   std::ifstream rollup("/proc/" + std::to_string(pid) + "/smaps_rollup");
   int64_t kb = 0;

@@ -46,7 +46,6 @@
 #include <atomic>
 #include <initializer_list>
 #include <chrono>
-#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -58,6 +57,7 @@
 #include "../scorer/tsdf_map.h"
 #include "frontel/common/cli.h"
 #include "frontel/common/machine.h"
+#include "frontel/common/time.h"
 #include "frontel/common/view_sampling.h"
 #include "frontel/map_model/snapshot.h"
 #include "frontel/scorer/block_cull.h"
@@ -291,12 +291,6 @@ std::string LoadAverage() {
   std::string one, five, fifteen;
   in >> one >> five >> fifteen;
   return one + " " + five + " " + fifteen;
-}
-
-double ProcessCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 std::string Json(double x) { return x >= 0 ? std::to_string(x) : std::string("null"); }

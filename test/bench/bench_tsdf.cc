@@ -47,7 +47,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -68,6 +67,7 @@
 #include "frontel/common/dataset.h"
 #include "frontel/common/depth_png.h"
 #include "frontel/common/machine.h"
+#include "frontel/common/time.h"
 #include "frontel/scorer/cpu_splatter.h"  // PaperVirtualCamera()
 #include "frontel/tsdf/extraction.h"
 #include "frontel/tsdf/fusion.h"
@@ -132,14 +132,6 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
   return out;
-}
-
-// CPU seconds of the whole process: on the shared VM the wall time depends
-// on the others' builds, the CPU time much less.
-double ProcessCpuS() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 struct Record {
@@ -325,9 +317,9 @@ Record RunRecord(const VolumeSetup& setup, const Frames& frames, const PinholeCa
     double ms[4] = {0, 0, 0, 0};
     for (int i = 0; i < n_frames; ++i) {
       const auto t0 = Clock::now();
-      const double cpu0 = ProcessCpuS();
+      const double cpu0 = ProcessCpuSeconds();
       const IntegrationStats stats = volume.Integrate(frames.depth_m[i], camera, frames.poses[i]);
-      if (r > 0) record.frontel_cpu_ms += 1000 * (ProcessCpuS() - cpu0) / (n_frames * repeat);
+      if (r > 0) record.frontel_cpu_ms += 1000 * (ProcessCpuSeconds() - cpu0) / (n_frames * repeat);
       const auto t1 = Clock::now();
       ms[0] += Ms(t0, t1);
       updated += stats.voxels_updated;
@@ -613,9 +605,9 @@ int Run(int argc, char** argv) {
         RayCastTimings timings;
         RayCastRecord record;
         record.stride = k;
-        const double cpu0 = ProcessCpuS();
+        const double cpu0 = ProcessCpuSeconds();
         record.scores = ScoreViews(fusion, camera, candidates, rc, &timings);
-        record.cpu_s = ProcessCpuS() - cpu0;
+        record.cpu_s = ProcessCpuSeconds() - cpu0;
         record.shift_s = timings.shift_s;
         record.raycast_s = timings.raycast_s;
         std::cerr << "bench_tsdf RCV/RCP " << candidates.size() << " views " << camera.width << "x"

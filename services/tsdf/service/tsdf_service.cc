@@ -234,7 +234,8 @@ void TsdfService::Run(const std::function<bool()>& stop) {
   }
   // Incremental even where a full one is due: a stop has the deputy's
   // stop_time_allowed (config/procman: 30 s for the tsdf), and a full one at
-  // 512³ took 6.5 s of the old 7 s beside the demo; the next start compacts.
+  // 512³ took 6.5 s of the old 7 s beside the demo; after the next start,
+  // its first checkpoint writes the full one that is due.
   if (checkpointer_ && changed_since_checkpoint_) Checkpoint("stop", /*defer_full=*/true);
 }
 
