@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -49,12 +50,19 @@ TEST(EmptyOctree, MatchesABruteForceMapUnderRandomEdits) {
       }
       default: {
         const Eigen::Vector3i b = (lo.array() / 8 * 8).matrix();
-        std::array<uint16_t, EmptyOctree::kBrickVoxels> bricks{};
+        // Every other brick handed over whole (the shift's way), and some
+        // of those of one weight (they become a uniform leaf).
+        const bool handed_over = (step & 1) != 0, uniform = step % 6 == 1;
+        auto bricks = std::make_unique<EmptyOctree::Brick>();
         for (int i = 0; i < EmptyOctree::kBrickVoxels; ++i) {
-          bricks[i] = static_cast<uint16_t>(weight(random));
-          set(b.x() + (i & 7), b.y() + ((i >> 3) & 7), b.z() + (i >> 6), bricks[i]);
+          (*bricks)[i] = uniform ? w : static_cast<uint16_t>(weight(random));
+          set(b.x() + (i & 7), b.y() + ((i >> 3) & 7), b.z() + (i >> 6), (*bricks)[i]);
         }
-        tree.SetBrick(b, bricks);
+        if (handed_over) {
+          tree.SetBrick(b, std::move(bricks));
+        } else {
+          tree.SetBrick(b, *bricks);
+        }
       }
     }
   }
@@ -66,7 +74,9 @@ TEST(EmptyOctree, MatchesABruteForceMapUnderRandomEdits) {
                     });
   EXPECT_EQ(visited, oracle);
   for (const auto& [k, w] : oracle) ASSERT_EQ(tree.Get({std::get<0>(k), std::get<1>(k), std::get<2>(k)}), w);
-  EXPECT_THROW(tree.SetBrick({1, 0, 0}, {}), std::out_of_range);
+  EXPECT_THROW(tree.SetBrick({1, 0, 0}, EmptyOctree::Brick{}), std::out_of_range);
+  EXPECT_THROW(tree.SetBrick({1, 0, 0}, std::make_unique<EmptyOctree::Brick>()), std::out_of_range);
+  EXPECT_THROW(tree.SetBrick({0, 0, 0}, std::unique_ptr<EmptyOctree::Brick>()), std::invalid_argument);
   EXPECT_THROW(tree.Set({500, 0, 0}, 1), std::out_of_range);
   tree.ClearBox(Eigen::Vector3i::Constant(-200), Eigen::Vector3i::Constant(200));
   EXPECT_TRUE(tree.empty());

@@ -171,15 +171,27 @@ void EmptyOctree::Set(const Eigen::Vector3i& k, uint16_t w) {
   internal_octree::Fill(*root_, Eigen::Vector3i::Constant(-half_), 2 * half_, k, k, w);
 }
 
-void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, const std::array<uint16_t, kBrickVoxels>& w) {
+void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, const Brick& w) {
   if (std::all_of(w.begin(), w.end(), [&](uint16_t x) { return x == w[0]; })) {
     SetBrickUniform(brick_origin, w[0]);
     return;
   }
   Node& node = BrickNodeAt(brick_origin);
   node.children.reset();
-  if (!node.brick) node.brick = std::make_unique<std::array<uint16_t, kBrickVoxels>>();
+  if (!node.brick) node.brick = std::make_unique<Brick>();
   *node.brick = w;
+}
+
+void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, std::unique_ptr<Brick> w) {
+  if (!w) throw std::invalid_argument("EmptyOctree::SetBrick: no brick");
+  const Brick& weights = *w;
+  if (std::all_of(weights.begin(), weights.end(), [&](uint16_t x) { return x == weights[0]; })) {
+    SetBrickUniform(brick_origin, weights[0]);
+    return;
+  }
+  Node& node = BrickNodeAt(brick_origin);
+  node.children.reset();
+  node.brick = std::move(w);
 }
 
 void EmptyOctree::SetBrickUniform(const Eigen::Vector3i& brick_origin, uint16_t w) {

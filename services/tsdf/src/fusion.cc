@@ -8,7 +8,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <deque>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -142,14 +141,17 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
   struct Leaving {
     std::vector<std::pair<Eigen::Vector3i, TsdfPointCloud::Brick>> cloud;
     // Ω's bricks: most are of one weight (free space seen alike, or none);
-    // a deque, so the 1 KB arrays are not copied as it grows.
+    // the others' 1 KB arrays are filled here, over the threads, and become
+    // Ω's leaves as they are (fresh memory costs ~3 µs a page on this VM:
+    // a second array and copy per brick in the serial part cost more than
+    // the scan).
     std::vector<std::pair<Eigen::Vector3i, uint16_t>> uniform;
-    std::deque<std::pair<Eigen::Vector3i, std::array<uint16_t, EmptyOctree::kBrickVoxels>>> bricks;
+    std::vector<std::pair<Eigen::Vector3i, std::unique_ptr<EmptyOctree::Brick>>> bricks;
   };
   std::vector<Leaving> leaving(static_cast<size_t>(volume_.threads()));
   internal::ParallelFor(nb, 1, volume_.threads(), [&](int64_t z0, int64_t z1, int worker) {
     Leaving& out = leaving[worker];
-    std::array<uint16_t, EmptyOctree::kBrickVoxels> weights;
+    std::unique_ptr<EmptyOctree::Brick> weights_owned;
     for (int bz = static_cast<int>(z0); bz < z1; ++bz)
       for (int by = 0; by < nb; ++by)
         for (int bx = 0; bx < nb; ++bx) {
@@ -161,6 +163,8 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
           // out, and it is one brick of the point cloud and of Ω.
           TsdfPointCloud::Brick band;
           const Voxel* block = volume_.block_data(bx, by, bz);
+          if (!weights_owned) weights_owned.reset(new EmptyOctree::Brick);  // every weight is written below
+          EmptyOctree::Brick& weights = *weights_owned;
           bool uniform = true;
           for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
             const Voxel& voxel = block[i];  // x-fastest, as Ω's and the cloud's bricks
@@ -178,14 +182,14 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
           if (uniform) {
             out.uniform.emplace_back(k0, weights[0]);
           } else {
-            out.bricks.emplace_back(k0, weights);
+            out.bricks.emplace_back(k0, std::move(weights_owned));
           }
         }
   });
   for (Leaving& out : leaving) {
     for (auto& [brick, band] : out.cloud) cloud_.Merge(brick, std::move(band));
     for (const auto& [k0, w] : out.uniform) omega_.SetBrickUniform(k0, w);
-    for (const auto& [k0, weights] : out.bricks) omega_.SetBrick(k0, weights);
+    for (auto& [k0, weights] : out.bricks) omega_.SetBrick(k0, std::move(weights));
   }
   const auto t_out = Clock::now();
   volume_.Move(new_origin);

@@ -206,13 +206,17 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
         const int bx = order(i, db.x());
         const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
         const Eigen::Vector3i o(bx + db.x(), by + db.y(), bz + db.z());
-        if ((o.array() < 0).any() || (o.array() >= nb_).any()) {
-          std::fill_n(&voxels_[to * kBlockVoxels], kBlockVoxels, Voxel{});
+        const bool from_outside = (o.array() < 0).any() || (o.array() >= nb_).any();
+        const size_t from = from_outside ? 0 : (static_cast<size_t>(o.z()) * nb_ + o.y()) * nb_ + o.x();
+        if (from_outside || !touched_[from]) {
+          // An untouched block holds only Voxel{} (every write of a known
+          // voxel marks its block): nothing to copy, and nothing to clear
+          // where the target is untouched too (most of a volume's blocks).
+          if (touched_[to]) std::fill_n(&voxels_[to * kBlockVoxels], kBlockVoxels, Voxel{});
           touched_[to] = 0;
           kinds_[to] = static_cast<uint8_t>(BlockKind::kUnknown);
           continue;
         }
-        const size_t from = (static_cast<size_t>(o.z()) * nb_ + o.y()) * nb_ + o.x();
         std::copy_n(&voxels_[from * kBlockVoxels], kBlockVoxels, &voxels_[to * kBlockVoxels]);
         touched_[to] = touched_[from];
         kinds_[to] = kinds_[from];

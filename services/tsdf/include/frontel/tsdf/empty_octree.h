@@ -18,6 +18,7 @@ class EmptyOctree {
   /// Leaves at this edge hold a dense brick of weights when not uniform.
   static constexpr int kBrickEdge = 8;
   static constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
+  using Brick = std::array<uint16_t, kBrickVoxels>;
   struct Node;
 
   /// Global voxel indices in [-2^(depth-1), 2^(depth-1)) on each axis; depth in [4, 20]
@@ -32,7 +33,11 @@ class EmptyOctree {
   void Set(const Eigen::Vector3i& k, uint16_t w);
   /// Sets the kBrickEdge³ voxels from brick_origin (a multiple of kBrickEdge)
   /// at once; w is x-fastest. Throws std::out_of_range when misaligned.
-  void SetBrick(const Eigen::Vector3i& brick_origin, const std::array<uint16_t, kBrickVoxels>& w);
+  void SetBrick(const Eigen::Vector3i& brick_origin, const Brick& w);
+  /// The same, keeping the caller's array as the leaf's (no copy: a shift
+  /// fills its leaving bricks over the threads and hands them over). Null
+  /// throws std::invalid_argument.
+  void SetBrick(const Eigen::Vector3i& brick_origin, std::unique_ptr<Brick> w);
   /// SetBrick with every weight w (the same tree), without the array.
   void SetBrickUniform(const Eigen::Vector3i& brick_origin, uint16_t w);
   /// The weight of voxel k, 0 when unknown.

@@ -146,7 +146,7 @@ class TsdfVolume {
   void Store(int x, int y, int z, const Voxel& voxel) {
     voxels_[Index(x, y, z)] = voxel;
     const size_t b = (static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3);
-    if (voxel.w > 0) touched_[b] = 1;
+    if (voxel.w > 0 || voxel.v != 0) touched_[b] = 1;  // untouched: every voxel Voxel{}
     kinds_[b] = kStaleKind;
   }
   /// Store(x, y, z, Voxel{+v_max, w}) for every voxel of the inclusive local
@@ -200,6 +200,8 @@ class TsdfVolume {
   int threads_;
   Eigen::Vector3i origin_k_;
   std::vector<Voxel> voxels_;
+  // Per block: 0 while every voxel is Voxel{} (unknown; Move skips such
+  // blocks), 1 once any write may have put something else there.
   std::vector<uint8_t> touched_;
   std::vector<uint8_t> kinds_;     // BlockKind per block, or kStaleKind
   std::vector<uint16_t> depth_q_;  // per-frame scratch, kept to avoid reallocation
