@@ -33,11 +33,13 @@ void MakeUniform(Node& node, uint16_t w) {
   node.w = w;
 }
 
+bool Uniform(const EmptyOctree::Brick& w) {
+  return std::all_of(w.begin(), w.end(), [&](uint16_t x) { return x == w[0]; });
+}
+
 void TryCollapse(Node& node) {
   if (node.brick) {
-    const uint16_t w = (*node.brick)[0];
-    if (std::all_of(node.brick->begin(), node.brick->end(), [w](uint16_t x) { return x == w; }))
-      MakeUniform(node, w);
+    if (Uniform(*node.brick)) MakeUniform(node, (*node.brick)[0]);
     return;
   }
   if (!node.children) return;
@@ -172,7 +174,7 @@ void EmptyOctree::Set(const Eigen::Vector3i& k, uint16_t w) {
 }
 
 void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, const Brick& w) {
-  if (std::all_of(w.begin(), w.end(), [&](uint16_t x) { return x == w[0]; })) {
+  if (internal_octree::Uniform(w)) {
     SetBrickUniform(brick_origin, w[0]);
     return;
   }
@@ -184,9 +186,8 @@ void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, const Brick& w) 
 
 void EmptyOctree::SetBrick(const Eigen::Vector3i& brick_origin, std::unique_ptr<Brick> w) {
   if (!w) throw std::invalid_argument("EmptyOctree::SetBrick: no brick");
-  const Brick& weights = *w;
-  if (std::all_of(weights.begin(), weights.end(), [&](uint16_t x) { return x == weights[0]; })) {
-    SetBrickUniform(brick_origin, weights[0]);
+  if (internal_octree::Uniform(*w)) {
+    SetBrickUniform(brick_origin, (*w)[0]);
     return;
   }
   Node& node = BrickNodeAt(brick_origin);
