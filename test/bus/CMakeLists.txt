@@ -13,7 +13,7 @@ if(Java_JAVA_EXECUTABLE AND LCM_JAR)
   add_test(NAME spy_headless_test
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/isolated.sh ${CMAKE_CURRENT_SOURCE_DIR}/spy_headless_test.sh
                    ${CMAKE_CURRENT_BINARY_DIR}/spy)
-  set_tests_properties(spy_headless_test PROPERTIES LABELS "bus" TIMEOUT 90
+  set_tests_properties(spy_headless_test PROPERTIES LABELS "bus" TIMEOUT 150
     ENVIRONMENT "FRONTEL_SOURCE_DIR=${PROJECT_SOURCE_DIR};FRONTEL_BINARY_DIR=${PROJECT_BINARY_DIR}")
 endif()
 

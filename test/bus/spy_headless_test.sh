@@ -10,15 +10,24 @@ OUT=${1:?output folder}
 mkdir -p "$OUT"
 [ "${FRONTEL_ISOLATED:-}" = 1 ] || { echo "spy test refused to run: not inside frontel isolated"; exit 1; }
 
-display=:$((90 + RANDOM % 100))
-Xvfb "$display" -screen 0 1024x768x24 -nolisten tcp >"$OUT/xvfb.log" 2>&1 &
+# Xvfb picks a free display itself and writes its number once it accepts
+# connections (-displayfd): a fixed or random number can be taken by another
+# server, and a fixed wait is too short on a loaded host.
+: >"$OUT/display"
+Xvfb -displayfd 3 -screen 0 1024x768x24 -nolisten tcp 3>"$OUT/display" >"$OUT/xvfb.log" 2>&1 &
 xvfb=$!
 echo_pid=""
 spy=""
 cleanup() { kill $spy $echo_pid $xvfb 2>/dev/null || true; wait 2>/dev/null || true; }
 trap cleanup EXIT
-export DISPLAY=$display
-for _ in $(seq 50); do xwininfo -root >/dev/null 2>&1 && break; sleep 0.1; done
+for _ in $(seq 300); do
+  [ -s "$OUT/display" ] && break
+  kill -0 $xvfb 2>/dev/null || { cat "$OUT/xvfb.log"; echo "FAIL: Xvfb exited before it took a display"; exit 1; }
+  sleep 0.1
+done
+[ -s "$OUT/display" ] || { cat "$OUT/xvfb.log"; echo "FAIL: Xvfb took no display within 30 s"; exit 1; }
+export DISPLAY=:$(tr -dc 0-9 <"$OUT/display")
+xwininfo -root >/dev/null || { cat "$OUT/xvfb.log"; echo "FAIL: Xvfb at $DISPLAY takes no connection"; exit 1; }
 
 "$BUILD/bin/frontel-bustool" echo --for 30 >"$OUT/echo.log" 2>&1 &
 echo_pid=$!
@@ -27,7 +36,8 @@ spy=$!
 
 expected=$(find "$ROOT/lcmtypes" -name '*.lcm' | wc -l)  # every package's types
 ok=""
-for _ in $(seq 150); do
+# lcm-spy is a JVM: on a loaded host it takes far longer than its 2-3 s here.
+for _ in $(seq 600); do
   if xwininfo -root -tree 2>/dev/null | grep -q '"LCM Spy"' && grep -q "Found $expected LCM types" "$OUT/spy.log"; then
     ok=1
     break

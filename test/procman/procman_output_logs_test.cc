@@ -45,13 +45,16 @@ TEST_F(OutputLogsTest, EachCommandAppendsToItsOwnFileInOrder) {
 }
 
 TEST_F(OutputLogsTest, NamesOffTheBusStayInsideTheFolder) {
-  OutputLogs logs(dir_.string());
-  EXPECT_EQ(logs.PathFor("lab", "../../etc/passwd"), dir_.string() + "/.._.._etc_passwd.log");
-  EXPECT_EQ(logs.PathFor("a/b", ""), dir_.string() + "/deputy-a_b.log");
-  EXPECT_EQ(logs.PathFor("lab", ".."), dir_.string() + "/_.log");
+  // The logs one level down, so that the folder above is this test's own
+  // (the system's temp folder may hold an x.log of anyone's).
+  const std::string logs_dir = (dir_ / "logs").string();
+  OutputLogs logs(logs_dir);
+  EXPECT_EQ(logs.PathFor("lab", "../../etc/passwd"), logs_dir + "/.._.._etc_passwd.log");
+  EXPECT_EQ(logs.PathFor("a/b", ""), logs_dir + "/deputy-a_b.log");
+  EXPECT_EQ(logs.PathFor("lab", ".."), logs_dir + "/_.log");
   logs.Write("lab", "../x", "kept\n");
-  EXPECT_EQ(Read(dir_.string() + "/.._x.log"), "kept\n");
-  EXPECT_FALSE(fs::exists(dir_.parent_path() / "x.log"));
+  EXPECT_EQ(Read(logs_dir + "/.._x.log"), "kept\n");
+  EXPECT_FALSE(fs::exists(dir_ / "x.log"));
 }
 
 TEST_F(OutputLogsTest, AFolderThatCannotBeMadeIsNamed) {
