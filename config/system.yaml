@@ -86,6 +86,7 @@ services:
     block_size_m: 0.25              # edge of the voxel-aligned map blocks, m
     snapshot_dir: /tmp/frontel-map  # "" = no persistence
     keep_snapshots: 3               # older good snapshots are the fallback for a corrupt newest one
+    snapshot_log_ratio: 1.0         # deltas go to a log beside the snapshots; the whole map again once the log holds this fraction of it
     status_period_s: 1.0            # MAP_STATUS, also sent after each applied batch of deltas
     wire_layout: compact16          # sync replies: compact16 (16 B/element) or float32 (28 B, exact)
     max_message_bytes: 262144       # per sync reply / digest chunk (under 1 MB)

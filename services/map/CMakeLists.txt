@@ -2,12 +2,14 @@
 # map itself (elements, blocks, deltas, the store, snapshots, PLY) is
 # common's frontel::map_model; its wire forms common/bus's map_codec.h.
 #   frontel_map       the protocol cores in message types: delta assembly,
+#                     the delta log beside the snapshots,
 #                     MapService (deltas in, MAP_STATUS out), the sync
 #                     server and client (what replicas share)
 #   frontel_map_sync  their bus nodes: MapServerNode and SyncClientNode (the
 #                     scorer links this for its replica)
 add_library(frontel_map
   src/delta_assembler.cc
+  src/delta_log.cc
   src/map_service.cc
   src/sync_client.cc
   src/sync_server.cc)

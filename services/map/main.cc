@@ -123,14 +123,17 @@ int Main(int argc, char** argv) {
         return 1;
       }
     } else {
-      auto loaded = SnapshotDirectory(params.snapshot_dir, params.keep_snapshots).LoadNewest();
+      // The newest good snapshot and the deltas logged after it (a map server that was killed).
+      LoadedMap loaded = LoadMapDirectory(params.snapshot_dir, params.block_size_m);
       for (const auto& r : loaded.rejected) std::fprintf(stderr, "frontel-map: skipped %s\n", r.c_str());
-      if (!loaded.store) {
+      for (const auto& p : loaded.log_problems) std::fprintf(stderr, "frontel-map: delta log %s\n", p.c_str());
+      if (loaded.snapshot.empty() && loaded.deltas_replayed == 0) {
         std::fprintf(stderr, "frontel-map: no good snapshot in %s\n", params.snapshot_dir.c_str());
         return 1;
       }
       store = std::move(loaded.store);
-      snapshot = loaded.path;
+      snapshot = (loaded.snapshot.empty() ? params.snapshot_dir + " (no snapshot)" : loaded.snapshot) +
+                 (loaded.deltas_replayed > 0 ? " + " + std::to_string(loaded.deltas_replayed) + " logged deltas" : "");
     }
     WritePly(*store, ply);
     const MapCounts c = store->Counts();

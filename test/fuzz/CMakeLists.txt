@@ -40,7 +40,7 @@ endfunction()
 frontel_fuzz_target(bus_decode LIBS frontel::bus frontel::map frontel_sim_arm procman_lcmtypes)
 frontel_fuzz_target(depth_codec LIBS frontel::bus)
 frontel_fuzz_target(chunk_assembler LIBS frontel::bus frontel::map)
-frontel_fuzz_target(map_snapshot LIBS frontel::map_model)
+frontel_fuzz_target(map_snapshot LIBS frontel::map_model frontel::map)
 frontel_fuzz_target(tsdf_checkpoint LIBS frontel::tsdf zstd::libzstd_shared)
 # The task loader is one file of the executive's task library, compiled in
 # here so the target needs no planner, FCL or OMPL.

@@ -2,7 +2,9 @@
 // byte picks how the rest becomes a file:
 //   0  the file as it is (magic, header, checksum and all);
 //   1  the body, under a header the harness writes with the right length
-//      and FNV-1a checksum, so the fuzzer reaches the body's parser.
+//      and FNV-1a checksum, so the fuzzer reaches the body's parser;
+//   2  a delta log (services/map delta_log.h) as it is, to DecodeDeltaLog,
+//      and each delta it reads through DecodeDelta and MapStore::Apply.
 // The file's bytes go to map::DecodeSnapshot, what ReadSnapshot parses.
 // Properties: a bad file is refused with SnapshotError; a snapshot that
 // reads back writes and reads again to the same map (version, counts, every
@@ -10,7 +12,9 @@
 
 #include <filesystem>
 
+#include "frontel/bus/map_codec.h"
 #include "frontel/common/hash.h"
+#include "frontel/map/delta_log.h"
 #include "frontel/map_model/snapshot.h"
 #include "fuzz/fuzz_support.h"
 
@@ -63,6 +67,24 @@ std::vector<Seed> TargetSeeds() {
     seeds.push_back({"snapshot-" + std::to_string(d) + "-file", Concat({0}, file)});
     seeds.push_back({"snapshot-" + std::to_string(d) + "-body", Concat({1}, std::vector<uint8_t>(file.begin() + 28, file.end()))});
   }
+  // A log of two deltas as frontel-map appends them.
+  {
+    const std::string path = ScratchDir() + "/seed.flog";
+    map::DeltaLogWriter log(path, 3);
+    for (int d = 0; d < 2; ++d) {
+      map::MapDelta delta;
+      delta.source = "tsdf";
+      delta.delta_id = 10 + d;
+      map::Element e;
+      e.position_W = Eigen::Vector3f(0.1f * d, 0.2f, 0.3f);
+      e.normal_W = Eigen::Vector3f(0, 0.6f, 0.8f);
+      e.radius_m = 0.005f;
+      delta.surfels.push_back(e);
+      log.Append(map::EncodeDelta(delta, 0.25, map_block_t::LAYOUT_FLOAT32, 4096, 1));
+    }
+    log.Sync();
+    seeds.push_back({"delta-log", Concat({2}, ReadFileBytes(path))});
+  }
   return seeds;
 }
 
@@ -73,6 +95,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace frontel::fuzz;
   if (size < 1) return 0;
   const std::vector<uint8_t> rest(data + 1, data + size);
+  if (data[0] == 2) {
+    map::DeltaLogContents log;
+    try {
+      log = map::DecodeDeltaLog(rest);
+    } catch (const map::DeltaLogError&) {
+      return 0;
+    }
+    map::MapStore store(0.25);
+    for (const auto& chunks : log.deltas) {
+      try {
+        store.Apply(map::DecodeDelta(chunks));
+      } catch (const std::invalid_argument&) {
+      }
+    }
+    return 0;
+  }
   const std::vector<uint8_t> file = data[0] == 1 ? WithHeader(rest) : rest;
   // The bytes of the file straight into the parser ReadSnapshot runs after
   // reading it (no scratch file per input: a file write, fsync and read

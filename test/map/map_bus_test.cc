@@ -16,6 +16,7 @@
 #include "frontel/bus/map_codec.h"
 #include "frontel/common/system_config.h"
 #include "frontel/common/time.h"
+#include "frontel/map/delta_log.h"
 #include "frontel/map/map_node.h"
 #include "frontel/map_model/map_store.h"
 #include "frontel/map_status_t.hpp"
@@ -156,9 +157,14 @@ TEST(MapBus, ConvergesWithTenPercentPacketLossAndSurvivesARestart) {
     EXPECT_EQ(ElementsChecksum(block.surfels, block.frontels), block.checksum);  // float32: exact content
   }
 
-  // Restart: the new process reloads its snapshot and serves the same map.
-  server->Signal(SIGTERM);
-  ASSERT_EQ(server->Wait(15), 0);
+  // Killed (no clean stop, so no last full snapshot) and restarted: every
+  // delta MAP_STATUS listed was on disk, in a snapshot or the delta log
+  // after it; the new process loads the one and replays the other.
+  size_t logged = 0;
+  for (const auto& [version, path] : ListDeltaLogs(snapshot_dir.string())) logged += ReadDeltaLog(path).deltas.size();
+  EXPECT_GT(logged, 0u) << "the deltas after the first all went into full snapshots";
+  server->Signal(SIGKILL);
+  server->Wait(15);
   server = std::make_unique<frontel::test::ChildProcess>(ServerCommand(snapshot_dir.string()));
   SyncClientNode fresh(bus, system.channels, float32, "fresh");
   ASSERT_TRUE(fresh.SyncUntil(kDeltas, kSyncTimeoutS)) << "replica of the restarted server at "

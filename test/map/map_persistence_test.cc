@@ -6,10 +6,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <random>
 
 #include "frontel/bus/map_codec.h"
+#include "frontel/map/delta_log.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map_model/ply.h"
 #include "frontel/map_model/snapshot.h"
@@ -86,8 +88,10 @@ TEST(MapSnapshot, RestartedServiceReloadsItsSnapshot) {
   Feed(restarted, test::RandomDelta(again, "tsdf", 1, 2000, -1, 1));
   EXPECT_EQ(restarted.store().version(), 3);
   EXPECT_EQ(restarted.counters().deltas_duplicate, 1);
-  // No temporary files are left behind.
-  for (const auto& entry : fs::directory_iterator(dir.path())) EXPECT_EQ(entry.path().extension(), ".fmap");
+  // No temporary files are left behind: snapshots and delta logs only.
+  for (const auto& entry : fs::directory_iterator(dir.path())) {
+    EXPECT_TRUE(entry.path().extension() == ".fmap" || entry.path().extension() == ".flog") << entry.path();
+  }
 }
 
 TEST(MapSnapshot, CorruptOrTruncatedNewestFallsBackToPreviousGood) {
@@ -102,6 +106,9 @@ TEST(MapSnapshot, CorruptOrTruncatedNewestFallsBackToPreviousGood) {
       if (i == 2) at_version_2 = std::make_unique<MapStore>(service.store());
     }
   }
+  // The snapshots alone (the delta logs would bring a fallback up to date:
+  // DeltaLog tests below).
+  for (const auto& [version, path] : ListDeltaLogs(dir.path())) fs::remove(path);
   SnapshotDirectory snapshots(dir.path(), 3);
   const auto files = snapshots.List();
   ASSERT_EQ(files.size(), 3u);
@@ -141,6 +148,151 @@ TEST(MapSnapshot, CorruptOrTruncatedNewestFallsBackToPreviousGood) {
   MapService again(Params(dir.path()));
   EXPECT_EQ(again.store().version(), 1);
   EXPECT_EQ(again.rejected_snapshots().size(), 4u);
+}
+
+// --- the delta log ------------------------------------------------------
+
+MapParams LogParams(const std::string& dir, double ratio) {
+  MapParams p = Params(dir);
+  p.snapshot_log_ratio = ratio;
+  return p;
+}
+
+// Deltas 1..n (random, `elements` each) into a server on `dir`, each made
+// durable as the node does before MAP_STATUS (Persist); then the server goes
+// as a kill would take it (no clean stop). after(i, service) runs after
+// delta i. Returns the map it held.
+MapStore RunUntilKilled(const std::string& dir, double ratio, uint32_t seed, int n, int elements,
+                        const std::function<void(int, MapService&)>& after = {}) {
+  std::mt19937 random(seed);
+  MapService service(LogParams(dir, ratio));
+  for (int i = 1; i <= n; ++i) {
+    Feed(service, test::RandomDelta(random, "tsdf", i, elements, -1, 1));
+    EXPECT_TRUE(service.Persist());
+    if (after) after(i, service);
+  }
+  return service.store();
+}
+
+// The deltas of a killed server (no clean stop, no SaveSnapshotIfDirty):
+// the first one in a full snapshot, the rest in the log, replayed on start.
+TEST(DeltaLog, AKilledServersLoggedDeltasAreReplayed) {
+  TempDir dir;
+  const MapStore before = RunUntilKilled(dir.path(), 1000.0, 31, 5, 800, [](int i, MapService& service) {
+    if (i < 5) return;
+    EXPECT_EQ(service.counters().snapshots_written, 1) << "only the first: the log is far under 1000x it";
+    EXPECT_EQ(service.counters().log_syncs, 4);
+  });
+  EXPECT_EQ(SnapshotDirectory(dir.path(), 3).List().size(), 1u);
+  MapService restarted(LogParams(dir.path(), 1000.0));
+  EXPECT_NE(restarted.loaded_snapshot().find("snapshot-000000000001.fmap"), std::string::npos)
+      << restarted.loaded_snapshot();
+  EXPECT_EQ(restarted.counters().deltas_replayed, 4);
+  EXPECT_EQ(restarted.counters().log_problems, 0);
+  ExpectSameStore(before, restarted.store());
+  // What the log brought is a snapshot of its own now, with a new log behind it.
+  EXPECT_EQ(restarted.counters().snapshots_written, 1);
+  const auto logs = ListDeltaLogs(dir.path());
+  ASSERT_FALSE(logs.empty());
+  EXPECT_EQ(logs.back().first, 5);
+  // The ids came back too: a re-sent delta changes nothing.
+  std::mt19937 again(31);
+  for (int i = 1; i <= 3; ++i) {
+    const MapDelta d = test::RandomDelta(again, "tsdf", i, 800, -1, 1);
+    if (i == 3) Feed(restarted, d);
+  }
+  EXPECT_EQ(restarted.store().version(), 5);
+  EXPECT_EQ(restarted.counters().deltas_duplicate, 1);
+}
+
+// A record cut short (a crash while appending) or damaged ends the replay
+// there: the deltas before it are kept, and the start-up names the problem.
+TEST(DeltaLog, ATornOrDamagedRecordEndsTheReplayThere) {
+  for (const bool torn : {true, false}) {
+    SCOPED_TRACE(torn ? "torn" : "damaged");
+    TempDir dir;
+    std::unique_ptr<MapStore> at_version_4;
+    RunUntilKilled(dir.path(), 1000.0, 32, 5, 500, [&](int i, MapService& service) {
+      if (i == 4) at_version_4 = std::make_unique<MapStore>(service.store());
+    });
+    const auto logs = ListDeltaLogs(dir.path());
+    ASSERT_EQ(logs.size(), 1u);
+    const std::string log = logs[0].second;
+    const DeltaLogContents whole = ReadDeltaLog(log);
+    EXPECT_EQ(whole.base_version, 1);
+    ASSERT_EQ(whole.deltas.size(), 4u);
+    EXPECT_EQ(whole.stopped, "");
+    if (torn) {
+      fs::resize_file(log, fs::file_size(log) - 7);
+    } else {
+      std::fstream f(log, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(static_cast<std::streamoff>(fs::file_size(log) - 100));
+      f.put('\x5a');
+    }
+    const DeltaLogContents cut = ReadDeltaLog(log);
+    EXPECT_EQ(cut.deltas.size(), 3u);
+    EXPECT_NE(cut.stopped.find(torn ? "record 3: cut short" : "record 3: checksum mismatch"), std::string::npos)
+        << cut.stopped;
+    MapService restarted(LogParams(dir.path(), 1000.0));
+    EXPECT_EQ(restarted.counters().deltas_replayed, 3);
+    EXPECT_EQ(restarted.counters().log_problems, 1);
+    EXPECT_NE(restarted.counters().last_error.find(log), std::string::npos) << restarted.counters().last_error;
+    ExpectSameStore(*at_version_4, restarted.store());
+  }
+  // Not a log at all.
+  TempDir dir;
+  std::ofstream(dir.path() + "/deltas-000000000000.flog") << "hello";
+  EXPECT_THROW(ReadDeltaLog(dir.path() + "/deltas-000000000000.flog"), DeltaLogError);
+  MapService service(LogParams(dir.path(), 1.0));
+  EXPECT_EQ(service.counters().log_problems, 1);
+  EXPECT_EQ(service.store().version(), 0);
+}
+
+// A corrupt newest snapshot: the older one and the logs after it, in order,
+// give the same map.
+TEST(DeltaLog, AFallbackSnapshotIsBroughtUpToDateByTheLogsAfterIt) {
+  TempDir dir;
+  const MapStore before = RunUntilKilled(dir.path(), 1000.0, 33, 5, 500, [](int i, MapService& service) {
+    if (i == 3) EXPECT_TRUE(service.SaveSnapshotIfDirty());  // snapshot 3, a log from 3 on
+  });
+  const auto files = SnapshotDirectory(dir.path(), 3).List();
+  ASSERT_EQ(files.size(), 2u);
+  ASSERT_EQ(ListDeltaLogs(dir.path()).size(), 2u);
+  {
+    std::fstream f(files[0], std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(files[0]) / 2));
+    f.put('\x5a');
+  }
+  MapService restarted(LogParams(dir.path(), 1000.0));
+  EXPECT_EQ(restarted.loaded_snapshot(), files[1]);
+  EXPECT_EQ(restarted.counters().snapshots_rejected, 1);
+  EXPECT_EQ(restarted.counters().deltas_replayed, 4);
+  ExpectSameStore(before, restarted.store());
+}
+
+// The ratio decides how often the whole map is written: 0 is a full
+// snapshot per batch (no log), a large one a single snapshot; in between,
+// some of each, and a restart gives the same map whichever it was.
+TEST(DeltaLog, TheRatioSetsHowOftenTheWholeMapIsWritten) {
+  for (const double ratio : {0.0, 1.0, 1000.0}) {
+    SCOPED_TRACE(ratio);
+    TempDir dir;
+    int64_t snapshots = 0, syncs = 0;
+    const MapStore before = RunUntilKilled(dir.path(), ratio, 34, 20, 200, [&](int, MapService& service) {
+      snapshots = service.counters().snapshots_written;
+      syncs = service.counters().log_syncs;
+    });
+    EXPECT_EQ(snapshots + syncs, 20);
+    if (ratio == 0.0) EXPECT_EQ(snapshots, 20);
+    if (ratio == 1.0) {
+      EXPECT_GT(snapshots, 1);
+      EXPECT_GT(syncs, snapshots) << "the map grows: each snapshot is bigger than the last";
+    }
+    if (ratio == 1000.0) EXPECT_EQ(snapshots, 1);
+    EXPECT_LE(SnapshotDirectory(dir.path(), 3).List().size(), 3u);
+    MapService restarted(LogParams(dir.path(), ratio));
+    ExpectSameStore(before, restarted.store());
+  }
 }
 
 // What WriteSnapshot puts in the file is EncodeSnapshot's bytes, and
@@ -232,6 +384,16 @@ TEST(MapCommandLine, InspectAndExport) {
     ASSERT_EQ(exporter.Wait(30), 0);
   }
   EXPECT_EQ(ReadPly(ply).size(), 400u);
+  // A killed server's folder: the export holds the logged deltas too.
+  {
+    TempDir killed;
+    const MapCounts held = RunUntilKilled(killed.path(), 1000.0, 26, 3, 300).Counts();
+    ASSERT_FALSE(ListDeltaLogs(killed.path()).empty());
+    frontel::test::ChildProcess exporter({binary, "export", "--ply", ply, "--snapshot-dir", killed.path(),
+                                          "--config", frontel::test::SourceDir() + "/config/system.yaml"});
+    ASSERT_EQ(exporter.Wait(30), 0);
+    EXPECT_EQ(static_cast<int64_t>(ReadPly(ply).size()), held.surfels + held.frontels);
+  }
   std::ofstream(dir.path() + "/broken.fmap") << "FRNTLMAP but not really";
   frontel::test::ChildProcess bad({binary, "inspect", dir.path() + "/broken.fmap"});
   EXPECT_EQ(bad.Wait(30), 1);

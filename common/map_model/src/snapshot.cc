@@ -144,6 +144,12 @@ SnapshotDirectory::SnapshotDirectory(std::string dir, int keep) : dir_(std::move
 }
 
 std::vector<std::string> SnapshotDirectory::List() const {
+  std::vector<std::string> paths;
+  for (auto& [version, path] : ListWithVersions()) paths.push_back(std::move(path));
+  return paths;
+}
+
+std::vector<std::pair<int64_t, std::string>> SnapshotDirectory::ListWithVersions() const {
   std::vector<std::pair<int64_t, std::string>> found;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
@@ -157,9 +163,7 @@ std::vector<std::string> SnapshotDirectory::List() const {
     found.emplace_back(std::stoll(digits), entry.path().string());
   }
   std::sort(found.begin(), found.end(), std::greater<>());
-  std::vector<std::string> paths;
-  for (auto& [version, path] : found) paths.push_back(std::move(path));
-  return paths;
+  return found;
 }
 
 std::string SnapshotDirectory::Save(const MapStore& store) {

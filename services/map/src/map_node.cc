@@ -73,8 +73,8 @@ void MapServerNode::OnSyncRequest(const map_sync_request_t& request) {
 
 void MapServerNode::Pump() {
   if (applied_since_status_) {
-    // The status announces delta ids only once the snapshot holds them.
-    service_.SaveSnapshotIfDirty();
+    // The status announces delta ids only once they are on disk (the delta log or a snapshot).
+    service_.Persist();
     PublishStatus();
     applied_since_status_ = false;
   }
@@ -140,6 +140,9 @@ void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
   put("snapshots_written", c.snapshots_written);
   put("snapshot_errors", c.snapshot_errors);
   put("snapshots_rejected", c.snapshots_rejected);
+  put("log_syncs", c.log_syncs);
+  put("deltas_replayed", c.deltas_replayed);
+  put("log_problems", c.log_problems);
   put("reply_queue_bytes", queued_bytes_);
   put("sync_blocks_left_out", blocks_left_out_);
 }

@@ -1,6 +1,8 @@
 #include "frontel/bus/map_codec.h"
 #include "frontel/map/map_service.h"
 
+#include <filesystem>
+
 #include "frontel/common/log.h"
 #include "frontel/map/sync_client.h"
 
@@ -14,23 +16,57 @@ MapService::MapService(MapParams params)
   store_ = std::make_unique<MapStore>(params_.block_size_m, static_cast<size_t>(params_.applied_history));
   if (params_.snapshot_dir.empty()) return;
   snapshots_ = std::make_unique<SnapshotDirectory>(params_.snapshot_dir, params_.keep_snapshots);
-  auto loaded = snapshots_->LoadNewest(static_cast<size_t>(params_.applied_history));
+  LoadedMap loaded =
+      LoadMapDirectory(params_.snapshot_dir, params_.block_size_m, static_cast<size_t>(params_.applied_history));
   for (const std::string& r : loaded.rejected) {
     FRONTEL_LOG(Error) << "snapshot rejected: " << r;
     ++counters_.snapshots_rejected;
     counters_.last_error = "snapshot rejected: " + r;
   }
   rejected_snapshots_ = loaded.rejected;
-  if (!loaded.store) return;
+  for (const std::string& p : loaded.log_problems) {
+    FRONTEL_LOG(Error) << "delta log: " << p << " (the deltas after it are lost)";
+    ++counters_.log_problems;
+    counters_.last_error = "delta log: " + p;
+  }
   if (loaded.store->block_size_m() != params_.block_size_m) {
-    FRONTEL_LOG(Warn) << loaded.path << " has blocks of " << loaded.store->block_size_m()
+    FRONTEL_LOG(Warn) << loaded.snapshot << " has blocks of " << loaded.store->block_size_m()
                       << " m, not the configured " << params_.block_size_m << " m: keeping the snapshot's";
   }
   store_ = std::move(loaded.store);
-  loaded_snapshot_ = loaded.path;
+  loaded_snapshot_ = loaded.snapshot;
+  counters_.deltas_replayed = loaded.deltas_replayed;
+  std::error_code ec;
+  if (!loaded_snapshot_.empty()) snapshot_bytes_ = std::filesystem::file_size(loaded_snapshot_, ec);
   const MapCounts c = store_->Counts();
-  FRONTEL_LOG(Info) << "loaded " << loaded.path << ": version " << store_->version() << ", " << c.surfels
-                    << " surfels, " << c.frontels << " frontels in " << c.blocks << " blocks";
+  if (!loaded_snapshot_.empty() || loaded.deltas_replayed > 0) {
+    FRONTEL_LOG(Info) << "loaded " << (loaded_snapshot_.empty() ? "no snapshot" : loaded_snapshot_) << " and "
+                      << loaded.deltas_replayed << " deltas from its logs: version " << store_->version() << ", "
+                      << c.surfels << " surfels, " << c.frontels << " frontels in " << c.blocks << " blocks";
+  }
+  // What the logs added goes into a snapshot of its own, which starts a new
+  // log; else the deltas from here on follow the loaded snapshot's version.
+  if (loaded.deltas_replayed > 0) {
+    dirty_ = true;
+    SaveSnapshotIfDirty();
+  } else {
+    StartLog();
+  }
+}
+
+void MapService::StartLog() {
+  log_.reset();
+  try {
+    log_ = std::make_unique<DeltaLogWriter>(DeltaLogPath(params_.snapshot_dir, store_->version()), store_->version());
+  } catch (const DeltaLogError& e) {
+    NoteWriteError(std::string("delta log: ") + e.what());
+  }
+}
+
+void MapService::NoteWriteError(const std::string& what) {
+  ++counters_.snapshot_errors;
+  counters_.last_error = what;
+  FRONTEL_LOG(Error) << what;
 }
 
 MapService::DeltaResult MapService::OnDeltaChunk(const map_delta_t& chunk, double now_s, std::string* error) {
@@ -55,7 +91,15 @@ MapService::DeltaResult MapService::OnDeltaChunk(const map_delta_t& chunk, doubl
       return DeltaResult::kDuplicate;
     }
     ++counters_.deltas_applied;
-    dirty_ = true;
+    dirty_ = unsynced_ = true;
+    if (log_) {
+      try {
+        log_->Append(*whole);
+      } catch (const DeltaLogError& e) {
+        NoteWriteError(std::string("delta log: ") + e.what() + " (a full snapshot instead)");
+        log_.reset();
+      }
+    }
     for (const BlockKey& key : result.stale_blocks) {
       ++counters_.edits_stale;
       stale_.emplace_back(delta.delta_id, key);
@@ -77,19 +121,52 @@ bool MapService::TakeNackDue(double now_s) {
   return true;
 }
 
+bool MapService::Persist() {
+  if (!unsynced_ || !snapshots_) return true;
+  if (log_ && static_cast<double>(log_->record_bytes()) < params_.snapshot_log_ratio * static_cast<double>(snapshot_bytes_)) {
+    try {
+      log_->Sync();
+      ++counters_.log_syncs;
+      unsynced_ = false;
+      return true;
+    } catch (const DeltaLogError& e) {
+      NoteWriteError(std::string("delta log: ") + e.what() + " (a full snapshot instead)");
+      log_.reset();
+    }
+  }
+  return SaveSnapshotIfDirty();
+}
+
 bool MapService::SaveSnapshotIfDirty() {
   if (!dirty_ || !snapshots_) return true;
   try {
-    snapshots_->Save(*store_);
+    const std::string path = snapshots_->Save(*store_);
     ++counters_.snapshots_written;
-    dirty_ = false;
-    return true;
+    std::error_code ec;
+    snapshot_bytes_ = std::filesystem::file_size(path, ec);
+    dirty_ = unsynced_ = false;
   } catch (const SnapshotError& e) {
-    ++counters_.snapshot_errors;
-    counters_.last_error = std::string("snapshot: ") + e.what();
-    FRONTEL_LOG(Error) << counters_.last_error;
+    NoteWriteError(std::string("snapshot: ") + e.what());
+    // The deltas are still in the log, if it is written: durable that way.
+    if (log_) {
+      try {
+        log_->Sync();
+        unsynced_ = false;
+      } catch (const DeltaLogError&) {
+      }
+    }
     return false;
   }
+  StartLog();
+  // The logs of snapshots no longer kept are not needed for a fallback.
+  const auto kept = snapshots_->ListWithVersions();
+  if (!kept.empty()) {
+    for (const auto& [version, path] : ListDeltaLogs(params_.snapshot_dir)) {
+      std::error_code ec;
+      if (version < kept.back().first) std::filesystem::remove(path, ec);
+    }
+  }
+  return log_ != nullptr;
 }
 
 SyncPlan MapService::PlanSyncRequest(const map_sync_request_t& request) {

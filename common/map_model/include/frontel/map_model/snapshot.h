@@ -13,6 +13,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "frontel/map_model/map_store.h"
@@ -55,6 +56,8 @@ class SnapshotDirectory {
 
   /// Snapshot files, newest first.
   std::vector<std::string> List() const;
+  /// The same with the version each file's name gives.
+  std::vector<std::pair<int64_t, std::string>> ListWithVersions() const;
   const std::string& dir() const { return dir_; }
 
  private:

@@ -11,6 +11,7 @@
 #include "frontel/bus/map_codec.h"
 #include "frontel/common/config_checks.h"
 #include "frontel/map/delta_assembler.h"
+#include "frontel/map/delta_log.h"
 #include "frontel/map/sync_server.h"
 #include "frontel/map_model/snapshot.h"
 #include "frontel/map_status_t.hpp"
@@ -22,6 +23,7 @@ struct MapParams {
   double block_size_m = 0.25;
   std::string snapshot_dir = "/tmp/frontel-map";
   int keep_snapshots = 3;
+  double snapshot_log_ratio = 1.0;
   double status_period_s = 1.0;
   std::string wire_layout = "compact16";
   int max_message_bytes = 262144;
@@ -43,6 +45,10 @@ struct MapParams {
     v("snapshot_dir", snapshot_dir, "folder of the snapshots (\"\" = no persistence)");
     v("keep_snapshots", keep_snapshots, "snapshots kept, newest first (older good ones are the fallback)",
       config::InRange<int>(1, 100));
+    v("snapshot_log_ratio", snapshot_log_ratio,
+      "deltas go to a log beside the snapshots; a full snapshot once the log holds this fraction of the "
+      "last one's bytes (and on a clean stop; 0: a full snapshot after every batch of deltas)",
+      config::InRange<double>(0.0, 1000.0));
     v("status_period_s", status_period_s, "MAP_STATUS period, s", config::Positive<double>());
     v("wire_layout", wire_layout, "element layout of sync replies when the client leaves it open",
       config::OneOf({"float32", "compact16"}));
@@ -85,14 +91,18 @@ struct MapServiceCounters {
   int64_t sync_requests = 0;
   int64_t sync_rejected = 0;
   int64_t snapshots_written = 0;
-  int64_t snapshot_errors = 0;
+  int64_t snapshot_errors = 0;     ///< snapshots or log records that could not be written
   int64_t snapshots_rejected = 0;  ///< corrupt or truncated ones skipped on load
+  int64_t log_syncs = 0;           ///< batches of deltas made durable in the delta log (no full snapshot)
+  int64_t deltas_replayed = 0;     ///< from the delta logs at start-up
+  int64_t log_problems = 0;        ///< delta logs that stopped early at start-up (a torn or corrupt record)
   std::string last_error;
 };
 
 class MapService {
  public:
-  /// Loads the newest good snapshot from params.snapshot_dir (if any).
+  /// Loads the newest good snapshot from params.snapshot_dir (if any) and
+  /// replays the delta logs from its version on (LoadMapDirectory).
   explicit MapService(MapParams params);
 
   enum class DeltaResult { kIncomplete, kApplied, kDuplicate, kRejected };
@@ -103,8 +113,14 @@ class MapService {
   /// chunk: MAP_STATUS, which lists its missing chunks, should go now.
   bool TakeNackDue(double now_s);
 
-  /// Writes a snapshot if deltas were applied since the last one; false on
-  /// error (counted, in last_error).
+  /// Makes every delta applied so far durable before MAP_STATUS lists it:
+  /// syncs the delta log (delta_log.h), or writes a full snapshot when the
+  /// log has outgrown snapshot_log_ratio of the last one or cannot be
+  /// written. False on error (counted, in last_error).
+  bool Persist();
+  /// Writes a full snapshot if deltas were applied since the last one (a
+  /// clean stop: one file then holds the whole map) and starts a new log;
+  /// false on error (counted, in last_error).
   bool SaveSnapshotIfDirty();
 
   /// Plans the answer to a sync request (MapServerNode encodes its chunks
@@ -126,13 +142,21 @@ class MapService {
   const std::vector<std::string>& rejected_snapshots() const { return rejected_snapshots_; }
 
  private:
+  // A new log for the deltas after the current version; on failure the
+  // next Persist writes a full snapshot instead.
+  void StartLog();
+  void NoteWriteError(const std::string& what);
+
   MapParams params_;
   std::unique_ptr<MapStore> store_;
   std::unique_ptr<SnapshotDirectory> snapshots_;
   DeltaAssembler assembler_;
   SyncServeOptions serve_options_;
   MapServiceCounters counters_;
-  bool dirty_ = false;
+  bool dirty_ = false;     // deltas applied since the last full snapshot (in the log)
+  bool unsynced_ = false;  // deltas applied since the last Persist
+  std::unique_ptr<DeltaLogWriter> log_;  // null: no persistence, or the log failed (a full snapshot next)
+  uint64_t snapshot_bytes_ = 0;          // of the last full snapshot written or loaded
   std::deque<std::pair<int64_t, BlockKey>> stale_;  // (delta id, block), newest last
   mutable uint64_t digest_hash_ = 0;                // DigestHash at digest_version_
   mutable int64_t digest_version_ = -1;
