@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <memory>
 
 #include "frontel/eval/evaluator.h"
 #include "frontel/eval/metrics.h"
@@ -244,6 +245,59 @@ TEST(Evaluator, APlaneSeenHalfAfterPoiInitIsHalfCompleteAndTheScanDoesNotCount) 
   EXPECT_GT(eval.records().size(), records) << "the view after a FAILED was not evaluated";
   eval.OnTaskState(Evaluator::TaskState::kDone);
   EXPECT_TRUE(eval.done());
+}
+
+// Views computed late (all three once the observability is known) give the
+// figures of views computed at once: each counts only its own prefix of G
+// (the evaluator keeps which true points G covers from view to view), and
+// the completeness rises with what each view adds: the POI's disk left of
+// x = -r/2, 0 and r/2.
+TEST(Evaluator, ViewsComputedLateGiveTheFiguresOfViewsComputedAtOnce) {
+  const PinholeCamera camera = Camera(320, 240, 262.5);
+  const Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  const cv::Mat full(camera.height, camera.width, CV_32FC1, cv::Scalar(1.0f));
+  // View v sees the plane left of x = (v - 2) r / 2 (r = 0.2, depth 1: column 160 + 262.5 x).
+  auto seen = [&](int v) {
+    cv::Mat m = full.clone();
+    m.colRange(std::vector<int>{134, 160, 186}[static_cast<size_t>(v - 1)], camera.width).setTo(0);
+    return m;
+  };
+  EvalParams params;
+  params.truth_spacing_m = 0.004;
+  auto run = [&](bool observability_first) {
+    auto eval = std::make_unique<Evaluator>(PlaneScene(), params);
+    eval->OnObserve(1, 1, 100);
+    eval->OnDepthFrame(full, camera, X_WC, true, 200);  // the scan
+    eval->OnObserveAck(1, true);
+    eval->OnPoiInit({Poi{"p", Eigen::Vector3d(0, 0, 1), 0.2}});
+    const auto shown = Observable(
+        eval->truth(), {X_WC}, camera, [&](const Eigen::Isometry3d&) { return full; }, 0.01);
+    if (observability_first) eval->SetObservable(shown);
+    for (int v = 1; v <= 3; ++v) {
+      eval->OnObserve(1 + v, 1, 100 + 200 * v);
+      eval->OnDepthFrame(seen(v), camera, X_WC, true, 200 + 200 * v);
+      eval->OnObserveAck(1 + v, true);
+      EXPECT_EQ(eval->records().size(), observability_first ? static_cast<size_t>(v) : 0u);
+    }
+    if (!observability_first) eval->SetObservable(shown);
+    return eval;
+  };
+  const auto at_once = run(true), late = run(false);
+  ASSERT_EQ(late->records().size(), 3u);
+  ASSERT_EQ(at_once->records().size(), 3u);
+  for (size_t v = 0; v < 3; ++v) {
+    SCOPED_TRACE(v);
+    const ViewRecord &a = at_once->records()[v], &b = late->records()[v];
+    EXPECT_EQ(a.truth.completeness_near, b.truth.completeness_near);
+    EXPECT_EQ(a.truth.completeness_far, b.truth.completeness_far);
+    EXPECT_EQ(a.truth.accuracy, b.truth.accuracy);
+    EXPECT_EQ(a.paper.completeness, b.paper.completeness);
+    EXPECT_EQ(a.paper.mean_quality, b.paper.mean_quality);
+    // The disk's share left of the cut (a segment: (θ - sin θ) / 2π), plus the 5 mm band beside it.
+    const double share = std::vector<double>{0.196, 0.5, 0.804}[v];
+    EXPECT_NEAR(b.truth.completeness_near, share, 0.03);
+  }
+  EXPECT_EQ(late->AcquiredTruth(), at_once->AcquiredTruth());
 }
 
 TEST(Evaluator, ALaterStationsPoiInitAddsItsPoisWithTheirOwnScan) {

@@ -45,8 +45,31 @@ void EvalParams::Check() const {
   if (accuracy_m > far_m) throw std::invalid_argument("eval: accuracy_m must be <= far_m");
 }
 
-Evaluator::Evaluator(sim::Scene scene, EvalParams params) : scene_(std::move(scene)), params_(params) {
-  params_.Check();
+Evaluator::Evaluator(sim::Scene scene, EvalParams params)
+    : scene_(std::move(scene)),
+      params_((params.Check(), params)),
+      g_grid_(params_.far_m),
+      truth_near_grid_(params_.accuracy_m),
+      truth_far_grid_(params_.far_m) {}
+
+void Evaluator::UpdateTruthHits(size_t g_size) {
+  if (g_size < g_grid_upto_) throw std::logic_error("eval: views computed out of order");
+  for (; g_grid_upto_ < g_size; ++g_grid_upto_) g_grid_.Add(G_[g_grid_upto_]);
+  for (; truth_grid_upto_ < truth_.size(); ++truth_grid_upto_) {
+    truth_near_grid_.Add(truth_[truth_grid_upto_]);
+    truth_far_grid_.Add(truth_[truth_grid_upto_]);
+  }
+  truth_near_hit_.resize(truth_.size(), 0);
+  truth_far_hit_.resize(truth_.size(), 0);
+  for (size_t i = 0; i < truth_.size(); ++i) {
+    // A point no candidate view shows is never counted (once known, that stays known).
+    if (truth_near_hit_[i] || (observable_ && !(*observable_)[i])) continue;
+    if (g_grid_.AnyWithin(truth_[i], params_.near_m)) {
+      truth_near_hit_[i] = truth_far_hit_[i] = 1;
+    } else if (!truth_far_hit_[i]) {
+      truth_far_hit_[i] = g_grid_.AnyWithin(truth_[i], params_.far_m);
+    }
+  }
 }
 
 bool Evaluator::InPoi(const Eigen::Vector3f& p, double margin_m, size_t count) const {
@@ -217,7 +240,7 @@ void Evaluator::ComputeReady(bool force) {
   pending_.clear();
 }
 
-ViewRecord Evaluator::Compute(const PendingView& view) const {
+ViewRecord Evaluator::Compute(const PendingView& view) {
   ViewRecord r;
   r.iteration = view.iteration;
   r.frames_scan = frames_scan_;
@@ -249,13 +272,8 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
       q[i] = grid.CountWithin(T_[i], r_q);
     }
   }
-  // Ground truth: one grid of G (the near one), the true points in two.
-  PointGrid G(params_.far_m), truth_near(params_.accuracy_m), truth_far(params_.far_m);
-  for (size_t i = 0; i < n; ++i) G.Add(G_[i]);
-  for (const auto& t : truth_) {
-    truth_near.Add(t);
-    truth_far.Add(t);
-  }
+  // Ground truth: which true points G covers, and the true points in two grids.
+  UpdateTruthHits(n);
   auto figures = [&](int poi, PaperFigures* paper, TruthFigures* truth) {
     auto inside = [&](const Eigen::Vector3f& x) {
       if (poi < 0) return InPoi(x, 0);
@@ -271,10 +289,13 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
         SummariseQualities(qualities, poi < 0 ? static_cast<int64_t>(n) : g_near[static_cast<size_t>(poi)]);
     std::vector<Eigen::Vector3f> points, acquired;
     std::vector<bool> observable;
+    std::vector<uint8_t> near, far;
     for (size_t i = 0; i < truth_.size(); ++i) {
       if (!inside(truth_[i])) continue;
       points.push_back(truth_[i]);
       observable.push_back(!observable_ || (*observable_)[i]);
+      near.push_back(truth_near_hit_[i]);
+      far.push_back(truth_far_hit_[i]);
     }
     int64_t in_poi = 0;
     for (size_t i = 0; i < n; ++i) in_poi += inside(G_[i]);
@@ -284,7 +305,7 @@ ViewRecord Evaluator::Compute(const PendingView& view) const {
     for (size_t i = 0; i < n; ++i) {
       if (inside(G_[i]) && k++ % every == 0) acquired.push_back(G_[i]);
     }
-    *truth = TruthMetric(points, observable, G, acquired, truth_near, truth_far, radii);
+    *truth = TruthMetric(points, observable, near, far, acquired, truth_near_grid_, truth_far_grid_, radii);
     truth->acquired_points = in_poi;
   };
   figures(-1, &r.paper, &r.truth);

@@ -35,20 +35,31 @@ PaperFigures SummariseQualities(const std::vector<int64_t>& qualities, int64_t g
 TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::vector<bool>& observable,
                          const PointGrid& G, const std::vector<Eigen::Vector3f>& acquired,
                          const PointGrid& truth_near, const PointGrid& truth_far, const TruthRadii& radii) {
+  std::vector<uint8_t> near(truth.size(), 0), far(truth.size(), 0);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (i < observable.size() && !observable[i]) continue;
+    near[i] = G.AnyWithin(truth[i], radii.near_m);
+    far[i] = near[i] || G.AnyWithin(truth[i], radii.far_m);
+  }
+  return TruthMetric(truth, observable, near, far, acquired, truth_near, truth_far, radii);
+}
+
+TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::vector<bool>& observable,
+                         const std::vector<uint8_t>& near_flags, const std::vector<uint8_t>& far_flags,
+                         const std::vector<Eigen::Vector3f>& acquired, const PointGrid& truth_near,
+                         const PointGrid& truth_far, const TruthRadii& radii) {
   if (observable.size() != truth.size())
     throw std::invalid_argument("TruthMetric: one observable flag per point");
+  if (near_flags.size() != truth.size() || far_flags.size() != truth.size())
+    throw std::invalid_argument("TruthMetric: one near and one far flag per point");
   TruthFigures f;
   f.truth_points = static_cast<int64_t>(truth.size());
   int64_t near = 0, far = 0;
   for (size_t i = 0; i < truth.size(); ++i) {
     if (!observable[i]) continue;
     ++f.observable_points;
-    if (G.AnyWithin(truth[i], radii.near_m)) {
-      ++near;
-      ++far;
-    } else if (G.AnyWithin(truth[i], radii.far_m)) {
-      ++far;
-    }
+    near += near_flags[i] != 0;
+    far += far_flags[i] != 0;
   }
   if (f.observable_points > 0) {
     f.completeness_near = static_cast<double>(near) / static_cast<double>(f.observable_points);

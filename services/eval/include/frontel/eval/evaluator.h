@@ -165,7 +165,9 @@ class Evaluator {
     int64_t after_utime = 0;
   };
   void ComputeReady(bool force);
-  ViewRecord Compute(const PendingView& view) const;
+  ViewRecord Compute(const PendingView& view);
+  // Brings the caches below to G_'s first g_size points.
+  void UpdateTruthHits(size_t g_size);
   /// Inside one of the first `count` POIs (grown by margin_m).
   bool InPoi(const Eigen::Vector3f& p, double margin_m, size_t count = SIZE_MAX) const;
   /// Inside a POI of the scene that no POI_INIT named yet.
@@ -194,6 +196,16 @@ class Evaluator {
   int views_ = 0;
   std::vector<PendingView> pending_;
   std::vector<ViewRecord> records_;
+  // Compute's caches (views are computed in order, and G only grows): G_'s
+  // first g_grid_upto_ points in a grid, the true points in two, and per
+  // true point whether G held a point within near_m / far_m of it at the
+  // last view computed. A flag, once on, stays on: only the true points
+  // still without one are asked again (they were most of each view's time).
+  PointGrid g_grid_;
+  size_t g_grid_upto_ = 0;
+  PointGrid truth_near_grid_, truth_far_grid_;
+  size_t truth_grid_upto_ = 0;
+  std::vector<uint8_t> truth_near_hit_, truth_far_hit_;
 };
 
 /// Figures as JSON text (the keys of docs/evaluation in services/eval/README.md).

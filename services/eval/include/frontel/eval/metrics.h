@@ -61,6 +61,12 @@ struct TruthRadii {
 TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::vector<bool>& observable,
                          const PointGrid& G, const std::vector<Eigen::Vector3f>& acquired,
                          const PointGrid& truth_near, const PointGrid& truth_far, const TruthRadii& radii);
+/// The same with G's part given as flags: near[i] (a G point within near_m
+/// of truth[i]) and far[i] (within far_m; set wherever near[i] is).
+TruthFigures TruthMetric(const std::vector<Eigen::Vector3f>& truth, const std::vector<bool>& observable,
+                         const std::vector<uint8_t>& near, const std::vector<uint8_t>& far,
+                         const std::vector<Eigen::Vector3f>& acquired, const PointGrid& truth_near,
+                         const PointGrid& truth_far, const TruthRadii& radii);
 
 /// Renders the true scene's depth (CV_32FC1, metres, 0 = nothing) from X_WC.
 using DepthRender = std::function<cv::Mat(const Eigen::Isometry3d& X_WC)>;
