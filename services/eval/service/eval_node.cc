@@ -25,6 +25,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr int kDepthFrameQueue = 240;  // DEPTH_FRAMEs waiting while a handler runs (8 s at 30 Hz)
+
 void WriteText(const std::string& file, const std::string& text) {
   WriteFileDurably(file, {{text.data(), text.size()}});
 }
@@ -122,6 +124,11 @@ EvalNode::EvalNode(Bus& bus, const ChannelNames& channels, Evaluator& evaluator,
     ++frames_used_;
     return true;
   });
+  // LCM keeps 30 messages per subscription while a handler runs and drops
+  // the rest: POI_INIT (sampling the true meshes, ~3 s here) outlasted that,
+  // and the first view's frames, which arrive meanwhile, were lost (its
+  // figures 0 %). 8 s of frames at 30 Hz, held only while the node is busy.
+  bus_.SetQueueCapacity(subscriptions_.back(), kDepthFrameQueue);
   handle(channels.observe, [this](const uint8_t* data, size_t size, const MessageInfo& info) {
     observe_t observe{};
     if (!bus_.Decode(data, size, info.channel, observe)) return false;
