@@ -198,12 +198,14 @@ LoadedMap LoadMapDirectory(const std::string& dir, double block_size_m, size_t a
   const int64_t base = out.store->version();
   for (const auto& [version, path] : ListDeltaLogs(dir)) {
     if (version < base) continue;
+    // A log that stops early ends the replay: what follows would apply
+    // across the gap (the producers re-send what MAP_STATUS no longer lists).
     DeltaLogContents log;
     try {
       log = ReadDeltaLog(path);
     } catch (const DeltaLogError& e) {
       out.log_problems.push_back(path + ": " + e.what());
-      continue;
+      break;
     }
     for (size_t i = 0; i < log.deltas.size(); ++i) {
       try {
@@ -213,7 +215,10 @@ LoadedMap LoadMapDirectory(const std::string& dir, double block_size_m, size_t a
         break;
       }
     }
-    if (!log.stopped.empty()) out.log_problems.push_back(path + ": " + log.stopped);
+    if (!log.stopped.empty()) {
+      out.log_problems.push_back(path + ": " + log.stopped);
+      break;
+    }
   }
   return out;
 }

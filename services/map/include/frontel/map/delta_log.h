@@ -76,7 +76,8 @@ DeltaLogContents ReadDeltaLog(const std::string& path);
 DeltaLogContents DecodeDeltaLog(const std::vector<uint8_t>& file);
 
 /// What a folder of snapshots and delta logs holds: the newest good
-/// snapshot and the logs from its version on, replayed.
+/// snapshot and the logs from its version on, replayed in order up to the
+/// first record that does not read or apply (nothing after it is replayed).
 struct LoadedMap {
   std::unique_ptr<MapStore> store;    ///< an empty store of block_size_m when there is nothing
   std::string snapshot;               ///< the snapshot loaded ("" if none)
