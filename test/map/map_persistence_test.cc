@@ -11,6 +11,7 @@
 #include <random>
 
 #include "frontel/bus/map_codec.h"
+#include "frontel/common/hash.h"
 #include "frontel/map/delta_log.h"
 #include "frontel/map/map_service.h"
 #include "frontel/map_model/ply.h"
@@ -246,6 +247,48 @@ TEST(DeltaLog, ATornOrDamagedRecordEndsTheReplayThere) {
   MapService service(LogParams(dir.path(), 1.0));
   EXPECT_EQ(service.counters().log_problems, 1);
   EXPECT_EQ(service.store().version(), 0);
+}
+
+// Damaged records under a right checksum (so the chunks' parser sees them):
+// each is refused with its reason or reads as chunks that decode or are
+// refused by DecodeDelta; nothing else escapes, nothing allocates by a
+// claimed count.
+TEST(DeltaLog, RandomDamageUnderARightChecksumIsRefusedWithAReason) {
+  TempDir dir;
+  RunUntilKilled(dir.path(), 1000.0, 35, 3, 50);
+  const auto logs = ListDeltaLogs(dir.path());
+  ASSERT_EQ(logs.size(), 1u);
+  std::ifstream in(logs[0].second, std::ios::binary);
+  const std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(DecodeDeltaLog(file).deltas.size(), 2u);
+  constexpr size_t kHeader = 20, kRecordHeader = 16;
+  uint64_t first_payload = 0;
+  std::memcpy(&first_payload, file.data() + kHeader, 8);
+  std::mt19937 random(36);
+  int refused = 0, read = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::vector<uint8_t> damaged(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(kHeader + kRecordHeader + first_payload));
+    const size_t at = kHeader + kRecordHeader + random() % first_payload;
+    for (int k = 0; k < 1 + static_cast<int>(random() % 4); ++k) {
+      damaged[std::min(damaged.size() - 1, at + random() % 8)] = static_cast<uint8_t>(random());
+    }
+    const uint64_t checksum = Fnv1a64(damaged.data() + kHeader + kRecordHeader, first_payload);
+    std::memcpy(damaged.data() + kHeader + 8, &checksum, 8);
+    const DeltaLogContents log = DecodeDeltaLog(damaged);  // throws only for a bad header
+    if (!log.stopped.empty()) {
+      ++refused;
+      EXPECT_EQ(log.stopped.rfind("record 0: ", 0), 0u) << log.stopped;
+      continue;
+    }
+    ++read;
+    MapStore store(0.25);
+    try {
+      store.Apply(DecodeDelta(log.deltas.at(0)));
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  EXPECT_GT(refused, 0);
+  std::printf("2000 damaged records: %d refused by the log's parser, %d read as chunks\n", refused, read);
 }
 
 // A corrupt newest snapshot: the older one and the logs after it, in order,
