@@ -149,8 +149,9 @@ void MapServerNode::PutCounters(const Heartbeat::CounterSink& put) {
 
 void MapServerNode::UpdateState() {
   const auto& c = service_.counters();
-  heartbeat_.SetState(c.snapshot_errors > 0 || c.snapshots_rejected > 0 ? heartbeat_t::STATE_DEGRADED
-                                                                        : heartbeat_t::STATE_READY);
+  heartbeat_.SetState(c.snapshot_errors > 0 || c.snapshots_rejected > 0 || c.log_problems > 0
+                          ? heartbeat_t::STATE_DEGRADED
+                          : heartbeat_t::STATE_READY);
 }
 
 void MapServerNode::PublishStatus() {
