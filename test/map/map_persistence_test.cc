@@ -296,7 +296,9 @@ TEST(DeltaLog, RandomDamageUnderARightChecksumIsRefusedWithAReason) {
 TEST(DeltaLog, AFallbackSnapshotIsBroughtUpToDateByTheLogsAfterIt) {
   TempDir dir;
   const MapStore before = RunUntilKilled(dir.path(), 1000.0, 33, 5, 500, [](int i, MapService& service) {
-    if (i == 3) EXPECT_TRUE(service.SaveSnapshotIfDirty());  // snapshot 3, a log from 3 on
+    if (i == 3) {
+      EXPECT_TRUE(service.SaveSnapshotIfDirty());  // snapshot 3, a log from 3 on
+    }
   });
   const auto files = SnapshotDirectory(dir.path(), 3).List();
   ASSERT_EQ(files.size(), 2u);
@@ -326,12 +328,16 @@ TEST(DeltaLog, TheRatioSetsHowOftenTheWholeMapIsWritten) {
       syncs = service.counters().log_syncs;
     });
     EXPECT_EQ(snapshots + syncs, 20);
-    if (ratio == 0.0) EXPECT_EQ(snapshots, 20);
+    if (ratio == 0.0) {
+      EXPECT_EQ(snapshots, 20);
+    }
     if (ratio == 1.0) {
       EXPECT_GT(snapshots, 1);
       EXPECT_GT(syncs, snapshots) << "the map grows: each snapshot is bigger than the last";
     }
-    if (ratio == 1000.0) EXPECT_EQ(snapshots, 1);
+    if (ratio == 1000.0) {
+      EXPECT_EQ(snapshots, 1);
+    }
     EXPECT_LE(SnapshotDirectory(dir.path(), 3).List().size(), 3u);
     MapService restarted(LogParams(dir.path(), ratio));
     ExpectSameStore(before, restarted.store());

@@ -150,15 +150,27 @@ std::vector<std::string> SnapshotDirectory::List() const {
 }
 
 std::vector<std::pair<int64_t, std::string>> SnapshotDirectory::ListWithVersions() const {
+  return ListVersionedFiles(dir_, kPrefix, kSuffix);
+}
+
+std::string VersionedFilePath(const std::string& dir, const std::string& prefix, int64_t version,
+                              const std::string& suffix) {
+  char digits[32];
+  std::snprintf(digits, sizeof(digits), "%012lld", static_cast<long long>(version));
+  return (std::filesystem::path(dir) / (prefix + digits + suffix)).string();
+}
+
+std::vector<std::pair<int64_t, std::string>> ListVersionedFiles(const std::string& dir, const std::string& prefix,
+                                                                 const std::string& suffix) {
   std::vector<std::pair<int64_t, std::string>> found;
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (name.rfind(kPrefix, 0) != 0 || name.size() <= sizeof(kPrefix) - 1 + sizeof(kSuffix) - 1 ||
-        name.substr(name.size() - (sizeof(kSuffix) - 1)) != kSuffix) {
+    if (name.rfind(prefix, 0) != 0 || name.size() <= prefix.size() + suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
       continue;
     }
-    const std::string digits = name.substr(sizeof(kPrefix) - 1, name.size() - (sizeof(kPrefix) - 1) - (sizeof(kSuffix) - 1));
+    const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
     if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit) || digits.size() > 18) continue;
     found.emplace_back(std::stoll(digits), entry.path().string());
   }
@@ -167,9 +179,7 @@ std::vector<std::pair<int64_t, std::string>> SnapshotDirectory::ListWithVersions
 }
 
 std::string SnapshotDirectory::Save(const MapStore& store) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "%s%012lld%s", kPrefix, static_cast<long long>(store.version()), kSuffix);
-  const std::string path = (std::filesystem::path(dir_) / name).string();
+  const std::string path = VersionedFilePath(dir_, kPrefix, store.version(), kSuffix);
   WriteSnapshot(store, path);
   const auto all = List();
   for (size_t i = static_cast<size_t>(keep_); i < all.size(); ++i) {

@@ -38,6 +38,13 @@ sim::Scene NearPois(const sim::Scene& scene, const std::vector<Poi>& pois) {
   return near;
 }
 
+// The parameters once Check() has passed: the grids built from them in the
+// constructor's initialisers must not see bad ones first.
+EvalParams Checked(EvalParams params) {
+  params.Check();
+  return params;
+}
+
 }  // namespace
 
 void EvalParams::Check() const {
@@ -47,7 +54,7 @@ void EvalParams::Check() const {
 
 Evaluator::Evaluator(sim::Scene scene, EvalParams params)
     : scene_(std::move(scene)),
-      params_((params.Check(), params)),
+      params_(Checked(params)),
       g_grid_(params_.far_m),
       truth_near_grid_(params_.accuracy_m),
       truth_far_grid_(params_.far_m) {}

@@ -12,6 +12,7 @@
 
 #include "frontel/bus/map_codec.h"
 #include "frontel/common/byte_io.h"
+#include "frontel/common/durable_file.h"
 #include "frontel/common/hash.h"
 #include "frontel/map_model/snapshot.h"
 #include "frontel/wire/wire_check.h"
@@ -30,39 +31,15 @@ std::string SystemError(const std::string& what, const std::string& path) {
   return what + " " + path + ": " + std::strerror(errno);
 }
 
-void WriteAll(int fd, const uint8_t* data, size_t size, const std::string& path) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw DeltaLogError(SystemError("cannot write", path));
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-}
-
 }  // namespace
 
 std::string DeltaLogPath(const std::string& dir, int64_t base_version) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "%s%012lld%s", kPrefix, static_cast<long long>(base_version), kSuffix);
-  return (std::filesystem::path(dir) / name).string();
+  return VersionedFilePath(dir, kPrefix, base_version, kSuffix);
 }
 
 std::vector<std::pair<int64_t, std::string>> ListDeltaLogs(const std::string& dir) {
-  std::vector<std::pair<int64_t, std::string>> found;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    const size_t prefix = sizeof(kPrefix) - 1, suffix = sizeof(kSuffix) - 1;
-    if (name.size() <= prefix + suffix || name.rfind(kPrefix, 0) != 0 ||
-        name.compare(name.size() - suffix, suffix, kSuffix) != 0) {
-      continue;
-    }
-    const std::string digits = name.substr(prefix, name.size() - prefix - suffix);
-    if (digits.size() > 18 || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
-    found.emplace_back(std::stoll(digits), entry.path().string());
-  }
-  std::sort(found.begin(), found.end());
+  auto found = ListVersionedFiles(dir, kPrefix, kSuffix);
+  std::reverse(found.begin(), found.end());  // oldest first: the order of replay
   return found;
 }
 
@@ -76,18 +53,11 @@ DeltaLogWriter::DeltaLogWriter(std::string path, int64_t base_version) : path_(s
   header.Put(kFormat);
   header.Put(base_version);
   try {
-    WriteAll(fd_, header.bytes.data(), header.bytes.size(), path_);
+    Write(header.bytes.data(), header.bytes.size());
     Sync();
     // The new name reaches the disk too: a log that vanished in a crash
     // would lose the deltas the status already announced.
-    const std::string dir = std::filesystem::path(path_).parent_path().string();
-    const int dir_fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dir_fd < 0 || ::fsync(dir_fd) != 0) {
-      const std::string why = SystemError("cannot sync the folder of", path_);
-      if (dir_fd >= 0) ::close(dir_fd);
-      throw DeltaLogError(why);
-    }
-    ::close(dir_fd);
+    if (!SyncFolderOf(path_)) throw DeltaLogError(SystemError("cannot sync the folder of", path_));
   } catch (...) {
     ::close(fd_);
     throw;
@@ -116,8 +86,16 @@ void DeltaLogWriter::Append(const std::vector<map_delta_t>& chunks) {
   const uint64_t checksum = Fnv1a64(record.bytes.data() + kRecordHeaderBytes, payload);
   std::memcpy(record.bytes.data(), &payload, sizeof(payload));
   std::memcpy(record.bytes.data() + 8, &checksum, sizeof(checksum));
-  WriteAll(fd_, record.bytes.data(), record.bytes.size(), path_);
+  Write(record.bytes.data(), record.bytes.size());
   record_bytes_ += record.bytes.size();
+}
+
+void DeltaLogWriter::Write(const void* data, size_t size) {
+  try {
+    WriteAll(fd_, data, size, path_);
+  } catch (const std::runtime_error& e) {
+    throw DeltaLogError(e.what());
+  }
 }
 
 void DeltaLogWriter::Sync() {

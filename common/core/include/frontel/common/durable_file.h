@@ -21,4 +21,12 @@ struct ByteSpan {
 /// naming the file and the system's reason; the temp file is removed then.
 void WriteFileDurably(const std::string& path, const std::vector<ByteSpan>& parts);
 
+/// The pieces, for a file appended to in place (the map server's delta log):
+/// all `size` bytes to `fd` (retried after a signal; throws
+/// std::runtime_error naming `path` and the reason), and an fsync of the
+/// folder holding `path`, so that a new name reaches the disk (false if the
+/// folder cannot be opened or synced).
+void WriteAll(int fd, const void* data, size_t size, const std::string& path);
+bool SyncFolderOf(const std::string& path);
+
 }  // namespace frontel

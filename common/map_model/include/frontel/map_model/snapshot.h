@@ -38,6 +38,16 @@ MapStore ReadSnapshot(const std::string& path, size_t applied_history = 4096);
 std::vector<uint8_t> EncodeSnapshot(const MapStore& store);
 MapStore DecodeSnapshot(const std::vector<uint8_t>& file, size_t applied_history = 4096);
 
+/// <dir>/<prefix><version, 12 digits><suffix>: the names of the snapshots
+/// (snapshot-<version>.fmap) and of the map server's delta logs
+/// (deltas-<version>.flog) beside them.
+std::string VersionedFilePath(const std::string& dir, const std::string& prefix, int64_t version,
+                              const std::string& suffix);
+/// The files of `dir` named <prefix><digits><suffix>, with their number,
+/// highest first.
+std::vector<std::pair<int64_t, std::string>> ListVersionedFiles(const std::string& dir, const std::string& prefix,
+                                                                 const std::string& suffix);
+
 /// A folder of snapshots named snapshot-<version>.fmap, keeping the newest few.
 class SnapshotDirectory {
  public:

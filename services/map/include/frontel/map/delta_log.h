@@ -57,6 +57,8 @@ class DeltaLogWriter {
   const std::string& path() const { return path_; }
 
  private:
+  void Write(const void* data, size_t size);  // all of it, or DeltaLogError
+
   std::string path_;
   int fd_ = -1;
   uint64_t record_bytes_ = 0;
