@@ -483,6 +483,53 @@ TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
   }
 }
 
+TEST(TsdfVolume, RepeatedMovesTurnTheRingAndFuseAsAFreshVolume) {
+  // A block-aligned Move turns the storage ring instead of copying: moves
+  // that add up to more than the volume's edge on each axis (the ring wraps,
+  // both ways), each followed by a frame fused into the moved volume, which
+  // must hold what a fresh volume (its ring untouched) holds after the same
+  // content is stored into it and the same frame fused.
+  const PinholeCamera camera = SmallCamera();
+  TsdfVolume volume(TestParams(), kOrigin);
+  Eigen::Vector3i origin = kOrigin;
+  const Eigen::Vector3i moves[] = {{24, 0, 0},  {24, 16, 0},  {24, 16, -8}, {24, 16, -8}, {32, -8, 40},
+                                   {-40, 8, 8}, {-24, -32, 0}, {8, 8, 8},   {-16, 0, -24}};
+  int step = 0;
+  for (const Eigen::Vector3i& d : moves) {
+    SCOPED_TRACE(testing::Message() << "move " << step++ << ": " << d.transpose());
+    const TsdfVolume before = volume;
+    origin += d;
+    volume.Move(origin);
+    TsdfVolume fresh(TestParams(), origin);
+    int64_t kept = 0;
+    for (int z = 0; z < kN; ++z)
+      for (int y = 0; y < kN; ++y)
+        for (int x = 0; x < kN; ++x) {
+          const Eigen::Vector3i o = Eigen::Vector3i(x, y, z) + d;
+          const bool inside = (o.array() >= 0).all() && (o.array() < kN).all();
+          const Voxel expected = inside ? before.at(o.x(), o.y(), o.z()) : Voxel{};
+          ASSERT_EQ(volume.at(x, y, z).w, expected.w);
+          ASSERT_EQ(volume.at(x, y, z).v, expected.v);
+          if (expected.w > 0 || expected.v != 0) {
+            fresh.Store(x, y, z, expected);
+            ++kept;
+          }
+        }
+    fresh.UpdateBlockKinds();
+    // The sphere seen from the volume's own side, so that each frame writes.
+    const Eigen::Vector3d center_W = fresh.Center_W() + Eigen::Vector3d(0, 0, 0.1);
+    const Isometry3 X_WC = CameraAt(center_W - Eigen::Vector3d(0.03, -0.02, 0.35));
+    const cv::Mat depth = SphereDepth(camera, X_WC, center_W, 0.15);
+    const int64_t updated = volume.Integrate(depth, camera, X_WC).voxels_updated;
+    fresh.Integrate(depth, camera, X_WC);
+    EXPECT_GT(updated, 1000);
+    if (step > 1) {
+      EXPECT_GT(kept, 1000);  // what the frames before left in the overlap
+    }
+    ExpectSameVoxelsAndTrueKinds(fresh, volume);
+  }
+}
+
 TEST(Extraction, FrontalPlaneSurfelCountNearAreaOverE2) {
   TsdfVolume volume(TestParams(), kOrigin);
   const PinholeCamera camera = SmallCamera();

@@ -21,14 +21,15 @@ namespace internal {
 
 // The private state the checkpoint saves and restores, in one place.
 struct CheckpointAccess {
-  static const std::vector<Voxel>& voxels(const TsdfVolume& v) { return v.voxels_; }
+  /// The voxels of block b = (bz * nb + by) * nb + bx (the storage is a ring).
+  static const Voxel* block(const TsdfVolume& v, size_t b) { return &v.voxels_[v.StorageBlock(b) * TsdfVolume::kBlockVoxels]; }
   static const std::vector<uint8_t>& touched(const TsdfVolume& v) { return v.touched_; }
   static void ResetAt(TsdfVolume& v, const Eigen::Vector3i& origin_k) {
     v.Reset();
     v.origin_k_ = origin_k;
   }
   static void PutBlock(TsdfVolume& v, size_t b, const void* raw, bool touched) {
-    std::memcpy(&v.voxels_[b * TsdfVolume::kBlockVoxels], raw, TsdfVolume::kBlockVoxels * sizeof(Voxel));
+    std::memcpy(v.MutableBlock(b), raw, TsdfVolume::kBlockVoxels * sizeof(Voxel));
     v.touched_[b] = touched ? 1 : 0;
     v.kinds_[b] = TsdfVolume::kStaleKind;
   }
@@ -621,14 +622,13 @@ TsdfCheckpointer::ScanResult TsdfCheckpointer::Scan(const TsdfFusion& fusion, bo
   if ((volume.origin_k().array().unaryExpr([](int v) { return v % kBlockEdge; }) != 0).any())
     throw CheckpointError("volume origin is not block-aligned");
   const Eigen::Vector3i origin_b = volume.origin_k() / kBlockEdge;
-  const auto& voxels = Access::voxels(volume);
   const auto& touched = Access::touched(volume);
   const int64_t blocks = static_cast<int64_t>(nb) * nb * nb;
   std::vector<uint64_t> hashes(static_cast<size_t>(blocks), 0);
   internal::ParallelFor(blocks, 512, volume.threads(), [&](int64_t b0, int64_t b1, int) {
     for (int64_t b = b0; b < b1; ++b)
       if (touched[b])
-        hashes[b] = CheckpointHash(&voxels[static_cast<size_t>(b) * TsdfVolume::kBlockVoxels], kBlockBytes);
+        hashes[b] = CheckpointHash(Access::block(volume, static_cast<size_t>(b)), kBlockBytes);
   });
   out.inside.reserve(static_cast<size_t>(blocks) / 2 + 1024);
   for (int64_t b = 0; b < blocks; ++b) {
@@ -772,7 +772,6 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std
   body.Put(static_cast<uint64_t>(deletes.size()));
   for (const Key& key : deletes) body.PutKey(key);
   body.Put(static_cast<uint64_t>(puts.size()));
-  const auto& voxels = Access::voxels(volume);
   std::vector<uint8_t> encoded;
   for (const Key& key : puts) {
     body.PutKey(key);
@@ -781,7 +780,7 @@ CheckpointWriteStats TsdfCheckpointer::Write(const TsdfFusion& fusion, const std
         const Eigen::Vector3i b = Eigen::Vector3i(key.k[0], key.k[1], key.k[2]) - origin_b;
         const size_t index = (static_cast<size_t>(b.z()) * nb + b.y()) * nb + b.x();
         body.Put(static_cast<uint32_t>(kBlockBytes));
-        body.Bytes(&voxels[index * TsdfVolume::kBlockVoxels], kBlockBytes);
+        body.Bytes(Access::block(volume, index), kBlockBytes);
         break;
       }
       case kOmegaLeaf:

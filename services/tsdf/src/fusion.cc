@@ -184,6 +184,7 @@ std::vector<ElementDelta> TsdfFusion::ShiftTo(const Eigen::Vector3d& target_W) {
           } else {
             out.bricks.emplace_back(k0, std::move(weights_owned));
           }
+          volume_.ClearBlock(bx, by, bz);  // read: Move hands its storage to an arriving block
         }
   });
   for (Leaving& out : leaving) {

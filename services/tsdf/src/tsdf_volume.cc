@@ -180,11 +180,16 @@ void TsdfVolume::Reset() {
 }
 
 void TsdfVolume::UpdateBlockKinds() {
+  // The AVX2 classification gives ClassifyBlock's kinds (the fusion tests
+  // hold the two kernels' kinds to it); the scalar kernel keeps the scalar one.
+  const bool avx2 = kernel_ != IntegrationKernel::kScalar && internal::CpuHasAvx2();
   internal::ParallelFor(
       static_cast<int64_t>(kinds_.size()), 4096, threads_, [&](int64_t b0, int64_t b1, int) {
         for (int64_t b = b0; b < b1; ++b)
-          if (kinds_[b] == kStaleKind)
-            kinds_[b] = static_cast<uint8_t>(ClassifyBlock(&voxels_[static_cast<size_t>(b) * kBlockVoxels]));
+          if (kinds_[b] == kStaleKind) {
+            const Voxel* block = MutableBlock(static_cast<size_t>(b));
+            kinds_[b] = static_cast<uint8_t>(avx2 ? internal::ClassifyBlockAvx2(block) : ClassifyBlock(block));
+          }
       });
 }
 
@@ -193,48 +198,36 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
   if (d.isZero()) return;
   const bool block_aligned = (d.array().unaryExpr([](int v) { return v % kBlockEdge; }) == 0).all();
   if ((d.array().abs() < n_).all() && block_aligned) {
-    // Whole blocks move in place, one contiguous copy each (no second
-    // volume): block b takes block b + db, so on every axis blocks are
-    // visited towards the shift and a source is read before it is
-    // overwritten. Threads take rows of a z slab when the slabs depend on
-    // each other (db.z != 0: a slab reads the next one, which is still
-    // intact), else whole slabs (each reads only itself).
+    // The ring turns by db: block t of the moved volume is block t + db of
+    // the old one, whose storage it keeps (nothing is copied). A block whose
+    // source lies outside gets the storage of the one block that left from
+    // there (t + db wrapped into the volume), cleared if that one was
+    // touched; an untouched block holds only Voxel{} (every write of a known
+    // voxel marks its block). The per-block flags move as they are.
     const Eigen::Vector3i db = d / kBlockEdge;
-    auto order = [&](int i, int delta) { return delta > 0 ? i : nb_ - 1 - i; };
-    auto move_row = [&](int bz, int by) {
-      for (int i = 0; i < nb_; ++i) {
-        const int bx = order(i, db.x());
-        const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-        const Eigen::Vector3i o(bx + db.x(), by + db.y(), bz + db.z());
-        const bool from_outside = (o.array() < 0).any() || (o.array() >= nb_).any();
-        const size_t from = from_outside ? 0 : (static_cast<size_t>(o.z()) * nb_ + o.y()) * nb_ + o.x();
-        if (from_outside || !touched_[from]) {
-          // An untouched block holds only Voxel{} (every write of a known
-          // voxel marks its block): nothing to copy, and nothing to clear
-          // where the target is untouched too (most of a volume's blocks).
-          if (touched_[to]) std::fill_n(&voxels_[to * kBlockVoxels], kBlockVoxels, Voxel{});
-          touched_[to] = 0;
-          kinds_[to] = static_cast<uint8_t>(BlockKind::kUnknown);
-          continue;
-        }
-        std::copy_n(&voxels_[from * kBlockVoxels], kBlockVoxels, &voxels_[to * kBlockVoxels]);
-        touched_[to] = touched_[from];
-        kinds_[to] = kinds_[from];
-      }
-    };
-    if (db.z() != 0) {
-      for (int i = 0; i < nb_; ++i) {
-        const int bz = order(i, db.z());
-        internal::ParallelFor(nb_, 4, threads_, [&](int64_t y0, int64_t y1, int) {
-          for (int64_t by = y0; by < y1; ++by) move_row(bz, static_cast<int>(by));
-        });
-      }
-    } else {
-      internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
-        for (int64_t bz = z0; bz < z1; ++bz)
-          for (int i = 0; i < nb_; ++i) move_row(static_cast<int>(bz), order(i, db.y()));
-      });
-    }
+    std::vector<uint8_t> touched(touched_.size()), kinds(kinds_.size());
+    internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
+      for (int bz = static_cast<int>(z0); bz < z1; ++bz)
+        for (int by = 0; by < nb_; ++by)
+          for (int bx = 0; bx < nb_; ++bx) {
+            const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+            Eigen::Vector3i from(bx + db.x(), by + db.y(), bz + db.z());
+            const bool from_outside = (from.array() < 0).any() || (from.array() >= nb_).any();
+            for (int a = 0; a < 3; ++a) from[a] += from[a] < 0 ? nb_ : from[a] >= nb_ ? -nb_ : 0;
+            const size_t source = (static_cast<size_t>(from.z()) * nb_ + from.y()) * nb_ + from.x();
+            if (!from_outside) {
+              touched[to] = touched_[source];
+              kinds[to] = kinds_[source];
+              continue;
+            }
+            if (touched_[source]) std::fill_n(MutableBlock(source), kBlockVoxels, Voxel{});
+            touched[to] = 0;
+            kinds[to] = static_cast<uint8_t>(BlockKind::kUnknown);
+          }
+    });
+    for (int a = 0; a < 3; ++a) ring_[a] = ((ring_[a] + db[a]) % nb_ + nb_) % nb_;
+    touched_.swap(touched);
+    kinds_.swap(kinds);
     origin_k_ = origin_k;
     UpdateBlockKinds();
     return;
@@ -264,7 +257,7 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
       for (int by = 0; by < nb_; ++by)
         for (int bx = 0; bx < nb_; ++bx) {
           const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-          const Voxel* block = &moved[b * kBlockVoxels];
+          const Voxel* block = &moved[StorageBlock(b) * kBlockVoxels];
           touched[b] = std::any_of(block, block + kBlockVoxels, [](const Voxel& v) { return v.w > 0; });
           kinds[b] = kStaleKind;
         }
@@ -478,7 +471,7 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
         const double block_min = static_cast<double>(block_fp.min_q * unit);
         ++my_blocks;
         const int64_t bi = row * nb_ + bx;
-        Voxel* block = &voxels_[static_cast<size_t>(bi) * kBlockVoxels];
+        Voxel* block = MutableBlock(static_cast<size_t>(bi));
         // Wholly in front of the band: every voxel projects into the image
         // onto a measured pixel and lies more than v_max before it (the sdf
         // along its ray is at least the depth difference), so each gets
@@ -546,7 +539,7 @@ void TsdfVolume::FillKnownEmpty(const Eigen::Vector3i& lo, const Eigen::Vector3i
     for (int by = lo.y() >> 3; by <= hi.y() >> 3; ++by)
       for (int bx = lo.x() >> 3; bx <= hi.x() >> 3; ++bx) {
         const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-        Voxel* block = &voxels_[b * kBlockVoxels];
+        Voxel* block = MutableBlock(b);
         const Eigen::Vector3i b0 = Eigen::Vector3i(bx, by, bz) * kBlockEdge;
         const Eigen::Vector3i l0 = lo.cwiseMax(b0) - b0;
         const Eigen::Vector3i l1 = hi.cwiseMin(b0 + Eigen::Vector3i::Constant(kBlockEdge - 1)) - b0;
@@ -564,7 +557,7 @@ void TsdfVolume::FillKnownEmpty(const Eigen::Vector3i& lo, const Eigen::Vector3i
 
 void TsdfVolume::StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w) {
   const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-  Voxel* block = &voxels_[b * kBlockVoxels];
+  Voxel* block = MutableBlock(b);
   bool any = false;
   for (int i = 0; i < kBlockVoxels; ++i) {
     if (w[i] == 0) continue;
@@ -574,6 +567,14 @@ void TsdfVolume::StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w)
   if (!any) return;
   touched_[b] = 1;
   kinds_[b] = kStaleKind;
+}
+
+void TsdfVolume::ClearBlock(int bx, int by, int bz) {
+  const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
+  if (!touched_[b]) return;
+  std::fill_n(MutableBlock(b), kBlockVoxels, Voxel{});
+  touched_[b] = 0;
+  kinds_[b] = static_cast<uint8_t>(BlockKind::kUnknown);
 }
 
 }  // namespace frontel::tsdf

@@ -134,10 +134,11 @@ class TsdfVolume {
   bool Contains(int x, int y, int z) const {
     return x >= 0 && y >= 0 && z >= 0 && x < n_ && y < n_ && z < n_;
   }
-  /// Storage index of local voxel (x, y, z): blocks of kBlockEdge³, each contiguous.
+  /// Storage index of local voxel (x, y, z): blocks of kBlockEdge³, each
+  /// contiguous, in a ring (see StorageBlock).
   size_t Index(int x, int y, int z) const {
-    const size_t block = (static_cast<size_t>(z >> 3) * nb_ + (y >> 3)) * nb_ + (x >> 3);
-    return block * kBlockVoxels + static_cast<size_t>(((z & 7) * 8 + (y & 7)) * 8 + (x & 7));
+    return StorageBlock(x >> 3, y >> 3, z >> 3) * kBlockVoxels +
+           static_cast<size_t>(((z & 7) * 8 + (y & 7)) * 8 + (x & 7));
   }
   const Voxel& at(int x, int y, int z) const { return voxels_[Index(x, y, z)]; }
   /// Writes a voxel (streamed in by a shift), marks its block touched and its
@@ -156,6 +157,11 @@ class TsdfVolume {
   /// Store(…, Voxel{+v_max, w[i]}) for each voxel i (x-fastest) of block
   /// (bx, by, bz) with w[i] > 0 (an Ω brick streamed in); the others stay.
   void StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w);
+  /// Sets block (bx, by, bz) to unknown (every voxel Voxel{}) if touched. A
+  /// shift clears each leaving block right after reading it (in its cache),
+  /// so that Move has none of them left to clear. Threads may clear
+  /// distinct blocks at once.
+  void ClearBlock(int bx, int by, int bz);
   /// v in metres.
   float TsdfM(const Voxel& voxel) const {
     return voxel.v * static_cast<float>(params_.truncation_m) / kTsdfScale;
@@ -177,12 +183,11 @@ class TsdfVolume {
   /// classified on the spot.
   BlockKind block_kind(int bx, int by, int bz) const {
     const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
-    return kinds_[b] == kStaleKind ? ClassifyBlock(&voxels_[b * kBlockVoxels])
-                                   : static_cast<BlockKind>(kinds_[b]);
+    return kinds_[b] == kStaleKind ? ClassifyBlock(block_data(bx, by, bz)) : static_cast<BlockKind>(kinds_[b]);
   }
   /// The voxels of block (bx, by, bz), x-fastest (kBlockVoxels of them).
   const Voxel* block_data(int bx, int by, int bz) const {
-    return &voxels_[((static_cast<size_t>(bz) * nb_ + by) * nb_ + bx) * kBlockVoxels];
+    return &voxels_[StorageBlock(bx, by, bz) * kBlockVoxels];
   }
   /// Classifies the blocks Store() has written since the last call (threaded).
   void UpdateBlockKinds();
@@ -194,11 +199,30 @@ class TsdfVolume {
   friend struct internal::CheckpointAccess;
   static constexpr uint8_t kStaleKind = 0xFF;
 
+  /// Where block (bx, by, bz) (each in [0, nb)) lives in voxels_, in blocks.
+  size_t StorageBlock(int bx, int by, int bz) const {
+    int x = bx + ring_.x(), y = by + ring_.y(), z = bz + ring_.z();
+    x -= x >= nb_ ? nb_ : 0;
+    y -= y >= nb_ ? nb_ : 0;
+    z -= z >= nb_ ? nb_ : 0;
+    return (static_cast<size_t>(z) * nb_ + y) * nb_ + x;
+  }
+  /// The same for block index b = (bz * nb + by) * nb + bx.
+  size_t StorageBlock(size_t b) const {
+    return StorageBlock(static_cast<int>(b % nb_), static_cast<int>((b / nb_) % nb_), static_cast<int>(b / nb_ / nb_));
+  }
+  Voxel* MutableBlock(size_t b) { return &voxels_[StorageBlock(b) * kBlockVoxels]; }
+
   VolumeParams params_;
   int n_;
   int nb_;
   int threads_;
   Eigen::Vector3i origin_k_;
+  // The blocks' storage is a ring, as KinFu's cyclic buffer: block (bx, by,
+  // bz) lives at ((bx + ring_x) mod nb, ...), so a block-aligned Move only
+  // turns the ring (the blocks that stay are not copied) and hands the
+  // leaving blocks' storage to the arriving ones. Each offset in [0, nb).
+  Eigen::Vector3i ring_ = Eigen::Vector3i::Zero();
   std::vector<Voxel> voxels_;
   // Per block: 0 while every voxel is Voxel{} (unknown; Move skips such
   // blocks), 1 once any write may have put something else there.
