@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <set>
@@ -481,6 +482,33 @@ TEST(TsdfVolume, MoveKeepsTheOverlapAlignedOrNot) {
           }
         }
   }
+}
+
+TEST(TsdfVolume, AKnownEmptyBrickSetsItsWeightsAndKeepsTheOtherVoxels) {
+  // StoreKnownEmptyBlock (a shift's Ω brick streamed in): (+v_max, w) where
+  // w > 0, the voxel untouched where w = 0; a brick of zeros leaves the block
+  // untouched (not even marked).
+  TsdfVolume volume(TestParams(), kOrigin);
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> any(-32768, 65535);
+  std::array<uint16_t, TsdfVolume::kBlockVoxels> w{};
+  for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+    w[i] = static_cast<uint16_t>(i % 3 == 0 ? 0 : 1 + any(rng) % 60000);
+    volume.Store(16 + i % 8, 8 + i / 8 % 8, 24 + i / 64, Voxel{static_cast<int16_t>(any(rng) % 32768), static_cast<uint16_t>(i)});
+  }
+  const TsdfVolume before = volume;
+  volume.StoreKnownEmptyBlock(2, 1, 3, w.data());
+  for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) {
+    const int x = 16 + i % 8, y = 8 + i / 8 % 8, z = 24 + i / 64;
+    const Voxel want = w[i] ? Voxel{static_cast<int16_t>(kTsdfScale), w[i]} : before.at(x, y, z);
+    ASSERT_EQ(volume.at(x, y, z).v, want.v) << i;
+    ASSERT_EQ(volume.at(x, y, z).w, want.w) << i;
+  }
+  const std::array<uint16_t, TsdfVolume::kBlockVoxels> none{};
+  TsdfVolume fresh(TestParams(), kOrigin);
+  fresh.StoreKnownEmptyBlock(0, 0, 0, none.data());
+  EXPECT_FALSE(fresh.BlockTouched(0, 0, 0));
+  for (int i = 0; i < TsdfVolume::kBlockVoxels; ++i) ASSERT_EQ(fresh.block_data(0, 0, 0)[i].w, 0);
 }
 
 TEST(TsdfVolume, RepeatedMovesTurnTheRingAndFuseAsAFreshVolume) {

@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>  // every x86-64
 #endif
 
 #include "integrate_kernels.h"
@@ -559,11 +563,32 @@ void TsdfVolume::StoreKnownEmptyBlock(int bx, int by, int bz, const uint16_t* w)
   const size_t b = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
   Voxel* block = MutableBlock(b);
   bool any = false;
+#if defined(__SSE2__)
+  // Eight voxels at a time: (v_max, w) where w > 0, the voxel as it was
+  // where w = 0 (a shift streams a brick into the cleared block it arrives in).
+  static_assert(sizeof(Voxel) == 4 && offsetof(Voxel, v) == 0, "a voxel is (v, w) in 32 bits");
+  const __m128i v_max = _mm_set1_epi16(static_cast<int16_t>(kTsdfScale)), zero = _mm_setzero_si128();
+  __m128i seen = zero;
+  for (int i = 0; i < kBlockVoxels; i += 8) {
+    const __m128i weights = _mm_loadu_si128(reinterpret_cast<const __m128i*>(w + i));
+    const __m128i unknown = _mm_cmpeq_epi16(weights, zero);  // 0xFFFF where w = 0
+    seen = _mm_or_si128(seen, weights);
+    __m128i* out = reinterpret_cast<__m128i*>(block + i);
+    for (int half = 0; half < 2; ++half) {
+      const __m128i fresh = half ? _mm_unpackhi_epi16(v_max, weights) : _mm_unpacklo_epi16(v_max, weights);
+      const __m128i keep = half ? _mm_unpackhi_epi16(unknown, unknown) : _mm_unpacklo_epi16(unknown, unknown);
+      const __m128i old = _mm_loadu_si128(out + half);
+      _mm_storeu_si128(out + half, _mm_or_si128(_mm_and_si128(keep, old), _mm_andnot_si128(keep, fresh)));
+    }
+  }
+  any = _mm_movemask_epi8(_mm_cmpeq_epi8(seen, zero)) != 0xFFFF;
+#else
   for (int i = 0; i < kBlockVoxels; ++i) {
     if (w[i] == 0) continue;
     block[i] = Voxel{static_cast<int16_t>(kTsdfScale), w[i]};
     any = true;
   }
+#endif
   if (!any) return;
   touched_[b] = 1;
   kinds_[b] = kStaleKind;
