@@ -432,6 +432,40 @@ TEST_F(TsdfServiceIdleTest, FramesAtRestWaitForAnObserve) {
   EXPECT_EQ(service_.frames_idle_skipped(), 4);
 }
 
+// A deep queue (frames wait behind a shift): at-rest frames that queued
+// while an OBSERVE waited, and are reached after it took its frames, are the
+// same view again: skipped, as on arrival, not fused.
+class TsdfServiceDeepQueueTest : public TsdfServiceTest {
+ protected:
+  TsdfServiceDeepQueueTest() : TsdfServiceTest(DeepQueue()) {}
+  static TsdfParams DeepQueue() {
+    TsdfParams p = SmallParams();
+    p.fuse_idle_frames = false;
+    p.max_pending_frames = 12;
+    return p;
+  }
+};
+
+TEST_F(TsdfServiceDeepQueueTest, FramesAtRestQueuedBehindAFinishedObserveAreSkipped) {
+  bus_.Publish(channels_.observe, Observe(5, 2));
+  ASSERT_TRUE(SpinUntil([&] { return service_.observing(); }));
+  // Six moving frames and six at rest arrive before any is fused (one
+  // SpinOnce takes them all).
+  for (int i = 0; i < 6; ++i) {
+    depth_frame_t moving = PlaneFrame(i + 1);
+    moving.arm_at_rest = false;
+    bus_.Publish(channels_.depth_frame, moving);
+  }
+  for (int i = 0; i < 6; ++i) bus_.Publish(channels_.depth_frame, PlaneFrame(10 + i));
+  ASSERT_TRUE(SpinUntil([&] { return AckFor(5) != nullptr; }));
+  Settle();
+  EXPECT_EQ(AckFor(5)->frames_integrated, 2);
+  EXPECT_EQ(service_.frames_dropped(), 0) << "the queue holds all twelve";
+  EXPECT_EQ(service_.frames_fused(), 8) << "the six moving frames and the OBSERVE's two";
+  EXPECT_EQ(service_.frames_idle_skipped(), 4);
+  EXPECT_EQ(Counter("frames_idle_skipped"), 4);
+}
+
 TEST_F(TsdfServiceTest, MalformedFrameIsCountedNotFatal) {
   depth_frame_t bad = PlaneFrame(1);
   bad.image.data.resize(100);

@@ -199,7 +199,15 @@ bool TsdfService::Pump() {
     frames_.pop_front();
     worked = true;
     try {
-      Fuse(frame);
+      // At rest with no OBSERVE waiting any more (it took its frames while
+      // this one queued, e.g. behind a shift): the same view again, skipped
+      // as it would have been on arrival.
+      if (!params_.fuse_idle_frames && frame.arm_at_rest && observes_.empty()) {
+        ++idle_skipped_;
+        ++Tally(true).skipped;
+      } else {
+        Fuse(frame);
+      }
     } catch (const std::exception& e) {
       ++fuse_errors_;
       bus_.CountBad(channels_.depth_frame + ": " + e.what());

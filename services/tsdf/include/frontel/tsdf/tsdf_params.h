@@ -20,9 +20,11 @@ struct TsdfParams {
   double min_depth_m = 0.0;
   /// Where the volume is centred before the first shift, m.
   Eigen::Vector3d initial_center_W{0.0, 0.0, 0.7};
-  /// DEPTH_FRAMEs waiting for fusion; older ones are dropped (fusion at 512³
-  /// takes longer than the 33 ms between frames).
-  int max_pending_frames = 2;
+  /// DEPTH_FRAMEs waiting for fusion; older ones are dropped. Enough for the
+  /// frames that arrive during a shift at 512³ (0.1-0.4 s, 30 Hz), fused
+  /// after it: with 2, most frames dropped while the arm moved were the
+  /// shifts' (issue 17).
+  int max_pending_frames = 12;
   /// An OBSERVE that has not seen its frames after this fails, s.
   double observe_timeout_s = 10.0;
   /// Fuse frames taken with the arm at rest while no OBSERVE waits (KinFu
