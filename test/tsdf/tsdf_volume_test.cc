@@ -520,8 +520,10 @@ TEST(TsdfVolume, RepeatedMovesTurnTheRingAndFuseAsAFreshVolume) {
   const PinholeCamera camera = SmallCamera();
   TsdfVolume volume(TestParams(), kOrigin);
   Eigen::Vector3i origin = kOrigin;
-  const Eigen::Vector3i moves[] = {{24, 0, 0},  {24, 16, 0},  {24, 16, -8}, {24, 16, -8}, {32, -8, 40},
-                                   {-40, 8, 8}, {-24, -32, 0}, {8, 8, 8},   {-16, 0, -24}};
+  // The last two go farther than the edge (kN = 96): nothing stays.
+  const Eigen::Vector3i moves[] = {{24, 0, 0},   {24, 16, 0},  {24, 16, -8}, {24, 16, -8},  {32, -8, 40},
+                                   {-40, 8, 8},  {-24, -32, 0}, {8, 8, 8},   {-16, 0, -24}, {104, -8, 0},
+                                   {-200, 16, 96}, {16, 8, -8}};
   int step = 0;
   for (const Eigen::Vector3i& d : moves) {
     SCOPED_TRACE(testing::Message() << "move " << step++ << ": " << d.transpose());
@@ -551,7 +553,7 @@ TEST(TsdfVolume, RepeatedMovesTurnTheRingAndFuseAsAFreshVolume) {
     const int64_t updated = volume.Integrate(depth, camera, X_WC).voxels_updated;
     fresh.Integrate(depth, camera, X_WC);
     EXPECT_GT(updated, 1000);
-    if (step > 1) {
+    if (step > 1 && (d.array().abs() < kN).all()) {
       EXPECT_GT(kept, 1000);  // what the frames before left in the overlap
     }
     ExpectSameVoxelsAndTrueKinds(fresh, volume);

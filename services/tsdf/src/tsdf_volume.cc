@@ -201,13 +201,15 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
   const Eigen::Vector3i d = origin_k - origin_k_;
   if (d.isZero()) return;
   const bool block_aligned = (d.array().unaryExpr([](int v) { return v % kBlockEdge; }) == 0).all();
-  if ((d.array().abs() < n_).all() && block_aligned) {
+  if (block_aligned) {
     // The ring turns by db: block t of the moved volume is block t + db of
     // the old one, whose storage it keeps (nothing is copied). A block whose
     // source lies outside gets the storage of the one block that left from
     // there (t + db wrapped into the volume), cleared if that one was
     // touched; an untouched block holds only Voxel{} (every write of a known
-    // voxel marks its block). The per-block flags move as they are.
+    // voxel marks its block). The per-block flags move as they are. A move
+    // by the volume's edge or more (to a far POI) leaves nothing and clears
+    // what was touched: no second volume.
     const Eigen::Vector3i db = d / kBlockEdge;
     std::vector<uint8_t> touched(touched_.size()), kinds(kinds_.size());
     internal::ParallelFor(nb_, 1, threads_, [&](int64_t z0, int64_t z1, int) {
@@ -217,7 +219,7 @@ void TsdfVolume::Move(const Eigen::Vector3i& origin_k) {
             const size_t to = (static_cast<size_t>(bz) * nb_ + by) * nb_ + bx;
             Eigen::Vector3i from(bx + db.x(), by + db.y(), bz + db.z());
             const bool from_outside = (from.array() < 0).any() || (from.array() >= nb_).any();
-            for (int a = 0; a < 3; ++a) from[a] += from[a] < 0 ? nb_ : from[a] >= nb_ ? -nb_ : 0;
+            for (int a = 0; a < 3; ++a) from[a] = (from[a] % nb_ + nb_) % nb_;
             const size_t source = (static_cast<size_t>(from.z()) * nb_ + from.y()) * nb_ + from.x();
             if (!from_outside) {
               touched[to] = touched_[source];
