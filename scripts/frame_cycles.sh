@@ -34,6 +34,21 @@ awk '
     last_ms = 0; last_cpu = 0
     return "-"
   }
+  # Each stale drop, and whether it came within 250 ms after a shift (its
+  # "delta published" line): the frames that arrived while the volume shifted.
+  function clock(text,    m, v) {
+    if (!match(text, / [0-9][0-9]:[0-9][0-9]:[0-9][0-9][.][0-9]+ /)) return -1
+    m = substr(text, RSTART + 1, RLENGTH - 2); split(m, v, ":")
+    return v[1] * 3600 + v[2] * 60 + v[3]
+  }
+  /the shift.s delta published/ { shift_t = clock($0) }
+  /stale frame dropped/ {
+    n = 1
+    if (match($0, /\] dropped [0-9]+:/)) { n = substr($0, RSTART + 10, RLENGTH - 11) + 0 }
+    drops += n
+    t = clock($0)
+    if (shift_t != "" && t >= 0 && t - shift_t >= 0 && t - shift_t <= 0.25) after_shift += n
+  }
   /frames since the last OBSERVE: moving/ {
     line = $0
     sub(/.*frames since the last OBSERVE: moving /, "", line)
@@ -59,4 +74,6 @@ awk '
       (wr > 0 ? sprintf("%.1f (%.1f)", wr / nr, cr / nr) : "-")
     printf "\nmoving: %.1f %% of the frames fused; at rest: %.1f %% (skipped frames not counted)\n",
       tmr ? 100 * tmf / tmr : 100, (trr - trs) ? 100 * trf / (trr - trs) : 100
+    printf "\ndropped as stale: %d frames, %d of them within 250 ms after a shift (the frames that came during it)\n",
+      drops, after_shift
   }' "${logs[@]}"

@@ -203,6 +203,7 @@ TEST(NbvBus, TheTaskCompletesThroughTheSheriffWithoutContactAndCompletenessRises
   std::ifstream cycles_in(cycles);
   const std::string table((std::istreambuf_iterator<char>(cycles_in)), {});
   EXPECT_NE(table.find("| OBSERVE | moving: received"), std::string::npos) << table;
+  EXPECT_NE(table.find("dropped as stale: "), std::string::npos) << table;
 
   ASSERT_FALSE(volumes.empty()) << "no TSDF_STATUS on the bus";
   const VolumeGrid grid{volumes.back().resolution, volumes.back().voxel_m, volumes.back().snap_voxels};
