@@ -344,13 +344,15 @@ TEST_F(TsdfServiceRegionDeltas, ObserveIntegratesExtractsAndPublishesCollisionMa
 // fuse_idle_frames false: frames at rest are fused only while an OBSERVE
 // waits for them; frames in motion always.
 class TsdfServiceIdleTest : public TsdfServiceTest {
- protected:
-  TsdfServiceIdleTest() : TsdfServiceTest(IdleSkipping()) {}
+ public:
   static TsdfParams IdleSkipping() {
     TsdfParams p = SmallParams();
     p.fuse_idle_frames = false;
     return p;
   }
+
+ protected:
+  TsdfServiceIdleTest() : TsdfServiceTest(IdleSkipping()) {}
 };
 
 // The executive re-sends an OBSERVE every observe.timeout_s until its
@@ -439,8 +441,7 @@ class TsdfServiceDeepQueueTest : public TsdfServiceTest {
  protected:
   TsdfServiceDeepQueueTest() : TsdfServiceTest(DeepQueue()) {}
   static TsdfParams DeepQueue() {
-    TsdfParams p = SmallParams();
-    p.fuse_idle_frames = false;
+    TsdfParams p = TsdfServiceIdleTest::IdleSkipping();
     p.max_pending_frames = 12;
     return p;
   }

@@ -186,7 +186,7 @@ void TsdfVolume::Reset() {
 void TsdfVolume::UpdateBlockKinds() {
   // The AVX2 classification gives ClassifyBlock's kinds (the fusion tests
   // hold the two kernels' kinds to it); the scalar kernel keeps the scalar one.
-  const bool avx2 = kernel_ != IntegrationKernel::kScalar && internal::CpuHasAvx2();
+  const bool avx2 = UsesAvx2();
   internal::ParallelFor(
       static_cast<int64_t>(kinds_.size()), 4096, threads_, [&](int64_t b0, int64_t b1, int) {
         for (int64_t b = b0; b < b1; ++b)
@@ -313,6 +313,10 @@ int64_t TsdfVolume::CountUnknownInSphere(const Eigen::Vector3d& center_W, double
   return unknown;
 }
 
+bool TsdfVolume::UsesAvx2() const {
+  return kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
+}
+
 void TsdfVolume::set_kernel(IntegrationKernel kernel) {
   if (kernel == IntegrationKernel::kAvx2 && !internal::CpuHasAvx2())
     throw std::invalid_argument("TsdfVolume::set_kernel: this CPU has no AVX2");
@@ -340,8 +344,7 @@ IntegrationStats TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCame
   const float max_range = static_cast<float>(camera.max_range_m);
   depth_q_.resize(static_cast<size_t>(width) * height + 1);
   depth_q_.back() = 0;
-  const bool avx2 =
-      kernel_ == IntegrationKernel::kAvx2 || (kernel_ == IntegrationKernel::kAuto && internal::CpuHasAvx2());
+  const bool avx2 = UsesAvx2();
   DepthTiles tiles;
   tiles.Resize(width, height);
   // Quantisation and the tiles' level 0, a few tile rows at a time over

@@ -212,6 +212,8 @@ class TsdfVolume {
     return StorageBlock(static_cast<int>(b % nb_), static_cast<int>((b / nb_) % nb_), static_cast<int>(b / nb_ / nb_));
   }
   Voxel* MutableBlock(size_t b) { return &voxels_[StorageBlock(b) * kBlockVoxels]; }
+  /// Whether the kernel set (kAuto: the CPU) runs the AVX2 code.
+  bool UsesAvx2() const;
 
   VolumeParams params_;
   int n_;
